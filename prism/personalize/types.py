@@ -1,0 +1,78 @@
+"""Shared data types of the personalization loop: reward candidates, checkpoints shown to people,
+and the feedback they give back. Authors, feedback channels, the loop and the web console all speak
+these types, so each of them can be replaced without touching the others."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+
+@dataclass
+class RewardCandidate:
+    """One reward proposal: Python source defining ``compute_reward(state) -> (reward, components)``."""
+    code: str
+    author: str                      # "offline" | "openai" | ...
+    rationale: str = ""              # the author's own short explanation
+    unmapped: list[str] = field(default_factory=list)   # instruction phrases the author could not map
+
+
+@dataclass
+class AuthorRequest:
+    """What a reward author is asked for in one iteration."""
+    instruction: str
+    num_candidates: int
+    iteration: int
+    reflection: str = ""             # automated feedback built from the last iteration's statistics
+    human_feedback: str = ""         # the latest human prompt, if this iteration follows a checkpoint
+    previous_best_code: str = ""     # the best reward code so far ("" on the first iteration)
+    errors: list[str] = field(default_factory=list)     # why the previous attempt's candidates failed
+
+
+@dataclass
+class AuthorReply:
+    candidates: list[RewardCandidate]
+    prompt_tokens: int = 0
+    completion_tokens: int = 0
+    messages: list[dict] = field(default_factory=list)  # the chat messages sent (for persistence)
+    raw_replies: list[str] = field(default_factory=list)
+
+
+class RewardAuthor(Protocol):
+    name: str
+
+    def propose(self, request: AuthorRequest) -> AuthorReply: ...
+
+
+@dataclass
+class Checkpoint:
+    """What a person sees at a human-feedback checkpoint (also what the simulated user sees)."""
+    cycle: int
+    iteration: int
+    instruction: str
+    # one dict per finished iteration: {"iteration", "success", "place_success", "upright_success",
+    #  "env_steps", "failure_modes": {name: rate}}
+    metrics: list[dict]
+    # reward component name -> values at ~10 training checkpoints of the current best candidate
+    reward_curves: dict[str, list[float]]
+    best_code: str
+    videos: dict[str, str]           # "success" / "failure" -> path of an mp4 (relative to run dir), may be absent
+    feedback_history: list[str]
+    run_dir: str = ""
+
+
+@dataclass
+class Feedback:
+    text: str = ""
+    accept: bool = False             # True: stop the loop and keep the current best policy
+    source: str = "human"            # "human" | "file" | "simulated" | "timeout"
+
+
+class FeedbackChannel(Protocol):
+    name: str
+
+    def request(self, checkpoint: Checkpoint) -> Feedback: ...
+
+    def progress(self, info: dict) -> None:
+        """Live progress between checkpoints: {"stage", "iteration", "candidate", "env_steps", "eta_s", ...}."""
+
+    def close(self) -> None: ...

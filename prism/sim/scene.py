@@ -1,0 +1,216 @@
+"""The PRISM scene as MJCF, built from primitive geoms (nothing is downloaded).
+
+A 7-DoF arm with the Franka Panda's kinematic chain and joint limits (the body offsets of the
+published Panda model), a parallel-jaw gripper, a table, a 5 cm cube on a free joint, a cupboard with
+its opening facing the robot, and a visual target pad.
+
+Control is C-side: a mocap body (`tcp_target`) is welded to the gripper's tool-centre point, so the
+arm's seven hinge joints are real, limited, damped state driven by MuJoCo's constraint solver. A weak
+joint spring towards the home posture fixes the 7-DoF null space (the elbow). Arm links are
+gravity-compensated, so the weld does not sag. Only the hand, the fingers, the cube, the table and the
+cupboard collide: arm links are visual, which keeps contacts cheap.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from prism.tasks.state_api import CUBE_HALF, TABLE_Z
+
+# Franka Panda joint limits (rad), from the manufacturer's datasheet.
+JOINT_LIMITS = np.array([
+    [-2.8973, 2.8973], [-1.7628, 1.7628], [-2.8973, 2.8973], [-3.0718, -0.0698],
+    [-2.8973, 2.8973], [-0.0175, 3.7525], [-2.8973, 2.8973],
+])
+HOME_QPOS = np.array([0.0, 0.0, 0.0, -2.2, 0.0, 2.2, 0.7854])
+FINGER_OPEN = 0.04          # per-finger travel (m); opening = 2 * finger joint
+TCP_OFFSET = 0.1034         # hand origin -> point between the fingertip pads (m)
+
+PHYSICS_DT = 0.005          # s
+SUBSTEPS = 10               # physics steps per 20 Hz control step
+
+# Cupboard: centre of its interior floor, yaw so that its opening faces the robot base.
+CUPBOARD_POS = np.array([0.32, 0.50, TABLE_Z])
+CUPBOARD_YAW = math.atan2(CUPBOARD_POS[1], CUPBOARD_POS[0])
+CUPBOARD_HALF_DEPTH = 0.10      # interior, along the cupboard's local x (away from the robot)
+CUPBOARD_HALF_WIDTH = 0.15      # interior, local y
+CUPBOARD_HEIGHT = 0.30          # interior height (m)
+CUPBOARD_LIP = 0.025            # front lip that keeps a tossed cube in
+WALL = 0.01                     # wall half-thickness
+
+
+@dataclass(frozen=True)
+class SceneInfo:
+    """Indices into qpos/qvel and the model, resolved once after compiling."""
+    arm_qpos: slice
+    finger_qpos: slice
+    cube_qpos: slice
+    arm_qvel: slice
+    cube_qvel: slice
+
+
+def _quat_z(yaw: float) -> str:
+    return f"{math.cos(yaw / 2):.9f} 0 0 {math.sin(yaw / 2):.9f}"
+
+
+def _arm_links() -> str:
+    """The Panda chain (body offsets as in the published model), capsules for looks only."""
+    lims = JOINT_LIMITS
+    vis = 'class="visual"'
+    return f"""
+    <body name="link0" pos="0 0 0">
+      <geom {vis} type="cylinder" size="0.06 0.07" pos="0 0 0.07" rgba="0.9 0.9 0.9 1"/>
+      <body name="link1" pos="0 0 0.333" gravcomp="1">
+        <inertial pos="0 0 -0.1" mass="4.97" diaginertia="0.7 0.7 0.01"/>
+        <joint name="joint1" axis="0 0 1" range="{lims[0, 0]} {lims[0, 1]}" springref="{HOME_QPOS[0]}"/>
+        <geom {vis} type="capsule" fromto="0 0 -0.19 0 0 0" size="0.06"/>
+        <body name="link2" quat="0.70710678 -0.70710678 0 0" gravcomp="1">
+          <inertial pos="0 0 0" mass="0.646" diaginertia="0.008 0.03 0.03"/>
+          <joint name="joint2" axis="0 0 1" range="{lims[1, 0]} {lims[1, 1]}" springref="{HOME_QPOS[1]}"/>
+          <geom {vis} type="capsule" fromto="0 0 0 0 -0.20 0" size="0.06"/>
+          <body name="link3" pos="0 -0.316 0" quat="0.70710678 0.70710678 0 0" gravcomp="1">
+            <inertial pos="0.04 0.03 -0.06" mass="3.23" diaginertia="0.037 0.036 0.01"/>
+            <joint name="joint3" axis="0 0 1" range="{lims[2, 0]} {lims[2, 1]}" springref="{HOME_QPOS[2]}"/>
+            <geom {vis} type="capsule" fromto="0 0 -0.12 0.0825 0 0" size="0.055"/>
+            <body name="link4" pos="0.0825 0 0" quat="0.70710678 0.70710678 0 0" gravcomp="1">
+              <inertial pos="-0.05 0.1 0.03" mass="3.59" diaginertia="0.03 0.03 0.01"/>
+              <joint name="joint4" axis="0 0 1" range="{lims[3, 0]} {lims[3, 1]}" springref="{HOME_QPOS[3]}"/>
+              <geom {vis} type="capsule" fromto="0 0 0 -0.0825 0.12 0" size="0.055"/>
+              <body name="link5" pos="-0.0825 0.384 0" quat="0.70710678 -0.70710678 0 0" gravcomp="1">
+                <inertial pos="0 0.04 -0.1" mass="1.23" diaginertia="0.03 0.028 0.003"/>
+                <joint name="joint5" axis="0 0 1" range="{lims[4, 0]} {lims[4, 1]}" springref="{HOME_QPOS[4]}"/>
+                <geom {vis} type="capsule" fromto="0 0 -0.24 0 0 0" size="0.05"/>
+                <body name="link6" quat="0.70710678 0.70710678 0 0" gravcomp="1">
+                  <inertial pos="0.06 -0.01 0.01" mass="1.67" diaginertia="0.004 0.004 0.005"/>
+                  <joint name="joint6" axis="0 0 1" range="{lims[5, 0]} {lims[5, 1]}" springref="{HOME_QPOS[5]}"/>
+                  <geom {vis} type="capsule" fromto="0 0 0 0.088 0 0" size="0.05"/>
+                  <body name="link7" pos="0.088 0 0" quat="0.70710678 0.70710678 0 0" gravcomp="1">
+                    <inertial pos="0 0 0.08" mass="0.735" diaginertia="0.01 0.01 0.005"/>
+                    <joint name="joint7" axis="0 0 1" range="{lims[6, 0]} {lims[6, 1]}" springref="{HOME_QPOS[6]}"/>
+                    <geom {vis} type="cylinder" size="0.045 0.03" pos="0 0 0.06"/>
+                    {_hand()}
+                  </body>
+                </body>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>"""
+
+
+def _hand() -> str:
+    # The hand's frame is yawed -45 deg about link7's z as on the real Panda; fingers slide along +-y.
+    pad = 'type="box" size="0.009 0.004 0.0125" friction="1.5 0.02 0.001" condim="4" rgba="0.25 0.25 0.25 1"'
+    return f"""
+                    <body name="hand" pos="0 0 0.107" quat="0.92387953 0 0 -0.38268343" gravcomp="1">
+                      <inertial pos="0 0 0.04" mass="0.73" diaginertia="0.001 0.0025 0.0017"/>
+                      <geom name="hand_palm" type="box" size="0.02 0.09 0.025" pos="0 0 0.03" rgba="0.95 0.95 0.95 1"/>
+                      <site name="tcp" pos="0 0 {TCP_OFFSET}" size="0.005" rgba="1 0 0 0.5"/>
+                      <body name="left_finger" pos="0 0 0.0584" gravcomp="1">
+                        <inertial pos="0 0.01 0.02" mass="0.015" diaginertia="2e-5 2e-5 1e-5"/>
+                        <joint name="finger_left" type="slide" axis="0 1 0" range="0 {FINGER_OPEN}" damping="20" armature="0.05"/>
+                        <geom name="left_pad" {pad} pos="0 0.004 0.045"/>
+                        <geom class="visual" type="box" size="0.01 0.006 0.02" pos="0 0.012 0.02" rgba="0.9 0.9 0.9 1"/>
+                        <site name="left_touch" type="box" size="0.011 0.007 0.014" pos="0 0.004 0.045" rgba="0 0 0 0"/>
+                      </body>
+                      <body name="right_finger" pos="0 0 0.0584" gravcomp="1">
+                        <inertial pos="0 -0.01 0.02" mass="0.015" diaginertia="2e-5 2e-5 1e-5"/>
+                        <joint name="finger_right" type="slide" axis="0 -1 0" range="0 {FINGER_OPEN}" damping="20" armature="0.05"/>
+                        <geom name="right_pad" {pad} pos="0 -0.004 0.045"/>
+                        <geom class="visual" type="box" size="0.01 0.006 0.02" pos="0 -0.012 0.02" rgba="0.9 0.9 0.9 1"/>
+                        <site name="right_touch" type="box" size="0.011 0.007 0.014" pos="0 -0.004 0.045" rgba="0 0 0 0"/>
+                      </body>
+                    </body>"""
+
+
+def _cupboard() -> str:
+    d, w, h, t, lip = CUPBOARD_HALF_DEPTH, CUPBOARD_HALF_WIDTH, CUPBOARD_HEIGHT, WALL, CUPBOARD_LIP
+    c = 'class="cupboard"'
+    x, y, z = CUPBOARD_POS
+    return f"""
+    <body name="cupboard" pos="{x} {y} {z}" quat="{_quat_z(CUPBOARD_YAW)}">
+      <geom name="cb_floor" {c} type="box" size="{d + t} {w + t} {t / 2}" pos="0 0 {t / 2}"/>
+      <geom name="cb_back" {c} type="box" size="{t} {w + t} {h / 2}" pos="{d + t} 0 {h / 2}"/>
+      <geom name="cb_left" {c} type="box" size="{d + t} {t} {h / 2}" pos="0 {w + t} {h / 2}"/>
+      <geom name="cb_right" {c} type="box" size="{d + t} {t} {h / 2}" pos="0 {-(w + t)} {h / 2}"/>
+      <geom name="cb_roof" {c} type="box" size="{d + t} {w + t} {t}" pos="0 0 {h + t}"/>
+      <geom name="cb_lip" {c} type="box" size="{t} {w + t} {lip / 2}" pos="{-(d + t)} 0 {lip / 2}"/>
+    </body>"""
+
+
+def scene_xml() -> str:
+    table_half = (0.45, 0.65, 0.02)
+    return f"""<mujoco model="prism_scene">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{PHYSICS_DT}" integrator="implicitfast" cone="elliptic" impratio="3"/>
+  <size memory="2M"/>
+  <visual><global offwidth="640" offheight="480"/><quality shadowsize="1024"/></visual>
+  <default>
+    <joint damping="8" armature="0.1" stiffness="5"/>
+    <geom contype="1" conaffinity="1" friction="1.0 0.01 0.0005" solref="0.01 1"/>
+    <default class="visual"><geom contype="0" conaffinity="0" group="1" rgba="0.92 0.92 0.95 1"/></default>
+    <default class="cupboard"><geom rgba="0.55 0.38 0.22 1"/></default>
+  </default>
+  <asset>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" width="256" height="256"/>
+    <material name="grid" texture="grid" texrepeat="6 6"/>
+  </asset>
+  <worldbody>
+    <light pos="0.3 -0.6 1.6" dir="0 0.3 -1" directional="true"/>
+    <geom name="floor" type="plane" size="3 3 0.1" pos="0 0 -0.75" material="grid" contype="0" conaffinity="0"/>
+    <geom name="table" type="box" size="{table_half[0]} {table_half[1]} {table_half[2]}"
+          pos="0.45 0 {TABLE_Z - table_half[2]}" rgba="0.75 0.7 0.62 1"/>
+    <camera name="front" pos="1.45 -0.55 0.75" xyaxes="0.4 0.92 0 -0.38 0.16 0.91"/>
+    <camera name="top" pos="0.45 0.05 1.5" xyaxes="1 0 0 0 1 0"/>
+    {_arm_links()}
+    {_cupboard()}
+    <body name="cube" pos="0.5 -0.1 {TABLE_Z + CUBE_HALF}">
+      <freejoint name="cube"/>
+      <geom name="cube" type="box" size="{CUBE_HALF} {CUBE_HALF} {CUBE_HALF}" mass="0.1"
+            friction="1.0 0.02 0.001" rgba="0.85 0.15 0.15 1"/>
+      <geom class="visual" type="box" size="0.004 0.004 0.0005" pos="0 0 {CUBE_HALF}" rgba="1 1 1 1"/>
+    </body>
+    <body name="tcp_target" mocap="true" pos="0.5 0 0.3">
+      <site name="tcp_target" size="0.004" rgba="0 1 0 0"/>
+    </body>
+    <body name="target_pad" mocap="true" pos="0.45 0.12 {TABLE_Z}">
+      <geom class="visual" type="cylinder" size="0.03 0.0008" rgba="0.1 0.75 0.2 1"/>
+    </body>
+  </worldbody>
+  <equality>
+    <weld site1="tcp_target" site2="tcp" solref="0.02 1"/>
+  </equality>
+  <contact>
+    <exclude body1="hand" body2="left_finger"/>
+    <exclude body1="hand" body2="right_finger"/>
+    <exclude body1="left_finger" body2="right_finger"/>
+  </contact>
+  <actuator>
+    <position name="finger_left" joint="finger_left" kp="300" ctrlrange="0 {FINGER_OPEN}" forcerange="-15 15"/>
+    <position name="finger_right" joint="finger_right" kp="300" ctrlrange="0 {FINGER_OPEN}" forcerange="-15 15"/>
+  </actuator>
+  <sensor>
+    <touch name="left_touch" site="left_touch"/>
+    <touch name="right_touch" site="right_touch"/>
+  </sensor>
+</mujoco>"""
+
+
+def build_model():
+    """Compile the scene. Returns (MjModel, SceneInfo)."""
+    import mujoco
+
+    model = mujoco.MjModel.from_xml_string(scene_xml())
+    jadr = lambda name: model.jnt_qposadr[model.joint(name).id]  # noqa: E731
+    vadr = lambda name: model.jnt_dofadr[model.joint(name).id]  # noqa: E731
+    info = SceneInfo(
+        arm_qpos=slice(jadr("joint1"), jadr("joint1") + 7),
+        finger_qpos=slice(jadr("finger_left"), jadr("finger_left") + 2),
+        cube_qpos=slice(jadr("cube"), jadr("cube") + 7),
+        arm_qvel=slice(vadr("joint1"), vadr("joint1") + 7),
+        cube_qvel=slice(vadr("cube"), vadr("cube") + 6),
+    )
+    return model, info

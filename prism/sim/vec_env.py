@@ -1,0 +1,438 @@
+"""The batched PRISM environment: N MuJoCo worlds stepped together by ``mujoco.rollout`` threads.
+
+Actions are 7-vectors in [-1, 1]: (dx, dy, dz, drx, dry, drz, gripper). The first six are relative
+task-space deltas of the tool-centre point (TCP), scaled to at most 5 cm and 0.5 rad per control step
+(20 Hz); the rotation delta is a rotation vector in the world frame. gripper > 0 closes the fingers.
+The deltas move a mocap target welded to the TCP; the arm's joints follow through the constraint
+solver, so they are real, limited state.
+
+Auto-reset follows Gymnasium's SAME_STEP mode: when an episode ends, ``step`` returns the first
+observation of the next episode and puts the last one in ``info["final_obs"]``; per-episode
+statistics (success metrics, failure modes, per-term reward sums) are in ``info["episode"]`` for the
+envs flagged in ``info["done"]``.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import gymnasium as gym
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from prism.rewards.manager import RewardManager, RewTerm
+from prism.rewards.terms import make_terms
+from prism.sim import scene
+from prism.sim.kinematics import ArmKinematics
+from prism.sim.math3d import axis_angle_to_quat, mat_to_quat, quat_mul, quat_to_mat, yaw_quat
+from prism.tasks.specs import TOSS_SPEED, MAX_TILT, TaskSpec, cube_in_cupboard, get_task
+from prism.tasks.state_api import CUBE_HALF, TABLE_Z
+
+ACT_DIM = 7
+MAX_TRANSLATION = 0.05      # m per control step at |action| = 1
+MAX_ROTATION = 0.5          # rad per control step at |action| = 1
+WORKSPACE_LO = np.array([0.15, -0.55, TABLE_Z + 0.003])
+WORKSPACE_HI = np.array([0.85, 0.60, TABLE_Z + 0.55])
+CONTROL_DT = scene.PHYSICS_DT * scene.SUBSTEPS
+
+# Observation layout: robomimic-style keys, concatenated in this order into the flat vector.
+OBS_KEYS = ("object", "goal_rel", "cube_to_goal", "robot0_eef_pos", "robot0_eef_quat",
+            "robot0_joint_pos", "robot0_joint_vel", "robot0_gripper_qpos", "prev_action")
+OBS_DIMS = {"object": 7, "goal_rel": 3, "cube_to_goal": 3, "robot0_eef_pos": 3, "robot0_eef_quat": 4,
+            "robot0_joint_pos": 7, "robot0_joint_vel": 7, "robot0_gripper_qpos": 2, "prev_action": 7}
+OBS_DOCS = {
+    "object": "cube position relative to the TCP (3, world axes, m) and cube quaternion (4, w >= 0)",
+    "goal_rel": "goal position relative to the TCP (world axes, m)",
+    "cube_to_goal": "goal position relative to the cube (world axes, m)",
+    "robot0_eef_pos": "TCP position (world, m)",
+    "robot0_eef_quat": "TCP orientation quaternion (w >= 0)",
+    "robot0_joint_pos": "arm joint positions (rad)",
+    "robot0_joint_vel": "arm joint velocities (rad/s)",
+    "robot0_gripper_qpos": "finger joint positions (m)",
+    "prev_action": "the previous control action, in [-1, 1]",
+}
+OBS_DIM = sum(OBS_DIMS.values())
+TOUCH_THRESHOLD = 0.05      # N
+
+
+@dataclass
+class _Trackers:
+    """Per-env episode bookkeeping that is not MuJoCo state (saved with it for exact replay)."""
+    step: np.ndarray
+    max_tilt: np.ndarray
+    action: np.ndarray
+    prev_action: np.ndarray
+    prev_tcp: np.ndarray
+    ever_grasped: np.ndarray
+    tossed: np.ndarray
+
+    @staticmethod
+    def zeros(n: int) -> "_Trackers":
+        return _Trackers(np.zeros(n, np.int64), np.zeros(n), np.zeros((n, ACT_DIM)), np.zeros((n, ACT_DIM)),
+                         np.zeros((n, 3)), np.zeros(n, bool), np.zeros(n, bool))
+
+    FIELDS = ("step", "max_tilt", "action", "prev_action", "prev_tcp", "ever_grasped", "tossed")
+    WIDTHS = (1, 1, ACT_DIM, ACT_DIM, 3, 1, 1)
+
+
+class BatchedEnv(gym.vector.VectorEnv):
+    """N worlds of one task, stepped together. See the module docstring for the action semantics."""
+
+    metadata = {"autoreset_mode": gym.vector.AutoresetMode.SAME_STEP, "render_modes": ["rgb_array"]}
+
+    def __init__(self, task: str | TaskSpec = "PickToss", num_envs: int = 16, seed: int = 0,
+                 threads: int | None = None, reward_terms: dict[str, float] | None = None,
+                 autoreset: bool = True):
+        self.task = get_task(task)
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        self.num_envs = int(num_envs)
+        self.autoreset = autoreset
+        self.model, self.idx = scene.build_model()
+        self.kin = ArmKinematics(self.model)
+        self.threads = max(1, min(threads or (os.cpu_count() or 1), self.num_envs))
+        self._datas = [mujoco.MjData(self.model) for _ in range(self.threads)]
+        self._rollout = mujoco.rollout.Rollout(nthread=self.threads)
+        self._layout()
+        n = self.num_envs
+        self._phys = np.zeros((n, self.nphys))
+        self._ctrl = np.zeros((n, self.nctrl))
+        self._touch = np.zeros((n, 2))
+        self._trk = _Trackers.zeros(n)
+        self._state_out = np.zeros((n, scene.SUBSTEPS, self.nphys))
+        self._sens_out = np.zeros((n, scene.SUBSTEPS, self.model.nsensordata))
+        self._ctrl_seq = np.zeros((n, scene.SUBSTEPS, self.nctrl))
+        self._models = [self.model] * n
+        self._rng = np.random.default_rng(seed)
+        self._state: dict[str, np.ndarray] | None = None
+        self.reward_manager = RewardManager(n, make_terms(reward_terms or dict(self.task.reward_terms)))
+        self.horizon = self.task.horizon
+        self.obs_dim, self.act_dim = OBS_DIM, ACT_DIM
+        self.single_observation_space = gym.spaces.Box(-np.inf, np.inf, (OBS_DIM,), np.float32)
+        self.single_action_space = gym.spaces.Box(-1.0, 1.0, (ACT_DIM,), np.float32)
+        self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, n)
+        self.action_space = gym.vector.utils.batch_space(self.single_action_space, n)
+        self._renderer = None
+
+    # ------------------------------------------------------------------ layout
+    def _layout(self):
+        m = self.model
+        full = mujoco.mjtState.mjSTATE_FULLPHYSICS
+        self.phys_spec = full
+        self.nphys = mujoco.mj_stateSize(m, full)
+        # locate qpos / qvel inside the FULLPHYSICS vector empirically (robust to layout changes)
+        d = mujoco.MjData(m)
+        d.qpos[:] = np.arange(m.nq) + 1000.0
+        d.qvel[:] = np.arange(m.nv) + 5000.0
+        buf = np.zeros(self.nphys)
+        mujoco.mj_getState(m, d, buf, full)
+        self.qpos_off = int(np.flatnonzero(buf == 1000.0)[0])
+        self.qvel_off = int(np.flatnonzero(buf == 5000.0)[0])
+        self.ctrl_spec = (mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS
+                          | mujoco.mjtState.mjSTATE_MOCAP_QUAT)
+        self.nctrl = mujoco.mj_stateSize(m, self.ctrl_spec)
+        self.tcp_mocap = int(m.body("tcp_target").mocapid[0])
+        self.pad_mocap = int(m.body("target_pad").mocapid[0])
+        nu, nmo = m.nu, m.nmocap
+        self._c_ctrl = slice(0, nu)
+        self._c_mpos = slice(nu, nu + 3 * nmo)
+        self._c_mquat = slice(nu + 3 * nmo, nu + 7 * nmo)
+        self.nenv_state = self.nphys + self.nctrl + sum(_Trackers.WIDTHS)
+
+    def _mocap_pos(self, rows=slice(None)):
+        return self._ctrl[rows, self._c_mpos].reshape(-1, self.model.nmocap, 3)
+
+    # ------------------------------------------------------------------ reset
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        self.reward_manager.pop_episode_sums(np.arange(self.num_envs))
+        self._reset_rows(np.arange(self.num_envs))
+        self._state = self._observe(np.arange(self.num_envs))
+        return self._obs_from_state(self._state), {}
+
+    def _reset_rows(self, rows: np.ndarray):
+        """Sample the task's reset distribution for the given envs (MuJoCo state + trackers)."""
+        t, k, rng = self.task, len(rows), self._rng
+        qpos = np.tile(self.model.qpos0, (k, 1))
+        qpos[:, self.idx.arm_qpos] = scene.HOME_QPOS + rng.uniform(-t.joint_noise, t.joint_noise, (k, 7))
+        qpos[:, self.idx.finger_qpos] = scene.FINGER_OPEN
+        cube = qpos[:, self.idx.cube_qpos]
+        cube[:, 0] = rng.uniform(*t.cube_x, k)
+        cube[:, 1] = rng.uniform(*t.cube_y, k)
+        cube[:, 2] = TABLE_Z + CUBE_HALF
+        cube[:, 3:7] = yaw_quat(rng.uniform(*t.cube_yaw, k))
+        qpos[:, self.idx.cube_qpos] = cube
+        target = np.stack([rng.uniform(*t.target_x, k), rng.uniform(*t.target_y, k), np.full(k, TABLE_Z)], 1)
+        phys = np.zeros((k, self.nphys))
+        phys[:, self.qpos_off:self.qpos_off + self.model.nq] = qpos
+        self._phys[rows] = phys
+        tcp_pos, tcp_rot = self.kin.tcp_pose(qpos[:, self.idx.arm_qpos])
+        ctrl = np.zeros((k, self.nctrl))
+        ctrl[:, self._c_ctrl] = scene.FINGER_OPEN
+        mpos = np.zeros((k, self.model.nmocap, 3))
+        mquat = np.zeros((k, self.model.nmocap, 4))
+        mpos[:, self.tcp_mocap] = tcp_pos
+        mquat[:, self.tcp_mocap] = mat_to_quat(tcp_rot)
+        mpos[:, self.pad_mocap] = target
+        mquat[:, self.pad_mocap] = [1.0, 0.0, 0.0, 0.0]
+        ctrl[:, self._c_mpos] = mpos.reshape(k, -1)
+        ctrl[:, self._c_mquat] = mquat.reshape(k, -1)
+        self._ctrl[rows] = ctrl
+        self._touch[rows] = 0.0
+        for name in _Trackers.FIELDS:
+            getattr(self._trk, name)[rows] = 0
+        self._trk.prev_tcp[rows] = tcp_pos
+
+    # ------------------------------------------------------------------ step
+    def _check_actions(self, actions) -> tuple[np.ndarray, int]:
+        a = np.asarray(actions)
+        if a.shape != (self.num_envs, ACT_DIM):
+            raise ValueError(f"actions must have shape ({self.num_envs}, {ACT_DIM}), got {a.shape}")
+        if not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
+            raise TypeError(f"actions must be a float array, got dtype {a.dtype}")
+        a = a.astype(np.float64)
+        bad = ~np.all(np.isfinite(a), axis=1)
+        if bad.any():
+            raise ValueError(f"actions contain NaN or inf for envs {np.flatnonzero(bad)[:8].tolist()}; "
+                             "the simulation was not stepped")
+        clipped = int(np.any(np.abs(a) > 1.0, axis=1).sum())
+        return np.clip(a, -1.0, 1.0), clipped
+
+    def step(self, actions):
+        if self._state is None:
+            raise RuntimeError("call reset() before step()")
+        a, clipped = self._check_actions(actions)
+        st = self._state
+        # task-space deltas -> mocap target of the TCP (relative to where the TCP is now)
+        target_pos = np.clip(st["eef_pos"] + MAX_TRANSLATION * a[:, :3], WORKSPACE_LO, WORKSPACE_HI)
+        target_quat = quat_mul(axis_angle_to_quat(MAX_ROTATION * a[:, 3:6]), st["eef_quat"])
+        n = self.num_envs
+        mpos = self._mocap_pos().copy()
+        mquat = self._ctrl[:, self._c_mquat].reshape(n, -1, 4).copy()
+        mpos[:, self.tcp_mocap] = target_pos
+        mquat[:, self.tcp_mocap] = target_quat
+        self._ctrl[:, self._c_mpos] = mpos.reshape(n, -1)
+        self._ctrl[:, self._c_mquat] = mquat.reshape(n, -1)
+        self._ctrl[:, self._c_ctrl] = np.where(a[:, 6:7] > 0.0, 0.0, scene.FINGER_OPEN)
+        self._trk.prev_action[:] = self._trk.action
+        self._trk.action[:] = a
+        self._trk.prev_tcp[:] = st["eef_pos"]
+
+        # skip_checks avoids per-call validation; it wants one model per world and untiled controls
+        self._ctrl_seq[:] = self._ctrl[:, None, :]
+        self._rollout.rollout(self._models, self._datas, self._phys, self._ctrl_seq,
+                              control_spec=self.ctrl_spec, nstep=scene.SUBSTEPS, skip_checks=True,
+                              state=self._state_out, sensordata=self._sens_out)
+        self._phys[:] = self._state_out[:, -1]
+        self._touch[:] = self._sens_out[:, -1]
+        self._trk.step += 1
+
+        all_rows = np.arange(n)
+        diverged = self._diverged()
+        if diverged.any():  # never let a blown-up world reach the policy: reset it and flag it
+            self._reset_rows(np.flatnonzero(diverged))
+        st = self._observe(all_rows)
+        metrics = self.task.success_fn(st)
+        st.update(metrics)
+        self._trk.ever_grasped |= st["grasped"] > 0.5
+        reward = self.reward_manager.compute(st)
+        dropped = st["cube_pos"][:, 2] < TABLE_Z - 0.05
+        terminated = metrics[self.task.terminate_on] | dropped | diverged
+        truncated = (self._trk.step >= self.horizon) & ~terminated
+        done = terminated | truncated
+        info: dict = {"done": done, "diverged": diverged, "clipped_actions": clipped,
+                      "reward_terms": self.reward_manager.last_values}
+        obs = self._obs_from_state(st)
+        if done.any():
+            rows = np.flatnonzero(done)
+            info["final_obs"] = obs[rows].copy()
+            info["final_rows"] = rows
+            info["episode"] = self._episode_stats(rows, st, metrics, dropped, truncated)
+            if self.autoreset:
+                self._reset_rows(rows)
+                sub = self._observe(rows)
+                for k, v in sub.items():
+                    st[k][rows] = v
+                for k in metrics:
+                    st[k][rows] = False
+                obs[rows] = self._obs_from_state(sub)
+        self._state = st
+        return obs, reward.astype(np.float32), terminated, truncated, info
+
+    def _diverged(self) -> np.ndarray:
+        q = self._phys[:, self.qpos_off:self.qpos_off + self.model.nq + self.model.nv]
+        return ~np.all(np.isfinite(q), axis=1) | np.any(np.abs(q) > 1e3, axis=1)
+
+    def _episode_stats(self, rows, st, metrics, dropped, truncated) -> dict:
+        tilted = self._trk.max_tilt[rows] > MAX_TILT
+        ep = {k: metrics[k][rows].copy() for k in self.task.metrics}
+        ep["length"] = self._trk.step[rows].copy()
+        ep["max_tilt"] = self._trk.max_tilt[rows].copy()
+        failure = {
+            "dropped": dropped[rows],
+            "tossed": self._trk.tossed[rows].copy(),
+            "tilted": tilted,
+            "never_grasped": ~self._trk.ever_grasped[rows],
+            "timeout": truncated[rows],
+        }
+        if self.task.goal == "target":
+            resting = (np.abs(st["cube_height"][rows] - CUBE_HALF) < 0.006) & (st["finger_contacts"][rows] < 0.5)
+            far = np.linalg.norm(st["cube_to_target"][rows, :2], axis=-1) > 0.03
+            failure["off_target"] = resting & far
+        ep["failure_modes"] = failure
+        ep["reward_terms"] = self.reward_manager.pop_episode_sums(rows)
+        return ep
+
+    # ------------------------------------------------------------------ state
+    def _observe(self, rows: np.ndarray) -> dict[str, np.ndarray]:
+        """The named batched state (prism.tasks.state_api) for the given envs."""
+        ix, trk = self.idx, self._trk
+        phys = self._phys[rows]
+        qpos = phys[:, self.qpos_off:self.qpos_off + self.model.nq]
+        qvel = phys[:, self.qvel_off:self.qvel_off + self.model.nv]
+        arm_q = qpos[:, ix.arm_qpos]
+        tcp_pos, tcp_rot = self.kin.tcp_pose(arm_q)
+        tcp_quat = _rot_to_quat_fast(tcp_rot)
+        cube = qpos[:, ix.cube_qpos]
+        cube_pos, cube_quat = cube[:, :3], cube[:, 3:7] / np.linalg.norm(cube[:, 3:7], axis=1, keepdims=True)
+        cube_quat = cube_quat * np.where(cube_quat[:, :1] < 0, -1.0, 1.0)
+        cube_rot = quat_to_mat(cube_quat)
+        cvel = qvel[:, ix.cube_qvel]
+        cube_angvel = np.einsum("nij,nj->ni", cube_rot, cvel[:, 3:6])  # free-joint angvel is body-local
+        cube_up = cube_rot[:, :, 2]
+        tilt = np.arccos(np.clip(cube_up[:, 2], -1.0, 1.0))
+        trk.max_tilt[rows] = np.maximum(trk.max_tilt[rows], tilt)
+        # finger contact: touch sensor on the pad AND the cube between the fingers (pads also touch the table)
+        cube_in_hand = np.einsum("nji,nj->ni", tcp_rot, cube_pos - tcp_pos)
+        between = (np.abs(cube_in_hand[:, 0]) < 0.035) & (np.abs(cube_in_hand[:, 1]) < 0.05) & \
+                  (np.abs(cube_in_hand[:, 2]) < 0.04)
+        touches = (self._touch[rows] > TOUCH_THRESHOLD) & between[:, None]
+        finger_contacts = touches.sum(1).astype(np.float64)
+        gripper_cmd = np.where(self._ctrl[rows, 0] < 0.5 * scene.FINGER_OPEN, 1.0, -1.0)
+        grasped = ((finger_contacts > 1.5) & (gripper_cmd > 0)).astype(np.float64)
+        mpos = self._mocap_pos(rows)
+        target = mpos[:, self.pad_mocap].copy()
+        cupboard = np.broadcast_to(scene.CUPBOARD_POS, target.shape).copy()
+        goal = target if self.task.goal == "target" else cupboard + np.array([0.0, 0.0, CUBE_HALF])
+        cube_height = cube_pos[:, 2] - TABLE_Z
+        cube_linvel = cvel[:, :3]
+        tossed_now = (grasped < 0.5) & (np.linalg.norm(cube_linvel, axis=1) > TOSS_SPEED) & \
+                     (cube_height > CUBE_HALF + 0.02) & (finger_contacts < 0.5)
+        trk.tossed[rows] |= tossed_now
+        step = trk.step[rows]
+        eef_linvel = np.where(step[:, None] > 0, (tcp_pos - trk.prev_tcp[rows]) / CONTROL_DT, 0.0)
+        return {
+            "eef_pos": tcp_pos, "eef_quat": tcp_quat, "eef_rot": tcp_rot, "eef_linvel": eef_linvel,
+            "gripper_opening": qpos[:, ix.finger_qpos].sum(1), "gripper_cmd": gripper_cmd,
+            "finger_qpos": qpos[:, ix.finger_qpos].copy(),
+            "cube_pos": cube_pos.copy(), "cube_quat": cube_quat, "cube_linvel": cube_linvel.copy(),
+            "cube_angvel": cube_angvel, "cube_up": cube_up.copy(), "cube_tilt": tilt,
+            "max_tilt": trk.max_tilt[rows].copy(), "cube_height": cube_height,
+            "finger_contacts": finger_contacts, "grasped": grasped,
+            "goal_pos": goal, "target_pos": target, "cupboard_pos": cupboard,
+            "cube_in_cupboard": cube_in_cupboard(cube_pos).astype(np.float64),
+            "eef_to_cube": cube_pos - tcp_pos, "cube_to_target": target - cube_pos,
+            "joint_pos": arm_q.copy(), "joint_vel": qvel[:, ix.arm_qvel].copy(),
+            "action": trk.action[rows].copy(), "prev_action": trk.prev_action[rows].copy(),
+            "step": step.astype(np.float64), "horizon": np.full(len(rows), float(self.horizon)),
+        }
+
+    @staticmethod
+    def _obs_from_state(st: dict) -> np.ndarray:
+        parts = obs_parts(st)
+        return np.concatenate([parts[k] for k in OBS_KEYS], axis=1).astype(np.float32)
+
+    def named_obs(self) -> dict[str, np.ndarray]:
+        """The current observation as robomimic-style named arrays (float32)."""
+        return {k: v.astype(np.float32) for k, v in obs_parts(self._state).items()}
+
+    @property
+    def state(self) -> dict[str, np.ndarray]:
+        """The current batched state dict (read-only view for reward code and experts)."""
+        return self._state
+
+    def get_env_state(self, i: int) -> np.ndarray:
+        """Full state of env i: MuJoCo FULLPHYSICS, controls + mocap, and episode trackers."""
+        parts = [self._phys[i], self._ctrl[i]]
+        for name in _Trackers.FIELDS:
+            parts.append(np.atleast_1d(getattr(self._trk, name)[i]).astype(np.float64).ravel())
+        return np.concatenate(parts)
+
+    def set_env_state(self, i: int, vec: np.ndarray) -> None:
+        vec = np.asarray(vec, dtype=np.float64)
+        if vec.shape != (self.nenv_state,):
+            raise ValueError(f"env state must have shape ({self.nenv_state},), got {vec.shape}")
+        self._phys[i] = vec[:self.nphys]
+        self._ctrl[i] = vec[self.nphys:self.nphys + self.nctrl]
+        off = self.nphys + self.nctrl
+        for name, w in zip(_Trackers.FIELDS, _Trackers.WIDTHS):
+            arr = getattr(self._trk, name)
+            arr[i] = vec[off:off + w].reshape(arr[i].shape) if w > 1 else vec[off]
+            off += w
+        self._touch[i] = 0.0
+        if self._state is None:
+            self._state = self._observe(np.arange(self.num_envs))
+        else:
+            sub = self._observe(np.array([i]))
+            for k, v in sub.items():
+                self._state[k][i] = v[0]
+
+    # ------------------------------------------------------------------ rendering
+    def render_frame(self, i: int = 0, camera: str = "front", width: int = 480, height: int = 360) -> np.ndarray:
+        from prism.sim.render import render_state
+        return render_state(self, i, camera, width, height)
+
+    def close(self, **kwargs):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def obs_parts(st: dict) -> dict[str, np.ndarray]:
+    cube_quat = st["cube_quat"]
+    return {
+        "object": np.concatenate([st["eef_to_cube"], cube_quat], axis=1),
+        "goal_rel": st["goal_pos"] - st["eef_pos"],
+        "cube_to_goal": st["goal_pos"] - st["cube_pos"],
+        "robot0_eef_pos": st["eef_pos"],
+        "robot0_eef_quat": st["eef_quat"],
+        "robot0_joint_pos": st["joint_pos"],
+        "robot0_joint_vel": st["joint_vel"],
+        "robot0_gripper_qpos": st["finger_qpos"],
+        "prev_action": st["action"],
+    }
+
+
+def _rot_to_quat_fast(r: np.ndarray) -> np.ndarray:
+    """Vectorized rotation -> quaternion (w >= 0), Shepperd's method with per-row branch selection."""
+    n = r.shape[0]
+    tr = r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2]
+    cand = np.stack([tr, r[:, 0, 0], r[:, 1, 1], r[:, 2, 2]], axis=1)
+    k = np.argmax(cand, axis=1)
+    q = np.empty((n, 4))
+    s0 = np.sqrt(np.maximum(1.0 + tr, 1e-12)) * 2
+    s1 = np.sqrt(np.maximum(1.0 + r[:, 0, 0] - r[:, 1, 1] - r[:, 2, 2], 1e-12)) * 2
+    s2 = np.sqrt(np.maximum(1.0 + r[:, 1, 1] - r[:, 0, 0] - r[:, 2, 2], 1e-12)) * 2
+    s3 = np.sqrt(np.maximum(1.0 + r[:, 2, 2] - r[:, 0, 0] - r[:, 1, 1], 1e-12)) * 2
+    opts = [
+        np.stack([0.25 * s0, (r[:, 2, 1] - r[:, 1, 2]) / s0, (r[:, 0, 2] - r[:, 2, 0]) / s0, (r[:, 1, 0] - r[:, 0, 1]) / s0], 1),
+        np.stack([(r[:, 2, 1] - r[:, 1, 2]) / s1, 0.25 * s1, (r[:, 0, 1] + r[:, 1, 0]) / s1, (r[:, 0, 2] + r[:, 2, 0]) / s1], 1),
+        np.stack([(r[:, 0, 2] - r[:, 2, 0]) / s2, (r[:, 0, 1] + r[:, 1, 0]) / s2, 0.25 * s2, (r[:, 1, 2] + r[:, 2, 1]) / s2], 1),
+        np.stack([(r[:, 1, 0] - r[:, 0, 1]) / s3, (r[:, 0, 2] + r[:, 2, 0]) / s3, (r[:, 1, 2] + r[:, 2, 1]) / s3, 0.25 * s3], 1),
+    ]
+    for j in range(4):
+        m = k == j
+        q[m] = opts[j][m]
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    return q * np.where(q[:, :1] < 0, -1.0, 1.0)
+
+
+def make_vec_env(task: str = "PickToss", num_envs: int = 16, seed: int = 0, threads: int | None = None,
+                 reward_terms: dict[str, float] | None = None) -> BatchedEnv:
+    return BatchedEnv(task, num_envs, seed, threads, reward_terms)
+
+
+__all__ = ["BatchedEnv", "make_vec_env", "OBS_KEYS", "OBS_DIMS", "OBS_DIM", "ACT_DIM", "RewTerm"]
