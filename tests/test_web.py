@@ -163,7 +163,7 @@ def test_console_end_to_end(browser, run_dir):
         for kind in ("success", "failure"):
             assert page.locator(f"video[data-kind={kind}]").is_visible()
         # the browser really loads the mp4 (MIME type + Range requests work)
-        page.wait_for_function("() => [...document.querySelectorAll('video')].every(v => v.readyState >= 1 && v.duration > 0)",
+        page.wait_for_function("() => [...document.querySelectorAll('video')].every(v => v.readyState >= 2 && v.duration > 0)",
                                timeout=15000)
         assert page.locator("#metrics-plot svg").is_visible()
         assert page.locator("#metrics-plot svg polyline").count() == 3          # success, place, upright
@@ -194,6 +194,7 @@ def test_console_end_to_end(browser, run_dir):
         assert page.locator("#status").text_content() == "training…"
         assert page.locator("#submit-btn").is_disabled()
         assert "Feedback received" in page.locator("#form-msg").text_content()
+        assert page.locator("#history li.pending span").first.text_content() == FEEDBACK
         assert page.evaluate("window.__noReload") == 42
 
         # second checkpoint: history shows the feedback verbatim and escaped; accept

@@ -364,7 +364,7 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
                                if last_path.exists() else "no checkpoint was written yet"))
                     optimizer.step()
                     grad_norm_sum += float(gn)
-                    loss_sum += float(loss)
+                    loss_sum += float(loss.detach())
                     loss_count += 1
                     step += 1
                     if bar is not None:

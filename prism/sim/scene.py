@@ -141,6 +141,17 @@ def _cupboard() -> str:
     </body>"""
 
 
+def _look_at(eye, target) -> str:
+    """MJCF camera attributes for a camera at ``eye`` looking at ``target`` (z up)."""
+    eye, target = np.asarray(eye, float), np.asarray(target, float)
+    fwd = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(fwd, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, fwd)
+    vals = " ".join(f"{v:.4f}" for v in (*right, *up))
+    return f'pos="{eye[0]} {eye[1]} {eye[2]}" xyaxes="{vals}"'
+
+
 def scene_xml() -> str:
     table_half = (0.45, 0.65, 0.02)
     return f"""<mujoco model="prism_scene">
@@ -163,8 +174,9 @@ def scene_xml() -> str:
     <geom name="floor" type="plane" size="3 3 0.1" pos="0 0 -0.75" material="grid" contype="0" conaffinity="0"/>
     <geom name="table" type="box" size="{table_half[0]} {table_half[1]} {table_half[2]}"
           pos="0.45 0 {TABLE_Z - table_half[2]}" rgba="0.75 0.7 0.62 1"/>
-    <camera name="front" pos="1.45 -0.55 0.75" xyaxes="0.4 0.92 0 -0.38 0.16 0.91"/>
-    <camera name="top" pos="0.45 0.05 1.5" xyaxes="1 0 0 0 1 0"/>
+    <camera name="front" {_look_at((0.15, -0.80, 0.80), (0.38, 0.20, 0.05))}/>
+    <camera name="side" {_look_at((-0.35, -0.85, 0.75), (0.40, 0.20, 0.05))}/>
+    <camera name="top" pos="0.45 0.1 1.6" xyaxes="1 0 0 0 1 0"/>
     {_arm_links()}
     {_cupboard()}
     <body name="cube" pos="0.5 -0.1 {TABLE_Z + CUBE_HALF}">

@@ -116,7 +116,7 @@ const Prism = (() => {
     const Y = y => H - m.b - (y - yMin) / (yMax - yMin) * (H - m.t - m.b);
 
     const grid = svg("g", { class: "grid" });
-    for (const t of niceTicks(yMin, yMax, 4)) {
+    for (const t of niceTicks(yMin, yMax, H < 200 ? 5 : 4)) {
       if (t < yMin - 1e-9 || t > yMax + 1e-9) continue;
       grid.append(svg("line", { x1: m.l, x2: W - m.r, y1: Y(t), y2: Y(t) }));
       grid.append(svg("text", { x: m.l - 6, y: Y(t) + 4, "text-anchor": "end", class: "tick",

@@ -58,7 +58,7 @@
       const cap = el("figcaption", {}, el("span", { class: "tag tag-" + kind, text: kind }));
       if (v && v.url) {
         const video = el("video", { src: v.url, controls: true, muted: true, loop: true, playsinline: true,
-                                    preload: "metadata", "data-kind": kind });
+                                    preload: "auto", "data-kind": kind });
         video.muted = true;
         fig.append(video);
         cap.append(" ", el("span", { class: "muted", text: v.path }));
@@ -190,6 +190,17 @@
     render(lastState);
   }
 
+  /** While training, show the feedback just sent at the end of the history. */
+  function renderPending(state) {
+    const ol = $("history");
+    for (const li of ol.querySelectorAll("li.pending")) li.remove();
+    const r = state.last_result;
+    if (!state.waiting && r && r.source === "human" && r.text && r.checkpoint_id === shownId) {
+      ol.append(el("li", { class: "pending" }, el("span", { text: r.text }), " ", el("span", { class: "tag", text: "sent" })));
+    }
+    $("history-empty").hidden = ol.children.length > 0;
+  }
+
   // ------------------------------------------------------------------ loop
   function render(state) {
     lastState = state;
@@ -199,6 +210,7 @@
     }
     renderProgress(state);
     renderForm(state);
+    renderPending(state);
     if (state.mode === "closed") setStatus("session closed", "idle");
     else if (state.mode === "checkpoint") setStatus("waiting for your feedback", "attention");
     else setStatus("training…", "busy");

@@ -1,0 +1,80 @@
+"""Offscreen rendering (MuJoCo's Renderer through EGL/Mesa) and mp4 writing.
+
+If no GL backend is configured, EGL is chosen before mujoco creates a context. When EGL is missing
+(the Mesa EGL packages: libegl1 and libgl1-mesa-dri on Debian, installed by scripts/setup.sh),
+:class:`RenderError` says so instead of a bare GL failure.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+_RENDERERS: dict = {}
+
+
+class RenderError(RuntimeError):
+    pass
+
+
+def _renderer(model, width: int, height: int):
+    import mujoco
+
+    key = (id(model), width, height)
+    if key not in _RENDERERS:
+        try:
+            _RENDERERS[key] = (mujoco.Renderer(model, height, width), mujoco.MjData(model))
+        except Exception as exc:  # pragma: no cover - depends on the machine's GL stack
+            raise RenderError(
+                f"offscreen rendering failed with MUJOCO_GL={os.environ.get('MUJOCO_GL')}: {exc}. "
+                "Install Mesa EGL (Debian: apt-get install -y libegl1 libgl1-mesa-dri, or run "
+                "scripts/setup.sh) or set MUJOCO_GL=osmesa.") from exc
+    return _RENDERERS[key]
+
+
+def render_state(env, i: int = 0, camera: str = "front", width: int = 480, height: int = 360) -> np.ndarray:
+    """RGB frame (H, W, 3) uint8 of env i of a BatchedEnv in its current state."""
+    import mujoco
+
+    renderer, data = _renderer(env.model, width, height)
+    mujoco.mj_setState(env.model, data, env._phys[i], env.phys_spec)
+    mujoco.mj_setState(env.model, data, env._ctrl[i], env.ctrl_spec)
+    mujoco.mj_forward(env.model, data)
+    renderer.update_scene(data, camera=camera)
+    return renderer.render().copy()
+
+
+def write_video(frames: list[np.ndarray], path: str | Path, fps: int = 20) -> Path:
+    """Write frames to an H.264 mp4 (browser-playable) via imageio-ffmpeg; atomic."""
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8,
+                            ffmpeg_params=["-pix_fmt", "yuv420p"]) as w:
+        for f in frames:
+            w.append_data(f)
+    os.replace(tmp, path)
+    return path
+
+
+def record_rollout(env, act_fn, i: int = 0, steps: int | None = None, camera: str = "front",
+                   width: int = 480, height: int = 360) -> tuple[list[np.ndarray], dict]:
+    """Step ``env`` with ``act_fn(state) -> actions`` until env i finishes; frames of env i."""
+    frames = [render_state(env, i, camera, width, height)]
+    steps = steps or env.horizon
+    episode: dict = {}
+    for _ in range(steps):
+        a = act_fn(env.state)
+        _, _, _, _, info = env.step(a)
+        if "episode" in info and i in info["final_rows"]:
+            j = int(np.flatnonzero(info["final_rows"] == i)[0])
+            episode = {k: (v[j] if isinstance(v, np.ndarray) else {kk: vv[j] for kk, vv in v.items()})
+                       for k, v in info["episode"].items()}
+            break
+        frames.append(render_state(env, i, camera, width, height))
+    return frames, episode
