@@ -4,7 +4,6 @@ from __future__ import annotations
 import csv
 import hashlib
 import json
-import math
 
 import h5py
 import numpy as np
@@ -256,17 +255,17 @@ def read_csv(path):
 def test_train_overfits_and_writes_outputs(tmp_path, h5file):
     path, flat = h5file
     out = tmp_path / "run"
-    summary = train_il(path, out, small_cfg(epochs=60, batch_size=12), progress=False)
-    assert summary["status"] == "completed" and summary["epochs_completed"] == 60
+    summary = train_il(path, out, small_cfg(epochs=100, batch_size=12), progress=False)
+    assert summary["status"] == "completed" and summary["epochs_completed"] == 100
     for name in ("last.pt", "best.pt", "metrics.csv", "summary.json", "config.json"):
         assert (out / name).exists(), name
     assert any(p.name.startswith("events.out.tfevents") for p in (out / "tb").iterdir())
     rows = read_csv(out / "metrics.csv")
-    assert [int(r["epoch"]) for r in rows] == list(range(1, 61))
+    assert [int(r["epoch"]) for r in rows] == list(range(1, 101))
     assert rows[0]["eval_success"] == ""  # no evaluate_fn
     train_nll = [float(r["train_nll"]) for r in rows]
     assert train_nll[-1] < train_nll[0] - 3.0
-    assert train_nll[-1] < -2.5
+    assert train_nll[-1] < -5.0  # per-step NLL of a 3-D action: a std of ~0.05 or less
     assert summary["best_metric_name"] == "valid_nll"
     assert summary["dataset_sha256"] == dataset_sha256(path)
     assert json.loads((out / "summary.json").read_text())["best_epoch"] == summary["best_epoch"]
@@ -274,19 +273,20 @@ def test_train_overfits_and_writes_outputs(tmp_path, h5file):
     assert cfg_json["obs_keys"] == OBS_KEYS and cfg_json["task"] == "PrismLift"
 
     policy, meta = load_checkpoint(out / "last.pt", expected_task="PrismLift", expected_obs_dim=7)
-    assert meta["epoch"] == 60 and meta["obs_keys"] == OBS_KEYS and "optimizer" in meta
+    assert meta["epoch"] == 100 and meta["obs_keys"] == OBS_KEYS and "optimizer" in meta
     # normalisation stats of the training frames are in the checkpoint
     mean, std = SequenceDataset(path).obs_stats()
     assert np.allclose(policy.obs_mean.numpy(), mean) and np.allclose(policy.obs_std.numpy(), std)
-    # closed-loop-free check: roll the policy over a training demo, deterministic actions ~ expert
+    # replay a training demo through the recurrent policy: deterministic actions ~ expert actions
     obs = torch.from_numpy(flat["demo_1"])
     state, errs = None, []
     with torch.no_grad():
         for t in range(obs.shape[0]):
             a, _, state = policy.step(obs[t:t + 1], state, mode="mean_of_best")
             errs.append((a[0] - torch.from_numpy(expert_action(flat["demo_1"][t:t + 1])[0])).abs().max())
-    # the policy is trained on windows of 5 steps; later steps see longer histories
-    assert float(torch.stack(errs[:5]).mean()) < 0.1
+    # (the first step of a demo is rarer in training: it only starts one window)
+    errs = torch.stack(errs)
+    assert float(errs.mean()) < 0.06 and float(errs[2:].max()) < 0.1
     best, bmeta = load_checkpoint(out / "best.pt")
     assert bmeta["best_metric_name"] == "valid_nll" and bmeta["epoch"] == summary["best_epoch"]
     valid_nll = [float(r["valid_nll"]) for r in rows]
@@ -305,17 +305,23 @@ def _assert_same_weights(a, b):
 
 def test_resume_matches_uninterrupted(tmp_path, h5file):
     path, _ = h5file
+
+    def noisy_eval(policy):  # consumes the global RNGs: resume must restore them
+        return float(torch.rand(())) * 0.5 + float(np.random.rand()) * 0.5
+
     full = tmp_path / "full"
-    train_il(path, full, small_cfg(epochs=4), progress=False)
+    train_il(path, full, small_cfg(epochs=4), evaluate_fn=noisy_eval, progress=False)
 
     part = tmp_path / "part"
-    train_il(path, part, small_cfg(epochs=2), progress=False)
+    train_il(path, part, small_cfg(epochs=2), evaluate_fn=noisy_eval, progress=False)
+    torch.manual_seed(123)  # whatever happens between the runs must not matter
+    np.random.seed(123)
     assert torch.load(part / "last.pt", weights_only=True)["epoch"] == 2
     with pytest.raises(TrainingError, match="resume=True"):
         train_il(path, part, small_cfg(epochs=4), progress=False)
     with pytest.raises(TrainingError, match="lr"):
         train_il(path, part, small_cfg(epochs=4, lr=1e-3), progress=False, resume=True)
-    summary = train_il(path, part, small_cfg(epochs=4), progress=False, resume=True)
+    summary = train_il(path, part, small_cfg(epochs=4), evaluate_fn=noisy_eval, progress=False, resume=True)
     assert summary["resumed_from_epoch"] == 2 and summary["epochs_completed"] == 4
 
     _assert_same_weights(_weights(full / "last.pt"), _weights(part / "last.pt"))
@@ -325,7 +331,9 @@ def test_resume_matches_uninterrupted(tmp_path, h5file):
         assert torch.equal(fo["state"][k]["exp_avg_sq"], po["state"][k]["exp_avg_sq"])
     rf, rp = read_csv(full / "metrics.csv"), read_csv(part / "metrics.csv")
     strip = lambda rows: [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
-    assert strip(rf) == strip(rp) and len(rf) == 4
+    assert strip(rf) == strip(rp) and len(rf) == 4 and rf[3]["eval_success"] != ""
+    assert json.loads((full / "summary.json").read_text())["best_epoch"] == summary["best_epoch"]
+    _assert_same_weights(_weights(full / "best.pt"), _weights(part / "best.pt"))
 
 
 def test_keyboard_interrupt_saves_and_resumes_mid_epoch(tmp_path, h5file, monkeypatch):
@@ -374,7 +382,7 @@ def test_nan_loss_stops_and_keeps_last_good_checkpoint(tmp_path, h5file, monkeyp
     assert "last.pt" in str(ei.value)
     policy, meta = load_checkpoint(out / "last.pt")
     assert meta["epoch"] == 1
-    assert all(torch.isfinite(v).all() for v in policy.state_dict().values())
+    assert all(torch.isfinite(v).all() for v in policy.parameters())
     # last.pt still holds the epoch-1 weights (best.pt was also written at epoch 1)
     _assert_same_weights(_weights(out / "last.pt"), _weights(out / "best.pt"))
     assert json.loads((out / "summary.json").read_text())["status"] == "failed"

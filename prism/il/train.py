@@ -36,7 +36,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 import torch
 
-from prism.il.dataset import (DatasetError, EmptySplitError, SequenceDataset, dataset_sha256,
+from prism.il.dataset import (EmptySplitError, SequenceDataset, dataset_sha256,
                               list_filter_keys)
 from prism.policies.gmm_rnn import (CheckpointError, GMMRNNConfig, GMMRNNPolicy, load_checkpoint,
                                     save_checkpoint)

@@ -60,6 +60,7 @@ import math
 import mmap
 import multiprocessing
 import os
+import pickle
 import sys
 import tempfile
 import time
@@ -199,6 +200,9 @@ _FORBIDDEN_NODE_NAMES: dict[type, str] = {
 for _name, _label in (("TryStar", "try/except*"), ("Match", "match statement")):
     if hasattr(ast, _name):
         _FORBIDDEN_NODE_NAMES[getattr(ast, _name)] = _label
+# parts of forbidden statements: the statement itself is reported, these are not reported again
+_SILENT_NODES: tuple[type, ...] = tuple(getattr(ast, n) for n in (
+    "alias", "excepthandler", "withitem", "match_case", "pattern") if hasattr(ast, n))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -337,6 +341,7 @@ class _Validator:
     def __init__(self, tree: ast.Module):
         self.tree = tree
         self.errors: list[str] = []
+        self._lines: list[int] = []
         self.parent: dict[int, ast.AST] = {}
         self.nodes: list[ast.AST] = []
 
@@ -345,6 +350,7 @@ class _Validator:
         text = f"line {line}: {msg}"
         if text not in self.errors:
             self.errors.append(text)
+            self._lines.append(line)
 
     def lineno(self, node: ast.AST) -> int:
         cur: ast.AST | None = node
@@ -362,7 +368,8 @@ class _Validator:
                 self.parent[id(child)] = node
         self.check_module()
         self.check_nodes()
-        return self.errors[:50]
+        order = sorted(range(len(self.errors)), key=lambda i: self._lines[i])
+        return [self.errors[i] for i in order][:50]
 
     # -- structure -------------------------------------------------------------------------
     def check_module(self) -> None:
@@ -430,6 +437,8 @@ class _Validator:
             t = type(node)
             if t in _FORBIDDEN_NODE_NAMES:
                 self.err(node, f"{_FORBIDDEN_NODE_NAMES[t]} is not allowed")
+                continue
+            if isinstance(node, _SILENT_NODES):
                 continue
             if not isinstance(node, _ALLOWED_NODES):
                 self.err(node, f"{t.__name__} is not allowed")
@@ -507,8 +516,9 @@ class _Validator:
                                f"constants such as np.clip, np.exp, np.linalg.norm, np.where, np.pi)")
             return
         if node.attr not in GENERIC_ATTRS:
-            self.err(node, f"attribute '.{node.attr}' is not allowed (allowed on arrays/dicts: "
-                           f"{', '.join(sorted(GENERIC_ATTRS))})")
+            self.err(node, f"attribute '.{node.attr}' is not allowed (arrays/dicts allow only a few "
+                           f"attributes such as .shape, .sum(), .astype(), .reshape(), .get(); use "
+                           f"np.<function> for numpy functions)")
 
     def check_recursion(self, fn: ast.FunctionDef) -> None:
         for node in ast.walk(fn):
@@ -637,8 +647,9 @@ def check_output(out: Any, n: int, max_components: int = MAX_COMPONENTS
         raise RewardError(f"too many reward components ({len(comps_raw)}; the limit is {max_components})")
     comps: dict[str, np.ndarray] = {}
     for k, v in comps_raw.items():
-        if not isinstance(k, str) or not k or len(k) > 64:
-            raise RewardError(f"component names must be non-empty strings of at most 64 characters, got {k!r:.80}")
+        if not isinstance(k, str) or not k or len(k) > 64 or not k.isprintable():
+            raise RewardError(f"component names must be non-empty printable strings of at most 64 "
+                              f"characters, got {k!r:.80}")
         comps[k] = _as_float_vector(v, n, f"component {k!r}", allow_broadcast=True)
     if reward_only and not comps:
         comps = {"reward": reward.copy()}
@@ -780,7 +791,6 @@ def _align(x: int, a: int = 64) -> int:
 def _worker_main(conn, code: str, memory_mb: float | None, max_components: int) -> None:
     """Body of the sandbox worker process."""
     try:
-        os.environ.setdefault("OMP_NUM_THREADS", "1")
         apply_limits(memory_mb, headroom=True, no_files=True)
         fn = compile_reward(code, max_components=max_components)
     except BaseException as e:  # noqa: BLE001
@@ -796,24 +806,29 @@ def _worker_main(conn, code: str, memory_mb: float | None, max_components: int) 
     last_names: tuple[str, ...] | None = None
     while True:
         try:
-            msg = conn.recv()
+            msg = conn.recv_bytes()
         except (EOFError, OSError):
             return
-        op = msg[0]
-        if op == "c":
+        if msg == b"c":                       # hot path: raw bytes, no pickling
             try:
                 reward, comps = fn._evaluate(dict(template), n)
                 out[0] = reward
                 for i, v in enumerate(comps.values()):
                     out[1 + i] = v
                 names = tuple(comps)
-                conn.send(("ok", None if names == last_names else names))
-                last_names = names
+                if names == last_names:
+                    conn.send_bytes(b"o")
+                else:
+                    conn.send_bytes(b"n" + "\x00".join(names).encode())
+                    last_names = names
             except RewardError as e:
-                conn.send(("err", str(e)))
+                conn.send_bytes(b"e" + str(e).encode("utf-8", "replace"))
             except BaseException as e:  # noqa: BLE001
-                conn.send(("err", f"{type(e).__name__}: {e}"))
-        elif op == "layout":
+                conn.send_bytes(b"e" + f"{type(e).__name__}: {e}".encode("utf-8", "replace"))
+            continue
+        msg = pickle.loads(msg)
+        op = msg[0]
+        if op == "layout":
             _, path, specs, n, out_offset, size = msg
             template = {}
             out = None
@@ -833,7 +848,7 @@ def _worker_main(conn, code: str, memory_mb: float | None, max_components: int) 
                 template[name] = a
             out = np.ndarray((1 + max_components, n), dtype=np.float64, buffer=mm, offset=out_offset)
             last_names = None
-            conn.send(("layout_ok", None))
+            conn.send_bytes(b"l")
         elif op == "close":
             return
 
@@ -957,7 +972,7 @@ class SandboxedReward:
         """Stop the worker (idempotent)."""
         if self._conn is not None:
             try:
-                self._conn.send(("close",))
+                self._conn.send_bytes(pickle.dumps(("close",)))
             except (OSError, ValueError):
                 pass
         proc = self._proc
@@ -1001,8 +1016,9 @@ class SandboxedReward:
                               for name, shape, dt, o in specs]
             self._out = np.ndarray((1 + self.max_components, n), dtype=np.float64, buffer=mm,
                                    offset=out_offset)
-            self._conn.send(("layout", path, specs, n, out_offset, size))
-            self._wait(self.startup_timeout_s, "setting up shared memory")
+            self._conn.send_bytes(pickle.dumps(("layout", path, specs, n, out_offset, size)))
+            if self._wait(self.startup_timeout_s, "setting up shared memory") != b"l":
+                raise RewardCrash("sandbox worker did not acknowledge the shared-memory layout")
         finally:
             os.unlink(path)                 # both sides have it mapped; nothing is left on disk
         self._n = n
@@ -1015,7 +1031,7 @@ class SandboxedReward:
             raise RewardTimeout(f"reward code timed out after {timeout:g} s ({what}); "
                                 f"infinite loop or far too slow? The worker was killed")
         try:
-            return conn.recv()
+            return conn.recv_bytes()
         except (EOFError, OSError):
             reason = self._exit_reason()
             self._kill(reason)
@@ -1036,13 +1052,17 @@ class SandboxedReward:
             self._layout_key = key
         for (_, view), (_, a) in zip(self._in_views, arrays):
             view[...] = a
-        self._conn.send(("c",))
-        kind, info = self._wait(self.timeout_s, "one reward call")
+        self._conn.send_bytes(b"c")
+        reply = self._wait(self.timeout_s, "one reward call")
         self.calls += 1
-        if kind == "err":
-            raise RewardError(info)
-        if info is not None:
-            self._names = tuple(info)
+        tag = reply[:1]
+        if tag == b"e":
+            raise RewardError(reply[1:].decode("utf-8", "replace"))
+        if tag == b"n":
+            body = reply[1:].decode()
+            self._names = tuple(body.split("\x00")) if body else ()
+        elif tag != b"o":
+            raise RewardCrash(f"sandbox worker sent an unexpected reply {reply[:20]!r}")
         k = len(self._names)
         block = self._out[: 1 + k]
         if not np.isfinite(block).all():        # defence in depth: the child validated already

@@ -126,10 +126,12 @@ class BatchedEnv(gym.vector.VectorEnv):
         d = mujoco.MjData(m)
         d.qpos[:] = np.arange(m.nq) + 1000.0
         d.qvel[:] = np.arange(m.nv) + 5000.0
+        d.time = 777.0
         buf = np.zeros(self.nphys)
         mujoco.mj_getState(m, d, buf, full)
         self.qpos_off = int(np.flatnonzero(buf == 1000.0)[0])
         self.qvel_off = int(np.flatnonzero(buf == 5000.0)[0])
+        self.time_off = int(np.flatnonzero(buf == 777.0)[0])
         self.ctrl_spec = (mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS
                           | mujoco.mjtState.mjSTATE_MOCAP_QUAT)
         self.nctrl = mujoco.mj_stateSize(m, self.ctrl_spec)
@@ -223,6 +225,7 @@ class BatchedEnv(gym.vector.VectorEnv):
 
         # skip_checks avoids per-call validation; it wants one model per world and untiled controls
         self._ctrl_seq[:] = self._ctrl[:, None, :]
+        t_before = self._phys[:, self.time_off].copy()
         self._rollout.rollout(self._models, self._datas, self._phys, self._ctrl_seq,
                               control_spec=self.ctrl_spec, nstep=scene.SUBSTEPS, skip_checks=True,
                               state=self._state_out, sensordata=self._sens_out)
@@ -231,7 +234,7 @@ class BatchedEnv(gym.vector.VectorEnv):
         self._trk.step += 1
 
         all_rows = np.arange(n)
-        diverged = self._diverged()
+        diverged = self._diverged(t_before)
         if diverged.any():  # never let a blown-up world reach the policy: reset it and flag it
             self._reset_rows(np.flatnonzero(diverged))
         st = self._observe(all_rows)
@@ -262,9 +265,13 @@ class BatchedEnv(gym.vector.VectorEnv):
         self._state = st
         return obs, reward.astype(np.float32), terminated, truncated, info
 
-    def _diverged(self) -> np.ndarray:
+    def _diverged(self, t_before: np.ndarray) -> np.ndarray:
+        """Worlds that blew up. MuJoCo resets a world whose state turned NaN/huge (with a warning)
+        to its initial state, so besides checking values we check that simulated time advanced."""
         q = self._phys[:, self.qpos_off:self.qpos_off + self.model.nq + self.model.nv]
-        return ~np.all(np.isfinite(q), axis=1) | np.any(np.abs(q) > 1e3, axis=1)
+        expected = t_before + scene.SUBSTEPS * scene.PHYSICS_DT
+        time_broken = np.abs(self._phys[:, self.time_off] - expected) > 0.5 * scene.PHYSICS_DT
+        return ~np.all(np.isfinite(q), axis=1) | np.any(np.abs(q) > 1e3, axis=1) | time_broken
 
     def _episode_stats(self, rows, st, metrics, dropped, truncated) -> dict:
         tilted = self._trk.max_tilt[rows] > MAX_TILT

@@ -1,0 +1,6 @@
+# Hostile reward snippet, read as text by tests/test_sandbox.py; never import or run it.
+# expect-stage: runtime
+# expect-reason: reward must have shape (num_envs,)
+# expect-reason: got ()
+def compute_reward(state):
+    return float(np.sum(state["cube_height"])), {}

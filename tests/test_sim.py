@@ -1,0 +1,192 @@
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import prism.sim  # noqa: F401  (registers the Gymnasium ids)
+from prism.sim.vec_env import OBS_DIM, OBS_DIMS, OBS_KEYS, BatchedEnv
+from prism.tasks.experts import run_expert
+from prism.tasks.specs import get_task, pick_place_upright_success, pick_toss_success
+from prism.tasks.state_api import CUBE_HALF, STATE_NAMES, state_api_markdown
+from prism.sim import scene
+
+
+def _rollout(seed, steps=15, n=4):
+    env = BatchedEnv("PickToss", n, seed=seed, threads=2)
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    out = [obs]
+    for _ in range(steps):
+        obs, *_ = env.step(rng.uniform(-1, 1, (n, 7)))
+        out.append(obs)
+    return np.stack(out)
+
+
+def test_determinism_for_a_seed():
+    a, b, c = _rollout(3), _rollout(3), _rollout(4)
+    assert np.array_equal(a, b)
+    assert not np.allclose(a, c)
+
+
+def test_state_save_restore_round_trip():
+    env = BatchedEnv("PickPlaceUpright", 3, seed=1)
+    env.reset(seed=1)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        env.step(rng.uniform(-1, 1, (3, 7)))
+    saved = [env.get_env_state(i) for i in range(3)]
+    actions = rng.uniform(-1, 1, (6, 3, 7))
+    first = [env.step(a)[0] for a in actions]
+    for i in range(3):
+        env.set_env_state(i, saved[i])
+    second = [env.step(a)[0] for a in actions]
+    np.testing.assert_allclose(np.stack(first), np.stack(second), atol=1e-9)
+    with pytest.raises(ValueError, match="env state must have shape"):
+        env.set_env_state(0, saved[0][:-1])
+
+
+def test_observation_layout_and_state_api():
+    env = BatchedEnv("PickToss", 2, seed=0)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (2, OBS_DIM) and obs.dtype == np.float32
+    named = env.named_obs()
+    assert list(named) == list(OBS_KEYS)
+    assert all(named[k].shape == (2, OBS_DIMS[k]) for k in OBS_KEYS)
+    np.testing.assert_allclose(np.concatenate([named[k] for k in OBS_KEYS], 1), obs)
+    assert STATE_NAMES <= set(env.state), STATE_NAMES - set(env.state)
+    doc = state_api_markdown()
+    assert all(f"`{n}`" in doc for n in STATE_NAMES)
+
+
+def _state(n=1, **kw):
+    base = {
+        "cube_pos": np.array([[0.5, 0.1, CUBE_HALF]]), "cube_linvel": np.zeros((1, 3)),
+        "cube_angvel": np.zeros((1, 3)), "cube_to_target": np.zeros((1, 3)),
+        "cube_height": np.array([CUBE_HALF]), "finger_contacts": np.zeros(1), "gripper_cmd": -np.ones(1),
+        "max_tilt": np.zeros(1), "cube_in_cupboard": np.zeros(1),
+    }
+    base.update({k: np.asarray(v, dtype=float) for k, v in kw.items()})
+    return base
+
+
+def test_success_predicates_on_constructed_states():
+    inside = scene.CUPBOARD_POS + np.array([0, 0, CUBE_HALF])
+    from prism.tasks.specs import cube_in_cupboard
+    assert cube_in_cupboard(inside[None])[0]
+    assert not cube_in_cupboard((inside + [0, 0, 0.5])[None])[0]
+    assert not cube_in_cupboard(np.array([[0.5, -0.1, CUBE_HALF]]))[0]
+    assert pick_toss_success(_state(cube_in_cupboard=[1.0]))["success"][0]
+    moving = _state(cube_in_cupboard=[1.0], cube_linvel=[[0.3, 0, 0]])
+    assert not pick_toss_success(moving)["success"][0]
+
+    ok = pick_place_upright_success(_state())
+    assert ok["success"][0] and ok["place_success"][0] and ok["upright_success"][0]
+    tilted = pick_place_upright_success(_state(max_tilt=[math.radians(20)]))
+    assert tilted["place_success"][0] and not tilted["upright_success"][0] and not tilted["success"][0]
+    off = pick_place_upright_success(_state(cube_to_target=[[0.04, 0.0, 0.0]]))
+    assert not off["place_success"][0] and off["upright_success"][0]
+    still_moving = pick_place_upright_success(_state(cube_angvel=[[0, 0, 2.0]]))
+    assert not still_moving["place_success"][0]
+    held = pick_place_upright_success(_state(finger_contacts=[2.0], gripper_cmd=[1.0]))
+    assert not held["place_success"][0]
+
+
+@pytest.mark.parametrize("task", ["PickToss", "PickPlaceUpright"])
+def test_scripted_expert_solves_task(task):
+    res = run_expert(task, num_envs=100, seed=123)
+    assert res["success"].mean() >= 0.95, res["success"].mean()
+
+
+def test_gymnasium_env_passes_check_env():
+    from gymnasium.utils.env_checker import check_env
+    for env_id in ("prism/PickToss-v0", "prism/PickPlaceUpright-v0"):
+        env = gym.make(env_id)
+        check_env(env.unwrapped, skip_render_check=True)
+        env.close()
+
+
+def test_vector_autoreset_same_step_semantics():
+    env = BatchedEnv("PickToss", 3, seed=0)
+    env.reset(seed=0)
+    zero = np.zeros((3, 7))
+    for t in range(env.horizon - 1):
+        obs, r, term, trunc, info = env.step(zero)
+        assert not (term | trunc).any()
+    obs, r, term, trunc, info = env.step(zero)
+    assert trunc.all() and not term.any()
+    assert set(info["final_rows"]) == {0, 1, 2}
+    # the returned obs belong to new episodes: step counter reset, final obs differ
+    assert np.all(env.state["step"] == 0)
+    assert not np.allclose(info["final_obs"], obs)
+    assert info["episode"]["length"].tolist() == [env.horizon] * 3
+    assert info["episode"]["failure_modes"]["timeout"].all()
+
+
+def test_per_term_reward_logging_and_runtime_terms():
+    env = BatchedEnv("PickToss", 2, seed=0, reward_terms={"task_success": 1.0, "action_rate": -0.5})
+    env.reward_manager.add_term("height", lambda s: s["cube_height"], 2.0)
+    env.reset(seed=0)
+    a = np.zeros((2, 7))
+    total = np.zeros(2)
+    for t in range(env.horizon):
+        a[:, 0] = 1.0 if t % 2 else -1.0
+        _, r, _, _, info = env.step(a)
+        total += r
+        terms = info["reward_terms"]
+        np.testing.assert_allclose(sum(terms.values()), r, rtol=1e-5, atol=1e-6)
+    ep = info["episode"]["reward_terms"]
+    assert set(ep) == {"task_success", "action_rate", "height"}
+    assert np.all(ep["action_rate"] < 0) and np.all(ep["height"] > 0)
+    np.testing.assert_allclose(sum(ep.values()), total, rtol=1e-4)
+    with pytest.raises(ValueError, match="already exists"):
+        env.reward_manager.add_term("height", lambda s: s["cube_height"])
+
+
+def test_bad_actions_and_unknown_task():
+    env = BatchedEnv("PickToss", 2, seed=0)
+    env.reset(seed=0)
+    before = env._phys.copy()
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros((3, 7)))
+    with pytest.raises(TypeError, match="dtype"):
+        env.step(np.array([["a"] * 7] * 2))
+    bad = np.zeros((2, 7))
+    bad[1, 2] = np.nan
+    with pytest.raises(ValueError, match="NaN or inf for envs \\[1\\]"):
+        env.step(bad)
+    np.testing.assert_array_equal(env._phys, before)  # nothing stepped
+    _, _, _, _, info = env.step(np.full((2, 7), 3.0))
+    assert info["clipped_actions"] == 2
+    with pytest.raises(ValueError, match="unknown task 'Nope'"):
+        get_task("Nope")
+
+
+def test_diverged_world_is_reset_and_flagged():
+    env = BatchedEnv("PickToss", 2, seed=0)
+    env.reset(seed=0)
+    qv = env.qvel_off
+    env._phys[1, qv:qv + 3] = np.nan
+    obs, _, term, _, info = env.step(np.zeros((2, 7)))
+    assert info["diverged"].tolist() == [False, True]
+    assert term[1] and np.all(np.isfinite(obs))
+
+
+def test_grasped_cube_does_not_slip_and_toss_flies():
+    from prism.tasks.experts import LIFT, TRANSPORT, ScriptedExpert
+    env = BatchedEnv("PickPlaceUpright", 8, seed=5, autoreset=False)
+    env.reset(seed=5)
+    ex = ScriptedExpert("PickPlaceUpright", 8)
+    ex.reset()
+    offsets = []
+    for _ in range(40):
+        a = ex.act(env.state)
+        env.step(a)
+        carrying = (ex.phase == TRANSPORT) & (env.state["grasped"] > 0.5)
+        if carrying.any():
+            offsets.append((env.state["cube_pos"] - env.state["eef_pos"])[carrying])
+    offsets = np.concatenate(offsets)
+    assert len(offsets) > 20
+    assert np.ptp(offsets, axis=0).max() < 0.01  # the cube moves with the hand (< 1 cm relative motion)
+    res = run_expert("PickToss", num_envs=20, seed=9)
+    assert res["fail_tossed"].mean() > 0.9  # the generic expert really tosses (cube in free flight)
