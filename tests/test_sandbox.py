@@ -274,7 +274,7 @@ def test_sandboxed_reward_fault_keeps_worker_and_timeout_restarts_it():
             "            for j in range(100000):\n"
             "                total += 1.0\n"
             "    if state['step'][0] < 0:\n"
-            "        total = total / 0.0 * 0.0\n"
+            "        total = np.nan\n"
             "    return state['cube_height'] + total, {'h': state['cube_height']}\n")
     s = make_sample_state(8, seed=0)
     with SandboxedReward(code, timeout_s=1.0) as sb:
@@ -301,6 +301,8 @@ def test_sandboxed_reward_fault_keeps_worker_and_timeout_restarts_it():
         r, c = sb(s)
         np.testing.assert_allclose(r, s["cube_height"])
         assert sb.restarts == 2
+    if Path("/dev/shm").is_dir():                   # the shared-memory files are unlinked at once
+        assert not list(Path("/dev/shm").glob("prism-reward-*"))
 
 
 def test_sandboxed_reward_without_restart_stays_dead():
@@ -322,6 +324,14 @@ def test_sandboxed_reward_without_restart_stays_dead():
         SandboxedReward("import os\n")
 
 
+def test_trial_run_reports_module_definition_failure():
+    code = "SCALE = 1 / 0\n\ndef compute_reward(state):\n    return state['cube_height'] * SCALE, {}\n"
+    assert validate_source(code) == []
+    result = trial_run(code, timeout_s=TRIAL_TIMEOUT_S)
+    assert result.stage == "compile" and "ZeroDivisionError" in result.reason
+
+
+@pytest.mark.skipif(not Path("/proc/self/limits").exists(), reason="needs Linux /proc")
 def test_sandboxed_worker_cannot_write_files(tmp_path):
     # the AST rules already forbid file access; this checks the worker's own limit (RLIMIT_FSIZE = 0)
     # and address-space limit by looking at /proc of the live worker.

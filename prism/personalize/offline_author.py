@@ -36,15 +36,19 @@ Pipeline::
   Failure-mode names are matched by keyword (the env reports ``tilted``, ``tossed``, ``dropped``,
   ``off_target``, ``never_grasped``, ``timeout``; see :data:`FAILURE_KEYWORDS`).  Each failure mode
   with rate ``r >= 0.05`` multiplies the weights of its terms by ``1 + r`` (adding the term if the
-  spec lacks it).  A stage component (reach, grasp, carry, place) whose mean cost stays near its
-  worst (``mean <= -0.95 * weight``) gets its weight multiplied by 1.25.  With ``success >= 0.9``
-  nothing is changed.  Weights stay within [0.25, 4] times the primitive's nominal weight.
+  spec lacks it); without failure-mode lines, ``upright_success < place_success - 0.1`` raises the
+  upright weight x1.2 (and vice versa for place).  From the ``component`` lines of the stages the
+  *bottleneck* -- the first of reach, grasp, carry, place whose ``mean / weight`` is within 5% of
+  the worst stage's -- gets its weight x1.25 (only ratios count, so per-step means and per-episode
+  sums both work).  With ``success >= 0.9`` nothing is changed.  Weights stay within [0.25, 4]
+  times the primitive's nominal weight.
 * **Human feedback** (``AuthorRequest.human_feedback``) is read in the same vocabulary as the
   instruction: every primitive it mentions gets its weight multiplied by 1.5 (or is added),
   comparatives and numbers revise parameters (*"it keeps knocking the cube over, be gentler"*
   raises the upright weight, strengthens ``gentle_release`` and lowers any speed limit).
   Contradictions inside feedback are reported in ``unmapped`` instead of raising.  Each feedback
-  text is applied once (it is recorded in the spec).
+  text is applied once (it is recorded in the spec); the author also remembers the feedback it was
+  given per instruction and re-applies it to whatever spec it starts from.
 * **State across iterations.**  The generated code carries its spec as a JSON comment
   (``# prism-offline-spec: {...}``).  When ``previous_best_code`` holds such a comment for the same
   instruction, revisions start from that spec (hill climbing from the best candidate).  When
@@ -63,6 +67,7 @@ off the table, or placing it after it tilted past the limit, costs a one-time te
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
 import math
 import re
@@ -149,7 +154,7 @@ PRIMITIVES: dict[str, Primitive] = {p.name: p for p in (
               "cost for end-effector speed above `max_speed_mps`",
               ("move slowly", "much slower", "max speed 0.2 m/s", "don't rush")),
     Primitive("smooth", "constraint", 0.05, {"rate_scale": 0.5},
-              "cost for the action rate |a - a_prev| (arm dims), saturating at `rate_scale`",
+              "cost for the action rate, the norm of a - a_prev over the arm dims, saturating at `rate_scale`",
               ("move smoothly", "no jerky motions")),
     Primitive("height_max", "constraint", 0.2, {"max_height_m": 0.15},
               "cost for the cube centre above `max_height_m` over the table",
@@ -157,10 +162,10 @@ PRIMITIVES: dict[str, Primitive] = {p.name: p for p in (
     Primitive("height_min", "constraint", 0.2, {"min_height_m": 0.10},
               "cost while the grasped cube is below `min_height_m` away from the target (carry height)",
               ("lift it at least 10 cm", "carry it a bit higher")),
-    Primitive("keep_out", "constraint", 0.3, {"region": "cupboard", "radius_m": 0.2, "boundary_m": 0.1},
+    Primitive("keep_out", "constraint", 0.3, {"region": "cupboard", "radius_m": 0.2, "boundary_m": 0.25},
               "cost for the gripper or cube inside a region: `cupboard` (within `radius_m` of the "
-              "cupboard), `left` (y > `boundary_m`) or `right` (y < -`boundary_m`); one component "
-              "per region, named keep_out_<region>",
+              "cupboard), `left` (y > `boundary_m`) or `right` (y < -`boundary_m`; the task's cube and pad "
+              "ranges stay inside +-0.22 m); one component per region, named keep_out_<region>",
               ("stay away from the cupboard", "avoid the left side")),
     Primitive("gripper_down", "constraint", 0.2, {"max_angle_deg": 20.0},
               "cost for the gripper's approach axis (TCP z) deviating more than `max_angle_deg` from "
@@ -226,6 +231,7 @@ class RewardSpec:
     unmapped: list[str] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)          # what was parsed / revised, for rationale
     applied_feedback: list[str] = field(default_factory=list)
+    instruction_sha1: str = ""      # set when read back from code (the stored instruction is cut)
 
     def get(self, name: str) -> Term | None:
         for t in self.terms:
@@ -279,7 +285,8 @@ class RewardSpec:
                     t.params[k] = float(min(max(v, a), b))
 
     def to_dict(self) -> dict:
-        return {"version": SPEC_VERSION, "instruction": self.instruction,
+        return {"version": SPEC_VERSION, "instruction": self.instruction[:200],
+                "instruction_sha1": self.instruction_sha1 or _sha1(self.instruction),
                 "terms": [{"primitive": t.primitive, "weight": round(t.weight, 6),
                            "params": {k: (round(v, 6) if isinstance(v, float) else v)
                                       for k, v in sorted(t.params.items())},
@@ -298,8 +305,13 @@ class RewardSpec:
             terms.append(t)
         spec = cls(terms=terms, instruction=str(d.get("instruction", "")),
                    applied_feedback=[str(x) for x in d.get("applied_feedback", [])])
+        spec.instruction_sha1 = str(d.get("instruction_sha1", ""))
         spec.sort()
         return spec
+
+    def same_instruction(self, instruction: str) -> bool:
+        """True when this spec was compiled from ``instruction`` (compared by hash)."""
+        return (self.instruction_sha1 or _sha1(self.instruction)) == _sha1(instruction)
 
     def describe(self) -> str:
         parts = []
@@ -307,6 +319,10 @@ class RewardSpec:
             ps = ", ".join(f"{k}={_fmt_param(v)}" for k, v in sorted(t.params.items()) if k != "region")
             parts.append(f"{t.name}(w={t.weight:.3g}{', ' + ps if ps else ''})")
         return "; ".join(parts)
+
+
+def _sha1(text: str) -> str:
+    return hashlib.sha1(text.strip().encode("utf-8")).hexdigest()
 
 
 def _fmt_param(v: Any) -> str:
@@ -434,8 +450,8 @@ RX = {
     "gripper": re.compile(r"\b(?:gripper|hand|fingers|end effector|eef|wrist|claw|tool|tcp)\b"),
     "down_dir": re.compile(r"\b(?:down|downward\w*|vertical\w*|straight|perpendicular|top down|from above|"
                            r"from the top|pointing)\b"),
-    "top_grasp": re.compile(r"\b(?:top down grasp\w*|grasp\w* (?:it )?from (?:above|the top)|"
-                            r"from directly above)\b"),
+    "top_grasp": re.compile(r"\b(?:top down grasp\w*|(?:grasp|grab|pick|approach|reach|come)\w*(?: \w+){0,3} "
+                            r"from (?:directly )?(?:above|the top))\b"),
     # stages
     "grasp": re.compile(r"\b(?:pick\w*(?: \w+){0,2} up|pick|picks|grasp\w*|grab\w*|grip|grips|gripping|"
                         r"hold|holds|holding|lift|lifts|lifting|raise|raises|raising|firm\w*)\b"),
@@ -480,7 +496,7 @@ def _normalize(text: str) -> str:
     return s
 
 
-_SPLIT_RE = re.compile(r"[;,!?\n]|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
+_SPLIT_RE = re.compile(r"[;!?\n]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
                        r"(?=\brather than\b)", re.IGNORECASE)
 
 
@@ -752,9 +768,14 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
                 get("height_min").params["min_height_m"] = v
                 continue
         if "place" in prims or RX["target"].search(n):
-            if re.search(r"^\s*(?:off|away|short|from|wide|too far|to the (?:left|right)|out)\b", after) \
-                    and not re.search(r"\b(?:within|inside|less than|under|at most|no more than)\s*$", before):
-                get("place").scale["tolerance_m"] = get("place").scale.get("tolerance_m", 1.0) * 0.67
+            qualified = re.search(r"\b(?:within|inside|less than|under|at most|no more than|no further than|"
+                                  r"tolerance|accuracy|precision|error of|to)\W*$", before) or \
+                re.search(r"^\W*(?:tolerance|accuracy|precision|or (?:less|closer|better))\b", after)
+            complaint = re.search(r"^\s*(?:off|away|short|from|wide|too far|to the (?:left|right)|out)\b", after) \
+                or RX["more_precise"].search(n)
+            if complaint and not qualified:     # "it stops 5 cm off the mark": be more precise
+                sc = get("place").scale
+                sc["tolerance_m"] = min(sc.get("tolerance_m", 1.0), 0.67)
             else:
                 get("place").params["tolerance_m"] = v
             continue
@@ -807,6 +828,32 @@ def _check_heights(spec: RewardSpec) -> str | None:
     return None
 
 
+def _hit_key(h: Hit) -> str:
+    return f"keep_out_{h.params.get('region', 'cupboard')}" if h.primitive == "keep_out" else h.primitive
+
+
+def _merged_hits(clauses: list[_Clause]) -> list[tuple[Hit, bool]]:
+    """One hit per term over all clauses (later numbers win; of repeated comparatives the strongest
+    counts once), each with ``solo``: some clause mentioned it as its only primitive."""
+    merged: dict[str, Hit] = {}
+    solo: dict[str, bool] = {}
+    for cl in clauses:
+        n_mentions = sum(1 for x in cl.hits if x.mention)
+        for h in cl.hits:
+            key = _hit_key(h)
+            m = merged.get(key)
+            if m is None:
+                m = merged[key] = Hit(h.primitive, h.phrase, dict(h.params), dict(h.scale), h.mention)
+            else:
+                m.params.update(h.params)
+                m.mention = m.mention or h.mention
+                for k, f in h.scale.items():
+                    old = m.scale.get(k, 1.0)
+                    m.scale[k] = f if abs(math.log(f)) > abs(math.log(old)) else old
+            solo[key] = solo.get(key, False) or (h.mention and n_mentions <= 1)
+    return [(h, solo[k]) for k, h in merged.items()]
+
+
 def parse_instruction(text: str) -> RewardSpec:
     """Compile an instruction into a :class:`RewardSpec`; raise :class:`InstructionError` when it is
     empty, maps to nothing, or contradicts itself."""
@@ -831,9 +878,12 @@ def parse_instruction(text: str) -> RewardSpec:
     if problems:
         raise InstructionError("contradictory instruction: " + "; ".join(problems) +
                                ". Remove one of the conflicting phrases.")
+    for h, _solo in _merged_hits(clauses):
+        _apply_hit(spec, h)
     for cl in clauses:
-        for h in cl.hits:
-            _apply_hit(spec, h)
+        for intent, phrase in cl.intents:
+            if intent == "fast":                # "move fast" (nothing asks for slow): a time term
+                spec.ensure("time", source=phrase)
         spec.unmapped.extend(_clause_unmapped(cl))
     msg = _check_heights(spec)
     if msg:
@@ -883,7 +933,6 @@ def apply_feedback(spec: RewardSpec, feedback: str) -> tuple[RewardSpec, list[st
     intents = {i for cl in clauses for i, _ in cl.intents}
     slower = any(h.primitive == "speed_limit" and h.mention for cl in clauses for h in cl.hits)
     conflict_fast = "fast" in intents and slower
-    emphasised: set[str] = set()
     for cl in clauses:
         for intent, phrase in cl.intents:
             if intent == "fast" and not conflict_fast:
@@ -897,19 +946,18 @@ def apply_feedback(spec: RewardSpec, feedback: str) -> tuple[RewardSpec, list[st
             else:
                 unmapped.append(f"feedback: {phrase} (not supported: the offline author cannot reward "
                                 f"{_INTENT_TEXT[intent]})")
-        for h in cl.hits:
-            if h.primitive == "speed_limit" and conflict_fast:
-                unmapped.append(f"feedback: {cl.text} (ignored: contradicts the request to move fast)")
-                continue
-            key = h.primitive if h.primitive != "keep_out" else f"keep_out_{h.params.get('region')}"
-            existed = spec.has(key) if h.primitive != "keep_out" else spec.has(key)
-            emph = FEEDBACK_EMPHASIS if (h.mention and existed and key not in emphasised) else 1.0
-            if h.mention:
-                emphasised.add(key)
-            _apply_hit(spec, h, emph)
+        if conflict_fast and any(h.primitive == "speed_limit" for h in cl.hits):
+            unmapped.append(f"feedback: {cl.text} (ignored: contradicts the request to move fast)")
         for u in _clause_unmapped(cl):
             if not u.startswith(tuple(p for _, p in cl.intents)):
                 unmapped.append("feedback: " + u)
+    for h, solo in _merged_hits(clauses):
+        if h.primitive == "speed_limit" and conflict_fast:
+            continue
+        emph = 1.0
+        if h.mention and spec.has(_hit_key(h)) and (h.primitive not in ("reach", "grasp", "carry") or solo):
+            emph = FEEDBACK_EMPHASIS        # a complaint about an existing term: it matters more
+        _apply_hit(spec, h, emph)
     msg = _check_heights(spec)
     if msg:
         unmapped.append(f"feedback: {feedback.strip()} (height limits now conflict: {msg})")
@@ -926,7 +974,7 @@ def apply_feedback(spec: RewardSpec, feedback: str) -> tuple[RewardSpec, list[st
 FAILURE_KEYWORDS: tuple[tuple[tuple[str, ...], tuple[str, ...]], ...] = (
     (("tilt", "tip", "toppl", "upright", "fell_over", "knock", "orient"), ("upright",)),
     (("toss", "throw", "fling", "cupboard", "airborne"), ("no_toss",)),
-    (("drop", "fell_off", "off_table", "fall"), ("no_toss", "gentle_release")),
+    (("drop", "fell_off", "off_table", "fall"), ("place", "no_toss")),
     (("off_target", "miss", "far", "target", "misplac", "place"), ("place", "carry")),
     (("grasp", "pick", "reach"), ("reach", "grasp")),
     (("release", "held", "holding"), ("place",)),
@@ -1003,8 +1051,6 @@ def revise_from_reflection(spec: RewardSpec, reflection: str) -> RewardSpec:
             changes.append(f"failure mode {mode} not recognised")
             continue
         for p in prims:
-            if p in ("place", "carry") and "place" not in spec.primitives() and p == "carry":
-                continue
             if p == "speed_limit" and not spec.has("speed_limit"):
                 continue
             terms = spec.find(p) or [spec.ensure(p, source=f"reflection: {mode}")]
@@ -1018,13 +1064,19 @@ def revise_from_reflection(spec: RewardSpec, reflection: str) -> RewardSpec:
         elif r.place_success < r.upright_success - 0.1 and spec.has("place"):
             spec.get("place").weight *= 1.2
             changes.append("place_success < upright_success: place x1.2")
-    for name, stats in sorted(r.components.items()):
-        t = spec.get(name)
-        if t is None or t.primitive not in STAGES or "mean" not in stats:
-            continue
-        if stats["mean"] <= -0.95 * t.weight:
-            t.weight *= 1.25
-            changes.append(f"component {name} stuck at its worst (mean {stats['mean']:.3g}): x1.25")
+    # the bottleneck stage: the first stage (reach -> grasp -> carry -> place) whose cost per unit of
+    # weight is (nearly) as bad as the worst stage's. Only ratios are used, so per-step means and
+    # per-episode sums both work.
+    ratios = {}
+    for name in STAGES:
+        t, stats = spec.get(name), r.components.get(name, {})
+        if t is not None and "mean" in stats and t.weight > 0:
+            ratios[name] = min(stats["mean"], 0.0) / t.weight
+    if ratios and min(ratios.values()) < 0.0:
+        worst = min(ratios.values())
+        stuck = next(nm for nm in STAGES if nm in ratios and ratios[nm] <= 0.95 * worst)
+        spec.get(stuck).weight *= 1.25
+        changes.append(f"bottleneck stage {stuck} (cost/weight {ratios[stuck]:.3g}, worst {worst:.3g}): x1.25")
     spec.clamp()
     if changes:
         spec.notes.append("reflection: " + "; ".join(changes))
@@ -1054,8 +1106,11 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
                 f"{name} = -{w} * (1.0 - np.maximum(held * (1.0 - np.tanh(5.0 * d_carry)), placed))"]
     if t.primitive == "place":
         tol = _f(p["tolerance_m"])
+        miss_scale = _f(max(TASK_PLACE_TOLERANCE - p["tolerance_m"], 0.005))
         return [f"place_score = released * on_table * np.exp(-d_xy / {tol}) * (0.5 + 0.5 * at_rest)",
-                f"{name} = -{w} * (1.0 - place_score) - {w} * {k} * off_table"]
+                "# terminal: ending the episode off the table, or placed outside the requested tolerance",
+                f"missed_by = np.clip((d_xy - {tol}) / {miss_scale}, 0.0, 1.0)",
+                f"{name} = -{w} * (1.0 - place_score) - {w} * {k} * (off_table + ends_placed * missed_by)"]
     if t.primitive == "upright":
         lim = _f(math.radians(p["max_tilt_deg"]))
         return [f"tilt_soft = np.clip((tilt - 0.5 * {lim}) / (0.5 * {lim}), 0.0, 1.0)",
@@ -1145,11 +1200,11 @@ def spec_to_code(spec: RewardSpec) -> str:
         f"# instruction: {instr}",
         "# Every component is a bounded cost (<= 0); the episode ends when the cube is placed, so",
         "# finishing sooner is better and the sparse success reward is added on top.",
+        "# Terms (primitives of docs/offline_author.md):",
     ]
     for t in spec.terms:
         ps = ", ".join(f"{k}={_fmt_param(v)}" for k, v in sorted(t.params.items()))
-        lines.append(f"#   {t.name}: weight {t.weight:.4g}{' (' + ps + ')' if ps else ''} - "
-                     f"{PRIMITIVES[t.primitive].summary[:90]}")
+        lines.append(f"#   {t.name}: weight {t.weight:.4g}{' (' + ps + ')' if ps else ''}")
     lines.append(SPEC_MARKER + json.dumps(spec.to_dict(), sort_keys=True, separators=(",", ":"),
                                           ensure_ascii=True))
     lines.append("")
@@ -1239,30 +1294,39 @@ class OfflineAuthor:
 
     def __init__(self, max_candidates: int = 16):
         self.max_candidates = max_candidates
+        # human feedback seen so far, per instruction: re-applied (idempotently) on every proposal, so
+        # it survives iterations whose candidates did not become the best (whose code carries the spec)
+        self.feedback_memory: dict[str, list[str]] = {}
 
     def propose(self, request: AuthorRequest) -> AuthorReply:
         """K deterministic candidates; raises :class:`InstructionError` for a bad instruction."""
         base = parse_instruction(request.instruction)
         notes: list[str] = []
         prev = spec_from_code(request.previous_best_code)
-        same = prev is not None and prev.instruction == base.instruction
+        same = prev is not None and prev.same_instruction(base.instruction)
+        memory = self.feedback_memory.setdefault(_sha1(base.instruction), [])
         if request.errors:
             spec = base.copy()
             notes.append(f"{len(request.errors)} error(s) in the previous attempt: back to the nominal "
                          "weights")
             if same:
-                for fb in prev.applied_feedback:
-                    spec, _ = apply_feedback(spec, fb)
+                memory[:0] = [fb for fb in prev.applied_feedback if fb not in memory]
         else:
             spec = prev if same else base.copy()
             if same:
                 notes.append("starting from the previous best candidate's spec")
             if request.reflection and request.reflection.strip():
                 spec = revise_from_reflection(spec, request.reflection)
+        for fb in memory:                       # earlier feedback (no-op where the spec has it)
+            spec, _ = apply_feedback(spec, fb)
         fb_unmapped: list[str] = []
         if request.human_feedback and request.human_feedback.strip():
             spec, fb_unmapped = apply_feedback(spec, request.human_feedback)
+            fp = _fingerprint(request.human_feedback)
+            if fp not in memory:
+                memory.append(fp)
         spec.instruction = base.instruction
+        spec.instruction_sha1 = ""
         spec.unmapped = list(base.unmapped)
         k = max(1, min(int(request.num_candidates or 1), self.max_candidates))
         cands = []

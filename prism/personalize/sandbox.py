@@ -37,7 +37,9 @@ sandboxes are known to be porous, so no single layer is trusted; the layers are:
    errors before any training starts, and never raises for a faulty candidate.
 4. :class:`SandboxedReward` -- the same isolation for *every* call: a persistent worker process
    that receives the state through a shared-memory file and returns reward + components through
-   it, with a per-call timeout.  Measured overhead: see ``python -m prism.personalize.sandbox``.
+   it, with a per-call timeout.  Measured overhead for 256 envs x 27 fields: about 0.1-0.2 ms
+   per call on two shared CPU cores, on top of the reward's own run time (re-measure with
+   ``python -m prism.personalize.sandbox``).
 5. The loop trains each candidate in its own worker process anyway; :func:`apply_limits` sets
    resource limits for such workers.  After a successful trial run that worker may call the
    :class:`RewardFunction` in-process (the fast path), since layers 1-2 still apply on every call.
@@ -76,7 +78,7 @@ __all__ = [
     "validate_source", "compile_reward", "RewardFunction",
     "SandboxedReward", "trial_run", "TrialResult",
     "apply_limits", "make_sample_state", "field_shape",
-    "MAX_CHARS", "MAX_RANGE", "MAX_COMPONENTS", "NP_ALLOWED", "GENERIC_ATTRS", "SAFE_BUILTINS",
+    "MAX_CHARS", "MAX_RANGE", "MAX_COMPONENTS", "DEFAULT_MEMORY_MB", "NP_ALLOWED", "GENERIC_ATTRS", "SAFE_BUILTINS",
 ]
 
 MAX_CHARS = 20_000          # default bound on the source size
@@ -862,8 +864,9 @@ class SandboxedReward:
     ``timeout_s`` per call.  The state travels through a shared-memory file (re-created only when
     the set of fields, shapes or dtypes changes) and a pipe carries only a tiny message each way.
 
-    A timeout or a dead worker raises :class:`RewardTimeout` / :class:`RewardError`; the worker is
-    killed and (with ``restart=True``) started again on the next call.  Faults of the code itself
+    A timeout raises :class:`RewardTimeout`, a dead worker :class:`RewardCrash` (both
+    :class:`RewardError`); the worker is killed and (with ``restart=True``) started again on the
+    next call.  Faults of the code itself
     (exceptions, NaN, bad shapes) raise :class:`RewardError` and leave the worker running.
 
     The worker is a daemonic ``multiprocessing`` child (``start_method`` default ``"spawn"``, safe
@@ -1016,13 +1019,21 @@ class SandboxedReward:
                               for name, shape, dt, o in specs]
             self._out = np.ndarray((1 + self.max_components, n), dtype=np.float64, buffer=mm,
                                    offset=out_offset)
-            self._conn.send_bytes(pickle.dumps(("layout", path, specs, n, out_offset, size)))
+            self._send(pickle.dumps(("layout", path, specs, n, out_offset, size)))
             if self._wait(self.startup_timeout_s, "setting up shared memory") != b"l":
                 raise RewardCrash("sandbox worker did not acknowledge the shared-memory layout")
         finally:
             os.unlink(path)                 # both sides have it mapped; nothing is left on disk
         self._n = n
         self._names = ()
+
+    def _send(self, payload: bytes) -> None:
+        try:
+            self._conn.send_bytes(payload)
+        except (OSError, ValueError):
+            reason = self._exit_reason()
+            self._kill(reason)
+            raise RewardCrash(reason) from None
 
     def _wait(self, timeout: float, what: str):
         conn = self._conn
@@ -1052,7 +1063,7 @@ class SandboxedReward:
             self._layout_key = key
         for (_, view), (_, a) in zip(self._in_views, arrays):
             view[...] = a
-        self._conn.send_bytes(b"c")
+        self._send(b"c")
         reply = self._wait(self.timeout_s, "one reward call")
         self.calls += 1
         tag = reply[:1]

@@ -26,6 +26,7 @@ class AuthorRequest:
     human_feedback: str = ""         # the latest human prompt, if this iteration follows a checkpoint
     previous_best_code: str = ""     # the best reward code so far ("" on the first iteration)
     errors: list[str] = field(default_factory=list)     # why the previous attempt's candidates failed
+    feedback_history: list[str] = field(default_factory=list)  # every human prompt so far, oldest first
 
 
 @dataclass
@@ -35,6 +36,7 @@ class AuthorReply:
     completion_tokens: int = 0
     messages: list[dict] = field(default_factory=list)  # the chat messages sent (for persistence)
     raw_replies: list[str] = field(default_factory=list)
+    dropped: list[str] = field(default_factory=list)    # why some replies yielded no candidate
 
 
 class RewardAuthor(Protocol):
@@ -58,6 +60,7 @@ class Checkpoint:
     videos: dict[str, str]           # "success" / "failure" -> path of an mp4 (relative to run dir), may be absent
     feedback_history: list[str]
     run_dir: str = ""
+    best_code_path: str = ""         # the best reward code on disk (relative to run_dir)
 
 
 @dataclass

@@ -27,6 +27,11 @@ def reach_cube(state: dict) -> np.ndarray:
     return np.exp(-np.linalg.norm(state["eef_to_cube"], axis=-1) / 0.05)
 
 
+def reach_tanh(state: dict) -> np.ndarray:
+    """Dense shaping in [0, 1] with a long reach: 1 - tanh(|eef_to_cube| / 10 cm)."""
+    return 1.0 - np.tanh(np.linalg.norm(state["eef_to_cube"], axis=-1) / 0.10)
+
+
 def lift_cube(state: dict) -> np.ndarray:
     """Dense shaping in [0, 1]: cube lifted while grasped (saturates at 10 cm)."""
     return state["grasped"] * np.clip((state["cube_height"] - 0.025) / 0.10, 0.0, 1.0)
@@ -37,6 +42,7 @@ BUILTIN_TERMS = {
     "action_rate": (action_rate, "squared change of the action between consecutive steps"),
     "time": (time_penalty, "1 every step"),
     "reach_cube": (reach_cube, "exp(-|eef_to_cube| / 5 cm)"),
+    "reach_tanh": (reach_tanh, "1 - tanh(|eef_to_cube| / 10 cm)"),
     "lift_cube": (lift_cube, "grasped * clip((cube_height - 2.5 cm) / 10 cm, 0, 1)"),
 }
 

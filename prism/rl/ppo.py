@@ -6,9 +6,9 @@ Read it top to bottom: config, the pure functions (GAE, clipped objective), roll
 trainer (collect -> advantages -> update -> log/checkpoint). The refined policy is the imitation
 network itself (weights loaded) with an MLP critic attached, so the prior is preserved.
 
-Recurrence: rollouts store the LSTM state at every step; the update replays chunks of ``bptt_len``
-steps from their stored initial state (truncated back-propagation through time) and zeroes the state
-where an episode started inside a chunk.
+Recurrence: rollouts store the LSTM state at every step; the update cuts the rollout into chunks of
+``bptt_len`` steps, splits chunks at episode starts into padded segments, and replays each segment
+from its stored initial state in one LSTM call (truncated back-propagation through time).
 """
 from __future__ import annotations
 
@@ -189,17 +189,25 @@ class PPOTrainer:
         return {k: float(np.mean(v)) for k, v in ep_stats.items()} | {"episodes": len(ep_stats.get("length", []))}
 
     # -- update ----------------------------------------------------------------------------
-    def _sequence_logp(self, obs, actions, starts, h0, c0):
-        """Replay chunks (B, L) from stored states, zeroing the state at episode starts."""
-        actor = self.model.actor
-        h, c = h0, c0
-        logps = []
-        for t in range(obs.shape[1]):
-            keep = (1.0 - starts[:, t]).view(1, -1, 1)
-            h, c = h * keep, c * keep
-            params, (h, c) = actor(obs[:, t:t + 1], (h, c))
-            logps.append(actor.log_prob(params, actions[:, t:t + 1]))
-        return torch.cat(logps, dim=1)
+    def _segments(self, tensors: dict, starts: torch.Tensor, L: int):
+        """Cut (S, L) chunks at episode starts into padded segments, so one LSTM call replays a
+        minibatch: a segment never crosses an episode boundary and starts from its stored state."""
+        S = starts.shape[0]
+        st = starts.clone()
+        st[:, 0] = 1.0
+        seg_s, seg_a = torch.nonzero(st, as_tuple=True)            # segment starts, row-major order
+        nxt = torch.full_like(seg_a, L)
+        same = seg_s[1:] == seg_s[:-1]
+        nxt[:-1][same] = seg_a[1:][same]
+        length = nxt - seg_a
+        j = torch.arange(L)
+        t_idx = seg_a[:, None] + j[None, :]
+        mask = j[None, :] < length[:, None]
+        t_idx = torch.where(mask, t_idx, seg_a[:, None])            # padding repeats a valid step
+        out = {k: v[seg_s[:, None], t_idx] for k, v in tensors.items()}
+        out["mask"] = mask.float()
+        out["seg"] = (seg_s, seg_a)
+        return out
 
     def update(self) -> dict:
         cfg, buf = self.cfg, self.buf
@@ -208,36 +216,48 @@ class PPOTrainer:
         if not torch.isfinite(adv).all():
             raise RefineError(f"non-finite advantages at iteration {self.iteration}")
         adv = (adv - adv.mean()) / (adv.std() + 1e-8)
-        # chunks: (n_chunks * N) sequences of length L, each starting from its stored LSTM state
         n_chunks = T // L
+
         def chunk(x):  # (T, N, ...) -> (n_chunks * N, L, ...)
             x = x[:n_chunks * L].reshape(n_chunks, L, N, *x.shape[2:])
             return x.transpose(1, 2).reshape(n_chunks * N, L, *x.shape[3:])
-        obs, act, old_logp, starts = chunk(buf.obs), chunk(buf.actions), chunk(buf.logp), chunk(buf.starts)
-        adv_c, ret_c = chunk(adv), chunk(ret)
-        h0 = buf.h[::L][:n_chunks].permute(1, 0, 2, 3).reshape(buf.h.shape[1], n_chunks * N, -1)
-        c0 = buf.c[::L][:n_chunks].permute(1, 0, 2, 3).reshape(buf.c.shape[1], n_chunks * N, -1)
-        n_seq = n_chunks * N
-        mb = max(1, n_seq // cfg.minibatches)
+
+        hc = chunk(buf.h.permute(0, 2, 1, 3))      # (S, L, layers, H)
+        cc = chunk(buf.c.permute(0, 2, 1, 3))
+        seg = self._segments({"obs": chunk(buf.obs), "act": chunk(buf.actions), "logp": chunk(buf.logp),
+                              "adv": chunk(adv), "ret": chunk(ret)}, chunk(buf.starts), L)
+        s_idx, a_idx = seg["seg"]
+        h0 = hc[s_idx, a_idx].permute(1, 0, 2).contiguous()   # (layers, R, H)
+        c0 = cc[s_idx, a_idx].permute(1, 0, 2).contiguous()
+        n_seg = seg["mask"].shape[0]
+        # critic: plain MLP on observations, trained on every real step
+        flat_obs, flat_ret = buf.obs.reshape(T * N, -1), ret.reshape(T * N)
         actor_frozen = self.iteration < cfg.critic_warmup_iters
         bc_coef = cfg.bc_coef * (cfg.bc_decay ** self.iteration)
         stats: dict[str, list] = {}
         stop = False
+        epoch = 0
         for epoch in range(cfg.epochs):
-            perm = torch.randperm(n_seq, generator=self.gen)
-            for start in range(0, n_seq, mb):
-                idx = perm[start:start + mb]
-                values = self.model.value(obs[idx])
-                v_loss = 0.5 * (values - ret_c[idx]).pow(2).mean()
+            perm_v = torch.randperm(T * N, generator=self.gen)
+            mbv = max(1, (T * N) // cfg.minibatches)
+            for start in range(0, T * N, mbv):
+                idx = perm_v[start:start + mbv]
+                v_loss = 0.5 * (self.model.value(flat_obs[idx]) - flat_ret[idx]).pow(2).mean()
                 self.critic_opt.zero_grad()
                 (cfg.value_coef * v_loss).backward()
                 torch.nn.utils.clip_grad_norm_(self.model.critic.parameters(), cfg.max_grad_norm)
                 self.critic_opt.step()
                 stats.setdefault("value_loss", []).append(v_loss.item())
-                if actor_frozen:
-                    continue
-                new_logp = self._sequence_logp(obs[idx], act[idx], starts[idx], h0[:, idx], c0[:, idx])
-                pg_loss, kl, cf = clipped_surrogate(new_logp, old_logp[idx], adv_c[idx], cfg.clip)
+            if actor_frozen:
+                continue
+            perm = torch.randperm(n_seg, generator=self.gen)
+            mb = max(1, n_seg // cfg.minibatches)
+            for start in range(0, n_seg, mb):
+                idx = perm[start:start + mb]
+                params, _ = self.model.actor(seg["obs"][idx], (h0[:, idx], c0[:, idx]))
+                new_logp = self.model.actor.log_prob(params, seg["act"][idx])
+                m = seg["mask"][idx] > 0
+                pg_loss, kl, cf = clipped_surrogate(new_logp[m], seg["logp"][idx][m], seg["adv"][idx][m], cfg.clip)
                 loss = pg_loss
                 if bc_coef > 0:
                     bc_nll = self._bc_nll()
@@ -260,6 +280,7 @@ class PPOTrainer:
         out = {k: float(np.mean(v)) for k, v in stats.items()}
         out["epochs_done"] = epoch + 1
         out["bc_coef"] = bc_coef
+        out["segments"] = n_seg
         return out
 
     def _bc_nll(self) -> torch.Tensor:

@@ -54,8 +54,8 @@ def write_video(frames: list[np.ndarray], path: str | Path, fps: int = 20) -> Pa
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.stem + ".tmp" + path.suffix)
-    with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8,
-                            ffmpeg_params=["-pix_fmt", "yuv420p"]) as w:
+    # libx264 + yuv420p (imageio's default pixel format) plays in every browser
+    with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8) as w:
         for f in frames:
             w.append_data(f)
     os.replace(tmp, path)

@@ -52,6 +52,11 @@ def pick_place_upright_success(state: dict) -> dict[str, np.ndarray]:
     return {"success": placed & upright, "place_success": placed, "upright_success": upright}
 
 
+def reach_success(state: dict) -> dict[str, np.ndarray]:
+    """Small test task: the TCP (open gripper) within 4 cm of the cube centre."""
+    return {"success": np.linalg.norm(state["eef_to_cube"], axis=-1) < 0.04}
+
+
 @dataclass(frozen=True)
 class TaskSpec:
     name: str
@@ -84,6 +89,10 @@ TASKS: dict[str, TaskSpec] = {
         terminate_on="place_success", metrics=("success", "place_success", "upright_success"),
         description="Place the cube on the tabletop with its centre within 3 cm of the target pad, "
                     "released and at rest, and keep its tilt <= 15 degrees at every step."),
+    "Reach": TaskSpec(
+        name="Reach", horizon=30, goal="target", success_fn=reach_success,
+        reward_terms={"task_success": 1.0, "reach_tanh": 0.1},
+        description="A small variant for tests: bring the open gripper to the cube."),
 }
 
 

@@ -1,0 +1,90 @@
+"""`prism bench ppo`: end-to-end refinement throughput vs Stable-Baselines3's PPO, same env and budget.
+
+Both sides step the same BatchedEnv (SB3 through an adapter from the Gymnasium vector API to SB3's
+VecEnv), with the same number of envs, rollout length, epochs and total steps, measured in one run.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import torch
+
+from prism.sim.vec_env import BatchedEnv
+
+
+def _sb3_vec_env(env: BatchedEnv):
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+    class GymnasiumVectorToSB3(VecEnv):
+        """SB3 VecEnv over any Gymnasium VectorEnv with SAME_STEP auto-reset."""
+
+        def __init__(self, venv):
+            self.venv = venv
+            super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+
+        def reset(self):
+            obs, _ = self.venv.reset()
+            return obs
+
+        def step_async(self, actions):
+            self._actions = actions
+
+        def step_wait(self):
+            obs, rew, term, trunc, info = self.venv.step(self._actions)
+            done = term | trunc
+            infos = [{} for _ in range(self.num_envs)]
+            if "final_rows" in info:
+                for j, i in enumerate(info["final_rows"]):
+                    infos[i] = {"terminal_observation": info["final_obs"][j], "TimeLimit.truncated": bool(trunc[i])}
+            return obs, rew, done, infos
+
+        def close(self):
+            self.venv.close()
+
+        def get_attr(self, name, indices=None):
+            return [getattr(self.venv, name)] * self.num_envs
+
+        def set_attr(self, name, value, indices=None):
+            setattr(self.venv, name, value)
+
+        def env_method(self, name, *args, indices=None, **kwargs):
+            return [getattr(self.venv, name)(*args, **kwargs)]
+
+        def env_is_wrapped(self, wrapper_class, indices=None):
+            return [False] * self.num_envs
+
+        def seed(self, seed=None):
+            return [None] * self.num_envs
+
+    return GymnasiumVectorToSB3(env)
+
+
+def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollout_len: int = 32,
+              seed: int = 0) -> dict:
+    from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig
+    from prism.rl.ppo import PPOConfig, PPOTrainer
+
+    torch.set_num_threads(threads)
+    steps = num_envs * rollout_len * iterations
+    cfg = PPOConfig(num_envs=num_envs, rollout_len=rollout_len, total_steps=steps, bc_coef=0.0,
+                    critic_warmup_iters=0, eval_every=0, threads=threads, torch_threads=threads, seed=seed)
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        trainer = PPOTrainer(ActorCritic(GMMRNNConfig(obs_dim=43)), cfg, tmp, progress=False)
+        t0 = time.perf_counter()
+        trainer.train()
+        prism_s = time.perf_counter() - t0
+
+    from stable_baselines3 import PPO
+    venv = _sb3_vec_env(BatchedEnv("PickToss", num_envs, seed=seed, threads=threads))
+    model = PPO("MlpPolicy", venv, n_steps=rollout_len, batch_size=num_envs * rollout_len // 4, n_epochs=4,
+                seed=seed, verbose=0, device="cpu")
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    sb3_s = time.perf_counter() - t0
+    ours, theirs = steps / prism_s, steps / sb3_s
+    return {"env_steps_per_s": round(ours, 1), "sb3_env_steps_per_s": round(theirs, 1),
+            "ratio_vs_sb3": round(ours / theirs, 3), "num_envs": num_envs, "env_steps": steps,
+            "threads": threads, "policy": "GMM-LSTM 2x128 (PRISM) vs MLP 64x64 (SB3)",
+            "targets": {"env_steps_per_s": 2834, "ratio_vs_sb3": 1.0}}

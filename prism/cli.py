@@ -1,0 +1,345 @@
+"""`prism`: one entry point; the subcommands mirror the pipeline's stages.
+
+  prism demos collect|info|replay|augment|filter|merge   demonstrations (robomimic HDF5)
+  prism il train                                         BC-GMM-RNN imitation (Eq. 1)
+  prism refine                                           PPO + BC regularizer (Eq. 2)
+  prism personalize                                      instruction -> reward loop with feedback
+  prism eval | export                                    evaluate / export a policy
+  prism run | compare                                    the whole pipeline / the paper's comparison
+  prism bench sim|ppo|demos                              benchmarks (JSON)
+  prism env render | env state-api                       scene utilities
+  prism ui RUNS                                          browse past runs in the browser
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def parse_steps(text: str) -> int:
+    """'5M' -> 5_000_000, '200k' -> 200_000, '12345' -> 12345."""
+    t = str(text).strip().lower().replace("_", "")
+    mult = {"k": 1_000, "m": 1_000_000, "g": 1_000_000_000}
+    try:
+        if t and t[-1] in mult:
+            return int(float(t[:-1]) * mult[t[-1]])
+        return int(float(t))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a step count: {text!r} (examples: 5M, 200k, 100000)") from None
+
+
+def _print_json(obj) -> None:
+    print(json.dumps(obj, indent=2, default=str))
+
+
+# ------------------------------------------------------------------ env
+def cmd_env_render(a) -> int:
+    from prism.report import record_policy_videos
+    out = Path(a.out)
+    vids = record_policy_videos(a.policy, a.task, out.parent / (out.stem + "_tmp"), seed=a.seed, num_envs=1,
+                                camera=a.camera, width=a.width, height=a.height)
+    src = Path(next(iter(vids.values())))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    src.replace(out)
+    src.parent.rmdir()
+    print(f"wrote {out} ({'success' if 'success' in vids else 'failure'})")
+    return 0
+
+
+def cmd_env_state_api(a) -> int:
+    from prism.tasks.state_api import state_api_markdown
+    print(state_api_markdown())
+    return 0
+
+
+# ------------------------------------------------------------------ demos
+def cmd_demos(a) -> int:
+    from prism.demos import collect as demos
+    if a.demos_cmd == "collect":
+        res = demos.collect(operator=a.operator, task=a.task, n=a.n, out=a.out, seed=a.seed, skill=a.skill,
+                            num_envs=a.envs)
+        _print_json(res)
+    elif a.demos_cmd == "info":
+        print(demos.format_info(demos.info(a.file)) if not a.json else json.dumps(demos.info(a.file), indent=2))
+    elif a.demos_cmd == "replay":
+        _print_json(demos.replay(a.file, demo=a.demo, video=a.video))
+    elif a.demos_cmd == "augment":
+        _print_json(demos.augment(a.source, n=a.n, out=a.out, seed=a.seed))
+    elif a.demos_cmd == "filter":
+        _print_json(demos.filter_dataset(a.file, a.out, successful_only=not a.keep_failures, max_demos=a.max))
+    elif a.demos_cmd == "merge":
+        _print_json(demos.merge_datasets(a.files, a.out))
+    return 0
+
+
+# ------------------------------------------------------------------ il / eval / export
+def cmd_il_train(a) -> int:
+    from prism.pipeline import train_il_stage
+    summary = train_il_stage(a.dataset, a.out, epochs=a.epochs, seed=a.seed, resume=a.resume,
+                             eval_episodes=a.eval_episodes, extra_datasets=a.extra or (),
+                             final_episodes=a.final_episodes)
+    print(f"IL success on {summary['task']}: {100 * summary['success_rate']:.1f} % "
+          f"over {summary['evaluation']['episodes']} episodes; checkpoint {summary['policy']}")
+    return 0
+
+
+def cmd_eval(a) -> int:
+    from prism.evaluate import evaluate_policy, format_summary, write_summary
+    from prism.policies.gmm_rnn import load_checkpoint
+    model, meta = load_checkpoint(a.policy)
+    actor = getattr(model, "actor", model)
+    s = evaluate_policy(actor, a.task, episodes=a.episodes, seed=a.seed, mode=a.mode)
+    s["policy"] = str(a.policy)
+    out = Path(a.out) if a.out else Path(a.policy).parent / f"eval_{a.task}"
+    if a.video:
+        from prism.report import record_policy_videos
+        s["videos"] = record_policy_videos(actor, a.task, out / "videos", seed=a.seed)
+    write_summary(s, out)
+    print(format_summary(s))
+    print(f"summary: {out / 'summary.json'}")
+    return 0
+
+
+def cmd_export(a) -> int:
+    from prism.policies.export import check_export_parity, export_policy
+    from prism.policies.gmm_rnn import load_checkpoint
+    model, meta = load_checkpoint(a.policy)
+    actor = getattr(model, "actor", model)
+    paths = export_policy(actor, a.out, meta={"task": meta.get("task"), "obs_keys": meta.get("obs_keys")})
+    diff = check_export_parity(actor, paths["torchscript"])
+    _print_json({"paths": paths, "max_abs_diff_vs_pytorch": diff})
+    return 0
+
+
+# ------------------------------------------------------------------ refine
+def cmd_refine(a) -> int:
+    from prism.rl.ppo import PPOConfig
+    from prism.rl.refine import ablate, refine
+    cfg = PPOConfig(task=a.task, num_envs=a.envs, total_steps=a.steps, bc_coef=a.bc_coef, bc_decay=a.bc_decay,
+                    seed=a.seed, actor_lr=a.actor_lr, eval_every=a.eval_every, eval_episodes=a.eval_episodes)
+    if a.ablate:
+        _print_json(ablate(a.policy, a.dataset, a.out, cfg))
+        return 0
+    s = refine(a.policy, a.out, cfg, dataset_path=a.dataset, fresh=a.fresh, resume=a.resume,
+               eval_episodes=a.final_episodes)
+    print(f"refined success on {a.task}: {100 * s['success_rate']:.1f} % over "
+          f"{s['evaluation']['episodes']} episodes ({s['env_steps']:,} env steps, {s['wall_s'] / 60:.1f} min)")
+    return 0
+
+
+# ------------------------------------------------------------------ personalize
+def cmd_personalize(a) -> int:
+    from prism.pipeline import personalize_stage
+    s = personalize_stage(a.policy, a.out, instruction=a.instruction, llm=a.llm, model=a.model,
+                          feedback=a.feedback, feedback_file=a.feedback_file, mode=a.mode, task=a.task,
+                          dataset=a.dataset, preset=a.preset, executor=a.executor, workers=a.workers,
+                          feedback_timeout=a.feedback_timeout, seed=a.seed)
+    print(f"personalized success on {s['task']}: {100 * s['success_rate']:.1f} % (place "
+          f"{100 * s['place_success']:.1f} %, upright {100 * s['upright_success']:.1f} %)")
+    return 0
+
+
+# ------------------------------------------------------------------ run / compare
+def cmd_run(a) -> int:
+    from prism.pipeline import run_pipeline
+    s = run_pipeline(preset=a.preset, out=a.out, resume=a.resume, feedback=a.feedback, llm=a.llm,
+                     model=a.model, seed=a.seed, force=a.force, augment=a.augment,
+                     feedback_file=a.feedback_file, instruction=a.instruction)
+    print(json.dumps({k: s.get(k) for k in ("run_dir", "total_wall_s")}, indent=2))
+    return 0
+
+
+def cmd_compare(a) -> int:
+    from prism.pipeline import run_compare
+    _print_json(run_compare(preset=a.preset, out=a.out, seeds=a.seeds))
+    return 0
+
+
+# ------------------------------------------------------------------ bench / ui
+def cmd_bench(a) -> int:
+    if a.what == "sim":
+        from prism.bench.sim import bench_sim
+        res = bench_sim(num_envs=a.envs, threads=a.threads)
+    elif a.what == "ppo":
+        from prism.bench.ppo import bench_ppo
+        res = bench_ppo(num_envs=a.envs, threads=a.threads)
+    else:
+        from prism.demos.collect import bench_demos
+        res = bench_demos()
+    print(json.dumps(res, indent=None if a.json else 2))
+    return 0
+
+
+def cmd_ui(a) -> int:
+    from prism.web.server import main_ui
+    return main_ui(a.runs_root, a.host, a.port)
+
+
+# ------------------------------------------------------------------ parser
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="prism", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="cmd", required=True)
+    tasks = ["PickToss", "PickPlaceUpright"]
+
+    env = sub.add_parser("env", help="scene utilities").add_subparsers(dest="env_cmd", required=True)
+    r = env.add_parser("render", help="render a rollout to mp4")
+    r.add_argument("--task", choices=tasks, default="PickToss")
+    r.add_argument("--policy", default="scripted", help="'scripted' or a checkpoint path")
+    r.add_argument("--out", required=True)
+    r.add_argument("--seed", type=int, default=0)
+    r.add_argument("--camera", default="front", choices=["front", "side", "top"])
+    r.add_argument("--width", type=int, default=480)
+    r.add_argument("--height", type=int, default=360)
+    r.set_defaults(func=cmd_env_render)
+    env.add_parser("state-api", help="print the documented reward state API").set_defaults(func=cmd_env_state_api)
+
+    d = sub.add_parser("demos", help="demonstrations").add_subparsers(dest="demos_cmd", required=True)
+    c = d.add_parser("collect", help="record demonstrations")
+    c.add_argument("--operator", choices=["scripted", "keyboard", "spacemouse"], default="scripted")
+    c.add_argument("--task", choices=tasks, default="PickToss")
+    c.add_argument("--n", type=int, default=50)
+    c.add_argument("--out", required=True)
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--skill", type=float, default=0.5, help="synthetic operator skill in [0, 1]")
+    c.add_argument("--envs", type=int, default=25, help="parallel worlds for the synthetic operator")
+    i = d.add_parser("info", help="counts, success rate, lengths, segments")
+    i.add_argument("file")
+    i.add_argument("--json", action="store_true")
+    rp = d.add_parser("replay", help="replay stored states/actions, check they reproduce")
+    rp.add_argument("file")
+    rp.add_argument("--demo", type=int, default=0)
+    rp.add_argument("--video")
+    au = d.add_parser("augment", help="MimicGen-style generation from source demos")
+    au.add_argument("--source", required=True)
+    au.add_argument("--n", type=int, default=1000)
+    au.add_argument("--out", required=True)
+    au.add_argument("--seed", type=int, default=0)
+    fl = d.add_parser("filter", help="keep successful demos / the first N")
+    fl.add_argument("file")
+    fl.add_argument("--out", required=True)
+    fl.add_argument("--keep-failures", action="store_true")
+    fl.add_argument("--max", type=int)
+    mg = d.add_parser("merge", help="merge datasets recorded on the same scene")
+    mg.add_argument("files", nargs="+")
+    mg.add_argument("--out", required=True)
+    for sp in (c, i, rp, au, fl, mg):
+        sp.set_defaults(func=cmd_demos)
+
+    il = sub.add_parser("il", help="imitation learning").add_subparsers(dest="il_cmd", required=True)
+    t = il.add_parser("train", help="train the BC-GMM-RNN policy")
+    t.add_argument("--dataset", required=True)
+    t.add_argument("--extra", nargs="*", help="additional (e.g. augmented) datasets")
+    t.add_argument("--out", required=True)
+    t.add_argument("--epochs", type=int, default=200)
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--eval-episodes", type=int, default=50)
+    t.add_argument("--final-episodes", type=int, default=500)
+    t.add_argument("--resume", action="store_true")
+    t.set_defaults(func=cmd_il_train)
+
+    e = sub.add_parser("eval", help="evaluate a policy")
+    e.add_argument("--policy", required=True)
+    e.add_argument("--task", choices=tasks, default="PickToss")
+    e.add_argument("--episodes", type=int, default=500)
+    e.add_argument("--seed", type=int, default=10_000)
+    e.add_argument("--mode", default="low_noise", choices=["low_noise", "mean_of_best", "stochastic"])
+    e.add_argument("--video", action="store_true")
+    e.add_argument("--out")
+    e.set_defaults(func=cmd_eval)
+
+    x = sub.add_parser("export", help="export a policy to TorchScript (and ONNX when available)")
+    x.add_argument("--policy", required=True)
+    x.add_argument("--out", required=True)
+    x.set_defaults(func=cmd_export)
+
+    rf = sub.add_parser("refine", help="PPO + BC refinement")
+    rf.add_argument("--policy", help="imitation checkpoint")
+    rf.add_argument("--dataset", help="demo dataset (the BC regularizer's buffer D*)")
+    rf.add_argument("--task", choices=tasks, default="PickToss")
+    rf.add_argument("--envs", type=int, default=256)
+    rf.add_argument("--steps", type=parse_steps, default=parse_steps("2M"))
+    rf.add_argument("--bc-coef", type=float, default=0.1)
+    rf.add_argument("--bc-decay", type=float, default=1.0)
+    rf.add_argument("--actor-lr", type=float, default=3e-5)
+    rf.add_argument("--eval-every", type=int, default=10)
+    rf.add_argument("--eval-episodes", type=int, default=100)
+    rf.add_argument("--final-episodes", type=int, default=500)
+    rf.add_argument("--seed", type=int, default=0)
+    rf.add_argument("--fresh", action="store_true", help="PPO from a fresh initialization")
+    rf.add_argument("--ablate", action="store_true", help="PRISM vs gamma=0 vs fresh init, same budget")
+    rf.add_argument("--resume", action="store_true")
+    rf.add_argument("--out", required=True)
+    rf.set_defaults(func=cmd_refine)
+
+    pe = sub.add_parser("personalize", help="instruction-to-reward loop with human feedback")
+    pe.add_argument("--policy", help="refined checkpoint (not needed for eureka-only)")
+    pe.add_argument("--task", choices=tasks, default="PickPlaceUpright")
+    pe.add_argument("--instruction")
+    pe.add_argument("--llm", choices=["offline", "openai"], default="offline")
+    pe.add_argument("--model", help="LLM model name (or PRISM_LLM_MODEL)")
+    pe.add_argument("--feedback", choices=["cli", "file", "simulated", "web", "none"], default="simulated")
+    pe.add_argument("--feedback-file")
+    pe.add_argument("--feedback-timeout", type=float)
+    pe.add_argument("--mode", choices=["hybrid", "auto", "eureka-only"], default="hybrid")
+    pe.add_argument("--dataset", help="demo dataset (observation statistics for eureka-only)")
+    pe.add_argument("--preset", choices=["quick", "default"], default="default")
+    pe.add_argument("--executor", choices=["local", "ray"], default="local")
+    pe.add_argument("--workers", type=int, default=1)
+    pe.add_argument("--seed", type=int, default=0)
+    pe.add_argument("--out", required=True)
+    pe.set_defaults(func=cmd_personalize)
+
+    ru = sub.add_parser("run", help="the whole pipeline, offline, with a report")
+    ru.add_argument("--preset", choices=["quick", "default"], default="default")
+    ru.add_argument("--out", help="run directory (default runs/<preset>-<date>)")
+    ru.add_argument("--resume", help="continue the run in this directory")
+    ru.add_argument("--feedback", choices=["simulated", "cli", "web", "file"], default="simulated")
+    ru.add_argument("--feedback-file")
+    ru.add_argument("--llm", choices=["offline", "openai"], default="offline")
+    ru.add_argument("--model")
+    ru.add_argument("--instruction")
+    ru.add_argument("--augment", action="store_true", help="add MimicGen-style augmented demos")
+    ru.add_argument("--seed", type=int, default=0)
+    ru.add_argument("--force", action="store_true", help="overwrite an existing run directory")
+    ru.set_defaults(func=cmd_run)
+
+    co = sub.add_parser("compare", help="hybrid vs auto vs eureka-only over seeds (paper Fig. 3)")
+    co.add_argument("--preset", choices=["quick", "default"], default="default")
+    co.add_argument("--seeds", type=int, default=3)
+    co.add_argument("--out", default="runs/compare")
+    co.set_defaults(func=cmd_compare)
+
+    b = sub.add_parser("bench", help="benchmarks against a baseline measured in the same run")
+    b.add_argument("what", choices=["sim", "ppo", "demos"])
+    b.add_argument("--json", action="store_true", help="one-line JSON")
+    b.add_argument("--envs", type=int, default=256)
+    b.add_argument("--threads", type=int, default=2)
+    b.set_defaults(func=cmd_bench)
+
+    u = sub.add_parser("ui", help="browse past runs in the browser")
+    u.add_argument("runs_root", nargs="?", default="runs")
+    u.add_argument("--host", default="127.0.0.1")
+    u.add_argument("--port", type=int, default=0)
+    u.set_defaults(func=cmd_ui)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args) or 0
+    except KeyboardInterrupt:
+        print("\ninterrupted: finished work is saved; rerun with --resume to continue", file=sys.stderr)
+        return 130
+    except Exception as exc:  # expected failures carry a message naming what and where
+        from prism.errors import USER_ERRORS
+        if isinstance(exc, USER_ERRORS):
+            print(f"prism: error: {exc}", file=sys.stderr)
+            return 2
+        raise
+
+
+if __name__ == "__main__":
+    sys.exit(main())

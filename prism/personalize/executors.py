@@ -1,0 +1,168 @@
+"""Where reward candidates train: one worker process per candidate, behind one interface.
+
+``LocalExecutor`` runs up to ``workers`` candidates at once as spawned processes, each with its own
+wall-clock timeout and memory limit (the candidate's reward code runs inside that process, so a
+runaway reward only takes its own candidate down). ``RayExecutor`` submits the same job function as
+Ray tasks so a cluster can train all K candidates at once.
+"""
+from __future__ import annotations
+
+import json
+import multiprocessing as mp
+import os
+import time
+import traceback
+from pathlib import Path
+
+
+def train_candidate(job: dict) -> dict:
+    """Train one reward candidate (runs in a worker). Writes and returns its result dict."""
+    import torch
+
+    from prism.personalize.sandbox import apply_limits, compile_reward
+    from prism.rl.ppo import PPOConfig
+    from prism.rl.refine import refine
+
+    out = Path(job["out_dir"])
+    out.mkdir(parents=True, exist_ok=True)
+    if job.get("memory_mb"):
+        apply_limits(job["memory_mb"])
+    torch.set_num_threads(job.get("threads", 2))
+    reward_fn = compile_reward(job["code"])
+    cfg = PPOConfig(**job["ppo"])
+    summary = refine(job["init_policy"], out, cfg, dataset_path=job.get("dataset"), fresh=job.get("fresh", False),
+                     resume=True, eval_episodes=job["fitness_episodes"], progress=job.get("progress", False),
+                     extra_terms=[("pers", reward_fn, 1.0, True)], log_name=job.get("log_name", "candidate"))
+    ev = summary["evaluation"]
+    import torch as _t
+    curves = _t.load(out / "last.pt", weights_only=False).get("term_curves", {})
+    result = {
+        "status": "ok", "fitness": ev["success_rate"], "metrics": ev["metrics"],
+        "failure_modes": ev["failure_modes"], "success_ci95": ev["success_ci95"],
+        "env_steps": summary["env_steps"], "wall_s": summary["wall_s"], "policy": summary["policy"],
+        "term_curves": curves, "curve": summary["curve"],
+    }
+    _write_json(out / "result.json", result)
+    return result
+
+
+def _worker_entry(job: dict) -> None:
+    out = Path(job["out_dir"])
+    try:
+        train_candidate(job)
+    except BaseException as exc:  # report why the candidate failed, never take the loop down
+        _write_json(out / "result.json", {"status": "failed", "fitness": 0.0,
+                                          "error": f"{type(exc).__name__}: {exc}",
+                                          "traceback": traceback.format_exc(limit=6)})
+
+
+def _write_json(path: Path, obj: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(obj, indent=2, default=float))
+    os.replace(tmp, path)
+
+
+def read_result(out_dir: str | Path) -> dict | None:
+    p = Path(out_dir) / "result.json"
+    if not p.exists():
+        return None
+    try:
+        return json.loads(p.read_text())
+    except json.JSONDecodeError:
+        return None
+
+
+class LocalExecutor:
+    name = "local"
+
+    def __init__(self, workers: int = 1, timeout_s: float | None = None, poll_s: float = 0.5, progress=None):
+        self.workers = max(1, workers)
+        self.timeout_s = timeout_s
+        self.poll_s = poll_s
+        self.progress = progress
+        self._ctx = mp.get_context("spawn")
+
+    def run(self, jobs: list[dict]) -> list[dict]:
+        """Run jobs (dicts for train_candidate); finished ones (result.json present) are reused."""
+        results: dict[int, dict] = {}
+        pending = []
+        for i, job in enumerate(jobs):
+            done = read_result(job["out_dir"])
+            if done is not None:
+                results[i] = done
+            else:
+                pending.append(i)
+        running: dict[int, tuple] = {}
+        try:
+            while pending or running:
+                while pending and len(running) < self.workers:
+                    i = pending.pop(0)
+                    p = self._ctx.Process(target=_worker_entry, args=(jobs[i],), daemon=False)
+                    p.start()
+                    running[i] = (p, time.monotonic())
+                for i, (p, t0) in list(running.items()):
+                    if not p.is_alive():
+                        p.join()
+                        res = read_result(jobs[i]["out_dir"])
+                        if res is None:
+                            res = {"status": "failed", "fitness": 0.0,
+                                   "error": f"worker died with exit code {p.exitcode} "
+                                            "(killed by the memory limit or a signal?)"}
+                        results[i] = res
+                        del running[i]
+                    elif self.timeout_s and time.monotonic() - t0 > self.timeout_s:
+                        p.kill()
+                        p.join()
+                        res = {"status": "failed", "fitness": 0.0,
+                               "error": f"candidate exceeded its wall-clock limit of {self.timeout_s:.0f} s"}
+                        _write_json(Path(jobs[i]["out_dir"]) / "result.json", res)
+                        results[i] = res
+                        del running[i]
+                if running:
+                    time.sleep(self.poll_s)
+        finally:
+            for p, _ in running.values():  # Ctrl-C: stop the workers, keep what finished
+                p.kill()
+        return [results[i] for i in range(len(jobs))]
+
+
+class RayExecutor:
+    """Runs candidates as Ray tasks (``pip install prism-robot[ray]``); all K at once on a cluster."""
+    name = "ray"
+
+    def __init__(self, address: str | None = None, num_cpus_per_task: float = 2.0, timeout_s: float | None = None):
+        try:
+            import ray
+        except ImportError as exc:
+            raise RuntimeError("--executor ray needs Ray: pip install 'prism-robot[ray]'") from exc
+        self.ray = ray
+        if not ray.is_initialized():
+            ray.init(address=address, ignore_reinit_error=True, include_dashboard=False, log_to_driver=False)
+        self.remote = ray.remote(num_cpus=num_cpus_per_task)(_ray_task)
+        self.timeout_s = timeout_s
+
+    def run(self, jobs: list[dict]) -> list[dict]:
+        out: list[dict | None] = [read_result(j["out_dir"]) for j in jobs]
+        refs = {i: self.remote.remote(j) for i, j in enumerate(jobs) if out[i] is None}
+        for i, ref in refs.items():
+            try:
+                out[i] = self.ray.get(ref, timeout=self.timeout_s)
+            except Exception as exc:  # a task error or timeout fails that candidate only
+                self.ray.cancel(ref, force=True)
+                out[i] = {"status": "failed", "fitness": 0.0, "error": f"ray task failed: {exc}"}
+                _write_json(Path(jobs[i]["out_dir"]) / "result.json", out[i])
+        return out  # type: ignore[return-value]
+
+
+def _ray_task(job: dict) -> dict:
+    _worker_entry(job)
+    return read_result(job["out_dir"]) or {"status": "failed", "fitness": 0.0, "error": "no result"}
+
+
+def make_executor(name: str, workers: int = 1, timeout_s: float | None = None):
+    if name == "local":
+        return LocalExecutor(workers=workers, timeout_s=timeout_s)
+    if name == "ray":
+        return RayExecutor(timeout_s=timeout_s)
+    raise ValueError(f"unknown executor '{name}' (choose local or ray)")

@@ -1,0 +1,334 @@
+"""The personalization loop (paper §3.3; the Eureka paradigm with sparse human feedback).
+
+For each iteration: the author proposes K reward candidates -> each is validated in the sandbox ->
+each valid one fine-tunes the policy from the current best checkpoint for B env steps (in a worker
+process) -> fitness = the target task's success on seeded evaluation episodes -> the best is kept ->
+a reflection on its training statistics goes back to the author. After every N automated iterations
+a human feedback prompt is requested (mode ``hybrid``); M cycles.
+
+Everything is persisted under the run directory, one folder per iteration, so ``resume`` continues
+after a crash without redoing finished candidates (a kill -9 loses only the candidates in flight).
+"""
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from prism.personalize.reflection import build_reflection
+from prism.personalize.types import AuthorRequest, Checkpoint, Feedback
+
+DEFAULT_INSTRUCTION = ("Place the cube on the table at the marked spot instead of tossing it, "
+                       "and keep it upright the whole time")
+MODES = ("hybrid", "auto", "eureka-only")
+
+
+class PersonalizeError(RuntimeError):
+    pass
+
+
+@dataclass
+class PersonalizeConfig:
+    task: str = "PickPlaceUpright"
+    instruction: str = DEFAULT_INSTRUCTION
+    mode: str = "hybrid"
+    iterations_per_cycle: int = 5        # N
+    cycles: int = 2                      # M
+    candidates: int = 2                  # K
+    candidate_steps: int = 300_000       # B
+    fitness_episodes: int = 100
+    final_episodes: int = 500
+    max_retries: int = 2                 # re-ask the author when every candidate of an iteration failed
+    workers: int = 1
+    executor: str = "local"
+    candidate_timeout_s: float = 1800.0
+    memory_mb: int = 6000
+    seed: int = 0
+    ppo: dict = field(default_factory=lambda: {
+        "num_envs": 256, "rollout_len": 32, "actor_lr": 1e-4, "critic_lr": 1e-3, "clip": 0.2,
+        "bc_coef": 0.0, "std_min": 0.08, "std_max": 0.25, "critic_warmup_iters": 2, "eval_every": 0,
+        "target_kl": 0.05,
+    })
+
+    def __post_init__(self):
+        if self.mode not in MODES:
+            raise PersonalizeError(f"unknown mode '{self.mode}'; choose one of {', '.join(MODES)}")
+        if not self.instruction or not self.instruction.strip():
+            raise PersonalizeError("the instruction is empty: say what the robot should do differently")
+
+    @property
+    def total_iterations(self) -> int:
+        return self.iterations_per_cycle * self.cycles
+
+
+class PersonalizationLoop:
+    def __init__(self, cfg: PersonalizeConfig, out_dir: str | Path, init_policy: str | Path | None,
+                 author, feedback=None, executor=None, dataset: str | Path | None = None,
+                 base_terms_doc: str = "", progress: bool = True):
+        self.cfg, self.out = cfg, Path(out_dir)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.author, self.feedback = author, feedback
+        if executor is None:
+            from prism.personalize.executors import make_executor
+            executor = make_executor(cfg.executor, cfg.workers, cfg.candidate_timeout_s)
+        self.executor = executor
+        self.dataset = str(dataset) if dataset else None
+        if cfg.mode == "eureka-only":
+            init_policy = None             # the same loop from a fresh policy
+        elif init_policy is None:
+            raise PersonalizeError("hybrid/auto personalization starts from a refined policy: pass --policy")
+        self.init_policy = str(init_policy) if init_policy else None
+        self.base_terms_doc = base_terms_doc or "- task_success (weight 1): 1 on the step the cube is placed upright"
+        self.progress_print = progress
+        self.state = self._load_state()
+
+    # -- persistence --------------------------------------------------------------------------
+    def _state_path(self) -> Path:
+        return self.out / "state.json"
+
+    def _load_state(self) -> dict:
+        p = self._state_path()
+        if p.exists():
+            try:
+                st = json.loads(p.read_text())
+            except json.JSONDecodeError as exc:
+                raise PersonalizeError(f"{p} is corrupted ({exc}); remove it to restart personalization") from exc
+            if st.get("format") != "prism-personalize-1":
+                raise PersonalizeError(f"{p} was written by another PRISM version (format {st.get('format')!r})")
+            if st.get("config", {}).get("instruction") != self.cfg.instruction or \
+                    st.get("config", {}).get("mode") != self.cfg.mode:
+                raise PersonalizeError(f"{p} belongs to a run with another instruction or mode; use a new --out")
+            return st
+        return {"format": "prism-personalize-1", "config": asdict(self.cfg), "completed": 0,
+                "best": {"fitness": -1.0, "policy": self.init_policy, "code": "", "iteration": -1},
+                "metrics": [], "feedback_history": [], "reflection": "", "human_feedback": "",
+                "errors": [], "tokens": {"prompt": 0, "completion": 0}, "accepted": False,
+                "env_steps": 0, "wall_s": 0.0}
+
+    def _save_state(self) -> None:
+        tmp = self._state_path().with_suffix(".tmp")
+        tmp.write_text(json.dumps(self.state, indent=2, default=float))
+        os.replace(tmp, self._state_path())
+
+    # -- main loop -----------------------------------------------------------------------------
+    def run(self) -> dict:
+        cfg, st = self.cfg, self.state
+        t_start = time.perf_counter() - st["wall_s"]
+        while st["completed"] < cfg.total_iterations and not st["accepted"]:
+            it = st["completed"]
+            self._iteration(it)
+            st["completed"] = it + 1
+            st["wall_s"] = time.perf_counter() - t_start
+            self._save_state()
+            if cfg.mode == "hybrid" and (it + 1) % cfg.iterations_per_cycle == 0 and self.feedback is not None:
+                self._human_checkpoint(cycle=(it + 1) // cfg.iterations_per_cycle, iteration=it)
+                self._save_state()
+        return self.finish(time.perf_counter() - t_start)
+
+    def _iteration(self, it: int) -> None:
+        cfg, st = self.cfg, self.state
+        it_dir = self.out / f"iter_{it:03d}"
+        it_dir.mkdir(exist_ok=True)
+        errors = list(st.get("errors", []))
+        results: list[dict] = []
+        codes: list[str] = []
+        for attempt in range(cfg.max_retries + 1):
+            att_dir = it_dir if attempt == 0 else it_dir / f"retry_{attempt}"
+            att_dir.mkdir(exist_ok=True)
+            codes = self._propose(it, att_dir, errors)
+            valid, jobs = self._validate(codes, att_dir)
+            self._progress(stage="personalize", iteration=it + 1, total_iterations=cfg.total_iterations,
+                           candidate=f"training {len(jobs)} of {len(codes)}", env_steps=st["env_steps"])
+            trained = self.executor.run([j for _, j in jobs]) if jobs else []
+            results = [None] * len(codes)  # type: ignore[list-item]
+            for (ci, _), res in zip(jobs, trained):
+                results[ci] = res
+            for ci, v in enumerate(valid):
+                if v is not None:
+                    results[ci] = {"status": "invalid", "fitness": 0.0, "error": v}
+            ok = [r for r in results if r and r.get("status") == "ok"]
+            st["env_steps"] += sum(r.get("env_steps", 0) for r in ok)
+            if ok:
+                break
+            errors = [f"candidate {ci}: {r.get('error')}" for ci, r in enumerate(results) if r]
+            if self.progress_print:
+                print(f"[personalize] iteration {it + 1}: every candidate failed "
+                      f"(attempt {attempt + 1}/{cfg.max_retries + 1}); errors go back to the author")
+        best_i = int(np.argmax([r.get("fitness", 0.0) if r else -1 for r in results]))
+        best = results[best_i]
+        row = {"iteration": it + 1, "success": best.get("fitness", 0.0),
+               "place_success": best.get("metrics", {}).get("place_success", 0.0),
+               "upright_success": best.get("metrics", {}).get("upright_success", 0.0),
+               "failure_modes": best.get("failure_modes", {}), "env_steps": st["env_steps"],
+               "candidate": best_i, "status": best.get("status"),
+               "candidates": [{"fitness": r.get("fitness", 0.0), "status": r.get("status"),
+                               "error": r.get("error")} if r else None for r in results]}
+        st["metrics"].append(row)
+        st["errors"] = [] if best.get("status") == "ok" else errors
+        if best.get("status") == "ok":
+            if best["fitness"] >= st["best"]["fitness"]:
+                st["best"] = {"fitness": best["fitness"], "policy": best["policy"], "code": codes[best_i],
+                              "iteration": it, "candidate": best_i, "metrics": best.get("metrics", {}),
+                              "term_curves": best.get("term_curves", {})}
+            st["reflection"] = build_reflection(best, codes[best_i], cfg.fitness_episodes, it + 1)
+        (it_dir / "reflection.txt").write_text(st["reflection"])
+        st["human_feedback_used"] = st.get("human_feedback", "")
+        st["human_feedback"] = ""    # a human prompt informs the iteration right after its checkpoint
+        if self.progress_print:
+            print(f"[personalize] iteration {it + 1}/{cfg.total_iterations}: best candidate {best_i} "
+                  f"success {100 * row['success']:.1f}% (place {100 * row['place_success']:.1f}%, "
+                  f"upright {100 * row['upright_success']:.1f}%), best so far "
+                  f"{100 * max(0.0, st['best']['fitness']):.1f}%", flush=True)
+
+    def _propose(self, it: int, att_dir: Path, errors: list[str]) -> list[str]:
+        """Ask the author (or reuse the persisted reply on resume)."""
+        cfg, st = self.cfg, self.state
+        reply_path = att_dir / "reply.json"
+        if reply_path.exists():
+            return json.loads(reply_path.read_text())["codes"]
+        req = AuthorRequest(instruction=cfg.instruction, num_candidates=cfg.candidates, iteration=it,
+                            reflection=st.get("reflection", ""), human_feedback=st.get("human_feedback", ""),
+                            previous_best_code=st["best"].get("code", ""), errors=errors,
+                            feedback_history=list(st["feedback_history"]))
+        try:
+            reply = self.author.propose(req)
+        except Exception as exc:
+            (att_dir / "author_error.txt").write_text(f"{type(exc).__name__}: {exc}")
+            raise
+        codes = [c.code for c in reply.candidates]
+        st["tokens"]["prompt"] += reply.prompt_tokens
+        st["tokens"]["completion"] += reply.completion_tokens
+        for ci, c in enumerate(reply.candidates):
+            cdir = att_dir / f"cand_{ci}"
+            cdir.mkdir(exist_ok=True)
+            (cdir / "reward.py").write_text(c.code)
+        payload = {"request": asdict(req), "codes": codes, "author": getattr(self.author, "name", "?"),
+                   "rationales": [c.rationale for c in reply.candidates],
+                   "unmapped": sorted({u for c in reply.candidates for u in c.unmapped}),
+                   "messages": reply.messages, "raw_replies": reply.raw_replies,
+                   "dropped": list(getattr(reply, "dropped", [])),
+                   "tokens": {"prompt": reply.prompt_tokens, "completion": reply.completion_tokens}}
+        tmp = reply_path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(payload, indent=2, default=str))
+        os.replace(tmp, reply_path)
+        if payload["unmapped"] and self.progress_print:
+            print(f"[personalize] the author could not map: {'; '.join(payload['unmapped'])}")
+        return codes
+
+    def _validate(self, codes: list[str], att_dir: Path) -> tuple[list[str | None], list[tuple[int, dict]]]:
+        from prism.personalize.sandbox import trial_run, validate_source
+        cfg, st = self.cfg, self.state
+        verdicts: list[str | None] = []
+        jobs = []
+        for ci, code in enumerate(codes):
+            cdir = att_dir / f"cand_{ci}"
+            cdir.mkdir(exist_ok=True)
+            errs = validate_source(code)
+            if not errs:
+                trial = trial_run(code)
+                if not trial.ok:
+                    errs = [trial.reason]
+            (cdir / "validation.json").write_text(json.dumps({"ok": not errs, "errors": errs}, indent=2))
+            verdicts.append("; ".join(errs) if errs else None)
+            if errs:
+                continue
+            fresh = self.cfg.mode == "eureka-only" and st["best"]["policy"] is None
+            ppo = dict(cfg.ppo)
+            ppo.update(task=cfg.task, total_steps=cfg.candidate_steps, seed=cfg.seed + 1000 * st["completed"] + ci,
+                       threads=2 if cfg.workers == 1 else 1, torch_threads=2 if cfg.workers == 1 else 1)
+            jobs.append((ci, {
+                "code": code, "out_dir": str(cdir / "train"), "init_policy": st["best"]["policy"],
+                "fresh": fresh, "dataset": self.dataset, "ppo": ppo, "fitness_episodes": cfg.fitness_episodes,
+                "memory_mb": cfg.memory_mb, "threads": ppo["torch_threads"],
+                "log_name": f"iter{st['completed'] + 1}-cand{ci}",
+            }))
+        return verdicts, jobs
+
+    # -- human feedback ------------------------------------------------------------------------
+    def _human_checkpoint(self, cycle: int, iteration: int) -> None:
+        st = self.state
+        videos = self._record_videos(cycle)
+        curves = {k: [float(x) for x in v] for k, v in (st["best"].get("term_curves") or {}).items()}
+        code_path = self.out / f"checkpoint_{cycle}" / "best_reward.py"
+        code_path.parent.mkdir(parents=True, exist_ok=True)
+        code_path.write_text(st["best"].get("code", ""))
+        cp = Checkpoint(cycle=cycle, iteration=iteration + 1, instruction=self.cfg.instruction,
+                        metrics=st["metrics"], reward_curves=_subsample_curves(curves, 10),
+                        best_code=st["best"].get("code", ""), videos=videos,
+                        feedback_history=list(st["feedback_history"]), run_dir=str(self.out),
+                        best_code_path=str(code_path.relative_to(self.out)))
+        fb: Feedback = self.feedback.request(cp)
+        record = {"cycle": cycle, "after_iteration": iteration + 1, "text": fb.text, "accept": fb.accept,
+                  "source": fb.source}
+        (self.out / f"feedback_cycle{cycle}.json").write_text(json.dumps(record, indent=2))
+        st.setdefault("feedback_records", []).append(record)
+        if fb.text:
+            st["feedback_history"].append(fb.text)
+            st["human_feedback"] = fb.text
+        if fb.accept:
+            st["accepted"] = True
+        if self.progress_print:
+            what = "accepted the policy" if fb.accept else (f'said: "{fb.text}"' if fb.text else "gave no feedback")
+            print(f"[personalize] checkpoint {cycle}: the {fb.source} user {what}", flush=True)
+
+    def _record_videos(self, cycle: int) -> dict:
+        """A typical success and a typical failure of the current best policy (paths relative to out)."""
+        try:
+            from prism.report import record_policy_videos
+            vids = record_policy_videos(self.state["best"]["policy"], self.cfg.task,
+                                        self.out / f"checkpoint_{cycle}", seed=7000 + cycle, num_envs=6)
+            return {k: str(Path(v).relative_to(self.out)) for k, v in vids.items()}
+        except Exception as exc:  # videos help the person; their failure must not stop the loop
+            print(f"[personalize] could not record checkpoint videos: {exc}")
+            return {}
+
+    def _progress(self, **info) -> None:
+        if self.feedback is not None and hasattr(self.feedback, "progress"):
+            try:
+                self.feedback.progress(info)
+            except Exception:
+                pass
+
+    # -- final ---------------------------------------------------------------------------------
+    def finish(self, wall_s: float) -> dict:
+        from prism.evaluate import evaluate_policy
+        from prism.policies.gmm_rnn import load_checkpoint
+        st, cfg = self.state, self.cfg
+        best_policy = st["best"]["policy"]
+        summary = {"stage": "personalize", "task": cfg.task, "mode": cfg.mode, "instruction": cfg.instruction,
+                   "iterations": st["completed"], "accepted_early": st["accepted"],
+                   "env_steps": st["env_steps"], "wall_s": round(wall_s, 2), "llm_tokens": st["tokens"],
+                   "metrics_per_iteration": st["metrics"], "feedback": st.get("feedback_records", []),
+                   "author": getattr(self.author, "name", "?")}
+        if best_policy is None or st["best"]["fitness"] < 0:
+            summary.update(success_rate=0.0, place_success=0.0, upright_success=0.0, best_code_path=None)
+        else:
+            model, _ = load_checkpoint(best_policy)
+            actor = getattr(model, "actor", model)
+            ev = evaluate_policy(actor, cfg.task, episodes=cfg.final_episodes, seed=123_456)
+            code_path = self.out / "best_reward.py"
+            code_path.write_text(st["best"]["code"])
+            summary.update(success_rate=ev["success_rate"], success_ci95=ev["success_ci95"],
+                           place_success=ev["metrics"].get("place_success", 0.0),
+                           upright_success=ev["metrics"].get("upright_success", 0.0),
+                           evaluation=ev, best_code_path=str(code_path), policy=best_policy,
+                           best_iteration=st["best"]["iteration"] + 1)
+        tmp = self.out / "summary.json.tmp"
+        tmp.write_text(json.dumps(summary, indent=2, default=float))
+        os.replace(tmp, self.out / "summary.json")
+        return summary
+
+
+def _subsample_curves(curves: dict[str, list[float]], n: int) -> dict[str, list[float]]:
+    out = {}
+    for k, v in curves.items():
+        if len(v) <= n:
+            out[k] = list(v)
+        else:
+            idx = np.linspace(0, len(v) - 1, n).round().astype(int)
+            out[k] = [v[i] for i in idx]
+    return out

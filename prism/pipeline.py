@@ -1,0 +1,435 @@
+"""`prism run`: demos -> (augmentation) -> IL -> refinement -> personalization -> evaluation -> report.
+
+Stages communicate only through files in the run directory (``runs/<name>/<stage>/``); a stage is
+complete when its ``stage.json`` exists, so ``--resume`` skips finished stages and continues the
+unfinished one from its own checkpoints. ``run_config.json`` pins the preset and the PRISM version.
+"""
+from __future__ import annotations
+
+import copy
+import json
+import os
+import time
+from dataclasses import replace
+from datetime import datetime
+from pathlib import Path
+
+import prism
+
+RUN_FORMAT = "prism-run-1"
+
+PRESETS: dict[str, dict] = {
+    # for trying it and for CI: small budgets, <= 5 min on a 2-core machine
+    "quick": {
+        "demos": {"n": 50, "skill": 0.5, "num_envs": 25},
+        "augment": {"n": 100},
+        "il": {"epochs": 40, "eval_every_epochs": 20, "eval_episodes": 50, "final_episodes": 100},
+        "refine": {"total_steps": 65_536, "num_envs": 128, "rollout_len": 32, "eval_every": 0,
+                   "final_episodes": 100},
+        "personalize": {"iterations_per_cycle": 1, "cycles": 1, "candidates": 1, "candidate_steps": 16_384,
+                        "fitness_episodes": 50, "final_episodes": 100,
+                        "ppo": {"num_envs": 128, "rollout_len": 32}},
+        "videos": True,
+    },
+    # the paper reproduction: <= 60 min in total on a 2-core machine
+    "default": {
+        "demos": {"n": 50, "skill": 0.5, "num_envs": 25},
+        "augment": {"n": 1000},
+        "il": {"epochs": 300, "eval_every_epochs": 50, "eval_episodes": 100, "final_episodes": 500},
+        "refine": {"total_steps": 3_000_000, "num_envs": 256, "rollout_len": 32, "eval_every": 20,
+                   "eval_episodes": 100, "final_episodes": 500},
+        "personalize": {"iterations_per_cycle": 5, "cycles": 2, "candidates": 2, "candidate_steps": 262_144,
+                        "fitness_episodes": 100, "final_episodes": 500},
+        "videos": True,
+    },
+}
+
+
+class PipelineError(RuntimeError):
+    pass
+
+
+def _write_json(path: Path, obj) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=2, default=str))
+    os.replace(tmp, path)
+
+
+def _read_json(path: Path, stage: str) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise PipelineError(f"stage '{stage}': cannot read {path}: {exc}. Remove the stage folder to redo it.") from exc
+
+
+# ------------------------------------------------------------------ stages (also used by the CLI)
+def train_il_stage(dataset: str | Path, out: str | Path, epochs: int = 200, seed: int = 0, resume: bool = False,
+                   eval_episodes: int = 50, eval_every_epochs: int = 50, extra_datasets=(),
+                   final_episodes: int = 500, progress: bool = True) -> dict:
+    from prism.evaluate import evaluate_policy
+    from prism.il.dataset import read_env_args
+    from prism.il.train import ILConfig, train_il
+    from prism.policies.gmm_rnn import load_checkpoint
+
+    t0 = time.perf_counter()
+    out = Path(out)
+    task = read_env_args(dataset).get("env_name", "PickToss")
+    cfg = ILConfig(epochs=epochs, seed=seed, eval_every_epochs=min(eval_every_epochs, epochs),
+                   eval_episodes=eval_episodes, num_threads=2)
+
+    def evaluate_fn(policy):
+        return evaluate_policy(policy, task, episodes=eval_episodes, seed=20_000)["success_rate"]
+
+    train_summary = train_il(dataset, out, cfg, evaluate_fn=evaluate_fn, extra_datasets=extra_datasets,
+                             progress=progress, resume=resume)
+    policy, meta = load_checkpoint(out / "best.pt")
+    ev = evaluate_policy(policy, task, episodes=final_episodes, seed=90_000)
+    summary = {"stage": "il", "task": task, "success_rate": ev["success_rate"], "success_ci95": ev["success_ci95"],
+               "evaluation": ev, "policy": str(out / "best.pt"), "epochs": epochs,
+               "train_wall_s": train_summary.get("wall_s"), "wall_s": round(time.perf_counter() - t0, 2),
+               "env_steps": 0, "dataset": str(dataset)}
+    _write_json(out / "stage.json", summary)
+    return summary
+
+
+def make_author(llm: str, model: str | None = None, cache_dir: str | Path | None = None, seed: int = 0):
+    if llm == "offline":
+        from prism.personalize.offline_author import OfflineAuthor
+        return OfflineAuthor()
+    if llm == "openai":
+        from prism.personalize.llm_author import LLMAuthor
+        kwargs = {"cache_dir": cache_dir} if cache_dir else {}
+        if model:
+            kwargs["model"] = model
+        return LLMAuthor.from_env(**kwargs)
+    raise PipelineError(f"unknown --llm '{llm}' (offline or openai)")
+
+
+def make_feedback(kind: str, run_dir: Path, feedback_file=None, timeout=None, seed: int = 0):
+    if kind == "none":
+        return None
+    from prism.personalize.feedback import make_feedback_channel
+    if kind == "web":
+        from prism.web.server import WebFeedback
+        return WebFeedback(run_dir, timeout_s=timeout)
+    if kind == "file":
+        if not feedback_file:
+            raise PipelineError("--feedback file needs --feedback-file FILE.yaml")
+        return make_feedback_channel("file", path=feedback_file)
+    if kind == "simulated":
+        return make_feedback_channel("simulated", seed=seed)
+    return make_feedback_channel(kind)
+
+
+def personalize_stage(policy, out, instruction=None, llm="offline", model=None, feedback="simulated",
+                      feedback_file=None, mode="hybrid", task="PickPlaceUpright", dataset=None, preset="default",
+                      executor="local", workers=1, feedback_timeout=None, seed=0, overrides: dict | None = None,
+                      progress: bool = True) -> dict:
+    from prism.personalize.loop import DEFAULT_INSTRUCTION, PersonalizationLoop, PersonalizeConfig
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    p = copy.deepcopy(PRESETS[preset]["personalize"])
+    p.update(overrides or {})
+    ppo = PersonalizeConfig().ppo
+    ppo.update(p.pop("ppo", {}))
+    cfg = PersonalizeConfig(task=task, instruction=instruction or DEFAULT_INSTRUCTION, mode=mode, executor=executor,
+                            workers=workers, seed=seed, ppo=ppo, **p)
+    author = make_author(llm, model, cache_dir=out / "llm_cache", seed=seed)
+    channel = make_feedback(feedback if mode == "hybrid" else "none", out, feedback_file, feedback_timeout, seed)
+    from prism.rewards.terms import BUILTIN_TERMS
+    base_doc = f"- task_success (weight 1): {BUILTIN_TERMS['task_success'][1]}"
+    loop = PersonalizationLoop(cfg, out, policy, author, channel, dataset=dataset, base_terms_doc=base_doc,
+                               progress=progress)
+    try:
+        summary = loop.run()
+    finally:
+        if channel is not None and hasattr(channel, "close"):
+            channel.close()
+    return summary
+
+
+# ------------------------------------------------------------------ prism run
+STAGES = ("demos", "augment", "il", "refine", "personalize")
+
+
+def _run_dir(out: str | None, resume: str | None, preset: str) -> Path:
+    if resume:
+        return Path(resume)
+    if out:
+        return Path(out)
+    return Path("runs") / f"{preset}-{datetime.now().strftime('%Y%m%d-%H%M%S')}"
+
+
+def run_pipeline(preset: str = "default", out: str | None = None, resume: str | None = None,
+                 feedback: str = "simulated", llm: str = "offline", model: str | None = None, seed: int = 0,
+                 force: bool = False, augment: bool = False, feedback_file=None, instruction=None,
+                 progress: bool = True) -> dict:
+    run = _run_dir(out, resume, preset)
+    cfg_path = run / "run_config.json"
+    if resume:
+        if not cfg_path.exists():
+            raise PipelineError(f"--resume {run}: no run_config.json there (not a PRISM run directory)")
+        rc = _read_json(cfg_path, "run")
+        if rc.get("format") != RUN_FORMAT:
+            raise PipelineError(f"{cfg_path}: written by another PRISM version (format {rc.get('format')!r}, "
+                                f"this is {RUN_FORMAT}); start a new run")
+        preset, seed, augment = rc["preset"], rc["seed"], rc["augment"]
+        feedback, llm, instruction = rc.get("feedback", feedback), rc.get("llm", llm), rc.get("instruction")
+    else:
+        if run.exists() and any(run.iterdir()) and not force:
+            raise PipelineError(f"{run} already exists: use --resume {run} to continue it, or --force to start over")
+        if run.exists() and force:
+            import shutil
+            shutil.rmtree(run)
+        rc = {"format": RUN_FORMAT, "prism_version": prism.__version__, "preset": preset, "seed": seed,
+              "augment": augment, "feedback": feedback, "llm": llm, "instruction": instruction,
+              "created": datetime.now().isoformat(timespec="seconds")}
+        _write_json(cfg_path, rc)
+    P = PRESETS[preset]
+    stage_times: dict[str, float] = {}
+    t_total = time.perf_counter()
+    progress_line = StageProgress(STAGES if augment else tuple(s for s in STAGES if s != "augment"), progress)
+
+    def stage(name: str, fn):
+        marker = run / name / "stage.json"
+        if marker.exists():
+            res = _read_json(marker, name)
+            progress_line.skip(name)
+            return res
+        progress_line.start(name)
+        t0 = time.perf_counter()
+        res = fn()
+        res.setdefault("wall_s", round(time.perf_counter() - t0, 2))
+        _write_json(marker, res)
+        progress_line.done(name, res.get("wall_s", 0.0))
+        return res
+
+    from prism.demos import collect as demos
+
+    def do_demos():
+        path = run / "demos" / "demos.hdf5"
+        r = demos.collect(operator="scripted", task="PickToss", n=P["demos"]["n"], out=str(path), seed=seed,
+                          skill=P["demos"]["skill"], num_envs=P["demos"]["num_envs"])
+        info = demos.info(str(path))
+        return {"stage": "demos", "path": str(path), "collect": r, "info": _small_info(info), "env_steps": 0}
+
+    d = stage("demos", do_demos)
+    extra = []
+    if augment:
+        def do_aug():
+            path = run / "augment" / "augmented.hdf5"
+            r = demos.augment(d["path"], n=P["augment"]["n"], out=str(path), seed=seed)
+            return {"stage": "augment", "path": str(path), "result": r, "env_steps": 0}
+        extra = [stage("augment", do_aug)["path"]]
+
+    il = stage("il", lambda: train_il_stage(
+        d["path"], run / "il", epochs=P["il"]["epochs"], seed=seed, resume=True,
+        eval_episodes=P["il"]["eval_episodes"], eval_every_epochs=P["il"]["eval_every_epochs"],
+        extra_datasets=extra, final_episodes=P["il"]["final_episodes"], progress=progress))
+
+    def do_refine():
+        from prism.rl.ppo import PPOConfig
+        from prism.rl.refine import refine
+        r = dict(P["refine"])
+        final = r.pop("final_episodes")
+        cfg = PPOConfig(task="PickToss", seed=seed, **r)
+        return refine(il["policy"], run / "refine", cfg, dataset_path=d["path"], resume=True,
+                      eval_episodes=final, progress=progress)
+
+    rf = stage("refine", do_refine)
+
+    pz = stage("personalize", lambda: personalize_stage(
+        rf["policy"], run / "personalize", instruction=instruction, llm=llm, model=model, feedback=feedback,
+        feedback_file=feedback_file, mode="hybrid", dataset=d["path"], preset=preset, seed=seed,
+        progress=progress))
+
+    for name in ("demos", "augment", "il", "refine", "personalize"):
+        m = run / name / "stage.json"
+        if m.exists():
+            stage_times[name] = _read_json(m, name).get("wall_s", 0.0)
+    summary = {
+        "format": RUN_FORMAT, "run_dir": str(run), "preset": preset, "seed": seed,
+        "demos": d.get("info"), "il": _stage_view(il), "refine": _stage_view(rf),
+        "personalize": _stage_view(pz) | {k: pz.get(k) for k in (
+            "place_success", "upright_success", "mode", "iterations", "instruction", "feedback",
+            "best_code_path", "llm_tokens", "metrics_per_iteration")},
+        "stage_wall_s": stage_times, "total_wall_s": round(sum(stage_times.values()), 2),
+        "this_invocation_wall_s": round(time.perf_counter() - t_total, 2),
+        "versions": _versions(), "paper": {"il": 0.212, "refine": 0.98, "personalize": 0.968},
+    }
+    _write_json(run / "summary.json", summary)
+    if P.get("videos"):
+        _videos_and_plots(run, il, rf, pz)
+    from prism.report import write_report
+    html_path, md_path = write_report(run)
+    if progress:
+        print(f"[run] IL {100 * il['success_rate']:.1f} % -> refined {100 * rf['success_rate']:.1f} % -> "
+              f"personalized {100 * pz['success_rate']:.1f} % (place {100 * pz.get('place_success', 0):.1f} %, "
+              f"upright {100 * pz.get('upright_success', 0):.1f} %); total {summary['total_wall_s'] / 60:.1f} min")
+        print(f"[run] report: {html_path}")
+    return summary
+
+
+def _small_info(info: dict) -> dict:
+    return {k: v for k, v in info.items() if not isinstance(v, (list, dict)) or k in ("segments", "lengths")}
+
+
+def _stage_view(s: dict) -> dict:
+    return {k: s.get(k) for k in ("success_rate", "success_ci95", "env_steps", "wall_s", "policy", "task")}
+
+
+def _versions() -> dict:
+    from prism.rl.refine import versions
+    return versions()
+
+
+def _videos_and_plots(run: Path, il: dict, rf: dict, pz: dict) -> None:
+    from prism.report import record_policy_videos
+    vids = run / "videos"
+    jobs = [("il", il.get("policy"), "PickToss"), ("refine", rf.get("policy"), "PickToss"),
+            ("personalize", pz.get("policy"), "PickPlaceUpright")]
+    for name, policy, task in jobs:
+        if not policy:
+            continue
+        try:
+            got = record_policy_videos(policy, task, vids / name, seed=31, num_envs=4)
+            for label, path in got.items():
+                Path(path).replace(vids / f"{name}_{label}.mp4")
+            (vids / name).rmdir()
+        except Exception as exc:
+            print(f"[run] could not record {name} videos: {exc}")
+    _plots(run, rf, pz)
+
+
+def _plots(run: Path, rf: dict, pz: dict) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    plots = run / "plots"
+    plots.mkdir(exist_ok=True)
+    refine_summary = run / "refine" / "summary.json"
+    if refine_summary.exists():
+        curve = json.loads(refine_summary.read_text()).get("curve", [])
+        if curve:
+            fig, ax = plt.subplots(figsize=(5, 3.2))
+            ax.plot([c["env_steps"] for c in curve], [c["train_success"] for c in curve], label="training episodes")
+            ev = [(c["env_steps"], c["eval_success"]) for c in curve if c.get("eval_success") is not None]
+            if ev:
+                ax.plot(*zip(*ev), "o-", label="evaluation")
+            ax.set(xlabel="env steps", ylabel="PickToss success", ylim=(-0.02, 1.02), title="RL refinement")
+            ax.legend()
+            fig.tight_layout()
+            fig.savefig(plots / "refine.png", dpi=100)
+            plt.close(fig)
+    rows = pz.get("metrics_per_iteration") or []
+    if rows:
+        fig, ax = plt.subplots(figsize=(5, 3.2))
+        it = [r["iteration"] for r in rows]
+        for key in ("success", "place_success", "upright_success"):
+            ax.plot(it, [r[key] for r in rows], "o-", label=key)
+        ax.set(xlabel="personalization iteration", ylabel="rate", ylim=(-0.02, 1.02),
+               title="Personalization (best candidate per iteration)")
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(plots / "personalize.png", dpi=100)
+        plt.close(fig)
+
+
+class StageProgress:
+    """One progress line across stages: stage k/n, elapsed, ETA from the preset's typical split."""
+
+    def __init__(self, stages, enabled=True):
+        self.stages, self.enabled = list(stages), enabled
+        self.t0 = time.perf_counter()
+
+    def _k(self, name):
+        return self.stages.index(name) + 1 if name in self.stages else 0
+
+    def start(self, name):
+        if self.enabled:
+            print(f"[run] stage {self._k(name)}/{len(self.stages)}: {name} "
+                  f"(elapsed {(time.perf_counter() - self.t0) / 60:.1f} min)", flush=True)
+
+    def skip(self, name):
+        if self.enabled:
+            print(f"[run] stage {self._k(name)}/{len(self.stages)}: {name} already complete, skipped", flush=True)
+
+    def done(self, name, wall):
+        if self.enabled:
+            print(f"[run] stage {name} done in {wall / 60:.1f} min", flush=True)
+
+
+# ------------------------------------------------------------------ prism compare
+def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int = 3, progress: bool = True) -> dict:
+    """PRISM hybrid vs auto vs eureka-only (plus the IL-only level) over seeds, same budgets."""
+    from prism.pipeline import run_pipeline as _run
+    out_p = Path(out)
+    results: dict[str, list] = {"il": [], "refine": [], "hybrid": [], "auto": [], "eureka-only": []}
+    per_seed = []
+    for s in range(seeds):
+        base = out_p / f"seed{s}"
+        kw = dict(preset=preset, seed=s, progress=progress)
+        summ = _run(resume=str(base)) if (base / "run_config.json").exists() else _run(out=str(base), **kw)
+        rec = {"seed": s, "il": summ["il"]["success_rate"], "refine": summ["refine"]["success_rate"],
+               "hybrid": summ["personalize"]["success_rate"], "curves": {}}
+        rec["curves"]["hybrid"] = summ["personalize"].get("metrics_per_iteration") or []
+        for mode in ("auto", "eureka-only"):
+            mdir = out_p / f"seed{s}" / f"personalize_{mode}"
+            sp = mdir / "summary.json"
+            if sp.exists():
+                ms = json.loads(sp.read_text())
+            else:
+                ms = personalize_stage(summ["refine"]["policy"], mdir, mode=mode, preset=preset, seed=s,
+                                       dataset=str(base / "demos" / "demos.hdf5"), progress=progress)
+            rec[mode] = ms["success_rate"]
+            rec["curves"][mode] = ms.get("metrics_per_iteration") or []
+        per_seed.append(rec)
+        for k in results:
+            results[k].append(rec[k])
+    import numpy as np
+    table = {k: {"mean": float(np.mean(v)), "std": float(np.std(v)), "values": v} for k, v in results.items()}
+    _plot_compare(per_seed, out_p / "figure3.png")
+    summary = {"preset": preset, "seeds": seeds, "table": table, "per_seed": per_seed,
+               "hybrid_beats_auto": table["hybrid"]["mean"] > table["auto"]["mean"],
+               "eureka_only_fails": table["eureka-only"]["mean"] < 0.1}
+    _write_json(out_p / "compare.json", summary)
+    return {k: v for k, v in summary.items() if k != "per_seed"}
+
+
+def learned_marker(steps: list[float], values: list[float], window: int = 3, tol: float = 0.05):
+    """Index where the curve stays within ``tol`` of itself for ``window`` points ("learned")."""
+    for i in range(len(values) - window + 1):
+        seg = values[i:i + window]
+        if max(seg) - min(seg) <= tol and seg[-1] > 0.05:
+            return i
+    return None
+
+
+def _plot_compare(per_seed: list[dict], path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    colors = {"hybrid": "tab:green", "auto": "tab:blue", "eureka-only": "tab:red"}
+    for ax, key, title in ((axes[0], "place_success", "place goal"), (axes[1], "upright_success", "upright")):
+        for mode, col in colors.items():
+            curves = [r["curves"].get(mode) or [] for r in per_seed]
+            curves = [c for c in curves if c]
+            if not curves:
+                continue
+            n = min(len(c) for c in curves)
+            xs = np.mean([[row["env_steps"] for row in c[:n]] for c in curves], axis=0)
+            ys = np.array([[row[key] for row in c[:n]] for c in curves])
+            ax.plot(xs, ys.mean(0), "-", color=col, label=mode)
+            ax.fill_between(xs, ys.mean(0) - ys.std(0), ys.mean(0) + ys.std(0), color=col, alpha=0.15)
+            mk = learned_marker(list(xs), list(ys.mean(0)))
+            if mk is not None:
+                ax.plot(xs[mk], ys.mean(0)[mk], "o", color=col, markersize=9)
+        ax.set(xlabel="env steps (personalization)", ylabel=f"{title} success", ylim=(-0.02, 1.02), title=title)
+        ax.legend()
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
