@@ -56,7 +56,7 @@ def cmd_env_state_api(a) -> int:
 
 # ------------------------------------------------------------------ demos
 def cmd_demos(a) -> int:
-    from prism.demos import collect as demos
+    import prism.demos as demos
     if a.demos_cmd == "collect":
         res = demos.collect(operator=a.operator, task=a.task, n=a.n, out=a.out, seed=a.seed, skill=a.skill,
                             num_envs=a.envs)
@@ -66,7 +66,7 @@ def cmd_demos(a) -> int:
     elif a.demos_cmd == "replay":
         _print_json(demos.replay(a.file, demo=a.demo, video=a.video))
     elif a.demos_cmd == "augment":
-        _print_json(demos.augment(a.source, n=a.n, out=a.out, seed=a.seed))
+        _print_json(demos.augment(a.source, n=a.n, out_path=a.out, seed=a.seed))
     elif a.demos_cmd == "filter":
         _print_json(demos.filter_dataset(a.file, a.out, successful_only=not a.keep_failures, max_demos=a.max))
     elif a.demos_cmd == "merge":
@@ -79,7 +79,7 @@ def cmd_il_train(a) -> int:
     from prism.pipeline import train_il_stage
     summary = train_il_stage(a.dataset, a.out, epochs=a.epochs, seed=a.seed, resume=a.resume,
                              eval_episodes=a.eval_episodes, extra_datasets=a.extra or (),
-                             final_episodes=a.final_episodes)
+                             final_episodes=a.final_episodes, lr=a.lr, steps_per_epoch=a.steps_per_epoch)
     print(f"IL success on {summary['task']}: {100 * summary['success_rate']:.1f} % "
           f"over {summary['evaluation']['episodes']} episodes; checkpoint {summary['policy']}")
     return 0
@@ -166,7 +166,7 @@ def cmd_bench(a) -> int:
         from prism.bench.ppo import bench_ppo
         res = bench_ppo(num_envs=a.envs, threads=a.threads)
     else:
-        from prism.demos.collect import bench_demos
+        from prism.demos import bench_demos
         res = bench_demos()
     print(json.dumps(res, indent=None if a.json else 2))
     return 0
@@ -202,7 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--n", type=int, default=50)
     c.add_argument("--out", required=True)
     c.add_argument("--seed", type=int, default=0)
-    c.add_argument("--skill", type=float, default=0.5, help="synthetic operator skill in [0, 1]")
+    c.add_argument("--skill", type=float, default=0.7, help="synthetic operator skill in [0, 1]")
     c.add_argument("--envs", type=int, default=25, help="parallel worlds for the synthetic operator")
     i = d.add_parser("info", help="counts, success rate, lengths, segments")
     i.add_argument("file")
@@ -232,7 +232,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--dataset", required=True)
     t.add_argument("--extra", nargs="*", help="additional (e.g. augmented) datasets")
     t.add_argument("--out", required=True)
-    t.add_argument("--epochs", type=int, default=200)
+    t.add_argument("--epochs", type=int, default=120, help="epochs of --steps-per-epoch gradient steps")
+    t.add_argument("--steps-per-epoch", type=int, default=100)
+    t.add_argument("--lr", type=float, default=1e-3)
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--eval-episodes", type=int, default=50)
     t.add_argument("--final-episodes", type=int, default=500)

@@ -30,14 +30,20 @@ def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, flo
 class PolicyRunner:
     """Steps a recurrent policy over a batch of envs, resetting hidden state at episode starts."""
 
-    def __init__(self, policy, num_envs: int, mode: str = "low_noise", seed: int = 0):
+    def __init__(self, policy, num_envs: int, mode: str = "low_noise", seed: int = 0, reset_every: int | None = None):
         self.policy = policy
         self.mode = mode
         self.state = policy.initial_state(num_envs)
         self.gen = torch.Generator().manual_seed(seed)
+        # robomimic's rnn_horizon: restart the memory every k steps, as in training windows of length k
+        self.reset_every = reset_every if reset_every is not None else getattr(policy, "rnn_horizon", 0)
+        self.t = 0
 
     @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:
+        if self.reset_every and self.t > 0 and self.t % self.reset_every == 0:
+            self.state = self.policy.initial_state(obs.shape[0])
+        self.t += 1
         a, _, self.state = self.policy.step(torch.as_tensor(obs), self.state, mode=self.mode, generator=self.gen)
         return a.numpy().astype(np.float64)
 
@@ -47,11 +53,12 @@ class PolicyRunner:
 
 def evaluate_policy(policy, task: str, episodes: int = 500, seed: int = 10_000, max_envs: int = 256,
                     mode: str = "low_noise", threads: int | None = None, extra_terms=None,
-                    video_fn=None) -> dict:
+                    reset_every: int | None = None) -> dict:
     """Success rate (+ 95 % CI), per-metric rates, failure modes and episode lengths.
 
     ``extra_terms``: list of (name, fn, weight, has_components) reward terms to add (for reporting
-    personalized reward components). ``video_fn(env, runner)`` is unused here (see report)."""
+    personalized reward components). ``reset_every``: restart the policy's memory every k steps
+    (robomimic's rnn_horizon); None uses the policy's own setting."""
     policy.eval()
     t0 = time.perf_counter()
     per_episode: dict[str, list] = {}
@@ -63,7 +70,7 @@ def evaluate_policy(policy, task: str, episodes: int = 500, seed: int = 10_000, 
         obs, _ = env.reset(seed=batch_seed)
         for name, fn, w, comp in (extra_terms or []):
             env.reward_manager.add_term(name, fn, w, has_components=comp)
-        runner = PolicyRunner(policy, n, mode=mode, seed=batch_seed)
+        runner = PolicyRunner(policy, n, mode=mode, seed=batch_seed, reset_every=reset_every)
         finished = np.zeros(n, bool)
         for _ in range(env.horizon):
             a = runner.act(obs)

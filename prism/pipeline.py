@@ -21,9 +21,9 @@ RUN_FORMAT = "prism-run-1"
 PRESETS: dict[str, dict] = {
     # for trying it and for CI: small budgets, <= 5 min on a 2-core machine
     "quick": {
-        "demos": {"n": 50, "skill": 0.5, "num_envs": 25},
+        "demos": {"n": 50, "skill": 0.7, "num_envs": 25},
         "augment": {"n": 100},
-        "il": {"epochs": 40, "eval_every_epochs": 20, "eval_episodes": 50, "final_episodes": 100},
+        "il": {"epochs": 15, "eval_every_epochs": 15, "eval_episodes": 50, "final_episodes": 100},
         "refine": {"total_steps": 65_536, "num_envs": 128, "rollout_len": 32, "eval_every": 0,
                    "final_episodes": 100},
         "personalize": {"iterations_per_cycle": 1, "cycles": 1, "candidates": 1, "candidate_steps": 16_384,
@@ -33,9 +33,9 @@ PRESETS: dict[str, dict] = {
     },
     # the paper reproduction: <= 60 min in total on a 2-core machine
     "default": {
-        "demos": {"n": 50, "skill": 0.5, "num_envs": 25},
+        "demos": {"n": 50, "skill": 0.7, "num_envs": 25},
         "augment": {"n": 1000},
-        "il": {"epochs": 300, "eval_every_epochs": 50, "eval_episodes": 100, "final_episodes": 500},
+        "il": {"epochs": 120, "eval_every_epochs": 30, "eval_episodes": 100, "final_episodes": 500},
         "refine": {"total_steps": 3_000_000, "num_envs": 256, "rollout_len": 32, "eval_every": 20,
                    "eval_episodes": 100, "final_episodes": 500},
         "personalize": {"iterations_per_cycle": 5, "cycles": 2, "candidates": 2, "candidate_steps": 262_144,
@@ -64,9 +64,11 @@ def _read_json(path: Path, stage: str) -> dict:
 
 
 # ------------------------------------------------------------------ stages (also used by the CLI)
-def train_il_stage(dataset: str | Path, out: str | Path, epochs: int = 200, seed: int = 0, resume: bool = False,
+def train_il_stage(dataset: str | Path, out: str | Path, epochs: int = 100, seed: int = 0, resume: bool = False,
                    eval_episodes: int = 50, eval_every_epochs: int = 50, extra_datasets=(),
-                   final_episodes: int = 500, progress: bool = True) -> dict:
+                   final_episodes: int = 500, progress: bool = True, lr: float = 1e-3,
+                   steps_per_epoch: int = 100) -> dict:
+    """BC-GMM-RNN training (robomimic's convention: an epoch is ``steps_per_epoch`` gradient steps)."""
     from prism.evaluate import evaluate_policy
     from prism.il.dataset import read_env_args
     from prism.il.train import ILConfig, train_il
@@ -76,7 +78,7 @@ def train_il_stage(dataset: str | Path, out: str | Path, epochs: int = 200, seed
     out = Path(out)
     task = read_env_args(dataset).get("env_name", "PickToss")
     cfg = ILConfig(epochs=epochs, seed=seed, eval_every_epochs=min(eval_every_epochs, epochs),
-                   eval_episodes=eval_episodes, num_threads=2)
+                   eval_episodes=eval_episodes, num_threads=2, lr=lr, steps_per_epoch=steps_per_epoch)
 
     def evaluate_fn(policy):
         return evaluate_policy(policy, task, episodes=eval_episodes, seed=20_000)["success_rate"]
@@ -205,7 +207,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
         progress_line.done(name, res.get("wall_s", 0.0))
         return res
 
-    from prism.demos import collect as demos
+    import prism.demos as demos
 
     def do_demos():
         path = run / "demos" / "demos.hdf5"
@@ -219,7 +221,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
     if augment:
         def do_aug():
             path = run / "augment" / "augmented.hdf5"
-            r = demos.augment(d["path"], n=P["augment"]["n"], out=str(path), seed=seed)
+            r = demos.augment(d["path"], n=P["augment"]["n"], out_path=str(path), seed=seed)
             return {"stage": "augment", "path": str(path), "result": r, "env_steps": 0}
         extra = [stage("augment", do_aug)["path"]]
 

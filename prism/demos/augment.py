@@ -181,7 +181,8 @@ def augment(source_path, n: int, out_path, seed: int = 0, *, num_envs: int = 50,
             progress: bool = False) -> dict:
     """Generate ``n`` successful demos for new scenes from the successful demos of ``source_path``.
 
-    Returns a report: attempts, successes, ``success_rate`` (generation yield = successes / attempts),
+    Returns a report: attempts, successes (written), ``success_rate`` (generation yield = successful
+    attempts / attempts; the last round may produce more successes than needed),
     time, ``rate_per_min`` (successful demos per minute), and the output path. Only successes are
     written (robomimic layout, same as recorded demos; attrs ``generated=1``, ``source_demo``).
     """
@@ -196,7 +197,7 @@ def augment(source_path, n: int, out_path, seed: int = 0, *, num_envs: int = 50,
     cfg = {"interp_step": interp_step, "interp_rot": interp_rot, "min_interp": min_interp}
     buf = EpisodeBuffer(env)
     writer = DemoWriter(out_path, make_env_args(env, generated_from=str(source_path)), seed=seed)
-    attempts = successes = 0
+    attempts = successes = ok_total = 0
     fail_modes: dict[str, int] = {}
     src_use: dict[str, list[int]] = {}
     bar = None
@@ -251,10 +252,11 @@ def augment(source_path, n: int, out_path, seed: int = 0, *, num_envs: int = 50,
                         j = int(np.flatnonzero(fr == i)[0])
                         success = label_success(task, {kk: vv[i] for kk, vv in env.state.items()})
                         attempts += 1
+                        ok_total += int(success)
                         use = src_use.setdefault(plans[i].src.name, [0, 0])
                         use[0] += 1
+                        use[1] += int(success)
                         if success and successes < n:
-                            use[1] += 1
                             attrs = episode_attrs(env, i, info["episode"], j, operator="augment", generated=1,
                                                   source_demo=plans[i].src.name, source_file=str(source_path),
                                                   action_noise=float(action_noise),
@@ -282,7 +284,8 @@ def augment(source_path, n: int, out_path, seed: int = 0, *, num_envs: int = 50,
     path = writer.finalize()
     dt = time.perf_counter() - t0
     return {"out": str(path) if path else None, "task": task, "num_sources": len(sources), "attempts": attempts,
-            "successes": successes, "success_rate": successes / max(attempts, 1), "time_s": dt,
+            "successes": successes, "successful_attempts": ok_total, "success_rate": ok_total / max(attempts, 1),
+            "time_s": dt,
             "rate_per_min": 60.0 * successes / max(dt, 1e-9), "failure_modes": fail_modes,
             "source_usage": {k: {"attempts": v[0], "successes": v[1]} for k, v in src_use.items()},
             "reached_n": successes >= n}

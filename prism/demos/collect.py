@@ -37,10 +37,9 @@ def _salvage(writer: DemoWriter, out) -> Path | None:
         writer.partial.unlink(missing_ok=True)
         return None
     try:
-        recover(writer.partial, out, seed=writer.seed)
+        recover(writer.partial, out, seed=writer.seed)     # removes the partial
     except DatasetError:
         return None
-    writer.partial.unlink(missing_ok=True)
     return Path(out)
 
 
@@ -158,10 +157,14 @@ class _Viewer:
         self.env = env
         self.data = mujoco.MjData(env.model)
         self._copy()
+        import threading
+
+        before = set(threading.enumerate())
         try:
             self.handle = mujoco.viewer.launch_passive(env.model, self.data, key_callback=device.on_key)
         except Exception as e:  # pragma: no cover - depends on the display / GL stack
             raise DeviceError(f"cannot open MuJoCo's viewer: {e}") from e
+        self._threads = [t for t in threading.enumerate() if t not in before]
         with self.handle.lock():
             self.handle.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
             self.handle.cam.fixedcamid = env.model.camera(camera).id
@@ -184,7 +187,10 @@ class _Viewer:
         self.handle.sync()
 
     def close(self):
+        """Close the window and wait for the viewer's thread (exiting while it tears down GL crashes)."""
         self.handle.close()
+        for t in self._threads:
+            t.join(timeout=5.0)
 
 
 def record_teleop(device: Device, task: str = "PickToss", n: int = 10, out="demos.hdf5", seed: int = 0,
@@ -202,16 +208,29 @@ def record_teleop(device: Device, task: str = "PickToss", n: int = 10, out="demo
     env = BatchedEnv(task, 1, seed=seed, threads=1, autoreset=False)
     env.reset(seed=seed)
     buf = EpisodeBuffer(env)
-    writer = DemoWriter(out, make_env_args(env, operator=device.name), seed=seed)
     stats = {"accepted": 0, "discarded": 0, "resets": 0, "episodes_ended": 0, "dropped_failures": 0}
     v = None
     steps = 0
     dt = 1.0 / 20.0
-    try:
+    try:                 # hardware and window first: a failure there leaves no file behind
         device.start()
         device.reset()
         if viewer:
             v = _Viewer(env, device)
+    except BaseException:
+        device.close()
+        env.close()
+        raise
+    try:
+        writer = DemoWriter(out, make_env_args(env, operator=device.name), seed=seed, fsync=True)
+    except BaseException:
+        device.close()
+        if v is not None:
+            v.close()
+        env.close()
+        raise
+    try:
+        if v is not None:
             log(f"teleoperation ({device.name}), {task}: {n} demos -> {out}\n{KEYMAP_HELP}")
         init = env.get_env_state(0)
 
@@ -222,13 +241,14 @@ def record_teleop(device: Device, task: str = "PickToss", n: int = 10, out="demo
             buf.clear()
             device.reset()
 
-        def save(reason: str) -> None:
+        def save(reason: str, episode_info: dict | None = None) -> None:
             success = label_success(task, _row(env.state, 0))
             if not success and not save_failures:
                 stats["dropped_failures"] += 1
                 buf.clear()
                 return
-            attrs = episode_attrs(env, 0, None, None, operator=device.name, termination=reason, seed=int(seed))
+            attrs = episode_attrs(env, 0, episode_info, 0 if episode_info else None, operator=device.name,
+                                  termination=reason, seed=int(seed))
             writer.add(buf.finish(0, success, attrs))
             if v is not None:
                 log(f"saved demo {len(writer)}/{n}: {'success' if success else 'failure'} ({reason})")
@@ -263,8 +283,8 @@ def record_teleop(device: Device, task: str = "PickToss", n: int = 10, out="demo
                 steps += 1
                 if info["done"][0]:
                     stats["episodes_ended"] += 1
-                    ep = info.get("episode", {})
-                    save("success" if bool(ep.get("success", [False])[0]) else "episode_end")
+                    ep = info.get("episode")
+                    save("success" if ep is not None and bool(ep["success"][0]) else "episode_end", ep)
                     new_scene()
             if v is not None:
                 step_no = int(env.state["step"][0])
@@ -307,6 +327,8 @@ def collect(operator: str | Device = "scripted", task: str = "PickToss", n: int 
         return record_synthetic(task, n, out, seed, skill, num_envs, successful_only=successful_only,
                                 progress=progress, **kwargs)
     if operator in ("keyboard", "spacemouse"):
+        if operator == "keyboard" and not viewer:
+            raise ValueError("the keyboard operator needs MuJoCo's viewer (its keys come from the viewer window)")
         if viewer:
             require_display()          # fail before touching the hardware or the output file
         return record_teleop(make_device(operator), task, n, out, seed, viewer=viewer,

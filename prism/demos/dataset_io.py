@@ -29,7 +29,6 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
-import math
 import os
 import re
 from pathlib import Path
@@ -95,7 +94,7 @@ def open_h5(path, mode: str = "r"):
         f = h5py.File(path, mode)
     except (OSError, ValueError) as e:
         msg = str(e)
-        if "lock" in msg.lower():
+        if "unable to lock" in msg.lower() or "file locking" in msg.lower():
             raise DatasetError(path, f"file is locked (is it still being written?): {msg}") from e
         raise DatasetError(path, f"not a readable HDF5 file (truncated or corrupt?): {msg}") from e
     try:
@@ -310,33 +309,37 @@ def _copy_file_subset(src: Path, out: Path, picks: list[tuple[Path, str]], env_a
     """Write ``out`` atomically with the demos ``picks`` [(file, demo name)] renumbered demo_0..k-1."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + PARTIAL_SUFFIX)
+    tmp = out.with_name(f"{out.name}.{os.getpid()}.tmp")     # not <out>.partial: that may be the source
     names, succ, total = [], [], 0
-    with h5py.File(tmp, "w") as fo:
-        data = fo.create_group("data")
-        data.attrs["env_args"] = json.dumps(env_args)
-        data.attrs["format"] = FORMAT
-        for k, v in (extra_attrs or {}).items():
-            data.attrs[k] = v
-        handles: dict[Path, h5py.File] = {}
-        try:
-            for p, name in picks:
-                if p not in handles:
-                    handles[p] = h5py.File(p, "r")
-                new = f"demo_{len(names)}"
-                fo.copy(handles[p]["data"][name], data, name=new)
-                g = data[new]
-                g.attrs["source_file"] = str(p)
-                g.attrs["source_demo"] = name
-                names.append(new)
-                succ.append(int(np.asarray(g.attrs["success"]).reshape(-1)[0]))
-                total += int(g.attrs["num_samples"])
-        finally:
-            for h in handles.values():
-                h.close()
-        data.attrs["total"] = total
-        write_masks(fo, names, succ, seed)
-    os.replace(tmp, out)
+    try:
+        with h5py.File(tmp, "w") as fo:
+            data = fo.create_group("data")
+            data.attrs["env_args"] = json.dumps(env_args)
+            data.attrs["format"] = FORMAT
+            for k, v in (extra_attrs or {}).items():
+                data.attrs[k] = v
+            handles: dict[Path, h5py.File] = {}
+            try:
+                for p, name in picks:
+                    if p not in handles:
+                        handles[p] = h5py.File(p, "r")
+                    new = f"demo_{len(names)}"
+                    fo.copy(handles[p]["data"][name], data, name=new)
+                    g = data[new]
+                    g.attrs["source_file"] = str(p)
+                    g.attrs["source_demo"] = name
+                    names.append(new)
+                    succ.append(int(np.asarray(g.attrs["success"]).reshape(-1)[0]))
+                    total += int(g.attrs["num_samples"])
+            finally:
+                for h in handles.values():
+                    h.close()
+            data.attrs["total"] = total
+            write_masks(fo, names, succ, seed)
+        os.replace(tmp, out)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     return {"out": str(out), "num_demos": len(names), "num_successful": int(sum(succ)), "total_samples": total}
 
 
@@ -414,8 +417,8 @@ def format_info(d: dict) -> str:
         f"({100 * d['success_rate']:.1f} %)   samples {d['total_samples']}",
         f"  length          mean {L['mean']:.1f}  median {L['median']:.0f}  min {L['min']}  max {L['max']}"
         + (f"   (successful: mean {L['mean_successful']:.1f})" if L["mean_successful"] is not None else ""),
-        f"  masks           " + ", ".join(f"{k}={v}" for k, v in sorted(d["masks"].items())),
-        f"  operators       " + ", ".join(f"{k}={v}" for k, v in sorted(d["operators"].items())),
+        "  masks           " + ", ".join(f"{k}={v}" for k, v in sorted(d["masks"].items())),
+        "  operators       " + ", ".join(f"{k}={v}" for k, v in sorted(d["operators"].items())),
         f"  obs             {d['obs_dim']} dims: {', '.join(d['obs_keys'])}",
     ]
     if d["failure_modes"]:
@@ -464,11 +467,12 @@ def merge_datasets(paths, out, seed: int = 0) -> dict:
     return _copy_file_subset(paths[0], Path(out), picks, first[1], seed)
 
 
-def recover(partial, out=None, seed: int = 0) -> dict:
+def recover(partial, out=None, seed: int = 0, keep_partial: bool = False) -> dict:
     """Salvage the complete demos of a ``.partial`` file left by an interrupted recording.
 
     Every demo that validates is copied into ``out`` (default: the partial's name without
-    ``.partial``), renumbered, with fresh masks; incomplete ones are listed in ``skipped``.
+    ``.partial``), renumbered, with fresh masks; incomplete ones are listed in ``skipped``. The partial
+    file is then deleted (everything recoverable is in ``out``) unless ``keep_partial``.
     """
     partial = Path(partial)
     if out is None:
@@ -493,7 +497,9 @@ def recover(partial, out=None, seed: int = 0) -> dict:
     if not good:
         raise DatasetError(partial, f"no complete demos to recover ({len(skipped)} incomplete)")
     res = _copy_file_subset(partial, out, [(partial, n) for n in good], env_args, seed)
-    res.update(recovered=len(good), skipped=skipped)
+    res.update(recovered=len(good), skipped=skipped, partial_removed=not keep_partial)
+    if not keep_partial:
+        partial.unlink(missing_ok=True)
     return res
 
 

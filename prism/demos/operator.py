@@ -21,8 +21,7 @@ import json
 
 import numpy as np
 
-from prism.tasks.experts import (DESCEND, DONE, FINAL, GRASP, LIFT, REACH, RELEASE, TRANSPORT, ExpertParams,
-                                 ScriptedExpert)
+from prism.tasks.experts import DESCEND, DONE, FINAL, GRASP, LIFT, REACH, TRANSPORT, ExpertParams, ScriptedExpert
 
 DEFAULT_SKILL = 0.7
 FAULTS = ("none", "early_release", "sloppy_grasp", "weak_toss")

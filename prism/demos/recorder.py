@@ -163,11 +163,20 @@ class EpisodeBuffer:
 
 
 def episode_attrs(env, i: int, episode_info: dict | None, j: int | None, **extra) -> dict:
-    """Per-demo attributes from env i's first state and the env's per-episode stats (row j of info["episode"])."""
+    """Per-demo attributes from the env's per-episode stats (row j of info["episode"]) plus ``extra``.
+
+    ``episode_flags``: every flag the env raised (JSON list); ``failure_modes``: for a failed episode,
+    the flags that explain a failure of this task (PickToss allows tossing and any final orientation,
+    so "tossed" and "tilted" are not failure modes there); [] for a successful one.
+    """
     attrs = dict(extra)
     if episode_info is not None and j is not None:
-        fm = episode_info.get("failure_modes", {})
-        attrs["failure_modes"] = json.dumps(sorted(k for k, v in fm.items() if bool(np.asarray(v)[j])))
+        fm = {k: bool(np.asarray(v)[j]) for k, v in episode_info.get("failure_modes", {}).items()}
+        flags = sorted(k for k, v in fm.items() if v)
+        success = bool(np.asarray(episode_info.get("success", [False]))[j])
+        benign = {"tossed", "tilted"} if env.task.goal == "cupboard" else set()
+        attrs["episode_flags"] = json.dumps(flags)
+        attrs["failure_modes"] = json.dumps([] if success else [k for k in flags if k not in benign])
         attrs["max_tilt"] = float(episode_info["max_tilt"][j])
         for k in env.task.metrics:
             if k in episode_info:
@@ -190,12 +199,22 @@ def _disable_mdc_evictions(f: h5py.File) -> None:
 
 
 class DemoWriter:
-    """Append episodes to ``<out>.partial``; ``finalize()`` writes masks/totals and renames to ``out``."""
+    """Append episodes to ``<out>.partial``; ``finalize()`` writes masks/totals and renames to ``out``.
 
-    def __init__(self, out, env_args: dict, seed: int = 0, valid_fraction: float = 0.1, data_attrs=None):
+    Each :meth:`add` flushes HDF5's buffers to the OS (safe against Ctrl-C, crashes and kill -9);
+    ``fsync=True`` also forces them to the disk after every demo (safe against an OS crash or power
+    loss; used for teleoperation, where demos are slow to make)."""
+
+    def __init__(self, out, env_args: dict, seed: int = 0, valid_fraction: float = 0.1, data_attrs=None,
+                 fsync: bool = False, overwrite_partial: bool = False):
+        self.fsync = bool(fsync)
         self.out = Path(out)
         self.partial = self.out.with_name(self.out.name + PARTIAL_SUFFIX)
         self.out.parent.mkdir(parents=True, exist_ok=True)
+        if self.partial.exists() and not overwrite_partial:
+            raise FileExistsError(
+                f"{self.partial} exists: an earlier recording to {self.out} was interrupted. Salvage its demos "
+                f"with prism.demos.recover('{self.partial}') (or delete the file) before recording again")
         self.seed, self.valid_fraction = seed, valid_fraction
         self.env_args = env_args
         try:
@@ -253,18 +272,39 @@ class DemoWriter:
             g.attrs[k] = v
         g.attrs["num_samples"] = ep.num_samples      # written last
         self.f["data"].attrs["total"] = self.total + ep.num_samples
-        self.f.flush()
+        self._flush()
         self.names.append(name)
         self.successes.append(int(ep.success))
         self.total += ep.num_samples
+        if len(self.names) % self.REOPEN_EVERY == 0:
+            self._reopen()
         return name
 
+    # With evictions disabled HDF5's metadata cache only grows (and each flush scans all of it), so
+    # the file is closed and reopened every REOPEN_EVERY demos: memory and write time stay flat.
+    REOPEN_EVERY = 50
+
+    def _reopen(self) -> None:
+        self.f.close()
+        self.f = h5py.File(self.partial, "r+")     # the "none" file-space strategy persists in the file
+        _disable_mdc_evictions(self.f)
+
+    def _flush(self) -> None:
+        self.f.flush()
+        if self.fsync:     # also survive an OS crash / power loss, not just a dead process
+            try:
+                os.fsync(self.f.id.get_vfd_handle())
+            except (OSError, TypeError, ValueError, AttributeError):  # pragma: no cover - non-sec2 drivers
+                pass
+
     def close(self) -> None:
-        """Close the partial file without finalizing (it stays recoverable)."""
+        """Close the partial file without finalizing (it stays recoverable; removed if it has no demos)."""
         if not self.closed:
             self.f.flush()
             self.f.close()
             self.closed = True
+            if not self.names:
+                self.partial.unlink(missing_ok=True)
 
     def finalize(self) -> Path | None:
         """Masks + totals, then atomically rename to ``out``. With no demos the partial is deleted (None)."""

@@ -13,8 +13,8 @@ signal                  meaning (per step t, from the state s_t before action a_
 ``gripper_open``        1.0 at steps where the command switches close -> open
 ``cube_height``         cube centre above the table top (m); CUBE_HALF when resting
 ``cube_speed``          |cube linear velocity| (m/s)
-``goal_dist``           PickToss: distance of the cube in front of the cupboard opening plane (m,
-                        along the cupboard axis); PickPlaceUpright: xy distance cube -> target pad
+``goal_dist``           xy distance of the cube to the goal (m): the centre of the cupboard's opening
+                        (PickToss) or the target pad centre (PickPlaceUpright)
 ``<segment>_done``      binary term signal: 1.0 from the step at which that segment has ended
 ======================  ==========================================================================
 
@@ -26,7 +26,7 @@ happened is empty, ``start == end``, and only trailing segments can be empty tha
   the grasped cube is LIFT_HEIGHT above its resting height.
 * ``transport`` [t_lift, t_final): carry the cube towards the goal.
 * ``toss`` (PickToss) / ``place`` (PickPlaceUpright) [t_final, t_release): the final approach -- the
-  grasped cube within TOSS_ZONE of the cupboard's opening plane, or within PLACE_ZONE (xy) of the pad.
+  grasped cube within TOSS_ZONE (xy) of the cupboard's opening, or within PLACE_ZONE (xy) of the pad.
 * ``release``   [t_release, T): from the gripper-open command after the lift to the end.
 
 Reference objects (used by augmentation): ``reach`` and ``grasp`` are relative to the cube, the rest
@@ -50,7 +50,7 @@ SEGMENT_REFERENCE = {"reach": "cube", "grasp": "cube", "transport": "goal", "tos
 
 STABLE_GRASP_STEPS = 3      # a grasp counts once `grasped` holds this many consecutive steps
 LIFT_HEIGHT = 0.01          # m above the resting height: the cube has been lifted
-TOSS_ZONE = 0.22            # m in front of the cupboard opening plane: the toss/swing begins
+TOSS_ZONE = 0.22            # m (xy) from the cupboard opening's centre: the toss/swing begins
 PLACE_ZONE = 0.02           # m (xy) from the target pad centre: the placing descent begins
 
 CUPBOARD_AXIS = np.array([math.cos(scene.CUPBOARD_YAW), math.sin(scene.CUPBOARD_YAW), 0.0])
@@ -72,7 +72,7 @@ def goal_distance(task: str, cube_pos: np.ndarray, goal_pos: np.ndarray) -> np.n
     task = getattr(task, "name", task)
     cube_pos = np.asarray(cube_pos, np.float64)
     if task == "PickToss":
-        return -(cube_pos - CUPBOARD_OPENING) @ CUPBOARD_AXIS
+        return np.linalg.norm(cube_pos[:, :2] - CUPBOARD_OPENING[None, :2], axis=-1)
     return np.linalg.norm(np.asarray(goal_pos, np.float64)[:, :2] - cube_pos[:, :2], axis=-1)
 
 

@@ -80,6 +80,10 @@ class ILConfig:
     num_modes: int = 5
     min_std: float = 1e-4
     low_noise_eval: bool = True
+    # observation keys the imitation policy must not rely on: their normalization std is set so large
+    # that the network sees ~0 there. Default: the previous action, the classic "copycat" shortcut of
+    # behavior cloning (a binary gripper command is best predicted by repeating the last one).
+    ignore_obs_keys: Tuple[str, ...] = ("prev_action",)
 
     def __post_init__(self) -> None:
         self.mlp_hidden = tuple(int(h) for h in self.mlp_hidden)
@@ -108,6 +112,24 @@ class ILConfig:
 
 
 # ----------------------------------------------------------------------------------------------
+def mask_obs_keys(mean, std, obs_keys, env_args: dict, ignore) -> tuple:
+    """Blank out ``ignore`` keys of the flat observation via the normalization statistics."""
+    mean, std = np.array(mean, dtype=np.float32), np.array(std, dtype=np.float32)
+    if not ignore:
+        return mean, std
+    dims = (env_args or {}).get("env_kwargs", {}).get("obs_dims")
+    if not dims:
+        from prism.sim.vec_env import OBS_DIMS as dims
+    off = 0
+    for k in obs_keys:
+        w = int(dims[k])
+        if k in ignore:
+            mean[off:off + w] = 0.0
+            std[off:off + w] = 1e6
+        off += w
+    return mean, std
+
+
 def masked_nll(policy: GMMRNNPolicy, batch: Dict[str, torch.Tensor]) -> torch.Tensor:
     """Mean NLL over the real (mask == 1) steps of a batch of windows."""
     params, _ = policy(batch["obs"])
@@ -253,6 +275,7 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
         obs_keys = list(train_ds.obs_keys)
         pcfg = cfg.policy_config(train_ds.obs_dim, train_ds.act_dim)
         obs_mean, obs_std = train_ds.obs_stats()
+        obs_mean, obs_std = mask_obs_keys(obs_mean, obs_std, train_ds.obs_keys, train_ds.env_args, cfg.ignore_obs_keys)
 
         # ---- model / optimiser / resume ------------------------------------------------------
         torch.manual_seed(cfg.seed)

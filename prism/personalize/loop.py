@@ -47,6 +47,7 @@ class PersonalizeConfig:
     executor: str = "local"
     candidate_timeout_s: float = 1800.0
     memory_mb: int = 6000
+    video_envs: int = 6                  # rollouts recorded at each human checkpoint (0: no videos)
     seed: int = 0
     ppo: dict = field(default_factory=lambda: {
         "num_envs": 256, "rollout_len": 32, "actor_lr": 1e-4, "critic_lr": 1e-3, "clip": 0.2,
@@ -158,7 +159,9 @@ class PersonalizationLoop:
             if self.progress_print:
                 print(f"[personalize] iteration {it + 1}: every candidate failed "
                       f"(attempt {attempt + 1}/{cfg.max_retries + 1}); errors go back to the author")
-        best_i = int(np.argmax([r.get("fitness", 0.0) if r else -1 for r in results]))
+        # trained candidates first, then by fitness (an invalid one never wins a tie at 0 success)
+        best_i = max(range(len(results)), key=lambda i: (bool(results[i]) and results[i].get("status") == "ok",
+                                                          results[i].get("fitness", 0.0) if results[i] else -1.0))
         best = results[best_i]
         row = {"iteration": it + 1, "success": best.get("fitness", 0.0),
                "place_success": best.get("metrics", {}).get("place_success", 0.0),
@@ -277,10 +280,13 @@ class PersonalizationLoop:
 
     def _record_videos(self, cycle: int) -> dict:
         """A typical success and a typical failure of the current best policy (paths relative to out)."""
+        if not self.cfg.video_envs:
+            return {}
         try:
             from prism.report import record_policy_videos
             vids = record_policy_videos(self.state["best"]["policy"], self.cfg.task,
-                                        self.out / f"checkpoint_{cycle}", seed=7000 + cycle, num_envs=6)
+                                        self.out / f"checkpoint_{cycle}", seed=7000 + cycle,
+                                        num_envs=self.cfg.video_envs)
             return {k: str(Path(v).relative_to(self.out)) for k, v in vids.items()}
         except Exception as exc:  # videos help the person; their failure must not stop the loop
             print(f"[personalize] could not record checkpoint videos: {exc}")

@@ -1,0 +1,158 @@
+"""The personalization loop end to end with tiny budgets: real envs, real PPO, real worker processes."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from prism.personalize.loop import PersonalizationLoop, PersonalizeConfig, PersonalizeError
+from prism.personalize.types import AuthorReply, Feedback, RewardCandidate
+
+TINY_PPO = {"num_envs": 16, "rollout_len": 16, "bptt_len": 16, "eval_every": 0, "bc_coef": 0.0,
+            "critic_warmup_iters": 0, "epochs": 1, "minibatches": 1}
+
+
+def tiny_cfg(**kw):
+    base = dict(mode="hybrid", iterations_per_cycle=1, cycles=2, candidates=2, candidate_steps=256,
+                fitness_episodes=8, final_episodes=8, ppo=dict(TINY_PPO), video_envs=1)
+    base.update(kw)
+    return PersonalizeConfig(**base)
+
+
+@pytest.fixture(scope="module")
+def init_policy(tmp_path_factory):
+    from prism.policies.gmm_rnn import GMMRNNConfig, GMMRNNPolicy, save_checkpoint
+    path = tmp_path_factory.mktemp("pol") / "policy.pt"
+    save_checkpoint(path, GMMRNNPolicy(GMMRNNConfig(obs_dim=43, rnn_hidden=32, mlp_hidden=(32,))),
+                    {"task": "PickToss"})
+    return str(path)
+
+
+class RecordingFeedback:
+    name = "recording"
+
+    def __init__(self, texts):
+        self.texts, self.seen, self.progress_calls = list(texts), [], []
+
+    def request(self, cp):
+        self.seen.append(cp)
+        return Feedback(text=self.texts.pop(0) if self.texts else "", source="human")
+
+    def progress(self, info):
+        self.progress_calls.append(info)
+
+    def close(self):
+        pass
+
+
+class SpyAuthor:
+    """Wraps the offline author and records each request it gets."""
+    name = "spy"
+
+    def __init__(self, inner=None, codes=None):
+        from prism.personalize.offline_author import OfflineAuthor
+        self.inner, self.codes, self.requests = inner or OfflineAuthor(), codes, []
+
+    def propose(self, req):
+        self.requests.append(req)
+        if self.codes is not None:
+            return AuthorReply(candidates=[RewardCandidate(code=c, author="spy") for c in self.codes.pop(0)])
+        return self.inner.propose(req)
+
+
+def test_whole_loop_with_offline_author_and_feedback(tmp_path, init_policy):
+    fb = RecordingFeedback(["keep it upright, within 10 degrees", "place it more precisely"])
+    author = SpyAuthor()
+    loop = PersonalizationLoop(tiny_cfg(), tmp_path, init_policy, author, fb, progress=False)
+    s = loop.run()
+    assert s["iterations"] == 2 and s["mode"] == "hybrid"
+    for key in ("success_rate", "place_success", "upright_success", "best_code_path", "env_steps", "wall_s"):
+        assert key in s
+    assert s["env_steps"] >= 2 * 2 * 256
+    # one human checkpoint per cycle; the text reached the author in the very next iteration
+    assert [c.cycle for c in fb.seen] == [1, 2]
+    assert author.requests[1].human_feedback == "keep it upright, within 10 degrees"
+    assert author.requests[1].feedback_history == ["keep it upright, within 10 degrees"]
+    assert author.requests[1].reflection.startswith("Iteration 1")
+    assert fb.seen[0].metrics and fb.seen[0].best_code
+    assert fb.progress_calls
+    for it in ("iter_000", "iter_001"):
+        d = tmp_path / it
+        assert (d / "reply.json").exists() and (d / "reflection.txt").exists()
+        for c in ("cand_0", "cand_1"):
+            assert json.loads((d / c / "validation.json").read_text())["ok"]
+            assert json.loads((d / c / "train" / "result.json").read_text())["status"] == "ok"
+    assert Path(s["best_code_path"]).read_text().strip()
+    assert [r["text"] for r in s["feedback"]] == ["keep it upright, within 10 degrees", "place it more precisely"]
+
+
+GOOD = "def compute_reward(state):\n    r = -np.linalg.norm(state['eef_to_cube'], axis=-1)\n    return r, {'reach': r}\n"
+HOSTILE = "import os\ndef compute_reward(state):\n    return os.system('true')\n"
+NAN = "def compute_reward(state):\n    r = state['cube_height'] * np.nan\n    return r, {'bad': r}\n"
+
+
+def test_failing_candidates_fail_alone_and_all_failed_is_retried_with_errors(tmp_path, init_policy):
+    author = SpyAuthor(codes=[[HOSTILE, NAN], [HOSTILE, GOOD], [GOOD, GOOD]])
+    cfg = tiny_cfg(mode="auto", cycles=1, max_retries=2)
+    s = PersonalizationLoop(cfg, tmp_path, init_policy, author, None, progress=False).run()
+    assert s["iterations"] == 1
+    # attempt 1: both rejected; attempt 2 gets the reasons and its good candidate trains
+    assert len(author.requests) == 2
+    errs = " ".join(author.requests[1].errors)
+    assert "import" in errs and ("NaN" in errs or "finite" in errs), errs
+    row = s["metrics_per_iteration"][0]
+    assert row["status"] == "ok" and row["candidate"] == 1
+    assert row["candidates"][0]["status"] == "invalid"
+
+
+def test_eureka_only_starts_from_a_fresh_policy_and_modes_are_checked(tmp_path):
+    with pytest.raises(PersonalizeError, match="unknown mode"):
+        tiny_cfg(mode="sometimes")
+    with pytest.raises(PersonalizeError, match="instruction is empty"):
+        tiny_cfg(instruction="  ")
+    with pytest.raises(PersonalizeError, match="refined policy"):
+        PersonalizationLoop(tiny_cfg(), tmp_path, None, SpyAuthor(), None)
+    cfg = tiny_cfg(mode="eureka-only", cycles=1, candidates=1)
+    loop = PersonalizationLoop(cfg, tmp_path, None, SpyAuthor(), None, progress=False)
+    s = loop.run()
+    job = json.loads((tmp_path / "iter_000" / "cand_0" / "train" / "config.json").read_text())
+    assert job["fresh"] is True and s["iterations"] == 1
+
+
+LOOP_SCRIPT = r"""
+import sys
+from tests.test_personalize_loop import tiny_cfg, SpyAuthor
+from prism.personalize.loop import PersonalizationLoop
+if __name__ == "__main__":
+    cfg = tiny_cfg(mode="auto", cycles=2, candidates=2, candidate_steps=512)
+    PersonalizationLoop(cfg, sys.argv[1], sys.argv[2], SpyAuthor(), None, progress=False).run()
+"""
+
+
+def test_resume_after_kill_does_not_redo_finished_candidates(tmp_path, init_policy):
+    script = tmp_path / "run_loop.py"
+    script.write_text(LOOP_SCRIPT)
+    out = tmp_path / "loop"
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.Popen([sys.executable, str(script), str(out), init_policy], cwd=root,
+                            env={**os.environ, "PYTHONPATH": str(root)}, start_new_session=True)
+    first = out / "iter_000" / "cand_0" / "train" / "result.json"
+    deadline = time.time() + 240
+    while not first.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert first.exists(), "the loop never finished a candidate"
+    os.killpg(proc.pid, signal.SIGKILL)   # kill -9 the loop and its workers mid-iteration
+    proc.wait()
+    stamp = first.stat().st_mtime_ns
+    author = SpyAuthor()
+    s = PersonalizationLoop(tiny_cfg(mode="auto", cycles=2, candidates=2, candidate_steps=512), out,
+                            init_policy, author, None, progress=False).run()
+    assert s["iterations"] == 2
+    assert first.stat().st_mtime_ns == stamp            # the finished candidate was not trained again
+    assert len(author.requests) == 1                    # iteration 1's reply was reused from disk
+    with pytest.raises(PersonalizeError, match="another instruction or mode"):
+        PersonalizationLoop(tiny_cfg(mode="hybrid"), out, init_policy, author, None)

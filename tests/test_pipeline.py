@@ -1,0 +1,94 @@
+"""`prism run --preset quick` end to end through the CLI, interrupted between stages and resumed."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def prism(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "prism.cli", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=900, **kw)
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    run = tmp_path_factory.mktemp("runs") / "quick"
+    proc = subprocess.Popen([sys.executable, "-m", "prism.cli", "run", "--preset", "quick", "--out", str(run)],
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    marker = run / "il" / "stage.json"
+    deadline = time.time() + 600
+    while not marker.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.5)
+    assert marker.exists(), proc.communicate()[0][-3000:]
+    proc.send_signal(signal.SIGINT)          # Ctrl-C between stages
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, out[-3000:]
+    assert "--resume" in out
+    il_mtime = marker.stat().st_mtime_ns
+    res = prism("run", "--resume", str(run))
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    assert "il already complete, skipped" in res.stdout
+    assert marker.stat().st_mtime_ns == il_mtime
+    return run, res.stdout
+
+
+def test_quick_run_summary_and_outputs(quick_run):
+    run, _ = quick_run
+    s = json.loads((run / "summary.json").read_text())
+    for stage in ("il", "refine", "personalize"):
+        assert 0.0 <= s[stage]["success_rate"] <= 1.0
+        assert s[stage]["wall_s"] > 0
+        assert "env_steps" in s[stage]
+    assert s["refine"]["env_steps"] > 0 and s["personalize"]["env_steps"] > 0
+    for k in ("place_success", "upright_success"):
+        assert 0.0 <= s["personalize"][k] <= 1.0
+    assert s["total_wall_s"] > 0 and s["seed"] == 0 and "mujoco" in s["versions"]
+    # every stage's outputs exist and load
+    import prism.demos as demos
+    from prism.policies.gmm_rnn import load_checkpoint
+    demos.validate(str(run / "demos" / "demos.hdf5"))
+    for ckpt in (s["il"]["policy"], s["refine"]["policy"]):
+        model, _ = load_checkpoint(ckpt)
+    assert "def compute_reward" in Path(s["personalize"]["best_code_path"]).read_text()
+    html = (run / "report.html").read_text()
+    assert "<video" in html and "data:image/png;base64" in html and "Final reward code" in html
+    assert (run / "report.md").read_text().startswith("# PRISM run")
+
+
+def test_resume_inside_personalization(quick_run):
+    run, _ = quick_run
+    pz = run / "personalize"
+    result = pz / "iter_000" / "cand_0" / "train" / "result.json"
+    refine_marker = (run / "refine" / "stage.json").stat().st_mtime_ns
+    (pz / "stage.json").unlink()
+    state = json.loads((pz / "state.json").read_text())
+    state["completed"] = 0                       # as if killed before the iteration was recorded
+    state["metrics"] = []
+    (pz / "state.json").write_text(json.dumps(state))
+    before = result.stat().st_mtime_ns
+    res = prism("run", "--resume", str(run))
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    assert result.stat().st_mtime_ns == before       # the finished candidate was reused
+    assert (run / "refine" / "stage.json").stat().st_mtime_ns == refine_marker
+    assert json.loads((pz / "stage.json").read_text())["iterations"] == 1
+
+
+def test_existing_run_is_not_overwritten_and_bad_resume_is_explained(quick_run, tmp_path):
+    run, _ = quick_run
+    res = prism("run", "--preset", "quick", "--out", str(run))
+    assert res.returncode == 2 and "already exists" in res.stderr
+    bad = tmp_path / "old"
+    bad.mkdir()
+    (bad / "run_config.json").write_text(json.dumps({"format": "prism-run-0"}))
+    res = prism("run", "--resume", str(bad))
+    assert res.returncode == 2 and "another PRISM version" in res.stderr
+    (bad / "run_config.json").write_text("{not json")
+    res = prism("run", "--resume", str(bad))
+    assert res.returncode == 2 and "run_config.json" in res.stderr

@@ -1,0 +1,122 @@
+import numpy as np
+import pytest
+import torch
+
+from prism.evaluate import evaluate_policy
+from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig
+from prism.rl.ppo import PPOConfig, PPOTrainer, RefineError, clipped_surrogate, compute_gae
+
+
+def _reference_gae(r, v, d, last_v, gamma, lam):
+    """Textbook definition: A_t = sum_k (gamma*lam)^k delta_{t+k}, truncated at episode ends."""
+    T, N = r.shape
+    v_next = np.concatenate([v[1:], last_v[None]], 0)
+    delta = r + gamma * v_next * (1 - d) - v
+    adv = np.zeros_like(r)
+    for n in range(N):
+        for t in range(T):
+            acc, disc = 0.0, 1.0
+            for k in range(t, T):
+                acc += disc * delta[k, n]
+                if d[k, n]:
+                    break
+                disc *= gamma * lam
+            adv[t, n] = acc
+    return adv
+
+
+def test_gae_matches_reference():
+    rng = np.random.default_rng(0)
+    T, N = 12, 3
+    r, v = rng.normal(size=(T, N)), rng.normal(size=(T, N))
+    d = (rng.random((T, N)) < 0.2).astype(float)
+    last = rng.normal(size=N)
+    adv, ret = compute_gae(*(torch.tensor(x, dtype=torch.float64) for x in (r, v, d, last)), 0.97, 0.9)
+    ref = _reference_gae(r, v, d, last, 0.97, 0.9)
+    np.testing.assert_allclose(adv.numpy(), ref, atol=1e-10)
+    np.testing.assert_allclose(ret.numpy(), ref + v, atol=1e-10)
+
+
+def test_clipped_objective_on_hand_made_numbers():
+    old = torch.zeros(4)
+    new = torch.log(torch.tensor([1.5, 0.5, 1.05, 0.7]))
+    adv = torch.tensor([1.0, 1.0, -2.0, -1.0])
+    loss, kl, frac = clipped_surrogate(new, old, adv, clip=0.2)
+    # per sample min(r*A, clip(r)*A): 1.2, 0.5, -2.1, -0.8 -> mean -0.05; loss is its negative
+    assert loss.item() == pytest.approx(-(1.2 + 0.5 - 2.1 - 0.8) / 4)
+    assert frac.item() == pytest.approx(0.75)
+    assert kl.item() > 0
+
+
+def _small_cfg(**kw):
+    base = dict(task="PickToss", num_envs=8, rollout_len=16, bptt_len=8, total_steps=8 * 16 * 3, bc_coef=0.0,
+                critic_warmup_iters=0, eval_every=0, epochs=2, minibatches=2, threads=1, torch_threads=1)
+    base.update(kw)
+    return PPOConfig(**base)
+
+
+def _model(seed=0):
+    torch.manual_seed(seed)
+    return ActorCritic(GMMRNNConfig(obs_dim=43, rnn_hidden=32, mlp_hidden=(32,), num_modes=2, critic_hidden=(32,)))
+
+
+def test_bc_term_raises_demo_log_likelihood(tmp_path, small_demos):
+    from prism.il.dataset import SequenceDataset
+    from prism.il.train import masked_nll
+    demos = SequenceDataset(small_demos, seq_length=10)
+    model = _model()
+    cfg = _small_cfg(bc_coef=5.0, actor_lr=1e-3)
+    model.actor.set_std_bounds(cfg.std_min, cfg.std_max)  # compare likelihoods under the same std clamp
+    batch = demos.get_batch(np.arange(min(64, len(demos))))
+    with torch.no_grad():
+        before = masked_nll(model.actor, batch).item()
+    trainer = PPOTrainer(model, cfg, tmp_path, demo_dataset=demos, progress=False)
+    trainer.train()
+    with torch.no_grad():
+        after = masked_nll(model.actor, batch).item()
+    assert after < before - 0.5, (before, after)
+
+
+def test_ppo_learns_reaching_from_scratch(tmp_path):
+    cfg = PPOConfig(task="Reach", num_envs=64, rollout_len=32, total_steps=64 * 32 * 40, bc_coef=0.0,
+                    critic_warmup_iters=0, eval_every=0, actor_lr=3e-4, clip=0.2, std_min=0.1, std_max=0.5,
+                    reward_terms={"task_success": 1.0, "reach_tanh": 0.1}, seed=0)
+    torch.manual_seed(0)
+    model = ActorCritic(GMMRNNConfig(obs_dim=43, rnn_hidden=64, mlp_hidden=(64,), num_modes=1))
+    before = evaluate_policy(model.actor, "Reach", episodes=64, seed=3)["success_rate"]
+    PPOTrainer(model, cfg, tmp_path, progress=False).train()
+    after = evaluate_policy(model.actor, "Reach", episodes=64, seed=3, mode="mean_of_best")["success_rate"]
+    assert before == 0.0 and after >= 0.1, (before, after)
+
+
+def test_resume_reproduces_the_same_next_iteration(tmp_path):
+    cfg = _small_cfg(total_steps=8 * 16 * 3)
+    full = PPOTrainer(_model(), cfg, tmp_path / "full", progress=False)
+    full.train()
+    # a run stopped after 2 iterations, then resumed from its checkpoint in a new trainer
+    part = PPOTrainer(_model(), PPOConfig(**{**cfg.__dict__, "total_steps": 8 * 16 * 2}), tmp_path / "part",
+                      progress=False)
+    part.train()
+    resumed = PPOTrainer(_model(seed=99), cfg, tmp_path / "part", progress=False)
+    resumed.load(tmp_path / "part" / "last.pt")
+    resumed.train()
+    assert resumed.iteration == full.iteration == 3
+    a, b = full.history[-1], resumed.history[-1]
+    for k in ("train_success", "value_loss", "pg_loss", "approx_kl"):
+        if k in a:
+            assert a[k] == pytest.approx(b[k], rel=1e-6, abs=1e-9, nan_ok=True), k
+    for (n, p), (_, q) in zip(full.model.state_dict().items(), resumed.model.state_dict().items()):
+        assert torch.equal(p, q), n
+
+
+def test_bad_inputs_fail_clearly(tmp_path):
+    bad = ActorCritic(GMMRNNConfig(obs_dim=10))
+    with pytest.raises(RefineError, match="obs_dim=10"):
+        PPOTrainer(bad, _small_cfg(), tmp_path)
+    with pytest.raises(RefineError, match="demo buffer"):
+        PPOTrainer(_model(), _small_cfg(bc_coef=0.1), tmp_path)
+    trainer = PPOTrainer(_model(), _small_cfg(), tmp_path, progress=False)
+    trainer.collect()
+    trainer.buf.rewards[3, 1] = float("nan")
+    with pytest.raises(RefineError, match="non-finite advantages"):
+        trainer.update()
