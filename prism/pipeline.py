@@ -22,7 +22,7 @@ PRESETS: dict[str, dict] = {
     # for trying it and for CI: small budgets, <= 5 min on a 2-core machine
     "quick": {
         "demos": {"n": 50, "skill": 0.7, "num_envs": 25},
-        "augment": {"n": 100},
+        "augment": {"n": 200},
         "il": {"epochs": 15, "eval_every_epochs": 15, "eval_episodes": 50, "final_episodes": 100},
         "refine": {"total_steps": 65_536, "num_envs": 128, "rollout_len": 32, "eval_every": 0,
                    "final_episodes": 100},
@@ -36,10 +36,10 @@ PRESETS: dict[str, dict] = {
         "demos": {"n": 50, "skill": 0.7, "num_envs": 25},
         "augment": {"n": 1000},
         "il": {"epochs": 120, "eval_every_epochs": 30, "eval_episodes": 100, "final_episodes": 500},
-        "refine": {"total_steps": 3_000_000, "num_envs": 256, "rollout_len": 32, "eval_every": 20,
+        "refine": {"total_steps": 1_500_000, "num_envs": 256, "rollout_len": 32, "eval_every": 20,
                    "eval_episodes": 100, "final_episodes": 500},
         "personalize": {"iterations_per_cycle": 5, "cycles": 2, "candidates": 2, "candidate_steps": 262_144,
-                        "fitness_episodes": 100, "final_episodes": 500},
+                        "fitness_episodes": 100, "final_episodes": 500, "workers": 2},
         "videos": True,
     },
 }
@@ -135,8 +135,9 @@ def personalize_stage(policy, out, instruction=None, llm="offline", model=None, 
     p.update(overrides or {})
     ppo = PersonalizeConfig().ppo
     ppo.update(p.pop("ppo", {}))
+    p.setdefault("workers", workers)
     cfg = PersonalizeConfig(task=task, instruction=instruction or DEFAULT_INSTRUCTION, mode=mode, executor=executor,
-                            workers=workers, seed=seed, ppo=ppo, **p)
+                            seed=seed, ppo=ppo, **p)
     author = make_author(llm, model, cache_dir=out / "llm_cache", seed=seed)
     channel = make_feedback(feedback if mode == "hybrid" else "none", out, feedback_file, feedback_timeout, seed)
     from prism.rewards.terms import BUILTIN_TERMS
@@ -165,7 +166,7 @@ def _run_dir(out: str | None, resume: str | None, preset: str) -> Path:
 
 def run_pipeline(preset: str = "default", out: str | None = None, resume: str | None = None,
                  feedback: str = "simulated", llm: str = "offline", model: str | None = None, seed: int = 0,
-                 force: bool = False, augment: bool = False, feedback_file=None, instruction=None,
+                 force: bool = False, augment: bool = True, feedback_file=None, instruction=None,
                  progress: bool = True) -> dict:
     run = _run_dir(out, resume, preset)
     cfg_path = run / "run_config.json"
@@ -236,7 +237,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
         r = dict(P["refine"])
         final = r.pop("final_episodes")
         cfg = PPOConfig(task="PickToss", seed=seed, **r)
-        return refine(il["policy"], run / "refine", cfg, dataset_path=d["path"], resume=True,
+        return refine(il["policy"], run / "refine", cfg, dataset_path=[d["path"], *extra], resume=True,
                       eval_episodes=final, progress=progress)
 
     rf = stage("refine", do_refine)

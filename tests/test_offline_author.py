@@ -245,7 +245,8 @@ def test_generated_code_is_valid_and_bounded(text):
         assert keys <= STATE_NAMES
         spec = spec_from_code(code)
         for n in (1, 7, 64):
-            reward, comps = run_code(code, random_state(n, seed=n))
+            st = random_state(n, seed=n)
+            reward, comps = run_code(code, st)
             assert reward.shape == (n,) and np.all(np.isfinite(reward))
             assert set(comps) == {t.name for t in spec.terms}
             total = sum(comps.values())
@@ -254,7 +255,10 @@ def test_generated_code_is_valid_and_bounded(text):
                 c = comps[t.name]
                 assert c.shape == (n,) and np.all(np.isfinite(c))
                 assert np.all(c <= 1e-12), t.name                               # costs only
-                assert np.all(c >= -t.weight * (2 + 2 * oa.TERMINAL_PENALTY)), t.name  # bounded
+                bound = t.weight * (2 + 2 * oa.TERMINAL_PENALTY)
+                if t.primitive == "place":  # knocking the cube off the table is charged every remaining step
+                    bound += sum(tt.weight for tt in spec.terms) * float(np.max(st["horizon"]))
+                assert np.all(c >= -bound), t.name  # bounded
 
 
 def test_plain_exec_namespace_works():

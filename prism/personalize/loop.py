@@ -50,7 +50,7 @@ class PersonalizeConfig:
     video_envs: int = 6                  # rollouts recorded at each human checkpoint (0: no videos)
     seed: int = 0
     ppo: dict = field(default_factory=lambda: {
-        "num_envs": 256, "rollout_len": 32, "actor_lr": 1e-4, "critic_lr": 1e-3, "clip": 0.2,
+        "num_envs": 256, "rollout_len": 32, "actor_lr": 2e-4, "critic_lr": 1e-3, "clip": 0.2,
         "bc_coef": 0.0, "std_min": 0.08, "std_max": 0.25, "critic_warmup_iters": 2, "eval_every": 0,
         "target_kl": 0.05,
     })

@@ -1110,7 +1110,10 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
         return [f"place_score = released * on_table * np.exp(-d_xy / {tol}) * (0.5 + 0.5 * at_rest)",
                 "# terminal: ending the episode off the table, or placed outside the requested tolerance",
                 f"missed_by = np.clip((d_xy - {tol}) / {miss_scale}, 0.0, 1.0)",
-                f"{name} = -{w} * (1.0 - place_score) - {w} * {k} * (off_table + ends_placed * missed_by)"]
+                # knocking the cube off the table ends the episode: it must cost more than every
+                # step it saves (else ending early is a reward hack), so charge the remaining steps
+                f"{name} = -{w} * (1.0 - place_score) - {w} * {k} * ends_placed * missed_by "
+                f"- off_table * ({_f(sum(tt.weight for tt in spec.terms))} * remaining + {w} * {k})"]
     if t.primitive == "upright":
         lim = _f(math.radians(p["max_tilt_deg"]))
         return [f"tilt_soft = np.clip((tilt - 0.5 * {lim}) / (0.5 * {lim}), 0.0, 1.0)",
@@ -1186,6 +1189,7 @@ _PREAMBLE = """\
     ends_placed = released * (np.abs(height - {half}) < {on_tab}) * (d_xy <= {task_tol}) * \\
         (cube_speed < {rest_v}) * (spin < {rest_w})
     off_table = 1.0 * (height < -0.04)
+    remaining = np.maximum(state["horizon"] - state["step"], 0.0)
 """
 
 

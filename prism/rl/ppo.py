@@ -40,18 +40,18 @@ class PPOConfig:
     total_steps: int = 1_000_000
     gamma: float = 0.99
     gae_lambda: float = 0.95
-    clip: float = 0.1
+    clip: float = 0.2
     epochs: int = 4
     minibatches: int = 4
     bptt_len: int = 16
-    actor_lr: float = 3e-5
+    actor_lr: float = 1e-4
     critic_lr: float = 1e-3
     max_grad_norm: float = 1.0
     target_kl: float = 0.05
     value_coef: float = 0.5
     entropy_coef: float = 0.0
-    std_min: float = 0.08               # std re-floor for exploration (robomimic's 1e-4 cannot explore)
-    std_max: float = 0.25
+    std_min: float = 0.05               # std re-floor for exploration (robomimic's 1e-4 cannot explore)
+    std_max: float = 0.2
     critic_warmup_iters: int = 2        # actor frozen while the fresh critic learns
     bc_coef: float = 0.1                # gamma in Eq. 2; 0 disables the regularizer
     bc_decay: float = 1.0               # DAPG-style gamma_k = gamma_0 * decay^k

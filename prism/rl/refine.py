@@ -42,12 +42,16 @@ def fresh_actor_critic(obs_dim: int, demo_dataset=None, policy_cfg: dict | None 
     return ActorCritic.from_policy(actor, copy_actor=False)
 
 
-def load_demo_buffer(dataset_path: str | Path | None, seq_length: int = 10):
+def load_demo_buffer(dataset_path, seq_length: int = 10):
+    """The demo buffer D*: one dataset path, or a list (the first is the main file, e.g. the source
+    demos, the others are appended, e.g. augmented demos)."""
     if dataset_path is None:
         return None
     from prism.il.dataset import DatasetError, SequenceDataset
+    paths = [dataset_path] if isinstance(dataset_path, (str, Path)) else list(dataset_path)
     try:
-        return SequenceDataset(dataset_path, seq_length=seq_length, filter_key="train", successful_only=True)
+        return SequenceDataset(paths[0], seq_length=seq_length, filter_key="train", successful_only=True,
+                               extra_paths=paths[1:])
     except DatasetError as exc:
         raise RefineError(f"demo buffer: {exc}") from exc
 
