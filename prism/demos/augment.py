@@ -23,6 +23,7 @@ For each generation attempt (many run in parallel in one BatchedEnv, each on a f
 """
 from __future__ import annotations
 
+import sys
 import math
 import time
 from dataclasses import dataclass
@@ -203,7 +204,7 @@ def augment(source_path, n: int, out_path, seed: int = 0, *, num_envs: int = 50,
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=n, desc="augment", unit="demo")
+        bar = tqdm(total=n, desc="augment", unit="demo", mininterval=0.1 if sys.stderr.isatty() else 30.0)
     try:
         first = True
         while successes < n and attempts < max_attempts:

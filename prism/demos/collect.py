@@ -67,7 +67,7 @@ def record_synthetic(task: str = "PickToss", n: int = 50, out="demos.hdf5", seed
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=n, desc="collect", unit="demo")
+        bar = tqdm(total=n, desc="collect", unit="demo", mininterval=0.1 if sys.stderr.isatty() else 30.0)
     try:
         first = True
         while len(writer) < n:

@@ -112,14 +112,12 @@ class ILConfig:
 
 
 # ----------------------------------------------------------------------------------------------
-def mask_obs_keys(mean, std, obs_keys, env_args: dict, ignore) -> tuple:
+def mask_obs_keys(mean, std, obs_keys, key_dims: dict, ignore) -> tuple:
     """Blank out ``ignore`` keys of the flat observation via the normalization statistics."""
     mean, std = np.array(mean, dtype=np.float32), np.array(std, dtype=np.float32)
     if not ignore:
         return mean, std
-    dims = (env_args or {}).get("env_kwargs", {}).get("obs_dims")
-    if not dims:
-        from prism.sim.vec_env import OBS_DIMS as dims
+    dims = key_dims
     off = 0
     for k in obs_keys:
         w = int(dims[k])
@@ -275,7 +273,8 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
         obs_keys = list(train_ds.obs_keys)
         pcfg = cfg.policy_config(train_ds.obs_dim, train_ds.act_dim)
         obs_mean, obs_std = train_ds.obs_stats()
-        obs_mean, obs_std = mask_obs_keys(obs_mean, obs_std, train_ds.obs_keys, train_ds.env_args, cfg.ignore_obs_keys)
+        obs_mean, obs_std = mask_obs_keys(obs_mean, obs_std, train_ds.obs_keys, train_ds.obs_key_dims,
+                                          cfg.ignore_obs_keys)
 
         # ---- model / optimiser / resume ------------------------------------------------------
         torch.manual_seed(cfg.seed)
@@ -348,8 +347,10 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
         bar_total = max(cfg.epochs * steps_per_epoch, done_steps)
         try:
             from tqdm.auto import tqdm
+            import sys
+            # redirected output (logs, CI): a line every 30 s instead of a carriage-return stream
             bar = tqdm(total=bar_total, initial=done_steps, disable=not progress, desc="BC",
-                       unit="step", dynamic_ncols=True)
+                       unit="step", dynamic_ncols=True, mininterval=0.1 if sys.stderr.isatty() else 30.0)
         except ImportError:  # pragma: no cover
             bar = None
 

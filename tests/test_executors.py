@@ -1,0 +1,51 @@
+"""Candidate executors: the local process pool (timeouts, crashes) and Ray against a local ray.init()."""
+import json
+
+import pytest
+
+from prism.personalize.executors import LocalExecutor, read_result
+
+GOOD = "def compute_reward(state):\n    r = -np.linalg.norm(state['eef_to_cube'], axis=-1)\n    return r, {'reach': r}\n"
+PPO = {"task": "PickPlaceUpright", "num_envs": 8, "rollout_len": 16, "bptt_len": 16, "total_steps": 128,
+       "eval_every": 0, "bc_coef": 0.0, "critic_warmup_iters": 0, "epochs": 1, "minibatches": 1,
+       "threads": 1, "torch_threads": 1}
+
+
+@pytest.fixture(scope="module")
+def policy(tmp_path_factory):
+    from prism.policies.gmm_rnn import GMMRNNConfig, GMMRNNPolicy, save_checkpoint
+    path = tmp_path_factory.mktemp("pol") / "p.pt"
+    save_checkpoint(path, GMMRNNPolicy(GMMRNNConfig(obs_dim=43, rnn_hidden=16, mlp_hidden=())), {"task": "PickToss"})
+    return str(path)
+
+
+def job(tmp_path, policy, name, code=GOOD, **kw):
+    return {"code": code, "out_dir": str(tmp_path / name), "init_policy": policy, "ppo": dict(PPO, **kw),
+            "fitness_episodes": 4, "memory_mb": 4000, "threads": 1}
+
+
+def test_local_executor_runs_reuses_and_times_out(tmp_path, policy):
+    ex = LocalExecutor(workers=2)
+    res = ex.run([job(tmp_path, policy, "a"), job(tmp_path, policy, "b")])
+    assert [r["status"] for r in res] == ["ok", "ok"]
+    assert all(0.0 <= r["fitness"] <= 1.0 and r["env_steps"] == 128 for r in res)
+    stamp = (tmp_path / "a" / "result.json").stat().st_mtime_ns
+    again = ex.run([job(tmp_path, policy, "a")])      # finished candidates are not redone
+    assert again[0]["status"] == "ok" and (tmp_path / "a" / "result.json").stat().st_mtime_ns == stamp
+    slow = LocalExecutor(workers=1, timeout_s=0.5).run([job(tmp_path, policy, "slow", total_steps=10**7)])
+    assert slow[0]["status"] == "failed" and "wall-clock limit" in slow[0]["error"]
+    crash = LocalExecutor().run([job(tmp_path, policy, "crash", code="def compute_reward(state):\n    return 1/0\n")])
+    assert crash[0]["status"] == "failed" and "ZeroDivisionError" in crash[0]["error"]
+    assert json.loads((tmp_path / "crash" / "result.json").read_text())["status"] == "failed"
+
+
+def test_ray_executor_against_local_ray(tmp_path, policy):
+    ray = pytest.importorskip("ray", reason="Ray is an optional extra: pip install 'prism-robot[ray]'")
+    from prism.personalize.executors import RayExecutor
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
+    try:
+        res = RayExecutor(num_cpus_per_task=1).run([job(tmp_path, policy, "r1"), job(tmp_path, policy, "r2")])
+        assert [r["status"] for r in res] == ["ok", "ok"]
+        assert read_result(tmp_path / "r1")["env_steps"] == 128
+    finally:
+        ray.shutdown()
