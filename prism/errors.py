@@ -14,6 +14,9 @@ def _collect() -> tuple[type, ...]:
         ("prism.personalize.llm_author", ("LLMError",)),
         ("prism.personalize.prompts", ("NoCodeError",)),
         ("prism.demos.dataset_io", ("DatasetError",)),
+        ("prism.demos.devices", ("DeviceError",)),
+        ("prism.personalize.feedback", ("FeedbackChannelError", "FeedbackFileError")),
+        ("prism.personalize.sandbox", ("RewardError",)),
         ("prism.pipeline", ("PipelineError",)),
         ("prism.sim.render", ("RenderError",)),
     ):

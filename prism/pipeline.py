@@ -113,8 +113,7 @@ def make_feedback(kind: str, run_dir: Path, feedback_file=None, timeout=None, se
         return None
     from prism.personalize.feedback import make_feedback_channel
     if kind == "web":
-        from prism.web.server import WebFeedback
-        return WebFeedback(run_dir, timeout_s=timeout)
+        return make_feedback_channel("web", run_dir=run_dir, timeout_s=timeout)
     if kind == "file":
         if not feedback_file:
             raise PipelineError("--feedback file needs --feedback-file FILE.yaml")
