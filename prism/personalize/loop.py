@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from prism.personalize.reflection import build_reflection
+from prism.personalize.reflection import build_reflection, subsample
 from prism.personalize.types import AuthorRequest, Checkpoint, Feedback
 
 DEFAULT_INSTRUCTION = ("Place the cube on the table at the marked spot instead of tossing it, "
@@ -260,7 +260,7 @@ class PersonalizationLoop:
         code_path.parent.mkdir(parents=True, exist_ok=True)
         code_path.write_text(st["best"].get("code", ""))
         cp = Checkpoint(cycle=cycle, iteration=iteration + 1, instruction=self.cfg.instruction,
-                        metrics=st["metrics"], reward_curves=_subsample_curves(curves, 10),
+                        metrics=st["metrics"], reward_curves={k: subsample(v, 10) for k, v in curves.items()},
                         best_code=st["best"].get("code", ""), videos=videos,
                         feedback_history=list(st["feedback_history"]), run_dir=str(self.out),
                         best_code_path=str(code_path.relative_to(self.out)))
@@ -327,14 +327,3 @@ class PersonalizationLoop:
         tmp.write_text(json.dumps(summary, indent=2, default=float))
         os.replace(tmp, self.out / "summary.json")
         return summary
-
-
-def _subsample_curves(curves: dict[str, list[float]], n: int) -> dict[str, list[float]]:
-    out = {}
-    for k, v in curves.items():
-        if len(v) <= n:
-            out[k] = list(v)
-        else:
-            idx = np.linspace(0, len(v) - 1, n).round().astype(int)
-            out[k] = [v[i] for i in idx]
-    return out

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def _subsample(v: list[float], n: int = 10) -> list[float]:
+def subsample(v: list[float], n: int = 10) -> list[float]:
     if len(v) <= n:
         return list(v)
     idx = np.linspace(0, len(v) - 1, n).round().astype(int)
@@ -36,7 +36,7 @@ def build_reflection(result: dict, code: str, episodes: int, iteration: int) -> 
     if curves:
         lines.append("Reward components during training (per-episode sums at ~10 checkpoints):")
         for name, vals in curves.items():
-            vals = _subsample([float(x) for x in vals])
+            vals = subsample([float(x) for x in vals])
             if not vals:
                 continue
             lines.append(f"  {name}: {['%.3g' % x for x in vals]}  max {max(vals):.3g}  "
@@ -56,5 +56,5 @@ def build_reflection(result: dict, code: str, episodes: int, iteration: int) -> 
     for name, vals in curves.items():
         if vals:
             short = name.split("/", 1)[-1]
-            lines.append(f"component {short} mean {float(np.mean(_subsample(vals))):.4f}")
+            lines.append(f"component {short} mean {float(np.mean(subsample(vals))):.4f}")
     return "\n".join(lines)

@@ -35,15 +35,12 @@ class RewardManager:
     terms: list[RewTerm] = field(default_factory=list)
 
     def __post_init__(self):
-        self._episode_sums: dict[str, np.ndarray] = {}
-        for t in self.terms:
-            self._check_name(t.name, existing=False)
-        self.last_values: dict[str, np.ndarray] = {}
-
-    def _check_name(self, name: str, existing: bool):
         names = [t.name for t in self.terms]
-        if not existing and names.count(name) > 1:
-            raise ValueError(f"reward term '{name}' is defined twice")
+        dup = {n for n in names if names.count(n) > 1}
+        if dup:
+            raise ValueError(f"reward terms defined twice: {', '.join(sorted(dup))}")
+        self._episode_sums: dict[str, np.ndarray] = {}
+        self.last_values: dict[str, np.ndarray] = {}
 
     def add_term(self, name: str, func: TermFn, weight: float = 1.0, doc: str = "",
                  has_components: bool = False) -> None:

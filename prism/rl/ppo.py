@@ -13,7 +13,6 @@ from its stored initial state in one LSTM call (truncated back-propagation throu
 from __future__ import annotations
 
 import csv
-import json
 import math
 import os
 import time
@@ -423,9 +422,3 @@ def _truncate_csv(path: Path, last_iteration: int) -> None:
             w = csv.DictWriter(f, list(rows[0].keys()))
             w.writeheader()
             w.writerows(keep)
-
-
-def save_policy_json(path: Path, obj: dict) -> None:
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(obj, indent=2))
-    os.replace(tmp, path)

@@ -13,7 +13,6 @@ envs flagged in ``info["done"]``.
 """
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass
 
