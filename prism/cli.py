@@ -146,7 +146,8 @@ def cmd_run(a) -> int:
     from prism.pipeline import run_pipeline
     s = run_pipeline(preset=a.preset, out=a.out, resume=a.resume, feedback=a.feedback, llm=a.llm,
                      model=a.model, seed=a.seed, force=a.force, augment=a.augment,
-                     feedback_file=a.feedback_file, instruction=a.instruction)
+                     feedback_file=a.feedback_file, instruction=a.instruction,
+                     feedback_timeout=a.feedback_timeout)
     print(json.dumps({k: s.get(k) for k in ("run_dir", "total_wall_s")}, indent=2))
     return 0
 
@@ -299,6 +300,8 @@ def build_parser() -> argparse.ArgumentParser:
     ru.add_argument("--resume", help="continue the run in this directory")
     ru.add_argument("--feedback", choices=["simulated", "cli", "web", "file"], default="simulated")
     ru.add_argument("--feedback-file")
+    ru.add_argument("--feedback-timeout", type=float,
+                    help="seconds to wait for a person at a checkpoint before going on in auto mode")
     ru.add_argument("--llm", choices=["offline", "openai"], default="offline")
     ru.add_argument("--model")
     ru.add_argument("--instruction")

@@ -166,7 +166,7 @@ def _run_dir(out: str | None, resume: str | None, preset: str) -> Path:
 def run_pipeline(preset: str = "default", out: str | None = None, resume: str | None = None,
                  feedback: str = "simulated", llm: str = "offline", model: str | None = None, seed: int = 0,
                  force: bool = False, augment: bool = True, feedback_file=None, instruction=None,
-                 progress: bool = True) -> dict:
+                 feedback_timeout: float | None = None, progress: bool = True) -> dict:
     run = _run_dir(out, resume, preset)
     cfg_path = run / "run_config.json"
     if resume:
@@ -244,7 +244,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
     pz = stage("personalize", lambda: personalize_stage(
         rf["policy"], run / "personalize", instruction=instruction, llm=llm, model=model, feedback=feedback,
         feedback_file=feedback_file, mode="hybrid", dataset=d["path"], preset=preset, seed=seed,
-        progress=progress))
+        feedback_timeout=feedback_timeout, progress=progress))
 
     for name in ("demos", "augment", "il", "refine", "personalize"):
         m = run / name / "stage.json"
