@@ -20,15 +20,22 @@ def prism(*args, **kw):
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
     run = tmp_path_factory.mktemp("runs") / "quick"
+    # a shell that runs us in the background (`cmd &`) ignores SIGINT and children inherit that; give the
+    # run the default disposition back so Python installs its Ctrl-C handler
     proc = subprocess.Popen([sys.executable, "-m", "prism.cli", "run", "--preset", "quick", "--out", str(run)],
-                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     marker = run / "il" / "stage.json"
     deadline = time.time() + 600
-    while not marker.exists() and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.5)
-    assert marker.exists(), proc.communicate()[0][-3000:]
-    proc.send_signal(signal.SIGINT)          # Ctrl-C between stages
-    out, _ = proc.communicate(timeout=120)
+    try:
+        while not marker.exists() and proc.poll() is None and time.time() < deadline:
+            time.sleep(0.5)
+        assert marker.exists(), proc.communicate()[0][-3000:]
+        proc.send_signal(signal.SIGINT)          # Ctrl-C between stages
+        out, _ = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:                  # never leave a run behind when the test fails
+            proc.kill()
     assert proc.returncode == 130, out[-3000:]
     assert "--resume" in out
     il_mtime = marker.stat().st_mtime_ns
