@@ -5,7 +5,6 @@ counting the first N finished episodes, which favours short (often successful) e
 """
 from __future__ import annotations
 
-import json
 import math
 import time
 from pathlib import Path
@@ -120,13 +119,8 @@ def summarize_episodes(per_episode: dict, task: str, episodes: int, wall_s: floa
 
 
 def write_summary(summary: dict, out_dir: str | Path) -> Path:
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / "summary.json"
-    tmp = path.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(summary, indent=2))
-    tmp.replace(path)
-    return path
+    from prism.io import write_json_atomic
+    return write_json_atomic(Path(out_dir) / "summary.json", summary)
 
 
 def format_summary(s: dict) -> str:

@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import copy
 import json
-import os
 import time
 from dataclasses import replace
 from datetime import datetime
 from pathlib import Path
 
 import prism
+from prism.io import write_json_atomic as _write_json
 
 RUN_FORMAT = "prism-run-1"
 
@@ -49,11 +49,6 @@ class PipelineError(RuntimeError):
     pass
 
 
-def _write_json(path: Path, obj) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2, default=str))
-    os.replace(tmp, path)
 
 
 def _read_json(path: Path, stage: str) -> dict:

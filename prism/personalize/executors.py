@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
-import os
 import time
 import traceback
 from pathlib import Path
+
+from prism.io import write_json_atomic as _write_json
 
 
 def train_candidate(job: dict) -> dict:
@@ -56,11 +57,6 @@ def _worker_entry(job: dict) -> None:
                                           "traceback": traceback.format_exc(limit=6)})
 
 
-def _write_json(path: Path, obj: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(obj, indent=2, default=float))
-    os.replace(tmp, path)
 
 
 def read_result(out_dir: str | Path) -> dict | None:

@@ -12,13 +12,13 @@ after a crash without redoing finished candidates (a kill -9 loses only the cand
 from __future__ import annotations
 
 import json
-import os
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from prism.io import write_json_atomic
 from prism.personalize.reflection import build_reflection, subsample
 from prism.personalize.types import AuthorRequest, Checkpoint, Feedback
 
@@ -111,9 +111,7 @@ class PersonalizationLoop:
                 "env_steps": 0, "wall_s": 0.0}
 
     def _save_state(self) -> None:
-        tmp = self._state_path().with_suffix(".tmp")
-        tmp.write_text(json.dumps(self.state, indent=2, default=float))
-        os.replace(tmp, self._state_path())
+        write_json_atomic(self._state_path(), self.state)
 
     # -- main loop -----------------------------------------------------------------------------
     def run(self) -> dict:
@@ -215,9 +213,7 @@ class PersonalizationLoop:
                    "messages": reply.messages, "raw_replies": reply.raw_replies,
                    "dropped": list(getattr(reply, "dropped", [])),
                    "tokens": {"prompt": reply.prompt_tokens, "completion": reply.completion_tokens}}
-        tmp = reply_path.with_suffix(".tmp")
-        tmp.write_text(json.dumps(payload, indent=2, default=str))
-        os.replace(tmp, reply_path)
+        write_json_atomic(reply_path, payload)
         if payload["unmapped"] and self.progress_print:
             print(f"[personalize] the author could not map: {'; '.join(payload['unmapped'])}")
         return codes
@@ -323,7 +319,5 @@ class PersonalizationLoop:
                            upright_success=ev["metrics"].get("upright_success", 0.0),
                            evaluation=ev, best_code_path=str(code_path), policy=best_policy,
                            best_iteration=st["best"]["iteration"] + 1)
-        tmp = self.out / "summary.json.tmp"
-        tmp.write_text(json.dumps(summary, indent=2, default=float))
-        os.replace(tmp, self.out / "summary.json")
+        write_json_atomic(self.out / "summary.json", summary)
         return summary

@@ -6,8 +6,6 @@ Outputs in ``out_dir``: ``last.pt`` (resumable trainer state, written every iter
 """
 from __future__ import annotations
 
-import json
-import os
 import time
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -16,6 +14,7 @@ import numpy as np
 import torch
 
 from prism.evaluate import evaluate_policy
+from prism.io import write_json_atomic as _write_json
 from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig, GMMRNNPolicy, load_checkpoint, save_checkpoint
 from prism.rl.ppo import PPOConfig, PPOTrainer, RefineError
 from prism.sim.vec_env import OBS_DIM
@@ -113,10 +112,6 @@ def versions() -> dict:
             "numpy": np.__version__}
 
 
-def _write_json(path: Path, obj) -> None:
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2, default=str))
-    os.replace(tmp, path)
 
 
 def ablate(policy_path, dataset_path, out_dir, cfg: PPOConfig, eval_episodes: int = 200, progress=True) -> dict:

@@ -1,0 +1,23 @@
+"""Durable file writes shared by every stage: write a temporary file, then atomically replace."""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+
+def write_json_atomic(path: str | Path, obj) -> Path:
+    """JSON to ``path`` so that a reader (or a crash) never sees a half-written file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(obj, indent=2, default=_default))
+    os.replace(tmp, path)
+    return path
+
+
+def _default(x):
+    try:
+        return float(x)          # numpy scalars
+    except (TypeError, ValueError):
+        return str(x)            # paths and anything else printable
