@@ -72,7 +72,7 @@ def test_augment_generates_valid_successful_demos_for_new_poses(tmp_path, task):
     for name, c in _initial_cubes(out).items():
         assert np.min(np.linalg.norm(src_cubes[:, :2] - c[:2], axis=1)) > 0.003, name
     with h5py.File(out, "r") as f:
-        targets = {tuple(np.round(f["data"][n]["obs/robot0_eef_pos"][0] + f["data"][n]["obs/goal_rel"][0], 4))
+        targets = {tuple(np.round(f["data"][n]["obs/robot0_eef_pos"][0] + f["data"][n]["obs/target_rel" if task == "PickPlaceUpright" else "obs/cupboard_rel"][0], 4))
                    for n in f["data"]}
         src_names = {s.name for s in sources}
         for n in f["data"]:

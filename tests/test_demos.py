@@ -23,7 +23,7 @@ from prism.demos.collect import record_synthetic, record_teleop
 from prism.demos.devices import KEY_BACKSPACE, KEY_ENTER, KEY_SPACE, make_device, parse_spacemouse_report
 from prism.demos.segment import CUPBOARD_OPENING, check_segments, segment_boundaries, segment_demo, term_signals
 from prism.sim import scene
-from prism.sim.vec_env import OBS_DIMS, OBS_KEYS, BatchedEnv
+from prism.sim.vec_env import OBS_DIM, OBS_DIMS, OBS_KEYS, BatchedEnv
 from prism.tasks.experts import ScriptedExpert
 from prism.tasks.state_api import CUBE_HALF, TABLE_Z
 
@@ -156,7 +156,7 @@ def test_sequence_loader_seq10_with_padding(toss_file):
     # the project's loader reads the same windows
     il = pytest.importorskip("prism.il.dataset")
     ds = il.SequenceDataset(toss_file, filter_key="train", seq_length=10, successful_only=False)
-    assert len(ds) == len(wins) and ds.obs_dim == 43 and ds.act_dim == 7
+    assert len(ds) == len(wins) and ds.obs_dim == OBS_DIM and ds.act_dim == 7
     order = {n: i for i, n in enumerate(ds.demo_names)}
     wins.sort(key=lambda w: order[w[0]])      # both list the demos' windows in demo order
     for j in (0, 7, len(wins) - 1):

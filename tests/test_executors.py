@@ -15,7 +15,7 @@ PPO = {"task": "PickPlaceUpright", "num_envs": 8, "rollout_len": 16, "bptt_len":
 def policy(tmp_path_factory):
     from prism.policies.gmm_rnn import GMMRNNConfig, GMMRNNPolicy, save_checkpoint
     path = tmp_path_factory.mktemp("pol") / "p.pt"
-    save_checkpoint(path, GMMRNNPolicy(GMMRNNConfig(obs_dim=43, rnn_hidden=16, mlp_hidden=())), {"task": "PickToss"})
+    save_checkpoint(path, GMMRNNPolicy(GMMRNNConfig(obs_dim=OBS_DIM, rnn_hidden=16, mlp_hidden=())), {"task": "PickToss"})
     return str(path)
 
 

@@ -412,3 +412,25 @@ def test_best_checkpoint_by_evaluate_fn(tmp_path, h5file):
     train_il(path, tmp_path / "run2", small_cfg(epochs=3, eval_every_epochs=2),
              evaluate_fn=lambda p: calls.append(1) or 0.5, progress=False)
     assert len(calls) == 2
+
+
+def test_segment_filter_keeps_only_the_named_primitives(small_demos):
+    """The BC buffer of personalization imitates only some primitives (e.g. reach + grasp)."""
+    import h5py
+    full = SequenceDataset(small_demos)
+    part = SequenceDataset(small_demos, segments=("reach", "grasp"))
+    with h5py.File(small_demos, "r") as f:
+        spans = {}
+        for name in full.demo_names:
+            g = f["data"][name]["segments"]
+            names = [x.decode() for x in g["names"][()]]
+            b = g["bounds"][()]
+            spans[name] = (int(b[names.index("reach")][0]), int(b[names.index("grasp")][1]))
+    assert part.demo_names == full.demo_names
+    for i, name in enumerate(part.demo_names):
+        s, e = spans[name]
+        assert part.demo_lengths[i] == e - s < full.demo_lengths[i]
+        np.testing.assert_array_equal(part.actions[part.demo_starts[i]:part.demo_starts[i] + e - s],
+                                      full.actions[full.demo_starts[i] + s:full.demo_starts[i] + e])
+    with pytest.raises(EmptySplitError):
+        SequenceDataset(small_demos, segments=("no_such_primitive",))

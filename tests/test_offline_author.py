@@ -254,11 +254,19 @@ def test_generated_code_is_valid_and_bounded(text):
             for t in spec.terms:
                 c = comps[t.name]
                 assert c.shape == (n,) and np.all(np.isfinite(c))
-                assert np.all(c <= 1e-12), t.name                               # costs only
+                horizon = float(np.max(st["horizon"]))
                 bound = t.weight * (2 + 2 * oa.TERMINAL_PENALTY)
-                if t.primitive == "place":  # knocking the cube off the table is charged every remaining step
-                    bound += sum(tt.weight for tt in spec.terms) * float(np.max(st["horizon"]))
-                assert np.all(c >= -bound), t.name  # bounded
+                if t.primitive == "place":  # the terminal bonus / off-table charge cover the remaining steps
+                    bound += sum(tt.weight for tt in spec.terms) * horizon
+                if t.primitive == "upright":  # withholds part of the progress once the limit was broken
+                    bound += sum(tt.weight for tt in spec.terms) * (1 + horizon)
+                if oa.PRIMITIVES[t.primitive].kind == "constraint":
+                    assert np.all(c <= 1e-12), t.name                           # constraints cost
+                elif t.primitive == "carry":    # moving the held cube away from the pad costs
+                    assert np.all(c >= -t.weight - 1e-12), t.name
+                elif t.primitive != "place":
+                    assert np.all(c >= -1e-12), t.name                          # progress rewards
+                assert np.all(np.abs(c) <= bound), t.name  # bounded
 
 
 def test_plain_exec_namespace_works():
@@ -314,7 +322,6 @@ def test_rewards_rank_sensible_states():
     far = score(code, variant(cube_pos=[0.5, -0.1, CUBE_HALF], eef_pos=[0.5, -0.1, CUBE_HALF + 0.1]))
     knocked_over = score(code, variant(cube_tilt=t40, max_tilt=t40))
     tossed = score(code, variant(cube_pos=[0.4, 0.3, 0.2], cube_linvel=[0.0, 1.0, 0.5]))
-    assert on_target == pytest.approx(0.0, abs=1e-6)
     assert on_target > slightly_tilted > far > knocked_over
     assert far > tossed
     # carrying: holding the cube near the pad beats holding it far away; releasing on the pad beats both
@@ -386,10 +393,10 @@ upright_success=0.35
 failure_mode tilted 0.42
 failure_mode tossed 0.10
 failure_mode wobbly_unknown 0.5
-component reach mean -1.0
-component grasp mean -3.0
-component carry mean -29.0
-component place mean -58.0
+component reach mean 9.0
+component grasp mean 12.0
+component carry mean 5.0
+component place mean 10.0
 component upright mean -12
 """
 
@@ -410,7 +417,7 @@ def test_reflection_raises_weights_of_failing_terms():
     rev = revise_from_reflection(base, REFLECTION)
     assert rev.weight("upright") == pytest.approx(base.weight("upright") * 1.42)
     assert rev.weight("no_toss") == pytest.approx(base.weight("no_toss") * 1.10)
-    # per-episode sums / weight: reach -10, grasp -20, carry -116, place -116 -> carry is the bottleneck
+    # per-episode sums / weight: reach 90, grasp 80, carry 20, place 20 -> carry is the bottleneck
     assert rev.weight("carry") == pytest.approx(base.weight("carry") * 1.25)
     assert rev.weight("place") == base.weight("place")
     assert rev.weight("reach") == base.weight("reach")

@@ -27,7 +27,7 @@ def tiny_cfg(**kw):
 def init_policy(tmp_path_factory):
     from prism.policies.gmm_rnn import GMMRNNConfig, GMMRNNPolicy, save_checkpoint
     path = tmp_path_factory.mktemp("pol") / "policy.pt"
-    save_checkpoint(path, GMMRNNPolicy(GMMRNNConfig(obs_dim=43, rnn_hidden=32, mlp_hidden=(32,))),
+    save_checkpoint(path, GMMRNNPolicy(GMMRNNConfig(obs_dim=OBS_DIM, rnn_hidden=32, mlp_hidden=(32,))),
                     {"task": "PickToss"})
     return str(path)
 

@@ -57,7 +57,7 @@ def _small_cfg(**kw):
 
 def _model(seed=0):
     torch.manual_seed(seed)
-    return ActorCritic(GMMRNNConfig(obs_dim=43, rnn_hidden=32, mlp_hidden=(32,), num_modes=2, critic_hidden=(32,)))
+    return ActorCritic(GMMRNNConfig(obs_dim=OBS_DIM, rnn_hidden=32, mlp_hidden=(32,), num_modes=2, critic_hidden=(32,)))
 
 
 def test_bc_term_raises_demo_log_likelihood(tmp_path, small_demos):
@@ -82,7 +82,7 @@ def test_ppo_learns_reaching_from_scratch(tmp_path):
                     critic_warmup_iters=0, eval_every=0, actor_lr=3e-4, clip=0.2, std_min=0.1, std_max=0.5,
                     reward_terms={"task_success": 1.0, "reach_tanh": 0.1}, seed=0)
     torch.manual_seed(0)
-    model = ActorCritic(GMMRNNConfig(obs_dim=43, rnn_hidden=64, mlp_hidden=(64,), num_modes=1))
+    model = ActorCritic(GMMRNNConfig(obs_dim=OBS_DIM, rnn_hidden=64, mlp_hidden=(64,), num_modes=1))
     before = evaluate_policy(model.actor, "Reach", episodes=64, seed=3)["success_rate"]
     PPOTrainer(model, cfg, tmp_path, progress=False).train()
     after = evaluate_policy(model.actor, "Reach", episodes=64, seed=3, mode="mean_of_best")["success_rate"]

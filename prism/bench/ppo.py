@@ -10,7 +10,7 @@ import time
 import numpy as np
 import torch
 
-from prism.sim.vec_env import BatchedEnv
+from prism.sim.vec_env import OBS_DIM, BatchedEnv
 
 
 def _sb3_vec_env(env: BatchedEnv):
@@ -71,7 +71,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
                     critic_warmup_iters=0, eval_every=0, threads=threads, torch_threads=threads, seed=seed)
     import tempfile
     with tempfile.TemporaryDirectory() as tmp:
-        trainer = PPOTrainer(ActorCritic(GMMRNNConfig(obs_dim=43)), cfg, tmp, progress=False)
+        trainer = PPOTrainer(ActorCritic(GMMRNNConfig(obs_dim=OBS_DIM)), cfg, tmp, progress=False)
         t0 = time.perf_counter()
         trainer.train()
         prism_s = time.perf_counter() - t0

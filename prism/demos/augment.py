@@ -34,6 +34,7 @@ import numpy as np
 from prism.demos.dataset_io import DatasetError, load_demo, validate
 from prism.demos.recorder import DemoWriter, EpisodeBuffer, episode_attrs, label_success, make_env_args
 from prism.demos.segment import SEGMENT_REFERENCE
+from prism.tasks.specs import get_task
 from prism.sim.math3d import axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle, yaw_quat
 from prism.sim.vec_env import MAX_ROTATION, MAX_TRANSLATION, WORKSPACE_HI, WORKSPACE_LO, BatchedEnv
 
@@ -102,6 +103,8 @@ def load_sources(path, check_scene: bool = True) -> tuple[dict, list[SourceDemo]
     path = Path(path)
     v = validate(path, check_scene=check_scene, require_success=True)
     sources = []
+    # the observation key that locates this task's goal (the same point as the state's goal_pos)
+    goal_key = "target_rel" if get_task(v["env_args"]["env_name"]).goal == "target" else "cupboard_rel"
     for name, d in v["demos"].items():
         if not d["success"]:
             continue
@@ -127,7 +130,7 @@ def load_sources(path, check_scene: bool = True) -> tuple[dict, list[SourceDemo]
         sources.append(SourceDemo(
             name=name, target_pos=tpos, target_quat=tquat / np.linalg.norm(tquat, axis=1, keepdims=True),
             grip=a[:, 6].copy(), cube_pos=eef + o["object"][:, :3], cube_quat=o["object"][:, 3:7].astype(np.float64),
-            goal_pos=eef + o["goal_rel"].astype(np.float64), subtasks=subtasks))
+            goal_pos=eef + o[goal_key].astype(np.float64), subtasks=subtasks))
     if not sources:
         raise DatasetError(path, "no successful demo with complete segments (reach, grasp, ...) to generate from",
                            field="segments")

@@ -128,7 +128,8 @@ class SequenceDataset(torch.utils.data.Dataset):
 
     def __init__(self, path: PathLike, obs_keys: Optional[Sequence[str]] = None,
                  filter_key: Optional[str] = "train", seq_length: int = 10,
-                 successful_only: bool = True, extra_paths: Sequence[PathLike] = ()):
+                 successful_only: bool = True, extra_paths: Sequence[PathLike] = (),
+                 segments: Optional[Sequence[str]] = None):
         if int(seq_length) < 1:
             raise ValueError(f"seq_length must be >= 1, got {seq_length!r}")
         self.path = Path(path)
@@ -136,6 +137,9 @@ class SequenceDataset(torch.utils.data.Dataset):
         self.seq_length = int(seq_length)
         self.filter_key = filter_key
         self.successful_only = bool(successful_only)
+        # keep only the frames of these primitive segments (e.g. ("reach", "grasp")): the span from
+        # the first listed segment's start to the last one's end in each demo
+        self.segments = tuple(segments) if segments else None
 
         obs_parts: List[np.ndarray] = []
         act_parts: List[np.ndarray] = []
@@ -245,6 +249,11 @@ class SequenceDataset(torch.utils.data.Dataset):
                 raise DatasetError(f"{where}, field 'actions': action dim {actions.shape[1]}, earlier demos "
                                    f"have {act_parts[0].shape[1]}")
             obs = np.concatenate(parts, axis=1).astype(np.float32) if parts else np.zeros((n, 0), np.float32)
+            if self.segments is not None:
+                span = self._segment_span(demo, where)
+                if span is None:
+                    continue
+                obs, actions, n = obs[span[0]:span[1]], actions[span[0]:span[1]], span[1] - span[0]
             if not np.isfinite(obs).all():
                 raise DatasetError(f"{where}, field 'obs': contains NaN or inf")
             if not np.isfinite(actions).all():
@@ -253,6 +262,18 @@ class SequenceDataset(torch.utils.data.Dataset):
             act_parts.append(actions.astype(np.float32))
             self.demo_names.append(prefix + name)
             self.demo_lengths.append(n)
+
+    def _segment_span(self, demo, where: str) -> Optional[tuple]:
+        """[start, end) covering the requested segments of one demo; None when it has none of them."""
+        if "segments" not in demo or "names" not in demo["segments"] or "bounds" not in demo["segments"]:
+            raise DatasetError(f"{where}: no primitive segments (segments/names, segments/bounds) to "
+                               f"select {list(self.segments)} from")
+        names = [_decode(x) for x in np.asarray(demo["segments/names"][()]).reshape(-1)]
+        bounds = np.asarray(demo["segments/bounds"][()]).reshape(-1, 2)
+        sel = [tuple(int(v) for v in b) for nm, b in zip(names, bounds) if nm in self.segments and b[1] > b[0]]
+        if not sel:
+            return None
+        return min(b[0] for b in sel), max(b[1] for b in sel)
 
     @staticmethod
     def _read(ds, where: str) -> np.ndarray:

@@ -367,7 +367,7 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
                 if epoch != start_epoch:
                     step, loss_sum, loss_count = 0, 0.0, 0
                 if bar is not None:
-                    bar.set_description(f"BC epoch {epoch}/{cfg.epochs}")
+                    bar.set_description(f"BC epoch {epoch}/{cfg.epochs}", refresh=False)
                 grad_norm_sum = 0.0
                 while step < len(batches):
                     batch = train_ds.get_batch(batches[step], device=device)
@@ -394,7 +394,7 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
                     if bar is not None:
                         bar.update(1)
                         if step % 10 == 0 or step == len(batches):
-                            bar.set_postfix(nll=f"{loss_sum / loss_count:.3f}")
+                            bar.set_postfix(nll=f"{loss_sum / loss_count:.3f}", refresh=False)
 
                 # ---- end of epoch: validation, evaluation, logs, checkpoints -----------------
                 train_nll = loss_sum / max(loss_count, 1)

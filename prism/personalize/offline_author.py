@@ -38,8 +38,8 @@ Pipeline::
   with rate ``r >= 0.05`` multiplies the weights of its terms by ``1 + r`` (adding the term if the
   spec lacks it); without failure-mode lines, ``upright_success < place_success - 0.1`` raises the
   upright weight x1.2 (and vice versa for place).  From the ``component`` lines of the stages the
-  *bottleneck* -- the first of reach, grasp, carry, place whose ``mean / weight`` is within 5% of
-  the worst stage's -- gets its weight x1.25 (only ratios count, so per-step means and per-episode
+  *bottleneck* -- the first of reach, grasp, carry, place whose progress ``mean / weight`` is
+  within 5% of the lowest stage's -- gets its weight x1.25 (only ratios count, so per-step means and per-episode
   sums both work).  With ``success >= 0.9`` nothing is changed.  Weights stay within [0.25, 4]
   times the primitive's nominal weight.
 * **Human feedback** (``AuthorRequest.human_feedback``) is read in the same vocabulary as the
@@ -120,20 +120,20 @@ class Primitive:
 
 
 PRIMITIVES: dict[str, Primitive] = {p.name: p for p in (
-    Primitive("reach", "stage", 0.1, {},
-              "cost while the gripper is far from the cube: 1 - tanh(10 d(eef, cube))",
+    Primitive("reach", "stage", 0.05, {},
+              "reward for the gripper near the cube: 1 - tanh(d(eef, cube) / 5 cm); full once grasped",
               ("reach for the cube", "approach the block")),
-    Primitive("grasp", "stage", 0.15, {},
-              "cost while the cube is not grasped (no cost once it is placed)",
+    Primitive("grasp", "stage", 0.1, {},
+              "reward while the cube is grasped (and once it is placed)",
               ("pick it up", "grab the cube", "lift the block")),
-    Primitive("carry", "stage", 0.25, {"clearance_m": 0.05},
-              "cost of the grasped cube's distance to the target, via a point `clearance_m` above the "
-              "table while far (carry toward the target above the table)",
+    Primitive("carry", "stage", 0.35, {"clearance_m": 0.05},
+              "reward for the grasped cube near the target, via a point `clearance_m` above the table "
+              "while far (kernels of 30, 10 and 2 cm), plus its speed toward the target (up to 0.2 m/s)",
               ("carry it to the target", "bring the cube over")),
     Primitive("place", "stage", 0.5, {"tolerance_m": 0.03},
-              "cost until the cube rests released on the table at the target pad: "
-              "exp(-d_xy / tolerance_m), at rest; terminal penalty if the cube falls off the table. "
-              "Implies reach, grasp and carry",
+              "reward for the cube released on the table at the target pad: exp(-d_xy / tolerance_m), "
+              "more at rest; a placement within `tolerance_m` earns the remaining steps' progress once; "
+              "a terminal penalty if the cube falls off the table. Implies reach, grasp and carry",
               ("place the cube on the marked spot", "put the block down on the marker",
                "set the cube onto the target spot", "place it within 2 cm of the mark",
                "more precisely", "release it on the pad")),
@@ -1064,19 +1064,20 @@ def revise_from_reflection(spec: RewardSpec, reflection: str) -> RewardSpec:
         elif r.place_success < r.upright_success - 0.1 and spec.has("place"):
             spec.get("place").weight *= 1.2
             changes.append("place_success < upright_success: place x1.2")
-    # the bottleneck stage: the first stage (reach -> grasp -> carry -> place) whose cost per unit of
-    # weight is (nearly) as bad as the worst stage's. Only ratios are used, so per-step means and
+    # the bottleneck stage: the first stage (reach -> grasp -> carry -> place) whose progress per unit
+    # of weight is (nearly) as low as the lowest stage's. Only ratios are used, so per-step means and
     # per-episode sums both work.
     ratios = {}
     for name in STAGES:
         t, stats = spec.get(name), r.components.get(name, {})
         if t is not None and "mean" in stats and t.weight > 0:
-            ratios[name] = min(stats["mean"], 0.0) / t.weight
-    if ratios and min(ratios.values()) < 0.0:
-        worst = min(ratios.values())
-        stuck = next(nm for nm in STAGES if nm in ratios and ratios[nm] <= 0.95 * worst)
+            ratios[name] = max(stats["mean"], 0.0) / t.weight
+    if ratios and min(ratios.values()) < 0.95 * max(ratios.values()):
+        lowest = min(ratios.values())
+        stuck = next(nm for nm in STAGES if nm in ratios and ratios[nm] <= 1.05 * lowest)
         spec.get(stuck).weight *= 1.25
-        changes.append(f"bottleneck stage {stuck} (cost/weight {ratios[stuck]:.3g}, worst {worst:.3g}): x1.25")
+        changes.append(f"bottleneck stage {stuck} (progress/weight {ratios[stuck]:.3g}, "
+                       f"lowest {lowest:.3g}): x1.25")
     spec.clamp()
     if changes:
         spec.notes.append("reflection: " + "; ".join(changes))
@@ -1096,29 +1097,44 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
     w, p, name = _f(t.weight), t.params, t.name
     k = _f(TERMINAL_PENALTY)
     if t.primitive == "reach":
-        return [f"{name} = -{w} * (1.0 - np.maximum(1.0 - np.tanh(10.0 * d_eef), placed))"]
+        return [f"{name} = {w} * np.maximum(1.0 - np.tanh(d_eef / 0.05), np.maximum(held, placed))"]
     if t.primitive == "grasp":
-        return [f"{name} = -{w} * (1.0 - np.maximum(held, placed))"]
+        return [f"{name} = {w} * np.maximum(held, placed)"]
     if t.primitive == "carry":
         c = _f(p["clearance_m"])
         return [f"carry_z = {_f(CUBE_HALF)} + {c} * np.clip(d_xy / 0.1, 0.0, 1.0)",
                 "d_carry = np.sqrt(np.square(d_xy) + np.square(height - carry_z))",
-                f"{name} = -{w} * (1.0 - np.maximum(held * (1.0 - np.tanh(5.0 * d_carry)), placed))"]
+                # coarse to fine kernels: a gradient from anywhere on the table, precision near the pad
+                "carry_score = 0.4 * (1.0 - np.tanh(d_carry / 0.3)) + 0.3 * (1.0 - np.tanh(d_carry / 0.1)) "
+                "+ 0.3 * (1.0 - np.tanh(d_carry / 0.02))",
+                # speed toward the pad: the derivative of the distance, a dense signal however far
+                "dir_xy = to_target[:, :2] / np.maximum(d_xy, 1e-6)[:, None]",
+                "approach = np.clip((state[\"cube_linvel\"][:, 0] * dir_xy[:, 0] + state[\"cube_linvel\"][:, 1] "
+                "* dir_xy[:, 1]) / 0.2, -1.0, 1.0) * np.clip(d_xy / 0.02, 0.0, 1.0)",
+                f"{name} = {w} * (np.maximum(held * carry_score, placed) + held * approach)"]
     if t.primitive == "place":
         tol = _f(p["tolerance_m"])
         miss_scale = _f(max(TASK_PLACE_TOLERANCE - p["tolerance_m"], 0.005))
+        stage_sum = _f(sum(tt.weight for tt in spec.terms if PRIMITIVES[tt.primitive].kind == "stage"))
+        cost_sum = _f(sum(tt.weight for tt in spec.terms if PRIMITIVES[tt.primitive].kind == "constraint"))
+        tilt_ok = (f"1.0 * (max_tilt <= {_f(math.radians(spec.param('upright', 'max_tilt_deg')))})"
+                   if spec.has("upright") else "1.0")
         return [f"place_score = released * on_table * np.exp(-d_xy / {tol}) * (0.5 + 0.5 * at_rest)",
-                "# terminal: ending the episode off the table, or placed outside the requested tolerance",
-                f"missed_by = np.clip((d_xy - {tol}) / {miss_scale}, 0.0, 1.0)",
-                # knocking the cube off the table ends the episode: it must cost more than every
-                # step it saves (else ending early is a reward hack), so charge the remaining steps
-                f"{name} = -{w} * (1.0 - place_score) - {w} * {k} * ends_placed * missed_by "
-                f"- off_table * ({_f(sum(tt.weight for tt in spec.terms))} * remaining + {w} * {k})"]
+                f"within = np.clip(1.0 - (d_xy - {tol}) / {miss_scale}, 0.0, 1.0)",
+                # the episode ends here: pay the progress reward of every step it gives up, so
+                # finishing sooner is always better than lingering near the pad
+                f"finished = ends_placed * within * {tilt_ok}",
+                # knocking the cube off the table also ends it: charge the costs it would dodge
+                f"{name} = {w} * place_score + finished * ({stage_sum} * remaining + {w} * {k}) "
+                f"- off_table * ({cost_sum} * remaining + {w} * {k})"]
     if t.primitive == "upright":
         lim = _f(math.radians(p["max_tilt_deg"]))
+        gate = _f(t.weight / (t.weight + 0.5))
+        # once the tilt limit was broken the episode cannot succeed: most of the progress reward is
+        # withheld (never all of it, so trying still beats idling), plus a penalty for placing it so
         return [f"tilt_soft = np.clip((tilt - 0.5 * {lim}) / (0.5 * {lim}), 0.0, 1.0)",
                 f"violated = 1.0 * (max_tilt > {lim})",
-                f"{name} = -{w} * (0.3 * tilt_soft + 0.7 * violated + {k} * violated * ends_placed)"]
+                f"{name} = -{w} * (0.3 * tilt_soft + {k} * violated * ends_placed) - {gate} * violated * np.maximum(progress, 0.0)"]
     if t.primitive == "no_toss":
         v = _f(p["max_free_speed_mps"])
         return ["airborne = free * contact_free * np.clip((height - 0.045) / 0.1, 0.0, 1.0)",
@@ -1183,7 +1199,7 @@ _PREAMBLE = """\
     released = contact_free * (state["gripper_cmd"] <= 0.0)
     on_table = 1.0 * (np.abs(height - {half}) < 0.01)
     at_rest = np.exp(-cube_speed / 0.05)
-    # soft credit for a cube left on the pad: stage costs stay at zero once it is placed
+    # soft credit for a cube left on the pad: the stage rewards stay full once it is placed
     placed = free * on_table * np.exp(-np.square(d_xy / {tol}))
     # the env ends the episode on these (PickPlaceUpright: placed at the pad; or cube off the table)
     ends_placed = released * (np.abs(height - {half}) < {on_tab}) * (d_xy <= {task_tol}) * \\
@@ -1202,8 +1218,9 @@ def spec_to_code(spec: RewardSpec) -> str:
     lines = [
         "# Reward generated by PRISM's offline author (deterministic template compiler).",
         f"# instruction: {instr}",
-        "# Every component is a bounded cost (<= 0); the episode ends when the cube is placed, so",
-        "# finishing sooner is better and the sparse success reward is added on top.",
+        "# Task stages earn a bounded progress reward (>= 0); constraints are bounded costs (<= 0). The",
+        "# episode ends when the cube is placed, so a placement that meets the request also earns the",
+        "# progress of every step it gives up. The sparse success reward is added on top.",
         "# Terms (primitives of docs/offline_author.md):",
     ]
     for t in spec.terms:
@@ -1218,7 +1235,11 @@ def spec_to_code(spec: RewardSpec) -> str:
     lines.append(_PREAMBLE.format(half=_f(CUBE_HALF), tol=_f(tol), on_tab=_f(TASK_ON_TABLE),
                                   task_tol=_f(TASK_PLACE_TOLERANCE), rest_v=_f(TASK_REST_LINVEL),
                                   rest_w=_f(TASK_REST_ANGVEL)).rstrip("\n"))
-    for t in spec.terms:
+    stage_names = [t.name for t in spec.terms if PRIMITIVES[t.primitive].kind == "stage"]
+    for i, t in enumerate(spec.terms):
+        if PRIMITIVES[t.primitive].kind == "constraint" and (i == 0 or PRIMITIVES[spec.terms[i - 1].primitive].kind == "stage"):
+            lines.append("    # task progress so far this step (the constraints below may withhold part of it)")
+            lines.append("    progress = " + (" + ".join(stage_names) if stage_names else "0.0 * height"))
         lines.append(f"    # {t.name}")
         lines.extend("    " + ln for ln in _term_code(t, spec))
     names = [t.name for t in spec.terms]

@@ -55,6 +55,9 @@ class PPOConfig:
     bc_coef: float = 0.1                # gamma in Eq. 2; 0 disables the regularizer
     bc_decay: float = 1.0               # DAPG-style gamma_k = gamma_0 * decay^k
     bc_batch: int = 32                  # demo sequences per BC minibatch
+    # primitive segments of the demos the BC term imitates (empty: whole demos). Personalization
+    # keeps only the primitives the new instruction leaves unchanged, e.g. ("reach", "grasp").
+    bc_segments: tuple = ()
     reward_terms: dict = field(default_factory=lambda: {"task_success": 1.0})
     eval_every: int = 10                # iterations between evaluations (0: never)
     eval_episodes: int = 100

@@ -41,7 +41,7 @@ def fresh_actor_critic(obs_dim: int, demo_dataset=None, policy_cfg: dict | None 
     return ActorCritic.from_policy(actor, copy_actor=False)
 
 
-def load_demo_buffer(dataset_path, seq_length: int = 10):
+def load_demo_buffer(dataset_path, seq_length: int = 10, segments=()):
     """The demo buffer D*: one dataset path, or a list (the first is the main file, e.g. the source
     demos, the others are appended, e.g. augmented demos)."""
     if dataset_path is None:
@@ -50,7 +50,7 @@ def load_demo_buffer(dataset_path, seq_length: int = 10):
     paths = [dataset_path] if isinstance(dataset_path, (str, Path)) else list(dataset_path)
     try:
         return SequenceDataset(paths[0], seq_length=seq_length, filter_key="train", successful_only=True,
-                               extra_paths=paths[1:])
+                               extra_paths=paths[1:], segments=tuple(segments) or None)
     except DatasetError as exc:
         raise RefineError(f"demo buffer: {exc}") from exc
 
@@ -61,7 +61,7 @@ def refine(policy_path: str | Path | None, out_dir: str | Path, cfg: PPOConfig, 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    demos = load_demo_buffer(dataset_path) if (cfg.bc_coef > 0 or fresh) else None
+    demos = load_demo_buffer(dataset_path, segments=cfg.bc_segments) if (cfg.bc_coef > 0 or fresh) else None
     if fresh:
         model, meta = fresh_actor_critic(OBS_DIM, demos, policy_cfg), {"source": "fresh"}
         if cfg.bc_coef == 0:

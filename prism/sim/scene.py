@@ -188,7 +188,7 @@ def scene_xml() -> str:
     <body name="tcp_target" mocap="true" pos="0.5 0 0.3">
       <site name="tcp_target" size="0.004" rgba="0 1 0 0"/>
     </body>
-    <body name="target_pad" mocap="true" pos="0.45 0.12 {TABLE_Z}">
+    <body name="target_pad" mocap="true" pos="0.25 0.26 {TABLE_Z}">
       <geom class="visual" type="cylinder" size="0.03 0.0008" rgba="0.1 0.75 0.2 1"/>
     </body>
   </worldbody>

@@ -37,14 +37,19 @@ WORKSPACE_HI = np.array([0.85, 0.60, TABLE_Z + 0.55])
 CONTROL_DT = scene.PHYSICS_DT * scene.SUBSTEPS
 
 # Observation layout: robomimic-style keys, concatenated in this order into the flat vector.
-OBS_KEYS = ("object", "goal_rel", "cube_to_goal", "robot0_eef_pos", "robot0_eef_quat",
+# Both landmarks of the scene are observed in every task (not just "the task's goal"), so a policy
+# trained on PickToss sees the same kind of observation on PickPlaceUpright: personalization starts
+# in-distribution and only has to learn to use the target pad it has so far ignored.
+OBS_KEYS = ("object", "target_rel", "cube_to_target", "cupboard_rel", "robot0_eef_pos", "robot0_eef_quat",
             "robot0_joint_pos", "robot0_joint_vel", "robot0_gripper_qpos", "prev_action")
-OBS_DIMS = {"object": 7, "goal_rel": 3, "cube_to_goal": 3, "robot0_eef_pos": 3, "robot0_eef_quat": 4,
+OBS_DIMS = {"object": 7, "target_rel": 3, "cube_to_target": 3, "cupboard_rel": 3,
+            "robot0_eef_pos": 3, "robot0_eef_quat": 4,
             "robot0_joint_pos": 7, "robot0_joint_vel": 7, "robot0_gripper_qpos": 2, "prev_action": 7}
 OBS_DOCS = {
     "object": "cube position relative to the TCP (3, world axes, m) and cube quaternion (4, w >= 0)",
-    "goal_rel": "goal position relative to the TCP (world axes, m)",
-    "cube_to_goal": "goal position relative to the cube (world axes, m)",
+    "target_rel": "target pad centre relative to the TCP (world axes, m)",
+    "cube_to_target": "target pad centre relative to the cube (world axes, m)",
+    "cupboard_rel": "cupboard goal point (interior floor centre + half a cube) relative to the TCP (world axes, m)",
     "robot0_eef_pos": "TCP position (world, m)",
     "robot0_eef_quat": "TCP orientation quaternion (w >= 0)",
     "robot0_joint_pos": "arm joint positions (rad)",
@@ -401,8 +406,9 @@ def obs_parts(st: dict) -> dict[str, np.ndarray]:
     cube_quat = st["cube_quat"]
     return {
         "object": np.concatenate([st["eef_to_cube"], cube_quat], axis=1),
-        "goal_rel": st["goal_pos"] - st["eef_pos"],
-        "cube_to_goal": st["goal_pos"] - st["cube_pos"],
+        "target_rel": st["target_pos"] - st["eef_pos"],
+        "cube_to_target": st["cube_to_target"],
+        "cupboard_rel": st["cupboard_pos"] + np.array([0.0, 0.0, CUBE_HALF]) - st["eef_pos"],
         "robot0_eef_pos": st["eef_pos"],
         "robot0_eef_quat": st["eef_quat"],
         "robot0_joint_pos": st["joint_pos"],

@@ -67,8 +67,11 @@ class TaskSpec:
     cube_x: tuple[float, float] = (0.40, 0.60)
     cube_y: tuple[float, float] = (-0.22, -0.02)
     cube_yaw: tuple[float, float] = (-math.pi, math.pi)
-    target_x: tuple[float, float] = (0.38, 0.58)
-    target_y: tuple[float, float] = (0.04, 0.18)
+    # the target pad: in front of the cupboard's opening, where the generic (toss) behaviour already
+    # carries the cube, so "place it there instead of tossing it" changes the last primitives only.
+    # It is drawn in every task (a distractor in PickToss), so personalization starts in-distribution.
+    target_x: tuple[float, float] = (0.20, 0.30)
+    target_y: tuple[float, float] = (0.20, 0.32)
     joint_noise: float = 0.02
     # episodes end when this metric first holds ("success" for the generic task; for the personalized
     # task the episode ends once the cube is placed, whether or not it stayed upright)
