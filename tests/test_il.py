@@ -434,3 +434,16 @@ def test_segment_filter_keeps_only_the_named_primitives(small_demos):
                                       full.actions[full.demo_starts[i] + s:full.demo_starts[i] + e])
     with pytest.raises(EmptySplitError):
         SequenceDataset(small_demos, segments=("no_such_primitive",))
+
+
+def test_obs_noise_regularizes_reproducibly_and_resumes(tmp_path, h5file):
+    path, _ = h5file
+    clean = tmp_path / "clean"
+    train_il(path, clean, small_cfg(epochs=2), progress=False)
+    noisy_a, noisy_b = tmp_path / "a", tmp_path / "b"
+    train_il(path, noisy_a, small_cfg(epochs=2, obs_noise=0.3), progress=False)
+    train_il(path, noisy_b, small_cfg(epochs=1, obs_noise=0.3), progress=False)
+    train_il(path, noisy_b, small_cfg(epochs=2, obs_noise=0.3), progress=False, resume=True)
+    _assert_same_weights(_weights(noisy_a / "last.pt"), _weights(noisy_b / "last.pt"))  # seeded noise
+    wa, wc = _weights(noisy_a / "last.pt"), _weights(clean / "last.pt")
+    assert any(not torch.equal(wa[k], wc[k]) for k in wa)                              # noise was applied

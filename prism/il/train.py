@@ -60,6 +60,9 @@ class ILConfig:
     batch_size: int = 100
     lr: float = 1e-4
     weight_decay: float = 0.0
+    # Gaussian noise added to training observations, in units of each dimension's dataset std: a
+    # regularizer for small datasets (the policy must not latch onto exact demo states)
+    obs_noise: float = 0.0
     seq_length: int = 10
     grad_clip: Optional[float] = None      # max grad L2 norm; None = no clipping (robomimic default)
     seed: int = 0
@@ -371,6 +374,10 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
                 grad_norm_sum = 0.0
                 while step < len(batches):
                     batch = train_ds.get_batch(batches[step], device=device)
+                    if cfg.obs_noise > 0:  # seeded per (epoch, step): resuming replays the same noise
+                        g = torch.Generator().manual_seed(cfg.seed * 1_000_003 + epoch * 100_003 + step)
+                        noise = torch.randn(batch["obs"].shape, generator=g).to(batch["obs"].device)
+                        batch = dict(batch, obs=batch["obs"] + cfg.obs_noise * policy.obs_std * noise)
                     loss = masked_nll(policy, batch)
                     if not torch.isfinite(loss):
                         raise TrainingError(

@@ -97,6 +97,7 @@ TASK_ON_TABLE = 0.006           # |cube_height - CUBE_HALF| below this: resting 
 TASK_REST_LINVEL = 0.05         # m/s
 TASK_REST_ANGVEL = 0.5          # rad/s
 TERMINAL_PENALTY = 5.0          # x weight: one-time cost of an episode ending the wrong way
+MAX_WITHHELD = 0.95             # constraints withhold at most this share of a step's progress reward
 FEEDBACK_EMPHASIS = 1.5         # weight factor for a primitive a person complains about
 WEIGHT_RANGE = (0.25, 4.0)      # weights stay within these multiples of the nominal weight
 
@@ -1116,7 +1117,6 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
         tol = _f(p["tolerance_m"])
         miss_scale = _f(max(TASK_PLACE_TOLERANCE - p["tolerance_m"], 0.005))
         stage_sum = _f(sum(tt.weight for tt in spec.terms if PRIMITIVES[tt.primitive].kind == "stage"))
-        cost_sum = _f(sum(tt.weight for tt in spec.terms if PRIMITIVES[tt.primitive].kind == "constraint"))
         tilt_ok = (f"1.0 * (max_tilt <= {_f(math.radians(spec.param('upright', 'max_tilt_deg')))})"
                    if spec.has("upright") else "1.0")
         return [f"place_score = released * on_table * np.exp(-d_xy / {tol}) * (0.5 + 0.5 * at_rest)",
@@ -1124,40 +1124,37 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
                 # the episode ends here: pay the progress reward of every step it gives up, so
                 # finishing sooner is always better than lingering near the pad
                 f"finished = ends_placed * within * {tilt_ok}",
-                # knocking the cube off the table also ends it: charge the costs it would dodge
                 f"{name} = {w} * place_score + finished * ({stage_sum} * remaining + {w} * {k}) "
-                f"- off_table * ({cost_sum} * remaining + {w} * {k})"]
+                f"- off_table * {w} * {k}"]
     if t.primitive == "upright":
         lim = _f(math.radians(p["max_tilt_deg"]))
-        gate = _f(t.weight / (t.weight + 0.5))
-        # once the tilt limit was broken the episode cannot succeed: most of the progress reward is
-        # withheld (never all of it, so trying still beats idling), plus a penalty for placing it so
+        # once the limit was broken the episode cannot succeed: most of the progress is withheld
         return [f"tilt_soft = np.clip((tilt - 0.5 * {lim}) / (0.5 * {lim}), 0.0, 1.0)",
                 f"violated = 1.0 * (max_tilt > {lim})",
-                f"{name} = -{w} * (0.3 * tilt_soft + {k} * violated * ends_placed) - {gate} * violated * np.maximum(progress, 0.0)"]
+                f"v_{name} = np.maximum(0.3 * tilt_soft, violated)"]
     if t.primitive == "no_toss":
         v = _f(p["max_free_speed_mps"])
         return ["airborne = free * contact_free * np.clip((height - 0.045) / 0.1, 0.0, 1.0)",
                 f"flung = free * np.clip((cube_speed - {v}) / 0.3, 0.0, 1.0) * (1.0 - np.exp(-np.square(d_xy / 0.1)))",
-                f"{name} = -{w} * np.maximum(np.maximum(airborne, flung), 1.0 * (state[\"cube_in_cupboard\"] > 0.5))"]
+                f"v_{name} = np.maximum(np.maximum(airborne, flung), 1.0 * (state[\"cube_in_cupboard\"] > 0.5))"]
     if t.primitive == "gentle_release":
         v = _f(p["release_speed_mps"])
         return ["near_target = np.exp(-np.square(d_xy / 0.06))",
                 f"hard_landing = np.clip((cube_speed - {v}) / {v}, 0.0, 1.0)",
                 "falling = contact_free * np.clip((height - 0.035) / 0.05, 0.0, 1.0)",
-                f"{name} = -{w} * free * near_target * np.maximum(hard_landing, falling)"]
+                f"v_{name} = free * near_target * np.maximum(hard_landing, falling)"]
     if t.primitive == "speed_limit":
         v = _f(p["max_speed_mps"])
         return ["eef_speed = np.linalg.norm(state[\"eef_linvel\"], axis=-1)",
-                f"{name} = -{w} * np.clip((eef_speed - {v}) / {v}, 0.0, 1.0)"]
+                f"v_{name} = np.clip((eef_speed - {v}) / {v}, 0.0, 1.0)"]
     if t.primitive == "smooth":
         return ["rate = np.linalg.norm(state[\"action\"][:, :6] - state[\"prev_action\"][:, :6], axis=-1)",
-                f"{name} = -{w} * np.clip(rate / {_f(p['rate_scale'])}, 0.0, 1.0)"]
+                f"v_{name} = np.clip(rate / {_f(p['rate_scale'])}, 0.0, 1.0)"]
     if t.primitive == "height_max":
-        return [f"{name} = -{w} * np.clip((height - {_f(p['max_height_m'])}) / 0.05, 0.0, 1.0)"]
+        return [f"v_{name} = np.clip((height - {_f(p['max_height_m'])}) / 0.05, 0.0, 1.0)"]
     if t.primitive == "height_min":
         h = _f(max(p["min_height_m"], 0.01))
-        return [f"{name} = -{w} * held * (1.0 - np.exp(-np.square(d_xy / 0.08))) * "
+        return [f"v_{name} = held * (1.0 - np.exp(-np.square(d_xy / 0.08))) * "
                 f"np.clip(({h} - height) / {h}, 0.0, 1.0)"]
     if t.primitive == "keep_out":
         region = p.get("region", "cupboard")
@@ -1165,22 +1162,22 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
             r = _f(p["radius_m"])
             return ["d_cup_eef = np.linalg.norm(state[\"eef_pos\"] - state[\"cupboard_pos\"], axis=-1)",
                     "d_cup_cube = np.linalg.norm(state[\"cube_pos\"] - state[\"cupboard_pos\"], axis=-1)",
-                    f"{name} = -{w} * np.clip(({r} - np.minimum(d_cup_eef, d_cup_cube)) / {r}, 0.0, 1.0)"]
+                    f"v_{name} = np.clip(({r} - np.minimum(d_cup_eef, d_cup_cube)) / {r}, 0.0, 1.0)"]
         b = _f(p["boundary_m"])
         sign = "" if region == "left" else "-"
         return [f"side_y = np.maximum({sign}state[\"eef_pos\"][:, 1], {sign}state[\"cube_pos\"][:, 1])",
-                f"{name} = -{w} * np.clip((side_y - {b}) / 0.1, 0.0, 1.0)"]
+                f"v_{name} = np.clip((side_y - {b}) / 0.1, 0.0, 1.0)"]
     if t.primitive == "gripper_down":
         a = _f(math.radians(p["max_angle_deg"]))
         return ["q = state[\"eef_quat\"]",
                 "tool_z = 1.0 - 2.0 * (np.square(q[:, 1]) + np.square(q[:, 2]))",
                 "off_down = np.arccos(np.clip(-tool_z, -1.0, 1.0))",
-                f"{name} = -{w} * np.clip((off_down - {a}) / {a}, 0.0, 1.0)"]
+                f"v_{name} = np.clip((off_down - {a}) / {a}, 0.0, 1.0)"]
     if t.primitive == "time":
         dl = float(p.get("deadline_s") or 0.0)
         steps = f"{_f(dl * CONTROL_HZ)} + 0.0 * state[\"horizon\"]" if dl > 0 else "np.maximum(state[\"horizon\"], 1.0)"
         return [f"deadline = {steps}",
-                f"{name} = -{w} * (1.0 - placed) * np.clip(state[\"step\"] / deadline, 0.0, 1.0)"]
+                f"v_{name} = (1.0 - placed) * np.clip(state[\"step\"] / deadline, 0.0, 1.0)"]
     raise ValueError(f"no code template for primitive {t.primitive!r}")
 
 
@@ -1235,13 +1232,36 @@ def spec_to_code(spec: RewardSpec) -> str:
     lines.append(_PREAMBLE.format(half=_f(CUBE_HALF), tol=_f(tol), on_tab=_f(TASK_ON_TABLE),
                                   task_tol=_f(TASK_PLACE_TOLERANCE), rest_v=_f(TASK_REST_LINVEL),
                                   rest_w=_f(TASK_REST_ANGVEL)).rstrip("\n"))
-    stage_names = [t.name for t in spec.terms if PRIMITIVES[t.primitive].kind == "stage"]
-    for i, t in enumerate(spec.terms):
-        if PRIMITIVES[t.primitive].kind == "constraint" and (i == 0 or PRIMITIVES[spec.terms[i - 1].primitive].kind == "stage"):
-            lines.append("    # task progress so far this step (the constraints below may withhold part of it)")
-            lines.append("    progress = " + (" + ".join(stage_names) if stage_names else "0.0 * height"))
+    stages = [t for t in spec.terms if PRIMITIVES[t.primitive].kind == "stage"]
+    constraints = [t for t in spec.terms if PRIMITIVES[t.primitive].kind == "constraint"]
+    for t in stages:
         lines.append(f"    # {t.name}")
         lines.extend("    " + ln for ln in _term_code(t, spec))
+    if constraints and not stages:      # nothing to withhold: the constraints are plain costs
+        for t in constraints:
+            lines.append(f"    # {t.name}: its violation in [0, 1]")
+            lines.extend("    " + ln for ln in _term_code(t, spec))
+        for t in constraints:
+            extra = (f" + {_f(TERMINAL_PENALTY)} * violated * ends_placed" if t.primitive == "upright" else "")
+            lines.append(f"    {t.name} = -{_f(t.weight)} * (v_{t.name}{extra})")
+    elif constraints:
+        lines.append("    # task progress this step; each constraint below withholds a share of it")
+        lines.append("    progress = np.maximum(" + (" + ".join(t.name for t in stages) if stages else "0.0 * height")
+                     + ", 0.0)")
+        for t in constraints:
+            lines.append(f"    # {t.name}: its violation in [0, 1]")
+            lines.extend("    " + ln for ln in _term_code(t, spec))
+        # share of the progress withheld per unit of violation: w / (w + 0.5), and never more than
+        # MAX_WITHHELD in total, so a policy that tries and breaks a constraint still beats one that
+        # never touches the cube (costs that outgrow progress teach PPO to idle)
+        gains = {t.name: _f(t.weight / (t.weight + 0.5)) for t in constraints}
+        lines.append("    share = " + " + ".join(f"{gains[t.name]} * v_{t.name}" for t in constraints))
+        lines.append(f"    withheld = progress * np.minimum(1.0, {_f(MAX_WITHHELD)} / np.maximum(share, 1e-9))")
+        for t in constraints:
+            extra = ""
+            if t.primitive == "upright":   # placing a cube that tipped over: a one-time penalty
+                extra = f" - {_f(t.weight)} * {_f(TERMINAL_PENALTY)} * violated * ends_placed"
+            lines.append(f"    {t.name} = -{gains[t.name]} * v_{t.name} * withheld{extra}")
     names = [t.name for t in spec.terms]
     lines.append("    components = {" + ", ".join(f'"{n}": {n}' for n in names) + "}")
     lines.append("    reward = " + " + ".join(names))
