@@ -50,9 +50,12 @@ class PersonalizeConfig:
     video_envs: int = 6                  # rollouts recorded at each human checkpoint (0: no videos)
     seed: int = 0
     ppo: dict = field(default_factory=lambda: {
-        "num_envs": 256, "rollout_len": 32, "actor_lr": 2e-4, "critic_lr": 1e-3, "clip": 0.2,
-        "bc_coef": 0.0, "std_min": 0.08, "std_max": 0.25, "critic_warmup_iters": 2, "eval_every": 0,
-        "target_kl": 0.05,
+        # a new behaviour, not a polish: a larger step and more exploration than refinement (measured
+        # from the refined PickToss policy: lr 2e-4 / std >= 0.08 was still tossing after 1.5 M steps,
+        # lr 6e-4 / std >= 0.1 stopped tossing and carried the cube over the pad within 0.6 M)
+        "num_envs": 256, "rollout_len": 32, "actor_lr": 6e-4, "critic_lr": 1e-3, "clip": 0.2,
+        "bc_coef": 0.0, "std_min": 0.1, "std_max": 0.3, "critic_warmup_iters": 2, "eval_every": 0,
+        "target_kl": 0.1,
     })
 
     def __post_init__(self):

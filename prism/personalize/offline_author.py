@@ -1108,10 +1108,12 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
                 # coarse to fine kernels: a gradient from anywhere on the table, precision near the pad
                 "carry_score = 0.4 * (1.0 - np.tanh(d_carry / 0.3)) + 0.3 * (1.0 - np.tanh(d_carry / 0.1)) "
                 "+ 0.3 * (1.0 - np.tanh(d_carry / 0.02))",
-                # speed toward the pad: the derivative of the distance, a dense signal however far
-                "dir_xy = to_target[:, :2] / np.maximum(d_xy, 1e-6)[:, None]",
-                "approach = np.clip((state[\"cube_linvel\"][:, 0] * dir_xy[:, 0] + state[\"cube_linvel\"][:, 1] "
-                "* dir_xy[:, 1]) / 0.2, -1.0, 1.0) * np.clip(d_xy / 0.02, 0.0, 1.0)",
+                # speed toward the carry point (over the pad, descending near it): the derivative of
+                # d_carry, a dense signal however far away the cube is
+                "v = state[\"cube_linvel\"]",
+                "v_toward = (to_target[:, 0] * v[:, 0] + to_target[:, 1] * v[:, 1] + (carry_z - height) * v[:, 2]) "
+                "/ np.maximum(d_carry, 1e-6)",
+                "approach = np.clip(v_toward / 0.2, -1.0, 1.0) * np.clip(d_carry / 0.02, 0.0, 1.0)",
                 f"{name} = {w} * (np.maximum(held * carry_score, placed) + held * approach)"]
     if t.primitive == "place":
         tol = _f(p["tolerance_m"])
