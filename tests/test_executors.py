@@ -3,6 +3,7 @@ import json
 
 import pytest
 
+from prism.sim.vec_env import OBS_DIM
 from prism.personalize.executors import LocalExecutor, read_result
 
 GOOD = "def compute_reward(state):\n    r = -np.linalg.norm(state['eef_to_cube'], axis=-1)\n    return r, {'reach': r}\n"

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from prism.sim.vec_env import OBS_DIM
 from prism.personalize.loop import PersonalizationLoop, PersonalizeConfig, PersonalizeError
 from prism.personalize.types import AuthorReply, Feedback, RewardCandidate
 
@@ -156,3 +157,25 @@ def test_resume_after_kill_does_not_redo_finished_candidates(tmp_path, init_poli
     assert len(author.requests) == 1                    # iteration 1's reply was reused from disk
     with pytest.raises(PersonalizeError, match="another instruction or mode"):
         PersonalizationLoop(tiny_cfg(mode="hybrid"), out, init_policy, author, None)
+
+
+def test_workers_that_cannot_start_stop_the_loop_with_the_reason(tmp_path, init_policy):
+    """A script without a __main__ guard: spawned workers die while starting. The loop must say so
+    instead of burning every iteration on 'failed candidates'."""
+    script = tmp_path / "no_guard.py"
+    script.write_text(
+        "from prism.personalize.loop import PersonalizationLoop, PersonalizeConfig, PersonalizeError\n"
+        "from prism.personalize.offline_author import OfflineAuthor\n"
+        f"cfg = PersonalizeConfig(mode='auto', iterations_per_cycle=3, cycles=1, candidates=1, candidate_steps=256,\n"
+        f"                        fitness_episodes=4, final_episodes=4, video_envs=0, ppo={TINY_PPO!r})\n"
+        "try:\n"
+        f"    PersonalizationLoop(cfg, {str(tmp_path / 'out')!r}, {init_policy!r}, OfflineAuthor(), progress=False).run()\n"
+        "    print('FINISHED')\n"
+        "except PersonalizeError as e:\n"
+        "    print('STOPPED:', e)\n")
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300,
+                         cwd=tmp_path).stdout
+    main_lines = [ln for ln in out.splitlines() if ln.startswith(("STOPPED", "FINISHED"))]
+    assert main_lines and main_lines[-1].startswith("STOPPED: iteration 1:"), out[-2000:]
+    assert 'if __name__ == "__main__":' in main_lines[-1]
+    assert not (tmp_path / "out" / "iter_001").exists()          # it did not go on to iteration 2

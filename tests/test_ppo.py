@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 import torch
 
+from prism.sim.vec_env import OBS_DIM
 from prism.evaluate import evaluate_policy
 from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig
 from prism.rl.ppo import PPOConfig, PPOTrainer, RefineError, clipped_surrogate, compute_gae

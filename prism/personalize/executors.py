@@ -16,6 +16,18 @@ from pathlib import Path
 from prism.io import write_json_atomic as _write_json
 
 
+# A spawned worker that exits with code 1 before reporting failed while starting up; the usual cause
+STARTUP_FAILURE_HINT = ("the worker process failed while starting; a script that runs personalization must "
+                        "guard its entry point with `if __name__ == \"__main__\":` (workers are spawned)")
+
+
+def worker_death_message(what: str, exitcode) -> str:
+    """Why a worker ended without a result, for the candidate's record and the author."""
+    if exitcode == 1:
+        return f"{what} died with exit code 1 ({STARTUP_FAILURE_HINT})"
+    return f"{what} died with exit code {exitcode} (killed by the memory limit or a signal?)"
+
+
 def train_candidate(job: dict) -> dict:
     """Train one reward candidate (runs in a worker). Writes and returns its result dict."""
     import torch
@@ -103,8 +115,7 @@ class LocalExecutor:
                         res = read_result(jobs[i]["out_dir"])
                         if res is None:
                             res = {"status": "failed", "fitness": 0.0,
-                                   "error": f"worker died with exit code {p.exitcode} "
-                                            "(killed by the memory limit or a signal?)"}
+                                   "error": worker_death_message("worker", p.exitcode)}
                         results[i] = res
                         del running[i]
                     elif self.timeout_s and time.monotonic() - t0 > self.timeout_s:

@@ -157,6 +157,11 @@ class PersonalizationLoop:
             if ok:
                 break
             errors = [f"candidate {ci}: {r.get('error')}" for ci, r in enumerate(results) if r]
+            from prism.personalize.executors import STARTUP_FAILURE_HINT
+            if results and all(r and STARTUP_FAILURE_HINT in str(r.get("error", "")) for r in results):
+                # no worker could even start: not the reward's fault, asking the author again cannot help
+                raise PersonalizeError(f"iteration {it + 1}: {results[0]['error']}. Finished work is kept; "
+                                       "rerun with --resume after fixing it.")
             if self.progress_print:
                 print(f"[personalize] iteration {it + 1}: every candidate failed "
                       f"(attempt {attempt + 1}/{cfg.max_retries + 1}); errors go back to the author")

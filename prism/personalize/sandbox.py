@@ -946,6 +946,9 @@ class SandboxedReward:
             except (ValueError, ImportError):
                 sig = str(-code)
             return f"sandbox worker died (killed by signal {sig}; memory or CPU limit?)"
+        if code == 1:
+            from prism.personalize.executors import worker_death_message
+            return worker_death_message("sandbox worker", code)
         return f"sandbox worker died (exit code {code})"
 
     def _kill(self, reason: str) -> None:
