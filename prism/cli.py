@@ -79,7 +79,8 @@ def cmd_il_train(a) -> int:
     from prism.pipeline import train_il_stage
     summary = train_il_stage(a.dataset, a.out, epochs=a.epochs, seed=a.seed, resume=a.resume,
                              eval_episodes=a.eval_episodes, extra_datasets=a.extra or (),
-                             final_episodes=a.final_episodes, lr=a.lr, steps_per_epoch=a.steps_per_epoch)
+                             final_episodes=a.final_episodes, lr=a.lr, steps_per_epoch=a.steps_per_epoch,
+                             min_std=a.min_std, obs_noise=a.obs_noise)
     print(f"IL success on {summary['task']}: {100 * summary['success_rate']:.1f} % "
           f"over {summary['evaluation']['episodes']} episodes; checkpoint {summary['policy']}")
     return 0
@@ -236,6 +237,10 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--epochs", type=int, default=120, help="epochs of --steps-per-epoch gradient steps")
     t.add_argument("--steps-per-epoch", type=int, default=100)
     t.add_argument("--lr", type=float, default=1e-3)
+    t.add_argument("--min-std", type=float, default=1e-4,
+                   help="floor of the GMM scales (robomimic: 1e-4; 0.01 did better on 50 demos)")
+    t.add_argument("--obs-noise", type=float, default=0.0,
+                   help="training-observation noise in dataset std units (0.05 did better on 50 demos)")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--eval-episodes", type=int, default=50)
     t.add_argument("--final-episodes", type=int, default=500)

@@ -62,7 +62,7 @@ def _read_json(path: Path, stage: str) -> dict:
 def train_il_stage(dataset: str | Path, out: str | Path, epochs: int = 100, seed: int = 0, resume: bool = False,
                    eval_episodes: int = 50, eval_every_epochs: int = 50, extra_datasets=(),
                    final_episodes: int = 500, progress: bool = True, lr: float = 1e-3,
-                   steps_per_epoch: int = 100) -> dict:
+                   steps_per_epoch: int = 100, min_std: float = 1e-4, obs_noise: float = 0.0) -> dict:
     """BC-GMM-RNN training (robomimic's convention: an epoch is ``steps_per_epoch`` gradient steps)."""
     from prism.evaluate import evaluate_policy
     from prism.il.dataset import read_env_args
@@ -73,7 +73,8 @@ def train_il_stage(dataset: str | Path, out: str | Path, epochs: int = 100, seed
     out = Path(out)
     task = read_env_args(dataset).get("env_name", "PickToss")
     cfg = ILConfig(epochs=epochs, seed=seed, eval_every_epochs=min(eval_every_epochs, epochs),
-                   eval_episodes=eval_episodes, num_threads=2, lr=lr, steps_per_epoch=steps_per_epoch)
+                   eval_episodes=eval_episodes, num_threads=2, lr=lr, steps_per_epoch=steps_per_epoch,
+                   min_std=min_std, obs_noise=obs_noise)
 
     def evaluate_fn(policy):
         return evaluate_policy(policy, task, episodes=eval_episodes, seed=20_000)["success_rate"]

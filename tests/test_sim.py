@@ -190,3 +190,19 @@ def test_grasped_cube_does_not_slip_and_toss_flies():
     assert np.ptp(offsets, axis=0).max() < 0.01  # the cube moves with the hand (< 1 cm relative motion)
     res = run_expert("PickToss", num_envs=20, seed=9)
     assert res["fail_tossed"].mean() > 0.9  # the generic expert really tosses (cube in free flight)
+
+
+def test_personalization_task_starts_in_the_generic_tasks_observation_distribution():
+    """Both landmarks are observed in every task and the pad is drawn the same way, so a policy trained
+    on PickToss sees exactly the same first observations on PickPlaceUpright (same seed)."""
+    toss = BatchedEnv("PickToss", 16, seed=3, autoreset=False)
+    place = BatchedEnv("PickPlaceUpright", 16, seed=3, autoreset=False)
+    o_toss, _ = toss.reset(seed=3)
+    o_place, _ = place.reset(seed=3)
+    np.testing.assert_array_equal(o_toss, o_place)
+    parts = place.named_obs()
+    st = place.state
+    np.testing.assert_allclose(parts["target_rel"], st["target_pos"] - st["eef_pos"], atol=1e-6)
+    np.testing.assert_allclose(parts["cube_to_target"], st["target_pos"] - st["cube_pos"], atol=1e-6)
+    # the goal differs: PickToss's is the cupboard, PickPlaceUpright's the pad
+    assert not np.allclose(toss.state["goal_pos"], place.state["goal_pos"])
