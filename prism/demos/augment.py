@@ -17,7 +17,7 @@ For each generation attempt (many run in parallel in one BatchedEnv, each on a f
 5. execute: each step converts the next target pose back into a delta action relative to the *current*
    TCP pose (so tracking errors do not accumulate), adds Gaussian action noise, and copies the source's
    gripper command;
-6. keep the attempt only if the task's success predicate holds at its end.
+6. keep the attempt only if the task's success predicate holds at its end and it has a grasp, a lift and a release.
 
 :func:`augment` reports the generation success rate (yield) and throughput.
 """
@@ -96,6 +96,13 @@ def interpolate(p0, q0, p1, q1, step: float, rot_step: float, min_steps: int) ->
         return np.zeros((0, 3)), np.zeros((0, 4))
     ts = np.arange(1, k + 1) / k
     return np.asarray(p0) + ts[:, None] * (np.asarray(p1) - p0), _slerp(q0n, q1n, ts)
+
+
+def _has_every_primitive(ep) -> bool:
+    """A generated demo is kept only when the grasp ended in a lift (transport non-empty) and the
+    cube was let go (release non-empty): successes that skipped a primitive teach the wrong skill."""
+    b = dict(zip(ep.segment_names, np.asarray(ep.segment_bounds).tolist()))
+    return all(k in b and b[k][1] > b[k][0] for k in ("grasp", "transport", "release"))
 
 
 def load_sources(path, check_scene: bool = True) -> tuple[dict, list[SourceDemo]]:
@@ -201,7 +208,7 @@ def augment(source_path, n: int, out_path, seed: int = 0, *, num_envs: int = 50,
     cfg = {"interp_step": interp_step, "interp_rot": interp_rot, "min_interp": min_interp}
     buf = EpisodeBuffer(env)
     writer = DemoWriter(out_path, make_env_args(env, generated_from=str(source_path)), seed=seed)
-    attempts = successes = ok_total = 0
+    attempts = successes = ok_total = incomplete = 0
     fail_modes: dict[str, int] = {}
     src_use: dict[str, list[int]] = {}
     bar = None
@@ -260,12 +267,18 @@ def augment(source_path, n: int, out_path, seed: int = 0, *, num_envs: int = 50,
                         use = src_use.setdefault(plans[i].src.name, [0, 0])
                         use[0] += 1
                         use[1] += int(success)
+                        ep = None
                         if success and successes < n:
                             attrs = episode_attrs(env, i, info["episode"], j, operator="augment", generated=1,
                                                   source_demo=plans[i].src.name, source_file=str(source_path),
                                                   action_noise=float(action_noise),
                                                   init_cube_pos=init_cube[i].tolist())
-                            writer.add(buf.finish(i, success, attrs))
+                            ep = buf.finish(i, success, attrs)
+                            if not _has_every_primitive(ep):
+                                incomplete += 1     # e.g. the cube slid to the goal without a lift
+                                ep = None
+                        if ep is not None:
+                            writer.add(ep)
                             successes += 1
                             if bar is not None:
                                 bar.update(1)
@@ -288,7 +301,7 @@ def augment(source_path, n: int, out_path, seed: int = 0, *, num_envs: int = 50,
     path = writer.finalize()
     dt = time.perf_counter() - t0
     return {"out": str(path) if path else None, "task": task, "num_sources": len(sources), "attempts": attempts,
-            "successes": successes, "successful_attempts": ok_total, "success_rate": ok_total / max(attempts, 1),
+            "successes": successes, "successful_attempts": ok_total, "incomplete_discarded": incomplete, "success_rate": ok_total / max(attempts, 1),
             "time_s": dt,
             "rate_per_min": 60.0 * successes / max(dt, 1e-9), "failure_modes": fail_modes,
             "source_usage": {k: {"attempts": v[0], "successes": v[1]} for k, v in src_use.items()},
