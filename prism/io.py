@@ -16,6 +16,12 @@ def write_json_atomic(path: str | Path, obj) -> Path:
     return path
 
 
+def progress_mininterval() -> float:
+    """tqdm refresh interval: live on a terminal, a line every 30 s in logs and CI output."""
+    import sys
+    return 0.1 if sys.stderr.isatty() else 30.0
+
+
 def _default(x):
     try:
         return float(x)          # numpy scalars

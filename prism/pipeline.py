@@ -49,8 +49,6 @@ class PipelineError(RuntimeError):
     pass
 
 
-
-
 def _read_json(path: Path, stage: str) -> dict:
     try:
         return json.loads(path.read_text())

@@ -23,7 +23,6 @@ For each generation attempt (many run in parallel in one BatchedEnv, each on a f
 """
 from __future__ import annotations
 
-import sys
 import math
 import time
 from dataclasses import dataclass
@@ -34,6 +33,7 @@ import numpy as np
 from prism.demos.dataset_io import DatasetError, load_demo, validate
 from prism.demos.recorder import DemoWriter, EpisodeBuffer, episode_attrs, label_success, make_env_args
 from prism.demos.segment import SEGMENT_REFERENCE
+from prism.io import progress_mininterval
 from prism.tasks.specs import get_task
 from prism.sim.math3d import axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle, yaw_quat
 from prism.sim.vec_env import MAX_ROTATION, MAX_TRANSLATION, WORKSPACE_HI, WORKSPACE_LO, BatchedEnv
@@ -214,7 +214,7 @@ def augment(source_path, n: int, out_path, seed: int = 0, *, num_envs: int = 50,
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=n, desc="augment", unit="demo", mininterval=0.1 if sys.stderr.isatty() else 30.0)
+        bar = tqdm(total=n, desc="augment", unit="demo", mininterval=progress_mininterval())
     try:
         first = True
         while successes < n and attempts < max_attempts:
@@ -301,7 +301,8 @@ def augment(source_path, n: int, out_path, seed: int = 0, *, num_envs: int = 50,
     path = writer.finalize()
     dt = time.perf_counter() - t0
     return {"out": str(path) if path else None, "task": task, "num_sources": len(sources), "attempts": attempts,
-            "successes": successes, "successful_attempts": ok_total, "incomplete_discarded": incomplete, "success_rate": ok_total / max(attempts, 1),
+            "successes": successes, "successful_attempts": ok_total, "incomplete_discarded": incomplete,
+            "success_rate": ok_total / max(attempts, 1),
             "time_s": dt,
             "rate_per_min": 60.0 * successes / max(dt, 1e-9), "failure_modes": fail_modes,
             "source_usage": {k: {"attempts": v[0], "successes": v[1]} for k, v in src_use.items()},

@@ -23,6 +23,7 @@ import numpy as np
 
 from prism.demos.devices import Device, DeviceError, KEYMAP_HELP, ScriptDevice, make_device
 from prism.demos.operator import DEFAULT_SKILL, SyntheticOperator
+from prism.io import progress_mininterval
 from prism.demos.recorder import DemoWriter, EpisodeBuffer, episode_attrs, label_success, make_env_args
 
 OPERATORS = ("scripted", "keyboard", "spacemouse")
@@ -67,7 +68,7 @@ def record_synthetic(task: str = "PickToss", n: int = 50, out="demos.hdf5", seed
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=n, desc="collect", unit="demo", mininterval=0.1 if sys.stderr.isatty() else 30.0)
+        bar = tqdm(total=n, desc="collect", unit="demo", mininterval=progress_mininterval())
     try:
         first = True
         while len(writer) < n:

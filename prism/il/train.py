@@ -350,10 +350,10 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
         bar_total = max(cfg.epochs * steps_per_epoch, done_steps)
         try:
             from tqdm.auto import tqdm
-            import sys
-            # redirected output (logs, CI): a line every 30 s instead of a carriage-return stream
+
+            from prism.io import progress_mininterval
             bar = tqdm(total=bar_total, initial=done_steps, disable=not progress, desc="BC",
-                       unit="step", dynamic_ncols=True, mininterval=0.1 if sys.stderr.isatty() else 30.0)
+                       unit="step", dynamic_ncols=True, mininterval=progress_mininterval())
         except ImportError:  # pragma: no cover
             bar = None
 

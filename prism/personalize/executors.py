@@ -69,8 +69,6 @@ def _worker_entry(job: dict) -> None:
                                           "traceback": traceback.format_exc(limit=6)})
 
 
-
-
 def read_result(out_dir: str | Path) -> dict | None:
     p = Path(out_dir) / "result.json"
     if not p.exists():

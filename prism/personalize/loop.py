@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from prism.io import write_json_atomic
+from prism.personalize.executors import STARTUP_FAILURE_HINT
 from prism.personalize.reflection import build_reflection, subsample
 from prism.personalize.types import AuthorRequest, Checkpoint, Feedback
 
@@ -157,7 +158,6 @@ class PersonalizationLoop:
             if ok:
                 break
             errors = [f"candidate {ci}: {r.get('error')}" for ci, r in enumerate(results) if r]
-            from prism.personalize.executors import STARTUP_FAILURE_HINT
             if results and all(r and STARTUP_FAILURE_HINT in str(r.get("error", "")) for r in results):
                 # no worker could even start: not the reward's fault, asking the author again cannot help
                 raise PersonalizeError(f"iteration {it + 1}: {results[0]['error']}. Finished work is kept; "

@@ -1239,20 +1239,19 @@ def spec_to_code(spec: RewardSpec) -> str:
     for t in stages:
         lines.append(f"    # {t.name}")
         lines.extend("    " + ln for ln in _term_code(t, spec))
+    if stages and constraints:
+        lines.append("    # task progress this step; each constraint below withholds a share of it")
+        lines.append("    progress = np.maximum(" + " + ".join(t.name for t in stages) + ", 0.0)")
+    for t in constraints:
+        lines.append(f"    # {t.name}: its violation in [0, 1]")
+        lines.extend("    " + ln for ln in _term_code(t, spec))
+    # placing a cube that tipped over: a one-time penalty, whatever else the constraints do
+    terminal = {t.name: f" - {_f(t.weight)} * {_f(TERMINAL_PENALTY)} * violated * ends_placed"
+                for t in constraints if t.primitive == "upright"}
     if constraints and not stages:      # nothing to withhold: the constraints are plain costs
         for t in constraints:
-            lines.append(f"    # {t.name}: its violation in [0, 1]")
-            lines.extend("    " + ln for ln in _term_code(t, spec))
-        for t in constraints:
-            extra = (f" + {_f(TERMINAL_PENALTY)} * violated * ends_placed" if t.primitive == "upright" else "")
-            lines.append(f"    {t.name} = -{_f(t.weight)} * (v_{t.name}{extra})")
+            lines.append(f"    {t.name} = -{_f(t.weight)} * v_{t.name}{terminal.get(t.name, '')}")
     elif constraints:
-        lines.append("    # task progress this step; each constraint below withholds a share of it")
-        lines.append("    progress = np.maximum(" + (" + ".join(t.name for t in stages) if stages else "0.0 * height")
-                     + ", 0.0)")
-        for t in constraints:
-            lines.append(f"    # {t.name}: its violation in [0, 1]")
-            lines.extend("    " + ln for ln in _term_code(t, spec))
         # share of the progress withheld per unit of violation: w / (w + 0.5), and never more than
         # MAX_WITHHELD in total, so a policy that tries and breaks a constraint still beats one that
         # never touches the cube (costs that outgrow progress teach PPO to idle)
@@ -1260,10 +1259,7 @@ def spec_to_code(spec: RewardSpec) -> str:
         lines.append("    share = " + " + ".join(f"{gains[t.name]} * v_{t.name}" for t in constraints))
         lines.append(f"    withheld = progress * np.minimum(1.0, {_f(MAX_WITHHELD)} / np.maximum(share, 1e-9))")
         for t in constraints:
-            extra = ""
-            if t.primitive == "upright":   # placing a cube that tipped over: a one-time penalty
-                extra = f" - {_f(t.weight)} * {_f(TERMINAL_PENALTY)} * violated * ends_placed"
-            lines.append(f"    {t.name} = -{gains[t.name]} * v_{t.name} * withheld{extra}")
+            lines.append(f"    {t.name} = -{gains[t.name]} * v_{t.name} * withheld{terminal.get(t.name, '')}")
     names = [t.name for t in spec.terms]
     lines.append("    components = {" + ", ".join(f'"{n}": {n}' for n in names) + "}")
     lines.append("    reward = " + " + ".join(names))

@@ -63,7 +63,8 @@ def refine(policy_path: str | Path | None, out_dir: str | Path, cfg: PPOConfig, 
     t0 = time.perf_counter()
     demos = load_demo_buffer(dataset_path, segments=cfg.bc_segments) if (cfg.bc_coef > 0 or fresh) else None
     if fresh:
-        model, meta = fresh_actor_critic(OBS_DIM, demos, policy_cfg), {"source": "fresh"}
+        stats = load_demo_buffer(dataset_path) if cfg.bc_segments else demos
+        model, meta = fresh_actor_critic(OBS_DIM, stats, policy_cfg), {"source": "fresh"}
         if cfg.bc_coef == 0:
             demos = None
     else:
@@ -110,8 +111,6 @@ def versions() -> dict:
     import prism
     return {"prism": prism.__version__, "torch": torch.__version__, "mujoco": mujoco.__version__,
             "numpy": np.__version__}
-
-
 
 
 def ablate(policy_path, dataset_path, out_dir, cfg: PPOConfig, eval_episodes: int = 200, progress=True) -> dict:

@@ -35,6 +35,8 @@ MAX_ROTATION = 0.5          # rad per control step at |action| = 1
 WORKSPACE_LO = np.array([0.15, -0.55, TABLE_Z + 0.003])
 WORKSPACE_HI = np.array([0.85, 0.60, TABLE_Z + 0.55])
 CONTROL_DT = scene.PHYSICS_DT * scene.SUBSTEPS
+# PickToss's goal point: the centre of a cube resting on the cupboard's interior floor
+CUPBOARD_GOAL = scene.CUPBOARD_POS + np.array([0.0, 0.0, CUBE_HALF])
 
 # Observation layout: robomimic-style keys, concatenated in this order into the flat vector.
 # Both landmarks of the scene are observed in every task (not just "the task's goal"), so a policy
@@ -327,7 +329,7 @@ class BatchedEnv(gym.vector.VectorEnv):
         mpos = self._mocap_pos(rows)
         target = mpos[:, self.pad_mocap].copy()
         cupboard = np.broadcast_to(scene.CUPBOARD_POS, target.shape).copy()
-        goal = target if self.task.goal == "target" else cupboard + np.array([0.0, 0.0, CUBE_HALF])
+        goal = target if self.task.goal == "target" else np.broadcast_to(CUPBOARD_GOAL, target.shape).copy()
         cube_height = cube_pos[:, 2] - TABLE_Z
         cube_linvel = cvel[:, :3]
         tossed_now = (grasped < 0.5) & (np.linalg.norm(cube_linvel, axis=1) > TOSS_SPEED) & \
@@ -408,7 +410,7 @@ def obs_parts(st: dict) -> dict[str, np.ndarray]:
         "object": np.concatenate([st["eef_to_cube"], cube_quat], axis=1),
         "target_rel": st["target_pos"] - st["eef_pos"],
         "cube_to_target": st["cube_to_target"],
-        "cupboard_rel": st["cupboard_pos"] + np.array([0.0, 0.0, CUBE_HALF]) - st["eef_pos"],
+        "cupboard_rel": CUPBOARD_GOAL - st["eef_pos"],
         "robot0_eef_pos": st["eef_pos"],
         "robot0_eef_quat": st["eef_quat"],
         "robot0_joint_pos": st["joint_pos"],
