@@ -38,8 +38,11 @@ PRESETS: dict[str, dict] = {
         "il": {"epochs": 120, "eval_every_epochs": 30, "eval_episodes": 100, "final_episodes": 500},
         "refine": {"total_steps": 1_500_000, "num_envs": 256, "rollout_len": 32, "eval_every": 20,
                    "eval_episodes": 100, "final_episodes": 500},
-        "personalize": {"iterations_per_cycle": 5, "cycles": 2, "candidates": 2, "candidate_steps": 262_144,
-                        "fitness_episodes": 100, "final_episodes": 500, "workers": 2},
+        # one candidate per iteration: each fine-tunes from the best so far, so the chain of
+        # iterations is what learns; a second candidate halves it for the same wall time (measured:
+        # 2 M chained steps gave 20 % success where 1 M gave 3.5 %)
+        "personalize": {"iterations_per_cycle": 5, "cycles": 2, "candidates": 1, "candidate_steps": 524_288,
+                        "fitness_episodes": 100, "final_episodes": 500, "workers": 1},
         "videos": True,
     },
 }

@@ -322,13 +322,20 @@ def test_rewards_rank_sensible_states():
     far = score(code, variant(cube_pos=[0.5, -0.1, CUBE_HALF], eef_pos=[0.5, -0.1, CUBE_HALF + 0.1]))
     knocked_over = score(code, variant(cube_tilt=t40, max_tilt=t40))
     tossed = score(code, variant(cube_pos=[0.4, 0.3, 0.2], cube_linvel=[0.0, 1.0, 0.5]))
-    assert on_target > slightly_tilted > far > knocked_over
+    # within the limit, a released cube's tilt costs nothing: the placement still counts
+    assert on_target >= slightly_tilted > far > knocked_over
     assert far > tossed
     # carrying: holding the cube near the pad beats holding it far away; releasing on the pad beats both
     hold = dict(grasped=1.0, finger_contacts=2.0, gripper_cmd=1.0)
     near_hold = score(code, variant(cube_pos=[0.5, 0.1, 0.04], eef_pos=[0.5, 0.1, 0.04], **hold))
     far_hold = score(code, variant(cube_pos=[0.5, -0.1, 0.08], eef_pos=[0.5, -0.1, 0.08], **hold))
     assert on_target > near_hold > far_hold
+    # tilting the cube in hand costs; putting it down near the pad is never worth less than holding on
+    t12 = math.radians(12)
+    near = dict(cube_pos=[0.5, 0.12, CUBE_HALF], eef_pos=[0.5, 0.12, CUBE_HALF])
+    assert score(code, variant(cube_tilt=t12, max_tilt=t12, **near, **hold)) < score(code, variant(**near, **hold))
+    let_go = dict(near, eef_pos=[0.5, 0.12, CUBE_HALF + 0.1])
+    assert score(code, variant(**let_go)) >= score(code, variant(**near, **hold))
     # reaching: gripper near the cube beats gripper far away (cube not picked yet)
     start = dict(cube_pos=[0.5, -0.1, CUBE_HALF])
     assert score(code, variant(eef_pos=[0.5, -0.1, 0.05], **start)) > \

@@ -57,12 +57,12 @@ Pipeline::
 * **Candidates.**  :meth:`OfflineAuthor.propose` returns ``num_candidates`` deterministic variations
   (:data:`VARIATIONS`); candidate 0 is always the nominal spec.
 
-Reward design.  Episodes of PickPlaceUpright *terminate* once the cube is placed (upright or not),
-and the generated reward is added to the sparse success reward.  Every component is therefore a
-bounded **cost** (``<= 0``): progress toward placing lowers the stage costs to zero, so finishing
-sooner is always better and no living bonus competes with termination.  "Bonuses" (e.g. for staying
-upright) are expressed as zero cost versus positive cost.  Ending the episode by dropping the cube
-off the table, or placing it after it tilted past the limit, costs a one-time terminal penalty.
+Reward design (``docs/offline_author.md``, "Reward design").  Stages earn a bounded progress
+reward that stays full once a later stage is reached; each constraint withholds a share of it while
+violated, never all of it, so trying always beats idling.  Episodes of PickPlaceUpright terminate
+once the cube is placed; a placement that meets the request earns the progress of every step it
+gives up, so finishing sooner is always better.  Dropping the cube off the table, or placing it
+after it tilted past the limit, costs a one-time terminal penalty.
 """
 from __future__ import annotations
 
@@ -128,8 +128,9 @@ PRIMITIVES: dict[str, Primitive] = {p.name: p for p in (
               "reward while the cube is grasped (and once it is placed)",
               ("pick it up", "grab the cube", "lift the block")),
     Primitive("carry", "stage", 0.35, {"clearance_m": 0.05},
-              "reward for the grasped cube near the target, via a point `clearance_m` above the table "
-              "while far (kernels of 30, 10 and 2 cm), plus its speed toward the target (up to 0.2 m/s)",
+              "reward for the cube near the target while grasped or resting on the table, via a point "
+              "`clearance_m` above the table while far (kernels of 30, 10 and 2 cm), plus the grasped "
+              "cube's speed toward the target (up to 0.2 m/s)",
               ("carry it to the target", "bring the cube over")),
     Primitive("place", "stage", 0.5, {"tolerance_m": 0.03},
               "reward for the cube released on the table at the target pad: exp(-d_xy / tolerance_m), "
@@ -139,8 +140,9 @@ PRIMITIVES: dict[str, Primitive] = {p.name: p for p in (
                "set the cube onto the target spot", "place it within 2 cm of the mark",
                "more precisely", "release it on the pad")),
     Primitive("upright", "constraint", 1.0, {"max_tilt_deg": 15.0},
-              "cost for cube tilt above half of `max_tilt_deg`, a larger cost every step once the "
-              "tilt ever exceeded it (max_tilt), and a terminal penalty when such a cube is placed",
+              "cost for the grasped cube's tilt above half of `max_tilt_deg`; a placement counts as "
+              "finished only if the tilt never exceeded it (max_tilt), and placing such a cube costs a "
+              "terminal penalty",
               ("keep it upright", "don't let it tip over", "keep it vertical", "without tilting",
                "within 10 degrees")),
     Primitive("no_toss", "constraint", 0.5, {"max_free_speed_mps": 0.1},
@@ -1114,7 +1116,10 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
                 "v_toward = (to_target[:, 0] * v[:, 0] + to_target[:, 1] * v[:, 1] + (carry_z - height) * v[:, 2]) "
                 "/ np.maximum(d_carry, 1e-6)",
                 "approach = np.clip(v_toward / 0.2, -1.0, 1.0) * np.clip(d_carry / 0.02, 0.0, 1.0)",
-                f"{name} = {w} * (np.maximum(held * carry_score, placed) + held * approach)"]
+                # credit for where the cube is, held or resting on the table: letting go near the pad
+                # keeps it, so holding on is never worth more than putting the cube down
+                "resting = on_table * (cube_speed < 0.1)",
+                f"{name} = {w} * (np.maximum(np.maximum(held, resting) * carry_score, placed) + held * approach)"]
     if t.primitive == "place":
         tol = _f(p["tolerance_m"])
         miss_scale = _f(max(TASK_PLACE_TOLERANCE - p["tolerance_m"], 0.005))
@@ -1130,10 +1135,12 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
                 f"- off_table * {w} * {k}"]
     if t.primitive == "upright":
         lim = _f(math.radians(p["max_tilt_deg"]))
-        # once the limit was broken the episode cannot succeed: most of the progress is withheld
+        # tilt while the cube is in hand is what the policy controls; a cube that tipped after it was
+        # let go loses the success bonus (and pays a terminal penalty if placed) but no progress, so
+        # PPO keeps trying releases and learns the gentle ones instead of learning never to let go
         return [f"tilt_soft = np.clip((tilt - 0.5 * {lim}) / (0.5 * {lim}), 0.0, 1.0)",
                 f"violated = 1.0 * (max_tilt > {lim})",
-                f"v_{name} = np.maximum(0.3 * tilt_soft, violated)"]
+                f"v_{name} = held * tilt_soft"]
     if t.primitive == "no_toss":
         v = _f(p["max_free_speed_mps"])
         return ["airborne = free * contact_free * np.clip((height - 0.045) / 0.1, 0.0, 1.0)",
