@@ -1111,11 +1111,12 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
                 "carry_score = 0.4 * (1.0 - np.tanh(d_carry / 0.3)) + 0.3 * (1.0 - np.tanh(d_carry / 0.1)) "
                 "+ 0.3 * (1.0 - np.tanh(d_carry / 0.02))",
                 # speed toward the carry point (over the pad, descending near it): the derivative of
-                # d_carry, a dense signal however far away the cube is
+                # d_carry, a dense signal however far away the cube is; it fades over the last 10 cm,
+                # so the cube arrives slowly instead of being let go at speed and sliding past the pad
                 "v = state[\"cube_linvel\"]",
                 "v_toward = (to_target[:, 0] * v[:, 0] + to_target[:, 1] * v[:, 1] + (carry_z - height) * v[:, 2]) "
                 "/ np.maximum(d_carry, 1e-6)",
-                "approach = np.clip(v_toward / 0.2, -1.0, 1.0) * np.clip(d_carry / 0.02, 0.0, 1.0)",
+                "approach = np.clip(v_toward / 0.2, -1.0, 1.0) * np.clip(d_carry / 0.1, 0.0, 1.0)",
                 # credit for where the cube is, held or resting on the table: letting go near the pad
                 # keeps it, so holding on is never worth more than putting the cube down
                 "resting = on_table * (cube_speed < 0.1)",
