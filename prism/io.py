@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from pathlib import Path
 
 
@@ -18,7 +19,6 @@ def write_json_atomic(path: str | Path, obj) -> Path:
 
 def progress_mininterval() -> float:
     """tqdm refresh interval: live on a terminal, a line every 30 s in logs and CI output."""
-    import sys
     return 0.1 if sys.stderr.isatty() else 30.0
 
 

@@ -38,6 +38,7 @@ import torch
 
 from prism.il.dataset import (EmptySplitError, SequenceDataset, dataset_sha256,
                               list_filter_keys)
+from prism.io import progress_mininterval
 from prism.policies.gmm_rnn import (CheckpointError, GMMRNNConfig, GMMRNNPolicy, load_checkpoint,
                                     save_checkpoint)
 
@@ -350,8 +351,6 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
         bar_total = max(cfg.epochs * steps_per_epoch, done_steps)
         try:
             from tqdm.auto import tqdm
-
-            from prism.io import progress_mininterval
             bar = tqdm(total=bar_total, initial=done_steps, disable=not progress, desc="BC",
                        unit="step", dynamic_ncols=True, mininterval=progress_mininterval())
         except ImportError:  # pragma: no cover
