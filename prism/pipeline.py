@@ -42,7 +42,7 @@ PRESETS: dict[str, dict] = {
         # iterations is what learns; a second candidate halves it for the same wall time (measured:
         # 2 M chained steps gave 20 % success where 1 M gave 3.5 %)
         "personalize": {"iterations_per_cycle": 5, "cycles": 2, "candidates": 1, "candidate_steps": 524_288,
-                        "fitness_episodes": 100, "final_episodes": 500, "workers": 1},
+                        "fitness_episodes": 200, "final_episodes": 500, "workers": 1},
         "videos": True,
     },
 }

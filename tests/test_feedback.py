@@ -165,7 +165,9 @@ def test_simulated_user_reports_the_dominant_failure():
 
 
 def test_simulated_user_accepts_when_metrics_meet_intent():
-    user = SimulatedUser(seed=3)
+    # the default user is demanding (the paper's final level); an easy-going one accepts 85 %
+    assert not SimulatedUser(seed=3).feedback(checkpoint(GOOD)).accept
+    user = SimulatedUser(intent={"accept_success": 0.8}, seed=3)
     fb = user.feedback(checkpoint(GOOD))
     assert fb.accept and fb.source == "simulated"
     picky = SimulatedUser(intent={"accept_success": 0.9})

@@ -454,6 +454,15 @@ def test_human_feedback_revises_in_the_expected_direction():
     assert spec2.weight("place") > base.weight("place")
     spec3, _ = apply_feedback(base, "keep it upright, within 10 degrees")
     assert spec3.param("upright", "max_tilt_deg") == pytest.approx(10.0)
+    # a comparative with a number that restates the current value still changes it ("more" asks for
+    # a change); a number asking for more than the comparative wins
+    assert base.param("place", "tolerance_m") == pytest.approx(0.03)
+    tighter, _ = apply_feedback(base, "place it more precisely, within 3 cm")
+    assert tighter.param("place", "tolerance_m") == pytest.approx(0.03 * 0.67)
+    much, _ = apply_feedback(base, "place it more precisely, within 1 cm")
+    assert much.param("place", "tolerance_m") == pytest.approx(0.01)
+    assert apply_feedback(base, "keep it more upright, within 15 degrees")[0].param(
+        "upright", "max_tilt_deg") < 15.0
     spec4, _ = apply_feedback(base, "move faster")
     assert spec4.param("speed_limit", "max_speed_mps") > base.param("speed_limit", "max_speed_mps")
     # unsupported / contradictory feedback is reported, not raised

@@ -91,6 +91,31 @@ def test_whole_loop_with_offline_author_and_feedback(tmp_path, init_policy):
     assert [r["text"] for r in s["feedback"]] == ["keep it upright, within 10 degrees", "place it more precisely"]
 
 
+def test_first_iteration_starts_from_the_policy_with_amplified_goal_inputs(tmp_path, init_policy):
+    from prism.policies.gmm_rnn import load_checkpoint
+    from prism.sim.vec_env import goal_obs_dims
+    loop = PersonalizationLoop(tiny_cfg(goal_input_gain=4.0), tmp_path / "a", init_policy, SpyAuthor(), progress=False)
+    start = loop.state["best"]["policy"]
+    assert Path(start) == tmp_path / "a" / "start_policy.pt"
+    ref, _ = load_checkpoint(init_policy)
+    amp, meta = load_checkpoint(start)
+    dims = goal_obs_dims("PickPlaceUpright")
+    assert torch_allclose(amp.obs_std[dims] * 4.0, ref.obs_std[dims])
+    others = [i for i in range(OBS_DIM) if i not in dims]
+    assert torch_allclose(amp.obs_std[others], ref.obs_std[others])
+    assert "amplified x4" in meta["source"] and meta["task"] == "PickToss"
+    # gain 1 fine-tunes the given checkpoint itself; a bad gain is refused up front
+    assert PersonalizationLoop(tiny_cfg(goal_input_gain=1.0), tmp_path / "b", init_policy, SpyAuthor(),
+                               progress=False).state["best"]["policy"] == init_policy
+    with pytest.raises(PersonalizeError, match="goal_input_gain"):
+        tiny_cfg(goal_input_gain=0)
+
+
+def torch_allclose(a, b):
+    import torch
+    return bool(torch.allclose(a, b, rtol=1e-6))
+
+
 GOOD = "def compute_reward(state):\n    r = -np.linalg.norm(state['eef_to_cube'], axis=-1)\n    return r, {'reach': r}\n"
 HOSTILE = "import os\ndef compute_reward(state):\n    return os.system('true')\n"
 NAN = "def compute_reward(state):\n    r = state['cube_height'] * np.nan\n    return r, {'bad': r}\n"

@@ -225,6 +225,37 @@ def test_actor_critic_from_policy():
     assert ActorCritic.from_policy(pol, critic_hidden=(8,)).critic[0][0].out_features == 8
 
 
+def test_amplify_inputs_keeps_the_function_and_speeds_up_learning_on_those_inputs():
+    ac = ActorCritic.from_policy(make_policy(seed=5))
+    obs = torch.randn(4, 6, 6) * 2.0
+    ref_params, ref_values, _ = ac(obs)
+    ac.amplify_inputs([1, 3], 8.0)
+    params, values, _ = ac(obs)
+    assert torch.allclose(params.means, ref_params.means, atol=1e-5)
+    assert torch.allclose(params.logits, ref_params.logits, atol=1e-5)
+    assert torch.allclose(values, ref_values, atol=1e-5)
+    # the amplified inputs reach the network 8x larger, the others unchanged
+    z = ac.actor.normalize(obs)
+    ac2 = ActorCritic.from_policy(make_policy(seed=5))
+    z0 = ac2.actor.normalize(obs)
+    assert torch.allclose(z[..., [1, 3]], 8.0 * z0[..., [1, 3]], atol=1e-4)
+    assert torch.equal(z[..., [0, 2, 4, 5]], z0[..., [0, 2, 4, 5]])
+    # so one Adam step on the first layer moves the output further than without the gain
+    def moved(model):
+        opt = torch.optim.Adam(model.actor.parameters(), lr=1e-3)
+        before = model.actor(obs)[0].means.detach()
+        model.actor(obs)[0].means.sum().backward()
+        for n, p in model.actor.named_parameters():
+            if n != "rnn.weight_ih_l0":
+                p.grad = None
+        opt.step()
+        return (model.actor(obs)[0].means.detach() - before).abs().mean().item()
+    assert moved(ac) > 2.0 * moved(ac2)
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="gain"):
+            ac.amplify_inputs([1], bad)
+
+
 # ---------------------------------------------------------------------------------------------
 # checkpoints
 # ---------------------------------------------------------------------------------------------

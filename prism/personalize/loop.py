@@ -49,6 +49,14 @@ class PersonalizeConfig:
     candidate_timeout_s: float = 1800.0
     memory_mb: int = 6000
     video_envs: int = 6                  # rollouts recorded at each human checkpoint (0: no videos)
+    # The refined policy never needed the target pad (a distractor in PickToss), so its weights on
+    # the pad inputs are small and PPO learns to use them slowly: it placed every cube at the pad
+    # region's mean. The start checkpoint's pad inputs are amplified by this gain, without changing
+    # its function (GMMRNNPolicy.amplify_inputs). Measured from the refined policy, one 1 M-step
+    # candidate, 200 episodes: gain 1 -> 1.5 % success, 4 -> 15 % (tossed 84 %), 8 -> 14 % (tossed
+    # 5 %); the default loop went from 26 % (gain 1) to 99 % fitness by iteration 7. 1 disables it.
+    # Only a start checkpoint is amplified: eureka-only's fresh policy is left as it is.
+    goal_input_gain: float = 8.0
     seed: int = 0
     ppo: dict = field(default_factory=lambda: {
         # a new behaviour, not a polish: a larger step and more exploration than refinement (measured
@@ -64,6 +72,8 @@ class PersonalizeConfig:
             raise PersonalizeError(f"unknown mode '{self.mode}'; choose one of {', '.join(MODES)}")
         if not self.instruction or not self.instruction.strip():
             raise PersonalizeError("the instruction is empty: say what the robot should do differently")
+        if not (isinstance(self.goal_input_gain, (int, float)) and self.goal_input_gain > 0):
+            raise PersonalizeError(f"goal_input_gain must be a number > 0, got {self.goal_input_gain!r}")
 
     @property
     def total_iterations(self) -> int:
@@ -109,10 +119,26 @@ class PersonalizationLoop:
                 raise PersonalizeError(f"{p} belongs to a run with another instruction or mode; use a new --out")
             return st
         return {"format": "prism-personalize-1", "config": asdict(self.cfg), "completed": 0,
-                "best": {"fitness": -1.0, "policy": self.init_policy, "code": "", "iteration": -1},
+                "best": {"fitness": -1.0, "policy": self._start_policy(), "code": "", "iteration": -1},
                 "metrics": [], "feedback_history": [], "reflection": "", "human_feedback": "",
                 "errors": [], "tokens": {"prompt": 0, "completion": 0}, "accepted": False,
                 "env_steps": 0, "wall_s": 0.0}
+
+    def _start_policy(self) -> str | None:
+        """The checkpoint the first iteration fine-tunes: the refined policy with its goal inputs
+        amplified by ``goal_input_gain`` (written once into the run directory)."""
+        if self.init_policy is None or self.cfg.goal_input_gain == 1:
+            return self.init_policy
+        from prism.policies.gmm_rnn import CheckpointError, load_checkpoint, save_checkpoint
+        from prism.sim.vec_env import goal_obs_dims
+        try:
+            model, meta = load_checkpoint(self.init_policy)
+        except CheckpointError as exc:
+            raise PersonalizeError(str(exc)) from exc
+        model.amplify_inputs(goal_obs_dims(self.cfg.task), float(self.cfg.goal_input_gain))
+        keep = {k: v for k, v in meta.items() if k not in ("format", "format_version", "kind", "config")}
+        keep["source"] = f"{self.init_policy} with goal inputs amplified x{self.cfg.goal_input_gain:g}"
+        return str(save_checkpoint(self.out / "start_policy.pt", model, keep))
 
     def _save_state(self) -> None:
         write_json_atomic(self._state_path(), self.state)

@@ -810,14 +810,23 @@ def _apply_hit(spec: RewardSpec, h: Hit, emphasis: float = 1.0) -> Term | None:
     if not h.mention and not [k for k in h.params if k != "region"] and not spec.has(key):
         return None                 # a modifier ("gentler" -> lower the speed limit) of an absent term
     t = spec.ensure(h.primitive, source=h.phrase, **params)
+    scaled = {}
     for k, f in h.scale.items():
         if k == "weight":
             t.weight *= f
         elif isinstance(t.params.get(k), (int, float)):
-            t.params[k] = float(t.params[k]) * f
+            scaled[k] = float(t.params[k]) * f
     for k, v in h.params.items():
         if k != "region":
+            # a number bounds a comparative in the same clause: "more precisely, within 3 cm" when the
+            # tolerance is already 3 cm still tightens it ("more" asks for a change); the number wins
+            # when it asks for more than the comparative
+            f = h.scale.get(k, 1.0)
+            if k in scaled:
+                v = min(float(v), scaled.pop(k)) if f < 1.0 else max(float(v), scaled.pop(k))
             t.params[k] = float(v)
+    for k, v in scaled.items():
+        t.params[k] = v
     if emphasis != 1.0:
         t.weight *= emphasis
     return t

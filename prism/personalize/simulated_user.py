@@ -33,7 +33,9 @@ from prism.personalize.types import Checkpoint, Feedback
 __all__ = ["SimulatedUser", "DEFAULT_INTENT", "CATEGORIES", "failure_category"]
 
 DEFAULT_INTENT: dict[str, Any] = {
-    "accept_success": 0.8,          # accept once the best iteration's success rate reaches this
+    # accept once the best iteration's success rate reaches this: a demanding user, at the paper's
+    # final level (96.8 %), so a checkpoint at 80 % asks for more instead of ending the loop there
+    "accept_success": 0.97,
     "min_place_success": None,      # optional extra acceptance thresholds
     "min_upright_success": None,
     "place_tolerance_m": 0.03,      # what the person means by "on the mark"

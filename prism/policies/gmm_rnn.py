@@ -154,6 +154,17 @@ class GMMRNNPolicy(nn.Module):
     def normalize(self, obs: torch.Tensor) -> torch.Tensor:
         return (obs - self.obs_mean) / self.obs_std
 
+    @torch.no_grad()
+    def amplify_inputs(self, dims: Sequence[int], gain: float) -> None:
+        """Divide the normalisation std of observation ``dims`` by ``gain`` and the first LSTM
+        layer's weights on them by the same ``gain``: the function is unchanged, but the inputs are
+        ``gain`` times larger, so an Adam step on those weights moves the output ``gain`` times
+        further. Fine-tuning uses it to learn to use an input the imitation data made irrelevant."""
+        _check_gain(gain)
+        dims = list(dims)
+        self.obs_std[dims] /= gain
+        self.rnn.weight_ih_l0[:, dims] /= gain
+
     def set_std_bounds(self, lo: Optional[float], hi: Optional[float]) -> None:
         """Clamp mixture scales to ``[lo, hi]`` at runtime (None disables that side)."""
         lo_v = 0.0 if lo is None else float(lo)
@@ -310,6 +321,14 @@ class ActorCritic(nn.Module):
         actor.config = cfg
         return cls(cfg, actor)
 
+    @torch.no_grad()
+    def amplify_inputs(self, dims: Sequence[int], gain: float) -> None:
+        """:meth:`GMMRNNPolicy.amplify_inputs` for the actor, with the critic's first layer
+        rescaled to match (it reads the actor-normalised observation), so both are unchanged."""
+        self.actor.amplify_inputs(dims, gain)
+        first = next(m for m in self.critic.modules() if isinstance(m, nn.Linear))
+        first.weight[:, list(dims)] /= gain
+
     def value(self, obs: torch.Tensor) -> torch.Tensor:
         """obs (..., D) raw -> value (...)."""
         return self.critic(self.actor.normalize(obs)).squeeze(-1)
@@ -318,6 +337,11 @@ class ActorCritic(nn.Module):
         """obs_seq (B, T, D) -> (GMMParams, values (B, T), new_state)."""
         params, new_state = self.actor(obs_seq, state)
         return params, self.value(obs_seq), new_state
+
+
+def _check_gain(gain: float) -> None:
+    if not (isinstance(gain, (int, float)) and math.isfinite(gain) and gain > 0):
+        raise ValueError(f"input gain must be a finite number > 0, got {gain!r}")
 
 
 # ----------------------------------------------------------------------------------------------

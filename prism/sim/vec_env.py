@@ -60,6 +60,15 @@ OBS_DOCS = {
     "prev_action": "the previous control action, in [-1, 1]",
 }
 OBS_DIM = sum(OBS_DIMS.values())
+# the observations that carry a task's goal; only their horizontal (x, y) parts vary with it
+GOAL_OBS_KEYS = {"target": ("target_rel", "cube_to_target"), "cupboard": ("cupboard_rel",)}
+
+
+def goal_obs_dims(task: str | TaskSpec) -> list[int]:
+    """Indices, in the flat observation, of the x and y components of the task's goal inputs."""
+    keys = GOAL_OBS_KEYS[get_task(task).goal]
+    starts = dict(zip(OBS_KEYS, np.cumsum([0] + [OBS_DIMS[k] for k in OBS_KEYS[:-1]])))
+    return [int(starts[k]) + j for k in keys for j in (0, 1)]
 TOUCH_THRESHOLD = 0.05      # N
 
 
@@ -449,4 +458,4 @@ def make_vec_env(task: str = "PickToss", num_envs: int = 16, seed: int = 0, thre
     return BatchedEnv(task, num_envs, seed, threads, reward_terms)
 
 
-__all__ = ["BatchedEnv", "make_vec_env", "OBS_KEYS", "OBS_DIMS", "OBS_DIM", "ACT_DIM", "RewTerm"]
+__all__ = ["BatchedEnv", "make_vec_env", "OBS_KEYS", "OBS_DIMS", "OBS_DIM", "ACT_DIM", "RewTerm", "goal_obs_dims"]
