@@ -136,7 +136,8 @@ def cmd_personalize(a) -> int:
     s = personalize_stage(a.policy, a.out, instruction=a.instruction, llm=a.llm, model=a.model,
                           feedback=a.feedback, feedback_file=a.feedback_file, mode=a.mode, task=a.task,
                           dataset=a.dataset, preset=a.preset, executor=a.executor, workers=a.workers,
-                          feedback_timeout=a.feedback_timeout, seed=a.seed)
+                          feedback_timeout=a.feedback_timeout, seed=a.seed,
+                          overrides=None if a.goal_input_gain is None else {"goal_input_gain": a.goal_input_gain})
     print(f"personalized success on {s['task']}: {100 * s['success_rate']:.1f} % (place "
           f"{100 * s['place_success']:.1f} %, upright {100 * s['upright_success']:.1f} %)")
     return 0
@@ -295,6 +296,9 @@ def build_parser() -> argparse.ArgumentParser:
     pe.add_argument("--preset", choices=["quick", "default"], default="default")
     pe.add_argument("--executor", choices=["local", "ray"], default="local")
     pe.add_argument("--workers", type=int, default=2, help="candidates trained at once (local executor)")
+    pe.add_argument("--goal-input-gain", type=float,
+                    help="amplify the start policy's target-pad inputs this much, function-preserving "
+                         "(default 8; 1 disables it)")
     pe.add_argument("--seed", type=int, default=0)
     pe.add_argument("--out", required=True)
     pe.set_defaults(func=cmd_personalize)
