@@ -149,10 +149,11 @@ class RayExecutor:
 
     def run(self, jobs: list[dict]) -> list[dict]:
         out: list[dict | None] = [read_result(j["out_dir"]) for j in jobs]
-        refs = {i: self.remote.remote(j) for i, j in enumerate(jobs) if out[i] is None}
+        refs = {i: self.remote.remote(j, self.timeout_s) for i, j in enumerate(jobs) if out[i] is None}
         for i, ref in refs.items():
             try:
-                out[i] = self.ray.get(ref, timeout=self.timeout_s)
+                # the task enforces the timeout on its child; this one only catches a lost task
+                out[i] = self.ray.get(ref, timeout=None if self.timeout_s is None else self.timeout_s + 60)
             except Exception as exc:  # a task error or timeout fails that candidate only
                 self.ray.cancel(ref, force=True)
                 out[i] = {"status": "failed", "fitness": 0.0, "error": f"ray task failed: {exc}"}
@@ -160,9 +161,11 @@ class RayExecutor:
         return out  # type: ignore[return-value]
 
 
-def _ray_task(job: dict) -> dict:
-    _worker_entry(job)
-    return read_result(job["out_dir"]) or {"status": "failed", "fitness": 0.0, "error": "no result"}
+def _ray_task(job: dict, timeout_s: float | None = None) -> dict:
+    # The candidate runs in a child process of the Ray worker, as with the local executor: its
+    # address-space limit (RLIMIT_AS) would abort Ray's own worker, which maps far more virtual
+    # memory than it uses, and a crash or a timeout then takes down only the child.
+    return LocalExecutor(workers=1, timeout_s=timeout_s).run([job])[0]
 
 
 def make_executor(name: str, workers: int = 1, timeout_s: float | None = None):
