@@ -343,6 +343,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    from prism.interrupt import install_sigint_handler
+    install_sigint_handler()
     try:
         return args.func(args) or 0
     except KeyboardInterrupt:

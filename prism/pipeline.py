@@ -14,6 +14,7 @@ from datetime import datetime
 from pathlib import Path
 
 import prism
+from prism.interrupt import raise_if_interrupted
 from prism.io import write_json_atomic as _write_json
 
 RUN_FORMAT = "prism-run-1"
@@ -191,6 +192,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
     progress_line = StageProgress(STAGES if augment else tuple(s for s in STAGES if s != "augment"), progress)
 
     def stage(name: str, fn):
+        raise_if_interrupted()
         marker = run / name / "stage.json"
         if marker.exists():
             res = _read_json(marker, name)
@@ -202,6 +204,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
         res.setdefault("wall_s", round(time.perf_counter() - t0, 2))
         _write_json(marker, res)
         progress_line.done(name, res.get("wall_s", 0.0))
+        raise_if_interrupted()
         return res
 
     import prism.demos as demos

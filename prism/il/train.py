@@ -38,6 +38,7 @@ import torch
 
 from prism.il.dataset import (EmptySplitError, SequenceDataset, dataset_sha256,
                               list_filter_keys)
+from prism.interrupt import raise_if_interrupted
 from prism.io import progress_mininterval
 from prism.policies.gmm_rnn import (CheckpointError, GMMRNNConfig, GMMRNNPolicy, load_checkpoint,
                                     save_checkpoint)
@@ -362,6 +363,7 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
         epoch_rng = _get_rng()
         try:
             for epoch in range(start_epoch, cfg.epochs + 1):
+                raise_if_interrupted()
                 # the global RNGs are not consumed by the training steps, so the state at the start
                 # of the epoch is also the state to restore when resuming mid-epoch
                 epoch_rng = _get_rng()

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from prism.interrupt import raise_if_interrupted
 from prism.io import write_json_atomic
 from prism.personalize.executors import STARTUP_FAILURE_HINT
 from prism.personalize.reflection import build_reflection, subsample
@@ -148,6 +149,7 @@ class PersonalizationLoop:
         cfg, st = self.cfg, self.state
         t_start = time.perf_counter() - st["wall_s"]
         while st["completed"] < cfg.total_iterations and not st["accepted"]:
+            raise_if_interrupted()
             it = st["completed"]
             self._iteration(it)
             st["completed"] = it + 1

@@ -23,6 +23,7 @@ from typing import Callable
 import numpy as np
 import torch
 
+from prism.interrupt import raise_if_interrupted
 from prism.policies.gmm_rnn import ActorCritic, GMMParams
 from prism.sim.vec_env import BatchedEnv
 
@@ -300,6 +301,7 @@ class PPOTrainer:
         t_start = time.perf_counter() - self.wall_s
         try:
             while self.iteration < n_iters:
+                raise_if_interrupted()
                 t0 = time.perf_counter()
                 roll = self.collect()
                 upd = self.update()
