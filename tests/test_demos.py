@@ -649,6 +649,20 @@ def test_kill9_during_recording_keeps_earlier_demos(tmp_path):
     assert len(lines) == 4
 
 
+def test_recover_skips_a_linked_but_unreadable_demo(tmp_path):
+    """The demo in flight at a kill -9 can be linked in data/ with its object header cut off."""
+    import shutil
+    done = tmp_path / "done.hdf5"
+    record_synthetic("PickToss", 2, done, seed=0, num_envs=2)
+    partial = tmp_path / "crashed.hdf5.partial"
+    shutil.copy(done, partial)
+    with h5py.File(partial, "a") as f:
+        f["data"]["demo_7"] = h5py.ExternalLink("missing.hdf5", "/nothing")
+    res = recover(partial)
+    assert res["recovered"] == 2 and "unreadable" in res["skipped"]["demo_7"]
+    assert len(validate(tmp_path / "crashed.hdf5")["demos"]) == 2
+
+
 @pytest.mark.parametrize("T,after,sleep", [(40, 3, 0.0), (2500, 2, 0.03), (600, 5, 0.011)])
 def test_kill9_while_writing_demos_is_recoverable(tmp_path, T, after, sleep):
     """A writer killed at an arbitrary moment (often mid-demo): every flushed demo survives intact."""

@@ -485,9 +485,17 @@ def recover(partial, out=None, seed: int = 0, keep_partial: bool = False) -> dic
     with open_h5(partial) as f:
         env_args = read_env_args(f, partial)
         try:
-            names = demo_names(f)
+            keys = list(f["data"].keys())
         except (OSError, RuntimeError, KeyError) as e:
             raise DatasetError(partial, f"cannot list the demos: {e}", field="data") from e
+        names = []
+        for k in sorted(keys, key=demo_sort_key):
+            # the demo being written when the process died can be linked but unreadable
+            try:
+                if isinstance(f["data"][k], h5py.Group):
+                    names.append(k)
+            except (OSError, RuntimeError, KeyError) as e:
+                skipped[k] = f"unreadable: {e}"
         for name in names:
             try:
                 check_demo(partial, f, name, env_args["env_kwargs"], check_scene=False)
