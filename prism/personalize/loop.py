@@ -130,14 +130,14 @@ class PersonalizationLoop:
         amplified by ``goal_input_gain`` (written once into the run directory)."""
         if self.init_policy is None or self.cfg.goal_input_gain == 1:
             return self.init_policy
-        from prism.policies.gmm_rnn import CheckpointError, load_checkpoint, save_checkpoint
+        from prism.policies.gmm_rnn import _RESERVED, CheckpointError, load_checkpoint, save_checkpoint
         from prism.sim.vec_env import goal_obs_dims
         try:
             model, meta = load_checkpoint(self.init_policy)
         except CheckpointError as exc:
             raise PersonalizeError(str(exc)) from exc
         model.amplify_inputs(goal_obs_dims(self.cfg.task), float(self.cfg.goal_input_gain))
-        keep = {k: v for k, v in meta.items() if k not in ("format", "format_version", "kind", "config")}
+        keep = {k: v for k, v in meta.items() if k not in _RESERVED}   # save_checkpoint writes those
         keep["source"] = f"{self.init_policy} with goal inputs amplified x{self.cfg.goal_input_gain:g}"
         return str(save_checkpoint(self.out / "start_policy.pt", model, keep))
 
