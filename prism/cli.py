@@ -137,7 +137,8 @@ def cmd_personalize(a) -> int:
                           feedback=a.feedback, feedback_file=a.feedback_file, mode=a.mode, task=a.task,
                           dataset=a.dataset, preset=a.preset, executor=a.executor, workers=a.workers,
                           feedback_timeout=a.feedback_timeout, seed=a.seed,
-                          overrides=None if a.goal_input_gain is None else {"goal_input_gain": a.goal_input_gain})
+                          overrides={k: v for k, v in (("goal_input_gain", a.goal_input_gain),
+                                                       ("gripper_mean_gain", a.gripper_mean_gain)) if v is not None})
     print(f"personalized success on {s['task']}: {100 * s['success_rate']:.1f} % (place "
           f"{100 * s['place_success']:.1f} %, upright {100 * s['upright_success']:.1f} %)")
     return 0
@@ -299,6 +300,9 @@ def build_parser() -> argparse.ArgumentParser:
     pe.add_argument("--goal-input-gain", type=float,
                     help="amplify the start policy's target-pad inputs this much, function-preserving "
                          "(default 8; 1 disables it)")
+    pe.add_argument("--gripper-mean-gain", type=float,
+                    help="scale the start policy's gripper pre-activation by this, keeping its sign, so "
+                         "fine-tuning can learn to let go (default 0.25; 1 disables it)")
     pe.add_argument("--seed", type=int, default=0)
     pe.add_argument("--out", required=True)
     pe.set_defaults(func=cmd_personalize)

@@ -336,6 +336,19 @@ def test_rewards_rank_sensible_states():
     assert score(code, variant(cube_tilt=t12, max_tilt=t12, **near, **hold)) < score(code, variant(**near, **hold))
     let_go = dict(near, eef_pos=[0.5, 0.12, CUBE_HALF + 0.1])
     assert score(code, variant(**let_go)) >= score(code, variant(**near, **hold))
+    # letting go on the pad pays at each step of the skill: commanding the gripper open while it
+    # still holds the cube, then lifting the open hand, then the cube lying free and at rest
+    on_pad = dict(cube_pos=[0.51, 0.1, CUBE_HALF], eef_pos=[0.51, 0.1, CUBE_HALF], step=40.0)
+    closed = score(code, variant(**on_pad, **hold, action=[0, 0, 0, 0, 0, 0, 1.0]))
+    opening = score(code, variant(**on_pad, **hold, action=[0, 0, 0, 0, 0, 0, 0.05]))
+    opened = dict(finger_contacts=1.0, gripper_cmd=-1.0, action=[0, 0, 0, 0, 0, 0, -1.0])
+    open_low = score(code, variant(**on_pad, **opened))
+    open_lifted = score(code, variant(**dict(on_pad, eef_pos=[0.51, 0.1, CUBE_HALF + 0.03]), **opened))
+    assert closed < opening < open_lifted and open_low < open_lifted
+    # holding the cube just off the pad centre is never worth more than leaving it there
+    free_on_pad = score(code, variant(**dict(on_pad, eef_pos=[0.51, 0.1, CUBE_HALF + 0.03]),
+                                      finger_contacts=0.0, gripper_cmd=-1.0, cube_linvel=[0.2, 0, 0]))
+    assert free_on_pad > closed
     # reaching: gripper near the cube beats gripper far away (cube not picked yet)
     start = dict(cube_pos=[0.5, -0.1, CUBE_HALF])
     assert score(code, variant(eef_pos=[0.5, -0.1, 0.05], **start)) > \

@@ -93,8 +93,9 @@ def test_whole_loop_with_offline_author_and_feedback(tmp_path, init_policy):
 
 def test_first_iteration_starts_from_the_policy_with_amplified_goal_inputs(tmp_path, init_policy):
     from prism.policies.gmm_rnn import load_checkpoint
-    from prism.sim.vec_env import goal_obs_dims
-    loop = PersonalizationLoop(tiny_cfg(goal_input_gain=4.0), tmp_path / "a", init_policy, SpyAuthor(), progress=False)
+    from prism.sim.vec_env import GRIPPER_ACTION_DIM, goal_obs_dims
+    loop = PersonalizationLoop(tiny_cfg(goal_input_gain=4.0, gripper_mean_gain=0.5), tmp_path / "a", init_policy,
+                               SpyAuthor(), progress=False)
     start = loop.state["best"]["policy"]
     assert Path(start) == tmp_path / "a" / "start_policy.pt"
     ref, _ = load_checkpoint(init_policy)
@@ -103,12 +104,20 @@ def test_first_iteration_starts_from_the_policy_with_amplified_goal_inputs(tmp_p
     assert torch_allclose(amp.obs_std[dims] * 4.0, ref.obs_std[dims])
     others = [i for i in range(OBS_DIM) if i not in dims]
     assert torch_allclose(amp.obs_std[others], ref.obs_std[others])
-    assert "amplified x4" in meta["source"] and meta["task"] == "PickToss"
-    # gain 1 fine-tunes the given checkpoint itself; a bad gain is refused up front
-    assert PersonalizationLoop(tiny_cfg(goal_input_gain=1.0), tmp_path / "b", init_policy, SpyAuthor(),
-                               progress=False).state["best"]["policy"] == init_policy
-    with pytest.raises(PersonalizeError, match="goal_input_gain"):
-        tiny_cfg(goal_input_gain=0)
+    assert "amplified x4" in meta["source"] and "scaled x0.5" in meta["source"] and meta["task"] == "PickToss"
+    # the gripper mean's pre-activation (every mode) is halved, the other action dims untouched
+    K, A = ref.config.num_modes, ref.config.act_dim
+    grip = [K + k * A + GRIPPER_ACTION_DIM for k in range(K)]
+    assert torch_allclose(amp.head.bias[grip], 0.5 * ref.head.bias[grip])
+    assert torch_allclose(amp.head.weight[grip], 0.5 * ref.head.weight[grip])
+    assert torch_allclose(amp.head.weight[K + 0], ref.head.weight[K + 0])
+    # gains of 1 fine-tune the given checkpoint itself; a bad gain is refused up front
+    assert PersonalizationLoop(tiny_cfg(goal_input_gain=1.0, gripper_mean_gain=1.0), tmp_path / "b", init_policy,
+                               SpyAuthor(), progress=False).state["best"]["policy"] == init_policy
+    for name in ("goal_input_gain", "gripper_mean_gain"):
+        for bad in (0, -1.0, float("nan"), True):
+            with pytest.raises(PersonalizeError, match=name):
+                tiny_cfg(**{name: bad})
 
 
 def torch_allclose(a, b):

@@ -256,6 +256,31 @@ def test_amplify_inputs_keeps_the_function_and_speeds_up_learning_on_those_input
             ac.amplify_inputs([1], bad)
 
 
+def test_soften_action_means_keeps_the_sign_and_unsaturates_the_gradient():
+    ac = ActorCritic.from_policy(make_policy(seed=6, act_dim=7))
+    K, A = ac.actor.config.num_modes, ac.actor.config.act_dim
+    with torch.no_grad():                       # a saturated gripper, as after imitation
+        ac.actor.head.weight[[K + k * A + 6 for k in range(K)]] *= 4.0
+        ac.actor.head.bias[[K + k * A + 6 for k in range(K)]] += 8.0
+    obs = torch.randn(3, 5, 6)
+    ref = ac.actor(obs)[0]
+    ref_values = ac(obs)[1]
+    ref_grad = torch.autograd.grad(ac.actor(obs)[0].means[..., 6].sum(), ac.actor.head.bias)[0]
+    ac.soften_action_means([6], 0.25)
+    out = ac.actor(obs)[0]
+    # the gripper mean keeps its sign (the env thresholds it at 0); the other dims are unchanged
+    assert torch.equal(torch.sign(out.means[..., 6]), torch.sign(ref.means[..., 6]))
+    assert torch.allclose(out.means[..., :6], ref.means[..., :6])
+    assert torch.allclose(out.logits, ref.logits) and torch.allclose(out.scales, ref.scales)
+    assert torch.allclose(ac(obs)[1], ref_values)
+    # and it leaves tanh's flat tail: the gradient reaching the gripper bias grows by orders of magnitude
+    grad = torch.autograd.grad(ac.actor(obs)[0].means[..., 6].sum(), ac.actor.head.bias)[0]
+    rows = [K + k * A + 6 for k in range(K)]
+    assert grad[rows].abs().sum() > 100 * ref_grad[rows].abs().sum()
+    with pytest.raises(ValueError, match="gain"):
+        ac.soften_action_means([6], 0.0)
+
+
 # ---------------------------------------------------------------------------------------------
 # checkpoints
 # ---------------------------------------------------------------------------------------------

@@ -206,3 +206,21 @@ def test_personalization_task_starts_in_the_generic_tasks_observation_distributi
     np.testing.assert_allclose(parts["cube_to_target"], st["target_pos"] - st["cube_pos"], atol=1e-6)
     # the goal differs: PickToss's is the cupboard, PickPlaceUpright's the pad
     assert not np.allclose(toss.state["goal_pos"], place.state["goal_pos"])
+
+
+def test_hand_pressed_down_stays_above_the_table_and_can_still_open():
+    # the TCP target stops where the fingertip pads reach the tabletop: pressed into it, the pads
+    # stuck by friction and the gripper could not open (it let go of nothing on the table)
+    from prism.sim.vec_env import TABLE_Z
+    env = BatchedEnv("PickPlaceUpright", 4, seed=2, autoreset=False)
+    env.reset(seed=2)
+    a = np.zeros((4, 7))
+    a[:, 2], a[:, 6] = -1.0, 1.0            # push straight down with the fingers closed
+    for _ in range(25):
+        env.step(a)
+    pad_bottom = env.state["eef_pos"][:, 2] - scene.FINGER_PAD_HALF_HEIGHT
+    assert (pad_bottom >= TABLE_Z - 0.0005).all()
+    a[:, 6] = -1.0                          # keep pushing, and open
+    for _ in range(10):
+        env.step(a)
+    assert (env.state["finger_qpos"] > 0.9 * scene.FINGER_OPEN).all()

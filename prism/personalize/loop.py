@@ -12,6 +12,7 @@ after a crash without redoing finished candidates (a kill -9 loses only the cand
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -58,6 +59,13 @@ class PersonalizeConfig:
     # 5 %); the default loop went from 26 % (gain 1) to 99 % fitness by iteration 7. 1 disables it.
     # Only a start checkpoint is amplified: eureka-only's fresh policy is left as it is.
     goal_input_gain: float = 8.0
+    # The refined policy's gripper mean sits deep in tanh's flat tail (pre-activation ~10 while it
+    # holds the cube), so once a candidate stops letting go, PPO cannot learn to open it again:
+    # seed 1's default run held the cube on the pad for five iterations and placed none. The start
+    # checkpoint's gripper pre-activation is multiplied by this gain, which keeps its sign, so the
+    # thresholded gripper command of the mean is unchanged (GMMRNNPolicy.soften_action_means).
+    # 1 disables it. Eureka-only's fresh policy is left as it is.
+    gripper_mean_gain: float = 0.25
     seed: int = 0
     ppo: dict = field(default_factory=lambda: {
         # a new behaviour, not a polish: a larger step and more exploration than refinement (measured
@@ -73,8 +81,10 @@ class PersonalizeConfig:
             raise PersonalizeError(f"unknown mode '{self.mode}'; choose one of {', '.join(MODES)}")
         if not self.instruction or not self.instruction.strip():
             raise PersonalizeError("the instruction is empty: say what the robot should do differently")
-        if not (isinstance(self.goal_input_gain, (int, float)) and self.goal_input_gain > 0):
-            raise PersonalizeError(f"goal_input_gain must be a number > 0, got {self.goal_input_gain!r}")
+        for name in ("goal_input_gain", "gripper_mean_gain"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise PersonalizeError(f"{name} must be a finite number > 0, got {v!r}")
 
     @property
     def total_iterations(self) -> int:
@@ -127,18 +137,22 @@ class PersonalizationLoop:
 
     def _start_policy(self) -> str | None:
         """The checkpoint the first iteration fine-tunes: the refined policy with its goal inputs
-        amplified by ``goal_input_gain`` (written once into the run directory)."""
-        if self.init_policy is None or self.cfg.goal_input_gain == 1:
+        amplified by ``goal_input_gain`` and its gripper mean softened by ``gripper_mean_gain``
+        (written once into the run directory)."""
+        cfg = self.cfg
+        if self.init_policy is None or (cfg.goal_input_gain == 1 and cfg.gripper_mean_gain == 1):
             return self.init_policy
         from prism.policies.gmm_rnn import _RESERVED, CheckpointError, load_checkpoint, save_checkpoint
-        from prism.sim.vec_env import goal_obs_dims
+        from prism.sim.vec_env import GRIPPER_ACTION_DIM, goal_obs_dims
         try:
             model, meta = load_checkpoint(self.init_policy)
         except CheckpointError as exc:
             raise PersonalizeError(str(exc)) from exc
-        model.amplify_inputs(goal_obs_dims(self.cfg.task), float(self.cfg.goal_input_gain))
+        model.amplify_inputs(goal_obs_dims(cfg.task), float(cfg.goal_input_gain))
+        model.soften_action_means([GRIPPER_ACTION_DIM], float(cfg.gripper_mean_gain))
         keep = {k: v for k, v in meta.items() if k not in _RESERVED}   # save_checkpoint writes those
-        keep["source"] = f"{self.init_policy} with goal inputs amplified x{self.cfg.goal_input_gain:g}"
+        keep["source"] = (f"{self.init_policy} with goal inputs amplified x{cfg.goal_input_gain:g} "
+                          f"and the gripper mean's pre-activation scaled x{cfg.gripper_mean_gain:g}")
         return str(save_checkpoint(self.out / "start_policy.pt", model, keep))
 
     def _save_state(self) -> None:

@@ -1137,12 +1137,19 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
         tilt_ok = (f"1.0 * (max_tilt <= {_f(math.radians(spec.param('upright', 'max_tilt_deg')))})"
                    if spec.has("upright") else "1.0")
         return [f"place_score = released * on_table * np.exp(-d_xy / {tol}) * (0.5 + 0.5 * at_rest)",
+                # letting go is a two-step skill PPO does not find by chance: open the gripper with
+                # the cube on the pad, then lift the hand clear (a finger still touching the cube
+                # keeps pushing it). Each step earns a share of the place reward on the way
+                f"on_pad = on_table * (d_xy <= {tol})",
+                "let_go = on_pad * (state[\"finger_contacts\"] > 0.5) * 0.5 * (1.0 - state[\"action\"][:, 6])",
+                "lift_off = on_pad * (state[\"gripper_cmd\"] <= 0.0) * "
+                "np.clip((0.02 - state[\"eef_to_cube\"][:, 2]) / 0.04, 0.0, 1.0)",
                 f"within = np.clip(1.0 - (d_xy - {tol}) / {miss_scale}, 0.0, 1.0)",
                 # the episode ends here: pay the progress reward of every step it gives up, so
                 # finishing sooner is always better than lingering near the pad
                 f"finished = ends_placed * within * {tilt_ok}",
-                f"{name} = {w} * place_score + finished * ({stage_sum} * remaining + {w} * {k}) "
-                f"- off_table * {w} * {k}"]
+                f"{name} = {w} * (np.maximum(0.5 * (let_go + lift_off), place_score)) "
+                f"+ finished * ({stage_sum} * remaining + {w} * {k}) - off_table * {w} * {k}"]
     if t.primitive == "upright":
         lim = _f(math.radians(p["max_tilt_deg"]))
         # tilt while the cube is in hand is what the policy controls; a cube that tipped after it was
@@ -1215,8 +1222,9 @@ _PREAMBLE = """\
     released = contact_free * (state["gripper_cmd"] <= 0.0)
     on_table = 1.0 * (np.abs(height - {half}) < 0.01)
     at_rest = np.exp(-cube_speed / 0.05)
-    # soft credit for a cube left on the pad: the stage rewards stay full once it is placed
-    placed = free * on_table * np.exp(-np.square(d_xy / {tol}))
+    # credit for a cube left on the pad: the stage rewards stay full once it lies within the
+    # tolerance, so opening the gripper there never earns less than holding on
+    placed = free * on_table * np.exp(-np.square(np.maximum(d_xy - {tol}, 0.0) / {tol}))
     # the env ends the episode on these (PickPlaceUpright: placed at the pad; or cube off the table)
     ends_placed = released * (np.abs(height - {half}) < {on_tab}) * (d_xy <= {task_tol}) * \\
         (cube_speed < {rest_v}) * (spin < {rest_w})

@@ -165,6 +165,21 @@ class GMMRNNPolicy(nn.Module):
         self.obs_std[dims] /= gain
         self.rnn.weight_ih_l0[:, dims] /= gain
 
+    @torch.no_grad()
+    def soften_action_means(self, dims: Sequence[int], gain: float) -> None:
+        """Multiply the pre-tanh mean of action ``dims`` (every mode) by ``gain`` < 1.
+
+        Imitation and refinement drive a binary action such as the gripper (the env thresholds it
+        at 0) deep into tanh's flat tail, where a policy-gradient step barely moves it: a refined
+        policy's gripper pre-activation is ~10 while it holds the cube, tanh' ~1e-8. The scale
+        keeps every mean's sign, so the thresholded action of the mean (low-noise evaluation) is
+        unchanged, and it makes tanh' large again, so fine-tuning can learn to let go."""
+        _check_gain(gain)
+        K, A = self.config.num_modes, self.config.act_dim
+        rows = [K + k * A + d for k in range(K) for d in dims]
+        self.head.weight[rows] *= gain
+        self.head.bias[rows] *= gain
+
     def set_std_bounds(self, lo: Optional[float], hi: Optional[float]) -> None:
         """Clamp mixture scales to ``[lo, hi]`` at runtime (None disables that side)."""
         lo_v = 0.0 if lo is None else float(lo)
@@ -328,6 +343,10 @@ class ActorCritic(nn.Module):
         self.actor.amplify_inputs(dims, gain)
         first = next(m for m in self.critic.modules() if isinstance(m, nn.Linear))
         first.weight[:, list(dims)] /= gain
+
+    def soften_action_means(self, dims: Sequence[int], gain: float) -> None:
+        """:meth:`GMMRNNPolicy.soften_action_means` (the critic does not read actions)."""
+        self.actor.soften_action_means(dims, gain)
 
     def value(self, obs: torch.Tensor) -> torch.Tensor:
         """obs (..., D) raw -> value (...)."""

@@ -27,6 +27,7 @@ JOINT_LIMITS = np.array([
 HOME_QPOS = np.array([0.0, 0.0, 0.0, -2.2, 0.0, 2.2, 0.7854])
 FINGER_OPEN = 0.04          # per-finger travel (m); opening = 2 * finger joint
 TCP_OFFSET = 0.1034         # hand origin -> point between the fingertip pads (m)
+FINGER_PAD_HALF_HEIGHT = 0.0125  # the pads reach this far below (and above) the TCP (m)
 
 PHYSICS_DT = 0.005          # s
 SUBSTEPS = 10               # physics steps per 20 Hz control step
@@ -103,7 +104,7 @@ def _arm_links() -> str:
 
 def _hand() -> str:
     # The hand's frame is yawed -45 deg about link7's z as on the real Panda; fingers slide along +-y.
-    pad = 'type="box" size="0.009 0.004 0.0125" friction="1.5 0.02 0.001" condim="4" rgba="0.25 0.25 0.25 1"'
+    pad = f'type="box" size="0.009 0.004 {FINGER_PAD_HALF_HEIGHT}" friction="1.5 0.02 0.001" condim="4" rgba="0.25 0.25 0.25 1"'
     return f"""
                     <body name="hand" pos="0 0 0.107" quat="0.92387953 0 0 -0.38268343" gravcomp="1">
                       <inertial pos="0 0 0.04" mass="0.73" diaginertia="0.001 0.0025 0.0017"/>

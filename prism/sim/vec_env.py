@@ -30,9 +30,13 @@ from prism.tasks.specs import TOSS_SPEED, MAX_TILT, TaskSpec, cube_in_cupboard, 
 from prism.tasks.state_api import CUBE_HALF, TABLE_Z
 
 ACT_DIM = 7
+GRIPPER_ACTION_DIM = 6       # > 0 closes the fingers
 MAX_TRANSLATION = 0.05      # m per control step at |action| = 1
 MAX_ROTATION = 0.5          # rad per control step at |action| = 1
-WORKSPACE_LO = np.array([0.15, -0.55, TABLE_Z + 0.003])
+# The TCP target never goes below the height where the fingertip pads touch the table: a policy that
+# pressed the hand down jammed the pads against the tabletop, and an opened gripper then stayed in
+# contact with the cube on the table (8 % of forced releases came free, against 100 % when lifted).
+WORKSPACE_LO = np.array([0.15, -0.55, TABLE_Z + scene.FINGER_PAD_HALF_HEIGHT + 0.002])
 WORKSPACE_HI = np.array([0.85, 0.60, TABLE_Z + 0.55])
 CONTROL_DT = scene.PHYSICS_DT * scene.SUBSTEPS
 # PickToss's goal point: the centre of a cube resting on the cupboard's interior floor
@@ -458,4 +462,4 @@ def make_vec_env(task: str = "PickToss", num_envs: int = 16, seed: int = 0, thre
     return BatchedEnv(task, num_envs, seed, threads, reward_terms)
 
 
-__all__ = ["BatchedEnv", "make_vec_env", "OBS_KEYS", "OBS_DIMS", "OBS_DIM", "ACT_DIM", "RewTerm", "goal_obs_dims"]
+__all__ = ["BatchedEnv", "make_vec_env", "OBS_KEYS", "OBS_DIMS", "OBS_DIM", "ACT_DIM", "RewTerm", "goal_obs_dims", "GRIPPER_ACTION_DIM"]
