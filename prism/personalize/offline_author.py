@@ -1136,7 +1136,7 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
         stage_sum = _f(sum(tt.weight for tt in spec.terms if PRIMITIVES[tt.primitive].kind == "stage"))
         tilt_ok = (f"1.0 * (max_tilt <= {_f(math.radians(spec.param('upright', 'max_tilt_deg')))})"
                    if spec.has("upright") else "1.0")
-        return [f"place_score = released * on_table * np.exp(-d_xy / {tol}) * (0.5 + 0.5 * at_rest)",
+        return [f"place_score = contact_free * on_table * np.exp(-d_xy / {tol}) * (0.5 + 0.5 * at_rest)",
                 # letting go is a two-step skill PPO does not find by chance: open the gripper with
                 # the cube on the pad, then lift the hand clear (a finger still touching the cube
                 # keeps pushing it). Each step earns a share of the place reward on the way
@@ -1219,14 +1219,13 @@ _PREAMBLE = """\
     held = 1.0 * (state["grasped"] > 0.5)
     free = 1.0 - held
     contact_free = 1.0 * (state["finger_contacts"] < 0.5)
-    released = contact_free * (state["gripper_cmd"] <= 0.0)
     on_table = 1.0 * (np.abs(height - {half}) < 0.01)
     at_rest = np.exp(-cube_speed / 0.05)
     # credit for a cube left on the pad: the stage rewards stay full once it lies within the
     # tolerance, so opening the gripper there never earns less than holding on
     placed = free * on_table * np.exp(-np.square(np.maximum(d_xy - {tol}, 0.0) / {tol}))
     # the env ends the episode on these (PickPlaceUpright: placed at the pad; or cube off the table)
-    ends_placed = released * (np.abs(height - {half}) < {on_tab}) * (d_xy <= {task_tol}) * \\
+    ends_placed = contact_free * (np.abs(height - {half}) < {on_tab}) * (d_xy <= {task_tol}) * \\
         (cube_speed < {rest_v}) * (spin < {rest_w})
     off_table = 1.0 * (height < -0.04)
     remaining = np.maximum(state["horizon"] - state["step"], 0.0)

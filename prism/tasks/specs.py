@@ -46,7 +46,9 @@ def pick_toss_success(state: dict) -> dict[str, np.ndarray]:
 def pick_place_upright_success(state: dict) -> dict[str, np.ndarray]:
     dist = np.linalg.norm(state["cube_to_target"][..., :2], axis=-1)
     on_table = np.abs(state["cube_height"] - CUBE_HALF) < 0.006
-    released = (state["finger_contacts"] < 0.5) & (state["gripper_cmd"] <= 0.0)
+    # let go = no finger touches the cube (robosuite's PickPlace checks "not grasped" the same way);
+    # the gripper may be closed again beside it, which the cube at rest on the pad does not care about
+    released = state["finger_contacts"] < 0.5
     placed = (dist <= PLACE_TOLERANCE) & on_table & released & at_rest(state)
     upright = state["max_tilt"] <= MAX_TILT
     return {"success": placed & upright, "place_success": placed, "upright_success": upright}
@@ -91,7 +93,7 @@ TASKS: dict[str, TaskSpec] = {
         name="PickPlaceUpright", horizon=120, goal="target", success_fn=pick_place_upright_success,
         terminate_on="place_success", metrics=("success", "place_success", "upright_success"),
         description="Place the cube on the tabletop with its centre within 3 cm of the target pad, "
-                    "released and at rest, and keep its tilt <= 15 degrees at every step."),
+                    "at rest and touched by no finger, and keep its tilt <= 15 degrees at every step."),
     "Reach": TaskSpec(
         name="Reach", horizon=30, goal="target", success_fn=reach_success,
         reward_terms={"task_success": 1.0, "reach_tanh": 0.1},
