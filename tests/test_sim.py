@@ -90,6 +90,11 @@ def test_success_predicates_on_constructed_states():
     assert not still_moving["place_success"][0]
     held = pick_place_upright_success(_state(finger_contacts=[2.0], gripper_cmd=[1.0]))
     assert not held["place_success"][0]
+    pushed_by_one_finger = pick_place_upright_success(_state(finger_contacts=[1.0], gripper_cmd=[-1.0]))
+    assert not pushed_by_one_finger["place_success"][0]
+    # let go and closed again beside the cube without touching it: the cube is placed
+    closed_beside = pick_place_upright_success(_state(finger_contacts=[0.0], gripper_cmd=[1.0]))
+    assert closed_beside["success"][0]
 
 
 @pytest.mark.parametrize("task", ["PickToss", "PickPlaceUpright"])
