@@ -1142,7 +1142,7 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
                 # the cube on the pad, then lift the hand clear (a finger still touching the cube
                 # keeps pushing it). Each step earns a share of the place reward on the way
                 f"on_pad = on_table * (d_xy <= {tol})",
-                "let_go = on_pad * (state[\"finger_contacts\"] > 0.5) * 0.5 * (1.0 - state[\"action\"][:, 6])",
+                "let_go = on_pad * (1.0 - contact_free) * 0.5 * (1.0 - state[\"action\"][:, 6])",
                 "lift_off = on_pad * (state[\"gripper_cmd\"] <= 0.0) * "
                 "np.clip((0.02 - state[\"eef_to_cube\"][:, 2]) / 0.04, 0.0, 1.0)",
                 f"within = np.clip(1.0 - (d_xy - {tol}) / {miss_scale}, 0.0, 1.0)",

@@ -237,7 +237,7 @@ class BatchedEnv(gym.vector.VectorEnv):
         mquat[:, self.tcp_mocap] = target_quat
         self._ctrl[:, self._c_mpos] = mpos.reshape(n, -1)
         self._ctrl[:, self._c_mquat] = mquat.reshape(n, -1)
-        self._ctrl[:, self._c_ctrl] = np.where(a[:, 6:7] > 0.0, 0.0, scene.FINGER_OPEN)
+        self._ctrl[:, self._c_ctrl] = np.where(a[:, GRIPPER_ACTION_DIM:GRIPPER_ACTION_DIM + 1] > 0.0, 0.0, scene.FINGER_OPEN)
         self._trk.prev_action[:] = self._trk.action
         self._trk.action[:] = a
         self._trk.prev_tcp[:] = st["eef_pos"]
