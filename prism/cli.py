@@ -156,7 +156,7 @@ def cmd_run(a) -> int:
 
 
 def cmd_compare(a) -> int:
-    from prism.pipeline import run_compare
+    from prism.compare import run_compare
     _print_json(run_compare(preset=a.preset, out=a.out, seeds=a.seeds))
     return 0
 

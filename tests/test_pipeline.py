@@ -99,3 +99,32 @@ def test_existing_run_is_not_overwritten_and_bad_resume_is_explained(quick_run, 
     (bad / "run_config.json").write_text("{not json")
     res = prism("run", "--resume", str(bad))
     assert res.returncode == 2 and "run_config.json" in res.stderr
+
+
+def test_compare_reuses_the_run_and_adds_auto_and_eureka_only(quick_run, tmp_path):
+    import shutil
+    run, _ = quick_run
+    out = tmp_path / "cmp"
+    shutil.copytree(run, out / "seed0")          # seed 0 is this finished run: compare resumes it
+    res = prism("compare", "--preset", "quick", "--seeds", "1", "--out", str(out))
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    s_run = json.loads((out / "seed0" / "summary.json").read_text())
+    c = json.loads((out / "compare.json").read_text())
+    t = c["table"]
+    assert t["success"]["il"]["values"] == [s_run["il"]["success_rate"]]
+    assert t["success"]["hybrid"]["values"] == [s_run["personalize"]["success_rate"]]
+    for mode in ("auto", "eureka-only"):
+        ms = json.loads((out / "seed0" / f"personalize_{mode}" / "summary.json").read_text())
+        assert ms["mode"] == mode and ms["env_steps"] == s_run["personalize"]["env_steps"]   # same budget
+        assert t["success"][mode]["values"] == [ms["success_rate"]]
+        assert t["wall_s"][mode]["values"] == [ms["wall_s"]]
+    assert set(t["wall_s"]) >= {"demos", "il", "refine", "hybrid", "auto", "eureka-only"}
+    assert set(c["per_seed"][0]["learned_step"]) == {"hybrid", "auto", "eureka-only"}
+    assert (out / "figure3.png").stat().st_size > 10_000
+    md = (out / "compare.md").read_text()
+    assert "eureka-only" in md and "Steps to \"learned\"" in md
+    # a second compare trains nothing again
+    before = (out / "seed0" / "personalize_auto" / "summary.json").stat().st_mtime_ns
+    res = prism("compare", "--preset", "quick", "--seeds", "1", "--out", str(out))
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert (out / "seed0" / "personalize_auto" / "summary.json").stat().st_mtime_ns == before
