@@ -115,6 +115,9 @@ def compare_table(per_seed: list[dict]) -> dict:
     success = {k: stats([r["success"].get(k) for r in per_seed]) for k in ("il", "refine", *MODES)}
     keys = sorted({k for r in per_seed for k in r["wall_s"]}, key=_stage_order)
     wall = {k: stats([r["wall_s"].get(k) for r in per_seed]) for k in keys}
+    for stage in ("il", "refine"):
+        success[f"{stage}_on_personalization_task"] = stats([r.get("levels", {}).get(stage, {}).get("success")
+                                                             for r in per_seed])
     learned = {m: stats([r["learned_step"].get(m) for r in per_seed]) for m in MODES}
     for m in MODES:
         learned[m]["seeds_learned"] = sum(r["learned_step"].get(m) is not None for r in per_seed)
@@ -134,10 +137,15 @@ def write_compare_md(summary: dict, path: Path) -> None:
 
     lines = [f"# PRISM compare: preset `{summary['preset']}`, {summary['seeds']} seeds", "",
              "| stage | success (mean ± std) | per seed | wall time (mean ± std) |", "|---|---|---|---|"]
-    names = {"il": "IL only", "refine": "refined (PPO + BC)", "hybrid": "personalized: PRISM hybrid",
+    names = {"il": "IL only (PickToss)", "refine": "refined, PPO + BC (PickToss)",
+             "il_on_personalization_task": "IL only on PickPlaceUpright",
+             "refine_on_personalization_task": "refined on PickPlaceUpright (where personalization starts)",
+             "hybrid": "personalized: PRISM hybrid",
              "auto": "personalized: auto (no human)", "eureka-only": "personalized: eureka-only (from scratch)"}
     for k, label in names.items():
-        s, w = t["success"][k], t["wall_s"].get(k)
+        s, w = t["success"].get(k), t["wall_s"].get(k)
+        if s is None:
+            continue
         per = ", ".join(f"{100 * v:.1f}" for v in s["values"])
         wt = "-" if not w or w["mean"] is None else f"{w['mean'] / 60:.1f} ± {w['std'] / 60:.1f} min"
         lines.append(f"| {label} | {pct(s)} | {per} | {wt} |")
@@ -187,6 +195,12 @@ def plot_figure3(per_seed: list[dict], path: Path) -> None:
                 mx = float(np.mean(marks))
                 ax.plot(mx, float(np.interp(mx, grid, mean)), "o", color=col, markersize=10,
                         markeredgecolor="black")
+        for stage, style in (("il", ":"), ("refine", "--")):
+            lv = [r.get("levels", {}).get(stage, {}).get(key) for r in per_seed]
+            lv = [v for v in lv if v is not None]
+            if lv:
+                ax.axhline(float(np.mean(lv)), color="gray", linestyle=style, linewidth=1,
+                           label={"il": "IL only", "refine": "refined (start)"}[stage])
         ax.set(xlabel="env steps (personalization)", ylabel=f"{title} success", ylim=(-0.02, 1.02),
                title=f"{title}: line = training rollouts, x = evaluation, dot = learned")
         ax.title.set_fontsize(9)
@@ -206,12 +220,36 @@ def _smooth(v: list[float], k: int = SMOOTH) -> np.ndarray:
 
 
 # ------------------------------------------------------------------ the command
-def seed_record(seed: int, run_summary: dict, mode_dirs: dict[str, Path]) -> dict:
+LEVELS_FILE = "levels_PickPlaceUpright.json"
+
+
+def personalization_task_levels(base: Path, run_summary: dict, episodes: int, seed: int) -> dict:
+    """The IL-only and refined policies on the personalization task: the levels the curves start from.
+
+    Written once to ``base/levels_PickPlaceUpright.json`` (a compare that resumes reads it back).
+    """
+    path = base / LEVELS_FILE
+    if path.exists():
+        return json.loads(path.read_text())
+    from prism.evaluate import evaluate_policy
+    from prism.policies.gmm_rnn import load_checkpoint
+    levels = {}
+    for stage in ("il", "refine"):
+        model, _ = load_checkpoint(run_summary[stage]["policy"])
+        ev = evaluate_policy(getattr(model, "actor", model), "PickPlaceUpright", episodes=episodes,
+                             seed=123_456 + seed)
+        levels[stage] = {"success": ev["success_rate"], "place_success": ev["metrics"].get("place_success", 0.0),
+                         "upright_success": ev["metrics"].get("upright_success", 0.0), "episodes": ev["episodes"]}
+    write_json_atomic(path, levels)
+    return levels
+
+
+def seed_record(seed: int, run_summary: dict, mode_dirs: dict[str, Path], levels: dict | None = None) -> dict:
     """One seed's numbers from its run summary and its three personalization folders."""
     rec = {"seed": seed, "success": {"il": run_summary["il"]["success_rate"],
                                      "refine": run_summary["refine"]["success_rate"]},
            "wall_s": {k: v for k, v in run_summary.get("stage_wall_s", {}).items() if k != "personalize"},
-           "curves": {}, "evals": {}, "learned_step": {}}
+           "curves": {}, "evals": {}, "learned_step": {}, "levels": levels or {}}
     for mode, mdir in mode_dirs.items():
         ms = json.loads((mdir / "summary.json").read_text())
         rec["success"][mode] = ms["success_rate"]
@@ -227,7 +265,7 @@ def seed_record(seed: int, run_summary: dict, mode_dirs: dict[str, Path]) -> dic
 
 def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int = 3, progress: bool = True) -> dict:
     """PRISM hybrid vs auto vs eureka-only (plus the IL-only level) over seeds, same budgets."""
-    from prism.pipeline import personalize_stage, run_pipeline
+    from prism.pipeline import PRESETS, personalize_stage, run_pipeline
     out_p = Path(out)
     per_seed = []
     for s in range(seeds):
@@ -245,7 +283,8 @@ def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int =
                 personalize_stage(summ["refine"]["policy"], mdir, mode=mode, preset=preset, seed=s,
                                   dataset=str(base / "demos" / "demos.hdf5"), progress=progress)
             mode_dirs[mode] = mdir
-        per_seed.append(seed_record(s, summ, mode_dirs))
+        levels = personalization_task_levels(base, summ, PRESETS[preset]["personalize"]["final_episodes"], s)
+        per_seed.append(seed_record(s, summ, mode_dirs, levels))
     table = compare_table(per_seed)
     summary = {"preset": preset, "seeds": seeds, "table": table,
                "hybrid_beats_auto": table["success"]["hybrid"]["mean"] > table["success"]["auto"]["mean"],

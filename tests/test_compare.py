@@ -32,7 +32,8 @@ def test_learned_step_smoothing_tolerates_noise_around_a_level():
 def _record(seed, il, hybrid, auto, eo, learned):
     return {"seed": seed, "success": {"il": il, "refine": 1.0, "hybrid": hybrid, "auto": auto, "eureka-only": eo},
             "wall_s": {"il": 100.0 + seed, "hybrid": 600.0, "auto": 500.0, "eureka-only": 700.0},
-            "learned_step": {"hybrid": learned, "auto": None, "eureka-only": 1e5}}
+            "learned_step": {"hybrid": learned, "auto": None, "eureka-only": 1e5},
+            "levels": {"il": {"success": 0.01 * seed}}}
 
 
 def test_compare_table_mean_std_and_missing_markers():
@@ -41,6 +42,8 @@ def test_compare_table_mean_std_and_missing_markers():
     assert t["success"]["il"]["std"] == pytest.approx(0.05)
     assert t["success"]["hybrid"]["values"] == [0.98, 0.96]
     assert t["wall_s"]["il"]["mean"] == pytest.approx(100.5)
+    assert t["success"]["il_on_personalization_task"]["values"] == [0.0, 0.01]
+    assert t["success"]["refine_on_personalization_task"]["n"] == 0          # not measured: no number
     assert list(t["wall_s"]) == ["il", "hybrid", "auto", "eureka-only"]     # pipeline order
     assert t["learned_env_steps"]["hybrid"]["mean"] == 3e6 and t["learned_env_steps"]["hybrid"]["seeds_learned"] == 1
     assert t["learned_env_steps"]["auto"]["mean"] is None and t["learned_env_steps"]["auto"]["seeds_learned"] == 0

@@ -120,6 +120,9 @@ def test_compare_reuses_the_run_and_adds_auto_and_eureka_only(quick_run, tmp_pat
         assert t["wall_s"][mode]["values"] == [ms["wall_s"]]
     assert set(t["wall_s"]) >= {"demos", "il", "refine", "hybrid", "auto", "eureka-only"}
     assert set(c["per_seed"][0]["learned_step"]) == {"hybrid", "auto", "eureka-only"}
+    levels = json.loads((out / "seed0" / "levels_PickPlaceUpright.json").read_text())   # IL-only level
+    assert levels["il"]["episodes"] == 100 and t["success"]["il_on_personalization_task"]["values"] == [
+        levels["il"]["success"]]
     assert (out / "figure3.png").stat().st_size > 10_000
     md = (out / "compare.md").read_text()
     assert "eureka-only" in md and "Steps to \"learned\"" in md
