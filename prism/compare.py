@@ -41,8 +41,9 @@ def training_curve(personalize_dir: str | Path) -> dict[str, list[float]]:
     """
     from prism.sim import vec_env  # noqa: F401  (imports the task specs in their required order)
     from prism.tasks.specs import get_task
+    from prism.pipeline import PipelineError, read_stage_json
     pdir = Path(personalize_dir)
-    summary = json.loads((pdir / "summary.json").read_text())
+    summary = read_stage_json(pdir / "summary.json", pdir.name)
     curve: dict[str, list[float]] = {"env_steps": [], "reward": [], "place_success": [], "upright_success": []}
     offset = 0.0
     for row in summary.get("metrics_per_iteration") or []:
@@ -50,21 +51,28 @@ def training_curve(personalize_dir: str | Path) -> dict[str, list[float]]:
         found = sorted((pdir / f"iter_{it:03d}").glob(f"**/cand_{cand}/train/metrics.csv"))
         last_steps = 0.0
         if found:
-            cfg = json.loads((found[-1].parent / "config.json").read_text())["ppo"]
-            warmup = get_task(cfg["task"]).horizon * cfg["num_envs"]
-            with open(found[-1], newline="") as fh:
-                for r in csv.DictReader(fh):
-                    if _num(r["env_steps"]) <= warmup:
-                        continue
-                    terms = [_num(v) for k, v in r.items() if k.startswith("term/") and k.count("/") == 1]
-                    terms = [t for t in terms if not math.isnan(t)]
-                    if not terms:
-                        continue   # no episode finished in this PPO iteration
-                    last_steps = _num(r["env_steps"])
-                    curve["env_steps"].append(offset + last_steps)
-                    curve["reward"].append(float(sum(terms)))
-                    curve["place_success"].append(_nan_to(_num(r.get("place_success")), 0.0))
-                    curve["upright_success"].append(_nan_to(_num(r.get("upright_success")), 0.0))
+            try:
+                cfg = json.loads((found[-1].parent / "config.json").read_text())["ppo"]
+                warmup = get_task(cfg["task"]).horizon * cfg["num_envs"]
+                with open(found[-1], newline="") as fh:
+                    rows = list(csv.DictReader(fh))
+                if rows and "env_steps" not in rows[0]:
+                    raise KeyError("env_steps")
+            except (OSError, ValueError, KeyError, TypeError, csv.Error) as exc:
+                raise PipelineError(f"{pdir.name}: cannot read the training log {found[-1]} or its config.json: "
+                                    f"{type(exc).__name__}: {exc}") from exc
+            for r in rows:
+                if _num(r["env_steps"]) <= warmup:
+                    continue
+                terms = [_num(v) for k, v in r.items() if k.startswith("term/") and k.count("/") == 1]
+                terms = [t for t in terms if not math.isnan(t)]
+                if not terms:
+                    continue   # no episode finished in this PPO iteration
+                last_steps = _num(r["env_steps"])
+                curve["env_steps"].append(offset + last_steps)
+                curve["reward"].append(float(sum(terms)))
+                curve["place_success"].append(_nan_to(_num(r.get("place_success")), 0.0))
+                curve["upright_success"].append(_nan_to(_num(r.get("upright_success")), 0.0))
         offset = float(row.get("env_steps", offset + last_steps))
     return curve
 
@@ -228,9 +236,10 @@ def personalization_task_levels(base: Path, run_summary: dict, episodes: int, se
 
     Written once to ``base/levels_PickPlaceUpright.json`` (a compare that resumes reads it back).
     """
+    from prism.pipeline import read_stage_json
     path = base / LEVELS_FILE
     if path.exists():
-        return json.loads(path.read_text())
+        return read_stage_json(path, "compare levels")
     from prism.evaluate import evaluate_policy
     from prism.policies.gmm_rnn import load_checkpoint
     levels = {}
@@ -250,8 +259,9 @@ def seed_record(seed: int, run_summary: dict, mode_dirs: dict[str, Path], levels
                                      "refine": run_summary["refine"]["success_rate"]},
            "wall_s": {k: v for k, v in run_summary.get("stage_wall_s", {}).items() if k != "personalize"},
            "curves": {}, "evals": {}, "learned_step": {}, "levels": levels or {}}
+    from prism.pipeline import read_stage_json
     for mode, mdir in mode_dirs.items():
-        ms = json.loads((mdir / "summary.json").read_text())
+        ms = read_stage_json(mdir / "summary.json", f"personalize ({mode})")
         rec["success"][mode] = ms["success_rate"]
         rec["wall_s"][mode] = ms.get("wall_s")
         rec["evals"][mode] = ms.get("metrics_per_iteration") or []
@@ -265,12 +275,18 @@ def seed_record(seed: int, run_summary: dict, mode_dirs: dict[str, Path], levels
 
 def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int = 3, progress: bool = True) -> dict:
     """PRISM hybrid vs auto vs eureka-only (plus the IL-only level) over seeds, same budgets."""
-    from prism.pipeline import PRESETS, personalize_stage, run_pipeline
+    from prism.pipeline import PRESETS, PipelineError, read_stage_json, personalize_stage, run_pipeline
+    if seeds < 1:
+        raise PipelineError(f"--seeds {seeds}: a comparison needs at least one seed (the paper's needs >= 3)")
     out_p = Path(out)
     per_seed = []
     for s in range(seeds):
         base = out_p / f"seed{s}"
         if (base / "run_config.json").exists():
+            rc = read_stage_json(base / "run_config.json", f"seed{s}")
+            if rc.get("preset") != preset or rc.get("seed") != s:
+                raise PipelineError(f"{base} holds a run with preset {rc.get('preset')!r} and seed {rc.get('seed')!r}, "
+                                    f"not preset {preset!r} and seed {s}: use another --out, or move it away")
             summ = run_pipeline(resume=str(base), progress=progress)
         else:
             summ = run_pipeline(out=str(base), preset=preset, seed=s, progress=progress)

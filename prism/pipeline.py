@@ -53,7 +53,7 @@ class PipelineError(RuntimeError):
     pass
 
 
-def _read_json(path: Path, stage: str) -> dict:
+def read_stage_json(path: Path, stage: str) -> dict:
     try:
         return json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as exc:
@@ -170,7 +170,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
     if resume:
         if not cfg_path.exists():
             raise PipelineError(f"--resume {run}: no run_config.json there (not a PRISM run directory)")
-        rc = _read_json(cfg_path, "run")
+        rc = read_stage_json(cfg_path, "run")
         if rc.get("format") != RUN_FORMAT:
             raise PipelineError(f"{cfg_path}: written by another PRISM version (format {rc.get('format')!r}, "
                                 f"this is {RUN_FORMAT}); start a new run")
@@ -195,7 +195,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
         raise_if_interrupted()
         marker = run / name / "stage.json"
         if marker.exists():
-            res = _read_json(marker, name)
+            res = read_stage_json(marker, name)
             progress_line.skip(name)
             return res
         progress_line.start(name)
@@ -249,7 +249,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
     for name in ("demos", "augment", "il", "refine", "personalize"):
         m = run / name / "stage.json"
         if m.exists():
-            stage_times[name] = _read_json(m, name).get("wall_s", 0.0)
+            stage_times[name] = read_stage_json(m, name).get("wall_s", 0.0)
     summary = {
         "format": RUN_FORMAT, "run_dir": str(run), "preset": preset, "seed": seed,
         "demos": d.get("info"), "il": _stage_view(il), "refine": _stage_view(rf),

@@ -75,3 +75,24 @@ def test_training_curve_chains_the_chosen_candidates_and_skips_the_first_horizon
     # total reward: the top-level terms only (task_success + pers), not the sub-terms
     assert c["reward"] == pytest.approx([2.25, 3.25, 4.25, 5.25])
     assert c["place_success"] == [0.5] * 4
+
+
+def test_corrupt_outputs_and_mismatched_runs_are_named(tmp_path):
+    from prism.compare import run_compare
+    from prism.pipeline import PipelineError
+    _write_candidate(tmp_path, 0, 0, [{"env_steps": 512, "term/pers": 1.0}])
+    (tmp_path / "summary.json").write_text(json.dumps({"metrics_per_iteration": [{"iteration": 1, "candidate": 0}]}))
+    (tmp_path / "iter_000" / "cand_0" / "train" / "metrics.csv").write_text("garbage\n1,2\n")
+    with pytest.raises(PipelineError, match="metrics.csv"):
+        training_curve(tmp_path)
+    (tmp_path / "summary.json").write_text("{truncated")
+    with pytest.raises(PipelineError, match="summary.json"):
+        training_curve(tmp_path)
+    with pytest.raises(PipelineError, match="at least one seed"):
+        run_compare(preset="quick", out=str(tmp_path / "c"), seeds=0, progress=False)
+    seed0 = tmp_path / "c" / "seed0"
+    seed0.mkdir(parents=True)
+    (seed0 / "run_config.json").write_text(json.dumps({"format": "prism-run-1", "preset": "default", "seed": 0}))
+    with pytest.raises(PipelineError, match="preset 'default'"):
+        run_compare(preset="quick", out=str(tmp_path / "c"), seeds=1, progress=False)
+    assert (seed0 / "run_config.json").exists()        # nothing of the other run was touched
