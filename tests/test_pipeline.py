@@ -113,9 +113,12 @@ def test_compare_reuses_the_run_and_adds_auto_and_eureka_only(quick_run, tmp_pat
     t = c["table"]
     assert t["success"]["il"]["values"] == [s_run["il"]["success_rate"]]
     assert t["success"]["hybrid"]["values"] == [s_run["personalize"]["success_rate"]]
+    from prism.pipeline import PRESETS
+    p = PRESETS["quick"]["personalize"]
+    budget = p["candidate_steps"] * p["candidates"] * p["iterations_per_cycle"] * p["cycles"]
     for mode in ("auto", "eureka-only"):
         ms = json.loads((out / "seed0" / f"personalize_{mode}" / "summary.json").read_text())
-        assert ms["mode"] == mode and ms["env_steps"] == s_run["personalize"]["env_steps"]   # same budget
+        assert ms["mode"] == mode and ms["env_steps"] == budget      # the hybrid run's budget
         assert t["success"][mode]["values"] == [ms["success_rate"]]
         assert t["wall_s"][mode]["values"] == [ms["wall_s"]]
     assert set(t["wall_s"]) >= {"demos", "il", "refine", "hybrid", "auto", "eureka-only"}
