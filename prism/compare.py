@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from prism.io import write_json_atomic
+from prism.pipeline import PRESETS, PipelineError, personalize_stage, read_stage_json, run_pipeline
 
 MODES = ("hybrid", "auto", "eureka-only")
 # The paper: "Policies are deemed learned when the total episode reward remains stable for a sustained
@@ -41,7 +42,6 @@ def training_curve(personalize_dir: str | Path) -> dict[str, list[float]]:
     """
     from prism.sim import vec_env  # noqa: F401  (imports the task specs in their required order)
     from prism.tasks.specs import get_task
-    from prism.pipeline import PipelineError, read_stage_json
     pdir = Path(personalize_dir)
     summary = read_stage_json(pdir / "summary.json", pdir.name)
     curve: dict[str, list[float]] = {"env_steps": [], "reward": [], "place_success": [], "upright_success": []}
@@ -97,9 +97,8 @@ def learned_step(steps: list[float], reward: list[float], window_steps: float, t
     """
     if len(reward) < 2:
         return None
-    r = np.asarray(reward, dtype=float)
-    k = max(1, min(smooth, len(r)))
-    sm = np.convolve(r, np.ones(k) / k, mode="valid")   # sm[j] averages r[j : j + k]
+    k = max(1, min(smooth, len(reward)))
+    sm = _smooth(reward, k)[k - 1:]        # drop the padded start: sm[j] averages reward[j : j + k]
     st = np.asarray(steps, dtype=float)[k - 1:]
     for i in range(len(sm)):
         j = int(np.searchsorted(st, st[i] + window_steps, side="left"))
@@ -220,6 +219,7 @@ def plot_figure3(per_seed: list[dict], path: Path) -> None:
 
 
 def _smooth(v: list[float], k: int = SMOOTH) -> np.ndarray:
+    """Trailing moving average over ``k`` points, the same length as ``v`` (the start is padded)."""
     a = np.asarray(v, dtype=float)
     if len(a) < k:
         return a
@@ -236,7 +236,6 @@ def personalization_task_levels(base: Path, run_summary: dict, episodes: int, se
 
     Written once to ``base/levels_PickPlaceUpright.json`` (a compare that resumes reads it back).
     """
-    from prism.pipeline import read_stage_json
     path = base / LEVELS_FILE
     if path.exists():
         return read_stage_json(path, "compare levels")
@@ -259,7 +258,6 @@ def seed_record(seed: int, run_summary: dict, mode_dirs: dict[str, Path], levels
                                      "refine": run_summary["refine"]["success_rate"]},
            "wall_s": {k: v for k, v in run_summary.get("stage_wall_s", {}).items() if k != "personalize"},
            "curves": {}, "evals": {}, "learned_step": {}, "levels": levels or {}}
-    from prism.pipeline import read_stage_json
     for mode, mdir in mode_dirs.items():
         ms = read_stage_json(mdir / "summary.json", f"personalize ({mode})")
         rec["success"][mode] = ms["success_rate"]
@@ -275,7 +273,6 @@ def seed_record(seed: int, run_summary: dict, mode_dirs: dict[str, Path], levels
 
 def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int = 3, progress: bool = True) -> dict:
     """PRISM hybrid vs auto vs eureka-only (plus the IL-only level) over seeds, same budgets."""
-    from prism.pipeline import PRESETS, PipelineError, read_stage_json, personalize_stage, run_pipeline
     if seeds < 1:
         raise PipelineError(f"--seeds {seeds}: a comparison needs at least one seed (the paper's needs >= 3)")
     out_p = Path(out)
