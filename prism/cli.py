@@ -120,10 +120,11 @@ def cmd_refine(a) -> int:
     from prism.rl.refine import ablate, refine
     cfg = PPOConfig(task=a.task, num_envs=a.envs, total_steps=a.steps, bc_coef=a.bc_coef, bc_decay=a.bc_decay,
                     seed=a.seed, actor_lr=a.actor_lr, eval_every=a.eval_every, eval_episodes=a.eval_episodes)
+    buffer = [a.dataset, *a.extra] if a.dataset and a.extra else a.dataset
     if a.ablate:
-        _print_json(ablate(a.policy, a.dataset, a.out, cfg))
+        _print_json(ablate(a.policy, buffer, a.out, cfg, seeds=a.seeds, eval_episodes=a.final_episodes))
         return 0
-    s = refine(a.policy, a.out, cfg, dataset_path=a.dataset, fresh=a.fresh, resume=a.resume,
+    s = refine(a.policy, a.out, cfg, dataset_path=buffer, fresh=a.fresh, resume=a.resume,
                eval_episodes=a.final_episodes)
     print(f"refined success on {a.task}: {100 * s['success_rate']:.1f} % over "
           f"{s['evaluation']['episodes']} episodes ({s['env_steps']:,} env steps, {s['wall_s'] / 60:.1f} min)")
@@ -267,6 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
     rf = sub.add_parser("refine", help="PPO + BC refinement")
     rf.add_argument("--policy", help="imitation checkpoint")
     rf.add_argument("--dataset", help="demo dataset (the BC regularizer's buffer D*)")
+    rf.add_argument("--extra", nargs="*", help="additional (e.g. augmented) datasets for the buffer, as `prism run` uses")
     rf.add_argument("--task", choices=tasks, default="PickToss")
     rf.add_argument("--envs", type=int, default=256)
     rf.add_argument("--steps", type=parse_steps, default=parse_steps("1.5M"))
@@ -279,6 +281,7 @@ def build_parser() -> argparse.ArgumentParser:
     rf.add_argument("--seed", type=int, default=0)
     rf.add_argument("--fresh", action="store_true", help="PPO from a fresh initialization")
     rf.add_argument("--ablate", action="store_true", help="PRISM vs gamma=0 vs fresh init, same budget")
+    rf.add_argument("--seeds", type=int, default=1, help="with --ablate: seeds --seed .. --seed + K - 1")
     rf.add_argument("--resume", action="store_true")
     rf.add_argument("--out", required=True)
     rf.set_defaults(func=cmd_refine)

@@ -121,3 +121,57 @@ def test_bad_inputs_fail_clearly(tmp_path):
     trainer.buf.rewards[3, 1] = float("nan")
     with pytest.raises(RefineError, match="non-finite advantages"):
         trainer.update()
+
+
+def test_ablation_runs_each_variant_per_seed_and_reads_finished_runs_back(tmp_path, small_demos):
+    import json
+
+    from prism.policies.gmm_rnn import GMMRNNPolicy, load_checkpoint, save_checkpoint
+    from prism.rl.refine import ablate
+    torch.manual_seed(0)
+    il = GMMRNNPolicy(GMMRNNConfig(obs_dim=OBS_DIM, rnn_hidden=32, mlp_hidden=(32,), num_modes=2))
+    save_checkpoint(tmp_path / "il.pt", il, {"task": "PickToss"})
+    cfg = _small_cfg(total_steps=8 * 16 * 2, bc_coef=0.1, eval_every=1, eval_episodes=8, epochs=1)
+    out = tmp_path / "ablate"
+    res = ablate(tmp_path / "il.pt", small_demos, out, cfg, seeds=2, eval_episodes=8, progress=False)
+    assert set(res) == {"prism", "no_bc", "scratch", "reach"}
+    for name in ("prism", "no_bc", "scratch"):
+        assert res[name]["seeds"] == [0, 1] and res[name]["env_steps"] == 8 * 16 * 2
+        assert len(res[name]["success_per_seed"]) == 2 and len(res[name]["steps_to_reach_per_seed"]) == 2
+    rows = list(__import__("csv").DictReader(open(out / "ablation.csv")))
+    assert len(rows) == 3 * 2 * 2 and {r["eval_success"] != "" for r in rows} == {True}
+    assert (out / "ablation.png").stat().st_size > 0
+    # (b) is (a) without the BC term; (c) has the imitation policy's architecture but not its weights
+    cfgs = {n: json.loads((out / n / "seed0" / "config.json").read_text()) for n in ("prism", "no_bc", "scratch")}
+    assert (cfgs["prism"]["ppo"]["bc_coef"], cfgs["no_bc"]["ppo"]["bc_coef"], cfgs["scratch"]["ppo"]["bc_coef"]) == (0.1, 0, 0)
+    scratch, _ = load_checkpoint(out / "scratch" / "seed0" / "policy.pt")
+    assert scratch.config.rnn_hidden == 32 and scratch.config.num_modes == 2
+    diff = (scratch.actor.rnn.weight_hh_l0 - il.rnn.weight_hh_l0).abs().max().item()
+    assert diff > 0.05, diff
+    seed_runs = [json.loads((out / "prism" / f"seed{k}" / "summary.json").read_text()) for k in (0, 1)]
+    assert [s["seed"] for s in seed_runs] == [0, 1]
+    # a second call reads the finished runs back instead of training or evaluating them again
+    stamps = {p: p.stat().st_mtime_ns for p in out.glob("*/seed*/policy.pt")}
+    assert ablate(tmp_path / "il.pt", small_demos, out, cfg, seeds=2, eval_episodes=8, progress=False) == res
+    assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
+    # another budget in the same folder is refused, naming the run, and nothing is touched
+    with pytest.raises(RefineError, match="holds another run"):
+        ablate(tmp_path / "il.pt", small_demos, out, _small_cfg(total_steps=8 * 16 * 3, bc_coef=0.1), seeds=1,
+               progress=False)
+    assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
+    with pytest.raises(RefineError, match="seeds"):
+        ablate(tmp_path / "il.pt", small_demos, out, cfg, seeds=0, progress=False)
+
+
+def test_bench_ppo_splits_both_sides_time_into_phases():
+    from prism.bench.ppo import bench_ppo
+    r = bench_ppo(num_envs=8, threads=1, iterations=2, rollout_len=16)
+    assert r["env_steps"] == 8 * 16 * 2
+    for side in ("prism", "sb3"):
+        ph = r["phases_s"][side]
+        assert ph["env_stepping"] > 0 and ph["update"] > 0 and ph["policy_and_storage"] > 0, (side, ph)
+        parts = ph["env_stepping"] + ph["policy_and_storage"] + ph["update"] + ph["other"]
+        assert parts == pytest.approx(ph["total"], abs=0.01), (side, ph)
+    # env stepping is the same work on both sides, so PRISM cannot beat SB3 by more than that
+    assert r["ratio_vs_sb3_upper_bound"] == pytest.approx(r["phases_s"]["sb3"]["total"] / r["phases_s"]["prism"]["env_stepping"], rel=0.01)
+    assert r["ratio_vs_sb3"] < r["ratio_vs_sb3_upper_bound"]

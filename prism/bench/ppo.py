@@ -2,6 +2,11 @@
 
 Both sides step the same BatchedEnv (SB3 through an adapter from the Gymnasium vector API to SB3's
 VecEnv), with the same number of envs, rollout length, epochs and total steps, measured in one run.
+
+Each side's time is also split into env stepping, the rest of collection (policy inference and
+rollout storage), the update, and what is left (logging, checkpoints). Env stepping is the same work
+on both sides, so ``sb3 total / prism env stepping`` bounds the ratio PRISM could reach with a policy
+and an update that cost nothing: ``ratio_vs_sb3_upper_bound``.
 """
 from __future__ import annotations
 
@@ -21,6 +26,7 @@ def _sb3_vec_env(env: BatchedEnv):
 
         def __init__(self, venv):
             self.venv = venv
+            self.env_s = 0.0
             super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
 
         def reset(self):
@@ -31,7 +37,9 @@ def _sb3_vec_env(env: BatchedEnv):
             self._actions = actions
 
         def step_wait(self):
+            t0 = time.perf_counter()
             obs, rew, term, trunc, info = self.venv.step(self._actions)
+            self.env_s += time.perf_counter() - t0
             done = term | trunc
             infos = [{} for _ in range(self.num_envs)]
             if "final_rows" in info:
@@ -73,18 +81,45 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     with tempfile.TemporaryDirectory() as tmp:
         trainer = PPOTrainer(ActorCritic(GMMRNNConfig(obs_dim=OBS_DIM)), cfg, tmp, progress=False)
         t0 = time.perf_counter()
-        trainer.train()
+        hist = trainer.train()["history"]
         prism_s = time.perf_counter() - t0
+    prism_env = sum(r["time_env_s"] for r in hist)
+    prism_collect = sum(r["time_collect_s"] for r in hist)
+    prism_update = sum(r["time_update_s"] for r in hist)
 
     from stable_baselines3 import PPO
     venv = _sb3_vec_env(BatchedEnv("PickToss", num_envs, seed=seed, threads=threads))
     model = PPO("MlpPolicy", venv, n_steps=rollout_len, batch_size=num_envs * rollout_len // 4, n_epochs=4,
                 seed=seed, verbose=0, device="cpu")
+    sb3_times = {"collect_rollouts": 0.0, "train": 0.0}
+
+    def timed(name):  # learn() looks the phase methods up on the instance
+        inner = getattr(model, name)
+
+        def run(*args, **kwargs):
+            t = time.perf_counter()
+            try:
+                return inner(*args, **kwargs)
+            finally:
+                sb3_times[name] += time.perf_counter() - t
+        setattr(model, name, run)
+
+    timed("collect_rollouts")
+    timed("train")
     t0 = time.perf_counter()
     model.learn(total_timesteps=steps)
     sb3_s = time.perf_counter() - t0
     ours, theirs = steps / prism_s, steps / sb3_s
     return {"env_steps_per_s": round(ours, 1), "sb3_env_steps_per_s": round(theirs, 1),
-            "ratio_vs_sb3": round(ours / theirs, 3), "num_envs": num_envs, "env_steps": steps,
+            "ratio_vs_sb3": round(ours / theirs, 3),
+            "ratio_vs_sb3_upper_bound": round(sb3_s / prism_env, 3),
+            "phases_s": {"prism": _phases(prism_s, prism_env, prism_collect, prism_update),
+                         "sb3": _phases(sb3_s, venv.env_s, sb3_times["collect_rollouts"], sb3_times["train"])},
+            "num_envs": num_envs, "env_steps": steps,
             "threads": threads, "policy": "GMM-LSTM 2x128 (PRISM) vs MLP 64x64 (SB3)",
             "targets": {"env_steps_per_s": 2834, "ratio_vs_sb3": 1.0}}
+
+
+def _phases(total: float, env: float, collect: float, update: float) -> dict:
+    return {"total": round(total, 3), "env_stepping": round(env, 3), "policy_and_storage": round(collect - env, 3),
+            "update": round(update, 3), "other": round(total - collect - update, 3)}

@@ -161,13 +161,16 @@ class PPOTrainer:
     def collect(self) -> dict:
         cfg, buf, actor = self.cfg, self.buf, self.model.actor
         ep_stats: dict[str, list] = {}
+        env_s = 0.0
         for t in range(cfg.rollout_len):
             obs_t = torch.as_tensor(self.obs)
             buf.obs[t], buf.h[t], buf.c[t], buf.starts[t] = obs_t, self.hidden[0], self.hidden[1], self.starts
             action, logp, self.hidden = actor.step(obs_t, self.hidden, mode="stochastic", generator=self.gen)
             buf.actions[t], buf.logp[t] = action, logp
             buf.values[t] = self.model.value(obs_t)
+            t_env = time.perf_counter()
             self.obs, rew, term, trunc, info = self.env.step(action.numpy().astype(np.float64))
+            env_s += time.perf_counter() - t_env
             rew = torch.as_tensor(rew, dtype=torch.float32)
             done = torch.as_tensor(term | trunc, dtype=torch.float32)
             if trunc.any():  # time limit is not failure: bootstrap from the final observation's value
@@ -189,7 +192,8 @@ class PPOTrainer:
                 ep_stats.setdefault("length", []).extend(ep["length"].tolist())
         self.last_value = self.model.value(torch.as_tensor(self.obs))
         self.env_steps += cfg.steps_per_iter
-        return {k: float(np.mean(v)) for k, v in ep_stats.items()} | {"episodes": len(ep_stats.get("length", []))}
+        return ({k: float(np.mean(v)) for k, v in ep_stats.items()}
+                | {"episodes": len(ep_stats.get("length", [])), "time_env_s": round(env_s, 4)})
 
     # -- update ----------------------------------------------------------------------------
     def _segments(self, tensors: dict, starts: torch.Tensor, L: int):
@@ -304,7 +308,11 @@ class PPOTrainer:
                 raise_if_interrupted()
                 t0 = time.perf_counter()
                 roll = self.collect()
+                t_update = time.perf_counter()
                 upd = self.update()
+                # where an iteration's time goes (prism bench ppo reports the sums)
+                upd["time_collect_s"] = round(t_update - t0, 4)
+                upd["time_update_s"] = round(time.perf_counter() - t_update, 4)
                 self.iteration += 1
                 row = {"iteration": self.iteration, "env_steps": self.env_steps,
                        "train_success": roll.get("success", float("nan")), "episodes": roll["episodes"]}

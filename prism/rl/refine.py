@@ -64,6 +64,8 @@ def refine(policy_path: str | Path | None, out_dir: str | Path, cfg: PPOConfig, 
     demos = load_demo_buffer(dataset_path, segments=cfg.bc_segments) if (cfg.bc_coef > 0 or fresh) else None
     if fresh:
         stats = load_demo_buffer(dataset_path) if cfg.bc_segments else demos
+        if policy_cfg is None and policy_path is not None:  # the ablation: that policy's architecture, random weights
+            policy_cfg = {k: v for k, v in load_actor_critic(policy_path)[0].config.to_dict().items() if k != "obs_dim"}
         model, meta = fresh_actor_critic(OBS_DIM, stats, policy_cfg), {"source": "fresh"}
         if cfg.bc_coef == 0:
             demos = None
@@ -113,47 +115,105 @@ def versions() -> dict:
             "numpy": np.__version__}
 
 
-def ablate(policy_path, dataset_path, out_dir, cfg: PPOConfig, eval_episodes: int = 200, progress=True) -> dict:
-    """(a) PRISM refinement, (b) gamma = 0, (c) PPO from a fresh init: same budget and seeds."""
+ABLATION_VARIANTS = ("prism", "no_bc", "scratch")
+ABLATION_REACH = 0.95   # "fast" = env steps until the periodic evaluation first reaches this success
+
+
+def ablate(policy_path, dataset_path, out_dir, cfg: PPOConfig, seeds: int = 1, eval_episodes: int = 200,
+           progress=True) -> dict:
+    """(a) PRISM refinement, (b) gamma = 0, (c) PPO from a fresh init: same budget, for seeds
+    ``cfg.seed`` .. ``cfg.seed + seeds - 1``. Each run lives in ``out/<variant>/seed<k>`` and resumes
+    (a finished one is read back, not re-evaluated). Writes ``ablation.csv`` (every iteration of every
+    run), ``ablation.png`` (mean over seeds) and ``ablation.json`` (per variant: final success mean,
+    std and per seed, env steps to the first periodic evaluation >= ABLATION_REACH)."""
+    if seeds < 1:
+        raise RefineError(f"--seeds must be >= 1, got {seeds}")
     out = Path(out_dir)
-    runs = {
+    variants = {
         "prism": dict(cfg=cfg, fresh=False),
         "no_bc": dict(cfg=replace(cfg, bc_coef=0.0), fresh=False),
         "scratch": dict(cfg=replace(cfg, bc_coef=0.0, critic_warmup_iters=0), fresh=True),
     }
-    results = {}
-    for name, r in runs.items():
-        results[name] = refine(policy_path, out / name, r["cfg"], dataset_path, fresh=r["fresh"],
-                               eval_episodes=eval_episodes, progress=progress, log_name=f"ablate-{name}")
-    rows = []
-    for name, s in results.items():
-        for p in s["curve"]:
-            rows.append({"variant": name, **p})
+    results: dict[str, list[dict]] = {name: [] for name in variants}
+    for seed in range(cfg.seed, cfg.seed + seeds):
+        for name, v in variants.items():
+            run_cfg = replace(v["cfg"], seed=seed)
+            run_dir = out / name / f"seed{seed}"
+            s = _finished_summary(run_dir, run_cfg)
+            if s is None:
+                s = refine(policy_path, run_dir, run_cfg, dataset_path, fresh=v["fresh"],
+                           eval_episodes=eval_episodes, progress=progress, log_name=f"ablate-{name}-s{seed}")
+            results[name].append(s)
     import csv
     with open(out / "ablation.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, ["variant", "iteration", "env_steps", "train_success", "eval_success", "wall_s"])
+        w = csv.DictWriter(f, ["variant", "seed", "iteration", "env_steps", "train_success", "eval_success", "wall_s"])
         w.writeheader()
-        w.writerows(rows)
+        for name, runs in results.items():
+            for s in runs:
+                w.writerows({"variant": name, "seed": s["seed"], **p} for p in s["curve"])
     _plot_ablation(results, out / "ablation.png")
-    summary = {name: {"success_rate": s["success_rate"], "env_steps": s["env_steps"], "wall_s": s["wall_s"]}
-               for name, s in results.items()}
+    summary = {name: _ablation_row(runs) for name, runs in results.items()}
+    summary["reach"] = ABLATION_REACH
     _write_json(out / "ablation.json", summary)
     return summary
 
 
-def _plot_ablation(results: dict, path: Path) -> None:
+def _finished_summary(run_dir: Path, cfg: PPOConfig) -> dict | None:
+    """A finished run's summary.json when it matches this variant's budget and seed, else None."""
+    import json
+    path = run_dir / "summary.json"
+    if not path.exists():
+        return None
+    try:
+        s = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise RefineError(f"ablation: cannot read {path}: {exc}. Remove {run_dir} to redo that run.") from exc
+    steps = -(-cfg.total_steps // cfg.steps_per_iter) * cfg.steps_per_iter
+    if (s.get("seed"), s.get("env_steps"), s.get("bc_coef")) != (cfg.seed, steps, cfg.bc_coef):
+        raise RefineError(f"ablation: {run_dir} holds another run (seed {s.get('seed')}, {s.get('env_steps')} "
+                          f"steps, bc_coef {s.get('bc_coef')}; expected {cfg.seed}, {steps}, {cfg.bc_coef}): "
+                          f"use another --out")
+    return s
+
+
+def _steps_to_reach(curve: list[dict], level: float) -> int | None:
+    return next((p["env_steps"] for p in curve if p.get("eval_success") is not None
+                 and p["eval_success"] >= level), None)
+
+
+def _ablation_row(runs: list[dict]) -> dict:
+    succ = np.array([s["success_rate"] for s in runs])
+    reach = [_steps_to_reach(s["curve"], ABLATION_REACH) for s in runs]
+    got = [r for r in reach if r is not None]
+    return {"success_mean": float(succ.mean()), "success_std": float(succ.std()),
+            "success_per_seed": succ.tolist(), "seeds": [s["seed"] for s in runs],
+            "env_steps": runs[0]["env_steps"], "wall_s_mean": float(np.mean([s["wall_s"] for s in runs])),
+            "steps_to_reach_per_seed": reach,
+            "steps_to_reach_mean": float(np.mean(got)) if got else None, "seeds_reached": len(got)}
+
+
+def _plot_ablation(results: dict[str, list[dict]], path: Path) -> None:
+    """Training-episode success, mean over seeds (band: min-max), and the periodic evaluations."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for name, s in results.items():
-        xs = [p["env_steps"] for p in s["curve"]]
-        ys = [p["train_success"] for p in s["curve"]]
-        ax.plot(xs, ys, label=f"{name} (final eval {100 * s['success_rate']:.0f} %)")
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for name, runs in results.items():
+        n = min(len(s["curve"]) for s in runs)
+        xs = np.array([p["env_steps"] for p in runs[0]["curve"][:n]])
+        ys = np.array([[p["train_success"] for p in s["curve"][:n]] for s in runs], dtype=float)
+        final = np.mean([s["success_rate"] for s in runs])
+        line, = ax.plot(xs, ys.mean(0), label=f"{name} (final eval {100 * final:.1f} %, {len(runs)} seed(s))")
+        if len(runs) > 1:
+            ax.fill_between(xs, ys.min(0), ys.max(0), color=line.get_color(), alpha=0.2)
+        ev = [(p["env_steps"], p["eval_success"]) for s in runs for p in s["curve"] if p.get("eval_success") is not None]
+        if ev:
+            ex, ey = zip(*ev)
+            ax.scatter(ex, ey, s=10, marker="x", color=line.get_color())
     ax.set_xlabel("env steps")
-    ax.set_ylabel("training-episode success")
+    ax.set_ylabel("success (line: training episodes, x: evaluation)")
     ax.set_ylim(-0.02, 1.02)
-    ax.legend()
+    ax.legend(fontsize=8)
     ax.set_title("Refinement ablation (PickToss)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
