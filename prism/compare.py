@@ -293,8 +293,10 @@ def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int =
             if not (mdir / "summary.json").exists():
                 if progress:
                     print(f"[compare] seed {s}: personalization, mode {mode}", flush=True)
+                # auto is hybrid without the person: it takes over hybrid's iterations up to the first prompt
                 personalize_stage(summ["refine"]["policy"], mdir, mode=mode, preset=preset, seed=s,
-                                  dataset=str(base / "demos" / "demos.hdf5"), progress=progress)
+                                  dataset=str(base / "demos" / "demos.hdf5"), progress=progress,
+                                  share_prefix_from=base / "personalize" if mode == "auto" else None)
             mode_dirs[mode] = mdir
         levels = personalization_task_levels(base, summ, PRESETS[preset]["personalize"]["final_episodes"], s)
         per_seed.append(seed_record(s, summ, mode_dirs, levels))

@@ -124,7 +124,9 @@ def make_feedback(kind: str, run_dir: Path, feedback_file=None, timeout=None, se
 def personalize_stage(policy, out, instruction=None, llm="offline", model=None, feedback="simulated",
                       feedback_file=None, mode="hybrid", task="PickPlaceUpright", dataset=None, preset="default",
                       executor="local", workers=1, feedback_timeout=None, seed=0, overrides: dict | None = None,
-                      progress: bool = True) -> dict:
+                      progress: bool = True, share_prefix_from=None) -> dict:
+    """``share_prefix_from``: a hybrid run of the same loop whose iterations before its first human
+    prompt an auto run takes over instead of training them again (prism compare)."""
     from prism.personalize.loop import DEFAULT_INSTRUCTION, PersonalizationLoop, PersonalizeConfig
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -140,7 +142,7 @@ def personalize_stage(policy, out, instruction=None, llm="offline", model=None, 
     from prism.rewards.terms import BUILTIN_TERMS
     base_doc = f"- task_success (weight 1): {BUILTIN_TERMS['task_success'][1]}"
     loop = PersonalizationLoop(cfg, out, policy, author, channel, dataset=dataset, base_terms_doc=base_doc,
-                               progress=progress)
+                               progress=progress, share_prefix_from=share_prefix_from)
     try:
         summary = loop.run()
     finally:

@@ -213,3 +213,50 @@ def test_workers_that_cannot_start_stop_the_loop_with_the_reason(tmp_path, init_
     assert main_lines and main_lines[-1].startswith("STOPPED: iteration 1:"), out[-2000:]
     assert 'if __name__ == "__main__":' in main_lines[-1]
     assert not (tmp_path / "out" / "iter_001").exists()          # it did not go on to iteration 2
+
+
+def test_auto_takes_over_the_hybrid_iterations_before_its_first_prompt(tmp_path, init_policy):
+    from prism.personalize.loop import PREFIX_SNAPSHOT
+    hyb_author, fb = SpyAuthor(), RecordingFeedback(["place it more precisely, within 2 cm"])
+    hybrid = PersonalizationLoop(tiny_cfg(candidates=1), tmp_path / "hybrid", init_policy, hyb_author, fb,
+                                 progress=False).run()
+    snap = json.loads((tmp_path / "hybrid" / PREFIX_SNAPSHOT).read_text())
+    assert snap["completed"] == 1 and snap["human_feedback"] == "" and snap["init_policy"] == init_policy
+    auto_author = SpyAuthor()
+    auto = PersonalizationLoop(tiny_cfg(mode="auto", candidates=1), tmp_path / "auto", init_policy, auto_author,
+                               progress=False, share_prefix_from=tmp_path / "hybrid").run()
+    # iteration 1 came from the hybrid run (not proposed, not trained); iteration 2 is auto's own
+    assert [r.iteration for r in auto_author.requests] == [1]
+    assert auto["shared_iterations"] == 1 and auto["iterations"] == 2 and hybrid["shared_iterations"] == 0
+    assert auto["metrics_per_iteration"][0] == hybrid["metrics_per_iteration"][0]
+    assert auto["env_steps"] == hybrid["env_steps"]
+    assert auto_author.requests[0].human_feedback == "" and auto_author.requests[0].feedback_history == []
+    assert hyb_author.requests[1].human_feedback == "place it more precisely, within 2 cm"
+    assert auto_author.requests[0].reflection == hyb_author.requests[1].reflection
+    assert (tmp_path / "auto" / "iter_000" / "reply.json").read_text() == \
+        (tmp_path / "hybrid" / "iter_000" / "reply.json").read_text()
+    # auto's own iteration fine-tuned its copy of the shared best policy
+    trained_from = json.loads((tmp_path / "auto" / "iter_001" / "cand_0" / "train" / "config.json").read_text())["policy"]
+    assert Path(trained_from).resolve().is_relative_to((tmp_path / "auto").resolve()), trained_from
+    # a loop that differs in what it computes (here the seed) trains its own first iteration
+    other_author = SpyAuthor()
+    other = PersonalizationLoop(tiny_cfg(mode="auto", candidates=1, cycles=1, seed=1), tmp_path / "other",
+                                init_policy, other_author, progress=False,
+                                share_prefix_from=tmp_path / "hybrid").run()
+    assert [r.iteration for r in other_author.requests] == [0] and other["shared_iterations"] == 0
+
+
+class KilledWhileWaiting(RecordingFeedback):
+    def request(self, cp):
+        raise KeyboardInterrupt  # the person never answered: the run was stopped at the prompt
+
+
+def test_a_run_stopped_at_the_human_prompt_asks_again_on_resume(tmp_path, init_policy):
+    cfg = tiny_cfg(candidates=1, cycles=1)
+    with pytest.raises(KeyboardInterrupt):
+        PersonalizationLoop(cfg, tmp_path, init_policy, SpyAuthor(), KilledWhileWaiting([]), progress=False).run()
+    assert json.loads((tmp_path / "state.json").read_text())["completed"] == 1
+    author, fb = SpyAuthor(), RecordingFeedback(["keep it upright"])
+    s = PersonalizationLoop(cfg, tmp_path, init_policy, author, fb, progress=False).run()
+    assert [c.cycle for c in fb.seen] == [1] and author.requests == []   # asked again, nothing retrained
+    assert [r["text"] for r in s["feedback"]] == ["keep it upright"]

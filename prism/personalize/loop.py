@@ -28,6 +28,10 @@ from prism.personalize.types import AuthorRequest, Checkpoint, Feedback
 DEFAULT_INSTRUCTION = ("Place the cube on the table at the marked spot instead of tossing it, "
                        "and keep it upright the whole time")
 MODES = ("hybrid", "auto", "eureka-only")
+# a hybrid run's state at its first human prompt: where an auto run of the same loop can take over
+PREFIX_SNAPSHOT = "state_at_first_prompt.json"
+# config fields that change how a loop runs, not what it computes
+RESULT_NEUTRAL_FIELDS = {"mode", "workers", "executor", "candidate_timeout_s", "memory_mb", "video_envs"}
 
 
 class PersonalizeError(RuntimeError):
@@ -94,7 +98,7 @@ class PersonalizeConfig:
 class PersonalizationLoop:
     def __init__(self, cfg: PersonalizeConfig, out_dir: str | Path, init_policy: str | Path | None,
                  author, feedback=None, executor=None, dataset: str | Path | None = None,
-                 base_terms_doc: str = "", progress: bool = True):
+                 base_terms_doc: str = "", progress: bool = True, share_prefix_from: str | Path | None = None):
         self.cfg, self.out = cfg, Path(out_dir)
         self.out.mkdir(parents=True, exist_ok=True)
         self.author, self.feedback = author, feedback
@@ -110,13 +114,13 @@ class PersonalizationLoop:
         self.init_policy = str(init_policy) if init_policy else None
         self.base_terms_doc = base_terms_doc or "- task_success (weight 1): 1 on the step the cube is placed upright"
         self.progress_print = progress
-        self.state = self._load_state()
+        self.state = self._load_state(share_prefix_from)
 
     # -- persistence --------------------------------------------------------------------------
     def _state_path(self) -> Path:
         return self.out / "state.json"
 
-    def _load_state(self) -> dict:
+    def _load_state(self, share_prefix_from=None) -> dict:
         p = self._state_path()
         if p.exists():
             try:
@@ -129,6 +133,11 @@ class PersonalizationLoop:
                     st.get("config", {}).get("mode") != self.cfg.mode:
                 raise PersonalizeError(f"{p} belongs to a run with another instruction or mode; use a new --out")
             return st
+        if share_prefix_from is not None:
+            st = self._shared_prefix(Path(share_prefix_from))
+            if st is not None:
+                write_json_atomic(p, st)
+                return st
         return {"format": "prism-personalize-1", "config": asdict(self.cfg), "completed": 0,
                 "best": {"fitness": -1.0, "policy": self._start_policy(), "code": "", "iteration": -1},
                 "metrics": [], "feedback_history": [], "reflection": "", "human_feedback": "",
@@ -158,21 +167,81 @@ class PersonalizationLoop:
     def _save_state(self) -> None:
         write_json_atomic(self._state_path(), self.state)
 
+    def _shared_prefix(self, hybrid_dir: Path) -> dict | None:
+        """An auto run's state taken over from a hybrid run's snapshot at its first human prompt.
+
+        Until that prompt the two modes are the same loop (same config, author, seeds and start
+        policy, no human input yet), so auto's first N iterations are the hybrid's: their folders are
+        copied rather than trained again. None (train them) when this is not an auto run, the hybrid
+        has not reached its first prompt, or the two runs differ in anything that changes results."""
+        snap_path = hybrid_dir / PREFIX_SNAPSHOT
+        if self.cfg.mode != "auto" or not snap_path.exists():
+            return None
+        try:
+            st = json.loads(snap_path.read_text())
+        except json.JSONDecodeError as exc:
+            raise PersonalizeError(f"{snap_path} is corrupted ({exc}); remove it to train auto on its own") from exc
+        mine = json.loads(json.dumps(asdict(self.cfg)))
+        theirs = dict(st.get("config", {}))
+        differ = sorted(k for k in set(mine) | set(theirs)
+                        if k not in RESULT_NEUTRAL_FIELDS and mine.get(k) != theirs.get(k))
+        theirs_init = st.pop("init_policy", None)
+        if theirs_init is None or self.init_policy is None or Path(theirs_init).resolve() != Path(self.init_policy).resolve():
+            differ.append("start policy")
+        if differ:
+            if self.progress_print:
+                print(f"[personalize] not sharing {hybrid_dir}'s first iterations: it differs in {', '.join(differ)}")
+            return None
+        import shutil
+        for k in range(st["completed"]):
+            shutil.copytree(hybrid_dir / f"iter_{k:03d}", self.out / f"iter_{k:03d}", dirs_exist_ok=True)
+        if (hybrid_dir / "start_policy.pt").exists():
+            shutil.copy2(hybrid_dir / "start_policy.pt", self.out / "start_policy.pt")
+        best = st["best"].get("policy")
+        if best:
+            try:
+                st["best"]["policy"] = str(self.out / Path(best).resolve().relative_to(hybrid_dir.resolve()))
+            except ValueError:
+                pass  # outside the hybrid run: read it where it is
+        st["config"] = mine
+        st["shared_prefix"] = {"from": str(hybrid_dir), "iterations": st["completed"]}
+        if self.progress_print:
+            print(f"[personalize] auto takes over the first {st['completed']} iterations of {hybrid_dir} "
+                  f"(the same loop until its first human prompt)")
+        return st
+
     # -- main loop -----------------------------------------------------------------------------
     def run(self) -> dict:
         cfg, st = self.cfg, self.state
         t_start = time.perf_counter() - st["wall_s"]
-        while st["completed"] < cfg.total_iterations and not st["accepted"]:
+        while True:
             raise_if_interrupted()
+            cycle = self._prompt_due()
+            if cycle:
+                if cycle == 1 and not (self.out / PREFIX_SNAPSHOT).exists():
+                    # what an auto run of this loop would hold here (see _shared_prefix)
+                    write_json_atomic(self.out / PREFIX_SNAPSHOT, {**st, "init_policy": self.init_policy})
+                self._human_checkpoint(cycle=cycle, iteration=st["completed"] - 1)
+                self._save_state()
+            if st["completed"] >= cfg.total_iterations or st["accepted"]:
+                break
             it = st["completed"]
             self._iteration(it)
             st["completed"] = it + 1
             st["wall_s"] = time.perf_counter() - t_start
             self._save_state()
-            if cfg.mode == "hybrid" and (it + 1) % cfg.iterations_per_cycle == 0 and self.feedback is not None:
-                self._human_checkpoint(cycle=(it + 1) // cfg.iterations_per_cycle, iteration=it)
-                self._save_state()
         return self.finish(time.perf_counter() - t_start)
+
+    def _prompt_due(self) -> int:
+        """The cycle whose human prompt is owed now (0: none). A prompt is owed after every N
+        iterations until it is answered, so a run killed while waiting for the person asks again."""
+        cfg, st = self.cfg, self.state
+        n = st["completed"]
+        if cfg.mode != "hybrid" or self.feedback is None or n == 0 or n % cfg.iterations_per_cycle or st["accepted"]:
+            return 0
+        cycle = n // cfg.iterations_per_cycle
+        answered = {r["cycle"] for r in st.get("feedback_records", [])}
+        return 0 if cycle in answered else cycle
 
     def _iteration(self, it: int) -> None:
         cfg, st = self.cfg, self.state
@@ -355,7 +424,8 @@ class PersonalizationLoop:
                    "iterations": st["completed"], "accepted_early": st["accepted"],
                    "env_steps": st["env_steps"], "wall_s": round(wall_s, 2), "llm_tokens": st["tokens"],
                    "metrics_per_iteration": st["metrics"], "feedback": st.get("feedback_records", []),
-                   "author": getattr(self.author, "name", "?")}
+                   "author": getattr(self.author, "name", "?"),
+                   "shared_iterations": st.get("shared_prefix", {}).get("iterations", 0)}
         if best_policy is None or st["best"]["fitness"] < 0:
             summary.update(success_rate=0.0, place_success=0.0, upright_success=0.0, best_code_path=None)
         else:
