@@ -151,7 +151,8 @@ def ablate(policy_path, dataset_path, out_dir, cfg: PPOConfig, seeds: int = 1, e
         for name, runs in results.items():
             for s in runs:
                 w.writerows({"variant": name, "seed": s["seed"], **p} for p in s["curve"])
-    _plot_ablation(results, out / "ablation.png")
+    from prism.tasks.specs import get_task
+    _plot_ablation(results, out / "ablation.png", warmup_steps=get_task(cfg.task).horizon * cfg.num_envs)
     summary = {name: _ablation_row(runs) for name, runs in results.items()}
     summary["reach"] = ABLATION_REACH
     _write_json(out / "ablation.json", summary)
@@ -192,8 +193,10 @@ def _ablation_row(runs: list[dict]) -> dict:
             "steps_to_reach_mean": float(np.mean(got)) if got else None, "seeds_reached": len(got)}
 
 
-def _plot_ablation(results: dict[str, list[dict]], path: Path) -> None:
-    """Training-episode success, mean over seeds (band: min-max), and the periodic evaluations."""
+def _plot_ablation(results: dict[str, list[dict]], path: Path, warmup_steps: int = 0) -> None:
+    """Training-episode success, mean over seeds (band: min-max), and the periodic evaluations.
+    Iterations before one horizon of steps are left out: only short episodes can have ended by then
+    (a success spike no policy had), and iterations in which no episode ended (NaN) are skipped."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -202,6 +205,8 @@ def _plot_ablation(results: dict[str, list[dict]], path: Path) -> None:
         n = min(len(s["curve"]) for s in runs)
         xs = np.array([p["env_steps"] for p in runs[0]["curve"][:n]])
         ys = np.array([[p["train_success"] for p in s["curve"][:n]] for s in runs], dtype=float)
+        keep = (xs >= warmup_steps) & np.isfinite(ys).all(0)
+        xs, ys = xs[keep], ys[:, keep]
         final = np.mean([s["success_rate"] for s in runs])
         line, = ax.plot(xs, ys.mean(0), label=f"{name} (final eval {100 * final:.1f} %, {len(runs)} seed(s))")
         if len(runs) > 1:
