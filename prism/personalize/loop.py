@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -192,7 +193,6 @@ class PersonalizationLoop:
             if self.progress_print:
                 print(f"[personalize] not sharing {hybrid_dir}'s first iterations: it differs in {', '.join(differ)}")
             return None
-        import shutil
         for k in range(st["completed"]):
             shutil.copytree(hybrid_dir / f"iter_{k:03d}", self.out / f"iter_{k:03d}", dirs_exist_ok=True)
         if (hybrid_dir / "start_policy.pt").exists():
