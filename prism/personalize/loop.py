@@ -197,12 +197,9 @@ class PersonalizationLoop:
             shutil.copytree(hybrid_dir / f"iter_{k:03d}", self.out / f"iter_{k:03d}", dirs_exist_ok=True)
         if (hybrid_dir / "start_policy.pt").exists():
             shutil.copy2(hybrid_dir / "start_policy.pt", self.out / "start_policy.pt")
-        best = st["best"].get("policy")
-        if best:
-            try:
-                st["best"]["policy"] = str(self.out / Path(best).resolve().relative_to(hybrid_dir.resolve()))
-            except ValueError:
-                pass  # outside the hybrid run: read it where it is
+        best = Path(st["best"].get("policy") or "").resolve()
+        if st["best"].get("policy") and best.is_relative_to(hybrid_dir.resolve()):  # a policy outside the hybrid run is read where it is
+            st["best"]["policy"] = str(self.out / best.relative_to(hybrid_dir.resolve()))
         st["config"] = mine
         st["shared_prefix"] = {"from": str(hybrid_dir), "iterations": st["completed"]}
         if self.progress_print:
