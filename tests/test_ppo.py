@@ -175,3 +175,21 @@ def test_bench_ppo_splits_both_sides_time_into_phases():
     # env stepping is the same work on both sides, so PRISM cannot beat SB3 by more than that
     assert r["ratio_vs_sb3_upper_bound"] == pytest.approx(r["phases_s"]["sb3"]["total"] / r["phases_s"]["prism"]["env_stepping"], rel=0.01)
     assert r["ratio_vs_sb3"] < r["ratio_vs_sb3_upper_bound"]
+    # a PRISM running every FLOP at the machine's matmul peak lies between the two; a free critic helps
+    assert r["ratio_vs_sb3"] < r["ratio_vs_sb3_at_matmul_peak"] <= r["ratio_vs_sb3_at_matmul_peak_actor_only"]
+    assert r["ratio_vs_sb3_at_matmul_peak_actor_only"] < r["ratio_vs_sb3_upper_bound"]
+    ph_p = r["phases_s"]["prism"]
+    # the LSTM kernel is part of PRISM's policy and update time, so its bound lies above the ratio
+    assert 0 < r["prism_lstm_kernel_s"] < ph_p["policy_and_storage"] + ph_p["update"]
+    assert r["ratio_vs_sb3"] < r["ratio_vs_sb3_lstm_kernel_only"] < r["ratio_vs_sb3_upper_bound"]
+    fl = r["flops"]
+    assert fl["prism_achieved_gflop_s"] < fl["matmul_peak_gflop_s"]
+    assert 0 < fl["prism_actor_gflop"] < fl["prism_rollout_gflop"] + fl["prism_update_gflop"]
+
+
+def test_forward_flops_count_every_weight_matrix_once_per_step():
+    from prism.bench.ppo import forward_flops_per_step
+    cfg = GMMRNNConfig(obs_dim=3, act_dim=2, rnn_hidden=4, rnn_layers=1, mlp_hidden=(5,), num_modes=2,
+                       critic_hidden=(6,))
+    # actor: LSTM 16x3 + 16x4, MLP 5x4, head (2 logits + 2x2x2 means/scales) x 5; critic 6x3 + 1x6
+    assert forward_flops_per_step(ActorCritic(cfg)) == (2 * (48 + 64 + 20 + 50), 2 * (18 + 6))

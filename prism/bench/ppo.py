@@ -7,9 +7,21 @@ Each side's time is also split into env stepping, the rest of collection (policy
 rollout storage), the update, and what is left (logging, checkpoints). Env stepping is the same work
 on both sides, so ``sb3 total / prism env stepping`` bounds the ratio PRISM could reach with a policy
 and an update that cost nothing: ``ratio_vs_sb3_upper_bound``.
+
+A tighter bound counts the matrix-multiply FLOPs PRISM's rollouts and updates must do (from the
+weight shapes and the steps each trained on) and divides them by this machine's fp32 matmul peak,
+measured in the same run: ``ratio_vs_sb3_at_matmul_peak`` is the ratio a PRISM whose every FLOP ran
+at that peak would reach, and ``..._actor_only`` the same with a critic that cost nothing. Below 1,
+no fp32 implementation of this policy and update can match SB3 on this machine.
+
+The recurrent layers do not run near that peak: truncated BPTT multiplies a minibatch's small
+(segments x hidden) state by the recurrent weights one step at a time. ``ratio_vs_sb3_lstm_kernel_only``
+times PyTorch's LSTM kernel alone on the shapes PRISM ran (update minibatches forward and backward,
+rollout steps forward) and gives the ratio if nothing else cost anything.
 """
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -74,6 +86,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     from prism.rl.ppo import PPOConfig, PPOTrainer
 
     torch.set_num_threads(threads)
+    peak = matmul_peak_gflop_s(threads)  # again after PRISM's run: a noisy host's peak is the best seen
     steps = num_envs * rollout_len * iterations
     cfg = PPOConfig(num_envs=num_envs, rollout_len=rollout_len, total_steps=steps, bc_coef=0.0,
                     critic_warmup_iters=0, eval_every=0, threads=threads, torch_threads=threads, seed=seed)
@@ -86,6 +99,17 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     prism_env = sum(r["time_env_s"] for r in hist)
     prism_collect = sum(r["time_collect_s"] for r in hist)
     prism_update = sum(r["time_update_s"] for r in hist)
+    actor_f, critic_f = forward_flops_per_step(trainer.model)
+    # backward costs two forwards (input and weight gradients); rollouts run forward only
+    rollout_gflop = steps * (actor_f + critic_f) / 1e9
+    actor_gflop = sum(3 * actor_f * r["actor_steps_trained"] for r in hist) / 1e9 + steps * actor_f / 1e9
+    update_gflop = sum(3 * (actor_f * r["actor_steps_trained"] + critic_f * r["critic_samples_trained"])
+                       for r in hist) / 1e9
+    peak = max(peak, matmul_peak_gflop_s(threads))
+    mb_segments = math.ceil(hist[0]["segments"] / cfg.minibatches)
+    lstm_s = lstm_kernel_seconds(trainer.model.actor, batch=mb_segments, seq=cfg.bptt_len, backward=True) * sum(
+        r["actor_steps_trained"] for r in hist) / (mb_segments * cfg.bptt_len)
+    lstm_s += lstm_kernel_seconds(trainer.model.actor, batch=num_envs, seq=1, backward=False) * steps / num_envs
 
     from stable_baselines3 import PPO
     venv = _sb3_vec_env(BatchedEnv("PickToss", num_envs, seed=seed, threads=threads))
@@ -113,11 +137,63 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     return {"env_steps_per_s": round(ours, 1), "sb3_env_steps_per_s": round(theirs, 1),
             "ratio_vs_sb3": round(ours / theirs, 3),
             "ratio_vs_sb3_upper_bound": round(sb3_s / prism_env, 3),
+            "ratio_vs_sb3_at_matmul_peak": round(sb3_s / (prism_env + (rollout_gflop + update_gflop) / peak), 3),
+            "ratio_vs_sb3_at_matmul_peak_actor_only": round(sb3_s / (prism_env + actor_gflop / peak), 3),
+            "ratio_vs_sb3_lstm_kernel_only": round(sb3_s / (prism_env + lstm_s), 3),
+            "prism_lstm_kernel_s": round(lstm_s, 3),
+            "flops": {"prism_rollout_gflop": round(rollout_gflop, 1), "prism_update_gflop": round(update_gflop, 1),
+                      "prism_actor_gflop": round(actor_gflop, 1), "matmul_peak_gflop_s": round(peak, 1),
+                      "prism_achieved_gflop_s": round((rollout_gflop + update_gflop) / (prism_s - prism_env), 1),
+                      # the rate PRISM's FLOPs would need to tie SB3, with env stepping as measured
+                      "needed_for_ratio_1_gflop_s": round((rollout_gflop + update_gflop) / max(sb3_s - prism_env, 1e-9), 1)},
             "phases_s": {"prism": _phases(prism_s, prism_env, prism_collect, prism_update),
                          "sb3": _phases(sb3_s, venv.env_s, sb3_times["collect_rollouts"], sb3_times["train"])},
             "num_envs": num_envs, "env_steps": steps,
             "threads": threads, "policy": "GMM-LSTM 2x128 (PRISM) vs MLP 64x64 (SB3)",
             "targets": {"env_steps_per_s": 2834, "ratio_vs_sb3": 1.0}}
+
+
+def forward_flops_per_step(model) -> tuple[int, int]:
+    """Matmul FLOPs of one forward step of (actor, critic): each weight matrix (LSTM input and
+    recurrent weights, linear layers) multiplies one vector per step, 2 FLOPs per entry."""
+    def count(m):
+        return 2 * sum(p.numel() for p in m.parameters() if p.dim() == 2)
+    return count(model.actor), count(model.critic)
+
+
+def matmul_peak_gflop_s(threads: int, n: int = 2048, repeats: int = 5) -> float:
+    """Best fp32 GFLOP/s of an n x n matmul on ``threads`` threads (large enough to run near peak)."""
+    torch.set_num_threads(threads)
+    a, b = torch.randn(n, n), torch.randn(n, n)
+    a @ b  # warm-up
+    best = math.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        a @ b
+        best = min(best, time.perf_counter() - t)
+    return 2 * n ** 3 / best / 1e9
+
+
+def lstm_kernel_seconds(actor, batch: int, seq: int, backward: bool, repeats: int = 7) -> float:
+    """Median seconds of one call of ``actor``'s LSTM on a (batch, seq) input, with the backward pass
+    (gradients of the weights) if ``backward``."""
+    rnn = actor.rnn
+    layers, hidden = rnn.num_layers, rnn.hidden_size
+    x = torch.randn(batch, seq, rnn.input_size)
+    state = (torch.randn(layers, batch, hidden) * 0.1, torch.randn(layers, batch, hidden) * 0.1)
+    times = []
+    for i in range(repeats + 1):
+        t = time.perf_counter()
+        if backward:
+            out, _ = rnn(x, state)
+            out.square().sum().backward()
+        else:
+            with torch.no_grad():
+                rnn(x, state)
+        if i:  # the first call warms up
+            times.append(time.perf_counter() - t)
+    rnn.zero_grad(set_to_none=True)
+    return sorted(times)[len(times) // 2]
 
 
 def _phases(total: float, env: float, collect: float, update: float) -> dict:

@@ -33,7 +33,7 @@ from typing import Dict, Optional, Tuple, Union
 import torch
 import torch.nn as nn
 
-from .gmm_rnn import GMMRNNPolicy
+from .gmm_rnn import GMMRNNPolicy, head_layout
 
 __all__ = ["PolicyStep", "export_policy", "load_exported", "check_export_parity"]
 
@@ -46,6 +46,8 @@ class PolicyStep(nn.Module):
         cfg = policy.config
         self.num_modes = int(cfg.num_modes)
         self.act_dim = int(cfg.act_dim)
+        means = head_layout(self.num_modes, self.act_dim)[1]
+        self.mean_lo, self.mean_hi = int(means.start), int(means.stop)  # ints: TorchScript has no slices
         self.rnn = copy.deepcopy(policy.rnn)
         self.mlp = copy.deepcopy(policy.mlp)
         self.head = copy.deepcopy(policy.head)
@@ -59,8 +61,8 @@ class PolicyStep(nn.Module):
         raw = self.head(self.mlp(out[:, 0]))
         K = self.num_modes
         A = self.act_dim
-        logits = raw[:, :K]
-        means = torch.tanh(raw[:, K:K + K * A]).reshape(-1, K, A)
+        logits = raw[:, :self.mean_lo]
+        means = torch.tanh(raw[:, self.mean_lo:self.mean_hi]).reshape(-1, K, A)
         idx = logits.argmax(dim=-1)
         action = means.gather(1, idx.view(-1, 1, 1).expand(-1, 1, A)).squeeze(1)
         return action, h_new, c_new

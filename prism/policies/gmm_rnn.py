@@ -110,6 +110,13 @@ class GMMParams(NamedTuple):
     scales: torch.Tensor  # (..., K, A), > 0
 
 
+def head_layout(num_modes: int, act_dim: int) -> Tuple[slice, slice, slice]:
+    """Where the head's outputs lie: mixture logits, pre-tanh means, pre-softplus scales. Means and
+    scales are mode-major: mode k's action dim d is entry ``k * act_dim + d`` of its block."""
+    K, A = num_modes, act_dim
+    return slice(0, K), slice(K, K + K * A), slice(K + K * A, K + 2 * K * A)
+
+
 def _mlp(in_dim: int, hidden: Sequence[int], act: type = nn.ReLU) -> Tuple[nn.Sequential, int]:
     layers: list = []
     d = in_dim
@@ -137,7 +144,7 @@ class GMMRNNPolicy(nn.Module):
         self.rnn = nn.LSTM(D, config.rnn_hidden, config.rnn_layers, batch_first=True)
         self.mlp, feat_dim = _mlp(config.rnn_hidden, config.mlp_hidden)
         self.feature_dim = feat_dim
-        self.head = nn.Linear(feat_dim, K + 2 * K * A)
+        self.head = nn.Linear(feat_dim, head_layout(K, A)[2].stop)
 
     # -- normalisation / clamps ------------------------------------------------------------------
     def set_normalization(self, mean, std) -> None:
@@ -176,7 +183,8 @@ class GMMRNNPolicy(nn.Module):
         unchanged, and it makes tanh' large again, so fine-tuning can learn to let go."""
         _check_gain(gain)
         K, A = self.config.num_modes, self.config.act_dim
-        rows = [K + k * A + d for k in range(K) for d in dims]
+        first = head_layout(K, A)[1].start
+        rows = [first + k * A + d for k in range(K) for d in dims]
         self.head.weight[rows] *= gain
         self.head.bias[rows] *= gain
 
@@ -225,11 +233,12 @@ class GMMRNNPolicy(nn.Module):
 
     def gmm_params(self, feats: torch.Tensor) -> GMMParams:
         K, A = self.config.num_modes, self.config.act_dim
+        logit_rows, mean_rows, scale_rows = head_layout(K, A)
         raw = self.head(feats)
         lead = raw.shape[:-1]
-        logits = raw[..., :K]
-        means = torch.tanh(raw[..., K:K + K * A]).reshape(*lead, K, A)
-        scales = F.softplus(raw[..., K + K * A:]).reshape(*lead, K, A) + self.config.min_std
+        logits = raw[..., logit_rows]
+        means = torch.tanh(raw[..., mean_rows]).reshape(*lead, K, A)
+        scales = F.softplus(raw[..., scale_rows]).reshape(*lead, K, A) + self.config.min_std
         scales = torch.maximum(torch.minimum(scales, self.std_hi), self.std_lo)
         return GMMParams(logits, means, scales)
 

@@ -242,6 +242,7 @@ class PPOTrainer:
         actor_frozen = self.iteration < cfg.critic_warmup_iters
         bc_coef = cfg.bc_coef * (cfg.bc_decay ** self.iteration)
         stats: dict[str, list] = {}
+        trained = {"critic_samples_trained": 0, "actor_steps_trained": 0}   # for the bench's FLOP count
         stop = False
         epoch = 0
         for epoch in range(cfg.epochs):
@@ -254,6 +255,7 @@ class PPOTrainer:
                 (cfg.value_coef * v_loss).backward()
                 torch.nn.utils.clip_grad_norm_(self.model.critic.parameters(), cfg.max_grad_norm)
                 self.critic_opt.step()
+                trained["critic_samples_trained"] += len(idx)
                 stats.setdefault("value_loss", []).append(v_loss.item())
             if actor_frozen:
                 continue
@@ -276,6 +278,7 @@ class PPOTrainer:
                 loss.backward()
                 torch.nn.utils.clip_grad_norm_(self.model.actor.parameters(), cfg.max_grad_norm)
                 self.actor_opt.step()
+                trained["actor_steps_trained"] += len(idx) * L
                 stats.setdefault("pg_loss", []).append(pg_loss.item())
                 stats.setdefault("approx_kl", []).append(kl.item())
                 stats.setdefault("clip_frac", []).append(cf.item())
@@ -284,7 +287,7 @@ class PPOTrainer:
                     break
             if stop:
                 break
-        out = {k: float(np.mean(v)) for k, v in stats.items()}
+        out = {k: float(np.mean(v)) for k, v in stats.items()} | trained
         out["epochs_done"] = epoch + 1
         out["bc_coef"] = bc_coef
         out["segments"] = n_seg

@@ -6,6 +6,8 @@ Outputs in ``out_dir``: ``last.pt`` (resumable trainer state, written every iter
 """
 from __future__ import annotations
 
+import csv
+import json
 import time
 from dataclasses import asdict, replace
 from pathlib import Path
@@ -144,7 +146,6 @@ def ablate(policy_path, dataset_path, out_dir, cfg: PPOConfig, seeds: int = 1, e
                 s = refine(policy_path, run_dir, run_cfg, dataset_path, fresh=v["fresh"],
                            eval_episodes=eval_episodes, progress=progress, log_name=f"ablate-{name}-s{seed}")
             results[name].append(s)
-    import csv
     with open(out / "ablation.csv", "w", newline="") as f:
         w = csv.DictWriter(f, ["variant", "seed", "iteration", "env_steps", "train_success", "eval_success", "wall_s"])
         w.writeheader()
@@ -161,7 +162,6 @@ def ablate(policy_path, dataset_path, out_dir, cfg: PPOConfig, seeds: int = 1, e
 
 def _finished_summary(run_dir: Path, cfg: PPOConfig) -> dict | None:
     """A finished run's summary.json when it matches this variant's budget and seed, else None."""
-    import json
     path = run_dir / "summary.json"
     if not path.exists():
         return None
