@@ -489,6 +489,26 @@ def test_human_feedback_revises_in_the_expected_direction():
     assert again.weight("upright") == spec.weight("upright")
 
 
+def test_feedback_on_a_stage_at_its_cap_still_shifts_the_stage_balance():
+    base = parse_instruction(DEFAULT_INSTRUCTION)
+    capped = base.copy()
+    for t in capped.terms:        # where the reflection had driven carry and place (session 7's run)
+        if t.primitive in ("carry", "place"):
+            t.weight = oa.WEIGHT_RANGE[1] * t.nominal_weight
+    text = "It never finishes: put the cube down on the mark and let go of it."
+    spec, unmapped = apply_feedback(capped, text)
+    assert unmapped == []
+    # place stays at its cap; the other stages give way by the emphasis, so the complaint counts
+    assert spec.weight("place") == pytest.approx(capped.weight("place"))
+    for stage in ("reach", "grasp", "carry"):
+        assert spec.weight(stage) == pytest.approx(capped.weight(stage) / oa.FEEDBACK_EMPHASIS)
+    assert [spec.weight(c) for c in ("upright", "no_toss")] == [capped.weight(c) for c in ("upright", "no_toss")]
+    # below the cap the emphasis is a plain raise and nothing else moves
+    plain, _ = apply_feedback(base, text)
+    assert plain.weight("place") == pytest.approx(base.weight("place") * oa.FEEDBACK_EMPHASIS)
+    assert plain.weight("carry") == base.weight("carry")
+
+
 def test_author_candidates_are_deterministic_variations():
     author = OfflineAuthor()
     req = AuthorRequest(DEFAULT_INSTRUCTION, num_candidates=6, iteration=0)

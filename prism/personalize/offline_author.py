@@ -48,7 +48,9 @@ Pipeline::
   raises the upright weight, strengthens ``gentle_release`` and lowers any speed limit).
   Contradictions inside feedback are reported in ``unmapped`` instead of raising.  Each feedback
   text is applied once (it is recorded in the spec); the author also remembers the feedback it was
-  given per instruction and re-applies it to whatever spec it starts from.
+  given per instruction and re-applies it to whatever spec it starts from.  Feedback that lifts a
+  stage past its weight cap divides all stage weights by the overshoot, so it still shifts the
+  stages' balance.
 * **State across iterations.**  The generated code carries its spec as a JSON comment
   (``# prism-offline-spec: {...}``).  When ``previous_best_code`` holds such a comment for the same
   instruction, revisions start from that spec (hill climbing from the best candidate).  When
@@ -833,6 +835,21 @@ def _apply_hit(spec: RewardSpec, h: Hit, emphasis: float = 1.0) -> Term | None:
     return t
 
 
+def _rescale_stages_under_cap(spec: RewardSpec) -> None:
+    """Feedback that raises a stage past its weight cap still shifts the stages' balance: all stage
+    weights are divided by the overshoot, so their ratios are the ones asked for and the largest
+    sits at its cap. (Clamping alone would undo a complaint about a stage the reflection had
+    already raised to its cap, e.g. "put it down on the mark" with place at 4x nominal.) Progress
+    is a sum of stage terms, and each constraint withholds a share of it, so only the stages'
+    ratios and the success reward on top change."""
+    stages = [t for t in spec.terms if PRIMITIVES[t.primitive].kind == "stage"]
+    over = max((t.weight / (WEIGHT_RANGE[1] * t.nominal_weight) for t in stages), default=1.0)
+    if over > 1.0:
+        for t in stages:
+            t.weight /= over
+        spec.notes.append(f"feedback: stage weights divided by {over:.3g} to keep them under their cap")
+
+
 def _check_heights(spec: RewardSpec) -> str | None:
     lo, hi = spec.param("height_min", "min_height_m"), spec.param("height_max", "max_height_m")
     if lo is not None and hi is not None and lo >= hi:
@@ -971,6 +988,7 @@ def apply_feedback(spec: RewardSpec, feedback: str) -> tuple[RewardSpec, list[st
         if h.mention and spec.has(_hit_key(h)) and (h.primitive not in ("reach", "grasp", "carry") or solo):
             emph = FEEDBACK_EMPHASIS        # a complaint about an existing term: it matters more
         _apply_hit(spec, h, emph)
+    _rescale_stages_under_cap(spec)
     msg = _check_heights(spec)
     if msg:
         unmapped.append(f"feedback: {feedback.strip()} (height limits now conflict: {msg})")
