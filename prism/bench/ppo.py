@@ -86,7 +86,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     from prism.rl.ppo import PPOConfig, PPOTrainer
 
     torch.set_num_threads(threads)
-    peak = matmul_peak_gflop_s(threads)  # again after PRISM's run: a noisy host's peak is the best seen
+    peak = matmul_peak_gflop_s(threads)  # and again after PRISM's run: on a noisy host, the best seen
     steps = num_envs * rollout_len * iterations
     cfg = PPOConfig(num_envs=num_envs, rollout_len=rollout_len, total_steps=steps, bc_coef=0.0,
                     critic_warmup_iters=0, eval_every=0, threads=threads, torch_threads=threads, seed=seed)

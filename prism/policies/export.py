@@ -61,7 +61,7 @@ class PolicyStep(nn.Module):
         raw = self.head(self.mlp(out[:, 0]))
         K = self.num_modes
         A = self.act_dim
-        logits = raw[:, :self.mean_lo]
+        logits = raw[:, :self.mean_lo]          # the logits come first
         means = torch.tanh(raw[:, self.mean_lo:self.mean_hi]).reshape(-1, K, A)
         idx = logits.argmax(dim=-1)
         action = means.gather(1, idx.view(-1, 1, 1).expand(-1, 1, A)).squeeze(1)
