@@ -30,6 +30,27 @@ def parse_steps(text: str) -> int:
         raise argparse.ArgumentTypeError(f"not a step count: {text!r} (examples: 5M, 200k, 100000)") from None
 
 
+def parse_layer_sizes(text: str) -> tuple[int, ...]:
+    """'64,64' -> (64, 64); every size a positive integer."""
+    try:
+        sizes = tuple(int(p) for p in str(text).split(","))
+    except ValueError:
+        sizes = ()
+    if not sizes or min(sizes) < 1:
+        raise argparse.ArgumentTypeError(f"not layer sizes: {text!r} (positive integers, e.g. 64 or 64,64)")
+    return sizes
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"not a positive integer: {text!r}")
+    return value
+
+
 def _print_json(obj) -> None:
     print(json.dumps(obj, indent=2, default=str))
 
@@ -169,7 +190,7 @@ def cmd_bench(a) -> int:
         res = bench_sim(num_envs=a.envs, threads=a.threads)
     elif a.what == "ppo":
         from prism.bench.ppo import bench_ppo
-        res = bench_ppo(num_envs=a.envs, threads=a.threads)
+        res = bench_ppo(num_envs=a.envs, threads=a.threads, rnn_hidden=a.rnn_hidden, critic_hidden=a.critic_hidden)
     else:
         from prism.demos import bench_demos
         res = bench_demos()
@@ -338,6 +359,10 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--json", action="store_true", help="one-line JSON")
     b.add_argument("--envs", type=int, default=256)
     b.add_argument("--threads", type=int, default=2)
+    b.add_argument("--rnn-hidden", type=_positive_int, default=None,
+                   help="ppo: PRISM's LSTM and GMM-MLP width instead of the pipeline's (128)")
+    b.add_argument("--critic-hidden", type=parse_layer_sizes, default=None,
+                   help="ppo: PRISM's critic layer sizes, e.g. 64,64, instead of the pipeline's (256,256)")
     b.set_defaults(func=cmd_bench)
 
     u = sub.add_parser("ui", help="browse past runs in the browser")

@@ -165,8 +165,9 @@ def test_ablation_runs_each_variant_per_seed_and_reads_finished_runs_back(tmp_pa
 
 def test_bench_ppo_splits_both_sides_time_into_phases():
     from prism.bench.ppo import bench_ppo
-    r = bench_ppo(num_envs=8, threads=1, iterations=2, rollout_len=16)
+    r = bench_ppo(num_envs=8, threads=1, iterations=2, rollout_len=16, rnn_hidden=32, critic_hidden=(32, 16))
     assert r["env_steps"] == 8 * 16 * 2
+    assert r["policy"].startswith("GMM-LSTM 2x32, critic 32x16 (PRISM)")
     for side in ("prism", "sb3"):
         ph = r["phases_s"][side]
         assert ph["env_stepping"] > 0 and ph["update"] > 0 and ph["policy_and_storage"] > 0, (side, ph)
@@ -185,6 +186,18 @@ def test_bench_ppo_splits_both_sides_time_into_phases():
     fl = r["flops"]
     assert fl["prism_achieved_gflop_s"] < fl["matmul_peak_gflop_s"]
     assert 0 < fl["prism_actor_gflop"] < fl["prism_rollout_gflop"] + fl["prism_update_gflop"]
+
+
+def test_bench_ppo_policy_sizes_from_the_command_line_are_checked(capsys):
+    from prism.cli import build_parser
+    for flag, value in (("--rnn-hidden", "0"), ("--rnn-hidden", "64,64"), ("--critic-hidden", "64,x"),
+                        ("--critic-hidden", "")):
+        with pytest.raises(SystemExit) as exc:
+            build_parser().parse_args(["bench", "ppo", flag, value])
+        assert exc.value.code == 2
+        assert f"argument {flag}: not" in capsys.readouterr().err
+    a = build_parser().parse_args(["bench", "ppo", "--rnn-hidden", "64", "--critic-hidden", "64,64"])
+    assert (a.rnn_hidden, a.critic_hidden) == (64, (64, 64))
 
 
 def test_forward_flops_count_every_weight_matrix_once_per_step():

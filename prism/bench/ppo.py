@@ -81,9 +81,18 @@ def _sb3_vec_env(env: BatchedEnv):
 
 
 def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollout_len: int = 32,
-              seed: int = 0) -> dict:
+              seed: int = 0, rnn_hidden: int | None = None, critic_hidden: tuple | None = None) -> dict:
+    """``rnn_hidden`` (LSTM and GMM-MLP width) and ``critic_hidden`` replace the pipeline's policy
+    sizes, to see what a smaller or larger policy costs; SB3's MLP is unchanged."""
     from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig
     from prism.rl.ppo import PPOConfig, PPOTrainer
+
+    sizes: dict = {}
+    if rnn_hidden is not None:
+        sizes |= {"rnn_hidden": rnn_hidden, "mlp_hidden": (rnn_hidden,)}
+    if critic_hidden is not None:
+        sizes["critic_hidden"] = tuple(critic_hidden)
+    pcfg = GMMRNNConfig(obs_dim=OBS_DIM, **sizes)
 
     torch.set_num_threads(threads)
     peak = matmul_peak_gflop_s(threads)  # and again after PRISM's run: on a noisy host, the best seen
@@ -92,7 +101,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
                     critic_warmup_iters=0, eval_every=0, threads=threads, torch_threads=threads, seed=seed)
     import tempfile
     with tempfile.TemporaryDirectory() as tmp:
-        trainer = PPOTrainer(ActorCritic(GMMRNNConfig(obs_dim=OBS_DIM)), cfg, tmp, progress=False)
+        trainer = PPOTrainer(ActorCritic(pcfg), cfg, tmp, progress=False)
         t0 = time.perf_counter()
         hist = trainer.train()["history"]
         prism_s = time.perf_counter() - t0
@@ -141,15 +150,17 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
             "ratio_vs_sb3_at_matmul_peak_actor_only": round(sb3_s / (prism_env + actor_gflop / peak), 3),
             "ratio_vs_sb3_lstm_kernel_only": round(sb3_s / (prism_env + lstm_s), 3),
             "prism_lstm_kernel_s": round(lstm_s, 3),
-            "flops": {"prism_rollout_gflop": round(rollout_gflop, 1), "prism_update_gflop": round(update_gflop, 1),
-                      "prism_actor_gflop": round(actor_gflop, 1), "matmul_peak_gflop_s": round(peak, 1),
+            "flops": {"prism_rollout_gflop": round(rollout_gflop, 3), "prism_update_gflop": round(update_gflop, 3),
+                      "prism_actor_gflop": round(actor_gflop, 3), "matmul_peak_gflop_s": round(peak, 1),
                       "prism_achieved_gflop_s": round((rollout_gflop + update_gflop) / (prism_s - prism_env), 1),
                       # the rate PRISM's FLOPs would need to tie SB3, with env stepping as measured
                       "needed_for_ratio_1_gflop_s": round((rollout_gflop + update_gflop) / max(sb3_s - prism_env, 1e-9), 1)},
             "phases_s": {"prism": _phases(prism_s, prism_env, prism_collect, prism_update),
                          "sb3": _phases(sb3_s, venv.env_s, sb3_times["collect_rollouts"], sb3_times["train"])},
             "num_envs": num_envs, "env_steps": steps,
-            "threads": threads, "policy": "GMM-LSTM 2x128 (PRISM) vs MLP 64x64 (SB3)",
+            "threads": threads,
+            "policy": (f"GMM-LSTM {pcfg.rnn_layers}x{pcfg.rnn_hidden}, critic "
+                       f"{'x'.join(map(str, pcfg.critic_hidden))} (PRISM) vs MLP 64x64 (SB3)"),
             "targets": {"env_steps_per_s": 2834, "ratio_vs_sb3": 1.0}}
 
 
