@@ -109,15 +109,16 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     prism_collect = sum(r["time_collect_s"] for r in hist)
     prism_update = sum(r["time_update_s"] for r in hist)
     actor_f, critic_f = forward_flops_per_step(trainer.model)
+    actor_steps = sum(r["actor_steps_trained"] for r in hist)
+    critic_samples = sum(r["critic_samples_trained"] for r in hist)
     # backward costs two forwards (input and weight gradients); rollouts run forward only
     rollout_gflop = steps * (actor_f + critic_f) / 1e9
-    actor_gflop = sum(3 * actor_f * r["actor_steps_trained"] for r in hist) / 1e9 + steps * actor_f / 1e9
-    update_gflop = sum(3 * (actor_f * r["actor_steps_trained"] + critic_f * r["critic_samples_trained"])
-                       for r in hist) / 1e9
+    update_gflop = 3 * (actor_f * actor_steps + critic_f * critic_samples) / 1e9
+    actor_gflop = (3 * actor_steps + steps) * actor_f / 1e9
     peak = max(peak, matmul_peak_gflop_s(threads))
     mb_segments = math.ceil(hist[0]["segments"] / cfg.minibatches)
-    lstm_s = lstm_kernel_seconds(trainer.model.actor, batch=mb_segments, seq=cfg.bptt_len, backward=True) * sum(
-        r["actor_steps_trained"] for r in hist) / (mb_segments * cfg.bptt_len)
+    lstm_s = lstm_kernel_seconds(trainer.model.actor, batch=mb_segments, seq=cfg.bptt_len,
+                                 backward=True) * actor_steps / (mb_segments * cfg.bptt_len)
     lstm_s += lstm_kernel_seconds(trainer.model.actor, batch=num_envs, seq=1, backward=False) * steps / num_envs
 
     from stable_baselines3 import PPO

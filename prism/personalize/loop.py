@@ -197,9 +197,9 @@ class PersonalizationLoop:
             shutil.copytree(hybrid_dir / f"iter_{k:03d}", self.out / f"iter_{k:03d}", dirs_exist_ok=True)
         if (hybrid_dir / "start_policy.pt").exists():
             shutil.copy2(hybrid_dir / "start_policy.pt", self.out / "start_policy.pt")
-        best = Path(st["best"].get("policy") or "").resolve()
-        if st["best"].get("policy") and best.is_relative_to(hybrid_dir.resolve()):  # a policy outside the hybrid run is read where it is
-            st["best"]["policy"] = str(self.out / best.relative_to(hybrid_dir.resolve()))
+        best, hybrid = st["best"].get("policy"), hybrid_dir.resolve()
+        if best and Path(best).resolve().is_relative_to(hybrid):  # a policy outside the hybrid run is read where it is
+            st["best"]["policy"] = str(self.out / Path(best).resolve().relative_to(hybrid))
         st["config"] = mine
         st["shared_prefix"] = {"from": str(hybrid_dir), "iterations": st["completed"]}
         if self.progress_print:

@@ -20,6 +20,7 @@ from prism.io import write_json_atomic as _write_json
 from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig, GMMRNNPolicy, load_checkpoint, save_checkpoint
 from prism.rl.ppo import PPOConfig, PPOTrainer, RefineError
 from prism.sim.vec_env import OBS_DIM
+from prism.tasks.specs import get_task
 
 
 def load_actor_critic(policy_path: str | Path, task: str | None = None) -> tuple[ActorCritic, dict]:
@@ -152,7 +153,6 @@ def ablate(policy_path, dataset_path, out_dir, cfg: PPOConfig, seeds: int = 1, e
         for name, runs in results.items():
             for s in runs:
                 w.writerows({"variant": name, "seed": s["seed"], **p} for p in s["curve"])
-    from prism.tasks.specs import get_task
     _plot_ablation(results, out / "ablation.png", warmup_steps=get_task(cfg.task).horizon * cfg.num_envs)
     summary = {name: _ablation_row(runs) for name, runs in results.items()}
     summary["reach"] = ABLATION_REACH
