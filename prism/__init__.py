@@ -6,3 +6,7 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 __version__ = "0.1.0"
+
+# Gymnasium ids prism/PickToss-v0 and prism/PickPlaceUpright-v0 (entry-point strings only: mujoco
+# and torch are imported when an env is made).
+import prism.sim  # noqa: E402,F401

@@ -51,20 +51,54 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _print_out(text: str) -> None:
+    """Print ``text`` to stdout; if the reader of a pipe has gone (``prism ... | head -1``), exit
+    quietly with status 141 (128 + SIGPIPE) as a command killed by SIGPIPE would."""
+    try:
+        print(text)
+        sys.stdout.flush()
+    except BrokenPipeError:
+        import os
+        try:  # the interpreter's final flush of what is left in the buffer must not fail again
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        raise SystemExit(141) from None
+
+
 def _print_json(obj) -> None:
-    print(json.dumps(obj, indent=2, default=str))
+    _print_out(json.dumps(obj, indent=2, default=str))
 
 
 # ------------------------------------------------------------------ env
+RENDER_SUFFIXES = {".mp4": "the rollout as a video", ".png": "one frame: the scene at the episode's start"}
+
+
 def cmd_env_render(a) -> int:
-    from prism.report import record_policy_videos
+    import tempfile
     out = Path(a.out)
-    vids = record_policy_videos(a.policy, a.task, out.parent / (out.stem + "_tmp"), seed=a.seed, num_envs=1,
-                                camera=a.camera, width=a.width, height=a.height)
-    src = Path(next(iter(vids.values())))
+    accepted = ", ".join(f"{k} ({v})" for k, v in RENDER_SUFFIXES.items())
+    if a.out.endswith(("/", "\\")) or out.is_dir():
+        print(f"prism: error: --out {a.out} is a directory; give a file name ending in {accepted}", file=sys.stderr)
+        return 2
+    if out.suffix.lower() not in RENDER_SUFFIXES:
+        print(f"prism: error: --out {a.out}: unsupported suffix {out.suffix or '(none)'!r}; accepted: {accepted}",
+              file=sys.stderr)
+        return 2
+    if out.suffix.lower() == ".png":
+        from prism.sim.render import write_png
+        from prism.sim.vec_env import BatchedEnv
+        env = BatchedEnv(a.task, 1, seed=a.seed, threads=1, autoreset=False)
+        env.reset(seed=a.seed)
+        write_png(env.render_frame(0, a.camera, a.width, a.height), out)
+        print(f"wrote {out} ({a.task}, seed {a.seed}, the scene at the episode's start; .mp4 renders the rollout)")
+        return 0
+    from prism.report import record_policy_videos
     out.parent.mkdir(parents=True, exist_ok=True)
-    src.replace(out)
-    src.parent.rmdir()
+    with tempfile.TemporaryDirectory(prefix=f".{out.name}.", dir=out.parent) as tmp:
+        vids = record_policy_videos(a.policy, a.task, tmp, seed=a.seed, num_envs=1,
+                                    camera=a.camera, width=a.width, height=a.height)
+        Path(next(iter(vids.values()))).replace(out)
     print(f"wrote {out} ({'success' if 'success' in vids else 'failure'})")
     return 0
 
@@ -83,7 +117,7 @@ def cmd_demos(a) -> int:
                             num_envs=a.envs)
         _print_json(res)
     elif a.demos_cmd == "info":
-        print(demos.format_info(demos.info(a.file)) if not a.json else json.dumps(demos.info(a.file), indent=2))
+        _print_out(demos.format_info(demos.info(a.file)) if not a.json else json.dumps(demos.info(a.file), indent=2))
     elif a.demos_cmd == "replay":
         _print_json(demos.replay(a.file, demo=a.demo, video=a.video))
     elif a.demos_cmd == "augment":
@@ -131,6 +165,13 @@ def cmd_export(a) -> int:
     actor = getattr(model, "actor", model)
     paths = export_policy(actor, a.out, meta={"task": meta.get("task"), "obs_keys": meta.get("obs_keys")})
     diff = check_export_parity(actor, paths["torchscript"])
+    if "onnx" not in paths:
+        interface = json.loads(Path(paths["interface"]).read_text())
+        if interface.get("onnx_skipped"):
+            print(f"prism: note: {interface['onnx_skipped']}", file=sys.stderr)
+        elif interface.get("onnx_error"):
+            print(f"prism: note: ONNX export failed ({interface['onnx_error'].splitlines()[0]}); "
+                  f"the TorchScript export is complete", file=sys.stderr)
     _print_json({"paths": paths, "max_abs_diff_vs_pytorch": diff})
     return 0
 
@@ -194,7 +235,7 @@ def cmd_bench(a) -> int:
     else:
         from prism.demos import bench_demos
         res = bench_demos()
-    print(json.dumps(res, indent=None if a.json else 2))
+    _print_out(json.dumps(res, indent=None if a.json else 2))
     return 0
 
 
@@ -205,15 +246,18 @@ def cmd_ui(a) -> int:
 
 # ------------------------------------------------------------------ parser
 def build_parser() -> argparse.ArgumentParser:
+    from prism import __version__
     p = argparse.ArgumentParser(prog="prism", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--version", action="version", version=f"prism {__version__}")
     sub = p.add_subparsers(dest="cmd", required=True)
     tasks = ["PickToss", "PickPlaceUpright"]
 
     env = sub.add_parser("env", help="scene utilities").add_subparsers(dest="env_cmd", required=True)
-    r = env.add_parser("render", help="render a rollout to mp4")
+    r = env.add_parser("render", help="render a rollout to mp4, or the scene to png")
     r.add_argument("--task", choices=tasks, default="PickToss")
     r.add_argument("--policy", default="scripted", help="'scripted' or a checkpoint path")
-    r.add_argument("--out", required=True)
+    r.add_argument("--out", required=True,
+                   help="FILE.mp4: the rollout as a video; FILE.png: one frame, the scene at the episode's start")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--camera", default="front", choices=["front", "side", "top"])
     r.add_argument("--width", type=int, default=480)

@@ -16,7 +16,9 @@ Files written by :func:`export_policy` into ``out_dir``:
 
 ``policy_step.ts``    TorchScript (``torch.jit.load`` in Python or ``torch::jit::load`` in C++)
 ``policy_step.onnx``  ONNX (inputs ``obs``, ``h``, ``c``; outputs ``action``, ``h_new``, ``c_new``),
-                      only if the ``onnx`` package is importable (it is not a dependency)
+                      only if the ``onnx`` package is importable (the ``onnx`` extra:
+                      ``pip install 'prism-robot[onnx]'``); otherwise the JSON says so under
+                      ``onnx_skipped``
 ``policy_step.json``  the interface: dims, input/output names and shapes, obs_keys, task, ...
 
 :func:`check_export_parity` replays a random observation sequence (carrying the hidden state)
@@ -35,7 +37,10 @@ import torch.nn as nn
 
 from .gmm_rnn import GMMRNNPolicy, head_layout
 
-__all__ = ["PolicyStep", "export_policy", "load_exported", "check_export_parity"]
+__all__ = ["PolicyStep", "export_policy", "load_exported", "check_export_parity", "ONNX_SKIPPED"]
+
+ONNX_SKIPPED = ("ONNX export skipped: the onnx package is not installed "
+                "(pip install 'prism-robot[onnx]', or pip install onnx); the TorchScript export is complete")
 
 
 class PolicyStep(nn.Module):
@@ -79,8 +84,9 @@ def export_policy(policy: GMMRNNPolicy, out_dir: Union[str, Path], meta: Optiona
                   onnx: bool = True) -> Dict[str, Path]:
     """Export ``policy`` to ``out_dir``; returns {"torchscript", "interface", ["onnx"]} -> path.
     ``meta`` (e.g. task, obs_keys) is copied into the interface JSON. ONNX export is attempted
-    only when ``onnx`` is True and the ``onnx`` package is importable; if it fails the error is
-    recorded in the JSON under ``onnx_error`` instead of raising."""
+    only when ``onnx`` is True and the ``onnx`` package is importable (if it is not, the JSON says
+    so under ``onnx_skipped``); if it fails the error is recorded in the JSON under ``onnx_error``
+    instead of raising."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     cfg = policy.config
@@ -115,7 +121,7 @@ def export_policy(policy: GMMRNNPolicy, out_dir: Union[str, Path], meta: Optiona
         try:
             import onnx as _onnx  # noqa: F401
         except ImportError:
-            pass
+            info["onnx_skipped"] = ONNX_SKIPPED
         else:
             onnx_path = out_dir / "policy_step.onnx"
             try:

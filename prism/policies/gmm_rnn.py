@@ -420,6 +420,50 @@ def save_checkpoint(path: Union[str, Path], policy: Union[GMMRNNPolicy, ActorCri
     return path
 
 
+def _scan_checkpoint(path: Path) -> Tuple[bool, Optional[str]]:
+    """(whether ``path`` is a well-formed torch zip checkpoint, the ``format`` string of the dict it
+    holds or None), read from its pickle's opcodes without unpickling anything."""
+    import pickletools
+    import zipfile
+    fmt, prev = None, None
+    try:
+        with zipfile.ZipFile(path) as zf:
+            name = next(n for n in zf.namelist() if n == "data.pkl" or n.endswith("/data.pkl"))
+            data = zf.read(name)
+        for op, arg, _ in pickletools.genops(data):
+            if fmt is None and isinstance(arg, str) and "UNICODE" in op.name:
+                if prev == "format":
+                    fmt = arg
+                prev = arg
+    except Exception:
+        return False, None
+    return True, fmt
+
+
+def _unreadable_checkpoint_message(path: Path, exc: Exception) -> str:
+    import re
+    well_formed, fmt = _scan_checkpoint(path)
+    if fmt == "prism-ppo":
+        policy = path.parent / "policy.pt"
+        state = "" if policy.exists() else " (not written yet: it is saved when refinement finishes)"
+        return (f"checkpoint {path}: this is a refinement resume checkpoint (format 'prism-ppo': weights, "
+                f"optimizer and env state for `--resume`), not a policy; use the refined policy "
+                f"{policy}{state}")
+    if well_formed:
+        kind = f" (format {fmt!r})" if fmt else ""
+        return (f"checkpoint {path}: not a PRISM policy checkpoint{kind}: it holds Python "
+                f"objects that only an unsafe (weights_only=False) load would create; PRISM policies "
+                f"are policy.pt (refine, personalize) and best.pt (il train)")
+    text = re.sub(r"\x1b\[[0-9;]*m", "", str(exc)).strip()
+    first = text.splitlines()[0].strip() if text else ""
+    if "weights only load failed" in first.lower():   # torch's advice on unsafe loading does not apply
+        first = "no pickled data in a torch zip archive"
+    if len(first) > 160:
+        first = first[:160] + "..."
+    return (f"checkpoint {path}: not a readable torch checkpoint (corrupt, truncated or not a "
+            f"torch file?): {type(exc).__name__}: {first}")
+
+
 def load_checkpoint(path: Union[str, Path], expected_task: Optional[str] = None,
                     expected_obs_dim: Optional[int] = None, map_location: Any = "cpu",
                     actor_only: bool = False) -> Tuple[Union[GMMRNNPolicy, ActorCritic], dict]:
@@ -437,9 +481,7 @@ def load_checkpoint(path: Union[str, Path], expected_task: Optional[str] = None,
     try:
         payload = torch.load(path, map_location=map_location, weights_only=True)
     except Exception as e:  # corrupt, truncated, not a torch file, unsafe pickle
-        raise CheckpointError(
-            f"checkpoint {path}: not a readable torch checkpoint (corrupt, truncated or not a "
-            f"torch file?): {type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}") from e
+        raise CheckpointError(_unreadable_checkpoint_message(path, e)) from e
     if not isinstance(payload, dict) or payload.get("format") != CHECKPOINT_FORMAT:
         fmt = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
         raise CheckpointError(f"checkpoint {path}: wrong format {fmt!r}, expected {CHECKPOINT_FORMAT!r}")

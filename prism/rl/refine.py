@@ -19,7 +19,7 @@ from prism.evaluate import evaluate_policy
 from prism.io import write_json_atomic as _write_json
 from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig, GMMRNNPolicy, load_checkpoint, save_checkpoint
 from prism.rl.ppo import PPOConfig, PPOTrainer, RefineError
-from prism.sim.vec_env import OBS_DIM
+from prism.sim.vec_env import OBS_DIM, OBS_KEYS
 from prism.tasks.specs import get_task
 
 
@@ -93,7 +93,9 @@ def refine(policy_path: str | Path | None, out_dir: str | Path, cfg: PPOConfig, 
             print(f"[{log_name}] resumed at iteration {trainer.iteration} ({trainer.env_steps:,} env steps)")
     result = trainer.train()
     model.actor.set_std_bounds(cfg.std_min, cfg.std_max)
-    save_checkpoint(out / "policy.pt", model, {"task": cfg.task, "stage": log_name,
+    # the observation layout: the start checkpoint's (IL: the dataset's keys), else the env's
+    obs_keys = list(meta.get("obs_keys") or OBS_KEYS)
+    save_checkpoint(out / "policy.pt", model, {"task": cfg.task, "stage": log_name, "obs_keys": obs_keys,
                                                 "env_steps": trainer.env_steps, "source": str(policy_path)})
     final = evaluate_policy(model.actor, cfg.task, episodes=eval_episodes, seed=90_000, threads=cfg.threads)
     summary = {

@@ -1,4 +1,4 @@
-"""Offscreen rendering (MuJoCo's Renderer through EGL/Mesa) and mp4 writing.
+"""Offscreen rendering (MuJoCo's Renderer through EGL/Mesa), mp4 and png writing.
 
 If no GL backend is configured, EGL is chosen before mujoco creates a context. When EGL is missing
 (the Mesa EGL packages: libegl1 and libgl1-mesa-dri on Debian, installed by scripts/setup.sh),
@@ -55,10 +55,28 @@ def write_video(frames: list[np.ndarray], path: str | Path, fps: int = 20) -> Pa
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.stem + ".tmp" + path.suffix)
     # libx264 + yuv420p (imageio's default pixel format) plays in every browser
-    with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8) as w:
-        for f in frames:
-            w.append_data(f)
-    os.replace(tmp, path)
+    try:
+        with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8) as w:
+            for f in frames:
+                w.append_data(f)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def write_png(frame: np.ndarray, path: str | Path) -> Path:
+    """Write one RGB frame (H, W, 3) uint8 as a PNG (imageio's pillow plugin); atomic."""
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    try:
+        imageio.imwrite(tmp, np.ascontiguousarray(frame, dtype=np.uint8), format="png")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return path
 
 
