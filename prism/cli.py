@@ -6,7 +6,7 @@
   prism personalize                                      instruction -> reward loop with feedback
   prism eval | export                                    evaluate / export a policy
   prism run | compare                                    the whole pipeline / the paper's comparison
-  prism bench sim|ppo|demos                              benchmarks (JSON)
+  prism bench sim|ppo|demos|sandbox                      benchmarks (JSON)
   prism env render | env state-api                       scene utilities
   prism ui RUNS                                          browse past runs in the browser
 """
@@ -15,7 +15,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import traceback
 from pathlib import Path
+
+import prism
+from prism.errors import USER_ERRORS
 
 
 def parse_steps(text: str) -> int:
@@ -232,6 +236,9 @@ def cmd_bench(a) -> int:
     elif a.what == "ppo":
         from prism.bench.ppo import bench_ppo
         res = bench_ppo(num_envs=a.envs, threads=a.threads, rnn_hidden=a.rnn_hidden, critic_hidden=a.critic_hidden)
+    elif a.what == "sandbox":
+        from prism.bench.sandbox import bench_sandbox
+        res = bench_sandbox(num_envs=a.envs)
     else:
         from prism.demos import bench_demos
         res = bench_demos()
@@ -364,7 +371,8 @@ def build_parser() -> argparse.ArgumentParser:
     pe.add_argument("--dataset", help="demo dataset (observation statistics for eureka-only)")
     pe.add_argument("--preset", choices=["quick", "default"], default="default")
     pe.add_argument("--executor", choices=["local", "ray"], default="local")
-    pe.add_argument("--workers", type=int, default=2, help="candidates trained at once (local executor)")
+    pe.add_argument("--workers", type=_positive_int,
+                    help="candidates trained at once (local executor; default: the preset's, else 1)")
     pe.add_argument("--goal-input-gain", type=float,
                     help="amplify the start policy's target-pad inputs this much, function-preserving "
                          "(default 8; 1 disables it)")
@@ -399,7 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
     co.set_defaults(func=cmd_compare)
 
     b = sub.add_parser("bench", help="benchmarks against a baseline measured in the same run")
-    b.add_argument("what", choices=["sim", "ppo", "demos"])
+    b.add_argument("what", choices=["sim", "ppo", "demos", "sandbox"])
     b.add_argument("--json", action="store_true", help="one-line JSON")
     b.add_argument("--envs", type=int, default=256)
     b.add_argument("--threads", type=int, default=2)
@@ -417,7 +425,14 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+BUG_REPORT = ("prism: this is a bug in PRISM {version}, not a problem with your input; please report it to "
+              "the PRISM maintainers with the command line and the traceback above")
+
+
 def main(argv=None) -> int:
+    """Run one command. Exit status: 0 done, 2 bad input (a PrismError or a path problem, printed
+    as one line ``prism: error: <message>``; argparse uses 2 for bad options too), 130 interrupted,
+    1 a bug (any other exception: its traceback and a line saying where to report it)."""
     args = build_parser().parse_args(argv)
     from prism.interrupt import install_sigint_handler
     install_sigint_handler()
@@ -426,12 +441,13 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("\ninterrupted: finished work is saved; rerun with --resume to continue", file=sys.stderr)
         return 130
-    except Exception as exc:  # expected failures carry a message naming what and where
-        from prism.errors import USER_ERRORS
-        if isinstance(exc, USER_ERRORS):
-            print(f"prism: error: {exc}", file=sys.stderr)
-            return 2
-        raise
+    except USER_ERRORS as exc:  # expected failures carry a message naming what and where
+        print(f"prism: error: {exc}", file=sys.stderr)
+        return 2
+    except Exception:
+        traceback.print_exc()
+        print(BUG_REPORT.format(version=prism.__version__), file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -14,6 +14,7 @@ from datetime import datetime
 from pathlib import Path
 
 import prism
+from prism.errors import PipelineError
 from prism.interrupt import raise_if_interrupted
 from prism.io import write_json_atomic as _write_json
 
@@ -47,10 +48,6 @@ PRESETS: dict[str, dict] = {
         "videos": True,
     },
 }
-
-
-class PipelineError(RuntimeError):
-    pass
 
 
 def read_stage_json(path: Path, stage: str) -> dict:
@@ -121,22 +118,36 @@ def make_feedback(kind: str, run_dir: Path, feedback_file=None, timeout=None, se
     return make_feedback_channel(kind)
 
 
-def personalize_stage(policy, out, instruction=None, llm="offline", model=None, feedback="simulated",
-                      feedback_file=None, mode="hybrid", task="PickPlaceUpright", dataset=None, preset="default",
-                      executor="local", workers=1, feedback_timeout=None, seed=0, overrides: dict | None = None,
-                      progress: bool = True, share_prefix_from=None) -> dict:
-    """``share_prefix_from``: a hybrid run of the same loop whose iterations before its first human
-    prompt an auto run takes over instead of training them again (prism compare)."""
-    from prism.personalize.loop import DEFAULT_INSTRUCTION, PersonalizationLoop, PersonalizeConfig
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+def resolve_personalize_config(preset: str = "default", task: str = "PickPlaceUpright", instruction=None,
+                               mode: str = "hybrid", executor: str = "local", workers: int | None = None,
+                               seed: int = 0, overrides: dict | None = None):
+    """The loop's PersonalizeConfig: PersonalizeConfig's defaults < the preset < ``overrides`` and
+    ``workers`` (given on the command line; None: not given)."""
+    from prism.personalize.loop import DEFAULT_INSTRUCTION, PersonalizeConfig
+    if preset not in PRESETS:
+        raise PipelineError(f"unknown preset '{preset}' (choose one of {', '.join(PRESETS)})")
     p = copy.deepcopy(PRESETS[preset]["personalize"])
     p.update(overrides or {})
+    if workers is not None:
+        p["workers"] = workers
     ppo = PersonalizeConfig().ppo
     ppo.update(p.pop("ppo", {}))
-    p.setdefault("workers", workers)
-    cfg = PersonalizeConfig(task=task, instruction=instruction or DEFAULT_INSTRUCTION, mode=mode, executor=executor,
-                            seed=seed, ppo=ppo, **p)
+    return PersonalizeConfig(task=task, instruction=instruction or DEFAULT_INSTRUCTION, mode=mode,
+                             executor=executor, seed=seed, ppo=ppo, **p)
+
+
+def personalize_stage(policy, out, instruction=None, llm="offline", model=None, feedback="simulated",
+                      feedback_file=None, mode="hybrid", task="PickPlaceUpright", dataset=None, preset="default",
+                      executor="local", workers: int | None = None, feedback_timeout=None, seed=0,
+                      overrides: dict | None = None, progress: bool = True, share_prefix_from=None) -> dict:
+    """``workers``: candidates trained at once (None: the preset's, else 1). ``share_prefix_from``: a
+    hybrid run of the same loop whose iterations before its first human prompt an auto run takes over
+    instead of training them again (prism compare)."""
+    from prism.personalize.loop import PersonalizationLoop
+    cfg = resolve_personalize_config(preset, task=task, instruction=instruction, mode=mode, executor=executor,
+                                     workers=workers, seed=seed, overrides=overrides)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
     author = make_author(llm, model, cache_dir=out / "llm_cache", seed=seed)
     channel = make_feedback(feedback if mode == "hybrid" else "none", out, feedback_file, feedback_timeout, seed)
     from prism.rewards.terms import BUILTIN_TERMS

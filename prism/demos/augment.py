@@ -33,6 +33,7 @@ import numpy as np
 from prism.demos.dataset_io import DatasetError, load_demo, validate
 from prism.demos.recorder import DemoWriter, EpisodeBuffer, episode_attrs, label_success, make_env_args
 from prism.demos.segment import SEGMENT_REFERENCE
+from prism.errors import ConfigError
 from prism.io import progress_mininterval
 from prism.tasks.specs import get_task
 from prism.sim.math3d import axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle, yaw_quat
@@ -198,7 +199,7 @@ def augment(source_path, n: int, out_path, seed: int = 0, *, num_envs: int = 50,
     written (robomimic layout, same as recorded demos; attrs ``generated=1``, ``source_demo``).
     """
     if int(n) < 1:
-        raise ValueError(f"n must be >= 1, got {n}")
+        raise ConfigError(f"n must be >= 1, got {n}")
     t0 = time.perf_counter()
     env_args, sources = load_sources(source_path, check_scene=check_scene)
     task = env_args["env_name"]

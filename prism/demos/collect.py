@@ -23,6 +23,7 @@ import numpy as np
 
 from prism.demos.devices import Device, DeviceError, KEYMAP_HELP, ScriptDevice, make_device
 from prism.demos.operator import DEFAULT_SKILL, SyntheticOperator
+from prism.errors import ConfigError
 from prism.io import progress_mininterval
 from prism.demos.recorder import DemoWriter, EpisodeBuffer, episode_attrs, label_success, make_env_args
 
@@ -56,7 +57,7 @@ def record_synthetic(task: str = "PickToss", n: int = 50, out="demos.hdf5", seed
     from prism.sim.vec_env import BatchedEnv
 
     if int(n) < 1:
-        raise ValueError(f"n must be >= 1, got {n}")
+        raise ConfigError(f"n must be >= 1, got {n}")
     t0 = time.perf_counter()
     num_envs = max(1, min(int(num_envs), int(n) if not successful_only else int(num_envs)))
     env = BatchedEnv(task, num_envs, seed=seed, threads=threads, autoreset=False)
@@ -329,12 +330,12 @@ def collect(operator: str | Device = "scripted", task: str = "PickToss", n: int 
                                 progress=progress, **kwargs)
     if operator in ("keyboard", "spacemouse"):
         if operator == "keyboard" and not viewer:
-            raise ValueError("the keyboard operator needs MuJoCo's viewer (its keys come from the viewer window)")
+            raise ConfigError("the keyboard operator needs MuJoCo's viewer (its keys come from the viewer window)")
         if viewer:
             require_display()          # fail before touching the hardware or the output file
         return record_teleop(make_device(operator), task, n, out, seed, viewer=viewer,
                              save_failures=not successful_only, **kwargs)
-    raise ValueError(f"unknown operator {operator!r}; expected one of {', '.join(OPERATORS)}")
+    raise ConfigError(f"unknown operator {operator!r}; expected one of {', '.join(OPERATORS)}")
 
 
 def bench_demos(n: int = 50, num_envs: int = 25, augment_n: int = 200, augment_envs: int = 50,

@@ -36,6 +36,8 @@ from typing import Iterable
 
 import numpy as np
 
+from prism.errors import ConfigError, DatasetError
+
 try:
     import h5py
 except ImportError as _e:  # pragma: no cover
@@ -46,19 +48,6 @@ ENV_TYPE_PRISM = 4
 ACT_DIM = 7
 PARTIAL_SUFFIX = ".partial"
 VALID_FRACTION = 0.1
-
-
-class DatasetError(RuntimeError):
-    """A demo file is unusable. ``path``, ``demo`` and ``field`` say where (demo/field may be None)."""
-
-    def __init__(self, path, message: str, demo: str | None = None, field: str | None = None):
-        self.path, self.demo, self.field, self.reason = str(path), demo, field, message
-        where = f"dataset {path}"
-        if demo is not None:
-            where += f", demo {demo!r}"
-        if field is not None:
-            where += f", field {field!r}"
-        super().__init__(f"{where}: {message}")
 
 
 # ------------------------------------------------------------------------------------------ basics
@@ -437,7 +426,7 @@ def filter_dataset(path, out, successful_only: bool = True, max_demos: int | Non
     names = [n for n, d in v["demos"].items() if d["success"] or not successful_only]
     if max_demos is not None:
         if int(max_demos) < 1:
-            raise ValueError(f"max_demos must be >= 1, got {max_demos}")
+            raise ConfigError(f"max_demos must be >= 1, got {max_demos}")
         names = names[:int(max_demos)]
     res = _copy_file_subset(path, Path(out), [(path, n) for n in names], v["env_args"], seed)
     res["num_input_demos"] = len(v["demos"])
@@ -448,7 +437,7 @@ def merge_datasets(paths, out, seed: int = 0) -> dict:
     """Concatenate the demos of several files (same task, scene and observation keys) into ``out``."""
     paths = [Path(p) for p in paths]
     if not paths:
-        raise ValueError("merge_datasets needs at least one input file")
+        raise ConfigError("merge_datasets needs at least one input file")
     picks, first = [], None
     for p in paths:
         v = validate(p, check_scene=False)
@@ -480,7 +469,7 @@ def recover(partial, out=None, seed: int = 0, keep_partial: bool = False) -> dic
             else partial.with_name(partial.name + ".recovered.hdf5")
     out = Path(out)
     if out.resolve() == partial.resolve():
-        raise ValueError("recover: out must differ from the partial file")
+        raise ConfigError("recover: out must differ from the partial file")
     good, skipped = [], {}
     with open_h5(partial) as f:
         env_args = read_env_args(f, partial)

@@ -31,6 +31,8 @@ from typing import Callable, Iterable
 
 import numpy as np
 
+from prism.errors import ConfigError, DeviceError
+
 EVENTS = ("accept", "discard", "reset", "quit")
 
 # GLFW key codes as delivered by mujoco.viewer's key_callback (letters are upper-case ASCII)
@@ -54,10 +56,6 @@ KEYMAP_HELP = """\
   Backspace  discard the attempt, next scene            (Delete works too)
   q          reset: restart the attempt from the same scene
   close the viewer window to stop; demos saved so far are kept"""
-
-
-class DeviceError(RuntimeError):
-    """A device is unavailable (missing optional dependency, no hardware, no display)."""
 
 
 @dataclass
@@ -375,7 +373,7 @@ def make_device(name: str, **kwargs) -> Device:
         return KeyboardDevice(**kwargs)
     if name == "spacemouse":
         return SpaceMouseDevice(**kwargs)
-    raise ValueError(f"unknown teleoperation device {name!r}; expected 'keyboard' or 'spacemouse'")
+    raise ConfigError(f"unknown teleoperation device {name!r}; expected 'keyboard' or 'spacemouse'")
 
 
 __all__ = ["Command", "Device", "DeviceError", "KeyboardDevice", "SpaceMouseDevice", "ScriptDevice", "EVENTS",

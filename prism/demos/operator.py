@@ -21,6 +21,7 @@ import json
 
 import numpy as np
 
+from prism.errors import ConfigError
 from prism.tasks.experts import DESCEND, DONE, FINAL, GRASP, LIFT, REACH, TRANSPORT, ExpertParams, ScriptedExpert
 
 DEFAULT_SKILL = 0.7
@@ -34,7 +35,7 @@ class SyntheticOperator:
 
     def __init__(self, task: str, num_envs: int, skill: float = DEFAULT_SKILL, seed: int = 0):
         if not 0.0 <= float(skill) <= 1.0:
-            raise ValueError(f"skill must be in [0, 1], got {skill}")
+            raise ConfigError(f"skill must be in [0, 1], got {skill}")
         self.task = getattr(task, "name", task)
         self.n = int(num_envs)
         self.skill = float(skill)

@@ -31,6 +31,7 @@ import numpy as np
 from prism.demos.dataset_io import (ENV_TYPE_PRISM, FORMAT, PARTIAL_SUFFIX, DatasetError, load_demo,
                                     scene_sha256, validate, write_masks)
 from prism.demos.segment import segment_demo
+from prism.errors import ConfigError
 
 TRACE_KEYS = ("eef_pos", "cube_pos", "cube_linvel", "grasped", "goal_pos")
 
@@ -353,7 +354,7 @@ def replay(path, demo=None, video=None, tol: float = 1e-6, camera: str = "front"
     task = v["env_args"]["env_name"]
     names = list(v["demos"]) if demo is None else [demo]
     if video is not None and len(names) != 1:
-        raise ValueError("video needs a single demo")
+        raise ConfigError("video needs a single demo")
     env = BatchedEnv(task, 1, seed=0, threads=1, autoreset=False)
     env.reset(seed=0)
     results = []

@@ -38,6 +38,7 @@ import math
 
 import numpy as np
 
+from prism.errors import ConfigError
 from prism.sim import scene
 from prism.tasks.state_api import CUBE_HALF, TABLE_Z
 
@@ -63,7 +64,7 @@ CONTINUOUS_SIGNALS = ("eef_cube_dist", "grasped", "gripper_cmd", "gripper_close"
 def segment_names(task: str) -> tuple[str, ...]:
     name = getattr(task, "name", task)
     if name not in SEGMENT_NAMES:
-        raise ValueError(f"no segmentation rules for task {name!r}; known: {', '.join(SEGMENT_NAMES)}")
+        raise ConfigError(f"no segmentation rules for task {name!r}; known: {', '.join(SEGMENT_NAMES)}")
     return SEGMENT_NAMES[name]
 
 

@@ -40,14 +40,12 @@ except ImportError as _e:  # pragma: no cover
 
 import torch
 
+from prism.errors import ConfigError, DatasetError
+
 __all__ = ["DatasetError", "EmptySplitError", "SequenceDataset", "dataset_sha256", "list_filter_keys", "read_env_args"]
 
 PathLike = Union[str, Path]
 STD_FLOOR = 1e-3
-
-
-class DatasetError(RuntimeError):
-    """A demonstration file is unusable; the message names the file (and demo / field)."""
 
 
 class EmptySplitError(DatasetError):
@@ -131,7 +129,7 @@ class SequenceDataset(torch.utils.data.Dataset):
                  successful_only: bool = True, extra_paths: Sequence[PathLike] = (),
                  segments: Optional[Sequence[str]] = None):
         if int(seq_length) < 1:
-            raise ValueError(f"seq_length must be >= 1, got {seq_length!r}")
+            raise ConfigError(f"seq_length must be >= 1, got {seq_length!r}")
         self.path = Path(path)
         self.extra_paths = [Path(p) for p in extra_paths]
         self.seq_length = int(seq_length)

@@ -36,6 +36,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 import torch
 
+from prism.errors import ConfigError, TrainingError
 from prism.il.dataset import (EmptySplitError, SequenceDataset, dataset_sha256,
                               list_filter_keys)
 from prism.interrupt import raise_if_interrupted
@@ -50,10 +51,6 @@ CSV_FIELDS = ["epoch", "train_nll", "valid_nll", "eval_success", "wall_s"]
 # ILConfig fields that may differ between an interrupted run and its resumption
 RESUME_MUTABLE = {"epochs", "eval_every_epochs", "eval_episodes", "num_threads", "device",
                   "max_valid_batches"}
-
-
-class TrainingError(RuntimeError):
-    """Training cannot continue (non-finite loss, incompatible resume, ...)."""
 
 
 @dataclass
@@ -95,9 +92,9 @@ class ILConfig:
         if self.obs_keys is not None:
             self.obs_keys = [str(k) for k in self.obs_keys]
         if self.epochs < 1 or self.batch_size < 1 or self.seq_length < 1 or self.eval_every_epochs < 1:
-            raise ValueError("epochs, batch_size, seq_length and eval_every_epochs must be >= 1")
+            raise ConfigError("epochs, batch_size, seq_length and eval_every_epochs must be >= 1")
         if not self.lr > 0:
-            raise ValueError(f"lr must be > 0, got {self.lr!r}")
+            raise ConfigError(f"lr must be > 0, got {self.lr!r}")
 
     def policy_config(self, obs_dim: int, act_dim: int) -> GMMRNNConfig:
         return GMMRNNConfig(obs_dim=obs_dim, act_dim=act_dim, rnn_hidden=self.rnn_hidden,

@@ -13,6 +13,7 @@ import time
 import traceback
 from pathlib import Path
 
+from prism.errors import ConfigError, PersonalizeError
 from prism.io import write_json_atomic as _write_json
 
 
@@ -140,7 +141,7 @@ class RayExecutor:
         try:
             import ray
         except ImportError as exc:
-            raise RuntimeError("--executor ray needs Ray: pip install 'prism-robot[ray]'") from exc
+            raise PersonalizeError("--executor ray needs Ray: pip install 'prism-robot[ray]'") from exc
         self.ray = ray
         if not ray.is_initialized():
             ray.init(address=address, ignore_reinit_error=True, include_dashboard=False, log_to_driver=False)
@@ -173,4 +174,4 @@ def make_executor(name: str, workers: int = 1, timeout_s: float | None = None):
         return LocalExecutor(workers=workers, timeout_s=timeout_s)
     if name == "ray":
         return RayExecutor(timeout_s=timeout_s)
-    raise ValueError(f"unknown executor '{name}' (choose local or ray)")
+    raise ConfigError(f"unknown executor '{name}' (choose local or ray)")

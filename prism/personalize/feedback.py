@@ -29,6 +29,7 @@ import re
 import sys
 from typing import IO, Any
 
+from prism.errors import FeedbackError
 from prism.personalize.simulated_user import SimulatedUser
 from prism.personalize.types import Checkpoint, Feedback
 
@@ -41,11 +42,11 @@ ACCEPT_WORDS = frozenset({"accept", "accepted", "/accept", ":accept"})
 _SPARK = "▁▂▃▄▅▆▇█"
 
 
-class FeedbackChannelError(RuntimeError):
+class FeedbackChannelError(FeedbackError, RuntimeError):
     """A feedback channel cannot be created (unknown name, missing dependency, bad arguments)."""
 
 
-class FeedbackFileError(ValueError):
+class FeedbackFileError(FeedbackError, ValueError):
     """A feedback file is missing, not valid YAML, or does not follow the schema."""
 
 

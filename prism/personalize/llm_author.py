@@ -43,6 +43,7 @@ from email.utils import parsedate_to_datetime
 from pathlib import Path
 from typing import Any, Callable
 
+from prism.errors import LLMError
 from prism.personalize.prompts import NoCodeError, build_messages, extract_code, strip_code_blocks
 from prism.personalize.types import AuthorReply, AuthorRequest, RewardCandidate
 
@@ -52,15 +53,6 @@ log = logging.getLogger(__name__)
 
 DEFAULT_BASE_URL = "https://api.openai.com/v1"
 RETRY_STATUSES = frozenset({408, 409, 429})       # plus every 5xx
-
-
-class LLMError(RuntimeError):
-    """The endpoint could not produce a reply (bad credentials, bad request, retries exhausted)."""
-
-    def __init__(self, message: str, *, endpoint: str = "", status: int | None = None):
-        super().__init__(message)
-        self.endpoint = endpoint
-        self.status = status
 
 
 @dataclass

@@ -35,8 +35,7 @@ PREFIX_SNAPSHOT = "state_at_first_prompt.json"
 RESULT_NEUTRAL_FIELDS = {"mode", "workers", "executor", "candidate_timeout_s", "memory_mb", "video_envs"}
 
 
-class PersonalizeError(RuntimeError):
-    pass
+from prism.errors import PersonalizeError  # noqa: E402
 
 
 @dataclass

@@ -12,6 +12,7 @@ from __future__ import annotations
 import ast
 import re
 
+from prism.errors import LLMError
 from prism.personalize.types import AuthorRequest
 from prism.tasks.state_api import CONTROL_HZ, REWARD_SIGNATURE, state_api_markdown
 
@@ -23,7 +24,7 @@ MAX_ERROR_CHARS = 600           # each quoted error is cut to this many characte
 MAX_FEEDBACK_CHARS = 6000       # reflection / human feedback are cut to this many characters
 
 
-class NoCodeError(ValueError):
+class NoCodeError(LLMError, ValueError):
     """A reply contains no usable ``compute_reward`` code."""
 
 

@@ -41,6 +41,8 @@ import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from prism.errors import CheckpointError, ConfigError
+
 CHECKPOINT_FORMAT = "prism-policy"
 CHECKPOINT_FORMAT_VERSION = 1
 LOW_NOISE_STD = 1e-4
@@ -81,12 +83,12 @@ class GMMRNNConfig:
         for name in ("obs_dim", "act_dim", "rnn_hidden", "rnn_layers", "num_modes"):
             v = getattr(self, name)
             if int(v) != v or v < 1:
-                raise ValueError(f"GMMRNNConfig.{name} must be a positive integer, got {v!r}")
+                raise ConfigError(f"GMMRNNConfig.{name} must be a positive integer, got {v!r}")
             setattr(self, name, int(v))
         if any(h < 1 for h in self.mlp_hidden + self.critic_hidden):
-            raise ValueError("GMMRNNConfig hidden sizes must be positive")
+            raise ConfigError("GMMRNNConfig hidden sizes must be positive")
         if not self.min_std > 0:
-            raise ValueError(f"GMMRNNConfig.min_std must be > 0, got {self.min_std!r}")
+            raise ConfigError(f"GMMRNNConfig.min_std must be > 0, got {self.min_std!r}")
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -369,16 +371,12 @@ class ActorCritic(nn.Module):
 
 def _check_gain(gain: float) -> None:
     if not (isinstance(gain, (int, float)) and math.isfinite(gain) and gain > 0):
-        raise ValueError(f"input gain must be a finite number > 0, got {gain!r}")
+        raise ConfigError(f"input gain must be a finite number > 0, got {gain!r}")
 
 
 # ----------------------------------------------------------------------------------------------
 # Checkpoints
 # ----------------------------------------------------------------------------------------------
-class CheckpointError(RuntimeError):
-    """A policy checkpoint could not be used; the message names the file and the problem."""
-
-
 _RESERVED = ("format", "format_version", "config", "state_dict", "kind")
 
 

@@ -12,6 +12,8 @@ from typing import Callable
 
 import numpy as np
 
+from prism.errors import RewardError
+
 TermFn = Callable[[dict], np.ndarray]
 
 
@@ -23,10 +25,6 @@ class RewTerm:
     doc: str = ""
     # a term may return (values, components): its components are then logged as "<name>/<component>"
     has_components: bool = False
-
-
-class RewardError(RuntimeError):
-    """A reward term returned something unusable (wrong shape, NaN/inf)."""
 
 
 @dataclass

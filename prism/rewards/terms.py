@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from prism.errors import ConfigError
 from prism.rewards.manager import RewTerm
 
 
@@ -52,7 +53,7 @@ def make_terms(spec: dict[str, float]) -> list[RewTerm]:
     terms = []
     for name, weight in spec.items():
         if name not in BUILTIN_TERMS:
-            raise ValueError(f"unknown reward term '{name}'; known: {', '.join(sorted(BUILTIN_TERMS))}")
+            raise ConfigError(f"unknown reward term '{name}'; known: {', '.join(sorted(BUILTIN_TERMS))}")
         fn, doc = BUILTIN_TERMS[name]
         terms.append(RewTerm(name, fn, float(weight), doc))
     return terms

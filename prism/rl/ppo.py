@@ -23,13 +23,10 @@ from typing import Callable
 import numpy as np
 import torch
 
+from prism.errors import RefineError
 from prism.interrupt import raise_if_interrupted
 from prism.policies.gmm_rnn import ActorCritic, GMMParams
 from prism.sim.vec_env import BatchedEnv
-
-
-class RefineError(RuntimeError):
-    """Refinement cannot go on (bad input or numerical failure); the last good checkpoint is kept."""
 
 
 @dataclass
@@ -65,6 +62,13 @@ class PPOConfig:
     seed: int = 0
     threads: int = 2
     torch_threads: int = 2
+    # a personalized task: the prism.intent.Intent (as a dict) whose success the task measures
+    intent: dict | None = None
+
+    def task_spec(self):
+        """The TaskSpec trained on: the intent's personalized task when given, else ``task``."""
+        from prism.intent.task import resolve_task
+        return resolve_task(self.task, self.intent)
 
     @property
     def steps_per_iter(self) -> int:
@@ -125,7 +129,7 @@ class PPOTrainer:
         self.out.mkdir(parents=True, exist_ok=True)
         torch.set_num_threads(cfg.torch_threads)
         torch.manual_seed(cfg.seed)
-        self.env = BatchedEnv(cfg.task, cfg.num_envs, seed=cfg.seed, threads=cfg.threads,
+        self.env = BatchedEnv(cfg.task_spec(), cfg.num_envs, seed=cfg.seed, threads=cfg.threads,
                               reward_terms=cfg.reward_terms)
         if model.config.obs_dim != self.env.obs_dim or model.config.act_dim != self.env.act_dim:
             raise RefineError(f"policy expects obs_dim={model.config.obs_dim}, act_dim={model.config.act_dim} "

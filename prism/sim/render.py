@@ -16,8 +16,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 _RENDERERS: dict = {}
 
 
-class RenderError(RuntimeError):
-    pass
+from prism.errors import RenderError  # noqa: E402
 
 
 def _renderer(model, width: int, height: int):
