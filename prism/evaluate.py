@@ -13,6 +13,7 @@ import numpy as np
 import torch
 
 from prism.sim.vec_env import BatchedEnv
+from prism.tasks.state_api import STATE_NAMES
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -50,17 +51,25 @@ class PolicyRunner:
         self.state = self.policy.reset_state(self.state, torch.as_tensor(done))
 
 
-def evaluate_policy(policy, task: str, episodes: int = 500, seed: int = 10_000, max_envs: int = 256,
+def evaluate_policy(policy, task, episodes: int = 500, seed: int = 10_000, max_envs: int = 256,
                     mode: str = "low_noise", threads: int | None = None, extra_terms=None,
-                    reset_every: int | None = None) -> dict:
+                    reset_every: int | None = None, final_states_path: str | Path | None = None) -> dict:
     """Success rate (+ 95 % CI), per-metric rates, failure modes and episode lengths.
 
-    ``extra_terms``: list of (name, fn, weight, has_components) reward terms to add (for reporting
-    personalized reward components). ``reset_every``: restart the policy's memory every k steps
-    (robomimic's rnn_horizon); None uses the policy's own setting."""
+    ``task``: a task name or a TaskSpec (a personalized task). ``extra_terms``: list of (name, fn,
+    weight, has_components) reward terms to add (for reporting personalized reward components).
+    ``reset_every``: restart the policy's memory every k steps (robomimic's rnn_horizon); None uses
+    the policy's own setting. ``final_states_path``: also write every episode's last state (the
+    state API's fields, episode aggregates included) to this ``.npz``: what a person watching the
+    rollouts saw, which any intent's predicate can be evaluated on later (:func:`load_final_states`)."""
+    from prism.tasks.specs import get_task
+    spec = get_task(task)
+    task_name = spec.name
+    task = spec
     policy.eval()
     t0 = time.perf_counter()
     per_episode: dict[str, list] = {}
+    final_states: dict[str, list] = {}
     done_eps = 0
     batch_seed = seed
     while done_eps < episodes:
@@ -78,6 +87,9 @@ def evaluate_policy(policy, task: str, episodes: int = 500, seed: int = 10_000, 
             if "episode" in info:
                 rows = info["final_rows"]
                 new = ~finished[rows]
+                if final_states_path is not None:
+                    for k in STATE_NAMES:
+                        final_states.setdefault(k, []).extend(np.asarray(env.state[k])[rows][new])
                 ep = info["episode"]
                 for k, v in ep.items():
                     if isinstance(v, dict):
@@ -90,7 +102,16 @@ def evaluate_policy(policy, task: str, episodes: int = 500, seed: int = 10_000, 
                 break
         done_eps += n
         batch_seed += 7919
-    return summarize_episodes(per_episode, task, episodes, time.perf_counter() - t0, seed, mode)
+    if final_states_path is not None:
+        from prism.io import write_npz_atomic
+        write_npz_atomic(final_states_path, {k: np.asarray(v) for k, v in final_states.items()})
+    return summarize_episodes(per_episode, task_name, episodes, time.perf_counter() - t0, seed, mode)
+
+
+def load_final_states(path: str | Path) -> dict[str, np.ndarray]:
+    """The episodes' last states written by :func:`evaluate_policy` (``final_states_path``)."""
+    with np.load(path) as f:
+        return {k: f[k] for k in f.files}
 
 
 def summarize_episodes(per_episode: dict, task: str, episodes: int, wall_s: float, seed: int, mode: str) -> dict:

@@ -27,3 +27,14 @@ def _default(x):
         return float(x)          # numpy scalars
     except (TypeError, ValueError):
         return str(x)            # paths and anything else printable
+
+
+def write_npz_atomic(path: str | Path, arrays: dict) -> Path:
+    """A numpy ``.npz`` archive to ``path``, atomically."""
+    import numpy as np
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez_compressed(tmp, **arrays)
+    os.replace(tmp, path)
+    return path

@@ -27,6 +27,7 @@ class AuthorRequest:
     previous_best_code: str = ""     # the best reward code so far ("" on the first iteration)
     errors: list[str] = field(default_factory=list)     # why the previous attempt's candidates failed
     feedback_history: list[str] = field(default_factory=list)  # every human prompt so far, oldest first
+    intent: dict | None = None       # the current intent (prism.intent.Intent as a dict): what success means
 
 
 @dataclass

@@ -80,7 +80,7 @@ def refine(policy_path: str | Path | None, out_dir: str | Path, cfg: PPOConfig, 
                                       "fresh": fresh, "policy_config": model.config.to_dict()})
 
     def eval_fn(actor, episodes=cfg.eval_episodes):
-        return evaluate_policy(actor, cfg.task, episodes=episodes, seed=50_000, threads=cfg.threads)
+        return evaluate_policy(actor, cfg.task_spec(), episodes=episodes, seed=50_000, threads=cfg.threads)
 
     trainer = PPOTrainer(model, cfg, out, demo_dataset=demos, extra_terms=extra_terms, eval_fn=eval_fn,
                          progress=progress, log_name=log_name)
@@ -95,11 +95,14 @@ def refine(policy_path: str | Path | None, out_dir: str | Path, cfg: PPOConfig, 
     model.actor.set_std_bounds(cfg.std_min, cfg.std_max)
     # the observation layout: the start checkpoint's (IL: the dataset's keys), else the env's
     obs_keys = list(meta.get("obs_keys") or OBS_KEYS)
-    save_checkpoint(out / "policy.pt", model, {"task": cfg.task, "stage": log_name, "obs_keys": obs_keys,
-                                                "env_steps": trainer.env_steps, "source": str(policy_path)})
-    final = evaluate_policy(model.actor, cfg.task, episodes=eval_episodes, seed=90_000, threads=cfg.threads)
+    task = cfg.task_spec()
+    save_checkpoint(out / "policy.pt", model, {"task": task.name, "stage": log_name, "obs_keys": obs_keys,
+                                                "env_steps": trainer.env_steps, "source": str(policy_path),
+                                                **({"intent": cfg.intent} if cfg.intent else {})})
+    final = evaluate_policy(model.actor, task, episodes=eval_episodes, seed=90_000, threads=cfg.threads,
+                            final_states_path=out / "episodes.npz")
     summary = {
-        "stage": log_name, "task": cfg.task, "success_rate": final["success_rate"],
+        "stage": log_name, "task": task.name, "success_rate": final["success_rate"],
         "success_ci95": final["success_ci95"], "evaluation": final,
         "env_steps": trainer.env_steps, "iterations": trainer.iteration,
         "train_wall_s": result["wall_s"], "wall_s": round(time.perf_counter() - t0 + 0.0, 2),

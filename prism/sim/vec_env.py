@@ -74,11 +74,17 @@ def goal_obs_dims(task: str | TaskSpec) -> list[int]:
     starts = dict(zip(OBS_KEYS, np.cumsum([0] + [OBS_DIMS[k] for k in OBS_KEYS[:-1]])))
     return [int(starts[k]) + j for k in keys for j in (0, 1)]
 TOUCH_THRESHOLD = 0.05      # N
+# episode aggregates exposed in the state under their tracker names
+_AGGREGATES = ("max_cube_height", "max_carry_height", "max_eef_speed", "max_gripper_down_angle",
+               "min_cupboard_dist", "max_side_y", "min_side_y", "max_release_speed", "max_release_height")
 
 
 @dataclass
 class _Trackers:
-    """Per-env episode bookkeeping that is not MuJoCo state (saved with it for exact replay)."""
+    """Per-env episode bookkeeping that is not MuJoCo state (saved with it for exact replay).
+
+    The episode aggregates (``max_*``, ``min_*``, ``ever_*``) make "at every step" constraints of an
+    intent pure functions of the current state (see prism.tasks.state_api)."""
     step: np.ndarray
     max_tilt: np.ndarray
     action: np.ndarray
@@ -86,14 +92,36 @@ class _Trackers:
     prev_tcp: np.ndarray
     ever_grasped: np.ndarray
     tossed: np.ndarray
+    was_grasped: np.ndarray
+    max_cube_height: np.ndarray
+    max_carry_height: np.ndarray
+    max_eef_speed: np.ndarray
+    max_gripper_down_angle: np.ndarray
+    min_cupboard_dist: np.ndarray
+    max_side_y: np.ndarray
+    min_side_y: np.ndarray
+    max_release_speed: np.ndarray
+    max_release_height: np.ndarray
+
+    FIELDS = ("step", "max_tilt", "action", "prev_action", "prev_tcp", "ever_grasped", "tossed", "was_grasped",
+              "max_cube_height", "max_carry_height", "max_eef_speed", "max_gripper_down_angle",
+              "min_cupboard_dist", "max_side_y", "min_side_y", "max_release_speed", "max_release_height")
+    WIDTHS = (1, 1, ACT_DIM, ACT_DIM, 3, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1)
+    DTYPES = {"step": np.int64, "ever_grasped": bool, "tossed": bool, "was_grasped": bool}
+    # value at an episode's start (running minima start high, maxima of signed values low)
+    START = {"min_cupboard_dist": np.inf, "max_side_y": -np.inf, "min_side_y": np.inf}
 
     @staticmethod
     def zeros(n: int) -> "_Trackers":
-        return _Trackers(np.zeros(n, np.int64), np.zeros(n), np.zeros((n, ACT_DIM)), np.zeros((n, ACT_DIM)),
-                         np.zeros((n, 3)), np.zeros(n, bool), np.zeros(n, bool))
+        arrays = {}
+        for name, w in zip(_Trackers.FIELDS, _Trackers.WIDTHS):
+            shape = (n, w) if w > 1 else (n,)
+            arrays[name] = np.full(shape, _Trackers.START.get(name, 0), _Trackers.DTYPES.get(name, np.float64))
+        return _Trackers(**arrays)
 
-    FIELDS = ("step", "max_tilt", "action", "prev_action", "prev_tcp", "ever_grasped", "tossed")
-    WIDTHS = (1, 1, ACT_DIM, ACT_DIM, 3, 1, 1)
+    def reset_rows(self, rows) -> None:
+        for name in self.FIELDS:
+            getattr(self, name)[rows] = self.START.get(name, 0)
 
 
 class BatchedEnv(gym.vector.VectorEnv):
@@ -203,8 +231,7 @@ class BatchedEnv(gym.vector.VectorEnv):
         ctrl[:, self._c_mquat] = mquat.reshape(k, -1)
         self._ctrl[rows] = ctrl
         self._touch[rows] = 0.0
-        for name in _Trackers.FIELDS:
-            getattr(self._trk, name)[rows] = 0
+        self._trk.reset_rows(rows)
         self._trk.prev_tcp[rows] = tcp_pos
 
     # ------------------------------------------------------------------ step
@@ -259,7 +286,6 @@ class BatchedEnv(gym.vector.VectorEnv):
         st = self._observe(all_rows)
         metrics = self.task.success_fn(st)
         st.update(metrics)
-        self._trk.ever_grasped |= st["grasped"] > 0.5
         reward = self.reward_manager.compute(st)
         dropped = st["cube_pos"][:, 2] < TABLE_Z - 0.05
         terminated = metrics[self.task.terminate_on] | dropped | diverged
@@ -304,7 +330,10 @@ class BatchedEnv(gym.vector.VectorEnv):
             "never_grasped": ~self._trk.ever_grasped[rows],
             "timeout": truncated[rows],
         }
-        if self.task.goal == "target":
+        if self.task.intent is not None:
+            from prism.intent.task import intent_failure_modes
+            failure = intent_failure_modes(self.task.intent, {k: v[rows] for k, v in st.items()}, failure)
+        elif self.task.goal == "target":
             resting = (np.abs(st["cube_height"][rows] - CUBE_HALF) < 0.006) & (st["finger_contacts"][rows] < 0.5)
             far = np.linalg.norm(st["cube_to_target"][rows, :2], axis=-1) > 0.03
             failure["off_target"] = resting & far
@@ -350,6 +379,28 @@ class BatchedEnv(gym.vector.VectorEnv):
         trk.tossed[rows] |= tossed_now
         step = trk.step[rows]
         eef_linvel = np.where(step[:, None] > 0, (tcp_pos - trk.prev_tcp[rows]) / CONTROL_DT, 0.0)
+        eef_speed = np.linalg.norm(eef_linvel, axis=1)
+        gripper_down_angle = np.arccos(np.clip(-tcp_rot[:, 2, 2], -1.0, 1.0))  # approach axis vs straight down
+        held = grasped > 0.5
+        released_now = trk.was_grasped[rows] & ~held
+        cupboard_dist = np.minimum(np.linalg.norm(tcp_pos - scene.CUPBOARD_POS, axis=1),
+                                   np.linalg.norm(cube_pos - scene.CUPBOARD_POS, axis=1))
+        side_y_hi = np.maximum(tcp_pos[:, 1], cube_pos[:, 1])
+        side_y_lo = np.minimum(tcp_pos[:, 1], cube_pos[:, 1])
+        trk.ever_grasped[rows] |= held
+        trk.was_grasped[rows] = held
+        trk.max_cube_height[rows] = np.maximum(trk.max_cube_height[rows], cube_height)
+        trk.max_carry_height[rows] = np.maximum(trk.max_carry_height[rows], np.where(held, cube_height, 0.0))
+        trk.max_eef_speed[rows] = np.maximum(trk.max_eef_speed[rows], eef_speed)
+        trk.max_gripper_down_angle[rows] = np.maximum(trk.max_gripper_down_angle[rows], gripper_down_angle)
+        trk.min_cupboard_dist[rows] = np.minimum(trk.min_cupboard_dist[rows], cupboard_dist)
+        trk.max_side_y[rows] = np.maximum(trk.max_side_y[rows], side_y_hi)
+        trk.min_side_y[rows] = np.minimum(trk.min_side_y[rows], side_y_lo)
+        cube_speed = np.linalg.norm(cube_linvel, axis=1)
+        trk.max_release_speed[rows] = np.where(released_now, np.maximum(trk.max_release_speed[rows], cube_speed),
+                                               trk.max_release_speed[rows])
+        trk.max_release_height[rows] = np.where(
+            released_now, np.maximum(trk.max_release_height[rows], cube_height - CUBE_HALF), trk.max_release_height[rows])
         return {
             "eef_pos": tcp_pos, "eef_quat": tcp_quat, "eef_rot": tcp_rot, "eef_linvel": eef_linvel,
             "gripper_opening": qpos[:, ix.finger_qpos].sum(1), "gripper_cmd": gripper_cmd,
@@ -364,6 +415,10 @@ class BatchedEnv(gym.vector.VectorEnv):
             "joint_pos": arm_q.copy(), "joint_vel": qvel[:, ix.arm_qvel].copy(),
             "action": trk.action[rows].copy(), "prev_action": trk.prev_action[rows].copy(),
             "step": step.astype(np.float64), "horizon": np.full(len(rows), float(self.horizon)),
+            "eef_speed": eef_speed, "gripper_down_angle": gripper_down_angle,
+            "ever_grasped": trk.ever_grasped[rows].astype(np.float64),
+            "ever_tossed": trk.tossed[rows].astype(np.float64),
+            **{k: getattr(trk, k)[rows].copy() for k in _AGGREGATES},
         }
 
     @staticmethod

@@ -81,6 +81,8 @@ class TaskSpec:
     reward_terms: dict[str, float] = field(default_factory=lambda: {"task_success": 1.0})
     metrics: tuple[str, ...] = ("success",)
     description: str = ""
+    # the prism.intent.Intent a personalized task was built from (None for the built-in tasks)
+    intent: object = None
 
 
 TASKS: dict[str, TaskSpec] = {

@@ -54,6 +54,20 @@ STATE_FIELDS: tuple[StateField, ...] = (
     StateField("prev_action", "(7,)", "-", "the action applied one step before"),
     StateField("step", "()", "steps", "control steps since the episode started (0 right after reset)"),
     StateField("horizon", "()", "steps", "episode length limit of the task"),
+    StateField("eef_speed", "()", "m/s", "norm of eef_linvel"),
+    StateField("gripper_down_angle", "()", "rad", "angle between the gripper's approach axis and straight down (0 = pointing down)"),
+    # episode aggregates: what has happened so far in this episode (reset at the episode's start)
+    StateField("ever_grasped", "()", "-", "1.0 once the cube has been grasped in this episode"),
+    StateField("ever_tossed", "()", "-", "1.0 once the cube has flown free (not grasped, faster than 0.4 m/s, above the table) in this episode"),
+    StateField("max_cube_height", "()", "m", "largest cube_height so far in this episode"),
+    StateField("max_carry_height", "()", "m", "largest cube_height while grasped so far in this episode (0 if never grasped)"),
+    StateField("max_eef_speed", "()", "m/s", "largest eef_speed so far in this episode"),
+    StateField("max_gripper_down_angle", "()", "rad", "largest gripper_down_angle so far in this episode"),
+    StateField("min_cupboard_dist", "()", "m", "smallest distance of the end effector or the cube to cupboard_pos so far in this episode"),
+    StateField("max_side_y", "()", "m", "largest y of the end effector or the cube so far in this episode"),
+    StateField("min_side_y", "()", "m", "smallest y of the end effector or the cube so far in this episode"),
+    StateField("max_release_speed", "()", "m/s", "largest cube speed at a moment the grasp ended, so far in this episode (0 if never let go)"),
+    StateField("max_release_height", "()", "m", "largest height of the cube's bottom above the table at a moment the grasp ended, so far (0 if never let go)"),
 )
 
 STATE_NAMES = frozenset(f.name for f in STATE_FIELDS)

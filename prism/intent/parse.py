@@ -1,0 +1,224 @@
+"""Instruction -> intent, offline, and feedback -> intent edits.
+
+Both read text with the same clause analysis as the offline reward author
+(:mod:`prism.personalize.language`), so a phrase means the same thing to the success compiler and to
+the reward: *"keep it upright, within 10 degrees"* is an ``upright`` reward term and an
+``Upright(max_tilt_deg=10)`` constraint.
+
+What is a constraint and what only shapes the reward:
+
+* a goal comes from the stage words (*place it on the mark* -> :class:`PlaceOnPad`), a toss
+  imperative or *into the cupboard* (:class:`TossIntoCupboard`), or *on the left / right / front /
+  back half of the table* (:class:`PlaceInRegion`);
+* ``upright``, ``height_max``, ``height_min``, ``speed_limit``, ``gripper_down``, ``keep_out``,
+  ``gentle_release`` and ``no_toss`` become constraints with the parsed threshold (or the
+  vocabulary's default); ``time`` becomes a :class:`Deadline` only with a number;
+* *instead of tossing it* names what the goal replaces, not a constraint (a placement is already
+  not a toss), so the paper's instruction compiles to PickPlaceUpright's predicate exactly;
+* ``smooth`` and a ``time`` without a number are preferences: shaped in the reward, not measured.
+"""
+from __future__ import annotations
+
+import math
+import re
+
+from prism.errors import InstructionError
+from prism.intent.schema import (CONSTRAINT_TYPES, Deadline, GentleRelease, GripperDown, Intent, IntentEdit,
+                                 KeepOut, MaxHeight, MinCarryHeight, NoToss, PlaceInRegion, PlaceOnPad,
+                                 SpeedLimit, TossIntoCupboard, Upright)
+from prism.personalize import language as L
+
+GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked spot')",
+              "toss it into the cupboard (e.g. 'toss the cube into the cupboard')",
+              "place it on a half of the table (e.g. 'put the cube down on the left half of the table')")
+
+_REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over)\s+the\s+(?:robot'?s\s+)?"
+                        r"(left|right|front|back|far|near|rear)\s*(?:half|side|part|end|portion|area|edge)\b")
+_REGION_ALIASES = {"far": "back", "rear": "back", "near": "front"}
+_CUPBOARD_GOAL_RE = re.compile(r"\b(?:in|into|inside)\s+(?:the\s+)?(?:cupboard|cabinet|shelf|closet|cubby|bin)\b")
+_RELAX_RE = re.compile(r"\b(?:may|can|could|allowed to|(?:it'?s|is) (?:ok|okay|fine)|allow\w*|relax\w*|"
+                       r"loosen\w*|looser|less strict|not so strict|more tolerance|tolerate\w*|a bit more)\b")
+_REMOVE_RE = re.compile(r"\b(?:doesn'?t matter|does not matter|don'?t care|do not care|never ?mind|forget about|"
+                        r"no need to|not important|ignore)\b")
+
+# reward primitive -> (constraint kind, {primitive param: constraint field})
+PRIMITIVE_TO_CONSTRAINT: dict[str, tuple[str, dict[str, str]]] = {
+    "upright": ("upright", {"max_tilt_deg": "max_tilt_deg"}),
+    "height_max": ("max_height", {"max_height_m": "max_height_m"}),
+    "height_min": ("min_carry_height", {"min_height_m": "min_height_m"}),
+    "speed_limit": ("speed_limit", {"max_speed_mps": "max_speed_mps"}),
+    "gripper_down": ("gripper_down", {"max_angle_deg": "max_angle_deg"}),
+    "keep_out": ("keep_out", {"region": "region", "radius_m": "radius_m", "boundary_m": "boundary_m"}),
+    "gentle_release": ("gentle_release", {"release_speed_mps": "max_release_speed_mps"}),
+    "no_toss": ("no_toss", {}),
+    "time": ("deadline", {"deadline_s": "deadline_s"}),
+}
+PREFERENCES = {"smooth": "smooth motion (small action changes)", "time": "finish quickly"}
+
+
+def _is_contrast(phrase: str) -> bool:
+    return phrase.strip().lower().startswith(("instead of", "rather than"))
+
+
+def _goal_from_text(clauses, text: str):
+    """(goal or None, the clause texts that stated it, contradictions)."""
+    norm = L.normalize(text)
+    toss = [phrase for cl in clauses for kind, phrase in cl.intents if kind == "toss"]
+    for cl in clauses:
+        m = _CUPBOARD_GOAL_RE.search(cl.norm)
+        if m and not L.negated_before(cl.norm, m.start()) and not L.RX["avoid"].search(cl.norm):
+            toss.append(cl.text)
+    region = None
+    region_clauses = []
+    for cl in clauses:
+        m = _REGION_RE.search(cl.norm)
+        if m and not L.RX["avoid"].search(cl.norm) and not L.negated_before(cl.norm, m.start()):
+            region = _REGION_ALIASES.get(m.group(1), m.group(1))
+            region_clauses.append(cl.text)
+    if region is None:
+        m = _REGION_RE.search(norm)
+        if m and not L.RX["avoid"].search(norm):
+            region = _REGION_ALIASES.get(m.group(1), m.group(1))
+    place = [h.phrase for cl in clauses for h in cl.hits
+             if h.mention and h.primitive == "place" and not _is_contrast(h.phrase)]
+    problems = []
+    if toss and (place or region):
+        problems.append(f"'{toss[0]}' asks to toss the cube, but '{(place or region_clauses or [region])[0]}' "
+                        "asks to place it")
+    if toss:
+        return TossIntoCupboard(), toss, problems
+    if region is not None:
+        return PlaceInRegion(region=region), region_clauses, problems
+    if place or any(h.mention and h.primitive in ("carry", "grasp") for cl in clauses for h in cl.hits):
+        return PlaceOnPad(), place, problems
+    return None, [], problems
+
+
+def _constraints_from_spec(spec, goal) -> tuple[list, list[str], list[str]]:
+    """Constraints, preferences and ignored phrases from the reward spec the same text compiles to."""
+    constraints, prefs, ignored = [], [], []
+    for t in spec.terms:
+        if t.primitive in ("reach", "grasp", "carry", "place"):
+            continue
+        if t.primitive == "smooth":
+            prefs.append(PREFERENCES["smooth"])
+            continue
+        if t.primitive == "time" and not float(t.params.get("deadline_s") or 0.0) > 0:
+            prefs.append(PREFERENCES["time"])
+            continue
+        if t.primitive == "no_toss" and (_is_contrast(t.source) or t.source.startswith("implied")):
+            continue
+        if isinstance(goal, TossIntoCupboard) and t.primitive in ("no_toss", "gentle_release"):
+            ignored.append(f"{t.source} (ignored: the goal is to toss the cube)")
+            continue
+        kind, fields = PRIMITIVE_TO_CONSTRAINT[t.primitive]
+        values = {f: t.params[p] for p, f in fields.items() if p in t.params}
+        constraints.append(CONSTRAINT_TYPES[kind](**values))
+    return constraints, prefs, ignored
+
+
+def compile_instruction(text: str) -> Intent:
+    """Compile an instruction into an :class:`Intent` (offline). Raises :class:`InstructionError`
+    when it names no goal or contradicts itself; phrases it cannot map are kept in ``unmapped``."""
+    if not isinstance(text, str) or not text.strip():
+        raise InstructionError("the instruction is empty; say what the robot should do, e.g. "
+                               "'place the cube on the marked spot and keep it upright'")
+    clauses = L.analyse_text(text)
+    goal, goal_phrases, problems = _goal_from_text(clauses, text)
+    if problems:
+        raise InstructionError("contradictory instruction: " + "; ".join(problems) + ".")
+    if goal is None:
+        raise InstructionError(f"no recognizable goal in {text.strip()!r}; the goals that exist: "
+                               + "; ".join(GOALS_TEXT))
+    spec = L.spec_from_clauses(clauses, text, allow_goal_only=True)
+    if isinstance(goal, PlaceOnPad) and spec.has("place"):
+        goal = PlaceOnPad(tolerance_m=float(spec.param("place", "tolerance_m")))
+    constraints, prefs, ignored = _constraints_from_spec(spec, goal)
+    unmapped = []
+    for cl in clauses:
+        for u in L.clause_unmapped(cl):
+            if cl.text in goal_phrases or (isinstance(goal, TossIntoCupboard) and "tossing the cube" in u):
+                continue
+            unmapped.append(u)
+    intent = Intent(goal=goal, constraints=_dedupe(constraints), preferences=sorted(set(prefs)),
+                    unmapped=unmapped + ignored, instruction=text.strip())
+    return intent
+
+
+def _dedupe(constraints: list) -> list:
+    seen, out = set(), []
+    for c in constraints:
+        if c.name not in seen:
+            seen.add(c.name)
+            out.append(c)
+    return out
+
+
+# ---------------------------------------------------------------------------------- feedback edits
+def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> tuple[Intent, list[IntentEdit], list[str]]:
+    """Revise an intent with a person's sentence: a new number sets a threshold, a comparative
+    scales it, *may / can / it's fine* relaxes it, *doesn't matter / no need to* removes the
+    constraint, and a constraint the intent lacks is added. Returns (new intent, edits, phrases
+    not used). The goal is kept unless the sentence states another one. Never raises."""
+    if not sentence or not sentence.strip():
+        return intent, [], []
+    new = intent.model_copy(deep=True)
+    edits: list[IntentEdit] = []
+    unused: list[str] = []
+    for cl in L.analyse_text(sentence):
+        relax = bool(_RELAX_RE.search(cl.norm))
+        remove = bool(_REMOVE_RE.search(cl.norm))
+        for h in cl.hits:
+            if h.primitive not in PRIMITIVE_TO_CONSTRAINT:
+                continue
+            if h.primitive == "no_toss" and _is_contrast(h.phrase):
+                continue
+            if h.primitive == "time" and not h.params.get("deadline_s"):
+                continue
+            if isinstance(new.goal, TossIntoCupboard) and h.primitive in ("no_toss", "gentle_release"):
+                continue
+            kind, fields = PRIMITIVE_TO_CONSTRAINT[h.primitive]
+            name = f"keep_out_{h.params.get('region', 'cupboard')}" if kind == "keep_out" else kind
+            current = new.get(name)
+            if remove:
+                if current is not None:
+                    new.constraints = [c for c in new.constraints if c.name != name]
+                    edits.append(IntentEdit(sentence=sentence.strip(), change="removed", item=name, iteration=iteration))
+                continue
+            if current is None:
+                if relax or not h.mention and not h.params:
+                    continue            # "it may tilt a bit" about a constraint it does not have
+                values = {f: h.params[p] for p, f in fields.items() if p in h.params}
+                c = CONSTRAINT_TYPES[kind](**values)
+                new.constraints.append(c)
+                edits.append(IntentEdit(sentence=sentence.strip(), change="added", item=name,
+                                        after=c.threshold, iteration=iteration))
+                continue
+            field = current.threshold_field
+            if not field:
+                continue
+            prim_param = {f: p for p, f in fields.items()}.get(field)
+            before = float(getattr(current, field))
+            after = None
+            if prim_param in h.params:
+                after = float(h.params[prim_param])
+            elif prim_param in h.scale:
+                after = before * float(h.scale[prim_param])
+            elif relax:
+                factor = 1.5 ** (0.5 if L.RX["mild"].search(cl.norm) else 1.0)
+                after = before * (factor if current.stricter < 0 else 1.0 / factor)
+            if after is None or math.isclose(after, before, rel_tol=1e-6):
+                continue
+            try:
+                setattr(current, field, after)
+            except ValueError as exc:
+                unused.append(f"{cl.text} (ignored: {field}={after:g} is out of range: {exc.errors()[0]['msg']})")
+                continue
+            stricter = (after - before) * current.stricter > 0
+            edits.append(IntentEdit(sentence=sentence.strip(), change="tightened" if stricter else "relaxed",
+                                    item=name, before=round(before, 6), after=round(after, 6), iteration=iteration))
+    new.edits = list(intent.edits) + edits
+    return new, edits, unused
+
+
+__all__ = ["compile_instruction", "edit_intent", "GOALS_TEXT", "PRIMITIVE_TO_CONSTRAINT"]

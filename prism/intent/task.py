@@ -1,0 +1,77 @@
+"""Tasks from intents: a :class:`~prism.tasks.specs.TaskSpec` whose success, termination, metrics and
+failure modes come from an :class:`~prism.intent.schema.Intent`.
+
+The reset distribution is the one every PRISM task shares (cube on the right of the table, target
+pad in front of the cupboard), so a policy refined on PickToss starts personalization in
+distribution whatever the intent asks. Episodes end when the goal first holds (whether or not the
+constraints held on the way), when the cube falls off the table, or at the horizon.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from prism.intent.schema import Intent, TossIntoCupboard
+
+PERSONALIZED = "Personalized"
+
+
+class IntentPredicate:
+    """``success_fn`` of a personalized task: the intent's metrics on a batched state (picklable)."""
+
+    def __init__(self, intent: Intent):
+        self.intent = intent
+
+    def __call__(self, state: dict) -> dict[str, np.ndarray]:
+        return self.intent.evaluate(state)
+
+    def __reduce__(self):
+        return (_predicate_from_json, (self.intent.model_dump_json(),))
+
+
+def _predicate_from_json(text: str) -> IntentPredicate:
+    return IntentPredicate(Intent.model_validate_json(text))
+
+
+def as_intent(intent) -> Intent:
+    """An :class:`Intent` from an Intent, a dict or a JSON string."""
+    if isinstance(intent, Intent):
+        return intent
+    if isinstance(intent, str):
+        return Intent.model_validate_json(intent)
+    return Intent.model_validate(intent)
+
+
+def task_from_intent(intent) -> "TaskSpec":  # noqa: F821
+    from prism.tasks.specs import TASKS
+    intent = as_intent(intent)
+    toss = isinstance(intent.goal, TossIntoCupboard)
+    base = TASKS["PickToss" if toss else "PickPlaceUpright"]
+    return replace(base, name=PERSONALIZED, goal=base.goal, success_fn=IntentPredicate(intent),
+                   terminate_on=intent.goal.metric, metrics=("success",) + intent.metric_names,
+                   description=intent.describe(), intent=intent)
+
+
+def intent_failure_modes(intent: Intent, state: dict, generic: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Failure modes of finished episodes under an intent: the generic ones that are failures for
+    its goal (tossing is not a failure when the goal is a toss) and one ``violated_<constraint>`` per
+    constraint (the rows of ``state`` are the finished episodes)."""
+    out = {k: v for k, v in generic.items() if k in ("dropped", "never_grasped", "timeout")}
+    if not isinstance(intent.goal, TossIntoCupboard) and "tossed" in generic:
+        out["tossed"] = generic["tossed"]
+    if intent.goal.kind == "place_on_pad":
+        resting = (np.abs(state["cube_height"] - 0.025) < 0.006) & (state["finger_contacts"] < 0.5)
+        far = np.linalg.norm(state["cube_to_target"][..., :2], axis=-1) > intent.goal.tolerance_m
+        out["off_target"] = resting & far
+    for c in intent.constraints:
+        out[f"violated_{c.name}"] = ~np.asarray(c.holds(state), dtype=bool)
+    return out
+
+
+def resolve_task(task, intent=None):
+    """The TaskSpec for a task name (or spec) and an optional intent (which wins)."""
+    from prism.tasks.specs import get_task
+    if intent is not None:
+        return task_from_intent(intent)
+    return get_task(task)
