@@ -6,7 +6,7 @@
   prism personalize                                      instruction -> reward loop with feedback
   prism eval | export                                    evaluate / export a policy
   prism run | compare                                    the whole pipeline / the paper's comparison
-  prism bench sim|ppo|demos|sandbox                      benchmarks (JSON)
+  prism bench sim|ppo|demos                              benchmarks (JSON)
   prism env render | env state-api                       scene utilities
   prism ui RUNS                                          browse past runs in the browser
 """
@@ -236,9 +236,6 @@ def cmd_bench(a) -> int:
     elif a.what == "ppo":
         from prism.bench.ppo import bench_ppo
         res = bench_ppo(num_envs=a.envs, threads=a.threads, rnn_hidden=a.rnn_hidden, critic_hidden=a.critic_hidden)
-    elif a.what == "sandbox":
-        from prism.bench.sandbox import bench_sandbox
-        res = bench_sandbox(num_envs=a.envs)
     else:
         from prism.demos import bench_demos
         res = bench_demos()
@@ -407,7 +404,7 @@ def build_parser() -> argparse.ArgumentParser:
     co.set_defaults(func=cmd_compare)
 
     b = sub.add_parser("bench", help="benchmarks against a baseline measured in the same run")
-    b.add_argument("what", choices=["sim", "ppo", "demos", "sandbox"])
+    b.add_argument("what", choices=["sim", "ppo", "demos"])
     b.add_argument("--json", action="store_true", help="one-line JSON")
     b.add_argument("--envs", type=int, default=256)
     b.add_argument("--threads", type=int, default=2)
