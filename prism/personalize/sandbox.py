@@ -88,8 +88,7 @@ REWARD_FILENAME = "<reward>"
 DEFAULT_MEMORY_MB = 512     # address space a sandbox worker may allocate beyond its start-up size
 
 
-class RewardError(Exception):
-    """Reward code failed: invalid source, failed to compile, raised, timed out or returned bad output."""
+from prism.errors import RewardError  # noqa: E402
 
 
 class RewardValidationError(RewardError):
