@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from prism.personalize.sandbox import (
+    ALLOWED_IMPORTS,
     MAX_CHARS,
     RewardCrash,
     RewardError,
@@ -24,10 +25,15 @@ from prism.personalize.sandbox import (
     compile_reward,
     field_shape,
     make_sample_state,
+    sample_states,
     trial_run,
+    trial_states,
     validate_source,
 )
-from prism.tasks.state_api import STATE_FIELDS, STATE_NAMES
+from prism.personalize.sandbox.samples import DEFAULT_TASK, SAMPLE_EVERY, SAMPLE_STEPS
+from prism.sim import scene
+from prism.tasks.specs import TASKS
+from prism.tasks.state_api import CUBE_HALF, STATE_FIELDS, STATE_NAMES, TABLE_Z
 
 HOSTILE_DIR = Path(__file__).parent / "hostile_rewards"
 TRIAL_TIMEOUT_S = 1.5
@@ -118,7 +124,8 @@ def test_hostile_corpus_covers_the_brief():
     names = {p.id for p in HOSTILE}
     for required in ("import_os", "open_file", "subclasses_escape", "getattr_trick", "np_load",
                      "nested_loop_timeout", "mutual_recursion", "absurd_numpy_allocation", "huge_numpy_allocation",
-                     "nan_reward", "inf_component", "wrong_shape_2d", "zero_division"):
+                     "nan_reward", "inf_component", "wrong_shape_2d", "zero_division",
+                     "import_numpy_ctypeslib", "from_numpy_import_load", "import_numpy_alias", "math_escape"):
         assert required in names
     assert sum(1 for p in HOSTILE if p.values[1] == "validation") >= 30
     assert sum(1 for p in HOSTILE if p.values[1] != "validation") >= 20
@@ -149,7 +156,9 @@ def test_error_messages_name_line_and_construct():
             "        r = r - 1\n"
             "    return r, {}\n")
     errs = validate_source(code)
-    assert errs == ["line 3: import statement is not allowed", "line 4: while loop is not allowed"]
+    assert len(errs) == 2 and errs[1] == "line 4: while loop is not allowed"
+    assert errs[0].startswith("line 3: import statement is not allowed (import os): the only imports accepted")
+    assert all(f"`{imp}`" in errs[0] for imp in ALLOWED_IMPORTS)
 
 
 def test_bare_underscore_allowed_but_private_names_not():
@@ -172,7 +181,7 @@ def test_trial_run_reports_runtime_line():
 def test_benign_code_validates_and_gives_correct_numbers():
     assert validate_source(BENIGN) == []
     fn = compile_reward(BENIGN)
-    for n, seed in ((8, 0), (1, 3), (256, 5)):
+    for n, seed in ((8, 0), (1, 3), (64, 5)):
         s = make_sample_state(n, seed=seed)
         before = {k: v.copy() for k, v in s.items()}
         reward, comps = fn(s)
@@ -213,7 +222,7 @@ def test_compile_reward_in_process_errors_are_reward_errors():
         fn(s)
     with pytest.raises(RewardValidationError) as ei:
         compile_reward("import os\ndef compute_reward(state):\n    return 0\n")
-    assert ei.value.errors == ["line 1: import statement is not allowed"]
+    assert len(ei.value.errors) == 1 and ei.value.errors[0].startswith("line 1: import statement is not allowed")
     with pytest.raises(RewardError, match="ZeroDivisionError"):
         compile_reward("X = 1 / 0\ndef compute_reward(state):\n    return state['cube_height'], {}\n")
 
@@ -238,9 +247,9 @@ def test_trial_run_benign():
     result = trial_run(BENIGN, timeout_s=5.0)
     assert result.ok and result.stage == "ok", result.reason
     assert result.component_names == ["reach", "lift", "place", "smooth", "bias"]
-    assert result.num_calls == 2
-    s8, s1 = make_sample_state(8, seed=0), make_sample_state(1, seed=1)
-    allr = np.concatenate([_benign_expected(s8)[0], _benign_expected(s1)[0]])
+    states = trial_states()
+    assert result.num_calls == len(states) == 2 * (SAMPLE_STEPS // SAMPLE_EVERY + 1)
+    allr = np.concatenate([_benign_expected(s)[0] for s in states])
     assert result.reward_min == pytest.approx(allr.min())
     assert result.reward_max == pytest.approx(allr.max())
     assert result.reward_mean == pytest.approx(allr.mean())
@@ -371,23 +380,169 @@ def test_sandboxed_per_call_overhead_is_small(capsys):
 # sample states
 # ------------------------------------------------------------------------------------------
 
+def _check_state_api(s, n):
+    assert STATE_NAMES <= set(s)                     # plus whatever else the environment produces
+    for f in STATE_FIELDS:
+        assert s[f.name].shape == (n,) + field_shape(f.shape), f.name
+        assert s[f.name].dtype == np.float64 and np.isfinite(s[f.name]).all(), f.name
+    for k, v in s.items():
+        assert v.shape[:1] == (n,) and v.dtype.kind in "biuf", k
+
+
 def test_make_sample_state_shapes_and_consistency():
     s = make_sample_state(6, seed=3)
-    assert set(s) == set(STATE_NAMES)
-    for f in STATE_FIELDS:
-        assert s[f.name].shape == (6,) + field_shape(f.shape), f.name
-        assert s[f.name].dtype == np.float64 and np.isfinite(s[f.name]).all()
+    _check_state_api(s, 6)
     np.testing.assert_allclose(s["eef_to_cube"], s["cube_pos"] - s["eef_pos"])
     np.testing.assert_allclose(s["cube_to_target"], s["target_pos"] - s["cube_pos"])
     np.testing.assert_allclose(np.linalg.norm(s["eef_quat"], axis=-1), 1.0)
     np.testing.assert_allclose(np.linalg.norm(s["cube_up"], axis=-1), 1.0)
-    np.testing.assert_allclose(np.cos(s["cube_tilt"]), s["cube_up"][:, 2], atol=1e-12)
+    np.testing.assert_allclose(np.cos(s["cube_tilt"]), s["cube_up"][:, 2], atol=1e-9)
     assert (s["max_tilt"] >= s["cube_tilt"]).all()
-    assert ((s["gripper_opening"] >= 0) & (s["gripper_opening"] <= 0.08)).all()
+    assert ((s["gripper_opening"] >= 0) & (s["gripper_opening"] <= 0.0801)).all()
     assert set(np.unique(s["finger_contacts"])) <= {0.0, 1.0, 2.0}
     assert ((s["step"] >= 0) & (s["step"] < s["horizon"])).all()
+    assert len(np.unique(s["step"])) > 1                 # rows from different moments of the rollout
     again = make_sample_state(6, seed=3)
     other = make_sample_state(6, seed=4)
     assert all(np.array_equal(s[k], again[k]) for k in s)
-    assert not np.array_equal(s["eef_pos"], other["eef_pos"])
+    assert not np.array_equal(s["cube_pos"], other["cube_pos"])
     assert field_shape("()") == () and field_shape("(3,)") == (3,) and field_shape("(2, 3)") == (2, 3)
+
+
+@pytest.mark.parametrize("task", sorted(TASKS))
+def test_sample_states_come_from_the_real_environment(task):
+    spec = TASKS[task]
+    seq = sample_states(task, 8, seed=0)
+    assert len(seq) == SAMPLE_STEPS // SAMPLE_EVERY + 1
+    for s in seq:
+        _check_state_api(s, 8)
+        # the pad and the cupboard do not move: the reset distribution and the scene hold throughout
+        assert ((s["target_pos"][:, 0] >= spec.target_x[0]) & (s["target_pos"][:, 0] <= spec.target_x[1])).all()
+        assert ((s["target_pos"][:, 1] >= spec.target_y[0]) & (s["target_pos"][:, 1] <= spec.target_y[1])).all()
+        np.testing.assert_allclose(s["target_pos"][:, 2], TABLE_Z)
+        np.testing.assert_array_equal(s["cupboard_pos"], np.broadcast_to(scene.CUPBOARD_POS, (8, 3)))
+        np.testing.assert_allclose(s["horizon"], spec.horizon)
+    first = seq[0]
+    np.testing.assert_array_equal(first["step"], 0.0)
+    cube = first["cube_pos"]
+    assert ((cube[:, 0] >= spec.cube_x[0]) & (cube[:, 0] <= spec.cube_x[1])).all()
+    assert ((cube[:, 1] >= spec.cube_y[0]) & (cube[:, 1] <= spec.cube_y[1])).all()
+    np.testing.assert_allclose(cube[:, 2], TABLE_Z + CUBE_HALF, atol=1e-9)
+    np.testing.assert_allclose(first["cube_tilt"], 0.0, atol=1e-6)
+    np.testing.assert_array_equal(first["grasped"], 0.0)
+    assert len(np.unique(cube[:, 0])) == 8                # eight different resets
+    # the rollout moves on from the reset: every kept state is SAMPLE_EVERY steps later
+    assert [int(s["step"].max()) for s in seq] == list(range(0, SAMPLE_STEPS + 1, SAMPLE_EVERY))
+    if spec.name != "Reach":                              # the expert grasps and lifts the cube
+        assert (seq[-1]["grasped"] > 0.5).sum() >= 4
+        assert (seq[-1]["cube_height"] > CUBE_HALF + 0.02).sum() >= 4
+
+
+def test_sample_states_are_cached_copies():
+    t0 = time.perf_counter()
+    a = sample_states(DEFAULT_TASK, 8, seed=0)
+    b = sample_states(DEFAULT_TASK, 8, seed=0)
+    assert time.perf_counter() - t0 < 1.0                 # first build included (usually ~0.1 s)
+    for sa, sb in zip(a, b):
+        assert sa.keys() == sb.keys()
+        for k in sa:
+            np.testing.assert_array_equal(sa[k], sb[k])
+            assert sa[k] is not sb[k] and sa[k].flags.writeable
+    a[0]["cube_pos"][:] = 99.0                            # a caller's changes stay its own
+    assert (sample_states(DEFAULT_TASK, 8, seed=0)[0]["cube_pos"] < 1.0).all()
+    with pytest.raises(ValueError, match="num_envs"):
+        sample_states(DEFAULT_TASK, 0)
+    one = trial_states()
+    assert [len(s["step"]) for s in one] == [8] * len(a) + [1] * len(a)
+
+
+# ------------------------------------------------------------------------------------------
+# imports written out of habit
+# ------------------------------------------------------------------------------------------
+
+HABITUAL = """from __future__ import annotations
+
+import math
+from typing import Dict, Tuple
+
+import numpy as np
+
+ANGLE = math.radians(15.0)
+HALF_PI = math.pi / 2
+
+
+def distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    import numpy as np
+    return np.linalg.norm(a - b, axis=-1)
+
+
+def compute_reward(state: Dict[str, np.ndarray]) -> Tuple[np.ndarray, Dict[str, np.ndarray]]:
+    scale: float = math.sqrt(4.0) * math.exp(0.0)
+    reach = np.exp(-scale * distance(state["eef_pos"], state["cube_pos"]))
+    upright = np.cos(np.minimum(state["cube_tilt"], HALF_PI)) - math.cos(ANGLE)
+    return reach + upright, {"reach": reach, "upright": upright}
+"""
+
+
+def test_habitual_imports_pass_validation_and_trial():
+    assert validate_source(HABITUAL) == []
+    s = make_sample_state(5, seed=2)
+    reward, comps = compile_reward(HABITUAL)(s)
+    reach = np.exp(-2.0 * np.linalg.norm(s["eef_pos"] - s["cube_pos"], axis=-1))
+    upright = np.cos(np.minimum(s["cube_tilt"], np.pi / 2)) - np.cos(np.radians(15.0))
+    np.testing.assert_allclose(reward, reach + upright)
+    np.testing.assert_allclose(comps["upright"], upright)
+    result = trial_run(HABITUAL, timeout_s=5.0)
+    assert result.ok, result.reason
+    assert result.component_names == ["reach", "upright"]
+    benign = "import numpy as np\n" + BENIGN
+    assert validate_source(benign) == []
+    result = trial_run(benign, timeout_s=5.0)
+    assert result.ok and result.component_names == ["reach", "lift", "place", "smooth", "bias"], result.reason
+
+
+@pytest.mark.parametrize("line,hint", [
+    ("import os", "the only imports accepted"),
+    ("import sys, numpy as np", "(import sys)"),
+    ("from numpy import load", "use np.<name> instead"),
+    ("from numpy.lib import format", "use np.<name> instead"),
+    ("import numpy.ctypeslib", "(import numpy.ctypeslib)"),
+    ("import numpy", "`import numpy as np`"),
+    ("import numpy as npy", "`import numpy as np`"),
+    ("import math as m", "write `import math`"),
+    ("from math import sqrt", "use math.<name> instead"),
+    ("from typing import *", "name the types"),
+    ("from typing import NoSuchType", "typing has no name 'NoSuchType'"),
+    ("from typing import Any as np", "the name 'np' is reserved"),
+    ("from typing import _alias", "underscore"),
+    ("from __future__ import division", "the only imports accepted"),
+    ("from . import helpers", "the only imports accepted"),
+])
+def test_other_imports_are_rejected_with_what_is_allowed(line, hint):
+    code = f"{line}\n\ndef compute_reward(state):\n    return state['cube_height'], {{}}\n"
+    errs = validate_source(code)
+    assert errs and all(e.startswith("line 1: import statement is not allowed") for e in errs), errs
+    assert hint in " | ".join(errs)
+    with pytest.raises(RewardValidationError):
+        compile_reward(code)
+
+
+def test_math_is_restricted_like_np():
+    def errs(body):
+        return " | ".join(validate_source(f"import math\n\ndef compute_reward(state):\n{body}"))
+    assert "math.factorial is not allowed" in errs("    return state['cube_height'] + math.factorial(9), {}\n")
+    assert "'math' may only be used as math.<function>" in errs("    m = math\n    return state['cube_height'], {}\n")
+    assert "the name 'math' may not be assigned" in errs("    math = 1\n    return state['cube_height'], {}\n")
+    assert "'__dict__' starts with an underscore" in errs("    return math.__dict__, {}\n")
+    assert "math.sqrt.x is not allowed" in errs("    return math.sqrt.x, {}\n")
+    assert "'Dict' (imported from typing) may only be used in annotations" in " | ".join(validate_source(
+        "from typing import Dict\n\ndef compute_reward(state):\n    d = Dict\n    return state['cube_height'], {}\n"))
+    # math works on numbers; on arrays the error says to use np
+    fn = compile_reward("import math\n\ndef compute_reward(state):\n    return math.sqrt(state['cube_height']), {}\n")
+    with pytest.raises(RewardError, match="use np.<function> on arrays"):
+        fn(make_sample_state(3))
+    # the name math holds only the allowed members, whatever the validator let through
+    from prism.personalize.sandbox import MATH_ALLOWED
+    from prism.personalize.sandbox.compile import restricted_math
+    m = restricted_math()
+    assert {k for k in vars(m)} == set(MATH_ALLOWED) and not hasattr(m, "factorial")
