@@ -26,11 +26,10 @@ e.g. ``prism.il.dataset.DatasetError`` is :class:`DatasetError`). Where an error
     ├── RenderError (RuntimeError)        offscreen rendering is unavailable
     └── PipelineError (RuntimeError)      a run directory or stage cannot be used
 
-Module-specific subclasses: ``prism.il.dataset.EmptySplitError`` (DatasetError),
+Modules define narrower subclasses of these, e.g. ``prism.il.dataset.EmptySplitError`` (DatasetError),
 ``prism.personalize.prompts.NoCodeError`` (LLMError, ValueError),
-``prism.personalize.feedback.FeedbackChannelError`` (FeedbackError, RuntimeError) and
-``FeedbackFileError`` (FeedbackError, ValueError), and the sandbox's ``RewardValidationError``,
-``RewardTimeout`` and ``RewardCrash`` (RewardError).
+``prism.personalize.feedback.FeedbackFileError`` (FeedbackError, ValueError) and the sandbox's
+``RewardValidationError``, ``RewardTimeout`` and ``RewardCrash`` (RewardError).
 """
 from __future__ import annotations
 
