@@ -6,7 +6,7 @@
   prism personalize                                      instruction -> reward loop with feedback
   prism eval | export                                    evaluate / export a policy
   prism run | compare                                    the whole pipeline / the paper's comparison
-  prism bench sim|ppo|demos                              benchmarks (JSON)
+  prism bench sim|ppo|demos|sandbox                      benchmarks (JSON)
   prism env render | env state-api                       scene utilities
   prism ui RUNS                                          browse past runs in the browser
 """
@@ -203,11 +203,35 @@ def cmd_personalize(a) -> int:
     s = personalize_stage(a.policy, a.out, instruction=a.instruction, llm=a.llm, model=a.model,
                           feedback=a.feedback, feedback_file=a.feedback_file, mode=a.mode, task=a.task,
                           dataset=a.dataset, preset=a.preset, executor=a.executor, workers=a.workers,
-                          feedback_timeout=a.feedback_timeout, seed=a.seed,
+                          feedback_timeout=a.feedback_timeout, seed=a.seed, intent=a.intent, confirm=not a.yes,
                           overrides={k: v for k, v in (("goal_input_gain", a.goal_input_gain),
                                                        ("gripper_mean_gain", a.gripper_mean_gain)) if v is not None})
-    print(f"personalized success on {s['task']}: {100 * s['success_rate']:.1f} % (place "
-          f"{100 * s['place_success']:.1f} %, upright {100 * s['upright_success']:.1f} %)")
+    rates = ", ".join(f"{k.removesuffix('_success')} {100 * v:.1f} %" for k, v in (s.get("intent_metrics") or {}).items())
+    print(f"personalized success: {100 * s['success_rate']:.1f} % ({rates})")
+    for u in s.get("unmapped", []):
+        print(f"  not understood (ignored): {u}")
+    if s.get("policy"):
+        print(f"  policy: {s['policy']}")
+    return 0
+
+
+def cmd_intent(a) -> int:
+    from prism.intent import intent_conflicts, intent_notes
+    from prism.pipeline import resolve_intent
+    intent = resolve_intent(a.instruction, a.intent, llm=a.llm, model=a.model)
+    conflicts = intent_conflicts(intent)
+    if a.json:
+        _print_json({"intent": intent.model_dump(), "success_predicate": intent.describe(),
+                     "conflicts": conflicts, "notes": intent_notes(intent)})
+    else:
+        print(intent.describe())
+        for n in intent_notes(intent):
+            print(f"note: {n}")
+        for c in conflicts:
+            print(f"conflict: {c}")
+    if conflicts:
+        from prism.intent import IntentConflictError
+        raise IntentConflictError("the intent cannot be met: " + "; ".join(conflicts))
     return 0
 
 
@@ -236,6 +260,21 @@ def cmd_bench(a) -> int:
     elif a.what == "ppo":
         from prism.bench.ppo import bench_ppo
         res = bench_ppo(num_envs=a.envs, threads=a.threads, rnn_hidden=a.rnn_hidden, critic_hidden=a.critic_hidden)
+    elif a.what == "sandbox":
+        from prism.bench.sandbox import bench_sandbox
+        res = bench_sandbox(num_envs=a.envs)
+    elif a.what == "personalize":
+        from prism.bench.personalize import PUBLIC_SUITE, bench_personalize, format_table
+        if not a.policy:
+            from prism.errors import ConfigError
+            raise ConfigError("bench personalize needs --policy (a refined checkpoint, e.g. runs/X/refine/policy.pt)")
+        res = bench_personalize(a.policy, suite=a.suite or PUBLIC_SUITE,
+                                cases=[c for c in (a.cases or "").split(",") if c] or None, out=a.out,
+                                dataset=a.dataset, modes=tuple(m for m in a.modes.split(",") if m),
+                                preset=a.preset, progress=not a.json)
+        if not a.json:
+            print(format_table(res))
+            return 0
     else:
         from prism.demos import bench_demos
         res = bench_demos()
@@ -376,9 +415,21 @@ def build_parser() -> argparse.ArgumentParser:
     pe.add_argument("--gripper-mean-gain", type=float,
                     help="scale the start policy's gripper pre-activation by this, keeping its sign, so "
                          "fine-tuning can learn to let go (default 0.25; 1 disables it)")
+    pe.add_argument("--intent", help="an intent file (JSON/YAML, as `prism intent --json` prints under 'intent') "
+                                     "instead of compiling the instruction")
+    pe.add_argument("--yes", action="store_true",
+                    help="do not ask before training (without a terminal it never asks)")
     pe.add_argument("--seed", type=int, default=0)
     pe.add_argument("--out", required=True)
     pe.set_defaults(func=cmd_personalize)
+
+    it = sub.add_parser("intent", help="compile an instruction into an intent and print its success predicate")
+    it.add_argument("instruction", nargs="?", default=None, help="what the person wants, in words")
+    it.add_argument("--intent", help="check and print an intent file instead")
+    it.add_argument("--llm", choices=["offline", "openai"], default="offline", help="who compiles it (default offline)")
+    it.add_argument("--model", help="LLM model name (or PRISM_LLM_MODEL)")
+    it.add_argument("--json", action="store_true", help="print JSON: the intent, the predicate in words, conflicts")
+    it.set_defaults(func=cmd_intent)
 
     ru = sub.add_parser("run", help="the whole pipeline, offline, with a report")
     ru.add_argument("--preset", choices=["quick", "default"], default="default")
@@ -404,7 +455,14 @@ def build_parser() -> argparse.ArgumentParser:
     co.set_defaults(func=cmd_compare)
 
     b = sub.add_parser("bench", help="benchmarks against a baseline measured in the same run")
-    b.add_argument("what", choices=["sim", "ppo", "demos"])
+    b.add_argument("what", choices=["sim", "ppo", "demos", "sandbox", "personalize"])
+    b.add_argument("--suite", help="personalize: a suite file (default: the public suite)")
+    b.add_argument("--cases", help="personalize: comma-separated case names (default: all)")
+    b.add_argument("--policy", help="personalize: the refined checkpoint every case starts from")
+    b.add_argument("--dataset", help="personalize: the demo dataset (deadline checks)")
+    b.add_argument("--modes", default="hybrid,auto", help="personalize: modes to run (default hybrid,auto)")
+    b.add_argument("--preset", choices=["quick", "default"], default="default", help="personalize: budget preset")
+    b.add_argument("--out", default="runs/bench-personalize", help="personalize: output folder (resumable)")
     b.add_argument("--json", action="store_true", help="one-line JSON")
     b.add_argument("--envs", type=int, default=256)
     b.add_argument("--threads", type=int, default=2)

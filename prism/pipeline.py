@@ -139,27 +139,95 @@ def resolve_personalize_config(preset: str = "default", task: str = "PickPlaceUp
 def personalize_stage(policy, out, instruction=None, llm="offline", model=None, feedback="simulated",
                       feedback_file=None, mode="hybrid", task="PickPlaceUpright", dataset=None, preset="default",
                       executor="local", workers: int | None = None, feedback_timeout=None, seed=0,
-                      overrides: dict | None = None, progress: bool = True, share_prefix_from=None) -> dict:
+                      overrides: dict | None = None, progress: bool = True, share_prefix_from=None,
+                      intent=None, feedback_channel=None, confirm: bool = False) -> dict:
     """``workers``: candidates trained at once (None: the preset's, else 1). ``share_prefix_from``: a
     hybrid run of the same loop whose iterations before its first human prompt an auto run takes over
-    instead of training them again (prism compare)."""
+    instead of training them again (prism compare). ``intent``: what success means (an Intent, its
+    dict, or None: compiled from the instruction, by the LLM when ``llm`` is one, else offline).
+    ``feedback_channel``: a ready channel (e.g. a simulated person) instead of ``feedback``.
+    ``confirm``: show the intent and ask before training when a person is at a terminal."""
     from prism.personalize.loop import PersonalizationLoop
     cfg = resolve_personalize_config(preset, task=task, instruction=instruction, mode=mode, executor=executor,
                                      workers=workers, seed=seed, overrides=overrides)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    intent = resolve_intent(cfg.instruction, intent, llm, model, out)
+    show_intent(intent, out, ask=confirm, progress=progress)
     author = make_author(llm, model, cache_dir=out / "llm_cache", seed=seed)
-    channel = make_feedback(feedback if mode == "hybrid" else "none", out, feedback_file, feedback_timeout, seed)
+    channel = feedback_channel if feedback_channel is not None or mode != "hybrid" else \
+        make_feedback(feedback, out, feedback_file, feedback_timeout, seed)
     from prism.rewards.terms import BUILTIN_TERMS
     base_doc = f"- task_success (weight 1): {BUILTIN_TERMS['task_success'][1]}"
     loop = PersonalizationLoop(cfg, out, policy, author, channel, dataset=dataset, base_terms_doc=base_doc,
-                               progress=progress, share_prefix_from=share_prefix_from)
+                               progress=progress, share_prefix_from=share_prefix_from, intent=intent)
     try:
         summary = loop.run()
     finally:
         if channel is not None and hasattr(channel, "close"):
             channel.close()
     return summary
+
+
+def resolve_intent(instruction: str, intent=None, llm: str = "offline", model: str | None = None,
+                   out: Path | None = None):
+    """The run's intent: the one given (an Intent, dict or JSON/YAML file path), the one stored in
+    ``out`` by an earlier start of this run, or the instruction compiled (LLM or offline)."""
+    from prism.intent import Intent, as_intent, compile_instruction
+    if intent is not None:
+        if isinstance(intent, (str, Path)) and Path(intent).suffix in (".json", ".yaml", ".yml"):
+            return load_intent_file(intent)
+        return as_intent(intent)
+    stored = out / "intent_start.json" if out is not None else None
+    if stored is not None and stored.exists():
+        return Intent.model_validate_json(stored.read_text())
+    if llm == "openai":
+        from prism.intent.llm import LLMIntentCompiler
+        kwargs = {"model": model} if model else {}
+        return LLMIntentCompiler.from_env(**kwargs).compile(instruction).intent
+    return compile_instruction(instruction)
+
+
+def load_intent_file(path) -> "Intent":  # noqa: F821
+    """An intent from a JSON or YAML file; errors name the file and the field."""
+    import yaml
+    from pydantic import ValidationError
+
+    from prism.errors import ConfigError
+    from prism.intent import Intent
+    p = Path(path)
+    try:
+        data = yaml.safe_load(p.read_text()) if p.suffix in (".yaml", ".yml") else json.loads(p.read_text())
+    except (OSError, ValueError, yaml.YAMLError) as exc:
+        raise ConfigError(f"intent file {p}: cannot read it ({exc})") from exc
+    try:
+        return Intent.model_validate(data)
+    except ValidationError as exc:
+        errs = "; ".join(f"{'.'.join(str(x) for x in e['loc'])}: {e['msg']}" for e in exc.errors()[:6])
+        raise ConfigError(f"intent file {p}: {errs}") from exc
+
+
+def show_intent(intent, out: Path, ask: bool = False, progress: bool = True) -> None:
+    """Print the intent and its success predicate; with ``ask`` and a terminal, ask to go on.
+    What was shown is stored in the run directory (``intent_start.json``, ``intent_shown.txt``)."""
+    import sys
+
+    from prism.intent import intent_notes
+    text = intent.describe()
+    notes = intent_notes(intent)
+    shown = "\n".join(["Success will be measured as:", *("  " + ln for ln in text.splitlines()),
+                       *("  note: " + n for n in notes)])
+    if progress or ask:
+        print(shown, flush=True)
+    first = not (out / "intent_start.json").exists()
+    if ask and first and sys.stdin.isatty():
+        answer = input("Train for this? [Y/n] ").strip().lower()
+        if answer not in ("", "y", "yes"):
+            raise PipelineError("stopped before training: edit the intent (prism intent INSTRUCTION --json > "
+                                "intent.json, then --intent intent.json) or change the instruction")
+    out.mkdir(parents=True, exist_ok=True)
+    _write_json(out / "intent_start.json", intent.model_dump())
+    (out / "intent_shown.txt").write_text(shown + "\n")
 
 
 # ------------------------------------------------------------------ prism run

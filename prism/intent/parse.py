@@ -130,7 +130,7 @@ def compile_instruction(text: str) -> Intent:
     if goal is None:
         raise InstructionError(f"no recognizable goal in {text.strip()!r}; the goals that exist: "
                                + "; ".join(GOALS_TEXT))
-    spec = L.spec_from_clauses(clauses, text, allow_goal_only=True)
+    spec = L.spec_from_clauses(clauses, text, clamp=False)
     if isinstance(goal, PlaceOnPad) and spec.has("place"):
         goal = PlaceOnPad(tolerance_m=float(spec.param("place", "tolerance_m")))
     constraints, prefs, ignored = _constraints_from_spec(spec, goal)
@@ -165,10 +165,27 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     new = intent.model_copy(deep=True)
     edits: list[IntentEdit] = []
     unused: list[str] = []
+    # one hit per constraint over the sentence's clauses ("keep it upright, within 10 degrees" is two
+    # clauses about one constraint), with the clause's relax / remove words
+    merged: dict[str, tuple] = {}
     for cl in L.analyse_text(sentence):
         relax = bool(_RELAX_RE.search(cl.norm))
         remove = bool(_REMOVE_RE.search(cl.norm))
+        mild = bool(L.RX["mild"].search(cl.norm))
         for h in cl.hits:
+            key = f"keep_out_{h.params.get('region', 'cupboard')}" if h.primitive == "keep_out" else h.primitive
+            if key not in merged:
+                merged[key] = (L.Hit(h.primitive, h.phrase, dict(h.params), dict(h.scale), h.mention),
+                               relax, remove, mild, cl.text)
+                continue
+            m, r0, d0, mi0, text = merged[key]
+            m.params.update(h.params)
+            m.mention = m.mention or h.mention
+            for k, f in h.scale.items():
+                m.scale[k] = m.scale.get(k, 1.0) * f
+            merged[key] = (m, r0 or relax, d0 or remove, mi0 or mild, text)
+    for h, relax, remove, mild, clause_text in merged.values():
+        if True:
             if h.primitive not in PRIMITIVE_TO_CONSTRAINT:
                 continue
             if h.primitive == "no_toss" and _is_contrast(h.phrase):
@@ -205,14 +222,14 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             elif prim_param in h.scale:
                 after = before * float(h.scale[prim_param])
             elif relax:
-                factor = 1.5 ** (0.5 if L.RX["mild"].search(cl.norm) else 1.0)
+                factor = 1.5 ** (0.5 if mild else 1.0)
                 after = before * (factor if current.stricter < 0 else 1.0 / factor)
             if after is None or math.isclose(after, before, rel_tol=1e-6):
                 continue
             try:
                 setattr(current, field, after)
             except ValueError as exc:
-                unused.append(f"{cl.text} (ignored: {field}={after:g} is out of range: {exc.errors()[0]['msg']})")
+                unused.append(f"{clause_text} (ignored: {field}={after:g} is out of range: {exc})")
                 continue
             stricter = (after - before) * current.stricter > 0
             edits.append(IntentEdit(sentence=sentence.strip(), change="tightened" if stricter else "relaxed",

@@ -203,7 +203,7 @@ class KeepOut(_Constraint):
     interior floor centre, or beyond ``boundary_m`` to the left (+y) or right (-y)."""
     kind: Literal["keep_out"] = "keep_out"
     region: Literal["cupboard", "left", "right"] = "cupboard"
-    radius_m: float = Field(0.2, gt=0.0, le=1.0, description="cupboard: the zone's radius (m)")
+    radius_m: float = Field(0.15, gt=0.0, le=1.0, description="cupboard: the zone's radius (m)")
     boundary_m: float = Field(0.25, ge=0.0, le=0.7, description="left/right: the zone starts this far from y = 0 (m)")
 
     @property

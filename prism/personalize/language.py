@@ -689,8 +689,9 @@ analyse_text = _analyse_text
 clause_unmapped = _clause_unmapped
 
 
-def spec_from_clauses(clauses: list, text: str, allow_goal_only: bool = False) -> RewardSpec:
-    """The terms the clauses ask for, merged (no contradiction checks, no error when empty)."""
+def spec_from_clauses(clauses: list, text: str, clamp: bool = True) -> RewardSpec:
+    """The terms the clauses ask for, merged (no contradiction checks, no error when empty).
+    ``clamp=False`` keeps the numbers as stated (the intent reports what was asked, bounds or not)."""
     spec = RewardSpec(instruction=text.strip())
     for h, _solo in _merged_hits(clauses):
         _apply_hit(spec, h)
@@ -698,5 +699,6 @@ def spec_from_clauses(clauses: list, text: str, allow_goal_only: bool = False) -
         for intent, phrase in cl.intents:
             if intent == "fast":
                 spec.ensure("time", source=phrase)
-    spec.clamp()
+    if clamp:
+        spec.clamp()
     return spec

@@ -29,6 +29,7 @@ from prism.personalize.types import AuthorRequest, Checkpoint, Feedback
 DEFAULT_INSTRUCTION = ("Place the cube on the table at the marked spot instead of tossing it, "
                        "and keep it upright the whole time")
 MODES = ("hybrid", "auto", "eureka-only")
+STATE_FORMAT = "prism-personalize-2"
 # a hybrid run's state at its first human prompt: where an auto run of the same loop can take over
 PREFIX_SNAPSHOT = "state_at_first_prompt.json"
 # config fields that change how a loop runs, not what it computes
@@ -98,8 +99,16 @@ class PersonalizeConfig:
 class PersonalizationLoop:
     def __init__(self, cfg: PersonalizeConfig, out_dir: str | Path, init_policy: str | Path | None,
                  author, feedback=None, executor=None, dataset: str | Path | None = None,
-                 base_terms_doc: str = "", progress: bool = True, share_prefix_from: str | Path | None = None):
+                 base_terms_doc: str = "", progress: bool = True, share_prefix_from: str | Path | None = None,
+                 intent=None):
+        """``intent``: what success means (a prism.intent.Intent or its dict); None compiles the
+        instruction offline. It is checked before anything trains."""
+        from prism.intent import as_intent, check_intent, compile_instruction
+        from prism.intent.check import shortest_demo_seconds
         self.cfg, self.out = cfg, Path(out_dir)
+        intent = as_intent(intent) if intent is not None else compile_instruction(cfg.instruction)
+        check_intent(intent, shortest_demo_seconds(str(dataset) if dataset else None))
+        self.start_intent = intent
         self.out.mkdir(parents=True, exist_ok=True)
         self.author, self.feedback = author, feedback
         if executor is None:
@@ -127,8 +136,9 @@ class PersonalizationLoop:
                 st = json.loads(p.read_text())
             except json.JSONDecodeError as exc:
                 raise PersonalizeError(f"{p} is corrupted ({exc}); remove it to restart personalization") from exc
-            if st.get("format") != "prism-personalize-1":
-                raise PersonalizeError(f"{p} was written by another PRISM version (format {st.get('format')!r})")
+            if st.get("format") != STATE_FORMAT:
+                raise PersonalizeError(f"{p} was written by an older PRISM version (format {st.get('format')!r}, "
+                                       f"this one reads {STATE_FORMAT}); use a new --out")
             if st.get("config", {}).get("instruction") != self.cfg.instruction or \
                     st.get("config", {}).get("mode") != self.cfg.mode:
                 raise PersonalizeError(f"{p} belongs to a run with another instruction or mode; use a new --out")
@@ -138,11 +148,16 @@ class PersonalizationLoop:
             if st is not None:
                 write_json_atomic(p, st)
                 return st
-        return {"format": "prism-personalize-1", "config": asdict(self.cfg), "completed": 0,
+        return {"format": STATE_FORMAT, "config": asdict(self.cfg), "completed": 0,
+                "intent": self.start_intent.model_dump(), "start_intent": self.start_intent.model_dump(),
                 "best": {"fitness": -1.0, "policy": self._start_policy(), "code": "", "iteration": -1},
                 "metrics": [], "feedback_history": [], "reflection": "", "human_feedback": "",
                 "errors": [], "tokens": {"prompt": 0, "completion": 0}, "accepted": False,
                 "env_steps": 0, "wall_s": 0.0}
+
+    def _start_task(self):
+        from prism.intent import task_from_intent
+        return task_from_intent(self.start_intent)
 
     def _start_policy(self) -> str | None:
         """The checkpoint the first iteration fine-tunes: the refined policy with its goal inputs
@@ -157,12 +172,22 @@ class PersonalizationLoop:
             model, meta = load_checkpoint(self.init_policy)
         except CheckpointError as exc:
             raise PersonalizeError(str(exc)) from exc
-        model.amplify_inputs(goal_obs_dims(cfg.task), float(cfg.goal_input_gain))
+        model.amplify_inputs(goal_obs_dims(self._start_task()), float(cfg.goal_input_gain))
         model.soften_action_means([GRIPPER_ACTION_DIM], float(cfg.gripper_mean_gain))
         keep = {k: v for k, v in meta.items() if k not in _RESERVED}   # save_checkpoint writes those
         keep["source"] = (f"{self.init_policy} with goal inputs amplified x{cfg.goal_input_gain:g} "
                           f"and the gripper mean's pre-activation scaled x{cfg.gripper_mean_gain:g}")
         return str(save_checkpoint(self.out / "start_policy.pt", model, keep))
+
+    @property
+    def intent(self):
+        """The current intent (feedback may have changed it since the start)."""
+        from prism.intent import Intent
+        return Intent.model_validate(self.state["intent"])
+
+    def _task(self):
+        from prism.intent import task_from_intent
+        return task_from_intent(self.intent)
 
     def _save_state(self) -> None:
         write_json_atomic(self._state_path(), self.state)
@@ -276,9 +301,12 @@ class PersonalizationLoop:
         best_i = max(range(len(results)), key=lambda i: (bool(results[i]) and results[i].get("status") == "ok",
                                                           results[i].get("fitness", 0.0) if results[i] else -1.0))
         best = results[best_i]
+        intent = self.intent
+        bm = best.get("metrics", {})
         row = {"iteration": it + 1, "success": best.get("fitness", 0.0),
-               "place_success": best.get("metrics", {}).get("place_success", 0.0),
-               "upright_success": best.get("metrics", {}).get("upright_success", 0.0),
+               "place_success": bm.get("place_success", 0.0),
+               "upright_success": bm.get("upright_success", 0.0),
+               "intent_metrics": {k: bm.get(k, 0.0) for k in intent.metric_names},
                "failure_modes": best.get("failure_modes", {}), "env_steps": st["env_steps"],
                "candidate": best_i, "status": best.get("status"),
                "candidates": [{"fitness": r.get("fitness", 0.0), "status": r.get("status"),
@@ -289,15 +317,16 @@ class PersonalizationLoop:
             if best["fitness"] >= st["best"]["fitness"]:
                 st["best"] = {"fitness": best["fitness"], "policy": best["policy"], "code": codes[best_i],
                               "iteration": it, "candidate": best_i, "metrics": best.get("metrics", {}),
-                              "term_curves": best.get("term_curves", {})}
-            st["reflection"] = build_reflection(best, codes[best_i], cfg.fitness_episodes, it + 1)
+                              "term_curves": best.get("term_curves", {}),
+                              "episodes": str(Path(best["policy"]).parent / "episodes.npz")}
+            st["reflection"] = build_reflection(best, codes[best_i], cfg.fitness_episodes, it + 1, intent=intent)
         (it_dir / "reflection.txt").write_text(st["reflection"])
         st["human_feedback_used"] = st.get("human_feedback", "")
         st["human_feedback"] = ""    # a human prompt informs the iteration right after its checkpoint
         if self.progress_print:
+            parts = ", ".join(f"{k.removesuffix('_success')} {100 * v:.1f}%" for k, v in row["intent_metrics"].items())
             print(f"[personalize] iteration {it + 1}/{cfg.total_iterations}: best candidate {best_i} "
-                  f"success {100 * row['success']:.1f}% (place {100 * row['place_success']:.1f}%, "
-                  f"upright {100 * row['upright_success']:.1f}%), best so far "
+                  f"success {100 * row['success']:.1f}% ({parts}), best so far "
                   f"{100 * max(0.0, st['best']['fitness']):.1f}%", flush=True)
 
     def _propose(self, it: int, att_dir: Path, errors: list[str]) -> list[str]:
@@ -309,7 +338,7 @@ class PersonalizationLoop:
         req = AuthorRequest(instruction=cfg.instruction, num_candidates=cfg.candidates, iteration=it,
                             reflection=st.get("reflection", ""), human_feedback=st.get("human_feedback", ""),
                             previous_best_code=st["best"].get("code", ""), errors=errors,
-                            feedback_history=list(st["feedback_history"]))
+                            feedback_history=list(st["feedback_history"]), intent=dict(st["intent"]))
         try:
             reply = self.author.propose(req)
         except Exception as exc:
@@ -352,7 +381,8 @@ class PersonalizationLoop:
                 continue
             fresh = self.cfg.mode == "eureka-only" and st["best"]["policy"] is None
             ppo = dict(cfg.ppo)
-            ppo.update(task=cfg.task, total_steps=cfg.candidate_steps, seed=cfg.seed + 1000 * st["completed"] + ci,
+            ppo.update(task=cfg.task, intent=dict(st["intent"]), total_steps=cfg.candidate_steps,
+                       seed=cfg.seed + 1000 * st["completed"] + ci,
                        threads=2 if cfg.workers == 1 else 1, torch_threads=2 if cfg.workers == 1 else 1)
             jobs.append((ci, {
                 "code": code, "out_dir": str(cdir / "train"), "init_policy": st["best"]["policy"],
@@ -374,7 +404,8 @@ class PersonalizationLoop:
                         metrics=st["metrics"], reward_curves={k: subsample(v, 10) for k, v in curves.items()},
                         best_code=st["best"].get("code", ""), videos=videos,
                         feedback_history=list(st["feedback_history"]), run_dir=str(self.out),
-                        best_code_path=str(code_path.relative_to(self.out)))
+                        best_code_path=str(code_path.relative_to(self.out)),
+                        rollouts=st["best"].get("episodes", ""), intent_text=self.intent.describe())
         fb: Feedback = self.feedback.request(cp)
         record = {"cycle": cycle, "after_iteration": iteration + 1, "text": fb.text, "accept": fb.accept,
                   "source": fb.source}
@@ -383,11 +414,52 @@ class PersonalizationLoop:
         if fb.text:
             st["feedback_history"].append(fb.text)
             st["human_feedback"] = fb.text
+            record["intent_edits"] = self._edit_intent(fb.text, iteration + 1)
         if fb.accept:
             st["accepted"] = True
         if self.progress_print:
             what = "accepted the policy" if fb.accept else (f'said: "{fb.text}"' if fb.text else "gave no feedback")
             print(f"[personalize] checkpoint {cycle}: the {fb.source} user {what}", flush=True)
+
+    def _edit_intent(self, text: str, iteration: int) -> list[str]:
+        """Revise the intent with the person's words; fitness follows: the best policy is re-scored
+        on its own evaluation episodes under the new intent (the goal decides when an episode ends,
+        so with an unchanged goal those episodes are exactly what the policy would do)."""
+        from prism.intent import edit_intent, intent_conflicts
+        from prism.intent.check import shortest_demo_seconds
+        st = self.state
+        old = self.intent
+        new, edits, unused = edit_intent(old, text, iteration=iteration)
+        conflicts = intent_conflicts(new, shortest_demo_seconds(self.dataset)) if edits else []
+        if conflicts:
+            msg = f"feedback {text!r} not applied to the intent: {'; '.join(conflicts)}"
+            st.setdefault("intent_rejected", []).append(msg)
+            if self.progress_print:
+                print(f"[personalize] {msg}")
+            return []
+        lines = [e.describe() for e in edits]
+        if not edits:
+            return lines
+        st["intent"] = new.model_dump()
+        if self.progress_print:
+            for ln in lines:
+                print(f"[personalize] intent: {ln}")
+        self._rescore_best(old)
+        return lines
+
+    def _rescore_best(self, old) -> None:
+        from prism.evaluate import load_final_states
+        st, new = self.state, self.intent
+        ep = st["best"].get("episodes")
+        if st["best"]["fitness"] < 0 or not ep or not Path(ep).exists() or new.goal != old.goal:
+            st["best"]["fitness"] = min(st["best"]["fitness"], 0.0) if st["best"]["fitness"] >= 0 else -1.0
+            return
+        m = new.evaluate(load_final_states(ep))
+        before = st["best"]["fitness"]
+        st["best"]["fitness"] = float(np.mean(m["success"])) if len(m["success"]) else 0.0
+        if self.progress_print:
+            print(f"[personalize] the best policy so far scores {100 * st['best']['fitness']:.1f}% under the "
+                  f"revised intent (was {100 * before:.1f}%)")
 
     def _record_videos(self, cycle: int) -> dict:
         """A typical success and a typical failure of the current best policy (paths relative to out)."""
@@ -395,7 +467,7 @@ class PersonalizationLoop:
             return {}
         try:
             from prism.report import record_policy_videos
-            vids = record_policy_videos(self.state["best"]["policy"], self.cfg.task,
+            vids = record_policy_videos(self.state["best"]["policy"], self._task(),
                                         self.out / f"checkpoint_{cycle}", seed=7000 + cycle,
                                         num_envs=self.cfg.video_envs)
             return {k: str(Path(v).relative_to(self.out)) for k, v in vids.items()}
@@ -416,7 +488,12 @@ class PersonalizationLoop:
         from prism.policies.gmm_rnn import load_checkpoint
         st, cfg = self.state, self.cfg
         best_policy = st["best"]["policy"]
-        summary = {"stage": "personalize", "task": cfg.task, "mode": cfg.mode, "instruction": cfg.instruction,
+        intent = self.intent
+        summary = {"stage": "personalize", "task": "Personalized", "base_task": cfg.task, "mode": cfg.mode,
+                   "instruction": cfg.instruction, "intent": intent.model_dump(),
+                   "intent_described": intent.describe(), "start_intent": st.get("start_intent"),
+                   "intent_edits": [e.model_dump() for e in intent.edits], "unmapped": list(intent.unmapped),
+                   "intent_rejected": st.get("intent_rejected", []),
                    "iterations": st["completed"], "accepted_early": st["accepted"],
                    "env_steps": st["env_steps"], "wall_s": round(wall_s, 2), "llm_tokens": st["tokens"],
                    "metrics_per_iteration": st["metrics"], "feedback": st.get("feedback_records", []),
@@ -427,13 +504,19 @@ class PersonalizationLoop:
         else:
             model, _ = load_checkpoint(best_policy)
             actor = getattr(model, "actor", model)
-            ev = evaluate_policy(actor, cfg.task, episodes=cfg.final_episodes, seed=123_456)
+            ev = evaluate_policy(actor, self._task(), episodes=cfg.final_episodes, seed=123_456,
+                                 final_states_path=self.out / "final_episodes.npz")
             code_path = self.out / "best_reward.py"
             code_path.write_text(st["best"]["code"])
+            final_policy = self.out / "policy.pt"
+            shutil.copy2(best_policy, final_policy)     # the stage's result, where a user looks for it
             summary.update(success_rate=ev["success_rate"], success_ci95=ev["success_ci95"],
                            place_success=ev["metrics"].get("place_success", 0.0),
                            upright_success=ev["metrics"].get("upright_success", 0.0),
-                           evaluation=ev, best_code_path=str(code_path), policy=best_policy,
+                           intent_metrics={k: ev["metrics"].get(k, 0.0) for k in intent.metric_names},
+                           evaluation=ev, best_code_path=str(code_path), policy=str(final_policy),
+                           best_candidate_policy=best_policy, final_episodes=str(self.out / "final_episodes.npz"),
                            best_iteration=st["best"]["iteration"] + 1)
+        write_json_atomic(self.out / "intent.json", intent.model_dump())
         write_json_atomic(self.out / "summary.json", summary)
         return summary

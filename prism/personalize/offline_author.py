@@ -87,11 +87,13 @@ __all__ = [
     "SPEC_MARKER",
 ]
 
+from prism.errors import InstructionError  # noqa: F401
+from prism.errors import InstructionError  # noqa: F401
 from prism.personalize.language import _fingerprint, apply_feedback, parse_instruction  # noqa: F401
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, MAX_WITHHELD, ORDER, PARAM_BOUNDS,  # noqa: F401
                                           PRIMITIVES, SPEC_MARKER, SPEC_VERSION, STAGES, TASK_ON_TABLE,
                                           TASK_PLACE_TOLERANCE, TASK_REST_ANGVEL, TASK_REST_LINVEL,
-                                          TERMINAL_PENALTY, WEIGHT_RANGE, Primitive, RewardSpec, Term, _fmt_param,
+                                          TERMINAL_PENALTY, WEIGHT_RANGE, FEEDBACK_EMPHASIS, Primitive, RewardSpec, Term, _fmt_param,
                                           _sha1, make_term)
 
 # ----------------------------------------------------------------------------------------------
@@ -111,8 +113,16 @@ FAILURE_KEYWORDS: tuple[tuple[tuple[str, ...], tuple[str, ...]], ...] = (
 
 
 def failure_mode_primitives(name: str) -> tuple[str, ...]:
-    """The primitives a failure mode's name points to (keyword match; () when unknown)."""
+    """The primitives a failure mode's name points to (keyword match; () when unknown).
+    ``violated_<constraint>`` (an intent's constraint) points to that constraint's term."""
     n = name.lower()
+    if n.startswith("violated_"):
+        from prism.intent.parse import PRIMITIVE_TO_CONSTRAINT
+        kind = n.removeprefix("violated_")
+        kind = "keep_out" if kind.startswith("keep_out") else kind
+        for prim, (k, _fields) in PRIMITIVE_TO_CONSTRAINT.items():
+            if k == kind:
+                return (prim,)
     for keys, prims in FAILURE_KEYWORDS:
         if any(k in n for k in keys):
             return prims

@@ -17,16 +17,24 @@ def subsample(v: list[float], n: int = 10) -> list[float]:
     return [v[i] for i in idx]
 
 
-def build_reflection(result: dict, code: str, episodes: int, iteration: int) -> str:
+def build_reflection(result: dict, code: str, episodes: int, iteration: int, intent=None) -> str:
+    """``intent``: the prism.intent.Intent success was measured against; its goal's and each
+    constraint's rate are reported (without one, PickPlaceUpright's place and upright rates)."""
     m = result.get("metrics", {})
     fm = result.get("failure_modes", {})
     success = float(result.get("fitness", 0.0))
     lines = [
         f"Iteration {iteration}: we trained a policy with the reward function below for "
         f"{result.get('env_steps', 0):,} env steps and evaluated it on {episodes} seeded episodes.",
-        f"Task success rate: {success:.3f}; place success: {m.get('place_success', 0.0):.3f}; "
-        f"upright (tilt <= 15 deg at every step): {m.get('upright_success', 0.0):.3f}.",
     ]
+    if intent is None:
+        lines.append(f"Task success rate: {success:.3f}; place success: {m.get('place_success', 0.0):.3f}; "
+                     f"upright (tilt <= 15 deg at every step): {m.get('upright_success', 0.0):.3f}.")
+    else:
+        lines.append(f"Task success rate (the goal and every constraint): {success:.3f}.")
+        lines.append(f"Goal, {intent.goal.describe()}: {m.get(intent.goal.metric, 0.0):.3f}.")
+        for c in intent.constraints:
+            lines.append(f"Constraint, {c.describe()}: {m.get(c.metric, 0.0):.3f}.")
     if "max_tilt_deg_mean" in m:
         lines.append(f"Mean of the largest cube tilt per episode: {m['max_tilt_deg_mean']:.1f} deg.")
     if fm:
@@ -51,6 +59,8 @@ def build_reflection(result: dict, code: str, episodes: int, iteration: int) -> 
         f"place_success {m.get('place_success', 0.0):.4f}",
         f"upright_success {m.get('upright_success', 0.0):.4f}",
     ]
+    for c in (intent.constraints if intent is not None else []):
+        lines.append(f"constraint {c.name} {m.get(c.metric, 0.0):.4f}")
     for k, v in fm.items():
         lines.append(f"failure_mode {k} {float(v):.4f}")
     for name, vals in curves.items():

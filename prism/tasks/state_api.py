@@ -87,7 +87,8 @@ def state_api_markdown() -> str:
         "World frame: origin at the robot base, x away from the robot across the table, y left, z up.",
         f"Table top at z = {TABLE_Z} m; the cube is {2 * CUBE_HALF * 100:.0f} cm on a side; "
         f"control runs at {CONTROL_HZ:.0f} Hz.",
-        "`np` (numpy) is available; nothing else may be imported.",
+        "`np` (numpy) and `math` are available (`import numpy as np`, `import math` and `from typing import ...` "
+        "are accepted); nothing else may be imported.",
         "",
         "| name | shape | units | meaning |",
         "|---|---|---|---|",
