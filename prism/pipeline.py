@@ -336,6 +336,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
         "demos": d.get("info"), "il": _stage_view(il), "refine": _stage_view(rf),
         "personalize": _stage_view(pz) | {k: pz.get(k) for k in (
             "place_success", "upright_success", "mode", "iterations", "instruction", "feedback",
+            "intent", "intent_described", "intent_metrics", "intent_edits", "unmapped",
             "best_code_path", "llm_tokens", "metrics_per_iteration")},
         "stage_wall_s": stage_times, "total_wall_s": round(sum(stage_times.values()), 2),
         "this_invocation_wall_s": round(time.perf_counter() - t_total, 2),

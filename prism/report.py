@@ -77,7 +77,7 @@ def write_report(run_dir: str | Path) -> tuple[Path, Path]:
     run = Path(run_dir)
     s = json.loads((run / "summary.json").read_text())
     rows = [("Imitation (BC-GMM-RNN)", "il", "PickToss"), ("RL refinement (PPO + BC)", "refine", "PickToss"),
-            ("Personalized", "personalize", "PickPlaceUpright")]
+            ("Personalized (the intent below)", "personalize", "Personalized")]
     md = [f"# PRISM run `{run.name}`", "", f"Preset: `{s.get('preset')}` — total wall time "
           f"{s.get('total_wall_s', 0) / 60:.1f} min — seed {s.get('seed')}", "",
           "| stage | task | success | 95 % CI | env steps | wall time |", "|---|---|---|---|---|---|"]
@@ -92,7 +92,17 @@ def write_report(run_dir: str | Path) -> tuple[Path, Path]:
     if p:
         md += ["", f"Personalized: place {100 * p.get('place_success', 0):.1f} %, upright "
                f"{100 * p.get('upright_success', 0):.1f} % ({p.get('mode')} mode, {p.get('iterations')} iterations)"]
-        md += ["", "## Instruction", "", f"> {p.get('instruction', '')}", "", "## Feedback history", ""]
+        md += ["", "## Instruction", "", f"> {p.get('instruction', '')}", ""]
+        if p.get("intent_described"):
+            md += ["## What success meant (the intent)", "", "```", p["intent_described"], "```", ""]
+        if p.get("intent_metrics"):
+            md += ["| goal / constraint | rate |", "|---|---|"] + [
+                f"| {k.removesuffix('_success')} | {100 * v:.1f} % |" for k, v in p["intent_metrics"].items()] + [""]
+        for e in p.get("intent_edits") or []:
+            md.append(f"- intent edit: {e.get('item')} {e.get('change')} by \"{e.get('sentence')}\"")
+        for u in p.get("unmapped") or []:
+            md.append(f"- not understood (ignored): {u}")
+        md += ["", "## Feedback history", ""]
         for fb in p.get("feedback", []):
             md.append(f"- cycle {fb['cycle']} ({fb['source']}): {fb['text'] or '(none)'}"
                       + (" — accepted" if fb.get("accept") else ""))

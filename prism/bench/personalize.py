@@ -97,7 +97,8 @@ def run_case(case: dict, policy: str, dataset: str | None, out: Path, mode: str,
     if done.exists():
         return json.loads(done.read_text())
     t0 = time.perf_counter()
-    person = SimulatedPerson(case["hidden_intent"], seed=case["seed"]) if mode == "hybrid" else None
+    from prism.personalize.feedback import SimulatedFeedback
+    person = SimulatedFeedback(SimulatedPerson(case["hidden_intent"], seed=case["seed"])) if mode == "hybrid" else None
     summary = personalize_stage(policy, d, instruction=case["instruction"], mode=mode, dataset=dataset,
                                 preset=preset, seed=case["seed"], feedback_channel=person, progress=progress,
                                 overrides=overrides,

@@ -326,7 +326,8 @@ class FileFeedback:
 
 
 class SimulatedFeedback:
-    """A :class:`SimulatedUser` as a feedback channel."""
+    """A simulated user as a feedback channel: a :class:`SimulatedUser` or a
+    :class:`~prism.personalize.simulated_person.SimulatedPerson` (anything with ``feedback(checkpoint)``)."""
 
     name = "simulated"
 

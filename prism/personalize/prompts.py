@@ -82,6 +82,7 @@ def build_messages(request: AuthorRequest, base_terms_doc: str) -> list[dict]:
         "",
         request.instruction.strip() or "(no instruction given)",
         "",
+        *(_intent_section(request.intent) if getattr(request, "intent", None) else []),
         "# Existing reward terms",
         "",
         "The environment already computes these terms and adds them to the reward you write; do not "
@@ -208,3 +209,11 @@ def strip_code_blocks(reply_text: str) -> str:
     for _, _, (a, b) in reversed(_blocks(text)):
         text = text[:a] + text[b:]
     return re.sub(r"\n{3,}", "\n\n", text).strip()
+
+
+def _intent_section(intent: dict) -> list[str]:
+    """How success is measured (the intent): the reward should lead there; it cannot change it."""
+    from prism.intent.task import as_intent
+    return ["# How success is measured", "",
+            "Success is measured by this predicate, not by your reward; write a reward that leads the policy "
+            "to meet it:", "", as_intent(intent).describe(), ""]

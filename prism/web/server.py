@@ -543,6 +543,7 @@ class WebFeedback:
             videos[kind] = {"path": relstr, "url": url, "exists": target is not None}
         return _json_safe({
             "cycle": cp.cycle, "iteration": cp.iteration, "instruction": cp.instruction,
+            "intent": getattr(cp, "intent_text", "") or "",
             "metrics": cp.metrics or [], "reward_curves": cp.reward_curves or {},
             "best_code": cp.best_code or "", "videos": videos,
             "feedback_history": list(cp.feedback_history or []),

@@ -126,6 +126,7 @@
     $("cp-cycle").textContent = String(cp.cycle);
     $("cp-iteration").textContent = String(cp.iteration);
     $("instruction").textContent = cp.instruction || "";
+    if ($("intent")) $("intent").textContent = cp.intent || "";
     renderVideos(cp.videos);
     renderMetrics(cp.metrics || []);
     renderRewardCurves(cp.reward_curves || {});

@@ -1,0 +1,352 @@
+"""Intents: predicates on constructed states, the paper's intent against PickPlaceUpright on recorded
+states, instruction paraphrases, feedback edits, conflicts, the simulated person, reward sync."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from prism.errors import InstructionError
+from prism.intent import (Intent, IntentConflictError, check_intent, compile_instruction, edit_intent,
+                          intent_conflicts, task_from_intent)
+from prism.intent.schema import CONSTRAINT_TYPES
+from prism.personalize.simulated_person import SimulatedPerson, sentence_for
+from prism.personalize.types import Checkpoint
+from prism.tasks.state_api import CUBE_HALF, STATE_FIELDS
+
+PAPER = ("Place the cube on the table at the marked spot instead of tossing it, and keep it upright the "
+         "whole time")
+
+
+def base_state(n: int = 4) -> dict[str, np.ndarray]:
+    """A batch of states: cube resting, released, at rest on the pad; nothing violated."""
+    st = {}
+    for f in STATE_FIELDS:
+        inner = f.shape[1:-1].rstrip(",")
+        shape = (n,) + tuple(int(x) for x in inner.split(",") if x.strip()) if inner else (n,)
+        st[f.name] = np.zeros(shape)
+    st["cube_pos"][:] = [0.25, 0.26, CUBE_HALF]
+    st["cube_height"][:] = CUBE_HALF
+    st["target_pos"][:] = [0.25, 0.26, 0.0]
+    st["cube_to_target"][:] = st["target_pos"] - st["cube_pos"]
+    st["cupboard_pos"][:] = [0.32, 0.50, 0.0]
+    st["min_cupboard_dist"][:] = 0.3
+    st["max_side_y"][:] = 0.26
+    st["min_side_y"][:] = -0.1
+    st["max_cube_height"][:] = 0.08
+    st["max_carry_height"][:] = 0.08
+    st["ever_grasped"][:] = 1.0
+    st["step"][:] = 60
+    return st
+
+
+# ------------------------------------------------------------------------------- predicates
+def test_goals_on_constructed_states():
+    st = base_state()
+    pad = Intent(goal={"kind": "place_on_pad", "tolerance_m": 0.03})
+    assert pad.evaluate(st)["success"].all()
+    st2 = base_state()
+    st2["cube_to_target"][0, 0] = 0.04           # 4 cm off
+    st2["finger_contacts"][1] = 1                # still touched
+    st2["cube_linvel"][2] = [0.2, 0, 0]          # moving
+    st2["cube_height"][3] = CUBE_HALF + 0.02     # not on the table
+    assert not pad.evaluate(st2)["place_success"].any()
+    toss = Intent(goal={"kind": "toss_into_cupboard"})
+    st3 = base_state()
+    st3["cube_in_cupboard"][:2] = 1.0
+    assert toss.evaluate(st3)["toss_success"].tolist() == [True, True, False, False]
+    left = Intent(goal={"kind": "place_in_region", "region": "left"})
+    st4 = base_state()
+    st4["cube_pos"][1, 1] = -0.1                 # right half
+    st4["ever_grasped"][2] = 0.0                 # never picked up: does not count as placed
+    st4["cube_in_cupboard"][3] = 1.0             # inside the cupboard is not on the table's half
+    assert left.evaluate(st4)["region_success"].tolist() == [True, False, False, False]
+    back = Intent(goal={"kind": "place_in_region", "region": "back"})
+    st5 = base_state()
+    st5["cube_pos"][:, 0] = [0.3, 0.5, 0.6, 0.44]
+    assert back.evaluate(st5)["region_success"].tolist() == [False, True, True, False]
+
+
+@pytest.mark.parametrize("kind,params,field,ok_value,bad_value", [
+    ("upright", {"max_tilt_deg": 10}, "max_tilt", math.radians(9), math.radians(11)),
+    ("max_height", {"max_height_m": 0.1}, "max_cube_height", 0.09, 0.11),
+    ("min_carry_height", {"min_height_m": 0.1}, "max_carry_height", 0.11, 0.09),
+    ("speed_limit", {"max_speed_mps": 0.3}, "max_eef_speed", 0.29, 0.31),
+    ("gripper_down", {"max_angle_deg": 20}, "max_gripper_down_angle", math.radians(19), math.radians(21)),
+    ("keep_out", {"region": "cupboard", "radius_m": 0.15}, "min_cupboard_dist", 0.16, 0.14),
+    ("keep_out", {"region": "left", "boundary_m": 0.3}, "max_side_y", 0.29, 0.31),
+    ("keep_out", {"region": "right", "boundary_m": 0.3}, "min_side_y", -0.29, -0.31),
+    ("deadline", {"deadline_s": 3.0}, "step", 60, 61),
+    ("gentle_release", {"max_release_speed_mps": 0.1, "max_drop_height_m": 0.02}, "max_release_speed", 0.09, 0.11),
+    ("gentle_release", {"max_release_speed_mps": 0.1, "max_drop_height_m": 0.02}, "max_release_height", 0.01, 0.03),
+    ("no_toss", {}, "ever_tossed", 0.0, 1.0),
+])
+def test_each_constraint_on_constructed_states(kind, params, field, ok_value, bad_value):
+    intent = Intent(goal={"kind": "place_on_pad"}, constraints=[{"kind": kind, **params}])
+    st = base_state(2)
+    st[field][:] = [ok_value, bad_value]
+    m = intent.evaluate(st)
+    c = intent.constraints[0]
+    assert m[c.metric].tolist() == [True, False]
+    assert m["success"].tolist() == [True, False]   # success = goal and every constraint
+
+
+def test_paper_intent_equals_pick_place_upright_on_recorded_states():
+    """The paper's instruction compiles to PickPlaceUpright's predicate, step by step, on states
+    recorded from the scripted expert (with noise, so some tilt, miss and toss)."""
+    from prism.sim.vec_env import BatchedEnv
+    from prism.tasks.experts import ScriptedExpert
+    from prism.tasks.specs import pick_place_upright_success
+    intent = compile_instruction(PAPER)
+    assert intent.goal.kind == "place_on_pad" and [c.name for c in intent.constraints] == ["upright"]
+    seen = {"success": 0, "place_success": 0, "not_upright": 0}
+    for noise in (0.05, 0.6):
+        env = BatchedEnv("PickPlaceUpright", 16, seed=3, threads=1, autoreset=False)
+        env.reset(seed=3)
+        expert = ScriptedExpert("PickPlaceUpright", 16)
+        rng = np.random.default_rng(0)
+        for _ in range(env.horizon):
+            a = np.clip(expert.act(env.state) + rng.normal(0, noise, (16, 7)), -1, 1)
+            env.step(a)
+            st = dict(env.state)
+            want = pick_place_upright_success(st)
+            got = intent.evaluate(st)
+            for k in ("success", "place_success", "upright_success"):
+                assert np.array_equal(want[k], got[k]), k
+            seen["success"] += int(want["success"].sum())
+            seen["place_success"] += int(want["place_success"].sum())
+            seen["not_upright"] += int((~want["upright_success"]).sum())
+    assert seen["place_success"] > 0 and seen["not_upright"] > 0   # both outcomes were compared
+
+
+# ------------------------------------------------------------------------------- instruction -> intent
+@pytest.mark.parametrize("text,goal,constraints", [
+    (PAPER, "place_on_pad", {"upright": 15.0}),
+    ("Put the block on the marker and don't let it tip over, within 10 degrees", "place_on_pad", {"upright": 10.0}),
+    ("place the cube on the marked spot and keep it below 10 cm", "place_on_pad", {"max_height": 0.10}),
+    ("set it down on the pad, never lifting it higher than 12 centimetres", "place_on_pad", {"max_height": 0.12}),
+    ("toss it into the cupboard but move slowly", "toss_into_cupboard", {"speed_limit": 0.25}),
+    ("throw the cube into the cabinet, max speed 0.5 m/s", "toss_into_cupboard", {"speed_limit": 0.5}),
+    ("put the cube down on the left half of the table, keeping the gripper pointing down", "place_in_region",
+     {"gripper_down": 20.0}),
+    ("place it on the far side of the table", "place_in_region", {}),
+    ("place it on the marked spot, stay away from the cupboard and finish within 5 seconds", "place_on_pad",
+     {"keep_out_cupboard": 0.15, "deadline": 5.0}),
+    ("place the cube on the mark, lift it at least 8 cm while carrying it", "place_on_pad", {"min_carry_height": 0.08}),
+    ("place it on the target and don't throw it", "place_on_pad", {"no_toss": None}),
+    ("place it on the target and put it down gently", "place_on_pad", {"gentle_release": 0.1}),
+])
+def test_instruction_paraphrases(text, goal, constraints):
+    intent = compile_instruction(text)
+    assert intent.goal.kind == goal
+    got = {c.name: c.threshold for c in intent.constraints}
+    assert set(got) == set(constraints), (text, got)
+    for name, v in constraints.items():
+        if v is not None:
+            assert got[name] == pytest.approx(v), (text, name)
+    if text.endswith("far side of the table"):
+        assert intent.goal.region == "back"
+
+
+def test_no_goal_lists_the_goals_and_unmapped_phrases_are_kept():
+    with pytest.raises(InstructionError, match="goals that exist.*target pad.*cupboard.*half of the table"):
+        compile_instruction("keep it below 10 cm")
+    i = compile_instruction("place it on the mark and sing a song")
+    assert any("sing a song" in u for u in i.unmapped)
+    i = compile_instruction("place it on the mark, smoothly")
+    assert i.preferences and not i.constraints       # shaped, not measured
+
+
+def test_contradictory_and_impossible_intents_are_refused_naming_the_conflict():
+    with pytest.raises(InstructionError, match="toss"):
+        compile_instruction("toss it into the cupboard and place it on the mark")
+    impossible = [
+        ("place it on the mark, keep it below 2 cm", "half size"),
+        ("toss it into the cupboard, stay away from the cupboard", "keep_out_cupboard"),
+        ("place on the mark but stay out of the left side", "target pads"),
+        ("place it on the mark and finish within 0.5 seconds", "deadline"),
+    ]
+    for text, words in impossible:
+        with pytest.raises(IntentConflictError, match=words):
+            check_intent(compile_instruction(text))
+    i = compile_instruction("place it on the mark and finish within 2 seconds")
+    assert intent_conflicts(i) == []
+    assert "shorter than every demonstration" in intent_conflicts(i, shortest_demo_s=3.0)[0]
+    lo_hi = Intent(goal={"kind": "place_on_pad"}, constraints=[{"kind": "max_height", "max_height_m": 0.1},
+                                                              {"kind": "min_carry_height", "min_height_m": 0.12}])
+    assert "min_carry_height" in intent_conflicts(lo_hi)[0]
+
+
+# ------------------------------------------------------------------------------- feedback edits
+def test_feedback_tightens_adds_relaxes_removes_and_logs_the_sentence():
+    i = compile_instruction(PAPER)
+    i, edits, _ = edit_intent(i, "The cube keeps tipping over, keep it upright, within 10 degrees.", iteration=5)
+    assert i.get("upright").max_tilt_deg == 10 and edits[0].change == "tightened" and edits[0].iteration == 5
+    i, edits, _ = edit_intent(i, "also keep it below 10 cm")
+    assert i.get("max_height").max_height_m == pytest.approx(0.10) and edits[0].change == "added"
+    i, edits, _ = edit_intent(i, "it may tilt a bit")
+    assert i.get("upright").max_tilt_deg > 10 and edits[0].change == "relaxed"
+    i, edits, _ = edit_intent(i, "no need to keep it upright")
+    assert i.get("upright") is None and edits[0].change == "removed"
+    assert [e.sentence for e in i.edits] == ["The cube keeps tipping over, keep it upright, within 10 degrees.",
+                                             "also keep it below 10 cm", "it may tilt a bit",
+                                             "no need to keep it upright"]
+    same, edits, _ = edit_intent(i, "Looks good, accept.")
+    assert edits == [] and same.fingerprint() == i.fingerprint()
+
+
+# ------------------------------------------------------------------------------- simulated person
+ALL_CONSTRAINTS = Intent(goal={"kind": "place_on_pad"}, constraints=[
+    {"kind": "upright", "max_tilt_deg": 10}, {"kind": "max_height", "max_height_m": 0.12},
+    {"kind": "min_carry_height", "min_height_m": 0.08}, {"kind": "speed_limit", "max_speed_mps": 0.4},
+    {"kind": "gripper_down", "max_angle_deg": 25}, {"kind": "keep_out", "region": "cupboard", "radius_m": 0.12},
+    {"kind": "keep_out", "region": "right", "boundary_m": 0.3}, {"kind": "deadline", "deadline_s": 4.5},
+    {"kind": "gentle_release", "max_release_speed_mps": 0.15}, {"kind": "no_toss"}])
+
+
+def test_every_constraint_kind_is_covered_and_the_persons_sentences_edit_the_intent_exactly():
+    assert {c.kind for c in ALL_CONSTRAINTS.constraints} == set(CONSTRAINT_TYPES)
+    for c in ALL_CONSTRAINTS.constraints:
+        text = sentence_for(ALL_CONSTRAINTS, c.name)
+        new, edits, _ = edit_intent(Intent(goal={"kind": "place_on_pad"}), text)
+        assert [x.name for x in new.constraints] == [c.name], text
+        if c.threshold is not None:
+            assert new.get(c.name).threshold == pytest.approx(c.threshold), text
+
+
+def test_simulated_person_judges_its_own_intent_on_the_rollouts(tmp_path):
+    from prism.io import write_npz_atomic
+    hidden = Intent(goal={"kind": "place_on_pad"}, constraints=[{"kind": "max_height", "max_height_m": 0.1}])
+    st = base_state(10)
+    st["max_cube_height"][:6] = 0.15                 # 6 of 10 carried too high; all placed
+    write_npz_atomic(tmp_path / "ep.npz", st)
+    cp = Checkpoint(cycle=1, iteration=5, instruction="place it on the mark", metrics=[], reward_curves={},
+                    best_code="", videos={}, feedback_history=[], rollouts=str(tmp_path / "ep.npz"))
+    person = SimulatedPerson(hidden, accept_success=0.9)
+    assert person.rates(cp)["max_height_success"] == pytest.approx(0.4)
+    fb = person.feedback(cp)
+    assert not fb.accept and "below 10 cm" in fb.text
+    assert "Still not right" in person.feedback(cp).text          # insists the second time
+    st["max_cube_height"][:] = 0.05
+    write_npz_atomic(tmp_path / "ep.npz", st)
+    assert person.feedback(cp).accept
+    no_rollouts = Checkpoint(cycle=1, iteration=1, instruction="", metrics=[], reward_curves={}, best_code="",
+                             videos={}, feedback_history=[])
+    assert "marked spot" in SimulatedPerson(hidden).feedback(no_rollouts).text
+
+
+# ------------------------------------------------------------------------------- tasks and rewards
+def test_task_from_intent_metrics_failure_modes_and_termination():
+    from prism.sim.vec_env import BatchedEnv
+    toss = task_from_intent(compile_instruction("toss it into the cupboard but move slowly"))
+    assert toss.terminate_on == "toss_success" and toss.horizon == 100
+    assert toss.metrics == ("success", "toss_success", "speed_limit_success")
+    env = BatchedEnv(toss, 4, seed=0, threads=1, autoreset=False)
+    env.reset(seed=0)
+    for _ in range(toss.horizon):
+        _, _, _, _, info = env.step(np.zeros((4, 7)))
+        if "episode" in info:
+            fm = info["episode"]["failure_modes"]
+            assert "tossed" not in fm and "violated_speed_limit" in fm and "off_target" not in fm
+            assert set(info["episode"]) >= {"success", "toss_success", "speed_limit_success"}
+            break
+    else:
+        pytest.fail("no episode ended")
+
+
+SUITE_INSTRUCTIONS = [
+    PAPER, "toss it into the cupboard but move slowly, at most 0.6 m/s",
+    "put the cube down on the left half of the table, keeping the gripper pointing down",
+    "place it on the marked spot, stay away from the cupboard and finish within 5 seconds",
+    "place the cube on the marked spot and keep it below 10 cm",
+]
+
+
+@pytest.mark.parametrize("text", SUITE_INSTRUCTIONS)
+def test_offline_reward_serves_the_intent_and_passes_the_sandbox(text):
+    from prism.personalize.offline_author import OfflineAuthor, spec_from_code
+    from prism.personalize.sandbox import trial_run, validate_source
+    from prism.personalize.types import AuthorRequest
+    intent = compile_instruction(text)
+    reply = OfflineAuthor().propose(AuthorRequest(instruction=text, num_candidates=2, iteration=0,
+                                                  intent=intent.model_dump()))
+    for cand in reply.candidates:
+        assert validate_source(cand.code) == [], text
+        assert trial_run(cand.code).ok, text
+    spec = spec_from_code(reply.candidates[0].code)
+    prims = {t.primitive for t in spec.terms}
+    assert ("toss" in prims) == (intent.goal.kind == "toss_into_cupboard")
+    assert spec.goal["kind"] == intent.goal.kind
+    for c in intent.constraints:                    # each constraint has its term, aimed inside the threshold
+        name = c.name if c.kind == "keep_out" else {"max_height": "height_max", "min_carry_height": "height_min",
+                                                     "deadline": "time"}.get(c.kind, c.kind)
+        t = spec.get(name)
+        assert t is not None, (text, name)
+        if c.kind == "speed_limit":
+            assert t.params["max_speed_mps"] < c.max_speed_mps
+        if c.kind == "keep_out":
+            assert t.params["radius_m"] > c.radius_m
+
+
+def test_paper_reward_is_unchanged_by_the_intent():
+    """The paper's instruction gives the same reward terms with or without its intent."""
+    from prism.personalize.offline_author import OfflineAuthor, spec_from_code
+    from prism.personalize.types import AuthorRequest
+    plain = OfflineAuthor().propose(AuthorRequest(instruction=PAPER, num_candidates=1, iteration=0))
+    synced = OfflineAuthor().propose(AuthorRequest(instruction=PAPER, num_candidates=1, iteration=0,
+                                                   intent=compile_instruction(PAPER).model_dump()))
+    a, b = spec_from_code(plain.candidates[0].code), spec_from_code(synced.candidates[0].code)
+    assert [(t.name, t.weight, t.params) for t in a.terms] == [(t.name, t.weight, t.params) for t in b.terms]
+    body = lambda code: [ln for ln in code.splitlines() if not ln.startswith("#")]  # noqa: E731
+    assert body(plain.candidates[0].code) == body(synced.candidates[0].code)
+
+
+def test_public_suite_loads_and_bad_suites_are_named(tmp_path):
+    from prism.bench.personalize import load_suite
+    from prism.errors import ConfigError
+    cases = load_suite()
+    assert len(cases) >= 6 and any(c["omits"] for c in cases)
+    for c in cases:
+        stated = compile_instruction(c["instruction"])
+        assert stated.goal.kind == c["hidden_intent"].goal.kind, c["name"]
+        assert intent_conflicts(c["hidden_intent"]) == [] and intent_conflicts(stated) == [], c["name"]
+    bad = tmp_path / "s.yaml"
+    bad.write_text("cases:\n  - name: a\n    instruction: x\n    hidden_intent: {goal: {kind: fly}}\n")
+    with pytest.raises(ConfigError, match="case 0"):
+        load_suite(bad)
+    bad.write_text("cases:\n  - name: a\n    instruction: x\n")
+    with pytest.raises(ConfigError, match="missing 'hidden_intent'"):
+        load_suite(bad)
+
+
+def test_one_suite_case_end_to_end_hybrid_and_auto(tmp_path):
+    """A suite case through `bench personalize` on a tiny budget: the loop sees only the instruction,
+    the simulated person's feedback adds the omitted constraint to the intent, and the final policy
+    is scored against the hidden intent on the loop's own final episodes."""
+    from prism.bench.personalize import bench_personalize, format_table
+    from prism.policies.gmm_rnn import GMMRNNConfig, GMMRNNPolicy, save_checkpoint
+    from prism.sim.vec_env import OBS_DIM
+    policy = tmp_path / "policy.pt"
+    save_checkpoint(policy, GMMRNNPolicy(GMMRNNConfig(obs_dim=OBS_DIM, rnn_hidden=32, mlp_hidden=(32,))),
+                    {"task": "PickToss"})
+    tiny = {"iterations_per_cycle": 1, "cycles": 1, "candidates": 1, "candidate_steps": 256,
+            "fitness_episodes": 8, "final_episodes": 8, "video_envs": 0,
+            "ppo": {"num_envs": 16, "rollout_len": 16, "bptt_len": 16, "epochs": 1, "minibatches": 1,
+                    "critic_warmup_iters": 0}}
+    res = bench_personalize(str(policy), cases=["omitted_upright"], out=tmp_path / "bench", preset="quick",
+                            progress=False, overrides=tiny)
+    row = res["cases"][0]
+    hyb, auto = row["hybrid"], row["auto"]
+    assert hyb["stated_intent"]["constraints"] == []                    # the instruction omits it
+    assert hyb["hidden_intent"]["constraints"][0]["kind"] == "upright"
+    # the person watched the rollouts and said what was most wrong; the intent followed the words
+    assert hyb["feedback"] and hyb["feedback"][0]["source"] == "simulated"
+    assert set(hyb["rates_hidden"]) == {"success", "place_success", "upright_success"}
+    assert set(hyb["rates_stated"]) == {"success", "place_success"}
+    assert auto["shared_iterations"] == 1 and auto["final_intent"]["constraints"] == []
+    assert hyb["episodes"] == 8 and 0.0 <= hyb["success_hidden"] <= hyb["success_stated"] <= 1.0
+    assert "omitted_upright" in format_table(res)
+    again = bench_personalize(str(policy), cases=["omitted_upright"], out=tmp_path / "bench", preset="quick",
+                              progress=False, overrides=tiny)     # resumable: finished cases are read back
+    assert again["cases"][0]["hybrid"]["wall_s"] == hyb["wall_s"]
