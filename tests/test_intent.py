@@ -350,3 +350,17 @@ def test_one_suite_case_end_to_end_hybrid_and_auto(tmp_path):
     again = bench_personalize(str(policy), cases=["omitted_upright"], out=tmp_path / "bench", preset="quick",
                               progress=False, overrides=tiny)     # resumable: finished cases are read back
     assert again["cases"][0]["hybrid"]["wall_s"] == hyb["wall_s"]
+
+
+def test_gymnasium_personalized_id_takes_the_intent():
+    import gymnasium as gym
+
+    import prism  # noqa: F401  (registers the ids)
+    env = gym.make("prism/Personalized-v0", intent="place the cube on the mark and keep it below 10 cm")
+    env.reset(seed=0)
+    assert env.unwrapped.task.metrics == ("success", "place_success", "max_height_success")
+    vec = gym.make_vec("prism/Personalized-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                       intent={"goal": {"kind": "toss_into_cupboard"}})
+    assert vec.task.terminate_on == "toss_success"
+    with pytest.raises(ValueError, match="needs intent"):
+        gym.make("prism/Personalized-v0")

@@ -68,16 +68,32 @@ class PrismEnv(gym.Env):
         return {k: v[0] for k, v in self._env.state.items()}
 
 
-def make_env(task: str = "PickToss", render_mode: str | None = None, **kwargs) -> PrismEnv:
+def _task_of(task, intent):
+    """The task a ``prism/Personalized-v0`` id builds: its intent (an Intent, a dict, JSON, or an
+    instruction compiled offline); the other ids pass their task name through."""
+    if intent is None:
+        if task == "Personalized":
+            raise ValueError("prism/Personalized-v0 needs intent=...: an Intent, its dict or JSON, or an "
+                             "instruction such as 'place the cube on the mark and keep it below 10 cm'")
+        return task
+    from prism.intent import as_intent, check_intent, compile_instruction, task_from_intent
+    if isinstance(intent, str) and not intent.lstrip().startswith("{"):
+        intent = compile_instruction(intent)
+    intent = as_intent(intent)
+    check_intent(intent)
+    return task_from_intent(intent)
+
+
+def make_env(task: str = "PickToss", render_mode: str | None = None, intent=None, **kwargs) -> PrismEnv:
     """The ids' entry point. A plain function, not the class, so ``gymnasium.make`` passes
     ``render_mode`` through unchanged: given the class's metadata it would turn "human" into
     "rgb_array" plus a pygame window wrapper."""
     _check_render_mode(render_mode, where=f"prism/{task}-v0")
-    return PrismEnv(task, render_mode=render_mode, **kwargs)
+    return PrismEnv(_task_of(task, intent), render_mode=render_mode, **kwargs)
 
 
 def make_batched_env(num_envs: int = 1, task: str = "PickToss", seed: int = 0, render_mode: str | None = None,
-                     **kwargs):
+                     intent=None, **kwargs):
     """The ids' vector entry point: ``gymnasium.make_vec(id, num_envs=N, seed=S)`` ->
     ``BatchedEnv(task, N, seed=S, **kwargs)`` (kwargs: threads, reward_terms, autoreset)."""
     if render_mode is not None:
@@ -85,11 +101,11 @@ def make_batched_env(num_envs: int = 1, task: str = "PickToss", seed: int = 0, r
                          "modes: None (BatchedEnv.render_frame(i) returns world i's RGB frame)")
     from prism.sim.vec_env import BatchedEnv
 
-    return BatchedEnv(task, num_envs=num_envs, seed=seed, **kwargs)
+    return BatchedEnv(_task_of(task, intent), num_envs=num_envs, seed=seed, **kwargs)
 
 
 def register_envs() -> None:
-    for task in TASKS:
+    for task in (*TASKS, "Personalized"):
         env_id = f"prism/{task}-v0"
         if env_id not in gym.registry:
             gym.register(env_id, entry_point="prism.sim.gym_env:make_env",
