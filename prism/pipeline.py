@@ -283,6 +283,8 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
         t0 = time.perf_counter()
         res = fn()
         res.setdefault("wall_s", round(time.perf_counter() - t0, 2))
+        # the time the user waited for this stage (its own final evaluation included)
+        res["stage_wall_s"] = round(time.perf_counter() - t0, 2)
         _write_json(marker, res)
         progress_line.done(name, res.get("wall_s", 0.0))
         raise_if_interrupted()
@@ -330,7 +332,8 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
     for name in ("demos", "augment", "il", "refine", "personalize"):
         m = run / name / "stage.json"
         if m.exists():
-            stage_times[name] = read_stage_json(m, name).get("wall_s", 0.0)
+            rs = read_stage_json(m, name)
+            stage_times[name] = rs.get("stage_wall_s", rs.get("wall_s", 0.0))
     summary = {
         "format": RUN_FORMAT, "run_dir": str(run), "preset": preset, "seed": seed,
         "demos": d.get("info"), "il": _stage_view(il), "refine": _stage_view(rf),
@@ -343,9 +346,18 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
         "versions": _versions(), "paper": {"il": 0.212, "refine": 0.98, "personalize": 0.968},
     }
     _write_json(run / "summary.json", summary)
+    from prism.report import write_report
+    t_post = time.perf_counter()
+    if progress:
+        print("[run] videos, plots and the report ...", flush=True)
     if P.get("videos"):
         _videos_and_plots(run, il, rf, pz)
-    from prism.report import write_report
+    write_report(run)
+    # the post-stage work is part of what the user waits for: counted, and the report says so
+    stage_times["videos_report"] = round(time.perf_counter() - t_post, 2)
+    summary["total_wall_s"] = round(sum(stage_times.values()), 2)
+    summary["this_invocation_wall_s"] = round(time.perf_counter() - t_total, 2)
+    _write_json(run / "summary.json", summary)
     html_path, md_path = write_report(run)
     if progress:
         print(f"[run] IL {100 * il['success_rate']:.1f} % -> refined {100 * rf['success_rate']:.1f} % -> "

@@ -62,7 +62,7 @@ def sentence_for(intent: Intent, item: str) -> str:
 @dataclass
 class SimulatedPerson:
     hidden_intent: Intent
-    accept_success: float = 0.9
+    accept_success: float = 0.97      # a demanding person: at the paper's final level (96.8 %)
     seed: int = 0
     name: str = "simulated-person"
     said: list[str] = field(default_factory=list)     # the items complained about, in order
