@@ -385,6 +385,11 @@ class PPOTrainer:
             raise RefineError(f"cannot read refinement checkpoint {path}: {exc}") from exc
         if p.get("format") != "prism-ppo":
             raise RefineError(f"{path} is not a PRISM refinement checkpoint (format={p.get('format')!r})")
+        widths = {len(s) for s in p["env_states"]}
+        if widths != {self.env.nenv_state}:
+            raise RefineError(f"{path} was written by an older PRISM version (env states of {sorted(widths)} values, "
+                              f"this version stores {self.env.nenv_state}): it cannot be resumed exactly; remove "
+                              "it to restart this stage, or use a new --out")
         self.model.load_state_dict(p["state_dict"])
         self.actor_opt.load_state_dict(p["actor_opt"])
         self.critic_opt.load_state_dict(p["critic_opt"])
