@@ -13,6 +13,8 @@ reward author both read. Said twice in a row about the same item, it insists.
 """
 from __future__ import annotations
 
+from prism.errors import ConfigError
+
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -70,7 +72,7 @@ class SimulatedPerson:
     def __post_init__(self):
         self.hidden_intent = as_intent(self.hidden_intent)
         if not 0.0 < float(self.accept_success) <= 1.0:
-            raise ValueError(f"accept_success must be in (0, 1], got {self.accept_success}")
+            raise ConfigError(f"accept_success must be in (0, 1], got {self.accept_success}")
 
     def rates(self, checkpoint: Checkpoint) -> dict[str, float] | None:
         """Its own intent's rates on the checkpoint's rollouts (None when there are none)."""

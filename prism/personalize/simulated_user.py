@@ -24,6 +24,8 @@ sentences use the vocabulary of :mod:`prism.personalize.offline_author`, which m
 """
 from __future__ import annotations
 
+from prism.errors import ConfigError
+
 import random
 from dataclasses import dataclass, field
 from typing import Any
@@ -135,12 +137,12 @@ class SimulatedUser:
     def __post_init__(self):
         unknown = set(self.intent) - set(DEFAULT_INTENT)
         if unknown:
-            raise ValueError(f"unknown intent keys {sorted(unknown)}; known: {sorted(DEFAULT_INTENT)}")
+            raise ConfigError(f"unknown intent keys {sorted(unknown)}; known: {sorted(DEFAULT_INTENT)}")
         merged = dict(DEFAULT_INTENT)
         merged.update(self.intent)
         self.intent = merged
         if not 0.0 <= float(self.noise) <= 1.0:
-            raise ValueError(f"noise must be in [0, 1], got {self.noise}")
+            raise ConfigError(f"noise must be in [0, 1], got {self.noise}")
 
     # -- what it sees ------------------------------------------------------------------------
     @staticmethod

@@ -13,6 +13,8 @@ envs flagged in ``info["done"]``.
 """
 from __future__ import annotations
 
+from prism.errors import ConfigError
+
 import os
 from dataclasses import dataclass
 
@@ -134,7 +136,7 @@ class BatchedEnv(gym.vector.VectorEnv):
                  autoreset: bool = True):
         self.task = get_task(task)
         if num_envs < 1:
-            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+            raise ConfigError(f"num_envs must be >= 1, got {num_envs}")
         self.num_envs = int(num_envs)
         self.autoreset = autoreset
         self.model, self.idx = scene.build_model()

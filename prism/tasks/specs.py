@@ -5,6 +5,8 @@ states. They return a dict of boolean arrays: ``success`` plus the task's own me
 """
 from __future__ import annotations
 
+from prism.errors import ConfigError
+
 import math
 from dataclasses import dataclass, field
 
@@ -107,7 +109,7 @@ def get_task(name: str) -> TaskSpec:
     if isinstance(name, TaskSpec):
         return name
     if name not in TASKS:
-        raise ValueError(f"unknown task '{name}'; known tasks: {', '.join(TASKS)}")
+        raise ConfigError(f"unknown task '{name}'; known tasks: {', '.join(TASKS)}")
     return TASKS[name]
 
 
