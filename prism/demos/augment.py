@@ -92,7 +92,8 @@ def interpolate(p0, q0, p1, q1, step: float, rot_step: float, min_steps: int) ->
     dist = float(np.linalg.norm(np.asarray(p1) - p0))
     q0n, q1n = q0 / np.linalg.norm(q0), q1 / np.linalg.norm(q1)
     ang = 2 * math.acos(min(1.0, abs(float(np.dot(q0n, q1n)))))
-    k = max(int(min_steps), int(math.ceil(dist / step)), int(math.ceil(ang / rot_step)))
+    # ceil with a rounding margin: 0.6 / 0.15 computed as 4.000000000000001 is 4 steps, not 5
+    k = max(int(min_steps), int(math.ceil(dist / step - 1e-9)), int(math.ceil(ang / rot_step - 1e-9)))
     if k == 0:
         return np.zeros((0, 3)), np.zeros((0, 4))
     ts = np.arange(1, k + 1) / k
