@@ -429,7 +429,7 @@ class PersonalizationLoop:
         from prism.intent.check import shortest_demo_seconds
         st = self.state
         old = self.intent
-        new, edits, unused = edit_intent(old, text, iteration=iteration)
+        new, edits, unused = self._revised_intent(old, text, iteration)
         conflicts = intent_conflicts(new, shortest_demo_seconds(self.dataset)) if edits else []
         if conflicts:
             msg = f"feedback {text!r} not applied to the intent: {'; '.join(conflicts)}"
@@ -446,6 +446,25 @@ class PersonalizationLoop:
                 print(f"[personalize] intent: {ln}")
         self._rescore_best(old)
         return lines
+
+    def _revised_intent(self, old, text: str, iteration: int):
+        """(new intent, edits, unused phrases): by the LLM when the reward author is one (the model
+        returns the whole revised intent as validated JSON), else by the offline editor; an LLM
+        that fails falls back to the offline editor, said in the log."""
+        from prism.intent import edit_intent
+        from prism.personalize.llm_author import LLMAuthor
+        if isinstance(self.author, LLMAuthor):
+            from prism.errors import LLMError
+            from prism.intent.llm import LLMIntentCompiler
+            try:
+                res = LLMIntentCompiler(self.author).compile(self.cfg.instruction, current=old, feedback=text)
+            except LLMError as exc:
+                print(f"[personalize] the LLM could not revise the intent ({exc}); the offline editor does")
+            else:
+                edits = [e.model_copy(update={"iteration": iteration}) for e in res.intent.edits[len(old.edits):]]
+                res.intent.edits = list(old.edits) + edits
+                return res.intent, edits, []
+        return edit_intent(old, text, iteration=iteration)
 
     def _rescore_best(self, old) -> None:
         from prism.evaluate import load_final_states
