@@ -364,3 +364,9 @@ def test_gymnasium_personalized_id_takes_the_intent():
     assert vec.task.terminate_on == "toss_success"
     with pytest.raises(ValueError, match="needs intent"):
         gym.make("prism/Personalized-v0")
+
+
+def test_a_ppo_typo_in_the_personalize_config_fails_before_training():
+    from prism.personalize.loop import PersonalizeConfig, PersonalizeError
+    with pytest.raises(PersonalizeError, match="num_env"):
+        PersonalizeConfig(ppo={"num_env": 64})

@@ -86,6 +86,14 @@ class PersonalizeConfig:
             raise PersonalizeError(f"unknown mode '{self.mode}'; choose one of {', '.join(MODES)}")
         if not self.instruction or not self.instruction.strip():
             raise PersonalizeError("the instruction is empty: say what the robot should do differently")
+        from dataclasses import fields as _fields
+
+        from prism.rl.ppo import PPOConfig
+        known = {f.name for f in _fields(PPOConfig)} - {"task", "intent", "total_steps", "seed"}
+        unknown = sorted(set(self.ppo) - known)
+        if unknown:     # a typo fails here, before anything trains, not in a worker an hour later
+            raise PersonalizeError(f"unknown PPO setting(s) {unknown} in the personalize config; known: "
+                                   f"{', '.join(sorted(known))}")
         for name in ("goal_input_gain", "gripper_mean_gain"):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
