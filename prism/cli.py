@@ -6,7 +6,8 @@
   prism personalize                                      instruction -> reward loop with feedback
   prism eval | export                                    evaluate / export a policy
   prism run | compare                                    the whole pipeline / the paper's comparison
-  prism bench sim|ppo|demos|sandbox                      benchmarks (JSON)
+  prism intent "INSTRUCTION"                             what success will mean (the intent)
+  prism bench sim|ppo|demos|sandbox|personalize          benchmarks (JSON)
   prism env render | env state-api                       scene utilities
   prism ui RUNS                                          browse past runs in the browser
 """
@@ -349,9 +350,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--steps-per-epoch", type=int, default=100)
     t.add_argument("--lr", type=float, default=1e-3)
     t.add_argument("--min-std", type=float, default=1e-4,
-                   help="floor of the GMM scales (robomimic: 1e-4; 0.01 did better on 50 demos)")
+                   help="floor of the GMM scales (robomimic: 1e-4; docs/results.md compares 0.01 on 50 demos)")
     t.add_argument("--obs-noise", type=float, default=0.0,
-                   help="training-observation noise in dataset std units (0.05 did better on 50 demos)")
+                   help="training-observation noise in dataset std units (docs/results.md compares 0.05 on 50 demos)")
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--eval-episodes", type=int, default=50)
     t.add_argument("--final-episodes", type=int, default=500)

@@ -5,9 +5,9 @@ an option out of range, an endpoint that refused, a run directory from another v
 prints it as one line, ``prism: error: <message>``, and exits with status 2. Any other exception
 escaping a command is a bug in PRISM and is printed with its traceback.
 
-Each area has one class here; modules import it from here (and re-export it under their old names,
-e.g. ``prism.il.dataset.DatasetError`` is :class:`DatasetError`). Where an error used to be a
-``ValueError`` or ``RuntimeError`` it still is one, so ``except ValueError`` keeps working.
+Each area has one class here; modules import it from here (and re-export it under their own module,
+e.g. ``prism.il.dataset.DatasetError`` is :class:`DatasetError`). A class marked ``(ValueError)`` or
+``(RuntimeError)`` below is also that built-in exception, so ``except ValueError`` catches it too.
 
 ::
 

@@ -41,8 +41,8 @@ PRESETS: dict[str, dict] = {
         "refine": {"total_steps": 1_500_000, "num_envs": 256, "rollout_len": 32, "eval_every": 20,
                    "eval_episodes": 100, "final_episodes": 500},
         # one candidate per iteration: each fine-tunes from the best so far, so the chain of
-        # iterations is what learns; a second candidate halves it for the same wall time (measured:
-        # 2 M chained steps gave 20 % success where 1 M gave 3.5 %)
+        # iterations is what learns; a second candidate halves it for the same wall time
+        # (docs/results.md, "Budget and PPO")
         "personalize": {"iterations_per_cycle": 5, "cycles": 2, "candidates": 1, "candidate_steps": 524_288,
                         "fitness_episodes": 200, "final_episodes": 500, "workers": 1},
         "videos": True,

@@ -492,7 +492,7 @@ def test_human_feedback_revises_in_the_expected_direction():
 def test_feedback_on_a_stage_at_its_cap_still_shifts_the_stage_balance():
     base = parse_instruction(DEFAULT_INSTRUCTION)
     capped = base.copy()
-    for t in capped.terms:        # where the reflection had driven carry and place (session 7's run)
+    for t in capped.terms:        # where the reflection had driven carry and place (as in a default run)
         if t.primitive in ("carry", "place"):
             t.weight = oa.WEIGHT_RANGE[1] * t.nominal_weight
     text = "It never finishes: put the cube down on the mark and let go of it."

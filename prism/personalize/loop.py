@@ -57,25 +57,23 @@ class PersonalizeConfig:
     memory_mb: int = 6000
     video_envs: int = 6                  # rollouts recorded at each human checkpoint (0: no videos)
     # The refined policy never needed the target pad (a distractor in PickToss), so its weights on
-    # the pad inputs are small and PPO learns to use them slowly: it placed every cube at the pad
-    # region's mean. The start checkpoint's pad inputs are amplified by this gain, without changing
-    # its function (GMMRNNPolicy.amplify_inputs). Measured from the refined policy, one 1 M-step
-    # candidate, 200 episodes: gain 1 -> 1.5 % success, 4 -> 15 % (tossed 84 %), 8 -> 14 % (tossed
-    # 5 %); the default loop went from 26 % (gain 1) to 99 % fitness by iteration 7. 1 disables it.
+    # the pad inputs are small and PPO learns to use them slowly: without a gain it places every cube
+    # near the pad region's mean. The start checkpoint's pad inputs are amplified by this gain, without
+    # changing its function (GMMRNNPolicy.amplify_inputs); docs/results.md compares gains 1, 4 and 8.
+    # 1 disables it.
     # Only a start checkpoint is amplified: eureka-only's fresh policy is left as it is.
     goal_input_gain: float = 8.0
     # The refined policy's gripper mean sits deep in tanh's flat tail (pre-activation ~10 while it
-    # holds the cube), so once a candidate stops letting go, PPO cannot learn to open it again:
-    # seed 1's default run held the cube on the pad for five iterations and placed none. The start
+    # holds the cube), so once a candidate stops letting go, PPO cannot learn to open it again and
+    # the policy holds the cube on the pad (docs/results.md, "Letting go"). The start
     # checkpoint's gripper pre-activation is multiplied by this gain, which keeps its sign, so the
     # thresholded gripper command of the mean is unchanged (GMMRNNPolicy.soften_action_means).
     # 1 disables it. Eureka-only's fresh policy is left as it is.
     gripper_mean_gain: float = 0.25
     seed: int = 0
     ppo: dict = field(default_factory=lambda: {
-        # a new behaviour, not a polish: a larger step and more exploration than refinement (measured
-        # from the refined PickToss policy: lr 2e-4 / std >= 0.08 was still tossing after 1.5 M steps,
-        # lr 6e-4 / std >= 0.1 stopped tossing and carried the cube over the pad within 0.6 M)
+        # a new behaviour, not a polish: a larger step and more exploration than refinement
+        # (docs/results.md, "Budget and PPO", compares lr 2e-4 and 6e-4)
         "num_envs": 256, "rollout_len": 32, "actor_lr": 6e-4, "critic_lr": 1e-3, "clip": 0.2,
         "bc_coef": 0.0, "std_min": 0.1, "std_max": 0.3, "critic_warmup_iters": 2, "eval_every": 0,
         "target_kl": 0.1,

@@ -35,9 +35,9 @@ ACT_DIM = 7
 GRIPPER_ACTION_DIM = 6       # > 0 closes the fingers
 MAX_TRANSLATION = 0.05      # m per control step at |action| = 1
 MAX_ROTATION = 0.5          # rad per control step at |action| = 1
-# The TCP target never goes below the height where the fingertip pads touch the table: a policy that
-# pressed the hand down jammed the pads against the tabletop, and an opened gripper then stayed in
-# contact with the cube on the table (8 % of forced releases came free, against 100 % when lifted).
+# The TCP target never goes below the height where the fingertip pads touch the table: pads pressed
+# into the tabletop jam, the fingers cannot open and the cube stays in contact with them
+# (docs/results.md, "Letting go").
 WORKSPACE_LO = np.array([0.15, -0.55, TABLE_Z + scene.FINGER_PAD_HALF_HEIGHT + 0.002])
 WORKSPACE_HI = np.array([0.85, 0.60, TABLE_Z + 0.55])
 CONTROL_DT = scene.PHYSICS_DT * scene.SUBSTEPS

@@ -43,9 +43,8 @@ sandboxes are known to be porous, so no single layer is trusted; the layers are:
    starts, and never raises for a faulty candidate.
 4. :class:`SandboxedReward` (:mod:`.worker`) -- the same isolation for *every* call: a persistent
    worker process that receives the state through a shared-memory file and returns reward +
-   components through it, with a per-call timeout.  Measured overhead for 256 envs and the
-   environment's full state (45 fields): about 0.1-0.2 ms per call on two shared CPU cores, on top
-   of the reward's own run time (re-measure with ``prism bench sandbox``).
+   components through it, with a per-call timeout.  ``prism bench sandbox`` measures its per-call
+   overhead on top of the reward's own run time (docs/results.md records it).
 5. The loop trains each candidate in its own worker process anyway; :func:`apply_limits`
    (:mod:`.limits`) sets resource limits for such workers.  After a successful trial run that
    worker may call the :class:`RewardFunction` in-process (the fast path), since layers 1-2 still
