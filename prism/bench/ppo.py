@@ -1,11 +1,28 @@
-"""`prism bench ppo`: end-to-end refinement throughput vs Stable-Baselines3's PPO, same env and budget.
+"""`prism bench ppo`: end-to-end refinement throughput vs PPO baselines, same env and budget, one run.
 
-Both sides step the same BatchedEnv (SB3 through an adapter from the Gymnasium vector API to SB3's
-VecEnv), with the same number of envs, rollout length, epochs and total steps, measured in one run.
+Four figures, each in env steps per second over the same number of env steps:
 
-Each side's time is also split into env stepping, the rest of collection (policy inference and
+* PRISM's recurrent GMM-PPO (``env_steps_per_s``);
+* sb3-contrib's ``RecurrentPPO`` with ``MlpLstmPolicy``, the like-for-like baseline
+  (``recurrentppo_env_steps_per_s``, ``ratio_vs_recurrentppo``): its LSTM has PRISM's actor's hidden
+  size and layers, its actor MLP PRISM's GMM-MLP widths, and its critic is an MLP on the observation
+  (no critic LSTM) with PRISM's critic widths, behind the observation-to-LSTM-width linear layer
+  RecurrentPPO puts in front of a critic without an LSTM; same rollout length, epochs and minibatch
+  count. Its action head is one diagonal Gaussian where PRISM's is a Gaussian mixture, and it
+  backpropagates through each rollout's whole sequences where PRISM truncates at ``bptt_len``;
+* Stable-Baselines3's PPO with its default 64x64 MLP, as context (``sb3_env_steps_per_s``,
+  ``ratio_vs_sb3``);
+* the env alone, stepped with random actions at the same number of envs and threads
+  (``env_only_env_steps_per_s``); ``ratio_to_env_only`` is PRISM end to end over it, below 1 by
+  construction since PRISM steps the same env.
+
+Every side steps the same BatchedEnv (the SB3 ones through an adapter from the Gymnasium vector API to
+SB3's VecEnv). sb3-contrib comes with the ``bench`` extra; without it the RecurrentPPO figures are
+None, ``recurrentppo_missing`` says what to install, and the rest is measured as usual.
+
+Each learner's time is also split into env stepping, the rest of collection (policy inference and
 rollout storage), the update, and what is left (logging, checkpoints). Env stepping is the same work
-on both sides, so ``sb3 total / prism env stepping`` bounds the ratio PRISM could reach with a policy
+on every side, so ``sb3 total / prism env stepping`` bounds the ratio PRISM could reach with a policy
 and an update that cost nothing: ``ratio_vs_sb3_upper_bound``.
 
 A tighter bound counts the matrix-multiply FLOPs PRISM's rollouts and updates must do (from the
@@ -80,10 +97,13 @@ def _sb3_vec_env(env: BatchedEnv):
     return GymnasiumVectorToSB3(env)
 
 
+RECURRENTPPO_EXTRA = "sb3-contrib is not installed: pip install 'prism-robot[bench]' (also in the dev extra)"
+
+
 def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollout_len: int = 32,
               seed: int = 0, rnn_hidden: int | None = None, critic_hidden: tuple | None = None) -> dict:
     """``rnn_hidden`` (LSTM and GMM-MLP width) and ``critic_hidden`` replace the pipeline's policy
-    sizes, to see what a smaller or larger policy costs; SB3's MLP is unchanged."""
+    sizes, to see what a smaller or larger policy costs; RecurrentPPO follows them, SB3's MLP does not."""
     from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig
     from prism.rl.ppo import PPOConfig, PPOTrainer
 
@@ -99,6 +119,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     steps = num_envs * rollout_len * iterations
     cfg = PPOConfig(num_envs=num_envs, rollout_len=rollout_len, total_steps=steps, bc_coef=0.0,
                     critic_warmup_iters=0, eval_every=0, threads=threads, torch_threads=threads, seed=seed)
+    env_only_s = env_only_seconds(cfg.task, num_envs, threads, steps, seed)
     import tempfile
     with tempfile.TemporaryDirectory() as tmp:
         trainer = PPOTrainer(ActorCritic(pcfg), cfg, tmp, progress=False)
@@ -121,30 +142,40 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
                                  backward=True) * actor_steps / (mb_segments * cfg.bptt_len)
     lstm_s += lstm_kernel_seconds(trainer.model.actor, batch=num_envs, seq=1, backward=False) * steps / num_envs
 
+    # both SB3 learners: PRISM's rollout length, epochs and minibatch count (batch_size is in samples)
+    sb3_kwargs = dict(n_steps=rollout_len, batch_size=num_envs * rollout_len // cfg.minibatches,
+                      n_epochs=cfg.epochs, seed=seed, verbose=0, device="cpu")
+    try:
+        from sb3_contrib import RecurrentPPO
+    except ImportError:
+        rec = None
+    else:
+        lstm_kwargs = dict(lstm_hidden_size=pcfg.rnn_hidden, n_lstm_layers=pcfg.rnn_layers, shared_lstm=False,
+                           enable_critic_lstm=False,
+                           net_arch=dict(pi=list(pcfg.mlp_hidden), vf=list(pcfg.critic_hidden)))
+        rec = _learn_timed(lambda venv: RecurrentPPO("MlpLstmPolicy", venv, policy_kwargs=lstm_kwargs, **sb3_kwargs),
+                           cfg.task, num_envs, threads, seed, steps)
     from stable_baselines3 import PPO
-    venv = _sb3_vec_env(BatchedEnv("PickToss", num_envs, seed=seed, threads=threads))
-    model = PPO("MlpPolicy", venv, n_steps=rollout_len, batch_size=num_envs * rollout_len // 4, n_epochs=4,
-                seed=seed, verbose=0, device="cpu")
-    sb3_times = {"collect_rollouts": 0.0, "train": 0.0}
-
-    def timed(name):  # learn() looks the phase methods up on the instance
-        inner = getattr(model, name)
-
-        def run(*args, **kwargs):
-            t = time.perf_counter()
-            try:
-                return inner(*args, **kwargs)
-            finally:
-                sb3_times[name] += time.perf_counter() - t
-        setattr(model, name, run)
-
-    timed("collect_rollouts")
-    timed("train")
-    t0 = time.perf_counter()
-    model.learn(total_timesteps=steps)
-    sb3_s = time.perf_counter() - t0
+    sb3 = _learn_timed(lambda venv: PPO("MlpPolicy", venv, **sb3_kwargs), cfg.task, num_envs, threads, seed, steps)
+    sb3_s = sb3["total"]
     ours, theirs = steps / prism_s, steps / sb3_s
-    return {"env_steps_per_s": round(ours, 1), "sb3_env_steps_per_s": round(theirs, 1),
+    rec_rate = steps / rec["total"] if rec else None
+    env_only = steps / env_only_s
+    phases = {"prism": _phases(prism_s, prism_env, prism_collect, prism_update)}
+    if rec:
+        phases["recurrentppo"] = _phases(**rec)
+    phases["sb3"] = _phases(**sb3)
+    out = {"env_steps_per_s": round(ours, 1),
+           "recurrentppo_env_steps_per_s": round(rec_rate, 1) if rec else None,
+           "ratio_vs_recurrentppo": round(ours / rec_rate, 3) if rec else None}
+    if not rec:
+        out["recurrentppo_missing"] = RECURRENTPPO_EXTRA
+    lstm_desc = f"LSTM {pcfg.rnn_layers}x{pcfg.rnn_hidden}"
+    critic_desc = "x".join(map(str, pcfg.critic_hidden))
+    return out | {
+            "env_only_env_steps_per_s": round(env_only, 1),
+            "ratio_to_env_only": round(ours / env_only, 3),
+            "sb3_env_steps_per_s": round(theirs, 1),
             "ratio_vs_sb3": round(ours / theirs, 3),
             "ratio_vs_sb3_upper_bound": round(sb3_s / prism_env, 3),
             "ratio_vs_sb3_at_matmul_peak": round(sb3_s / (prism_env + (rollout_gflop + update_gflop) / peak), 3),
@@ -156,13 +187,64 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
                       "prism_achieved_gflop_s": round((rollout_gflop + update_gflop) / (prism_s - prism_env), 1),
                       # the rate PRISM's FLOPs would need to tie SB3, with env stepping as measured
                       "needed_for_ratio_1_gflop_s": round((rollout_gflop + update_gflop) / max(sb3_s - prism_env, 1e-9), 1)},
-            "phases_s": {"prism": _phases(prism_s, prism_env, prism_collect, prism_update),
-                         "sb3": _phases(sb3_s, venv.env_s, sb3_times["collect_rollouts"], sb3_times["train"])},
+            "phases_s": phases,
             "num_envs": num_envs, "env_steps": steps,
             "threads": threads,
-            "policy": (f"GMM-LSTM {pcfg.rnn_layers}x{pcfg.rnn_hidden}, critic "
-                       f"{'x'.join(map(str, pcfg.critic_hidden))} (PRISM) vs MLP 64x64 (SB3)"),
+            "ppo": {"rollout_len": rollout_len, "epochs": cfg.epochs, "minibatches": cfg.minibatches,
+                    "sb3_batch_size": sb3_kwargs["batch_size"],
+                    # PRISM stops an iteration's epochs early past target_kl; the SB3 learners run all
+                    "prism_epochs_done": [r["epochs_done"] for r in hist]},
+            "policy": (f"GMM-{lstm_desc}, critic {critic_desc} (PRISM) vs {lstm_desc} + MLP "
+                       f"{'x'.join(map(str, pcfg.mlp_hidden))}, critic {critic_desc} (RecurrentPPO) "
+                       "vs MLP 64x64 (SB3)"),
             "targets": {"env_steps_per_s": 2834, "ratio_vs_sb3": 1.0}}
+
+
+def env_only_seconds(task: str, num_envs: int, threads: int, steps: int, seed: int = 0) -> float:
+    """Seconds to step a BatchedEnv of ``num_envs`` envs on ``threads`` threads for ``steps`` env
+    steps in all, with uniform random actions drawn beforehand."""
+    env = BatchedEnv(task, num_envs, seed=seed, threads=threads)
+    try:
+        env.reset(seed=seed)
+        n = math.ceil(steps / num_envs)
+        actions = np.random.default_rng(seed).uniform(-1, 1, (n, num_envs, env.act_dim)).astype(np.float32)
+        t0 = time.perf_counter()
+        for a in actions:
+            env.step(a)
+        return time.perf_counter() - t0
+    finally:
+        env.close()
+
+
+def _learn_timed(make_model, task: str, num_envs: int, threads: int, seed: int, steps: int) -> dict:
+    """Run ``make_model(venv).learn(steps)`` on a fresh BatchedEnv; seconds in all, in env stepping,
+    in ``collect_rollouts`` and in ``train`` (keyword arguments of :func:`_phases`)."""
+    venv = _sb3_vec_env(BatchedEnv(task, num_envs, seed=seed, threads=threads))
+    model = make_model(venv)
+    times = {"collect_rollouts": 0.0, "train": 0.0}
+
+    def timed(name):  # learn() looks the phase methods up on the instance
+        inner = getattr(model, name)
+
+        def run(*args, **kwargs):
+            t = time.perf_counter()
+            try:
+                return inner(*args, **kwargs)
+            finally:
+                times[name] += time.perf_counter() - t
+        setattr(model, name, run)
+
+    timed("collect_rollouts")
+    timed("train")
+    torch.set_num_threads(threads)
+    t0 = time.perf_counter()
+    try:
+        model.learn(total_timesteps=steps)
+        total = time.perf_counter() - t0
+    finally:
+        venv.close()
+    return {"total": total, "env": venv.env_s, "collect": times["collect_rollouts"],
+            "update": times["train"]}
 
 
 def forward_flops_per_step(model) -> tuple[int, int]:

@@ -1,0 +1,62 @@
+"""`prism bench ppo`: the RecurrentPPO and env-only figures, on a tiny budget (not a measurement)."""
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+TINY = dict(num_envs=16, threads=1, iterations=1, rollout_len=16, rnn_hidden=32, critic_hidden=(32, 16))
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    from prism.bench.ppo import bench_ppo
+    return bench_ppo(**TINY)
+
+
+def test_recurrentppo_and_env_only_figures_sit_next_to_prism_and_sb3(tiny):
+    r = tiny
+    keys = list(r)
+    assert keys[:7] == ["env_steps_per_s", "recurrentppo_env_steps_per_s", "ratio_vs_recurrentppo",
+                        "env_only_env_steps_per_s", "ratio_to_env_only", "sb3_env_steps_per_s", "ratio_vs_sb3"]
+    assert "recurrentppo_missing" not in r
+    for k in ("env_steps_per_s", "recurrentppo_env_steps_per_s", "env_only_env_steps_per_s", "sb3_env_steps_per_s"):
+        assert r[k] > 0, k
+    assert r["ratio_vs_recurrentppo"] == pytest.approx(r["env_steps_per_s"] / r["recurrentppo_env_steps_per_s"], rel=0.01)
+    assert r["ratio_to_env_only"] == pytest.approx(r["env_steps_per_s"] / r["env_only_env_steps_per_s"], rel=0.01)
+    # PRISM steps the same env and does more, so it is slower than the env alone
+    assert r["ratio_to_env_only"] < 1
+    # the bounds against SB3's MLP hold as before
+    assert r["ratio_vs_sb3"] < r["ratio_vs_sb3_upper_bound"]
+    assert r["ratio_vs_sb3"] < r["ratio_vs_sb3_at_matmul_peak"] <= r["ratio_vs_sb3_at_matmul_peak_actor_only"]
+    assert r["ratio_vs_sb3"] < r["ratio_vs_sb3_lstm_kernel_only"] < r["ratio_vs_sb3_upper_bound"]
+
+
+def test_recurrentppo_runs_prisms_lstm_rollout_and_update_shape(tiny):
+    r = tiny
+    assert r["env_steps"] == 16 * 16
+    assert r["ppo"] | {"prism_epochs_done": None} == {"rollout_len": 16, "epochs": 4, "minibatches": 4,
+                                                       "sb3_batch_size": 16 * 16 // 4, "prism_epochs_done": None}
+    assert "LSTM 2x32 + MLP 32, critic 32x16 (RecurrentPPO)" in r["policy"]
+    ph = r["phases_s"]["recurrentppo"]
+    assert ph["env_stepping"] > 0 and ph["update"] > 0 and ph["policy_and_storage"] > 0, ph
+    parts = ph["env_stepping"] + ph["policy_and_storage"] + ph["update"] + ph["other"]
+    assert parts == pytest.approx(ph["total"], abs=0.01)
+    assert ph["total"] == pytest.approx(r["env_steps"] / r["recurrentppo_env_steps_per_s"], rel=0.01)
+
+
+def test_without_sb3_contrib_prisms_figures_remain_and_the_extra_is_named(monkeypatch):
+    from prism.bench.ppo import bench_ppo
+    monkeypatch.setitem(sys.modules, "sb3_contrib", None)  # import fails as if not installed
+    r = bench_ppo(**TINY)
+    assert r["recurrentppo_env_steps_per_s"] is None and r["ratio_vs_recurrentppo"] is None
+    assert "sb3-contrib" in r["recurrentppo_missing"] and "prism-robot[bench]" in r["recurrentppo_missing"]
+    assert r["env_steps_per_s"] > 0 and r["env_only_env_steps_per_s"] > 0 and r["sb3_env_steps_per_s"] > 0
+    assert set(r["phases_s"]) == {"prism", "sb3"}
+
+
+def test_the_bench_and_dev_extras_install_sb3_contrib():
+    extras = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    for name in ("bench", "dev"):
+        assert any(d.startswith("sb3-contrib") for d in extras[name]), name
+        assert any(d.startswith("stable-baselines3") for d in extras[name]), name
