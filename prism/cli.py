@@ -478,7 +478,32 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--host", default="127.0.0.1")
     u.add_argument("--port", type=int, default=0)
     u.set_defaults(func=cmd_ui)
+    _show_defaults(p)
     return p
+
+
+def _default_note(action: argparse.Action) -> str:
+    if action.required:
+        return "(required)"
+    if action.default is None:
+        return "(default: not set)"
+    if isinstance(action, argparse._StoreTrueAction):
+        return "(default: off)"
+    if isinstance(action, argparse._StoreFalseAction):
+        return "(default: on)"
+    return f"(default: {action.default})".replace("%", "%%")
+
+
+def _show_defaults(parser: argparse.ArgumentParser) -> None:
+    """Every option of every subcommand ends its help with its default (or says required / unset)."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _show_defaults(sub)
+        elif action.option_strings and action.help is not argparse.SUPPRESS and \
+                not isinstance(action, (argparse._HelpAction, argparse._VersionAction)) and \
+                "(default" not in (action.help or "") and "(required)" not in (action.help or ""):
+            action.help = f"{action.help or ''} {_default_note(action)}".strip()
 
 
 BUG_REPORT = ("prism: this is a bug in PRISM {version}, not a problem with your input; please report it to "

@@ -196,3 +196,23 @@ def test_refine_from_fresh_init_records_the_env_layout(tmp_path):
                policy_cfg={"rnn_hidden": 8, "rnn_layers": 1, "mlp_hidden": (8,), "num_modes": 2,
                            "critic_hidden": (8,)})
     assert load_checkpoint(s["policy"])[1]["obs_keys"] == list(OBS_KEYS)
+
+
+def test_every_option_of_every_subcommand_shows_its_default():
+    import argparse
+
+    from prism.cli import build_parser
+
+    def walk(parser, path):
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    yield from walk(sub, path + [name])
+            elif action.option_strings and not isinstance(action, (argparse._HelpAction, argparse._VersionAction)):
+                yield path, action
+
+    missing = [f"prism {' '.join(p)} {a.option_strings[0]}" for p, a in walk(build_parser(), [])
+               if "(default" not in (a.help or "") and "(required)" not in (a.help or "")]
+    assert missing == []
+    help_text = build_parser()._subparsers._group_actions[0].choices["eval"].format_help()
+    assert "--episodes EPISODES   (default: 500)" in help_text

@@ -291,7 +291,12 @@ class IntentEdit(_Model):
     def describe(self) -> str:
         what = {"added": "added", "tightened": "tightened", "relaxed": "relaxed", "removed": "removed",
                 "set": "set"}[self.change]
-        vals = f" ({self.before} -> {self.after})" if self.before is not None and self.after is not None else ""
+        if self.before is not None and self.after is not None:
+            vals = f" ({self.before:g} -> {self.after:g})" if isinstance(self.after, float) else f" ({self.before} -> {self.after})"
+        elif self.after is not None:
+            vals = f" (= {self.after:g})" if isinstance(self.after, float) else f" (= {self.after})"
+        else:
+            vals = ""
         return f"{self.item} {what}{vals} by {self.sentence!r}"
 
 
