@@ -323,7 +323,8 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("--json", action="store_true")
     rp = d.add_parser("replay", help="replay stored states/actions, check they reproduce")
     rp.add_argument("file")
-    rp.add_argument("--demo", type=int, default=0)
+    rp.add_argument("--demo", type=lambda t: int(t) if t.isdigit() else t, default=0,
+                    help="the demo: an index (3) or a name (demo_3)")
     rp.add_argument("--video")
     au = d.add_parser("augment", help="MimicGen-style generation from source demos")
     au.add_argument("--source", required=True)
@@ -436,7 +437,8 @@ def build_parser() -> argparse.ArgumentParser:
     ru.add_argument("--preset", choices=["quick", "default"], default="default")
     ru.add_argument("--out", help="run directory (default runs/<preset>-<date>)")
     ru.add_argument("--resume", help="continue the run in this directory")
-    ru.add_argument("--feedback", choices=["simulated", "cli", "web", "file"], default="simulated")
+    ru.add_argument("--feedback", choices=["simulated", "cli", "web", "file", "none"], default="simulated",
+                    help="who answers at the human checkpoints (none: no checkpoints)")
     ru.add_argument("--feedback-file")
     ru.add_argument("--feedback-timeout", type=float,
                     help="seconds to wait for a person at a checkpoint before going on in auto mode")

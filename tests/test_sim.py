@@ -194,7 +194,8 @@ def test_grasped_cube_does_not_slip_and_toss_flies():
     assert len(offsets) > 20
     assert np.ptp(offsets, axis=0).max() < 0.01  # the cube moves with the hand (< 1 cm relative motion)
     res = run_expert("PickToss", num_envs=20, seed=9)
-    assert res["fail_tossed"].mean() > 0.9  # the generic expert really tosses (cube in free flight)
+    assert res["ever_tossed"].mean() > 0.9  # the generic expert really tosses (cube in free flight)
+    assert "fail_tossed" not in res          # and tossing is not a failure of PickToss
 
 
 def test_personalization_task_starts_in_the_generic_tasks_observation_distribution():

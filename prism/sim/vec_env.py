@@ -335,6 +335,9 @@ class BatchedEnv(gym.vector.VectorEnv):
         if self.task.intent is not None:
             from prism.intent.task import intent_failure_modes
             failure = intent_failure_modes(self.task.intent, {k: v[rows] for k, v in st.items()}, failure)
+        elif self.task.goal == "cupboard":
+            # PickToss: tossing is the task and any orientation counts, so neither is a failure
+            del failure["tossed"], failure["tilted"]
         elif self.task.goal == "target":
             resting = (np.abs(st["cube_height"][rows] - CUBE_HALF) < 0.006) & (st["finger_contacts"][rows] < 0.5)
             far = np.linalg.norm(st["cube_to_target"][rows, :2], axis=-1) > 0.03
@@ -462,6 +465,15 @@ class BatchedEnv(gym.vector.VectorEnv):
             sub = self._observe(np.array([i]))
             for k, v in sub.items():
                 self._state[k][i] = v[0]
+
+    @property
+    def rng_state(self) -> dict:
+        """State of the generator that samples resets (numpy ``bit_generator.state``), for exact resume."""
+        return self._rng.bit_generator.state
+
+    def set_rng_state(self, state: dict) -> None:
+        """Restore the reset generator from ``rng_state``."""
+        self._rng.bit_generator.state = state
 
     # ------------------------------------------------------------------ rendering
     def render_frame(self, i: int = 0, camera: str = "front", width: int = 480, height: int = 360) -> np.ndarray:

@@ -222,6 +222,9 @@ def run_expert(task: str, num_envs: int = 100, seed: int = 0, params: ExpertPara
             fm = info["episode"]["failure_modes"]
             for k, v in fm.items():
                 results.setdefault("fail_" + k, np.zeros(num_envs, bool))[rows[new]] = v[new]
+            # what happened on the way (episode aggregates of the state API), e.g. whether it tossed
+            for k in ("ever_tossed", "ever_grasped", "max_cube_height", "max_eef_speed"):
+                results.setdefault(k, np.zeros(num_envs))[rows[new]] = env.state[k][rows][new]
             finished[rows] = True
         if finished.all():
             break
