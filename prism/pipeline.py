@@ -103,7 +103,9 @@ def make_author(llm: str, model: str | None = None, cache_dir: str | Path | None
     raise PipelineError(f"unknown --llm '{llm}' (offline or openai)")
 
 
-def make_feedback(kind: str, run_dir: Path, feedback_file=None, timeout=None, seed: int = 0):
+def make_feedback(kind: str, run_dir: Path, feedback_file=None, timeout=None, seed: int = 0, intent=None):
+    """The feedback channel by name. ``simulated`` is a simulated person whose hidden intent is
+    ``intent`` (what the instruction says, unless a benchmark gives another)."""
     if kind == "none":
         return None
     from prism.personalize.feedback import make_feedback_channel
@@ -114,6 +116,9 @@ def make_feedback(kind: str, run_dir: Path, feedback_file=None, timeout=None, se
             raise PipelineError("--feedback file needs --feedback-file FILE.yaml")
         return make_feedback_channel("file", path=feedback_file)
     if kind == "simulated":
+        if intent is not None:
+            from prism.personalize.simulated_person import SimulatedPerson
+            return make_feedback_channel("simulated", user=SimulatedPerson(intent, seed=seed))
         return make_feedback_channel("simulated", seed=seed)
     return make_feedback_channel(kind)
 
@@ -156,7 +161,7 @@ def personalize_stage(policy, out, instruction=None, llm="offline", model=None, 
     show_intent(intent, out, ask=confirm, progress=progress)
     author = make_author(llm, model, cache_dir=out / "llm_cache", seed=seed)
     channel = feedback_channel if feedback_channel is not None or mode != "hybrid" else \
-        make_feedback(feedback, out, feedback_file, feedback_timeout, seed)
+        make_feedback(feedback, out, feedback_file, feedback_timeout, seed, intent=intent)
     from prism.rewards.terms import BUILTIN_TERMS
     base_doc = f"- task_success (weight 1): {BUILTIN_TERMS['task_success'][1]}"
     loop = PersonalizationLoop(cfg, out, policy, author, channel, dataset=dataset, base_terms_doc=base_doc,
