@@ -230,6 +230,17 @@ def _f(x: float) -> str:
     return s if any(c in s for c in ".e") else s + ".0"
 
 
+# Constraint costs saturate at 1 (a full violation); beyond that they keep a smaller slope up to
+# 1 + 2 * BEYOND_LIMIT, so a policy far outside a limit still sees which way is better. Without it a
+# constraint a person adds after the policy learned to break it by a wide margin gives no gradient.
+BEYOND_LIMIT = 0.5
+
+
+def _graded(ratio: str) -> str:
+    """A violation in [0, 1 + 2 * BEYOND_LIMIT] from ``ratio`` (0 at the limit, 1 at full violation)."""
+    return f"(np.clip({ratio}, 0.0, 1.0) + {_f(BEYOND_LIMIT)} * np.clip({ratio} - 1.0, 0.0, 2.0))"
+
+
 def _term_code(t: Term, spec: RewardSpec) -> list[str]:
     w, p, name = _f(t.weight), t.params, t.name
     k = _f(TERMINAL_PENALTY)
@@ -288,7 +299,10 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
         # tilt while the cube is in hand is what the policy controls; a cube that tipped after it was
         # let go loses the success bonus (and pays a terminal penalty if placed) but no progress, so
         # PPO keeps trying releases and learns the gentle ones instead of learning never to let go
-        return [f"tilt_soft = np.clip((tilt - 0.5 * {lim}) / (0.5 * {lim}), 0.0, 1.0)",
+        # graded beyond the limit too: a policy that already tilts every cube by 30 degrees (a
+        # constraint added by feedback after it learned to) still gets a gradient back toward it
+        return [f"tilt_soft = np.clip((tilt - 0.5 * {lim}) / (0.5 * {lim}), 0.0, 1.0) "
+                f"+ {_f(BEYOND_LIMIT)} * np.clip((tilt - {lim}) / 0.5, 0.0, 2.0)",
                 f"violated = 1.0 * (max_tilt > {lim})",
                 f"v_{name} = held * tilt_soft"]
     if t.primitive == "no_toss":
@@ -305,12 +319,13 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
     if t.primitive == "speed_limit":
         v = _f(p["max_speed_mps"])
         return ["eef_speed = np.linalg.norm(state[\"eef_linvel\"], axis=-1)",
-                f"v_{name} = np.clip((eef_speed - {v}) / {v}, 0.0, 1.0)"]
+                f"v_{name} = {_graded(f'(eef_speed - {v}) / {v}')}"]
     if t.primitive == "smooth":
         return ["rate = np.linalg.norm(state[\"action\"][:, :6] - state[\"prev_action\"][:, :6], axis=-1)",
                 f"v_{name} = np.clip(rate / {_f(p['rate_scale'])}, 0.0, 1.0)"]
     if t.primitive == "height_max":
-        return [f"v_{name} = np.clip((height - {_f(p['max_height_m'])}) / 0.05, 0.0, 1.0)"]
+        hmax = _f(p["max_height_m"])
+        return [f"v_{name} = {_graded(f'(height - {hmax}) / 0.05')}"]
     if t.primitive == "height_min":
         h = _f(max(p["min_height_m"], 0.01))
         return [f"v_{name} = held * (1.0 - np.exp(-np.square(d_xy / 0.08))) * "
@@ -331,7 +346,7 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
         return ["q = state[\"eef_quat\"]",
                 "tool_z = 1.0 - 2.0 * (np.square(q[:, 1]) + np.square(q[:, 2]))",
                 "off_down = np.arccos(np.clip(-tool_z, -1.0, 1.0))",
-                f"v_{name} = np.clip((off_down - {a}) / {a}, 0.0, 1.0)"]
+                f"v_{name} = {_graded(f'(off_down - {a}) / {a}')}"]
     if t.primitive == "time":
         dl = float(p.get("deadline_s") or 0.0)
         steps = f"{_f(dl * CONTROL_HZ)} + 0.0 * state[\"horizon\"]" if dl > 0 else "np.maximum(state[\"horizon\"], 1.0)"
