@@ -1,0 +1,268 @@
+"""The PPO runner: owns the batched env, collects rollouts into ``RolloutStorage``, hands them to
+``prism.rl.ppo.PPO``, evaluates, logs (metrics.csv, TensorBoard, progress line) and writes the
+checkpoint it resumes from exactly.
+
+One iteration: collect ``rollout_len`` steps from every env -> ``PPO.update`` -> log -> last.pt.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import torch
+
+from prism.errors import RefineError
+from prism.interrupt import raise_if_interrupted
+from prism.policies.gmm_rnn import ActorCritic
+from prism.rl.ppo import PPO, PPOConfig
+from prism.rl.storage import RolloutStorage
+from prism.sim.vec_env import BatchedEnv
+
+
+def make_env(cfg: PPOConfig) -> BatchedEnv:
+    """The batched env of ``cfg``'s task (personalized when ``cfg.intent`` is set) and reward terms."""
+    return BatchedEnv(cfg.task_spec(), cfg.num_envs, seed=cfg.seed, threads=cfg.threads,
+                      reward_terms=cfg.reward_terms)
+
+
+class PPOTrainer:
+    """Owns the env, the actor-critic, the PPO update (``alg``) and the rollout storage (``buf``);
+    ``train()`` runs it."""
+
+    def __init__(self, model: ActorCritic, cfg: PPOConfig, out_dir: str | Path, demo_dataset=None,
+                 extra_terms: list | None = None, eval_fn: Callable | None = None, progress: bool = True,
+                 log_name: str = "refine"):
+        self.cfg, self.model, self.out = cfg, model, Path(out_dir)
+        self.out.mkdir(parents=True, exist_ok=True)
+        torch.set_num_threads(cfg.torch_threads)
+        torch.manual_seed(cfg.seed)
+        self.env = make_env(cfg)
+        if model.config.obs_dim != self.env.obs_dim or model.config.act_dim != self.env.act_dim:
+            raise RefineError(f"policy expects obs_dim={model.config.obs_dim}, act_dim={model.config.act_dim} "
+                              f"but task {cfg.task} has obs_dim={self.env.obs_dim}, act_dim={self.env.act_dim}")
+        for name, fn, weight, comps in (extra_terms or []):
+            self.env.reward_manager.add_term(name, fn, weight, has_components=comps)
+        self.demos = demo_dataset
+        if demo_dataset is not None and demo_dataset.obs_dim != self.env.obs_dim:
+            raise RefineError(f"demo buffer has obs_dim={demo_dataset.obs_dim}, task {cfg.task} has "
+                              f"{self.env.obs_dim}: it was recorded on another scene or observation layout")
+        self.gen = torch.Generator().manual_seed(cfg.seed)
+        self.alg = PPO(model, cfg, self.gen, demos=demo_dataset)
+        pc = model.config
+        self.buf = RolloutStorage(cfg.rollout_len, cfg.num_envs, pc.obs_dim, pc.act_dim, pc.rnn_layers, pc.rnn_hidden)
+        self.eval_fn = eval_fn
+        self.progress = progress
+        self.log_name = log_name
+        self.iteration, self.env_steps = 0, 0
+        self.history: list[dict] = []
+        self.obs, _ = self.env.reset(seed=cfg.seed)
+        self.hidden = model.actor.initial_state(cfg.num_envs)
+        self.starts = torch.ones(cfg.num_envs)
+        self.term_curves: dict[str, list[float]] = {}
+        self.wall_s = 0.0
+        self._start_iter = 0            # iteration this process started (or resumed) at, for the ETA
+
+    # -- rollout ---------------------------------------------------------------------------
+    @torch.no_grad()
+    def collect(self) -> dict:
+        """Fill ``buf`` with one rollout; returns the means of the episodes that ended in it."""
+        cfg, buf = self.cfg, self.buf
+        ep_stats: dict[str, list] = {}
+        env_s = 0.0
+        for t in range(cfg.rollout_len):
+            obs_t = torch.as_tensor(self.obs)
+            buf.add_observation(t, obs_t, self.hidden, self.starts)
+            action, logp, self.hidden, value = self.alg.act(obs_t, self.hidden)
+            buf.add_action(t, action, logp, value)
+            t_env = time.perf_counter()
+            self.obs, rew, term, trunc, info = self.env.step(action.numpy().astype(np.float64))
+            env_s += time.perf_counter() - t_env
+            rew = torch.as_tensor(rew, dtype=torch.float32)
+            done = torch.as_tensor(term | trunc, dtype=torch.float32)
+            if trunc.any():  # time limit is not failure: bootstrap from the final observation's value
+                rows = info["final_rows"]
+                tr_mask = trunc[rows]
+                fin_v = self.model.value(torch.as_tensor(info["final_obs"][tr_mask]))
+                rew[torch.as_tensor(rows[tr_mask])] += cfg.gamma * fin_v
+            buf.add_outcome(t, rew, done)
+            self.hidden = self.model.actor.reset_state(self.hidden, done.bool())
+            self.starts = done
+            if "episode" in info:
+                self._add_episodes(ep_stats, info["episode"])
+        buf.last_value = self.model.value(torch.as_tensor(self.obs))
+        self.env_steps += cfg.steps_per_iter
+        return ({k: float(np.mean(v)) for k, v in ep_stats.items()}
+                | {"episodes": len(ep_stats.get("length", [])), "time_env_s": round(env_s, 4)})
+
+    def _add_episodes(self, ep_stats: dict, ep: dict) -> None:
+        for k in self.env.task.metrics:
+            ep_stats.setdefault(k, []).extend(ep[k].tolist())
+        for k, v in ep["reward_terms"].items():
+            ep_stats.setdefault("term/" + k, []).extend(v.tolist())
+        for k, v in ep["failure_modes"].items():
+            ep_stats.setdefault("fail/" + k, []).extend(v.tolist())
+        ep_stats.setdefault("length", []).extend(ep["length"].tolist())
+
+    def update(self) -> dict:
+        """``PPO.update`` on the collected rollout."""
+        return self.alg.update(self.buf, self.iteration)
+
+    # -- loop ------------------------------------------------------------------------------
+    def train(self) -> dict:
+        cfg = self.cfg
+        n_iters = math.ceil(cfg.total_steps / cfg.steps_per_iter)
+        csv_path = self.out / "metrics.csv"
+        writer = _tb_writer(self.out)
+        t_start = time.perf_counter() - self.wall_s
+        try:
+            while self.iteration < n_iters:
+                raise_if_interrupted()
+                t0 = time.perf_counter()
+                roll = self.collect()
+                t_update = time.perf_counter()
+                upd = self.update()
+                # where an iteration's time goes (prism bench ppo reports the sums)
+                upd["time_collect_s"] = round(t_update - t0, 4)
+                upd["time_update_s"] = round(time.perf_counter() - t_update, 4)
+                self.iteration += 1
+                row = self._row(roll, upd, n_iters)
+                self.wall_s = time.perf_counter() - t_start
+                row["wall_s"] = round(self.wall_s, 2)
+                row["env_steps_per_s"] = round(cfg.steps_per_iter / (time.perf_counter() - t0), 1)
+                self.history.append(row)
+                _append_csv(csv_path, row)
+                if writer is not None:
+                    for k, v in row.items():
+                        if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
+                            writer.add_scalar(f"{self.log_name}/{k}", v, self.env_steps)
+                self.save(self.out / "last.pt")
+                if self.progress:
+                    self._print_progress(row, n_iters)
+        finally:
+            if writer is not None:
+                writer.close()
+        return {"iterations": self.iteration, "env_steps": self.env_steps, "wall_s": round(self.wall_s, 2),
+                "history": self.history}
+
+    def _row(self, roll: dict, upd: dict, n_iters: int) -> dict:
+        """The iteration's log row: rollout means, update stats and (when due) the evaluation."""
+        cfg = self.cfg
+        row = {"iteration": self.iteration, "env_steps": self.env_steps,
+               "train_success": roll.get("success", float("nan")), "episodes": roll["episodes"]}
+        row |= {k: v for k, v in roll.items() if k not in ("success", "episodes")}
+        row |= upd
+        for k, v in roll.items():
+            if k.startswith("term/"):
+                self.term_curves.setdefault(k[5:], []).append(v)
+        if self.eval_fn is not None and cfg.eval_every and (
+                self.iteration % cfg.eval_every == 0 or self.iteration == n_iters):
+            ev = self.eval_fn(self.model.actor)
+            row["eval_success"] = ev["success_rate"]
+            for k, v in ev.get("metrics", {}).items():
+                row[f"eval_{k}"] = v
+        return row
+
+    def _print_progress(self, row: dict, n_iters: int) -> None:
+        eta = (n_iters - self.iteration) * (self.wall_s / max(1, self.iteration - self._start_iter))
+        ev = f" eval {100 * row['eval_success']:.1f}%" if "eval_success" in row else ""
+        print(f"[{self.log_name}] iter {self.iteration}/{n_iters} steps {self.env_steps:,} "
+              f"{row['env_steps_per_s']:,.0f} steps/s train-success "
+              f"{100 * row['train_success']:.1f}%{ev} kl {row.get('approx_kl', 0):.3f} "
+              f"ETA {eta / 60:.1f} min", flush=True)
+
+    # -- checkpoints -----------------------------------------------------------------------
+    def save(self, path: Path) -> None:
+        """Everything needed to continue exactly: weights, optimizers, env worlds, RNGs, hidden state."""
+        env = self.env
+        payload = {
+            "format": "prism-ppo", "format_version": 1, "config": asdict(self.cfg),
+            "policy_config": self.model.config.to_dict(), "state_dict": self.model.state_dict(),
+            **self.alg.state_dict(),                          # actor_opt, critic_opt, np_rng
+            "iteration": self.iteration, "env_steps": self.env_steps, "wall_s": self.wall_s,
+            "history": self.history, "term_curves": self.term_curves,
+            "env_states": np.stack([env.get_env_state(i) for i in range(env.num_envs)]),
+            "env_rng": env.rng_state,
+            "torch_gen": self.gen.get_state(), "torch_rng": torch.get_rng_state(),
+            "obs": self.obs, "hidden": self.hidden, "starts": self.starts,
+        }
+        tmp = path.with_suffix(".tmp")
+        torch.save(payload, tmp)
+        os.replace(tmp, path)
+
+    def load(self, path: Path) -> None:
+        try:
+            p = torch.load(path, weights_only=False)
+        except Exception as exc:
+            raise RefineError(f"cannot read refinement checkpoint {path}: {exc}") from exc
+        if p.get("format") != "prism-ppo":
+            raise RefineError(f"{path} is not a PRISM refinement checkpoint (format={p.get('format')!r})")
+        widths = {len(s) for s in p["env_states"]}
+        if widths != {self.env.nenv_state}:
+            raise RefineError(f"{path} was written by an older PRISM version (env states of {sorted(widths)} values, "
+                              f"this version stores {self.env.nenv_state}): it cannot be resumed exactly; remove "
+                              "it to restart this stage, or use a new --out")
+        self.model.load_state_dict(p["state_dict"])
+        self.alg.load_state_dict(p)
+        self.iteration, self.env_steps, self.wall_s = p["iteration"], p["env_steps"], p["wall_s"]
+        self.history, self.term_curves = p["history"], p.get("term_curves", {})
+        for i, s in enumerate(p["env_states"]):
+            self.env.set_env_state(i, s)
+        self.env.set_rng_state(p["env_rng"])
+        self.gen.set_state(p["torch_gen"])
+        torch.set_rng_state(p["torch_rng"])
+        self.obs, self.hidden, self.starts = p["obs"], p["hidden"], p["starts"]
+        self._start_iter = self.iteration
+        # metrics.csv: drop rows past the checkpoint (an iteration killed after logging)
+        _truncate_csv(self.out / "metrics.csv", self.iteration)
+
+
+# ------------------------------------------------------------------ logs
+def _tb_writer(out: Path):
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+        return SummaryWriter(str(out / "tb"))
+    except Exception:  # tensorboard missing: CSV still has everything
+        return None
+
+
+def _append_csv(path: Path, row: dict) -> None:
+    """Append ``row``'s scalar fields; a field the header lacks rewrites the file with the header
+    widened (earlier rows get empty cells there)."""
+    flat = {k: v for k, v in row.items() if not isinstance(v, (dict, list))}
+    exists = path.exists()
+    if exists:
+        with open(path) as f:
+            header = f.readline().strip().split(",")
+        if set(flat) - set(header):
+            rows = list(csv.DictReader(open(path)))
+            header = header + [k for k in flat if k not in header]
+            with open(path, "w", newline="") as f:
+                w = csv.DictWriter(f, header)
+                w.writeheader()
+                w.writerows(rows)
+    else:
+        header = list(flat)
+    with open(path, "a", newline="") as f:
+        w = csv.DictWriter(f, header)
+        if not exists:
+            w.writeheader()
+        w.writerow(flat)
+
+
+def _truncate_csv(path: Path, last_iteration: int) -> None:
+    """Keep the rows up to ``last_iteration``."""
+    if not path.exists():
+        return
+    rows = list(csv.DictReader(open(path)))
+    keep = [r for r in rows if int(float(r["iteration"])) <= last_iteration]
+    if len(keep) != len(rows) and rows:
+        with open(path, "w", newline="") as f:
+            w = csv.DictWriter(f, list(rows[0].keys()))
+            w.writeheader()
+            w.writerows(keep)
