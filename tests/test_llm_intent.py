@@ -307,7 +307,7 @@ def test_feedback_mode_sends_current_intent_and_sentence(server):
     assert intent.instruction == INSTRUCTION                      # kept from the current intent
     assert intent.get("upright").max_tilt_deg == 10.0 and intent.get("speed_limit") is None
     edits = {(e.item, e.change, e.before, e.after) for e in intent.edits}
-    assert edits == {("upright", "tightened", 15.0, 10.0), ("keep_out_cupboard", "added", None, 0.2),
+    assert edits == {("upright", "tightened", 15.0, 10.0), ("keep_out_cupboard", "added", None, 0.15),
                      ("speed_limit", "removed", 0.25, None)}
     assert all(e.sentence == sentence for e in intent.edits)
     # the edits accumulate over feedback rounds
