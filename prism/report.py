@@ -81,6 +81,9 @@ def write_report(run_dir: str | Path) -> tuple[Path, Path]:
     md = [f"# PRISM run `{run.name}`", "", f"Preset: `{s.get('preset')}` — total wall time "
           f"{s.get('total_wall_s', 0) / 60:.1f} min — seed {s.get('seed')}", "",
           "| stage | task | success | 95 % CI | env steps | wall time |", "|---|---|---|---|---|---|"]
+    if s.get("preset") == "quick":
+        md[2:2] = ["**The quick preset is a smoke test**: every stage runs with tiny budgets, so its success "
+                   "rates say nothing about quality (the default preset is the paper's experiment).", ""]
     for label, key, task in rows:
         st = s.get(key) or {}
         if "success_rate" not in st:
@@ -117,6 +120,9 @@ def write_report(run_dir: str | Path) -> tuple[Path, Path]:
              "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:4px 10px;text-align:right}",
              "pre{background:#f6f6f6;padding:1em;overflow:auto}figure{display:inline-block;margin:0 1em 1em 0}",
              "</style></head><body>", f"<h1>PRISM run {html.escape(run.name)}</h1>"]
+    if s.get("preset") == "quick":
+        parts.append("<p><b>The quick preset is a smoke test</b>: every stage runs with tiny budgets, so its "
+                     "success rates say nothing about quality.</p>")
     table = [l for l in md if l.startswith("|")]
     if table:
         parts.append("<table>")
@@ -134,6 +140,16 @@ def write_report(run_dir: str | Path) -> tuple[Path, Path]:
         parts.append("<h2>Rollouts</h2>" + "".join(_video_tag(v) for v in vids))
     if p:
         parts.append(f"<h2>Instruction</h2><blockquote>{html.escape(p.get('instruction', ''))}</blockquote>")
+        if p.get("intent_described"):
+            parts.append(f"<h2>What success meant (the intent)</h2><pre>{html.escape(p['intent_described'])}</pre>")
+            rates = "".join(f"<tr><td>{html.escape(k.removesuffix('_success'))}</td><td>{100 * v:.1f} %</td></tr>"
+                            for k, v in (p.get("intent_metrics") or {}).items())
+            if rates:
+                parts.append(f"<table><tr><th>goal / constraint</th><th>rate</th></tr>{rates}</table>")
+            notes = [f"intent edit: {e.get('item')} {e.get('change')} by \"{e.get('sentence')}\""
+                     for e in p.get("intent_edits") or []] + [f"not understood (ignored): {u}" for u in p.get("unmapped") or []]
+            if notes:
+                parts.append("<ul>" + "".join(f"<li>{html.escape(n)}</li>" for n in notes) + "</ul>")
         parts.append("<h2>Feedback history</h2><ul>" + "".join(
             f"<li>cycle {fb['cycle']} ({html.escape(fb['source'])}): {html.escape(fb['text'] or '(none)')}</li>"
             for fb in p.get("feedback", [])) + "</ul>")
