@@ -63,9 +63,7 @@ def evaluate_policy(policy, task, episodes: int = 500, seed: int = 10_000, max_e
     state API's fields, episode aggregates included) to this ``.npz``: what a person watching the
     rollouts saw, which any intent's predicate can be evaluated on later (:func:`load_final_states`)."""
     from prism.tasks.specs import get_task
-    spec = get_task(task)
-    task_name = spec.name
-    task = spec
+    task = get_task(task)
     policy.eval()
     t0 = time.perf_counter()
     per_episode: dict[str, list] = {}
@@ -105,7 +103,7 @@ def evaluate_policy(policy, task, episodes: int = 500, seed: int = 10_000, max_e
     if final_states_path is not None:
         from prism.io import write_npz_atomic
         write_npz_atomic(final_states_path, {k: np.asarray(v) for k, v in final_states.items()})
-    return summarize_episodes(per_episode, task_name, episodes, time.perf_counter() - t0, seed, mode)
+    return summarize_episodes(per_episode, task.name, episodes, time.perf_counter() - t0, seed, mode)
 
 
 def load_final_states(path: str | Path) -> dict[str, np.ndarray]:

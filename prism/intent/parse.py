@@ -185,55 +185,54 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
                 m.scale[k] = m.scale.get(k, 1.0) * f
             merged[key] = (m, r0 or relax, d0 or remove, mi0 or mild, text)
     for h, relax, remove, mild, clause_text in merged.values():
-        if True:
-            if h.primitive not in PRIMITIVE_TO_CONSTRAINT:
-                continue
-            if h.primitive == "no_toss" and _is_contrast(h.phrase):
-                continue
-            if h.primitive == "time" and not h.params.get("deadline_s"):
-                continue
-            if isinstance(new.goal, TossIntoCupboard) and h.primitive in ("no_toss", "gentle_release"):
-                continue
-            kind, fields = PRIMITIVE_TO_CONSTRAINT[h.primitive]
-            name = f"keep_out_{h.params.get('region', 'cupboard')}" if kind == "keep_out" else kind
-            current = new.get(name)
-            if remove:
-                if current is not None:
-                    new.constraints = [c for c in new.constraints if c.name != name]
-                    edits.append(IntentEdit(sentence=sentence.strip(), change="removed", item=name, iteration=iteration))
-                continue
-            if current is None:
-                if relax or not h.mention and not h.params:
-                    continue            # "it may tilt a bit" about a constraint it does not have
-                values = {f: h.params[p] for p, f in fields.items() if p in h.params}
-                c = CONSTRAINT_TYPES[kind](**values)
-                new.constraints.append(c)
-                edits.append(IntentEdit(sentence=sentence.strip(), change="added", item=name,
-                                        after=c.threshold, iteration=iteration))
-                continue
-            field = current.threshold_field
-            if not field:
-                continue
-            prim_param = {f: p for p, f in fields.items()}.get(field)
-            before = float(getattr(current, field))
-            after = None
-            if prim_param in h.params:
-                after = float(h.params[prim_param])
-            elif prim_param in h.scale:
-                after = before * float(h.scale[prim_param])
-            elif relax:
-                factor = 1.5 ** (0.5 if mild else 1.0)
-                after = before * (factor if current.stricter < 0 else 1.0 / factor)
-            if after is None or math.isclose(after, before, rel_tol=1e-6):
-                continue
-            try:
-                setattr(current, field, after)
-            except ValueError as exc:
-                unused.append(f"{clause_text} (ignored: {field}={after:g} is out of range: {exc})")
-                continue
-            stricter = (after - before) * current.stricter > 0
-            edits.append(IntentEdit(sentence=sentence.strip(), change="tightened" if stricter else "relaxed",
-                                    item=name, before=round(before, 6), after=round(after, 6), iteration=iteration))
+        if h.primitive not in PRIMITIVE_TO_CONSTRAINT:
+            continue
+        if h.primitive == "no_toss" and _is_contrast(h.phrase):
+            continue
+        if h.primitive == "time" and not h.params.get("deadline_s"):
+            continue
+        if isinstance(new.goal, TossIntoCupboard) and h.primitive in ("no_toss", "gentle_release"):
+            continue
+        kind, fields = PRIMITIVE_TO_CONSTRAINT[h.primitive]
+        name = f"keep_out_{h.params.get('region', 'cupboard')}" if kind == "keep_out" else kind
+        current = new.get(name)
+        if remove:
+            if current is not None:
+                new.constraints = [c for c in new.constraints if c.name != name]
+                edits.append(IntentEdit(sentence=sentence.strip(), change="removed", item=name, iteration=iteration))
+            continue
+        if current is None:
+            if relax or not h.mention and not h.params:
+                continue            # "it may tilt a bit" about a constraint it does not have
+            values = {f: h.params[p] for p, f in fields.items() if p in h.params}
+            c = CONSTRAINT_TYPES[kind](**values)
+            new.constraints.append(c)
+            edits.append(IntentEdit(sentence=sentence.strip(), change="added", item=name,
+                                    after=c.threshold, iteration=iteration))
+            continue
+        field = current.threshold_field
+        if not field:
+            continue
+        prim_param = {f: p for p, f in fields.items()}.get(field)
+        before = float(getattr(current, field))
+        after = None
+        if prim_param in h.params:
+            after = float(h.params[prim_param])
+        elif prim_param in h.scale:
+            after = before * float(h.scale[prim_param])
+        elif relax:
+            factor = 1.5 ** (0.5 if mild else 1.0)
+            after = before * (factor if current.stricter < 0 else 1.0 / factor)
+        if after is None or math.isclose(after, before, rel_tol=1e-6):
+            continue
+        try:
+            setattr(current, field, after)
+        except ValueError as exc:
+            unused.append(f"{clause_text} (ignored: {field}={after:g} is out of range: {exc})")
+            continue
+        stricter = (after - before) * current.stricter > 0
+        edits.append(IntentEdit(sentence=sentence.strip(), change="tightened" if stricter else "relaxed",
+                                item=name, before=round(before, 6), after=round(after, 6), iteration=iteration))
     new.edits = list(intent.edits) + edits
     return new, edits, unused
 

@@ -21,10 +21,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from prism.tasks.state_api import CONTROL_HZ, CUBE_HALF
 
-# facts of the task the goals share (the PickPlaceUpright / PickToss predicates use the same ones)
-REST_LINVEL = 0.05          # m/s: below this (and REST_ANGVEL) the cube counts as at rest
-REST_ANGVEL = 0.5           # rad/s
-ON_TABLE_TOL = 0.006        # m: |cube_height - CUBE_HALF| below this: resting on the table top
+from prism.tasks.specs import ON_TABLE_TOL, at_rest  # noqa: E402  (the facts the built-in tasks use)
+
 TABLE_CENTRE_XY = (0.45, 0.0)   # the table's centre (world frame); halves are split through it
 TABLE_REGIONS = ("left", "right", "front", "back")
 KEEP_OUT_REGIONS = ("cupboard", "left", "right")
@@ -34,15 +32,10 @@ class _Model(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
 
-def _at_rest(state: dict) -> np.ndarray:
-    return ((np.linalg.norm(state["cube_linvel"], axis=-1) < REST_LINVEL)
-            & (np.linalg.norm(state["cube_angvel"], axis=-1) < REST_ANGVEL))
-
-
 def _resting_released(state: dict) -> np.ndarray:
     """The cube lies at rest on the table top and no finger touches it."""
     on_table = np.abs(state["cube_height"] - CUBE_HALF) < ON_TABLE_TOL
-    return on_table & (state["finger_contacts"] < 0.5) & _at_rest(state)
+    return on_table & (state["finger_contacts"] < 0.5) & at_rest(state)
 
 
 def in_table_region(xy: np.ndarray, region: str) -> np.ndarray:
@@ -80,7 +73,7 @@ class TossIntoCupboard(_Model):
         return "toss_success"
 
     def holds(self, state: dict) -> np.ndarray:
-        return (state["cube_in_cupboard"] > 0.5) & _at_rest(state)
+        return (state["cube_in_cupboard"] > 0.5) & at_rest(state)
 
     def describe(self) -> str:
         return "the cube at rest inside the cupboard"
@@ -130,33 +123,42 @@ class _Constraint(_Model):
         return getattr(self, self.threshold_field) if self.threshold_field else None
 
 
-class Upright(_Constraint):
+class _AggregateBound(_Constraint):
+    """A bound on one episode aggregate of the state: ``aggregate <= threshold`` (``stricter`` -1) or
+    ``>= threshold`` (+1); thresholds in degrees are compared in radians."""
+    aggregate: ClassVar[str] = ""
+
+    def holds(self, state):
+        t = self.threshold
+        t = math.radians(t) if self.threshold_field.endswith("_deg") else t
+        return state[self.aggregate] <= t if self.stricter < 0 else state[self.aggregate] >= t
+
+
+class Upright(_AggregateBound):
     kind: Literal["upright"] = "upright"
     max_tilt_deg: float = Field(15.0, gt=0.0, le=90.0, description="largest tilt of the cube's up axis (deg)")
 
     threshold_field: ClassVar[str] = "max_tilt_deg"
 
-    def holds(self, state):
-        return state["max_tilt"] <= math.radians(self.max_tilt_deg)
+    aggregate: ClassVar[str] = "max_tilt"
 
     def describe(self):
         return f"the cube's tilt never above {self.max_tilt_deg:g} degrees"
 
 
-class MaxHeight(_Constraint):
+class MaxHeight(_AggregateBound):
     kind: Literal["max_height"] = "max_height"
     max_height_m: float = Field(0.15, gt=0.0, le=1.0, description="highest the cube centre may be above the table (m)")
 
     threshold_field: ClassVar[str] = "max_height_m"
 
-    def holds(self, state):
-        return state["max_cube_height"] <= self.max_height_m
+    aggregate: ClassVar[str] = "max_cube_height"
 
     def describe(self):
         return f"the cube never higher than {self.max_height_m * 100:.3g} cm above the table"
 
 
-class MinCarryHeight(_Constraint):
+class MinCarryHeight(_AggregateBound):
     kind: Literal["min_carry_height"] = "min_carry_height"
     checked: ClassVar[str] = "at the end"
     min_height_m: float = Field(0.10, gt=0.0, le=1.0, description="the grasped cube lifted at least this high (m)")
@@ -165,34 +167,31 @@ class MinCarryHeight(_Constraint):
 
     stricter: ClassVar[int] = 1
 
-    def holds(self, state):
-        return state["max_carry_height"] >= self.min_height_m
+    aggregate: ClassVar[str] = "max_carry_height"
 
     def describe(self):
         return f"the cube carried at least {self.min_height_m * 100:.3g} cm above the table"
 
 
-class SpeedLimit(_Constraint):
+class SpeedLimit(_AggregateBound):
     kind: Literal["speed_limit"] = "speed_limit"
     max_speed_mps: float = Field(0.25, gt=0.0, le=5.0, description="largest end-effector speed (m/s)")
 
     threshold_field: ClassVar[str] = "max_speed_mps"
 
-    def holds(self, state):
-        return state["max_eef_speed"] <= self.max_speed_mps
+    aggregate: ClassVar[str] = "max_eef_speed"
 
     def describe(self):
         return f"the gripper never faster than {self.max_speed_mps:g} m/s"
 
 
-class GripperDown(_Constraint):
+class GripperDown(_AggregateBound):
     kind: Literal["gripper_down"] = "gripper_down"
     max_angle_deg: float = Field(20.0, gt=0.0, le=180.0, description="largest angle of the gripper's approach axis from straight down (deg)")
 
     threshold_field: ClassVar[str] = "max_angle_deg"
 
-    def holds(self, state):
-        return state["max_gripper_down_angle"] <= math.radians(self.max_angle_deg)
+    aggregate: ClassVar[str] = "max_gripper_down_angle"
 
     def describe(self):
         return f"the gripper pointing down, never more than {self.max_angle_deg:g} degrees off"

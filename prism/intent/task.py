@@ -61,9 +61,8 @@ def intent_failure_modes(intent: Intent, state: dict, generic: dict[str, np.ndar
     if not isinstance(intent.goal, TossIntoCupboard) and "tossed" in generic:
         out["tossed"] = generic["tossed"]
     if intent.goal.kind == "place_on_pad":
-        resting = (np.abs(state["cube_height"] - 0.025) < 0.006) & (state["finger_contacts"] < 0.5)
-        far = np.linalg.norm(state["cube_to_target"][..., :2], axis=-1) > intent.goal.tolerance_m
-        out["off_target"] = resting & far
+        from prism.tasks.specs import off_target
+        out["off_target"] = off_target(state, intent.goal.tolerance_m)
     for c in intent.constraints:
         out[f"violated_{c.name}"] = ~np.asarray(c.holds(state), dtype=bool)
     return out

@@ -477,7 +477,8 @@ class PersonalizationLoop:
         st, new = self.state, self.intent
         ep = st["best"].get("episodes")
         if st["best"]["fitness"] < 0 or not ep or not Path(ep).exists() or new.goal != old.goal:
-            st["best"]["fitness"] = min(st["best"]["fitness"], 0.0) if st["best"]["fitness"] >= 0 else -1.0
+            # not re-scorable: any new candidate replaces it
+            st["best"]["fitness"] = 0.0 if st["best"]["fitness"] >= 0 else -1.0
             return
         m = new.evaluate(load_final_states(ep))
         before = st["best"]["fitness"]

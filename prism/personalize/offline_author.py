@@ -382,8 +382,13 @@ _PREAMBLE = """\
 
 # where the stages carry the cube for a table-half goal: a point well inside that half, reachable
 REGION_TARGETS = {"left": (0.40, 0.15), "right": (0.45, -0.32), "front": (0.28, -0.12), "back": (0.66, -0.12)}
-_REGION_TESTS = {"left": 'state["cube_pos"][:, 1] > 0.0', "right": 'state["cube_pos"][:, 1] < 0.0',
-                 "front": 'state["cube_pos"][:, 0] < 0.45', "back": 'state["cube_pos"][:, 0] > 0.45'}
+
+
+def _region_test(region: str) -> str:
+    """prism.intent.schema.in_table_region as generated code."""
+    from prism.intent.schema import TABLE_CENTRE_XY
+    axis, op = {"left": (1, ">"), "right": (1, "<"), "front": (0, "<"), "back": (0, ">")}[region]
+    return f'state["cube_pos"][:, {axis}] {op} {_f(TABLE_CENTRE_XY[axis])}'
 
 
 def _goal_lines(goal: dict) -> list[str]:
@@ -401,7 +406,7 @@ def _goal_lines(goal: dict) -> list[str]:
         return [f"    # the goal: the cube placed at rest on the {region} half of the table; the stages aim at a point in it",
                 f"    to_target = np.array([{_f(gx)}, {_f(gy)}, 0.0]) - state[\"cube_pos\"]",
                 "    d_xy = np.sqrt(np.square(to_target[:, 0]) + np.square(to_target[:, 1]))",
-                f"    in_region = 1.0 * ({_REGION_TESTS[region]}) * (state[\"cube_in_cupboard\"] < 0.5) * "
+                f"    in_region = 1.0 * ({_region_test(region)}) * (state[\"cube_in_cupboard\"] < 0.5) * "
                 "(state[\"ever_grasped\"] > 0.5)",
                 "    placed = free * on_table * in_region",
                 f"    ends_placed = contact_free * (np.abs(height - {_f(CUBE_HALF)}) < {_f(TASK_ON_TABLE)}) * "

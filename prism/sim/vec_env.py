@@ -28,7 +28,7 @@ from prism.rewards.terms import make_terms
 from prism.sim import scene
 from prism.sim.kinematics import ArmKinematics
 from prism.sim.math3d import axis_angle_to_quat, mat_to_quat, quat_mul, quat_to_mat, yaw_quat
-from prism.tasks.specs import TOSS_SPEED, MAX_TILT, TaskSpec, cube_in_cupboard, get_task
+from prism.tasks.specs import TOSS_SPEED, MAX_TILT, TaskSpec, cube_in_cupboard, get_task, off_target
 from prism.tasks.state_api import CUBE_HALF, TABLE_Z
 
 ACT_DIM = 7
@@ -339,9 +339,8 @@ class BatchedEnv(gym.vector.VectorEnv):
             # PickToss: tossing is the task and any orientation counts, so neither is a failure
             del failure["tossed"], failure["tilted"]
         elif self.task.goal == "target":
-            resting = (np.abs(st["cube_height"][rows] - CUBE_HALF) < 0.006) & (st["finger_contacts"][rows] < 0.5)
-            far = np.linalg.norm(st["cube_to_target"][rows, :2], axis=-1) > 0.03
-            failure["off_target"] = resting & far
+            failure["off_target"] = off_target({k: st[k][rows] for k in ("cube_height", "finger_contacts",
+                                                                          "cube_to_target")})
         ep["failure_modes"] = failure
         ep["reward_terms"] = self.reward_manager.pop_episode_sums(rows)
         return ep

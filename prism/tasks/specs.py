@@ -18,6 +18,7 @@ from prism.tasks.state_api import CUBE_HALF, TABLE_Z
 
 REST_LINVEL = 0.05      # m/s: below this (and REST_ANGVEL) the cube counts as at rest
 REST_ANGVEL = 0.5       # rad/s
+ON_TABLE_TOL = 0.006    # m: |cube_height - CUBE_HALF| below this: resting on the table top
 PLACE_TOLERANCE = 0.03  # m: cube centre within this of the target pad centre (xy)
 MAX_TILT = math.radians(15.0)
 TOSS_SPEED = 0.4        # m/s: cube faster than this while free and above the table counts as tossed
@@ -39,6 +40,12 @@ def at_rest(state: dict) -> np.ndarray:
             & (np.linalg.norm(state["cube_angvel"], axis=-1) < REST_ANGVEL))
 
 
+def off_target(state: dict, tolerance: float = PLACE_TOLERANCE) -> np.ndarray:
+    """Failure mode: the cube lies on the table, let go, farther than ``tolerance`` from the pad (xy)."""
+    resting = (np.abs(state["cube_height"] - CUBE_HALF) < ON_TABLE_TOL) & (state["finger_contacts"] < 0.5)
+    return resting & (np.linalg.norm(state["cube_to_target"][..., :2], axis=-1) > tolerance)
+
+
 def pick_toss_success(state: dict) -> dict[str, np.ndarray]:
     inside = state["cube_in_cupboard"] > 0.5
     success = inside & at_rest(state)
@@ -47,7 +54,7 @@ def pick_toss_success(state: dict) -> dict[str, np.ndarray]:
 
 def pick_place_upright_success(state: dict) -> dict[str, np.ndarray]:
     dist = np.linalg.norm(state["cube_to_target"][..., :2], axis=-1)
-    on_table = np.abs(state["cube_height"] - CUBE_HALF) < 0.006
+    on_table = np.abs(state["cube_height"] - CUBE_HALF) < ON_TABLE_TOL
     # let go = no finger touches the cube (robosuite's PickPlace checks "not grasped" the same way);
     # the gripper may be closed again beside it, which the cube at rest on the pad does not care about
     released = state["finger_contacts"] < 0.5
