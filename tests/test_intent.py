@@ -370,3 +370,51 @@ def test_a_ppo_typo_in_the_personalize_config_fails_before_training():
     from prism.personalize.loop import PersonalizeConfig, PersonalizeError
     with pytest.raises(PersonalizeError, match="num_env"):
         PersonalizeConfig(ppo={"num_env": 64})
+
+
+def test_a_revised_intent_reselects_the_best_policy_from_every_one_trained(tmp_path):
+    """Feedback that adds a constraint re-scores every policy trained so far on its own episodes:
+    the latest best (places, but tilts every cube) loses to an earlier one that kept the cube upright."""
+    from prism.personalize.loop import PersonalizationLoop, PersonalizeConfig
+    from prism.personalize.offline_author import OfflineAuthor
+    loop = PersonalizationLoop(PersonalizeConfig(instruction="Place the cube on the marked spot", video_envs=0,
+                                                 goal_input_gain=1.0, gripper_mean_gain=1.0),
+                               tmp_path, "unused.pt", OfflineAuthor(), progress=False)
+    assert [c.kind for c in loop.intent.constraints] == []
+    history = []
+    for it, (placed, tilt_deg) in enumerate([(2, 5.0), (3, 40.0), (4, 40.0)]):   # 4 episodes each
+        st = base_state(4)
+        st["cube_pos"][placed:, 0] += 0.2                  # the rest end off the pad
+        st["cube_to_target"][:] = st["target_pos"] - st["cube_pos"]
+        st["max_tilt"][:] = math.radians(tilt_deg)
+        path = tmp_path / f"ep{it}.npz"
+        np.savez(path, **st)
+        history.append({"fitness": placed / 4, "policy": f"p{it}.pt", "code": f"# {it}", "iteration": it,
+                        "candidate": 0, "metrics": {}, "term_curves": {}, "episodes": str(path)})
+    loop.state["history"], loop.state["best"] = history, dict(history[-1])
+    edits = loop._edit_intent("Keep the cube upright, within 15 degrees.", iteration=3)
+    assert edits and [c.kind for c in loop.intent.constraints] == ["upright"]
+    best = loop.state["best"]
+    assert best["iteration"] == 0 and best["policy"] == "p0.pt" and best["fitness"] == 0.5
+    assert best["code"] == "# 0"       # the next iteration's author revises that policy's reward
+
+
+def test_a_speed_limit_is_the_controllers_too():
+    """An intent's speed limit caps the TCP target's step in the env, so saturated actions (the
+    refined policy's) move the gripper no faster than the limit; without one the env is unchanged."""
+    from prism.sim.vec_env import BatchedEnv
+    slow = task_from_intent(compile_instruction("Toss the cube into the cupboard, at most 0.4 m/s"))
+    assert slow.max_tcp_speed == pytest.approx(0.4)
+    assert task_from_intent(compile_instruction("Toss the cube into the cupboard")).max_tcp_speed is None
+    speeds = {}
+    for name, task in (("limited", slow), ("free", "PickToss")):
+        env = BatchedEnv(task, num_envs=16, seed=0)
+        env.reset(seed=0)
+        rng = np.random.default_rng(0)
+        top = 0.0
+        for t in range(25):
+            a = np.sign(rng.standard_normal((16, env.action_space.shape[-1])))
+            env.step(a)
+            top = max(top, float(env.state["eef_speed"].max()))
+        speeds[name] = top
+    assert speeds["limited"] <= 0.4 < speeds["free"]

@@ -12,7 +12,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from prism.intent.schema import Intent, TossIntoCupboard
+from prism.intent.schema import Intent, SpeedLimit, TossIntoCupboard
+
 
 PERSONALIZED = "Personalized"
 
@@ -48,9 +49,12 @@ def task_from_intent(intent) -> "TaskSpec":  # noqa: F821
     intent = as_intent(intent)
     toss = isinstance(intent.goal, TossIntoCupboard)
     base = TASKS["PickToss" if toss else "PickPlaceUpright"]
+    # a speed limit is also the controller's (BatchedEnv.step): the policy learns the task under it
+    limits = [c.max_speed_mps for c in intent.constraints if isinstance(c, SpeedLimit)]
     return replace(base, name=PERSONALIZED, goal=base.goal, success_fn=IntentPredicate(intent),
                    terminate_on=intent.goal.metric, metrics=("success",) + intent.metric_names,
-                   description=intent.describe(), intent=intent)
+                   description=intent.describe(), intent=intent,
+                   max_tcp_speed=min(limits) if limits else None)
 
 
 def intent_failure_modes(intent: Intent, state: dict, generic: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

@@ -227,9 +227,16 @@ class PersonalizationLoop:
             shutil.copytree(hybrid_dir / f"iter_{k:03d}", self.out / f"iter_{k:03d}", dirs_exist_ok=True)
         if (hybrid_dir / "start_policy.pt").exists():
             shutil.copy2(hybrid_dir / "start_policy.pt", self.out / "start_policy.pt")
-        best, hybrid = st["best"].get("policy"), hybrid_dir.resolve()
-        if best and Path(best).resolve().is_relative_to(hybrid):  # a policy outside the hybrid run is read where it is
-            st["best"]["policy"] = str(self.out / Path(best).resolve().relative_to(hybrid))
+        hybrid = hybrid_dir.resolve()
+
+        def moved(path):    # a file outside the hybrid run is read where it is
+            if path and Path(path).resolve().is_relative_to(hybrid):
+                return str(self.out / Path(path).resolve().relative_to(hybrid))
+            return path
+        for e in [st["best"], *st.get("history", [])]:
+            for k in ("policy", "episodes"):
+                if e.get(k):
+                    e[k] = moved(e[k])
         st["config"] = mine
         st["shared_prefix"] = {"from": str(hybrid_dir), "iterations": st["completed"]}
         if self.progress_print:
@@ -319,12 +326,12 @@ class PersonalizationLoop:
                                "error": r.get("error")} if r else None for r in results]}
         st["metrics"].append(row)
         st["errors"] = [] if best.get("status") == "ok" else errors
+        for ci, r in enumerate(results):     # every trained candidate, for re-selection when the intent changes
+            if r and r.get("status") == "ok":
+                st.setdefault("history", []).append(self._entry(r, codes[ci], it, ci))
         if best.get("status") == "ok":
             if best["fitness"] >= st["best"]["fitness"]:
-                st["best"] = {"fitness": best["fitness"], "policy": best["policy"], "code": codes[best_i],
-                              "iteration": it, "candidate": best_i, "metrics": best.get("metrics", {}),
-                              "term_curves": best.get("term_curves", {}),
-                              "episodes": str(Path(best["policy"]).parent / "episodes.npz")}
+                st["best"] = self._entry(best, codes[best_i], it, best_i)
             st["reflection"] = build_reflection(best, codes[best_i], cfg.fitness_episodes, it + 1, intent=intent)
         (it_dir / "reflection.txt").write_text(st["reflection"])
         st["human_feedback_used"] = st.get("human_feedback", "")
@@ -334,6 +341,12 @@ class PersonalizationLoop:
             print(f"[personalize] iteration {it + 1}/{cfg.total_iterations}: best candidate {best_i} "
                   f"success {100 * row['success']:.1f}% ({parts}), best so far "
                   f"{100 * max(0.0, st['best']['fitness']):.1f}%", flush=True)
+
+    @staticmethod
+    def _entry(result: dict, code: str, it: int, ci: int) -> dict:
+        return {"fitness": result["fitness"], "policy": result["policy"], "code": code, "iteration": it,
+                "candidate": ci, "metrics": result.get("metrics", {}), "term_curves": result.get("term_curves", {}),
+                "episodes": str(Path(result["policy"]).parent / "episodes.npz")}
 
     def _propose(self, it: int, att_dir: Path, errors: list[str]) -> list[str]:
         """Ask the author (or reuse the persisted reply on resume)."""
@@ -450,7 +463,7 @@ class PersonalizationLoop:
         if self.progress_print:
             for ln in lines:
                 print(f"[personalize] intent: {ln}")
-        self._rescore_best(old)
+        self._reselect_best(old)
         return lines
 
     def _revised_intent(self, old, text: str, iteration: int):
@@ -472,20 +485,36 @@ class PersonalizationLoop:
                 return res.intent, edits, []
         return edit_intent(old, text, iteration=iteration)
 
-    def _rescore_best(self, old) -> None:
+    def _reselect_best(self, old) -> None:
+        """Fitness follows the revised intent: every policy trained so far is re-scored on its own
+        evaluation episodes (the goal decides when an episode ends, so with an unchanged goal those
+        episodes are exactly what the policy would do), and the next iteration fine-tunes the best
+        of them. The latest best was shaped by rewards that ignored what the person just added; an
+        earlier policy may hold it better (ties on success go to the larger mean item rate)."""
         from prism.evaluate import load_final_states
         st, new = self.state, self.intent
-        ep = st["best"].get("episodes")
-        if st["best"]["fitness"] < 0 or not ep or not Path(ep).exists() or new.goal != old.goal:
-            # not re-scorable: any new candidate replaces it
+        if st["best"]["fitness"] < 0 or new.goal != old.goal:
+            # not re-scorable: any new candidate replaces the best
             st["best"]["fitness"] = 0.0 if st["best"]["fitness"] >= 0 else -1.0
             return
-        m = new.evaluate(load_final_states(ep))
-        before = st["best"]["fitness"]
-        st["best"]["fitness"] = float(np.mean(m["success"])) if len(m["success"]) else 0.0
+        pool = [e for e in st.get("history", []) if Path(e["episodes"]).exists()] or \
+            ([st["best"]] if Path(st["best"].get("episodes") or "").is_file() else [])
+        if not pool:
+            st["best"]["fitness"] = 0.0
+            return
+        scored = []
+        for e in pool:
+            m = new.evaluate(load_final_states(e["episodes"]))
+            success = float(np.mean(m["success"])) if len(m["success"]) else 0.0
+            items = float(np.mean([np.mean(m[k]) for k in new.metric_names])) if len(m["success"]) else 0.0
+            scored.append((success, items, e["iteration"], e))
+        success, items, _, chosen = max(scored, key=lambda t: t[:3])
+        before = (st["best"]["iteration"], st["best"]["fitness"])
+        st["best"] = {**chosen, "fitness": success}
         if self.progress_print:
-            print(f"[personalize] the best policy so far scores {100 * st['best']['fitness']:.1f}% under the "
-                  f"revised intent (was {100 * before:.1f}%)")
+            print(f"[personalize] under the revised intent the best policy so far is iteration "
+                  f"{chosen['iteration'] + 1}'s ({100 * success:.1f}% success, mean item rate {100 * items:.1f}%; "
+                  f"the previous best, iteration {before[0] + 1}'s, scored {100 * before[1]:.1f}% before)")
 
     def _record_videos(self, cycle: int) -> dict:
         """A typical success and a typical failure of the current best policy (paths relative to out)."""

@@ -35,6 +35,7 @@ ACT_DIM = 7
 GRIPPER_ACTION_DIM = 6       # > 0 closes the fingers
 MAX_TRANSLATION = 0.05      # m per control step at |action| = 1
 MAX_ROTATION = 0.5          # rad per control step at |action| = 1
+HAND_RADIUS = 0.10          # m: the fingertips' distance from the wrist, for the speed limit
 # The TCP target never goes below the height where the fingertip pads touch the table: pads pressed
 # into the tabletop jam, the fingers cannot open and the cube stays in contact with them
 # (docs/results.md, "Letting go").
@@ -257,8 +258,15 @@ class BatchedEnv(gym.vector.VectorEnv):
         a, clipped = self._check_actions(actions)
         st = self._state
         # task-space deltas -> mocap target of the TCP (relative to where the TCP is now)
-        target_pos = np.clip(st["eef_pos"] + MAX_TRANSLATION * a[:, :3], WORKSPACE_LO, WORKSPACE_HI)
-        target_quat = quat_mul(axis_angle_to_quat(MAX_ROTATION * a[:, 3:6]), st["eef_quat"])
+        delta, turn = MAX_TRANSLATION * a[:, :3], MAX_ROTATION * a[:, 3:6]
+        if self.task.max_tcp_speed is not None:
+            # the controller's speed limit: shorten the step so that no point of the hand within
+            # HAND_RADIUS of the TCP moves faster than the limit (|v| <= |v_tcp| + r |omega|)
+            reach = np.linalg.norm(delta, axis=1, keepdims=True) + HAND_RADIUS * np.linalg.norm(turn, axis=1, keepdims=True)
+            scale = np.minimum(1.0, self.task.max_tcp_speed * CONTROL_DT / np.maximum(reach, 1e-12))
+            delta, turn = delta * scale, turn * scale
+        target_pos = np.clip(st["eef_pos"] + delta, WORKSPACE_LO, WORKSPACE_HI)
+        target_quat = quat_mul(axis_angle_to_quat(turn), st["eef_quat"])
         n = self.num_envs
         mpos = self._mocap_pos().copy()
         mquat = self._ctrl[:, self._c_mquat].reshape(n, -1, 4).copy()

@@ -92,6 +92,9 @@ class TaskSpec:
     description: str = ""
     # the prism.intent.Intent a personalized task was built from (None for the built-in tasks)
     intent: object = None
+    # the controller's Cartesian speed limit on the TCP target (m/s; None: the action's full range).
+    # A person's speed limit is a robot setting, as on a real arm's controller, not a habit to learn.
+    max_tcp_speed: float | None = None
 
 
 TASKS: dict[str, TaskSpec] = {
