@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from prism.io import write_json_atomic
-from prism.pipeline import PRESETS, PipelineError, personalize_stage, read_stage_json, run_pipeline
+from prism.pipeline import PipelineError, personalize_stage, preset_config, read_stage_json, run_pipeline
 
 MODES = ("hybrid", "auto", "eureka-only")
 # The paper: "Policies are deemed learned when the total episode reward remains stable for a sustained
@@ -298,7 +298,7 @@ def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int =
                                   dataset=str(base / "demos" / "demos.hdf5"), progress=progress,
                                   share_prefix_from=base / "personalize" if mode == "auto" else None)
             mode_dirs[mode] = mdir
-        levels = personalization_task_levels(base, summ, PRESETS[preset]["personalize"]["final_episodes"], s)
+        levels = personalization_task_levels(base, summ, preset_config(preset).personalize.final_episodes, s)
         per_seed.append(seed_record(s, summ, mode_dirs, levels))
     table = compare_table(per_seed)
     summary = {"preset": preset, "seeds": seeds, "table": table,

@@ -18,36 +18,10 @@ from prism.errors import PipelineError
 from prism.interrupt import raise_if_interrupted
 from prism.io import write_json_atomic as _write_json
 
-RUN_FORMAT = "prism-run-1"
+RUN_FORMAT = "prism-run-2"     # 2: run_config.json holds the whole resolved config
 
-PRESETS: dict[str, dict] = {
-    # for trying it and for CI: small budgets, <= 5 min on a 2-core machine
-    "quick": {
-        "demos": {"n": 50, "skill": 0.7, "num_envs": 25},
-        "augment": {"n": 200},
-        "il": {"epochs": 15, "eval_every_epochs": 15, "eval_episodes": 50, "final_episodes": 100},
-        "refine": {"total_steps": 65_536, "num_envs": 128, "rollout_len": 32, "eval_every": 0,
-                   "final_episodes": 100},
-        "personalize": {"iterations_per_cycle": 1, "cycles": 1, "candidates": 1, "candidate_steps": 16_384,
-                        "fitness_episodes": 50, "final_episodes": 100,
-                        "ppo": {"num_envs": 128, "rollout_len": 32}},
-        "videos": True,
-    },
-    # the paper reproduction: <= 60 min in total on a 2-core machine
-    "default": {
-        "demos": {"n": 50, "skill": 0.7, "num_envs": 25},
-        "augment": {"n": 1000},
-        "il": {"epochs": 120, "eval_every_epochs": 30, "eval_episodes": 100, "final_episodes": 500},
-        "refine": {"total_steps": 1_500_000, "num_envs": 256, "rollout_len": 32, "eval_every": 20,
-                   "eval_episodes": 100, "final_episodes": 500},
-        # one candidate per iteration: each fine-tunes from the best so far, so the chain of
-        # iterations is what learns; a second candidate halves it for the same wall time
-        # (docs/results.md, "Budget and PPO")
-        "personalize": {"iterations_per_cycle": 5, "cycles": 2, "candidates": 1, "candidate_steps": 524_288,
-                        "fitness_episodes": 200, "final_episodes": 500, "workers": 1},
-        "videos": True,
-    },
-}
+# the presets are typed configs (prism.config): one default per field, every field settable
+from prism.config import PRESETS, RunConfig, preset_config, resolve_config  # noqa: E402,F401
 
 
 def read_stage_json(path: Path, stage: str) -> dict:
@@ -58,22 +32,23 @@ def read_stage_json(path: Path, stage: str) -> dict:
 
 
 # ------------------------------------------------------------------ stages (also used by the CLI)
-def train_il_stage(dataset: str | Path, out: str | Path, epochs: int = 100, seed: int = 0, resume: bool = False,
-                   eval_episodes: int = 50, eval_every_epochs: int = 50, extra_datasets=(),
-                   final_episodes: int = 500, progress: bool = True, lr: float = 1e-3,
-                   steps_per_epoch: int = 100, min_std: float = 1e-4, obs_noise: float = 0.0) -> dict:
-    """BC-GMM-RNN training (robomimic's convention: an epoch is ``steps_per_epoch`` gradient steps)."""
+def train_il_stage(dataset: str | Path, out: str | Path, cfg=None, resume: bool = False, extra_datasets=(),
+                   final_episodes: int = 500, progress: bool = True, **fields) -> dict:
+    """BC-GMM-RNN training (robomimic's convention: an epoch is ``steps_per_epoch`` gradient steps).
+    ``cfg``: an ILConfig (default: the default preset's); ``fields`` override its fields."""
+    from dataclasses import replace as _replace
+
     from prism.evaluate import evaluate_policy
     from prism.il.dataset import read_env_args
-    from prism.il.train import ILConfig, train_il
+    from prism.il.train import train_il
     from prism.policies.gmm_rnn import load_checkpoint
 
     t0 = time.perf_counter()
     out = Path(out)
     task = read_env_args(dataset).get("env_name", "PickToss")
-    cfg = ILConfig(epochs=epochs, seed=seed, eval_every_epochs=min(eval_every_epochs, epochs),
-                   eval_episodes=eval_episodes, num_threads=2, lr=lr, steps_per_epoch=steps_per_epoch,
-                   min_std=min_std, obs_noise=obs_noise)
+    cfg = _replace(cfg if cfg is not None else RunConfig().il.train, **fields)
+    cfg = _replace(cfg, eval_every_epochs=min(cfg.eval_every_epochs, cfg.epochs))
+    eval_episodes, epochs = cfg.eval_episodes, cfg.epochs
 
     def evaluate_fn(policy):
         return evaluate_policy(policy, task, episodes=eval_episodes, seed=20_000)["success_rate"]
@@ -125,36 +100,36 @@ def make_feedback(kind: str, run_dir: Path, feedback_file=None, timeout=None, se
 
 def resolve_personalize_config(preset: str = "default", task: str = "PickPlaceUpright", instruction=None,
                                mode: str = "hybrid", executor: str = "local", workers: int | None = None,
-                               seed: int = 0, overrides: dict | None = None):
-    """The loop's PersonalizeConfig: PersonalizeConfig's defaults < the preset < ``overrides`` and
-    ``workers`` (given on the command line; None: not given)."""
-    from prism.personalize.loop import DEFAULT_INSTRUCTION, PersonalizeConfig
-    if preset not in PRESETS:
-        raise PipelineError(f"unknown preset '{preset}' (choose one of {', '.join(PRESETS)})")
-    p = copy.deepcopy(PRESETS[preset]["personalize"])
-    p.update(overrides or {})
+                               seed: int = 0, overrides: dict | None = None, base=None):
+    """The loop's PersonalizeConfig: the preset's (or ``base``, a run's resolved one) < ``overrides``
+    and ``workers`` (given on the command line; None: not given)."""
+    from dataclasses import replace as _replace
+
+    from prism.config import override
+    from prism.personalize.loop import DEFAULT_INSTRUCTION
+    cfg = override(base if base is not None else preset_config(preset).personalize, overrides or {},
+                   where="personalize settings")
+    changes = dict(task=task, instruction=instruction or DEFAULT_INSTRUCTION, mode=mode, executor=executor, seed=seed)
     if workers is not None:
-        p["workers"] = workers
-    ppo = PersonalizeConfig().ppo
-    ppo.update(p.pop("ppo", {}))
-    return PersonalizeConfig(task=task, instruction=instruction or DEFAULT_INSTRUCTION, mode=mode,
-                             executor=executor, seed=seed, ppo=ppo, **p)
+        changes["workers"] = workers
+    return _replace(cfg, **changes)
 
 
 def personalize_stage(policy, out, instruction=None, llm="offline", model=None, feedback="simulated",
                       feedback_file=None, mode="hybrid", task="PickPlaceUpright", dataset=None, preset="default",
                       executor="local", workers: int | None = None, feedback_timeout=None, seed=0,
                       overrides: dict | None = None, progress: bool = True, share_prefix_from=None,
-                      intent=None, feedback_channel=None, confirm: bool = False) -> dict:
+                      intent=None, feedback_channel=None, confirm: bool = False, config=None) -> dict:
     """``workers``: candidates trained at once (None: the preset's, else 1). ``share_prefix_from``: a
     hybrid run of the same loop whose iterations before its first human prompt an auto run takes over
     instead of training them again (prism compare). ``intent``: what success means (an Intent, its
     dict, or None: compiled from the instruction, by the LLM when ``llm`` is one, else offline).
     ``feedback_channel``: a ready channel (e.g. a simulated person) instead of ``feedback``.
-    ``confirm``: show the intent and ask before training when a person is at a terminal."""
+    ``confirm``: show the intent and ask before training when a person is at a terminal.
+    ``config``: a resolved PersonalizeConfig (a run's) in place of the preset's."""
     from prism.personalize.loop import PersonalizationLoop
     cfg = resolve_personalize_config(preset, task=task, instruction=instruction, mode=mode, executor=executor,
-                                     workers=workers, seed=seed, overrides=overrides)
+                                     workers=workers, seed=seed, overrides=overrides, base=config)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     intent = resolve_intent(cfg.instruction, intent, llm, model, out)
@@ -248,31 +223,39 @@ def _run_dir(out: str | None, resume: str | None, preset: str) -> Path:
 
 
 def run_pipeline(preset: str = "default", out: str | None = None, resume: str | None = None,
-                 feedback: str = "simulated", llm: str = "offline", model: str | None = None, seed: int = 0,
-                 force: bool = False, augment: bool = True, feedback_file=None, instruction=None,
-                 feedback_timeout: float | None = None, progress: bool = True) -> dict:
+                 feedback: str = "simulated", llm: str = "offline", model: str | None = None, seed: int | None = None,
+                 force: bool = False, augment: bool | None = None, feedback_file=None, instruction=None,
+                 feedback_timeout: float | None = None, progress: bool = True, config_file=None,
+                 sets: list[str] | None = None) -> dict:
+    """The whole job. Its settings: the preset < ``config_file`` < ``sets`` (``--set k=v``) <
+    ``seed`` and ``augment`` (prism.config); the resolved config is written to run_config.json, and
+    ``resume`` reads it back from there."""
+    from prism.config import from_dict, to_dict
     run = _run_dir(out, resume, preset)
     cfg_path = run / "run_config.json"
     if resume:
         if not cfg_path.exists():
             raise PipelineError(f"--resume {run}: no run_config.json there (not a PRISM run directory)")
         rc = read_stage_json(cfg_path, "run")
-        if rc.get("format") != RUN_FORMAT:
+        if rc.get("format") != RUN_FORMAT or "config" not in rc:
             raise PipelineError(f"{cfg_path}: written by another PRISM version (format {rc.get('format')!r}, "
                                 f"this is {RUN_FORMAT}); start a new run")
-        preset, seed, augment = rc["preset"], rc["seed"], rc["augment"]
+        preset = rc["preset"]
+        cfg = from_dict(rc["config"], where=str(cfg_path))
         feedback, llm, instruction = rc.get("feedback", feedback), rc.get("llm", llm), rc.get("instruction")
     else:
+        cfg = resolve_config(preset, config_file, sets, seed=seed,
+                             augment=None if augment is None else {"enabled": bool(augment)})
         if run.exists() and any(run.iterdir()) and not force:
             raise PipelineError(f"{run} already exists: use --resume {run} to continue it, or --force to start over")
         if run.exists() and force:
             import shutil
             shutil.rmtree(run)
-        rc = {"format": RUN_FORMAT, "prism_version": prism.__version__, "preset": preset, "seed": seed,
-              "augment": augment, "feedback": feedback, "llm": llm, "instruction": instruction,
-              "created": datetime.now().isoformat(timespec="seconds")}
+        rc = {"format": RUN_FORMAT, "prism_version": prism.__version__, "preset": preset, "seed": cfg.seed,
+              "augment": cfg.augment.enabled, "feedback": feedback, "llm": llm, "instruction": instruction,
+              "created": datetime.now().isoformat(timespec="seconds"), "config": to_dict(cfg)}
         _write_json(cfg_path, rc)
-    P = PRESETS[preset]
+    seed, augment = cfg.seed, cfg.augment.enabled
     stage_times: dict[str, float] = {}
     t_total = time.perf_counter()
     progress_line = StageProgress(STAGES if augment else tuple(s for s in STAGES if s != "augment"), progress)
@@ -299,8 +282,8 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
 
     def do_demos():
         path = run / "demos" / "demos.hdf5"
-        r = demos.collect(operator="scripted", task="PickToss", n=P["demos"]["n"], out=str(path), seed=seed,
-                          skill=P["demos"]["skill"], num_envs=P["demos"]["num_envs"])
+        r = demos.collect(operator="scripted", task="PickToss", n=cfg.demos.n, out=str(path), seed=seed,
+                          skill=cfg.demos.skill, num_envs=cfg.demos.num_envs)
         info = demos.info(str(path))
         return {"stage": "demos", "path": str(path), "collect": r, "info": _small_info(info), "env_steps": 0}
 
@@ -309,30 +292,25 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
     if augment:
         def do_aug():
             path = run / "augment" / "augmented.hdf5"
-            r = demos.augment(d["path"], n=P["augment"]["n"], out_path=str(path), seed=seed)
+            r = demos.augment(d["path"], n=cfg.augment.n, out_path=str(path), seed=seed)
             return {"stage": "augment", "path": str(path), "result": r, "env_steps": 0}
         extra = [stage("augment", do_aug)["path"]]
 
     il = stage("il", lambda: train_il_stage(
-        d["path"], run / "il", epochs=P["il"]["epochs"], seed=seed, resume=True,
-        eval_episodes=P["il"]["eval_episodes"], eval_every_epochs=P["il"]["eval_every_epochs"],
-        extra_datasets=extra, final_episodes=P["il"]["final_episodes"], progress=progress))
+        d["path"], run / "il", cfg.il.train, resume=True, extra_datasets=extra,
+        final_episodes=cfg.il.final_episodes, progress=progress))
 
     def do_refine():
-        from prism.rl.ppo import PPOConfig
         from prism.rl.refine import refine
-        r = dict(P["refine"])
-        final = r.pop("final_episodes")
-        cfg = PPOConfig(task="PickToss", seed=seed, **r)
-        return refine(il["policy"], run / "refine", cfg, dataset_path=[d["path"], *extra], resume=True,
-                      eval_episodes=final, progress=progress)
+        return refine(il["policy"], run / "refine", cfg.refine.ppo, dataset_path=[d["path"], *extra], resume=True,
+                      eval_episodes=cfg.refine.final_episodes, progress=progress)
 
     rf = stage("refine", do_refine)
 
     pz = stage("personalize", lambda: personalize_stage(
         rf["policy"], run / "personalize", instruction=instruction, llm=llm, model=model, feedback=feedback,
         feedback_file=feedback_file, mode="hybrid", dataset=d["path"], preset=preset, seed=seed,
-        feedback_timeout=feedback_timeout, progress=progress))
+        feedback_timeout=feedback_timeout, progress=progress, config=cfg.personalize))
 
     for name in ("demos", "augment", "il", "refine", "personalize"):
         m = run / name / "stage.json"
@@ -355,7 +333,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
     t_post = time.perf_counter()
     if progress:
         print("[run] videos, plots and the report ...", flush=True)
-    if P.get("videos"):
+    if cfg.videos:
         _videos_and_plots(run, il, rf, pz)
     write_report(run)
     # the post-stage work is part of what the user waits for: counted, and the report says so

@@ -92,7 +92,7 @@ def test_corrupt_outputs_and_mismatched_runs_are_named(tmp_path):
         run_compare(preset="quick", out=str(tmp_path / "c"), seeds=0, progress=False)
     seed0 = tmp_path / "c" / "seed0"
     seed0.mkdir(parents=True)
-    (seed0 / "run_config.json").write_text(json.dumps({"format": "prism-run-1", "preset": "default", "seed": 0}))
+    (seed0 / "run_config.json").write_text(json.dumps({"format": "prism-run-2", "preset": "default", "seed": 0}))
     with pytest.raises(PipelineError, match="preset 'default'"):
         run_compare(preset="quick", out=str(tmp_path / "c"), seeds=1, progress=False)
     assert (seed0 / "run_config.json").exists()        # nothing of the other run was touched

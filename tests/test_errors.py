@@ -126,14 +126,14 @@ def test_bug_prints_traceback_and_where_to_report(monkeypatch, capsys, exc):
 # ------------------------------------------------------------------ prism personalize --workers
 def test_personalize_workers_precedence():
     from prism.pipeline import PRESETS, resolve_personalize_config
-    assert PRESETS["default"]["personalize"]["workers"] == 1
+    assert PRESETS["default"].personalize.workers == 1
     assert resolve_personalize_config("default").workers == 1                 # the preset's
     assert resolve_personalize_config("default", workers=3).workers == 3      # the command line wins
     assert resolve_personalize_config("quick").workers == 1                   # PersonalizeConfig's default
     assert resolve_personalize_config("quick", workers=2).workers == 2
     cfg = resolve_personalize_config("default", workers=2, overrides={"goal_input_gain": 4.0}, seed=5)
-    assert (cfg.goal_input_gain, cfg.seed, cfg.candidates) == (4.0, 5, PRESETS["default"]["personalize"]["candidates"])
-    with pytest.raises(PipelineError, match="unknown preset"):
+    assert (cfg.goal_input_gain, cfg.seed, cfg.candidates) == (4.0, 5, PRESETS["default"].personalize.candidates)
+    with pytest.raises(ConfigError, match="unknown preset"):
         resolve_personalize_config("huge")
 
 

@@ -57,6 +57,9 @@ def test_quick_run_summary_and_outputs(quick_run):
     for k in ("place_success", "upright_success"):
         assert 0.0 <= s["personalize"][k] <= 1.0
     assert s["total_wall_s"] > 0 and s["seed"] == 0 and "mujoco" in s["versions"]
+    # the resolved config is stored beside the run: the quick preset's, every field of it
+    from prism.config import PRESETS, to_dict
+    assert json.loads((run / "run_config.json").read_text())["config"] == to_dict(PRESETS["quick"])
     # every stage's outputs exist and load
     import prism.demos as demos
     from prism.policies.gmm_rnn import load_checkpoint
@@ -114,8 +117,8 @@ def test_compare_reuses_the_run_and_adds_auto_and_eureka_only(quick_run, tmp_pat
     assert t["success"]["il"]["values"] == [s_run["il"]["success_rate"]]
     assert t["success"]["hybrid"]["values"] == [s_run["personalize"]["success_rate"]]
     from prism.pipeline import PRESETS
-    p = PRESETS["quick"]["personalize"]
-    budget = p["candidate_steps"] * p["candidates"] * p["iterations_per_cycle"] * p["cycles"]
+    p = PRESETS["quick"].personalize
+    budget = p.candidate_steps * p.candidates * p.iterations_per_cycle * p.cycles
     for mode in ("auto", "eureka-only"):
         ms = json.loads((out / "seed0" / f"personalize_{mode}" / "summary.json").read_text())
         assert ms["mode"] == mode and ms["env_steps"] == budget      # the hybrid run's budget

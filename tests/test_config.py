@@ -1,0 +1,76 @@
+"""Typed run configs: one precedence rule (defaults < preset < file < --set < flags), unknown keys
+and wrong types named before any work starts, the resolved config stored and read back on resume."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from prism.config import (PRESETS, RunConfig, describe, from_dict, parse_set, preset_config, resolve_config,
+                          to_dict)
+from prism.errors import ConfigError
+
+
+def test_precedence_defaults_preset_file_set_flags(tmp_path):
+    default, quick = RunConfig(), preset_config("quick")
+    assert PRESETS["default"] == default
+    assert quick.il.train.epochs < default.il.train.epochs                      # the preset < defaults
+    assert quick.il.train.rnn_hidden == default.il.train.rnn_hidden              # untouched fields stay
+    f = tmp_path / "mine.yaml"
+    f.write_text("il:\n  train: {epochs: 7, lr: 0.0005}\nrefine:\n  ppo: {num_envs: 64}\n"
+                 "personalize:\n  candidates: 2\n  ppo: {actor_lr: 0.0002}\n")
+    cfg = resolve_config("quick", f)
+    assert (cfg.il.train.epochs, cfg.il.train.lr, cfg.refine.ppo.num_envs) == (7, 0.0005, 64)   # file > preset
+    assert cfg.refine.ppo.total_steps == quick.refine.ppo.total_steps
+    # a mapping setting merges key by key: the preset's other PPO settings survive
+    assert cfg.personalize.ppo["actor_lr"] == 0.0002 and cfg.personalize.ppo["num_envs"] == 128
+    cfg = resolve_config("quick", f, ["il.train.epochs=9", "videos=false"], seed=3)
+    assert cfg.il.train.epochs == 9 and cfg.videos is False                     # --set > file
+    assert (cfg.seed, cfg.il.train.seed, cfg.refine.ppo.seed, cfg.personalize.seed) == (3, 3, 3, 3)  # flags
+    assert from_dict(to_dict(cfg)) == cfg                                        # stored and read back
+    text = describe(cfg)
+    assert "epochs: 9" in text and "total_steps:" in text and "goal_input_gain:" in text
+
+
+@pytest.mark.parametrize("sets, match", [
+    (["il.train.epoch=3"], "unknown setting 'il.train.epoch'; il.train has: epochs"),
+    (["il.train.epochs=many"], "'il.train.epochs': expected int"),
+    (["refine.ppo.total_steps=1.5"], "expected int"),
+    (["personalize.ppo.actr_lr=1"], r"unknown PPO setting\(s\) \['actr_lr'\]"),
+    (["personalize.mode=sometimes"], "unknown mode 'sometimes'"),
+    (["refine.ppo.seed=4"], "set 'seed' instead"),
+    (["epochs"], "expected KEY=VALUE"),
+    (["il=3"], "'il' must be a mapping"),
+])
+def test_bad_settings_are_named(sets, match):
+    with pytest.raises(ConfigError, match=match):
+        resolve_config("default", sets=sets)
+
+
+def test_a_bad_config_file_names_the_file_and_the_key(tmp_path):
+    f = tmp_path / "c.yaml"
+    f.write_text("demos: {n: 10, skil: 0.5}\n")
+    with pytest.raises(ConfigError, match=r"c.yaml: unknown setting 'demos.skil'"):
+        resolve_config("quick", f)
+    f.write_text("[1, 2]")
+    with pytest.raises(ConfigError, match="expected a mapping"):
+        resolve_config("quick", f)
+    with pytest.raises(ConfigError, match="cannot read"):
+        resolve_config("quick", tmp_path / "missing.yaml")
+    with pytest.raises(ConfigError, match="unknown preset 'huge'"):
+        resolve_config("huge")
+    assert parse_set(["a.b=1", "a.c=x"]) == {"a": {"b": 1, "c": "x"}}
+
+
+def test_run_stores_the_resolved_config_and_a_typo_fails_before_any_work(tmp_path):
+    from prism.pipeline import run_pipeline
+    out = tmp_path / "run"
+    with pytest.raises(ConfigError, match="demos.count"):
+        run_pipeline(preset="quick", out=str(out), sets=["demos.count=3"], progress=False)
+    assert not out.exists()                       # nothing was started or written
+    # an older run's config (no resolved config in it) is refused on resume, clearly
+    out.mkdir()
+    (out / "run_config.json").write_text(json.dumps({"format": "prism-run-1", "preset": "quick", "seed": 0}))
+    from prism.errors import PipelineError
+    with pytest.raises(PipelineError, match="another PRISM version"):
+        run_pipeline(resume=str(out), progress=False)
