@@ -366,8 +366,10 @@ def _versions() -> dict:
 def _videos_and_plots(run: Path, il: dict, rf: dict, pz: dict) -> None:
     from prism.report import record_policy_videos
     vids = run / "videos"
+    from prism.intent import task_from_intent
+    personalized = task_from_intent(pz["intent"]) if pz.get("intent") else "PickPlaceUpright"
     jobs = [("il", il.get("policy"), "PickToss"), ("refine", rf.get("policy"), "PickToss"),
-            ("personalize", pz.get("policy"), "PickPlaceUpright")]
+            ("personalize", pz.get("policy"), personalized)]   # filmed on the task it was personalized to
     for name, policy, task in jobs:
         if not policy:
             continue
