@@ -6,10 +6,21 @@
   prism personalize                                      instruction -> reward loop with feedback
   prism eval | export                                    evaluate / export a policy
   prism run | compare                                    the whole pipeline / the paper's comparison
-  prism intent "INSTRUCTION"                             what success will mean (the intent)
+  prism intent --instruction TEXT                        what success will mean (the intent)
   prism bench sim|ppo|demos|sandbox|personalize          benchmarks (JSON)
   prism env render | env state-api                       scene utilities
-  prism ui RUNS                                          browse past runs in the browser
+  prism ui --runs DIR                                    browse past runs in the browser
+
+Names, the same in every subcommand:
+  --policy FILE       the checkpoint a command reads (e.g. runs/X/refine/policy.pt)
+  --dataset FILE      the demonstrations (robomimic HDF5) it reads; --extra FILE... adds more
+  --instruction TEXT  what the person wants, in words
+  --runs DIR          a folder of runs it reads (prism ui)
+  --out PATH          what it writes: a file or a run/stage directory
+  --resume            continue the work already in --out from its checkpoints;
+                      --resume DIR is short for --out DIR --resume
+Older spellings still work: a dataset or runs folder given as the first argument, `augment
+--source FILE`, `intent "TEXT"`, `run --resume DIR`. Every subcommand's --help ends with an example.
 """
 from __future__ import annotations
 
@@ -75,6 +86,118 @@ def _print_json(obj) -> None:
     _print_out(json.dumps(obj, indent=2, default=str))
 
 
+# ------------------------------------------------------------------ names and resume
+RESUME_HELP = ("continue the work already in --out from its checkpoints; --resume DIR is short for "
+               "--out DIR --resume (default: off)")
+
+
+class _ResumeAction(argparse.Action):
+    """``--resume`` alone: a switch (True); ``--resume DIR``: the run directory (turned into
+    ``--out DIR --resume`` once parsing is done)."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        kwargs.update(nargs="?", const=True, default=False, metavar="DIR")
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+
+
+class PrismParser(argparse.ArgumentParser):
+    """An ArgumentParser that applies the CLI's naming rules once a command line is parsed: an older
+    spelling of an input (a positional file, ``--source``) fills the same destination as the new
+    one, ``--resume DIR`` becomes ``--out DIR --resume``, and inputs that only an old spelling or
+    ``--resume DIR`` could give are checked for being present."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.inputs: dict[str, tuple[str, list, object]] = {}   # dest -> (option, [(alias dest, spelling)], default)
+        self.needed: dict[str, str] = {}                         # dest -> option, required after the rules
+        self.resumable = False
+
+    def _with_needed_marked(self, fmt):
+        """``fmt()`` with the actions that the rules require marked required, for the usage line."""
+        marked = [a for a in self._actions if a.dest in self.needed and a.option_strings and not a.required]
+        for a in marked:
+            a.required = True
+        try:
+            return fmt()
+        finally:
+            for a in marked:
+                a.required = False
+
+    def format_usage(self) -> str:
+        return self._with_needed_marked(super().format_usage)
+
+    def format_help(self) -> str:
+        return self._with_needed_marked(super().format_help)
+
+    def parse_known_args(self, args=None, namespace=None):
+        namespace, rest = super().parse_known_args(args, namespace)
+        self._apply_rules(namespace)
+        return namespace, rest
+
+    def _apply_rules(self, ns: argparse.Namespace) -> None:
+        for dest, (option, aliases, default) in self.inputs.items():
+            given = [(option, getattr(ns, dest, None))]
+            given += [(spelt, vars(ns).pop(alias, None)) for alias, spelt in aliases]
+            given = [(spelt, v) for spelt, v in given if v is not None and v != []]
+            for spelt, v in given[1:]:
+                if v != given[0][1]:
+                    self.error(f"{given[0][0]} and {spelt} both give {option}, with different values; give it once")
+            setattr(ns, dest, given[0][1] if given else default)
+        if self.resumable and isinstance(ns.resume, str):
+            if ns.out is not None and Path(ns.out) != Path(ns.resume):
+                self.error(f"--resume {ns.resume} is short for --out {ns.resume} --resume, but --out "
+                           f"names {ns.out}; give the run directory once")
+            ns.out, ns.resume = ns.resume, True
+        if self.resumable and ns.resume and ns.out is None:
+            self.error("--resume continues the work in --out: give --out DIR (or --resume DIR)")
+        missing = [option for dest, option in self.needed.items() if getattr(ns, dest, None) in (None, [])]
+        if missing:
+            self.error(f"the following arguments are required: {', '.join(missing)}")
+
+
+def _input(sp: PrismParser, option: str, help: str, *, old: tuple[str, ...] = (), positional: bool = False,
+           required: bool = False, default=None, nargs=None, metavar=None) -> None:
+    """Add the input ``option`` (e.g. --dataset) to ``sp``, with its older spellings as hidden
+    aliases: ``old`` option strings and, with ``positional``, a positional argument."""
+    dest = option.lstrip("-").replace("-", "_")
+    note = "(required)" if required else f"(default: {default})" if default is not None else "(default: not set)"
+    sp.add_argument(option, dest=dest, nargs=nargs, metavar=metavar, default=None, help=f"{help} {note}")
+    aliases = []
+    for k, spelt in enumerate(old):
+        alias = f"_old_{dest}_{k}"
+        sp.add_argument(spelt, dest=alias, nargs=nargs, metavar=metavar, default=None, help=argparse.SUPPRESS)
+        aliases.append((alias, spelt))
+    if positional:
+        alias = f"_old_{dest}_pos"
+        sp.add_argument(alias, nargs="*" if nargs in ("+", "*") else "?", default=None, help=argparse.SUPPRESS)
+        aliases.append((alias, f"the positional {metavar or dest.upper()}"))
+    sp.inputs[dest] = (option, aliases, default)
+    if required:
+        sp.needed[dest] = option
+
+
+def _out(sp: PrismParser, help: str, *, resumable: bool = False, required: bool = True, default=None) -> None:
+    """Add --out (what the command writes) and, with ``resumable``, --resume (see RESUME_HELP)."""
+    if resumable:
+        sp.add_argument("--out", default=default, help=f"{help}; --resume DIR also gives it (required)"
+                        if required else help)
+        sp.add_argument("--resume", action=_ResumeAction, help=RESUME_HELP)
+        sp.resumable = True
+        if required:
+            sp.needed["out"] = "--out"
+    else:
+        sp.add_argument("--out", required=required, default=default, help=help)
+
+
+def _command(sub, name: str, help: str, example: str) -> PrismParser:
+    """A subcommand whose --help ends with one example invocation."""
+    return sub.add_parser(name, help=help, description=help, epilog=f"example:\n  {example}",
+                          formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
 # ------------------------------------------------------------------ env
 RENDER_SUFFIXES = {".mp4": "the rollout as a video", ".png": "one frame: the scene at the episode's start"}
 
@@ -122,15 +245,16 @@ def cmd_demos(a) -> int:
                             num_envs=a.envs)
         _print_json(res)
     elif a.demos_cmd == "info":
-        _print_out(demos.format_info(demos.info(a.file)) if not a.json else json.dumps(demos.info(a.file), indent=2))
+        info = demos.info(a.dataset)
+        _print_out(json.dumps(info, indent=2) if a.json else demos.format_info(info))
     elif a.demos_cmd == "replay":
-        _print_json(demos.replay(a.file, demo=a.demo, video=a.video))
+        _print_json(demos.replay(a.dataset, demo=a.demo, video=a.video))
     elif a.demos_cmd == "augment":
-        _print_json(demos.augment(a.source, n=a.n, out_path=a.out, seed=a.seed))
+        _print_json(demos.augment(a.dataset, n=a.n, out_path=a.out, seed=a.seed))
     elif a.demos_cmd == "filter":
-        _print_json(demos.filter_dataset(a.file, a.out, successful_only=not a.keep_failures, max_demos=a.max))
+        _print_json(demos.filter_dataset(a.dataset, a.out, successful_only=not a.keep_failures, max_demos=a.max))
     elif a.demos_cmd == "merge":
-        _print_json(demos.merge_datasets(a.files, a.out))
+        _print_json(demos.merge_datasets(a.dataset, a.out))
     return 0
 
 
@@ -239,7 +363,7 @@ def cmd_intent(a) -> int:
 # ------------------------------------------------------------------ run / compare
 def cmd_run(a) -> int:
     from prism.pipeline import run_pipeline
-    s = run_pipeline(preset=a.preset, out=a.out, resume=a.resume, feedback=a.feedback, llm=a.llm,
+    s = run_pipeline(preset=a.preset, out=a.out, resume=a.out if a.resume else None, feedback=a.feedback, llm=a.llm,
                      model=a.model, seed=a.seed, force=a.force, augment=a.augment,
                      feedback_file=a.feedback_file, instruction=a.instruction,
                      feedback_timeout=a.feedback_timeout)
@@ -285,19 +409,21 @@ def cmd_bench(a) -> int:
 
 def cmd_ui(a) -> int:
     from prism.web.server import main_ui
-    return main_ui(a.runs_root, a.host, a.port)
+    return main_ui(a.runs, a.host, a.port)
 
 
 # ------------------------------------------------------------------ parser
 def build_parser() -> argparse.ArgumentParser:
     from prism import __version__
-    p = argparse.ArgumentParser(prog="prism", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = PrismParser(prog="prism", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"prism {__version__}")
     sub = p.add_subparsers(dest="cmd", required=True)
     tasks = ["PickToss", "PickPlaceUpright"]
 
-    env = sub.add_parser("env", help="scene utilities").add_subparsers(dest="env_cmd", required=True)
-    r = env.add_parser("render", help="render a rollout to mp4, or the scene to png")
+    env = _command(sub, "env", "scene utilities",
+                   "prism env render --task PickToss --out scene.png").add_subparsers(dest="env_cmd", required=True)
+    r = _command(env, "render", "render a rollout to mp4, or the scene to png",
+                 "prism env render --task PickToss --policy runs/q/refine/policy.pt --out rollout.mp4")
     r.add_argument("--task", choices=tasks, default="PickToss")
     r.add_argument("--policy", default="scripted", help="'scripted' or a checkpoint path")
     r.add_argument("--out", required=True,
@@ -307,46 +433,56 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--width", type=int, default=480)
     r.add_argument("--height", type=int, default=360)
     r.set_defaults(func=cmd_env_render)
-    env.add_parser("state-api", help="print the documented reward state API").set_defaults(func=cmd_env_state_api)
+    _command(env, "state-api", "print the documented reward state API",
+             "prism env state-api").set_defaults(func=cmd_env_state_api)
 
-    d = sub.add_parser("demos", help="demonstrations").add_subparsers(dest="demos_cmd", required=True)
-    c = d.add_parser("collect", help="record demonstrations")
+    d = _command(sub, "demos", "demonstrations",
+                 "prism demos info --dataset runs/q/demos/demos.hdf5").add_subparsers(dest="demos_cmd", required=True)
+    c = _command(d, "collect", "record demonstrations",
+                 "prism demos collect --operator scripted --task PickToss --n 50 --out demos.hdf5")
     c.add_argument("--operator", choices=["scripted", "keyboard", "spacemouse"], default="scripted")
     c.add_argument("--task", choices=tasks, default="PickToss")
     c.add_argument("--n", type=int, default=50)
-    c.add_argument("--out", required=True)
+    c.add_argument("--out", required=True, help="the HDF5 file to write")
     c.add_argument("--seed", type=int, default=0)
     c.add_argument("--skill", type=float, default=0.7, help="synthetic operator skill in [0, 1]")
     c.add_argument("--envs", type=int, default=25, help="parallel worlds for the synthetic operator")
-    i = d.add_parser("info", help="counts, success rate, lengths, segments")
-    i.add_argument("file")
+    i = _command(d, "info", "counts, success rate, lengths, segments", "prism demos info --dataset demos.hdf5 --json")
+    _input(i, "--dataset", "the demo file (HDF5)", positional=True, required=True, metavar="FILE")
     i.add_argument("--json", action="store_true")
-    rp = d.add_parser("replay", help="replay stored states/actions, check they reproduce")
-    rp.add_argument("file")
+    rp = _command(d, "replay", "replay stored states/actions, check they reproduce",
+                  "prism demos replay --dataset demos.hdf5 --demo demo_3 --video demo_3.mp4")
+    _input(rp, "--dataset", "the demo file (HDF5)", positional=True, required=True, metavar="FILE")
     rp.add_argument("--demo", type=lambda t: int(t) if t.isdigit() else t, default=0,
                     help="the demo: an index (3) or a name (demo_3)")
-    rp.add_argument("--video")
-    au = d.add_parser("augment", help="MimicGen-style generation from source demos")
-    au.add_argument("--source", required=True)
+    rp.add_argument("--video", help="an mp4 file rendered from the replay")
+    au = _command(d, "augment", "MimicGen-style generation from source demos",
+                  "prism demos augment --dataset demos.hdf5 --n 1000 --out augmented.hdf5")
+    _input(au, "--dataset", "the source demos (HDF5)", old=("--source",), positional=True, required=True,
+           metavar="FILE")
     au.add_argument("--n", type=int, default=1000)
-    au.add_argument("--out", required=True)
+    au.add_argument("--out", required=True, help="the HDF5 file to write")
     au.add_argument("--seed", type=int, default=0)
-    fl = d.add_parser("filter", help="keep successful demos / the first N")
-    fl.add_argument("file")
-    fl.add_argument("--out", required=True)
+    fl = _command(d, "filter", "keep successful demos / the first N",
+                  "prism demos filter --dataset demos.hdf5 --out ok.hdf5 --max 40")
+    _input(fl, "--dataset", "the demo file (HDF5)", positional=True, required=True, metavar="FILE")
+    fl.add_argument("--out", required=True, help="the HDF5 file to write")
     fl.add_argument("--keep-failures", action="store_true")
-    fl.add_argument("--max", type=int)
-    mg = d.add_parser("merge", help="merge datasets recorded on the same scene")
-    mg.add_argument("files", nargs="+")
-    mg.add_argument("--out", required=True)
+    fl.add_argument("--max", type=int, help="keep at most this many demos")
+    mg = _command(d, "merge", "merge datasets recorded on the same scene",
+                  "prism demos merge --dataset a.hdf5 b.hdf5 --out ab.hdf5")
+    _input(mg, "--dataset", "the demo files (HDF5)", positional=True, required=True, nargs="+", metavar="FILE")
+    mg.add_argument("--out", required=True, help="the HDF5 file to write")
     for sp in (c, i, rp, au, fl, mg):
         sp.set_defaults(func=cmd_demos)
 
-    il = sub.add_parser("il", help="imitation learning").add_subparsers(dest="il_cmd", required=True)
-    t = il.add_parser("train", help="train the BC-GMM-RNN policy")
-    t.add_argument("--dataset", required=True)
+    il = _command(sub, "il", "imitation learning",
+                  "prism il train --dataset demos.hdf5 --out runs/il").add_subparsers(dest="il_cmd", required=True)
+    t = _command(il, "train", "train the BC-GMM-RNN policy",
+                 "prism il train --dataset demos.hdf5 --extra augmented.hdf5 --epochs 120 --out runs/il")
+    t.add_argument("--dataset", required=True, help="the demo file (HDF5)")
     t.add_argument("--extra", nargs="*", help="additional (e.g. augmented) datasets")
-    t.add_argument("--out", required=True)
+    _out(t, "the stage directory (best.pt, last.pt, metrics)", resumable=True)
     t.add_argument("--epochs", type=int, default=120, help="epochs of --steps-per-epoch gradient steps")
     t.add_argument("--steps-per-epoch", type=int, default=100)
     t.add_argument("--lr", type=float, default=1e-3)
@@ -357,25 +493,27 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--seed", type=int, default=0)
     t.add_argument("--eval-episodes", type=int, default=50)
     t.add_argument("--final-episodes", type=int, default=500)
-    t.add_argument("--resume", action="store_true")
     t.set_defaults(func=cmd_il_train)
 
-    e = sub.add_parser("eval", help="evaluate a policy")
-    e.add_argument("--policy", required=True)
+    e = _command(sub, "eval", "evaluate a policy",
+                 "prism eval --policy runs/q/refine/policy.pt --task PickToss --episodes 100")
+    e.add_argument("--policy", required=True, help="the checkpoint (e.g. runs/X/refine/policy.pt)")
     e.add_argument("--task", choices=tasks, default="PickToss")
     e.add_argument("--episodes", type=int, default=500)
     e.add_argument("--seed", type=int, default=10_000)
     e.add_argument("--mode", default="low_noise", choices=["low_noise", "mean_of_best", "stochastic"])
     e.add_argument("--video", action="store_true")
-    e.add_argument("--out")
+    e.add_argument("--out", help="the summary's directory (default: eval_<task> beside the checkpoint)")
     e.set_defaults(func=cmd_eval)
 
-    x = sub.add_parser("export", help="export a policy to TorchScript (and ONNX when available)")
-    x.add_argument("--policy", required=True)
-    x.add_argument("--out", required=True)
+    x = _command(sub, "export", "export a policy to TorchScript (and ONNX when available)",
+                 "prism export --policy runs/q/personalize/policy.pt --out exported/")
+    x.add_argument("--policy", required=True, help="the checkpoint")
+    x.add_argument("--out", required=True, help="the export directory (policy_step.ts, policy_step.json)")
     x.set_defaults(func=cmd_export)
 
-    rf = sub.add_parser("refine", help="PPO + BC refinement")
+    rf = _command(sub, "refine", "PPO + BC refinement",
+                  "prism refine --policy runs/il/best.pt --dataset demos.hdf5 --steps 1.5M --out runs/refine")
     rf.add_argument("--policy", help="imitation checkpoint")
     rf.add_argument("--dataset", help="demo dataset (the BC regularizer's buffer D*)")
     rf.add_argument("--extra", nargs="*", help="additional (e.g. augmented) datasets for the buffer, as `prism run` uses")
@@ -392,14 +530,15 @@ def build_parser() -> argparse.ArgumentParser:
     rf.add_argument("--fresh", action="store_true", help="PPO from a fresh initialization")
     rf.add_argument("--ablate", action="store_true", help="PRISM vs gamma=0 vs fresh init, same budget")
     rf.add_argument("--seeds", type=int, default=1, help="with --ablate: seeds --seed .. --seed + K - 1")
-    rf.add_argument("--resume", action="store_true")
-    rf.add_argument("--out", required=True)
+    _out(rf, "the stage directory (policy.pt, last.pt, metrics)", resumable=True)
     rf.set_defaults(func=cmd_refine)
 
-    pe = sub.add_parser("personalize", help="instruction-to-reward loop with human feedback")
+    pe = _command(sub, "personalize", "instruction-to-reward loop with human feedback",
+                  'prism personalize --policy runs/q/refine/policy.pt --dataset runs/q/demos/demos.hdf5 '
+                  '--instruction "place the cube upright on the mark" --out runs/p')
     pe.add_argument("--policy", help="refined checkpoint (not needed for eureka-only)")
     pe.add_argument("--task", choices=tasks, default="PickPlaceUpright")
-    pe.add_argument("--instruction")
+    pe.add_argument("--instruction", help="what the person wants, in words (default: the paper's)")
     pe.add_argument("--llm", choices=["offline", "openai"], default="offline")
     pe.add_argument("--model", help="LLM model name (or PRISM_LLM_MODEL)")
     pe.add_argument("--feedback", choices=["cli", "file", "simulated", "web", "none"], default="simulated")
@@ -422,21 +561,21 @@ def build_parser() -> argparse.ArgumentParser:
     pe.add_argument("--yes", action="store_true",
                     help="do not ask before training (without a terminal it never asks)")
     pe.add_argument("--seed", type=int, default=0)
-    pe.add_argument("--out", required=True)
+    pe.add_argument("--out", required=True, help="the stage directory (policy.pt, intent.json, iterations)")
     pe.set_defaults(func=cmd_personalize)
 
-    it = sub.add_parser("intent", help="compile an instruction into an intent and print its success predicate")
-    it.add_argument("instruction", nargs="?", default=None, help="what the person wants, in words")
+    it = _command(sub, "intent", "compile an instruction into an intent and print its success predicate",
+                  'prism intent --instruction "place the cube on the mark and keep it below 10 cm" --json')
+    _input(it, "--instruction", "what the person wants, in words", positional=True, metavar="TEXT")
     it.add_argument("--intent", help="check and print an intent file instead")
     it.add_argument("--llm", choices=["offline", "openai"], default="offline", help="who compiles it (default offline)")
     it.add_argument("--model", help="LLM model name (or PRISM_LLM_MODEL)")
     it.add_argument("--json", action="store_true", help="print JSON: the intent, the predicate in words, conflicts")
     it.set_defaults(func=cmd_intent)
 
-    ru = sub.add_parser("run", help="the whole pipeline, offline, with a report")
+    ru = _command(sub, "run", "the whole pipeline, offline, with a report", "prism run --preset quick --out runs/q")
     ru.add_argument("--preset", choices=["quick", "default"], default="default")
-    ru.add_argument("--out", help="run directory (default runs/<preset>-<date>)")
-    ru.add_argument("--resume", help="continue the run in this directory")
+    _out(ru, "run directory (default runs/<preset>-<date>)", resumable=True, required=False)
     ru.add_argument("--feedback", choices=["simulated", "cli", "web", "file", "none"], default="simulated",
                     help="who answers at the human checkpoints (none: no checkpoints)")
     ru.add_argument("--feedback-file")
@@ -444,20 +583,22 @@ def build_parser() -> argparse.ArgumentParser:
                     help="seconds to wait for a person at a checkpoint before going on in auto mode")
     ru.add_argument("--llm", choices=["offline", "openai"], default="offline")
     ru.add_argument("--model")
-    ru.add_argument("--instruction")
+    ru.add_argument("--instruction", help="what the person wants, in words (default: the paper's)")
     ru.add_argument("--no-augment", dest="augment", action="store_false",
                     help="skip the MimicGen-style augmentation of the demos (on by default, as in the paper)")
     ru.add_argument("--seed", type=int, default=0)
     ru.add_argument("--force", action="store_true", help="overwrite an existing run directory")
     ru.set_defaults(func=cmd_run)
 
-    co = sub.add_parser("compare", help="hybrid vs auto vs eureka-only over seeds (paper Fig. 3)")
+    co = _command(sub, "compare", "hybrid vs auto vs eureka-only over seeds (paper Fig. 3)",
+                  "prism compare --preset quick --seeds 3 --out runs/compare")
     co.add_argument("--preset", choices=["quick", "default"], default="default")
     co.add_argument("--seeds", type=int, default=3)
-    co.add_argument("--out", default="runs/compare")
+    co.add_argument("--out", default="runs/compare", help="one run per seed (DIR/seed<k>/) and the comparison")
     co.set_defaults(func=cmd_compare)
 
-    b = sub.add_parser("bench", help="benchmarks against a baseline measured in the same run")
+    b = _command(sub, "bench", "benchmarks against a baseline measured in the same run",
+                 "prism bench personalize --policy runs/q/refine/policy.pt --preset quick")
     b.add_argument("what", choices=["sim", "ppo", "demos", "sandbox", "personalize"])
     b.add_argument("--suite", help="personalize: a suite file (default: the public suite)")
     b.add_argument("--cases", help="personalize: comma-separated case names (default: all)")
@@ -475,8 +616,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ppo: PRISM's critic layer sizes, e.g. 64,64, instead of the pipeline's (256,256)")
     b.set_defaults(func=cmd_bench)
 
-    u = sub.add_parser("ui", help="browse past runs in the browser")
-    u.add_argument("runs_root", nargs="?", default="runs")
+    u = _command(sub, "ui", "browse past runs in the browser", "prism ui --runs runs/")
+    _input(u, "--runs", "the folder of runs to browse", positional=True, default="runs", metavar="DIR")
     u.add_argument("--host", default="127.0.0.1")
     u.add_argument("--port", type=int, default=0)
     u.set_defaults(func=cmd_ui)
@@ -496,9 +637,15 @@ def _default_note(action: argparse.Action) -> str:
     return f"(default: {action.default})".replace("%", "%%")
 
 
+METAVARS = {"policy": "FILE", "dataset": "FILE", "extra": "FILE", "instruction": "TEXT", "runs": "DIR"}
+
+
 def _show_defaults(parser: argparse.ArgumentParser) -> None:
-    """Every option of every subcommand ends its help with its default (or says required / unset)."""
+    """Every option of every subcommand ends its help with its default (or says required / unset);
+    the inputs of the naming scheme show the same placeholder everywhere (--dataset FILE)."""
     for action in parser._actions:
+        if action.option_strings and action.metavar is None and action.dest in METAVARS:
+            action.metavar = METAVARS[action.dest]
         if isinstance(action, argparse._SubParsersAction):
             for sub in action.choices.values():
                 _show_defaults(sub)

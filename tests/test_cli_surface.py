@@ -1,5 +1,6 @@
 """The command line as a new user meets it: --version, piping into head, `env render` outputs,
-resume checkpoints passed as policies, and the observation layout carried into exports."""
+resume checkpoints passed as policies, the observation layout carried into exports, and one naming
+scheme (inputs, outputs, --resume, an example in every --help) with the older spellings still parsed."""
 import io
 import json
 import subprocess
@@ -208,11 +209,127 @@ def test_every_option_of_every_subcommand_shows_its_default():
             if isinstance(action, argparse._SubParsersAction):
                 for name, sub in action.choices.items():
                     yield from walk(sub, path + [name])
-            elif action.option_strings and not isinstance(action, (argparse._HelpAction, argparse._VersionAction)):
-                yield path, action
+            elif action.option_strings and action.help is not argparse.SUPPRESS and \
+                    not isinstance(action, (argparse._HelpAction, argparse._VersionAction)):
+                yield path, action      # hidden aliases (older spellings) are not shown, so carry no default
 
     missing = [f"prism {' '.join(p)} {a.option_strings[0]}" for p, a in walk(build_parser(), [])
                if "(default" not in (a.help or "") and "(required)" not in (a.help or "")]
     assert missing == []
     help_text = build_parser()._subparsers._group_actions[0].choices["eval"].format_help()
     assert "--episodes EPISODES   (default: 500)" in help_text
+
+
+# ------------------------------------------------------------------ one naming scheme
+def _subcommands(parser=None, path=()):
+    """(path, parser) of every subcommand, groups (`demos`, `il`, `env`) included."""
+    import argparse
+
+    from prism.cli import build_parser
+    parser = parser or build_parser()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield (*path, name), sub
+                yield from _subcommands(sub, (*path, name))
+
+
+SUBCOMMANDS = sorted(" ".join(p) for p, _ in _subcommands())
+
+
+def test_every_command_is_listed():
+    assert {"demos info", "demos augment", "il train", "refine", "run", "ui", "env state-api"} <= set(SUBCOMMANDS)
+
+
+@pytest.mark.parametrize("path", SUBCOMMANDS)
+def test_every_subcommand_help_ends_with_an_example_that_parses(path):
+    import shlex
+
+    from prism.cli import build_parser
+    text = dict((" ".join(p), sp) for p, sp in _subcommands())[path].format_help()
+    head, sep, example = text.rpartition("example:\n")
+    assert sep, f"prism {path} --help has no example"
+    lines = [ln.strip() for ln in example.strip().splitlines()]
+    assert len(lines) == 1 and lines[0].startswith(f"prism {path}"), lines
+    build_parser().parse_args(shlex.split(lines[0])[1:])     # a real invocation: it parses
+
+
+def _parse(*argv):
+    from prism.cli import build_parser
+    return vars(build_parser().parse_args(list(argv)))
+
+
+@pytest.mark.parametrize("old, new", [
+    (["demos", "info", "d.hdf5"], ["demos", "info", "--dataset", "d.hdf5"]),
+    (["demos", "replay", "d.hdf5", "--demo", "3"], ["demos", "replay", "--dataset", "d.hdf5", "--demo", "3"]),
+    (["demos", "augment", "--source", "d.hdf5", "--out", "a.hdf5"],
+     ["demos", "augment", "--dataset", "d.hdf5", "--out", "a.hdf5"]),
+    (["demos", "augment", "d.hdf5", "--out", "a.hdf5"], ["demos", "augment", "--dataset", "d.hdf5", "--out", "a.hdf5"]),
+    (["demos", "filter", "d.hdf5", "--out", "ok.hdf5"], ["demos", "filter", "--dataset", "d.hdf5", "--out", "ok.hdf5"]),
+    (["demos", "merge", "a.hdf5", "b.hdf5", "--out", "ab.hdf5"],
+     ["demos", "merge", "--dataset", "a.hdf5", "b.hdf5", "--out", "ab.hdf5"]),
+    (["intent", "keep it upright"], ["intent", "--instruction", "keep it upright"]),
+    (["ui", "runs/"], ["ui", "--runs", "runs/"]),
+    (["run", "--resume", "runs/q"], ["run", "--out", "runs/q", "--resume"]),
+    (["refine", "--resume", "runs/r", "--policy", "il.pt"],
+     ["refine", "--policy", "il.pt", "--out", "runs/r", "--resume"]),
+    (["il", "train", "--dataset", "d.hdf5", "--resume", "runs/il"],
+     ["il", "train", "--dataset", "d.hdf5", "--out", "runs/il", "--resume"]),
+])
+def test_old_and_new_spellings_parse_to_the_same_values(old, new):
+    a, b = _parse(*old), _parse(*new)
+    assert a == b
+    assert not [k for k in a if k.startswith("_old_")]       # the aliases leave nothing behind
+
+
+def test_inputs_have_one_name_in_every_subcommand():
+    a = _parse("demos", "augment", "--source", "d.hdf5", "--out", "a.hdf5")
+    assert a["dataset"] == "d.hdf5" and "source" not in a
+    assert _parse("demos", "merge", "a.hdf5", "b.hdf5", "--out", "ab.hdf5")["dataset"] == ["a.hdf5", "b.hdf5"]
+    assert _parse("demos", "replay", "d.hdf5", "--demo", "demo_3")["demo"] == "demo_3"   # a name, as outputs use
+    assert _parse("demos", "replay", "d.hdf5", "--demo", "3")["demo"] == 3
+    assert _parse("ui")["runs"] == "runs"
+    assert _parse("intent", "--json")["instruction"] is None
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["demos", "info"], "required: --dataset"),
+    (["demos", "augment", "--out", "a.hdf5"], "required: --dataset"),
+    (["demos", "augment", "--source", "a.hdf5", "--dataset", "b.hdf5", "--out", "o.hdf5"], "with different values"),
+    (["refine", "--policy", "il.pt"], "required: --out"),
+    (["run", "--resume"], "give --out DIR"),
+    (["refine", "--resume"], "give --out DIR"),
+    (["run", "--resume", "runs/a", "--out", "runs/b"], "short for --out runs/a --resume"),
+])
+def test_naming_errors_are_usage_errors(argv, message, capsys):
+    from prism.cli import build_parser
+    with pytest.raises(SystemExit) as ei:
+        build_parser().parse_args(argv)
+    assert ei.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err and f"usage: prism {argv[0]}" in err
+
+
+@pytest.mark.parametrize("path, needed", [("run", []), ("refine", []), ("il train", ["--dataset", "d.hdf5"])])
+def test_resume_means_the_same_everywhere(path, needed):
+    """--resume is a switch that continues the work in --out; --resume DIR is short for --out DIR --resume."""
+    cmd = [*path.split(), *needed]
+    base = [*cmd, "--out", "runs/x"]
+    assert _parse(*base)["resume"] is False
+    assert _parse(*base, "--resume")["resume"] is True
+    assert _parse(*cmd, "--resume", "runs/x") == _parse(*base, "--resume")
+    assert _parse(*cmd, "--resume", "runs/x", "--out", "runs/x")["out"] == "runs/x"
+    help_text = " ".join(dict((" ".join(p), sp) for p, sp in _subcommands())[path].format_help().split())
+    assert "--resume DIR is short for --out DIR --resume" in help_text
+
+
+def test_run_resume_reaches_the_pipeline_as_the_run_directory(monkeypatch, capsys):
+    import prism.pipeline as pipeline
+    seen = []
+    monkeypatch.setattr(pipeline, "run_pipeline", lambda **kw: seen.append(kw) or {"run_dir": kw["out"]})
+    monkeypatch.setattr("prism.interrupt.install_sigint_handler", lambda: None)
+    assert main(["run", "--resume", "runs/q"]) == 0
+    assert main(["run", "--out", "runs/q", "--resume"]) == 0
+    assert main(["run", "--out", "runs/new"]) == 0
+    assert [(kw["out"], kw["resume"]) for kw in seen] == [("runs/q", "runs/q"), ("runs/q", "runs/q"),
+                                                          ("runs/new", None)]
