@@ -192,6 +192,16 @@ def _out(sp: PrismParser, help: str, *, resumable: bool = False, required: bool 
         sp.add_argument("--out", required=required, default=default, help=help)
 
 
+def _config_options(sp: PrismParser) -> None:
+    """--config and --set: settings over the preset (prism.config; `prism config` prints them all)."""
+    sp.add_argument("--config", metavar="FILE",
+                    help="settings over the preset: a YAML/JSON file nested as `prism config` prints it "
+                         "(default: none)")
+    sp.add_argument("--set", action="append", metavar="KEY=VALUE", dest="sets",
+                    help="one setting over the preset and --config, e.g. refine.ppo.total_steps=200000; "
+                         "repeatable (default: none)")
+
+
 def _command(sub, name: str, help: str, example: str) -> PrismParser:
     """A subcommand whose --help ends with one example invocation."""
     return sub.add_parser(name, help=help, description=help, epilog=f"example:\n  {example}",
@@ -324,11 +334,13 @@ def cmd_refine(a) -> int:
 
 # ------------------------------------------------------------------ personalize
 def cmd_personalize(a) -> int:
+    from prism.config import resolve_config
     from prism.pipeline import personalize_stage
     s = personalize_stage(a.policy, a.out, instruction=a.instruction, llm=a.llm, model=a.model,
                           feedback=a.feedback, feedback_file=a.feedback_file, mode=a.mode, task=a.task,
                           dataset=a.dataset, preset=a.preset, executor=a.executor, workers=a.workers,
                           feedback_timeout=a.feedback_timeout, seed=a.seed, intent=a.intent, confirm=not a.yes,
+                          config=resolve_config(a.preset, a.config, a.sets).personalize,
                           overrides={k: v for k, v in (("goal_input_gain", a.goal_input_gain),
                                                        ("gripper_mean_gain", a.gripper_mean_gain)) if v is not None})
     rates = ", ".join(f"{k.removesuffix('_success')} {100 * v:.1f} %" for k, v in (s.get("intent_metrics") or {}).items())
@@ -366,8 +378,18 @@ def cmd_run(a) -> int:
     s = run_pipeline(preset=a.preset, out=a.out, resume=a.out if a.resume else None, feedback=a.feedback, llm=a.llm,
                      model=a.model, seed=a.seed, force=a.force, augment=a.augment,
                      feedback_file=a.feedback_file, instruction=a.instruction,
-                     feedback_timeout=a.feedback_timeout)
+                     feedback_timeout=a.feedback_timeout, config_file=a.config, sets=a.sets)
     print(json.dumps({k: s.get(k) for k in ("run_dir", "total_wall_s")}, indent=2))
+    return 0
+
+
+def cmd_config(a) -> int:
+    from prism.config import describe, resolve_config, to_dict
+    cfg = resolve_config(a.preset, a.config, a.sets)
+    if a.json:
+        _print_json(to_dict(cfg))
+    else:
+        sys.stdout.write(describe(cfg))
     return 0
 
 
@@ -547,6 +569,7 @@ def build_parser() -> argparse.ArgumentParser:
     pe.add_argument("--mode", choices=["hybrid", "auto", "eureka-only"], default="hybrid")
     pe.add_argument("--dataset", help="demo dataset (observation statistics for eureka-only)")
     pe.add_argument("--preset", choices=["quick", "default"], default="default")
+    _config_options(pe)         # their personalize.* keys apply; the flags below win over them
     pe.add_argument("--executor", choices=["local", "ray"], default="local")
     pe.add_argument("--workers", type=_positive_int,
                     help="candidates trained at once (local executor; default: the preset's, else 1)")
@@ -584,11 +607,21 @@ def build_parser() -> argparse.ArgumentParser:
     ru.add_argument("--llm", choices=["offline", "openai"], default="offline")
     ru.add_argument("--model")
     ru.add_argument("--instruction", help="what the person wants, in words (default: the paper's)")
-    ru.add_argument("--no-augment", dest="augment", action="store_false",
-                    help="skip the MimicGen-style augmentation of the demos (on by default, as in the paper)")
-    ru.add_argument("--seed", type=int, default=0)
+    ru.add_argument("--no-augment", dest="augment", action="store_const", const=False, default=None,
+                    help="skip the MimicGen-style augmentation of the demos (default: augment, as in the paper; "
+                         "same as --set augment.enabled=false)")
+    ru.add_argument("--seed", type=int, default=None,
+                    help="seeds every stage (default: 0, or the config's `seed`)")
+    _config_options(ru)
     ru.add_argument("--force", action="store_true", help="overwrite an existing run directory")
     ru.set_defaults(func=cmd_run)
+
+    cf = _command(sub, "config", "print the resolved settings of `prism run`: every field, defaults < preset "
+                                 "< --config < --set", "prism config --preset quick --set il.train.epochs=5")
+    cf.add_argument("--preset", choices=["quick", "default"], default="default")
+    _config_options(cf)
+    cf.add_argument("--json", action="store_true", help="print JSON instead of YAML")
+    cf.set_defaults(func=cmd_config)
 
     co = _command(sub, "compare", "hybrid vs auto vs eureka-only over seeds (paper Fig. 3)",
                   "prism compare --preset quick --seeds 3 --out runs/compare")

@@ -74,3 +74,20 @@ def test_run_stores_the_resolved_config_and_a_typo_fails_before_any_work(tmp_pat
     from prism.errors import PipelineError
     with pytest.raises(PipelineError, match="another PRISM version"):
         run_pipeline(resume=str(out), progress=False)
+
+
+def test_prism_config_prints_every_field_and_names_a_typo(tmp_path):
+    import subprocess
+    import sys
+    f = tmp_path / "c.yaml"
+    f.write_text("refine:\n  ppo: {total_steps: 4096}\n")
+    cmd = [sys.executable, "-m", "prism.cli", "config", "--preset", "quick", "--config", str(f),
+           "--set", "il.train.epochs=3", "--json"]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    got = json.loads(res.stdout)
+    assert got["il"]["train"]["epochs"] == 3 and got["refine"]["ppo"]["total_steps"] == 4096
+    assert got["refine"]["ppo"]["num_envs"] == PRESETS["quick"].refine.ppo.num_envs
+    res = subprocess.run(cmd[:-1] + ["--set", "refine.ppo.totl_steps=1"], capture_output=True, text=True)
+    assert res.returncode == 2 and "unknown setting 'refine.ppo.totl_steps'" in res.stderr
+    assert "Traceback" not in res.stderr
