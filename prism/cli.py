@@ -202,6 +202,29 @@ def _config_options(sp: PrismParser) -> None:
                          "repeatable (default: none)")
 
 
+def _config_value(key: str):
+    from prism.config import RunConfig
+    node = RunConfig()
+    for part in key.split("."):
+        node = getattr(node, part)
+    return node
+
+
+def _setting(sp: PrismParser, flag: str, type, key: str, help: str = "", choices=None) -> None:
+    """A flag for one field of the run settings (``key`` in prism.config): its default is the
+    default preset's, shown here and defined there only; given, it wins over --config and --set."""
+    sp.add_argument(flag, type=type, default=None, choices=choices, dest=key.replace(".", "__"),
+                    metavar=None if choices else flag.lstrip("-").replace("-", "_").upper(),
+                    help=f"{help + ' ' if help else ''}(default: {_config_value(key)}; setting {key})")
+
+
+def _settings(a, prefix: str) -> dict:
+    """The ``_setting`` flags given on the command line under ``prefix`` (e.g. "refine.ppo"), by field."""
+    head = prefix.replace(".", "__") + "__"
+    return {k[len(head):]: v for k, v in vars(a).items()
+            if k.startswith(head) and "__" not in k[len(head):] and v is not None}
+
+
 def _command(sub, name: str, help: str, example: str) -> PrismParser:
     """A subcommand whose --help ends with one example invocation."""
     return sub.add_parser(name, help=help, description=help, epilog=f"example:\n  {example}",
@@ -270,11 +293,12 @@ def cmd_demos(a) -> int:
 
 # ------------------------------------------------------------------ il / eval / export
 def cmd_il_train(a) -> int:
+    from prism.config import resolve_config
     from prism.pipeline import train_il_stage
-    summary = train_il_stage(a.dataset, a.out, epochs=a.epochs, seed=a.seed, resume=a.resume,
-                             eval_episodes=a.eval_episodes, extra_datasets=a.extra or (),
-                             final_episodes=a.final_episodes, lr=a.lr, steps_per_epoch=a.steps_per_epoch,
-                             min_std=a.min_std, obs_noise=a.obs_noise)
+    cfg = resolve_config("default", a.config, a.sets).il
+    final = _settings(a, "il").get("final_episodes", cfg.final_episodes)
+    summary = train_il_stage(a.dataset, a.out, cfg.train, resume=a.resume, extra_datasets=a.extra or (),
+                             final_episodes=final, **_settings(a, "il.train"))
     print(f"IL success on {summary['task']}: {100 * summary['success_rate']:.1f} % "
           f"over {summary['evaluation']['episodes']} episodes; checkpoint {summary['policy']}")
     return 0
@@ -317,17 +341,19 @@ def cmd_export(a) -> int:
 
 # ------------------------------------------------------------------ refine
 def cmd_refine(a) -> int:
-    from prism.rl.ppo import PPOConfig
+    from dataclasses import replace
+
+    from prism.config import resolve_config
     from prism.rl.refine import ablate, refine
-    cfg = PPOConfig(task=a.task, num_envs=a.envs, total_steps=a.steps, bc_coef=a.bc_coef, bc_decay=a.bc_decay,
-                    seed=a.seed, actor_lr=a.actor_lr, eval_every=a.eval_every, eval_episodes=a.eval_episodes)
+    stage = resolve_config("default", a.config, a.sets).refine
+    cfg = replace(stage.ppo, **_settings(a, "refine.ppo"))
+    final = _settings(a, "refine").get("final_episodes", stage.final_episodes)
     buffer = [a.dataset, *a.extra] if a.dataset and a.extra else a.dataset
     if a.ablate:
-        _print_json(ablate(a.policy, buffer, a.out, cfg, seeds=a.seeds, eval_episodes=a.final_episodes))
+        _print_json(ablate(a.policy, buffer, a.out, cfg, seeds=a.seeds, eval_episodes=final))
         return 0
-    s = refine(a.policy, a.out, cfg, dataset_path=buffer, fresh=a.fresh, resume=a.resume,
-               eval_episodes=a.final_episodes)
-    print(f"refined success on {a.task}: {100 * s['success_rate']:.1f} % over "
+    s = refine(a.policy, a.out, cfg, dataset_path=buffer, fresh=a.fresh, resume=a.resume, eval_episodes=final)
+    print(f"refined success on {cfg.task}: {100 * s['success_rate']:.1f} % over "
           f"{s['evaluation']['episodes']} episodes ({s['env_steps']:,} env steps, {s['wall_s'] / 60:.1f} min)")
     return 0
 
@@ -505,16 +531,17 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--dataset", required=True, help="the demo file (HDF5)")
     t.add_argument("--extra", nargs="*", help="additional (e.g. augmented) datasets")
     _out(t, "the stage directory (best.pt, last.pt, metrics)", resumable=True)
-    t.add_argument("--epochs", type=int, default=120, help="epochs of --steps-per-epoch gradient steps")
-    t.add_argument("--steps-per-epoch", type=int, default=100)
-    t.add_argument("--lr", type=float, default=1e-3)
-    t.add_argument("--min-std", type=float, default=1e-4,
-                   help="floor of the GMM scales (robomimic: 1e-4; docs/results.md compares 0.01 on 50 demos)")
-    t.add_argument("--obs-noise", type=float, default=0.0,
-                   help="training-observation noise in dataset std units (docs/results.md compares 0.05 on 50 demos)")
-    t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--eval-episodes", type=int, default=50)
-    t.add_argument("--final-episodes", type=int, default=500)
+    _config_options(t)          # their il.* keys apply; the flags below win over them
+    _setting(t, "--epochs", int, "il.train.epochs", "epochs of --steps-per-epoch gradient steps")
+    _setting(t, "--steps-per-epoch", int, "il.train.steps_per_epoch")
+    _setting(t, "--lr", float, "il.train.lr")
+    _setting(t, "--min-std", float, "il.train.min_std",
+             "floor of the GMM scales (robomimic: 1e-4; docs/results.md compares 0.01 on 50 demos)")
+    _setting(t, "--obs-noise", float, "il.train.obs_noise",
+             "training-observation noise in dataset std units (docs/results.md compares 0.05 on 50 demos)")
+    _setting(t, "--seed", int, "il.train.seed")
+    _setting(t, "--eval-episodes", int, "il.train.eval_episodes")
+    _setting(t, "--final-episodes", int, "il.final_episodes")
     t.set_defaults(func=cmd_il_train)
 
     e = _command(sub, "eval", "evaluate a policy",
@@ -539,16 +566,17 @@ def build_parser() -> argparse.ArgumentParser:
     rf.add_argument("--policy", help="imitation checkpoint")
     rf.add_argument("--dataset", help="demo dataset (the BC regularizer's buffer D*)")
     rf.add_argument("--extra", nargs="*", help="additional (e.g. augmented) datasets for the buffer, as `prism run` uses")
-    rf.add_argument("--task", choices=tasks, default="PickToss")
-    rf.add_argument("--envs", type=int, default=256)
-    rf.add_argument("--steps", type=parse_steps, default=parse_steps("1.5M"))
-    rf.add_argument("--bc-coef", type=float, default=0.1)
-    rf.add_argument("--bc-decay", type=float, default=1.0)
-    rf.add_argument("--actor-lr", type=float, default=1e-4)
-    rf.add_argument("--eval-every", type=int, default=10)
-    rf.add_argument("--eval-episodes", type=int, default=100)
-    rf.add_argument("--final-episodes", type=int, default=500)
-    rf.add_argument("--seed", type=int, default=0)
+    _config_options(rf)         # their refine.* keys apply; the flags below win over them
+    _setting(rf, "--task", str, "refine.ppo.task", choices=tasks)
+    _setting(rf, "--envs", int, "refine.ppo.num_envs")
+    _setting(rf, "--steps", parse_steps, "refine.ppo.total_steps", "env steps, e.g. 1.5M")
+    _setting(rf, "--bc-coef", float, "refine.ppo.bc_coef")
+    _setting(rf, "--bc-decay", float, "refine.ppo.bc_decay")
+    _setting(rf, "--actor-lr", float, "refine.ppo.actor_lr")
+    _setting(rf, "--eval-every", int, "refine.ppo.eval_every")
+    _setting(rf, "--eval-episodes", int, "refine.ppo.eval_episodes")
+    _setting(rf, "--final-episodes", int, "refine.final_episodes")
+    _setting(rf, "--seed", int, "refine.ppo.seed")
     rf.add_argument("--fresh", action="store_true", help="PPO from a fresh initialization")
     rf.add_argument("--ablate", action="store_true", help="PRISM vs gamma=0 vs fresh init, same budget")
     rf.add_argument("--seeds", type=int, default=1, help="with --ablate: seeds --seed .. --seed + K - 1")

@@ -91,3 +91,21 @@ def test_prism_config_prints_every_field_and_names_a_typo(tmp_path):
     res = subprocess.run(cmd[:-1] + ["--set", "refine.ppo.totl_steps=1"], capture_output=True, text=True)
     assert res.returncode == 2 and "unknown setting 'refine.ppo.totl_steps'" in res.stderr
     assert "Traceback" not in res.stderr
+
+
+def test_stage_flags_default_to_the_config_and_win_over_set():
+    """`prism refine` / `prism il train` flags are fields of the run settings: their help shows the
+    default preset's value (defined once, in prism.config), and a flag given wins over --set."""
+    from dataclasses import replace
+
+    from prism.cli import _settings, build_parser
+    p = build_parser()
+    a = p.parse_args(["refine", "--policy", "x.pt", "--out", "o", "--set", "refine.ppo.num_envs=64",
+                      "--set", "refine.ppo.actor_lr=0.0003", "--envs", "32"])
+    stage = resolve_config("default", a.config, a.sets).refine
+    cfg = replace(stage.ppo, **_settings(a, "refine.ppo"))
+    assert (cfg.num_envs, cfg.actor_lr, cfg.total_steps) == (32, 0.0003, RunConfig().refine.ppo.total_steps)
+    a = p.parse_args(["il", "train", "--dataset", "d.hdf5", "--out", "o", "--epochs", "4", "--final-episodes", "9"])
+    assert _settings(a, "il.train") == {"epochs": 4} and _settings(a, "il") == {"final_episodes": 9}
+    sub = p._subparsers._group_actions[0].choices["refine"].format_help()
+    assert f"(default: {RunConfig().refine.ppo.num_envs}; setting refine.ppo.num_envs)" in " ".join(sub.split())
