@@ -346,7 +346,7 @@ def test_one_suite_case_end_to_end_hybrid_and_auto(tmp_path):
     assert set(hyb["rates_stated"]) == {"success", "place_success"}
     assert auto["shared_iterations"] == 1 and auto["final_intent"]["constraints"] == []
     assert hyb["episodes"] == 8 and 0.0 <= hyb["success_hidden"] <= hyb["success_stated"] <= 1.0
-    assert "omitted_upright" in format_table(res)
+    assert "omitted_upright" in format_table(res) and "GFLOP/s" in format_table(res)
     again = bench_personalize(str(policy), cases=["omitted_upright"], out=tmp_path / "bench", preset="quick",
                               progress=False, overrides=tiny)     # resumable: finished cases are read back
     assert again["cases"][0]["hybrid"]["wall_s"] == hyb["wall_s"]

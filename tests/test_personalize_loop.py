@@ -88,6 +88,10 @@ def test_whole_loop_with_offline_author_and_feedback(tmp_path, init_policy):
             assert json.loads((d / c / "validation.json").read_text())["ok"]
             assert json.loads((d / c / "train" / "result.json").read_text())["status"] == "ok"
     assert Path(s["best_code_path"]).read_text().strip()
+    # the stage's result: policy.pt, and its TorchScript step module with the intent in its interface
+    assert Path(s["policy"]) == tmp_path / "policy.pt" and Path(s["export"]["torchscript"]).is_file()
+    interface = json.loads(Path(s["export"]["interface"]).read_text())
+    assert interface["meta"]["intent"] == s["intent"] and "max_tcp_speed_mps" in interface["meta"]
     assert [r["text"] for r in s["feedback"]] == ["keep it upright, within 10 degrees", "place it more precisely"]
 
 

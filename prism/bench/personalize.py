@@ -170,4 +170,6 @@ def format_table(summary: dict) -> str:
                           if k != "success" and v < 0.95) or "-"
         cells = " | ".join(f"{100 * r[m]['success_hidden']:.1f} / {100 * r[m]['success_stated']:.1f} %" for m in modes)
         lines.append(f"| {r['case']} | {cells} | {fails} | {first['env_steps']:,} | {first['wall_s'] / 60:.1f} min |")
+    lines.append(f"\nhost: 2048x2048 fp32 matmul {summary['matmul_gflop_s_2_threads']} GFLOP/s on 2 threads "
+                 "(measured at the start of this run; wall times scale with it)")
     return "\n".join(lines)

@@ -565,6 +565,13 @@ class PersonalizationLoop:
             code_path.write_text(st["best"]["code"])
             final_policy = self.out / "policy.pt"
             shutil.copy2(best_policy, final_policy)     # the stage's result, where a user looks for it
+            from prism.policies.export import export_policy
+            task = self._task()
+            exported = export_policy(actor, self.out / "export", onnx=False, meta={
+                "task": "Personalized", "intent": intent.model_dump(),
+                # the controller setting the policy was trained and evaluated under (a speed limit)
+                "max_tcp_speed_mps": task.max_tcp_speed})
+            summary["export"] = {k: str(v) for k, v in exported.items()}
             summary.update(success_rate=ev["success_rate"], success_ci95=ev["success_ci95"],
                            place_success=ev["metrics"].get("place_success", 0.0),
                            upright_success=ev["metrics"].get("upright_success", 0.0),
