@@ -186,7 +186,9 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
                       "prism_actor_gflop": round(actor_gflop, 3), "matmul_peak_gflop_s": round(peak, 1),
                       "prism_achieved_gflop_s": round((rollout_gflop + update_gflop) / (prism_s - prism_env), 1),
                       # the rate PRISM's FLOPs would need to tie SB3, with env stepping as measured
-                      "needed_for_ratio_1_gflop_s": round((rollout_gflop + update_gflop) / max(sb3_s - prism_env, 1e-9), 1)},
+                      # None: SB3's whole run took less than PRISM's env stepping alone, so no compute speed reaches 1
+                      "needed_for_ratio_1_gflop_s": round((rollout_gflop + update_gflop) / (sb3_s - prism_env), 1)
+                      if sb3_s > prism_env else None},
             "phases_s": phases,
             "num_envs": num_envs, "env_steps": steps,
             "threads": threads,
