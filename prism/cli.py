@@ -203,8 +203,8 @@ def _config_options(sp: PrismParser) -> None:
 
 
 def _config_value(key: str):
-    from prism.config import RunConfig
-    node = RunConfig()
+    from prism.config import PRESETS
+    node = PRESETS["default"]
     for part in key.split("."):
         node = getattr(node, part)
     return node
@@ -703,7 +703,7 @@ METAVARS = {"policy": "FILE", "dataset": "FILE", "extra": "FILE", "instruction":
 
 def _show_defaults(parser: argparse.ArgumentParser) -> None:
     """Every option of every subcommand ends its help with its default (or says required / unset);
-    the inputs of the naming scheme show the same placeholder everywhere (--dataset FILE)."""
+    the inputs of the naming scheme show the same metavar everywhere (--dataset FILE)."""
     for action in parser._actions:
         if action.option_strings and action.metavar is None and action.dest in METAVARS:
             action.metavar = METAVARS[action.dest]

@@ -14,9 +14,9 @@ from pathlib import Path
 from typing import Any
 
 from prism.errors import ConfigError
-from prism.il.train import ILConfig
+from prism.il.config import ILConfig
 from prism.personalize.loop import PersonalizeConfig
-from prism.rl.ppo import PPOConfig
+from prism.rl.config import PPOConfig
 
 
 @dataclass(frozen=True)

@@ -1,18 +1,19 @@
-"""Imitation learning: robomimic-format sequence datasets and BC-RNN-GMM training."""
-from .dataset import (DatasetError, EmptySplitError, SequenceDataset, dataset_sha256, list_filter_keys,
-                      read_env_args)
-from .train import ILConfig, TrainingError, evaluate_nll, masked_nll, train_il
+"""Imitation learning: robomimic-format sequence datasets and BC-RNN-GMM training.
 
-__all__ = [
-    "DatasetError",
-    "EmptySplitError",
-    "SequenceDataset",
-    "dataset_sha256",
-    "list_filter_keys",
-    "read_env_args",
-    "ILConfig",
-    "TrainingError",
-    "evaluate_nll",
-    "masked_nll",
-    "train_il",
-]
+The dataset and trainer import PyTorch, so they load on first use; ``ILConfig`` (the settings)
+does not need it."""
+from importlib import import_module
+
+from .config import ILConfig
+
+_LAZY = {"DatasetError": "dataset", "EmptySplitError": "dataset", "SequenceDataset": "dataset",
+         "dataset_sha256": "dataset", "list_filter_keys": "dataset", "read_env_args": "dataset",
+         "TrainingError": "train", "evaluate_nll": "train", "masked_nll": "train", "train_il": "train"}
+
+__all__ = ["ILConfig", *_LAZY]
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        return getattr(import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

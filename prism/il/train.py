@@ -29,19 +29,19 @@ import os
 import random
 import time
 import warnings
-from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import Callable, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Callable, Dict, List, Optional, Sequence, Union
 
 import numpy as np
 import torch
 
-from prism.errors import ConfigError, TrainingError
+from prism.errors import TrainingError
+from prism.il.config import ILConfig  # noqa: F401  (its home; re-exported)
 from prism.il.dataset import (EmptySplitError, SequenceDataset, dataset_sha256,
                               list_filter_keys)
 from prism.interrupt import raise_if_interrupted
 from prism.io import progress_mininterval
-from prism.policies.gmm_rnn import (CheckpointError, GMMRNNConfig, GMMRNNPolicy, load_checkpoint,
+from prism.policies.gmm_rnn import (CheckpointError, GMMRNNPolicy, load_checkpoint,
                                     save_checkpoint)
 
 __all__ = ["ILConfig", "TrainingError", "train_il", "masked_nll", "evaluate_nll"]
@@ -51,66 +51,6 @@ CSV_FIELDS = ["epoch", "train_nll", "valid_nll", "eval_success", "wall_s"]
 # ILConfig fields that may differ between an interrupted run and its resumption
 RESUME_MUTABLE = {"epochs", "eval_every_epochs", "eval_episodes", "num_threads", "device",
                   "max_valid_batches"}
-
-
-@dataclass
-class ILConfig:
-    epochs: int = 100
-    batch_size: int = 100
-    lr: float = 1e-4
-    weight_decay: float = 0.0
-    # Gaussian noise added to training observations, in units of each dimension's dataset std: a
-    # regularizer for small datasets (the policy must not latch onto exact demo states)
-    obs_noise: float = 0.0
-    seq_length: int = 10
-    grad_clip: Optional[float] = None      # max grad L2 norm; None = no clipping (robomimic default)
-    seed: int = 0
-    eval_every_epochs: int = 10
-    eval_episodes: int = 50                # for the caller's evaluate_fn; recorded in config.json
-    num_threads: int = 1                   # torch intra-op threads during training
-    steps_per_epoch: Optional[int] = None  # None = one pass over all windows
-    max_valid_batches: Optional[int] = None
-    obs_keys: Optional[List[str]] = None   # None = env_args env_kwargs.obs_keys
-    train_filter_key: Optional[str] = "train"
-    valid_filter_key: Optional[str] = "valid"
-    successful_only: bool = True
-    device: str = "cpu"
-    # policy (see GMMRNNConfig)
-    rnn_hidden: int = 128
-    rnn_layers: int = 2
-    mlp_hidden: Tuple[int, ...] = (128,)
-    num_modes: int = 5
-    min_std: float = 1e-4
-    low_noise_eval: bool = True
-    # observation keys the imitation policy must not rely on: their normalization std is set so large
-    # that the network sees ~0 there. Default: the previous action, the classic "copycat" shortcut of
-    # behavior cloning (a binary gripper command is best predicted by repeating the last one).
-    ignore_obs_keys: Tuple[str, ...] = ("prev_action",)
-
-    def __post_init__(self) -> None:
-        self.mlp_hidden = tuple(int(h) for h in self.mlp_hidden)
-        if self.obs_keys is not None:
-            self.obs_keys = [str(k) for k in self.obs_keys]
-        if self.epochs < 1 or self.batch_size < 1 or self.seq_length < 1 or self.eval_every_epochs < 1:
-            raise ConfigError("epochs, batch_size, seq_length and eval_every_epochs must be >= 1")
-        if not self.lr > 0:
-            raise ConfigError(f"lr must be > 0, got {self.lr!r}")
-
-    def policy_config(self, obs_dim: int, act_dim: int) -> GMMRNNConfig:
-        return GMMRNNConfig(obs_dim=obs_dim, act_dim=act_dim, rnn_hidden=self.rnn_hidden,
-                            rnn_layers=self.rnn_layers, mlp_hidden=self.mlp_hidden,
-                            num_modes=self.num_modes, min_std=self.min_std,
-                            low_noise_eval=self.low_noise_eval)
-
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d["mlp_hidden"] = list(self.mlp_hidden)
-        return d
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "ILConfig":
-        names = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in dict(d).items() if k in names})
 
 
 # ----------------------------------------------------------------------------------------------

@@ -86,7 +86,7 @@ class PersonalizeConfig:
             raise PersonalizeError("the instruction is empty: say what the robot should do differently")
         from dataclasses import fields as _fields
 
-        from prism.rl.ppo import PPOConfig
+        from prism.rl.config import PPOConfig
         known = {f.name for f in _fields(PPOConfig)} - {"task", "intent", "total_steps", "seed"}
         unknown = sorted(set(self.ppo) - known)
         if unknown:     # a typo fails here, before anything trains, not in a worker an hour later
