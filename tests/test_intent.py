@@ -399,6 +399,39 @@ def test_a_revised_intent_reselects_the_best_policy_from_every_one_trained(tmp_p
     assert best["code"] == "# 0"       # the next iteration's author revises that policy's reward
 
 
+def test_a_candidate_that_raises_the_weakest_item_is_built_on_but_not_kept_as_best(tmp_path):
+    """Success needs every item, so it is bounded by the weakest: a candidate that lifts that bound
+    (upright 40 -> 80 %) while place slips becomes the base the next iteration fine-tunes and whose
+    reward it revises; the best (the result) stays the policy with the higher success."""
+    from prism.personalize.loop import PersonalizationLoop, PersonalizeConfig
+    from prism.personalize.offline_author import OfflineAuthor
+    loop = PersonalizationLoop(PersonalizeConfig(instruction="Place the cube on the marked spot and keep it upright",
+                                                 video_envs=0, goal_input_gain=1.0, gripper_mean_gain=1.0),
+                               tmp_path, "start.pt", OfflineAuthor(), progress=False)
+    intent = loop.intent
+    place, upright = intent.metric_names
+
+    def entry(it, success, p, u):
+        return {"fitness": success, "policy": f"p{it}.pt", "code": f"# {it}", "iteration": it, "candidate": 0,
+                "metrics": {place: p, upright: u}, "term_curves": {}, "episodes": ""}
+    assert loop.state["base"]["policy"] == "start.pt"
+    assert loop._advance(entry(0, 0.40, 1.00, 0.40), intent) is False          # the best, and the base
+    assert loop.state["best"]["policy"] == loop.state["base"]["policy"] == "p0.pt"
+    assert loop._advance(entry(1, 0.35, 0.45, 0.80), intent) is True           # weakest 0.40 -> 0.45
+    assert loop.state["best"]["policy"] == "p0.pt" and loop.state["base"]["policy"] == "p1.pt"
+    assert loop._advance(entry(2, 0.30, 0.90, 0.42), intent) is False          # weakest 0.42 < 0.45
+    assert loop.state["base"]["policy"] == "p1.pt"
+    _, jobs = loop._validate([loop.author.propose(_request(loop)).candidates[0].code], tmp_path)
+    assert jobs[0][1]["init_policy"] == "p1.pt"
+    assert loop._advance(entry(3, 0.60, 0.70, 0.85), intent) is False          # beats the best: both move
+    assert loop.state["best"]["policy"] == loop.state["base"]["policy"] == "p3.pt"
+
+
+def _request(loop):
+    from prism.personalize.types import AuthorRequest
+    return AuthorRequest(instruction=loop.cfg.instruction, num_candidates=1, iteration=0, intent=loop.state["intent"])
+
+
 def test_a_speed_limit_is_the_controllers_too():
     """An intent's speed limit caps the TCP target's step in the env, so saturated actions (the
     refined policy's) move the gripper no faster than the limit; without one the env is unchanged."""

@@ -1,9 +1,10 @@
 """The personalization loop (paper §3.3; the Eureka paradigm with sparse human feedback).
 
-For each iteration: the author proposes K reward candidates -> each is validated in the sandbox ->
-each valid one fine-tunes the policy from the current best checkpoint for B env steps (in a worker
-process) -> fitness = the target task's success on seeded evaluation episodes -> the best is kept ->
-a reflection on its training statistics goes back to the author. After every N automated iterations
+For each iteration: the author proposes K reward candidates, revising the base's reward -> each is
+validated in the sandbox -> each valid one fine-tunes the base policy for B env steps (in a worker
+process) -> fitness = the intent's success on seeded evaluation episodes -> the best candidate is
+kept -> a reflection on its training statistics goes back to the author. The base is the best
+policy so far, or a later candidate that raised the weakest item (``_carries_forward``). After every N automated iterations
 a human feedback prompt is requested (mode ``hybrid``); M cycles.
 
 Everything is persisted under the run directory, one folder per iteration, so ``resume`` continues
@@ -37,6 +38,13 @@ RESULT_NEUTRAL_FIELDS = {"mode", "workers", "executor", "candidate_timeout_s", "
 
 
 from prism.errors import PersonalizeError  # noqa: E402
+
+
+def weakest_item(entry: dict, intent) -> float:
+    """The lowest of a trained policy's item rates (goal and each constraint) on its fitness
+    episodes; 0 for a policy not evaluated under this intent."""
+    m = entry.get("metrics") or {}
+    return min((float(m.get(k, 0.0)) for k in intent.metric_names), default=0.0)
 
 
 @dataclass
@@ -148,18 +156,26 @@ class PersonalizationLoop:
             if st.get("config", {}).get("instruction") != self.cfg.instruction or \
                     st.get("config", {}).get("mode") != self.cfg.mode:
                 raise PersonalizeError(f"{p} belongs to a run with another instruction or mode; use a new --out")
+            if st.get("base") is None:
+                st["base"] = dict(st["best"])
             return st
         if share_prefix_from is not None:
             st = self._shared_prefix(Path(share_prefix_from))
             if st is not None:
+                st["base"] = st.get("base") or dict(st["best"])
                 write_json_atomic(p, st)
                 return st
-        return {"format": STATE_FORMAT, "config": asdict(self.cfg), "completed": 0,
+        st = {"format": STATE_FORMAT, "config": asdict(self.cfg), "completed": 0,
                 "intent": self.start_intent.model_dump(), "start_intent": self.start_intent.model_dump(),
                 "best": {"fitness": -1.0, "policy": self._start_policy(), "code": "", "iteration": -1},
+                # what the next iteration builds on (policy and reward): the best, or a later candidate
+                # that raised the weakest item (see _carries_forward)
+                "base": None,
                 "metrics": [], "feedback_history": [], "reflection": "", "human_feedback": "",
                 "errors": [], "tokens": {"prompt": 0, "completion": 0}, "accepted": False,
                 "env_steps": 0, "wall_s": 0.0}
+        st["base"] = dict(st["best"])
+        return st
 
     def _start_task(self):
         from prism.intent import task_from_intent
@@ -233,7 +249,7 @@ class PersonalizationLoop:
             if path and Path(path).resolve().is_relative_to(hybrid):
                 return str(self.out / Path(path).resolve().relative_to(hybrid))
             return path
-        for e in [st["best"], *st.get("history", [])]:
+        for e in [st["best"], *([st["base"]] if st.get("base") else []), *st.get("history", [])]:
             for k in ("policy", "episodes"):
                 if e.get(k):
                     e[k] = moved(e[k])
@@ -329,9 +345,9 @@ class PersonalizationLoop:
         for ci, r in enumerate(results):     # every trained candidate, for re-selection when the intent changes
             if r and r.get("status") == "ok":
                 st.setdefault("history", []).append(self._entry(r, codes[ci], it, ci))
+        carried = False
         if best.get("status") == "ok":
-            if best["fitness"] >= st["best"]["fitness"]:
-                st["best"] = self._entry(best, codes[best_i], it, best_i)
+            carried = self._advance(self._entry(best, codes[best_i], it, best_i), intent)
             st["reflection"] = build_reflection(best, codes[best_i], cfg.fitness_episodes, it + 1, intent=intent)
         (it_dir / "reflection.txt").write_text(st["reflection"])
         st["human_feedback_used"] = st.get("human_feedback", "")
@@ -340,7 +356,34 @@ class PersonalizationLoop:
             parts = ", ".join(f"{k.removesuffix('_success')} {100 * v:.1f}%" for k, v in row["intent_metrics"].items())
             print(f"[personalize] iteration {it + 1}/{cfg.total_iterations}: best candidate {best_i} "
                   f"success {100 * row['success']:.1f}% ({parts}), best so far "
-                  f"{100 * max(0.0, st['best']['fitness']):.1f}%", flush=True)
+                  f"{100 * max(0.0, st['best']['fitness']):.1f}%"
+                  + (f"; the next iteration builds on it (its weakest item rose to "
+                     f"{100 * weakest_item(st['base'], intent):.1f}%)" if carried else ""), flush=True)
+
+    def _advance(self, entry: dict, intent) -> bool:
+        """Keep an iteration's best candidate: it becomes the best when its success is at least the
+        best's (and the base with it), else the base alone when it carries the loop forward.
+        True when it became the base only."""
+        st = self.state
+        if entry["fitness"] >= st["best"]["fitness"]:
+            st["best"] = st["base"] = entry
+            return False
+        if self._carries_forward(entry, st["base"], intent):
+            st["base"] = entry
+            return True
+        return False
+
+    @staticmethod
+    def _carries_forward(candidate: dict, base: dict, intent) -> bool:
+        """Whether the next iteration builds on ``candidate`` although it did not beat the best.
+
+        Success needs every item at once, so it can be no higher than the weakest item's rate.
+        A candidate that raises that bound above the base's has made progress on what limits success
+        (a tighter threshold it now meets more often) even when another item slipped meanwhile.
+        Building on it keeps the progress; restarting every iteration from the same policy and
+        reward throws it away and repeats the same trade. The best policy is kept for the result
+        whatever the base does."""
+        return weakest_item(candidate, intent) > weakest_item(base, intent)
 
     @staticmethod
     def _entry(result: dict, code: str, it: int, ci: int) -> dict:
@@ -356,7 +399,7 @@ class PersonalizationLoop:
             return json.loads(reply_path.read_text())["codes"]
         req = AuthorRequest(instruction=cfg.instruction, num_candidates=cfg.candidates, iteration=it,
                             reflection=st.get("reflection", ""), human_feedback=st.get("human_feedback", ""),
-                            previous_best_code=st["best"].get("code", ""), errors=errors,
+                            previous_best_code=st["base"].get("code", ""), errors=errors,
                             feedback_history=list(st["feedback_history"]), intent=dict(st["intent"]))
         try:
             reply = self.author.propose(req)
@@ -398,13 +441,13 @@ class PersonalizationLoop:
             verdicts.append("; ".join(errs) if errs else None)
             if errs:
                 continue
-            fresh = self.cfg.mode == "eureka-only" and st["best"]["policy"] is None
+            fresh = self.cfg.mode == "eureka-only" and st["base"]["policy"] is None
             ppo = dict(cfg.ppo)
             ppo.update(task=cfg.task, intent=dict(st["intent"]), total_steps=cfg.candidate_steps,
                        seed=cfg.seed + 1000 * st["completed"] + ci,
                        threads=2 if cfg.workers == 1 else 1, torch_threads=2 if cfg.workers == 1 else 1)
             jobs.append((ci, {
-                "code": code, "out_dir": str(cdir / "train"), "init_policy": st["best"]["policy"],
+                "code": code, "out_dir": str(cdir / "train"), "init_policy": st["base"]["policy"],
                 "fresh": fresh, "dataset": self.dataset, "ppo": ppo, "fitness_episodes": cfg.fitness_episodes,
                 "memory_mb": cfg.memory_mb, "threads": ppo["torch_threads"],
                 "log_name": f"iter{st['completed'] + 1}-cand{ci}",
@@ -496,21 +539,25 @@ class PersonalizationLoop:
         if st["best"]["fitness"] < 0 or new.goal != old.goal:
             # not re-scorable: any new candidate replaces the best
             st["best"]["fitness"] = 0.0 if st["best"]["fitness"] >= 0 else -1.0
+            st["base"] = {**st["best"], "metrics": {}}
             return
         pool = [e for e in st.get("history", []) if Path(e["episodes"]).exists()] or \
             ([st["best"]] if Path(st["best"].get("episodes") or "").is_file() else [])
         if not pool:
             st["best"]["fitness"] = 0.0
+            st["base"] = {**st["best"], "metrics": {}}
             return
         scored = []
         for e in pool:
             m = new.evaluate(load_final_states(e["episodes"]))
             success = float(np.mean(m["success"])) if len(m["success"]) else 0.0
             items = float(np.mean([np.mean(m[k]) for k in new.metric_names])) if len(m["success"]) else 0.0
-            scored.append((success, items, e["iteration"], e))
+            rates = {k: float(np.mean(m[k])) if len(m["success"]) else 0.0 for k in new.metric_names}
+            scored.append((success, items, e["iteration"], {**e, "metrics": {**e.get("metrics", {}), **rates}}))
         success, items, _, chosen = max(scored, key=lambda t: t[:3])
         before = (st["best"]["iteration"], st["best"]["fitness"])
         st["best"] = {**chosen, "fitness": success}
+        st["base"] = dict(st["best"])
         if self.progress_print:
             print(f"[personalize] under the revised intent the best policy so far is iteration "
                   f"{chosen['iteration'] + 1}'s ({100 * success:.1f}% success, mean item rate {100 * items:.1f}%; "

@@ -24,7 +24,7 @@ class AuthorRequest:
     iteration: int
     reflection: str = ""             # automated feedback built from the last iteration's statistics
     human_feedback: str = ""         # the latest human prompt, if this iteration follows a checkpoint
-    previous_best_code: str = ""     # the best reward code so far ("" on the first iteration)
+    previous_best_code: str = ""     # the base's reward code: the best so far or a candidate carried forward
     errors: list[str] = field(default_factory=list)     # why the previous attempt's candidates failed
     feedback_history: list[str] = field(default_factory=list)  # every human prompt so far, oldest first
     intent: dict | None = None       # the current intent (prism.intent.Intent as a dict): what success means
