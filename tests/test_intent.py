@@ -149,6 +149,27 @@ def test_instruction_paraphrases(text, goal, constraints):
         assert intent.goal.region == "back"
 
 
+@pytest.mark.parametrize("text,region,constraints", [
+    # an avoid word governs the region right after it, not every region of its clause
+    ("Put the cube on the left half of the table while avoiding the cupboard", "left", {"keep_out_cupboard"}),
+    ("Drop the block in the front half while avoiding the left side", "front", {"keep_out_left"}),
+    ("put the cube on the left half and keep away from the right half", "left", {"keep_out_right"}),
+    # region phrasings beyond "<side> half"
+    ("move the cube to the back of the table, slowly", "back", {"speed_limit"}),
+    ("Put the cube on the table's right side", "right", set()),
+    ("place the cube into the left-hand part of the table", "left", set()),
+])
+def test_region_goals_and_what_is_avoided(text, region, constraints):
+    intent = compile_instruction(text)
+    assert (intent.goal.kind, intent.goal.region) == ("place_in_region", region)
+    assert {c.name for c in intent.constraints} == constraints
+
+
+def test_a_passive_avoid_names_its_subject():
+    intent = compile_instruction("place it on the mark; the cupboard must be avoided")
+    assert intent.goal.kind == "place_on_pad" and [c.name for c in intent.constraints] == ["keep_out_cupboard"]
+
+
 def test_no_goal_lists_the_goals_and_unmapped_phrases_are_kept():
     with pytest.raises(InstructionError, match="goals that exist.*target pad.*cupboard.*half of the table"):
         compile_instruction("keep it below 10 cm")

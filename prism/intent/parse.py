@@ -32,8 +32,11 @@ GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked sp
               "toss it into the cupboard (e.g. 'toss the cube into the cupboard')",
               "place it on a half of the table (e.g. 'put the cube down on the left half of the table')")
 
-_REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over)\s+the\s+(?:robot'?s\s+)?"
-                        r"(left|right|front|back|far|near|rear)\s*(?:half|side|part|end|portion|area|edge)\b")
+# "on the left half", "to the table's back side", "into the left-hand part", "to the back of the table"
+_REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards)\s+the\s+(?:robot'?s\s+|table'?s\s+)?"
+                        r"(left|right|front|back|far|near|rear)(?:[- ]hand)?"
+                        r"(?:\s*(?:half|side|part|end|portion|area|edge)\b|\s+of\s+the\s+table\b)")
+
 _REGION_ALIASES = {"far": "back", "rear": "back", "near": "front"}
 _CUPBOARD_GOAL_RE = re.compile(r"\b(?:in|into|inside)\s+(?:the\s+)?(?:cupboard|cabinet|shelf|closet|cubby|bin)\b")
 _RELAX_RE = re.compile(r"\b(?:may|can|could|allowed to|(?:it'?s|is) (?:ok|okay|fine)|allow\w*|relax\w*|"
@@ -60,6 +63,13 @@ def _is_contrast(phrase: str) -> bool:
     return phrase.strip().lower().startswith(("instead of", "rather than"))
 
 
+def _goal_region(norm: str):
+    """The first region mention that is a destination: not the object of an avoid word just before
+    it (*"avoid the left half"*, *"stay away from the left side"*), wherever else the clause avoids
+    something (*"put it on the left half while avoiding the cupboard"*)."""
+    return next((m for m in _REGION_RE.finditer(norm) if not L.avoided(norm, m)), None)
+
+
 def _goal_from_text(clauses, text: str):
     """(goal or None, the clause texts that stated it, contradictions)."""
     norm = L.normalize(text)
@@ -71,13 +81,13 @@ def _goal_from_text(clauses, text: str):
     region = None
     region_clauses = []
     for cl in clauses:
-        m = _REGION_RE.search(cl.norm)
-        if m and not L.RX["avoid"].search(cl.norm) and not L.negated_before(cl.norm, m.start()):
+        m = _goal_region(cl.norm)
+        if m and not L.negated_before(cl.norm, m.start()):
             region = _REGION_ALIASES.get(m.group(1), m.group(1))
             region_clauses.append(cl.text)
     if region is None:
-        m = _REGION_RE.search(norm)
-        if m and not L.RX["avoid"].search(norm):
+        m = _goal_region(norm)
+        if m:
             region = _REGION_ALIASES.get(m.group(1), m.group(1))
     place = [h.phrase for cl in clauses for h in cl.hits
              if h.mention and h.primitive == "place" and not _is_contrast(h.phrase)]

@@ -176,6 +176,20 @@ class _Clause:
     filler: bool = False
 
 
+# an avoid word names what it governs within this many words after it ("avoid hitting the cupboard")
+AVOID_REACH_WORDS = 4
+
+
+def avoided(n: str, m_reg) -> bool:
+    """Whether the region mention ``m_reg`` is what an avoid word in clause ``n`` governs: the word
+    comes at most AVOID_REACH_WORDS words before it, or is a passive "avoided" right after it. In
+    *"put it on the left half while avoiding the cupboard"* the cupboard is avoided, the left is not."""
+    before = list(RX["avoid"].finditer(n[:m_reg.start()]))
+    if before and len(n[before[-1].end():m_reg.start()].split()) <= AVOID_REACH_WORDS:
+        return True
+    return bool(re.match(r"\W*(?:\w+\W+)?(?:be |is |are )?avoided\b", n[m_reg.end():]))
+
+
 def _normalize(text: str) -> str:
     s = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("º", "°")
     s = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", s)
@@ -356,7 +370,6 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
         hit("smooth", scale={"weight": _factor(1.5, n)})
 
     # -- keep-out regions
-    avoid = RX["avoid"].search(n)
     m_side = RX["stay_side"].search(n)
     if m_side:
         hit("keep_out", params={"region": "right" if m_side.group(1) == "left" else "left"})
@@ -366,6 +379,7 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
             m_reg = RX[region].search(n)
             if not m_reg:
                 continue
+            avoid = avoided(n, m_reg)
             if avoid or (neg and RX["near"].search(n) and _negated_before(n, m_reg.start())):
                 if region == "cupboard" and m_toss and not avoid:
                     continue
