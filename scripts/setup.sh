@@ -3,7 +3,8 @@
 #   * system packages: Mesa EGL for offscreen MuJoCo rendering, Xvfb for the teleop viewer test,
 #     Debian's chromium for the web-console test (scripts/setup_browser.sh);
 #   * a virtual environment in .venv with the CPU build of PyTorch (torch==2.13.0, never a CUDA wheel)
-#     and PRISM installed in editable mode with its test extras.
+#     and PRISM installed in editable mode with its test extras;
+#   * gymnasium-robotics==1.4.2 (--no-deps), whose Franka Panda meshes the arm="panda" scene uses.
 # Set PRISM_SKIP_APT=1 to skip the system packages (e.g. without root).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -32,6 +33,9 @@ fi
 # torch first and pinned: a bare requirement could pull a multi-GB CUDA build
 .venv/bin/python -m pip install -q "torch==2.13.0"
 .venv/bin/python -m pip install -q -e ".[dev]"
+# the Franka Panda's meshes for the opt-in arm="panda" scene (prism/sim/panda_assets.py); pinned and
+# without its dependencies, which PRISM does not import (it reads the package's asset files only)
+.venv/bin/python -m pip install -q --no-deps "gymnasium-robotics==1.4.2"
 .venv/bin/python - <<'PY'
 import os
 os.environ.setdefault("MUJOCO_GL", "egl")

@@ -25,8 +25,8 @@ def _raw_rollout_time(env: BatchedEnv, steps: int) -> float:
 
 
 def bench_sim(num_envs: int = 256, threads: int = 2, steps: int = 200, task: str = "PickToss",
-              seed: int = 0, rounds: int = 3) -> dict:
-    env = BatchedEnv(task, num_envs, seed=seed, threads=threads)
+              seed: int = 0, rounds: int = 3, arm: str = "capsules") -> dict:
+    env = BatchedEnv(task, num_envs, seed=seed, threads=threads, arm=arm)
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     for _ in range(10):  # warm up: diverse, moving states
@@ -48,6 +48,7 @@ def bench_sim(num_envs: int = 256, threads: int = 2, steps: int = 200, task: str
         "physics_steps_per_s": round(limit_sps * scene.SUBSTEPS, 1),
         "ratio_to_limit": round(env_sps / limit_sps, 3),
         "num_envs": num_envs,
+        "arm": arm,
         "threads": threads,
         "substeps": scene.SUBSTEPS,
         "steps": steps,

@@ -51,12 +51,17 @@ VALID_FRACTION = 0.1
 
 
 # ------------------------------------------------------------------------------------------ basics
-def scene_sha256(xml: str | None = None) -> str:
-    """SHA-256 of the scene's MJCF (the current scene when ``xml`` is None)."""
+def scene_sha256(xml: str | None = None, arm: str = "capsules") -> str:
+    """SHA-256 of the scene's MJCF (the current scene with ``arm`` when ``xml`` is None)."""
     if xml is None:
         from prism.sim.scene import scene_xml
-        xml = scene_xml()
+        xml = scene_xml(arm)
     return hashlib.sha256(xml.encode("utf-8")).hexdigest()
+
+
+def recorded_arm(env_kwargs: dict) -> str:
+    """The arm a file was recorded with (files without the key: the default scene's)."""
+    return str(env_kwargs.get("arm", "capsules"))
 
 
 def _decode(x) -> str:
@@ -211,22 +216,25 @@ def check_demo(path, f, name: str, env_kwargs: dict, *, check_scene: bool = True
 
 
 def validate(path, *, check_scene: bool = True, require_success: bool = False, deep: bool = True,
-             names: Iterable[str] | None = None) -> dict:
+             names: Iterable[str] | None = None, arm: str | None = "capsules") -> dict:
     """Check the whole file (schema, shapes, scene, segments). Returns {env_args, demos: {name: summary}}.
 
     Raises DatasetError for a missing/truncated/corrupt file, a wrong schema, a different scene
-    (``check_scene``), an empty dataset, and -- with ``require_success`` -- a dataset without successes.
+    (``check_scene``: the current scene with ``arm``; None: with the arm the file names), an empty
+    dataset, and -- with ``require_success`` -- a dataset without successes.
     """
     path = Path(path)
     with open_h5(path) as f:
         env_args = read_env_args(f, path)
         kw = env_args["env_kwargs"]
         if check_scene:
-            current = scene_sha256()
+            want_arm = recorded_arm(kw) if arm is None else arm
+            current = scene_sha256(arm=want_arm)
             stored = kw.get("scene_sha256")
             if stored != current:
-                raise DatasetError(path, f"recorded on a different scene (scene_sha256 {str(stored)[:12]}... != "
-                                         f"current {current[:12]}...): re-record it for this scene",
+                other = f" with arm {recorded_arm(kw)!r}, not {want_arm!r}" if recorded_arm(kw) != want_arm else ""
+                raise DatasetError(path, f"recorded on a different scene{other} (scene_sha256 {str(stored)[:12]}... "
+                                         f"!= current {current[:12]}...): re-record it for this scene",
                                    field="env_args.env_kwargs.scene_sha256")
         all_names = demo_names(f)
         names = all_names if names is None else list(names)
@@ -389,7 +397,7 @@ def info(path) -> dict:
         "obs_dim": int(sum(int(kw["obs_dims"][k]) for k in kw["obs_keys"])),
         "state_dim": int(next(iter(demos.values()))["state_dim"]),
         "scene_sha256": kw.get("scene_sha256"),
-        "scene_matches": kw.get("scene_sha256") == scene_sha256(),
+        "scene_matches": kw.get("scene_sha256") == scene_sha256(arm=recorded_arm(kw)),
         "file_size_bytes": int(path.stat().st_size),
         **data_attrs,
     }
@@ -500,6 +508,7 @@ def recover(partial, out=None, seed: int = 0, keep_partial: bool = False) -> dic
     return res
 
 
-__all__ = ["DatasetError", "FORMAT", "ENV_TYPE_PRISM", "scene_sha256", "open_h5", "read_env_args", "demo_names",
+__all__ = ["DatasetError", "FORMAT", "ENV_TYPE_PRISM", "scene_sha256", "recorded_arm",
+           "open_h5", "read_env_args", "demo_names",
            "check_demo", "validate", "load_demo", "write_masks", "info", "format_info", "filter_dataset",
            "merge_datasets", "recover"]

@@ -29,7 +29,7 @@ import h5py
 import numpy as np
 
 from prism.demos.dataset_io import (ENV_TYPE_PRISM, FORMAT, PARTIAL_SUFFIX, DatasetError, load_demo,
-                                    scene_sha256, validate, write_masks)
+                                    recorded_arm, scene_sha256, validate, write_masks)
 from prism.demos.segment import segment_demo
 from prism.errors import ConfigError
 
@@ -57,11 +57,14 @@ def make_env_args(env, **extra) -> dict:
     from prism.tasks.state_api import CONTROL_HZ
 
     kw = {"obs_keys": list(OBS_KEYS), "obs_dims": {k: int(OBS_DIMS[k]) for k in OBS_KEYS},
-          "control_hz": int(CONTROL_HZ), "scene_sha256": scene_sha256(), "task": env.task.name,
+          "control_hz": int(CONTROL_HZ), "scene_sha256": scene_sha256(arm=getattr(env, "arm", "capsules")),
+          "task": env.task.name,
           "horizon": int(env.horizon), "state_dim": int(env.nenv_state), "state_layout": state_layout(env),
           "action_scale": {"translation_m": MAX_TRANSLATION, "rotation_rad": MAX_ROTATION},
           "action_space": "(dx, dy, dz, drx, dry, drz, gripper) in [-1, 1]; TCP deltas in the world frame; "
                           "gripper > 0 closes"}
+    if getattr(env, "arm", "capsules") != "capsules":  # files of the default scene keep their layout
+        kw["arm"] = env.arm
     kw.update(extra)
     return {"env_name": env.task.name, "type": ENV_TYPE_PRISM, "env_kwargs": kw}
 
@@ -225,7 +228,7 @@ class DemoWriter:
         _disable_mdc_evictions(self.f)
         from prism import __version__
         from prism.sim.scene import scene_xml
-        self._model_xml = scene_xml()
+        self._model_xml = scene_xml(recorded_arm(env_args.get("env_kwargs", {})))
         data = self.f.create_group("data")
         data.attrs["env_args"] = json.dumps(env_args)
         data.attrs["format"] = FORMAT
@@ -350,12 +353,12 @@ def replay(path, demo=None, video=None, tol: float = 1e-6, camera: str = "front"
     from prism.sim.vec_env import BatchedEnv
 
     path = Path(path)
-    v = validate(path, check_scene=True, deep=False)
+    v = validate(path, check_scene=True, deep=False, arm=None)
     task = v["env_args"]["env_name"]
     names = list(v["demos"]) if demo is None else [demo]
     if video is not None and len(names) != 1:
         raise ConfigError("video needs a single demo")
-    env = BatchedEnv(task, 1, seed=0, threads=1, autoreset=False)
+    env = BatchedEnv(task, 1, seed=0, threads=1, autoreset=False, arm=recorded_arm(v["env_args"]["env_kwargs"]))
     env.reset(seed=0)
     results = []
     t0 = time.perf_counter()

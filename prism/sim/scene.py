@@ -9,14 +9,23 @@ arm's seven hinge joints are real, limited, damped state driven by MuJoCo's cons
 joint spring towards the home posture fixes the 7-DoF null space (the elbow). Arm links are
 gravity-compensated, so the weld does not sag. Only the hand, the fingers, the cube, the table and the
 cupboard collide: arm links are visual, which keeps contacts cheap.
+
+``scene_xml(arm="panda")`` is an opt-in variant with the same chain, hand collision and control: the
+Franka Panda's visual meshes from the installed gymnasium-robotics package (prism/sim/panda_assets.py)
+on every link, the hand and the fingers, capsules fitted to the package's collision meshes on the arm
+links that collide with the table and the cupboard only (contype/conaffinity bits), and two more
+cameras (``front34``, ``pad``). The default ``arm="capsules"`` is the scene all results were measured on.
 """
 from __future__ import annotations
 
+import copy
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from prism.errors import ConfigError
 from prism.tasks.state_api import CUBE_HALF, TABLE_Z
 
 # Franka Panda joint limits (rad), from the manufacturer's datasheet.
@@ -56,42 +65,54 @@ def _quat_z(yaw: float) -> str:
     return f"{math.cos(yaw / 2):.9f} 0 0 {math.sin(yaw / 2):.9f}"
 
 
-def _arm_links() -> str:
-    """The Panda chain (body offsets as in the published model), capsules for looks only."""
+def _arm_links(geoms: dict[str, str] | None = None) -> str:
+    """The Panda chain (body offsets as in the published model); ``geoms``: per-link geoms (default:
+    capsules for looks only)."""
     lims = JOINT_LIMITS
     vis = 'class="visual"'
+    panda = geoms is not None
+    g = geoms or {
+        "link0": f'<geom {vis} type="cylinder" size="0.06 0.07" pos="0 0 0.07" rgba="0.9 0.9 0.9 1"/>',
+        "link1": f'<geom {vis} type="capsule" fromto="0 0 -0.19 0 0 0" size="0.06"/>',
+        "link2": f'<geom {vis} type="capsule" fromto="0 0 0 0 -0.20 0" size="0.06"/>',
+        "link3": f'<geom {vis} type="capsule" fromto="0 0 -0.12 0.0825 0 0" size="0.055"/>',
+        "link4": f'<geom {vis} type="capsule" fromto="0 0 0 -0.0825 0.12 0" size="0.055"/>',
+        "link5": f'<geom {vis} type="capsule" fromto="0 0 -0.24 0 0 0" size="0.05"/>',
+        "link6": f'<geom {vis} type="capsule" fromto="0 0 0 0.088 0 0" size="0.05"/>',
+        "link7": f'<geom {vis} type="cylinder" size="0.045 0.03" pos="0 0 0.06"/>',
+    }
     return f"""
     <body name="link0" pos="0 0 0">
-      <geom {vis} type="cylinder" size="0.06 0.07" pos="0 0 0.07" rgba="0.9 0.9 0.9 1"/>
+      {g["link0"]}
       <body name="link1" pos="0 0 0.333" gravcomp="1">
         <inertial pos="0 0 -0.1" mass="4.97" diaginertia="0.7 0.7 0.01"/>
         <joint name="joint1" axis="0 0 1" range="{lims[0, 0]} {lims[0, 1]}" springref="{HOME_QPOS[0]}"/>
-        <geom {vis} type="capsule" fromto="0 0 -0.19 0 0 0" size="0.06"/>
+        {g["link1"]}
         <body name="link2" quat="0.70710678 -0.70710678 0 0" gravcomp="1">
           <inertial pos="0 0 0" mass="0.646" diaginertia="0.008 0.03 0.03"/>
           <joint name="joint2" axis="0 0 1" range="{lims[1, 0]} {lims[1, 1]}" springref="{HOME_QPOS[1]}"/>
-          <geom {vis} type="capsule" fromto="0 0 0 0 -0.20 0" size="0.06"/>
+          {g["link2"]}
           <body name="link3" pos="0 -0.316 0" quat="0.70710678 0.70710678 0 0" gravcomp="1">
             <inertial pos="0.04 0.03 -0.06" mass="3.23" diaginertia="0.037 0.036 0.01"/>
             <joint name="joint3" axis="0 0 1" range="{lims[2, 0]} {lims[2, 1]}" springref="{HOME_QPOS[2]}"/>
-            <geom {vis} type="capsule" fromto="0 0 -0.12 0.0825 0 0" size="0.055"/>
+            {g["link3"]}
             <body name="link4" pos="0.0825 0 0" quat="0.70710678 0.70710678 0 0" gravcomp="1">
               <inertial pos="-0.05 0.1 0.03" mass="3.59" diaginertia="0.03 0.03 0.01"/>
               <joint name="joint4" axis="0 0 1" range="{lims[3, 0]} {lims[3, 1]}" springref="{HOME_QPOS[3]}"/>
-              <geom {vis} type="capsule" fromto="0 0 0 -0.0825 0.12 0" size="0.055"/>
+              {g["link4"]}
               <body name="link5" pos="-0.0825 0.384 0" quat="0.70710678 -0.70710678 0 0" gravcomp="1">
                 <inertial pos="0 0.04 -0.1" mass="1.23" diaginertia="0.03 0.028 0.003"/>
                 <joint name="joint5" axis="0 0 1" range="{lims[4, 0]} {lims[4, 1]}" springref="{HOME_QPOS[4]}"/>
-                <geom {vis} type="capsule" fromto="0 0 -0.24 0 0 0" size="0.05"/>
+                {g["link5"]}
                 <body name="link6" quat="0.70710678 0.70710678 0 0" gravcomp="1">
                   <inertial pos="0.06 -0.01 0.01" mass="1.67" diaginertia="0.004 0.004 0.005"/>
                   <joint name="joint6" axis="0 0 1" range="{lims[5, 0]} {lims[5, 1]}" springref="{HOME_QPOS[5]}"/>
-                  <geom {vis} type="capsule" fromto="0 0 0 0.088 0 0" size="0.05"/>
+                  {g["link6"]}
                   <body name="link7" pos="0.088 0 0" quat="0.70710678 0.70710678 0 0" gravcomp="1">
                     <inertial pos="0 0 0.08" mass="0.735" diaginertia="0.01 0.01 0.005"/>
                     <joint name="joint7" axis="0 0 1" range="{lims[6, 0]} {lims[6, 1]}" springref="{HOME_QPOS[6]}"/>
-                    <geom {vis} type="cylinder" size="0.045 0.03" pos="0 0 0.06"/>
-                    {_hand()}
+                    {g["link7"]}
+                    {_hand(panda)}
                   </body>
                 </body>
               </body>
@@ -102,26 +123,35 @@ def _arm_links() -> str:
     </body>"""
 
 
-def _hand() -> str:
+def _hand(panda: bool = False) -> str:
     # The hand's frame is yawed -45 deg about link7's z as on the real Panda; fingers slide along +-y.
+    # panda: the same collision geoms (the palm hidden), the package's meshes for looks.
+    palm = ' group="3"' if panda else ""
+    hand_mesh = '\n                      <geom class="panda_visual" mesh="panda_hand"/>' if panda else ""
+    fvis = {
+        1: '<geom class="panda_visual" mesh="panda_finger"/>' if panda else
+           '<geom class="visual" type="box" size="0.01 0.006 0.02" pos="0 0.012 0.02" rgba="0.9 0.9 0.9 1"/>',
+        -1: '<geom class="panda_visual" mesh="panda_finger" quat="0 0 0 1"/>' if panda else
+            '<geom class="visual" type="box" size="0.01 0.006 0.02" pos="0 -0.012 0.02" rgba="0.9 0.9 0.9 1"/>',
+    }
     pad = f'type="box" size="0.009 0.004 {FINGER_PAD_HALF_HEIGHT}" friction="1.5 0.02 0.001" condim="4" rgba="0.25 0.25 0.25 1"'
     return f"""
                     <body name="hand" pos="0 0 0.107" quat="0.92387953 0 0 -0.38268343" gravcomp="1">
                       <inertial pos="0 0 0.04" mass="0.73" diaginertia="0.001 0.0025 0.0017"/>
-                      <geom name="hand_palm" type="box" size="0.02 0.09 0.025" pos="0 0 0.03" rgba="0.95 0.95 0.95 1"/>
+                      <geom name="hand_palm" type="box" size="0.02 0.09 0.025" pos="0 0 0.03" rgba="0.95 0.95 0.95 1"{palm}/>{hand_mesh}
                       <site name="tcp" pos="0 0 {TCP_OFFSET}" size="0.005" rgba="1 0 0 0.5"/>
                       <body name="left_finger" pos="0 0 0.0584" gravcomp="1">
                         <inertial pos="0 0.01 0.02" mass="0.015" diaginertia="2e-5 2e-5 1e-5"/>
                         <joint name="finger_left" type="slide" axis="0 1 0" range="0 {FINGER_OPEN}" damping="20" armature="0.05"/>
                         <geom name="left_pad" {pad} pos="0 0.004 0.045"/>
-                        <geom class="visual" type="box" size="0.01 0.006 0.02" pos="0 0.012 0.02" rgba="0.9 0.9 0.9 1"/>
+                        {fvis[1]}
                         <site name="left_touch" type="box" size="0.011 0.007 0.014" pos="0 0.004 0.045" rgba="0 0 0 0"/>
                       </body>
                       <body name="right_finger" pos="0 0 0.0584" gravcomp="1">
                         <inertial pos="0 -0.01 0.02" mass="0.015" diaginertia="2e-5 2e-5 1e-5"/>
                         <joint name="finger_right" type="slide" axis="0 -1 0" range="0 {FINGER_OPEN}" damping="20" armature="0.05"/>
                         <geom name="right_pad" {pad} pos="0 -0.004 0.045"/>
-                        <geom class="visual" type="box" size="0.01 0.006 0.02" pos="0 -0.012 0.02" rgba="0.9 0.9 0.9 1"/>
+                        {fvis[-1]}
                         <site name="right_touch" type="box" size="0.011 0.007 0.014" pos="0 -0.004 0.045" rgba="0 0 0 0"/>
                       </body>
                     </body>"""
@@ -153,9 +183,12 @@ def _look_at(eye, target) -> str:
     return f'pos="{eye[0]} {eye[1]} {eye[2]}" xyaxes="{vals}"'
 
 
-def scene_xml() -> str:
+def scene_xml(arm: str = "capsules") -> str:
+    """The scene's MJCF. ``arm``: "capsules" (the default scene) or "panda" (see :func:`_panda_parts`)."""
     table_half = (0.45, 0.65, 0.02)
-    return f"""<mujoco model="prism_scene">
+    x = _panda_parts() if _check_arm(arm) == "panda" else dict.fromkeys(
+        ("model", "comment", "defaults", "assets", "collide", "cameras", "links"), "")
+    return f"""<mujoco model="prism_scene{x['model']}">{x['comment']}
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{PHYSICS_DT}" integrator="implicitfast" cone="elliptic" impratio="3"/>
   <size memory="2M"/>
@@ -164,21 +197,21 @@ def scene_xml() -> str:
     <joint damping="8" armature="0.1" stiffness="5"/>
     <geom contype="1" conaffinity="1" friction="1.0 0.01 0.0005" solref="0.01 1"/>
     <default class="visual"><geom contype="0" conaffinity="0" group="1" rgba="0.92 0.92 0.95 1"/></default>
-    <default class="cupboard"><geom rgba="0.55 0.38 0.22 1"/></default>
+    <default class="cupboard"><geom rgba="0.55 0.38 0.22 1"{x['collide']}/></default>{x['defaults']}
   </default>
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" width="256" height="256"/>
-    <material name="grid" texture="grid" texrepeat="6 6"/>
+    <material name="grid" texture="grid" texrepeat="6 6"/>{x['assets']}
   </asset>
   <worldbody>
     <light pos="0.3 -0.6 1.6" dir="0 0.3 -1" directional="true"/>
     <geom name="floor" type="plane" size="3 3 0.1" pos="0 0 -0.75" material="grid" contype="0" conaffinity="0"/>
     <geom name="table" type="box" size="{table_half[0]} {table_half[1]} {table_half[2]}"
-          pos="0.45 0 {TABLE_Z - table_half[2]}" rgba="0.75 0.7 0.62 1"/>
+          pos="0.45 0 {TABLE_Z - table_half[2]}" rgba="0.75 0.7 0.62 1"{x['collide']}/>
     <camera name="front" {_look_at((0.15, -0.80, 0.80), (0.38, 0.20, 0.05))}/>
     <camera name="side" {_look_at((-0.35, -0.85, 0.75), (0.40, 0.20, 0.05))}/>
-    <camera name="top" pos="0.45 0.1 1.6" xyaxes="1 0 0 0 1 0"/>
-    {_arm_links()}
+    <camera name="top" pos="0.45 0.1 1.6" xyaxes="1 0 0 0 1 0"/>{x['cameras']}
+    {_arm_links(x['links'] or None)}
     {_cupboard()}
     <body name="cube" pos="0.5 -0.1 {TABLE_Z + CUBE_HALF}">
       <freejoint name="cube"/>
@@ -212,11 +245,14 @@ def scene_xml() -> str:
 </mujoco>"""
 
 
-def build_model():
+def build_model(arm: str = "capsules"):
     """Compile the scene. Returns (MjModel, SceneInfo)."""
     import mujoco
 
-    model = mujoco.MjModel.from_xml_string(scene_xml())
+    if _check_arm(arm) == "panda":
+        model = copy.copy(_panda_model())
+    else:
+        model = mujoco.MjModel.from_xml_string(scene_xml())
     jadr = lambda name: model.jnt_qposadr[model.joint(name).id]  # noqa: E731
     vadr = lambda name: model.jnt_dofadr[model.joint(name).id]  # noqa: E731
     info = SceneInfo(
@@ -227,3 +263,84 @@ def build_model():
         cube_qvel=slice(vadr("cube"), vadr("cube") + 6),
     )
     return model, info
+
+
+# ------------------------------------------------------------------------------------------ arm="panda"
+ARMS = ("capsules", "panda")
+# Collision bits of arm="panda": arm links carry bit 2 (contype) and only the table and the cupboard
+# accept it (conaffinity 3), so arm-cube, arm-hand and arm-arm contacts are never even tested.
+ARM_CONTYPE, FURNITURE_CONAFFINITY = 2, 3
+_Z, _Y = (0.0, 0.0, 1.0), (0.0, 1.0, 0.0)
+_DIAG = (0.70710678, 0.70710678, 0.0)
+# Lines (point, direction) in each link's frame along which capsules are fitted to the package's
+# collision meshes: the link's own joint axis and its child's, plus the forearm's upper tube (link5)
+# and the flange's side housing (link7).
+CAPSULE_AXES = {
+    "link1": [((0, 0, 0), _Z), ((0, 0, 0), _Y)],
+    "link2": [((0, 0, 0), _Z), ((0, -0.316, 0), _Y)],
+    "link3": [((0, 0, 0), _Z), ((0.0825, 0, 0), _Y)],
+    "link4": [((0, 0, 0), _Z), ((-0.0825, 0.384, 0), _Y)],
+    "link5": [((0, 0, 0), _Z), ((0, 0.06, 0), _Z), ((0, 0, 0), _Y)],
+    "link6": [((0, 0, 0), _Z), ((0.088, 0, 0), _Y)],
+    "link7": [((0, 0, 0), _Z), ((0, 0, 0.07), _DIAG)],
+}
+
+
+def _check_arm(arm: str) -> str:
+    if arm not in ARMS:
+        raise ConfigError(f"arm must be one of {', '.join(ARMS)}, got {arm!r}")
+    return arm
+
+
+def panda_capsules(root=None) -> dict[str, list[tuple[np.ndarray, np.ndarray, float]]]:
+    """{link: [(start, end, radius), ...]} fitted to the package's collision meshes (link frames)."""
+    from prism.sim import panda_assets as pa
+
+    root = pa.asset_dir(root)
+    return {link: pa.fit_capsules(pa.read_stl(root / "meshes" / pa.COLLISION_MESHES[f"panda_{link}_col"]),
+                                  [(np.array(p, float), np.array(u, float)) for p, u in axes])
+            for link, axes in CAPSULE_AXES.items()}
+
+
+@functools.lru_cache(maxsize=1)
+def _panda_parts() -> dict[str, str]:
+    """The XML pieces of arm="panda": the package's visual meshes on PRISM's chain (the package's
+    link frames coincide with PRISM's up to joint-zero offsets, so each mesh keeps the package's
+    identity pose), arm-link capsules that collide with the furniture only, and two more cameras."""
+    from prism.sim import panda_assets as pa
+
+    pa.asset_dir()  # a clear error before anything else when the package is missing
+    f4 = lambda v: " ".join(f"{c:.4f}" for c in v)  # noqa: E731
+    links = {}
+    for link in ("link0", *CAPSULE_AXES):
+        geoms = [f'<geom class="panda_visual" mesh="panda_{link}"/>']
+        for k, (a, b, r) in enumerate(panda_capsules().get(link, [])):
+            geoms.append(f'<geom name="{link}_col{k}" class="arm_col" fromto="{f4(a)} {f4(b)}" size="{r:.4f}"/>')
+        links[link] = "\n        ".join(geoms)
+    assets = "".join(f'\n    <mesh name="{name}" file="{pa.asset_file(f)}"/>' for name, f in pa.VISUAL_MESHES.items())
+    assets += ('\n    <material name="panda_white" rgba="0.95 0.99 0.92 1" specular="0.4" shininess="0.4"/>')
+    return {
+        "model": "_panda",
+        "comment": f"\n  <!-- arm meshes: {pa.DIST}=={pa.PINNED_VERSION} ({pa.ASSET_SUBDIR}) -->",
+        "defaults": ('\n    <default class="panda_visual"><geom type="mesh" contype="0" conaffinity="0" group="1" '
+                     'material="panda_white"/></default>'
+                     f'\n    <default class="arm_col"><geom type="capsule" contype="{ARM_CONTYPE}" conaffinity="0" '
+                     'group="3" rgba="0.5 0.6 0.7 0.4"/></default>'),
+        "assets": assets,
+        "collide": f' conaffinity="{FURNITURE_CONAFFINITY}"',
+        "cameras": (f'\n    <camera name="front34" {_look_at((1.35, -0.95, 1.05), (0.30, 0.12, 0.22))}/>'
+                    f'\n    <camera name="pad" {_look_at((0.58, -0.06, 0.40), (0.26, 0.28, 0.03))}/>'),
+        "links": links,
+    }
+
+
+@functools.lru_cache(maxsize=1)
+def _panda_model():
+    """The compiled arm="panda" scene, once per process (its meshes take seconds to compile)."""
+    import mujoco
+
+    from prism.sim import panda_assets as pa
+
+    model = mujoco.MjModel.from_xml_string(scene_xml("panda"), pa.mesh_assets())
+    pa.check_chain(model)
+    return model

@@ -134,13 +134,14 @@ class BatchedEnv(gym.vector.VectorEnv):
 
     def __init__(self, task: str | TaskSpec = "PickToss", num_envs: int = 16, seed: int = 0,
                  threads: int | None = None, reward_terms: dict[str, float] | None = None,
-                 autoreset: bool = True):
+                 autoreset: bool = True, arm: str = "capsules"):
         self.task = get_task(task)
         if num_envs < 1:
             raise ConfigError(f"num_envs must be >= 1, got {num_envs}")
         self.num_envs = int(num_envs)
         self.autoreset = autoreset
-        self.model, self.idx = scene.build_model()
+        self.arm = arm  # scene.ARMS: the arm's geometry (the chain and the control are the same)
+        self.model, self.idx = scene.build_model(arm)
         self.kin = ArmKinematics(self.model)
         self.threads = max(1, min(threads or (os.cpu_count() or 1), self.num_envs))
         self._datas = [mujoco.MjData(self.model) for _ in range(self.threads)]

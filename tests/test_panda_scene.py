@@ -1,0 +1,197 @@
+"""The opt-in arm="panda" scene: the package's chain and meshes, arm-furniture collisions, rendering."""
+import hashlib
+import json
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from prism.errors import ConfigError, DatasetError
+from prism.sim import scene
+
+pa = pytest.importorskip("prism.sim.panda_assets")
+try:
+    pa.asset_dir()
+except pa.PandaAssetError as e:  # pragma: no cover - machines without the package
+    pytest.skip(str(e), allow_module_level=True)
+
+mujoco = pytest.importorskip("mujoco")
+
+# sha256 of scene_xml() as the project's results were measured on; the default scene must not change
+DEFAULT_SCENE_SHA256 = "89f11bb6103bd51e9607c67321d4547f1e4a3e22ee053c9bff6bb53ee2ac6331"
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return scene.build_model("panda")
+
+
+def test_default_scene_is_unchanged():
+    assert hashlib.sha256(scene.scene_xml().encode()).hexdigest() == DEFAULT_SCENE_SHA256
+    assert scene.scene_xml("capsules") == scene.scene_xml()
+    assert scene.scene_xml("panda") != scene.scene_xml()
+    with pytest.raises(ConfigError, match="arm must be one of"):
+        scene.scene_xml("ur5")
+
+
+def test_chain_matches_the_package(panda):
+    model, _ = panda
+    rep = pa.compare_chain(model)
+    assert not rep.problems, str(rep)
+    # the package's link6/link7 frames are PRISM's turned about their joint axes (joint-zero offsets)
+    np.testing.assert_allclose(rep.joint_offsets, [0, 0, 0, 0, 0, 1.57, 0.7854], atol=1e-4)
+    assert rep.pos_error.max() < 1e-9 and rep.axis_error.max() < 1e-9
+    assert rep.rot_error.max() < 1e-3           # the package writes pi/2 as 1.57
+
+
+def test_forward_kinematics_parity(panda):
+    """ArmKinematics == MuJoCo on the panda scene == the package's own model (offset joint zeros)."""
+    from prism.sim.kinematics import ArmKinematics
+
+    model, info = panda
+    pkg = pa.package_chain_model()
+    offsets = pa.compare_chain(model, pkg).joint_offsets
+    rng = np.random.default_rng(0)
+    q = rng.uniform(scene.JOINT_LIMITS[:, 0], scene.JOINT_LIMITS[:, 1], (40, 7))
+    tcp_pos, tcp_rot = ArmKinematics(model).tcp_pose(q)
+    d, dp = mujoco.MjData(model), mujoco.MjData(pkg)
+    pkg_q = [pkg.jnt_qposadr[pkg.joint(j).id] for j in pa.PACKAGE_JOINTS]
+    for k in range(len(q)):
+        d.qpos[info.arm_qpos] = q[k]
+        mujoco.mj_kinematics(model, d)
+        dp.qpos[pkg_q] = q[k] - offsets
+        mujoco.mj_kinematics(pkg, dp)
+        np.testing.assert_allclose(d.site("tcp").xpos, tcp_pos[k], atol=1e-9)
+        np.testing.assert_allclose(d.site("tcp").xmat.reshape(3, 3), tcp_rot[k], atol=1e-9)
+        for i, name in enumerate(pa.PACKAGE_LINKS):
+            np.testing.assert_allclose(d.body(f"link{i + 1}").xpos, dp.body(name).xpos, atol=1e-3)
+            r = d.body(f"link{i + 1}").xmat.reshape(3, 3).T @ dp.body(name).xmat.reshape(3, 3)
+            assert np.arccos(np.clip((np.trace(r) - 1) / 2, -1, 1)) < 3e-3
+        # the package's end-effector site: 0.210 m along link7's z, PRISM's TCP 0.107 + 0.1034
+        ee = dp.site("end_effector")
+        expect = ee.xpos + ee.xmat.reshape(3, 3) @ np.array([0, 0, 0.0004])
+        np.testing.assert_allclose(d.site("tcp").xpos, expect, atol=1e-3)
+
+
+def test_capsules_fit_the_collision_meshes():
+    caps = scene.panda_capsules()
+    root = pa.asset_dir()
+    for link, cs in caps.items():
+        v = pa.read_stl(root / "meshes" / pa.COLLISION_MESHES[f"panda_{link}_col"])
+        assert pa.capsule_coverage(v, cs, tol=0.01) > 0.99, link
+        assert max(r for _, _, r in cs) < 0.06, link
+
+
+def test_arm_links_collide_with_furniture_only(panda):
+    model, _ = panda
+    furniture = {"table", "cb_floor", "cb_back", "cb_left", "cb_right", "cb_roof", "cb_lip"}
+    arm = [g for g in range(model.ngeom) if model.geom(g).name.startswith("link")]
+    assert len(arm) >= 14
+    for a in arm:
+        assert model.geom_group[a] == 3 and model.geom_type[a] == mujoco.mjtGeom.mjGEOM_CAPSULE
+        for b in range(model.ngeom):
+            can = (model.geom_contype[a] & model.geom_conaffinity[b]) or (model.geom_contype[b] & model.geom_conaffinity[a])
+            assert bool(can) == (model.geom(b).name in furniture), (model.geom(a).name, model.geom(b).name)
+    for g in range(model.ngeom):  # every mesh is for looks
+        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
+            assert model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0
+
+
+def _sweep_into_cupboard(model, info, seconds=1.5):
+    """Swing the arm (weld off, a 20 N m torque on joint1, the other joints held by stiff springs) from
+    yaw 0 towards the cupboard, the forearm at its roof's height and the hand beside it.
+    Returns (final yaw, arm geoms that touched the cupboard, deepest penetration)."""
+    import copy
+
+    model = copy.copy(model)
+    q = scene.HOME_QPOS.copy()
+    q[1] = 0.3
+    jids = [model.joint(f"joint{i}").id for i in range(2, 8)]
+    model.jnt_stiffness[jids] = 2000.0
+    model.qpos_spring[info.arm_qpos] = q
+    d = mujoco.MjData(model)
+    d.qpos[info.arm_qpos] = q
+    d.qpos[info.finger_qpos] = scene.FINGER_OPEN
+    d.ctrl[:] = scene.FINGER_OPEN
+    d.eq_active[:] = 0
+    d.qfrc_applied[info.arm_qvel.start] = 20.0
+    cupboard = model.body("cupboard").id
+    hits, deepest = set(), 0.0
+    for _ in range(int(seconds / model.opt.timestep)):
+        mujoco.mj_step(model, d)
+        for c in d.contact[:d.ncon]:
+            g = {c.geom1, c.geom2}
+            if any(model.geom_bodyid[x] == cupboard for x in g):
+                names = {model.geom(x).name for x in g}
+                hits |= {n for n in names if n.startswith("link")}
+                deepest = min(deepest, c.dist)
+    return float(d.qpos[info.arm_qpos.start]), hits, deepest
+
+
+def test_forearm_pushed_into_the_cupboard_stops(panda):
+    model, info = panda
+    yaw, hits, deepest = _sweep_into_cupboard(model, info)
+    assert any(h.startswith("link5") for h in hits), hits
+    assert yaw < 0.5, yaw                      # the roof is reached at yaw ~0.43
+    assert deepest > -0.01                     # penetration stays under 1 cm against 20 N m
+    free_model, free_info = scene.build_model()
+    free_yaw, free_hits, _ = _sweep_into_cupboard(free_model, free_info)
+    # the default arm's forearm passes through the roof until its hand meets the side wall
+    assert not free_hits and free_yaw > yaw + 0.05
+
+
+def test_render_panda_scene():
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from prism.sim.vec_env import BatchedEnv
+
+    env = BatchedEnv("PickToss", 1, seed=0, threads=1, autoreset=False, arm="panda")
+    env.reset(seed=0)
+    for cam in ("front", "front34", "pad"):
+        img = env.render_frame(0, cam, 160, 120)
+        assert img.shape == (120, 160, 3) and img.std() > 5, cam
+    obs, *_ = env.step(np.zeros((1, 7)))
+    assert np.isfinite(obs).all()
+
+
+def test_datasets_of_one_arm_are_refused_in_the_other(tmp_path):
+    import h5py
+
+    from prism.demos.dataset_io import scene_sha256, validate
+    from prism.demos.recorder import make_env_args
+
+    class _Env:  # what make_env_args reads
+        arm, horizon, nenv_state, nphys, nctrl = "panda", 10, 3, 1, 1
+
+        class task:
+            name = "PickToss"
+    kw = make_env_args(_Env())["env_kwargs"]
+    assert kw["arm"] == "panda" and kw["scene_sha256"] == scene_sha256(arm="panda") != scene_sha256()
+    path = tmp_path / "panda.hdf5"
+    with h5py.File(path, "w") as f:
+        f.create_group("data").attrs["env_args"] = json.dumps({"env_name": "PickToss", "env_kwargs": kw})
+    with pytest.raises(DatasetError, match="with arm 'panda', not 'capsules'"):
+        validate(path)
+    with pytest.raises(DatasetError, match="no demos"):  # past the scene check
+        validate(path, arm="panda")
+
+
+def test_missing_or_changed_package_is_a_clear_error(tmp_path, monkeypatch):
+    src = pa.asset_dir()
+    dst = tmp_path / "franka_assets"
+    shutil.copytree(src, dst, ignore=lambda d, names: [n for n in names if n.endswith(".stl")])
+    for f in {**pa.VISUAL_MESHES, **pa.COLLISION_MESHES}.values():
+        if f != "visual/link3.stl":
+            os.symlink(src / "meshes" / f, dst / "meshes" / f)
+    with pytest.raises(pa.PandaAssetError, match=r"gymnasium-robotics==1\.4\.2 .*visual/link3\.stl"):
+        pa.asset_dir(dst)
+    monkeypatch.setattr(pa, "_installed_version", lambda: None)
+    with pytest.raises(pa.PandaAssetError, match=r"not installed: pip install --no-deps gymnasium-robotics==1\.4\.2"):
+        pa.asset_dir()
+    monkeypatch.setattr(pa, "_installed_version", lambda: "1.3.0")
+    scene._panda_parts.cache_clear()
+    try:
+        with pytest.raises(pa.PandaAssetError, match=r"needs gymnasium-robotics==1\.4\.2, found 1\.3\.0"):
+            scene.scene_xml("panda")
+    finally:
+        scene._panda_parts.cache_clear()
