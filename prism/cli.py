@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import traceback
 from pathlib import Path
@@ -200,6 +201,15 @@ def _config_options(sp: PrismParser) -> None:
     sp.add_argument("--set", action="append", metavar="KEY=VALUE", dest="sets",
                     help="one setting over the preset and --config, e.g. refine.ppo.total_steps=200000; "
                          "repeatable (default: none)")
+    sp.add_argument("--threads", type=_positive_int, metavar="N",
+                    help="CPU threads for every stage, over --config and --set; fewer leaves cores to "
+                         "another job (default: the settings', 2)")
+
+
+def _resolved(a, preset: str = "default"):
+    """The settings a command runs with: preset < --config < --set < --threads."""
+    from prism.config import resolve_config, thread_settings
+    return resolve_config(preset, a.config, a.sets, **thread_settings(a.threads))
 
 
 def _config_value(key: str):
@@ -301,9 +311,8 @@ def cmd_demos(a) -> int:
 
 # ------------------------------------------------------------------ il / eval / export
 def cmd_il_train(a) -> int:
-    from prism.config import resolve_config
     from prism.pipeline import train_il_stage
-    cfg = resolve_config("default", a.config, a.sets).il
+    cfg = _resolved(a).il
     final = _settings(a, "il").get("final_episodes", cfg.final_episodes)
     summary = train_il_stage(a.dataset, a.out, cfg.train, resume=a.resume, extra_datasets=a.extra or (),
                              final_episodes=final, **_settings(a, "il.train"))
@@ -351,9 +360,8 @@ def cmd_export(a) -> int:
 def cmd_refine(a) -> int:
     from dataclasses import replace
 
-    from prism.config import resolve_config
     from prism.rl.refine import ablate, refine
-    stage = resolve_config("default", a.config, a.sets).refine
+    stage = _resolved(a).refine
     cfg = replace(stage.ppo, **_settings(a, "refine.ppo"))
     final = _settings(a, "refine").get("final_episodes", stage.final_episodes)
     buffer = [a.dataset, *a.extra] if a.dataset and a.extra else a.dataset
@@ -368,13 +376,12 @@ def cmd_refine(a) -> int:
 
 # ------------------------------------------------------------------ personalize
 def cmd_personalize(a) -> int:
-    from prism.config import resolve_config
     from prism.pipeline import personalize_stage
     s = personalize_stage(a.policy, a.out, instruction=a.instruction, llm=a.llm, model=a.model,
                           feedback=a.feedback, feedback_file=a.feedback_file, mode=a.mode, task=a.task,
                           dataset=a.dataset, preset=a.preset, executor=a.executor, workers=a.workers,
                           feedback_timeout=a.feedback_timeout, seed=a.seed, intent=a.intent, confirm=not a.yes,
-                          config=resolve_config(a.preset, a.config, a.sets).personalize,
+                          config=_resolved(a, a.preset).personalize,
                           overrides={k: v for k, v in (("goal_input_gain", a.goal_input_gain),
                                                        ("gripper_mean_gain", a.gripper_mean_gain)) if v is not None})
     rates = ", ".join(f"{k.removesuffix('_success')} {100 * v:.1f} %" for k, v in (s.get("intent_metrics") or {}).items())
@@ -412,14 +419,15 @@ def cmd_run(a) -> int:
     s = run_pipeline(preset=a.preset, out=a.out, resume=a.out if a.resume else None, feedback=a.feedback, llm=a.llm,
                      model=a.model, seed=a.seed, force=a.force, augment=a.augment,
                      feedback_file=a.feedback_file, instruction=a.instruction,
-                     feedback_timeout=a.feedback_timeout, config_file=a.config, sets=a.sets)
+                     feedback_timeout=a.feedback_timeout, config_file=a.config, sets=a.sets,
+                     threads=a.threads)
     print(json.dumps({k: s.get(k) for k in ("run_dir", "total_wall_s")}, indent=2))
     return 0
 
 
 def cmd_config(a) -> int:
-    from prism.config import describe, resolve_config, to_dict
-    cfg = resolve_config(a.preset, a.config, a.sets)
+    from prism.config import describe, to_dict
+    cfg = _resolved(a, a.preset)
     if a.json:
         _print_json(to_dict(cfg))
     else:
@@ -737,6 +745,9 @@ def main(argv=None) -> int:
     as one line ``prism: error: <message>``; argparse uses 2 for bad options too), 130 interrupted,
     1 a bug (any other exception: its traceback and a line saying where to report it)."""
     args = build_parser().parse_args(argv)
+    # Idle OpenMP threads sleep instead of spinning (before PyTorch loads; workers inherit it): with
+    # two jobs on the machine, a spinning pool holds cores the other job's threads need.
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
     from prism.interrupt import install_sigint_handler
     install_sigint_handler()
     try:

@@ -220,6 +220,19 @@ def resolve_config(preset: str = "default", config_file: str | Path | None = Non
     return with_run_seed(cfg)
 
 
+def thread_settings(threads: int | None) -> dict:
+    """``--threads N`` as settings: every stage's CPU threads (imitation, refinement, the
+    personalization candidates; their env stepping and evaluations follow). Thread counts change how
+    fast a stage runs, not what it computes, so a resumed run may change them. {} for None."""
+    if threads is None:
+        return {}
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ConfigError(f"--threads must be a whole number >= 1, got {threads!r}")
+    return {"il": {"train": {"num_threads": threads}},
+            "refine": {"ppo": {"threads": threads, "torch_threads": threads}},
+            "personalize": {"threads": threads}}
+
+
 def to_dict(cfg: RunConfig) -> dict:
     """The config as plain JSON-able data (the form a config file takes)."""
     return json.loads(json.dumps(asdict(cfg), default=list))
@@ -237,4 +250,5 @@ def describe(cfg: RunConfig) -> str:
 
 
 __all__ = ["RunConfig", "DemosStage", "AugmentStage", "ILStage", "RefineStage", "PRESETS", "preset_config",
-           "override", "parse_set", "read_config_file", "resolve_config", "to_dict", "from_dict", "describe"]
+           "override", "parse_set", "read_config_file", "resolve_config", "thread_settings", "to_dict", "from_dict",
+           "describe"]

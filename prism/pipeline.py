@@ -6,10 +6,8 @@ unfinished one from its own checkpoints. ``run_config.json`` pins the preset and
 """
 from __future__ import annotations
 
-import copy
 import json
 import time
-from dataclasses import replace
 from datetime import datetime
 from pathlib import Path
 
@@ -226,11 +224,11 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
                  feedback: str = "simulated", llm: str = "offline", model: str | None = None, seed: int | None = None,
                  force: bool = False, augment: bool | None = None, feedback_file=None, instruction=None,
                  feedback_timeout: float | None = None, progress: bool = True, config_file=None,
-                 sets: list[str] | None = None) -> dict:
+                 sets: list[str] | None = None, threads: int | None = None) -> dict:
     """The whole job. Its settings: the preset < ``config_file`` < ``sets`` (``--set k=v``) <
-    ``seed`` and ``augment`` (prism.config); the resolved config is written to run_config.json, and
-    ``resume`` reads it back from there."""
-    from prism.config import from_dict, to_dict
+    ``seed``, ``augment`` and ``threads`` (prism.config); the resolved config is written to
+    run_config.json, and ``resume`` reads it back from there (``threads`` may change on resume)."""
+    from prism.config import from_dict, override, thread_settings, to_dict
     run = _run_dir(out, resume, preset)
     cfg_path = run / "run_config.json"
     if resume:
@@ -242,10 +240,13 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
                                 f"this is {RUN_FORMAT}); start a new run")
         preset = rc["preset"]
         cfg = from_dict(rc["config"], where=str(cfg_path))
+        if threads is not None:
+            cfg = override(cfg, thread_settings(threads), where="--threads")
         feedback, llm, instruction = rc.get("feedback", feedback), rc.get("llm", llm), rc.get("instruction")
     else:
         cfg = resolve_config(preset, config_file, sets, seed=seed,
-                             augment=None if augment is None else {"enabled": bool(augment)})
+                             augment=None if augment is None else {"enabled": bool(augment)},
+                             **thread_settings(threads))
         if run.exists() and any(run.iterdir()) and not force:
             raise PipelineError(f"{run} already exists: use --resume {run} to continue it, or --force to start over")
         if run.exists() and force:

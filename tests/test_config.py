@@ -109,3 +109,32 @@ def test_stage_flags_default_to_the_config_and_win_over_set():
     assert _settings(a, "il.train") == {"epochs": 4} and _settings(a, "il") == {"final_episodes": 9}
     sub = p._subparsers._group_actions[0].choices["refine"].format_help()
     assert f"(default: {RunConfig().refine.ppo.num_envs}; setting refine.ppo.num_envs)" in " ".join(sub.split())
+
+
+def test_threads_sets_every_stage_and_idle_threads_do_not_spin(tmp_path, monkeypatch, capsys):
+    """--threads N is one setting over all stages (and over --set); a resumed run may change it; the
+    CLI makes idle OpenMP threads sleep, so two jobs on one machine do not hold each other's cores."""
+    from prism.cli import main
+    from prism.config import thread_settings
+    from prism.personalize.loop import PersonalizationLoop, PersonalizeConfig
+    from prism.personalize.offline_author import OfflineAuthor
+    cfg = resolve_config("quick", None, ["refine.ppo.threads=2"], **thread_settings(1))
+    assert (cfg.il.train.num_threads, cfg.refine.ppo.threads, cfg.refine.ppo.torch_threads,
+            cfg.personalize.threads) == (1, 1, 1, 1)
+    assert thread_settings(None) == {}
+    with pytest.raises(ConfigError, match="--threads"):
+        thread_settings(0)
+    monkeypatch.delenv("OMP_WAIT_POLICY", raising=False)
+    assert main(["config", "--preset", "quick", "--threads", "1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["personalize"]["threads"] == 1
+    import os
+    assert os.environ["OMP_WAIT_POLICY"] == "PASSIVE"
+    # candidates trained at once share the threads
+    loop = PersonalizationLoop(PersonalizeConfig(instruction="Place the cube on the marked spot", video_envs=0,
+                                                 threads=4, workers=2, goal_input_gain=1.0, gripper_mean_gain=1.0),
+                               tmp_path, "start.pt", OfflineAuthor(), progress=False)
+    from prism.personalize.types import AuthorRequest
+    code = loop.author.propose(AuthorRequest(instruction=loop.cfg.instruction, num_candidates=1, iteration=0,
+                                             intent=loop.state["intent"])).candidates[0].code
+    _, jobs = loop._validate([code], tmp_path)
+    assert jobs[0][1]["ppo"]["threads"] == jobs[0][1]["threads"] == 2

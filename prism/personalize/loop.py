@@ -34,7 +34,7 @@ STATE_FORMAT = "prism-personalize-2"
 # a hybrid run's state at its first human prompt: where an auto run of the same loop can take over
 PREFIX_SNAPSHOT = "state_at_first_prompt.json"
 # config fields that change how a loop runs, not what it computes
-RESULT_NEUTRAL_FIELDS = {"mode", "workers", "executor", "candidate_timeout_s", "memory_mb", "video_envs"}
+RESULT_NEUTRAL_FIELDS = {"mode", "workers", "executor", "candidate_timeout_s", "memory_mb", "video_envs", "threads"}
 
 
 from prism.errors import PersonalizeError  # noqa: E402
@@ -60,6 +60,7 @@ class PersonalizeConfig:
     final_episodes: int = 500
     max_retries: int = 2                 # re-ask the author when every candidate of an iteration failed
     workers: int = 1
+    threads: int = 2                     # CPU threads shared by the candidates trained at once
     executor: str = "local"
     candidate_timeout_s: float = 1800.0
     memory_mb: int = 6000
@@ -100,6 +101,8 @@ class PersonalizeConfig:
         if unknown:     # a typo fails here, before anything trains, not in a worker an hour later
             raise PersonalizeError(f"unknown PPO setting(s) {unknown} in the personalize config; known: "
                                    f"{', '.join(sorted(known))}")
+        if isinstance(self.threads, bool) or not isinstance(self.threads, int) or self.threads < 1:
+            raise PersonalizeError(f"threads must be a whole number >= 1, got {self.threads!r}")
         for name in ("goal_input_gain", "gripper_mean_gain"):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -445,7 +448,7 @@ class PersonalizationLoop:
             ppo = dict(cfg.ppo)
             ppo.update(task=cfg.task, intent=dict(st["intent"]), total_steps=cfg.candidate_steps,
                        seed=cfg.seed + 1000 * st["completed"] + ci,
-                       threads=2 if cfg.workers == 1 else 1, torch_threads=2 if cfg.workers == 1 else 1)
+                       threads=max(1, cfg.threads // cfg.workers), torch_threads=max(1, cfg.threads // cfg.workers))
             jobs.append((ci, {
                 "code": code, "out_dir": str(cdir / "train"), "init_policy": st["base"]["policy"],
                 "fresh": fresh, "dataset": self.dataset, "ppo": ppo, "fitness_episodes": cfg.fitness_episodes,
@@ -487,7 +490,7 @@ class PersonalizationLoop:
         """Revise the intent with the person's words; fitness follows: the best policy is re-scored
         on its own evaluation episodes under the new intent (the goal decides when an episode ends,
         so with an unchanged goal those episodes are exactly what the policy would do)."""
-        from prism.intent import edit_intent, intent_conflicts
+        from prism.intent import intent_conflicts
         from prism.intent.check import shortest_demo_seconds
         st = self.state
         old = self.intent
