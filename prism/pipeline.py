@@ -58,7 +58,12 @@ def train_il_stage(dataset: str | Path, out: str | Path, cfg=None, resume: bool 
     summary = {"stage": "il", "task": task, "success_rate": ev["success_rate"], "success_ci95": ev["success_ci95"],
                "evaluation": ev, "policy": str(out / "best.pt"), "epochs": epochs,
                "train_wall_s": train_summary.get("wall_s"), "wall_s": round(time.perf_counter() - t0, 2),
+               "grad_steps_per_s": train_summary.get("grad_steps_per_s"),
+               "train_time_split_s": train_summary.get("time_split_s"),
                "env_steps": 0, "dataset": str(dataset)}
+    if progress and train_summary.get("time_split_s"):
+        split = ", ".join(f"{k.replace('_', ' ')} {v:.0f} s" for k, v in train_summary["time_split_s"].items())
+        print(f"[il] {train_summary['grad_steps_per_s']:.1f} gradient steps/s ({split})", flush=True)
     _write_json(out / "stage.json", summary)
     return summary
 

@@ -268,6 +268,12 @@ def test_train_overfits_and_writes_outputs(tmp_path, h5file):
     assert train_nll[-1] < -5.0  # per-step NLL of a 3-D action: a std of ~0.05 or less
     assert summary["best_metric_name"] == "valid_nll"
     assert summary["dataset_sha256"] == dataset_sha256(path)
+    # where the time went: the parts are measured and add up to no more than the whole
+    split = summary["time_split_s"]
+    assert set(split) == {"batch", "gradient_step", "validation", "evaluation", "logs_checkpoints"}
+    assert split["gradient_step"] > 0 and split["validation"] > 0 and split["evaluation"] == 0
+    assert sum(split.values()) <= summary["wall_s"] + 0.05
+    assert summary["grad_steps_per_s_step_only"] >= summary["grad_steps_per_s"] > 0
     assert json.loads((out / "summary.json").read_text())["best_epoch"] == summary["best_epoch"]
     cfg_json = json.loads((out / "config.json").read_text())
     assert cfg_json["obs_keys"] == OBS_KEYS and cfg_json["task"] == "PrismLift"

@@ -296,6 +296,9 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
 
         last_row: dict = {}
         status = "completed"
+        # where this invocation's time goes: the gradient step itself vs everything around it
+        split = dict.fromkeys(("batch", "gradient_step", "validation", "evaluation", "logs_checkpoints"), 0.0)
+        steps_run = 0
         epoch, step, loss_sum, loss_count = start_epoch, ts["step_in_epoch"], ts["loss_sum"], ts["loss_count"]
         epoch_rng = _get_rng()
         try:
@@ -311,11 +314,14 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
                     bar.set_description(f"BC epoch {epoch}/{cfg.epochs}", refresh=False)
                 grad_norm_sum = 0.0
                 while step < len(batches):
+                    t0 = time.perf_counter()
                     batch = train_ds.get_batch(batches[step], device=device)
                     if cfg.obs_noise > 0:  # seeded per (epoch, step): resuming replays the same noise
                         g = torch.Generator().manual_seed(cfg.seed * 1_000_003 + epoch * 100_003 + step)
                         noise = torch.randn(batch["obs"].shape, generator=g).to(batch["obs"].device)
                         batch = dict(batch, obs=batch["obs"] + cfg.obs_noise * policy.obs_std * noise)
+                    t1 = time.perf_counter()
+                    split["batch"] += t1 - t0
                     loss = masked_nll(policy, batch)
                     if not torch.isfinite(loss):
                         raise TrainingError(
@@ -332,6 +338,8 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
                             + (f"{last_path} keeps the last good state (epoch {ts['epoch_completed']})"
                                if last_path.exists() else "no checkpoint was written yet"))
                     optimizer.step()
+                    split["gradient_step"] += time.perf_counter() - t1
+                    steps_run += 1
                     grad_norm_sum += float(gn)
                     loss_sum += float(loss.detach())
                     loss_count += 1
@@ -343,8 +351,11 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
 
                 # ---- end of epoch: validation, evaluation, logs, checkpoints -----------------
                 train_nll = loss_sum / max(loss_count, 1)
+                t0 = time.perf_counter()
                 valid_nll = (evaluate_nll(policy, valid_ds, cfg.batch_size, cfg.max_valid_batches, str(device))
                              if valid_ds is not None else None)
+                t1 = time.perf_counter()
+                split["validation"] += t1 - t0
                 eval_success = None
                 if evaluate_fn is not None and (epoch % cfg.eval_every_epochs == 0 or epoch == cfg.epochs):
                     policy.eval()
@@ -353,6 +364,8 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
                     policy.train()
                     if not math.isfinite(eval_success):
                         raise TrainingError(f"evaluate_fn returned {eval_success} at epoch {epoch}")
+                t2 = time.perf_counter()
+                split["evaluation"] += t2 - t1
                 wall = ts["wall_s"] + (time.time() - t_start)
                 row = {"epoch": epoch, "train_nll": train_nll, "valid_nll": valid_nll,
                        "eval_success": eval_success, "wall_s": wall}
@@ -368,6 +381,8 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
                     if eval_success is not None:
                         writer.add_scalar("eval/success", eval_success, epoch)
                     writer.add_scalar("time/wall_s", wall, epoch)
+                    if split["gradient_step"] > 0:
+                        writer.add_scalar("time/grad_steps_per_s", steps_run / split["gradient_step"], epoch)
                     writer.flush()
 
                 value = {"eval_success": eval_success, "valid_nll": valid_nll, "train_nll": train_nll}[metric_name]
@@ -378,6 +393,7 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
                         save_checkpoint(best_path, policy, dict(base_meta, epoch=epoch, best_metric=float(value),
                                                                 best_metric_name=metric_name, metrics=row))
                 save_last(epoch, 0, 0.0, 0, _get_rng())
+                split["logs_checkpoints"] += time.perf_counter() - t2
                 ts["epoch_completed"], ts["step_in_epoch"] = epoch, 0
                 step, loss_sum, loss_count = 0, 0.0, 0
         except KeyboardInterrupt:
@@ -408,6 +424,11 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
                 "final_valid_nll": last_row.get("valid_nll"),
                 "final_eval_success": last_row.get("eval_success"),
                 "wall_s": ts["wall_s"] + (time.time() - t_start),
+                # this invocation's: gradient steps per second of the whole and of the step alone
+                "time_split_s": {k: round(v, 2) for k, v in split.items()},
+                "grad_steps_per_s": round(steps_run / max(time.time() - t_start, 1e-9), 2),
+                "grad_steps_per_s_step_only": round(steps_run / split["gradient_step"], 2)
+                if split["gradient_step"] > 0 else None,
                 "dataset_path": str(dataset_path),
                 "dataset_sha256": sha,
                 "extra_datasets": extra_info,
