@@ -70,10 +70,20 @@ def asset_dir(root: str | Path | None = None) -> Path:
     return root
 
 
+# The visual meshes (134k triangles) are vertex-clustered on this grid (to ~11k): a 480x360 frame then
+# renders as fast as the default scene's under software GL, and the arm looks the same at that size.
+VISUAL_CELL = 0.012
+
+
 @functools.lru_cache(maxsize=4)
 def _mesh_bytes(root: Path) -> tuple[tuple[str, bytes], ...]:
-    files = sorted(set(VISUAL_MESHES.values()) | set(COLLISION_MESHES.values()))
-    return tuple((f.replace("/", "_"), (root / "meshes" / f).read_bytes()) for f in files)
+    out = []
+    for f in sorted(set(VISUAL_MESHES.values()) | set(COLLISION_MESHES.values())):
+        raw = (root / "meshes" / f).read_bytes()
+        if f.startswith("visual/"):
+            raw = stl_bytes(*cluster_vertices(read_stl(root / "meshes" / f), VISUAL_CELL))
+        out.append((asset_file(f), raw))
+    return tuple(out)
 
 
 def mesh_assets(root: str | Path | None = None) -> dict[str, bytes]:
@@ -81,6 +91,28 @@ def mesh_assets(root: str | Path | None = None) -> dict[str, bytes]:
 
     Passing the bytes keeps the scene XML (and its hash) free of this machine's install path."""
     return dict(_mesh_bytes(asset_dir(root)))
+
+
+def cluster_vertices(tri: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """Decimate a triangle soup ((3T, 3) vertices) by vertex clustering: vertices in one ``cell``-sized
+    grid cube merge into their mean; collapsed and duplicate triangles go. Returns (vertices, faces)."""
+    key = np.floor(tri / cell).astype(np.int64)
+    uniq, inv = np.unique(key, axis=0, return_inverse=True)
+    inv = inv.reshape(-1)
+    verts = np.zeros((len(uniq), 3))
+    np.add.at(verts, inv, tri)
+    verts /= np.bincount(inv)[:, None]
+    faces = inv.reshape(-1, 3)
+    faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
+    first = np.unique(np.sort(faces, axis=1), axis=0, return_index=True)[1]
+    return verts, faces[np.sort(first)]
+
+
+def stl_bytes(verts: np.ndarray, faces: np.ndarray) -> bytes:
+    """A binary STL file of a mesh (MuJoCo computes the normals itself)."""
+    rec = np.zeros(len(faces), np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]))
+    rec["v"] = verts[faces]
+    return b"\0" * 80 + np.uint32(len(faces)).tobytes() + rec.tobytes()
 
 
 def asset_file(mesh_file: str) -> str:

@@ -321,7 +321,8 @@ def _panda_parts() -> dict[str, str]:
     assets += ('\n    <material name="panda_white" rgba="0.95 0.99 0.92 1" specular="0.4" shininess="0.4"/>')
     return {
         "model": "_panda",
-        "comment": f"\n  <!-- arm meshes: {pa.DIST}=={pa.PINNED_VERSION} ({pa.ASSET_SUBDIR}) -->",
+        "comment": (f"\n  <!-- arm meshes: {pa.DIST}=={pa.PINNED_VERSION} ({pa.ASSET_SUBDIR}), visual meshes "
+                    f"vertex-clustered to {pa.VISUAL_CELL * 1000:g} mm -->"),
         "defaults": ('\n    <default class="panda_visual"><geom type="mesh" contype="0" conaffinity="0" group="1" '
                      'material="panda_white"/></default>'
                      f'\n    <default class="arm_col"><geom type="capsule" contype="{ARM_CONTYPE}" conaffinity="0" '
@@ -329,7 +330,7 @@ def _panda_parts() -> dict[str, str]:
         "assets": assets,
         "collide": f' conaffinity="{FURNITURE_CONAFFINITY}"',
         "cameras": (f'\n    <camera name="front34" {_look_at((1.35, -0.95, 1.05), (0.30, 0.12, 0.22))}/>'
-                    f'\n    <camera name="pad" {_look_at((0.58, -0.06, 0.40), (0.26, 0.28, 0.03))}/>'),
+                    f'\n    <camera name="pad" {_look_at((0.40, -0.02, 0.17), (0.25, 0.28, 0.02))}/>'),
         "links": links,
     }
 
