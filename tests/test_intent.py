@@ -136,6 +136,9 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
     ("place the cube on the mark, lift it at least 8 cm while carrying it", "place_on_pad", {"min_carry_height": 0.08}),
     ("place it on the target and don't throw it", "place_on_pad", {"no_toss": None}),
     ("place it on the target and put it down gently", "place_on_pad", {"gentle_release": 0.1}),
+    ("Place the cube at the marked location without flipping it", "place_on_pad", {"upright": 15.0}),
+    ("Drop the cube into the cupboard", "toss_into_cupboard", {}),     # its destination, not a placement
+    ("Place the cube 3 cm from the pad centre at most", "place_on_pad", {}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)
@@ -147,6 +150,8 @@ def test_instruction_paraphrases(text, goal, constraints):
             assert got[name] == pytest.approx(v), (text, name)
     if text.endswith("far side of the table"):
         assert intent.goal.region == "back"
+    if text.endswith("centre at most"):
+        assert intent.goal.tolerance_m == pytest.approx(0.03)      # the stated number, not "centre" x 0.8
 
 
 @pytest.mark.parametrize("text,region,constraints", [
@@ -157,6 +162,7 @@ def test_instruction_paraphrases(text, goal, constraints):
     # region phrasings beyond "<side> half"
     ("move the cube to the back of the table, slowly", "back", {"speed_limit"}),
     ("Put the cube on the table's right side", "right", set()),
+    ("Put the cube near the front edge of the table", "front", set()),
     ("place the cube into the left-hand part of the table", "left", set()),
 ])
 def test_region_goals_and_what_is_avoided(text, region, constraints):

@@ -33,7 +33,8 @@ GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked sp
               "place it on a half of the table (e.g. 'put the cube down on the left half of the table')")
 
 # "on the left half", "to the table's back side", "into the left-hand part", "to the back of the table"
-_REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards)\s+the\s+(?:robot'?s\s+|table'?s\s+)?"
+_REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by|along)\s+the\s+"
+                        r"(?:robot'?s\s+|table'?s\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?"
                         r"(?:\s*(?:half|side|part|end|portion|area|edge)\b|\s+of\s+the\s+table\b)")
 
@@ -74,10 +75,12 @@ def _goal_from_text(clauses, text: str):
     """(goal or None, the clause texts that stated it, contradictions)."""
     norm = L.normalize(text)
     toss = [phrase for cl in clauses for kind, phrase in cl.intents if kind == "toss"]
+    into_cupboard = set()      # clauses whose destination is the cupboard: a "drop / put it" there is that goal
     for cl in clauses:
         m = _CUPBOARD_GOAL_RE.search(cl.norm)
         if m and not L.negated_before(cl.norm, m.start()) and not L.RX["avoid"].search(cl.norm):
             toss.append(cl.text)
+            into_cupboard.add(id(cl))
     region = None
     region_clauses = []
     for cl in clauses:
@@ -89,7 +92,7 @@ def _goal_from_text(clauses, text: str):
         m = _goal_region(norm)
         if m:
             region = _REGION_ALIASES.get(m.group(1), m.group(1))
-    place = [h.phrase for cl in clauses for h in cl.hits
+    place = [h.phrase for cl in clauses if id(cl) not in into_cupboard for h in cl.hits
              if h.mention and h.primitive == "place" and not _is_contrast(h.phrase)]
     problems = []
     if toss and (place or region):

@@ -303,7 +303,7 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
     elif not gripper_ctx:
         m_up = RX["upright"].search(n)
         m_rot = RX["rotate"].search(n)
-        if m_up or (m_rot and _negated_before(n, m_rot.start())):
+        if m_up or (m_rot and _negated_before(n, m_rot.start())) or m_flip:   # m_flip: "without flipping it"
             hit("upright")
     tighter_tilt = bool(RX["upright"].search(n) and re.search(r"\btighter\b", n))
     if RX["more_upright"].search(n) or tighter_tilt:
@@ -399,7 +399,8 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
     if RX["target"].search(n) or RX["put_down"].search(n) or RX["release"].search(n) or \
             (RX["on_table"].search(n) and RX["place_verb"].search(n)):
         hit("place")
-    if RX["precise"].search(n) and not RX["more_precise"].search(n):
+    if RX["precise"].search(n) and not RX["more_precise"].search(n) and \
+            not re.search(r"\d\s*(?:mm|cm|centimet\w*|millimet\w*|m)\b", n):   # a stated tolerance wins
         hit("place", scale={"tolerance_m": 0.8})
     if RX["more_precise"].search(n) and not tighter_tilt:
         hit("place", scale={"tolerance_m": _factor(0.67, n), "weight": _factor(1.25, n)})
@@ -473,7 +474,8 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
         if "place" in prims or RX["target"].search(n):
             qualified = re.search(r"\b(?:within|inside|less than|under|at most|no more than|no further than|"
                                   r"tolerance|accuracy|precision|error of|to)\W*$", before) or \
-                re.search(r"^\W*(?:tolerance|accuracy|precision|or (?:less|closer|better))\b", after)
+                re.search(r"^\W*(?:tolerance|accuracy|precision|or (?:less|closer|better))\b", after) or \
+                re.search(r"\b(?:at most|at the most|or less|or closer|max(?:imum)?)\W*$", n[pos + len(txt):])
             complaint = re.search(r"^\s*(?:off|away|short|from|wide|too far|to the (?:left|right)|out)\b", after) \
                 or RX["more_precise"].search(n)
             if complaint and not qualified:     # "it stops 5 cm off the mark": be more precise
