@@ -139,6 +139,9 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
     ("Place the cube at the marked location without flipping it", "place_on_pad", {"upright": 15.0}),
     ("Drop the cube into the cupboard", "toss_into_cupboard", {}),     # its destination, not a placement
     ("Place the cube 3 cm from the pad centre at most", "place_on_pad", {}),
+    ("Throw the cube into the shelf but don't let the gripper tilt", "toss_into_cupboard", {"gripper_down": 20.0}),
+    ("Place the cube on the target; keep the hand facing the table", "place_on_pad", {"gripper_down": 20.0}),
+    ("place the cube on the pad on the left", "place_on_pad", {}),      # where the pad is, not a region goal
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)
@@ -163,6 +166,7 @@ def test_instruction_paraphrases(text, goal, constraints):
     ("move the cube to the back of the table, slowly", "back", {"speed_limit"}),
     ("Put the cube on the table's right side", "right", set()),
     ("Put the cube near the front edge of the table", "front", set()),
+    ("Place the cube on the left and keep it low", "left", {"max_height"}),
     ("place the cube into the left-hand part of the table", "left", set()),
 ])
 def test_region_goals_and_what_is_avoided(text, region, constraints):

@@ -36,7 +36,9 @@ GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked sp
 _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by|along)\s+the\s+"
                         r"(?:robot'?s\s+|table'?s\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?"
-                        r"(?:\s*(?:half|side|part|end|portion|area|edge)\b|\s+of\s+the\s+table\b)")
+                        r"(?:\s*(?:half|side|part|end|portion|area|edge)\b|\s+of\s+the\s+table\b)"
+                        # "place it on the left": left / right alone, where the clause or sentence ends
+                        r"|\b(?:on|onto)\s+the\s+(left|right)(?=\s*(?:$|[,.;!]|and\b|but\b|while\b|then\b))")
 
 _REGION_ALIASES = {"far": "back", "rear": "back", "near": "front"}
 _CUPBOARD_GOAL_RE = re.compile(r"\b(?:in|into|inside)\s+(?:the\s+)?(?:cupboard|cabinet|shelf|closet|cubby|bin)\b")
@@ -68,7 +70,11 @@ def _goal_region(norm: str):
     """The first region mention that is a destination: not the object of an avoid word just before
     it (*"avoid the left half"*, *"stay away from the left side"*), wherever else the clause avoids
     something (*"put it on the left half while avoiding the cupboard"*)."""
-    return next((m for m in _REGION_RE.finditer(norm) if not L.avoided(norm, m)), None)
+    for m in _REGION_RE.finditer(norm):
+        if L.avoided(norm, m) or (m.group(2) and L.RX["target"].search(norm)):
+            continue            # a bare "on the left" next to the pad says where the pad is
+        return m
+    return None
 
 
 def _goal_from_text(clauses, text: str):
@@ -86,12 +92,12 @@ def _goal_from_text(clauses, text: str):
     for cl in clauses:
         m = _goal_region(cl.norm)
         if m and not L.negated_before(cl.norm, m.start()):
-            region = _REGION_ALIASES.get(m.group(1), m.group(1))
+            region = _REGION_ALIASES.get(m.group(1) or m.group(2), m.group(1) or m.group(2))
             region_clauses.append(cl.text)
     if region is None:
         m = _goal_region(norm)
         if m:
-            region = _REGION_ALIASES.get(m.group(1), m.group(1))
+            region = _REGION_ALIASES.get(m.group(1) or m.group(2), m.group(1) or m.group(2))
     place = [h.phrase for cl in clauses if id(cl) not in into_cupboard for h in cl.hits
              if h.mention and h.primitive == "place" and not _is_contrast(h.phrase)]
     problems = []

@@ -138,7 +138,10 @@ RX = {
     # gripper
     "gripper": re.compile(r"\b(?:gripper|hand|fingers|end effector|eef|wrist|claw|tool|tcp)\b"),
     "down_dir": re.compile(r"\b(?:down|downward\w*|vertical\w*|straight|perpendicular|top down|from above|"
-                           r"from the top|pointing)\b"),
+                           r"from the top|pointing|facing the table)\b"),
+    # "don't let the gripper tilt", "keep the hand level": the tilt word is about the gripper
+    "gripper_tilt": re.compile(r"\b(?:gripper|hand|end effector|eef|wrist|claw|tool|tcp)(?: \w+){0,2} "
+                               r"(?:tilt\w*|tip\w*|lean\w*|level|skew\w*|wobbl\w*)\b"),
     "top_grasp": re.compile(r"\b(?:top down grasp\w*|(?:grasp|grab|pick|approach|reach|come)\w*(?: \w+){0,3} "
                             r"from (?:directly )?(?:above|the top))\b"),
     # stages
@@ -292,7 +295,8 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
 
     n = norm
     # -- gripper orientation (before upright: "keep the gripper vertical" is not about the cube)
-    gripper_ctx = bool(RX["gripper"].search(n) and RX["down_dir"].search(n)) or bool(RX["top_grasp"].search(n))
+    gripper_ctx = bool(RX["gripper"].search(n) and RX["down_dir"].search(n)) or bool(RX["top_grasp"].search(n)) \
+        or bool(RX["gripper_tilt"].search(n))
     if gripper_ctx:
         hit("gripper_down")
 
