@@ -740,22 +740,11 @@ BUG_REPORT = ("prism: this is a bug in PRISM {version}, not a problem with your 
               "the PRISM maintainers with the command line and the traceback above")
 
 
-def _choose_omp_wait_policy() -> None:
-    """Before PyTorch loads (workers inherit it): idle OpenMP threads sleep instead of spinning.
-    Spinning pools hold the cores another job's threads need: two `prism bench ppo` at once with
-    libgomp's default ran more than 7x slower than one alone, and a spinning job beside a sleeping
-    one fell to 0.27 of its idle speed; with both sleeping each kept 0.93-0.97 of its idle speed.
-    Alone, sleeping costs 28 % of PPO throughput (docs/results.md), so an OMP_WAIT_POLICY already
-    set (e.g. empty, libgomp's default, on a machine of one's own) is left as it is."""
-    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-
-
 def main(argv=None) -> int:
     """Run one command. Exit status: 0 done, 2 bad input (a PrismError or a path problem, printed
     as one line ``prism: error: <message>``; argparse uses 2 for bad options too), 130 interrupted,
     1 a bug (any other exception: its traceback and a line saying where to report it)."""
     args = build_parser().parse_args(argv)
-    _choose_omp_wait_policy()
     from prism.interrupt import install_sigint_handler
     install_sigint_handler()
     try:

@@ -111,9 +111,8 @@ def test_stage_flags_default_to_the_config_and_win_over_set():
     assert f"(default: {RunConfig().refine.ppo.num_envs}; setting refine.ppo.num_envs)" in " ".join(sub.split())
 
 
-def test_threads_sets_every_stage_and_idle_threads_do_not_spin(tmp_path, monkeypatch, capsys):
-    """--threads N is one setting over all stages (and over --set); a resumed run may change it; the
-    CLI makes idle OpenMP threads sleep, so two jobs do not hold each other's cores."""
+def test_threads_sets_every_stage(tmp_path, capsys):
+    """--threads N is one setting over all stages (and over --set); a resumed run may change it."""
     from prism.cli import main
     from prism.config import thread_settings
     from prism.personalize.loop import PersonalizationLoop, PersonalizeConfig
@@ -124,14 +123,8 @@ def test_threads_sets_every_stage_and_idle_threads_do_not_spin(tmp_path, monkeyp
     assert thread_settings(None) == {}
     with pytest.raises(ConfigError, match="--threads"):
         thread_settings(0)
-    import os
-    monkeypatch.delenv("OMP_WAIT_POLICY", raising=False)
     assert main(["config", "--preset", "quick", "--threads", "1", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["personalize"]["threads"] == 1
-    assert os.environ["OMP_WAIT_POLICY"] == "PASSIVE"
-    monkeypatch.setenv("OMP_WAIT_POLICY", "")                # the user's choice stays
-    assert main(["config", "--json"]) == 0 and os.environ["OMP_WAIT_POLICY"] == ""
-    capsys.readouterr()
     # candidates trained at once share the threads
     loop = PersonalizationLoop(PersonalizeConfig(instruction="Place the cube on the marked spot", video_envs=0,
                                                  threads=4, workers=2, goal_input_gain=1.0, gripper_mean_gain=1.0),
