@@ -77,6 +77,11 @@ def _goal_region(norm: str):
     return None
 
 
+def _region_name(m) -> str:
+    word = m.group(1) or m.group(2)        # "<side> half" or a bare "on the left"
+    return _REGION_ALIASES.get(word, word)
+
+
 def _goal_from_text(clauses, text: str):
     """(goal or None, the clause texts that stated it, contradictions)."""
     norm = L.normalize(text)
@@ -92,12 +97,12 @@ def _goal_from_text(clauses, text: str):
     for cl in clauses:
         m = _goal_region(cl.norm)
         if m and not L.negated_before(cl.norm, m.start()):
-            region = _REGION_ALIASES.get(m.group(1) or m.group(2), m.group(1) or m.group(2))
+            region = _region_name(m)
             region_clauses.append(cl.text)
     if region is None:
         m = _goal_region(norm)
         if m:
-            region = _REGION_ALIASES.get(m.group(1) or m.group(2), m.group(1) or m.group(2))
+            region = _region_name(m)
     place = [h.phrase for cl in clauses if id(cl) not in into_cupboard for h in cl.hits
              if h.mention and h.primitive == "place" and not _is_contrast(h.phrase)]
     problems = []

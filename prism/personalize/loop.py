@@ -554,8 +554,8 @@ class PersonalizationLoop:
         for e in pool:
             m = new.evaluate(load_final_states(e["episodes"]))
             success = float(np.mean(m["success"])) if len(m["success"]) else 0.0
-            items = float(np.mean([np.mean(m[k]) for k in new.metric_names])) if len(m["success"]) else 0.0
             rates = {k: float(np.mean(m[k])) if len(m["success"]) else 0.0 for k in new.metric_names}
+            items = float(np.mean(list(rates.values())))
             scored.append((success, items, e["iteration"], {**e, "metrics": {**e.get("metrics", {}), **rates}}))
         success, items, _, chosen = max(scored, key=lambda t: t[:3])
         before = (st["best"]["iteration"], st["best"]["fitness"])
