@@ -115,6 +115,7 @@ class PrismParser(argparse.ArgumentParser):
         self.inputs: dict[str, tuple[str, list, object]] = {}   # dest -> (option, [(alias dest, spelling)], default)
         self.needed: dict[str, str] = {}                         # dest -> option, required after the rules
         self.resumable = False
+        self.setting_flags: dict[str, str] = {}                  # dest -> settings key (see _every_setting)
 
     def _with_needed_marked(self, fmt):
         """``fmt()`` with the actions that the rules require marked required, for the usage line."""
@@ -154,6 +155,11 @@ class PrismParser(argparse.ArgumentParser):
             ns.out, ns.resume = ns.resume, True
         if self.resumable and ns.resume and ns.out is None:
             self.error("--resume continues the work in --out: give --out DIR (or --resume DIR)")
+        # --<settings key> VALUE is one more --set KEY=VALUE, after those of --set
+        given = [f"{key}={value}" for dest, key in self.setting_flags.items()
+                 if (value := vars(ns).pop(dest, None)) is not None]
+        if given:
+            ns.sets = (getattr(ns, "sets", None) or []) + given
         missing = [option for dest, option in self.needed.items() if getattr(ns, dest, None) in (None, [])]
         if missing:
             self.error(f"the following arguments are required: {', '.join(missing)}")
@@ -226,6 +232,39 @@ def _setting(sp: PrismParser, flag: str, type, key: str, help: str = "", choices
     sp.add_argument(flag, type=type, default=None, choices=choices, dest=key.replace(".", "__"),
                     metavar=None if choices else flag.lstrip("-").replace("-", "_").upper(),
                     help=f"{help + ' ' if help else ''}(default: {_config_value(key)}; setting {key})")
+
+
+def _setting_leaves(node, prefix: str = ""):
+    """(dotted key, value) of every field of the run settings, depth first (mappings are one field)."""
+    from dataclasses import fields, is_dataclass
+    for f in fields(node):
+        value = getattr(node, f.name)
+        if is_dataclass(value):
+            yield from _setting_leaves(value, f"{prefix}{f.name}.")
+        else:
+            yield f"{prefix}{f.name}", value
+
+
+def _every_setting(sp: PrismParser, *sections: str, skip: tuple[str, ...] = ()) -> None:
+    """One flag per field of the run settings under ``sections`` (all when none), spelt as its key in
+    `prism config` (``--refine.ppo.num_envs 64``; the value is read as YAML, like --set's), so every
+    field can be set from the command line and its default is shown in --help. Fields that already
+    have a flag in ``sp`` (``--envs``, or one named in ``skip``) keep only that one; per-stage seeds
+    follow --seed."""
+    from prism.config import PRESETS, STAGE_SEEDS
+    taken = {act.dest for act in sp._actions}
+    seeds = {".".join(p) for p in STAGE_SEEDS}
+    group = sp.add_argument_group(
+        "every setting", "one flag per field of `prism config` (defaults: the default preset's); "
+                         "over --config and --set, under the flags above")
+    for key, default in _setting_leaves(PRESETS["default"]):
+        if (sections and not key.startswith(tuple(s + "." for s in sections))) \
+                or key.replace(".", "__") in taken or key in seeds or key in skip:
+            continue
+        dest = "setting:" + key
+        group.add_argument("--" + key, dest=dest, metavar="VALUE", default=None,
+                           help=f"(default: {json.dumps(default, default=list)})")
+        sp.setting_flags[dest] = key
 
 
 def _settings(a, prefix: str) -> dict:
@@ -561,6 +600,7 @@ def build_parser() -> argparse.ArgumentParser:
     _setting(t, "--seed", int, "il.train.seed")
     _setting(t, "--eval-episodes", int, "il.train.eval_episodes")
     _setting(t, "--final-episodes", int, "il.final_episodes")
+    _every_setting(t, "il")
     t.set_defaults(func=cmd_il_train)
 
     e = _command(sub, "eval", "evaluate a policy",
@@ -600,6 +640,7 @@ def build_parser() -> argparse.ArgumentParser:
     rf.add_argument("--ablate", action="store_true", help="PRISM vs gamma=0 vs fresh init, same budget")
     rf.add_argument("--seeds", type=int, default=1, help="with --ablate: seeds --seed .. --seed + K - 1")
     _out(rf, "the stage directory (policy.pt, last.pt, metrics)", resumable=True)
+    _every_setting(rf, "refine")
     rf.set_defaults(func=cmd_refine)
 
     pe = _command(sub, "personalize", "instruction-to-reward loop with human feedback",
@@ -632,6 +673,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="do not ask before training (without a terminal it never asks)")
     pe.add_argument("--seed", type=int, default=0)
     pe.add_argument("--out", required=True, help="the stage directory (policy.pt, intent.json, iterations)")
+    _every_setting(pe, "personalize", skip=tuple(f"personalize.{k}" for k in (
+        "task", "instruction", "mode", "workers", "executor", "goal_input_gain", "gripper_mean_gain")))
     pe.set_defaults(func=cmd_personalize)
 
     it = _command(sub, "intent", "compile an instruction into an intent and print its success predicate",
@@ -661,6 +704,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="seeds every stage (default: 0, or the config's `seed`)")
     _config_options(ru)
     ru.add_argument("--force", action="store_true", help="overwrite an existing run directory")
+    _every_setting(ru, skip=("seed", "augment.enabled", "personalize.instruction"))
     ru.set_defaults(func=cmd_run)
 
     cf = _command(sub, "config", "print the resolved settings of `prism run`: every field, defaults < preset "
@@ -668,6 +712,7 @@ def build_parser() -> argparse.ArgumentParser:
     cf.add_argument("--preset", choices=["quick", "default"], default="default")
     _config_options(cf)
     cf.add_argument("--json", action="store_true", help="print JSON instead of YAML")
+    _every_setting(cf)
     cf.set_defaults(func=cmd_config)
 
     co = _command(sub, "compare", "hybrid vs auto vs eureka-only over seeds (paper Fig. 3)",

@@ -213,7 +213,7 @@ def resolve_config(preset: str = "default", config_file: str | Path | None = Non
         cfg = override(cfg, data, where=f"config file {config_file}")
     data = parse_set(sets)
     _refuse_stage_seeds(data, "--set")
-    cfg = override(cfg, data, where="--set")
+    cfg = override(cfg, data, where="command line (--set, --<setting>)")
     given = {k: v for k, v in flags.items() if v is not None}
     if given:
         cfg = override(cfg, given, where="command line")

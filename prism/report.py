@@ -9,13 +9,18 @@ from pathlib import Path
 import numpy as np
 
 
+# the report shows videos at this size (4:3, both multiples of the encoder's 8-pixel blocks); rendering
+# larger only costs time
+REPORT_VIDEO_SIZE = (416, 312)
+
+
 def record_policy_videos(policy, task: str, out_dir: str | Path, seed: int = 0, num_envs: int = 6,
                          camera: str = "front", width: int = 480, height: int = 360) -> dict[str, str]:
     """Run ``num_envs`` seeded episodes; save one success and one failure (if any) as mp4.
 
     ``policy`` is a checkpoint path, a GMMRNNPolicy, or "scripted" (the task's scripted expert)."""
     from prism.evaluate import PolicyRunner
-    from prism.sim.render import render_state, write_video
+    from prism.sim.render import render_snapshot, snapshot, write_video
     from prism.sim.vec_env import BatchedEnv
 
     env = BatchedEnv(task, num_envs, seed=seed, threads=2, autoreset=False)
@@ -32,7 +37,8 @@ def record_policy_videos(policy, task: str, out_dir: str | Path, seed: int = 0, 
             policy = getattr(model, "actor", model)
         runner = PolicyRunner(policy, num_envs, mode="low_noise", seed=seed)
         act = runner.act
-    frames = [[render_state(env, i, camera, width, height)] for i in range(num_envs)]
+    # physics snapshots per step, rendered afterwards for the (at most two) episodes kept
+    snaps = [[snapshot(env, i)] for i in range(num_envs)]
     finished = np.zeros(num_envs, bool)
     success = np.zeros(num_envs, bool)
     for _ in range(env.horizon):
@@ -40,7 +46,7 @@ def record_policy_videos(policy, task: str, out_dir: str | Path, seed: int = 0, 
         a[finished] = 0.0
         obs, _, _, _, info = env.step(a)
         for i in np.flatnonzero(~finished):
-            frames[i].append(render_state(env, i, camera, width, height))
+            snaps[i].append(snapshot(env, i))
         if "episode" in info:
             rows = info["final_rows"]
             new = ~finished[rows]
@@ -53,7 +59,8 @@ def record_policy_videos(policy, task: str, out_dir: str | Path, seed: int = 0, 
     for label, mask in (("success", success), ("failure", ~success)):
         idx = np.flatnonzero(mask)
         if len(idx):
-            vids[label] = str(write_video(frames[idx[0]], out / f"{label}.mp4"))
+            frames = [render_snapshot(env, sn, camera, width, height) for sn in snaps[idx[0]]]
+            vids[label] = str(write_video(frames, out / f"{label}.mp4"))
     return vids
 
 
@@ -68,7 +75,7 @@ def _video_tag(path: Path) -> str:
     if not path.exists():
         return ""
     data = base64.b64encode(path.read_bytes()).decode()
-    return (f'<figure><video controls muted loop width="400" src="data:video/mp4;base64,{data}"></video>'
+    return (f'<figure><video controls muted loop width="{REPORT_VIDEO_SIZE[0]}" src="data:video/mp4;base64,{data}"></video>'
             f"<figcaption>{html.escape(path.parent.name)}/{html.escape(path.name)}</figcaption></figure>")
 
 

@@ -111,6 +111,32 @@ def test_stage_flags_default_to_the_config_and_win_over_set():
     assert f"(default: {RunConfig().refine.ppo.num_envs}; setting refine.ppo.num_envs)" in " ".join(sub.split())
 
 
+def test_every_setting_has_a_flag_with_its_default():
+    """Each field of the run settings is a flag spelt as its `prism config` key (the value read as
+    YAML); it wins over --set, a field with a short flag keeps only that one, bad values name the key."""
+    import subprocess
+    import sys
+
+    from prism.cli import _setting_leaves, build_parser
+    p = build_parser()
+    run_help = " ".join(p._subparsers._group_actions[0].choices["run"].format_help().split())
+    for key, default in _setting_leaves(RunConfig()):
+        if key in ("seed", "augment.enabled", "personalize.instruction") or key.endswith(".seed"):
+            assert f"--{key} VALUE" not in run_help          # --seed, --no-augment, --instruction
+        else:
+            assert f"--{key} VALUE (default: {json.dumps(default, default=list)})" in run_help, key
+    a = p.parse_args(["config", "--set", "il.train.epochs=3", "--il.train.epochs", "7",
+                      "--refine.ppo.bc_segments", "[reach, grasp]", "--personalize.ppo", "{num_envs: 64}"])
+    cfg = resolve_config("default", a.config, a.sets)
+    assert cfg.il.train.epochs == 7 and cfg.refine.ppo.bc_segments == ("reach", "grasp")
+    assert cfg.personalize.ppo["num_envs"] == 64 and cfg.personalize.ppo["actor_lr"] == RunConfig().personalize.ppo["actor_lr"]
+    refine_help = p._subparsers._group_actions[0].choices["refine"].format_help()
+    assert "--refine.ppo.num_envs" not in refine_help and "--il.train.epochs" not in refine_help   # --envs; not refine's
+    res = subprocess.run([sys.executable, "-m", "prism.cli", "config", "--refine.ppo.num_envs", "many"],
+                         capture_output=True, text=True)
+    assert res.returncode == 2 and "'refine.ppo.num_envs': expected int, got 'many'" in res.stderr
+
+
 def test_threads_sets_every_stage(tmp_path, capsys):
     """--threads N is one setting over all stages (and over --set); a resumed run may change it."""
     from prism.cli import main

@@ -36,11 +36,24 @@ def _renderer(model, width: int, height: int):
 
 def render_state(env, i: int = 0, camera: str = "front", width: int = 480, height: int = 360) -> np.ndarray:
     """RGB frame (H, W, 3) uint8 of env i of a BatchedEnv in its current state."""
+    return render_snapshot(env, snapshot(env, i), camera, width, height)
+
+
+def snapshot(env, i: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Env i's physics and control state, enough to render that moment later (a few hundred bytes)."""
+    return env._phys[i].copy(), env._ctrl[i].copy()
+
+
+def render_snapshot(env, snap: tuple[np.ndarray, np.ndarray], camera: str = "front", width: int = 480,
+                    height: int = 360) -> np.ndarray:
+    """RGB frame of a :func:`snapshot`: recording snapshots and rendering only the episodes kept
+    costs a rollout's rendering once per kept episode, not once per env."""
     import mujoco
 
     renderer, data = _renderer(env.model, width, height)
-    mujoco.mj_setState(env.model, data, env._phys[i], env.phys_spec)
-    mujoco.mj_setState(env.model, data, env._ctrl[i], env.ctrl_spec)
+    phys, ctrl = snap
+    mujoco.mj_setState(env.model, data, phys, env.phys_spec)
+    mujoco.mj_setState(env.model, data, ctrl, env.ctrl_spec)
     mujoco.mj_forward(env.model, data)
     renderer.update_scene(data, camera=camera)
     return renderer.render().copy()
