@@ -1,0 +1,28 @@
+"""Report videos: rollouts are recorded as physics snapshots and only the episodes kept are rendered."""
+import imageio.v2 as imageio
+import numpy as np
+
+from prism.report import record_policy_videos
+from prism.sim.render import render_snapshot, render_state, snapshot
+from prism.sim.vec_env import BatchedEnv
+
+
+def test_a_snapshot_renders_the_frame_of_its_moment():
+    env = BatchedEnv("PickToss", 2, seed=3, threads=1, autoreset=False)
+    env.reset(seed=3)
+    before = snapshot(env, 1)
+    first = render_state(env, 1, width=96, height=72)
+    for _ in range(15):
+        env.step(np.tile([0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], (2, 1))[:, : env.single_action_space.shape[0]])
+    assert not np.array_equal(render_state(env, 1, width=96, height=72), first)      # the arm moved
+    assert np.array_equal(render_snapshot(env, before, width=96, height=72), first)
+
+
+def test_videos_film_the_whole_episode_at_the_size_asked(tmp_path):
+    vids = record_policy_videos("scripted", "PickToss", tmp_path, seed=5, num_envs=2, width=96, height=72)
+    assert set(vids) == {"success"}          # the scripted expert succeeds on both
+    frames = np.stack([f for f in imageio.get_reader(vids["success"], "ffmpeg")])   # its len() is inf
+    assert frames.shape[1:] == (72, 96, 3)
+    env = BatchedEnv("PickToss", 2, seed=5, threads=1, autoreset=False)
+    assert 10 < len(frames) <= env.horizon + 1
+    assert np.abs(frames[0].astype(int) - frames[-1].astype(int)).mean() > 1.0    # not one frame repeated
