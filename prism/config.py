@@ -149,7 +149,10 @@ def override(obj, data: dict, where: str = "config", path: str = ""):
     changes = {}
     for key, value in data.items():
         if key not in known:
-            raise ConfigError(f"{where}: unknown setting '{path}{key}'; "
+            import difflib
+            close = difflib.get_close_matches(str(key), known, n=1)
+            hint = f" (did you mean '{path}{close[0]}'?)" if close else ""
+            raise ConfigError(f"{where}: unknown setting '{path}{key}'{hint}; "
                               f"{path.rstrip('.') or 'the top level'} has: {', '.join(known)}")
         current = getattr(obj, key)
         if is_dataclass(current):

@@ -33,7 +33,7 @@ def test_precedence_defaults_preset_file_set_flags(tmp_path):
 
 
 @pytest.mark.parametrize("sets, match", [
-    (["il.train.epoch=3"], "unknown setting 'il.train.epoch'; il.train has: epochs"),
+    (["il.train.epoch=3"], "unknown setting 'il.train.epoch' \\(did you mean 'il.train.epochs'\\?\\); il.train has: rnn_hidden"),
     (["il.train.epochs=many"], "'il.train.epochs': expected int"),
     (["refine.ppo.total_steps=1.5"], "expected int"),
     (["personalize.ppo.actr_lr=1"], r"unknown PPO setting\(s\) \['actr_lr'\]"),

@@ -9,10 +9,12 @@ from dataclasses import asdict, dataclass, fields
 from typing import List, Optional, Tuple
 
 from prism.errors import ConfigError
+from prism.policies.config import GMMRNNConfig, PolicyShape
 
 
 @dataclass
-class ILConfig:
+class ILConfig(PolicyShape):
+    """Training settings, after the policy's shape (:class:`PolicyShape`'s fields, defined there)."""
     epochs: int = 100
     batch_size: int = 100
     lr: float = 1e-4
@@ -33,20 +35,13 @@ class ILConfig:
     valid_filter_key: Optional[str] = "valid"
     successful_only: bool = True
     device: str = "cpu"
-    # policy (see GMMRNNConfig)
-    rnn_hidden: int = 128
-    rnn_layers: int = 2
-    mlp_hidden: Tuple[int, ...] = (128,)
-    num_modes: int = 5
-    min_std: float = 1e-4
-    low_noise_eval: bool = True
     # observation keys the imitation policy must not rely on: their normalization std is set so large
     # that the network sees ~0 there. Default: the previous action, the classic "copycat" shortcut of
     # behavior cloning (a binary gripper command is best predicted by repeating the last one).
     ignore_obs_keys: Tuple[str, ...] = ("prev_action",)
 
     def __post_init__(self) -> None:
-        self.mlp_hidden = tuple(int(h) for h in self.mlp_hidden)
+        super().__post_init__()
         if self.obs_keys is not None:
             self.obs_keys = [str(k) for k in self.obs_keys]
         if self.epochs < 1 or self.batch_size < 1 or self.seq_length < 1 or self.eval_every_epochs < 1:
@@ -54,12 +49,8 @@ class ILConfig:
         if not self.lr > 0:
             raise ConfigError(f"lr must be > 0, got {self.lr!r}")
 
-    def policy_config(self, obs_dim: int, act_dim: int) -> "GMMRNNConfig":  # noqa: F821
-        from prism.policies.gmm_rnn import GMMRNNConfig
-        return GMMRNNConfig(obs_dim=obs_dim, act_dim=act_dim, rnn_hidden=self.rnn_hidden,
-                            rnn_layers=self.rnn_layers, mlp_hidden=self.mlp_hidden,
-                            num_modes=self.num_modes, min_std=self.min_std,
-                            low_noise_eval=self.low_noise_eval)
+    def policy_config(self, obs_dim: int, act_dim: int) -> GMMRNNConfig:
+        return GMMRNNConfig(obs_dim=obs_dim, act_dim=act_dim, **self.shape())
 
     def to_dict(self) -> dict:
         d = asdict(self)

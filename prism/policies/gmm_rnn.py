@@ -33,7 +33,6 @@ import copy
 import math
 import os
 import tempfile
-from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any, NamedTuple, Optional, Sequence, Tuple, Union
 
@@ -42,6 +41,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from prism.errors import CheckpointError, ConfigError
+from prism.policies.config import GMMRNNConfig
 
 CHECKPOINT_FORMAT = "prism-policy"
 CHECKPOINT_FORMAT_VERSION = 1
@@ -60,48 +60,6 @@ __all__ = [
     "CHECKPOINT_FORMAT",
     "CHECKPOINT_FORMAT_VERSION",
 ]
-
-
-# ----------------------------------------------------------------------------------------------
-# Config
-# ----------------------------------------------------------------------------------------------
-@dataclass
-class GMMRNNConfig:
-    obs_dim: int
-    act_dim: int = 7
-    rnn_hidden: int = 128
-    rnn_layers: int = 2
-    mlp_hidden: Tuple[int, ...] = (128,)
-    num_modes: int = 5
-    min_std: float = 1e-4
-    low_noise_eval: bool = True
-    critic_hidden: Tuple[int, ...] = (256, 256)
-
-    def __post_init__(self) -> None:
-        self.mlp_hidden = tuple(int(h) for h in self.mlp_hidden)
-        self.critic_hidden = tuple(int(h) for h in self.critic_hidden)
-        for name in ("obs_dim", "act_dim", "rnn_hidden", "rnn_layers", "num_modes"):
-            v = getattr(self, name)
-            if int(v) != v or v < 1:
-                raise ConfigError(f"GMMRNNConfig.{name} must be a positive integer, got {v!r}")
-            setattr(self, name, int(v))
-        if any(h < 1 for h in self.mlp_hidden + self.critic_hidden):
-            raise ConfigError("GMMRNNConfig hidden sizes must be positive")
-        if not self.min_std > 0:
-            raise ConfigError(f"GMMRNNConfig.min_std must be > 0, got {self.min_std!r}")
-
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d["mlp_hidden"] = list(self.mlp_hidden)
-        d["critic_hidden"] = list(self.critic_hidden)
-        return d
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "GMMRNNConfig":
-        """Build from a dict; unknown keys are ignored (forward compatibility), missing ones take
-        their defaults (``obs_dim`` is required)."""
-        names = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in dict(d).items() if k in names})
 
 
 class GMMParams(NamedTuple):
