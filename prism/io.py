@@ -4,17 +4,40 @@ from __future__ import annotations
 import json
 import os
 import sys
+import tempfile
+from contextlib import contextmanager
 from pathlib import Path
+
+
+@contextmanager
+def atomic_file(path: str | Path, mode: str = "w", durable: bool = False, **open_kwargs):
+    """A file object whose content replaces ``path`` when the block ends without an error: a reader
+    (or a crash) sees the old file or the new one, never half of it. The temporary file sits beside
+    ``path`` (same file system) and is removed when the block fails. ``durable`` also flushes it to
+    disk before the swap, for files a resume depends on."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, mode, **open_kwargs) as f:
+            yield f
+            if durable:
+                f.flush()
+                os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
 
 
 def write_json_atomic(path: str | Path, obj) -> Path:
     """JSON to ``path`` so that a reader (or a crash) never sees a half-written file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2, default=_default))
-    os.replace(tmp, path)
-    return path
+    with atomic_file(path) as f:
+        f.write(json.dumps(obj, indent=2, default=_default))
+    return Path(path)
 
 
 def progress_mininterval() -> float:

@@ -25,7 +25,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
 import random
 import time
 import warnings
@@ -36,6 +35,7 @@ import numpy as np
 import torch
 
 from prism.errors import TrainingError
+from prism.io import atomic_file
 from prism.il.config import ILConfig  # noqa: F401  (its home; re-exported)
 from prism.il.dataset import (EmptySplitError, SequenceDataset, dataset_sha256,
                               list_filter_keys)
@@ -137,9 +137,8 @@ def _fmt(x: Optional[float]) -> str:
 
 
 def _write_json(path: Path, obj: dict) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(obj, indent=2, default=str))
-    os.replace(tmp, path)
+    with atomic_file(path) as f:
+        f.write(json.dumps(obj, indent=2, default=str))
 
 
 def _make_writer(log_dir: Path, purge_step: Optional[int]):

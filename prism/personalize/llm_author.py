@@ -36,7 +36,6 @@ import json
 import logging
 import os
 import random
-import tempfile
 import time
 from dataclasses import dataclass, field
 from email.utils import parsedate_to_datetime
@@ -44,6 +43,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from prism.errors import LLMError
+from prism.io import atomic_file
 from prism.personalize.prompts import NoCodeError, build_messages, extract_code, strip_code_blocks
 from prism.personalize.types import AuthorReply, AuthorRequest, RewardCandidate
 
@@ -192,19 +192,8 @@ class LLMAuthor:
         entry = {"content": choice.content, "finish_reason": choice.finish_reason, "usage": usage,
                  "model": self.model, "response_model": response_model, "base_url": self.base_url,
                  "temperature": self.temperature, "created": time.time()}
-        fd, tmp = tempfile.mkstemp(prefix=f".{key[:16]}.", suffix=".tmp", dir=self.cache_dir)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                json.dump(entry, f, ensure_ascii=False)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, self.cache_dir / f"{key}.json")
-        except BaseException:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
-            raise
+        with atomic_file(self.cache_dir / f"{key}.json", encoding="utf-8", durable=True) as f:
+            json.dump(entry, f, ensure_ascii=False)
 
     def _sample(self, messages: list[dict], k: int, attempt: int) -> list[_Choice]:
         keys = [self._cache_key(messages, k, i, attempt) for i in range(k)]

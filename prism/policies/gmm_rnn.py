@@ -31,8 +31,6 @@ from __future__ import annotations
 
 import copy
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any, NamedTuple, Optional, Sequence, Tuple, Union
 
@@ -41,6 +39,7 @@ import torch.nn as nn
 import torch.nn.functional as F
 
 from prism.errors import CheckpointError, ConfigError
+from prism.io import atomic_file
 from prism.policies.config import GMMRNNConfig
 
 CHECKPOINT_FORMAT = "prism-policy"
@@ -359,20 +358,8 @@ def save_checkpoint(path: Union[str, Path], policy: Union[GMMRNNPolicy, ActorCri
         "state_dict": {k: v.detach().cpu().clone() for k, v in policy.state_dict().items()},
     }
     payload.update(extra)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=str(path.parent))
-    try:
-        with os.fdopen(fd, "wb") as f:
-            torch.save(payload, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    with atomic_file(path, "wb", durable=True) as f:
+        torch.save(payload, f)
     return path
 
 

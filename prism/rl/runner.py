@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -19,6 +18,7 @@ import torch
 
 from prism.errors import RefineError
 from prism.interrupt import raise_if_interrupted
+from prism.io import atomic_file
 from prism.policies.gmm_rnn import ActorCritic
 from prism.rl.ppo import PPO, PPOConfig
 from prism.rl.storage import RolloutStorage
@@ -191,9 +191,8 @@ class PPOTrainer:
             "torch_gen": self.gen.get_state(), "torch_rng": torch.get_rng_state(),
             "obs": self.obs, "hidden": self.hidden, "starts": self.starts,
         }
-        tmp = path.with_suffix(".tmp")
-        torch.save(payload, tmp)
-        os.replace(tmp, path)
+        with atomic_file(path, "wb") as f:
+            torch.save(payload, f)
 
     def load(self, path: Path) -> None:
         try:
