@@ -227,6 +227,39 @@ def test_feedback_tightens_adds_relaxes_removes_and_logs_the_sentence():
     assert edits == [] and same.fingerprint() == i.fingerprint()
 
 
+def test_the_height_it_is_let_go_from_and_its_speed_then_belong_to_a_gentle_release():
+    for text, height in (("Place the cube on the mark and don't drop it from higher than 4 cm", 0.04),
+                         ("Place the cube on the mark, releasing it no more than 3 cm above the table", 0.03),
+                         ("Place the cube on the mark and let go of it from at most 2.5 cm", 0.025)):
+        i = compile_instruction(text)
+        assert i.get("gentle_release").max_drop_height_m == pytest.approx(height), text
+        assert i.get("max_height") is None and i.get("min_carry_height") is None, text   # not a carry height
+    i = compile_instruction("Place the cube on the mark and put it down gently")
+    i, edits, _ = edit_intent(i, "don't let go of it from above 3 cm")
+    assert i.get("gentle_release").max_drop_height_m == pytest.approx(0.03) and i.get("max_height") is None
+    assert [(e.change, e.item) for e in edits] == [("set", "gentle_release.max_drop_height_m")]
+    i, edits, _ = edit_intent(i, "release it slower, under 0.05 m/s")
+    assert i.get("gentle_release").max_release_speed_mps == pytest.approx(0.05) and i.get("speed_limit") is None
+    i, edits, _ = edit_intent(i, "move slower, at most 0.3 m/s")         # the arm's speed
+    assert i.get("speed_limit").max_speed_mps == pytest.approx(0.3)
+    assert i.get("gentle_release").max_release_speed_mps == pytest.approx(0.05)
+
+
+def test_a_complaint_tightens_the_constraint_it_names_or_adds_it():
+    i = compile_instruction(PAPER)
+    i, edits, _ = edit_intent(i, "it tilts too much")
+    assert edits[0].change == "tightened" and 9 < i.get("upright").max_tilt_deg < 11
+    i, edits, _ = edit_intent(i, "it still tilts a bit")                 # mild: a smaller step
+    assert edits[0].change == "tightened" and 8 < i.get("upright").max_tilt_deg < 10
+    same, edits, _ = edit_intent(i, "it no longer tilts, good")
+    assert edits == [] and same.fingerprint() == i.fingerprint()
+    i, edits, _ = edit_intent(compile_instruction("Place the cube on the marked spot"), "it tilts too much")
+    assert edits[0].change == "added" and i.get("upright").max_tilt_deg == 15
+    i = compile_instruction("Put the cube on the left half, keeping the gripper pointing down")
+    i, edits, _ = edit_intent(i, "the gripper still tilts too much")
+    assert edits[0].item == "gripper_down" and i.get("gripper_down").max_angle_deg < 20 and i.get("upright") is None
+
+
 # ------------------------------------------------------------------------------- simulated person
 ALL_CONSTRAINTS = Intent(goal={"kind": "place_on_pad"}, constraints=[
     {"kind": "upright", "max_tilt_deg": 10}, {"kind": "max_height", "max_height_m": 0.12},

@@ -55,7 +55,8 @@ PRIMITIVE_TO_CONSTRAINT: dict[str, tuple[str, dict[str, str]]] = {
     "speed_limit": ("speed_limit", {"max_speed_mps": "max_speed_mps"}),
     "gripper_down": ("gripper_down", {"max_angle_deg": "max_angle_deg"}),
     "keep_out": ("keep_out", {"region": "region", "radius_m": "radius_m", "boundary_m": "boundary_m"}),
-    "gentle_release": ("gentle_release", {"release_speed_mps": "max_release_speed_mps"}),
+    "gentle_release": ("gentle_release", {"release_speed_mps": "max_release_speed_mps",
+                                          "drop_height_m": "max_drop_height_m"}),
     "no_toss": ("no_toss", {}),
     "time": ("deadline", {"deadline_s": "deadline_s"}),
 }
@@ -234,6 +235,19 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             edits.append(IntentEdit(sentence=sentence.strip(), change="added", item=name,
                                     after=c.threshold, iteration=iteration))
             continue
+        # a number stated for another field than the threshold (a gentle release's drop height)
+        for p, f in fields.items():
+            if p in h.params and f != current.threshold_field and f != "region" \
+                    and not math.isclose(float(h.params[p]), float(getattr(current, f)), rel_tol=1e-6):
+                before_f = float(getattr(current, f))
+                try:
+                    setattr(current, f, float(h.params[p]))
+                except ValueError as exc:
+                    unused.append(f"{clause_text} (ignored: {f}={h.params[p]:g} is out of range: {exc})")
+                    continue
+                edits.append(IntentEdit(sentence=sentence.strip(), change="set", item=f"{name}.{f}",
+                                        before=round(before_f, 6), after=round(float(h.params[p]), 6),
+                                        iteration=iteration))
         field = current.threshold_field
         if not field:
             continue

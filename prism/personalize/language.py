@@ -67,7 +67,7 @@ RX = {
     "on_table": re.compile(r"\b(?:on|onto|on to|at) the table\b"),
     "put_down": re.compile(r"\b(?:put|puts|putting|set|sets|setting|place|places|placing|lay|lays|lower|"
                            r"lowers|lowering)\b " + _ANY + r"down\b"),
-    "release": re.compile(r"\b(?:release\w*|let go|lets go|letting go|open the gripper)\b"),
+    "release": re.compile(r"\b(?:releas\w*|let go|lets go|letting go|open the gripper)\b"),
     "precise": re.compile(r"\b(?:precise|precisely|accurate|accurately|exact|exactly|cent(?:er|re)d?|"
                           r"right on|dead on|spot on)\b"),
     "more_precise": re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|closer|"
@@ -211,6 +211,10 @@ def _split_clauses(text: str) -> list[str]:
     return [p for p in parts if p and p.strip()]
 
 
+_COMPLAINT_RE = re.compile(r"\b(?:too (?:much|often|far|many)|a lot|so much|still|keeps|again|every time)\b")
+_ARM_MOTION_RE = re.compile(r"\b(?:mov\w*|motion\w*|arm|gripper|hand|end effector|travel\w*)\b")
+
+
 def _factor(base: float, clause: str) -> float:
     if RX["strong"].search(clause):
         return base ** 2
@@ -297,8 +301,12 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
     # -- gripper orientation (before upright: "keep the gripper vertical" is not about the cube)
     gripper_ctx = bool(RX["gripper"].search(n) and RX["down_dir"].search(n)) or bool(RX["top_grasp"].search(n)) \
         or bool(RX["gripper_tilt"].search(n))
+    # a complaint that it still happens ("it tilts too much", "the hand still tilts a bit") asks
+    # for a stricter limit on a constraint the intent has
+    complaint = bool(_COMPLAINT_RE.search(n))
+    n_plain = re.sub(r"\btoo much\b", "", n)      # a complaint's "too much" is not "much stricter"
     if gripper_ctx:
-        hit("gripper_down")
+        hit("gripper_down", scale={"max_angle_deg": _factor(0.67, n_plain)} if complaint and RX["gripper_tilt"].search(n) else {})
 
     # -- flip / upright
     m_flip = RX["flip"].search(n)
@@ -309,6 +317,9 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
         m_rot = RX["rotate"].search(n)
         if m_up or (m_rot and _negated_before(n, m_rot.start())) or m_flip:   # m_flip: "without flipping it"
             hit("upright")
+        if m_up and complaint and re.search(r"\b(?:tilt|tilts|tilted|tilting|lean\w*|wobbl\w*|tip\w*)\b", n) \
+                and not _negated_before(n, m_up.start()):
+            hit("upright", scale={"max_tilt_deg": _factor(0.67, n_plain), "weight": _factor(1.5, n_plain)})
     tighter_tilt = bool(RX["upright"].search(n) and re.search(r"\btighter\b", n))
     if RX["more_upright"].search(n) or tighter_tilt:
         hit("upright", scale={"max_tilt_deg": _factor(0.67, n), "weight": _factor(1.5, n)})
@@ -349,7 +360,10 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
     else:
         m_fast = RX["fast"].search(n)
         fast_neg = bool(m_fast and _negated_before(n, m_fast.start()))
-        if RX["slower"].search(n):
+        if RX["slower"].search(n) and RX["release"].search(n) and not _ARM_MOTION_RE.search(n):
+            # "release it slower": the cube's speed when let go, not the arm's
+            hit("gentle_release", scale={"weight": _factor(1.5, n), "release_speed_mps": _factor(0.67, n)})
+        elif RX["slower"].search(n):
             hit("speed_limit", scale={"max_speed_mps": _factor(0.67, n), "weight": _factor(1.25, n)})
         elif fast_neg:
             hit("speed_limit")
@@ -444,7 +458,10 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
         get("gripper_down" if "gripper_down" in prims else "upright").params[
             "max_angle_deg" if "gripper_down" in prims else "max_tilt_deg"] = v
     for v, _pos, _txt in nums["speed"]:
-        if "gentle_release" in prims and re.search(r"\b(?:releas\w*|drop\w*|let go|land\w*|put|place|set)\b", n):
+        # a speed about letting go ("release it slower, under 0.05 m/s") is the cube's speed then
+        about_release = "gentle_release" in prims and (
+            "speed_limit" not in prims or re.search(r"\b(?:releas\w*|drop\w*|let go|land\w*|put|place|set)\b", n))
+        if about_release:
             get("gentle_release").params["release_speed_mps"] = v
         elif "no_toss" in prims and "speed_limit" not in prims and not RX["slow"].search(n):
             get("no_toss").params["max_free_speed_mps"] = v
@@ -455,6 +472,12 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
     for v, pos, txt in nums["dist"]:
         before = n[max(0, pos - 30):pos]
         after = n[pos + len(txt):pos + len(txt) + 25]
+        # "don't let go of it from higher than 3 cm", "releasing it at most 2 cm above the table": the
+        # height it is let go from, not how high it may be carried
+        if (RX["release"].search(n) or RX["drop"].search(n)) and (
+                re.search(r"\bfrom\b", before) or re.search(r"^\W*(?:above|over|off) the (?:table|surface)\b", after)):
+            get("gentle_release").params["drop_height_m"] = v
+            continue
         if any(p == "keep_out" for p in prims):
             for h in [h for h in cl.hits if h.primitive == "keep_out"] or [get("keep_out", "cupboard")]:
                 if h.params.get("region", "cupboard") == "cupboard":

@@ -314,7 +314,7 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
         v = _f(p["release_speed_mps"])
         return ["near_target = np.exp(-np.square(d_xy / 0.06))",
                 f"hard_landing = np.clip((cube_speed - {v}) / {v}, 0.0, 1.0)",
-                "falling = contact_free * np.clip((height - 0.035) / 0.05, 0.0, 1.0)",
+                f"falling = contact_free * np.clip((height - {_f(CUBE_HALF + 0.5 * p.get('drop_height_m', PRIMITIVES['gentle_release'].params['drop_height_m']))}) / 0.05, 0.0, 1.0)",
                 f"v_{name} = free * near_target * np.maximum(hard_landing, falling)"]
     if t.primitive == "speed_limit":
         v = _f(p["max_speed_mps"])
@@ -508,7 +508,7 @@ VARIATIONS: tuple[tuple[str, float, float, float, float], ...] = (
     ("constraints x1.5, stricter thresholds x0.75", 1.5, 1.0, 0.75, 1.0),
 )
 _STRICT_SMALLER = ("tolerance_m", "max_tilt_deg", "max_speed_mps", "release_speed_mps", "max_angle_deg",
-                   "max_free_speed_mps")
+                   "max_free_speed_mps", "drop_height_m")
 
 
 def _variation(i: int) -> tuple[str, float, float, float, float]:

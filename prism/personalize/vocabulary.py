@@ -81,10 +81,11 @@ PRIMITIVES: dict[str, Primitive] = {p.name: p for p in (
               "cost while the cube is free and airborne, free and moving faster than "
               "`max_free_speed_mps` away from the target, or in the cupboard",
               ("instead of tossing it", "don't throw it", "it still tosses the cube")),
-    Primitive("gentle_release", "constraint", 0.3, {"release_speed_mps": 0.1},
+    Primitive("gentle_release", "constraint", 0.3, {"release_speed_mps": 0.1, "drop_height_m": 0.02},
               "cost near the target while the free cube moves faster than `release_speed_mps` or "
-              "falls from above the table (don't drop it)",
-              ("put it down gently", "don't drop it", "be gentler", "lower it softly")),
+              "falls from more than half of `drop_height_m` above the table (don't drop it)",
+              ("put it down gently", "don't drop it", "be gentler", "lower it softly",
+               "don't let go of it from higher than 3 cm")),
     Primitive("speed_limit", "constraint", 0.2, {"max_speed_mps": 0.25},
               "cost for end-effector speed above `max_speed_mps`",
               ("move slowly", "much slower", "max speed 0.2 m/s", "don't rush")),
@@ -121,7 +122,7 @@ PARAM_BOUNDS: dict[str, tuple[float, float]] = {
     "release_speed_mps": (0.01, 1.0), "max_speed_mps": (0.02, 2.0), "rate_scale": (0.05, 5.0),
     "max_height_m": (0.03, 1.0), "min_height_m": (0.0, 0.8), "radius_m": (0.02, 1.0),
     "boundary_m": (-0.6, 0.6), "max_angle_deg": (2.0, 90.0), "deadline_s": (0.0, 600.0),
-    "clearance_m": (0.0, 0.3),
+    "clearance_m": (0.0, 0.3), "drop_height_m": (0.0, 0.3),
 }
 
 
