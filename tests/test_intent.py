@@ -245,6 +245,17 @@ def test_the_height_it_is_let_go_from_and_its_speed_then_belong_to_a_gentle_rele
     assert i.get("gentle_release").max_release_speed_mps == pytest.approx(0.05)
 
 
+def test_numbers_belong_to_the_words_just_before_them():
+    i = compile_instruction("Get the cube onto the marked spot without raising it above 8 cm and without "
+                            "tilting it more than 10 degrees")
+    assert i.goal.tolerance_m == pytest.approx(0.03)                   # 8 cm is a height, not a tolerance
+    assert i.get("max_height").max_height_m == pytest.approx(0.08) and i.get("upright").max_tilt_deg == 10
+    i = compile_instruction("Place the cube on the mark gently, no faster than 0.2 m/s when you let go")
+    assert i.get("gentle_release").max_release_speed_mps == pytest.approx(0.2) and i.get("speed_limit") is None
+    i = compile_instruction("Put the cube on the right half of the table; keep it out of the left half")
+    assert i.goal.region == "right" and i.get("keep_out_left") is not None
+
+
 def test_a_complaint_tightens_the_constraint_it_names_or_adds_it():
     i = compile_instruction(PAPER)
     i, edits, _ = edit_intent(i, "it tilts too much")

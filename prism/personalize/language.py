@@ -128,7 +128,7 @@ RX = {
     "min_words": re.compile(r"\b(?:above|over|higher than|at least|more than|min(?:imum)?|clearance of|"
                             r"no lower than|not lower than)\b"),
     # keep-out
-    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|stay out of|keep out of|out of the way of|"
+    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|(?:stay|keep|get) (?:\w+ ){0,2}out of|out of the way of|"
                         r"steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
                         r"knock\w* into)\b"),
     "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|reach\w*|swing\w*)\b"),
@@ -360,9 +360,12 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
     else:
         m_fast = RX["fast"].search(n)
         fast_neg = bool(m_fast and _negated_before(n, m_fast.start()))
-        if RX["slower"].search(n) and RX["release"].search(n) and not _ARM_MOTION_RE.search(n):
-            # "release it slower": the cube's speed when let go, not the arm's
-            hit("gentle_release", scale={"weight": _factor(1.5, n), "release_speed_mps": _factor(0.67, n)})
+        about_release = bool(RX["release"].search(n)) and not _ARM_MOTION_RE.search(n)
+        if about_release and (RX["slower"].search(n) or fast_neg or RX["slow"].search(n)):
+            # "release it slower", "no faster than 0.2 m/s when you let go": the cube's speed when
+            # let go, not the arm's
+            hit("gentle_release", scale={"weight": _factor(1.5, n), "release_speed_mps": _factor(0.67, n)}
+                if RX["slower"].search(n) else {})
         elif RX["slower"].search(n):
             hit("speed_limit", scale={"max_speed_mps": _factor(0.67, n), "weight": _factor(1.25, n)})
         elif fast_neg:
@@ -461,6 +464,7 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
         # a speed about letting go ("release it slower, under 0.05 m/s") is the cube's speed then
         about_release = "gentle_release" in prims and (
             "speed_limit" not in prims or re.search(r"\b(?:releas\w*|drop\w*|let go|land\w*|put|place|set)\b", n))
+        about_release = about_release or (bool(RX["release"].search(n)) and not _ARM_MOTION_RE.search(n))
         if about_release:
             get("gentle_release").params["release_speed_mps"] = v
         elif "no_toss" in prims and "speed_limit" not in prims and not RX["slow"].search(n):
@@ -486,7 +490,8 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
                     h.params["boundary_m"] = v
             continue
         height_ctx = bool(RX["height"].search(n)) and not RX["target"].search(n) \
-            or any(p in prims for p in ("height_min", "height_max"))
+            or any(p in prims for p in ("height_min", "height_max")) \
+            or bool(re.search(r"\b(?:lift\w*|rais\w*|high\w*|elevat\w*)\b(?:\W+\w+){0,3}\W*$", before))   # "raising it above 8 cm"
         if height_ctx:
             is_max = bool(RX["max_words"].search(before)) or (bool(_NEG_RE.search(before)) and
                                                               bool(RX["min_words"].search(before)))
