@@ -256,6 +256,20 @@ def test_numbers_belong_to_the_words_just_before_them():
     assert i.goal.region == "right" and i.get("keep_out_left") is not None
 
 
+def test_feedback_sets_the_placement_tolerance_but_a_complaint_only_shapes_the_reward():
+    from prism.personalize.loop import _same_episodes
+    i = compile_instruction("Place the cube on the marked spot")
+    j, edits, _ = edit_intent(i, "Put the cube down on the marked spot, within 2 cm, and let go of it.")
+    assert j.goal.tolerance_m == pytest.approx(0.02) and (edits[0].item, edits[0].change) == ("goal", "tightened")
+    assert _same_episodes(i.goal, j.goal)                               # re-scored, not reset
+    assert not _same_episodes(i.goal, compile_instruction("Place the cube on the left half").goal)
+    for same in ("it stops 5 cm off the mark", "you can put it on the mark",
+                 "Put the cube down on the marked spot, within 3 cm, and let go of it."):
+        assert edit_intent(i, same)[1] == [], same
+    assert edit_intent(i, "be more precise")[0].goal.tolerance_m < 0.03
+    assert edit_intent(i, "it may be a bit off the mark")[0].goal.tolerance_m > 0.03
+
+
 def test_a_complaint_tightens_the_constraint_it_names_or_adds_it():
     i = compile_instruction(PAPER)
     i, edits, _ = edit_intent(i, "it tilts too much")

@@ -209,6 +209,8 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             for k, f in h.scale.items():
                 m.scale[k] = m.scale.get(k, 1.0) * f
             merged[key] = (m, r0 or relax, d0 or remove, mi0 or mild, text)
+    if "place" in merged and isinstance(new.goal, PlaceOnPad):
+        edits += _edit_tolerance(new, merged["place"], sentence, iteration)
     for h, relax, remove, mild, clause_text in merged.values():
         if h.primitive not in PRIMITIVE_TO_CONSTRAINT:
             continue
@@ -273,6 +275,37 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
                                 item=name, before=round(before, 6), after=round(after, 6), iteration=iteration))
     new.edits = list(intent.edits) + edits
     return new, edits, unused
+
+
+_MORE_PRECISE_RE = re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|"
+                              r"closer to the (?:centre|center|middle|mark|target))\b")
+
+
+def _edit_tolerance(new: Intent, place: tuple, sentence: str, iteration: int | None) -> list[IntentEdit]:
+    """The placement goal's tolerance: a stated one ("within 2 cm of the mark") sets it, *more /
+    less precise* scales it. A complaint ("it stops 5 cm off the mark") shapes the reward only: it
+    says the policy misses, not that the person wants a stricter goal."""
+    h, relax, _remove, mild, clause_text = place
+    norm = L._normalize(clause_text)
+    before = float(new.goal.tolerance_m)
+    step = 1.5 ** (0.5 if mild else 1.0)
+    if "tolerance_m" in h.params:
+        after = float(h.params["tolerance_m"])
+    elif L.RX["less_precise"].search(norm) or relax and re.search(
+            r"\b(?:off|precis\w*|exact\w*|accura\w*|near\w*|close|rough\w*|approximate\w*)\b", norm):
+        after = before * step
+    elif _MORE_PRECISE_RE.search(norm):
+        after = before / step
+    else:
+        return []
+    if math.isclose(after, before, rel_tol=1e-6):
+        return []
+    try:
+        new.goal.tolerance_m = after
+    except ValueError:
+        return []
+    return [IntentEdit(sentence=sentence.strip(), change="tightened" if after < before else "relaxed", item="goal",
+                       before=round(before, 6), after=round(after, 6), iteration=iteration)]
 
 
 __all__ = ["compile_instruction", "edit_intent", "GOALS_TEXT", "PRIMITIVE_TO_CONSTRAINT"]

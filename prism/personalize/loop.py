@@ -533,13 +533,13 @@ class PersonalizationLoop:
 
     def _reselect_best(self, old) -> None:
         """Fitness follows the revised intent: every policy trained so far is re-scored on its own
-        evaluation episodes (the goal decides when an episode ends, so with an unchanged goal those
-        episodes are exactly what the policy would do), and the next iteration fine-tunes the best
+        evaluation episodes (the goal decides when an episode ends, so with the same goal, up to its
+        tolerance, those episodes are what the policy would do), and the next iteration fine-tunes the best
         of them. The latest best was shaped by rewards that ignored what the person just added; an
         earlier policy may hold it better (ties on success go to the larger mean item rate)."""
         from prism.evaluate import load_final_states
         st, new = self.state, self.intent
-        if st["best"]["fitness"] < 0 or new.goal != old.goal:
+        if st["best"]["fitness"] < 0 or not _same_episodes(old.goal, new.goal):
             # not re-scorable: any new candidate replaces the best
             st["best"]["fitness"] = 0.0 if st["best"]["fitness"] >= 0 else -1.0
             st["base"] = {**st["best"], "metrics": {}}
@@ -632,3 +632,11 @@ class PersonalizationLoop:
         write_json_atomic(self.out / "intent.json", intent.model_dump())
         write_json_atomic(self.out / "summary.json", summary)
         return summary
+
+
+def _same_episodes(old_goal, new_goal) -> bool:
+    """Whether episodes run under ``old_goal`` can be re-scored under ``new_goal``: the same kind of
+    goal (and region). A changed placement tolerance is re-scored on the same final states: an
+    episode that ended placed is judged by where the cube came to rest."""
+    fields = lambda g: {k: v for k, v in g.model_dump().items() if k != "tolerance_m"}  # noqa: E731
+    return fields(old_goal) == fields(new_goal)
