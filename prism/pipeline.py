@@ -370,7 +370,7 @@ def _versions() -> dict:
 
 
 def _videos_and_plots(run: Path, il: dict, rf: dict, pz: dict) -> None:
-    from prism.report import REPORT_VIDEO_SIZE, record_policy_videos
+    from prism.report import REPORT_FRAME_SKIP, REPORT_VIDEO_SIZE, record_policy_videos
     vids = run / "videos"
     from prism.intent import task_from_intent
     personalized = task_from_intent(pz["intent"]) if pz.get("intent") else "PickPlaceUpright"
@@ -381,7 +381,8 @@ def _videos_and_plots(run: Path, il: dict, rf: dict, pz: dict) -> None:
             continue
         try:
             got = record_policy_videos(policy, task, vids / name, seed=31, num_envs=4,
-                                       width=REPORT_VIDEO_SIZE[0], height=REPORT_VIDEO_SIZE[1])
+                                       width=REPORT_VIDEO_SIZE[0], height=REPORT_VIDEO_SIZE[1],
+                                       frame_skip=REPORT_FRAME_SKIP)
             for label, path in got.items():
                 Path(path).replace(vids / f"{name}_{label}.mp4")
             (vids / name).rmdir()

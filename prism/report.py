@@ -12,16 +12,22 @@ import numpy as np
 # the report shows videos at this size (4:3, both multiples of the encoder's 8-pixel blocks); rendering
 # larger only costs time
 REPORT_VIDEO_SIZE = (416, 312)
+# and films every second control step (10 frames/s of 20 Hz control, played at real speed): frames are
+# rendered on the CPU (Mesa) at about 35 ms each, most of the report's cost (robomimic films every 5th)
+REPORT_FRAME_SKIP = 2
 
 
 def record_policy_videos(policy, task: str, out_dir: str | Path, seed: int = 0, num_envs: int = 6,
-                         camera: str = "front", width: int = 480, height: int = 360) -> dict[str, str]:
-    """Run ``num_envs`` seeded episodes; save one success and one failure (if any) as mp4.
+                         camera: str = "front", width: int = 480, height: int = 360,
+                         frame_skip: int = 1) -> dict[str, str]:
+    """Run ``num_envs`` seeded episodes; save one success and one failure (if any) as mp4, filming
+    every ``frame_skip``-th control step (and the last) and playing at real speed.
 
     ``policy`` is a checkpoint path, a GMMRNNPolicy, or "scripted" (the task's scripted expert)."""
     from prism.evaluate import PolicyRunner
     from prism.sim.render import render_snapshot, snapshot, write_video
     from prism.sim.vec_env import BatchedEnv
+    from prism.tasks.state_api import CONTROL_HZ
 
     env = BatchedEnv(task, num_envs, seed=seed, threads=2, autoreset=False)
     obs, _ = env.reset(seed=seed)
@@ -59,8 +65,10 @@ def record_policy_videos(policy, task: str, out_dir: str | Path, seed: int = 0, 
     for label, mask in (("success", success), ("failure", ~success)):
         idx = np.flatnonzero(mask)
         if len(idx):
-            frames = [render_snapshot(env, sn, camera, width, height) for sn in snaps[idx[0]]]
-            vids[label] = str(write_video(frames, out / f"{label}.mp4"))
+            kept = snaps[idx[0]]
+            kept = kept[::frame_skip] + ([kept[-1]] if (len(kept) - 1) % frame_skip else [])
+            frames = [render_snapshot(env, sn, camera, width, height) for sn in kept]
+            vids[label] = str(write_video(frames, out / f"{label}.mp4", fps=max(1, round(CONTROL_HZ / frame_skip))))
     return vids
 
 

@@ -26,3 +26,10 @@ def test_videos_film_the_whole_episode_at_the_size_asked(tmp_path):
     env = BatchedEnv("PickToss", 2, seed=5, threads=1, autoreset=False)
     assert 10 < len(frames) <= env.horizon + 1
     assert np.abs(frames[0].astype(int) - frames[-1].astype(int)).mean() > 1.0    # not one frame repeated
+    # every second step (and the last) at half the frame rate: the same episode at real speed
+    half = record_policy_videos("scripted", "PickToss", tmp_path / "half", seed=5, num_envs=2, width=96, height=72,
+                                frame_skip=2)
+    reader = imageio.get_reader(half["success"], "ffmpeg")
+    n_half = sum(1 for _ in reader)
+    assert n_half == (len(frames) + 1) // 2 + (1 if (len(frames) - 1) % 2 else 0)
+    assert reader.get_meta_data()["fps"] == 10
