@@ -1,8 +1,11 @@
 """PRISM: personalized refinement of imitation skills for manipulation via human instructions."""
 import os
+import sys
 
 # Headless offscreen rendering through EGL (Mesa) unless the user chose another GL backend.
-# It must be set before mujoco is first imported anywhere.
+# It must be set before mujoco is first imported anywhere; a script that imported mujoco first has
+# its backend chosen without it (prism.sim.render says so if rendering then fails).
+MUJOCO_IMPORTED_FIRST = "mujoco" in sys.modules and "MUJOCO_GL" not in os.environ
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 __version__ = "0.1.0"

@@ -33,3 +33,20 @@ def test_videos_film_the_whole_episode_at_the_size_asked(tmp_path):
     n_half = sum(1 for _ in reader)
     assert n_half == (len(frames) + 1) // 2 + (1 if (len(frames) - 1) % 2 else 0)
     assert reader.get_meta_data()["fps"] == 10
+
+
+def test_rendering_after_mujoco_was_imported_first_says_why_it_fails():
+    """mujoco picks its GL backend when first imported; a script that imports it before prism
+    (without MUJOCO_GL) cannot render offscreen, and the error says so instead of blaming Mesa."""
+    import os
+    import subprocess
+    import sys
+    code = ("import mujoco, prism\n"
+            "from prism.sim.render import render_state\n"
+            "from prism.sim.vec_env import BatchedEnv\n"
+            "env = BatchedEnv('PickToss', 1, seed=0, threads=1, autoreset=False); env.reset(seed=0)\n"
+            "try:\n    render_state(env, 0, width=64, height=48)\n"
+            "except Exception as exc:\n    print(type(exc).__name__, exc)\n")
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY", "WAYLAND_DISPLAY")}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env).stdout
+    assert "RenderError" in out and "mujoco was imported before prism" in out, out

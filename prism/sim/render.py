@@ -27,6 +27,12 @@ def _renderer(model, width: int, height: int):
         try:
             _RENDERERS[key] = (mujoco.Renderer(model, height, width), mujoco.MjData(model))
         except Exception as exc:  # pragma: no cover - depends on the machine's GL stack
+            import prism
+            if prism.MUJOCO_IMPORTED_FIRST:
+                raise RenderError(
+                    f"offscreen rendering failed ({exc}): mujoco was imported before prism, so it chose "
+                    "its GL backend without MUJOCO_GL=egl; import prism first, or set MUJOCO_GL=egl in "
+                    "the environment") from exc
             raise RenderError(
                 f"offscreen rendering failed with MUJOCO_GL={os.environ.get('MUJOCO_GL')}: {exc}. "
                 "Install Mesa EGL (Debian: apt-get install -y libegl1 libgl1-mesa-dri, or run "
