@@ -277,16 +277,12 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     return new, edits, unused
 
 
-_MORE_PRECISE_RE = re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|"
-                              r"closer to the (?:centre|center|middle|mark|target))\b")
-
-
 def _edit_tolerance(new: Intent, place: tuple, sentence: str, iteration: int | None) -> list[IntentEdit]:
     """The placement goal's tolerance: a stated one ("within 2 cm of the mark") sets it, *more /
     less precise* scales it. A complaint ("it stops 5 cm off the mark") shapes the reward only: it
     says the policy misses, not that the person wants a stricter goal."""
     h, relax, _remove, mild, clause_text = place
-    norm = L._normalize(clause_text)
+    norm = L.normalize(clause_text)
     before = float(new.goal.tolerance_m)
     step = 1.5 ** (0.5 if mild else 1.0)
     if "tolerance_m" in h.params:
@@ -294,7 +290,7 @@ def _edit_tolerance(new: Intent, place: tuple, sentence: str, iteration: int | N
     elif L.RX["less_precise"].search(norm) or relax and re.search(
             r"\b(?:off|precis\w*|exact\w*|accura\w*|near\w*|close|rough\w*|approximate\w*)\b", norm):
         after = before * step
-    elif _MORE_PRECISE_RE.search(norm):
+    elif L.RX["more_precise_stated"].search(norm):
         after = before / step
     else:
         return []

@@ -73,6 +73,9 @@ RX = {
     "more_precise": re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|closer|"
                                r"tighter|off the mark|off target|miss|misses|missed|missing|short of|"
                                r"overshoot\w*|undershoot\w*|next to the (?:mark|target|pad|spot)|not on the)\b"),
+    # asked for outright (not a complaint that it misses): what tightens the placement goal itself
+    "more_precise_stated": re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|"
+                                      r"closer to the (?:centre|center|middle|mark|target))\b"),
     "less_precise": re.compile(r"\b(?:less precise(?:ly)?|looser|loosely|roughly|approximately|"
                                r"more tolerance|less strict)\b"),
     # orientation
@@ -215,6 +218,12 @@ _COMPLAINT_RE = re.compile(r"\b(?:too (?:much|often|far|many)|a lot|so much|stil
 _ARM_MOTION_RE = re.compile(r"\b(?:mov\w*|motion\w*|arm|gripper|hand|end effector|travel\w*)\b")
 
 
+def _about_release(n: str) -> bool:
+    """A clause about letting go and not about the arm's motion ("release it slower", "no faster
+    than 0.2 m/s when you let go"): its speed is the cube's when let go."""
+    return bool(RX["release"].search(n)) and not _ARM_MOTION_RE.search(n)
+
+
 def _factor(base: float, clause: str) -> float:
     if RX["strong"].search(clause):
         return base ** 2
@@ -317,7 +326,7 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
         m_rot = RX["rotate"].search(n)
         if m_up or (m_rot and _negated_before(n, m_rot.start())) or m_flip:   # m_flip: "without flipping it"
             hit("upright")
-        if m_up and complaint and re.search(r"\b(?:tilt|tilts|tilted|tilting|lean\w*|wobbl\w*|tip\w*)\b", n) \
+        if m_up and complaint and re.search(r"\b(?:tilt\w*|lean\w*|wobbl\w*|tip\w*)\b", n) \
                 and not _negated_before(n, m_up.start()):
             hit("upright", scale={"max_tilt_deg": _factor(0.67, n_plain), "weight": _factor(1.5, n_plain)})
     tighter_tilt = bool(RX["upright"].search(n) and re.search(r"\btighter\b", n))
@@ -360,10 +369,7 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
     else:
         m_fast = RX["fast"].search(n)
         fast_neg = bool(m_fast and _negated_before(n, m_fast.start()))
-        about_release = bool(RX["release"].search(n)) and not _ARM_MOTION_RE.search(n)
-        if about_release and (RX["slower"].search(n) or fast_neg or RX["slow"].search(n)):
-            # "release it slower", "no faster than 0.2 m/s when you let go": the cube's speed when
-            # let go, not the arm's
+        if _about_release(n) and (RX["slower"].search(n) or fast_neg or RX["slow"].search(n)):
             hit("gentle_release", scale={"weight": _factor(1.5, n), "release_speed_mps": _factor(0.67, n)}
                 if RX["slower"].search(n) else {})
         elif RX["slower"].search(n):
@@ -464,8 +470,7 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
         # a speed about letting go ("release it slower, under 0.05 m/s") is the cube's speed then
         about_release = "gentle_release" in prims and (
             "speed_limit" not in prims or re.search(r"\b(?:releas\w*|drop\w*|let go|land\w*|put|place|set)\b", n))
-        about_release = about_release or (bool(RX["release"].search(n)) and not _ARM_MOTION_RE.search(n))
-        if about_release:
+        if about_release or _about_release(n):
             get("gentle_release").params["release_speed_mps"] = v
         elif "no_toss" in prims and "speed_limit" not in prims and not RX["slow"].search(n):
             get("no_toss").params["max_free_speed_mps"] = v

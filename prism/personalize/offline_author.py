@@ -314,7 +314,7 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
         v = _f(p["release_speed_mps"])
         return ["near_target = np.exp(-np.square(d_xy / 0.06))",
                 f"hard_landing = np.clip((cube_speed - {v}) / {v}, 0.0, 1.0)",
-                f"falling = contact_free * np.clip((height - {_f(CUBE_HALF + 0.5 * p.get('drop_height_m', PRIMITIVES['gentle_release'].params['drop_height_m']))}) / 0.05, 0.0, 1.0)",
+                f"falling = contact_free * np.clip((height - {_f(CUBE_HALF + 0.5 * p['drop_height_m'])}) / 0.05, 0.0, 1.0)",
                 f"v_{name} = free * near_target * np.maximum(hard_landing, falling)"]
     if t.primitive == "speed_limit":
         v = _f(p["max_speed_mps"])
