@@ -96,21 +96,3 @@ def write_png(frame: np.ndarray, path: str | Path) -> Path:
     finally:
         tmp.unlink(missing_ok=True)
     return path
-
-
-def record_rollout(env, act_fn, i: int = 0, steps: int | None = None, camera: str = "front",
-                   width: int = 480, height: int = 360) -> tuple[list[np.ndarray], dict]:
-    """Step ``env`` with ``act_fn(state) -> actions`` until env i finishes; frames of env i."""
-    frames = [render_state(env, i, camera, width, height)]
-    steps = steps or env.horizon
-    episode: dict = {}
-    for _ in range(steps):
-        a = act_fn(env.state)
-        _, _, _, _, info = env.step(a)
-        if "episode" in info and i in info["final_rows"]:
-            j = int(np.flatnonzero(info["final_rows"] == i)[0])
-            episode = {k: (v[j] if isinstance(v, np.ndarray) else {kk: vv[j] for kk, vv in v.items()})
-                       for k, v in info["episode"].items()}
-            break
-        frames.append(render_state(env, i, camera, width, height))
-    return frames, episode
