@@ -39,10 +39,10 @@ from prism.cli_args import (  # noqa: F401  (parse_steps and friends are importe
     parse_steps,
 )
 from prism.errors import USER_ERRORS
+from prism.sim.scene import ARMS, CAMERAS, DEFAULT_ARM
 
 
 # ------------------------------------------------------------------ env
-PANDA_CAMERAS = ("front34", "pad")   # cameras of the --arm panda scene only
 RENDER_SUFFIXES = {".mp4": "the rollout as a video", ".png": "one frame: the scene at the episode's start"}
 
 
@@ -60,17 +60,15 @@ def cmd_env_render(a) -> int:
     if out.suffix.lower() == ".png":
         from prism.sim.render import write_png
         from prism.sim.vec_env import BatchedEnv
-        if a.camera in PANDA_CAMERAS and a.arm != "panda":
-            print(f"prism: error: --camera {a.camera} exists in the --arm panda scene only", file=sys.stderr)
-            return 2
         env = BatchedEnv(a.task, 1, seed=a.seed, threads=1, autoreset=False, arm=a.arm)
         env.reset(seed=a.seed)
         write_png(env.render_frame(0, a.camera, a.width, a.height), out)
         print(f"wrote {out} ({a.task}, seed {a.seed}, arm {a.arm}, the scene at the episode's start; "
               ".mp4 renders the rollout)")
         return 0
-    if a.arm != "capsules":
-        print("prism: error: --arm panda renders .png only (policy rollouts run on the default scene)", file=sys.stderr)
+    if a.arm != DEFAULT_ARM:
+        print(f"prism: error: --arm {a.arm} renders .png only (policy rollouts run on the default scene, "
+              f"{DEFAULT_ARM})", file=sys.stderr)
         return 2
     from prism.report import record_policy_videos
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -293,10 +291,12 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True,
                    help="FILE.mp4: the rollout as a video; FILE.png: one frame, the scene at the episode's start")
     r.add_argument("--seed", type=int, default=0)
-    r.add_argument("--camera", default="front", choices=["front", "side", "top", *PANDA_CAMERAS],
-                   help="front34 (three-quarter view) and pad (the target pad close up): --arm panda only")
-    r.add_argument("--arm", default="capsules", choices=["capsules", "panda"],
-                   help="panda: the Franka Panda's meshes (gymnasium-robotics) and arm-furniture collisions")
+    r.add_argument("--camera", default=None, choices=sorted({c for cams in CAMERAS.values() for c in cams}),
+                   help="default: front34 (three-quarter view); pad: the target pad close up "
+                        "(front34 and pad: the panda scene only)")
+    r.add_argument("--arm", default=DEFAULT_ARM, choices=ARMS,
+                   help="panda: the Franka Panda's meshes (gymnasium-robotics) and arm-furniture collisions; "
+                        "capsules: the earlier scene's grey capsules on the same chain (.png only)")
     r.add_argument("--width", type=int, default=480)
     r.add_argument("--height", type=int, default=360)
     r.set_defaults(func=cmd_env_render)
@@ -495,7 +495,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--out", default="runs/bench-personalize", help="personalize: output folder (resumable)")
     b.add_argument("--json", action="store_true", help="one-line JSON")
     b.add_argument("--envs", type=int, default=256)
-    b.add_argument("--arm", default="capsules", choices=["capsules", "panda"], help="sim: the scene's arm")
+    b.add_argument("--arm", default=DEFAULT_ARM, choices=ARMS, help="sim: the scene's arm")
     b.add_argument("--threads", type=int, default=2)
     b.add_argument("--rnn-hidden", type=_positive_int, default=None,
                    help="ppo: PRISM's LSTM and GMM-MLP width instead of the pipeline's (128)")

@@ -18,7 +18,7 @@ REPORT_FRAME_SKIP = 2
 
 
 def record_policy_videos(policy, task: str, out_dir: str | Path, seed: int = 0, num_envs: int = 6,
-                         camera: str = "front", width: int = 480, height: int = 360,
+                         camera: str | None = None, width: int = 480, height: int = 360,
                          frame_skip: int = 1) -> dict[str, str]:
     """Run ``num_envs`` seeded episodes; save one success and one failure (if any) as mp4, filming
     every ``frame_skip``-th control step (and the last) and playing at real speed.

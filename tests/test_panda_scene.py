@@ -1,4 +1,4 @@
-"""The opt-in arm="panda" scene: the package's chain and meshes, arm-furniture collisions, rendering."""
+"""The default arm="panda" scene: the package's chain and meshes, hand and arm collisions, rendering."""
 import hashlib
 import json
 import os
@@ -18,8 +18,8 @@ except pa.PandaAssetError as e:  # pragma: no cover - machines without the packa
 
 mujoco = pytest.importorskip("mujoco")
 
-# sha256 of scene_xml() as the project's results were measured on; the default scene must not change
-DEFAULT_SCENE_SHA256 = "89f11bb6103bd51e9607c67321d4547f1e4a3e22ee053c9bff6bb53ee2ac6331"
+# sha256 of scene_xml("capsules"), the scene of the results measured before the Panda's meshes: kept as it was
+CAPSULE_SCENE_SHA256 = "89f11bb6103bd51e9607c67321d4547f1e4a3e22ee053c9bff6bb53ee2ac6331"
 
 
 @pytest.fixture(scope="module")
@@ -27,10 +27,10 @@ def panda():
     return scene.build_model("panda")
 
 
-def test_default_scene_is_unchanged():
-    assert hashlib.sha256(scene.scene_xml().encode()).hexdigest() == DEFAULT_SCENE_SHA256
-    assert scene.scene_xml("capsules") == scene.scene_xml()
-    assert scene.scene_xml("panda") != scene.scene_xml()
+def test_panda_is_the_default_and_the_capsule_scene_is_unchanged():
+    assert hashlib.sha256(scene.scene_xml("capsules").encode()).hexdigest() == CAPSULE_SCENE_SHA256
+    assert scene.DEFAULT_ARM == "panda" and scene.scene_xml() == scene.scene_xml("panda")
+    assert scene.scene_xml("panda") != scene.scene_xml("capsules")
     with pytest.raises(ConfigError, match="arm must be one of"):
         scene.scene_xml("ur5")
 
@@ -135,9 +135,9 @@ def test_forearm_pushed_into_the_cupboard_stops(panda):
     assert any(h.startswith("link5") for h in hits), hits
     assert yaw < 0.5, yaw                      # the roof is reached at yaw ~0.43
     assert deepest > -0.01                     # penetration stays under 1 cm against 20 N m
-    free_model, free_info = scene.build_model()
+    free_model, free_info = scene.build_model("capsules")
     free_yaw, free_hits, _ = _sweep_into_cupboard(free_model, free_info)
-    # the default arm's forearm passes through the roof until its hand meets the side wall
+    # the capsule arm's forearm passes through the roof until its hand meets the side wall
     assert not free_hits and free_yaw > yaw + 0.05
 
 
@@ -147,9 +147,15 @@ def test_render_panda_scene():
 
     env = BatchedEnv("PickToss", 1, seed=0, threads=1, autoreset=False, arm="panda")
     env.reset(seed=0)
-    for cam in ("front", "front34", "pad"):
+    for cam in scene.CAMERAS["panda"]:
         img = env.render_frame(0, cam, 160, 120)
         assert img.shape == (120, 160, 3) and img.std() > 5, cam
+    assert (env.render_frame(0, None, 160, 120) == env.render_frame(0, "front34", 160, 120)).all()
+    from prism.errors import RenderError
+    capsules = BatchedEnv("PickToss", 1, seed=0, threads=1, autoreset=False, arm="capsules")
+    capsules.reset(seed=0)
+    with pytest.raises(RenderError, match="camera 'pad' is not in the 'capsules' scene; its cameras: front, side, top"):
+        capsules.render_frame(0, "pad", 160, 120)
     obs, *_ = env.step(np.zeros((1, 7)))
     assert np.isfinite(obs).all()
 
@@ -161,19 +167,25 @@ def test_datasets_of_one_arm_are_refused_in_the_other(tmp_path):
     from prism.demos.recorder import make_env_args
 
     class _Env:  # what make_env_args reads
-        arm, horizon, nenv_state, nphys, nctrl = "panda", 10, 3, 1, 1
+        arm, horizon, nenv_state, nphys, nctrl = "capsules", 10, 3, 1, 1
 
         class task:
             name = "PickToss"
     kw = make_env_args(_Env())["env_kwargs"]
-    assert kw["arm"] == "panda" and kw["scene_sha256"] == scene_sha256(arm="panda") != scene_sha256()
-    path = tmp_path / "panda.hdf5"
+    assert kw["arm"] == "capsules" and kw["scene_sha256"] == scene_sha256(arm="capsules") != scene_sha256()
+    path = tmp_path / "capsules.hdf5"
     with h5py.File(path, "w") as f:
         f.create_group("data").attrs["env_args"] = json.dumps({"env_name": "PickToss", "env_kwargs": kw})
-    with pytest.raises(DatasetError, match="with arm 'panda', not 'capsules'"):
+    with pytest.raises(DatasetError, match="with arm 'capsules', not 'panda'"):
         validate(path)
     with pytest.raises(DatasetError, match="no demos"):  # past the scene check
-        validate(path, arm="panda")
+        validate(path, arm="capsules")
+    # files written before the key existed were recorded in the capsule scene
+    del kw["arm"]
+    with h5py.File(path, "w") as f:
+        f.create_group("data").attrs["env_args"] = json.dumps({"env_name": "PickToss", "env_kwargs": kw})
+    with pytest.raises(DatasetError, match="with arm 'capsules', not 'panda'"):
+        validate(path)
 
 
 def test_missing_or_changed_package_is_a_clear_error(tmp_path, monkeypatch):
@@ -195,3 +207,33 @@ def test_missing_or_changed_package_is_a_clear_error(tmp_path, monkeypatch):
             scene.scene_xml("panda")
     finally:
         scene._panda_parts.cache_clear()
+
+
+def test_hand_and_finger_boxes_fit_the_collision_meshes():
+    root = pa.asset_dir()
+    boxes = scene.panda_hand_boxes()
+    hand = pa.surface_points(pa.read_stl(root / "meshes" / "collision" / "hand.stl"))
+    above_flange = hand[hand[:, 2] >= 0]
+    inside = np.zeros(len(above_flange), bool)
+    for c, h in boxes["hand"]:
+        inside |= np.all(np.abs(above_flange - c) <= h + 1e-6, axis=1)
+    assert inside.mean() > 0.99
+    # the boxes are fitted, not the mesh's bounding box: the hand narrows towards the fingers
+    (_, upper), (_, lower) = boxes["hand"]
+    assert lower[0] < upper[0] - 0.004
+    for c, h in boxes["finger"]:  # behind the pad: a grasped cube touches the pads only
+        assert c[1] - h[1] >= scene.PAD_OUTER_Y - 1e-9 and h.min() > 0.005
+
+
+def test_hand_and_finger_boxes_collide_with_the_furniture(panda):
+    model, _ = panda
+    names = {mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in range(model.ngeom)}
+    assert {"hand_col0", "hand_col1", "left_finger_col0", "right_finger_col1"} <= names
+    table = model.geom("table").id
+    for g in ("hand_col0", "left_finger_col0"):
+        gid = model.geom(g).id
+        assert model.geom_contype[gid] & model.geom_conaffinity[table]
+    # fingers' boxes never test against the cube (it sits between the pads in every grasp)
+    cube = model.geom("cube").id
+    f = model.geom("left_finger_col0").id
+    assert not (model.geom_contype[f] & model.geom_conaffinity[cube] or model.geom_contype[cube] & model.geom_conaffinity[f])

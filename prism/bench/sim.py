@@ -7,6 +7,7 @@ import time
 import numpy as np
 
 from prism.sim import scene
+from prism.sim.scene import DEFAULT_ARM
 from prism.sim.vec_env import BatchedEnv
 
 
@@ -25,7 +26,7 @@ def _raw_rollout_time(env: BatchedEnv, steps: int) -> float:
 
 
 def bench_sim(num_envs: int = 256, threads: int = 2, steps: int = 200, task: str = "PickToss",
-              seed: int = 0, rounds: int = 3, arm: str = "capsules") -> dict:
+              seed: int = 0, rounds: int = 3, arm: str = DEFAULT_ARM) -> dict:
     env = BatchedEnv(task, num_envs, seed=seed, threads=threads, arm=arm)
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)

@@ -37,6 +37,7 @@ from typing import Iterable
 import numpy as np
 
 from prism.errors import ConfigError, DatasetError
+from prism.sim.scene import DEFAULT_ARM
 
 try:
     import h5py
@@ -51,7 +52,7 @@ VALID_FRACTION = 0.1
 
 
 # ------------------------------------------------------------------------------------------ basics
-def scene_sha256(xml: str | None = None, arm: str = "capsules") -> str:
+def scene_sha256(xml: str | None = None, arm: str = DEFAULT_ARM) -> str:
     """SHA-256 of the scene's MJCF (the current scene with ``arm`` when ``xml`` is None)."""
     if xml is None:
         from prism.sim.scene import scene_xml
@@ -60,7 +61,7 @@ def scene_sha256(xml: str | None = None, arm: str = "capsules") -> str:
 
 
 def recorded_arm(env_kwargs: dict) -> str:
-    """The arm a file was recorded with (files without the key: the default scene's)."""
+    """The arm a file was recorded with (files without the key predate the key: the capsule arm's)."""
     return str(env_kwargs.get("arm", "capsules"))
 
 
@@ -216,7 +217,7 @@ def check_demo(path, f, name: str, env_kwargs: dict, *, check_scene: bool = True
 
 
 def validate(path, *, check_scene: bool = True, require_success: bool = False, deep: bool = True,
-             names: Iterable[str] | None = None, arm: str | None = "capsules") -> dict:
+             names: Iterable[str] | None = None, arm: str | None = DEFAULT_ARM) -> dict:
     """Check the whole file (schema, shapes, scene, segments). Returns {env_args, demos: {name: summary}}.
 
     Raises DatasetError for a missing/truncated/corrupt file, a wrong schema, a different scene

@@ -57,14 +57,12 @@ def make_env_args(env, **extra) -> dict:
     from prism.tasks.state_api import CONTROL_HZ
 
     kw = {"obs_keys": list(OBS_KEYS), "obs_dims": {k: int(OBS_DIMS[k]) for k in OBS_KEYS},
-          "control_hz": int(CONTROL_HZ), "scene_sha256": scene_sha256(arm=getattr(env, "arm", "capsules")),
+          "control_hz": int(CONTROL_HZ), "scene_sha256": scene_sha256(arm=env.arm), "arm": env.arm,
           "task": env.task.name,
           "horizon": int(env.horizon), "state_dim": int(env.nenv_state), "state_layout": state_layout(env),
           "action_scale": {"translation_m": MAX_TRANSLATION, "rotation_rad": MAX_ROTATION},
           "action_space": "(dx, dy, dz, drx, dry, drz, gripper) in [-1, 1]; TCP deltas in the world frame; "
                           "gripper > 0 closes"}
-    if getattr(env, "arm", "capsules") != "capsules":  # files of the default scene keep their layout
-        kw["arm"] = env.arm
     kw.update(extra)
     return {"env_name": env.task.name, "type": ENV_TYPE_PRISM, "env_kwargs": kw}
 

@@ -272,3 +272,29 @@ def capsule_coverage(vertices: np.ndarray, capsules, tol: float = 0.005) -> floa
         d = np.linalg.norm(vertices - (a + np.outer(t, ab)), axis=1)
         inside |= d <= r + tol
     return float(inside.mean())
+
+
+# ------------------------------------------------------------------------------------------ boxes
+def surface_points(vertices: np.ndarray, per_edge: int = 12) -> np.ndarray:
+    """Points spread over the triangles of ``vertices`` ((3T, 3), as :func:`read_stl` gives): a
+    collision mesh has vertices at its corners only, so a box clipped to a band of it is fitted to
+    its surface, not to the few corners inside the band."""
+    tri = vertices.reshape(-1, 3, 3)
+    i, j = np.meshgrid(np.arange(per_edge + 1), np.arange(per_edge + 1), indexing="ij")
+    keep = i + j <= per_edge
+    a, b = i[keep] / per_edge, j[keep] / per_edge
+    w = np.stack([a, b, 1.0 - a - b], axis=1)            # barycentric weights, (P, 3)
+    return np.einsum("pk,tkd->tpd", w, tri).reshape(-1, 3)
+
+
+def fit_box(vertices: np.ndarray, lo=(-np.inf,) * 3, hi=(np.inf,) * 3) -> tuple[np.ndarray, np.ndarray]:
+    """The axis-aligned box (centre, half-size) around the mesh vertices inside [lo, hi], clipped to it.
+
+    The hand and the fingers collide as such boxes: a clip keeps a finger's box behind its pad, so a
+    grasped cube touches the pads (their friction) and nothing else."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    sel = vertices[np.all((vertices >= lo) & (vertices <= hi), axis=1)]
+    if not len(sel):
+        raise PandaAssetError(f"no mesh vertices inside the box [{lo}, {hi}]")
+    a, b = np.maximum(sel.min(0), lo), np.minimum(sel.max(0), hi)
+    return (a + b) / 2, (b - a) / 2

@@ -40,8 +40,9 @@ def _renderer(model, width: int, height: int):
     return _RENDERERS[key]
 
 
-def render_state(env, i: int = 0, camera: str = "front", width: int = 480, height: int = 360) -> np.ndarray:
-    """RGB frame (H, W, 3) uint8 of env i of a BatchedEnv in its current state."""
+def render_state(env, i: int = 0, camera: str | None = None, width: int = 480, height: int = 360) -> np.ndarray:
+    """RGB frame (H, W, 3) uint8 of env i of a BatchedEnv in its current state (``camera`` None: the
+    scene's default camera, ``scene.CAMERAS``)."""
     return render_snapshot(env, snapshot(env, i), camera, width, height)
 
 
@@ -50,12 +51,18 @@ def snapshot(env, i: int = 0) -> tuple[np.ndarray, np.ndarray]:
     return env._phys[i].copy(), env._ctrl[i].copy()
 
 
-def render_snapshot(env, snap: tuple[np.ndarray, np.ndarray], camera: str = "front", width: int = 480,
+def render_snapshot(env, snap: tuple[np.ndarray, np.ndarray], camera: str | None = None, width: int = 480,
                     height: int = 360) -> np.ndarray:
     """RGB frame of a :func:`snapshot`: recording snapshots and rendering only the episodes kept
     costs a rollout's rendering once per kept episode, not once per env."""
     import mujoco
 
+    from prism.sim.scene import CAMERAS
+
+    cameras = CAMERAS[env.arm]
+    camera = camera or cameras[0]
+    if camera not in cameras:
+        raise RenderError(f"camera {camera!r} is not in the {env.arm!r} scene; its cameras: {', '.join(cameras)}")
     renderer, data = _renderer(env.model, width, height)
     phys, ctrl = snap
     mujoco.mj_setState(env.model, data, phys, env.phys_spec)

@@ -28,6 +28,14 @@ import numpy as np
 from prism.errors import ConfigError
 from prism.tasks.state_api import CUBE_HALF, TABLE_Z
 
+# The arm's geometry ("panda": the Franka Panda's meshes; "capsules": grey capsules along the same chain,
+# the scene of results measured before the Panda's meshes came in). Chain, hand and control are the same.
+ARMS = ("panda", "capsules")
+DEFAULT_ARM = "panda"
+# The cameras of each arm's scene, the first the default of renders and report videos: a three-quarter
+# view that shows the grasp and the placement, and a close view of the target pad.
+CAMERAS = {"panda": ("front34", "pad", "front", "side", "top"), "capsules": ("front", "side", "top")}
+
 # Franka Panda joint limits (rad), from the manufacturer's datasheet.
 JOINT_LIMITS = np.array([
     [-2.8973, 2.8973], [-1.7628, 1.7628], [-2.8973, 2.8973], [-3.0718, -0.0698],
@@ -112,7 +120,7 @@ def _arm_links(geoms: dict[str, str] | None = None) -> str:
                     <inertial pos="0 0 0.08" mass="0.735" diaginertia="0.01 0.01 0.005"/>
                     <joint name="joint7" axis="0 0 1" range="{lims[6, 0]} {lims[6, 1]}" springref="{HOME_QPOS[6]}"/>
                     {g["link7"]}
-                    {_hand(panda)}
+                    {_hand(g if panda else None)}
                   </body>
                 </body>
               </body>
@@ -123,22 +131,23 @@ def _arm_links(geoms: dict[str, str] | None = None) -> str:
     </body>"""
 
 
-def _hand(panda: bool = False) -> str:
+def _hand(panda: dict[str, str] | None = None) -> str:
     # The hand's frame is yawed -45 deg about link7's z as on the real Panda; fingers slide along +-y.
-    # panda: the same collision geoms (the palm hidden), the package's meshes for looks.
-    palm = ' group="3"' if panda else ""
-    hand_mesh = '\n                      <geom class="panda_visual" mesh="panda_hand"/>' if panda else ""
-    fvis = {
-        1: '<geom class="panda_visual" mesh="panda_finger"/>' if panda else
-           '<geom class="visual" type="box" size="0.01 0.006 0.02" pos="0 0.012 0.02" rgba="0.9 0.9 0.9 1"/>',
-        -1: '<geom class="panda_visual" mesh="panda_finger" quat="0 0 0 1"/>' if panda else
-            '<geom class="visual" type="box" size="0.01 0.006 0.02" pos="0 -0.012 0.02" rgba="0.9 0.9 0.9 1"/>',
-    }
+    # panda: boxes fitted to the package's hand and finger collision meshes, its meshes for looks; the
+    # pads stay the fingers' grasping surfaces.
+    if panda:
+        palm = panda["hand_col"]
+        fvis = {1: f'<geom class="panda_visual" mesh="panda_finger"/>{panda["left_finger_col"]}',
+                -1: f'<geom class="panda_visual" mesh="panda_finger" quat="0 0 0 1"/>{panda["right_finger_col"]}'}
+    else:
+        palm = '<geom name="hand_palm" type="box" size="0.02 0.09 0.025" pos="0 0 0.03" rgba="0.95 0.95 0.95 1"/>'
+        fvis = {k: f'<geom class="visual" type="box" size="0.01 0.006 0.02" pos="0 {k * 0.012} 0.02" rgba="0.9 0.9 0.9 1"/>'
+                for k in (1, -1)}
     pad = f'type="box" size="0.009 0.004 {FINGER_PAD_HALF_HEIGHT}" friction="1.5 0.02 0.001" condim="4" rgba="0.25 0.25 0.25 1"'
     return f"""
                     <body name="hand" pos="0 0 0.107" quat="0.92387953 0 0 -0.38268343" gravcomp="1">
                       <inertial pos="0 0 0.04" mass="0.73" diaginertia="0.001 0.0025 0.0017"/>
-                      <geom name="hand_palm" type="box" size="0.02 0.09 0.025" pos="0 0 0.03" rgba="0.95 0.95 0.95 1"{palm}/>{hand_mesh}
+                      {palm}
                       <site name="tcp" pos="0 0 {TCP_OFFSET}" size="0.005" rgba="1 0 0 0.5"/>
                       <body name="left_finger" pos="0 0 0.0584" gravcomp="1">
                         <inertial pos="0 0.01 0.02" mass="0.015" diaginertia="2e-5 2e-5 1e-5"/>
@@ -172,6 +181,13 @@ def _cupboard() -> str:
     </body>"""
 
 
+def _aim(eye, target) -> str:
+    """MJCF light direction from ``eye`` towards ``target``."""
+    d = np.asarray(target, float) - np.asarray(eye, float)
+    d /= np.linalg.norm(d)
+    return f'dir="{d[0]:.4f} {d[1]:.4f} {d[2]:.4f}"'
+
+
 def _look_at(eye, target) -> str:
     """MJCF camera attributes for a camera at ``eye`` looking at ``target`` (z up)."""
     eye, target = np.asarray(eye, float), np.asarray(target, float)
@@ -183,28 +199,29 @@ def _look_at(eye, target) -> str:
     return f'pos="{eye[0]} {eye[1]} {eye[2]}" xyaxes="{vals}"'
 
 
-def scene_xml(arm: str = "capsules") -> str:
-    """The scene's MJCF. ``arm``: "capsules" (the default scene) or "panda" (see :func:`_panda_parts`)."""
+def scene_xml(arm: str = DEFAULT_ARM) -> str:
+    """The scene's MJCF. ``arm``: "panda" (the default scene, see :func:`_panda_parts`) or "capsules"."""
     table_half = (0.45, 0.65, 0.02)
     x = _panda_parts() if _check_arm(arm) == "panda" else dict.fromkeys(
-        ("model", "comment", "defaults", "assets", "collide", "cameras", "links"), "")
+        ("model", "comment", "defaults", "assets", "collide", "cameras", "links", "light", "shadowsize",
+         "headlight", "pad_rgba", "cupboard_rgba"), "")
     return f"""<mujoco model="prism_scene{x['model']}">{x['comment']}
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{PHYSICS_DT}" integrator="implicitfast" cone="elliptic" impratio="3"/>
   <size memory="2M"/>
-  <visual><global offwidth="640" offheight="480"/><quality shadowsize="1024"/></visual>
+  <visual><global offwidth="640" offheight="480"/><quality shadowsize="{x['shadowsize'] or 1024}"/>{x['headlight']}</visual>
   <default>
     <joint damping="8" armature="0.1" stiffness="5"/>
     <geom contype="1" conaffinity="1" friction="1.0 0.01 0.0005" solref="0.01 1"/>
     <default class="visual"><geom contype="0" conaffinity="0" group="1" rgba="0.92 0.92 0.95 1"/></default>
-    <default class="cupboard"><geom rgba="0.55 0.38 0.22 1"{x['collide']}/></default>{x['defaults']}
+    <default class="cupboard"><geom rgba="{x['cupboard_rgba'] or '0.55 0.38 0.22 1'}"{x['collide']}/></default>{x['defaults']}
   </default>
   <asset>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" width="256" height="256"/>
     <material name="grid" texture="grid" texrepeat="6 6"/>{x['assets']}
   </asset>
   <worldbody>
-    <light pos="0.3 -0.6 1.6" dir="0 0.3 -1" directional="true"/>
+    {x['light'] or '<light pos="0.3 -0.6 1.6" dir="0 0.3 -1" directional="true"/>'}
     <geom name="floor" type="plane" size="3 3 0.1" pos="0 0 -0.75" material="grid" contype="0" conaffinity="0"/>
     <geom name="table" type="box" size="{table_half[0]} {table_half[1]} {table_half[2]}"
           pos="0.45 0 {TABLE_Z - table_half[2]}" rgba="0.75 0.7 0.62 1"{x['collide']}/>
@@ -223,7 +240,7 @@ def scene_xml(arm: str = "capsules") -> str:
       <site name="tcp_target" size="0.004" rgba="0 1 0 0"/>
     </body>
     <body name="target_pad" mocap="true" pos="0.25 0.26 {TABLE_Z}">
-      <geom class="visual" type="cylinder" size="0.03 0.0008" rgba="0.1 0.75 0.2 1"/>
+      <geom class="visual" type="cylinder" size="0.03 0.0008" rgba="{x['pad_rgba'] or '0.1 0.75 0.2 1'}"/>
     </body>
   </worldbody>
   <equality>
@@ -245,14 +262,14 @@ def scene_xml(arm: str = "capsules") -> str:
 </mujoco>"""
 
 
-def build_model(arm: str = "capsules"):
+def build_model(arm: str = DEFAULT_ARM):
     """Compile the scene. Returns (MjModel, SceneInfo)."""
     import mujoco
 
     if _check_arm(arm) == "panda":
         model = copy.copy(_panda_model())
     else:
-        model = mujoco.MjModel.from_xml_string(scene_xml())
+        model = mujoco.MjModel.from_xml_string(scene_xml(arm))
     jadr = lambda name: model.jnt_qposadr[model.joint(name).id]  # noqa: E731
     vadr = lambda name: model.jnt_dofadr[model.joint(name).id]  # noqa: E731
     info = SceneInfo(
@@ -266,7 +283,6 @@ def build_model(arm: str = "capsules"):
 
 
 # ------------------------------------------------------------------------------------------ arm="panda"
-ARMS = ("capsules", "panda")
 # Collision bits of arm="panda": arm links carry bit 2 (contype) and only the table and the cupboard
 # accept it (conaffinity 3), so arm-cube, arm-hand and arm-arm contacts are never even tested.
 ARM_CONTYPE, FURNITURE_CONAFFINITY = 2, 3
@@ -317,6 +333,7 @@ def _panda_parts() -> dict[str, str]:
         for k, (a, b, r) in enumerate(panda_capsules().get(link, [])):
             geoms.append(f'<geom name="{link}_col{k}" class="arm_col" fromto="{f4(a)} {f4(b)}" size="{r:.4f}"/>')
         links[link] = "\n        ".join(geoms)
+    links.update(_panda_hand_geoms(f4))
     assets = "".join(f'\n    <mesh name="{name}" file="{pa.asset_file(f)}"/>' for name, f in pa.VISUAL_MESHES.items())
     assets += ('\n    <material name="panda_white" rgba="0.95 0.99 0.92 1" specular="0.4" shininess="0.4"/>')
     return {
@@ -326,13 +343,61 @@ def _panda_parts() -> dict[str, str]:
         "defaults": ('\n    <default class="panda_visual"><geom type="mesh" contype="0" conaffinity="0" group="1" '
                      'material="panda_white"/></default>'
                      f'\n    <default class="arm_col"><geom type="capsule" contype="{ARM_CONTYPE}" conaffinity="0" '
-                     'group="3" rgba="0.5 0.6 0.7 0.4"/></default>'),
+                     'group="3" rgba="0.5 0.6 0.7 0.4"/></default>'
+                     '\n    <default class="hand_col"><geom type="box" group="3" rgba="0.5 0.6 0.7 0.4"/></default>'),
         "assets": assets,
         "collide": f' conaffinity="{FURNITURE_CONAFFINITY}"',
         "cameras": (f'\n    <camera name="front34" {_look_at((1.35, -0.95, 1.05), (0.30, 0.12, 0.22))}/>'
                     f'\n    <camera name="pad" {_look_at((0.40, -0.02, 0.17), (0.25, 0.28, 0.02))}/>'),
         "links": links,
+        # a spotlight high above the table's far corner: the arm's and the cupboard's shadows fall away
+        # from the pad, and the shadow map covers the workspace only (sharp at 1024 texels); a headlight
+        # fills what the spot leaves dark (the cupboard's inside)
+        "light": (f'<light name="key" pos="{f4(KEY_LIGHT)}" {_aim(KEY_LIGHT, (0.35, 0.1, 0.0))} mode="fixed" '
+                  'cutoff="40" exponent="2" diffuse="0.75 0.75 0.72" specular="0.2 0.2 0.2" castshadow="true"/>'),
+        "shadowsize": "1024",
+        "headlight": '<headlight ambient="0.25 0.25 0.25" diffuse="0.35 0.35 0.35" specular="0.05 0.05 0.05"/>',
+        "pad_rgba": "0.05 0.85 0.25 1",
+        "cupboard_rgba": "0.72 0.52 0.32 1",
     }
+
+
+KEY_LIGHT = (1.0, 0.6, 2.4)
+
+# The hand collides as two boxes fitted to its collision mesh above the flange (z >= 0; the flange
+# sits in link7's capsules; the hand narrows towards the fingers), each finger as two boxes (its base
+# and its tip) kept behind its pad (y >= the pad's outer face), so a grasped cube touches the pads only.
+# The hand's boxes collide with everything the pads do; the fingers' with the furniture only (like the
+# arm's capsules): the cube sits between the fingers in every grasp, and testing it against boxes it
+# cannot reach past the pads would slow every physics step.
+HAND_BANDS = ((0.0, 0.033), (0.033, 0.07))
+PAD_OUTER_Y = 0.008
+FINGER_BANDS = ((0.0, 0.03), (0.03, 0.06))
+
+
+def panda_hand_boxes(root=None) -> dict[str, list[tuple[np.ndarray, np.ndarray]]]:
+    """{"hand": [(centre, half)], "finger": [...]} in the hand's / the left finger's frame."""
+    from prism.sim import panda_assets as pa
+
+    root = pa.asset_dir(root)
+    hand = pa.surface_points(pa.read_stl(root / "meshes" / "collision" / "hand.stl"))
+    finger = pa.surface_points(pa.read_stl(root / "meshes" / "collision" / "finger.stl"))
+    inf = np.inf
+    return {"hand": [pa.fit_box(hand, lo=(-inf, -inf, z0), hi=(inf, inf, z1)) for z0, z1 in HAND_BANDS],
+            "finger": [pa.fit_box(finger, lo=(-inf, PAD_OUTER_Y, z0), hi=(inf, inf, z1)) for z0, z1 in FINGER_BANDS]}
+
+
+def _panda_hand_geoms(f4) -> dict[str, str]:
+    boxes = panda_hand_boxes()
+    out = {"hand_col": '<geom class="panda_visual" mesh="panda_hand"/>' + "".join(
+        f'\n                      <geom name="hand_col{k}" class="hand_col" pos="{f4(c)}" size="{f4(h)}"/>'
+        for k, (c, h) in enumerate(boxes["hand"]))}
+    for side, sign in (("left", 1.0), ("right", -1.0)):
+        mirror = np.array([sign, sign, 1.0])  # the right finger is the left one turned about z
+        out[f"{side}_finger_col"] = "".join(
+            f'\n                        <geom name="{side}_finger_col{k}" class="arm_col" type="box" pos="{f4(c * mirror)}" size="{f4(h)}"/>'
+            for k, (c, h) in enumerate(boxes["finger"]))
+    return out
 
 
 @functools.lru_cache(maxsize=1)

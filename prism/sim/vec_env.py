@@ -134,7 +134,7 @@ class BatchedEnv(gym.vector.VectorEnv):
 
     def __init__(self, task: str | TaskSpec = "PickToss", num_envs: int = 16, seed: int = 0,
                  threads: int | None = None, reward_terms: dict[str, float] | None = None,
-                 autoreset: bool = True, arm: str = "capsules"):
+                 autoreset: bool = True, arm: str = scene.DEFAULT_ARM):
         self.task = get_task(task)
         if num_envs < 1:
             raise ConfigError(f"num_envs must be >= 1, got {num_envs}")
@@ -484,7 +484,7 @@ class BatchedEnv(gym.vector.VectorEnv):
         self._rng.bit_generator.state = state
 
     # ------------------------------------------------------------------ rendering
-    def render_frame(self, i: int = 0, camera: str = "front", width: int = 480, height: int = 360) -> np.ndarray:
+    def render_frame(self, i: int = 0, camera: str | None = None, width: int = 480, height: int = 360) -> np.ndarray:
         from prism.sim.render import render_state
         return render_state(self, i, camera, width, height)
 
