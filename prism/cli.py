@@ -247,6 +247,9 @@ def cmd_bench(a) -> int:
     elif a.what == "ppo":
         from prism.bench.ppo import bench_ppo
         res = bench_ppo(num_envs=a.envs, threads=a.threads, rnn_hidden=a.rnn_hidden, critic_hidden=a.critic_hidden)
+    elif a.what == "render":
+        from prism.bench.render import bench_render
+        res = bench_render()
     elif a.what == "sandbox":
         from prism.bench.sandbox import bench_sandbox
         res = bench_sandbox(num_envs=a.envs)
@@ -485,7 +488,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = _command(sub, "bench", "benchmarks against a baseline measured in the same run",
                  "prism bench personalize --policy runs/q/refine/policy.pt --preset quick")
-    b.add_argument("what", choices=["sim", "ppo", "demos", "sandbox", "personalize"])
+    b.add_argument("what", choices=["sim", "ppo", "render", "demos", "sandbox", "personalize"])
     b.add_argument("--suite", help="personalize: a suite file (default: the public suite)")
     b.add_argument("--cases", help="personalize: comma-separated case names (default: all)")
     b.add_argument("--policy", help="personalize: the refined checkpoint every case starts from")

@@ -10,25 +10,33 @@ from pathlib import Path
 
 
 @contextmanager
-def atomic_file(path: str | Path, mode: str = "w", durable: bool = False, **open_kwargs):
-    """A file object whose content replaces ``path`` when the block ends without an error: a reader
-    (or a crash) sees the old file or the new one, never half of it. The temporary file sits beside
-    ``path`` (same file system) and is removed when the block fails. ``durable`` also flushes it to
-    disk before the swap, for files a resume depends on."""
+def atomic_path(path: str | Path):
+    """A temporary path beside ``path`` (same suffix, for writers that pick a format from it) that
+    replaces ``path`` when the block ends without an error; removed when the block fails. A reader (or
+    a crash) sees the old file or the new one, never half of it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{path.suffix}", dir=path.parent)
+    os.close(fd)
     try:
-        with os.fdopen(fd, mode, **open_kwargs) as f:
-            yield f
-            if durable:
-                f.flush()
-                os.fsync(f.fileno())
+        yield Path(tmp)
         os.replace(tmp, path)
     except BaseException:
         with suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+@contextmanager
+def atomic_file(path: str | Path, mode: str = "w", durable: bool = False, **open_kwargs):
+    """A file object whose content replaces ``path`` when the block ends without an error (see
+    :func:`atomic_path`). ``durable`` also flushes it to disk before the swap, for files a resume
+    depends on."""
+    with atomic_path(path) as tmp, open(tmp, mode, **open_kwargs) as f:
+        yield f
+        if durable:
+            f.flush()
+            os.fsync(f.fileno())
 
 
 def write_json_atomic(path: str | Path, obj) -> Path:

@@ -346,7 +346,7 @@ def test_cache_hit_on_rerun_makes_no_http_calls(server, tmp_path):
     n_requests = len(server.script.requests)
     assert n_requests == 1
     files = sorted(cache.glob("*.json"))
-    assert len(files) == 3 and not list(cache.glob("*.tmp"))
+    assert len(files) == 3 and not list(cache.glob(".*.tmp*"))
     assert all(len(f.stem) == 64 for f in files)
     entry = json.loads(files[0].read_text())
     assert "compute_reward" in entry["content"] and entry["finish_reason"] == "stop"

@@ -237,3 +237,12 @@ def test_hand_and_finger_boxes_collide_with_the_furniture(panda):
     cube = model.geom("cube").id
     f = model.geom("left_finger_col0").id
     assert not (model.geom_contype[f] & model.geom_conaffinity[cube] or model.geom_contype[cube] & model.geom_conaffinity[f])
+
+
+def test_bench_render_times_both_scenes_on_the_same_moments():
+    from prism.bench.render import bench_render
+
+    res = bench_render(width=96, height=72, every=20, rounds=1)
+    assert res["frames"] >= 2 and res["cameras"] == {"panda": "front34", "capsules": "front"}
+    assert res["panda_ms_per_frame"] > 0 and res["capsules_ms_per_frame"] > 0
+    assert res["ratio_to_capsules"] == pytest.approx(res["panda_ms_per_frame"] / res["capsules_ms_per_frame"], rel=0.02)

@@ -76,30 +76,22 @@ def write_video(frames: list[np.ndarray], path: str | Path, fps: int = 20) -> Pa
     """Write frames to an H.264 mp4 (browser-playable) via imageio-ffmpeg; atomic."""
     import imageio.v2 as imageio
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    from prism.io import atomic_path
+
     # libx264 + yuv420p (imageio's default pixel format) plays in every browser
-    try:
-        with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=8) as w:
-            for f in frames:
-                w.append_data(f)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+    with atomic_path(path) as tmp, imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7,
+                                                      macro_block_size=8) as w:
+        for f in frames:
+            w.append_data(f)
+    return Path(path)
 
 
 def write_png(frame: np.ndarray, path: str | Path) -> Path:
     """Write one RGB frame (H, W, 3) uint8 as a PNG (imageio's pillow plugin); atomic."""
     import imageio.v2 as imageio
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
-    try:
+    from prism.io import atomic_path
+
+    with atomic_path(path) as tmp:
         imageio.imwrite(tmp, np.ascontiguousarray(frame, dtype=np.uint8), format="png")
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+    return Path(path)

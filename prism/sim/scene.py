@@ -1,4 +1,4 @@
-"""The PRISM scene as MJCF, built from primitive geoms (nothing is downloaded).
+"""The PRISM scene as MJCF: the Franka Panda at a table, a 5 cm cube, a cupboard and a target pad.
 
 A 7-DoF arm with the Franka Panda's kinematic chain and joint limits (the body offsets of the
 published Panda model), a parallel-jaw gripper, a table, a 5 cm cube on a free joint, a cupboard with
@@ -7,14 +7,15 @@ its opening facing the robot, and a visual target pad.
 Control is C-side: a mocap body (`tcp_target`) is welded to the gripper's tool-centre point, so the
 arm's seven hinge joints are real, limited, damped state driven by MuJoCo's constraint solver. A weak
 joint spring towards the home posture fixes the 7-DoF null space (the elbow). Arm links are
-gravity-compensated, so the weld does not sag. Only the hand, the fingers, the cube, the table and the
-cupboard collide: arm links are visual, which keeps contacts cheap.
+gravity-compensated, so the weld does not sag.
 
-``scene_xml(arm="panda")`` is an opt-in variant with the same chain, hand collision and control: the
-Franka Panda's visual meshes from the installed gymnasium-robotics package (prism/sim/panda_assets.py)
-on every link, the hand and the fingers, capsules fitted to the package's collision meshes on the arm
-links that collide with the table and the cupboard only (contype/conaffinity bits), and two more
-cameras (``front34``, ``pad``). The default ``arm="capsules"`` is the scene all results were measured on.
+The default ``arm="panda"`` dresses that chain in the Franka Panda's visual meshes from the installed
+gymnasium-robotics package (prism/sim/panda_assets.py). The hand and the fingers collide as boxes
+fitted to the package's collision meshes, the fingertip pads grasp, and capsules fitted to the
+collision meshes on the arm links collide with the table and the cupboard only (contype/conaffinity
+bits), so the forearm cannot sweep through furniture while arm-cube and self contacts stay off.
+``arm="capsules"`` is the earlier scene (grey capsules along the same chain, visual only; a box
+hand), kept byte-for-byte so results measured on it stay reproducible.
 """
 from __future__ import annotations
 
