@@ -374,15 +374,16 @@ def _videos_and_plots(run: Path, il: dict, rf: dict, pz: dict) -> None:
     vids = run / "videos"
     from prism.intent import task_from_intent
     personalized = task_from_intent(pz["intent"]) if pz.get("intent") else "PickPlaceUpright"
-    jobs = [("il", il.get("policy"), "PickToss"), ("refine", rf.get("policy"), "PickToss"),
-            ("personalize", pz.get("policy"), personalized)]   # filmed on the task it was personalized to
-    for name, policy, task in jobs:
+    # the personalized policy is filmed on the task it was personalized to, and close up at the pad too
+    jobs = [("il", il.get("policy"), "PickToss", ()), ("refine", rf.get("policy"), "PickToss", ()),
+            ("personalize", pz.get("policy"), personalized, ("pad",))]
+    for name, policy, task, extra in jobs:
         if not policy:
             continue
         try:
             got = record_policy_videos(policy, task, vids / name, seed=31, num_envs=4,
                                        width=REPORT_VIDEO_SIZE[0], height=REPORT_VIDEO_SIZE[1],
-                                       frame_skip=REPORT_FRAME_SKIP)
+                                       frame_skip=REPORT_FRAME_SKIP, extra_cameras=extra)
             for label, path in got.items():
                 Path(path).replace(vids / f"{name}_{label}.mp4")
             (vids / name).rmdir()

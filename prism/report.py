@@ -19,9 +19,10 @@ REPORT_FRAME_SKIP = 2
 
 def record_policy_videos(policy, task: str, out_dir: str | Path, seed: int = 0, num_envs: int = 6,
                          camera: str | None = None, width: int = 480, height: int = 360,
-                         frame_skip: int = 1) -> dict[str, str]:
+                         frame_skip: int = 1, extra_cameras: tuple[str, ...] = ()) -> dict[str, str]:
     """Run ``num_envs`` seeded episodes; save one success and one failure (if any) as mp4, filming
-    every ``frame_skip``-th control step (and the last) and playing at real speed.
+    every ``frame_skip``-th control step (and the last) and playing at real speed; ``camera`` None is
+    the scene's default. Each of ``extra_cameras`` films the same episodes again (``success_pad``...).
 
     ``policy`` is a checkpoint path, a GMMRNNPolicy, or "scripted" (the task's scripted expert)."""
     from prism.evaluate import PolicyRunner
@@ -67,8 +68,10 @@ def record_policy_videos(policy, task: str, out_dir: str | Path, seed: int = 0, 
         if len(idx):
             kept = snaps[idx[0]]
             kept = kept[::frame_skip] + ([kept[-1]] if (len(kept) - 1) % frame_skip else [])
-            frames = [render_snapshot(env, sn, camera, width, height) for sn in kept]
-            vids[label] = str(write_video(frames, out / f"{label}.mp4", fps=max(1, round(CONTROL_HZ / frame_skip))))
+            fps = max(1, round(CONTROL_HZ / frame_skip))
+            for cam, name in ((camera, label), *((c, f"{label}_{c}") for c in extra_cameras)):
+                frames = [render_snapshot(env, sn, cam, width, height) for sn in kept]
+                vids[name] = str(write_video(frames, out / f"{name}.mp4", fps=fps))
     return vids
 
 

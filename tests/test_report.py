@@ -35,6 +35,15 @@ def test_videos_film_the_whole_episode_at_the_size_asked(tmp_path):
     assert reader.get_meta_data()["fps"] == 10
 
 
+def test_extra_cameras_film_the_same_episode_from_elsewhere(tmp_path):
+    vids = record_policy_videos("scripted", "PickToss", tmp_path, seed=5, num_envs=1, width=96, height=72,
+                                extra_cameras=("pad",))
+    assert set(vids) == {"success", "success_pad"}
+    main, pad = ([f for f in imageio.get_reader(vids[k], "ffmpeg")] for k in ("success", "success_pad"))
+    assert len(main) == len(pad)                                   # the same moments
+    assert np.abs(main[0].astype(int) - pad[0].astype(int)).mean() > 5.0   # from another place
+
+
 def test_rendering_after_mujoco_was_imported_first_says_why_it_fails():
     """mujoco picks its GL backend when first imported; a script that imports it before prism
     (without MUJOCO_GL) cannot render offscreen, and the error says so instead of blaming Mesa."""
