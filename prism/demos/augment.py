@@ -293,8 +293,8 @@ def augment(source_path, n: int, out_path, seed: int = 0, *, num_envs: int = 50,
                     active &= ~done
                 if not active.any():
                     break
-    except BaseException:
-        writer.close()
+    except BaseException as exc:
+        writer.abort(exc)     # Ctrl-C keeps the demos generated so far as the output
         raise
     finally:
         if bar is not None:

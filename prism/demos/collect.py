@@ -30,21 +30,6 @@ from prism.demos.recorder import DemoWriter, EpisodeBuffer, episode_attrs, label
 OPERATORS = ("scripted", "keyboard", "spacemouse")
 
 
-def _salvage(writer: DemoWriter, out) -> Path | None:
-    """After an interrupt: close the partial and copy its complete demos into ``out``."""
-    from prism.demos.dataset_io import DatasetError, recover
-
-    writer.close()
-    if not writer.names:
-        writer.partial.unlink(missing_ok=True)
-        return None
-    try:
-        recover(writer.partial, out, seed=writer.seed)     # removes the partial
-    except DatasetError:
-        return None
-    return Path(out)
-
-
 def _row(state: dict, i: int) -> dict:
     return {k: v[i] for k, v in state.items()}
 
@@ -111,11 +96,8 @@ def record_synthetic(task: str = "PickToss", n: int = 50, out="demos.hdf5", seed
                     active &= ~done
                 if not active.any():
                     break
-    except KeyboardInterrupt:
-        _salvage(writer, out)
-        raise
-    except BaseException:
-        writer.close()
+    except BaseException as exc:
+        writer.abort(exc)
         raise
     finally:
         if bar is not None:
@@ -299,11 +281,8 @@ def record_teleop(device: Device, task: str = "PickToss", n: int = 10, out="demo
                     time.sleep(delay)
                 else:
                     tick = time.perf_counter()
-    except KeyboardInterrupt:
-        _salvage(writer, out)
-        raise
-    except BaseException:
-        writer.close()
+    except BaseException as exc:
+        writer.abort(exc)
         raise
     finally:
         device.close()

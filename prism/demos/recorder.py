@@ -29,7 +29,7 @@ import h5py
 import numpy as np
 
 from prism.demos.dataset_io import (ENV_TYPE_PRISM, FORMAT, PARTIAL_SUFFIX, DatasetError, load_demo,
-                                    recorded_arm, scene_sha256, validate, write_masks)
+                                    recorded_arm, recover, scene_sha256, validate, write_masks)
 from prism.demos.segment import segment_demo
 from prism.errors import ConfigError
 
@@ -308,6 +308,19 @@ class DemoWriter:
             if not self.names:
                 self.partial.unlink(missing_ok=True)
 
+    def abort(self, exc: BaseException) -> Path | None:
+        """The recording stopped on ``exc``. Ctrl-C (the user ends it early): the complete demos so far
+        become ``out`` (returned). Anything else: the partial file is closed and stays for
+        :func:`~prism.demos.dataset_io.recover`, since the demos in it may need a look first."""
+        self.close()
+        if not isinstance(exc, KeyboardInterrupt) or not self.names:
+            return None
+        try:
+            recover(self.partial, self.out, seed=self.seed)     # removes the partial
+        except DatasetError:
+            return None
+        return self.out
+
     def finalize(self) -> Path | None:
         """Masks + totals, then atomically rename to ``out``. With no demos the partial is deleted (None)."""
         if self.closed:
@@ -339,7 +352,7 @@ class DemoWriter:
 
 
 # ------------------------------------------------------------------------------------------ replay
-def replay(path, demo=None, video=None, tol: float = 1e-6, camera: str = "front", width: int = 480,
+def replay(path, demo=None, video=None, tol: float = 1e-6, camera: str | None = None, width: int = 480,
            height: int = 360) -> dict:
     """Replay stored actions from each demo's first stored state and compare with the stored data.
 
