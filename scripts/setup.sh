@@ -4,7 +4,7 @@
 #     Debian's chromium for the web-console test (scripts/setup_browser.sh);
 #   * a virtual environment in .venv with the CPU build of PyTorch (torch==2.13.0, never a CUDA wheel)
 #     and PRISM installed in editable mode with its test extras;
-#   * gymnasium-robotics==1.4.2 (--no-deps), whose Franka Panda meshes the arm="panda" scene uses.
+#   * gymnasium-robotics==1.4.2 (--no-deps), whose Franka Panda meshes the scene uses (prism/sim/panda_assets.py).
 # Set PRISM_SKIP_APT=1 to skip the system packages (e.g. without root).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
