@@ -336,9 +336,7 @@ def _panda_parts() -> dict[str, str]:
         links[link] = "\n        ".join(geoms)
     links.update(_panda_hand_geoms(f4))
     assets = "".join(f'\n    <mesh name="{name}" file="{pa.asset_file(f)}"/>' for name, f in pa.VISUAL_MESHES.items())
-    assets += ('\n    <material name="panda_white" rgba="0.95 0.99 0.92 1" specular="0.4" shininess="0.4"/>'
-               '\n    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.62 0.7 0.8" rgb2="0.16 0.18 0.22" '
-               'width="64" height="64"/>')
+    assets += ('\n    <material name="panda_white" rgba="0.95 0.99 0.92 1" specular="0.4" shininess="0.4"/>')
     return {
         "model": "_panda",
         "comment": (f"\n  <!-- arm meshes: {pa.DIST}=={pa.PINNED_VERSION} ({pa.ASSET_SUBDIR}), visual meshes "
