@@ -6,7 +6,8 @@ and seed (``OUT/seed<k>/personalize_<mode>``). Every part resumes: finished part
 their ``summary.json``, so an interrupted compare continues where it stopped.
 
 Outputs: ``compare.json`` (the table, per-seed numbers, learned markers), ``compare.md`` (the table for
-people) and ``figure3.png`` (place and upright success versus personalization env steps).
+people) and ``figure3.png`` (place and upright success versus personalization env steps), rewritten
+after every finished seed over the seeds finished so far.
 """
 from __future__ import annotations
 
@@ -142,7 +143,9 @@ def write_compare_md(summary: dict, path: Path) -> None:
     def pct(s):
         return "-" if s["mean"] is None else f"{100 * s['mean']:.1f} ± {100 * s['std']:.1f} %"
 
-    lines = [f"# PRISM compare: preset `{summary['preset']}`, {summary['seeds']} seeds", "",
+    done, asked = summary.get("seeds_finished", summary["seeds"]), summary["seeds"]
+    seeds = f"{asked} seeds" if done == asked else f"{done} of {asked} seeds finished"
+    lines = [f"# PRISM compare: preset `{summary['preset']}`, {seeds}", "",
              "| stage | success (mean ± std) | per seed | wall time (mean ± std) |", "|---|---|---|---|"]
     names = {"il": "IL only (PickToss)", "refine": "refined, PPO + BC (PickToss)",
              "il_on_personalization_task": "IL only on PickPlaceUpright",
@@ -163,7 +166,7 @@ def write_compare_md(summary: dict, path: Path) -> None:
     for m in MODES:
         s = t["learned_env_steps"][m]
         v = "-" if s["mean"] is None else f"{s['mean'] / 1e6:.2f} M ± {s['std'] / 1e6:.2f} M"
-        lines.append(f"| {m} | {v} | {s['seeds_learned']} of {summary['seeds']} |")
+        lines.append(f"| {m} | {v} | {s['seeds_learned']} of {done} |")
     lines += ["", f"Hybrid beats auto (mean): **{summary['hybrid_beats_auto']}**. "
               f"Eureka-only fails (mean < 10 %): **{summary['eureka_only_fails']}**.", "",
               "![Figure 3](figure3.png)", ""]
@@ -300,16 +303,24 @@ def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int =
             mode_dirs[mode] = mdir
         levels = personalization_task_levels(base, summ, preset_config(preset).personalize.final_episodes, s)
         per_seed.append(seed_record(s, summ, mode_dirs, levels))
+        # a comparison runs for hours: its table and figure are there after every seed, not only the last
+        summary = write_outputs(per_seed, preset, seeds, out_p)
+    if progress:
+        print((out_p / "compare.md").read_text())
+    return {k: v for k, v in summary.items() if k != "per_seed"}
+
+
+def write_outputs(per_seed: list[dict], preset: str, seeds: int, out: Path) -> dict:
+    """compare.json, compare.md and figure3.png over the seeds finished so far (``seeds_finished``
+    of the ``seeds`` asked for)."""
     table = compare_table(per_seed)
-    summary = {"preset": preset, "seeds": seeds, "table": table,
+    summary = {"preset": preset, "seeds": seeds, "seeds_finished": len(per_seed), "table": table,
                "hybrid_beats_auto": table["success"]["hybrid"]["mean"] > table["success"]["auto"]["mean"],
                "eureka_only_fails": table["success"]["eureka-only"]["mean"] < 0.1,
                "learned_definition": {"window_fraction_of_budget": LEARNED_WINDOW_FRACTION, "tol": LEARNED_TOL,
                                       "smooth_ppo_iterations": SMOOTH},
                "per_seed": [{k: v for k, v in r.items() if k != "curves"} for r in per_seed]}
-    plot_figure3(per_seed, out_p / "figure3.png")
-    write_json_atomic(out_p / "compare.json", summary)
-    write_compare_md(summary, out_p / "compare.md")
-    if progress:
-        print((out_p / "compare.md").read_text())
-    return {k: v for k, v in summary.items() if k != "per_seed"}
+    plot_figure3(per_seed, out / "figure3.png")
+    write_json_atomic(out / "compare.json", summary)
+    write_compare_md(summary, out / "compare.md")
+    return summary

@@ -96,3 +96,20 @@ def test_corrupt_outputs_and_mismatched_runs_are_named(tmp_path):
     with pytest.raises(PipelineError, match="preset 'default'"):
         run_compare(preset="quick", out=str(tmp_path / "c"), seeds=1, progress=False)
     assert (seed0 / "run_config.json").exists()        # nothing of the other run was touched
+
+
+def test_outputs_after_each_seed_say_how_many_finished(tmp_path, monkeypatch):
+    import prism.compare as cmp
+
+    monkeypatch.setattr(cmp, "plot_figure3", lambda per_seed, path: path.write_bytes(b"png"))
+    recs = [dict(_record(0, 0.8, 0.98, 0.85, 0.0, 3e6), curves={}, evals={})]
+    cmp.write_outputs(recs, "default", 3, tmp_path)
+    md = (tmp_path / "compare.md").read_text()
+    assert md.startswith("# PRISM compare: preset `default`, 1 of 3 seeds finished")
+    assert "| hybrid | 3.00 M ± 0.00 M | 1 of 1 |" in md
+    got = json.loads((tmp_path / "compare.json").read_text())
+    assert got["seeds"] == 3 and got["seeds_finished"] == 1 and got["table"]["success"]["hybrid"]["values"] == [0.98]
+    recs.append(dict(_record(1, 0.9, 0.96, 0.95, 0.0, None), curves={}, evals={}))
+    recs.append(dict(_record(2, 0.9, 0.97, 0.95, 0.0, None), curves={}, evals={}))
+    cmp.write_outputs(recs, "default", 3, tmp_path)
+    assert (tmp_path / "compare.md").read_text().startswith("# PRISM compare: preset `default`, 3 seeds\n")
