@@ -374,9 +374,12 @@ def _videos_and_plots(run: Path, il: dict, rf: dict, pz: dict) -> None:
     vids = run / "videos"
     from prism.intent import task_from_intent
     personalized = task_from_intent(pz["intent"]) if pz.get("intent") else "PickPlaceUpright"
-    # the personalized policy is filmed on the task it was personalized to, and close up at the pad too
+    from prism.sim.scene import CAMERAS, DEFAULT_ARM
+    # the personalized policy is filmed on the task it was personalized to, and close up at the pad
+    # where the scene has that camera
+    pad = tuple(c for c in ("pad",) if c in CAMERAS[DEFAULT_ARM])
     jobs = [("il", il.get("policy"), "PickToss", ()), ("refine", rf.get("policy"), "PickToss", ()),
-            ("personalize", pz.get("policy"), personalized, ("pad",))]
+            ("personalize", pz.get("policy"), personalized, pad)]
     for name, policy, task, extra in jobs:
         if not policy:
             continue

@@ -19,10 +19,12 @@ REPORT_FRAME_SKIP = 2
 
 def record_policy_videos(policy, task: str, out_dir: str | Path, seed: int = 0, num_envs: int = 6,
                          camera: str | None = None, width: int = 480, height: int = 360,
-                         frame_skip: int = 1, extra_cameras: tuple[str, ...] = ()) -> dict[str, str]:
+                         frame_skip: int = 1, extra_cameras: tuple[str, ...] = (),
+                         arm: str | None = None) -> dict[str, str]:
     """Run ``num_envs`` seeded episodes; save one success and one failure (if any) as mp4, filming
     every ``frame_skip``-th control step (and the last) and playing at real speed; ``camera`` None is
     the scene's default. Each of ``extra_cameras`` films the same episodes again (``success_pad``...).
+    ``arm``: the scene (None: the default scene).
 
     ``policy`` is a checkpoint path, a GMMRNNPolicy, or "scripted" (the task's scripted expert)."""
     from prism.evaluate import PolicyRunner
@@ -30,7 +32,8 @@ def record_policy_videos(policy, task: str, out_dir: str | Path, seed: int = 0, 
     from prism.sim.vec_env import BatchedEnv
     from prism.tasks.state_api import CONTROL_HZ
 
-    env = BatchedEnv(task, num_envs, seed=seed, threads=2, autoreset=False)
+    from prism.sim.scene import DEFAULT_ARM
+    env = BatchedEnv(task, num_envs, seed=seed, threads=2, autoreset=False, arm=arm or DEFAULT_ARM)
     obs, _ = env.reset(seed=seed)
     if isinstance(policy, str) and policy == "scripted":
         from prism.tasks.experts import ScriptedExpert

@@ -1,4 +1,4 @@
-"""The default arm="panda" scene: the package's chain and meshes, hand and arm collisions, rendering."""
+"""The arm="panda" scene: the package's chain and meshes, hand and arm collisions, rendering."""
 import hashlib
 import json
 import os
@@ -18,7 +18,7 @@ except pa.PandaAssetError as e:  # pragma: no cover - machines without the packa
 
 mujoco = pytest.importorskip("mujoco")
 
-# sha256 of scene_xml("capsules"), the scene of the results measured before the Panda's meshes: kept as it was
+# sha256 of scene_xml("capsules"), the default scene every headline result was measured on: kept as it was
 CAPSULE_SCENE_SHA256 = "89f11bb6103bd51e9607c67321d4547f1e4a3e22ee053c9bff6bb53ee2ac6331"
 
 
@@ -27,10 +27,19 @@ def panda():
     return scene.build_model("panda")
 
 
-def test_panda_is_the_default_and_the_capsule_scene_is_unchanged():
+def test_the_default_capsule_scene_is_unchanged_and_prism_arm_selects_the_panda():
     assert hashlib.sha256(scene.scene_xml("capsules").encode()).hexdigest() == CAPSULE_SCENE_SHA256
-    assert scene.DEFAULT_ARM == "panda" and scene.scene_xml() == scene.scene_xml("panda")
+    assert scene.DEFAULT_ARM == "capsules" and scene.scene_xml() == scene.scene_xml("capsules")
     assert scene.scene_xml("panda") != scene.scene_xml("capsules")
+    import subprocess
+    import sys
+    code = "from prism.sim.vec_env import BatchedEnv; print(BatchedEnv('PickToss', 1, threads=1).arm)"
+    env = {**os.environ, "PRISM_ARM": "panda"}
+    assert subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                          check=True).stdout.strip() == "panda"
+    bad = subprocess.run([sys.executable, "-m", "prism.cli", "bench", "sim", "--envs", "2"],
+                         env={**os.environ, "PRISM_ARM": "ur5"}, capture_output=True, text=True)
+    assert bad.returncode == 2 and "got 'ur5' (from the environment variable PRISM_ARM)" in bad.stderr
     with pytest.raises(ConfigError, match="arm must be one of"):
         scene.scene_xml("ur5")
 
@@ -167,25 +176,26 @@ def test_datasets_of_one_arm_are_refused_in_the_other(tmp_path):
     from prism.demos.recorder import make_env_args
 
     class _Env:  # what make_env_args reads
-        arm, horizon, nenv_state, nphys, nctrl = "capsules", 10, 3, 1, 1
+        arm, horizon, nenv_state, nphys, nctrl = "panda", 10, 3, 1, 1
 
         class task:
             name = "PickToss"
     kw = make_env_args(_Env())["env_kwargs"]
-    assert kw["arm"] == "capsules" and kw["scene_sha256"] == scene_sha256(arm="capsules") != scene_sha256()
-    path = tmp_path / "capsules.hdf5"
+    assert kw["arm"] == "panda" and kw["scene_sha256"] == scene_sha256(arm="panda") != scene_sha256()
+    path = tmp_path / "panda.hdf5"
     with h5py.File(path, "w") as f:
         f.create_group("data").attrs["env_args"] = json.dumps({"env_name": "PickToss", "env_kwargs": kw})
-    with pytest.raises(DatasetError, match="with arm 'capsules', not 'panda'"):
+    with pytest.raises(DatasetError, match="with arm 'panda', not 'capsules'"):
         validate(path)
     with pytest.raises(DatasetError, match="no demos"):  # past the scene check
-        validate(path, arm="capsules")
+        validate(path, arm="panda")
     # files written before the key existed were recorded in the capsule scene
     del kw["arm"]
+    kw["scene_sha256"] = scene_sha256(arm="capsules")
     with h5py.File(path, "w") as f:
         f.create_group("data").attrs["env_args"] = json.dumps({"env_name": "PickToss", "env_kwargs": kw})
     with pytest.raises(DatasetError, match="with arm 'capsules', not 'panda'"):
-        validate(path)
+        validate(path, arm="panda")
 
 
 def test_missing_or_changed_package_is_a_clear_error(tmp_path, monkeypatch):

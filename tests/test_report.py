@@ -37,7 +37,7 @@ def test_videos_film_the_whole_episode_at_the_size_asked(tmp_path):
 
 def test_extra_cameras_film_the_same_episode_from_elsewhere(tmp_path):
     vids = record_policy_videos("scripted", "PickToss", tmp_path, seed=5, num_envs=1, width=96, height=72,
-                                extra_cameras=("pad",))
+                                extra_cameras=("pad",), arm="panda")
     assert set(vids) == {"success", "success_pad"}
     main, pad = ([f for f in imageio.get_reader(vids[k], "ffmpeg")] for k in ("success", "success_pad"))
     assert len(main) == len(pad)                                   # the same moments

@@ -9,19 +9,20 @@ arm's seven hinge joints are real, limited, damped state driven by MuJoCo's cons
 joint spring towards the home posture fixes the 7-DoF null space (the elbow). Arm links are
 gravity-compensated, so the weld does not sag.
 
-The default ``arm="panda"`` dresses that chain in the Franka Panda's visual meshes from the installed
-gymnasium-robotics package (prism/sim/panda_assets.py). The hand and the fingers collide as boxes
-fitted to the package's collision meshes, the fingertip pads grasp, and capsules fitted to the
-collision meshes on the arm links collide with the table and the cupboard only (contype/conaffinity
-bits), so the forearm cannot sweep through furniture while arm-cube and self contacts stay off.
-``arm="capsules"`` is the earlier scene (grey capsules along the same chain, visual only; a box
-hand), kept byte-for-byte so results measured on it stay reproducible.
+The default ``arm="capsules"`` draws the arm as grey capsules (visual only) and the hand as a box with
+two pads: every headline result was measured on it. ``arm="panda"`` (``PRISM_ARM=panda``) dresses the
+same chain in the Franka Panda's visual meshes from the installed gymnasium-robotics package
+(prism/sim/panda_assets.py). There the hand and the fingers collide as boxes fitted to the package's
+collision meshes, the fingertip pads grasp, and capsules fitted to the collision meshes on the arm
+links collide with the table and the cupboard only (contype/conaffinity bits), so the forearm cannot
+sweep through furniture while arm-cube and self contacts stay off.
 """
 from __future__ import annotations
 
 import copy
 import functools
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,10 +30,12 @@ import numpy as np
 from prism.errors import ConfigError
 from prism.tasks.state_api import CUBE_HALF, TABLE_Z
 
-# The arm's geometry ("panda": the Franka Panda's meshes; "capsules": grey capsules along the same chain,
-# the scene of results measured before the Panda's meshes came in). Chain, hand and control are the same.
-ARMS = ("panda", "capsules")
-DEFAULT_ARM = "panda"
+# The arm's geometry ("capsules": grey capsules along the chain, visual only, the scene every headline
+# result was measured on; "panda": the Franka Panda's meshes and collisions). Chain and control are the
+# same. PRISM_ARM=panda makes every stage and every worker process build the Panda scene.
+ARMS = ("capsules", "panda")
+ARM_ENV = "PRISM_ARM"
+DEFAULT_ARM = os.environ.get(ARM_ENV) or "capsules"
 # The cameras of each arm's scene, the first the default of renders and report videos: a three-quarter
 # view that shows the grasp and the placement, and a close view of the target pad.
 CAMERAS = {"panda": ("front34", "pad", "front", "side", "top"), "capsules": ("front", "side", "top")}
@@ -305,7 +308,8 @@ CAPSULE_AXES = {
 
 def _check_arm(arm: str) -> str:
     if arm not in ARMS:
-        raise ConfigError(f"arm must be one of {', '.join(ARMS)}, got {arm!r}")
+        where = f" (from the environment variable {ARM_ENV})" if arm == os.environ.get(ARM_ENV) else ""
+        raise ConfigError(f"arm must be one of {', '.join(ARMS)}, got {arm!r}{where}")
     return arm
 
 
