@@ -377,7 +377,7 @@ def _videos_and_plots(run: Path, il: dict, rf: dict, pz: dict) -> None:
     from prism.sim.scene import CAMERAS, DEFAULT_ARM
     # the personalized policy is filmed on the task it was personalized to, and close up at the pad
     # where the scene has that camera
-    pad = tuple(c for c in ("pad",) if c in CAMERAS[DEFAULT_ARM])
+    pad = ("pad",) if "pad" in CAMERAS[DEFAULT_ARM] else ()
     jobs = [("il", il.get("policy"), "PickToss", ()), ("refine", rf.get("policy"), "PickToss", ()),
             ("personalize", pz.get("policy"), personalized, pad)]
     for name, policy, task, extra in jobs:

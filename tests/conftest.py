@@ -12,3 +12,27 @@ def small_demos(tmp_path_factory):
     path = tmp_path_factory.mktemp("demos") / "demos.hdf5"
     demos.collect(operator="scripted", task="PickToss", n=10, out=str(path), seed=0, skill=0.9, num_envs=10)
     return str(path)
+
+
+@pytest.fixture
+def ctrl_c_after_demos(monkeypatch):
+    """``ctrl_c_after_demos(n)``: the n-th demo a DemoWriter writes is followed by a Ctrl-C (as if the
+    user pressed it then); ``ctrl_c_after_demos(None)`` stops that."""
+    from prism.demos.recorder import DemoWriter
+
+    orig = DemoWriter.add
+
+    def arm(n):
+        if n is None:
+            monkeypatch.setattr(DemoWriter, "add", orig)
+            return
+        calls = {"n": 0}
+
+        def add(self, ep):
+            name = orig(self, ep)
+            calls["n"] += 1
+            if calls["n"] == n:
+                raise KeyboardInterrupt
+            return name
+        monkeypatch.setattr(DemoWriter, "add", add)
+    return arm

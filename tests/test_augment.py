@@ -113,27 +113,17 @@ def test_bench_demos_reports_both_numbers(tmp_path):
     assert list(tmp_path.iterdir()) == []       # temporary files are cleaned up
 
 
-def test_ctrl_c_keeps_the_demos_generated_so_far_and_a_rerun_starts_clean(tmp_path, monkeypatch):
-    import sys
+def test_ctrl_c_keeps_the_demos_generated_so_far_and_a_rerun_starts_clean(tmp_path, ctrl_c_after_demos):
     from pathlib import Path
 
     src = tmp_path / "src.hdf5"
     record_synthetic("PickToss", 4, src, seed=0, num_envs=4, successful_only=True)
-    amod = sys.modules["prism.demos.augment"]
-    orig, calls = amod.DemoWriter.add, {"n": 0}
-
-    def add(self, ep):
-        name = orig(self, ep)
-        calls["n"] += 1
-        if calls["n"] == 2:
-            raise KeyboardInterrupt
-        return name
-    monkeypatch.setattr(amod.DemoWriter, "add", add)
+    ctrl_c_after_demos(2)
     out = tmp_path / "aug.hdf5"
     with pytest.raises(KeyboardInterrupt):
         augment(src, n=6, out_path=out, seed=0, num_envs=4)
     assert out.exists() and not Path(str(out) + ".partial").exists()
     assert len(validate(out)["demos"]) == 2
-    monkeypatch.setattr(amod.DemoWriter, "add", orig)
+    ctrl_c_after_demos(None)
     assert augment(src, n=3, out_path=out, seed=0, num_envs=4)["successes"] == 3   # no partial in the way
     assert len(validate(out)["demos"]) == 3

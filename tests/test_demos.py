@@ -678,18 +678,8 @@ def test_kill9_while_writing_demos_is_recoverable(tmp_path, T, after, sleep):
             assert st.shape == (T, 69) and np.all(st == float(f["data"][d].attrs["k"]))
 
 
-def test_ctrl_c_finalizes_the_demos_so_far(tmp_path, monkeypatch):
-    cmod = sys.modules["prism.demos.collect"]
-    calls = {"n": 0}
-    orig = cmod.DemoWriter.add
-
-    def add(self, ep):
-        name = orig(self, ep)
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt
-        return name
-    monkeypatch.setattr(cmod.DemoWriter, "add", add)
+def test_ctrl_c_finalizes_the_demos_so_far(tmp_path, ctrl_c_after_demos):
+    ctrl_c_after_demos(3)
     out = tmp_path / "ctrlc.hdf5"
     with pytest.raises(KeyboardInterrupt):
         record_synthetic("PickToss", 20, out, seed=1, num_envs=4)

@@ -135,14 +135,14 @@ def _arm_links(geoms: dict[str, str] | None = None) -> str:
     </body>"""
 
 
-def _hand(panda: dict[str, str] | None = None) -> str:
+def _hand(panda_geoms: dict[str, str] | None = None) -> str:
     # The hand's frame is yawed -45 deg about link7's z as on the real Panda; fingers slide along +-y.
-    # panda: boxes fitted to the package's hand and finger collision meshes, its meshes for looks; the
-    # pads stay the fingers' grasping surfaces.
-    if panda:
-        palm = panda["hand_col"]
-        fvis = {1: f'<geom class="panda_visual" mesh="panda_finger"/>{panda["left_finger_col"]}',
-                -1: f'<geom class="panda_visual" mesh="panda_finger" quat="0 0 0 1"/>{panda["right_finger_col"]}'}
+    # panda_geoms: boxes fitted to the package's hand and finger collision meshes, its meshes for looks;
+    # the pads stay the fingers' grasping surfaces.
+    if panda_geoms:
+        palm = panda_geoms["hand_col"]
+        fvis = {1: f'<geom class="panda_visual" mesh="panda_finger"/>{panda_geoms["left_finger_col"]}',
+                -1: f'<geom class="panda_visual" mesh="panda_finger" quat="0 0 0 1"/>{panda_geoms["right_finger_col"]}'}
     else:
         palm = '<geom name="hand_palm" type="box" size="0.02 0.09 0.025" pos="0 0 0.03" rgba="0.95 0.95 0.95 1"/>'
         fvis = {k: f'<geom class="visual" type="box" size="0.01 0.006 0.02" pos="0 {k * 0.012} 0.02" rgba="0.9 0.9 0.9 1"/>'
