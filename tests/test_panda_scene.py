@@ -256,3 +256,60 @@ def test_bench_render_times_both_scenes_on_the_same_moments():
     assert res["frames"] >= 2 and res["cameras"] == {"panda": "front34", "capsules": "front"}
     assert res["panda_ms_per_frame"] > 0 and res["capsules_ms_per_frame"] > 0
     assert res["ratio_to_capsules"] == pytest.approx(res["panda_ms_per_frame"] / res["capsules_ms_per_frame"], rel=0.02)
+
+
+def _push_placed_cube(arm: str, floor_z: float | None = None, n: int = 24, steps: int = 12):
+    """The expert sets the cube down on the pad; then, instead of letting go, the hand pushes down
+    and drags it sideways. ``floor_z``: the TCP floor instead of the scene's. Returns (largest
+    palm-cube normal force per env (N), max tilt (deg))."""
+    from prism.sim.vec_env import BatchedEnv
+    from prism.tasks.experts import RELEASE, ScriptedExpert
+
+    env = BatchedEnv("PickPlaceUpright", n, seed=7, threads=1, autoreset=False, arm=arm)
+    if floor_z is not None:
+        env.workspace_lo[2] = floor_z
+    env.reset(seed=7)
+    expert = ScriptedExpert("PickPlaceUpright", n)
+    expert.reset()
+    side = np.random.default_rng(0).uniform(-0.2, 0.2, (n, 2))
+    pushed = np.zeros(n, int)
+    m, d = env.model, mujoco.MjData(env.model)
+    palm = {g for g in range(m.ngeom) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "").startswith(("hand_col", "hand_palm"))}
+    cube = m.geom("cube").id
+    force, tilt, f6 = np.zeros(n), np.zeros(n), np.zeros(6)
+    for _ in range(env.horizon):
+        a = expert.act(env.state)
+        on = (expert.phase == RELEASE) | (pushed > 0)
+        pushed[on] += 1
+        a[on, :6] = 0.0
+        a[on, 2] = -1.0
+        a[on, :2] = side[on]
+        a[on, 6] = 1.0
+        env.step(a)
+        for i in np.flatnonzero(on):
+            mujoco.mj_setState(m, d, env._phys[i], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+            mujoco.mj_forward(m, d)
+            for j, c in enumerate(d.contact[:d.ncon]):
+                if {c.geom1, c.geom2} & palm and cube in (c.geom1, c.geom2):
+                    mujoco.mj_contactForce(m, d, j, f6)
+                    force[i] = max(force[i], f6[0])
+        tilt[on] = np.maximum(tilt[on], np.degrees(env.state["cube_tilt"][on]))
+        if (pushed > steps).all():
+            break
+    assert (pushed > 0).all(), "the expert should have set every cube down"
+    return force, tilt
+
+
+def test_the_tcp_floor_keeps_the_pandas_palm_off_a_cube_on_the_table():
+    from prism.sim.vec_env import workspace_lo
+
+    # the capsule hand's floor is where its pads meet the table, as before; the Panda's is higher
+    assert workspace_lo("capsules")[2] == pytest.approx(scene.FINGER_PAD_HALF_HEIGHT + 0.002)
+    assert scene.palm_above_tcp("panda") < scene.palm_above_tcp("capsules") - 0.01
+    assert workspace_lo("panda")[2] > workspace_lo("capsules")[2] + 0.003
+    # with the pads' floor the Panda's palm presses nearly every cube it drags; with its own, few
+    pressed_at_pad_floor = (_push_placed_cube("panda", floor_z=workspace_lo("capsules")[2])[0] > 1.0).mean()
+    force, tilt = _push_placed_cube("panda")
+    assert pressed_at_pad_floor > 0.8
+    assert (force > 1.0).mean() < 0.35
+    assert (tilt < 15).mean() >= 0.95

@@ -49,6 +49,7 @@ HOME_QPOS = np.array([0.0, 0.0, 0.0, -2.2, 0.0, 2.2, 0.7854])
 FINGER_OPEN = 0.04          # per-finger travel (m); opening = 2 * finger joint
 TCP_OFFSET = 0.1034         # hand origin -> point between the fingertip pads (m)
 FINGER_PAD_HALF_HEIGHT = 0.0125  # the pads reach this far below (and above) the TCP (m)
+CAPSULE_PALM_Z, CAPSULE_PALM_HALF_Z = 0.03, 0.025  # arm="capsules": the palm box's centre and half height
 
 PHYSICS_DT = 0.005          # s
 SUBSTEPS = 10               # physics steps per 20 Hz control step
@@ -144,7 +145,8 @@ def _hand(panda_geoms: dict[str, str] | None = None) -> str:
         fvis = {1: f'<geom class="panda_visual" mesh="panda_finger"/>{panda_geoms["left_finger_col"]}',
                 -1: f'<geom class="panda_visual" mesh="panda_finger" quat="0 0 0 1"/>{panda_geoms["right_finger_col"]}'}
     else:
-        palm = '<geom name="hand_palm" type="box" size="0.02 0.09 0.025" pos="0 0 0.03" rgba="0.95 0.95 0.95 1"/>'
+        palm = (f'<geom name="hand_palm" type="box" size="0.02 0.09 {CAPSULE_PALM_HALF_Z}" pos="0 0 {CAPSULE_PALM_Z}" '
+                'rgba="0.95 0.95 0.95 1"/>')
         fvis = {k: f'<geom class="visual" type="box" size="0.01 0.006 0.02" pos="0 {k * 0.012} 0.02" rgba="0.9 0.9 0.9 1"/>'
                 for k in (1, -1)}
     pad = f'type="box" size="0.009 0.004 {FINGER_PAD_HALF_HEIGHT}" friction="1.5 0.02 0.001" condim="4" rgba="0.25 0.25 0.25 1"'
@@ -264,6 +266,17 @@ def scene_xml(arm: str = DEFAULT_ARM) -> str:
     <touch name="right_touch" site="right_touch"/>
   </sensor>
 </mujoco>"""
+
+
+@functools.lru_cache(maxsize=None)
+def palm_above_tcp(arm: str = DEFAULT_ARM) -> float:
+    """How far the hand's underside (its lowest collision surface between the fingers) is above the
+    TCP (m): 4.84 cm for the capsule hand, 3.74 cm for the Panda's (its collision mesh)."""
+    if _check_arm(arm) == "panda":
+        bottom = max(float(c[2] + h[2]) for c, h in panda_hand_boxes()["hand"])
+    else:
+        bottom = CAPSULE_PALM_Z + CAPSULE_PALM_HALF_Z
+    return TCP_OFFSET - bottom
 
 
 def build_model(arm: str = DEFAULT_ARM):

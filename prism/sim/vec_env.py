@@ -36,11 +36,22 @@ GRIPPER_ACTION_DIM = 6       # > 0 closes the fingers
 MAX_TRANSLATION = 0.05      # m per control step at |action| = 1
 MAX_ROTATION = 0.5          # rad per control step at |action| = 1
 HAND_RADIUS = 0.10          # m: the fingertips' distance from the wrist, for the speed limit
-# The TCP target never goes below the height where the fingertip pads touch the table: pads pressed
-# into the tabletop jam, the fingers cannot open and the cube stays in contact with them
-# (docs/results.md, "Letting go").
-WORKSPACE_LO = np.array([0.15, -0.55, TABLE_Z + scene.FINGER_PAD_HALF_HEIGHT + 0.002])
+# The TCP target never goes below the height where the fingertip pads touch the table (pads pressed
+# into the tabletop jam, the fingers cannot open and the cube stays in contact with them;
+# docs/results.md, "Letting go"), nor so low that the hand's underside comes within PALM_CLEARANCE of
+# the top of a cube standing on the table: the Panda's underside is only 3.7 cm above the TCP, so a
+# 5 cm cube held with the pads at the table is pressed by the palm and tips over when dragged
+# (docs/results.md, "The Panda's palm"). For the capsule hand the pads set the floor.
+PALM_CLEARANCE = 0.006
 WORKSPACE_HI = np.array([0.85, 0.60, TABLE_Z + 0.55])
+
+
+def workspace_lo(arm: str = scene.DEFAULT_ARM) -> np.ndarray:
+    """The lowest TCP target (x, y, z) of the scene with ``arm`` (see above)."""
+    floor = max(scene.FINGER_PAD_HALF_HEIGHT + 0.002, 2 * CUBE_HALF + PALM_CLEARANCE - scene.palm_above_tcp(arm))
+    return np.array([0.15, -0.55, TABLE_Z + floor])
+
+
 CONTROL_DT = scene.PHYSICS_DT * scene.SUBSTEPS
 # PickToss's goal point: the centre of a cube resting on the cupboard's interior floor
 CUPBOARD_GOAL = scene.CUPBOARD_POS + np.array([0.0, 0.0, CUBE_HALF])
@@ -141,6 +152,7 @@ class BatchedEnv(gym.vector.VectorEnv):
         self.num_envs = int(num_envs)
         self.autoreset = autoreset
         self.arm = arm  # scene.ARMS: the arm's geometry (the chain and the control are the same)
+        self.workspace_lo = workspace_lo(arm)
         self.model, self.idx = scene.build_model(arm)
         self.kin = ArmKinematics(self.model)
         self.threads = max(1, min(threads or (os.cpu_count() or 1), self.num_envs))
@@ -266,7 +278,7 @@ class BatchedEnv(gym.vector.VectorEnv):
             reach = np.linalg.norm(delta, axis=1, keepdims=True) + HAND_RADIUS * np.linalg.norm(turn, axis=1, keepdims=True)
             scale = np.minimum(1.0, self.task.max_tcp_speed * CONTROL_DT / np.maximum(reach, 1e-12))
             delta, turn = delta * scale, turn * scale
-        target_pos = np.clip(st["eef_pos"] + delta, WORKSPACE_LO, WORKSPACE_HI)
+        target_pos = np.clip(st["eef_pos"] + delta, self.workspace_lo, WORKSPACE_HI)
         target_quat = quat_mul(axis_angle_to_quat(turn), st["eef_quat"])
         n = self.num_envs
         mpos = self._mocap_pos().copy()
