@@ -181,12 +181,12 @@ def test_datasets_of_one_arm_are_refused_in_the_other(tmp_path):
         class task:
             name = "PickToss"
     kw = make_env_args(_Env())["env_kwargs"]
-    assert kw["arm"] == "panda" and kw["scene_sha256"] == scene_sha256(arm="panda") != scene_sha256(arm="capsules")
+    assert kw["arm"] == "panda" and kw["scene_sha256"] == scene_sha256(arm="panda") != scene_sha256()
     path = tmp_path / "panda.hdf5"
     with h5py.File(path, "w") as f:
         f.create_group("data").attrs["env_args"] = json.dumps({"env_name": "PickToss", "env_kwargs": kw})
     with pytest.raises(DatasetError, match="with arm 'panda', not 'capsules'"):
-        validate(path, arm="capsules")
+        validate(path)
     with pytest.raises(DatasetError, match="no demos"):  # past the scene check
         validate(path, arm="panda")
     # files written before the key existed were recorded in the capsule scene
@@ -258,24 +258,20 @@ def test_bench_render_times_both_scenes_on_the_same_moments():
     assert res["ratio_to_capsules"] == pytest.approx(res["panda_ms_per_frame"] / res["capsules_ms_per_frame"], rel=0.02)
 
 
-def _push_placed_cube(arm: str, floor_of: str | None = None, n: int = 24, steps: int = 12, tilt_deg: float = 0.0):
+def _push_placed_cube(arm: str, floor_z: float | None = None, n: int = 24, steps: int = 12):
     """The expert sets the cube down on the pad; then, instead of letting go, the hand pushes down
-    and drags it sideways, first tilting by ``tilt_deg`` about a random horizontal axis. ``floor_of``:
-    the TCP floor of that arm's hand instead of the scene's. Returns (largest palm-cube normal force
-    per env (N), max tilt of the cube (deg))."""
-    from prism.sim.vec_env import MAX_ROTATION, BatchedEnv, workspace_lo
+    and drags it sideways. ``floor_z``: the TCP floor instead of the scene's. Returns (largest
+    palm-cube normal force per env (N), max tilt (deg))."""
+    from prism.sim.vec_env import BatchedEnv
     from prism.tasks.experts import RELEASE, ScriptedExpert
 
     env = BatchedEnv("PickPlaceUpright", n, seed=7, threads=1, autoreset=False, arm=arm)
-    if floor_of is not None:
-        env.workspace_lo, env.palm_above_tcp = workspace_lo(floor_of), scene.palm_above_tcp(floor_of)
+    if floor_z is not None:
+        env.workspace_lo[2] = floor_z
     env.reset(seed=7)
     expert = ScriptedExpert("PickPlaceUpright", n)
     expert.reset()
-    rng = np.random.default_rng(0)
-    side = rng.uniform(-0.2, 0.2, (n, 2))
-    heading = rng.uniform(0, 2 * np.pi, n)
-    turn = np.radians(tilt_deg) / MAX_ROTATION * np.stack([np.cos(heading), np.sin(heading)], 1)
+    side = np.random.default_rng(0).uniform(-0.2, 0.2, (n, 2))
     pushed = np.zeros(n, int)
     m, d = env.model, mujoco.MjData(env.model)
     palm = {g for g in range(m.ngeom) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "").startswith(("hand_col", "hand_palm"))}
@@ -289,8 +285,6 @@ def _push_placed_cube(arm: str, floor_of: str | None = None, n: int = 24, steps:
         a[on, 2] = -1.0
         a[on, :2] = side[on]
         a[on, 6] = 1.0
-        first = on & (pushed == 1)
-        a[first, 3:5] = turn[first]
         env.step(a)
         for i in np.flatnonzero(on):
             mujoco.mj_setState(m, d, env._phys[i], mujoco.mjtState.mjSTATE_FULLPHYSICS)
@@ -314,29 +308,8 @@ def test_the_tcp_floor_keeps_the_pandas_palm_off_a_cube_on_the_table():
     assert scene.palm_above_tcp("panda") < scene.palm_above_tcp("capsules") - 0.01
     assert workspace_lo("panda")[2] > workspace_lo("capsules")[2] + 0.003
     # with the pads' floor the Panda's palm presses nearly every cube it drags; with its own, few
-    pressed_at_pad_floor = (_push_placed_cube("panda", floor_of="capsules")[0] > 1.0).mean()
+    pressed_at_pad_floor = (_push_placed_cube("panda", floor_z=workspace_lo("capsules")[2])[0] > 1.0).mean()
     force, tilt = _push_placed_cube("panda")
     assert pressed_at_pad_floor > 0.8
     assert (force > 1.0).mean() < 0.35
     assert (tilt < 15).mean() >= 0.95
-
-
-def test_the_tcp_floor_rises_with_the_hands_tilt(monkeypatch):
-    from prism.sim import vec_env
-
-    # a vertical hand keeps the flat floor; a tilted one is held higher, by the dip of its underside's edge
-    flat = vec_env.tcp_floor(1.0, scene.palm_above_tcp("panda"))
-    assert flat == pytest.approx(vec_env.workspace_lo("panda")[2])
-    c12 = np.cos(np.radians(12))
-    assert vec_env.tcp_floor(c12, scene.palm_above_tcp("panda")) > flat + 0.006
-    quat = np.array([[np.cos(np.radians(6)), np.sin(np.radians(6)), 0.0, 0.0]])   # 12 degrees about x
-    low = np.array([[0.5, 0.0, 0.0]])
-    z = vec_env.clip_tcp_targets(low, quat, vec_env.workspace_lo("panda"), scene.palm_above_tcp("panda"))[0, 2]
-    assert z == pytest.approx(vec_env.tcp_floor(c12, scene.palm_above_tcp("panda")))
-    # a hand tilted by 12 degrees that pushes and drags a placed cube presses it in few worlds; with a
-    # floor that ignores the tilt, in more
-    force, tilt = _push_placed_cube("panda", tilt_deg=12)
-    monkeypatch.setattr(vec_env, "PALM_REACH", 0.0)
-    force_flat, _ = _push_placed_cube("panda", tilt_deg=12)
-    assert (force > 1.0).mean() <= 0.15 < 0.25 <= (force_flat > 1.0).mean()
-    assert (tilt < 15).mean() >= 0.9

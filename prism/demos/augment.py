@@ -36,9 +36,8 @@ from prism.demos.segment import SEGMENT_REFERENCE
 from prism.errors import ConfigError
 from prism.io import progress_mininterval
 from prism.tasks.specs import get_task
-from prism.sim import scene
 from prism.sim.math3d import axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle, yaw_quat
-from prism.sim.vec_env import MAX_ROTATION, MAX_TRANSLATION, BatchedEnv, clip_tcp_targets, workspace_lo
+from prism.sim.vec_env import MAX_ROTATION, MAX_TRANSLATION, WORKSPACE_HI, BatchedEnv, workspace_lo
 
 
 @dataclass
@@ -123,8 +122,8 @@ def load_sources(path, check_scene: bool = True) -> tuple[dict, list[SourceDemo]
         o, a = demo["obs"], demo["actions"].astype(np.float64)
         eef = o["robot0_eef_pos"].astype(np.float64)
         quat = o["robot0_eef_quat"].astype(np.float64)
+        tpos = np.clip(eef + MAX_TRANSLATION * a[:, :3], workspace_lo(), WORKSPACE_HI)
         tquat = quat_mul(axis_angle_to_quat(MAX_ROTATION * a[:, 3:6]), quat)
-        tpos = clip_tcp_targets(eef + MAX_TRANSLATION * a[:, :3], tquat, workspace_lo(), scene.palm_above_tcp())
         subtasks: list = []
         for sn, (s, e) in zip(names, bounds):
             if e <= s:
@@ -174,7 +173,7 @@ class _Plan:
             p, q = transform_poses(src.target_pos[s:e], src.target_quat[s:e], src.cube_pos[s], cube_pos, dyaw)
         else:
             p, q = transform_poses(src.target_pos[s:e], src.target_quat[s:e], src.goal_pos[s], goal_pos, 0.0)
-        p = clip_tcp_targets(p, q, workspace_lo(), scene.palm_above_tcp())
+        p = np.clip(p, workspace_lo(), WORKSPACE_HI)
         ip, iq = interpolate(eef_pos, eef_quat, p[0], q[0], cfg["interp_step"], cfg["interp_rot"],
                              cfg["min_interp"] if self.k > 0 else 0)
         grip_hold = np.full(len(ip), self.last_grip)

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from prism.errors import ConfigError
 
-import math
 import os
 from dataclasses import dataclass
 
@@ -42,35 +41,15 @@ HAND_RADIUS = 0.10          # m: the fingertips' distance from the wrist, for th
 # docs/results.md, "Letting go"), nor so low that the hand's underside comes within PALM_CLEARANCE of
 # the top of a cube standing on the table: the Panda's underside is only 3.7 cm above the TCP, so a
 # 5 cm cube held with the pads at the table is pressed by the palm and tips over when dragged
-# (docs/results.md, "The Panda's palm"). A tilted hand lowers one edge of its underside: over a cube
-# centred under the TCP, PALM_REACH (the cube's corner) sideways, so the floor rises with the tilt.
+# (docs/results.md, "The Panda's palm"). For the capsule hand the pads set the floor.
 PALM_CLEARANCE = 0.006
-PALM_REACH = CUBE_HALF * math.sqrt(2)
 WORKSPACE_HI = np.array([0.85, 0.60, TABLE_Z + 0.55])
 
 
-def tcp_floor(cos_tilt, palm_above_tcp: float):
-    """The lowest TCP target height (world z) for a hand whose underside is ``palm_above_tcp`` above
-    the TCP and whose TCP axis is ``arccos(cos_tilt)`` away from vertical (see above): the pads'
-    floor or the palm's, whichever is higher."""
-    cos_tilt = np.clip(np.abs(cos_tilt), 0.0, 1.0)
-    sin_tilt = np.sqrt(1.0 - cos_tilt * cos_tilt)
-    palm = 2 * CUBE_HALF + PALM_CLEARANCE - palm_above_tcp * cos_tilt + PALM_REACH * sin_tilt
-    return TABLE_Z + np.maximum(scene.FINGER_PAD_HALF_HEIGHT + 0.002, palm)
-
-
 def workspace_lo(arm: str = scene.DEFAULT_ARM) -> np.ndarray:
-    """The lowest TCP target (x, y, z) of the scene with ``arm``, for a vertical hand (see above)."""
-    return np.array([0.15, -0.55, float(tcp_floor(1.0, scene.palm_above_tcp(arm)))])
-
-
-def clip_tcp_targets(pos: np.ndarray, quat: np.ndarray, lo: np.ndarray, palm_above_tcp: float) -> np.ndarray:
-    """TCP target positions (n, 3) kept inside the workspace (``lo``: :func:`workspace_lo`), the floor
-    raised for each target orientation's tilt (quaternions (n, 4), w first)."""
-    out = np.clip(pos, lo, WORKSPACE_HI)
-    cos_tilt = 1.0 - 2.0 * (quat[..., 1] ** 2 + quat[..., 2] ** 2)   # the TCP z-axis' world z
-    out[..., 2] = np.maximum(out[..., 2], tcp_floor(cos_tilt, palm_above_tcp))
-    return out
+    """The lowest TCP target (x, y, z) of the scene with ``arm`` (see above)."""
+    floor = max(scene.FINGER_PAD_HALF_HEIGHT + 0.002, 2 * CUBE_HALF + PALM_CLEARANCE - scene.palm_above_tcp(arm))
+    return np.array([0.15, -0.55, TABLE_Z + floor])
 
 
 CONTROL_DT = scene.PHYSICS_DT * scene.SUBSTEPS
@@ -174,7 +153,6 @@ class BatchedEnv(gym.vector.VectorEnv):
         self.autoreset = autoreset
         self.arm = arm  # scene.ARMS: the arm's geometry (the chain and the control are the same)
         self.workspace_lo = workspace_lo(arm)
-        self.palm_above_tcp = scene.palm_above_tcp(arm)
         self.model, self.idx = scene.build_model(arm)
         self.kin = ArmKinematics(self.model)
         self.threads = max(1, min(threads or (os.cpu_count() or 1), self.num_envs))
@@ -300,8 +278,8 @@ class BatchedEnv(gym.vector.VectorEnv):
             reach = np.linalg.norm(delta, axis=1, keepdims=True) + HAND_RADIUS * np.linalg.norm(turn, axis=1, keepdims=True)
             scale = np.minimum(1.0, self.task.max_tcp_speed * CONTROL_DT / np.maximum(reach, 1e-12))
             delta, turn = delta * scale, turn * scale
+        target_pos = np.clip(st["eef_pos"] + delta, self.workspace_lo, WORKSPACE_HI)
         target_quat = quat_mul(axis_angle_to_quat(turn), st["eef_quat"])
-        target_pos = clip_tcp_targets(st["eef_pos"] + delta, target_quat, self.workspace_lo, self.palm_above_tcp)
         n = self.num_envs
         mpos = self._mocap_pos().copy()
         mquat = self._ctrl[:, self._c_mquat].reshape(n, -1, 4).copy()
