@@ -181,12 +181,12 @@ def test_datasets_of_one_arm_are_refused_in_the_other(tmp_path):
         class task:
             name = "PickToss"
     kw = make_env_args(_Env())["env_kwargs"]
-    assert kw["arm"] == "panda" and kw["scene_sha256"] == scene_sha256(arm="panda") != scene_sha256()
+    assert kw["arm"] == "panda" and kw["scene_sha256"] == scene_sha256(arm="panda") != scene_sha256(arm="capsules")
     path = tmp_path / "panda.hdf5"
     with h5py.File(path, "w") as f:
         f.create_group("data").attrs["env_args"] = json.dumps({"env_name": "PickToss", "env_kwargs": kw})
     with pytest.raises(DatasetError, match="with arm 'panda', not 'capsules'"):
-        validate(path)
+        validate(path, arm="capsules")
     with pytest.raises(DatasetError, match="no demos"):  # past the scene check
         validate(path, arm="panda")
     # files written before the key existed were recorded in the capsule scene
