@@ -9,6 +9,7 @@ import pytest
 
 from prism.errors import ConfigError, DatasetError
 from prism.sim import scene
+from prism.sim.math3d import axis_angle_to_quat, quat_mul, quat_to_mat, yaw_quat
 
 pa = pytest.importorskip("prism.sim.panda_assets")
 try:
@@ -258,11 +259,12 @@ def test_bench_render_times_both_scenes_on_the_same_moments():
     assert res["ratio_to_capsules"] == pytest.approx(res["panda_ms_per_frame"] / res["capsules_ms_per_frame"], rel=0.02)
 
 
-def _push_placed_cube(arm: str, floor_z: float | None = None, n: int = 24, steps: int = 12):
+def _push_placed_cube(arm: str, floor_z: float | None = None, n: int = 24, steps: int = 12, tilt_deg: float = 0.0):
     """The expert sets the cube down on the pad; then, instead of letting go, the hand pushes down
-    and drags it sideways. ``floor_z``: the TCP floor instead of the scene's. Returns (largest
-    palm-cube normal force per env (N), max tilt (deg))."""
-    from prism.sim.vec_env import BatchedEnv
+    and drags it sideways, first tilting by ``tilt_deg`` about a random horizontal axis. ``floor_z``:
+    the TCP floor instead of the scene's. Returns (largest palm-cube normal force per env (N), max
+    tilt of the cube (deg))."""
+    from prism.sim.vec_env import MAX_ROTATION, BatchedEnv
     from prism.tasks.experts import RELEASE, ScriptedExpert
 
     env = BatchedEnv("PickPlaceUpright", n, seed=7, threads=1, autoreset=False, arm=arm)
@@ -271,7 +273,10 @@ def _push_placed_cube(arm: str, floor_z: float | None = None, n: int = 24, steps
     env.reset(seed=7)
     expert = ScriptedExpert("PickPlaceUpright", n)
     expert.reset()
-    side = np.random.default_rng(0).uniform(-0.2, 0.2, (n, 2))
+    rng = np.random.default_rng(0)
+    side = rng.uniform(-0.2, 0.2, (n, 2))
+    heading = rng.uniform(0, 2 * np.pi, n)
+    turn = np.radians(tilt_deg) / MAX_ROTATION * np.stack([np.cos(heading), np.sin(heading)], 1)
     pushed = np.zeros(n, int)
     m, d = env.model, mujoco.MjData(env.model)
     palm = {g for g in range(m.ngeom) if (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "").startswith(("hand_col", "hand_palm"))}
@@ -285,6 +290,8 @@ def _push_placed_cube(arm: str, floor_z: float | None = None, n: int = 24, steps
         a[on, 2] = -1.0
         a[on, :2] = side[on]
         a[on, 6] = 1.0
+        first = on & (pushed == 1)
+        a[first, 3:5] = turn[first]
         env.step(a)
         for i in np.flatnonzero(on):
             mujoco.mj_setState(m, d, env._phys[i], mujoco.mjtState.mjSTATE_FULLPHYSICS)
@@ -300,16 +307,49 @@ def _push_placed_cube(arm: str, floor_z: float | None = None, n: int = 24, steps
     return force, tilt
 
 
-def test_the_tcp_floor_keeps_the_pandas_palm_off_a_cube_on_the_table():
+def test_the_tcp_floor_keeps_the_pandas_palm_off_a_cube_on_the_table(monkeypatch):
+    from prism.sim import vec_env
     from prism.sim.vec_env import workspace_lo
 
     # the capsule hand's floor is where its pads meet the table, as before; the Panda's is higher
     assert workspace_lo("capsules")[2] == pytest.approx(scene.FINGER_PAD_HALF_HEIGHT + 0.002)
     assert scene.palm_above_tcp("panda") < scene.palm_above_tcp("capsules") - 0.01
     assert workspace_lo("panda")[2] > workspace_lo("capsules")[2] + 0.003
-    # with the pads' floor the Panda's palm presses nearly every cube it drags; with its own, few
-    pressed_at_pad_floor = (_push_placed_cube("panda", floor_z=workspace_lo("capsules")[2])[0] > 1.0).mean()
+    # with the pads' floor (and no levelling) the Panda's palm presses nearly every cube it drags;
+    # with its own, few
     force, tilt = _push_placed_cube("panda")
+    monkeypatch.setattr(vec_env, "level_hand", lambda quat, tcp_z, palm_above_tcp: quat)
+    pressed_at_pad_floor = (_push_placed_cube("panda", floor_z=workspace_lo("capsules")[2])[0] > 1.0).mean()
     assert pressed_at_pad_floor > 0.8
     assert (force > 1.0).mean() < 0.35
+    assert (tilt < 15).mean() >= 0.95
+
+
+def test_the_controller_levels_a_tilted_hand_near_the_table(monkeypatch):
+    from prism.sim import vec_env
+
+    palm = scene.palm_above_tcp("panda")
+    floor = vec_env.workspace_lo("panda")[2]
+    # the cap is a few degrees at the floor, grows as the TCP rises, and is higher for the capsule hand
+    at_floor = vec_env.max_hand_tilt(floor, palm)
+    assert np.radians(3) < at_floor < np.radians(7)
+    assert vec_env.max_hand_tilt(floor + 0.01, palm) > 3 * at_floor
+    assert vec_env.max_hand_tilt(floor + 0.2, palm) == pytest.approx(np.pi / 2)
+    assert vec_env.max_hand_tilt(floor, scene.palm_above_tcp("capsules")) > 2 * at_floor
+    # a hand straight down, then turned 12 degrees about x: levelled to the cap, its heading (yaw) kept
+    down = np.array([[0.0, 1.0, 0.0, 0.0]])
+    tilted = quat_mul(axis_angle_to_quat(np.array([[np.radians(12), 0.0, 0.0]])), quat_mul(yaw_quat(np.array([0.4])), down))
+    out = vec_env.level_hand(tilted, np.array([floor]), palm)
+    axis_z = quat_to_mat(out)[0, :, 2]
+    assert np.arccos(-axis_z[2]) == pytest.approx(at_floor, abs=1e-6)
+    x_before, x_after = quat_to_mat(tilted)[0, :, 0], quat_to_mat(out)[0, :, 0]
+    assert np.arctan2(x_after[1], x_after[0]) == pytest.approx(np.arctan2(x_before[1], x_before[0]), abs=0.02)
+    assert vec_env.level_hand(tilted, np.array([floor + 0.2]), palm) is tilted    # high up: untouched
+    # a hand tilted by 12 degrees that pushes a placed cube down to the pads' floor and drags it: held
+    # level, its palm presses few cubes; not levelled (the drag tilts it further), nearly all
+    pad_floor = vec_env.workspace_lo("capsules")[2]
+    force, tilt = _push_placed_cube("panda", floor_z=pad_floor, tilt_deg=12)
+    monkeypatch.setattr(vec_env, "level_hand", lambda quat, tcp_z, palm_above_tcp: quat)
+    force_tilted, _ = _push_placed_cube("panda", floor_z=pad_floor, tilt_deg=12)
+    assert (force > 1.0).mean() < 0.4 and (force_tilted > 1.0).mean() > 0.8
     assert (tilt < 15).mean() >= 0.95

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from prism.errors import ConfigError
 
+import math
 import os
 from dataclasses import dataclass
 
@@ -43,6 +44,12 @@ HAND_RADIUS = 0.10          # m: the fingertips' distance from the wrist, for th
 # 5 cm cube held with the pads at the table is pressed by the palm and tips over when dragged
 # (docs/results.md, "The Panda's palm"). For the capsule hand the pads set the floor.
 PALM_CLEARANCE = 0.006
+# Near the table the controller levels the hand: a tilted hand lowers one edge of its underside, over
+# a cube centred between the pads by PALM_REACH (the cube's half-diagonal) times the sine of the tilt,
+# so the commanded tilt is capped where that edge would come within half of PALM_CLEARANCE of a
+# standing cube's top. At the Panda's floor the cap is 4.9 degrees, at the capsule hand's 16; it
+# lifts with the TCP (docs/results.md, "The Panda's palm"). The experts never tilt the hand.
+PALM_REACH = CUBE_HALF * math.sqrt(2)
 WORKSPACE_HI = np.array([0.85, 0.60, TABLE_Z + 0.55])
 
 
@@ -50,6 +57,29 @@ def workspace_lo(arm: str = scene.DEFAULT_ARM) -> np.ndarray:
     """The lowest TCP target (x, y, z) of the scene with ``arm`` (see above)."""
     floor = max(scene.FINGER_PAD_HALF_HEIGHT + 0.002, 2 * CUBE_HALF + PALM_CLEARANCE - scene.palm_above_tcp(arm))
     return np.array([0.15, -0.55, TABLE_Z + floor])
+
+
+def max_hand_tilt(tcp_z, palm_above_tcp: float):
+    """The largest tilt (rad) of the TCP axis from straight down that the controller lets a hand
+    whose underside is ``palm_above_tcp`` above the TCP take at TCP height ``tcp_z`` (world z)."""
+    spare = np.asarray(tcp_z) - TABLE_Z + palm_above_tcp - 2 * CUBE_HALF - PALM_CLEARANCE / 2
+    return np.arcsin(np.clip(spare / PALM_REACH, 0.0, 1.0))
+
+
+def level_hand(quat: np.ndarray, tcp_z: np.ndarray, palm_above_tcp: float) -> np.ndarray:
+    """Target orientations (n, 4, w first) turned towards straight down, about the horizontal axis
+    that keeps their heading, where they tilt more than :func:`max_hand_tilt` allows at ``tcp_z``."""
+    axis_z = quat_to_mat(quat)[:, :, 2]                       # the TCP axis, pointing along the fingers
+    tilt = np.arccos(np.clip(-axis_z[:, 2], -1.0, 1.0))
+    excess = tilt - max_hand_tilt(tcp_z, palm_above_tcp)
+    rows = np.flatnonzero(excess > 1e-9)
+    if len(rows) == 0:
+        return quat
+    pivot = np.cross(axis_z[rows], np.array([0.0, 0.0, -1.0]))  # turning about it brings the axis down
+    pivot /= np.maximum(np.linalg.norm(pivot, axis=1, keepdims=True), 1e-12)
+    out = quat.copy()
+    out[rows] = quat_mul(axis_angle_to_quat(pivot * excess[rows, None]), quat[rows])
+    return out
 
 
 CONTROL_DT = scene.PHYSICS_DT * scene.SUBSTEPS
@@ -153,6 +183,7 @@ class BatchedEnv(gym.vector.VectorEnv):
         self.autoreset = autoreset
         self.arm = arm  # scene.ARMS: the arm's geometry (the chain and the control are the same)
         self.workspace_lo = workspace_lo(arm)
+        self.palm_above_tcp = scene.palm_above_tcp(arm)
         self.model, self.idx = scene.build_model(arm)
         self.kin = ArmKinematics(self.model)
         self.threads = max(1, min(threads or (os.cpu_count() or 1), self.num_envs))
@@ -279,7 +310,7 @@ class BatchedEnv(gym.vector.VectorEnv):
             scale = np.minimum(1.0, self.task.max_tcp_speed * CONTROL_DT / np.maximum(reach, 1e-12))
             delta, turn = delta * scale, turn * scale
         target_pos = np.clip(st["eef_pos"] + delta, self.workspace_lo, WORKSPACE_HI)
-        target_quat = quat_mul(axis_angle_to_quat(turn), st["eef_quat"])
+        target_quat = level_hand(quat_mul(axis_angle_to_quat(turn), st["eef_quat"]), target_pos[:, 2], self.palm_above_tcp)
         n = self.num_envs
         mpos = self._mocap_pos().copy()
         mquat = self._ctrl[:, self._c_mquat].reshape(n, -1, 4).copy()
