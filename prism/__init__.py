@@ -7,6 +7,13 @@ import sys
 # its backend chosen without it (prism.sim.render says so if rendering then fails).
 MUJOCO_IMPORTED_FIRST = "mujoco" in sys.modules and "MUJOCO_GL" not in os.environ
 os.environ.setdefault("MUJOCO_GL", "egl")
+# PyTorch's OpenMP threads (libgomp) spin about 300,000 rounds waiting for work before they sleep.
+# Alone, that keeps the small ops of these networks fast; beside another job it burns the cores the
+# other needs and both collapse; sleeping at once (OMP_WAIT_POLICY=PASSIVE) costs a job alone a
+# quarter of its speed. A short spin holds both (docs/results.md, "Two jobs at once"). libgomp reads
+# it when torch is first imported, so a script that imported torch before prism keeps the default.
+if "OMP_WAIT_POLICY" not in os.environ:
+    os.environ.setdefault("GOMP_SPINCOUNT", "1000")
 
 __version__ = "0.1.0"
 

@@ -60,3 +60,20 @@ def test_the_bench_and_dev_extras_install_sb3_contrib():
     for name in ("bench", "dev"):
         assert any(d.startswith("sb3-contrib") for d in extras[name]), name
         assert any(d.startswith("stable-baselines3") for d in extras[name]), name
+
+
+def test_importing_prism_first_shortens_the_openmp_spin_unless_the_user_chose():
+    import os
+    import subprocess
+    import sys
+
+    code = "import os, prism, torch; print(os.environ.get('GOMP_SPINCOUNT'))"
+    base = {k: v for k, v in os.environ.items() if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY")}
+
+    def spin(**env):
+        return subprocess.run([sys.executable, "-c", code], env={**base, **env}, capture_output=True,
+                              text=True, check=True).stdout.strip()
+
+    assert spin() == "1000"
+    assert spin(GOMP_SPINCOUNT="50000") == "50000"
+    assert spin(OMP_WAIT_POLICY="PASSIVE") == "None"
