@@ -307,6 +307,11 @@ def _push_placed_cube(arm: str, floor_z: float | None = None, n: int = 24, steps
     return force, tilt
 
 
+def _unlevelled(quat, tcp_z, palm_above_tcp):
+    """A controller that does not level the hand (in place of ``vec_env.level_hand``)."""
+    return quat
+
+
 def test_the_tcp_floor_keeps_the_pandas_palm_off_a_cube_on_the_table(monkeypatch):
     from prism.sim import vec_env
     from prism.sim.vec_env import workspace_lo
@@ -318,7 +323,7 @@ def test_the_tcp_floor_keeps_the_pandas_palm_off_a_cube_on_the_table(monkeypatch
     # with the pads' floor (and no levelling) the Panda's palm presses nearly every cube it drags;
     # with its own, few
     force, tilt = _push_placed_cube("panda")
-    monkeypatch.setattr(vec_env, "level_hand", lambda quat, tcp_z, palm_above_tcp: quat)
+    monkeypatch.setattr(vec_env, "level_hand", _unlevelled)
     pressed_at_pad_floor = (_push_placed_cube("panda", floor_z=workspace_lo("capsules")[2])[0] > 1.0).mean()
     assert pressed_at_pad_floor > 0.8
     assert (force > 1.0).mean() < 0.35
@@ -349,7 +354,7 @@ def test_the_controller_levels_a_tilted_hand_near_the_table(monkeypatch):
     # level, its palm presses few cubes; not levelled (the drag tilts it further), nearly all
     pad_floor = vec_env.workspace_lo("capsules")[2]
     force, tilt = _push_placed_cube("panda", floor_z=pad_floor, tilt_deg=12)
-    monkeypatch.setattr(vec_env, "level_hand", lambda quat, tcp_z, palm_above_tcp: quat)
+    monkeypatch.setattr(vec_env, "level_hand", _unlevelled)
     force_tilted, _ = _push_placed_cube("panda", floor_z=pad_floor, tilt_deg=12)
     assert (force > 1.0).mean() < 0.4 and (force_tilted > 1.0).mean() > 0.8
     assert (tilt < 15).mean() >= 0.95

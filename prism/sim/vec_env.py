@@ -48,7 +48,7 @@ PALM_CLEARANCE = 0.006
 # a cube centred between the pads by PALM_REACH (the cube's half-diagonal) times the sine of the tilt,
 # so the commanded tilt is capped where that edge would come within half of PALM_CLEARANCE of a
 # standing cube's top. At the Panda's floor the cap is 4.9 degrees, at the capsule hand's 16; it
-# lifts with the TCP (docs/results.md, "The Panda's palm"). The experts never tilt the hand.
+# lifts with the TCP (docs/design.md, "Levelling near the table"). The experts never tilt the hand.
 PALM_REACH = CUBE_HALF * math.sqrt(2)
 WORKSPACE_HI = np.array([0.85, 0.60, TABLE_Z + 0.55])
 
@@ -69,7 +69,8 @@ def max_hand_tilt(tcp_z, palm_above_tcp: float):
 def level_hand(quat: np.ndarray, tcp_z: np.ndarray, palm_above_tcp: float) -> np.ndarray:
     """Target orientations (n, 4, w first) turned towards straight down, about the horizontal axis
     that keeps their heading, where they tilt more than :func:`max_hand_tilt` allows at ``tcp_z``."""
-    axis_z = quat_to_mat(quat)[:, :, 2]                       # the TCP axis, pointing along the fingers
+    w, x, y, z = quat.T       # the TCP axis (the rotation's third column), pointing along the fingers
+    axis_z = np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=1)
     tilt = np.arccos(np.clip(-axis_z[:, 2], -1.0, 1.0))
     excess = tilt - max_hand_tilt(tcp_z, palm_above_tcp)
     rows = np.flatnonzero(excess > 1e-9)
