@@ -295,12 +295,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="FILE.mp4: the rollout as a video; FILE.png: one frame, the scene at the episode's start")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--camera", default=None, choices=sorted({c for cams in CAMERAS.values() for c in cams}),
-                   help="default: the scene's first (capsules: front; panda: front34, a three-quarter "
-                        "view); pad: the target pad close up (front34 and pad: the panda scene only)")
+                   help="default: the scene's first (panda: front34, a three-quarter view; capsules: "
+                        "front); pad: the target pad close up (front34 and pad: the panda scene only)")
     r.add_argument("--arm", default=DEFAULT_ARM, choices=ARMS,
-                   help="capsules: grey capsules on the Panda's chain (the default); panda: the Franka Panda's "
-                        "meshes (gymnasium-robotics) and arm-furniture collisions; .mp4 renders the default "
-                        "scene (PRISM_ARM=panda makes panda the default)")
+                   help="panda: the Franka Panda's meshes (gymnasium-robotics) and arm-furniture collisions "
+                        "(the default); capsules: grey capsules on the Panda's chain; .mp4 renders the "
+                        "default scene (PRISM_ARM=capsules makes capsules the default)")
     r.add_argument("--width", type=int, default=480)
     r.add_argument("--height", type=int, default=360)
     r.set_defaults(func=cmd_env_render)

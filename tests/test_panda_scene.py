@@ -19,7 +19,7 @@ except pa.PandaAssetError as e:  # pragma: no cover - machines without the packa
 
 mujoco = pytest.importorskip("mujoco")
 
-# sha256 of scene_xml("capsules"), the default scene every headline result was measured on: kept as it was
+# sha256 of scene_xml("capsules"), the lighter scene the earlier results were measured on: kept as it was
 CAPSULE_SCENE_SHA256 = "89f11bb6103bd51e9607c67321d4547f1e4a3e22ee053c9bff6bb53ee2ac6331"
 
 
@@ -28,16 +28,19 @@ def panda():
     return scene.build_model("panda")
 
 
-def test_the_default_capsule_scene_is_unchanged_and_prism_arm_selects_the_panda():
+def test_the_panda_is_the_default_the_capsule_scene_is_unchanged_and_prism_arm_selects_it():
     assert hashlib.sha256(scene.scene_xml("capsules").encode()).hexdigest() == CAPSULE_SCENE_SHA256
-    assert scene.DEFAULT_ARM == "capsules" and scene.scene_xml() == scene.scene_xml("capsules")
-    assert scene.scene_xml("panda") != scene.scene_xml("capsules")
     import subprocess
     import sys
     code = "from prism.sim.vec_env import BatchedEnv; print(BatchedEnv('PickToss', 1, threads=1).arm)"
-    env = {**os.environ, "PRISM_ARM": "panda"}
-    assert subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                          check=True).stdout.strip() == "panda"
+    unset = {k: v for k, v in os.environ.items() if k != "PRISM_ARM"}
+    for chosen, arm in ((None, "panda"), ("capsules", "capsules"), ("panda", "panda")):
+        env = unset if chosen is None else {**unset, "PRISM_ARM": chosen}
+        assert subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                              check=True).stdout.strip() == arm
+    if "PRISM_ARM" not in os.environ:
+        assert scene.DEFAULT_ARM == "panda" and scene.scene_xml() == scene.scene_xml("panda")
+    assert scene.scene_xml("panda") != scene.scene_xml("capsules")
     bad = subprocess.run([sys.executable, "-m", "prism.cli", "bench", "sim", "--envs", "2"],
                          env={**os.environ, "PRISM_ARM": "ur5"}, capture_output=True, text=True)
     assert bad.returncode == 2 and "got 'ur5' (from the environment variable PRISM_ARM)" in bad.stderr

@@ -30,12 +30,12 @@ import numpy as np
 from prism.errors import ConfigError
 from prism.tasks.state_api import CUBE_HALF, TABLE_Z
 
-# The arm's geometry ("capsules": grey capsules along the chain, visual only, the scene every headline
-# result was measured on; "panda": the Franka Panda's meshes and collisions). Chain and control are the
-# same. PRISM_ARM=panda makes every stage and every worker process build the Panda scene.
-ARMS = ("capsules", "panda")
+# The arm's geometry ("panda", the default: the Franka Panda's meshes and collisions; "capsules": grey
+# capsules along the same chain, visual only, a lighter scene). Chain and control are the same.
+# PRISM_ARM=capsules makes every stage and every worker process build the capsule scene.
+ARMS = ("panda", "capsules")
 ARM_ENV = "PRISM_ARM"
-DEFAULT_ARM = os.environ.get(ARM_ENV) or "capsules"
+DEFAULT_ARM = os.environ.get(ARM_ENV) or "panda"
 # The cameras of each arm's scene, the first the default of renders and report videos: a three-quarter
 # view that shows the grasp and the placement, and a close view of the target pad.
 CAMERAS = {"panda": ("front34", "pad", "front", "side", "top"), "capsules": ("front", "side", "top")}
