@@ -3,6 +3,7 @@ states, instruction paraphrases, feedback edits, conflicts, the simulated person
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -323,6 +324,24 @@ def test_simulated_person_judges_its_own_intent_on_the_rollouts(tmp_path):
     no_rollouts = Checkpoint(cycle=1, iteration=1, instruction="", metrics=[], reward_curves={}, best_code="",
                              videos={}, feedback_history=[])
     assert "marked spot" in SimulatedPerson(hidden).feedback(no_rollouts).text
+
+
+def test_the_person_finds_the_rollouts_of_a_run_started_with_a_relative_out(tmp_path, monkeypatch):
+    # the loop's episode paths are as the command gave them (relative to where it started); the
+    # checkpoint names them relative to the run folder, which the person joins with run_dir
+    from prism.io import write_npz_atomic
+    from prism.personalize.loop import relative_to_run
+    monkeypatch.chdir(tmp_path)
+    run = Path("bench") / "case" / "hybrid"
+    (run / "iter_003").mkdir(parents=True)
+    write_npz_atomic(run / "iter_003" / "ep.npz", base_state(10))
+    rollouts = relative_to_run(str(run / "iter_003" / "ep.npz"), run)
+    assert rollouts == str(Path("iter_003") / "ep.npz")
+    cp = Checkpoint(cycle=1, iteration=5, instruction="place it on the mark", metrics=[], reward_curves={},
+                    best_code="", videos={}, feedback_history=[], run_dir=str(run), rollouts=rollouts)
+    assert SimulatedPerson(Intent(goal={"kind": "place_on_pad"})).feedback(cp).accept
+    outside = tmp_path.parent / "elsewhere.npz"
+    assert relative_to_run(str(outside), run) == str(outside.resolve()) and relative_to_run("", run) == ""
 
 
 # ------------------------------------------------------------------------------- tasks and rewards

@@ -40,6 +40,18 @@ RESULT_NEUTRAL_FIELDS = {"mode", "workers", "executor", "candidate_timeout_s", "
 from prism.errors import PersonalizeError  # noqa: E402
 
 
+def relative_to_run(path: str, run_dir: Path) -> str:
+    """A file of the run as a Checkpoint names it: relative to the run folder, whatever folder the
+    command was started from (a path outside the run stays absolute; "" stays "")."""
+    if not path:
+        return ""
+    p = Path(path).resolve()
+    try:
+        return str(p.relative_to(Path(run_dir).resolve()))
+    except ValueError:
+        return str(p)
+
+
 def weakest_item(entry: dict, intent) -> float:
     """The lowest of a trained policy's item rates (goal and each constraint) on its fitness
     episodes; 0 for a policy not evaluated under this intent."""
@@ -470,7 +482,8 @@ class PersonalizationLoop:
                         best_code=st["best"].get("code", ""), videos=videos,
                         feedback_history=list(st["feedback_history"]), run_dir=str(self.out),
                         best_code_path=str(code_path.relative_to(self.out)),
-                        rollouts=st["best"].get("episodes", ""), intent_text=self.intent.describe())
+                        rollouts=relative_to_run(st["best"].get("episodes", ""), self.out),
+                        intent_text=self.intent.describe())
         fb: Feedback = self.feedback.request(cp)
         record = {"cycle": cycle, "after_iteration": iteration + 1, "text": fb.text, "accept": fb.accept,
                   "source": fb.source}

@@ -62,8 +62,8 @@ class Checkpoint:
     feedback_history: list[str]
     run_dir: str = ""
     best_code_path: str = ""         # the best reward code on disk (relative to run_dir)
-    # the best policy's evaluation episodes, their last states (an .npz for prism.evaluate.load_final_states):
-    # what a person watching its rollouts sees, measurable against any intent
+    # the best policy's evaluation episodes, their last states (an .npz for prism.evaluate.load_final_states;
+    # relative to run_dir): what a person watching its rollouts sees, measurable against any intent
     rollouts: str = ""
     intent_text: str = ""            # the loop's current intent in words (shown to people)
 
