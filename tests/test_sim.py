@@ -230,3 +230,11 @@ def test_hand_pressed_down_stays_above_the_table_and_can_still_open():
     for _ in range(10):
         env.step(a)
     assert (env.state["finger_qpos"] > 0.9 * scene.FINGER_OPEN).all()
+
+
+def test_quat_axis_z_is_the_rotation_matrix_third_column():
+    from prism.sim.math3d import quat_axis_z, quat_to_mat
+    q = np.random.default_rng(3).normal(size=(64, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    np.testing.assert_allclose(quat_axis_z(q), quat_to_mat(q)[:, :, 2], atol=1e-12)
+    np.testing.assert_allclose(quat_axis_z(np.array([1.0, 0, 0, 0])), [0, 0, 1])

@@ -29,6 +29,13 @@ def quat_to_mat(q: np.ndarray) -> np.ndarray:
     ], axis=-2)
 
 
+def quat_axis_z(q: np.ndarray) -> np.ndarray:
+    """The body z axis in world coordinates (the third column of :func:`quat_to_mat`) of unit
+    quaternions, without building the whole matrix (the controller needs it every env step)."""
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], -1)
+
+
 def mat_to_quat(m: np.ndarray) -> np.ndarray:
     """Rotation matrices (..., 3, 3) -> unit quaternions with w >= 0 (robust branch per element)."""
     m = np.asarray(m, dtype=np.float64)

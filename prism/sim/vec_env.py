@@ -28,7 +28,7 @@ from prism.rewards.manager import RewardManager, RewTerm
 from prism.rewards.terms import make_terms
 from prism.sim import scene
 from prism.sim.kinematics import ArmKinematics
-from prism.sim.math3d import axis_angle_to_quat, mat_to_quat, quat_mul, quat_to_mat, yaw_quat
+from prism.sim.math3d import axis_angle_to_quat, mat_to_quat, quat_axis_z, quat_mul, quat_to_mat, yaw_quat
 from prism.tasks.specs import TOSS_SPEED, MAX_TILT, TaskSpec, cube_in_cupboard, get_task, off_target
 from prism.tasks.state_api import CUBE_HALF, TABLE_Z
 
@@ -69,8 +69,7 @@ def max_hand_tilt(tcp_z, palm_above_tcp: float):
 def level_hand(quat: np.ndarray, tcp_z: np.ndarray, palm_above_tcp: float) -> np.ndarray:
     """Target orientations (n, 4, w first) turned towards straight down, about the horizontal axis
     that keeps their heading, where they tilt more than :func:`max_hand_tilt` allows at ``tcp_z``."""
-    w, x, y, z = quat.T       # the TCP axis (the rotation's third column), pointing along the fingers
-    axis_z = np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=1)
+    axis_z = quat_axis_z(quat)                                # the TCP axis, pointing along the fingers
     tilt = np.arccos(np.clip(-axis_z[:, 2], -1.0, 1.0))
     excess = tilt - max_hand_tilt(tcp_z, palm_above_tcp)
     rows = np.flatnonzero(excess > 1e-9)
