@@ -30,6 +30,11 @@ def test_recurrentppo_and_env_only_figures_sit_next_to_prism_and_sb3(tiny):
     assert r["ratio_vs_sb3"] < r["ratio_vs_sb3_upper_bound"]
     assert r["ratio_vs_sb3"] < r["ratio_vs_sb3_at_matmul_peak"] <= r["ratio_vs_sb3_at_matmul_peak_actor_only"]
     assert r["ratio_vs_sb3"] < r["ratio_vs_sb3_lstm_kernel_only"] < r["ratio_vs_sb3_upper_bound"]
+    # the like-for-like ratios' bounds: above the measured ratio, and the same FLOP model as SB3's
+    assert r["ratio_vs_recurrentppo"] < r["ratio_vs_recurrentppo_at_matmul_peak"]
+    assert r["ratio_to_env_only"] < r["ratio_to_env_only_at_matmul_peak"]
+    assert r["ratio_vs_recurrentppo_at_matmul_peak"] / r["ratio_vs_sb3_at_matmul_peak"] == pytest.approx(
+        r["ratio_vs_recurrentppo"] / r["ratio_vs_sb3"], rel=0.02)
 
 
 def test_recurrentppo_runs_prisms_lstm_rollout_and_update_shape(tiny):
@@ -50,6 +55,7 @@ def test_without_sb3_contrib_prisms_figures_remain_and_the_extra_is_named(monkey
     monkeypatch.setitem(sys.modules, "sb3_contrib", None)  # import fails as if not installed
     r = bench_ppo(**TINY)
     assert r["recurrentppo_env_steps_per_s"] is None and r["ratio_vs_recurrentppo"] is None
+    assert r["ratio_vs_recurrentppo_at_matmul_peak"] is None and r["ratio_to_env_only_at_matmul_peak"] > 0
     assert "sb3-contrib" in r["recurrentppo_missing"] and "prism-robot[bench]" in r["recurrentppo_missing"]
     assert r["env_steps_per_s"] > 0 and r["env_only_env_steps_per_s"] > 0 and r["sb3_env_steps_per_s"] > 0
     assert set(r["phases_s"]) == {"prism", "sb3"}

@@ -30,6 +30,8 @@ weight shapes and the steps each trained on) and divides them by this machine's 
 measured in the same run: ``ratio_vs_sb3_at_matmul_peak`` is the ratio a PRISM whose every FLOP ran
 at that peak would reach, and ``..._actor_only`` the same with a critic that cost nothing. Below 1,
 no fp32 implementation of this policy and update can match SB3 on this machine.
+``ratio_vs_recurrentppo_at_matmul_peak`` and ``ratio_to_env_only_at_matmul_peak`` are the same bound
+for the like-for-like ratios.
 
 The recurrent layers do not run near that peak: truncated BPTT multiplies a minibatch's small
 (segments x hidden) state by the recurrent weights one step at a time. ``ratio_vs_sb3_lstm_kernel_only``
@@ -170,6 +172,9 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
            "ratio_vs_recurrentppo": round(ours / rec_rate, 3) if rec else None}
     if not rec:
         out["recurrentppo_missing"] = RECURRENTPPO_EXTRA
+    # the like-for-like ratios if PRISM's every FLOP ran at the matmul peak, env stepping as measured:
+    # a target above its bound is out of reach for any fp32 implementation of this policy here
+    at_peak_s = prism_env + (rollout_gflop + update_gflop) / peak
     lstm_desc = f"LSTM {pcfg.rnn_layers}x{pcfg.rnn_hidden}"
     critic_desc = "x".join(map(str, pcfg.critic_hidden))
     return out | {
@@ -178,9 +183,11 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
             "sb3_env_steps_per_s": round(theirs, 1),
             "ratio_vs_sb3": round(ours / theirs, 3),
             "ratio_vs_sb3_upper_bound": round(sb3_s / prism_env, 3),
-            "ratio_vs_sb3_at_matmul_peak": round(sb3_s / (prism_env + (rollout_gflop + update_gflop) / peak), 3),
+            "ratio_vs_sb3_at_matmul_peak": round(sb3_s / at_peak_s, 3),
             "ratio_vs_sb3_at_matmul_peak_actor_only": round(sb3_s / (prism_env + actor_gflop / peak), 3),
             "ratio_vs_sb3_lstm_kernel_only": round(sb3_s / (prism_env + lstm_s), 3),
+            "ratio_vs_recurrentppo_at_matmul_peak": round(rec["total"] / at_peak_s, 3) if rec else None,
+            "ratio_to_env_only_at_matmul_peak": round(env_only_s / at_peak_s, 3),
             "prism_lstm_kernel_s": round(lstm_s, 3),
             "flops": {"prism_rollout_gflop": round(rollout_gflop, 3), "prism_update_gflop": round(update_gflop, 3),
                       "prism_actor_gflop": round(actor_gflop, 3), "matmul_peak_gflop_s": round(peak, 1),
