@@ -45,7 +45,8 @@ def test_ray_executor_against_local_ray(tmp_path, policy):
     from prism.personalize.executors import RayExecutor
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, ignore_reinit_error=True)
     try:
-        res = RayExecutor(num_cpus_per_task=1, timeout_s=180).run([job(tmp_path, policy, "r1"),
+        # the limit catches a hung task; two 128-step candidates take seconds idle, minutes on a loaded host
+        res = RayExecutor(num_cpus_per_task=1, timeout_s=900).run([job(tmp_path, policy, "r1"),
                                                                    job(tmp_path, policy, "r2")])
         assert [r["status"] for r in res] == ["ok", "ok"]
         assert read_result(tmp_path / "r1")["env_steps"] == 128

@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from prism.sim import scene
-from prism.sim.math3d import quat_to_mat
 from prism.tasks.state_api import CUBE_HALF, TABLE_Z
 
 REST_LINVEL = 0.05      # m/s: below this (and REST_ANGVEL) the cube counts as at rest
@@ -121,12 +120,6 @@ def get_task(name: str) -> TaskSpec:
     if name not in TASKS:
         raise ConfigError(f"unknown task '{name}'; known tasks: {', '.join(TASKS)}")
     return TASKS[name]
-
-
-def cube_tilt_from_quat(quat: np.ndarray) -> np.ndarray:
-    """Angle between the cube's initial up axis (its body z, as it spawns flat) and world z."""
-    r = quat_to_mat(quat)
-    return np.arccos(np.clip(r[..., 2, 2], -1.0, 1.0))
 
 
 __all__ = ["TaskSpec", "TASKS", "get_task", "pick_toss_success", "pick_place_upright_success",
