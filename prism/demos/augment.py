@@ -36,7 +36,7 @@ from prism.demos.segment import SEGMENT_REFERENCE
 from prism.errors import ConfigError
 from prism.io import progress_mininterval
 from prism.tasks.specs import get_task
-from prism.sim.math3d import axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle, yaw_quat
+from prism.sim.math3d import axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle, quat_yaw, wrap_symmetric, yaw_quat
 from prism.sim.vec_env import MAX_ROTATION, MAX_TRANSLATION, WORKSPACE_HI, BatchedEnv, workspace_lo
 
 
@@ -52,21 +52,10 @@ class SourceDemo:
     subtasks: list              # [(reference, start, end)]
 
 
-def _yaw(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = np.moveaxis(np.asarray(q, np.float64), -1, 0)
-    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-
-
-def _wrap(a):
-    return (np.asarray(a) + math.pi) % (2 * math.pi) - math.pi
-
-
 def symmetric_yaw_delta(yaw_new: float, yaw_src: float, order: int = 4) -> float:
     """Smallest rotation about z taking the source cube frame to an equivalent (by the cube's
     ``order``-fold symmetry) frame of the new cube."""
-    period = 2 * math.pi / order
-    d = float(_wrap(yaw_new - yaw_src))
-    return (d + period / 2) % period - period / 2
+    return float(wrap_symmetric(yaw_new - yaw_src, order))
 
 
 def transform_poses(pos: np.ndarray, quat: np.ndarray, ref_src: np.ndarray, ref_new: np.ndarray,
@@ -169,7 +158,7 @@ class _Plan:
         ref, s, e = self.src.subtasks[self.k]
         src = self.src
         if ref == "cube":
-            dyaw = symmetric_yaw_delta(float(_yaw(cube_quat)), float(_yaw(src.cube_quat[s])))
+            dyaw = symmetric_yaw_delta(float(quat_yaw(cube_quat)), float(quat_yaw(src.cube_quat[s])))
             p, q = transform_poses(src.target_pos[s:e], src.target_quat[s:e], src.cube_pos[s], cube_pos, dyaw)
         else:
             p, q = transform_poses(src.target_pos[s:e], src.target_quat[s:e], src.goal_pos[s], goal_pos, 0.0)

@@ -237,6 +237,12 @@ def validate(path, *, check_scene: bool = True, require_success: bool = False, d
                 raise DatasetError(path, f"recorded on a different scene{other} (scene_sha256 {str(stored)[:12]}... "
                                          f"!= current {current[:12]}...): re-record it for this scene",
                                    field="env_args.env_kwargs.scene_sha256")
+            from prism.sim.vec_env import OBS_KEYS
+            if list(kw.get("obs_keys") or []) != list(OBS_KEYS):
+                missing = [k for k in OBS_KEYS if k not in kw["obs_keys"]]
+                raise DatasetError(path, "recorded with another observation layout"
+                                         + (f" (without {', '.join(missing)})" if missing else "")
+                                         + ": re-record it for this version", field="env_args.env_kwargs.obs_keys")
         all_names = demo_names(f)
         names = all_names if names is None else list(names)
         if not names:

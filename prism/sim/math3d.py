@@ -82,3 +82,16 @@ def yaw_quat(yaw: np.ndarray) -> np.ndarray:
     yaw = np.asarray(yaw, dtype=np.float64)
     z = np.zeros_like(yaw)
     return np.stack([np.cos(yaw / 2), z, z, np.sin(yaw / 2)], axis=-1)
+
+
+def quat_yaw(q: np.ndarray) -> np.ndarray:
+    """Heading of a frame's x axis about world z (rad, in [-pi, pi]), quaternions (..., 4), w first."""
+    w, x, y, z = np.moveaxis(np.asarray(q, dtype=np.float64), -1, 0)
+    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+def wrap_symmetric(angle, order: int = 1):
+    """``angle`` as the smallest equivalent turn under an ``order``-fold symmetry about z, in
+    [-pi/order, pi/order): order 1 wraps to [-pi, pi), order 4 gives a square's nearest face pair."""
+    period = 2 * np.pi / order
+    return (np.asarray(angle, dtype=np.float64) + period / 2) % period - period / 2

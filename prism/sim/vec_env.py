@@ -28,7 +28,8 @@ from prism.rewards.manager import RewardManager, RewTerm
 from prism.rewards.terms import make_terms
 from prism.sim import scene
 from prism.sim.kinematics import ArmKinematics
-from prism.sim.math3d import axis_angle_to_quat, mat_to_quat, quat_axis_z, quat_mul, quat_to_mat, yaw_quat
+from prism.sim.math3d import (axis_angle_to_quat, mat_to_quat, quat_axis_z, quat_mul, quat_to_mat, quat_yaw,
+                              wrap_symmetric, yaw_quat)
 from prism.tasks.specs import TOSS_SPEED, MAX_TILT, TaskSpec, cube_in_cupboard, get_task, off_target
 from prism.tasks.state_api import CUBE_HALF, TABLE_Z
 
@@ -90,13 +91,15 @@ CUPBOARD_GOAL = scene.CUPBOARD_POS + np.array([0.0, 0.0, CUBE_HALF])
 # Both landmarks of the scene are observed in every task (not just "the task's goal"), so a policy
 # trained on PickToss sees the same kind of observation on PickPlaceUpright: personalization starts
 # in-distribution and only has to learn to use the target pad it has so far ignored.
-OBS_KEYS = ("object", "target_rel", "cube_to_target", "cupboard_rel", "robot0_eef_pos", "robot0_eef_quat",
+OBS_KEYS = ("object", "object_face_yaw", "target_rel", "cube_to_target", "cupboard_rel", "robot0_eef_pos", "robot0_eef_quat",
             "robot0_joint_pos", "robot0_joint_vel", "robot0_gripper_qpos", "prev_action")
-OBS_DIMS = {"object": 7, "target_rel": 3, "cube_to_target": 3, "cupboard_rel": 3,
+OBS_DIMS = {"object": 7, "object_face_yaw": 1, "target_rel": 3, "cube_to_target": 3, "cupboard_rel": 3,
             "robot0_eef_pos": 3, "robot0_eef_quat": 4,
             "robot0_joint_pos": 7, "robot0_joint_vel": 7, "robot0_gripper_qpos": 2, "prev_action": 7}
 OBS_DOCS = {
     "object": "cube position relative to the TCP (3, world axes, m) and cube quaternion (4, w >= 0)",
+    "object_face_yaw": "turn about world z (rad, in [-pi/4, pi/4)) that lines the fingers up with the cube's "
+                       "nearest pair of faces",
     "target_rel": "target pad centre relative to the TCP (world axes, m)",
     "cube_to_target": "target pad centre relative to the cube (world axes, m)",
     "cupboard_rel": "cupboard goal point (interior floor centre + half a cube) relative to the TCP (world axes, m)",
@@ -541,6 +544,9 @@ def obs_parts(st: dict) -> dict[str, np.ndarray]:
     cube_quat = st["cube_quat"]
     return {
         "object": np.concatenate([st["eef_to_cube"], cube_quat], axis=1),
+        # the cube's 4-fold symmetry made explicit: from a raw quaternion the policy would have to learn
+        # a map with a jump at every diagonal, and a hand closing across a diagonal tips the cube
+        "object_face_yaw": wrap_symmetric(quat_yaw(cube_quat) - quat_yaw(st["eef_quat"]), 4)[:, None],
         "target_rel": st["target_pos"] - st["eef_pos"],
         "cube_to_target": st["cube_to_target"],
         "cupboard_rel": CUPBOARD_GOAL - st["eef_pos"],

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from prism.sim import scene
-from prism.sim.math3d import quat_to_axis_angle, quat_mul, quat_conj
+from prism.sim.math3d import quat_conj, quat_mul, quat_to_axis_angle, quat_yaw, wrap_symmetric
 from prism.sim.vec_env import MAX_ROTATION, MAX_TRANSLATION, _rot_to_quat_fast
 from prism.tasks.state_api import CUBE_HALF, TABLE_Z
 
@@ -47,9 +47,7 @@ def _desired_rot(yaw: np.ndarray) -> np.ndarray:
 
 
 def _cube_yaw(quat: np.ndarray) -> np.ndarray:
-    w, x, y, z = quat.T
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return (yaw + math.pi / 4) % (math.pi / 2) - math.pi / 4   # closest face pair to hand yaw 0
+    return wrap_symmetric(quat_yaw(quat), 4)       # closest face pair to hand yaw 0
 
 
 class ScriptedExpert:
