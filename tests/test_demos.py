@@ -547,6 +547,15 @@ def test_bad_input_raises_dataset_error(toss_file, tmp_path):
         replay(p, 0)
     assert e.value.field == "env_args.env_kwargs.scene_sha256"
     assert info(p)["scene_matches"] is False
+
+    def older_layout(f):               # a file of a version without the face-yaw observation
+        ea = json.loads(f["data"].attrs["env_args"])
+        ea["env_kwargs"]["obs_keys"].remove("object_face_yaw")
+        f["data"].attrs["env_args"] = json.dumps(ea)
+    p = variant("layout.hdf5", older_layout)
+    with pytest.raises(DatasetError, match=r"layout\.hdf5.*another observation layout \(without object_face_yaw\)") as e:
+        validate(p)
+    assert e.value.field == "env_args.env_kwargs.obs_keys"
     p = variant("model.hdf5", lambda f: f["data/demo_2"].attrs.__setitem__("model_file", "<mujoco/>"))
     with pytest.raises(DatasetError) as e:
         validate(p)

@@ -238,3 +238,44 @@ def test_quat_axis_z_is_the_rotation_matrix_third_column():
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     np.testing.assert_allclose(quat_axis_z(q), quat_to_mat(q)[:, :, 2], atol=1e-12)
     np.testing.assert_allclose(quat_axis_z(np.array([1.0, 0, 0, 0])), [0, 0, 1])
+
+
+def test_face_yaw_observation_is_the_turn_that_lines_the_fingers_up():
+    from prism.sim.math3d import quat_mul, quat_yaw, wrap_symmetric, yaw_quat
+    from prism.sim.vec_env import obs_parts
+    rng = np.random.default_rng(5)
+    cube_yaw, hand_yaw = rng.uniform(-math.pi, math.pi, 200), rng.uniform(-math.pi, math.pi, 200)
+    np.testing.assert_allclose(quat_yaw(yaw_quat(cube_yaw)), cube_yaw, atol=1e-12)
+    down = np.array([0.0, 1.0, 0.0, 0.0])                       # hand pointing down, then turned
+    hand = quat_mul(yaw_quat(hand_yaw), np.broadcast_to(down, (200, 4)))
+    st = {"cube_quat": yaw_quat(cube_yaw), "eef_quat": hand}
+    st.update({k: np.zeros((200, 3)) for k in ("eef_to_cube", "target_pos", "eef_pos", "cube_to_target")})
+    st.update(joint_pos=np.zeros((200, 7)), joint_vel=np.zeros((200, 7)), finger_qpos=np.zeros((200, 2)),
+              action=np.zeros((200, 7)))
+    f = obs_parts(st)["object_face_yaw"][:, 0]
+    assert np.all(f >= -math.pi / 4) and np.all(f < math.pi / 4)
+    # turning the hand by it leaves it square to a pair of faces: 0 up to the cube's 90-degree symmetry
+    turned = quat_yaw(quat_mul(yaw_quat(f), hand))
+    np.testing.assert_allclose(wrap_symmetric(cube_yaw - turned, 4), 0.0, atol=1e-9)
+    # and it is the smallest such turn: every other multiple of 90 degrees is a larger one
+    assert np.all(np.abs(f) <= np.abs(wrap_symmetric(f + math.pi / 2, 1)) + 1e-12)
+
+
+def test_the_expert_closes_on_faces_not_across_a_diagonal():
+    """The scripted expert turns the hand to the cube's nearest face pair before it touches the cube:
+    the face-yaw observation goes to about zero by the first finger contact."""
+    i = sum(OBS_DIMS[k] for k in OBS_KEYS[:OBS_KEYS.index("object_face_yaw")])
+    from prism.tasks.experts import ScriptedExpert
+    n = 48
+    env = BatchedEnv("PickPlaceUpright", n, seed=11, threads=1, autoreset=False)
+    obs, _ = env.reset(seed=11)
+    expert = ScriptedExpert("PickPlaceUpright", n)
+    expert.reset()
+    start, at_contact = np.abs(obs[:, i]), np.full(n, np.nan)
+    for _ in range(env.horizon):
+        obs, *_ = env.step(expert.act(env.state))
+        new = (env.state["finger_contacts"] > 0.5) & np.isnan(at_contact)
+        at_contact[new] = np.abs(obs[new, i])
+    assert np.median(start) > math.radians(10)                # cubes start at any yaw
+    assert np.isfinite(at_contact).mean() > 0.9
+    assert np.nanpercentile(at_contact, 95) < math.radians(2), np.degrees(np.nanpercentile(at_contact, 95))
