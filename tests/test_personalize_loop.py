@@ -122,6 +122,16 @@ def test_first_iteration_starts_from_the_policy_with_amplified_goal_inputs(tmp_p
         for bad in (0, -1.0, float("nan"), True):
             with pytest.raises(PersonalizeError, match=name):
                 tiny_cfg(**{name: bad})
+    # a policy trained on another observation layout is refused before any candidate trains,
+    # whatever the gains (nothing written in the run folder)
+    from prism.policies.gmm_rnn import GMMRNNConfig, GMMRNNPolicy, save_checkpoint
+    older = save_checkpoint(tmp_path / "older.pt", GMMRNNPolicy(GMMRNNConfig(obs_dim=OBS_DIM - 1, rnn_hidden=32,
+                                                                             mlp_hidden=(32,))), {"task": "PickToss"})
+    for gains in ({}, {"goal_input_gain": 1.0, "gripper_mean_gain": 1.0}):
+        with pytest.raises(PersonalizeError, match=rf"older\.pt: obs_dim mismatch: checkpoint has {OBS_DIM - 1}, "
+                                                   rf"expected {OBS_DIM} \(trained on another observation layout"):
+            PersonalizationLoop(tiny_cfg(**gains), tmp_path / "c", str(older), SpyAuthor(), progress=False)
+        assert not (tmp_path / "c" / "start_policy.pt").exists()
 
 
 def torch_allclose(a, b):

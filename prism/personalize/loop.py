@@ -201,14 +201,16 @@ class PersonalizationLoop:
         amplified by ``goal_input_gain`` and its gripper mean softened by ``gripper_mean_gain``
         (written once into the run directory)."""
         cfg = self.cfg
-        if self.init_policy is None or (cfg.goal_input_gain == 1 and cfg.gripper_mean_gain == 1):
-            return self.init_policy
+        if self.init_policy is None:
+            return None
         from prism.policies.gmm_rnn import _RESERVED, CheckpointError, load_checkpoint, save_checkpoint
-        from prism.sim.vec_env import GRIPPER_ACTION_DIM, goal_obs_dims
-        try:
-            model, meta = load_checkpoint(self.init_policy)
+        from prism.sim.vec_env import GRIPPER_ACTION_DIM, OBS_DIM, goal_obs_dims
+        try:      # a policy of another observation layout fails here, not in every candidate
+            model, meta = load_checkpoint(self.init_policy, expected_obs_dim=OBS_DIM)
         except CheckpointError as exc:
             raise PersonalizeError(str(exc)) from exc
+        if cfg.goal_input_gain == 1 and cfg.gripper_mean_gain == 1:
+            return self.init_policy
         model.amplify_inputs(goal_obs_dims(self._start_task()), float(cfg.goal_input_gain))
         model.soften_action_means([GRIPPER_ACTION_DIM], float(cfg.gripper_mean_gain))
         keep = {k: v for k, v in meta.items() if k not in _RESERVED}   # save_checkpoint writes those

@@ -441,7 +441,8 @@ def load_checkpoint(path: Union[str, Path], expected_task: Optional[str] = None,
                               f"{payload.get('task')!r}, expected {expected_task!r}")
     if expected_obs_dim is not None and cfg.obs_dim != int(expected_obs_dim):
         raise CheckpointError(f"checkpoint {path}: obs_dim mismatch: checkpoint has {cfg.obs_dim}, "
-                              f"expected {int(expected_obs_dim)}")
+                              f"expected {int(expected_obs_dim)} (trained on another observation layout: "
+                              f"train it again from demos recorded with this version)")
     kind = payload.get("kind", "policy")
     model: nn.Module = ActorCritic(cfg) if kind == "actor_critic" else GMMRNNPolicy(cfg)
     try:
