@@ -122,7 +122,8 @@ def cmd_il_train(a) -> int:
 def cmd_eval(a) -> int:
     from prism.evaluate import evaluate_policy, format_summary, write_summary
     from prism.policies.gmm_rnn import load_checkpoint
-    model, meta = load_checkpoint(a.policy)
+    from prism.sim.vec_env import OBS_DIM
+    model, meta = load_checkpoint(a.policy, expected_obs_dim=OBS_DIM)
     actor = getattr(model, "actor", model)
     s = evaluate_policy(actor, a.task, episodes=a.episodes, seed=a.seed, mode=a.mode)
     s["policy"] = str(a.policy)

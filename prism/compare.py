@@ -244,9 +244,10 @@ def personalization_task_levels(base: Path, run_summary: dict, episodes: int, se
         return read_stage_json(path, "compare levels")
     from prism.evaluate import evaluate_policy
     from prism.policies.gmm_rnn import load_checkpoint
+    from prism.sim.vec_env import OBS_DIM
     levels = {}
     for stage in ("il", "refine"):
-        model, _ = load_checkpoint(run_summary[stage]["policy"])
+        model, _ = load_checkpoint(run_summary[stage]["policy"], expected_obs_dim=OBS_DIM)
         ev = evaluate_policy(getattr(model, "actor", model), "PickPlaceUpright", episodes=episodes,
                              seed=123_456 + seed)
         levels[stage] = {"success": ev["success_rate"], "place_success": ev["metrics"].get("place_success", 0.0),

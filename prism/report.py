@@ -43,7 +43,8 @@ def record_policy_videos(policy, task: str, out_dir: str | Path, seed: int = 0, 
     else:
         if isinstance(policy, (str, Path)):
             from prism.policies.gmm_rnn import load_checkpoint
-            model, _ = load_checkpoint(policy)
+            from prism.sim.vec_env import OBS_DIM
+            model, _ = load_checkpoint(policy, expected_obs_dim=OBS_DIM)
             policy = getattr(model, "actor", model)
         runner = PolicyRunner(policy, num_envs, mode="low_noise", seed=seed)
         act = runner.act

@@ -101,6 +101,13 @@ def test_user_error_is_one_line_without_traceback(monkeypatch, capsys, tmp_path)
     rc, _, err = _main(monkeypatch, capsys, "eval", "--policy", str(tmp_path / "nonexistent.pt"))
     assert rc == 2 and len(err.splitlines()) == 1 and err.startswith("prism: error: checkpoint ")
     assert "Traceback" not in err
+    # a policy of another observation layout: a user error that says so, not a shape error in the env
+    from prism.policies.gmm_rnn import GMMRNNConfig, GMMRNNPolicy, save_checkpoint
+    from prism.sim.vec_env import OBS_DIM
+    older = save_checkpoint(tmp_path / "older.pt", GMMRNNPolicy(GMMRNNConfig(obs_dim=OBS_DIM - 1, rnn_hidden=16,
+                                                                             mlp_hidden=(16,))), {"task": "PickToss"})
+    rc, _, err = _main(monkeypatch, capsys, "eval", "--policy", str(older), "--episodes", "1")
+    assert rc == 2 and len(err.splitlines()) == 1 and "another observation layout" in err, err
 
 
 def test_user_error_exit_status_of_the_command(tmp_path):
