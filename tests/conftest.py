@@ -36,3 +36,15 @@ def ctrl_c_after_demos(monkeypatch):
             return name
         monkeypatch.setattr(DemoWriter, "add", add)
     return arm
+
+
+@pytest.fixture(scope="session")
+def tiny_policy(tmp_path_factory):
+    """An untrained small policy checkpoint of this version's observation layout, for loops that are
+    built to test their bookkeeping and never train it."""
+    from prism.policies.gmm_rnn import GMMRNNConfig, GMMRNNPolicy, save_checkpoint
+    from prism.sim.vec_env import OBS_DIM
+    path = tmp_path_factory.mktemp("tiny_policy") / "start.pt"
+    save_checkpoint(path, GMMRNNPolicy(GMMRNNConfig(obs_dim=OBS_DIM, rnn_hidden=16, mlp_hidden=(16,))),
+                    {"task": "PickToss"})
+    return str(path)

@@ -137,7 +137,7 @@ def test_every_setting_has_a_flag_with_its_default():
     assert res.returncode == 2 and "'refine.ppo.num_envs': expected int, got 'many'" in res.stderr
 
 
-def test_threads_sets_every_stage(tmp_path, capsys):
+def test_threads_sets_every_stage(tmp_path, capsys, tiny_policy):
     """--threads N is one setting over all stages (and over --set); a resumed run may change it."""
     from prism.cli import main
     from prism.config import thread_settings
@@ -154,7 +154,7 @@ def test_threads_sets_every_stage(tmp_path, capsys):
     # candidates trained at once share the threads
     loop = PersonalizationLoop(PersonalizeConfig(instruction="Place the cube on the marked spot", video_envs=0,
                                                  threads=4, workers=2, goal_input_gain=1.0, gripper_mean_gain=1.0),
-                               tmp_path, "start.pt", OfflineAuthor(), progress=False)
+                               tmp_path, tiny_policy, OfflineAuthor(), progress=False)
     from prism.personalize.types import AuthorRequest
     code = loop.author.propose(AuthorRequest(instruction=loop.cfg.instruction, num_candidates=1, iteration=0,
                                              intent=loop.state["intent"])).candidates[0].code

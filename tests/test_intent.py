@@ -480,14 +480,14 @@ def test_a_ppo_typo_in_the_personalize_config_fails_before_training():
         PersonalizeConfig(ppo={"num_env": 64})
 
 
-def test_a_revised_intent_reselects_the_best_policy_from_every_one_trained(tmp_path):
+def test_a_revised_intent_reselects_the_best_policy_from_every_one_trained(tmp_path, tiny_policy):
     """Feedback that adds a constraint re-scores every policy trained so far on its own episodes:
     the latest best (places, but tilts every cube) loses to an earlier one that kept the cube upright."""
     from prism.personalize.loop import PersonalizationLoop, PersonalizeConfig
     from prism.personalize.offline_author import OfflineAuthor
     loop = PersonalizationLoop(PersonalizeConfig(instruction="Place the cube on the marked spot", video_envs=0,
                                                  goal_input_gain=1.0, gripper_mean_gain=1.0),
-                               tmp_path, "unused.pt", OfflineAuthor(), progress=False)
+                               tmp_path, tiny_policy, OfflineAuthor(), progress=False)
     assert [c.kind for c in loop.intent.constraints] == []
     history = []
     for it, (placed, tilt_deg) in enumerate([(2, 5.0), (3, 40.0), (4, 40.0)]):   # 4 episodes each
@@ -507,7 +507,7 @@ def test_a_revised_intent_reselects_the_best_policy_from_every_one_trained(tmp_p
     assert best["code"] == "# 0"       # the next iteration's author revises that policy's reward
 
 
-def test_a_candidate_that_raises_the_weakest_item_is_built_on_but_not_kept_as_best(tmp_path):
+def test_a_candidate_that_raises_the_weakest_item_is_built_on_but_not_kept_as_best(tmp_path, tiny_policy):
     """Success needs every item, so it is bounded by the weakest: a candidate that lifts that bound
     (upright 40 -> 80 %) while place slips becomes the base the next iteration fine-tunes and whose
     reward it revises; the best (the result) stays the policy with the higher success."""
@@ -515,14 +515,14 @@ def test_a_candidate_that_raises_the_weakest_item_is_built_on_but_not_kept_as_be
     from prism.personalize.offline_author import OfflineAuthor
     loop = PersonalizationLoop(PersonalizeConfig(instruction="Place the cube on the marked spot and keep it upright",
                                                  video_envs=0, goal_input_gain=1.0, gripper_mean_gain=1.0),
-                               tmp_path, "start.pt", OfflineAuthor(), progress=False)
+                               tmp_path, tiny_policy, OfflineAuthor(), progress=False)
     intent = loop.intent
     place, upright = intent.metric_names
 
     def entry(it, success, p, u):
         return {"fitness": success, "policy": f"p{it}.pt", "code": f"# {it}", "iteration": it, "candidate": 0,
                 "metrics": {place: p, upright: u}, "term_curves": {}, "episodes": ""}
-    assert loop.state["base"]["policy"] == "start.pt"
+    assert loop.state["base"]["policy"] == tiny_policy
     assert loop._advance(entry(0, 0.40, 1.00, 0.40), intent) is False          # the best, and the base
     assert loop.state["best"]["policy"] == loop.state["base"]["policy"] == "p0.pt"
     assert loop._advance(entry(1, 0.35, 0.45, 0.80), intent) is True           # weakest 0.40 -> 0.45
