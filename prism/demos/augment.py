@@ -36,7 +36,8 @@ from prism.demos.segment import SEGMENT_REFERENCE
 from prism.errors import ConfigError
 from prism.io import progress_mininterval
 from prism.tasks.specs import get_task
-from prism.sim.math3d import axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle, quat_yaw, wrap_symmetric, yaw_quat
+from prism.sim.math3d import (axis_angle_to_quat, quat_conj, quat_mul, quat_to_axis_angle, quat_yaw, wrap_symmetric,
+                              yaw_quat)
 from prism.sim.vec_env import MAX_ROTATION, MAX_TRANSLATION, WORKSPACE_HI, BatchedEnv, workspace_lo
 
 

@@ -91,8 +91,8 @@ CUPBOARD_GOAL = scene.CUPBOARD_POS + np.array([0.0, 0.0, CUBE_HALF])
 # Both landmarks of the scene are observed in every task (not just "the task's goal"), so a policy
 # trained on PickToss sees the same kind of observation on PickPlaceUpright: personalization starts
 # in-distribution and only has to learn to use the target pad it has so far ignored.
-OBS_KEYS = ("object", "object_face_yaw", "target_rel", "cube_to_target", "cupboard_rel", "robot0_eef_pos", "robot0_eef_quat",
-            "robot0_joint_pos", "robot0_joint_vel", "robot0_gripper_qpos", "prev_action")
+OBS_KEYS = ("object", "object_face_yaw", "target_rel", "cube_to_target", "cupboard_rel", "robot0_eef_pos",
+            "robot0_eef_quat", "robot0_joint_pos", "robot0_joint_vel", "robot0_gripper_qpos", "prev_action")
 OBS_DIMS = {"object": 7, "object_face_yaw": 1, "target_rel": 3, "cube_to_target": 3, "cupboard_rel": 3,
             "robot0_eef_pos": 3, "robot0_eef_quat": 4,
             "robot0_joint_pos": 7, "robot0_joint_vel": 7, "robot0_gripper_qpos": 2, "prev_action": 7}
