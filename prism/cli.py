@@ -236,7 +236,8 @@ def cmd_config(a) -> int:
 
 def cmd_compare(a) -> int:
     from prism.compare import run_compare
-    _print_json(run_compare(preset=a.preset, out=a.out, seeds=a.seeds))
+    _print_json(run_compare(preset=a.preset, out=a.out, seeds=a.seeds,
+                            modes=tuple(m for m in a.modes.split(",") if m)))
     return 0
 
 
@@ -486,6 +487,8 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("--preset", choices=["quick", "default"], default="default")
     co.add_argument("--seeds", type=int, default=3)
     co.add_argument("--out", default="runs/compare", help="one run per seed (DIR/seed<k>/) and the comparison")
+    co.add_argument("--modes", default="hybrid,auto,eureka-only",
+                    help="arms to compare (default all three; hybrid always: it is each seed's prism run)")
     co.set_defaults(func=cmd_compare)
 
     b = _command(sub, "bench", "benchmarks against a baseline measured in the same run",

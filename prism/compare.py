@@ -154,7 +154,7 @@ def write_compare_md(summary: dict, path: Path) -> None:
              "auto": "personalized: auto (no human)", "eureka-only": "personalized: eureka-only (from scratch)"}
     for k, label in names.items():
         s, w = t["success"].get(k), t["wall_s"].get(k)
-        if s is None:
+        if s is None or not s["values"]:
             continue
         per = ", ".join(f"{100 * v:.1f}" for v in s["values"])
         wt = "-" if not w or w["mean"] is None else f"{w['mean'] / 60:.1f} ± {w['std'] / 60:.1f} min"
@@ -163,13 +163,18 @@ def write_compare_md(summary: dict, path: Path) -> None:
               f"{int(100 * LEARNED_WINDOW_FRACTION)} % of the personalization budget, within "
               f"{int(100 * LEARNED_TOL)} %):", "", "| mode | env steps (mean ± std) | seeds that settled |",
               "|---|---|---|"]
-    for m in MODES:
+    modes = summary.get("modes", MODES)
+    for m in modes:
         s = t["learned_env_steps"][m]
         v = "-" if s["mean"] is None else f"{s['mean'] / 1e6:.2f} M ± {s['std'] / 1e6:.2f} M"
         lines.append(f"| {m} | {v} | {s['seeds_learned']} of {done} |")
-    lines += ["", f"Hybrid beats auto (mean): **{summary['hybrid_beats_auto']}**. "
-              f"Eureka-only fails (mean < 10 %): **{summary['eureka_only_fails']}**.", "",
-              "![Figure 3](figure3.png)", ""]
+    verdicts = [f"Hybrid beats auto (mean): **{summary['hybrid_beats_auto']}**." if "auto" in modes else "",
+                f"Eureka-only fails (mean < 10 %): **{summary['eureka_only_fails']}**." if "eureka-only" in modes
+                else ""]
+    left_out = [m for m in MODES if m not in modes]
+    if left_out:
+        verdicts.append(f"Not run: {', '.join(left_out)} (--modes).")
+    lines += ["", " ".join(v for v in verdicts if v), "", "![Figure 3](figure3.png)", ""]
     path.write_text("\n".join(lines))
 
 
@@ -275,10 +280,14 @@ def seed_record(seed: int, run_summary: dict, mode_dirs: dict[str, Path], levels
     return rec
 
 
-def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int = 3, progress: bool = True) -> dict:
-    """PRISM hybrid vs auto vs eureka-only (plus the IL-only level) over seeds, same budgets."""
+def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int = 3, progress: bool = True,
+                modes: tuple[str, ...] = MODES) -> dict:
+    """PRISM hybrid vs auto vs eureka-only (plus the IL-only level) over seeds, same budgets.
+    ``modes`` picks the arms (hybrid always: it is each seed's ``prism run``); leaving out
+    eureka-only, the dearest arm, saves about a third of the machine time."""
     if seeds < 1:
         raise PipelineError(f"--seeds {seeds}: a comparison needs at least one seed (the paper's needs >= 3)")
+    modes = check_modes(modes)
     out_p = Path(out)
     per_seed = []
     for s in range(seeds):
@@ -292,7 +301,7 @@ def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int =
         else:
             summ = run_pipeline(out=str(base), preset=preset, seed=s, progress=progress)
         mode_dirs = {"hybrid": base / "personalize"}
-        for mode in ("auto", "eureka-only"):
+        for mode in modes[1:]:
             mdir = base / f"personalize_{mode}"
             if not (mdir / "summary.json").exists():
                 if progress:
@@ -305,19 +314,33 @@ def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int =
         levels = personalization_task_levels(base, summ, preset_config(preset).personalize.final_episodes, s)
         per_seed.append(seed_record(s, summ, mode_dirs, levels))
         # a comparison runs for hours: its table and figure are there after every seed, not only the last
-        summary = write_outputs(per_seed, preset, seeds, out_p)
+        summary = write_outputs(per_seed, preset, seeds, out_p, modes)
     if progress:
         print((out_p / "compare.md").read_text())
     return {k: v for k, v in summary.items() if k != "per_seed"}
 
 
-def write_outputs(per_seed: list[dict], preset: str, seeds: int, out: Path) -> dict:
+def check_modes(modes) -> tuple[str, ...]:
+    """The arms asked for, in MODES order; hybrid is always one (each seed's ``prism run``)."""
+    modes = tuple(modes)
+    bad = [m for m in modes if m not in MODES]
+    if bad or not modes:
+        raise PipelineError(f"--modes {','.join(modes)}: unknown mode(s) {bad}; choose from {','.join(MODES)}")
+    if "hybrid" not in modes:
+        raise PipelineError(f"--modes {','.join(modes)}: hybrid is always compared (each seed's prism run is "
+                            "its hybrid arm); add it")
+    return tuple(m for m in MODES if m in modes)
+
+
+def write_outputs(per_seed: list[dict], preset: str, seeds: int, out: Path, modes: tuple[str, ...] = MODES) -> dict:
     """compare.json, compare.md and figure3.png over the seeds finished so far (``seeds_finished``
-    of the ``seeds`` asked for)."""
+    of the ``seeds`` asked for). A verdict whose arm was not run is None."""
     table = compare_table(per_seed)
-    summary = {"preset": preset, "seeds": seeds, "seeds_finished": len(per_seed), "table": table,
-               "hybrid_beats_auto": table["success"]["hybrid"]["mean"] > table["success"]["auto"]["mean"],
-               "eureka_only_fails": table["success"]["eureka-only"]["mean"] < 0.1,
+    mean = {m: table["success"][m]["mean"] for m in MODES}
+    summary = {"preset": preset, "seeds": seeds, "seeds_finished": len(per_seed), "modes": list(modes),
+               "table": table,
+               "hybrid_beats_auto": None if mean["auto"] is None else mean["hybrid"] > mean["auto"],
+               "eureka_only_fails": None if mean["eureka-only"] is None else mean["eureka-only"] < 0.1,
                "learned_definition": {"window_fraction_of_budget": LEARNED_WINDOW_FRACTION, "tol": LEARNED_TOL,
                                       "smooth_ppo_iterations": SMOOTH},
                "per_seed": [{k: v for k, v in r.items() if k != "curves"} for r in per_seed]}

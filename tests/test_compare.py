@@ -113,3 +113,25 @@ def test_outputs_after_each_seed_say_how_many_finished(tmp_path, monkeypatch):
     recs.append(dict(_record(2, 0.9, 0.97, 0.95, 0.0, None), curves={}, evals={}))
     cmp.write_outputs(recs, "default", 3, tmp_path)
     assert (tmp_path / "compare.md").read_text().startswith("# PRISM compare: preset `default`, 3 seeds\n")
+
+
+def test_a_comparison_without_eureka_only_says_so(tmp_path, monkeypatch):
+    import prism.compare as cmp
+    from prism.pipeline import PipelineError
+
+    monkeypatch.setattr(cmp, "plot_figure3", lambda per_seed, path: path.write_bytes(b"png"))
+    recs = []
+    for s, (hyb, auto) in enumerate([(0.99, 0.9), (1.0, 0.7)]):
+        r = dict(_record(s, 0.9, hyb, auto, None, 2e6), curves={}, evals={})
+        del r["success"]["eureka-only"], r["wall_s"]["eureka-only"], r["learned_step"]["eureka-only"]
+        recs.append(r)
+    got = cmp.write_outputs(recs, "default", 2, tmp_path, modes=("hybrid", "auto"))
+    md = (tmp_path / "compare.md").read_text()
+    assert "eureka-only (from scratch)" not in md and "| eureka-only |" not in md
+    assert "Hybrid beats auto (mean): **True**." in md and "Not run: eureka-only (--modes)." in md
+    assert got["modes"] == ["hybrid", "auto"] and got["eureka_only_fails"] is None and got["hybrid_beats_auto"]
+    for bad, what in ((("auto",), "hybrid is always compared"), (("hybrid", "scratch"), "unknown mode")):
+        with pytest.raises(PipelineError, match=what):
+            cmp.run_compare(preset="quick", out=str(tmp_path / "c"), seeds=1, progress=False, modes=bad)
+    assert not (tmp_path / "c").exists()               # refused before any run started
+    assert cmp.check_modes(("eureka-only", "hybrid")) == ("hybrid", "eureka-only")
