@@ -130,9 +130,11 @@ def personalize_stage(policy, out, instruction=None, llm="offline", model=None, 
     ``feedback_channel``: a ready channel (e.g. a simulated person) instead of ``feedback``.
     ``confirm``: show the intent and ask before training when a person is at a terminal.
     ``config``: a resolved PersonalizeConfig (a run's) in place of the preset's."""
-    from prism.personalize.loop import PersonalizationLoop
+    from prism.personalize.loop import PersonalizationLoop, load_start_checkpoint
     cfg = resolve_personalize_config(preset, task=task, instruction=instruction, mode=mode, executor=executor,
                                      workers=workers, seed=seed, overrides=overrides, base=config)
+    if policy is not None and mode != "eureka-only":
+        load_start_checkpoint(policy)      # a policy this scene cannot run: refused before the intent is shown
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     intent = resolve_intent(cfg.instruction, intent, llm, model, out)

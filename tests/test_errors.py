@@ -108,6 +108,10 @@ def test_user_error_is_one_line_without_traceback(monkeypatch, capsys, tmp_path)
                                                                              mlp_hidden=(16,))), {"task": "PickToss"})
     rc, _, err = _main(monkeypatch, capsys, "eval", "--policy", str(older), "--episodes", "1")
     assert rc == 2 and len(err.splitlines()) == 1 and "another observation layout" in err, err
+    # personalize refuses it before it shows what success will mean, and writes nothing
+    rc, out, err = _main(monkeypatch, capsys, "personalize", "--policy", str(older), "--out", str(tmp_path / "p"))
+    assert rc == 2 and len(err.splitlines()) == 1 and "another observation layout" in err, err
+    assert "Success will be measured" not in out and not (tmp_path / "p").exists()
 
 
 def test_user_error_exit_status_of_the_command(tmp_path):

@@ -125,6 +125,17 @@ class PersonalizeConfig:
         return self.iterations_per_cycle * self.cycles
 
 
+def load_start_checkpoint(path: str | Path):
+    """(model, metadata) of the policy personalization starts from; a policy of another observation
+    layout is refused here, before anything trains, not in every candidate."""
+    from prism.policies.gmm_rnn import CheckpointError, load_checkpoint
+    from prism.sim.vec_env import OBS_DIM
+    try:
+        return load_checkpoint(path, expected_obs_dim=OBS_DIM)
+    except CheckpointError as exc:
+        raise PersonalizeError(str(exc)) from exc
+
+
 class PersonalizationLoop:
     def __init__(self, cfg: PersonalizeConfig, out_dir: str | Path, init_policy: str | Path | None,
                  author, feedback=None, executor=None, dataset: str | Path | None = None,
@@ -203,12 +214,9 @@ class PersonalizationLoop:
         cfg = self.cfg
         if self.init_policy is None:
             return None
-        from prism.policies.gmm_rnn import _RESERVED, CheckpointError, load_checkpoint, save_checkpoint
-        from prism.sim.vec_env import GRIPPER_ACTION_DIM, OBS_DIM, goal_obs_dims
-        try:      # a policy of another observation layout fails here, not in every candidate
-            model, meta = load_checkpoint(self.init_policy, expected_obs_dim=OBS_DIM)
-        except CheckpointError as exc:
-            raise PersonalizeError(str(exc)) from exc
+        from prism.policies.gmm_rnn import _RESERVED, save_checkpoint
+        from prism.sim.vec_env import GRIPPER_ACTION_DIM, goal_obs_dims
+        model, meta = load_start_checkpoint(self.init_policy)
         if cfg.goal_input_gain == 1 and cfg.gripper_mean_gain == 1:
             return self.init_policy
         model.amplify_inputs(goal_obs_dims(self._start_task()), float(cfg.goal_input_gain))
