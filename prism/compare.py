@@ -283,8 +283,8 @@ def seed_record(seed: int, run_summary: dict, mode_dirs: dict[str, Path], levels
 def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int = 3, progress: bool = True,
                 modes: tuple[str, ...] = MODES) -> dict:
     """PRISM hybrid vs auto vs eureka-only (plus the IL-only level) over seeds, same budgets.
-    ``modes`` picks the arms (hybrid always: it is each seed's ``prism run``); leaving out
-    eureka-only, the dearest arm, saves about a third of the machine time."""
+    ``modes`` picks the arms (hybrid always: it is each seed's ``prism run``); eureka-only is the
+    dearest (a fresh policy through the whole budget, every episode to its time limit)."""
     if seeds < 1:
         raise PipelineError(f"--seeds {seeds}: a comparison needs at least one seed (the paper's needs >= 3)")
     modes = check_modes(modes)
