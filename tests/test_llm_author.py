@@ -8,12 +8,11 @@ from __future__ import annotations
 
 import json
 import socket
-import threading
 import time
-from collections import deque
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import pytest
+
+from chat_server import completion, no_proxies, serve, status  # noqa: F401 (no_proxies: autouse fixture)
 
 from prism.personalize.llm_author import LLMAuthor, LLMAuthorReply, LLMError
 from prism.personalize.prompts import NoCodeError, SYSTEM_PROMPT, build_messages, extract_code, strip_code_blocks
@@ -40,37 +39,6 @@ def code_reply(i: int) -> str:
 PROSE_REPLY = "I think the robot should move carefully. Reward smoothness and the grasp."
 
 
-class Script:
-    """Scripted replies: a queue of actions, then the default (n code replies)."""
-
-    def __init__(self):
-        self.actions: deque = deque()
-        self.requests: list[dict] = []
-        self.lock = threading.Lock()
-
-    def push(self, *actions):
-        self.actions.extend(actions)
-
-    def next_action(self, body: dict):
-        with self.lock:
-            self.requests.append(body)
-            action = self.actions.popleft() if self.actions else ok()
-        return action(body)
-
-
-def _completion(body: dict, contents: list[str], finish_reason: str = "stop") -> dict:
-    prompt_tokens = 100
-    completion_tokens = 10 * len(contents)
-    return {
-        "id": f"chatcmpl-{int(time.time() * 1000)}", "object": "chat.completion", "created": int(time.time()),
-        "model": body.get("model", "?"),
-        "choices": [{"index": i, "message": {"role": "assistant", "content": c}, "finish_reason": finish_reason}
-                    for i, c in enumerate(contents)],
-        "usage": {"prompt_tokens": prompt_tokens, "completion_tokens": completion_tokens,
-                  "total_tokens": prompt_tokens + completion_tokens},
-    }
-
-
 def ok(contents=None, *, ignore_n: bool = False, finish_reason: str = "stop"):
     """Reply with ``n`` choices (code_reply(i) by default, or contents(i) / the given list)."""
     def act(body):
@@ -81,72 +49,20 @@ def ok(contents=None, *, ignore_n: bool = False, finish_reason: str = "stop"):
             texts = [contents(i) for i in range(n)]
         else:
             texts = list(contents)
-        return 200, {}, _completion(body, texts, finish_reason), 0.0
-    return act
-
-
-def status(code: int, message: str = "scripted error", headers: dict | None = None):
-    def act(body):
-        return code, dict(headers or {}), {"error": {"message": message, "type": "scripted", "code": code}}, 0.0
+        return 200, {}, completion(body, texts, finish_reason), 0.0
     return act
 
 
 def slow(delay_s: float):
     def act(body):
-        return 200, {}, _completion(body, [code_reply(0)] * int(body.get("n") or 1)), delay_s
+        return 200, {}, completion(body, [code_reply(0)] * int(body.get("n") or 1)), delay_s
     return act
-
-
-class Handler(BaseHTTPRequestHandler):
-    protocol_version = "HTTP/1.1"
-    script: Script = None  # type: ignore[assignment]
-
-    def log_message(self, *args):  # keep pytest output clean
-        pass
-
-    def do_POST(self):
-        length = int(self.headers.get("Content-Length") or 0)
-        body = json.loads(self.rfile.read(length) or b"{}")
-        if self.path != "/v1/chat/completions":
-            code, headers, payload, delay = 404, {}, {"error": {"message": f"no route {self.path}"}}, 0.0
-        else:
-            code, headers, payload, delay = self.server.script.next_action(body)
-        if delay:
-            time.sleep(delay)
-        data = json.dumps(payload).encode()
-        try:
-            self.send_response(code)
-            self.send_header("Content-Type", "application/json")
-            self.send_header("Content-Length", str(len(data)))
-            for k, v in headers.items():
-                self.send_header(k, v)
-            self.end_headers()
-            self.wfile.write(data)
-        except (BrokenPipeError, ConnectionResetError):
-            pass                                    # the client gave up (timeout test)
-
-
-@pytest.fixture(autouse=True)
-def _no_proxies(monkeypatch):
-    for var in ("HTTP_PROXY", "HTTPS_PROXY", "ALL_PROXY", "http_proxy", "https_proxy", "all_proxy"):
-        monkeypatch.delenv(var, raising=False)
-    monkeypatch.setenv("NO_PROXY", "127.0.0.1,localhost")
 
 
 @pytest.fixture
 def server():
-    httpd = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
-    httpd.daemon_threads = True
-    httpd.script = Script()
-    thread = threading.Thread(target=httpd.serve_forever, kwargs={"poll_interval": 0.05}, daemon=True)
-    thread.start()
-    httpd.base_url = f"http://127.0.0.1:{httpd.server_address[1]}/v1"
-    try:
+    with serve(default=ok()) as httpd:
         yield httpd
-    finally:
-        httpd.shutdown()
-        httpd.server_close()
-        thread.join(5)
 
 
 def make_author(server, **kw) -> LLMAuthor:

@@ -6,12 +6,10 @@ that rejects ``response_format``) and records every request body.
 from __future__ import annotations
 
 import json
-import threading
-import time
-from collections import deque
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import pytest
+
+from chat_server import completion, no_proxies, serve, status  # noqa: F401 (no_proxies: autouse fixture)
 
 from prism.errors import ConfigError, LLMError
 from prism.intent.llm import (SCHEMA_NAME, SYSTEM_PROMPT, IntentCompileError, IntentResult, LLMIntentCompiler,
@@ -31,44 +29,12 @@ INVALID = {"goal": {"kind": "place_on_pad", "tolerance_m": 0.5},
 
 
 # ------------------------------------------------------------------------------ loopback server
-class Script:
-    """Scripted replies: a queue of actions, then the default (the VALID intent)."""
-
-    def __init__(self):
-        self.actions: deque = deque()
-        self.requests: list[dict] = []
-        self.lock = threading.Lock()
-
-    def push(self, *actions):
-        self.actions.extend(actions)
-
-    def next_action(self, body: dict):
-        with self.lock:
-            self.requests.append(body)
-            action = self.actions.popleft() if self.actions else reply(VALID)
-        return action(body)
-
-
-def _completion(body: dict, content: str, finish_reason: str = "stop") -> dict:
-    return {"id": f"chatcmpl-{int(time.time() * 1000)}", "object": "chat.completion", "created": int(time.time()),
-            "model": body.get("model", "?"),
-            "choices": [{"index": 0, "message": {"role": "assistant", "content": content},
-                         "finish_reason": finish_reason}],
-            "usage": {"prompt_tokens": 100, "completion_tokens": 10, "total_tokens": 110}}
-
-
 def reply(content, finish_reason: str = "stop"):
     """Reply with ``content`` (a dict is sent as JSON text)."""
     text = json.dumps(content) if isinstance(content, dict) else content
 
     def act(body):
-        return 200, {}, _completion(body, text, finish_reason)
-    return act
-
-
-def status(code: int, message: str = "scripted error", headers: dict | None = None):
-    def act(body):
-        return code, dict(headers or {}), {"error": {"message": message, "type": "scripted", "code": code}}
+        return 200, {}, completion(body, [text], finish_reason), 0.0
     return act
 
 
@@ -81,53 +47,10 @@ def rejects_response_format(then):
     return act
 
 
-class Handler(BaseHTTPRequestHandler):
-    protocol_version = "HTTP/1.1"
-
-    def log_message(self, *args):  # keep pytest output clean
-        pass
-
-    def do_POST(self):
-        length = int(self.headers.get("Content-Length") or 0)
-        body = json.loads(self.rfile.read(length) or b"{}")
-        if self.path != "/v1/chat/completions":
-            code, headers, payload = 404, {}, {"error": {"message": f"no route {self.path}"}}
-        else:
-            code, headers, payload = self.server.script.next_action(body)
-        data = json.dumps(payload).encode()
-        try:
-            self.send_response(code)
-            self.send_header("Content-Type", "application/json")
-            self.send_header("Content-Length", str(len(data)))
-            for k, v in headers.items():
-                self.send_header(k, v)
-            self.end_headers()
-            self.wfile.write(data)
-        except (BrokenPipeError, ConnectionResetError):
-            pass
-
-
-@pytest.fixture(autouse=True)
-def _no_proxies(monkeypatch):
-    for var in ("HTTP_PROXY", "HTTPS_PROXY", "ALL_PROXY", "http_proxy", "https_proxy", "all_proxy"):
-        monkeypatch.delenv(var, raising=False)
-    monkeypatch.setenv("NO_PROXY", "127.0.0.1,localhost")
-
-
 @pytest.fixture
 def server():
-    httpd = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
-    httpd.daemon_threads = True
-    httpd.script = Script()
-    thread = threading.Thread(target=httpd.serve_forever, kwargs={"poll_interval": 0.05}, daemon=True)
-    thread.start()
-    httpd.base_url = f"http://127.0.0.1:{httpd.server_address[1]}/v1"
-    try:
+    with serve(default=reply(VALID)) as httpd:
         yield httpd
-    finally:
-        httpd.shutdown()
-        httpd.server_close()
-        thread.join(5)
 
 
 def make_author(server, **kw) -> LLMAuthor:
