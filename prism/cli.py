@@ -7,7 +7,7 @@
   prism eval | export                                    evaluate / export a policy
   prism run | compare                                    the whole pipeline / the paper's comparison
   prism intent --instruction TEXT                        what success will mean (the intent)
-  prism bench sim|ppo|demos|sandbox|personalize          benchmarks (JSON)
+  prism bench sim|ppo|render|demos|sandbox|personalize   benchmarks (JSON)
   prism env render | env state-api                       scene utilities
   prism ui --runs DIR                                    browse past runs in the browser
 

@@ -241,6 +241,16 @@ def test_every_command_is_listed():
     assert {"demos info", "demos augment", "il train", "refine", "run", "ui", "env state-api"} <= set(SUBCOMMANDS)
 
 
+def test_top_level_help_names_every_benchmark():
+    import argparse
+
+    from prism.cli import build_parser
+    bench = dict(_subcommands())[("bench",)]
+    what = next(a for a in bench._actions if a.dest == "what" and not isinstance(a, argparse._SubParsersAction))
+    line = next(ln for ln in build_parser().description.splitlines() if ln.strip().startswith("prism bench"))
+    assert line.split()[2].split("|") == list(what.choices)
+
+
 @pytest.mark.parametrize("path", SUBCOMMANDS)
 def test_every_subcommand_help_ends_with_an_example_that_parses(path):
     import shlex
