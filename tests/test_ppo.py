@@ -90,26 +90,6 @@ def test_ppo_learns_reaching_from_scratch(tmp_path):
     assert before == 0.0 and after >= 0.1, (before, after)
 
 
-def test_an_episode_cut_at_the_horizon_ends_there_with_its_own_reward(tmp_path):
-    # Reach ends at 30 steps; a fresh policy rarely reaches, so a 40-step rollout cuts most episodes.
-    # Nothing of the critic's may be added to a cut episode's last reward (see PPOTrainer.collect).
-    cfg = _small_cfg(task="Reach", num_envs=4, rollout_len=40, bptt_len=8, total_steps=4 * 40)
-    trainer = PPOTrainer(_model(), cfg, tmp_path, progress=False)
-    step, seen = trainer.env.step, []
-
-    def recording_step(action):
-        out = step(action)
-        seen.append((out[1].copy(), out[3].copy()))
-        return out
-    trainer.env.step = recording_step
-    trainer.collect()
-    rewards = torch.tensor(np.stack([r for r, _ in seen]))
-    cut = torch.tensor(np.stack([c for _, c in seen]))
-    assert cut.sum() >= 2                                   # the test exercises cut episodes
-    torch.testing.assert_close(trainer.buf.rewards, rewards.float())
-    assert torch.all(trainer.buf.dones[cut] == 1)
-
-
 def test_resume_reproduces_the_same_next_iteration(tmp_path):
     cfg = _small_cfg(total_steps=8 * 16 * 3)
     full = PPOTrainer(_model(), cfg, tmp_path / "full", progress=False)

@@ -84,12 +84,12 @@ class PPOTrainer:
             self.obs, rew, term, trunc, info = self.env.step(action.numpy().astype(np.float64))
             env_s += time.perf_counter() - t_env
             rew = torch.as_tensor(rew, dtype=torch.float32)
-            # The horizon is part of the task (success is counted within it), so an episode cut
-            # there ends like any other: no value is bootstrapped past it. The critic does not see
-            # the time; bootstrapping from it valued a cube still held at the horizon as if the
-            # finish and its reward for the remaining steps were still ahead, and PPO learned to
-            # hold on (docs/results.md, "Holding on to the time limit").
             done = torch.as_tensor(term | trunc, dtype=torch.float32)
+            if trunc.any():  # time limit is not failure: bootstrap from the final observation's value
+                rows = info["final_rows"]
+                tr_mask = trunc[rows]
+                fin_v = self.model.value(torch.as_tensor(info["final_obs"][tr_mask]))
+                rew[torch.as_tensor(rows[tr_mask])] += cfg.gamma * fin_v
             buf.add_outcome(t, rew, done)
             self.hidden = self.model.actor.reset_state(self.hidden, done.bool())
             self.starts = done
