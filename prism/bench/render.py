@@ -32,8 +32,8 @@ def _snapshots(arm: str, task: str, seed: int, every: int):
 
 def bench_render(width: int = 480, height: int = 360, task: str = "PickToss", seed: int = 0,
                  every: int = 3, rounds: int = 10) -> dict:
-    # 13 moments x 10 rounds (about 12 s): with 4 x 3 the ratio of one run ranged 0.91-1.14
-    # on one host within minutes (six runs); 13 x 10 ranged 0.92-1.01 (five runs)
+    # 13 moments x 10 interleaved rounds (about 12 s): fewer let one run's ratio swing by +-10 %
+    # on the same host (docs/results.md, the render rows of "Benchmarks")
     from prism.sim.render import render_snapshot
 
     scenes = {arm: _snapshots(arm, task, seed, every) for arm in ("panda", "capsules")}
