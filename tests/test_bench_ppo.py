@@ -33,6 +33,8 @@ def test_recurrentppo_and_env_only_figures_sit_next_to_prism_and_sb3(tiny):
     # the like-for-like ratios' bounds: above the measured ratio, and the same FLOP model as SB3's
     assert r["ratio_vs_recurrentppo"] < r["ratio_vs_recurrentppo_at_matmul_peak"]
     assert r["ratio_to_env_only"] < r["ratio_to_env_only_at_matmul_peak"]
+    assert r["ratio_vs_recurrentppo"] < r["ratio_vs_recurrentppo_lstm_kernel_only"]
+    assert r["ratio_to_env_only"] < r["ratio_to_env_only_lstm_kernel_only"]
     assert r["ratio_vs_recurrentppo_at_matmul_peak"] / r["ratio_vs_sb3_at_matmul_peak"] == pytest.approx(
         r["ratio_vs_recurrentppo"] / r["ratio_vs_sb3"], rel=0.02)
 
@@ -56,6 +58,7 @@ def test_without_sb3_contrib_prisms_figures_remain_and_the_extra_is_named(monkey
     r = bench_ppo(**TINY)
     assert r["recurrentppo_env_steps_per_s"] is None and r["ratio_vs_recurrentppo"] is None
     assert r["ratio_vs_recurrentppo_at_matmul_peak"] is None and r["ratio_to_env_only_at_matmul_peak"] > 0
+    assert r["ratio_vs_recurrentppo_lstm_kernel_only"] is None and r["ratio_to_env_only_lstm_kernel_only"] > 0
     assert "sb3-contrib" in r["recurrentppo_missing"] and "prism-robot[bench]" in r["recurrentppo_missing"]
     assert r["env_steps_per_s"] > 0 and r["env_only_env_steps_per_s"] > 0 and r["sb3_env_steps_per_s"] > 0
     assert set(r["phases_s"]) == {"prism", "sb3"}
@@ -83,3 +86,17 @@ def test_importing_prism_first_shortens_the_openmp_spin_unless_the_user_chose():
     assert spin() == "1000"
     assert spin(GOMP_SPINCOUNT="50000") == "50000"
     assert spin(OMP_WAIT_POLICY="PASSIVE") == "None"
+
+
+def test_the_env_only_figure_is_the_faster_of_a_measurement_before_and_one_after_prism(monkeypatch):
+    import prism.bench.ppo as bench
+    real, seen = bench.env_only_seconds, []
+
+    def slow_first(*args, **kwargs):  # the first measurement as if the host were three times slower
+        s = real(*args, **kwargs) * (3.0 if not seen else 1.0)
+        seen.append(s)
+        return s
+    monkeypatch.setattr(bench, "env_only_seconds", slow_first)
+    r = bench.bench_ppo(**TINY)
+    assert len(seen) == 2
+    assert r["env_only_env_steps_per_s"] == pytest.approx(r["env_steps"] / min(seen), rel=0.01)

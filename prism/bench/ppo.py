@@ -12,9 +12,9 @@ Four figures, each in env steps per second over the same number of env steps:
   backpropagates through each rollout's whole sequences where PRISM truncates at ``bptt_len``;
 * Stable-Baselines3's PPO with its default 64x64 MLP, as context (``sb3_env_steps_per_s``,
   ``ratio_vs_sb3``);
-* the env alone, stepped with random actions at the same number of envs and threads
-  (``env_only_env_steps_per_s``); ``ratio_to_env_only`` is PRISM end to end over it, below 1 by
-  construction since PRISM steps the same env.
+* the env alone, stepped with random actions at the same number of envs and threads, before and
+  after PRISM's run, the faster of the two (``env_only_env_steps_per_s``); ``ratio_to_env_only`` is
+  PRISM end to end over it, below 1 by construction since PRISM steps the same env.
 
 Every side steps the same BatchedEnv (the SB3 ones through an adapter from the Gymnasium vector API to
 SB3's VecEnv). sb3-contrib comes with the ``bench`` extra; without it the RecurrentPPO figures are
@@ -36,7 +36,9 @@ for the like-for-like ratios.
 The recurrent layers do not run near that peak: truncated BPTT multiplies a minibatch's small
 (segments x hidden) state by the recurrent weights one step at a time. ``ratio_vs_sb3_lstm_kernel_only``
 times PyTorch's LSTM kernel alone on the shapes PRISM ran (update minibatches forward and backward,
-rollout steps forward) and gives the ratio if nothing else cost anything.
+rollout steps forward) and gives the ratio if nothing else cost anything;
+``ratio_vs_recurrentppo_lstm_kernel_only`` and ``ratio_to_env_only_lstm_kernel_only`` are the same
+for the like-for-like ratios.
 """
 from __future__ import annotations
 
@@ -121,6 +123,8 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     steps = num_envs * rollout_len * iterations
     cfg = PPOConfig(num_envs=num_envs, rollout_len=rollout_len, total_steps=steps, bc_coef=0.0,
                     critic_warmup_iters=0, eval_every=0, threads=threads, torch_threads=threads, seed=seed)
+    # the env alone before and after PRISM's run, the faster taken: on a host whose speed drifts, the
+    # limit is the best the env showed (PRISM's own env stepping has been faster than one measurement)
     env_only_s = env_only_seconds(cfg.task, num_envs, threads, steps, seed)
     import tempfile
     with tempfile.TemporaryDirectory() as tmp:
@@ -139,6 +143,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     update_gflop = 3 * (actor_f * actor_steps + critic_f * critic_samples) / 1e9
     actor_gflop = (3 * actor_steps + steps) * actor_f / 1e9
     peak = max(peak, matmul_peak_gflop_s(threads))
+    env_only_s = min(env_only_s, env_only_seconds(cfg.task, num_envs, threads, steps, seed))
     mb_segments = math.ceil(hist[0]["segments"] / cfg.minibatches)
     lstm_s = lstm_kernel_seconds(trainer.model.actor, batch=mb_segments, seq=cfg.bptt_len,
                                  backward=True) * actor_steps / (mb_segments * cfg.bptt_len)
@@ -188,6 +193,9 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
             "ratio_vs_sb3_lstm_kernel_only": round(sb3_s / (prism_env + lstm_s), 3),
             "ratio_vs_recurrentppo_at_matmul_peak": round(rec["total"] / at_peak_s, 3) if rec else None,
             "ratio_to_env_only_at_matmul_peak": round(env_only_s / at_peak_s, 3),
+            # ... and if PyTorch's LSTM kernel on PRISM's shapes were all it cost beyond env stepping
+            "ratio_vs_recurrentppo_lstm_kernel_only": round(rec["total"] / (prism_env + lstm_s), 3) if rec else None,
+            "ratio_to_env_only_lstm_kernel_only": round(env_only_s / (prism_env + lstm_s), 3),
             "prism_lstm_kernel_s": round(lstm_s, 3),
             "flops": {"prism_rollout_gflop": round(rollout_gflop, 3), "prism_update_gflop": round(update_gflop, 3),
                       "prism_actor_gflop": round(actor_gflop, 3), "matmul_peak_gflop_s": round(peak, 1),
