@@ -177,9 +177,10 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
            "ratio_vs_recurrentppo": round(ours / rec_rate, 3) if rec else None}
     if not rec:
         out["recurrentppo_missing"] = RECURRENTPPO_EXTRA
-    # the like-for-like ratios if PRISM's every FLOP ran at the matmul peak, env stepping as measured:
+    # PRISM's time if its every FLOP ran at the matmul peak, env stepping as measured:
     # a target above its bound is out of reach for any fp32 implementation of this policy here
     at_peak_s = prism_env + (rollout_gflop + update_gflop) / peak
+    lstm_only_s = prism_env + lstm_s   # PRISM if the LSTM kernel were all it cost beyond env stepping
     lstm_desc = f"LSTM {pcfg.rnn_layers}x{pcfg.rnn_hidden}"
     critic_desc = "x".join(map(str, pcfg.critic_hidden))
     return out | {
@@ -190,12 +191,11 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
             "ratio_vs_sb3_upper_bound": round(sb3_s / prism_env, 3),
             "ratio_vs_sb3_at_matmul_peak": round(sb3_s / at_peak_s, 3),
             "ratio_vs_sb3_at_matmul_peak_actor_only": round(sb3_s / (prism_env + actor_gflop / peak), 3),
-            "ratio_vs_sb3_lstm_kernel_only": round(sb3_s / (prism_env + lstm_s), 3),
+            "ratio_vs_sb3_lstm_kernel_only": round(sb3_s / lstm_only_s, 3),
             "ratio_vs_recurrentppo_at_matmul_peak": round(rec["total"] / at_peak_s, 3) if rec else None,
             "ratio_to_env_only_at_matmul_peak": round(env_only_s / at_peak_s, 3),
-            # ... and if PyTorch's LSTM kernel on PRISM's shapes were all it cost beyond env stepping
-            "ratio_vs_recurrentppo_lstm_kernel_only": round(rec["total"] / (prism_env + lstm_s), 3) if rec else None,
-            "ratio_to_env_only_lstm_kernel_only": round(env_only_s / (prism_env + lstm_s), 3),
+            "ratio_vs_recurrentppo_lstm_kernel_only": round(rec["total"] / lstm_only_s, 3) if rec else None,
+            "ratio_to_env_only_lstm_kernel_only": round(env_only_s / lstm_only_s, 3),
             "prism_lstm_kernel_s": round(lstm_s, 3),
             "flops": {"prism_rollout_gflop": round(rollout_gflop, 3), "prism_update_gflop": round(update_gflop, 3),
                       "prism_actor_gflop": round(actor_gflop, 3), "matmul_peak_gflop_s": round(peak, 1),
