@@ -211,29 +211,26 @@ def test_actor_critic_from_policy():
     ac = ActorCritic.from_policy(pol)
     for k, v in pol.state_dict().items():
         assert torch.equal(ac.actor.state_dict()[k], v)
-    obs, time_frac = torch.randn(5, 4, 6), torch.rand(5, 4)
-    assert ac.value(obs, time_frac).shape == (5, 4)
-    assert ac.value(obs[0, 0], 0.5).shape == ()
-    params, values, _ = ac(obs, time_frac)
+    obs = torch.randn(5, 4, 6)
+    assert ac.value(obs).shape == (5, 4)
+    assert ac.value(obs[0, 0]).shape == ()
+    params, values, _ = ac(obs)
     ref, _ = pol(obs)
     assert torch.allclose(params.means, ref.means) and values.shape == (5, 4)
-    # the critic reads the time fraction (a scalar broadcasts) ...
-    assert not torch.allclose(ac.value(obs, 0.0), ac.value(obs, 1.0))
-    assert torch.equal(ac.value(obs, torch.full((5, 4), 0.25)), ac.value(obs, 0.25))
-    # ... and the observation normalised with the actor's buffers
-    v0 = ac.value(obs, time_frac)
+    # critic input is normalised with the actor's buffers
+    v0 = ac.value(obs)
     ac.actor.set_normalization(torch.zeros(6), torch.ones(6))
-    assert not torch.allclose(ac.value(obs, time_frac), v0)
+    assert not torch.allclose(ac.value(obs), v0)
     assert not torch.equal(pol.obs_mean, ac.actor.obs_mean)  # the original policy was copied, not shared
     assert ActorCritic.from_policy(pol, critic_hidden=(8,)).critic[0][0].out_features == 8
 
 
 def test_amplify_inputs_keeps_the_function_and_speeds_up_learning_on_those_inputs():
     ac = ActorCritic.from_policy(make_policy(seed=5))
-    obs, time_frac = torch.randn(4, 6, 6) * 2.0, torch.rand(4, 6)
-    ref_params, ref_values, _ = ac(obs, time_frac)
+    obs = torch.randn(4, 6, 6) * 2.0
+    ref_params, ref_values, _ = ac(obs)
     ac.amplify_inputs([1, 3], 8.0)
-    params, values, _ = ac(obs, time_frac)
+    params, values, _ = ac(obs)
     assert torch.allclose(params.means, ref_params.means, atol=1e-5)
     assert torch.allclose(params.logits, ref_params.logits, atol=1e-5)
     assert torch.allclose(values, ref_values, atol=1e-5)
@@ -267,7 +264,7 @@ def test_soften_action_means_keeps_the_sign_and_unsaturates_the_gradient():
         ac.actor.head.bias[[K + k * A + 6 for k in range(K)]] += 8.0
     obs = torch.randn(3, 5, 6)
     ref = ac.actor(obs)[0]
-    ref_values = ac.value(obs, 0.5)
+    ref_values = ac(obs)[1]
     ref_grad = torch.autograd.grad(ac.actor(obs)[0].means[..., 6].sum(), ac.actor.head.bias)[0]
     ac.soften_action_means([6], 0.25)
     out = ac.actor(obs)[0]
@@ -275,7 +272,7 @@ def test_soften_action_means_keeps_the_sign_and_unsaturates_the_gradient():
     assert torch.equal(torch.sign(out.means[..., 6]), torch.sign(ref.means[..., 6]))
     assert torch.allclose(out.means[..., :6], ref.means[..., :6])
     assert torch.allclose(out.logits, ref.logits) and torch.allclose(out.scales, ref.scales)
-    assert torch.allclose(ac.value(obs, 0.5), ref_values)
+    assert torch.allclose(ac(obs)[1], ref_values)
     # and it leaves tanh's flat tail: the gradient reaching the gripper bias grows by orders of magnitude
     grad = torch.autograd.grad(ac.actor(obs)[0].means[..., 6].sum(), ac.actor.head.bias)[0]
     rows = [K + k * A + 6 for k in range(K)]
@@ -309,33 +306,11 @@ def test_checkpoint_round_trip(tmp_path):
     save_checkpoint(tmp_path / "ac.pt", ac, {"task": "lift"})
     ac2, meta2 = load_checkpoint(tmp_path / "ac.pt")
     assert isinstance(ac2, ActorCritic) and meta2["kind"] == "actor_critic"
-    t = torch.rand(2, 5)
-    assert torch.equal(ac2.value(obs, t), ac.value(obs, t))
+    assert torch.equal(ac2.value(obs), ac.value(obs))
     actor, _ = load_checkpoint(tmp_path / "ac.pt", actor_only=True)
     assert isinstance(actor, GMMRNNPolicy)
     with pytest.raises(ValueError):
         save_checkpoint(tmp_path / "x.pt", pol, {"state_dict": {}})
-
-
-def test_an_actor_critic_saved_with_a_time_blind_critic_loads_with_a_fresh_critic(tmp_path):
-    from prism.policies.gmm_rnn import has_time_blind_critic
-    pol = make_policy(seed=3)
-    ac = ActorCritic.from_policy(pol)
-    assert not has_time_blind_critic(ac.state_dict(), ac.config)
-    save_checkpoint(tmp_path / "old.pt", ac, {"task": "lift"})
-    payload = torch.load(tmp_path / "old.pt", weights_only=True)
-    w = payload["state_dict"]["critic.0.0.weight"]
-    payload["state_dict"]["critic.0.0.weight"] = w[:, :-1].clone()   # the critic read the observation alone
-    assert has_time_blind_critic(payload["state_dict"], ac.config)
-    torch.save(payload, tmp_path / "old.pt")
-    loaded, meta = load_checkpoint(tmp_path / "old.pt")
-    assert isinstance(loaded, ActorCritic) and "fresh" in meta["critic"]
-    for k, v in ac.actor.state_dict().items():      # the actor is the saved one
-        assert torch.equal(loaded.actor.state_dict()[k], v), k
-    assert loaded.critic[0][0].weight.shape == w.shape
-    assert not torch.equal(loaded.critic[0][0].weight[:, :-1], w[:, :-1])
-    obs = torch.randn(2, 5, 6)
-    assert loaded.value(obs, 0.5).shape == (2, 5)
 
 
 def test_checkpoint_errors(tmp_path):

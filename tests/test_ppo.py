@@ -90,29 +90,6 @@ def test_ppo_learns_reaching_from_scratch(tmp_path):
     assert before == 0.0 and after >= 0.1, (before, after)
 
 
-def test_the_critic_reads_each_steps_time_and_a_cut_episode_is_valued_at_the_horizon(tmp_path):
-    # Reach ends at 30 steps; a fresh policy rarely reaches, so a 40-step rollout cuts most episodes
-    cfg = _small_cfg(task="Reach", num_envs=4, rollout_len=40, bptt_len=8, total_steps=4 * 40)
-    trainer = PPOTrainer(_model(), cfg, tmp_path, progress=False)
-    horizon = trainer.env.horizon
-    value, at_horizon = trainer.model.value, []
-
-    def recording_value(obs, time_frac):
-        if not isinstance(time_frac, torch.Tensor):      # the runner's truncation bootstrap
-            at_horizon.append((obs.shape[0], time_frac))
-        return value(obs, time_frac)
-    trainer.model.value = recording_value
-    trainer.collect()
-    tf, starts = trainer.buf.time_frac, trainer.buf.starts
-    assert torch.all(tf[0] == 0) and torch.all(starts[0] == 1)
-    for t in range(1, cfg.rollout_len):     # 0 where an episode starts, one step of 1/horizon otherwise
-        expected = torch.where(starts[t] > 0, torch.zeros(4), tf[t - 1] + 1.0 / horizon)
-        torch.testing.assert_close(tf[t], expected)
-    assert tf.max() == pytest.approx((horizon - 1) / horizon)
-    assert at_horizon and all(t == 1.0 for _, t in at_horizon)
-    assert sum(n for n, _ in at_horizon) == int((tf == (horizon - 1) / horizon).sum())
-
-
 def test_resume_reproduces_the_same_next_iteration(tmp_path):
     cfg = _small_cfg(total_steps=8 * 16 * 3)
     full = PPOTrainer(_model(), cfg, tmp_path / "full", progress=False)
@@ -131,18 +108,6 @@ def test_resume_reproduces_the_same_next_iteration(tmp_path):
             assert a[k] == pytest.approx(b[k], rel=1e-6, abs=1e-9, nan_ok=True), k
     for (n, p), (_, q) in zip(full.model.state_dict().items(), resumed.model.state_dict().items()):
         assert torch.equal(p, q), n
-
-
-def test_a_checkpoint_whose_critic_is_time_blind_is_refused_for_resume(tmp_path):
-    cfg = _small_cfg(total_steps=8 * 16)
-    PPOTrainer(_model(), cfg, tmp_path / "run", progress=False).train()
-    last = tmp_path / "run" / "last.pt"
-    p = torch.load(last, weights_only=False)
-    w = p["state_dict"]["critic.0.0.weight"]
-    p["state_dict"]["critic.0.0.weight"] = w[:, :-1].clone()   # as written before the critic read the time
-    torch.save(p, last)
-    with pytest.raises(RefineError, match=r"last\.pt was written by an older PRISM version \(its critic"):
-        PPOTrainer(_model(), cfg, tmp_path / "run", progress=False).load(last)
 
 
 def test_bad_inputs_fail_clearly(tmp_path):
@@ -239,6 +204,5 @@ def test_forward_flops_count_every_weight_matrix_once_per_step():
     from prism.bench.ppo import forward_flops_per_step
     cfg = GMMRNNConfig(obs_dim=3, act_dim=2, rnn_hidden=4, rnn_layers=1, mlp_hidden=(5,), num_modes=2,
                        critic_hidden=(6,))
-    # actor: LSTM 16x3 + 16x4, MLP 5x4, head (2 logits + 2x2x2 means/scales) x 5;
-    # critic 6x(3 + 1: the observation and the time fraction) + 1x6
-    assert forward_flops_per_step(ActorCritic(cfg)) == (2 * (48 + 64 + 20 + 50), 2 * (24 + 6))
+    # actor: LSTM 16x3 + 16x4, MLP 5x4, head (2 logits + 2x2x2 means/scales) x 5; critic 6x3 + 1x6
+    assert forward_flops_per_step(ActorCritic(cfg)) == (2 * (48 + 64 + 20 + 50), 2 * (18 + 6))

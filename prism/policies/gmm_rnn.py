@@ -280,20 +280,13 @@ class GMMRNNPolicy(nn.Module):
 # Actor-critic for RL fine-tuning
 # ----------------------------------------------------------------------------------------------
 class ActorCritic(nn.Module):
-    """A :class:`GMMRNNPolicy` actor plus an MLP critic on the actor-normalised observation and the
-    episode's time fraction (step / horizon).
-
-    The critic sees the time because the return does: the rewards pay for the steps a finished task
-    gives up (``remaining``), and an episode cut at the horizon is bootstrapped from the critic's
-    value. A time-blind critic values a cube held near the goal at the last step as if the finish
-    were still ahead, so holding on to the time limit earns about what finishing does.
-    The actor stays time-blind: its observation layout is the demos'."""
+    """A :class:`GMMRNNPolicy` actor plus an MLP critic on the actor-normalised observation."""
 
     def __init__(self, config: GMMRNNConfig, actor: Optional[GMMRNNPolicy] = None):
         super().__init__()
         self.config = config
         self.actor = actor if actor is not None else GMMRNNPolicy(config)
-        body, d = _mlp(config.obs_dim + 1, config.critic_hidden, act=nn.Tanh)   # + the time fraction
+        body, d = _mlp(config.obs_dim, config.critic_hidden, act=nn.Tanh)
         out = nn.Linear(d, 1)
         nn.init.orthogonal_(out.weight, gain=1.0)
         nn.init.zeros_(out.bias)
@@ -323,15 +316,14 @@ class ActorCritic(nn.Module):
         """:meth:`GMMRNNPolicy.soften_action_means` (the critic does not read actions)."""
         self.actor.soften_action_means(dims, gain)
 
-    def value(self, obs: torch.Tensor, time_frac: torch.Tensor) -> torch.Tensor:
-        """obs (..., D) raw and time_frac (...) in [0, 1] (step / horizon) -> value (...)."""
-        t = torch.as_tensor(time_frac, dtype=obs.dtype, device=obs.device).expand(obs.shape[:-1])
-        return self.critic(torch.cat([self.actor.normalize(obs), t.unsqueeze(-1)], -1)).squeeze(-1)
+    def value(self, obs: torch.Tensor) -> torch.Tensor:
+        """obs (..., D) raw -> value (...)."""
+        return self.critic(self.actor.normalize(obs)).squeeze(-1)
 
-    def forward(self, obs_seq: torch.Tensor, time_frac: torch.Tensor, state: Optional[LSTMState] = None):
-        """obs_seq (B, T, D), time_frac (B, T) -> (GMMParams, values (B, T), new_state)."""
+    def forward(self, obs_seq: torch.Tensor, state: Optional[LSTMState] = None):
+        """obs_seq (B, T, D) -> (GMMParams, values (B, T), new_state)."""
         params, new_state = self.actor(obs_seq, state)
-        return params, self.value(obs_seq, time_frac), new_state
+        return params, self.value(obs_seq), new_state
 
 
 def _check_gain(gain: float) -> None:
@@ -415,13 +407,6 @@ def _unreadable_checkpoint_message(path: Path, exc: Exception) -> str:
             f"torch file?): {type(exc).__name__}: {first}")
 
 
-def has_time_blind_critic(state: dict, cfg: GMMRNNConfig) -> bool:
-    """Whether an actor-critic ``state_dict`` has a critic of an older version, one that read the
-    observation alone (no time fraction)."""
-    w = state.get("critic.0.0.weight")
-    return isinstance(w, torch.Tensor) and w.dim() == 2 and w.shape[1] == cfg.obs_dim
-
-
 def load_checkpoint(path: Union[str, Path], expected_task: Optional[str] = None,
                     expected_obs_dim: Optional[int] = None, map_location: Any = "cpu",
                     actor_only: bool = False) -> Tuple[Union[GMMRNNPolicy, ActorCritic], dict]:
@@ -460,15 +445,8 @@ def load_checkpoint(path: Union[str, Path], expected_task: Optional[str] = None,
                               f"train it again from demos recorded with this version)")
     kind = payload.get("kind", "policy")
     model: nn.Module = ActorCritic(cfg) if kind == "actor_critic" else GMMRNNPolicy(cfg)
-    state = payload["state_dict"]
-    if kind == "actor_critic" and has_time_blind_critic(state, cfg):
-        # an actor-critic saved before the critic read the time: its actor, and a fresh critic
-        # (refinement and personalization retrain the critic first, see PPOConfig.critic_warmup_iters)
-        state = {k: v for k, v in state.items() if not k.startswith("critic.")}
-        state |= {k: v for k, v in model.state_dict().items() if k.startswith("critic.")}
-        payload = {**payload, "critic": "fresh (the checkpoint's critic did not read the time)"}
     try:
-        model.load_state_dict(state)
+        model.load_state_dict(payload["state_dict"])
     except Exception as e:
         raise CheckpointError(f"checkpoint {path}: state_dict does not match the config: {e}") from e
     if actor_only and isinstance(model, ActorCritic):

@@ -7,8 +7,7 @@ rollouts, and ``update(storage, iteration)``: critic regression, clipped surroga
 stop, both optimizers). Rollout storage, GAE and segment views are in ``prism.rl.storage``; the
 runner that owns the env, collects rollouts, logs and checkpoints is ``prism.rl.runner.PPOTrainer``
 (importable from here too). The refined policy is the imitation network itself (weights loaded)
-with an MLP critic attached, so the prior is preserved; the critic reads the observation and the
-episode's time fraction (``BatchedEnv.time_fraction``).
+with an MLP critic attached, so the prior is preserved.
 """
 from __future__ import annotations
 
@@ -52,10 +51,10 @@ class PPO:
         self.np_rng = np.random.default_rng(cfg.seed + 1)
 
     @torch.no_grad()
-    def act(self, obs: torch.Tensor, time_frac: torch.Tensor, hidden):
+    def act(self, obs: torch.Tensor, hidden):
         """Sample actions for a batch of observations: (action, log_prob, next hidden, value)."""
         action, logp, hidden = self.model.actor.step(obs, hidden, mode="stochastic", generator=self.gen)
-        return action, logp, hidden, self.model.value(obs, time_frac)
+        return action, logp, hidden, self.model.value(obs)
 
     def update(self, storage: RolloutStorage, iteration: int) -> dict:
         """``cfg.epochs`` epochs over one rollout: each epoch regresses the critic on every step, then
@@ -69,15 +68,15 @@ class PPO:
         adv = (adv - adv.mean()) / (adv.std() + 1e-8)
         seg = storage.actor_segments(adv, ret, cfg.bptt_len)
         n_seg = seg["mask"].shape[0]
-        # critic: plain MLP on observations and their time fractions, trained on every real step
-        flat_obs, flat_time, flat_ret = storage.critic_batch(ret)
+        # critic: plain MLP on observations, trained on every real step
+        flat_obs, flat_ret = storage.critic_batch(ret)
         actor_frozen = iteration < cfg.critic_warmup_iters
         bc_coef = cfg.bc_coef * (cfg.bc_decay ** iteration)
         stats: dict[str, list] = {}
         trained = {"critic_samples_trained": 0, "actor_steps_trained": 0}   # for the bench's FLOP count
         epoch = 0
         for epoch in range(cfg.epochs):
-            self._critic_epoch(storage, flat_obs, flat_time, flat_ret, stats, trained)
+            self._critic_epoch(storage, flat_obs, flat_ret, stats, trained)
             if actor_frozen:
                 continue
             if self._actor_epoch(storage, seg, n_seg, bc_coef, iteration, stats, trained):
@@ -88,11 +87,10 @@ class PPO:
         out["segments"] = n_seg
         return out
 
-    def _critic_epoch(self, storage: RolloutStorage, flat_obs, flat_time, flat_ret, stats: dict,
-                      trained: dict) -> None:
+    def _critic_epoch(self, storage: RolloutStorage, flat_obs, flat_ret, stats: dict, trained: dict) -> None:
         cfg = self.cfg
         for idx in storage.minibatches(flat_obs.shape[0], cfg.minibatches, self.gen):
-            v_loss = 0.5 * (self.model.value(flat_obs[idx], flat_time[idx]) - flat_ret[idx]).pow(2).mean()
+            v_loss = 0.5 * (self.model.value(flat_obs[idx]) - flat_ret[idx]).pow(2).mean()
             self.critic_opt.zero_grad()
             (cfg.value_coef * v_loss).backward()
             torch.nn.utils.clip_grad_norm_(self.model.critic.parameters(), cfg.max_grad_norm)

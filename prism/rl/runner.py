@@ -19,7 +19,7 @@ import torch
 from prism.errors import RefineError
 from prism.interrupt import raise_if_interrupted
 from prism.io import atomic_file
-from prism.policies.gmm_rnn import ActorCritic, has_time_blind_critic
+from prism.policies.gmm_rnn import ActorCritic
 from prism.rl.ppo import PPO, PPOConfig
 from prism.rl.storage import RolloutStorage
 from prism.sim.vec_env import BatchedEnv
@@ -76,9 +76,9 @@ class PPOTrainer:
         ep_stats: dict[str, list] = {}
         env_s = 0.0
         for t in range(cfg.rollout_len):
-            obs_t, time_t = torch.as_tensor(self.obs), torch.as_tensor(self.env.time_fraction())
-            buf.add_observation(t, obs_t, time_t, self.hidden, self.starts)
-            action, logp, self.hidden, value = self.alg.act(obs_t, time_t, self.hidden)
+            obs_t = torch.as_tensor(self.obs)
+            buf.add_observation(t, obs_t, self.hidden, self.starts)
+            action, logp, self.hidden, value = self.alg.act(obs_t, self.hidden)
             buf.add_action(t, action, logp, value)
             t_env = time.perf_counter()
             self.obs, rew, term, trunc, info = self.env.step(action.numpy().astype(np.float64))
@@ -88,14 +88,14 @@ class PPOTrainer:
             if trunc.any():  # time limit is not failure: bootstrap from the final observation's value
                 rows = info["final_rows"]
                 tr_mask = trunc[rows]
-                fin_v = self.model.value(torch.as_tensor(info["final_obs"][tr_mask]), 1.0)   # at the horizon
+                fin_v = self.model.value(torch.as_tensor(info["final_obs"][tr_mask]))
                 rew[torch.as_tensor(rows[tr_mask])] += cfg.gamma * fin_v
             buf.add_outcome(t, rew, done)
             self.hidden = self.model.actor.reset_state(self.hidden, done.bool())
             self.starts = done
             if "episode" in info:
                 self._add_episodes(ep_stats, info["episode"])
-        buf.last_value = self.model.value(torch.as_tensor(self.obs), torch.as_tensor(self.env.time_fraction()))
+        buf.last_value = self.model.value(torch.as_tensor(self.obs))
         self.env_steps += cfg.steps_per_iter
         return ({k: float(np.mean(v)) for k, v in ep_stats.items()}
                 | {"episodes": len(ep_stats.get("length", [])), "time_env_s": round(env_s, 4)})
@@ -206,10 +206,6 @@ class PPOTrainer:
             raise RefineError(f"{path} was written by an older PRISM version (env states of {sorted(widths)} values, "
                               f"this version stores {self.env.nenv_state}): it cannot be resumed exactly; remove "
                               "it to restart this stage, or use a new --out")
-        if has_time_blind_critic(p["state_dict"], self.model.config):
-            raise RefineError(f"{path} was written by an older PRISM version (its critic does not read the "
-                              "episode's time): it cannot be resumed exactly; remove it to restart this stage, "
-                              "or use a new --out")
         self.model.load_state_dict(p["state_dict"])
         self.alg.load_state_dict(p)
         self.iteration, self.env_steps, self.wall_s = p["iteration"], p["env_steps"], p["wall_s"]

@@ -56,7 +56,6 @@ class RolloutStorage:
     def __init__(self, T: int, N: int, obs_dim: int, act_dim: int, layers: int, hidden: int):
         self.T, self.N = T, N
         self.obs = torch.zeros(T, N, obs_dim)
-        self.time_frac = torch.zeros(T, N)      # step / horizon of each observation (the critic's input)
         self.actions = torch.zeros(T, N, act_dim)
         self.logp = torch.zeros(T, N)
         self.rewards = torch.zeros(T, N)
@@ -67,11 +66,9 @@ class RolloutStorage:
         self.c = torch.zeros(T, layers, N, hidden)
         self.last_value = torch.zeros(N)
 
-    def add_observation(self, t: int, obs, time_frac, hidden, starts) -> None:
-        """Step t's observation and its time fraction, the LSTM state (h, c) the policy acts from,
-        and episode starts."""
-        self.obs[t], self.time_frac[t] = obs, time_frac
-        self.h[t], self.c[t], self.starts[t] = hidden[0], hidden[1], starts
+    def add_observation(self, t: int, obs, hidden, starts) -> None:
+        """Step t's observation, the LSTM state (h, c) the policy acts from, and episode starts."""
+        self.obs[t], self.h[t], self.c[t], self.starts[t] = obs, hidden[0], hidden[1], starts
 
     def add_action(self, t: int, actions, logp, values) -> None:
         self.actions[t], self.logp[t] = actions, logp
@@ -85,10 +82,10 @@ class RolloutStorage:
         """GAE (advantages, returns) of the stored rollout, each (T, N)."""
         return compute_gae(self.rewards, self.values, self.dones, self.last_value, gamma, lam)
 
-    def critic_batch(self, ret: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Every stored step flat: observations (T*N, obs_dim), time fractions and returns (T*N,)."""
+    def critic_batch(self, ret: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Every stored step flat: observations (T*N, obs_dim) and returns (T*N,)."""
         T, N = self.T, self.N
-        return self.obs.reshape(T * N, -1), self.time_frac.reshape(T * N), ret.reshape(T * N)
+        return self.obs.reshape(T * N, -1), ret.reshape(T * N)
 
     def actor_segments(self, adv: torch.Tensor, ret: torch.Tensor, L: int) -> dict:
         """The rollout as padded recurrent segments of at most ``L`` steps (see ``split_segments``),

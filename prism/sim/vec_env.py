@@ -367,11 +367,6 @@ class BatchedEnv(gym.vector.VectorEnv):
         self._state = st
         return obs, reward.astype(np.float32), terminated, truncated, info
 
-    def time_fraction(self) -> np.ndarray:
-        """(N,) control steps since each episode started, over the horizon: where the current
-        observations stand in their episodes (0 right after a reset; the critic reads it)."""
-        return (self._trk.step / self.horizon).astype(np.float32)
-
     def _diverged(self, t_before: np.ndarray) -> np.ndarray:
         """Worlds that blew up. MuJoCo resets a world whose state turned NaN/huge (with a warning)
         to its initial state, so besides checking values we check that simulated time advanced."""
