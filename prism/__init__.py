@@ -11,9 +11,23 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 # Alone, that keeps the small ops of these networks fast; beside another job it burns the cores the
 # other needs and both collapse; sleeping at once (OMP_WAIT_POLICY=PASSIVE) costs a job alone a
 # quarter of its speed. A short spin holds both (docs/results.md, "Two jobs at once"). libgomp reads
-# it when torch is first imported, so a script that imported torch before prism keeps the default.
+# it when torch is first imported, so a script that imported torch before prism keeps the default
+# (the training stages warn: warn_if_threads_spin).
+TORCH_IMPORTED_FIRST = ("torch" in sys.modules and "OMP_WAIT_POLICY" not in os.environ
+                        and "GOMP_SPINCOUNT" not in os.environ)
 if "OMP_WAIT_POLICY" not in os.environ:
     os.environ.setdefault("GOMP_SPINCOUNT", "1000")
+
+
+def warn_if_threads_spin() -> None:
+    """Warn when this process's OpenMP threads kept libgomp's long spin (torch imported before
+    prism, no wait policy set): two such jobs on one machine each ran at 0.17 of their speed alone
+    (docs/results.md, "Two jobs at once")."""
+    if TORCH_IMPORTED_FIRST:
+        import warnings
+        warnings.warn("torch was imported before prism, so PyTorch's OpenMP threads spin long between ops: "
+                      "beside another job both slow down several-fold. Import prism before torch, or set "
+                      "GOMP_SPINCOUNT=1000 in the environment before starting Python.", RuntimeWarning, stacklevel=3)
 
 __version__ = "0.1.0"
 

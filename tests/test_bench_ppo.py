@@ -88,6 +88,29 @@ def test_importing_prism_first_shortens_the_openmp_spin_unless_the_user_chose():
     assert spin(OMP_WAIT_POLICY="PASSIVE") == "None"
 
 
+def test_a_training_stage_warns_when_torch_was_imported_before_prism(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    # a real PPO trainer built in a fresh process: only its construction is needed for the warning
+    code = ("import warnings; warnings.simplefilter('always'); {first}\n"
+            "from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig\n"
+            "from prism.rl.ppo import PPOConfig, PPOTrainer\n"
+            "from prism.sim.vec_env import OBS_DIM\n"
+            "PPOTrainer(ActorCritic(GMMRNNConfig(obs_dim=OBS_DIM)), PPOConfig(num_envs=2, rollout_len=4, "
+            "total_steps=8, bc_coef=0.0, threads=1, torch_threads=1), {out!r}, progress=False)\n")
+    base = {k: v for k, v in os.environ.items() if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY")}
+
+    def stderr(first, **env):
+        return subprocess.run([sys.executable, "-c", code.format(first=first, out=str(tmp_path / first[:12]))],
+                              env={**base, **env}, capture_output=True, text=True, check=True).stderr
+
+    assert "torch was imported before prism" in stderr("import torch, prism")
+    assert "torch was imported before prism" not in stderr("import prism, torch")
+    assert "torch was imported before prism" not in stderr("import torch, prism", GOMP_SPINCOUNT="1000")
+
+
 def test_the_env_only_figure_is_the_faster_of_a_measurement_before_and_one_after_prism(monkeypatch):
     import prism.bench.ppo as bench
     real, seen = bench.env_only_seconds, []

@@ -110,6 +110,19 @@ def test_resume_reproduces_the_same_next_iteration(tmp_path):
         assert torch.equal(p, q), n
 
 
+def test_rollout_values_are_the_critics_of_each_stored_step(tmp_path):
+    # the runner takes the critic's values after the rollout in one pass: they must be the values
+    # of the observations the policy acted on, step by step, and the bootstrap the last one's
+    trainer = PPOTrainer(_model(), _small_cfg(), tmp_path, progress=False)
+    trainer.collect()
+    buf = trainer.buf
+    with torch.no_grad():
+        for t in range(buf.T):
+            assert torch.equal(buf.values[t], trainer.model.value(buf.obs[t])), t
+        assert torch.equal(buf.last_value, trainer.model.value(torch.as_tensor(trainer.obs)))
+    assert buf.values.abs().sum() > 0
+
+
 def test_bad_inputs_fail_clearly(tmp_path):
     bad = ActorCritic(GMMRNNConfig(obs_dim=10))
     with pytest.raises(RefineError, match="obs_dim=10"):

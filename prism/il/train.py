@@ -34,6 +34,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Union
 import numpy as np
 import torch
 
+import prism
 from prism.errors import TrainingError
 from prism.io import atomic_file
 from prism.il.config import ILConfig  # noqa: F401  (its home; re-exported)
@@ -190,6 +191,7 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
                             f"or use a fresh out_dir")
 
     t_start = time.time()
+    prism.warn_if_threads_spin()
     old_threads = torch.get_num_threads()
     torch.set_num_threads(max(1, int(cfg.num_threads)))
     device = torch.device(cfg.device)
@@ -224,7 +226,7 @@ def train_il(dataset_path: PathLike, out_dir: PathLike, cfg: Optional[ILConfig] 
         policy = GMMRNNPolicy(pcfg)
         policy.set_normalization(obs_mean, obs_std)
         policy.to(device)
-        optimizer = torch.optim.Adam(policy.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+        optimizer = torch.optim.Adam(policy.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, foreach=True)
 
         ts = {"epoch_completed": 0, "step_in_epoch": 0, "loss_sum": 0.0, "loss_count": 0,
               "best_value": None, "best_epoch": None, "wall_s": 0.0}

@@ -46,15 +46,16 @@ class PPO:
             raise RefineError("bc_coef > 0 needs a demo buffer (the demonstration dataset)")
         self.model, self.cfg, self.gen, self.demos = model, cfg, generator, demos
         model.actor.set_std_bounds(cfg.std_min, cfg.std_max)
-        self.actor_opt = torch.optim.Adam(model.actor.parameters(), lr=cfg.actor_lr, eps=1e-5)
-        self.critic_opt = torch.optim.Adam(model.critic.parameters(), lr=cfg.critic_lr, eps=1e-5)
+        # foreach: the same arithmetic as the per-tensor loop (bit for bit), in fewer, larger ops
+        self.actor_opt = torch.optim.Adam(model.actor.parameters(), lr=cfg.actor_lr, eps=1e-5, foreach=True)
+        self.critic_opt = torch.optim.Adam(model.critic.parameters(), lr=cfg.critic_lr, eps=1e-5, foreach=True)
         self.np_rng = np.random.default_rng(cfg.seed + 1)
 
     @torch.no_grad()
     def act(self, obs: torch.Tensor, hidden):
-        """Sample actions for a batch of observations: (action, log_prob, next hidden, value)."""
-        action, logp, hidden = self.model.actor.step(obs, hidden, mode="stochastic", generator=self.gen)
-        return action, logp, hidden, self.model.value(obs)
+        """Sample actions for a batch of observations: (action, log_prob, next hidden). The critic's
+        values are not needed until the rollout ends: the runner takes them in one batched pass."""
+        return self.model.actor.step(obs, hidden, mode="stochastic", generator=self.gen)
 
     def update(self, storage: RolloutStorage, iteration: int) -> dict:
         """``cfg.epochs`` epochs over one rollout: each epoch regresses the critic on every step, then

@@ -16,6 +16,7 @@ from typing import Callable
 import numpy as np
 import torch
 
+import prism
 from prism.errors import RefineError
 from prism.interrupt import raise_if_interrupted
 from prism.io import atomic_file
@@ -40,6 +41,7 @@ class PPOTrainer:
                  log_name: str = "refine"):
         self.cfg, self.model, self.out = cfg, model, Path(out_dir)
         self.out.mkdir(parents=True, exist_ok=True)
+        prism.warn_if_threads_spin()
         torch.set_num_threads(cfg.torch_threads)
         torch.manual_seed(cfg.seed)
         self.env = make_env(cfg)
@@ -78,8 +80,8 @@ class PPOTrainer:
         for t in range(cfg.rollout_len):
             obs_t = torch.as_tensor(self.obs)
             buf.add_observation(t, obs_t, self.hidden, self.starts)
-            action, logp, self.hidden, value = self.alg.act(obs_t, self.hidden)
-            buf.add_action(t, action, logp, value)
+            action, logp, self.hidden = self.alg.act(obs_t, self.hidden)
+            buf.add_action(t, action, logp)
             t_env = time.perf_counter()
             self.obs, rew, term, trunc, info = self.env.step(action.numpy().astype(np.float64))
             env_s += time.perf_counter() - t_env
@@ -95,6 +97,9 @@ class PPOTrainer:
             self.starts = done
             if "episode" in info:
                 self._add_episodes(ep_stats, info["episode"])
+        # the critic does not change during a rollout: its values of every step in one pass
+        buf.values = self.model.value(buf.obs.reshape(cfg.rollout_len * cfg.num_envs, -1)).reshape(
+            cfg.rollout_len, cfg.num_envs)
         buf.last_value = self.model.value(torch.as_tensor(self.obs))
         self.env_steps += cfg.steps_per_iter
         return ({k: float(np.mean(v)) for k, v in ep_stats.items()}

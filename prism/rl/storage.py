@@ -61,7 +61,7 @@ class RolloutStorage:
         self.rewards = torch.zeros(T, N)
         self.dones = torch.zeros(T, N)
         self.starts = torch.zeros(T, N)        # 1 where step t is the first of an episode
-        self.values = torch.zeros(T, N)
+        self.values = torch.zeros(T, N)        # the critic's, filled after the rollout in one pass
         self.h = torch.zeros(T, layers, N, hidden)
         self.c = torch.zeros(T, layers, N, hidden)
         self.last_value = torch.zeros(N)
@@ -70,9 +70,8 @@ class RolloutStorage:
         """Step t's observation, the LSTM state (h, c) the policy acts from, and episode starts."""
         self.obs[t], self.h[t], self.c[t], self.starts[t] = obs, hidden[0], hidden[1], starts
 
-    def add_action(self, t: int, actions, logp, values) -> None:
+    def add_action(self, t: int, actions, logp) -> None:
         self.actions[t], self.logp[t] = actions, logp
-        self.values[t] = values
 
     def add_outcome(self, t: int, rewards, dones) -> None:
         """Step t's rewards and dones (terminated or truncated)."""
