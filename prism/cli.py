@@ -237,7 +237,7 @@ def cmd_config(a) -> int:
 def cmd_compare(a) -> int:
     from prism.compare import run_compare
     _print_json(run_compare(preset=a.preset, out=a.out, seeds=a.seeds,
-                            modes=tuple(m for m in a.modes.split(",") if m)))
+                            modes=tuple(m for m in a.modes.split(",") if m), jobs=a.jobs))
     return 0
 
 
@@ -489,6 +489,10 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("--out", default="runs/compare", help="one run per seed (DIR/seed<k>/) and the comparison")
     co.add_argument("--modes", default="hybrid,auto,eureka-only",
                     help="arms to compare (default all three; hybrid always: it is each seed's prism run)")
+    co.add_argument("--jobs", type=int, default=1,
+                    help="parts (a seed's run, an arm) trained at once, each in its own process with an equal "
+                         "share of the cores and its own log; 2 on a 2-core machine does the comparison in "
+                         "less wall time (docs/results.md)")
     co.set_defaults(func=cmd_compare)
 
     b = _command(sub, "bench", "benchmarks against a baseline measured in the same run",
@@ -534,7 +538,9 @@ def main(argv=None) -> int:
     try:
         return args.func(args) or 0
     except KeyboardInterrupt:
-        print("\ninterrupted: finished work is saved; rerun with --resume to continue", file=sys.stderr)
+        # compare has no --resume: the same command reads every finished part back
+        how = "run the same command again" if args.func is cmd_compare else "rerun with --resume"
+        print(f"\ninterrupted: finished work is saved; {how} to continue", file=sys.stderr)
         return 130
     except USER_ERRORS as exc:  # expected failures carry a message naming what and where
         print(f"prism: error: {exc}", file=sys.stderr)

@@ -281,43 +281,84 @@ def seed_record(seed: int, run_summary: dict, mode_dirs: dict[str, Path], levels
 
 
 def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int = 3, progress: bool = True,
-                modes: tuple[str, ...] = MODES) -> dict:
+                modes: tuple[str, ...] = MODES, jobs: int = 1) -> dict:
     """PRISM hybrid vs auto vs eureka-only (plus the IL-only level) over seeds, same budgets.
     ``modes`` picks the arms (hybrid always: it is each seed's ``prism run``); eureka-only is the
-    dearest (a fresh policy through the whole budget, every episode to its time limit)."""
+    dearest (a fresh policy through the whole budget, every episode to its time limit). ``jobs`` > 1
+    trains that many parts at once, each in its own process with an equal share of the cores
+    (prism.compare_jobs): the same parts, the same results, in less wall time."""
     if seeds < 1:
         raise PipelineError(f"--seeds {seeds}: a comparison needs at least one seed (the paper's needs >= 3)")
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise PipelineError(f"--jobs {jobs!r}: the parts trained at once must be a whole number >= 1")
     modes = check_modes(modes)
     out_p = Path(out)
-    per_seed = []
     for s in range(seeds):
-        base = out_p / f"seed{s}"
-        if (base / "run_config.json").exists():
-            rc = read_stage_json(base / "run_config.json", f"seed{s}")
-            if rc.get("preset") != preset or rc.get("seed") != s:
-                raise PipelineError(f"{base} holds a run with preset {rc.get('preset')!r} and seed {rc.get('seed')!r}, "
-                                    f"not preset {preset!r} and seed {s}: use another --out, or move it away")
-            summ = run_pipeline(resume=str(base), progress=progress)
-        else:
-            summ = run_pipeline(out=str(base), preset=preset, seed=s, progress=progress)
-        mode_dirs = {"hybrid": base / "personalize"}
-        for mode in modes[1:]:
-            mdir = base / f"personalize_{mode}"
-            if not (mdir / "summary.json").exists():
-                if progress:
-                    print(f"[compare] seed {s}: personalization, mode {mode}", flush=True)
-                # auto is hybrid without the person: it takes over hybrid's iterations up to the first prompt
-                personalize_stage(summ["refine"]["policy"], mdir, mode=mode, preset=preset, seed=s,
-                                  dataset=str(base / "demos" / "demos.hdf5"), progress=progress,
-                                  share_prefix_from=base / "personalize" if mode == "auto" else None)
-            mode_dirs[mode] = mdir
-        levels = personalization_task_levels(base, summ, preset_config(preset).personalize.final_episodes, s)
-        per_seed.append(seed_record(s, summ, mode_dirs, levels))
-        # a comparison runs for hours: its table and figure are there after every seed, not only the last
+        check_seed_dir(out_p, preset, s)
+    if jobs > 1:
+        from prism.compare_jobs import run_parts_in_parallel
+        per_seed = []
+
+        def seed_done(s: int, summ: dict) -> None:
+            per_seed.append(finish_seed(out_p, preset, s, summ, modes))
+            per_seed.sort(key=lambda r: r["seed"])
+            write_outputs(per_seed, preset, seeds, out_p, modes)
+
+        run_parts_in_parallel(out_p, preset, seeds, modes, jobs, seed_done, progress=progress)
         summary = write_outputs(per_seed, preset, seeds, out_p, modes)
+    else:
+        per_seed = []
+        for s in range(seeds):
+            summ = seed_run(out_p, preset, s, progress)
+            for mode in modes[1:]:
+                mode_arm(out_p, preset, s, mode, summ["refine"]["policy"], progress)
+            per_seed.append(finish_seed(out_p, preset, s, summ, modes))
+            # a comparison runs for hours: its table and figure are there after every seed, not only the last
+            summary = write_outputs(per_seed, preset, seeds, out_p, modes)
     if progress:
         print((out_p / "compare.md").read_text())
     return {k: v for k, v in summary.items() if k != "per_seed"}
+
+
+def check_seed_dir(out_p: Path, preset: str, s: int) -> None:
+    """A seed folder that already holds a run must hold this comparison's (preset, seed)."""
+    base = out_p / f"seed{s}"
+    if (base / "run_config.json").exists():
+        rc = read_stage_json(base / "run_config.json", f"seed{s}")
+        if rc.get("preset") != preset or rc.get("seed") != s:
+            raise PipelineError(f"{base} holds a run with preset {rc.get('preset')!r} and seed {rc.get('seed')!r}, "
+                                f"not preset {preset!r} and seed {s}: use another --out, or move it away")
+
+
+def seed_run(out_p: Path, preset: str, s: int, progress: bool = True, threads: int | None = None) -> dict:
+    """Seed ``s``'s whole `prism run` (its hybrid arm), resumed where an earlier compare left it."""
+    base = out_p / f"seed{s}"
+    if (base / "run_config.json").exists():
+        return run_pipeline(resume=str(base), progress=progress, threads=threads)
+    return run_pipeline(out=str(base), preset=preset, seed=s, progress=progress, threads=threads)
+
+
+def mode_arm(out_p: Path, preset: str, s: int, mode: str, policy: str, progress: bool = True,
+             threads: int | None = None) -> None:
+    """Seed ``s``'s personalization in ``mode`` from its refined ``policy`` (nothing if finished)."""
+    base = out_p / f"seed{s}"
+    mdir = base / f"personalize_{mode}"
+    if (mdir / "summary.json").exists():
+        return
+    if progress:
+        print(f"[compare] seed {s}: personalization, mode {mode}", flush=True)
+    # auto is hybrid without the person: it takes over hybrid's iterations up to the first prompt
+    personalize_stage(policy, mdir, mode=mode, preset=preset, seed=s, dataset=str(base / "demos" / "demos.hdf5"),
+                      progress=progress, share_prefix_from=base / "personalize" if mode == "auto" else None,
+                      overrides={"threads": threads} if threads else None)
+
+
+def finish_seed(out_p: Path, preset: str, s: int, summ: dict, modes: tuple[str, ...]) -> dict:
+    """Seed ``s``'s record once its run and arms are trained (the IL-only levels evaluated once)."""
+    base = out_p / f"seed{s}"
+    mode_dirs = {"hybrid": base / "personalize"} | {m: base / f"personalize_{m}" for m in modes[1:]}
+    levels = personalization_task_levels(base, summ, preset_config(preset).personalize.final_episodes, s)
+    return seed_record(s, summ, mode_dirs, levels)
 
 
 def check_modes(modes) -> tuple[str, ...]:

@@ -90,6 +90,9 @@ def test_corrupt_outputs_and_mismatched_runs_are_named(tmp_path):
         training_curve(tmp_path)
     with pytest.raises(PipelineError, match="at least one seed"):
         run_compare(preset="quick", out=str(tmp_path / "c"), seeds=0, progress=False)
+    for jobs in (0, -1, 1.5, True):
+        with pytest.raises(PipelineError, match="--jobs"):
+            run_compare(preset="quick", out=str(tmp_path / "c"), seeds=1, progress=False, jobs=jobs)
     seed0 = tmp_path / "c" / "seed0"
     seed0.mkdir(parents=True)
     (seed0 / "run_config.json").write_text(json.dumps({"format": "prism-run-2", "preset": "default", "seed": 0}))

@@ -109,8 +109,30 @@ def test_compare_reuses_the_run_and_adds_auto_and_eureka_only(quick_run, tmp_pat
     run, _ = quick_run
     out = tmp_path / "cmp"
     shutil.copytree(run, out / "seed0")          # seed 0 is this finished run: compare resumes it
-    res = prism("compare", "--preset", "quick", "--seeds", "1", "--out", str(out))
+    # two parts at a time, each in its own process; Ctrl-C once eureka-only's first candidate trains
+    cmd = [sys.executable, "-m", "prism.cli", "compare", "--preset", "quick", "--seeds", "1", "--out", str(out),
+           "--jobs", "2"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    marker = out / "seed0" / "personalize_eureka-only" / "iter_000" / "cand_0" / "train"
+    deadline = time.time() + 300
+    try:
+        while not marker.exists() and proc.poll() is None and time.time() < deadline:
+            time.sleep(0.2)
+        assert marker.exists(), proc.communicate()[0][-3000:]
+        proc.send_signal(signal.SIGINT)
+        printed, _ = proc.communicate(timeout=180)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, printed[-3000:]
+    assert "run the same command again" in printed and "seed 0 eureka-only was interrupted" in printed
+    log = (out / "seed0" / "compare_eureka-only.log").read_text()
+    assert "eureka-only interrupted; a later compare resumes it" in log
+    assert not (out / "seed0" / "personalize_eureka-only" / "summary.json").exists()
+    res = prism("compare", "--preset", "quick", "--seeds", "1", "--out", str(out), "--jobs", "2")
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    assert "seed 0 eureka-only finished" in res.stdout
     s_run = json.loads((out / "seed0" / "summary.json").read_text())
     c = json.loads((out / "compare.json").read_text())
     t = c["table"]
