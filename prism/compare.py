@@ -286,7 +286,7 @@ def run_compare(preset: str = "default", out: str = "runs/compare", seeds: int =
     ``modes`` picks the arms (hybrid always: it is each seed's ``prism run``); eureka-only is the
     dearest (a fresh policy through the whole budget, every episode to its time limit). ``jobs`` > 1
     trains that many parts at once, each in its own process with an equal share of the cores
-    (prism.compare_jobs): the same parts, the same results, in less wall time."""
+    (prism.compare_jobs): the same parts in less wall time."""
     if seeds < 1:
         raise PipelineError(f"--seeds {seeds}: a comparison needs at least one seed (the paper's needs >= 3)")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:

@@ -3,10 +3,12 @@
 A part is one seed's `prism run` (its hybrid arm) or one of that seed's other arms (auto,
 eureka-only), which start from the run's refined policy. Each part runs in a fresh spawned process
 with an equal share of the cores (two jobs of one thread each on 2 cores did 1.7x the work of one
-2-thread job: docs/results.md, "Two whole stages at --threads 1 each"). Thread counts change how fast
-a part runs, not what it computes, so the parts are the ones `--jobs 1` trains.
+2-thread job: docs/results.md, "Two whole stages at --threads 1 each"). The parts are the ones
+`--jobs 1` trains, with the same seeds and budgets; their PPO numbers can part at float level from a
+2-thread run's after a few iterations (reductions split by the thread count), as between any two
+`--threads` settings.
 
-A part writes its progress to its own log (``OUT/seed<k>/compare_<part>.log``); the parent prints
+A part writes its progress to its own log (``OUT/logs/seed<k>_<part>.log``); the parent prints
 each running part's last progress line. Parts run in their own process group, so Ctrl-C reaches the
 parent alone; it passes one Ctrl-C to every running part's process group (the part and the
 candidate workers it started, as a terminal would), each saves where it stands (a later compare
@@ -33,7 +35,8 @@ def part_name(seed: int, part: str) -> str:
 
 
 def part_log(out_p: Path, seed: int, part: str) -> Path:
-    return out_p / f"seed{seed}" / f"compare_{part}.log"
+    # beside the seed folders, not in them: a run refuses to start in a folder that holds other files
+    return out_p / "logs" / f"seed{seed}_{part}.log"
 
 
 def available_cores() -> int:
@@ -128,7 +131,7 @@ def run_parts_in_parallel(out_p: Path, preset: str, seeds: int, modes: tuple[str
 
     try:
         say(f"{jobs} parts at a time, {threads} thread{'s' if threads > 1 else ''} each; "
-            f"each part's progress goes to OUT/seed<k>/compare_<part>.log")
+            f"each part's progress goes to {out_p / 'logs'}")
         while running or (ready and failure is None):
             while ready and failure is None and len(running) < jobs:
                 ready.sort()

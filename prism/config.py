@@ -226,7 +226,8 @@ def resolve_config(preset: str = "default", config_file: str | Path | None = Non
 def thread_settings(threads: int | None) -> dict:
     """``--threads N`` as settings: every stage's CPU threads (imitation, refinement, the
     personalization candidates; their env stepping and evaluations follow). Thread counts change how
-    fast a stage runs, not what it computes, so a resumed run may change them. {} for None."""
+    fast a stage runs, not what it trains (the same seeds, data and budgets; PPO's float sums can part
+    at the last bits after a few iterations), so a resumed run may change them. {} for None."""
     if threads is None:
         return {}
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:

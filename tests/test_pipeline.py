@@ -127,7 +127,7 @@ def test_compare_reuses_the_run_and_adds_auto_and_eureka_only(quick_run, tmp_pat
             proc.kill()
     assert proc.returncode == 130, printed[-3000:]
     assert "run the same command again" in printed and "seed 0 eureka-only was interrupted" in printed
-    log = (out / "seed0" / "compare_eureka-only.log").read_text()
+    log = (out / "logs" / "seed0_eureka-only.log").read_text()   # beside the seed folders, not in them
     assert "eureka-only interrupted; a later compare resumes it" in log
     assert not (out / "seed0" / "personalize_eureka-only" / "summary.json").exists()
     res = prism("compare", "--preset", "quick", "--seeds", "1", "--out", str(out), "--jobs", "2")

@@ -33,7 +33,7 @@ MODES = ("hybrid", "auto", "eureka-only")
 STATE_FORMAT = "prism-personalize-2"
 # a hybrid run's state at its first human prompt: where an auto run of the same loop can take over
 PREFIX_SNAPSHOT = "state_at_first_prompt.json"
-# config fields that change how a loop runs, not what it computes
+# config fields that change how a loop runs, not what it trains (thread counts: float-level differences at most)
 RESULT_NEUTRAL_FIELDS = {"mode", "workers", "executor", "candidate_timeout_s", "memory_mb", "video_envs", "threads"}
 
 
