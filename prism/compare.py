@@ -3,7 +3,8 @@
 Each seed is a whole `prism run` (``OUT/seed<k>``, which already holds the hybrid personalization),
 plus an auto and an eureka-only personalization from the same refined checkpoint with the same budget
 and seed (``OUT/seed<k>/personalize_<mode>``). Every part resumes: finished parts are read back from
-their ``summary.json``, so an interrupted compare continues where it stopped.
+their ``summary.json``, so an interrupted compare continues where it stopped. ``--jobs N`` trains N
+parts at once, each in its own process (``prism.compare_jobs``).
 
 Outputs: ``compare.json`` (the table, per-seed numbers, learned markers), ``compare.md`` (the table for
 people) and ``figure3.png`` (place and upright success versus personalization env steps), rewritten
