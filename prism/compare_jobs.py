@@ -86,6 +86,14 @@ def _last_line(path: Path) -> str:
     return lines[-1][:160] if lines else ""
 
 
+def _next_message(results, timeout: float | None):
+    """A part's message, waiting up to ``timeout`` s (None: only one already there); None if none."""
+    try:
+        return results.get(timeout=timeout) if timeout else results.get_nowait()
+    except queue.Empty:
+        return None
+
+
 def run_parts_in_parallel(out_p: Path, preset: str, seeds: int, modes: tuple[str, ...], jobs: int,
                           seed_done: Callable[[int, dict], None], progress: bool = True) -> None:
     """Train every part of the comparison, ``jobs`` at a time; ``seed_done(seed, run_summary)`` is
@@ -147,17 +155,12 @@ def run_parts_in_parallel(out_p: Path, preset: str, seeds: int, modes: tuple[str
                 proc.start()
                 running[(seed, part)] = (proc, time.perf_counter())
                 say(f"{part_name(seed, part)} started (log: {log})")
-            try:
-                handle(*results.get(timeout=1.0))
-            except queue.Empty:
-                pass
+            if (msg := _next_message(results, 1.0)) is not None:
+                handle(*msg)
             for (seed, part), (proc, _) in list(running.items()):
                 if not proc.is_alive() and (seed, part) in running:
-                    try:   # its message may have arrived just as it exited
-                        while True:
-                            handle(*results.get_nowait())
-                    except queue.Empty:
-                        pass
+                    while (msg := _next_message(results, None)) is not None:   # sent just as it exited
+                        handle(*msg)
                     if (seed, part) in running:
                         handle("failed", seed, part, f"its process exited with code {proc.exitcode}")
             if progress and running and time.perf_counter() - last_print >= PROGRESS_EVERY_S:
@@ -170,12 +173,12 @@ def run_parts_in_parallel(out_p: Path, preset: str, seeds: int, modes: tuple[str
             if proc is not None and proc.is_alive():
                 os.killpg(proc.pid, signal.SIGINT)   # the part and its candidate workers, as a terminal would
         while running:   # each part saves where it stands and says so
-            try:
-                handle(*results.get(timeout=1.0))
-            except queue.Empty:
-                for key, (proc, _) in list(running.items()):
-                    if proc is None or not proc.is_alive():
-                        running.pop(key)
+            if (msg := _next_message(results, 1.0)) is not None:
+                handle(*msg)
+                continue
+            for key, (proc, _) in list(running.items()):
+                if proc is None or not proc.is_alive():
+                    running.pop(key)
         raise
     if failure is not None:
         raise PipelineError(failure)
