@@ -248,7 +248,8 @@ def cmd_bench(a) -> int:
         res = bench_sim(num_envs=a.envs, threads=a.threads, arm=a.arm)
     elif a.what == "ppo":
         from prism.bench.ppo import bench_ppo
-        res = bench_ppo(num_envs=a.envs, threads=a.threads, rnn_hidden=a.rnn_hidden, critic_hidden=a.critic_hidden)
+        res = bench_ppo(num_envs=a.envs, threads=a.threads, rnn_hidden=a.rnn_hidden, critic_hidden=a.critic_hidden,
+                        processes=a.processes)
     elif a.what == "render":
         from prism.bench.render import bench_render
         res = bench_render()
@@ -513,6 +514,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ppo: PRISM's LSTM and GMM-MLP width instead of the pipeline's (128)")
     b.add_argument("--critic-hidden", type=parse_layer_sizes, default=None,
                    help="ppo: PRISM's critic layer sizes, e.g. 64,64, instead of the pipeline's (256,256)")
+    b.add_argument("--processes", type=_positive_int, default=None,
+                   help="ppo: PRISM's data-parallel processes (the --threads split evenly) instead of the "
+                        "pipeline's layout (2 processes from 2 threads up)")
     b.set_defaults(func=cmd_bench)
 
     u = _command(sub, "ui", "browse past runs in the browser", "prism ui --runs runs/")

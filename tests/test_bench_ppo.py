@@ -64,6 +64,18 @@ def test_without_sb3_contrib_prisms_figures_remain_and_the_extra_is_named(monkey
     assert set(r["phases_s"]) == {"prism", "sb3"}
 
 
+def test_over_two_processes_the_env_only_limit_is_the_faster_layout():
+    from prism.bench.ppo import bench_ppo
+    r = bench_ppo(**(TINY | {"threads": 2}))
+    assert (r["processes"], r["threads_per_process"], r["threads"]) == (2, 1, 2)
+    assert set(r["env_only_by_layout"]) == {"1x2", "2x1"}
+    assert r["env_only_env_steps_per_s"] == pytest.approx(max(r["env_only_by_layout"].values()), rel=0.01)
+    assert 0 < r["ratio_to_env_only"] < 1
+    assert r["ratio_to_env_only"] < r["ratio_to_env_only_lstm_kernel_only"]
+    one = bench_ppo(**(TINY | {"threads": 2}), processes=1)
+    assert one["processes"] == 1 and set(one["env_only_by_layout"]) == {"1x2"}
+
+
 def test_the_bench_and_dev_extras_install_sb3_contrib():
     extras = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())["project"]["optional-dependencies"]
     for name in ("bench", "dev"):

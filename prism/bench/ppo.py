@@ -14,7 +14,11 @@ Four figures, each in env steps per second over the same number of env steps:
   ``ratio_vs_sb3``);
 * the env alone, stepped with random actions at the same number of envs and threads, before and
   after PRISM's run, the faster of the two (``env_only_env_steps_per_s``); ``ratio_to_env_only`` is
-  PRISM end to end over it, below 1 by construction since PRISM steps the same env.
+  PRISM end to end over it, below 1 by construction since PRISM steps the same env. PRISM trains
+  over ``processes`` data-parallel processes (``prism.rl.config.process_layout`` of ``threads``, as
+  the pipeline does); the env alone is stepped both ways, in one process on every thread and in
+  that many processes at once, each with its share of the envs and threads, and the faster is the
+  limit (``env_only_by_layout``).
 
 Every side steps the same BatchedEnv (the SB3 ones through an adapter from the Gymnasium vector API to
 SB3's VecEnv). sb3-contrib comes with the ``bench`` extra; without it the RecurrentPPO figures are
@@ -105,10 +109,13 @@ RECURRENTPPO_EXTRA = "sb3-contrib is not installed: pip install 'prism-robot[ben
 
 
 def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollout_len: int = 32,
-              seed: int = 0, rnn_hidden: int | None = None, critic_hidden: tuple | None = None) -> dict:
+              seed: int = 0, rnn_hidden: int | None = None, critic_hidden: tuple | None = None,
+              processes: int | None = None) -> dict:
     """``rnn_hidden`` (LSTM and GMM-MLP width) and ``critic_hidden`` replace the pipeline's policy
-    sizes, to see what a smaller or larger policy costs; RecurrentPPO follows them, SB3's MLP does not."""
+    sizes, to see what a smaller or larger policy costs; RecurrentPPO follows them, SB3's MLP does not.
+    ``processes`` replaces the pipeline's data-parallel layout of ``threads`` (threads split evenly)."""
     from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig
+    from prism.rl.config import process_layout
     from prism.rl.ppo import PPOConfig, PPOTrainer
 
     sizes: dict = {}
@@ -121,11 +128,17 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     torch.set_num_threads(threads)
     peak = matmul_peak_gflop_s(threads)  # and again after PRISM's run: on a noisy host, the best seen
     steps = num_envs * rollout_len * iterations
+    layout = process_layout(threads) if processes is None else {
+        "processes": processes, "threads": max(1, threads // processes), "torch_threads": max(1, threads // processes)}
     cfg = PPOConfig(num_envs=num_envs, rollout_len=rollout_len, total_steps=steps, bc_coef=0.0,
-                    critic_warmup_iters=0, eval_every=0, threads=threads, torch_threads=threads, seed=seed)
+                    critic_warmup_iters=0, eval_every=0, seed=seed, **layout)
     # the env alone before and after PRISM's run, the faster taken: on a host whose speed drifts, the
     # limit is the best the env showed (PRISM's own env stepping has been faster than one measurement)
-    env_only_s = env_only_seconds(cfg.task, num_envs, threads, steps, seed)
+    layouts = {f"1x{threads}": (1, threads)}
+    if cfg.processes > 1:
+        layouts[f"{cfg.processes}x{cfg.threads}"] = (cfg.processes, cfg.threads)
+    env_only = {name: env_only_seconds(cfg.task, num_envs, t, steps, seed, processes=p)
+                for name, (p, t) in layouts.items()}
     import tempfile
     with tempfile.TemporaryDirectory() as tmp:
         trainer = PPOTrainer(ActorCritic(pcfg), cfg, tmp, progress=False)
@@ -143,11 +156,18 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     update_gflop = 3 * (actor_f * actor_steps + critic_f * critic_samples) / 1e9
     actor_gflop = (3 * actor_steps + steps) * actor_f / 1e9
     peak = max(peak, matmul_peak_gflop_s(threads))
-    env_only_s = min(env_only_s, env_only_seconds(cfg.task, num_envs, threads, steps, seed))
+    env_only = {name: min(s, env_only_seconds(cfg.task, num_envs, layouts[name][1], steps, seed,
+                                              processes=layouts[name][0])) for name, s in env_only.items()}
+    env_only_s = min(env_only.values())
+    # the LSTM kernel on one rank's shapes and threads; the ranks run theirs at the same time
+    torch.set_num_threads(cfg.torch_threads)
+    local_envs = num_envs // cfg.processes
     mb_segments = math.ceil(hist[0]["segments"] / cfg.minibatches)
     lstm_s = lstm_kernel_seconds(trainer.model.actor, batch=mb_segments, seq=cfg.bptt_len,
-                                 backward=True) * actor_steps / (mb_segments * cfg.bptt_len)
-    lstm_s += lstm_kernel_seconds(trainer.model.actor, batch=num_envs, seq=1, backward=False) * steps / num_envs
+                                 backward=True) * actor_steps / (mb_segments * cfg.bptt_len) / cfg.processes
+    lstm_s += lstm_kernel_seconds(trainer.model.actor, batch=local_envs, seq=1, backward=False) * (
+        steps / num_envs)
+    torch.set_num_threads(threads)
 
     # both SB3 learners: PRISM's rollout length, epochs and minibatch count (batch_size is in samples)
     sb3_kwargs = dict(n_steps=rollout_len, batch_size=num_envs * rollout_len // cfg.minibatches,
@@ -167,6 +187,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     sb3_s = sb3["total"]
     ours, theirs = steps / prism_s, steps / sb3_s
     rec_rate = steps / rec["total"] if rec else None
+    env_only_rates = {name: round(steps / s, 1) for name, s in env_only.items()}
     env_only = steps / env_only_s
     phases = {"prism": _phases(prism_s, prism_env, prism_collect, prism_update)}
     if rec:
@@ -186,6 +207,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     return out | {
             "env_only_env_steps_per_s": round(env_only, 1),
             "ratio_to_env_only": round(ours / env_only, 3),
+            "env_only_by_layout": env_only_rates,   # "<processes>x<threads each>": env-steps/s
             "sb3_env_steps_per_s": round(theirs, 1),
             "ratio_vs_sb3": round(ours / theirs, 3),
             "ratio_vs_sb3_upper_bound": round(sb3_s / prism_env, 3),
@@ -206,7 +228,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
                       if sb3_s > prism_env else None},
             "phases_s": phases,
             "num_envs": num_envs, "env_steps": steps,
-            "threads": threads,
+            "threads": threads, "processes": cfg.processes, "threads_per_process": cfg.threads,
             "ppo": {"rollout_len": rollout_len, "epochs": cfg.epochs, "minibatches": cfg.minibatches,
                     "sb3_batch_size": sb3_kwargs["batch_size"],
                     # PRISM stops an iteration's epochs early past target_kl; the SB3 learners run all
@@ -217,9 +239,14 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
             "targets": {"env_steps_per_s": 2834, "ratio_vs_sb3": 1.0}}
 
 
-def env_only_seconds(task: str, num_envs: int, threads: int, steps: int, seed: int = 0) -> float:
+def env_only_seconds(task: str, num_envs: int, threads: int, steps: int, seed: int = 0,
+                     processes: int = 1) -> float:
     """Seconds to step a BatchedEnv of ``num_envs`` envs on ``threads`` threads for ``steps`` env
-    steps in all, with uniform random actions drawn beforehand."""
+    steps in all, with uniform random actions drawn beforehand. With ``processes`` > 1, that many
+    processes at once, each with ``num_envs / processes`` envs on ``threads`` threads, started
+    together; the seconds are the slowest one's."""
+    if processes > 1:
+        return _env_only_in_processes(task, num_envs, threads, steps, seed, processes)
     env = BatchedEnv(task, num_envs, seed=seed, threads=threads)
     try:
         env.reset(seed=seed)
@@ -231,6 +258,38 @@ def env_only_seconds(task: str, num_envs: int, threads: int, steps: int, seed: i
         return time.perf_counter() - t0
     finally:
         env.close()
+
+
+def _env_only_worker(args: tuple, barrier, results) -> None:
+    task, n, threads, steps, seed = args
+    env = BatchedEnv(task, n, seed=seed, threads=threads)
+    env.reset(seed=seed)
+    actions = np.random.default_rng(seed).uniform(-1, 1, (math.ceil(steps / n), n, env.act_dim)).astype(np.float32)
+    barrier.wait()
+    t0 = time.perf_counter()
+    for a in actions:
+        env.step(a)
+    results.put(time.perf_counter() - t0)
+    env.close()
+
+
+def _env_only_in_processes(task: str, num_envs: int, threads: int, steps: int, seed: int, processes: int) -> float:
+    import multiprocessing as mp
+    ctx = mp.get_context("spawn")
+    barrier, results = ctx.Barrier(processes), ctx.Queue()
+    n = num_envs // processes
+    procs = [ctx.Process(target=_env_only_worker, args=((task, n, threads, steps // processes, seed + r),
+                                                        barrier, results)) for r in range(processes)]
+    for p in procs:
+        p.start()
+    try:
+        times = [results.get(timeout=600) for _ in procs]
+    finally:
+        for p in procs:
+            p.join(timeout=10)
+            if p.is_alive():
+                p.kill()
+    return max(times)
 
 
 def _learn_timed(make_model, task: str, num_envs: int, threads: int, seed: int, steps: int) -> dict:

@@ -39,8 +39,10 @@ class PPOConfig:
     eval_every: int = 10                # iterations between evaluations (0: never)
     eval_episodes: int = 100
     seed: int = 0
-    threads: int = 2
-    torch_threads: int = 2
+    threads: int = 2                    # env threads per process
+    torch_threads: int = 2              # PyTorch threads per process
+    # data-parallel processes, each stepping num_envs / processes envs (prism.rl.data_parallel)
+    processes: int = 1
     # a personalized task: the prism.intent.Intent (as a dict) whose success the task measures
     intent: dict | None = None
 
@@ -50,5 +52,19 @@ class PPOConfig:
         return resolve_task(self.task, self.intent)
 
     @property
+    def cores(self) -> int:
+        """The CPU threads the training holds in all (its evaluations use them all)."""
+        return self.threads * self.processes
+
+    @property
     def steps_per_iter(self) -> int:
         return self.num_envs * self.rollout_len
+
+
+def process_layout(cores: int) -> dict:
+    """How a PPO training uses ``cores`` CPU cores: two data-parallel processes sharing them when
+    there are two or more, else one. On 2 cores two 1-thread processes did 1.27-1.42x the work of
+    one 2-thread process (docs/results.md); more processes were not measured."""
+    processes = 2 if cores >= 2 else 1
+    per = max(1, cores // processes)
+    return {"processes": processes, "threads": per, "torch_threads": per}

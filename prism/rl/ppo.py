@@ -4,7 +4,9 @@
 
 This module is the algorithm: ``PPOConfig``, the clipped objective, and ``PPO`` (acting during
 rollouts, and ``update(storage, iteration)``: critic regression, clipped surrogate, BC term, KL early
-stop, both optimizers). Rollout storage, GAE and segment views are in ``prism.rl.storage``; the
+stop, both optimizers). In a data-parallel training (``PPOConfig.processes`` > 1) ``group`` is set:
+each rank's update sees its own share of the rollout, and the gradients, KL and losses of every
+minibatch are averaged over the ranks before the step, so the ranks stay in lockstep. Rollout storage, GAE and segment views are in ``prism.rl.storage``; the
 runner that owns the env, collects rollouts, logs and checkpoints is ``prism.rl.runner.PPOTrainer``
 (importable from here too). The refined policy is the imitation network itself (weights loaded)
 with an MLP critic attached, so the prior is preserved.
@@ -41,10 +43,11 @@ class PPO:
     the random streams it draws from (``generator`` for actions and minibatch orders, ``np_rng`` for
     demo batches). ``generator`` is shared with whoever owns the rollout loop."""
 
-    def __init__(self, model: ActorCritic, cfg: PPOConfig, generator: torch.Generator, demos=None):
+    def __init__(self, model: ActorCritic, cfg: PPOConfig, generator: torch.Generator, demos=None, group=None):
         if cfg.bc_coef > 0 and demos is None:
             raise RefineError("bc_coef > 0 needs a demo buffer (the demonstration dataset)")
         self.model, self.cfg, self.gen, self.demos = model, cfg, generator, demos
+        self.group = group          # prism.rl.data_parallel.Group, or None in one process
         model.actor.set_std_bounds(cfg.std_min, cfg.std_max)
         # foreach: the same arithmetic as the per-tensor loop (bit for bit), in fewer, larger ops
         self.actor_opt = torch.optim.Adam(model.actor.parameters(), lr=cfg.actor_lr, eps=1e-5, foreach=True)
@@ -66,7 +69,7 @@ class PPO:
         adv, ret = storage.advantages(cfg.gamma, cfg.gae_lambda)
         if not torch.isfinite(adv).all():
             raise RefineError(f"non-finite advantages at iteration {iteration}")
-        adv = (adv - adv.mean()) / (adv.std() + 1e-8)
+        adv = (adv - adv.mean()) / (adv.std() + 1e-8) if self.group is None else self._normalized_over_ranks(adv)
         seg = storage.actor_segments(adv, ret, cfg.bptt_len)
         n_seg = seg["mask"].shape[0]
         # critic: plain MLP on observations, trained on every real step
@@ -82,22 +85,44 @@ class PPO:
                 continue
             if self._actor_epoch(storage, seg, n_seg, bc_coef, iteration, stats, trained):
                 break
+        if self.group is not None:   # the whole rollout's counts
+            counts = self.group.allreduce_sum_(torch.tensor(list(trained.values()), dtype=torch.float64))
+            trained = {k: int(v) for k, v in zip(trained, counts.tolist())}
         out = {k: float(np.mean(v)) for k, v in stats.items()} | trained
         out["epochs_done"] = epoch + 1
         out["bc_coef"] = bc_coef
         out["segments"] = n_seg
         return out
 
+    def _normalized_over_ranks(self, adv: torch.Tensor) -> torch.Tensor:
+        """``adv`` standardised with the mean and (unbiased) std of every rank's advantages."""
+        a = adv.double()
+        s = self.group.allreduce_sum_(torch.stack([a.sum(), (a * a).sum(), torch.tensor(float(a.numel()))]))
+        n = s[2]
+        mean = s[0] / n
+        std = ((s[1] - n * mean * mean) / (n - 1)).clamp_min(0).sqrt()
+        return ((a - mean) / (std + 1e-8)).float()
+
+    def _step(self, opt, params, loss: torch.Tensor | None, averaged: list[float]) -> list[float]:
+        """Backward (none when ``loss`` is None), average over the ranks (gradients and ``averaged``),
+        clip, step. Returns the means of ``averaged`` (its own values in one process)."""
+        opt.zero_grad()
+        if loss is not None:
+            loss.backward()
+        if self.group is not None:
+            averaged = self.group.average_gradients(params, averaged)
+        torch.nn.utils.clip_grad_norm_(params, self.cfg.max_grad_norm)
+        opt.step()
+        return averaged
+
     def _critic_epoch(self, storage: RolloutStorage, flat_obs, flat_ret, stats: dict, trained: dict) -> None:
         cfg = self.cfg
         for idx in storage.minibatches(flat_obs.shape[0], cfg.minibatches, self.gen):
             v_loss = 0.5 * (self.model.value(flat_obs[idx]) - flat_ret[idx]).pow(2).mean()
-            self.critic_opt.zero_grad()
-            (cfg.value_coef * v_loss).backward()
-            torch.nn.utils.clip_grad_norm_(self.model.critic.parameters(), cfg.max_grad_norm)
-            self.critic_opt.step()
+            (v_mean,) = self._step(self.critic_opt, list(self.model.critic.parameters()), cfg.value_coef * v_loss,
+                                   [v_loss.item()])
             trained["critic_samples_trained"] += len(idx)
-            stats.setdefault("value_loss", []).append(v_loss.item())
+            stats.setdefault("value_loss", []).append(v_mean)
 
     def _actor_epoch(self, storage: RolloutStorage, seg: dict, n_seg: int, bc_coef: float, iteration: int,
                      stats: dict, trained: dict) -> bool:
@@ -110,21 +135,25 @@ class PPO:
             m = seg["mask"][idx] > 0
             pg_loss, kl, cf = clipped_surrogate(new_logp[m], seg["logp"][idx][m], seg["adv"][idx][m], cfg.clip)
             loss = pg_loss
-            if bc_coef > 0:
-                bc_nll = self.bc_nll()
-                loss = loss + bc_coef * bc_nll
-                stats.setdefault("bc_nll", []).append(bc_nll.item())
-            if not torch.isfinite(loss):
+            bc_nll = self.bc_nll() if bc_coef > 0 else torch.zeros(())
+            loss = loss + bc_coef * bc_nll
+            bad = not torch.isfinite(loss)
+            if bad and self.group is None:
                 raise RefineError(f"non-finite loss at iteration {iteration} (pg={pg_loss.item()})")
-            self.actor_opt.zero_grad()
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(actor.parameters(), cfg.max_grad_norm)
-            self.actor_opt.step()
+            # a rank with a non-finite loss contributes no gradient; every rank then stops on the flag
+            pg, kl, cf, bc, n_bad = self._step(self.actor_opt, list(actor.parameters()),
+                                               None if bad else loss,
+                                               [pg_loss.item(), kl.item(), cf.item(), bc_nll.item(), float(bad)])
+            if n_bad:
+                raise RefineError(f"non-finite loss at iteration {iteration} on {round(n_bad * self.group.world)} "
+                                  f"of {self.group.world} data-parallel ranks (this rank's pg={pg_loss.item()})")
             trained["actor_steps_trained"] += len(idx) * cfg.bptt_len
-            stats.setdefault("pg_loss", []).append(pg_loss.item())
-            stats.setdefault("approx_kl", []).append(kl.item())
-            stats.setdefault("clip_frac", []).append(cf.item())
-            if cfg.target_kl and kl.item() > cfg.target_kl:
+            stats.setdefault("pg_loss", []).append(pg)
+            stats.setdefault("approx_kl", []).append(kl)
+            stats.setdefault("clip_frac", []).append(cf)
+            if bc_coef > 0:
+                stats.setdefault("bc_nll", []).append(bc)
+            if cfg.target_kl and kl > cfg.target_kl:
                 return True
         return False
 
@@ -132,6 +161,8 @@ class PPO:
         """Negative log-likelihood of demo action sequences (D*), fresh hidden state per sequence."""
         from prism.il.train import masked_nll
         idx = self.np_rng.integers(0, len(self.demos), self.cfg.bc_batch)
+        if self.group is not None:   # every rank draws the same windows and takes its share
+            idx = idx[self.group.rank::self.group.world]
         return masked_nll(self.model.actor, self.demos.get_batch(idx))
 
     # -- checkpoint parts ------------------------------------------------------------------

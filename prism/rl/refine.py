@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import time
+from contextlib import contextmanager
 from dataclasses import asdict, replace
 from pathlib import Path
 
@@ -80,7 +81,8 @@ def refine(policy_path: str | Path | None, out_dir: str | Path, cfg: PPOConfig, 
                                       "fresh": fresh, "policy_config": model.config.to_dict()})
 
     def eval_fn(actor, episodes=cfg.eval_episodes):
-        return evaluate_policy(actor, cfg.task_spec(), episodes=episodes, seed=50_000, threads=cfg.threads)
+        with all_cores(cfg):
+            return evaluate_policy(actor, cfg.task_spec(), episodes=episodes, seed=50_000, threads=cfg.cores)
 
     trainer = PPOTrainer(model, cfg, out, demo_dataset=demos, extra_terms=extra_terms, eval_fn=eval_fn,
                          progress=progress, log_name=log_name)
@@ -99,8 +101,9 @@ def refine(policy_path: str | Path | None, out_dir: str | Path, cfg: PPOConfig, 
     save_checkpoint(out / "policy.pt", model, {"task": task.name, "stage": log_name, "obs_keys": obs_keys,
                                                 "env_steps": trainer.env_steps, "source": str(policy_path),
                                                 **({"intent": cfg.intent} if cfg.intent else {})})
-    final = evaluate_policy(model.actor, task, episodes=eval_episodes, seed=90_000, threads=cfg.threads,
-                            final_states_path=out / "episodes.npz")
+    with all_cores(cfg):
+        final = evaluate_policy(model.actor, task, episodes=eval_episodes, seed=90_000, threads=cfg.cores,
+                                final_states_path=out / "episodes.npz")
     summary = {
         "stage": log_name, "task": task.name, "success_rate": final["success_rate"],
         "success_ci95": final["success_ci95"], "evaluation": final,
@@ -113,6 +116,18 @@ def refine(policy_path: str | Path | None, out_dir: str | Path, cfg: PPOConfig, 
     }
     _write_json(out / "summary.json", summary)
     return summary
+
+
+@contextmanager
+def all_cores(cfg: PPOConfig):
+    """PyTorch on every core the training holds (its ranks' together), as evaluations run in rank 0
+    alone while the other ranks wait."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(cfg.torch_threads * cfg.processes)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
 
 
 def versions() -> dict:

@@ -3,6 +3,8 @@
 checkpoint it resumes from exactly.
 
 One iteration: collect ``rollout_len`` steps from every env -> ``PPO.update`` -> log -> last.pt.
+With ``PPOConfig.processes`` > 1 the training is data-parallel (``prism.rl.data_parallel``): this
+trainer is rank 0, and each rank steps its own share of the envs.
 """
 from __future__ import annotations
 
@@ -17,58 +19,77 @@ import numpy as np
 import torch
 
 import prism
-from prism.errors import RefineError
+from prism.errors import PrismError, RefineError
 from prism.interrupt import raise_if_interrupted
 from prism.io import atomic_file
 from prism.policies.gmm_rnn import ActorCritic
+from prism.rl.data_parallel import Workers, rank_seed, worker_spec
 from prism.rl.ppo import PPO, PPOConfig
 from prism.rl.storage import RolloutStorage
 from prism.sim.vec_env import BatchedEnv
 
 
-def make_env(cfg: PPOConfig) -> BatchedEnv:
-    """The batched env of ``cfg``'s task (personalized when ``cfg.intent`` is set) and reward terms."""
-    return BatchedEnv(cfg.task_spec(), cfg.num_envs, seed=cfg.seed, threads=cfg.threads,
-                      reward_terms=cfg.reward_terms)
+def make_env(cfg: PPOConfig, rank: int = 0) -> BatchedEnv:
+    """Rank ``rank``'s share of the batched env of ``cfg``'s task (personalized when ``cfg.intent``
+    is set) and reward terms."""
+    return BatchedEnv(cfg.task_spec(), cfg.num_envs // cfg.processes, seed=rank_seed(cfg.seed, rank),
+                      threads=cfg.threads, reward_terms=cfg.reward_terms)
+
+
+def check_layout(cfg: PPOConfig) -> None:
+    """Every rank needs the same whole number of envs, and at least one segment per minibatch."""
+    p = cfg.processes
+    if isinstance(p, bool) or not isinstance(p, int) or p < 1:
+        raise RefineError(f"processes must be a whole number >= 1, got {p!r}")
+    if p > 1 and (cfg.num_envs % p or cfg.num_envs // p < cfg.minibatches):
+        raise RefineError(f"num_envs={cfg.num_envs} must split evenly over processes={p} into at least "
+                          f"minibatches={cfg.minibatches} envs per process")
 
 
 class PPOTrainer:
     """Owns the env, the actor-critic, the PPO update (``alg``) and the rollout storage (``buf``);
-    ``train()`` runs it."""
+    ``train()`` runs it. ``rank`` and ``group`` are set by ``prism.rl.data_parallel`` for ranks 1..,
+    whose ``serve()`` follows rank 0's commands."""
 
     def __init__(self, model: ActorCritic, cfg: PPOConfig, out_dir: str | Path, demo_dataset=None,
                  extra_terms: list | None = None, eval_fn: Callable | None = None, progress: bool = True,
-                 log_name: str = "refine"):
+                 log_name: str = "refine", rank: int = 0, group=None):
         self.cfg, self.model, self.out = cfg, model, Path(out_dir)
         self.out.mkdir(parents=True, exist_ok=True)
+        check_layout(cfg)
+        self.rank, self.group = rank, group
         prism.warn_if_threads_spin()
         torch.set_num_threads(cfg.torch_threads)
-        torch.manual_seed(cfg.seed)
-        self.env = make_env(cfg)
+        seed = rank_seed(cfg.seed, rank)
+        torch.manual_seed(seed)
+        self.env = make_env(cfg, rank)
+        n = self.env.num_envs
         if model.config.obs_dim != self.env.obs_dim or model.config.act_dim != self.env.act_dim:
             raise RefineError(f"policy expects obs_dim={model.config.obs_dim}, act_dim={model.config.act_dim} "
                               f"but task {cfg.task} has obs_dim={self.env.obs_dim}, act_dim={self.env.act_dim}")
-        for name, fn, weight, comps in (extra_terms or []):
+        self.extra_terms = list(extra_terms or [])
+        for name, fn, weight, comps in self.extra_terms:
             self.env.reward_manager.add_term(name, fn, weight, has_components=comps)
         self.demos = demo_dataset
         if demo_dataset is not None and demo_dataset.obs_dim != self.env.obs_dim:
             raise RefineError(f"demo buffer has obs_dim={demo_dataset.obs_dim}, task {cfg.task} has "
                               f"{self.env.obs_dim}: it was recorded on another scene or observation layout")
-        self.gen = torch.Generator().manual_seed(cfg.seed)
-        self.alg = PPO(model, cfg, self.gen, demos=demo_dataset)
+        self.gen = torch.Generator().manual_seed(seed)
+        self.alg = PPO(model, cfg, self.gen, demos=demo_dataset, group=group)
         pc = model.config
-        self.buf = RolloutStorage(cfg.rollout_len, cfg.num_envs, pc.obs_dim, pc.act_dim, pc.rnn_layers, pc.rnn_hidden)
+        self.buf = RolloutStorage(cfg.rollout_len, n, pc.obs_dim, pc.act_dim, pc.rnn_layers, pc.rnn_hidden)
         self.eval_fn = eval_fn
         self.progress = progress
         self.log_name = log_name
         self.iteration, self.env_steps = 0, 0
         self.history: list[dict] = []
-        self.obs, _ = self.env.reset(seed=cfg.seed)
-        self.hidden = model.actor.initial_state(cfg.num_envs)
-        self.starts = torch.ones(cfg.num_envs)
+        self.obs, _ = self.env.reset(seed=seed)
+        self.hidden = model.actor.initial_state(n)
+        self.starts = torch.ones(n)
         self.term_curves: dict[str, list[float]] = {}
         self.wall_s = 0.0
         self._start_iter = 0            # iteration this process started (or resumed) at, for the ETA
+        self._rank_states: list[dict] = []   # rank 0: ranks 1..'s states at the last iteration (or checkpoint)
 
     # -- rollout ---------------------------------------------------------------------------
     @torch.no_grad()
@@ -98,10 +119,15 @@ class PPOTrainer:
             if "episode" in info:
                 self._add_episodes(ep_stats, info["episode"])
         # the critic does not change during a rollout: its values of every step in one pass
-        buf.values = self.model.value(buf.obs.reshape(cfg.rollout_len * cfg.num_envs, -1)).reshape(
-            cfg.rollout_len, cfg.num_envs)
+        buf.values = self.model.value(buf.obs.reshape(buf.T * buf.N, -1)).reshape(buf.T, buf.N)
         buf.last_value = self.model.value(torch.as_tensor(self.obs))
         self.env_steps += cfg.steps_per_iter
+        if self.group is not None:   # every rank's episodes, on rank 0
+            parts = self.group.gather_objects(ep_stats)
+            if parts is None:
+                return {}
+            ep_stats = {k: [x for part in parts for x in part.get(k, [])] for k in dict.fromkeys(
+                k for part in parts for k in part)}
         return ({k: float(np.mean(v)) for k, v in ep_stats.items()}
                 | {"episodes": len(ep_stats.get("length", [])), "time_env_s": round(env_s, 4)})
 
@@ -123,15 +149,22 @@ class PPOTrainer:
         cfg = self.cfg
         n_iters = math.ceil(cfg.total_steps / cfg.steps_per_iter)
         csv_path = self.out / "metrics.csv"
-        writer = _tb_writer(self.out)
         t_start = time.perf_counter() - self.wall_s
+        workers = self._start_workers() if cfg.processes > 1 and self.iteration < n_iters else None
+        writer = _tb_writer(self.out)
+        finished = False
         try:
             while self.iteration < n_iters:
                 raise_if_interrupted()
                 t0 = time.perf_counter()
+                if workers is not None:
+                    workers.command({"op": "iterate", "iteration": self.iteration})
                 roll = self.collect()
                 t_update = time.perf_counter()
                 upd = self.update()
+                if workers is not None:
+                    self._rank_states = self.group.gather_objects(None)[1:]
+                    self._check_lockstep()
                 # where an iteration's time goes (prism bench ppo reports the sums)
                 upd["time_collect_s"] = round(t_update - t0, 4)
                 upd["time_update_s"] = round(time.perf_counter() - t_update, 4)
@@ -149,11 +182,47 @@ class PPOTrainer:
                 self.save(self.out / "last.pt")
                 if self.progress:
                     self._print_progress(row, n_iters)
+            finished = True
+        except RuntimeError as exc:    # a collective failed: report the rank that exited, if one did
+            err = workers.failure(exc) if workers is not None and not isinstance(exc, PrismError) else None
+            if err is not None:
+                raise err from exc
+            raise
         finally:
             if writer is not None:
                 writer.close()
+            if workers is not None:
+                workers.close(ok=finished)
+                self.group = self.alg.group = None
         return {"iterations": self.iteration, "env_steps": self.env_steps, "wall_s": round(self.wall_s, 2),
                 "history": self.history}
+
+    def _start_workers(self) -> Workers:
+        """Rank 0: start ranks 1.. and hand them the checkpoint's states when resuming."""
+        workers = Workers(worker_spec(self), self.cfg.processes, self.out)
+        self.group = self.alg.group = workers.group
+        if self._rank_states:
+            for r, state in enumerate(self._rank_states, start=1):
+                self.group.send_object({"op": "load", "rank_state": state, "state_dict": self.model.state_dict(),
+                                        "alg": self.alg.state_dict()}, r)
+        return workers
+
+    def serve(self) -> None:
+        """Ranks 1..: iterate, load or stop as rank 0 says, sending this rank's state after each
+        iteration (rank 0's checkpoint keeps it)."""
+        while True:
+            cmd = self.group.recv_object(0)
+            if cmd["op"] == "stop":
+                return
+            if cmd["op"] == "load":
+                self.model.load_state_dict(cmd["state_dict"])
+                self.alg.load_state_dict(cmd["alg"])
+                self._set_rank_state(cmd["rank_state"])
+                continue
+            self.iteration = cmd["iteration"]
+            self.collect()
+            self.update()
+            self.group.gather_objects(self._rank_state())
 
     def _row(self, roll: dict, upd: dict, n_iters: int) -> dict:
         """The iteration's log row: rollout means, update stats and (when due) the evaluation."""
@@ -182,19 +251,45 @@ class PPOTrainer:
               f"ETA {eta / 60:.1f} min", flush=True)
 
     # -- checkpoints -----------------------------------------------------------------------
-    def save(self, path: Path) -> None:
-        """Everything needed to continue exactly: weights, optimizers, env worlds, RNGs, hidden state."""
+    def _check_lockstep(self) -> None:
+        """Every rank stepped with the same averaged gradients, so their weights must be equal."""
+        mine = weights_fingerprint(self.model)
+        for r, state in enumerate(self._rank_states, start=1):
+            if state["weights"] != mine:
+                raise RefineError(f"data-parallel rank {r}'s weights differ from rank 0's after iteration "
+                                  f"{self.iteration} (fingerprints {state['weights']} and {mine})")
+
+    def _rank_state(self) -> dict:
+        """What this rank alone holds: its env worlds, random streams and rollout position (and a
+        fingerprint of its weights, which rank 0 checks)."""
         env = self.env
+        return {"weights": weights_fingerprint(self.model),
+                "env_states": np.stack([env.get_env_state(i) for i in range(env.num_envs)]),
+                "env_rng": env.rng_state, "torch_gen": self.gen.get_state(), "torch_rng": torch.get_rng_state(),
+                "obs": self.obs, "hidden": self.hidden, "starts": self.starts}
+
+    def _set_rank_state(self, p: dict) -> None:
+        if len(p["env_states"]) != self.env.num_envs:
+            raise RefineError(f"the checkpoint holds {len(p['env_states'])} envs for a rank of {self.env.num_envs}: "
+                              "it was written with another num_envs; resume with the same, or use a new --out")
+        for i, s in enumerate(p["env_states"]):
+            self.env.set_env_state(i, s)
+        if p["env_rng"] is not None:    # None: a rank added on resume keeps its fresh streams
+            self.env.set_rng_state(p["env_rng"])
+            self.gen.set_state(p["torch_gen"])
+            torch.set_rng_state(p["torch_rng"])
+        self.obs, self.hidden, self.starts = p["obs"], p["hidden"], p["starts"]
+
+    def save(self, path: Path) -> None:
+        """Everything needed to continue exactly: weights, optimizers, env worlds, RNGs, hidden state
+        (rank 0's at the top level, ranks 1..'s under ``ranks``)."""
         payload = {
             "format": "prism-ppo", "format_version": 1, "config": asdict(self.cfg),
             "policy_config": self.model.config.to_dict(), "state_dict": self.model.state_dict(),
             **self.alg.state_dict(),                          # actor_opt, critic_opt, np_rng
             "iteration": self.iteration, "env_steps": self.env_steps, "wall_s": self.wall_s,
             "history": self.history, "term_curves": self.term_curves,
-            "env_states": np.stack([env.get_env_state(i) for i in range(env.num_envs)]),
-            "env_rng": env.rng_state,
-            "torch_gen": self.gen.get_state(), "torch_rng": torch.get_rng_state(),
-            "obs": self.obs, "hidden": self.hidden, "starts": self.starts,
+            **self._rank_state(), "ranks": self._rank_states,
         }
         with atomic_file(path, "wb") as f:
             torch.save(payload, f)
@@ -215,15 +310,44 @@ class PPOTrainer:
         self.alg.load_state_dict(p)
         self.iteration, self.env_steps, self.wall_s = p["iteration"], p["env_steps"], p["wall_s"]
         self.history, self.term_curves = p["history"], p.get("term_curves", {})
-        for i, s in enumerate(p["env_states"]):
-            self.env.set_env_state(i, s)
-        self.env.set_rng_state(p["env_rng"])
-        self.gen.set_state(p["torch_gen"])
-        torch.set_rng_state(p["torch_rng"])
-        self.obs, self.hidden, self.starts = p["obs"], p["hidden"], p["starts"]
+        states = [p] + p.get("ranks", [])
+        if len(states) != self.cfg.processes:
+            states = reshard(states, self.cfg.processes, path)
+        self._set_rank_state(states[0])
+        self._rank_states = states[1:]
         self._start_iter = self.iteration
         # metrics.csv: drop rows past the checkpoint (an iteration killed after logging)
         _truncate_csv(self.out / "metrics.csv", self.iteration)
+
+
+def weights_fingerprint(model: torch.nn.Module) -> tuple[float, float]:
+    """Two sums that equal weights give bit for bit (and different weights almost never do)."""
+    with torch.no_grad():
+        flat = torch.cat([p.reshape(-1) for p in model.parameters()]).double()
+        return float(flat.sum()), float((flat * torch.arange(1, flat.numel() + 1, dtype=torch.float64)).sum())
+
+
+def reshard(states: list[dict], processes: int, path: Path) -> list[dict]:
+    """Rank states of a checkpoint written over another number of processes (``--threads`` changed
+    on resume), redealt: the envs' worlds, observations and LSTM states are cut into ``processes``
+    equal shares in env order; a rank keeps its saved random streams when it had some, a new rank
+    starts fresh ones. The training goes on from the same worlds, not bit for bit as it would have."""
+    cat = lambda k, axis=0: np.concatenate([np.asarray(s[k]) for s in states], axis)   # noqa: E731
+    env_states, obs, starts = cat("env_states"), cat("obs"), torch.cat([s["starts"] for s in states])
+    h = torch.cat([s["hidden"][0] for s in states], 1)
+    c = torch.cat([s["hidden"][1] for s in states], 1)
+    n = len(env_states)
+    if n % processes:
+        raise RefineError(f"{path} holds {n} envs, which do not split over processes={processes}")
+    k = n // processes
+    out = []
+    for r in range(processes):
+        sl = slice(r * k, (r + 1) * k)
+        old = states[r] if r < len(states) else {}
+        out.append({"env_states": env_states[sl], "obs": obs[sl], "starts": starts[sl],
+                    "hidden": (h[:, sl].contiguous(), c[:, sl].contiguous()),
+                    **{key: old.get(key) for key in ("env_rng", "torch_gen", "torch_rng")}})
+    return out
 
 
 # ------------------------------------------------------------------ logs

@@ -107,9 +107,8 @@ class RolloutStorage:
         return seg
 
     def minibatches(self, n: int, count: int, generator: torch.Generator):
-        """Index tensors covering ``range(n)`` in a random order, ``count`` minibatches (the last may
-        be a remainder)."""
+        """``count`` index tensors covering ``range(n)`` in a random order, their sizes within one of
+        each other, so every data-parallel rank takes the same number of steps (fewer, none empty,
+        when ``n < count``)."""
         perm = torch.randperm(n, generator=generator)
-        size = max(1, n // count)
-        for start in range(0, n, size):
-            yield perm[start:start + size]
+        return [idx for idx in torch.tensor_split(perm, count) if len(idx)]

@@ -149,6 +149,10 @@ class RewardFunction:
         self.code = code
         self.max_components = max_components
 
+    def __reduce__(self):
+        # pickled as its source: a data-parallel rank validates and compiles the same code again
+        return (_recompile, (self.code, self.max_components))
+
     def __call__(self, state: Mapping[str, Any], num_envs: int | None = None
                  ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         n = _num_envs(state) if num_envs is None else int(num_envs)
@@ -168,6 +172,10 @@ class RewardFunction:
         except Exception as e:  # noqa: BLE001 - the code is untrusted; report whatever it raised
             raise RewardError(_describe_exception(e, self.code)) from None
         return check_output(out, n, self.max_components)
+
+
+def _recompile(code: str, max_components: int) -> RewardFunction:
+    return compile_reward(code, max_components=max_components)
 
 
 def compile_reward(code: str, *, max_chars: int = MAX_CHARS,

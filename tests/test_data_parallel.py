@@ -1,0 +1,137 @@
+"""Data-parallel PPO (``PPOConfig.processes`` > 1): real subprocesses over gloo on 127.0.0.1."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import prism  # noqa: F401  (before torch: the OpenMP spin)
+import numpy as np
+import pytest
+import torch
+
+from prism.errors import RefineError
+from prism.rl.ppo import PPOTrainer
+
+from test_ppo import _model, _small_cfg
+
+TESTS = str(Path(__file__).parent)
+
+
+def _cfg(**kw):
+    return _small_cfg(processes=2, **kw)
+
+
+def test_two_ranks_stay_in_lockstep_and_resume_exactly(tmp_path):
+    # the rank-0 trainer checks every iteration that rank 1's weights equal its own
+    cfg = _cfg(total_steps=8 * 16 * 3)
+    full = PPOTrainer(_model(), cfg, tmp_path / "full", progress=False)
+    full.train()
+    rows = full.history
+    assert [r["env_steps"] for r in rows] == [128, 256, 384]
+    # both ranks' counts: 2 epochs x 2 ranks x every segment step of 8 envs / 2 ranks
+    assert all(r["actor_steps_trained"] >= 2 * 128 for r in rows)
+    assert all(r["critic_samples_trained"] == 2 * 128 for r in rows)
+    ck = torch.load(tmp_path / "full" / "last.pt", weights_only=False)
+    assert len(ck["ranks"]) == 1 and ck["env_states"].shape[0] == ck["ranks"][0]["env_states"].shape[0] == 4
+    # the ranks step different worlds
+    assert not np.array_equal(ck["env_states"], ck["ranks"][0]["env_states"])
+
+    part = PPOTrainer(_model(), replace(cfg, total_steps=8 * 16 * 2), tmp_path / "part", progress=False)
+    part.train()
+    resumed = PPOTrainer(_model(seed=99), cfg, tmp_path / "part", progress=False)
+    resumed.load(tmp_path / "part" / "last.pt")
+    resumed.train()
+    a, b = full.history[-1], resumed.history[-1]
+    for k in ("train_success", "value_loss", "pg_loss", "approx_kl", "actor_steps_trained"):
+        assert a[k] == pytest.approx(b[k], rel=1e-6, abs=1e-9, nan_ok=True), k
+    for (n, p), (_, q) in zip(full.model.state_dict().items(), resumed.model.state_dict().items()):
+        assert torch.equal(p, q), n
+
+
+def test_a_checkpoint_resumes_over_another_number_of_processes(tmp_path):
+    two = PPOTrainer(_model(), _cfg(total_steps=8 * 16 * 1), tmp_path, progress=False)
+    two.train()
+    one = PPOTrainer(_model(), _small_cfg(total_steps=8 * 16 * 2), tmp_path, progress=False)
+    one.load(tmp_path / "last.pt")
+    # rank 1's four worlds follow rank 0's in the one process's eight
+    ck = torch.load(tmp_path / "last.pt", weights_only=False)
+    state = np.stack([one.env.get_env_state(i) for i in range(8)])
+    assert np.array_equal(state, np.concatenate([ck["env_states"], ck["ranks"][0]["env_states"]]))
+    one.train()
+    assert one.env_steps == 256 and len(one.history) == 2
+    assert torch.load(tmp_path / "last.pt", weights_only=False)["ranks"] == []
+
+
+def test_a_generated_reward_trains_on_every_rank(tmp_path):
+    from prism.personalize.sandbox import compile_reward
+    code = ("def compute_reward(state):\n"
+            "    d = np.linalg.norm(state['cube_pos'] - state['eef_pos'], axis=-1)\n"
+            "    return -d, {'reach': -d}\n")
+    trainer = PPOTrainer(_model(), _cfg(total_steps=8 * 16), tmp_path, progress=False,
+                         extra_terms=[("pers", compile_reward(code), 1.0, True)])
+    trainer.train()
+    assert trainer.history[0]["episodes"] >= 0 and np.isfinite(trainer.history[0]["value_loss"])
+
+
+class FailsInAnotherProcess:
+    """A reward term that works in the process that made it and raises in any other (rank 1)."""
+
+    def __init__(self):
+        self.pid = os.getpid()
+
+    def __call__(self, state):
+        if os.getpid() != self.pid:
+            raise ValueError("this term fails outside rank 0")
+        return np.zeros(len(state["cube_pos"]))
+
+
+def test_a_rank_that_fails_is_reported_with_its_log(tmp_path, monkeypatch):
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([TESTS, os.environ.get("PYTHONPATH", "")]))
+    trainer = PPOTrainer(_model(), _cfg(total_steps=8 * 16 * 2), tmp_path, progress=False,
+                         extra_terms=[("boom", FailsInAnotherProcess(), 1.0, False)])
+    with pytest.raises(RefineError, match=r"rank 1 of 2 exited with code 1: ValueError: this term fails outside rank 0; "):
+        trainer.train()
+    assert not (tmp_path / "last.pt").exists()
+
+
+def test_bad_layouts_fail_clearly(tmp_path):
+    with pytest.raises(RefineError, match="num_envs=8 must split evenly over processes=3"):
+        PPOTrainer(_model(), _small_cfg(processes=3), tmp_path)
+    with pytest.raises(RefineError, match="at least minibatches=4"):
+        PPOTrainer(_model(), _small_cfg(processes=4, minibatches=4), tmp_path)
+    with pytest.raises(RefineError, match="processes must be a whole number"):
+        PPOTrainer(_model(), _small_cfg(processes=0), tmp_path)
+
+
+SCRIPT = """
+import sys
+sys.path.insert(0, {tests!r})
+from test_ppo import _model, _small_cfg
+from prism.rl.ppo import PPOTrainer
+PPOTrainer(_model(), _small_cfg(processes=2, total_steps=8 * 16 * 10_000), {out!r}).train()
+"""
+
+
+def test_killing_rank_0_ends_the_other_ranks(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-c", SCRIPT.format(tests=TESTS, out=str(out))],
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        assert "iter 1/" in proc.stdout.readline()
+        pid = int((out / "rank1.log").read_text().split("pid ")[1].split()[0])
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        deadline = time.time() + 60
+        while Path(f"/proc/{pid}").exists() and time.time() < deadline:
+            time.sleep(0.2)
+            try:
+                os.waitpid(pid, os.WNOHANG)
+            except ChildProcessError:
+                pass
+        state = Path(f"/proc/{pid}/stat").read_text().split()[2] if Path(f"/proc/{pid}").exists() else "gone"
+        assert state in ("gone", "Z"), f"rank 1 (pid {pid}) still running after rank 0 was killed"
+    finally:
+        proc.kill()
