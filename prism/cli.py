@@ -515,8 +515,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--critic-hidden", type=parse_layer_sizes, default=None,
                    help="ppo: PRISM's critic layer sizes, e.g. 64,64, instead of the pipeline's (256,256)")
     b.add_argument("--processes", type=_positive_int, default=None,
-                   help="ppo: PRISM's data-parallel processes (the --threads split evenly) instead of the "
-                        "pipeline's layout (2 processes from 2 threads up)")
+                   help="ppo: train PRISM over N data-parallel processes, the --threads split evenly "
+                        "(default 1, as the pipeline)")
     b.set_defaults(func=cmd_bench)
 
     u = _command(sub, "ui", "browse past runs in the browser", "prism ui --runs runs/")

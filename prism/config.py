@@ -16,7 +16,7 @@ from typing import Any
 from prism.errors import ConfigError
 from prism.il.config import ILConfig
 from prism.personalize.loop import PersonalizeConfig
-from prism.rl.config import PPOConfig, process_layout
+from prism.rl.config import PPOConfig
 
 
 @dataclass(frozen=True)
@@ -47,8 +47,7 @@ class ILStage:
 class RefineStage:
     """PPO refinement of the imitation policy on PickToss (paper §3.2)."""
     ppo: PPOConfig = field(default_factory=lambda: PPOConfig(
-        task="PickToss", total_steps=1_500_000, num_envs=256, rollout_len=32, eval_every=20, eval_episodes=100,
-        **process_layout(2)))
+        task="PickToss", total_steps=1_500_000, num_envs=256, rollout_len=32, eval_every=20, eval_episodes=100))
     final_episodes: int = 500
 
 
@@ -226,17 +225,15 @@ def resolve_config(preset: str = "default", config_file: str | Path | None = Non
 
 def thread_settings(threads: int | None) -> dict:
     """``--threads N`` as settings: every stage's CPU threads (imitation, refinement, the
-    personalization candidates; their env stepping and evaluations follow). PPO runs them as
-    ``process_layout(N)``: two data-parallel processes from N = 2 up. Thread counts change how fast a
-    stage runs, not what it trains (the same seeds, data and budgets; PPO's float sums can part at
-    the last bits after a few iterations, and a resumed PPO stage over another number of processes
-    redeals its envs), so a resumed run may change them. {} for None."""
+    personalization candidates; their env stepping and evaluations follow). Thread counts change how
+    fast a stage runs, not what it trains (the same seeds, data and budgets; PPO's float sums can part
+    at the last bits after a few iterations), so a resumed run may change them. {} for None."""
     if threads is None:
         return {}
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
         raise ConfigError(f"--threads must be a whole number >= 1, got {threads!r}")
     return {"il": {"train": {"num_threads": threads}},
-            "refine": {"ppo": process_layout(threads)},
+            "refine": {"ppo": {"threads": threads, "torch_threads": threads}},
             "personalize": {"threads": threads}}
 
 

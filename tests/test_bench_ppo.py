@@ -66,14 +66,14 @@ def test_without_sb3_contrib_prisms_figures_remain_and_the_extra_is_named(monkey
 
 def test_over_two_processes_the_env_only_limit_is_the_faster_layout():
     from prism.bench.ppo import bench_ppo
-    r = bench_ppo(**(TINY | {"threads": 2}))
-    assert (r["processes"], r["threads_per_process"], r["threads"]) == (2, 1, 2)
+    r = bench_ppo(**(TINY | {"threads": 2}), processes=2)
+    assert (r["processes"], r["threads_per_process"], r["threads"]) == (2, 1, 2) and r["startup_s"] > 0
     assert set(r["env_only_by_layout"]) == {"1x2", "2x1"}
     assert r["env_only_env_steps_per_s"] == pytest.approx(max(r["env_only_by_layout"].values()), rel=0.01)
     assert 0 < r["ratio_to_env_only"] < 1
     assert r["ratio_to_env_only"] < r["ratio_to_env_only_lstm_kernel_only"]
-    one = bench_ppo(**(TINY | {"threads": 2}), processes=1)
-    assert one["processes"] == 1 and set(one["env_only_by_layout"]) == {"1x2"}
+    one = bench_ppo(**(TINY | {"threads": 2}))
+    assert one["processes"] == 1 and set(one["env_only_by_layout"]) == {"1x2"} and one["startup_s"] == 0
 
 
 def test_the_bench_and_dev_extras_install_sb3_contrib():

@@ -145,13 +145,7 @@ def test_threads_sets_every_stage(tmp_path, capsys, tiny_policy):
     from prism.personalize.offline_author import OfflineAuthor
     cfg = resolve_config("quick", None, ["refine.ppo.threads=2"], **thread_settings(1))
     assert (cfg.il.train.num_threads, cfg.refine.ppo.threads, cfg.refine.ppo.torch_threads,
-            cfg.refine.ppo.processes, cfg.personalize.threads) == (1, 1, 1, 1, 1)
-    # PPO on two or more cores: two data-parallel processes sharing them (the presets' layout)
-    assert resolve_config("quick", None, []).refine.ppo.processes == 2
-    for cores, layout in ((2, (2, 1, 1)), (3, (2, 1, 1)), (4, (2, 2, 2))):
-        ppo = resolve_config("quick", None, [], **thread_settings(cores)).refine.ppo
-        assert (ppo.processes, ppo.threads, ppo.torch_threads) == layout, cores
-        assert ppo.cores == 2 * layout[1]
+            cfg.personalize.threads) == (1, 1, 1, 1)
     assert thread_settings(None) == {}
     with pytest.raises(ConfigError, match="--threads"):
         thread_settings(0)
@@ -165,6 +159,4 @@ def test_threads_sets_every_stage(tmp_path, capsys, tiny_policy):
     code = loop.author.propose(AuthorRequest(instruction=loop.cfg.instruction, num_candidates=1, iteration=0,
                                              intent=loop.state["intent"])).candidates[0].code
     _, jobs = loop._validate([code], tmp_path)
-    # 2 cores per candidate: two processes of one thread each
-    assert jobs[0][1]["ppo"]["processes"] == 2
-    assert jobs[0][1]["ppo"]["threads"] == jobs[0][1]["threads"] == 1
+    assert jobs[0][1]["ppo"]["threads"] == jobs[0][1]["threads"] == 2

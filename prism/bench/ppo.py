@@ -14,11 +14,12 @@ Four figures, each in env steps per second over the same number of env steps:
   ``ratio_vs_sb3``);
 * the env alone, stepped with random actions at the same number of envs and threads, before and
   after PRISM's run, the faster of the two (``env_only_env_steps_per_s``); ``ratio_to_env_only`` is
-  PRISM end to end over it, below 1 by construction since PRISM steps the same env. PRISM trains
-  over ``processes`` data-parallel processes (``prism.rl.config.process_layout`` of ``threads``, as
-  the pipeline does); the env alone is stepped both ways, in one process on every thread and in
-  that many processes at once, each with its share of the envs and threads, and the faster is the
-  limit (``env_only_by_layout``).
+  PRISM end to end over it, below 1 by construction since PRISM steps the same env. With
+  ``processes`` > 1 PRISM trains data-parallel over that many processes (``prism.rl.data_parallel``;
+  the pipeline's default is one), its time counted from when they are all up (``startup_s`` beside
+  it); the env alone is then stepped both ways, in one process on every thread and in that many
+  processes at once with their shares of the envs and threads, and the faster is the limit
+  (``env_only_by_layout``).
 
 Every side steps the same BatchedEnv (the SB3 ones through an adapter from the Gymnasium vector API to
 SB3's VecEnv). sb3-contrib comes with the ``bench`` extra; without it the RecurrentPPO figures are
@@ -113,9 +114,8 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
               processes: int | None = None) -> dict:
     """``rnn_hidden`` (LSTM and GMM-MLP width) and ``critic_hidden`` replace the pipeline's policy
     sizes, to see what a smaller or larger policy costs; RecurrentPPO follows them, SB3's MLP does not.
-    ``processes`` replaces the pipeline's data-parallel layout of ``threads`` (threads split evenly)."""
+    ``processes`` > 1 trains PRISM over that many data-parallel processes, ``threads`` split evenly."""
     from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig
-    from prism.rl.config import process_layout
     from prism.rl.ppo import PPOConfig, PPOTrainer
 
     sizes: dict = {}
@@ -128,8 +128,9 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     torch.set_num_threads(threads)
     peak = matmul_peak_gflop_s(threads)  # and again after PRISM's run: on a noisy host, the best seen
     steps = num_envs * rollout_len * iterations
-    layout = process_layout(threads) if processes is None else {
-        "processes": processes, "threads": max(1, threads // processes), "torch_threads": max(1, threads // processes)}
+    processes = processes or 1
+    per = max(1, threads // processes)
+    layout = {"processes": processes, "threads": per, "torch_threads": per}
     cfg = PPOConfig(num_envs=num_envs, rollout_len=rollout_len, total_steps=steps, bc_coef=0.0,
                     critic_warmup_iters=0, eval_every=0, seed=seed, **layout)
     # the env alone before and after PRISM's run, the faster taken: on a host whose speed drifts, the
@@ -143,8 +144,10 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     with tempfile.TemporaryDirectory() as tmp:
         trainer = PPOTrainer(ActorCritic(pcfg), cfg, tmp, progress=False)
         t0 = time.perf_counter()
-        hist = trainer.train()["history"]
-        prism_s = time.perf_counter() - t0
+        result = trainer.train()
+        hist = result["history"]
+        # from when every rank is up: SB3's learners are timed from learn(), after their setup
+        prism_s = time.perf_counter() - t0 - result["startup_s"]
     prism_env = sum(r["time_env_s"] for r in hist)
     prism_collect = sum(r["time_collect_s"] for r in hist)
     prism_update = sum(r["time_update_s"] for r in hist)
@@ -229,6 +232,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
             "phases_s": phases,
             "num_envs": num_envs, "env_steps": steps,
             "threads": threads, "processes": cfg.processes, "threads_per_process": cfg.threads,
+            "startup_s": result["startup_s"],
             "ppo": {"rollout_len": rollout_len, "epochs": cfg.epochs, "minibatches": cfg.minibatches,
                     "sb3_batch_size": sb3_kwargs["batch_size"],
                     # PRISM stops an iteration's epochs early past target_kl; the SB3 learners run all

@@ -59,12 +59,3 @@ class PPOConfig:
     @property
     def steps_per_iter(self) -> int:
         return self.num_envs * self.rollout_len
-
-
-def process_layout(cores: int) -> dict:
-    """How a PPO training uses ``cores`` CPU cores: two data-parallel processes sharing them when
-    there are two or more, else one. On 2 cores two 1-thread processes did 1.27-1.42x the work of
-    one 2-thread process (docs/results.md); more processes were not measured."""
-    processes = 2 if cores >= 2 else 1
-    per = max(1, cores // processes)
-    return {"processes": processes, "threads": per, "torch_threads": per}

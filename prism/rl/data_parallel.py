@@ -153,10 +153,10 @@ def _worker_main(rank: int, world: int, port: int) -> int:
     from prism.rl.runner import PPOTrainer
     try:
         spec = pickle.loads(sys.stdin.buffer.read())
-        group = Group(_store(port, world, host=False), rank, world)
         trainer = PPOTrainer(spec["model"], spec["cfg"], spec["out_dir"], demo_dataset=spec["demo_dataset"],
-                             extra_terms=spec["extra_terms"], progress=False, log_name=spec["log_name"],
-                             rank=rank, group=group)
+                             extra_terms=spec["extra_terms"], progress=False, log_name=spec["log_name"], rank=rank)
+        # connect once built: rank 0's Workers() returns when every rank is ready to iterate
+        trainer.group = trainer.alg.group = Group(_store(port, world, host=False), rank, world)
         trainer.serve()
     except KeyboardInterrupt:   # Ctrl-C reaches every rank; rank 0 saves and reports
         return 130

@@ -117,7 +117,7 @@ class PPO:
 
     def _critic_epoch(self, storage: RolloutStorage, flat_obs, flat_ret, stats: dict, trained: dict) -> None:
         cfg = self.cfg
-        for idx in storage.minibatches(flat_obs.shape[0], cfg.minibatches, self.gen):
+        for idx in storage.minibatches(flat_obs.shape[0], cfg.minibatches, self.gen, equal=self.group is not None):
             v_loss = 0.5 * (self.model.value(flat_obs[idx]) - flat_ret[idx]).pow(2).mean()
             (v_mean,) = self._step(self.critic_opt, list(self.model.critic.parameters()), cfg.value_coef * v_loss,
                                    [v_loss.item()])
@@ -129,7 +129,7 @@ class PPO:
         """One pass over the segments; True when approx KL passed ``target_kl`` (stop the update)."""
         cfg, actor = self.cfg, self.model.actor
         h0, c0 = seg["h0"], seg["c0"]
-        for idx in storage.minibatches(n_seg, cfg.minibatches, self.gen):
+        for idx in storage.minibatches(n_seg, cfg.minibatches, self.gen, equal=self.group is not None):
             params, _ = actor(seg["obs"][idx], (h0[:, idx], c0[:, idx]))
             new_logp = actor.log_prob(params, seg["act"][idx])
             m = seg["mask"][idx] > 0

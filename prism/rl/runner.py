@@ -49,7 +49,7 @@ def check_layout(cfg: PPOConfig) -> None:
 class PPOTrainer:
     """Owns the env, the actor-critic, the PPO update (``alg``) and the rollout storage (``buf``);
     ``train()`` runs it. ``rank`` and ``group`` are set by ``prism.rl.data_parallel`` for ranks 1..,
-    whose ``serve()`` follows rank 0's commands."""
+    whose ``serve()`` follows rank 0's commands; ``train()`` starts them (its ``startup_s``)."""
 
     def __init__(self, model: ActorCritic, cfg: PPOConfig, out_dir: str | Path, demo_dataset=None,
                  extra_terms: list | None = None, eval_fn: Callable | None = None, progress: bool = True,
@@ -94,7 +94,8 @@ class PPOTrainer:
     # -- rollout ---------------------------------------------------------------------------
     @torch.no_grad()
     def collect(self) -> dict:
-        """Fill ``buf`` with one rollout; returns the means of the episodes that ended in it."""
+        """Fill ``buf`` with one rollout; returns the means of the episodes that ended in it (this
+        rank's: in a data-parallel training rank 0 adds the others' after the update)."""
         cfg, buf = self.cfg, self.buf
         ep_stats: dict[str, list] = {}
         env_s = 0.0
@@ -122,14 +123,8 @@ class PPOTrainer:
         buf.values = self.model.value(buf.obs.reshape(buf.T * buf.N, -1)).reshape(buf.T, buf.N)
         buf.last_value = self.model.value(torch.as_tensor(self.obs))
         self.env_steps += cfg.steps_per_iter
-        if self.group is not None:   # every rank's episodes, on rank 0
-            parts = self.group.gather_objects(ep_stats)
-            if parts is None:
-                return {}
-            ep_stats = {k: [x for part in parts for x in part.get(k, [])] for k in dict.fromkeys(
-                k for part in parts for k in part)}
-        return ({k: float(np.mean(v)) for k, v in ep_stats.items()}
-                | {"episodes": len(ep_stats.get("length", [])), "time_env_s": round(env_s, 4)})
+        self._episodes = ep_stats
+        return _episode_means(ep_stats, env_s)
 
     def _add_episodes(self, ep_stats: dict, ep: dict) -> None:
         for k in self.env.task.metrics:
@@ -150,7 +145,9 @@ class PPOTrainer:
         n_iters = math.ceil(cfg.total_steps / cfg.steps_per_iter)
         csv_path = self.out / "metrics.csv"
         t_start = time.perf_counter() - self.wall_s
+        t_workers = time.perf_counter()
         workers = self._start_workers() if cfg.processes > 1 and self.iteration < n_iters else None
+        startup_s = time.perf_counter() - t_workers     # starting ranks 1.. (a subprocess each)
         writer = _tb_writer(self.out)
         finished = False
         try:
@@ -162,9 +159,11 @@ class PPOTrainer:
                 roll = self.collect()
                 t_update = time.perf_counter()
                 upd = self.update()
-                if workers is not None:
-                    self._rank_states = self.group.gather_objects(None)[1:]
+                if workers is not None:   # one exchange per iteration: the ranks' episodes and states
+                    parts = self.group.gather_objects(None)[1:]
+                    self._rank_states = [state for _, state in parts]
                     self._check_lockstep()
+                    roll = _episode_means(_concat([self._episodes] + [eps for eps, _ in parts]), roll["time_env_s"])
                 # where an iteration's time goes (prism bench ppo reports the sums)
                 upd["time_collect_s"] = round(t_update - t0, 4)
                 upd["time_update_s"] = round(time.perf_counter() - t_update, 4)
@@ -195,7 +194,7 @@ class PPOTrainer:
                 workers.close(ok=finished)
                 self.group = self.alg.group = None
         return {"iterations": self.iteration, "env_steps": self.env_steps, "wall_s": round(self.wall_s, 2),
-                "history": self.history}
+                "startup_s": round(startup_s, 3), "history": self.history}
 
     def _start_workers(self) -> Workers:
         """Rank 0: start ranks 1.. and hand them the checkpoint's states when resuming."""
@@ -222,7 +221,7 @@ class PPOTrainer:
             self.iteration = cmd["iteration"]
             self.collect()
             self.update()
-            self.group.gather_objects(self._rank_state())
+            self.group.gather_objects((self._episodes, self._rank_state()))
 
     def _row(self, roll: dict, upd: dict, n_iters: int) -> dict:
         """The iteration's log row: rollout means, update stats and (when due) the evaluation."""
@@ -318,6 +317,17 @@ class PPOTrainer:
         self._start_iter = self.iteration
         # metrics.csv: drop rows past the checkpoint (an iteration killed after logging)
         _truncate_csv(self.out / "metrics.csv", self.iteration)
+
+
+def _episode_means(ep_stats: dict, env_s: float) -> dict:
+    return ({k: float(np.mean(v)) for k, v in ep_stats.items()}
+            | {"episodes": len(ep_stats.get("length", [])), "time_env_s": round(env_s, 4)})
+
+
+def _concat(parts: list[dict]) -> dict:
+    """Episode lists of several ranks, key by key in rank order."""
+    keys = dict.fromkeys(k for part in parts for k in part)
+    return {k: [x for part in parts for x in part.get(k, [])] for k in keys}
 
 
 def weights_fingerprint(model: torch.nn.Module) -> tuple[float, float]:

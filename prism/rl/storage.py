@@ -106,9 +106,13 @@ class RolloutStorage:
         seg["c0"] = cc[s_idx, a_idx].permute(1, 0, 2).contiguous()
         return seg
 
-    def minibatches(self, n: int, count: int, generator: torch.Generator):
-        """``count`` index tensors covering ``range(n)`` in a random order, their sizes within one of
-        each other, so every data-parallel rank takes the same number of steps (fewer, none empty,
-        when ``n < count``)."""
+    def minibatches(self, n: int, count: int, generator: torch.Generator, equal: bool = False):
+        """Index tensors covering ``range(n)`` in a random order: ``count`` minibatches of
+        ``n // count`` and a remainder when ``n`` does not divide; with ``equal``, exactly ``count``
+        of sizes within one of each other (a data-parallel training: every rank must take the same
+        number of steps; ``check_layout`` keeps them non-empty)."""
         perm = torch.randperm(n, generator=generator)
-        return [idx for idx in torch.tensor_split(perm, count) if len(idx)]
+        if equal:
+            return torch.tensor_split(perm, count)
+        size = max(1, n // count)
+        return [perm[start:start + size] for start in range(0, n, size)]
