@@ -92,7 +92,8 @@ def test_a_rank_that_fails_is_reported_with_its_log(tmp_path, monkeypatch):
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([TESTS, os.environ.get("PYTHONPATH", "")]))
     trainer = PPOTrainer(_model(), _cfg(total_steps=8 * 16 * 2), tmp_path, progress=False,
                          extra_terms=[("boom", FailsInAnotherProcess(), 1.0, False)])
-    with pytest.raises(RefineError, match=r"rank 1 of 2 exited with code 1: ValueError: this term fails outside rank 0; "):
+    with pytest.raises(RefineError,
+                       match=r"rank 1 of 2 exited with code 1: ValueError: this term fails outside rank 0; "):
         trainer.train()
     assert not (tmp_path / "last.pt").exists()
 

@@ -251,11 +251,18 @@ def env_only_seconds(task: str, num_envs: int, threads: int, steps: int, seed: i
     together; the seconds are the slowest one's."""
     if processes > 1:
         return _env_only_in_processes(task, num_envs, threads, steps, seed, processes)
+    return _step_randomly(task, num_envs, threads, steps, seed)
+
+
+def _step_randomly(task: str, num_envs: int, threads: int, steps: int, seed: int, barrier=None) -> float:
+    """The seconds of the stepping alone (after ``barrier``, when given: processes start together)."""
     env = BatchedEnv(task, num_envs, seed=seed, threads=threads)
     try:
         env.reset(seed=seed)
         n = math.ceil(steps / num_envs)
         actions = np.random.default_rng(seed).uniform(-1, 1, (n, num_envs, env.act_dim)).astype(np.float32)
+        if barrier is not None:
+            barrier.wait()
         t0 = time.perf_counter()
         for a in actions:
             env.step(a)
@@ -265,19 +272,11 @@ def env_only_seconds(task: str, num_envs: int, threads: int, steps: int, seed: i
 
 
 def _env_only_worker(args: tuple, barrier, results) -> None:
-    task, n, threads, steps, seed = args
-    env = BatchedEnv(task, n, seed=seed, threads=threads)
-    env.reset(seed=seed)
-    actions = np.random.default_rng(seed).uniform(-1, 1, (math.ceil(steps / n), n, env.act_dim)).astype(np.float32)
-    barrier.wait()
-    t0 = time.perf_counter()
-    for a in actions:
-        env.step(a)
-    results.put(time.perf_counter() - t0)
-    env.close()
+    results.put(_step_randomly(*args, barrier=barrier))
 
 
-def _env_only_in_processes(task: str, num_envs: int, threads: int, steps: int, seed: int, processes: int) -> float:
+def _env_only_in_processes(task: str, num_envs: int, threads: int, steps: int, seed: int,
+                           processes: int) -> float:
     import multiprocessing as mp
     ctx = mp.get_context("spawn")
     barrier, results = ctx.Barrier(processes), ctx.Queue()
