@@ -64,16 +64,16 @@ def test_without_sb3_contrib_prisms_figures_remain_and_the_extra_is_named(monkey
     assert set(r["phases_s"]) == {"prism", "sb3"}
 
 
-def test_over_two_processes_the_env_only_limit_is_the_faster_layout():
+def test_over_two_processes_the_env_only_limit_is_the_faster_layout(tiny):
     from prism.bench.ppo import bench_ppo
+    # the pipeline's layout, one process: the env alone in that layout only
+    assert (tiny["processes"], tiny["startup_s"], list(tiny["env_only_by_layout"])) == (1, 0, ["1x1"])
     r = bench_ppo(**(TINY | {"threads": 2}), processes=2)
     assert (r["processes"], r["threads_per_process"], r["threads"]) == (2, 1, 2) and r["startup_s"] > 0
     assert set(r["env_only_by_layout"]) == {"1x2", "2x1"}
     assert r["env_only_env_steps_per_s"] == pytest.approx(max(r["env_only_by_layout"].values()), rel=0.01)
     assert 0 < r["ratio_to_env_only"] < 1
     assert r["ratio_to_env_only"] < r["ratio_to_env_only_lstm_kernel_only"]
-    one = bench_ppo(**(TINY | {"threads": 2}))
-    assert one["processes"] == 1 and set(one["env_only_by_layout"]) == {"1x2"} and one["startup_s"] == 0
 
 
 def test_the_bench_and_dev_extras_install_sb3_contrib():

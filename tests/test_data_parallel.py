@@ -98,6 +98,31 @@ def test_a_rank_that_fails_is_reported_with_its_log(tmp_path, monkeypatch):
     assert not (tmp_path / "last.pt").exists()
 
 
+class LoadsOnlyHere:
+    """A reward term that cannot be unpickled in another process: rank 1 fails while starting."""
+
+    def __init__(self):
+        self.pid = os.getpid()
+
+    def __setstate__(self, state):
+        if state["pid"] != os.getpid():
+            raise ValueError("this term cannot be loaded outside rank 0")
+        self.__dict__.update(state)
+
+    def __call__(self, state):
+        return np.zeros(len(state["cube_pos"]))
+
+
+def test_a_rank_that_fails_while_starting_is_reported_at_once(tmp_path, monkeypatch):
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([TESTS, os.environ.get("PYTHONPATH", "")]))
+    trainer = PPOTrainer(_model(), _cfg(total_steps=8 * 16), tmp_path, progress=False,
+                         extra_terms=[("boom", LoadsOnlyHere(), 1.0, False)])
+    t0 = time.monotonic()
+    with pytest.raises(RefineError, match=r"rank 1 of 2 exited with code 1: ValueError: this term cannot be loaded"):
+        trainer.train()
+    assert time.monotonic() - t0 < 60     # not the process group's rendezvous timeout
+
+
 def test_bad_layouts_fail_clearly(tmp_path):
     with pytest.raises(RefineError, match="num_envs=8 must split evenly over processes=3"):
         PPOTrainer(_model(), _small_cfg(processes=3), tmp_path)

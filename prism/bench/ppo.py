@@ -210,7 +210,6 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     return out | {
             "env_only_env_steps_per_s": round(env_only, 1),
             "ratio_to_env_only": round(ours / env_only, 3),
-            "env_only_by_layout": env_only_rates,   # "<processes>x<threads each>": env-steps/s
             "sb3_env_steps_per_s": round(theirs, 1),
             "ratio_vs_sb3": round(ours / theirs, 3),
             "ratio_vs_sb3_upper_bound": round(sb3_s / prism_env, 3),
@@ -233,6 +232,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
             "num_envs": num_envs, "env_steps": steps,
             "threads": threads, "processes": cfg.processes, "threads_per_process": cfg.threads,
             "startup_s": result["startup_s"],
+            "env_only_by_layout": env_only_rates,   # "<processes>x<threads each>": env-steps/s
             "ppo": {"rollout_len": rollout_len, "epochs": cfg.epochs, "minibatches": cfg.minibatches,
                     "sb3_batch_size": sb3_kwargs["batch_size"],
                     # PRISM stops an iteration's epochs early past target_kl; the SB3 learners run all

@@ -23,6 +23,7 @@ import os
 import pickle
 import subprocess
 import sys
+import time
 from datetime import timedelta
 from pathlib import Path
 
@@ -99,19 +100,44 @@ class Workers:
         self.procs: list[subprocess.Popen] = []
         self.logs = [Path(log_dir) / f"rank{r}.log" for r in range(1, world)]
         env = dict(os.environ, PYTHONUNBUFFERED="1")
-        for r, log in zip(range(1, world), self.logs):
-            with open(log, "wb") as f:
-                p = subprocess.Popen([sys.executable, "-m", "prism.rl.data_parallel", str(r), str(world),
-                                      str(store.port)], stdin=subprocess.PIPE, stdout=f, stderr=subprocess.STDOUT,
-                                     env=env)
-            p.stdin.write(pickle.dumps(spec, protocol=pickle.HIGHEST_PROTOCOL))
-            p.stdin.close()
-            self.procs.append(p)
+        data = pickle.dumps(spec, protocol=pickle.HIGHEST_PROTOCOL)
         try:
+            for r, log in zip(range(1, world), self.logs):
+                with open(log, "wb") as f:
+                    p = subprocess.Popen([sys.executable, "-m", "prism.rl.data_parallel", str(r), str(world),
+                                          str(store.port)], stdin=subprocess.PIPE, stdout=f,
+                                         stderr=subprocess.STDOUT, env=env)
+                self.procs.append(p)
+                try:
+                    p.stdin.write(data)
+                    p.stdin.close()
+                except BrokenPipeError:   # it died at once: the wait below reports why
+                    pass
+            self._wait_until_ready(store)
             self.group = Group(store, 0, world)
         except BaseException:
             self.close(ok=False)
             raise
+
+    def _wait_until_ready(self, store) -> None:
+        """Each rank says so in the store once built; one that exits first is reported at once
+        (rather than when the process group's rendezvous times out)."""
+        deadline = time.monotonic() + TIMEOUT_S
+        for r, p in enumerate(self.procs, start=1):
+            while not store.check([f"ready{r}"]):
+                if p.poll() is not None:
+                    raise self._exited(r, "it exited while starting")
+                if time.monotonic() > deadline:
+                    raise RefineError(f"data-parallel rank {r} of {self.world} did not start in {TIMEOUT_S} s; "
+                                      f"see {self.logs[r - 1]}")
+                time.sleep(0.02)
+
+    def _exited(self, r: int, fallback: str) -> RefineError:
+        p, log = self.procs[r - 1], self.logs[r - 1]
+        tail = log.read_text(errors="replace").strip().splitlines()[-12:] if log.exists() else []
+        why = tail[-1] if tail else fallback
+        return RefineError(f"data-parallel rank {r} of {self.world} exited with code {p.returncode}: {why}; "
+                           f"the end of its log {log}:\n" + "\n".join(tail))
 
     def command(self, cmd: dict) -> None:
         for r in range(1, self.world):
@@ -119,20 +145,17 @@ class Workers:
 
     def failure(self, exc: BaseException) -> RefineError | None:
         """When ``exc`` came from a rank that exited, the error to raise instead (with its log)."""
-        for r, (p, log) in enumerate(zip(self.procs, self.logs), start=1):
+        for r, p in enumerate(self.procs, start=1):
             try:
                 p.wait(timeout=5)
             except subprocess.TimeoutExpired:
                 continue
-            tail = log.read_text(errors="replace").strip().splitlines()[-12:] if log.exists() else []
-            why = tail[-1] if tail else f"{type(exc).__name__}: {exc}"
-            return RefineError(f"data-parallel rank {r} of {self.world} exited with code {p.returncode}: {why}; "
-                               f"the end of its log {log}:\n" + "\n".join(tail))
+            return self._exited(r, f"{type(exc).__name__}: {exc}")
         return None
 
     def close(self, ok: bool) -> None:
         """Stop the ranks: a stop command when the training finished, else terminate them."""
-        if ok and hasattr(self, "group"):
+        if ok:
             self.command({"op": "stop"})
         for p in self.procs:
             try:
@@ -152,11 +175,13 @@ def _worker_main(rank: int, world: int, port: int) -> int:
     print(f"data-parallel rank {rank} of {world}, pid {os.getpid()}", flush=True)
     from prism.rl.runner import PPOTrainer
     try:
+        store = _store(port, world, host=False)
         spec = pickle.loads(sys.stdin.buffer.read())
         trainer = PPOTrainer(spec["model"], spec["cfg"], spec["out_dir"], demo_dataset=spec["demo_dataset"],
                              extra_terms=spec["extra_terms"], progress=False, log_name=spec["log_name"], rank=rank)
-        # connect once built: rank 0's Workers() returns when every rank is ready to iterate
-        trainer.group = trainer.alg.group = Group(_store(port, world, host=False), rank, world)
+        # ready once built: rank 0's Workers() returns when every rank can iterate
+        store.set(f"ready{rank}", "1")
+        trainer.group = trainer.alg.group = Group(store, rank, world)
         trainer.serve()
     except KeyboardInterrupt:   # Ctrl-C reaches every rank; rank 0 saves and reports
         return 130

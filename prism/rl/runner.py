@@ -200,10 +200,14 @@ class PPOTrainer:
         """Rank 0: start ranks 1.. and hand them the checkpoint's states when resuming."""
         workers = Workers(worker_spec(self), self.cfg.processes, self.out)
         self.group = self.alg.group = workers.group
-        if self._rank_states:
+        try:
             for r, state in enumerate(self._rank_states, start=1):
                 self.group.send_object({"op": "load", "rank_state": state, "state_dict": self.model.state_dict(),
                                         "alg": self.alg.state_dict()}, r)
+        except BaseException:
+            workers.close(ok=False)
+            self.group = self.alg.group = None
+            raise
         return workers
 
     def serve(self) -> None:
