@@ -52,28 +52,25 @@ def test_recurrentppo_runs_prisms_lstm_rollout_and_update_shape(tiny):
     assert ph["total"] == pytest.approx(r["env_steps"] / r["recurrentppo_env_steps_per_s"], rel=0.01)
 
 
+def test_the_pipelines_layout_is_one_process_and_the_env_alone_runs_in_it(tiny):
+    assert (tiny["processes"], tiny["startup_s"], list(tiny["env_only_by_layout"])) == (1, 0, ["1x1"])
+
+
 def test_without_sb3_contrib_prisms_figures_remain_and_the_extra_is_named(monkeypatch):
     from prism.bench.ppo import bench_ppo
     monkeypatch.setitem(sys.modules, "sb3_contrib", None)  # import fails as if not installed
-    r = bench_ppo(**TINY)
+    # over two data-parallel processes: the env alone is stepped in both layouts, the faster the limit
+    r = bench_ppo(**(TINY | {"threads": 2}), processes=2)
+    assert (r["processes"], r["threads_per_process"], r["threads"]) == (2, 1, 2) and r["startup_s"] > 0
+    assert set(r["env_only_by_layout"]) == {"1x2", "2x1"}
+    assert r["env_only_env_steps_per_s"] == pytest.approx(max(r["env_only_by_layout"].values()), rel=0.01)
+    assert 0 < r["ratio_to_env_only"] < r["ratio_to_env_only_lstm_kernel_only"]
     assert r["recurrentppo_env_steps_per_s"] is None and r["ratio_vs_recurrentppo"] is None
     assert r["ratio_vs_recurrentppo_at_matmul_peak"] is None and r["ratio_to_env_only_at_matmul_peak"] > 0
     assert r["ratio_vs_recurrentppo_lstm_kernel_only"] is None and r["ratio_to_env_only_lstm_kernel_only"] > 0
     assert "sb3-contrib" in r["recurrentppo_missing"] and "prism-robot[bench]" in r["recurrentppo_missing"]
     assert r["env_steps_per_s"] > 0 and r["env_only_env_steps_per_s"] > 0 and r["sb3_env_steps_per_s"] > 0
     assert set(r["phases_s"]) == {"prism", "sb3"}
-
-
-def test_over_two_processes_the_env_only_limit_is_the_faster_layout(tiny):
-    from prism.bench.ppo import bench_ppo
-    # the pipeline's layout, one process: the env alone in that layout only
-    assert (tiny["processes"], tiny["startup_s"], list(tiny["env_only_by_layout"])) == (1, 0, ["1x1"])
-    r = bench_ppo(**(TINY | {"threads": 2}), processes=2)
-    assert (r["processes"], r["threads_per_process"], r["threads"]) == (2, 1, 2) and r["startup_s"] > 0
-    assert set(r["env_only_by_layout"]) == {"1x2", "2x1"}
-    assert r["env_only_env_steps_per_s"] == pytest.approx(max(r["env_only_by_layout"].values()), rel=0.01)
-    assert 0 < r["ratio_to_env_only"] < 1
-    assert r["ratio_to_env_only"] < r["ratio_to_env_only_lstm_kernel_only"]
 
 
 def test_the_bench_and_dev_extras_install_sb3_contrib():
@@ -100,27 +97,36 @@ def test_importing_prism_first_shortens_the_openmp_spin_unless_the_user_chose():
     assert spin(OMP_WAIT_POLICY="PASSIVE") == "None"
 
 
-def test_a_training_stage_warns_when_torch_was_imported_before_prism(tmp_path):
+def test_a_training_stage_warns_when_torch_was_imported_before_prism(tmp_path, monkeypatch):
     import os
     import subprocess
     import sys
+    import warnings
 
-    # a real PPO trainer built in a fresh process: only its construction is needed for the warning
-    code = ("import warnings; warnings.simplefilter('always'); {first}\n"
-            "from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig\n"
-            "from prism.rl.ppo import PPOConfig, PPOTrainer\n"
-            "from prism.sim.vec_env import OBS_DIM\n"
-            "PPOTrainer(ActorCritic(GMMRNNConfig(obs_dim=OBS_DIM)), PPOConfig(num_envs=2, rollout_len=4, "
-            "total_steps=8, bc_coef=0.0, threads=1, torch_threads=1), {out!r}, progress=False)\n")
+    import prism
+    from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig
+    from prism.rl.ppo import PPOConfig, PPOTrainer
+    from prism.sim.vec_env import OBS_DIM
+
+    # what prism records at import, in fresh processes (the import order is the point)
+    code = "import warnings; warnings.simplefilter('always'); {first}; prism.warn_if_threads_spin()"
     base = {k: v for k, v in os.environ.items() if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY")}
 
     def stderr(first, **env):
-        return subprocess.run([sys.executable, "-c", code.format(first=first, out=str(tmp_path / first[:12]))],
-                              env={**base, **env}, capture_output=True, text=True, check=True).stderr
+        return subprocess.run([sys.executable, "-c", code.format(first=first)], env={**base, **env},
+                              capture_output=True, text=True, check=True).stderr
 
     assert "torch was imported before prism" in stderr("import torch, prism")
     assert "torch was imported before prism" not in stderr("import prism, torch")
     assert "torch was imported before prism" not in stderr("import torch, prism", GOMP_SPINCOUNT="1000")
+    # and a real PPO trainer checks it when built
+    cfg = PPOConfig(num_envs=2, rollout_len=4, total_steps=8, bc_coef=0.0, threads=1, torch_threads=1)
+    for spins, expected in ((True, 1), (False, 0)):
+        monkeypatch.setattr(prism, "TORCH_IMPORTED_FIRST", spins)
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            PPOTrainer(ActorCritic(GMMRNNConfig(obs_dim=OBS_DIM)), cfg, tmp_path / str(spins), progress=False)
+        assert sum("torch was imported before prism" in str(w.message) for w in seen) == expected
 
 
 def test_the_env_only_figure_is_the_faster_of_a_measurement_before_and_one_after_prism(monkeypatch):

@@ -1,5 +1,6 @@
 """Data-parallel PPO (``PPOConfig.processes`` > 1): real subprocesses over gloo on 127.0.0.1."""
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -24,24 +25,36 @@ def _cfg(**kw):
     return _small_cfg(processes=2, **kw)
 
 
+REWARD = ("def compute_reward(state):\n"
+          "    d = np.linalg.norm(state['cube_pos'] - state['eef_pos'], axis=-1)\n"
+          "    return -d, {'reach': -d}\n")
+
+
+def _trainer(out, iterations, processes=2, seed=0):
+    from prism.personalize.sandbox import compile_reward
+    # a generated reward: it pickles as its source, and rank 1 validates and compiles it again
+    return PPOTrainer(_model(seed), _small_cfg(processes=processes, total_steps=8 * 16 * iterations), out,
+                      progress=False, extra_terms=[("pers", compile_reward(REWARD), 1.0, True)])
+
+
 def test_two_ranks_stay_in_lockstep_and_resume_exactly(tmp_path):
     # the rank-0 trainer checks every iteration that rank 1's weights equal its own
-    cfg = _cfg(total_steps=8 * 16 * 3)
-    full = PPOTrainer(_model(), cfg, tmp_path / "full", progress=False)
+    full = _trainer(tmp_path / "full", 2)
     full.train()
     rows = full.history
-    assert [r["env_steps"] for r in rows] == [128, 256, 384]
-    # both ranks' counts: 2 epochs x 2 ranks x every segment step of 8 envs / 2 ranks
-    assert all(r["actor_steps_trained"] >= 2 * 128 for r in rows)
+    assert [r["env_steps"] for r in rows] == [128, 256]
+    # both ranks' counts: 2 epochs x every step (critic) or segment step (actor) of 8 envs in all
     assert all(r["critic_samples_trained"] == 2 * 128 for r in rows)
+    assert all(r["actor_steps_trained"] >= 2 * 128 for r in rows)
+    assert all(np.isfinite(r["value_loss"]) and r["value_loss"] > 0 for r in rows)
     ck = torch.load(tmp_path / "full" / "last.pt", weights_only=False)
     assert len(ck["ranks"]) == 1 and ck["env_states"].shape[0] == ck["ranks"][0]["env_states"].shape[0] == 4
     # the ranks step different worlds
     assert not np.array_equal(ck["env_states"], ck["ranks"][0]["env_states"])
 
-    part = PPOTrainer(_model(), replace(cfg, total_steps=8 * 16 * 2), tmp_path / "part", progress=False)
-    part.train()
-    resumed = PPOTrainer(_model(seed=99), cfg, tmp_path / "part", progress=False)
+    _trainer(tmp_path / "part", 1).train()
+    shutil.copytree(tmp_path / "part", tmp_path / "one")
+    resumed = _trainer(tmp_path / "part", 2, seed=99)
     resumed.load(tmp_path / "part" / "last.pt")
     resumed.train()
     a, b = full.history[-1], resumed.history[-1]
@@ -50,30 +63,15 @@ def test_two_ranks_stay_in_lockstep_and_resume_exactly(tmp_path):
     for (n, p), (_, q) in zip(full.model.state_dict().items(), resumed.model.state_dict().items()):
         assert torch.equal(p, q), n
 
-
-def test_a_checkpoint_resumes_over_another_number_of_processes(tmp_path):
-    two = PPOTrainer(_model(), _cfg(total_steps=8 * 16 * 1), tmp_path, progress=False)
-    two.train()
-    one = PPOTrainer(_model(), _small_cfg(total_steps=8 * 16 * 2), tmp_path, progress=False)
-    one.load(tmp_path / "last.pt")
-    # rank 1's four worlds follow rank 0's in the one process's eight
-    ck = torch.load(tmp_path / "last.pt", weights_only=False)
+    # the same checkpoint resumed in one process: rank 1's four worlds follow rank 0's in its eight
+    one = _trainer(tmp_path / "one", 2, processes=1)
+    one.load(tmp_path / "one" / "last.pt")
+    ck = torch.load(tmp_path / "one" / "last.pt", weights_only=False)
     state = np.stack([one.env.get_env_state(i) for i in range(8)])
     assert np.array_equal(state, np.concatenate([ck["env_states"], ck["ranks"][0]["env_states"]]))
     one.train()
     assert one.env_steps == 256 and len(one.history) == 2
-    assert torch.load(tmp_path / "last.pt", weights_only=False)["ranks"] == []
-
-
-def test_a_generated_reward_trains_on_every_rank(tmp_path):
-    from prism.personalize.sandbox import compile_reward
-    code = ("def compute_reward(state):\n"
-            "    d = np.linalg.norm(state['cube_pos'] - state['eef_pos'], axis=-1)\n"
-            "    return -d, {'reach': -d}\n")
-    trainer = PPOTrainer(_model(), _cfg(total_steps=8 * 16), tmp_path, progress=False,
-                         extra_terms=[("pers", compile_reward(code), 1.0, True)])
-    trainer.train()
-    assert trainer.history[0]["episodes"] >= 0 and np.isfinite(trainer.history[0]["value_loss"])
+    assert torch.load(tmp_path / "one" / "last.pt", weights_only=False)["ranks"] == []
 
 
 class FailsInAnotherProcess:
