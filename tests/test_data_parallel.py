@@ -148,14 +148,15 @@ def test_killing_rank_0_ends_the_other_ranks(tmp_path):
         pid = int((out / "rank1.log").read_text().split("pid ")[1].split()[0])
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
-        deadline = time.time() + 60
-        while Path(f"/proc/{pid}").exists() and time.time() < deadline:
-            time.sleep(0.2)
+        # rank 1 is not this process's child: once it exits it is gone, or a zombie of its new parent
+        def state():
             try:
-                os.waitpid(pid, os.WNOHANG)
-            except ChildProcessError:
-                pass
-        state = Path(f"/proc/{pid}/stat").read_text().split()[2] if Path(f"/proc/{pid}").exists() else "gone"
-        assert state in ("gone", "Z"), f"rank 1 (pid {pid}) still running after rank 0 was killed"
+                return Path(f"/proc/{pid}/stat").read_text().split()[2]
+            except FileNotFoundError:
+                return "gone"
+        deadline = time.time() + 60
+        while state() not in ("gone", "Z") and time.time() < deadline:
+            time.sleep(0.2)
+        assert state() in ("gone", "Z"), f"rank 1 (pid {pid}) still running after rank 0 was killed"
     finally:
         proc.kill()

@@ -1,8 +1,11 @@
 """Data-parallel PPO: one training split over ``PPOConfig.processes`` processes on one machine.
 
 Why: truncated BPTT runs the LSTM step by step on small (segments x hidden) shapes, and PyTorch's
-intra-op threads and MuJoCo's rollout threads scale poorly there; on 2 cores, two processes with one
-thread each did 1.27-1.42x the PPO work of one process with two (docs/results.md, benchmarks).
+intra-op threads and MuJoCo's rollout threads scale poorly there; on 2 cores two independent
+processes with one thread each did 1.27-1.42x the PPO work of one process with two. One training
+split this way measured only 1.03-1.08x there (each rank waits for the other at every minibatch),
+less 4-6 s to start the ranks, so it is opt-in (``processes`` defaults to 1; docs/results.md,
+"Data-parallel PPO").
 
 How: rank 0 is the ``PPOTrainer`` the caller built. It starts ranks 1..P-1 as subprocesses, each a
 ``PPOTrainer`` over its own share of the envs (``num_envs / P``, seeded apart) with a copy of the
@@ -19,6 +22,7 @@ A rank that fails exits; the others' next collective fails, and rank 0 reports t
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle
 import subprocess
@@ -41,6 +45,7 @@ class Group:
 
     def __init__(self, store, rank: int, world: int):
         import torch.distributed as dist
+        # the store is kept with the group: on rank 0 it is the server every rank connected to
         self.store, self.rank, self.world = store, rank, world
         # returns once every rank has connected
         self.pg = dist.ProcessGroupGloo(store, rank, world, timedelta(seconds=TIMEOUT_S))
@@ -108,11 +113,9 @@ class Workers:
                                           str(store.port)], stdin=subprocess.PIPE, stdout=f,
                                          stderr=subprocess.STDOUT, env=env)
                 self.procs.append(p)
-                try:
+                with contextlib.suppress(BrokenPipeError):   # it died at once: the wait below says why
                     p.stdin.write(data)
                     p.stdin.close()
-                except BrokenPipeError:   # it died at once: the wait below reports why
-                    pass
             self._wait_until_ready(store)
             self.group = Group(store, 0, world)
         except BaseException:
