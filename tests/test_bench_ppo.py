@@ -9,9 +9,17 @@ TINY = dict(num_envs=16, threads=1, iterations=1, rollout_len=16, rnn_hidden=32,
 
 
 @pytest.fixture(scope="module")
-def tiny():
+def tiny(tmp_path_factory):
+    """The bench on a tiny budget, with the process's temporary directory pointed at a fresh one
+    (returned as ``tiny["_tempdir"]``) to see what the bench leaves there."""
+    import tempfile
+
     from prism.bench.ppo import bench_ppo
-    return bench_ppo(**TINY)
+    before, tempfile.tempdir = tempfile.tempdir, str(tmp_path_factory.mktemp("tempdir"))
+    try:
+        return bench_ppo(**TINY) | {"_tempdir": Path(tempfile.tempdir)}
+    finally:
+        tempfile.tempdir = before
 
 
 def test_recurrentppo_and_env_only_figures_sit_next_to_prism_and_sb3(tiny):
@@ -50,6 +58,11 @@ def test_recurrentppo_runs_prisms_lstm_rollout_and_update_shape(tiny):
     parts = ph["env_stepping"] + ph["policy_and_storage"] + ph["update"] + ph["other"]
     assert parts == pytest.approx(ph["total"], abs=0.01)
     assert ph["total"] == pytest.approx(r["env_steps"] / r["recurrentppo_env_steps_per_s"], rel=0.01)
+
+
+def test_the_sb3_learners_leave_no_log_folder_in_the_temporary_directory(tiny):
+    # SB3 makes an empty SB3-<date> folder there per learner unless it is given a logger
+    assert sorted(p.name for p in tiny["_tempdir"].iterdir() if p.name.startswith("SB3-")) == []
 
 
 def test_the_pipelines_layout_is_one_process_and_the_env_alone_runs_in_it(tiny):

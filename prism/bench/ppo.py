@@ -300,6 +300,9 @@ def _learn_timed(make_model, task: str, num_envs: int, threads: int, seed: int, 
     in ``collect_rollouts`` and in ``train`` (keyword arguments of :func:`_phases`)."""
     venv = _sb3_vec_env(BatchedEnv(task, num_envs, seed=seed, threads=threads))
     model = make_model(venv)
+    # a logger with no outputs: SB3's own default makes an empty SB3-<date> folder in the temp dir per run
+    from stable_baselines3.common.logger import Logger
+    model.set_logger(Logger(folder=None, output_formats=[]))
     times = {"collect_rollouts": 0.0, "train": 0.0}
 
     def timed(name):  # learn() looks the phase methods up on the instance
