@@ -16,7 +16,7 @@ from typing import Any
 from prism.errors import ConfigError
 from prism.il.config import ILConfig
 from prism.personalize.loop import PersonalizeConfig
-from prism.rl.config import PPOConfig
+from prism.rl.config import PPOConfig, thread_counts
 
 
 @dataclass(frozen=True)
@@ -233,7 +233,7 @@ def thread_settings(threads: int | None) -> dict:
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
         raise ConfigError(f"--threads must be a whole number >= 1, got {threads!r}")
     return {"il": {"train": {"num_threads": threads}},
-            "refine": {"ppo": {"threads": threads, "torch_threads": threads}},
+            "refine": {"ppo": thread_counts(threads)},
             "personalize": {"threads": threads}}
 
 

@@ -116,6 +116,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     sizes, to see what a smaller or larger policy costs; RecurrentPPO follows them, SB3's MLP does not.
     ``processes`` > 1 trains PRISM over that many data-parallel processes, ``threads`` split evenly."""
     from prism.policies.gmm_rnn import ActorCritic, GMMRNNConfig
+    from prism.rl.config import thread_counts
     from prism.rl.ppo import PPOConfig, PPOTrainer
 
     sizes: dict = {}
@@ -129,8 +130,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
     peak = matmul_peak_gflop_s(threads)  # and again after PRISM's run: on a noisy host, the best seen
     steps = num_envs * rollout_len * iterations
     processes = processes or 1
-    per = max(1, threads // processes)
-    layout = {"processes": processes, "threads": per, "torch_threads": per}
+    layout = {"processes": processes, **thread_counts(threads, processes)}
     cfg = PPOConfig(num_envs=num_envs, rollout_len=rollout_len, total_steps=steps, bc_coef=0.0,
                     critic_warmup_iters=0, eval_every=0, seed=seed, **layout)
     # the env alone before and after PRISM's run, the faster taken: on a host whose speed drifts, the

@@ -26,6 +26,7 @@ from prism.io import write_json_atomic
 from prism.personalize.executors import STARTUP_FAILURE_HINT
 from prism.personalize.reflection import build_reflection, subsample
 from prism.personalize.types import AuthorRequest, Checkpoint, Feedback
+from prism.rl.config import thread_counts
 
 DEFAULT_INSTRUCTION = ("Place the cube on the table at the marked spot instead of tossing it, "
                        "and keep it upright the whole time")
@@ -470,7 +471,7 @@ class PersonalizationLoop:
             ppo = dict(cfg.ppo)
             ppo.update(task=cfg.task, intent=dict(st["intent"]), total_steps=cfg.candidate_steps,
                        seed=cfg.seed + 1000 * st["completed"] + ci,
-                       threads=max(1, cfg.threads // cfg.workers), torch_threads=max(1, cfg.threads // cfg.workers))
+                       **thread_counts(cfg.threads, cfg.workers))
             jobs.append((ci, {
                 "code": code, "out_dir": str(cdir / "train"), "init_policy": st["base"]["policy"],
                 "fresh": fresh, "dataset": self.dataset, "ppo": ppo, "fitness_episodes": cfg.fitness_episodes,

@@ -59,3 +59,9 @@ class PPOConfig:
     @property
     def steps_per_iter(self) -> int:
         return self.num_envs * self.rollout_len
+
+
+def thread_counts(cores: int, processes: int = 1) -> dict:
+    """The ``threads`` and ``torch_threads`` of each of ``processes`` that share ``cores`` CPU threads."""
+    each = max(1, cores // processes)
+    return {"threads": each, "torch_threads": each}

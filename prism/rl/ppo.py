@@ -8,8 +8,9 @@ stop, both optimizers). In a data-parallel training (``PPOConfig.processes`` > 1
 each rank's update sees its own share of the rollout, and the gradients, KL and losses of every
 minibatch are averaged over the ranks before the step, so the ranks stay in lockstep. Rollout
 storage, GAE and segment views are in ``prism.rl.storage``; the runner that owns the env, collects
-rollouts, logs and checkpoints is ``prism.rl.runner.PPOTrainer`` (importable from here too). The refined policy is the imitation network itself (weights loaded)
-with an MLP critic attached, so the prior is preserved.
+rollouts, logs and checkpoints is ``prism.rl.runner.PPOTrainer`` (importable from here too). The
+refined policy is the imitation network itself (weights loaded) with an MLP critic attached, so the
+prior is preserved.
 """
 from __future__ import annotations
 
