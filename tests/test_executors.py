@@ -1,5 +1,12 @@
-"""Candidate executors: the local process pool (timeouts, crashes) and Ray against a local ray.init()."""
+"""Candidate executors: the local process pool (timeouts, crashes, Ctrl-C, the fork server) and Ray
+against a local ray.init()."""
 import json
+import multiprocessing as mp
+import os
+import signal
+import sys
+import threading
+import time
 
 import pytest
 
@@ -38,6 +45,39 @@ def test_local_executor_runs_reuses_and_times_out(tmp_path, policy):
     crash = LocalExecutor().run([job(tmp_path, policy, "crash", code="def compute_reward(state):\n    return 1/0\n")])
     assert crash[0]["status"] == "failed" and "ZeroDivisionError" in crash[0]["error"]
     assert json.loads((tmp_path / "crash" / "result.json").read_text())["status"] == "failed"
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="the fork server is the Linux start method here")
+def test_candidates_start_from_the_fork_server_with_pytorch_loaded(tmp_path, policy):
+    ex = LocalExecutor()
+    first, second = (ex.run([job(tmp_path, policy, name)])[0] for name in ("first", "second"))
+    assert first["status"] == second["status"] == "ok"
+    for r in (first, second):   # a spawned interpreter would import PyTorch itself
+        assert r["worker"]["preloaded"] is True and 0 <= r["worker"]["start_s"] < 60
+
+
+def test_ctrl_c_in_a_candidate_leaves_no_verdict_and_it_resumes(tmp_path, policy):
+    """An interrupted candidate is not recorded as failed: its next run continues from last.pt."""
+    out = tmp_path / "c"
+    long_job = job(tmp_path, policy, "c", total_steps=128 * 400)
+    results = []
+    runner = threading.Thread(target=lambda: results.extend(LocalExecutor(poll_s=0.05).run([long_job])))
+    runner.start()
+    deadline = time.time() + 120
+    while not (out / "last.pt").exists() and time.time() < deadline:
+        time.sleep(0.05)
+    assert (out / "last.pt").exists()
+    (worker,) = [p for p in mp.active_children() if "Fork" in type(p).__name__ or "Spawn" in type(p).__name__]
+    os.kill(worker.pid, signal.SIGINT)
+    runner.join(120)
+    assert results and results[0]["status"] == "failed" and "exit code 130" in results[0]["error"]
+    assert read_result(out) is None                 # nothing on disk says the reward failed
+    before = (out / "metrics.csv").read_text().splitlines()      # a header and one row per iteration
+    total = 128 * (len(before) + 1)
+    resumed = LocalExecutor().run([dict(long_job, ppo=dict(long_job["ppo"], total_steps=total))])
+    assert resumed[0]["status"] == "ok" and resumed[0]["env_steps"] == total
+    after = (out / "metrics.csv").read_text().splitlines()
+    assert after[:len(before)] == before and len(after) == len(before) + 2   # continued, not restarted
 
 
 def test_ray_executor_against_local_ray(tmp_path, policy):

@@ -1,14 +1,18 @@
 """Where reward candidates train: one worker process per candidate, behind one interface.
 
-``LocalExecutor`` runs up to ``workers`` candidates at once as spawned processes, each with its own
+``LocalExecutor`` runs up to ``workers`` candidates at once, each in a new process with its own
 wall-clock timeout and memory limit (the candidate's reward code runs inside that process, so a
-runaway reward only takes its own candidate down). ``RayExecutor`` submits the same job function as
-Ray tasks so a cluster can train all K candidates at once.
+runaway reward only takes its own candidate down). The processes are forked from a fork server that
+imported PyTorch, MuJoCo and the trainer once (:func:`worker_context`), so a candidate does not wait
+for a fresh interpreter to import them. ``RayExecutor`` submits the same job function as Ray tasks
+so a cluster can train all K candidates at once.
 """
 from __future__ import annotations
 
 import json
 import multiprocessing as mp
+import os
+import sys
 import time
 import traceback
 from pathlib import Path
@@ -22,6 +26,24 @@ STARTUP_FAILURE_HINT = ("the worker process failed while starting; a script that
                         "guard its entry point with `if __name__ == \"__main__\":` (workers are spawned)")
 
 
+# What the fork server imports before it forks candidates: each spawned interpreter spent 3-6 s on
+# these (docs/results.md), PyTorch's optimizers pulling in torch._dynamo the first time one is made.
+WORKER_PRELOAD = ("prism.personalize.executors", "prism.rl.refine", "prism.personalize.sandbox", "torch._dynamo")
+
+
+def worker_context() -> mp.context.BaseContext:
+    """The multiprocessing context candidates start in: a fork server with ``WORKER_PRELOAD``
+    imported, where the platform has one, else spawn. A forked child is a new process (its own
+    limits, nothing shared with the loop's process) with the modules already loaded. The server
+    starts with this process's environment on first use and lives as long as this process; the
+    children get the environment of the moment they are asked for (``_worker_entry``)."""
+    if "forkserver" not in mp.get_all_start_methods():
+        return mp.get_context("spawn")
+    ctx = mp.get_context("forkserver")
+    ctx.set_forkserver_preload(list(WORKER_PRELOAD))
+    return ctx
+
+
 def worker_death_message(what: str, exitcode) -> str:
     """Why a worker ended without a result, for the candidate's record and the author."""
     if exitcode == 1:
@@ -29,8 +51,9 @@ def worker_death_message(what: str, exitcode) -> str:
     return f"{what} died with exit code {exitcode} (killed by the memory limit or a signal?)"
 
 
-def train_candidate(job: dict) -> dict:
-    """Train one reward candidate (runs in a worker). Writes and returns its result dict."""
+def train_candidate(job: dict, worker: dict | None = None) -> dict:
+    """Train one reward candidate (runs in a worker). Writes and returns its result dict;
+    ``worker`` (how the worker process started) goes into it as given."""
     import torch
 
     from prism.personalize.sandbox import apply_limits, compile_reward
@@ -56,14 +79,25 @@ def train_candidate(job: dict) -> dict:
         "env_steps": summary["env_steps"], "wall_s": summary["wall_s"], "policy": summary["policy"],
         "term_curves": curves, "curve": summary["curve"],
     }
+    if worker is not None:
+        result["worker"] = worker
     _write_json(out / "result.json", result)
     return result
 
 
-def _worker_entry(job: dict) -> None:
+def _worker_entry(job: dict, environ: dict | None = None, started_at: float | None = None) -> None:
+    # seconds from the executor starting this process to here, and whether the fork server had
+    # PyTorch loaded for it (a spawned interpreter imports it now)
+    worker = {"start_s": None if started_at is None else round(time.time() - started_at, 3),
+              "preloaded": "torch" in sys.modules}
+    if environ is not None:     # the loop's environment now, not the fork server's at its start
+        os.environ.clear()
+        os.environ.update(environ)
     out = Path(job["out_dir"])
     try:
-        train_candidate(job)
+        train_candidate(job, worker)
+    except KeyboardInterrupt:   # Ctrl-C is no verdict on the reward: no result, so a resume trains on
+        raise SystemExit(130) from None     # from the candidate's last.pt
     except BaseException as exc:  # report why the candidate failed, never take the loop down
         _write_json(out / "result.json", {"status": "failed", "fitness": 0.0,
                                           "error": f"{type(exc).__name__}: {exc}",
@@ -88,7 +122,10 @@ class LocalExecutor:
         self.timeout_s = timeout_s
         self.poll_s = poll_s
         self.progress = progress
-        self._ctx = mp.get_context("spawn")
+        self._ctx = worker_context()
+        if self._ctx.get_start_method() == "forkserver":   # its imports overlap the loop's own start
+            from multiprocessing import forkserver
+            forkserver.ensure_running()
 
     def run(self, jobs: list[dict]) -> list[dict]:
         """Run jobs (dicts for train_candidate); finished ones (result.json present) are reused."""
@@ -105,7 +142,8 @@ class LocalExecutor:
             while pending or running:
                 while pending and len(running) < self.workers:
                     i = pending.pop(0)
-                    p = self._ctx.Process(target=_worker_entry, args=(jobs[i],), daemon=False)
+                    p = self._ctx.Process(target=_worker_entry, args=(jobs[i], dict(os.environ), time.time()),
+                                          daemon=False)
                     p.start()
                     running[i] = (p, time.monotonic())
                 for i, (p, t0) in list(running.items()):
