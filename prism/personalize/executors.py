@@ -21,9 +21,9 @@ from prism.errors import ConfigError, PersonalizeError
 from prism.io import write_json_atomic as _write_json
 
 
-# A spawned worker that exits with code 1 before reporting failed while starting up; the usual cause
+# A worker that exits with code 1 before reporting failed while starting up; the usual cause
 STARTUP_FAILURE_HINT = ("the worker process failed while starting; a script that runs personalization must "
-                        "guard its entry point with `if __name__ == \"__main__\":` (workers are spawned)")
+                        "guard its entry point with `if __name__ == \"__main__\":` (each worker imports it again)")
 
 
 # What the fork server imports before it forks candidates: each spawned interpreter spent 3-6 s on
