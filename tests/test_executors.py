@@ -1,12 +1,9 @@
 """Candidate executors: the local process pool (timeouts, crashes, Ctrl-C, the fork server) and Ray
 against a local ray.init()."""
 import json
-import multiprocessing as mp
-import os
 import signal
+import subprocess
 import sys
-import threading
-import time
 
 import pytest
 
@@ -56,20 +53,37 @@ def test_candidates_start_from_the_fork_server_with_pytorch_loaded(tmp_path, pol
         assert r["worker"]["preloaded"] is True and 0 <= r["worker"]["start_s"] < 60
 
 
+# Runs one long candidate through a LocalExecutor and sends its worker a SIGINT once it has saved
+# its first iteration. In a process of its own: SIGINT must not be ignored there (it is in a shell's
+# background job, and the workers inherit that), as under a terminal's Ctrl-C.
+INTERRUPT_ONE_CANDIDATE = """
+import json, os, signal, sys, threading, time
+import multiprocessing as mp
+from pathlib import Path
+from prism.personalize.executors import LocalExecutor
+job = json.loads(sys.argv[1])
+others = set(mp.active_children())
+results = []
+runner = threading.Thread(target=lambda: results.extend(LocalExecutor(poll_s=0.05).run([job])))
+runner.start()
+while not (Path(job["out_dir"]) / "last.pt").exists() and runner.is_alive():
+    time.sleep(0.05)
+for p in set(mp.active_children()) - others:
+    os.kill(p.pid, signal.SIGINT)
+runner.join()
+print(json.dumps(results))
+"""
+
+
 def test_ctrl_c_in_a_candidate_leaves_no_verdict_and_it_resumes(tmp_path, policy):
     """An interrupted candidate is not recorded as failed: its next run continues from last.pt."""
     out = tmp_path / "c"
     long_job = job(tmp_path, policy, "c", total_steps=128 * 400)
-    results = []
-    runner = threading.Thread(target=lambda: results.extend(LocalExecutor(poll_s=0.05).run([long_job])))
-    runner.start()
-    deadline = time.time() + 120
-    while not (out / "last.pt").exists() and time.time() < deadline:
-        time.sleep(0.05)
-    assert (out / "last.pt").exists()
-    (worker,) = [p for p in mp.active_children() if "Fork" in type(p).__name__ or "Spawn" in type(p).__name__]
-    os.kill(worker.pid, signal.SIGINT)
-    runner.join(120)
+    proc = subprocess.run([sys.executable, "-c", INTERRUPT_ONE_CANDIDATE, json.dumps(long_job)], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=600,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    results = json.loads(proc.stdout.strip().splitlines()[-1])
     assert results and results[0]["status"] == "failed" and "exit code 130" in results[0]["error"]
     assert read_result(out) is None                 # nothing on disk says the reward failed
     before = (out / "metrics.csv").read_text().splitlines()      # a header and one row per iteration
