@@ -71,8 +71,7 @@ def train_candidate(job: dict, worker: dict | None = None) -> dict:
                      resume=True, eval_episodes=job["fitness_episodes"], progress=job.get("progress", False),
                      extra_terms=[("pers", reward_fn, 1.0, True)], log_name=job.get("log_name", "candidate"))
     ev = summary["evaluation"]
-    import torch as _t
-    curves = _t.load(out / "last.pt", weights_only=False).get("term_curves", {})
+    curves = torch.load(out / "last.pt", weights_only=False).get("term_curves", {})
     result = {
         "status": "ok", "fitness": ev["success_rate"], "metrics": ev["metrics"],
         "failure_modes": ev["failure_modes"], "success_ci95": ev["success_ci95"],
