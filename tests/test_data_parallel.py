@@ -1,5 +1,6 @@
 """Data-parallel PPO (``PPOConfig.processes`` > 1): real subprocesses over gloo on 127.0.0.1."""
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -96,6 +97,27 @@ def test_a_rank_that_fails_is_reported_with_its_log(tmp_path, monkeypatch):
     assert not (tmp_path / "last.pt").exists()
 
 
+class NeedsProbe:
+    """A reward term that raises unless the environment variable ``PRISM_RANK_PROBE`` is "after"."""
+
+    def __call__(self, state):
+        if os.environ.get("PRISM_RANK_PROBE") != "after":
+            raise ValueError(f"PRISM_RANK_PROBE is {os.environ.get('PRISM_RANK_PROBE')!r} in pid {os.getpid()}")
+        return np.zeros(len(state["cube_pos"]))
+
+
+def test_ranks_fork_from_the_preloaded_server_with_rank_0s_environment_now(tmp_path, monkeypatch):
+    from prism.worker_processes import start_server, worker_context
+    monkeypatch.setenv("PRISM_RANK_PROBE", "before")
+    start_server(worker_context())      # the server keeps the environment it started with
+    monkeypatch.setenv("PRISM_RANK_PROBE", "after")
+    trainer = PPOTrainer(_model(), _cfg(total_steps=8 * 16), tmp_path, progress=False,
+                         extra_terms=[("probe", NeedsProbe(), 1.0, False)])
+    assert trainer.train()["iterations"] == 1
+    first = (tmp_path / "rank1.log").read_text().splitlines()[0]
+    assert first.startswith("data-parallel rank 1 of 2, pid ") and first.endswith("(PyTorch preloaded)"), first
+
+
 class LoadsOnlyHere:
     """A reward term that cannot be unpickled in another process: rank 1 fails while starting."""
 
@@ -145,7 +167,7 @@ def test_killing_rank_0_ends_the_other_ranks(tmp_path):
                             stdout=subprocess.PIPE, text=True)
     try:
         assert "iter 1/" in proc.stdout.readline()
-        pid = int((out / "rank1.log").read_text().split("pid ")[1].split()[0])
+        pid = int(re.search(r"pid (\d+)", (out / "rank1.log").read_text()).group(1))
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
         # rank 1 is not this process's child: once it exits it is gone, or a zombie of its new parent

@@ -2,15 +2,14 @@
 
 ``LocalExecutor`` runs up to ``workers`` candidates at once, each in a new process with its own
 wall-clock timeout and memory limit (the candidate's reward code runs inside that process, so a
-runaway reward only takes its own candidate down). The processes are forked from a fork server that
-imported PyTorch, MuJoCo and the trainer once (:func:`worker_context`), so a candidate does not wait
-for a fresh interpreter to import them. ``RayExecutor`` submits the same job function as Ray tasks
+runaway reward only takes its own candidate down). The processes are forked from the fork server of
+``prism.worker_processes``, so a candidate does not wait for a fresh interpreter to import PyTorch,
+MuJoCo and the trainer. ``RayExecutor`` submits the same job function as Ray tasks
 so a cluster can train all K candidates at once.
 """
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
 import os
 import sys
 import time
@@ -19,29 +18,12 @@ from pathlib import Path
 
 from prism.errors import ConfigError, PersonalizeError
 from prism.io import write_json_atomic as _write_json
+from prism.worker_processes import adopt_environment, start_server, worker_context
 
 
 # A worker that exits with code 1 before reporting failed while starting up; the usual cause
 STARTUP_FAILURE_HINT = ("the worker process failed while starting; a script that runs personalization must "
                         "guard its entry point with `if __name__ == \"__main__\":` (each worker imports it again)")
-
-
-# What the fork server imports before it forks candidates: each spawned interpreter spent 3-6 s on
-# these (docs/results.md), PyTorch's optimizers pulling in torch._dynamo the first time one is made.
-WORKER_PRELOAD = ("prism.personalize.executors", "prism.rl.refine", "prism.personalize.sandbox", "torch._dynamo")
-
-
-def worker_context() -> mp.context.BaseContext:
-    """The multiprocessing context candidates start in: a fork server with ``WORKER_PRELOAD``
-    imported, where the platform has one, else spawn. A forked child is a new process (its own
-    limits, nothing shared with the loop's process) with the modules already loaded. The server
-    starts with this process's environment on first use and lives as long as this process; the
-    children get the environment of the moment they are asked for (``_worker_entry``)."""
-    if "forkserver" not in mp.get_all_start_methods():
-        return mp.get_context("spawn")
-    ctx = mp.get_context("forkserver")
-    ctx.set_forkserver_preload(list(WORKER_PRELOAD))
-    return ctx
 
 
 def worker_death_message(what: str, exitcode) -> str:
@@ -89,9 +71,7 @@ def _worker_entry(job: dict, environ: dict | None = None, started_at: float | No
     # PyTorch loaded for it (a spawned interpreter imports it now)
     worker = {"start_s": None if started_at is None else round(time.time() - started_at, 3),
               "preloaded": "torch" in sys.modules}
-    if environ is not None:     # the loop's environment now, not the fork server's at its start
-        os.environ.clear()
-        os.environ.update(environ)
+    adopt_environment(environ)
     out = Path(job["out_dir"])
     try:
         train_candidate(job, worker)
@@ -122,9 +102,7 @@ class LocalExecutor:
         self.poll_s = poll_s
         self.progress = progress
         self._ctx = worker_context()
-        if self._ctx.get_start_method() == "forkserver":   # its imports overlap the loop's own start
-            from multiprocessing import forkserver
-            forkserver.ensure_running()
+        start_server(self._ctx)     # its imports overlap the loop's own start
 
     def run(self, jobs: list[dict]) -> list[dict]:
         """Run jobs (dicts for train_candidate); finished ones (result.json present) are reused."""

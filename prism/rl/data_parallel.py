@@ -4,11 +4,12 @@ Why: truncated BPTT runs the LSTM step by step on small (segments x hidden) shap
 intra-op threads and MuJoCo's rollout threads scale poorly there; on 2 cores two independent
 processes with one thread each did 1.27-1.42x the PPO work of one process with two. One training
 split this way measured only 1.03-1.08x there (each rank waits for the other at every minibatch),
-less 4-6 s to start the ranks, so it is opt-in (``processes`` defaults to 1; docs/results.md,
+less the ranks' start, so it is opt-in (``processes`` defaults to 1; docs/results.md,
 "Data-parallel PPO").
 
-How: rank 0 is the ``PPOTrainer`` the caller built. It starts ranks 1..P-1 as subprocesses, each a
-``PPOTrainer`` over its own share of the envs (``num_envs / P``, seeded apart) with a copy of the
+How: rank 0 is the ``PPOTrainer`` the caller built. It starts ranks 1..P-1 as worker processes
+(``prism.worker_processes``: forked from the fork server that has PyTorch and the trainer loaded),
+each a ``PPOTrainer`` over its own share of the envs (``num_envs / P``, seeded apart) with a copy of the
 same actor-critic, optimizers and demo buffer. In every minibatch each rank computes the gradient of
 its own share of the rollout; one all-reduce averages the gradients (and carries the minibatch's KL
 and losses), so every rank takes the same optimizer step and the weights stay identical without
@@ -22,10 +23,8 @@ A rank that fails exits; the others' next collective fails, and rank 0 reports t
 """
 from __future__ import annotations
 
-import contextlib
 import os
 import pickle
-import subprocess
 import sys
 import time
 from datetime import timedelta
@@ -34,6 +33,7 @@ from pathlib import Path
 import torch
 
 from prism.errors import RefineError
+from prism.worker_processes import adopt_environment, worker_context
 
 # how long a rank waits for the others in one collective: rank 0 evaluates between iterations
 # while the other ranks wait for their next command
@@ -102,20 +102,18 @@ class Workers:
     def __init__(self, spec: dict, world: int, log_dir: Path):
         self.world = world
         store = _store(0, world)        # rank 0 hosts it on a port the OS picks
-        self.procs: list[subprocess.Popen] = []
+        self.procs: list = []           # multiprocessing.Process of ranks 1..
         self.logs = [Path(log_dir) / f"rank{r}.log" for r in range(1, world)]
-        env = dict(os.environ, PYTHONUNBUFFERED="1")
+        ctx = worker_context()
+        # pickled here and loaded by the rank once its output goes to its log, so that a spec that
+        # cannot be loaded there is reported with the rank's log like any other failure
         data = pickle.dumps(spec, protocol=pickle.HIGHEST_PROTOCOL)
         try:
             for r, log in zip(range(1, world), self.logs):
-                with open(log, "wb") as f:
-                    p = subprocess.Popen([sys.executable, "-m", "prism.rl.data_parallel", str(r), str(world),
-                                          str(store.port)], stdin=subprocess.PIPE, stdout=f,
-                                         stderr=subprocess.STDOUT, env=env)
+                p = ctx.Process(target=_rank_entry, name=f"prism-rank{r}", daemon=False,
+                                args=(r, world, store.port, data, str(log), dict(os.environ), time.time()))
+                p.start()
                 self.procs.append(p)
-                with contextlib.suppress(BrokenPipeError):   # it died at once: the wait below says why
-                    p.stdin.write(data)
-                    p.stdin.close()
             self._wait_until_ready(store)
             self.group = Group(store, 0, world)
         except BaseException:
@@ -128,7 +126,7 @@ class Workers:
         deadline = time.monotonic() + TIMEOUT_S
         for r, p in enumerate(self.procs, start=1):
             while not store.check([f"ready{r}"]):
-                if p.poll() is not None:
+                if p.exitcode is not None:
                     raise self._exited(r, "it exited while starting")
                 if time.monotonic() > deadline:
                     raise RefineError(f"data-parallel rank {r} of {self.world} did not start in {TIMEOUT_S} s; "
@@ -139,7 +137,7 @@ class Workers:
         p, log = self.procs[r - 1], self.logs[r - 1]
         tail = log.read_text(errors="replace").strip().splitlines()[-12:] if log.exists() else []
         why = tail[-1] if tail else fallback
-        return RefineError(f"data-parallel rank {r} of {self.world} exited with code {p.returncode}: {why}; "
+        return RefineError(f"data-parallel rank {r} of {self.world} exited with code {p.exitcode}: {why}; "
                            f"the end of its log {log}:\n" + "\n".join(tail))
 
     def command(self, cmd: dict) -> None:
@@ -149,11 +147,9 @@ class Workers:
     def failure(self, exc: BaseException) -> RefineError | None:
         """When ``exc`` came from a rank that exited, the error to raise instead (with its log)."""
         for r, p in enumerate(self.procs, start=1):
-            try:
-                p.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                continue
-            return self._exited(r, f"{type(exc).__name__}: {exc}")
+            p.join(timeout=5)
+            if p.exitcode is not None:
+                return self._exited(r, f"{type(exc).__name__}: {exc}")
         return None
 
     def close(self, ok: bool) -> None:
@@ -161,11 +157,10 @@ class Workers:
         if ok:
             self.command({"op": "stop"})
         for p in self.procs:
-            try:
-                p.wait(timeout=30 if ok else 0.5)
-            except subprocess.TimeoutExpired:
+            p.join(timeout=30 if ok else 0.5)
+            if p.exitcode is None:
                 p.kill()
-                p.wait()
+                p.join()
 
 
 def worker_spec(trainer) -> dict:
@@ -174,12 +169,25 @@ def worker_spec(trainer) -> dict:
             "demo_dataset": trainer.demos, "extra_terms": trainer.extra_terms, "log_name": trainer.log_name}
 
 
-def _worker_main(rank: int, world: int, port: int) -> int:
-    print(f"data-parallel rank {rank} of {world}, pid {os.getpid()}", flush=True)
+def _rank_entry(rank: int, world: int, port: int, spec: bytes, log: str, environ: dict, started_at: float) -> None:
+    """A rank's process: its output to its log, rank 0's environment, then the training."""
+    start_s, preloaded = time.time() - started_at, "torch" in sys.modules
+    adopt_environment(environ)
+    fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+        os.dup2(fd, stream.fileno())
+    os.close(fd)
+    print(f"data-parallel rank {rank} of {world}, pid {os.getpid()}, up {start_s:.2f} s after rank 0 started it "
+          f"({'PyTorch preloaded' if preloaded else 'importing PyTorch'})", flush=True)
+    sys.exit(_serve_as_rank(rank, world, port, spec))
+
+
+def _serve_as_rank(rank: int, world: int, port: int, spec: bytes) -> int:
     from prism.rl.runner import PPOTrainer
     try:
         store = _store(port, world, host=False)
-        spec = pickle.loads(sys.stdin.buffer.read())
+        spec = pickle.loads(spec)
         trainer = PPOTrainer(spec["model"], spec["cfg"], spec["out_dir"], demo_dataset=spec["demo_dataset"],
                              extra_terms=spec["extra_terms"], progress=False, log_name=spec["log_name"], rank=rank)
         # ready once built: rank 0's Workers() returns when every rank can iterate
@@ -196,6 +204,3 @@ def _store(port: int, world: int, host: bool = True):
     return dist.TCPStore("127.0.0.1", port, world, is_master=host, timeout=timedelta(seconds=TIMEOUT_S),
                          wait_for_workers=False)
 
-
-if __name__ == "__main__":  # `python -m` imports the prism package first, which sets the OpenMP spin
-    sys.exit(_worker_main(int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])))

@@ -27,6 +27,7 @@ from prism.rl.data_parallel import Workers, rank_seed, worker_spec
 from prism.rl.ppo import PPO, PPOConfig
 from prism.rl.storage import RolloutStorage
 from prism.sim.vec_env import BatchedEnv
+from prism.worker_processes import start_server, worker_context
 
 
 def make_env(cfg: PPOConfig, rank: int = 0) -> BatchedEnv:
@@ -58,6 +59,8 @@ class PPOTrainer:
         self.out.mkdir(parents=True, exist_ok=True)
         check_layout(cfg)
         self.rank, self.group = rank, group
+        if cfg.processes > 1 and rank == 0:    # the ranks' fork server loads while this rank builds its env
+            start_server(worker_context())
         prism.warn_if_threads_spin()
         torch.set_num_threads(cfg.torch_threads)
         seed = rank_seed(cfg.seed, rank)
@@ -147,7 +150,7 @@ class PPOTrainer:
         t_start = time.perf_counter() - self.wall_s
         t_workers = time.perf_counter()
         workers = self._start_workers() if cfg.processes > 1 and self.iteration < n_iters else None
-        startup_s = time.perf_counter() - t_workers     # starting ranks 1.. (a subprocess each)
+        startup_s = time.perf_counter() - t_workers     # starting ranks 1.. (a worker process each)
         writer = _tb_writer(self.out)
         finished = False
         try:
