@@ -183,14 +183,15 @@ def _config_options(sp: PrismParser) -> None:
                     help="one setting over the preset and --config, e.g. refine.ppo.total_steps=200000; "
                          "repeatable (default: none)")
     sp.add_argument("--threads", type=_positive_int, metavar="N",
-                    help="CPU threads for every stage, over --config and --set; fewer leaves cores to "
-                         "another job (default: the settings', 2)")
+                    help="CPU threads each stage uses in all (data-parallel ranks and candidates trained at "
+                         "once share them), over --config and --set; fewer leaves cores to another job "
+                         "(default: the settings', 2)")
 
 
 def _resolved(a, preset: str = "default"):
     """The settings a command runs with: preset < --config < --set < --threads."""
-    from prism.config import resolve_config, thread_settings
-    return resolve_config(preset, a.config, a.sets, **thread_settings(a.threads))
+    from prism.config import resolve_config
+    return resolve_config(preset, a.config, a.sets, threads=a.threads)
 
 
 def _config_value(key: str):

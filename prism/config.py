@@ -206,9 +206,10 @@ def read_config_file(path: str | Path) -> dict:
 
 
 def resolve_config(preset: str = "default", config_file: str | Path | None = None,
-                   sets: list[str] | None = None, **flags) -> RunConfig:
+                   sets: list[str] | None = None, *, threads: int | None = None, **flags) -> RunConfig:
     """defaults < preset < ``config_file`` < ``sets`` (``--set``) < ``flags`` (named CLI flags as
-    nested mappings, e.g. ``seed=3``; None values are flags not given)."""
+    nested mappings, e.g. ``seed=3``; None values are flags not given) < ``threads`` (``--threads``,
+    see :func:`with_threads`)."""
     cfg = preset_config(preset)
     if config_file:
         data = read_config_file(config_file)
@@ -220,21 +221,23 @@ def resolve_config(preset: str = "default", config_file: str | Path | None = Non
     given = {k: v for k, v in flags.items() if v is not None}
     if given:
         cfg = override(cfg, given, where="command line")
-    return with_run_seed(cfg)
+    return with_run_seed(with_threads(cfg, threads))
 
 
-def thread_settings(threads: int | None) -> dict:
-    """``--threads N`` as settings: every stage's CPU threads (imitation, refinement, the
-    personalization candidates; their env stepping and evaluations follow). Thread counts change how
-    fast a stage runs, not what it trains (the same seeds, data and budgets; PPO's float sums can part
-    at the last bits after a few iterations), so a resumed run may change them. {} for None."""
+def with_threads(cfg: RunConfig, threads: int | None) -> RunConfig:
+    """``cfg`` with ``--threads N``: the CPU threads every stage uses in all (imitation, refinement,
+    the personalization candidates; their env stepping and evaluations follow). A refinement over
+    ``processes`` data-parallel ranks gives each rank its share; the candidates trained at once share
+    them likewise. Thread counts change how fast a stage runs, not what it trains (the same seeds,
+    data and budgets; PPO's float sums can part at the last bits after a few iterations), so a
+    resumed run may change them. ``cfg`` itself for None."""
     if threads is None:
-        return {}
+        return cfg
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
         raise ConfigError(f"--threads must be a whole number >= 1, got {threads!r}")
-    return {"il": {"train": {"num_threads": threads}},
-            "refine": {"ppo": thread_counts(threads)},
-            "personalize": {"threads": threads}}
+    return override(cfg, {"il": {"train": {"num_threads": threads}},
+                          "refine": {"ppo": thread_counts(threads, cfg.refine.ppo.processes)},
+                          "personalize": {"threads": threads}}, where="--threads")
 
 
 def to_dict(cfg: RunConfig) -> dict:
@@ -254,5 +257,5 @@ def describe(cfg: RunConfig) -> str:
 
 
 __all__ = ["RunConfig", "DemosStage", "AugmentStage", "ILStage", "RefineStage", "PRESETS", "preset_config",
-           "override", "parse_set", "read_config_file", "resolve_config", "thread_settings", "to_dict", "from_dict",
+           "override", "parse_set", "read_config_file", "resolve_config", "with_threads", "to_dict", "from_dict",
            "describe"]

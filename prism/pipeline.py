@@ -235,7 +235,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
     """The whole job. Its settings: the preset < ``config_file`` < ``sets`` (``--set k=v``) <
     ``seed``, ``augment`` and ``threads`` (prism.config); the resolved config is written to
     run_config.json, and ``resume`` reads it back from there (``threads`` may change on resume)."""
-    from prism.config import from_dict, override, thread_settings, to_dict
+    from prism.config import from_dict, to_dict, with_threads
     run = _run_dir(out, resume, preset)
     cfg_path = run / "run_config.json"
     if resume:
@@ -247,13 +247,12 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
                                 f"this is {RUN_FORMAT}); start a new run")
         preset = rc["preset"]
         cfg = from_dict(rc["config"], where=str(cfg_path))
-        if threads is not None:
-            cfg = override(cfg, thread_settings(threads), where="--threads")
+        cfg = with_threads(cfg, threads)
         feedback, llm, instruction = rc.get("feedback", feedback), rc.get("llm", llm), rc.get("instruction")
     else:
         cfg = resolve_config(preset, config_file, sets, seed=seed,
                              augment=None if augment is None else {"enabled": bool(augment)},
-                             **thread_settings(threads))
+                             threads=threads)
         if run.exists() and any(run.iterdir()) and not force:
             raise PipelineError(f"{run} already exists: use --resume {run} to continue it, or --force to start over")
         if run.exists() and force:

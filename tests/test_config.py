@@ -140,15 +140,18 @@ def test_every_setting_has_a_flag_with_its_default():
 def test_threads_sets_every_stage(tmp_path, capsys, tiny_policy):
     """--threads N is one setting over all stages (and over --set); a resumed run may change it."""
     from prism.cli import main
-    from prism.config import thread_settings
+    from prism.config import with_threads
     from prism.personalize.loop import PersonalizationLoop, PersonalizeConfig
     from prism.personalize.offline_author import OfflineAuthor
-    cfg = resolve_config("quick", None, ["refine.ppo.threads=2"], **thread_settings(1))
+    cfg = resolve_config("quick", None, ["refine.ppo.threads=2"], threads=1)
     assert (cfg.il.train.num_threads, cfg.refine.ppo.threads, cfg.refine.ppo.torch_threads,
             cfg.personalize.threads) == (1, 1, 1, 1)
-    assert thread_settings(None) == {}
+    assert with_threads(cfg, None) is cfg
     with pytest.raises(ConfigError, match="--threads"):
-        thread_settings(0)
+        with_threads(cfg, 0)
+    # --threads is the stage's total: a data-parallel refinement gives each rank its share
+    cfg = resolve_config("quick", None, ["refine.ppo.processes=2"], threads=4)
+    assert (cfg.il.train.num_threads, cfg.refine.ppo.threads, cfg.refine.ppo.torch_threads) == (4, 2, 2)
     assert main(["config", "--preset", "quick", "--threads", "1", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["personalize"]["threads"] == 1
     # candidates trained at once share the threads
@@ -160,3 +163,7 @@ def test_threads_sets_every_stage(tmp_path, capsys, tiny_policy):
                                              intent=loop.state["intent"])).candidates[0].code
     _, jobs = loop._validate([code], tmp_path)
     assert jobs[0][1]["ppo"]["threads"] == jobs[0][1]["threads"] == 2
+    # ... and so do each candidate's data-parallel ranks
+    loop.cfg.ppo = dict(loop.cfg.ppo, processes=2)
+    _, jobs = loop._validate([code], tmp_path)
+    assert jobs[0][1]["ppo"]["threads"] == jobs[0][1]["threads"] == 1

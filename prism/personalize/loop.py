@@ -469,9 +469,10 @@ class PersonalizationLoop:
                 continue
             fresh = self.cfg.mode == "eureka-only" and st["base"]["policy"] is None
             ppo = dict(cfg.ppo)
+            # the candidates trained at once, and each one's data-parallel ranks, share cfg.threads
             ppo.update(task=cfg.task, intent=dict(st["intent"]), total_steps=cfg.candidate_steps,
                        seed=cfg.seed + 1000 * st["completed"] + ci,
-                       **thread_counts(cfg.threads, cfg.workers))
+                       **thread_counts(cfg.threads, cfg.workers * ppo.get("processes", 1)))
             jobs.append((ci, {
                 "code": code, "out_dir": str(cdir / "train"), "init_policy": st["base"]["policy"],
                 "fresh": fresh, "dataset": self.dataset, "ppo": ppo, "fitness_episodes": cfg.fitness_episodes,
