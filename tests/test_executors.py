@@ -53,6 +53,14 @@ def test_candidates_start_from_the_fork_server_with_pytorch_loaded(tmp_path, pol
         assert r["worker"]["preloaded"] is True and 0 <= r["worker"]["start_s"] < 60
 
 
+@pytest.mark.skipif(sys.platform != "linux", reason="the fork server is the Linux start method here")
+def test_a_candidate_trains_data_parallel_with_its_ranks_forked_inside_it(tmp_path, policy):
+    # the candidate is itself a fork of the server; its rank 1 comes from a server the candidate starts
+    res = LocalExecutor().run([job(tmp_path, policy, "dp", processes=2, total_steps=256)])[0]
+    assert res["status"] == "ok" and res["env_steps"] == 256, res.get("error")
+    assert (tmp_path / "dp" / "rank1.log").read_text().startswith("data-parallel rank 1 of 2, pid ")
+
+
 # Runs one long candidate through a LocalExecutor and sends its worker a SIGINT once it has saved
 # its first iteration. In a process of its own: SIGINT must not be ignored there (it is in a shell's
 # background job, and the workers inherit that), as under a terminal's Ctrl-C.
