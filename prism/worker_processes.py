@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import sys
+import time
 
 # What the fork server imports before it forks a worker; PyTorch's optimizers pull in torch._dynamo
 # the first time one is made.
@@ -21,7 +23,7 @@ def worker_context() -> mp.context.BaseContext:
     """The multiprocessing context workers start in: a fork server with ``PRELOAD`` imported, where
     the platform has one, else spawn. The server starts with this process's environment on first
     use and lives as long as this process; a worker takes the environment of the moment it is
-    started (:func:`adopt_environment`)."""
+    started (:func:`start_worker`)."""
     if "forkserver" not in mp.get_all_start_methods():
         return mp.get_context("spawn")
     ctx = mp.get_context("forkserver")
@@ -36,9 +38,19 @@ def start_server(ctx: mp.context.BaseContext) -> None:
         forkserver.ensure_running()
 
 
-def adopt_environment(environ: dict | None) -> None:
-    """In a worker: the environment its parent had when it started the worker, not the fork
-    server's from the server's own start."""
-    if environ is not None:
-        os.environ.clear()
-        os.environ.update(environ)
+def start_worker(ctx: mp.context.BaseContext, target, *args, name: str | None = None) -> mp.process.BaseProcess:
+    """Start ``target(*args, started)`` in a new worker process of ``ctx`` and return the process.
+    In the worker, ``os.environ`` is this process's environment now (not the fork server's from its
+    start), and ``started`` says how the worker came up: ``start_s``, the seconds from this call to
+    the worker running, and ``preloaded``, whether PyTorch was already loaded there (a spawned
+    interpreter imports it itself)."""
+    p = ctx.Process(target=_run_worker, args=(target, args, dict(os.environ), time.time()), name=name, daemon=False)
+    p.start()
+    return p
+
+
+def _run_worker(target, args: tuple, environ: dict, started_at: float) -> None:
+    started = {"start_s": round(time.time() - started_at, 3), "preloaded": "torch" in sys.modules}
+    os.environ.clear()
+    os.environ.update(environ)
+    target(*args, started)

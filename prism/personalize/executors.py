@@ -10,15 +10,13 @@ so a cluster can train all K candidates at once.
 from __future__ import annotations
 
 import json
-import os
-import sys
 import time
 import traceback
 from pathlib import Path
 
 from prism.errors import ConfigError, PersonalizeError
 from prism.io import write_json_atomic as _write_json
-from prism.worker_processes import adopt_environment, start_server, worker_context
+from prism.worker_processes import start_server, start_worker, worker_context
 
 
 # A worker that exits with code 1 before reporting failed while starting up; the usual cause
@@ -66,15 +64,10 @@ def train_candidate(job: dict, worker: dict | None = None) -> dict:
     return result
 
 
-def _worker_entry(job: dict, environ: dict | None = None, started_at: float | None = None) -> None:
-    # seconds from the executor starting this process to here, and whether the fork server had
-    # PyTorch loaded for it (a spawned interpreter imports it now)
-    worker = {"start_s": None if started_at is None else round(time.time() - started_at, 3),
-              "preloaded": "torch" in sys.modules}
-    adopt_environment(environ)
+def _worker_entry(job: dict, started: dict) -> None:
     out = Path(job["out_dir"])
     try:
-        train_candidate(job, worker)
+        train_candidate(job, started)
     except KeyboardInterrupt:   # Ctrl-C is no verdict on the reward: no result, so a resume trains on
         raise SystemExit(130) from None     # from the candidate's last.pt
     except BaseException as exc:  # report why the candidate failed, never take the loop down
@@ -119,10 +112,7 @@ class LocalExecutor:
             while pending or running:
                 while pending and len(running) < self.workers:
                     i = pending.pop(0)
-                    p = self._ctx.Process(target=_worker_entry, args=(jobs[i], dict(os.environ), time.time()),
-                                          daemon=False)
-                    p.start()
-                    running[i] = (p, time.monotonic())
+                    running[i] = (start_worker(self._ctx, _worker_entry, jobs[i]), time.monotonic())
                 for i, (p, t0) in list(running.items()):
                     if not p.is_alive():
                         p.join()

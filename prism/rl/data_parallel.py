@@ -33,7 +33,7 @@ from pathlib import Path
 import torch
 
 from prism.errors import RefineError
-from prism.worker_processes import adopt_environment, worker_context
+from prism.worker_processes import start_worker, worker_context
 
 # how long a rank waits for the others in one collective: rank 0 evaluates between iterations
 # while the other ranks wait for their next command
@@ -110,10 +110,8 @@ class Workers:
         data = pickle.dumps(spec, protocol=pickle.HIGHEST_PROTOCOL)
         try:
             for r, log in zip(range(1, world), self.logs):
-                p = ctx.Process(target=_rank_entry, name=f"prism-rank{r}", daemon=False,
-                                args=(r, world, store.port, data, str(log), dict(os.environ), time.time()))
-                p.start()
-                self.procs.append(p)
+                self.procs.append(start_worker(ctx, _rank_entry, r, world, store.port, data, str(log),
+                                               name=f"prism-rank{r}"))
             self._wait_until_ready(store)
             self.group = Group(store, 0, world)
         except BaseException:
@@ -169,17 +167,15 @@ def worker_spec(trainer) -> dict:
             "demo_dataset": trainer.demos, "extra_terms": trainer.extra_terms, "log_name": trainer.log_name}
 
 
-def _rank_entry(rank: int, world: int, port: int, spec: bytes, log: str, environ: dict, started_at: float) -> None:
-    """A rank's process: its output to its log, rank 0's environment, then the training."""
-    start_s, preloaded = time.time() - started_at, "torch" in sys.modules
-    adopt_environment(environ)
+def _rank_entry(rank: int, world: int, port: int, spec: bytes, log: str, started: dict) -> None:
+    """A rank's process: its output to its log, then the training."""
     fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
     for stream in (sys.stdout, sys.stderr):
         stream.flush()
         os.dup2(fd, stream.fileno())
     os.close(fd)
-    print(f"data-parallel rank {rank} of {world}, pid {os.getpid()}, up {start_s:.2f} s after rank 0 started it "
-          f"({'PyTorch preloaded' if preloaded else 'importing PyTorch'})", flush=True)
+    print(f"data-parallel rank {rank} of {world}, pid {os.getpid()}, up {started['start_s']:.2f} s after rank 0 "
+          f"started it ({'PyTorch preloaded' if started['preloaded'] else 'importing PyTorch'})", flush=True)
     sys.exit(_serve_as_rank(rank, world, port, spec))
 
 
