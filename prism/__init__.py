@@ -1,6 +1,11 @@
 """PRISM: personalized refinement of imitation skills for manipulation via human instructions."""
 import os
 import sys
+import time
+
+# When this process began importing PRISM (a perf_counter reading): `prism run` counts its start-up
+# (the command line's imports, the config, the run directory) in the wall time it reports.
+IMPORT_STARTED = time.perf_counter()
 
 # Headless offscreen rendering through EGL (Mesa) unless the user chose another GL backend.
 # It must be set before mujoco is first imported anywhere; a script that imported mujoco first has

@@ -219,7 +219,7 @@ def cmd_run(a) -> int:
                      model=a.model, seed=a.seed, force=a.force, augment=a.augment,
                      feedback_file=a.feedback_file, instruction=a.instruction,
                      feedback_timeout=a.feedback_timeout, config_file=a.config, sets=a.sets,
-                     threads=a.threads)
+                     threads=a.threads, started_at=prism.IMPORT_STARTED)
     print(json.dumps({k: s.get(k) for k in ("run_dir", "total_wall_s")}, indent=2))
     return 0
 

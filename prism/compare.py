@@ -134,7 +134,7 @@ def compare_table(per_seed: list[dict]) -> dict:
 
 
 def _stage_order(k: str) -> int:
-    order = ["demos", "augment", "il", "refine", "hybrid", "auto", "eureka-only"]
+    order = ["startup", "demos", "augment", "il", "refine", "hybrid", "auto", "eureka-only"]
     return order.index(k) if k in order else len(order)
 
 

@@ -231,10 +231,16 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
                  feedback: str = "simulated", llm: str = "offline", model: str | None = None, seed: int | None = None,
                  force: bool = False, augment: bool | None = None, feedback_file=None, instruction=None,
                  feedback_timeout: float | None = None, progress: bool = True, config_file=None,
-                 sets: list[str] | None = None, threads: int | None = None) -> dict:
+                 sets: list[str] | None = None, threads: int | None = None,
+                 started_at: float | None = None) -> dict:
     """The whole job. Its settings: the preset < ``config_file`` < ``sets`` (``--set k=v``) <
     ``seed``, ``augment`` and ``threads`` (prism.config); the resolved config is written to
-    run_config.json, and ``resume`` reads it back from there (``threads`` may change on resume)."""
+    run_config.json, and ``resume`` reads it back from there (``threads`` may change on resume).
+
+    ``started_at`` (a ``time.perf_counter()`` reading) is when the user's command began; the CLI
+    passes ``prism.IMPORT_STARTED``. The time from it to the first stage is the summary's
+    ``startup`` (this invocation's), counted in ``total_wall_s`` with every stage's wait and the
+    videos and report, so that ``total_wall_s`` is what the user waited."""
     from prism.config import from_dict, to_dict, with_threads
     run = _run_dir(out, resume, preset)
     cfg_path = run / "run_config.json"
@@ -263,8 +269,11 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
               "created": datetime.now().isoformat(timespec="seconds"), "config": to_dict(cfg)}
         _write_json(cfg_path, rc)
     seed, augment = cfg.seed, cfg.augment.enabled
-    stage_times: dict[str, float] = {}
     t_total = time.perf_counter()
+    t_invocation = t_total if started_at is None else min(started_at, t_total)
+    # this invocation's start-up first; the stages' times come from their markers (whichever
+    # invocation ran them), then the videos and the report
+    stage_times: dict[str, float] = {} if started_at is None else {"startup": round(t_total - t_invocation, 2)}
     progress_line = StageProgress(STAGES if augment else tuple(s for s in STAGES if s != "augment"), progress)
 
     def stage(name: str, fn):
@@ -332,7 +341,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
             "intent", "intent_described", "intent_metrics", "intent_edits", "unmapped",
             "best_code_path", "llm_tokens", "metrics_per_iteration")},
         "stage_wall_s": stage_times, "total_wall_s": round(sum(stage_times.values()), 2),
-        "this_invocation_wall_s": round(time.perf_counter() - t_total, 2),
+        "this_invocation_wall_s": round(time.perf_counter() - t_invocation, 2),
         "versions": _versions(), "paper": {"il": 0.212, "refine": 0.98, "personalize": 0.968},
     }
     _write_json(run / "summary.json", summary)
@@ -346,7 +355,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
     # the post-stage work is part of what the user waits for: counted, and the report says so
     stage_times["videos_report"] = round(time.perf_counter() - t_post, 2)
     summary["total_wall_s"] = round(sum(stage_times.values()), 2)
-    summary["this_invocation_wall_s"] = round(time.perf_counter() - t_total, 2)
+    summary["this_invocation_wall_s"] = round(time.perf_counter() - t_invocation, 2)
     _write_json(run / "summary.json", summary)
     html_path, md_path = write_report(run)
     if progress:

@@ -39,11 +39,13 @@ def quick_run(tmp_path_factory):
     assert proc.returncode == 130, out[-3000:]
     assert "--resume" in out
     il_mtime = marker.stat().st_mtime_ns
+    t0 = time.perf_counter()
     res = prism("run", "--resume", str(run))
+    resume_waited_s = time.perf_counter() - t0
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     assert "il already complete, skipped" in res.stdout
     assert marker.stat().st_mtime_ns == il_mtime
-    return run, res.stdout
+    return run, resume_waited_s
 
 
 def test_quick_run_summary_and_outputs(quick_run):
@@ -70,6 +72,22 @@ def test_quick_run_summary_and_outputs(quick_run):
     html = (run / "report.html").read_text()
     assert "<video" in html and "data:image/png;base64" in html and "Final reward code" in html
     assert (run / "report.md").read_text().startswith("# PRISM run")
+
+
+def test_total_wall_time_is_what_the_user_waited(quick_run):
+    """The summary's split covers the command from its start-up to the report written: it sums to
+    ``total_wall_s``, and the resumed invocation's own time is the wait its caller measured, less
+    only the interpreter's start before PRISM is imported and the process's exit."""
+    run, resume_waited_s = quick_run
+    s = json.loads((run / "summary.json").read_text())
+    split = s["stage_wall_s"]
+    assert list(split) == ["startup", "demos", "augment", "il", "refine", "personalize", "videos_report"]
+    assert all(v > 0 for v in split.values()), split
+    assert s["total_wall_s"] == pytest.approx(sum(split.values()), abs=0.02)
+    # the resumed invocation ran its start-up, refine, personalize and the report (demos to il were skipped)
+    ran_here = sum(split[k] for k in ("startup", "refine", "personalize", "videos_report"))
+    assert ran_here <= s["this_invocation_wall_s"] + 0.05
+    assert resume_waited_s - 3.0 <= s["this_invocation_wall_s"] <= resume_waited_s, (s, resume_waited_s)
 
 
 def test_resume_inside_personalization(quick_run):
