@@ -270,7 +270,7 @@ def run_pipeline(preset: str = "default", out: str | None = None, resume: str | 
         _write_json(cfg_path, rc)
     seed, augment = cfg.seed, cfg.augment.enabled
     t_total = time.perf_counter()
-    t_invocation = t_total if started_at is None else min(started_at, t_total)
+    t_invocation = t_total if started_at is None else started_at
     # this invocation's start-up first; the stages' times come from their markers (whichever
     # invocation ran them), then the videos and the report
     stage_times: dict[str, float] = {} if started_at is None else {"startup": round(t_total - t_invocation, 2)}
