@@ -80,8 +80,8 @@ def evaluate_policy(policy, task, episodes: int = 500, seed: int = 10_000, max_e
         finished = np.zeros(n, bool)
         for _ in range(env.horizon):
             a = runner.act(obs)
-            a[finished] = 0.0
-            obs, _, _, _, info = env.step(a)
+            # a finished world is not stepped again: its episode is counted, so it would only cost
+            obs, _, _, _, info = env.step(a, active=~finished)
             if "episode" in info:
                 rows = info["final_rows"]
                 new = ~finished[rows]

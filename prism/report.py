@@ -53,9 +53,7 @@ def record_policy_videos(policy, task: str, out_dir: str | Path, seed: int = 0, 
     finished = np.zeros(num_envs, bool)
     success = np.zeros(num_envs, bool)
     for _ in range(env.horizon):
-        a = act(obs)
-        a[finished] = 0.0
-        obs, _, _, _, info = env.step(a)
+        obs, _, _, _, info = env.step(act(obs), active=~finished)   # a finished world stays as it ended
         for i in np.flatnonzero(~finished):
             snaps[i].append(snapshot(env, i))
         if "episode" in info:

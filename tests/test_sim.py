@@ -279,3 +279,66 @@ def test_the_expert_closes_on_faces_not_across_a_diagonal():
     assert np.median(start) > math.radians(10)                # cubes start at any yaw
     assert np.isfinite(at_contact).mean() > 0.9
     assert np.nanpercentile(at_contact, 95) < math.radians(2), np.degrees(np.nanpercentile(at_contact, 95))
+
+
+def _with_components(s):
+    return s["cube_height"], {"height": s["cube_height"], "contacts": s["finger_contacts"]}
+
+
+@pytest.mark.parametrize("frozen_from", [0, 4])
+def test_worlds_left_out_of_a_step_stay_as_they_were_and_the_others_step_as_in_a_full_step(frozen_from):
+    n = 5
+    envs = []
+    for _ in range(2):
+        env = BatchedEnv("PickToss", n, seed=2, threads=2, autoreset=False)
+        env.reward_manager.add_term("pers", _with_components, 1.0, has_components=True)
+        obs, _ = env.reset(seed=2)
+        envs.append(env)
+    full, part = envs
+    active = np.array([True, False, True, False, True])
+    rng = np.random.default_rng(5)
+    for t in range(30):
+        a = rng.uniform(-1, 1, (n, 7))
+        ref = full.step(a)
+        mask = active if t >= frozen_from else np.ones(n, bool)
+        if t == frozen_from:
+            held_obs = obs.copy()
+            held_states = [part.get_env_state(i) for i in (1, 3)]
+            held_sums = {k: v.copy() for k, v in part.reward_manager._episode_sums.items()}
+        obs, rew, term, trunc, info = part.step(a, active=mask)
+        rows = np.flatnonzero(mask)
+        for got, want in zip((obs, rew, term, trunc), ref[:4]):
+            np.testing.assert_array_equal(got[rows], want[rows])
+        for k, v in info["reward_terms"].items():
+            np.testing.assert_array_equal(v[rows], ref[4]["reward_terms"][k][rows])
+        if t >= frozen_from:
+            np.testing.assert_array_equal(obs[~mask], held_obs[~mask])
+            assert not rew[~mask].any() and not (term | trunc)[~mask].any()
+            assert not info["done"][~mask].any()
+    for i, held in zip((1, 3), held_states):
+        np.testing.assert_array_equal(part.get_env_state(i), held)
+    sums, ref_sums = part.reward_manager.pop_episode_sums(np.arange(n)), full.reward_manager.pop_episode_sums(np.arange(n))
+    assert {"pers", "pers/height", "pers/contacts"} <= set(sums)
+    for k in sums:
+        np.testing.assert_array_equal(sums[k][active], ref_sums[k][active])
+        np.testing.assert_array_equal(sums[k][~active], held_sums.get(k, np.zeros(n))[~active])
+    before = part._phys.copy()
+    obs, rew, term, trunc, info = part.step(np.zeros((n, 7)), active=np.zeros(n, bool))
+    np.testing.assert_array_equal(part._phys, before)
+    np.testing.assert_array_equal(obs, part._obs_from_state(part.state))
+    assert not (rew.any() or term.any() or trunc.any() or info["done"].any())
+    for bad in (np.ones(n, int), np.ones(n + 1, bool)):
+        with pytest.raises(ValueError, match="active must be a bool array of shape \\(5,\\)"):
+            part.step(np.zeros((n, 7)), active=bad)
+    np.testing.assert_array_equal(part._phys, before)   # nothing stepped
+
+
+def test_expert_episodes_are_the_same_when_finished_worlds_are_not_stepped(monkeypatch):
+    frozen = run_expert("PickToss", num_envs=6, seed=1, threads=2)
+    assert frozen["length"].min() < frozen["length"].max()   # worlds finished at different steps
+    step = BatchedEnv.step
+    monkeypatch.setattr(BatchedEnv, "step", lambda self, a, active=None: step(self, a))   # every world, every step
+    stepped = run_expert("PickToss", num_envs=6, seed=1, threads=2)
+    assert sorted(frozen) == sorted(stepped)
+    for k in frozen:
+        np.testing.assert_array_equal(frozen[k], stepped[k])

@@ -55,34 +55,45 @@ class RewardManager:
         """The active terms as text (what the reward author is told about r_base + r_aux)."""
         return "\n".join(f"- {t.name} (weight {t.weight:g}): {t.doc or 'no description'}" for t in self.terms)
 
-    def compute(self, state: dict) -> np.ndarray:
-        total = np.zeros(self.num_envs)
+    def compute(self, state: dict, rows: np.ndarray | None = None) -> np.ndarray:
+        """The total reward of every env, or of the envs ``rows`` when ``state`` holds only theirs
+        (their episode sums grow; the others' do not, and ``last_values`` is 0 for them)."""
+        n = self.num_envs if rows is None else len(rows)
+        total = np.zeros(n)
         values: dict[str, np.ndarray] = {}
         for t in self.terms:
             out = t.func(state)
             comps = {}
             if t.has_components:
                 out, comps = out
-            v = self._as_term_array(t.name, out)
+            v = self._as_term_array(t.name, out, n, rows)
             weighted = t.weight * v
             values[t.name] = weighted
             for cname, cval in comps.items():
-                values[f"{t.name}/{cname}"] = t.weight * self._as_term_array(f"{t.name}/{cname}", cval)
+                values[f"{t.name}/{cname}"] = t.weight * self._as_term_array(f"{t.name}/{cname}", cval, n, rows)
             total += weighted
-        for k, v in values.items():
-            self._episode_sums[k] = self._episode_sums.get(k, np.zeros(self.num_envs)) + v
+        if rows is None:
+            for k, v in values.items():
+                self._episode_sums[k] = self._episode_sums.get(k, np.zeros(self.num_envs)) + v
+        else:
+            for k, v in values.items():
+                full = np.zeros(self.num_envs)
+                full[rows] = v
+                self._episode_sums[k] = self._episode_sums.get(k, np.zeros(self.num_envs)) + full
+                values[k] = full
         self.last_values = values
         return total
 
-    def _as_term_array(self, name: str, out) -> np.ndarray:
+    def _as_term_array(self, name: str, out, n: int, rows=None) -> np.ndarray:
         v = np.asarray(out, dtype=np.float64)
         if v.ndim == 0:
-            v = np.full(self.num_envs, float(v))
-        if v.shape != (self.num_envs,):
-            raise RewardError(f"reward term '{name}' returned shape {v.shape}, expected ({self.num_envs},)")
+            v = np.full(n, float(v))
+        if v.shape != (n,):
+            raise RewardError(f"reward term '{name}' returned shape {v.shape}, expected ({n},)")
         if not np.all(np.isfinite(v)):
+            bad = np.flatnonzero(~np.isfinite(v))
             raise RewardError(f"reward term '{name}' returned NaN or inf for envs "
-                              f"{np.flatnonzero(~np.isfinite(v))[:8].tolist()}")
+                              f"{(bad if rows is None else rows[bad])[:8].tolist()}")
         return v
 
     def pop_episode_sums(self, env_ids: np.ndarray) -> dict[str, np.ndarray]:

@@ -299,13 +299,28 @@ class BatchedEnv(gym.vector.VectorEnv):
         clipped = int(np.any(np.abs(a) > 1.0, axis=1).sum())
         return np.clip(a, -1.0, 1.0), clipped
 
-    def step(self, actions):
+    def step(self, actions, *, active=None):
+        """One control step of every world. ``active`` (bool, (num_envs,), optional) steps only those
+        worlds: the others are left exactly as they are (not simulated, no reward, never done) and
+        their rows of the returned observation repeat their last one. An evaluation passes the worlds
+        whose episode has not ended, so finished ones cost nothing; each stepped world comes out as
+        it would from a full step, its physics and state being its own."""
         if self._state is None:
             raise RuntimeError("call reset() before step()")
         a, clipped = self._check_actions(actions)
-        st = self._state
+        n = self.num_envs
+        rows = self._active_rows(active)    # None: every world
+        if rows is not None and len(rows) == 0:     # nothing to step
+            none = np.zeros(n, bool)
+            return (self._obs_from_state(self._state), np.zeros(n, np.float32), none, none.copy(),
+                    {"done": none.copy(), "diverged": none.copy(), "clipped_actions": clipped,
+                     "reward_terms": {key: np.zeros(n) for key in self.reward_manager.last_values}})
+        sel = slice(None) if rows is None else rows
+        k = n if rows is None else len(rows)
+        st = self._state if rows is None else {key: v[rows] for key, v in self._state.items()}
+        a_sel = a if rows is None else a[rows]
         # task-space deltas -> mocap target of the TCP (relative to where the TCP is now)
-        delta, turn = MAX_TRANSLATION * a[:, :3], MAX_ROTATION * a[:, 3:6]
+        delta, turn = MAX_TRANSLATION * a_sel[:, :3], MAX_ROTATION * a_sel[:, 3:6]
         if self.task.max_tcp_speed is not None:
             # the controller's speed limit: shorten the step so that no point of the hand within
             # HAND_RADIUS of the TCP moves faster than the limit (|v| <= |v_tcp| + r |omega|)
@@ -314,39 +329,59 @@ class BatchedEnv(gym.vector.VectorEnv):
             delta, turn = delta * scale, turn * scale
         target_pos = np.clip(st["eef_pos"] + delta, self.workspace_lo, WORKSPACE_HI)
         target_quat = level_hand(quat_mul(axis_angle_to_quat(turn), st["eef_quat"]), target_pos[:, 2], self.palm_above_tcp)
-        n = self.num_envs
-        mpos = self._mocap_pos().copy()
-        mquat = self._ctrl[:, self._c_mquat].reshape(n, -1, 4).copy()
+        mpos = self._mocap_pos(sel).copy()
+        mquat = self._ctrl[sel, self._c_mquat].reshape(k, -1, 4).copy()
         mpos[:, self.tcp_mocap] = target_pos
         mquat[:, self.tcp_mocap] = target_quat
-        self._ctrl[:, self._c_mpos] = mpos.reshape(n, -1)
-        self._ctrl[:, self._c_mquat] = mquat.reshape(n, -1)
-        self._ctrl[:, self._c_ctrl] = np.where(a[:, GRIPPER_ACTION_DIM:GRIPPER_ACTION_DIM + 1] > 0.0, 0.0, scene.FINGER_OPEN)
-        self._trk.prev_action[:] = self._trk.action
-        self._trk.action[:] = a
-        self._trk.prev_tcp[:] = st["eef_pos"]
+        self._ctrl[sel, self._c_mpos] = mpos.reshape(k, -1)
+        self._ctrl[sel, self._c_mquat] = mquat.reshape(k, -1)
+        self._ctrl[sel, self._c_ctrl] = np.where(a_sel[:, GRIPPER_ACTION_DIM:GRIPPER_ACTION_DIM + 1] > 0.0, 0.0,
+                                                 scene.FINGER_OPEN)
+        self._trk.prev_action[sel] = self._trk.action[sel]
+        self._trk.action[sel] = a_sel
+        self._trk.prev_tcp[sel] = st["eef_pos"]
 
         # skip_checks avoids per-call validation; it wants one model per world and untiled controls
-        self._ctrl_seq[:] = self._ctrl[:, None, :]
-        t_before = self._phys[:, self.time_off].copy()
-        self._rollout.rollout(self._models, self._datas, self._phys, self._ctrl_seq,
+        phys = self._phys if rows is None else self._phys[rows]
+        ctrl_seq, state_out, sens_out = self._ctrl_seq[:k], self._state_out[:k], self._sens_out[:k]
+        ctrl_seq[:] = self._ctrl[sel, None, :]
+        t_before = phys[:, self.time_off].copy()
+        self._rollout.rollout(self._models[:k], self._datas, phys, ctrl_seq,
                               control_spec=self.ctrl_spec, nstep=scene.SUBSTEPS, skip_checks=True,
-                              state=self._state_out, sensordata=self._sens_out)
-        self._phys[:] = self._state_out[:, -1]
-        self._touch[:] = self._sens_out[:, -1]
-        self._trk.step += 1
+                              state=state_out, sensordata=sens_out)
+        self._phys[sel] = state_out[:, -1]
+        self._touch[sel] = sens_out[:, -1]
+        self._trk.step[sel] += 1
 
         all_rows = np.arange(n)
-        diverged = self._diverged(t_before)
+        diverged = np.zeros(n, bool)
+        diverged[sel] = self._diverged(t_before, sel)
         if diverged.any():  # never let a blown-up world reach the policy: reset it and flag it
             self._reset_rows(np.flatnonzero(diverged))
-        st = self._observe(all_rows)
-        metrics = self.task.success_fn(st)
-        st.update(metrics)
-        reward = self.reward_manager.compute(st)
+        if rows is None:
+            st = self._observe(all_rows)
+            metrics = self.task.success_fn(st)
+            st.update(metrics)
+            reward = self.reward_manager.compute(st)
+        else:   # the stepped worlds' state, metrics and reward, written into the last full state
+            sub = self._observe(rows)
+            sub_metrics = self.task.success_fn(sub)
+            sub.update(sub_metrics)
+            reward = np.zeros(n)
+            reward[rows] = self.reward_manager.compute(sub, rows)
+            st = {key: v.copy() for key, v in self._state.items()}
+            for key, v in sub.items():
+                if key not in st:   # a metric, the first step after a reset
+                    st[key] = np.zeros((n,) + v.shape[1:], v.dtype)
+                st[key][rows] = v
+            metrics = {key: st[key] for key in sub_metrics}
         dropped = st["cube_pos"][:, 2] < TABLE_Z - 0.05
         terminated = metrics[self.task.terminate_on] | dropped | diverged
         truncated = (self._trk.step >= self.horizon) & ~terminated
+        if rows is not None:    # a world left alone does not end
+            left = np.ones(n, bool)
+            left[rows] = False
+            terminated[left] = truncated[left] = False
         done = terminated | truncated
         info: dict = {"done": done, "diverged": diverged, "clipped_actions": clipped,
                       "reward_terms": self.reward_manager.last_values}
@@ -367,12 +402,23 @@ class BatchedEnv(gym.vector.VectorEnv):
         self._state = st
         return obs, reward.astype(np.float32), terminated, truncated, info
 
-    def _diverged(self, t_before: np.ndarray) -> np.ndarray:
-        """Worlds that blew up. MuJoCo resets a world whose state turned NaN/huge (with a warning)
-        to its initial state, so besides checking values we check that simulated time advanced."""
-        q = self._phys[:, self.qpos_off:self.qpos_off + self.model.nq + self.model.nv]
+    def _active_rows(self, active) -> np.ndarray | None:
+        """``step``'s ``active`` mask as the indices of the worlds to step; None for all of them."""
+        if active is None:
+            return None
+        m = np.asarray(active)
+        if m.shape != (self.num_envs,) or m.dtype != bool:
+            raise ValueError(f"active must be a bool array of shape ({self.num_envs},), got "
+                             f"{m.dtype} {m.shape}")
+        return None if m.all() else np.flatnonzero(m)
+
+    def _diverged(self, t_before: np.ndarray, rows=slice(None)) -> np.ndarray:
+        """Worlds (of ``rows``) that blew up. MuJoCo resets a world whose state turned NaN/huge (with a
+        warning) to its initial state, so besides checking values we check that simulated time advanced."""
+        phys = self._phys[rows]
+        q = phys[:, self.qpos_off:self.qpos_off + self.model.nq + self.model.nv]
         expected = t_before + scene.SUBSTEPS * scene.PHYSICS_DT
-        time_broken = np.abs(self._phys[:, self.time_off] - expected) > 0.5 * scene.PHYSICS_DT
+        time_broken = np.abs(phys[:, self.time_off] - expected) > 0.5 * scene.PHYSICS_DT
         return ~np.all(np.isfinite(q), axis=1) | np.any(np.abs(q) > 1e3, axis=1) | time_broken
 
     def _episode_stats(self, rows, st, metrics, dropped, truncated) -> dict:

@@ -208,9 +208,7 @@ def run_expert(task: str, num_envs: int = 100, seed: int = 0, params: ExpertPara
     finished = np.zeros(num_envs, bool)
     results: dict[str, np.ndarray] = {}
     for _ in range(env.horizon):
-        a = expert.act(env.state)
-        a[finished] = 0.0
-        _, _, term, trunc, info = env.step(a)
+        _, _, term, trunc, info = env.step(expert.act(env.state), active=~finished)   # finished: left as it ended
         if "episode" in info:
             rows = info["final_rows"]
             new = ~finished[rows]
