@@ -121,10 +121,11 @@ class EpisodeBuffer:
 
     def pre(self, rows) -> None:
         named, st = self.env.named_obs(), self.env.state
-        for i in rows:
+        states = self.env.get_env_states(rows)
+        for i, state in zip(rows, states):
             i = int(i)
             self._cur[i] = {"obs": {k: v[i].copy() for k, v in named.items()},
-                            "state": self.env.get_env_state(i),
+                            "state": state,
                             "trace": {k: np.array(st[k][i], np.float64) for k in TRACE_KEYS}}
 
     def post(self, rows, actions, rewards, phase=None) -> None:

@@ -270,7 +270,7 @@ class PPOTrainer:
         fingerprint of its weights, which rank 0 checks)."""
         env = self.env
         return {"weights": weights_fingerprint(self.model),
-                "env_states": np.stack([env.get_env_state(i) for i in range(env.num_envs)]),
+                "env_states": env.get_env_states(),
                 "env_rng": env.rng_state, "torch_gen": self.gen.get_state(), "torch_rng": torch.get_rng_state(),
                 "obs": self.obs, "hidden": self.hidden, "starts": self.starts}
 

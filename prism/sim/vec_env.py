@@ -542,10 +542,16 @@ class BatchedEnv(gym.vector.VectorEnv):
 
     def get_env_state(self, i: int) -> np.ndarray:
         """Full state of env i: MuJoCo FULLPHYSICS, controls + mocap, and episode trackers."""
-        parts = [self._phys[i], self._ctrl[i]]
+        return self.get_env_states([i])[0]
+
+    def get_env_states(self, rows=None) -> np.ndarray:
+        """:meth:`get_env_state` of the envs ``rows`` (every env when None), one row each, in one pass."""
+        sel = np.arange(self.num_envs) if rows is None else np.asarray(rows, dtype=np.int64).reshape(-1)
+        parts = [self._phys[sel], self._ctrl[sel]]
         for name in _Trackers.FIELDS:
-            parts.append(np.atleast_1d(getattr(self._trk, name)[i]).astype(np.float64).ravel())
-        return np.concatenate(parts)
+            a = getattr(self._trk, name)
+            parts.append(a[sel].reshape(len(sel), int(np.prod(a.shape[1:]))).astype(np.float64))
+        return np.concatenate(parts, axis=1)
 
     def set_env_state(self, i: int, vec: np.ndarray) -> None:
         vec = np.asarray(vec, dtype=np.float64)
