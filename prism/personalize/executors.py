@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import time
 import traceback
+from multiprocessing.connection import wait as wait_for_exit
 from pathlib import Path
 
 from prism.errors import ConfigError, PersonalizeError
@@ -130,8 +131,8 @@ class LocalExecutor:
                         _write_json(Path(jobs[i]["out_dir"]) / "result.json", res)
                         results[i] = res
                         del running[i]
-                if running:
-                    time.sleep(self.poll_s)
+                if running:     # until a worker exits (its sentinel), or poll_s for the timeouts
+                    wait_for_exit([p.sentinel for p, _ in running.values()], timeout=self.poll_s)
         finally:
             for p, _ in running.values():  # Ctrl-C: stop the workers, keep what finished
                 p.kill()
