@@ -14,9 +14,10 @@ import sys
 import time
 
 # What the fork server imports before it forks a worker; PyTorch's optimizers pull in torch._dynamo
-# the first time one is made.
+# the first time one is made, and every training opens a TensorBoard writer (a missing package is
+# skipped: the fork server ignores a preload that fails to import).
 PRELOAD = ("prism.personalize.executors", "prism.rl.refine", "prism.rl.data_parallel",
-           "prism.personalize.sandbox", "torch._dynamo")
+           "prism.personalize.sandbox", "torch._dynamo", "torch.utils.tensorboard")
 
 
 def worker_context() -> mp.context.BaseContext:

@@ -269,7 +269,8 @@ class PPOTrainer:
         """What this rank alone holds: its env worlds, random streams and rollout position (and a
         fingerprint of its weights, which rank 0 checks)."""
         env = self.env
-        return {"weights": weights_fingerprint(self.model),
+        # the fingerprint is for rank 0's lockstep check; one process has nothing to compare it with
+        return {"weights": weights_fingerprint(self.model) if self.group is not None else None,
                 "env_states": env.get_env_states(),
                 "env_rng": env.rng_state, "torch_gen": self.gen.get_state(), "torch_rng": torch.get_rng_state(),
                 "obs": self.obs, "hidden": self.hidden, "starts": self.starts}
