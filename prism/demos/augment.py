@@ -241,7 +241,6 @@ def augment(source_path, n: int, out_path, seed: int = 0, *, num_envs: int = 50,
                 a[:, :6] += rng.normal(0.0, action_noise, (num_envs, 6))
                 a[:, 6] = g
                 a = np.clip(a, -1.0, 1.0).astype(np.float32).astype(np.float64)
-                a[~active] = 0.0
                 buf.pre(rows)
                 _, r, _, _, info = env.step(a, active=active)     # a finished world is left as it ended
                 buf.post(rows, a, r)

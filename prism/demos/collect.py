@@ -72,7 +72,6 @@ def record_synthetic(task: str = "PickToss", n: int = 50, out="demos.hdf5", seed
                 buf.pre(rows)
                 a = op.act(env.state)
                 a = np.clip(a, -1.0, 1.0).astype(np.float32).astype(np.float64)
-                a[~active] = 0.0
                 _, r, _, _, info = env.step(a, active=active)     # a finished world is left as it ended
                 buf.post(rows, a, r, phase=op.phase)
                 done = info["done"] & active
