@@ -123,6 +123,43 @@ def test_rollout_values_are_the_critics_of_each_stored_step(tmp_path):
     assert buf.values.abs().sum() > 0
 
 
+def test_segments_run_in_length_groups_give_the_padded_log_probs_and_gradients(tmp_path):
+    # short episodes cut many chunks in two; the update runs the short pieces as their own batch,
+    # cut to their longest, which must be the same computation as padding every one to bptt_len
+    trainer = PPOTrainer(_model(), _small_cfg(rollout_len=32, bptt_len=16), tmp_path, progress=False)
+    buf = trainer.buf
+    trainer.collect()
+    buf.starts[5, :3] = 1.0     # episode starts mid-chunk: pieces of 5, 11, 2 and 14 steps
+    buf.starts[18, 2:5] = 1.0
+    adv, ret = buf.advantages(0.99, 0.95)
+    seg = buf.actor_segments(adv, ret, 16)
+    lengths = seg["mask"].sum(1).long()
+    assert (lengths <= 8).any() and (lengths > 8).any()
+    idx = torch.arange(len(lengths)).flip(0)     # any order of the segments
+    actor, alg = trainer.model.actor, trainer.alg
+
+    def grads(loss):
+        actor.zero_grad()
+        loss.backward()
+        return [p.grad.clone() for p in actor.parameters()]
+
+    new, old, a, steps_run = alg._segment_log_probs(seg, idx, lengths[idx])
+    got = grads((new * a).mean())
+    params, _ = actor(seg["obs"][idx], (seg["h0"][:, idx], seg["c0"][:, idx]))
+    padded = actor.log_prob(params, seg["act"][idx])
+    m = seg["mask"][idx] > 0
+    short = lengths[idx] <= 8
+    order = [short, ~short]     # the groups' order: the short segments first
+    want_new = torch.cat([padded[g][m[g]] for g in order])
+    assert torch.equal(old, torch.cat([seg["logp"][idx][g][m[g]] for g in order]))
+    assert torch.equal(a, torch.cat([seg["adv"][idx][g][m[g]] for g in order]))
+    assert torch.allclose(new, want_new, atol=1e-5, rtol=1e-5)
+    want = grads((want_new * a).mean())
+    for g, w in zip(got, want):
+        assert torch.allclose(g, w, atol=1e-6, rtol=1e-4)
+    assert int(m.sum()) <= steps_run < len(idx) * 16
+
+
 def test_bad_inputs_fail_clearly(tmp_path):
     bad = ActorCritic(GMMRNNConfig(obs_dim=10))
     with pytest.raises(RefineError, match="obs_dim=10"):

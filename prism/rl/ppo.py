@@ -129,12 +129,10 @@ class PPO:
                      stats: dict, trained: dict) -> bool:
         """One pass over the segments; True when approx KL passed ``target_kl`` (stop the update)."""
         cfg, actor = self.cfg, self.model.actor
-        h0, c0 = seg["h0"], seg["c0"]
+        lengths = seg["mask"].sum(1).long()
         for idx in storage.minibatches(n_seg, cfg.minibatches, self.gen, equal=self.group is not None):
-            params, _ = actor(seg["obs"][idx], (h0[:, idx], c0[:, idx]))
-            new_logp = actor.log_prob(params, seg["act"][idx])
-            m = seg["mask"][idx] > 0
-            pg_loss, kl, cf = clipped_surrogate(new_logp[m], seg["logp"][idx][m], seg["adv"][idx][m], cfg.clip)
+            new_logp, old_logp, adv, steps_run = self._segment_log_probs(seg, idx, lengths[idx])
+            pg_loss, kl, cf = clipped_surrogate(new_logp, old_logp, adv, cfg.clip)
             loss = pg_loss
             bc_nll = self.bc_nll() if bc_coef > 0 else torch.zeros(())
             loss = loss + bc_coef * bc_nll
@@ -148,7 +146,7 @@ class PPO:
             if n_bad:
                 raise RefineError(f"non-finite loss at iteration {iteration} on {round(n_bad * self.group.world)} "
                                   f"of {self.group.world} data-parallel ranks (this rank's pg={pg_loss.item()})")
-            trained["actor_steps_trained"] += len(idx) * cfg.bptt_len
+            trained["actor_steps_trained"] += steps_run
             stats.setdefault("pg_loss", []).append(pg)
             stats.setdefault("approx_kl", []).append(kl)
             stats.setdefault("clip_frac", []).append(cf)
@@ -157,6 +155,30 @@ class PPO:
             if cfg.target_kl and kl > cfg.target_kl:
                 return True
         return False
+
+    def _segment_log_probs(self, seg: dict, idx: torch.Tensor, lengths: torch.Tensor
+                           ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, int]:
+        """(new log-prob, rollout log-prob, advantage) of every real step of the segments ``idx``,
+        and the steps the LSTM ran, padding included.
+
+        A chunk cut at an episode start leaves two segments that share its ``bptt_len`` steps, and
+        with short episodes a third of the segments or more are such pieces: padded to
+        ``bptt_len``, the LSTM and the head would run on a third more steps than are real. So the
+        segments of at most half the length run as one batch cut to its longest, the others as
+        another: the same per-step computation, on fewer padded steps."""
+        short = lengths <= seg["mask"].shape[1] // 2
+        groups = [short, ~short] if short.any() and not short.all() else [torch.ones_like(short)]
+        actor = self.model.actor
+        new, old, adv, steps_run = [], [], [], 0
+        for group in groups:
+            rows, steps = idx[group], int(lengths[group].max())
+            steps_run += len(rows) * steps
+            params, _ = actor(seg["obs"][rows, :steps], (seg["h0"][:, rows], seg["c0"][:, rows]))
+            m = seg["mask"][rows, :steps] > 0
+            new.append(actor.log_prob(params, seg["act"][rows, :steps])[m])
+            old.append(seg["logp"][rows, :steps][m])
+            adv.append(seg["adv"][rows, :steps][m])
+        return torch.cat(new), torch.cat(old), torch.cat(adv), steps_run
 
     def bc_nll(self) -> torch.Tensor:
         """Negative log-likelihood of demo action sequences (D*), fresh hidden state per sequence."""
