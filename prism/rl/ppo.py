@@ -161,11 +161,11 @@ class PPO:
         """(new log-prob, rollout log-prob, advantage) of every real step of the segments ``idx``,
         and the steps the LSTM ran, padding included.
 
-        A chunk cut at an episode start leaves two segments that share its ``bptt_len`` steps, and
-        with short episodes a third of the segments or more are such pieces: padded to
-        ``bptt_len``, the LSTM and the head would run on a third more steps than are real. So the
-        segments of at most half the length run as one batch cut to its longest, the others as
-        another: the same per-step computation, on fewer padded steps."""
+        A chunk cut at an episode start leaves two segments that share its ``bptt_len`` steps; with
+        37-step episodes (a refined PickToss policy) every segment padded to ``bptt_len`` would run
+        the LSTM and the head on 45 % more steps than are real. So the segments of at most half
+        that length run as one batch cut to its longest and the others as another: the same
+        per-step computation on 20 % more steps than are real (docs/results.md)."""
         short = lengths <= seg["mask"].shape[1] // 2
         groups = [short, ~short] if short.any() and not short.all() else [torch.ones_like(short)]
         actor = self.model.actor
