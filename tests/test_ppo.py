@@ -143,7 +143,7 @@ def test_segments_run_in_length_groups_give_the_padded_log_probs_and_gradients(t
         loss.backward()
         return [p.grad.clone() for p in actor.parameters()]
 
-    new, old, a, steps_run = alg._segment_log_probs(seg, idx, lengths[idx])
+    new, old, a, steps_run = alg._segment_log_probs(seg, idx)
     got = grads((new * a).mean())
     params, _ = actor(seg["obs"][idx], (seg["h0"][:, idx], seg["c0"][:, idx]))
     padded = actor.log_prob(params, seg["act"][idx])

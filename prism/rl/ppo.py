@@ -129,9 +129,8 @@ class PPO:
                      stats: dict, trained: dict) -> bool:
         """One pass over the segments; True when approx KL passed ``target_kl`` (stop the update)."""
         cfg, actor = self.cfg, self.model.actor
-        lengths = seg["mask"].sum(1).long()
         for idx in storage.minibatches(n_seg, cfg.minibatches, self.gen, equal=self.group is not None):
-            new_logp, old_logp, adv, steps_run = self._segment_log_probs(seg, idx, lengths[idx])
+            new_logp, old_logp, adv, steps_run = self._segment_log_probs(seg, idx)
             pg_loss, kl, cf = clipped_surrogate(new_logp, old_logp, adv, cfg.clip)
             loss = pg_loss
             bc_nll = self.bc_nll() if bc_coef > 0 else torch.zeros(())
@@ -156,8 +155,7 @@ class PPO:
                 return True
         return False
 
-    def _segment_log_probs(self, seg: dict, idx: torch.Tensor, lengths: torch.Tensor
-                           ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, int]:
+    def _segment_log_probs(self, seg: dict, idx: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, int]:
         """(new log-prob, rollout log-prob, advantage) of every real step of the segments ``idx``,
         and the steps the LSTM ran, padding included.
 
@@ -166,6 +164,7 @@ class PPO:
         the LSTM and the head on 45 % more steps than are real. So the segments of at most half
         that length run as one batch cut to its longest and the others as another: the same
         per-step computation on 20 % more steps than are real (docs/results.md)."""
+        lengths = seg["length"][idx]
         short = lengths <= seg["mask"].shape[1] // 2
         groups = [short, ~short] if short.any() and not short.all() else [torch.ones_like(short)]
         actor = self.model.actor

@@ -30,8 +30,8 @@ def compute_gae(rewards: torch.Tensor, values: torch.Tensor, dones: torch.Tensor
 def split_segments(tensors: dict, starts: torch.Tensor, L: int) -> dict:
     """Cut (S, L) chunks at episode starts into padded segments, so one LSTM call replays a
     minibatch: a segment never crosses an episode boundary and starts from its stored state.
-    Returns each tensor as (R, L, ...), ``mask`` (R, L) of real steps and ``seg`` = (chunk, offset)
-    of every segment's first step."""
+    Returns each tensor as (R, L, ...), ``mask`` (R, L) of real steps, ``length`` (R,) the real steps
+    of each segment and ``seg`` = (chunk, offset) of every segment's first step."""
     st = starts.clone()
     st[:, 0] = 1.0
     seg_s, seg_a = torch.nonzero(st, as_tuple=True)            # segment starts, row-major order
@@ -45,6 +45,7 @@ def split_segments(tensors: dict, starts: torch.Tensor, L: int) -> dict:
     t_idx = torch.where(mask, t_idx, seg_a[:, None])            # padding repeats a valid step
     out = {k: v[seg_s[:, None], t_idx] for k, v in tensors.items()}
     out["mask"] = mask.float()
+    out["length"] = length
     out["seg"] = (seg_s, seg_a)
     return out
 
