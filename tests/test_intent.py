@@ -143,6 +143,14 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
     ("Throw the cube into the shelf but don't let the gripper tilt", "toss_into_cupboard", {"gripper_down": 20.0}),
     ("Place the cube on the target; keep the hand facing the table", "place_on_pad", {"gripper_down": 20.0}),
     ("place the cube on the pad on the left", "place_on_pad", {}),      # where the pad is, not a region goal
+    # a distance after a height word bounds the height, even with the pad named later in the clause
+    ("Don't lift the cube more than 5 cm while you carry it to the pad", "place_on_pad", {"max_height": 0.05}),
+    # a comparative with a number is that bound, not a change of the default
+    ("Throw the cube into the cabinet and keep the gripper slower than 0.5 m/s", "toss_into_cupboard",
+     {"speed_limit": 0.5}),
+    ("Place the cube on the pad, closer than 2 cm", "place_on_pad", {}),
+    # not lifting it: the cube stays on the table
+    ("Slide the cube to the marked spot without lifting it", "place_on_pad", {"max_height": CUBE_HALF + 0.015}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)
@@ -154,8 +162,11 @@ def test_instruction_paraphrases(text, goal, constraints):
             assert got[name] == pytest.approx(v), (text, name)
     if text.endswith("far side of the table"):
         assert intent.goal.region == "back"
-    if text.endswith("centre at most"):
+    if text.endswith("centre at most") or text.endswith("to the pad"):
         assert intent.goal.tolerance_m == pytest.approx(0.03)      # the stated number, not "centre" x 0.8
+    if text.endswith("closer than 2 cm"):
+        assert intent.goal.tolerance_m == pytest.approx(0.02)
+    check_intent(intent)
 
 
 @pytest.mark.parametrize("text,region,constraints", [
@@ -169,6 +180,9 @@ def test_instruction_paraphrases(text, goal, constraints):
     ("Put the cube near the front edge of the table", "front", set()),
     ("Place the cube on the left and keep it low", "left", {"max_height"}),
     ("place the cube into the left-hand part of the table", "left", set()),
+    # a bare "on the left" before more words of the clause; turning the gripper is not the cube's tilt
+    ("Place the cube on the left without turning the gripper", "left", set()),
+    ("Put the cube on the right slowly", "right", {"speed_limit"}),
 ])
 def test_region_goals_and_what_is_avoided(text, region, constraints):
     intent = compile_instruction(text)
@@ -188,6 +202,35 @@ def test_no_goal_lists_the_goals_and_unmapped_phrases_are_kept():
     assert any("sing a song" in u for u in i.unmapped)
     i = compile_instruction("place it on the mark, smoothly")
     assert i.preferences and not i.constraints       # shaped, not measured
+
+
+@pytest.mark.parametrize("text,words", [
+    ("Slide the cube to the marked spot without lifting it", ["slide"]),
+    ("Drop the cube on the pad from high up", ["high"]),          # no height term came of "high"
+    ("Toss the cube into the cupboard without hitting the table edge", ["hitting"]),
+    ("Place the cube on the left without turning the gripper", ["turning"]),
+    ("Put the cube on the target while wiggling it", ["wiggling"]),
+])
+def test_words_no_term_explains_are_reported_with_their_clause(text, words):
+    intent = compile_instruction(text)
+    reported = [u for u in intent.unmapped if "no meaning found for" in u]
+    assert len(reported) == 1, intent.unmapped
+    for w in words:
+        assert repr(w) in reported[0]
+    assert f"not understood (ignored): {reported[0]}" in intent.describe()
+
+
+def test_instructions_the_vocabulary_explains_report_no_words():
+    import yaml
+    from prism.personalize import lexicon
+    assert set(lexicon.RX_MEANS) == set(lexicon.RX)        # every pattern says what it can mean
+    suite = yaml.safe_load((Path(__file__).parents[1] / "prism/bench/suites/public.yaml").read_text())
+    for text in [PAPER] + [c["instruction"] for c in suite["cases"]] + [
+            "Set the cube down on the far half of the table, slowly",
+            "Deliver the cube to the mark, never exceeding 0.3 m/s",
+            "Put the cube onto the target, keeping it level, and finish in 6 s",
+            "Move the cube onto the pad within 2 cm, keeping your hand pointed straight down"]:
+        assert compile_instruction(text).unmapped == [], text
 
 
 def test_contradictory_and_impossible_intents_are_refused_naming_the_conflict():

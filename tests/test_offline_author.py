@@ -389,6 +389,18 @@ def test_constraint_primitives_penalize_their_violation():
         assert bad_val < -0.01, text
 
 
+def test_the_carry_stays_under_a_height_cap():
+    """The carry term aims 1 cm under a height cap: its best carry height is not one the cap forbids."""
+    capped = spec_to_code(parse_instruction("place it on the mark and keep the cube below 6 cm"))
+    free = spec_to_code(parse_instruction("place it on the mark"))
+    hold = dict(grasped=1.0, finger_contacts=2.0, gripper_cmd=1.0)
+
+    def carry(code, z):         # the cube held 20 cm from the pad with its centre at z
+        return run_code(code, variant(cube_pos=[0.5, -0.1, z], eef_pos=[0.5, -0.1, z], **hold))[1]["carry"][0]
+    assert carry(capped, 0.05) > carry(capped, 0.075)
+    assert carry(free, 0.075) > carry(free, 0.05)      # uncapped, the carry aims 5 cm above resting
+
+
 def test_spec_round_trips_through_code():
     spec = parse_instruction(EVERYTHING)
     back = spec_from_code(spec_to_code(spec))

@@ -37,8 +37,10 @@ _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by
                         r"(?:robot'?s\s+|table'?s\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?"
                         r"(?:\s*(?:half|side|part|end|portion|area|edge)\b|\s+of\s+the\s+table\b)"
-                        # "place it on the left": left / right alone, where the clause or sentence ends
-                        r"|\b(?:on|onto)\s+the\s+(left|right)(?=\s*(?:$|[,.;!]|and\b|but\b|while\b|then\b))")
+                        # "place it on the left", "... on the right without tipping it": left / right
+                        # alone, not the side of something ("on the left of the pad", "left corner")
+                        r"|\b(?:on|onto)\s+the\s+(left|right)\b(?!\s*(?:of\b|-|hand\b|side\b|half\b|part\b|"
+                        r"portion\b|end\b|edge\b|area\b|corner\b|one\b))")
 
 _REGION_ALIASES = {"far": "back", "rear": "back", "near": "front"}
 _CUPBOARD_GOAL_RE = re.compile(r"\b(?:in|into|inside)\s+(?:the\s+)?(?:cupboard|cabinet|shelf|closet|cubby|bin)\b")
@@ -161,8 +163,13 @@ def compile_instruction(text: str) -> Intent:
     constraints, prefs, ignored = _constraints_from_spec(spec, goal)
     unmapped = []
     for cl in clauses:
-        for u in L.clause_unmapped(cl):
-            if cl.text in goal_phrases or (isinstance(goal, TossIntoCupboard) and "tossing the cube" in u):
+        found = L.clause_unmapped(cl)
+        if cl.text in goal_phrases:     # the goal explains the clause, but not every word of it
+            found = [u for u in found if L.NOT_UNDERSTOOD in u]
+            if not found and cl.not_understood and not (cl.hits or cl.intents):
+                found = [L.words_not_understood(cl)]
+        for u in found:
+            if isinstance(goal, TossIntoCupboard) and "tossing the cube" in u:
                 continue
             unmapped.append(u)
     intent = Intent(goal=goal, constraints=_dedupe(constraints), preferences=sorted(set(prefs)),

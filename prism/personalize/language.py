@@ -14,6 +14,10 @@ import re
 from dataclasses import dataclass, field
 
 from prism.errors import InstructionError
+from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE, DIST_RE,
+                                       EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, HEIGHT_CUE_RE, NEG_RE,
+                                       NOT_LIFT_RE, NOT_LIFTED_M, NUMBER_WORDS, NUMWORD_RE, PLACE_CUE_RE, RX,
+                                       RX_MEANS, SPEED_RE, SPLIT_RE, STOPWORDS, TIME_RE, TOSS_VERBS)
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, IMPLIED, PRIMITIVES, REGIONS,
                                           WEIGHT_RANGE, RewardSpec, Term)
 from prism.tasks.state_api import CONTROL_HZ
@@ -21,145 +25,6 @@ from prism.tasks.state_api import CONTROL_HZ
 # ----------------------------------------------------------------------------------------------
 # text analysis
 # ----------------------------------------------------------------------------------------------
-
-_NUMBER_WORDS = {
-    "zero": 0, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7, "eight": 8,
-    "nine": 9, "ten": 10, "eleven": 11, "twelve": 12, "fifteen": 15, "twenty": 20, "thirty": 30,
-    "forty": 40, "forty five": 45, "fifty": 50, "sixty": 60, "ninety": 90, "half a": 0.5, "half": 0.5,
-}
-_UNIT_AHEAD = (r"(?=\s*(?:mm\b|cm\b|m\b|m/s|millimet|centimet|met(?:er|re)|deg|°|rad|sec|s\b|"
-               r"minute|step))")
-_NUMWORD_RE = re.compile(r"\b(" + "|".join(sorted(_NUMBER_WORDS, key=len, reverse=True)) + r")\b" + _UNIT_AHEAD)
-
-_NUM = r"(\d+(?:\.\d+)?|\.\d+)"
-_SPEED_RE = re.compile(_NUM + r"\s*(m/s|cm/s|mm/s|(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
-                       r"cm|mm|m)\s*(?:per|a|/)\s*(?:second|sec|s)\b)")
-_ANGLE_RE = re.compile(_NUM + r"\s*(°|degrees?\b|degs?\b|radians?\b|rads?\b)")
-_DIST_RE = re.compile(_NUM + r"\s*(mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?)\b")
-_TIME_RE = re.compile(_NUM + r"\s*(seconds?\b|secs?\b|s\b|minutes?\b|mins?\b|(?:control )?steps?\b)")
-
-_FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|try to|make sure to|"
-                        r"i want you to|i'd like you to|you should|could you|can you|always|instead|"
-                        r"first|finally|next)\s+)*")
-_NEG_RE = re.compile(r"\b(?:don'?t|do not|does not|doesn'?t|never|no|not|without|avoid\w*|stop\w*|"
-                     r"instead of|rather than|nor|shouldn'?t|mustn'?t|can'?t|cannot|won'?t|isn'?t|"
-                     r"prevent\w*|refrain\w*|less)\b")
-
-_STOPWORDS = frozenset("""
-please the a an it its it's this that these those cube block object box item thing robot arm you your
-i we me my to of on in at and then also just now so do make sure whole time all always way again thanks
-thank ok okay good great nice close almost nearly better well looks look still but is be are was were
-getting there yes fine perfect cool hmm try could can would should let keep very much more bit little
-one same like as too really quite pretty up for with from by while when every step steps entire whole
-episode whole-time throughout task job can't going go lot getting getting doing does did done keeps
-kept stays stay something some any
-""".split())
-
-_ANY = r"(?:\w+ ){0,3}"
-RX = {
-    # placement
-    "target": re.compile(r"\b(?:target\w*|mark|marks|marked|marker\w*|marking\w*|spot|pad|goal|cross|dot|"
-                         r"sticker|the x|tape|destination)\b"),
-    "place_verb": re.compile(r"\b(?:place|places|placed|placing|put|puts|putting|set|sets|setting|lay|lays|"
-                             r"laid|laying|position\w*|deposit\w*|rest|leave|leaves|leaving|bring\w*|"
-                             r"brought|deliver\w*|land|lands|landing|stack\w*|release\w*|let go|lets go|"
-                             r"letting go|drop it off|stand|stands)\b"),
-    "on_table": re.compile(r"\b(?:on|onto|on to|at) the table\b"),
-    "put_down": re.compile(r"\b(?:put|puts|putting|set|sets|setting|place|places|placing|lay|lays|lower|"
-                           r"lowers|lowering)\b " + _ANY + r"down\b"),
-    "release": re.compile(r"\b(?:releas\w*|let go|lets go|letting go|open the gripper)\b"),
-    "precise": re.compile(r"\b(?:precise|precisely|accurate|accurately|exact|exactly|cent(?:er|re)d?|"
-                          r"right on|dead on|spot on)\b"),
-    "more_precise": re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|closer|"
-                               r"tighter|off the mark|off target|miss|misses|missed|missing|short of|"
-                               r"overshoot\w*|undershoot\w*|next to the (?:mark|target|pad|spot)|not on the)\b"),
-    # asked for outright (not a complaint that it misses): what tightens the placement goal itself
-    "more_precise_stated": re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|"
-                                      r"closer to the (?:centre|center|middle|mark|target))\b"),
-    "less_precise": re.compile(r"\b(?:less precise(?:ly)?|looser|loosely|roughly|approximately|"
-                               r"more tolerance|less strict)\b"),
-    # orientation
-    "upright": re.compile(r"\b(?:upright|uprightness|vertical\w*|level|straight up|flat|tilt\w*|lean\w*|"
-                          r"wobbl\w*|orientation|tip\w*|topple\w*|fall\w* over|fell over|falls? on its side|"
-                          r"on its side|knock\w* " + _ANY + r"over|roll\w* " + _ANY + r"over)\b"),
-    "rotate": re.compile(r"\b(?:rotat\w*|spin\w*|turn\w*)\b"),
-    "flip": re.compile(r"\b(?:flip\w*|invert\w*|upside down|turn\w* " + _ANY + r"over|tip\w* " + _ANY +
-                       r"over|knock\w* " + _ANY + r"over|topple\w*|on its side)\b"),
-    "more_upright": re.compile(r"\b(?:more upright|more vertical|straighter|more level|less tilt\w*|"
-                               r"tilt\w* less|tighter tilt)\b"),
-    # tossing / dropping
-    "toss": re.compile(r"\b(?:toss\w*|throw\w*|threw|fling\w*|flung|hurl\w*|lob|lobs|lobbing|lobbed|"
-                       r"chuck\w*|launch\w*|yeet\w*)\b"),
-    "airborne": re.compile(r"\b(?:fly|flies|flying|flew|airborne|in the air|mid air|midair)\b"),
-    "cupboard": re.compile(r"\b(?:cupboard|cabinet|shelf|shelves|closet|cubby|bin)\b"),
-    "drop": re.compile(r"\bdrop(?:s|ped|ping)?\b(?! it off| off)"),
-    "gentle": re.compile(r"\b(?:gentle|gently|softly|soft|careful|carefully|delicate\w*|cautious\w*|slam\w*|"
-                         r"bang\w*|crash\w*|thud\w*|bounce\w*|rough\w*|hard|lower it|lower the \w+|"
-                         r"lowers it|let it fall)\b"),
-    "gentler": re.compile(r"\b(?:gentler|more gentl\w*|more careful\w*|softer|more soft\w*|too rough\w*|"
-                          r"less rough\w*|less force\w*|too hard)\b"),
-    # speed
-    "slow": re.compile(r"\b(?:slow|slowly|slower|slowed|take (?:your|its|their) time|no rush|gradual\w*|"
-                       r"leisurely|calm\w*|limit (?:the |its |your )?speed|speed limit|max(?:imum)? speed|"
-                       r"reduce (?:the |its |your )?speed|lower (?:the |its |your )?speed)\b"),
-    "slower": re.compile(r"\b(?:slower|more slowly|slow down|less fast|reduce (?:the |its |your )?speed|"
-                         r"lower (?:the |its |your )?speed|too fast|too quick\w*|so fast)\b"),
-    "fast": re.compile(r"\b(?:fast|faster|quick|quickly|quicker|rapid|rapidly|swift\w*|hurry|speed up|"
-                       r"rush|rushes|rushing)\b"),
-    "faster": re.compile(r"\b(?:faster|quicker|more quickly|speed up)\b"),
-    "too_slow": re.compile(r"\b(?:too slow\w*|so slow\w*|too long|takes? (?:so |too |forever)?long|"
-                           r"takes forever|dawdl\w*)\b"),
-    "finish": re.compile(r"\b(?:finish\w*|complet\w*|done|task|job|sooner|soon|in time|asap|"
-                         r"as soon as possible|efficient\w*|promptly|deadline)\b"),
-    "move": re.compile(r"\b(?:move|moves|moving|movement\w*|motion\w*|go|goes|carry|carries|carrying|swing\w*|"
-                       r"travel\w*|drive|arm)\b"),
-    # smoothness
-    "smooth": re.compile(r"\b(?:smooth\w*|jerk\w*|shak\w*|jitter\w*|twitch\w*|abrupt\w*|sudden\w*|"
-                         r"oscillat\w*|vibrat\w*|steady|steadily|fluid\w*)\b"),
-    "smoother": re.compile(r"\b(?:smoother|more smoothly|less jerk\w*|too jerk\w*|so jerk\w*)\b"),
-    # height
-    "height": re.compile(r"\b(?:high|higher|height|low|lower|lift\w*|rais\w*|clearance|altitude|elevat\w*|"
-                         r"above the table|off the table|below|under|above|over the table)\b"),
-    "keep_low": re.compile(r"\b(?:keep|carry|hold|stay|move)\w* " + _ANY + r"low\b|\bclose to the table\b|"
-                           r"\bnear the table\b|\bdon'?t lift " + _ANY + r"(?:high|much)\b|\btoo high\b"),
-    "keep_high": re.compile(r"\b(?:keep|carry|hold|stay|lift|raise|move)\w* " + _ANY + r"high\b|\btoo low\b|"
-                            r"\bclear (?:of )?the table\b|\bdrag\w*\b"),
-    "higher": re.compile(r"\bhigher\b"),
-    "lower_cmp": re.compile(r"\blower\b(?! (?:it|the|them)\b)(?! (?:its |your )?speed)"),
-    "max_words": re.compile(r"\b(?:below|under|beneath|lower than|at most|no higher than|not higher than|"
-                            r"no more than|not more than|max(?:imum)?|up to|less than|never above|never higher)\b"),
-    "min_words": re.compile(r"\b(?:above|over|higher than|at least|more than|min(?:imum)?|clearance of|"
-                            r"no lower than|not lower than)\b"),
-    # keep-out
-    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|(?:stay|keep|get) (?:\w+ ){0,2}out of|out of the way of|"
-                        r"steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
-                        r"knock\w* into)\b"),
-    "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|reach\w*|swing\w*)\b"),
-    "left": re.compile(r"\bleft\b(?! (?:of the|alone))"),
-    "right": re.compile(r"\bright\b(?! (?:on|away|there|now|above|next))"),
-    "stay_side": re.compile(r"\bstay (?:on|to|at) the (left|right)\b"),
-    # gripper
-    "gripper": re.compile(r"\b(?:gripper|hand|fingers|end effector|eef|wrist|claw|tool|tcp)\b"),
-    "down_dir": re.compile(r"\b(?:down|downward\w*|vertical\w*|straight|perpendicular|top down|from above|"
-                           r"from the top|pointing|facing the table)\b"),
-    # "don't let the gripper tilt", "keep the hand level": the tilt word is about the gripper
-    "gripper_tilt": re.compile(r"\b(?:gripper|hand|end effector|eef|wrist|claw|tool|tcp)(?: \w+){0,2} "
-                               r"(?:tilt\w*|tip\w*|lean\w*|level|skew\w*|wobbl\w*)\b"),
-    "top_grasp": re.compile(r"\b(?:top down grasp\w*|(?:grasp|grab|pick|approach|reach|come)\w*(?: \w+){0,3} "
-                            r"from (?:directly )?(?:above|the top))\b"),
-    # stages
-    "grasp": re.compile(r"\b(?:pick\w*(?: \w+){0,2} up|pick|picks|grasp\w*|grab\w*|grip|grips|gripping|"
-                        r"hold|holds|holding|lift|lifts|lifting|raise|raises|raising|firm\w*)\b"),
-    "reach": re.compile(r"\b(?:reach\w*|approach\w*)\b"),
-    "carry": re.compile(r"\b(?:carry|carries|carrying|carried|transport\w*|bring\w*|move it)\b"),
-    # intensity
-    "strong": re.compile(r"\b(?:much|a lot|way|significantly|considerably|really|far(?! from| away| off| too))\b"),
-    "mild": re.compile(r"\b(?:a bit|a little|slightly|somewhat|a tad|bit)\b"),
-}
-
-_FLIP_VERBS = ("flip", "invert", "turn", "tip", "topple", "knock", "roll", "put", "place", "set", "lay",
-               "leave", "make", "tilt", "stand", "rotate", "spin")
-_TOSS_VERBS = ("toss", "throw", "fling", "hurl", "lob", "chuck", "launch", "yeet")
 
 
 @dataclass
@@ -180,6 +45,7 @@ class _Clause:
     intents: list[tuple[str, str]] = field(default_factory=list)    # ("flip"|"toss"|"fast", phrase)
     numbers_unassigned: list[str] = field(default_factory=list)
     filler: bool = False
+    not_understood: list[str] = field(default_factory=list)   # words of a clause with hits that none explained
 
 
 # an avoid word names what it governs within this many words after it ("avoid hitting the cupboard")
@@ -200,28 +66,23 @@ def _normalize(text: str) -> str:
     s = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("º", "°")
     s = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", s)
     s = re.sub(r"\s+", " ", s).strip()
-    s = _NUMWORD_RE.sub(lambda m: str(_NUMBER_WORDS[m.group(1)]), s)
+    s = NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1)]), s)
     s = re.sub(r"(\d)\s*,\s*(\d)", r"\1.\2", s)  # 1,5 cm
+    # a comparative with a number states the bound itself: "slower than 0.5 m/s" is a limit of
+    # 0.5 m/s, not "slower" (a relative change of a default) plus a number
+    s = BOUND_CMP_RE.sub(lambda m: BOUND_CMP[m.group(1)] + " ", s)
     return s
 
 
-_SPLIT_RE = re.compile(r"[;!?\n]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
-                       r"(?=\brather than\b)", re.IGNORECASE)
-
-
 def _split_clauses(text: str) -> list[str]:
-    parts = [p.strip(" \t-*:\"'()") for p in _SPLIT_RE.split(text.replace("\u2019", "'"))]
+    parts = [p.strip(" \t-*:\"'()") for p in SPLIT_RE.split(text.replace("\u2019", "'"))]
     return [p for p in parts if p and p.strip()]
-
-
-_COMPLAINT_RE = re.compile(r"\b(?:too (?:much|often|far|many)|a lot|so much|still|keeps|again|every time)\b")
-_ARM_MOTION_RE = re.compile(r"\b(?:mov\w*|motion\w*|arm|gripper|hand|end effector|travel\w*)\b")
 
 
 def _about_release(n: str) -> bool:
     """A clause about letting go and not about the arm's motion ("release it slower", "no faster
     than 0.2 m/s when you let go"): its speed is the cube's when let go."""
-    return bool(RX["release"].search(n)) and not _ARM_MOTION_RE.search(n)
+    return bool(RX["release"].search(n)) and not ARM_MOTION_RE.search(n)
 
 
 def _factor(base: float, clause: str) -> float:
@@ -233,11 +94,11 @@ def _factor(base: float, clause: str) -> float:
 
 
 def _negated_before(norm: str, pos: int) -> bool:
-    return bool(_NEG_RE.search(norm[:pos]))
+    return bool(NEG_RE.search(norm[:pos]))
 
 
 def _lead_word(norm: str) -> str:
-    rest = _FILLER_RE.sub("", norm)
+    rest = FILLER_RE.sub("", norm)
     m = re.match(r"[a-z']+", rest)
     return m.group(0) if m else ""
 
@@ -248,7 +109,7 @@ def _is_imperative(norm: str, verbs: tuple[str, ...]) -> bool:
 
 
 def _content_words(norm: str) -> list[str]:
-    return [w for w in re.findall(r"[a-z][a-z']*", norm) if w not in _STOPWORDS and len(w) > 1]
+    return [w for w in re.findall(r"[a-z][a-z']*", norm) if w not in STOPWORDS and len(w) > 1]
 
 
 def _extract_numbers(norm: str) -> tuple[dict[str, list[tuple[float, int, str]]], str]:
@@ -259,30 +120,30 @@ def _extract_numbers(norm: str) -> tuple[dict[str, list[tuple[float, int, str]]]
     def blank(m: re.Match) -> str:
         return " " * (m.end() - m.start())
 
-    for m in _SPEED_RE.finditer(s):
+    for m in SPEED_RE.finditer(s):
         v, unit = float(m.group(1)), m.group(2)
         f = 0.001 if unit.startswith("mm") or unit.startswith("milli") else \
             0.01 if unit.startswith("cm") or unit.startswith("centi") else 1.0
         out["speed"].append((v * f, m.start(), m.group(0)))
-    s = _SPEED_RE.sub(blank, s)
-    for m in _ANGLE_RE.finditer(s):
+    s = SPEED_RE.sub(blank, s)
+    for m in ANGLE_RE.finditer(s):
         v, unit = float(m.group(1)), m.group(2)
         out["angle"].append((math.degrees(v) if unit.startswith("rad") else v, m.start(), m.group(0)))
-    s = _ANGLE_RE.sub(blank, s)
-    for m in _TIME_RE.finditer(s):
+    s = ANGLE_RE.sub(blank, s)
+    for m in TIME_RE.finditer(s):
         v, unit = float(m.group(1)), m.group(2)
         if "step" in unit:
             v = v / CONTROL_HZ
         elif unit.startswith("min"):
             v = v * 60.0
         out["time"].append((v, m.start(), m.group(0)))
-    s = _TIME_RE.sub(blank, s)
-    for m in _DIST_RE.finditer(s):
+    s = TIME_RE.sub(blank, s)
+    for m in DIST_RE.finditer(s):
         v, unit = float(m.group(1)), m.group(2)
         f = 0.001 if unit.startswith("m") and (unit.startswith("mm") or unit.startswith("milli")) else \
             0.01 if unit.startswith("c") else 1.0
         out["dist"].append((v * f, m.start(), m.group(0)))
-    s = _DIST_RE.sub(blank, s)
+    s = DIST_RE.sub(blank, s)
     return out, s
 
 
@@ -312,19 +173,21 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
         or bool(RX["gripper_tilt"].search(n))
     # a complaint that it still happens ("it tilts too much", "the hand still tilts a bit") asks
     # for a stricter limit on a constraint the intent has
-    complaint = bool(_COMPLAINT_RE.search(n))
+    complaint = bool(COMPLAINT_RE.search(n))
     n_plain = re.sub(r"\btoo much\b", "", n)      # a complaint's "too much" is not "much stricter"
     if gripper_ctx:
         hit("gripper_down", scale={"max_angle_deg": _factor(0.67, n_plain)} if complaint and RX["gripper_tilt"].search(n) else {})
 
     # -- flip / upright
     m_flip = RX["flip"].search(n)
-    if m_flip and not _negated_before(n, m_flip.start()) and _is_imperative(n, _FLIP_VERBS):
+    if m_flip and not _negated_before(n, m_flip.start()) and _is_imperative(n, FLIP_VERBS):
         cl.intents.append(("flip", raw))
     elif not gripper_ctx:
         m_up = RX["upright"].search(n)
         m_rot = RX["rotate"].search(n)
-        if m_up or (m_rot and _negated_before(n, m_rot.start())) or m_flip:   # m_flip: "without flipping it"
+        rot_of_cube = bool(m_rot) and _negated_before(n, m_rot.start()) and \
+            not RX["gripper"].search(n, m_rot.end(), m_rot.end() + 25)     # "without turning the gripper"
+        if m_up or rot_of_cube or m_flip:   # m_flip: "without flipping it"
             hit("upright")
         if m_up and complaint and re.search(r"\b(?:tilt\w*|lean\w*|wobbl\w*|tip\w*)\b", n) \
                 and not _negated_before(n, m_up.start()):
@@ -338,7 +201,7 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
     if m_toss:
         if _negated_before(n, m_toss.start()):
             hit("no_toss")
-        elif _is_imperative(n, _TOSS_VERBS):
+        elif _is_imperative(n, TOSS_VERBS):
             cl.intents.append(("toss", raw))
         else:
             hit("no_toss")                      # a complaint: "it still tosses the cube"
@@ -401,7 +264,7 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
     if m_side:
         hit("keep_out", params={"region": "right" if m_side.group(1) == "left" else "left"})
     else:
-        neg = bool(_NEG_RE.search(n))
+        neg = bool(NEG_RE.search(n))
         for region in REGIONS:
             m_reg = RX[region].search(n)
             if not m_reg:
@@ -413,6 +276,9 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
                 hit("keep_out", params={"region": region})
 
     # -- height
+    m_lift = NOT_LIFT_RE.search(n)
+    if m_lift:      # "without lifting it", "don't raise the cube": it stays on the table
+        hit("height_max", params={"max_height_m": NOT_LIFTED_M})
     if RX["keep_low"].search(n):
         hit("height_max", scale={"max_height_m": 0.67} if re.search(r"\btoo high\b", n) else {})
     if RX["keep_high"].search(n) and not RX["keep_low"].search(n):
@@ -446,7 +312,35 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
 
     if not cl.hits and not cl.intents and not cl.numbers_unassigned:
         cl.filler = not _content_words(n)
+    cl.not_understood = _unexplained_words(cl)
     return cl
+
+
+def _unexplained_words(cl: _Clause) -> list[str]:
+    """The content words of a clause that no pattern behind its terms explains (*"slide"*, *"from
+    high up"* in a placement): reported, so that nothing a person asked for is dropped unsaid."""
+    n = cl.norm
+    found = {h.primitive for h in cl.hits} | {kind for kind, _ in cl.intents}
+    covered = [False] * len(n)
+    patterns = [RX[k] for k, means in RX_MEANS.items() if means is None or means & found]
+    for rx in patterns + list(EXPLAINED_ALWAYS):
+        for m in rx.finditer(n):
+            covered[m.start():m.end()] = [True] * (m.end() - m.start())
+    out = []
+    for m in re.finditer(r"[a-z][a-z']*", n):
+        w = m.group(0)
+        if not covered[m.start()] and w not in STOPWORDS and len(w) > 1 and w not in out:
+            out.append(w)
+    return out
+
+
+def _height_cue_nearest(prefix: str) -> bool:
+    """Whether the words just before a distance are about height: of the height words (*lift*,
+    *raise*, *high*) and the placement words (the pad, *within*, *tolerance*) before it, the last
+    one is a height word."""
+    h = [m.end() for m in HEIGHT_CUE_RE.finditer(prefix)]
+    p = [m.end() for m in RX["target"].finditer(prefix)] + [m.end() for m in PLACE_CUE_RE.finditer(prefix)]
+    return bool(h) and (not p or max(h) > max(p))
 
 
 def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
@@ -496,9 +390,9 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
             continue
         height_ctx = bool(RX["height"].search(n)) and not RX["target"].search(n) \
             or any(p in prims for p in ("height_min", "height_max")) \
-            or bool(re.search(r"\b(?:lift\w*|rais\w*|high\w*|elevat\w*)\b(?:\W+\w+){0,3}\W*$", before))   # "raising it above 8 cm"
+            or _height_cue_nearest(n[:pos])   # "don't lift the cube more than 5 cm ... to the pad"
         if height_ctx:
-            is_max = bool(RX["max_words"].search(before)) or (bool(_NEG_RE.search(before)) and
+            is_max = bool(RX["max_words"].search(before)) or (bool(NEG_RE.search(before)) and
                                                               bool(RX["min_words"].search(before)))
             is_min = not is_max and (bool(RX["min_words"].search(before)) or
                                      bool(re.search(r"\b(?:lift\w*|rais\w*|clearance)\b", n)))
@@ -676,7 +570,16 @@ def _clause_unmapped(cl: _Clause) -> list[str]:
         out.append(f"{cl.text} (could not tell what {', '.join(cl.numbers_unassigned)} refers to)")
     if not cl.hits and not cl.intents and not cl.numbers_unassigned and not cl.filler:
         out.append(cl.text)
+    elif cl.not_understood:
+        out.append(_words_not_understood(cl))
     return out
+
+
+def _words_not_understood(cl: _Clause) -> str:
+    return f"{cl.text} ({NOT_UNDERSTOOD} {', '.join(repr(w) for w in cl.not_understood)})"
+
+
+NOT_UNDERSTOOD = "no meaning found for"
 
 
 def _fingerprint(text: str) -> str:
@@ -734,12 +637,12 @@ def apply_feedback(spec: RewardSpec, feedback: str) -> tuple[RewardSpec, list[st
     return spec, unmapped
 
 
-
 # public names for the intent compiler
 normalize = _normalize
 negated_before = _negated_before
 analyse_text = _analyse_text
 clause_unmapped = _clause_unmapped
+words_not_understood = _words_not_understood
 
 
 def spec_from_clauses(clauses: list, text: str, clamp: bool = True) -> RewardSpec:

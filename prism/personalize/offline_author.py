@@ -88,7 +88,6 @@ __all__ = [
 ]
 
 from prism.errors import InstructionError  # noqa: F401
-from prism.errors import InstructionError  # noqa: F401
 from prism.personalize.language import _fingerprint, apply_feedback, parse_instruction  # noqa: F401
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, MAX_WITHHELD, ORDER, PARAM_BOUNDS,  # noqa: F401
                                           PRIMITIVES, SPEC_MARKER, SPEC_VERSION, STAGES, TASK_ON_TABLE,
@@ -249,7 +248,11 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
     if t.primitive == "grasp":
         return [f"{name} = {w} * np.maximum(held, placed)"]
     if t.primitive == "carry":
-        c = _f(p["clearance_m"])
+        clearance = float(p["clearance_m"])
+        if spec.has("height_max"):      # carry under the height cap, not into its cost (1 cm below it)
+            cap = float(spec.param("height_max", "max_height_m"))
+            clearance = min(clearance, max(cap - CUBE_HALF - 0.01, 0.0))
+        c = _f(clearance)
         return [f"carry_z = {_f(CUBE_HALF)} + {c} * np.clip(d_xy / 0.1, 0.0, 1.0)",
                 "d_carry = np.sqrt(np.square(d_xy) + np.square(height - carry_z))",
                 # coarse to fine kernels: a gradient from anywhere on the table, precision near the pad

@@ -1,0 +1,204 @@
+"""The words the instruction reader knows: numbers with units, negation, filler, the vocabulary's
+patterns, and what each pattern can mean.
+
+:mod:`prism.personalize.language` reads a clause with these; keeping them apart keeps the reading
+logic short and the vocabulary in one place. A pattern's entry in :data:`RX_MEANS` names the terms
+it can stand for, so a word whose pattern led to none of them is reported instead of dropped.
+"""
+from __future__ import annotations
+
+import re
+
+from prism.tasks.state_api import CUBE_HALF
+
+NUMBER_WORDS = {
+    "zero": 0, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7, "eight": 8,
+    "nine": 9, "ten": 10, "eleven": 11, "twelve": 12, "fifteen": 15, "twenty": 20, "thirty": 30,
+    "forty": 40, "forty five": 45, "fifty": 50, "sixty": 60, "ninety": 90, "half a": 0.5, "half": 0.5,
+}
+UNIT_AHEAD = (r"(?=\s*(?:mm\b|cm\b|m\b|m/s|millimet|centimet|met(?:er|re)|deg|°|rad|sec|s\b|"
+              r"minute|step))")
+NUMWORD_RE = re.compile(r"\b(" + "|".join(sorted(NUMBER_WORDS, key=len, reverse=True)) + r")\b" + UNIT_AHEAD)
+
+NUM = r"(\d+(?:\.\d+)?|\.\d+)"
+SPEED_RE = re.compile(NUM + r"\s*(m/s|cm/s|mm/s|(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
+                      r"cm|mm|m)\s*(?:per|a|/)\s*(?:second|sec|s)\b)")
+ANGLE_RE = re.compile(NUM + r"\s*(°|degrees?\b|degs?\b|radians?\b|rads?\b)")
+DIST_RE = re.compile(NUM + r"\s*(mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?)\b")
+TIME_RE = re.compile(NUM + r"\s*(seconds?\b|secs?\b|s\b|minutes?\b|mins?\b|(?:control )?steps?\b)")
+
+FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|try to|make sure to|"
+                       r"i want you to|i'd like you to|you should|could you|can you|always|instead|"
+                       r"first|finally|next)\s+)*")
+NEG_RE = re.compile(r"\b(?:don'?t|do not|does not|doesn'?t|never|no|not|without|avoid\w*|stop\w*|"
+                    r"instead of|rather than|nor|shouldn'?t|mustn'?t|can'?t|cannot|won'?t|isn'?t|"
+                    r"prevent\w*|refrain\w*|less)\b")
+
+STOPWORDS = frozenset("""
+please the a an it its it's this that these those cube block object box item thing robot arm you your
+i we me my to of on in at and then also just now so do make sure whole time all always way again thanks
+thank ok okay good great nice close almost nearly better well looks look still but is be are was were
+getting there yes fine perfect cool hmm try could can would should let keep very much more bit little
+one same like as too really quite pretty up for with from by while when every step steps entire whole
+episode whole-time throughout task job can't going go lot getting getting doing does did done keeps
+kept stays stay something some any
+""".split())
+
+ANY = r"(?:\w+ ){0,3}"
+RX = {
+    # placement
+    "target": re.compile(r"\b(?:target\w*|mark|marks|marked|marker\w*|marking\w*|spot|pad|goal|cross|dot|"
+                         r"sticker|the x|tape|destination)\b"),
+    "place_verb": re.compile(r"\b(?:place|places|placed|placing|put|puts|putting|set|sets|setting|lay|lays|"
+                             r"laid|laying|position\w*|deposit\w*|rest|leave|leaves|leaving|bring\w*|"
+                             r"brought|deliver\w*|land|lands|landing|stack\w*|release\w*|let go|lets go|"
+                             r"letting go|drop it off|stand|stands)\b"),
+    "on_table": re.compile(r"\b(?:on|onto|on to|at) the table\b"),
+    "put_down": re.compile(r"\b(?:put|puts|putting|set|sets|setting|place|places|placing|lay|lays|lower|"
+                           r"lowers|lowering)\b " + ANY + r"down\b"),
+    "release": re.compile(r"\b(?:releas\w*|let go|lets go|letting go|open the gripper)\b"),
+    "precise": re.compile(r"\b(?:precise|precisely|accurate|accurately|exact|exactly|cent(?:er|re)d?|"
+                          r"right on|dead on|spot on)\b"),
+    "more_precise": re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|closer|"
+                               r"tighter|off the mark|off target|miss|misses|missed|missing|short of|"
+                               r"overshoot\w*|undershoot\w*|next to the (?:mark|target|pad|spot)|not on the)\b"),
+    # asked for outright (not a complaint that it misses): what tightens the placement goal itself
+    "more_precise_stated": re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|"
+                                      r"closer to the (?:centre|center|middle|mark|target))\b"),
+    "less_precise": re.compile(r"\b(?:less precise(?:ly)?|looser|loosely|roughly|approximately|"
+                               r"more tolerance|less strict)\b"),
+    # orientation
+    "upright": re.compile(r"\b(?:upright|uprightness|vertical\w*|level|straight up|flat|tilt\w*|lean\w*|"
+                          r"wobbl\w*|orientation|tip\w*|topple\w*|fall\w* over|fell over|falls? on its side|"
+                          r"on its side|knock\w* " + ANY + r"over|roll\w* " + ANY + r"over)\b"),
+    "rotate": re.compile(r"\b(?:rotat\w*|spin\w*|turn\w*)\b"),
+    "flip": re.compile(r"\b(?:flip\w*|invert\w*|upside down|turn\w* " + ANY + r"over|tip\w* " + ANY +
+                       r"over|knock\w* " + ANY + r"over|topple\w*|on its side)\b"),
+    "more_upright": re.compile(r"\b(?:more upright|more vertical|straighter|more level|less tilt\w*|"
+                               r"tilt\w* less|tighter tilt)\b"),
+    # tossing / dropping
+    "toss": re.compile(r"\b(?:toss\w*|throw\w*|threw|fling\w*|flung|hurl\w*|lob|lobs|lobbing|lobbed|"
+                       r"chuck\w*|launch\w*|yeet\w*)\b"),
+    "airborne": re.compile(r"\b(?:fly|flies|flying|flew|airborne|in the air|mid air|midair)\b"),
+    "cupboard": re.compile(r"\b(?:cupboard|cabinet|shelf|shelves|closet|cubby|bin)\b"),
+    "drop": re.compile(r"\bdrop(?:s|ped|ping)?\b(?! it off| off)"),
+    "gentle": re.compile(r"\b(?:gentle|gently|softly|soft|careful|carefully|delicate\w*|cautious\w*|slam\w*|"
+                         r"bang\w*|crash\w*|thud\w*|bounce\w*|rough\w*|hard|lower it|lower the \w+|"
+                         r"lowers it|let it fall)\b"),
+    "gentler": re.compile(r"\b(?:gentler|more gentl\w*|more careful\w*|softer|more soft\w*|too rough\w*|"
+                          r"less rough\w*|less force\w*|too hard)\b"),
+    # speed
+    "slow": re.compile(r"\b(?:slow|slowly|slower|slowed|take (?:your|its|their) time|no rush|gradual\w*|"
+                       r"leisurely|calm\w*|limit (?:the |its |your )?speed|speed limit|max(?:imum)? speed|"
+                       r"reduce (?:the |its |your )?speed|lower (?:the |its |your )?speed)\b"),
+    "slower": re.compile(r"\b(?:slower|more slowly|slow down|less fast|reduce (?:the |its |your )?speed|"
+                         r"lower (?:the |its |your )?speed|too fast|too quick\w*|so fast)\b"),
+    "fast": re.compile(r"\b(?:fast|faster|quick|quickly|quicker|rapid|rapidly|swift\w*|hurry|speed up|"
+                       r"rush|rushes|rushing)\b"),
+    "faster": re.compile(r"\b(?:faster|quicker|more quickly|speed up)\b"),
+    "too_slow": re.compile(r"\b(?:too slow\w*|so slow\w*|too long|takes? (?:so |too |forever)?long|"
+                           r"takes forever|dawdl\w*)\b"),
+    "finish": re.compile(r"\b(?:finish\w*|complet\w*|done|task|job|sooner|soon|in time|asap|"
+                         r"as soon as possible|efficient\w*|promptly|deadline)\b"),
+    "move": re.compile(r"\b(?:move|moves|moving|movement\w*|motion\w*|go|goes|carry|carries|carrying|swing\w*|"
+                       r"travel\w*|drive|arm)\b"),
+    # smoothness
+    "smooth": re.compile(r"\b(?:smooth\w*|jerk\w*|shak\w*|jitter\w*|twitch\w*|abrupt\w*|sudden\w*|"
+                         r"oscillat\w*|vibrat\w*|steady|steadily|fluid\w*)\b"),
+    "smoother": re.compile(r"\b(?:smoother|more smoothly|less jerk\w*|too jerk\w*|so jerk\w*)\b"),
+    # height
+    "height": re.compile(r"\b(?:high|higher|height|low|lower|lift\w*|rais\w*|clearance|altitude|elevat\w*|"
+                         r"above the table|off the table|below|under|above|over the table)\b"),
+    "keep_low": re.compile(r"\b(?:keep|carry|hold|stay|move)\w* " + ANY + r"low\b|\bclose to the table\b|"
+                           r"\bnear the table\b|\bdon'?t lift " + ANY + r"(?:high|much)\b|\btoo high\b"),
+    "keep_high": re.compile(r"\b(?:keep|carry|hold|stay|lift|raise|move)\w* " + ANY + r"high\b|\btoo low\b|"
+                            r"\bclear (?:of )?the table\b|\bdrag\w*\b"),
+    "higher": re.compile(r"\bhigher\b"),
+    "lower_cmp": re.compile(r"\blower\b(?! (?:it|the|them)\b)(?! (?:its |your )?speed)"),
+    "max_words": re.compile(r"\b(?:below|under|beneath|lower than|at most|no higher than|not higher than|exceed\w*|"
+                            r"no more than|not more than|max(?:imum)?|up to|less than|never above|never higher)\b"),
+    "min_words": re.compile(r"\b(?:above|over|higher than|at least|more than|min(?:imum)?|clearance of|"
+                            r"no lower than|not lower than)\b"),
+    # keep-out
+    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|(?:stay|keep|get) (?:\w+ ){0,2}out of|out of the way of|"
+                        r"steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
+                        r"knock\w* into)\b"),
+    "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|reach\w*|swing\w*)\b"),
+    "left": re.compile(r"\bleft\b(?! (?:of the|alone))"),
+    "right": re.compile(r"\bright\b(?! (?:on|away|there|now|above|next))"),
+    "stay_side": re.compile(r"\bstay (?:on|to|at) the (left|right)\b"),
+    # gripper
+    "gripper": re.compile(r"\b(?:gripper|hand|fingers|end effector|eef|wrist|claw|tool|tcp)\b"),
+    "down_dir": re.compile(r"\b(?:down|downward\w*|vertical\w*|straight|perpendicular|top down|from above|"
+                           r"from the top|point\w*|facing the table)\b"),
+    # "don't let the gripper tilt", "keep the hand level": the tilt word is about the gripper
+    "gripper_tilt": re.compile(r"\b(?:gripper|hand|end effector|eef|wrist|claw|tool|tcp)(?: \w+){0,2} "
+                               r"(?:tilt\w*|tip\w*|lean\w*|level|skew\w*|wobbl\w*)\b"),
+    "top_grasp": re.compile(r"\b(?:top down grasp\w*|(?:grasp|grab|pick|approach|reach|come)\w*(?: \w+){0,3} "
+                            r"from (?:directly )?(?:above|the top))\b"),
+    # stages
+    "grasp": re.compile(r"\b(?:pick\w*(?: \w+){0,2} up|pick|picks|grasp\w*|grab\w*|grip|grips|gripping|"
+                        r"hold|holds|holding|lift|lifts|lifting|raise|raises|raising|firm\w*)\b"),
+    "reach": re.compile(r"\b(?:reach\w*|approach\w*)\b"),
+    "carry": re.compile(r"\b(?:carry|carries|carrying|carried|transport\w*|bring\w*|move it)\b"),
+    # intensity
+    "strong": re.compile(r"\b(?:much|a lot|way|significantly|considerably|really|far(?! from| away| off| too))\b"),
+    "mild": re.compile(r"\b(?:a bit|a little|slightly|somewhat|a tad|bit)\b"),
+}
+
+FLIP_VERBS = ("flip", "invert", "turn", "tip", "topple", "knock", "roll", "put", "place", "set", "lay",
+              "leave", "make", "tilt", "stand", "rotate", "spin")
+TOSS_VERBS = ("toss", "throw", "fling", "hurl", "lob", "chuck", "launch", "yeet")
+
+SPLIT_RE = re.compile(r"[;!?\n]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
+                      r"(?=\brather than\b)", re.IGNORECASE)
+COMPLAINT_RE = re.compile(r"\b(?:too (?:much|often|far|many)|a lot|so much|still|keeps|again|every time)\b")
+ARM_MOTION_RE = re.compile(r"\b(?:mov\w*|motion\w*|arm|gripper|hand|end effector|travel\w*)\b")
+
+# comparative + "than" + a number -> the bound word it means
+BOUND_CMP = {"slower": "slowly, at most", "closer": "within"}
+BOUND_CMP_RE = re.compile(r"\b(" + "|".join(sorted(BOUND_CMP, key=len, reverse=True)) +
+                          r") than (?=\d|\.\d)")
+
+HEIGHT_CUE_RE = re.compile(r"\b(?:lift\w*|rais\w*|high\w*|height|elevat\w*|clearance)\b")
+PLACE_CUE_RE = re.compile(r"\b(?:within|tolerance|accura\w*|precis\w*|from the (?:centre|center|middle))\b")
+
+# "without lifting it", "never raise the cube" (a number after it bounds the height instead)
+NOT_LIFT_RE = re.compile(r"\b(?:without|don'?t|do not|never|not|no)\s+(?:\w+\s+)?(?:lift\w*|rais\w*)\b")
+NOT_LIFTED_M = CUBE_HALF + 0.015     # the cube centre's height when its bottom is 1.5 cm off the table
+
+# Which vocabulary patterns explain a word, by the terms a clause came out with: a word explains
+# the clause only if what it could mean is among them ("from high up" in a placement explains
+# nothing: no height term came of it). None: a function word, or a destination the goal reads.
+RX_MEANS: dict[str, frozenset | None] = {
+    **{k: frozenset({"place"}) for k in ("target", "on_table", "release", "precise",
+                                          "more_precise", "more_precise_stated", "less_precise")},
+    **{k: frozenset({"upright", "flip"}) for k in ("upright", "rotate", "flip", "more_upright")},
+    "toss": frozenset({"toss", "no_toss"}), "airborne": frozenset({"no_toss"}), "cupboard": None,
+    "drop": frozenset({"place", "gentle_release", "no_toss"}),
+    **{k: frozenset({"gentle_release"}) for k in ("gentle", "gentler")},
+    **{k: frozenset({"speed_limit", "time", "fast", "gentle_release"})
+       for k in ("slow", "slower", "fast", "faster", "too_slow")},
+    "move": None, "place_verb": None, "put_down": None,
+    "finish": None,         # "it never finishes" is a complaint that it fails
+    **{k: frozenset({"smooth"}) for k in ("smooth", "smoother")},
+    **{k: frozenset({"height_max", "height_min", "gentle_release"})
+       for k in ("height", "keep_low", "keep_high", "higher", "lower_cmp")},
+    "max_words": None, "min_words": None, "near": None, "left": None, "right": None, "stay_side": None,
+    "avoid": frozenset({"keep_out"}),
+    "gripper": None,    # the subject of a speed, a keep-out or an orientation
+    **{k: frozenset({"gripper_down"}) for k in ("down_dir", "gripper_tilt", "top_grasp")},
+    "grasp": frozenset({"grasp", "height_min", "height_max"}), "reach": frozenset({"reach"}),
+    "carry": frozenset({"carry"}), "strong": None, "mild": None,
+}
+# words that carry no request of their own: destinations the goal reads, and plain nouns of the scene
+NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|centre|center|middle|front|back|"
+                        r"far|near|rear|half|side|part|portion|edge|end|hand|left|right|each|mark\w*|"
+                        r"without|with|within|into|onto|towards?|there|here|away|around|across|over|off|down|keeping|"
+                        r"instead|rather|than|must|need|needs|want|wants|has|have|make|makes|let|lets|"
+                        r"get|gets|take|takes|put|puts|while|whilst|until|before|after|during|once|"
+                        r"cm|mm|m|s|degrees?|seconds?|centimet\w*|millimet\w*|met(?:er|re)s?|"
+                        # what a complaint or an aside says around its request
+                        r"even|first|few|may|might|longer|ends?|fail\w*|tolerance|limit|success\w*|rest\w*)\b")
+EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,
+                    re.compile(r"\d+(?:\.\d+)?|\.\d+"))
