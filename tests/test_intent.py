@@ -151,6 +151,11 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
     ("Place the cube on the pad, closer than 2 cm", "place_on_pad", {}),
     # not lifting it: the cube stays on the table
     ("Slide the cube to the marked spot without lifting it", "place_on_pad", {"max_height": CUBE_HALF + 0.015}),
+    # a height named after its number: "8 cm above the table" is not a tolerance
+    ("Place the cube on the pad while keeping it at least 8 cm above the table during transport", "place_on_pad",
+     {"min_carry_height": 0.08}),
+    # staying on a side is a keep-out, not the goal's region
+    ("Put the cube on the pad but stay on the left side", "place_on_pad", {"keep_out_right": None}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)
@@ -183,6 +188,7 @@ def test_instruction_paraphrases(text, goal, constraints):
     # a bare "on the left" before more words of the clause; turning the gripper is not the cube's tilt
     ("Place the cube on the left without turning the gripper", "left", set()),
     ("Put the cube on the right slowly", "right", {"speed_limit"}),
+    ("Put the cube on the left half, staying out of the right half", "left", {"keep_out_right"}),
 ])
 def test_region_goals_and_what_is_avoided(text, region, constraints):
     intent = compile_instruction(text)
@@ -274,7 +280,8 @@ def test_feedback_tightens_adds_relaxes_removes_and_logs_the_sentence():
 def test_the_height_it_is_let_go_from_and_its_speed_then_belong_to_a_gentle_release():
     for text, height in (("Place the cube on the mark and don't drop it from higher than 4 cm", 0.04),
                          ("Place the cube on the mark, releasing it no more than 3 cm above the table", 0.03),
-                         ("Place the cube on the mark and let go of it from at most 2.5 cm", 0.025)):
+                         ("Place the cube on the mark and let go of it from at most 2.5 cm", 0.025),
+                         ("Put the cube down on the target and do not let it go from higher than 1 cm", 0.01)):
         i = compile_instruction(text)
         assert i.get("gentle_release").max_drop_height_m == pytest.approx(height), text
         assert i.get("max_height") is None and i.get("min_carry_height") is None, text   # not a carry height

@@ -76,6 +76,8 @@ def _goal_region(norm: str):
     for m in _REGION_RE.finditer(norm):
         if L.avoided(norm, m) or (m.group(2) and L.RX["target"].search(norm)):
             continue            # a bare "on the left" next to the pad says where the pad is
+        if re.search(r"\b(?:stay\w*|remain\w*|keep\w* (?:\w+ )?)\s*$", norm[:m.start()]):
+            continue            # "stay on the left side": where the arm keeps to, a keep-out
         return m
     return None
 

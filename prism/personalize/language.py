@@ -390,7 +390,8 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
             continue
         height_ctx = bool(RX["height"].search(n)) and not RX["target"].search(n) \
             or any(p in prims for p in ("height_min", "height_max")) \
-            or _height_cue_nearest(n[:pos])   # "don't lift the cube more than 5 cm ... to the pad"
+            or _height_cue_nearest(n[:pos]) \
+            or bool(re.match(r"\W*(?:above|over|off) the (?:table|surface)\b", after))   # "8 cm above the table"
         if height_ctx:
             is_max = bool(RX["max_words"].search(before)) or (bool(NEG_RE.search(before)) and
                                                               bool(RX["min_words"].search(before)))

@@ -56,7 +56,7 @@ RX = {
     "on_table": re.compile(r"\b(?:on|onto|on to|at) the table\b"),
     "put_down": re.compile(r"\b(?:put|puts|putting|set|sets|setting|place|places|placing|lay|lays|lower|"
                            r"lowers|lowering)\b " + ANY + r"down\b"),
-    "release": re.compile(r"\b(?:releas\w*|let go|lets go|letting go|open the gripper)\b"),
+    "release": re.compile(r"\b(?:releas\w*|let go|lets go|letting go|let (?:it|the \w+) go|open the gripper)\b"),
     "precise": re.compile(r"\b(?:precise|precisely|accurate|accurately|exact|exactly|cent(?:er|re)d?|"
                           r"right on|dead on|spot on)\b"),
     "more_precise": re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|closer|"
@@ -120,7 +120,7 @@ RX = {
     "min_words": re.compile(r"\b(?:above|over|higher than|at least|more than|min(?:imum)?|clearance of|"
                             r"no lower than|not lower than)\b"),
     # keep-out
-    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|(?:stay|keep|get) (?:\w+ ){0,2}out of|out of the way of|"
+    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|out of the way of|"
                         r"steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
                         r"knock\w* into)\b"),
     "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|reach\w*|swing\w*)\b"),
@@ -199,6 +199,7 @@ NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|c
                         r"get|gets|take|takes|put|puts|while|whilst|until|before|after|during|once|"
                         r"cm|mm|m|s|degrees?|seconds?|centimet\w*|millimet\w*|met(?:er|re)s?|"
                         # what a complaint or an aside says around its request
-                        r"even|first|few|may|might|longer|ends?|fail\w*|tolerance|limit|success\w*|rest\w*)\b")
+                        r"even|first|few|may|might|longer|ends?|fail\w*|tolerance|error|limit|success\w*|rest\w*|or|times|"
+                        r"letting|staying)\b")
 EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,
                     re.compile(r"\d+(?:\.\d+)?|\.\d+"))
