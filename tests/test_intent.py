@@ -156,6 +156,8 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
      {"min_carry_height": 0.08}),
     # staying on a side is a keep-out, not the goal's region
     ("Put the cube on the pad but stay on the left side", "place_on_pad", {"keep_out_right": None}),
+    ("Place the cube on the mark, keep it from toppling", "place_on_pad", {"upright": 15.0}),
+    ("Put the cube on the pad without tilting it past 20 degrees", "place_on_pad", {"upright": 20.0}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)

@@ -111,6 +111,12 @@ def test_default_instruction():
     ("move slowly, at most 5 cm per second", "speed_limit", "max_speed_mps", 0.05),
     ("place it within 1,5 cm of the mark", "place", "tolerance_m", 0.015),
     ("keep the gripper pointing down, within 10 degrees", "gripper_down", "max_angle_deg", 10.0),
+    # imperial units and "a / an" before a unit
+    ("place it within an inch of the mark", "place", "tolerance_m", 0.0254),
+    ("keep the cube below 4 inches", "height_max", "max_height_m", 4 * 0.0254),
+    ("move slowly, under 1 ft/s", "speed_limit", "max_speed_mps", 0.3048),
+    ("move slowly, at most half a foot per second", "speed_limit", "max_speed_mps", 0.1524),
+    ("finish within a minute", "time", "deadline_s", 60.0),
 ])
 def test_numbers_are_parsed(text, term, param, value):
     spec = parse_instruction(text)

@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 from prism.errors import InstructionError
 from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, HEIGHT_CUE_RE, NEG_RE,
-                                       NOT_LIFT_RE, NOT_LIFTED_M, NUMBER_WORDS, NUMWORD_RE, PLACE_CUE_RE, RX,
-                                       RX_MEANS, SPEED_RE, SPLIT_RE, STOPWORDS, TIME_RE, TOSS_VERBS)
+                                       NOT_LIFT_RE, NOT_LIFTED_M, NUMBER_WORDS, NUMWORD_RE, ONE_UNIT_RE, PLACE_CUE_RE,
+                                       RX, RX_MEANS, SPEED_RE, SPLIT_RE, STOPWORDS, TIME_RE, TOSS_VERBS, metres_per)
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, IMPLIED, PRIMITIVES, REGIONS,
                                           WEIGHT_RANGE, RewardSpec, Term)
 from prism.tasks.state_api import CONTROL_HZ
@@ -67,6 +67,7 @@ def _normalize(text: str) -> str:
     s = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", s)
     s = re.sub(r"\s+", " ", s).strip()
     s = NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1)]), s)
+    s = ONE_UNIT_RE.sub("1", s)
     s = re.sub(r"(\d)\s*,\s*(\d)", r"\1.\2", s)  # 1,5 cm
     # a comparative with a number states the bound itself: "slower than 0.5 m/s" is a limit of
     # 0.5 m/s, not "slower" (a relative change of a default) plus a number
@@ -122,9 +123,7 @@ def _extract_numbers(norm: str) -> tuple[dict[str, list[tuple[float, int, str]]]
 
     for m in SPEED_RE.finditer(s):
         v, unit = float(m.group(1)), m.group(2)
-        f = 0.001 if unit.startswith("mm") or unit.startswith("milli") else \
-            0.01 if unit.startswith("cm") or unit.startswith("centi") else 1.0
-        out["speed"].append((v * f, m.start(), m.group(0)))
+        out["speed"].append((v * metres_per(unit), m.start(), m.group(0)))
     s = SPEED_RE.sub(blank, s)
     for m in ANGLE_RE.finditer(s):
         v, unit = float(m.group(1)), m.group(2)
@@ -140,9 +139,7 @@ def _extract_numbers(norm: str) -> tuple[dict[str, list[tuple[float, int, str]]]
     s = TIME_RE.sub(blank, s)
     for m in DIST_RE.finditer(s):
         v, unit = float(m.group(1)), m.group(2)
-        f = 0.001 if unit.startswith("m") and (unit.startswith("mm") or unit.startswith("milli")) else \
-            0.01 if unit.startswith("c") else 1.0
-        out["dist"].append((v * f, m.start(), m.group(0)))
+        out["dist"].append((v * metres_per(unit), m.start(), m.group(0)))
     s = DIST_RE.sub(blank, s)
     return out, s
 
@@ -293,7 +290,7 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
             (RX["on_table"].search(n) and RX["place_verb"].search(n)):
         hit("place")
     if RX["precise"].search(n) and not RX["more_precise"].search(n) and \
-            not re.search(r"\d\s*(?:mm|cm|centimet\w*|millimet\w*|m)\b", n):   # a stated tolerance wins
+            not re.search(r"\d\s*(?:mm|cm|centimet\w*|millimet\w*|m|inch\w*|ft|feet|foot)\b", n):   # a stated tolerance wins
         hit("place", scale={"tolerance_m": 0.8})
     if RX["more_precise"].search(n) and not tighter_tilt:
         hit("place", scale={"tolerance_m": _factor(0.67, n), "weight": _factor(1.25, n)})

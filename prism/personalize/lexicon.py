@@ -16,15 +16,32 @@ NUMBER_WORDS = {
     "nine": 9, "ten": 10, "eleven": 11, "twelve": 12, "fifteen": 15, "twenty": 20, "thirty": 30,
     "forty": 40, "forty five": 45, "fifty": 50, "sixty": 60, "ninety": 90, "half a": 0.5, "half": 0.5,
 }
-UNIT_AHEAD = (r"(?=\s*(?:mm\b|cm\b|m\b|m/s|millimet|centimet|met(?:er|re)|deg|°|rad|sec|s\b|"
-              r"minute|step))")
+UNIT_AHEAD = (r"(?=\s*(?:mm\b|cm\b|m\b|m/s|millimet|centimet|met(?:er|re)|inch|feet\b|foot\b|ft\b|deg|°|rad|"
+              r"sec|s\b|minute|step))")
+# "an inch", "a second": one of a unit named right after it
+ONE_UNIT_RE = re.compile(r"\b(?:a|an)\b(?=\s+(?:inch|foot|centimet|millimet|met(?:er|re)|second|minute|degree)\w*\b)")
 NUMWORD_RE = re.compile(r"\b(" + "|".join(sorted(NUMBER_WORDS, key=len, reverse=True)) + r")\b" + UNIT_AHEAD)
 
 NUM = r"(\d+(?:\.\d+)?|\.\d+)"
-SPEED_RE = re.compile(NUM + r"\s*(m/s|cm/s|mm/s|(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
-                      r"cm|mm|m)\s*(?:per|a|/)\s*(?:second|sec|s)\b)")
+SPEED_RE = re.compile(NUM + r"\s*(m/s|cm/s|mm/s|in/s|ft/s|(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
+                      r"inch(?:es)?|feet|foot|ft|cm|mm|m)\s*(?:per|a|/)\s*(?:second|sec|s)\b)")
 ANGLE_RE = re.compile(NUM + r"\s*(°|degrees?\b|degs?\b|radians?\b|rads?\b)")
-DIST_RE = re.compile(NUM + r"\s*(mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?)\b")
+DIST_RE = re.compile(NUM + r"\s*(mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?|inch(?:es)?|"
+                     r"feet|foot|ft)\b")
+
+
+def metres_per(unit: str) -> float:
+    """Metres in one ``unit`` of a length or speed (*cm*, *millimetres*, *in/s*, *feet per second*)."""
+    u = unit.strip()
+    if u.startswith(("mm", "milli")):
+        return 0.001
+    if u.startswith(("cm", "centi")):
+        return 0.01
+    if u.startswith(("inch", "in/")):
+        return 0.0254
+    if u.startswith(("ft", "feet", "foot")):
+        return 0.3048
+    return 1.0
 TIME_RE = re.compile(NUM + r"\s*(seconds?\b|secs?\b|s\b|minutes?\b|mins?\b|(?:control )?steps?\b)")
 
 FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|try to|make sure to|"
@@ -69,11 +86,11 @@ RX = {
                                r"more tolerance|less strict)\b"),
     # orientation
     "upright": re.compile(r"\b(?:upright|uprightness|vertical\w*|level|straight up|flat|tilt\w*|lean\w*|"
-                          r"wobbl\w*|orientation|tip\w*|topple\w*|fall\w* over|fell over|falls? on its side|"
+                          r"wobbl\w*|orientation|tip\w*|toppl\w*|tumbl\w*|fall\w* over|fell over|falls? on its side|"
                           r"on its side|knock\w* " + ANY + r"over|roll\w* " + ANY + r"over)\b"),
     "rotate": re.compile(r"\b(?:rotat\w*|spin\w*|turn\w*)\b"),
     "flip": re.compile(r"\b(?:flip\w*|invert\w*|upside down|turn\w* " + ANY + r"over|tip\w* " + ANY +
-                       r"over|knock\w* " + ANY + r"over|topple\w*|on its side)\b"),
+                       r"over|knock\w* " + ANY + r"over|toppl\w*|tumbl\w*|on its side)\b"),
     "more_upright": re.compile(r"\b(?:more upright|more vertical|straighter|more level|less tilt\w*|"
                                r"tilt\w* less|tighter tilt)\b"),
     # tossing / dropping
@@ -116,6 +133,7 @@ RX = {
     "higher": re.compile(r"\bhigher\b"),
     "lower_cmp": re.compile(r"\blower\b(?! (?:it|the|them)\b)(?! (?:its |your )?speed)"),
     "max_words": re.compile(r"\b(?:below|under|beneath|lower than|at most|no higher than|not higher than|exceed\w*|"
+                            r"past|beyond|"
                             r"no more than|not more than|max(?:imum)?|up to|less than|never above|never higher)\b"),
     "min_words": re.compile(r"\b(?:above|over|higher than|at least|more than|min(?:imum)?|clearance of|"
                             r"no lower than|not lower than)\b"),
@@ -130,7 +148,7 @@ RX = {
     # gripper
     "gripper": re.compile(r"\b(?:gripper|hand|fingers|end effector|eef|wrist|claw|tool|tcp)\b"),
     "down_dir": re.compile(r"\b(?:down|downward\w*|vertical\w*|straight|perpendicular|top down|from above|"
-                           r"from the top|point\w*|facing the table)\b"),
+                           r"from the top|point\w*|facing the table|fac\w* down\w*)\b"),
     # "don't let the gripper tilt", "keep the hand level": the tilt word is about the gripper
     "gripper_tilt": re.compile(r"\b(?:gripper|hand|end effector|eef|wrist|claw|tool|tcp)(?: \w+){0,2} "
                                r"(?:tilt\w*|tip\w*|lean\w*|level|skew\w*|wobbl\w*)\b"),
