@@ -45,7 +45,7 @@ class _Clause:
     intents: list[tuple[str, str]] = field(default_factory=list)    # ("flip"|"toss"|"fast", phrase)
     numbers_unassigned: list[str] = field(default_factory=list)
     filler: bool = False
-    not_understood: list[str] = field(default_factory=list)   # words of a clause with hits that none explained
+    not_understood: list[str] = field(default_factory=list)   # content words no pattern behind its terms explains
 
 
 # an avoid word names what it governs within this many words after it ("avoid hitting the cupboard")
@@ -273,8 +273,7 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
                 hit("keep_out", params={"region": region})
 
     # -- height
-    m_lift = NOT_LIFT_RE.search(n)
-    if m_lift:      # "without lifting it", "don't raise the cube": it stays on the table
+    if NOT_LIFT_RE.search(n):      # "without lifting it", "don't raise the cube": it stays on the table
         hit("height_max", params={"max_height_m": NOT_LIFTED_M})
     if RX["keep_low"].search(n):
         hit("height_max", scale={"max_height_m": 0.67} if re.search(r"\btoo high\b", n) else {})
@@ -289,8 +288,7 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
     if RX["target"].search(n) or RX["put_down"].search(n) or RX["release"].search(n) or \
             (RX["on_table"].search(n) and RX["place_verb"].search(n)):
         hit("place")
-    if RX["precise"].search(n) and not RX["more_precise"].search(n) and \
-            not re.search(r"\d\s*(?:mm|cm|centimet\w*|millimet\w*|m|inch\w*|ft|feet|foot)\b", n):   # a stated tolerance wins
+    if RX["precise"].search(n) and not RX["more_precise"].search(n) and not DIST_RE.search(n):  # a stated tolerance wins
         hit("place", scale={"tolerance_m": 0.8})
     if RX["more_precise"].search(n) and not tighter_tilt:
         hit("place", scale={"tolerance_m": _factor(0.67, n), "weight": _factor(1.25, n)})

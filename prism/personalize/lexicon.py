@@ -28,6 +28,7 @@ SPEED_RE = re.compile(NUM + r"\s*(m/s|cm/s|mm/s|in/s|ft/s|(?:met(?:er|re)s?|cent
 ANGLE_RE = re.compile(NUM + r"\s*(°|degrees?\b|degs?\b|radians?\b|rads?\b)")
 DIST_RE = re.compile(NUM + r"\s*(mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?|inch(?:es)?|"
                      r"feet|foot|ft)\b")
+TIME_RE = re.compile(NUM + r"\s*(seconds?\b|secs?\b|s\b|minutes?\b|mins?\b|(?:control )?steps?\b)")
 
 
 def metres_per(unit: str) -> float:
@@ -42,7 +43,7 @@ def metres_per(unit: str) -> float:
     if u.startswith(("ft", "feet", "foot")):
         return 0.3048
     return 1.0
-TIME_RE = re.compile(NUM + r"\s*(seconds?\b|secs?\b|s\b|minutes?\b|mins?\b|(?:control )?steps?\b)")
+
 
 FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|try to|make sure to|"
                        r"i want you to|i'd like you to|you should|could you|can you|always|instead|"
@@ -132,14 +133,14 @@ RX = {
                             r"\bclear (?:of )?the table\b|\bdrag\w*\b"),
     "higher": re.compile(r"\bhigher\b"),
     "lower_cmp": re.compile(r"\blower\b(?! (?:it|the|them)\b)(?! (?:its |your )?speed)"),
-    "max_words": re.compile(r"\b(?:below|under|beneath|lower than|at most|no higher than|not higher than|exceed\w*|"
-                            r"past|beyond|"
-                            r"no more than|not more than|max(?:imum)?|up to|less than|never above|never higher)\b"),
+    "max_words": re.compile(r"\b(?:below|under|beneath|lower than|at most|no higher than|not higher than|"
+                            r"exceed\w*|past|beyond|no more than|not more than|max(?:imum)?|up to|less than|"
+                            r"never above|never higher)\b"),
     "min_words": re.compile(r"\b(?:above|over|higher than|at least|more than|min(?:imum)?|clearance of|"
                             r"no lower than|not lower than)\b"),
     # keep-out
-    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|out of the way of|"
-                        r"steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
+    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|"
+                        r"out of the way of|steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
                         r"knock\w* into)\b"),
     "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|reach\w*|swing\w*)\b"),
     "left": re.compile(r"\bleft\b(?! (?:of the|alone))"),
