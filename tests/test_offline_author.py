@@ -396,7 +396,7 @@ def test_constraint_primitives_penalize_their_violation():
 
 
 def test_the_carry_stays_under_a_height_cap():
-    """The carry term aims 1 cm under a height cap: its best carry height is not one the cap forbids."""
+    """The carry term aims no higher than a height cap: its best carry height is not one the cap forbids."""
     capped = spec_to_code(parse_instruction("place it on the mark and keep the cube below 6 cm"))
     free = spec_to_code(parse_instruction("place it on the mark"))
     hold = dict(grasped=1.0, finger_contacts=2.0, gripper_cmd=1.0)

@@ -249,9 +249,9 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
         return [f"{name} = {w} * np.maximum(held, placed)"]
     if t.primitive == "carry":
         clearance = float(p["clearance_m"])
-        if spec.has("height_max"):      # carry under the height cap, not into its cost (1 cm below it)
+        if spec.has("height_max"):      # the carry never aims above the height cap, into its cost
             cap = float(spec.param("height_max", "max_height_m"))
-            clearance = min(clearance, max(cap - CUBE_HALF - 0.01, 0.0))
+            clearance = min(clearance, max(cap - CUBE_HALF, 0.0))
         c = _f(clearance)
         return [f"carry_z = {_f(CUBE_HALF)} + {c} * np.clip(d_xy / 0.1, 0.0, 1.0)",
                 "d_carry = np.sqrt(np.square(d_xy) + np.square(height - carry_z))",
