@@ -65,11 +65,16 @@ class SpyAuthor:
         return self.inner.propose(req)
 
 
-def test_whole_loop_with_offline_author_and_feedback(tmp_path, init_policy):
+def test_whole_loop_with_offline_author_and_feedback(tmp_path, init_policy, capsys):
     fb = RecordingFeedback(["keep it upright, within 10 degrees", "place it more precisely"])
     author = SpyAuthor()
-    loop = PersonalizationLoop(tiny_cfg(), tmp_path, init_policy, author, fb, progress=False)
+    instruction = "Place the cube on the mark and keep it upright while humming"
+    loop = PersonalizationLoop(tiny_cfg(instruction=instruction), tmp_path, init_policy, author, fb, progress=False)
+    loop.progress_print = True
     s = loop.run()
+    # a phrase the intent could not map was shown with it; the loop does not repeat it every iteration
+    assert any("humming" in u for u in s["intent"]["unmapped"])
+    assert "could not map" not in capsys.readouterr().out
     assert s["iterations"] == 2 and s["mode"] == "hybrid"
     for key in ("success_rate", "place_success", "upright_success", "best_code_path", "env_steps", "wall_s"):
         assert key in s

@@ -164,6 +164,7 @@ class PersonalizationLoop:
         self.init_policy = str(init_policy) if init_policy else None
         self.base_terms_doc = base_terms_doc or "- task_success (weight 1): 1 on the step the cube is placed upright"
         self.progress_print = progress
+        self._unmapped_shown = set(intent.unmapped)      # shown with the intent, before training
         self.state = self._load_state(share_prefix_from)
 
     # -- persistence --------------------------------------------------------------------------
@@ -446,8 +447,10 @@ class PersonalizationLoop:
                    "dropped": list(getattr(reply, "dropped", [])),
                    "tokens": {"prompt": reply.prompt_tokens, "completion": reply.completion_tokens}}
         write_json_atomic(reply_path, payload)
-        if payload["unmapped"] and self.progress_print:
-            print(f"[personalize] the author could not map: {'; '.join(payload['unmapped'])}")
+        new = [u for u in payload["unmapped"] if u not in self._unmapped_shown]      # each phrase once
+        self._unmapped_shown.update(new)
+        if new and self.progress_print:
+            print(f"[personalize] the author could not map: {'; '.join(new)}")
         return codes
 
     def _validate(self, codes: list[str], att_dir: Path) -> tuple[list[str | None], list[tuple[int, dict]]]:
