@@ -167,9 +167,7 @@ def compile_instruction(text: str) -> Intent:
     for cl in clauses:
         found = L.clause_unmapped(cl)
         if cl.text in goal_phrases:     # the goal explains the clause, but not every word of it
-            found = [u for u in found if L.NOT_UNDERSTOOD in u]
-            if not found and cl.not_understood and not (cl.hits or cl.intents):
-                found = [L.words_not_understood(cl)]
+            found = [L.words_not_understood(cl)] if cl.not_understood else []
         for u in found:
             if isinstance(goal, TossIntoCupboard) and "tossing the cube" in u:
                 continue

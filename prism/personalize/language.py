@@ -572,10 +572,7 @@ def _clause_unmapped(cl: _Clause) -> list[str]:
 
 
 def _words_not_understood(cl: _Clause) -> str:
-    return f"{cl.text} ({NOT_UNDERSTOOD} {', '.join(repr(w) for w in cl.not_understood)})"
-
-
-NOT_UNDERSTOOD = "no meaning found for"
+    return f"{cl.text} (no meaning found for {', '.join(repr(w) for w in cl.not_understood)})"
 
 
 def _fingerprint(text: str) -> str:
