@@ -235,6 +235,46 @@ def _f(x: float) -> str:
 BEYOND_LIMIT = 0.5
 
 
+def _term_threshold(t: Term) -> tuple[str, str, str, float] | None:
+    """For an every-step constraint term with a threshold: (its threshold parameter, the episode
+    aggregate the intent bounds, the comparison that holds, the threshold's sign in it), mirroring
+    ``holds`` of its constraint in :mod:`prism.intent.schema`; None for any other term."""
+    from prism.intent.parse import PRIMITIVE_TO_CONSTRAINT
+    from prism.intent.schema import CONSTRAINT_TYPES
+    if PRIMITIVES[t.primitive].kind != "constraint" or t.primitive not in PRIMITIVE_TO_CONSTRAINT:
+        return None
+    cls = CONSTRAINT_TYPES[PRIMITIVE_TO_CONSTRAINT[t.primitive][0]]
+    if cls.checked != "every step":
+        return None
+    if t.primitive == "keep_out":
+        return {"cupboard": ("radius_m", "min_cupboard_dist", ">=", 1.0),
+                "left": ("boundary_m", "max_side_y", "<=", 1.0),
+                "right": ("boundary_m", "min_side_y", ">=", -1.0)}[t.params.get("region", "cupboard")]
+    aggregate = getattr(cls, "aggregate", "")
+    fields = PRIMITIVE_TO_CONSTRAINT[t.primitive][1]
+    if not aggregate or len(fields) != 1:
+        return None
+    return next(iter(fields)), aggregate, ("<=" if cls.stricter < 0 else ">="), 1.0
+
+
+def constraints_held(spec: RewardSpec) -> str:
+    """Code for 1.0 while every every-step constraint with a threshold has held so far in the
+    episode, at the intent's own threshold (``spec.limits``; the term's parameter without one).
+    A finish pays only then: a placement after the cube went over a height cap is not a success,
+    and paying for it teaches the policy that the cap costs a little progress and nothing more."""
+    parts = []
+    for t in spec.terms:
+        bound = _term_threshold(t)
+        if bound is None:
+            continue
+        param, aggregate, op, sign = bound
+        limit = sign * float(spec.limits.get(t.name, t.params[param]))
+        limit = math.radians(limit) if param.endswith("_deg") else limit
+        value = "max_tilt" if aggregate == "max_tilt" else f'state["{aggregate}"]'
+        parts.append(f"({value} {op} {_f(limit)})")
+    return "1.0 * " + " * ".join(parts) if parts else "1.0"
+
+
 def _graded(ratio: str) -> str:
     """A violation in [0, 1 + 2 * BEYOND_LIMIT] from ``ratio`` (0 at the limit, 1 at full violation)."""
     return f"(np.clip({ratio}, 0.0, 1.0) + {_f(BEYOND_LIMIT)} * np.clip({ratio} - 1.0, 0.0, 2.0))"
@@ -273,8 +313,6 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
         tol = _f(p["tolerance_m"])
         miss_scale = _f(max(TASK_PLACE_TOLERANCE - p["tolerance_m"], 0.005))
         stage_sum = _f(sum(tt.weight for tt in spec.terms if PRIMITIVES[tt.primitive].kind == "stage"))
-        tilt_ok = (f"1.0 * (max_tilt <= {_f(math.radians(spec.param('upright', 'max_tilt_deg')))})"
-                   if spec.has("upright") else "1.0")
         return [f"place_score = contact_free * on_table * np.exp(-d_xy / {tol}) * (0.5 + 0.5 * at_rest)",
                 # letting go is a two-step skill PPO does not find by chance: open the gripper with
                 # the cube on the pad, then lift the hand clear (a finger still touching the cube
@@ -287,7 +325,7 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
                  f"within = np.clip(1.0 - (d_xy - {tol}) / {miss_scale}, 0.0, 1.0)"),
                 # the episode ends here: pay the progress reward of every step it gives up, so
                 # finishing sooner is always better than lingering near the pad
-                f"finished = ends_placed * within * {tilt_ok}",
+                f"finished = ends_placed * within * {constraints_held(spec)}",
                 f"{name} = {w} * (np.maximum(0.5 * (let_go + lift_off), place_score)) "
                 f"+ finished * ({stage_sum} * remaining + {w} * {k}) - off_table * {w} * {k}"]
     if t.primitive == "toss":
@@ -295,8 +333,9 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
         return ["cup_goal = state[\"cupboard_pos\"] + np.array([0.0, 0.0, " + _f(CUBE_HALF) + "])",
                 "d_cup = np.linalg.norm(state[\"cube_pos\"] - cup_goal, axis=-1)",
                 "toward_cup = 1.0 - np.tanh(d_cup / 0.2)",
+                f"finished = ends_placed * {constraints_held(spec)}",
                 f"{name} = {w} * np.maximum(np.maximum(held, free * (height > 0.035)) * toward_cup, placed) "
-                f"+ ends_placed * ({stage_sum} * remaining + {w} * {k})"]
+                f"+ finished * ({stage_sum} * remaining + {w} * {k})"]
     if t.primitive == "upright":
         lim = _f(math.radians(p["max_tilt_deg"]))
         # tilt while the cube is in hand is what the policy controls; a cube that tipped after it was
@@ -560,7 +599,8 @@ def sync_spec_with_intent(spec: RewardSpec, intent) -> RewardSpec:
     """The reward spec made to serve ``intent``: the stages lead to its goal, every constraint has
     its term with the threshold set a margin inside the intent's (:data:`REWARD_MARGIN`), and a
     constraint term the intent does not have is dropped (``no_toss`` from *instead of tossing*,
-    ``smooth`` and an open-ended ``time`` stay: they shape, they are not measured). Weights are kept."""
+    ``smooth`` and an open-ended ``time`` stay: they shape, they are not measured). Weights are kept.
+    ``spec.limits`` gets the intent's own thresholds of its every-step constraints."""
     from prism.intent.parse import PRIMITIVE_TO_CONSTRAINT
     from prism.intent.task import as_intent
     intent = as_intent(intent)
@@ -602,6 +642,12 @@ def sync_spec_with_intent(spec: RewardSpec, intent) -> RewardSpec:
                                                           else "keep_out_side")
             field, factor = REWARD_MARGIN.get(margin_key, (p, 1.0))
             t.params[p] = float(v) * (factor if field == p else 1.0)
+    # what success means, for the finish's gate (constraints_held); kept apart from the margin
+    spec.limits = {}
+    for t in spec.terms:
+        bound = _term_threshold(t)
+        if bound is not None and t.name in wanted and bound[0] in wanted[t.name][1]:
+            spec.limits[t.name] = float(wanted[t.name][1][bound[0]])
     spec.sort()
     spec.clamp()
     return spec

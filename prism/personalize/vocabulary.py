@@ -169,6 +169,9 @@ class RewardSpec:
     applied_feedback: list[str] = field(default_factory=list)
     instruction_sha1: str = ""      # set when read back from code (the stored instruction is cut)
     goal: dict = field(default_factory=dict)   # the intent's goal the stages serve ({} = the target pad)
+    # the intent's own threshold per every-step constraint term (its name -> value in the term's
+    # threshold unit): what success means, where the term's parameter sits a margin inside it
+    limits: dict = field(default_factory=dict)
 
     def get(self, name: str) -> Term | None:
         for t in self.terms:
@@ -228,7 +231,9 @@ class RewardSpec:
                            "params": {k: (round(v, 6) if isinstance(v, float) else v)
                                       for k, v in sorted(t.params.items())},
                            "source": t.source[:80]} for t in self.terms],
-                "applied_feedback": self.applied_feedback[-12:], "goal": dict(self.goal)}
+                "applied_feedback": self.applied_feedback[-12:], "goal": dict(self.goal),
+                **({"limits": {k: round(float(v), 6) for k, v in sorted(self.limits.items())}}
+                   if self.limits else {})}
 
     @classmethod
     def from_dict(cls, d: dict) -> "RewardSpec":
@@ -244,6 +249,10 @@ class RewardSpec:
                    applied_feedback=[str(x) for x in d.get("applied_feedback", [])])
         spec.instruction_sha1 = str(d.get("instruction_sha1", ""))
         spec.goal = dict(d.get("goal") or {})
+        limits = d.get("limits") or {}
+        if not isinstance(limits, dict):
+            raise ValueError("limits is not a mapping")
+        spec.limits = {str(k): float(v) for k, v in limits.items()}
         spec.sort()
         return spec
 
