@@ -407,6 +407,50 @@ def test_the_carry_stays_under_a_height_cap():
     assert carry(free, 0.075) > carry(free, 0.05)      # uncapped, the carry aims 5 cm above resting
 
 
+def _intent_code(instruction: str) -> str:
+    from prism.intent.parse import compile_instruction
+    intent = compile_instruction(instruction).model_dump()
+    return OfflineAuthor().propose(AuthorRequest(instruction, 1, 0, intent=intent)).candidates[0].code
+
+
+def test_a_finish_pays_only_while_the_every_step_constraints_held():
+    """Placing the cube ends the episode with the remaining steps' progress paid once; a placement
+    after the cube went above a height cap (or the gripper too fast, or into a keep-out zone) is not
+    a success, and gets none of it. The gate sits at the intent's threshold, not the cost's margin."""
+    code = _intent_code("Place the cube on the marked spot and never lift it above 4 cm")
+    placed = variant(step=40.0)
+    low, over_margin, over_cap = (score(code, dict(placed, max_cube_height=np.array([h])))
+                                  for h in (0.03, 0.036, 0.05))
+    assert low == pytest.approx(over_margin)        # 3.6 cm: inside the intent's 4 cm, past the cost's 3.2
+    assert low - over_cap > 50.0                    # the 80 remaining steps' progress, paid once
+    # the same state before it is placed (the cube 5 cm off the pad): the gate changes nothing there
+    off_pad = variant(cube_pos=[0.5, 0.15, CUBE_HALF])
+    assert score(code, dict(off_pad, max_cube_height=np.array([0.03]))) == \
+        pytest.approx(score(code, dict(off_pad, max_cube_height=np.array([0.05]))))
+    # a stated keep-out and a speed limit gate the same way; with no constraint the finish always pays
+    keep = _intent_code("Place the cube on the marked spot and stay away from the cupboard")
+    assert score(keep, dict(placed, min_cupboard_dist=np.array([0.3]))) - \
+        score(keep, dict(placed, min_cupboard_dist=np.array([0.1]))) > 50.0
+    toss = _intent_code("Toss the cube into the cupboard, but move slowly, at most 0.6 m/s")
+    in_cup = variant(cube_pos=[0.32, 0.5, CUBE_HALF], cube_in_cupboard=1.0)
+    assert score(toss, dict(in_cup, max_eef_speed=np.array([0.55]))) - \
+        score(toss, dict(in_cup, max_eef_speed=np.array([0.7]))) > 50.0
+    plain = _intent_code("Place the cube on the marked spot")
+    assert score(plain, dict(placed, max_cube_height=np.array([0.3]), max_eef_speed=np.array([2.0]))) == \
+        pytest.approx(score(plain, placed))
+
+
+def test_spec_limits_round_trip_and_untrusted_limits_are_refused():
+    code = _intent_code("Place the cube on the marked spot and keep it below 10 cm")
+    spec = spec_from_code(code)
+    assert spec.limits == {"height_max": pytest.approx(0.10)}
+    assert spec.param("height_max", "max_height_m") == pytest.approx(0.08)      # the cost's margin
+    marker = next(ln for ln in code.splitlines() if ln.startswith(oa.SPEC_MARKER))
+    bad = marker.replace('"limits":{"height_max":0.1}', '"limits":["height_max"]')
+    assert bad != marker and spec_from_code(bad) is None
+    assert spec_from_code(marker.replace('"limits":{"height_max":0.1}', '"limits":{"height_max":"x"}')) is None
+
+
 def test_spec_round_trips_through_code():
     spec = parse_instruction(EVERYTHING)
     back = spec_from_code(spec_to_code(spec))

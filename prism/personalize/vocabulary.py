@@ -61,15 +61,15 @@ PRIMITIVES: dict[str, Primitive] = {p.name: p for p in (
     Primitive("place", "stage", 0.5, {"tolerance_m": 0.03},
               "reward for the cube released (no finger touching it) on the table at the target pad: "
               "exp(-d_xy / tolerance_m), more at rest; on the way, for opening the gripper on the pad and "
-              "lifting the open hand; a placement within `tolerance_m` earns the remaining steps' progress "
-              "once; a terminal penalty if the cube falls off the table. Implies reach, grasp and carry",
+              "lifting the open hand; a placement within `tolerance_m`, with every every-step constraint held "
+              "so far, earns the remaining steps' progress once; a terminal penalty if the cube falls off the table. Implies reach, grasp and carry",
               ("place the cube on the marked spot", "put the block down on the marker",
                "set the cube onto the target spot", "place it within 2 cm of the mark",
                "more precisely", "release it on the pad")),
     Primitive("toss", "stage", 0.85, {},
               "reward for the cube near and then inside the cupboard (a goal of an intent, not a phrase): "
               "1 - tanh(d(cube, cupboard goal) / 20 cm) while held or flying, full inside the cupboard; the "
-              "remaining steps' progress once it rests inside. Implies reach and grasp",
+              "remaining steps' progress once it rests inside, as for place. Implies reach and grasp",
               ()),
     Primitive("upright", "constraint", 1.0, {"max_tilt_deg": 15.0},
               "cost for the grasped cube's tilt above half of `max_tilt_deg`; a placement counts as "
