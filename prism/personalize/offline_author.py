@@ -257,11 +257,21 @@ def _term_threshold(t: Term) -> tuple[str, str, str, float] | None:
     return next(iter(fields)), aggregate, ("<=" if cls.stricter < 0 else ">="), 1.0
 
 
+# How far past an every-step constraint's threshold the finish's share falls to zero, in the
+# threshold's units (radians for degrees): the span over which the constraint's own cost grows, so
+# a placement a little over a cap still pays most of the finish, and more the closer it stayed.
+# None: the threshold itself. Upright is a step: its cost already grows from half the limit.
+_FINISH_RAMP: dict[str, float | None] = {"upright": 0.0, "height_max": 0.05, "speed_limit": None,
+                                         "gripper_down": None, "keep_out_cupboard": None, "keep_out_side": 0.1}
+
+
 def constraints_held(spec: RewardSpec) -> str:
-    """Code for 1.0 while every every-step constraint with a threshold has held so far in the
-    episode, at the intent's own threshold (``spec.limits``; the term's parameter without one).
-    A finish pays only then: a placement after the cube went over a height cap is not a success,
-    and paying for it teaches the policy that the cap costs a little progress and nothing more."""
+    """Code for the share of a finish an episode earns from its every-step constraints with a
+    threshold: 1.0 while each has held so far at the intent's own threshold (``spec.limits``; the
+    term's parameter without one), falling linearly to 0 over :data:`_FINISH_RAMP` past it, the
+    product over the constraints. Paying a full finish after the cube went over a height cap
+    teaches the policy that the cap costs a few steps' progress and nothing more; paying none
+    makes a placement just over the cap worth no more than never placing."""
     parts = []
     for t in spec.terms:
         bound = _term_threshold(t)
@@ -271,8 +281,16 @@ def constraints_held(spec: RewardSpec) -> str:
         limit = sign * float(spec.limits.get(t.name, t.params[param]))
         limit = math.radians(limit) if param.endswith("_deg") else limit
         value = "max_tilt" if aggregate == "max_tilt" else f'state["{aggregate}"]'
-        parts.append(f"({value} {op} {_f(limit)})")
-    return "1.0 * " + " * ".join(parts) if parts else "1.0"
+        key = t.primitive if t.primitive != "keep_out" else (
+            "keep_out_cupboard" if t.params.get("region", "cupboard") == "cupboard" else "keep_out_side")
+        ramp = _FINISH_RAMP[key]
+        ramp = abs(limit) if ramp is None else ramp
+        if ramp <= 0.0:
+            parts.append(f"1.0 * ({value} {op} {_f(limit)})")
+            continue
+        excess = f"{value} - {_f(limit)}" if op == "<=" else f"{_f(limit)} - {value}"
+        parts.append(f"np.clip(1.0 - ({excess}) / {_f(ramp)}, 0.0, 1.0)")
+    return " * ".join(parts) if parts else "1.0"
 
 
 def _graded(ratio: str) -> str:
