@@ -413,31 +413,32 @@ def _intent_code(instruction: str) -> str:
     return OfflineAuthor().propose(AuthorRequest(instruction, 1, 0, intent=intent)).candidates[0].code
 
 
-def test_a_finish_pays_only_while_the_every_step_constraints_held():
-    """Placing the cube ends the episode with the remaining steps' progress paid once; a placement
+def test_a_finish_pays_in_full_only_while_the_every_step_constraints_held():
+    """Placing the cube ends the episode with the remaining steps' progress paid once. A placement
     after the cube went above a height cap (or the gripper too fast, or into a keep-out zone) is not
-    a success, and gets none of it. The gate sits at the intent's threshold, not the cost's margin."""
+    a success: its share of that falls with how far past the threshold the episode went, to none at
+    the constraint's cost scale. The gate sits at the intent's threshold, not the cost's margin."""
     code = _intent_code("Place the cube on the marked spot and never lift it above 4 cm")
     placed = variant(step=40.0)
-    low, over_margin, over_cap = (score(code, dict(placed, max_cube_height=np.array([h])))
-                                  for h in (0.03, 0.036, 0.05))
+
+    def at(code, state, **aggregates):
+        return score(code, dict(state, **{k: np.array([v]) for k, v in aggregates.items()}))
+    low, over_margin, a_little_over, far_over = (at(code, placed, max_cube_height=h) for h in (0.03, 0.036, 0.05, 0.2))
     assert low == pytest.approx(over_margin)        # 3.6 cm: inside the intent's 4 cm, past the cost's 3.2
-    assert low - over_cap > 50.0                    # the 80 remaining steps' progress, paid once
+    assert low > a_little_over > far_over           # 1 cm over keeps most of the finish, 16 cm over none
+    assert low - far_over > 50.0                    # the 80 remaining steps' progress, paid once
+    assert (low - a_little_over) == pytest.approx(0.2 * (low - far_over), rel=1e-6)
     # the same state before it is placed (the cube 5 cm off the pad): the gate changes nothing there
     off_pad = variant(cube_pos=[0.5, 0.15, CUBE_HALF])
-    assert score(code, dict(off_pad, max_cube_height=np.array([0.03]))) == \
-        pytest.approx(score(code, dict(off_pad, max_cube_height=np.array([0.05]))))
+    assert at(code, off_pad, max_cube_height=0.03) == pytest.approx(at(code, off_pad, max_cube_height=0.2))
     # a stated keep-out and a speed limit gate the same way; with no constraint the finish always pays
     keep = _intent_code("Place the cube on the marked spot and stay away from the cupboard")
-    assert score(keep, dict(placed, min_cupboard_dist=np.array([0.3]))) - \
-        score(keep, dict(placed, min_cupboard_dist=np.array([0.1]))) > 50.0
+    assert at(keep, placed, min_cupboard_dist=0.3) - at(keep, placed, min_cupboard_dist=0.0) > 50.0
     toss = _intent_code("Toss the cube into the cupboard, but move slowly, at most 0.6 m/s")
     in_cup = variant(cube_pos=[0.32, 0.5, CUBE_HALF], cube_in_cupboard=1.0)
-    assert score(toss, dict(in_cup, max_eef_speed=np.array([0.55]))) - \
-        score(toss, dict(in_cup, max_eef_speed=np.array([0.7]))) > 50.0
+    assert at(toss, in_cup, max_eef_speed=0.55) - at(toss, in_cup, max_eef_speed=1.5) > 50.0
     plain = _intent_code("Place the cube on the marked spot")
-    assert score(plain, dict(placed, max_cube_height=np.array([0.3]), max_eef_speed=np.array([2.0]))) == \
-        pytest.approx(score(plain, placed))
+    assert at(plain, placed, max_cube_height=0.3, max_eef_speed=2.0) == pytest.approx(score(plain, placed))
 
 
 def test_spec_limits_round_trip_and_untrusted_limits_are_refused():
