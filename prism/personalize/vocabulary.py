@@ -61,8 +61,10 @@ PRIMITIVES: dict[str, Primitive] = {p.name: p for p in (
     Primitive("place", "stage", 0.5, {"tolerance_m": 0.03},
               "reward for the cube released (no finger touching it) on the table at the target pad: "
               "exp(-d_xy / tolerance_m), more at rest; on the way, for opening the gripper on the pad and "
-              "lifting the open hand; a placement within `tolerance_m`, with every every-step constraint held "
-              "so far, earns the remaining steps' progress once; a terminal penalty if the cube falls off the table. Implies reach, grasp and carry",
+              "lifting the open hand; a placement within `tolerance_m` earns the remaining steps' progress "
+              "once, in full while every every-step constraint has held so far and less the further one "
+              "went past its threshold; a terminal penalty if the cube falls off the table. Implies reach, "
+              "grasp and carry",
               ("place the cube on the marked spot", "put the block down on the marker",
                "set the cube onto the target spot", "place it within 2 cm of the mark",
                "more precisely", "release it on the pad")),
