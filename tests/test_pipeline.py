@@ -87,7 +87,10 @@ def test_total_wall_time_is_what_the_user_waited(quick_run):
     # the resumed invocation ran its start-up, refine, personalize and the report (demos to il were skipped)
     ran_here = sum(split[k] for k in ("startup", "refine", "personalize", "videos_report"))
     assert ran_here <= s["this_invocation_wall_s"] + 0.05
-    assert resume_waited_s - 3.0 <= s["this_invocation_wall_s"] <= resume_waited_s, (s, resume_waited_s)
+    # the interpreter's start and exit take about a second alone and several on a loaded host; a
+    # phase left uncounted (the videos and report once were 40 % of a quick run) is far above this
+    slack = max(3.0, 0.1 * resume_waited_s)
+    assert resume_waited_s - slack <= s["this_invocation_wall_s"] <= resume_waited_s, (s, resume_waited_s)
 
 
 def test_resume_inside_personalization(quick_run):
