@@ -235,13 +235,21 @@ def _f(x: float) -> str:
 BEYOND_LIMIT = 0.5
 
 
+def _threshold_kind(primitive: str, region: str = "cupboard") -> str:
+    """The key of :data:`REWARD_MARGIN` and :data:`_FINISH_RAMP`: the primitive, with keep-out split
+    into the cupboard's zone and a table side (their thresholds differ in kind)."""
+    if primitive != "keep_out":
+        return primitive
+    return "keep_out_cupboard" if region == "cupboard" else "keep_out_side"
+
+
 def _term_threshold(t: Term) -> tuple[str, str, str, float] | None:
     """For an every-step constraint term with a threshold: (its threshold parameter, the episode
     aggregate the intent bounds, the comparison that holds, the threshold's sign in it), mirroring
     ``holds`` of its constraint in :mod:`prism.intent.schema`; None for any other term."""
     from prism.intent.parse import PRIMITIVE_TO_CONSTRAINT
     from prism.intent.schema import CONSTRAINT_TYPES
-    if PRIMITIVES[t.primitive].kind != "constraint" or t.primitive not in PRIMITIVE_TO_CONSTRAINT:
+    if t.primitive not in PRIMITIVE_TO_CONSTRAINT:
         return None
     cls = CONSTRAINT_TYPES[PRIMITIVE_TO_CONSTRAINT[t.primitive][0]]
     if cls.checked != "every step":
@@ -281,9 +289,7 @@ def constraints_held(spec: RewardSpec) -> str:
         limit = sign * float(spec.limits.get(t.name, t.params[param]))
         limit = math.radians(limit) if param.endswith("_deg") else limit
         value = "max_tilt" if aggregate == "max_tilt" else f'state["{aggregate}"]'
-        key = t.primitive if t.primitive != "keep_out" else (
-            "keep_out_cupboard" if t.params.get("region", "cupboard") == "cupboard" else "keep_out_side")
-        ramp = _FINISH_RAMP[key]
+        ramp = _FINISH_RAMP[_threshold_kind(t.primitive, t.params.get("region", "cupboard"))]
         ramp = abs(limit) if ramp is None else ramp
         if ramp <= 0.0:
             parts.append(f"1.0 * ({value} {op} {_f(limit)})")
@@ -656,9 +662,7 @@ def sync_spec_with_intent(spec: RewardSpec, intent) -> RewardSpec:
         for p, v in params.items():
             if p == "region":
                 continue
-            margin_key = prim if prim != "keep_out" else ("keep_out_cupboard" if params["region"] == "cupboard"
-                                                          else "keep_out_side")
-            field, factor = REWARD_MARGIN.get(margin_key, (p, 1.0))
+            field, factor = REWARD_MARGIN.get(_threshold_kind(prim, params.get("region", "cupboard")), (p, 1.0))
             t.params[p] = float(v) * (factor if field == p else 1.0)
     # what success means, for the finish's gate (constraints_held); kept apart from the margin
     spec.limits = {}
