@@ -158,6 +158,23 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
     ("Put the cube on the pad but stay on the left side", "place_on_pad", {"keep_out_right": None}),
     ("Place the cube on the mark, keep it from toppling", "place_on_pad", {"upright": 15.0}),
     ("Put the cube on the pad without tilting it past 20 degrees", "place_on_pad", {"upright": 20.0}),
+    # which way a height bounds: the bound phrase right before the number, turned round by a
+    # negation that governs it ("don't lift ... higher than"), never by one it spells ("no lower than")
+    ("Don't lift the cube higher than 50 mm, place it on the target", "place_on_pad", {"max_height": 0.05}),
+    ("Carry the cube no lower than 0.1 m and place it on the marked spot", "place_on_pad",
+     {"min_carry_height": 0.10}),
+    ("Place the cube on the mark, keeping it not below 6 cm while carrying", "place_on_pad",
+     {"min_carry_height": 0.06}),
+    ("Place the cube on the marked spot and don't let it rise more than 3 inches", "place_on_pad",
+     {"max_height": 3 * 0.0254}),
+    # a vertical word right before the number makes it a height even beside the target
+    ("Place the cube on the marked spot with the cube never going over 9 cm", "place_on_pad", {"max_height": 0.09}),
+    # a permission is not a request; with a number it bounds what is allowed
+    ("Place the cube on the mark, it's fine if it tilts", "place_on_pad", {}),
+    ("Place the cube on the pad; no need to keep it upright", "place_on_pad", {}),
+    ("Place the cube on the mark; the cube may tilt up to 40 degrees", "place_on_pad", {"upright": 40.0}),
+    ("Place the cube on the pad, the cube may not tilt", "place_on_pad", {"upright": 15.0}),
+    ("Place the cube on the pad and you can't let it tilt", "place_on_pad", {"upright": 15.0}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)
@@ -173,7 +190,23 @@ def test_instruction_paraphrases(text, goal, constraints):
         assert intent.goal.tolerance_m == pytest.approx(0.03)      # the stated number, not "centre" x 0.8
     if text.endswith("closer than 2 cm"):
         assert intent.goal.tolerance_m == pytest.approx(0.02)
+    if text.endswith("going over 9 cm"):
+        assert intent.goal.tolerance_m == pytest.approx(0.03)
     check_intent(intent)
+
+
+@pytest.mark.parametrize("text,drop_m,tolerance_m", [
+    ("Gently place the cube on the spot, releasing it no higher than 1 cm", 0.01, 0.03),
+    ("Put the cube down on the marked spot and don't drop it from more than 3 cm", 0.03, 0.03),
+    # a distance to the mark is the placement's, even in a clause about letting go
+    ("Place the cube gently on the pad, releasing it less than 1.5 cm from the centre", 0.02, 0.015),
+])
+def test_a_height_to_let_go_from_is_the_release_not_a_carry_limit(text, drop_m, tolerance_m):
+    intent = compile_instruction(text)
+    names = {c.name for c in intent.constraints}
+    assert "max_height" not in names, intent.constraints
+    assert intent.get("gentle_release").max_drop_height_m == pytest.approx(drop_m)
+    assert intent.goal.tolerance_m == pytest.approx(tolerance_m)
 
 
 @pytest.mark.parametrize("text,region,constraints", [
@@ -237,7 +270,10 @@ def test_instructions_the_vocabulary_explains_report_no_words():
             "Set the cube down on the far half of the table, slowly",
             "Deliver the cube to the mark, never exceeding 0.3 m/s",
             "Put the cube onto the target, keeping it level, and finish in 6 s",
-            "Move the cube onto the pad within 2 cm, keeping your hand pointed straight down"]:
+            "Move the cube onto the pad within 2 cm, keeping your hand pointed straight down",
+            "Place the cube on the marked spot and keep its speed under 20 cm/s",
+            "Place the cube on the marked spot before 5 s have passed",
+            "Place the cube on the mark, it's fine if it tilts"]:
         assert compile_instruction(text).unmapped == [], text
 
 

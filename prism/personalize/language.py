@@ -15,9 +15,10 @@ from dataclasses import dataclass, field
 
 from prism.errors import InstructionError
 from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE, DIST_RE,
-                                       EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, HEIGHT_CUE_RE, NEG_RE,
-                                       NOT_LIFT_RE, NOT_LIFTED_M, NUMBER_WORDS, NUMWORD_RE, ONE_UNIT_RE, PLACE_CUE_RE,
-                                       RX, RX_MEANS, SPEED_RE, SPLIT_RE, STOPWORDS, TIME_RE, TOSS_VERBS, metres_per)
+                                       EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, HEIGHT_BOUNDS, HEIGHT_CUE_RE,
+                                       NEG_REACH_WORDS, NEG_RE, NOT_LIFT_RE, NOT_LIFTED_M, NUMBER_WORDS, NUMWORD_RE,
+                                       ONE_UNIT_RE, PLACE_CUE_RE, RX, RX_MEANS, SPEED_RE, SPLIT_RE, STOPWORDS, TIME_RE,
+                                       TOSS_VERBS, VERTICAL_BOUND_RE, metres_per)
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, IMPLIED, PRIMITIVES, REGIONS,
                                           WEIGHT_RANGE, RewardSpec, Term)
 from prism.tasks.state_api import CONTROL_HZ
@@ -46,6 +47,7 @@ class _Clause:
     numbers_unassigned: list[str] = field(default_factory=list)
     filler: bool = False
     not_understood: list[str] = field(default_factory=list)   # content words no pattern behind its terms explains
+    permits: bool = False    # "it's fine if it tilts": its constraints without a number are allowances
 
 
 # an avoid word names what it governs within this many words after it ("avoid hitting the cupboard")
@@ -307,6 +309,7 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
 
     if not cl.hits and not cl.intents and not cl.numbers_unassigned:
         cl.filler = not _content_words(n)
+    cl.permits = bool(RX["permit"].search(n))
     cl.not_understood = _unexplained_words(cl)
     return cl
 
@@ -336,6 +339,24 @@ def _height_cue_nearest(prefix: str) -> bool:
     h = [m.end() for m in HEIGHT_CUE_RE.finditer(prefix)]
     p = [m.end() for m in RX["target"].finditer(prefix)] + [m.end() for m in PLACE_CUE_RE.finditer(prefix)]
     return bool(h) and (not p or max(h) > max(p))
+
+
+def _height_bound(n: str, pos: int) -> str | None:
+    """Which way the height number at ``pos`` bounds ("max" | "min" | None): the bound phrase that
+    ends last before it decides (the longer one on a tie: "no lower than" over "lower than"), turned
+    round by a negation a few words before it where the phrase allows ("don't lift it higher than")."""
+    best = None
+    for rx, direction, flips in HEIGHT_BOUNDS:
+        for m in rx.finditer(n, max(0, pos - 30), pos):
+            if best is None or (m.end(), -m.start()) > best[0]:
+                best = ((m.end(), -m.start()), direction, flips, m.start())
+    if best is None:
+        return None
+    _, direction, flips, start = best
+    negs = list(NEG_RE.finditer(n, 0, start)) if flips else []
+    if negs and len(n[negs[-1].end():start].split()) <= NEG_REACH_WORDS:
+        return "min" if direction == "max" else "max"
+    return direction
 
 
 def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
@@ -370,10 +391,13 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
     for v, pos, txt in nums["dist"]:
         before = n[max(0, pos - 30):pos]
         after = n[pos + len(txt):pos + len(txt) + 25]
-        # "don't let go of it from higher than 3 cm", "releasing it at most 2 cm above the table": the
-        # height it is let go from, not how high it may be carried
+        bound = _height_bound(n, pos)
+        to_something = bool(re.match(r"\W*(?:from|of|away|off|to the (?:left|right))\b", after))   # "2 cm from the mark"
+        # "don't let go of it from higher than 3 cm", "releasing it at most 2 cm above the table",
+        # "releasing it no higher than 1 cm": the height it is let go from, not how high it may be carried
         if (RX["release"].search(n) or RX["drop"].search(n)) and (
-                re.search(r"\bfrom\b", before) or re.search(r"^\W*(?:above|over|off) the (?:table|surface)\b", after)):
+                re.search(r"\bfrom\b", before) or re.search(r"^\W*(?:above|over|off) the (?:table|surface)\b", after)
+                or bound == "max" and not to_something and not RX["move"].search(n)):
             get("gentle_release").params["drop_height_m"] = v
             continue
         if any(p == "keep_out" for p in prims):
@@ -386,12 +410,11 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
         height_ctx = bool(RX["height"].search(n)) and not RX["target"].search(n) \
             or any(p in prims for p in ("height_min", "height_max")) \
             or _height_cue_nearest(n[:pos]) \
-            or bool(re.match(r"\W*(?:above|over|off) the (?:table|surface)\b", after))   # "8 cm above the table"
+            or bool(re.match(r"\W*(?:above|over|off) the (?:table|surface)\b", after)) \
+            or bool(VERTICAL_BOUND_RE.search(before)) and not to_something    # "8 cm above the table"
         if height_ctx:
-            is_max = bool(RX["max_words"].search(before)) or (bool(NEG_RE.search(before)) and
-                                                              bool(RX["min_words"].search(before)))
-            is_min = not is_max and (bool(RX["min_words"].search(before)) or
-                                     bool(re.search(r"\b(?:lift\w*|rais\w*|clearance)\b", n)))
+            is_max = bound == "max"
+            is_min = bound == "min" or bound is None and bool(re.search(r"\b(?:lift\w*|rais\w*|clearance)\b", n))
             if is_max or ("height_max" in prims and not is_min):
                 get("height_max").params["max_height_m"] = v
                 continue
@@ -496,6 +519,8 @@ def _merged_hits(clauses: list[_Clause]) -> list[tuple[Hit, bool]]:
     for cl in clauses:
         n_mentions = sum(1 for x in cl.hits if x.mention)
         for h in cl.hits:
+            if _allowance(cl, h):
+                continue
             key = _hit_key(h)
             m = merged.get(key)
             if m is None:
@@ -510,6 +535,12 @@ def _merged_hits(clauses: list[_Clause]) -> list[tuple[Hit, bool]]:
     return [(h, solo[k]) for k, h in merged.items()]
 
 
+def _allowance(cl: _Clause, h: Hit) -> bool:
+    """A constraint a clause only permits ("it's fine if it tilts", "the cube may lean"): no term.
+    With a number it bounds what is allowed ("it may tilt up to 40 degrees") and stays a term."""
+    return cl.permits and PRIMITIVES[h.primitive].kind == "constraint" and not [k for k in h.params if k != "region"]
+
+
 def parse_instruction(text: str) -> RewardSpec:
     """Compile an instruction into a :class:`RewardSpec`; raise :class:`InstructionError` when it is
     empty, maps to nothing, or contradicts itself."""
@@ -521,7 +552,7 @@ def parse_instruction(text: str) -> RewardSpec:
     wanted: dict[str, str] = {}
     for cl in clauses:
         for h in cl.hits:
-            if h.mention:
+            if h.mention and not _allowance(cl, h):
                 wanted.setdefault(h.primitive, cl.text)
     problems = []
     for cl in clauses:

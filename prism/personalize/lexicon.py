@@ -126,7 +126,7 @@ RX = {
     "smoother": re.compile(r"\b(?:smoother|more smoothly|less jerk\w*|too jerk\w*|so jerk\w*)\b"),
     # height
     "height": re.compile(r"\b(?:high|higher|height|low|lower|lift\w*|rais\w*|clearance|altitude|elevat\w*|"
-                         r"above the table|off the table|below|under|above|over the table)\b"),
+                         r"ris(?:e|es|ing)|rose|above the table|off the table|below|under|above|over the table)\b"),
     "keep_low": re.compile(r"\b(?:keep|carry|hold|stay|move)\w* " + ANY + r"low\b|\bclose to the table\b|"
                            r"\bnear the table\b|\bdon'?t lift " + ANY + r"(?:high|much)\b|\btoo high\b"),
     "keep_high": re.compile(r"\b(?:keep|carry|hold|stay|lift|raise|move)\w* " + ANY + r"high\b|\btoo low\b|"
@@ -137,7 +137,15 @@ RX = {
                             r"exceed\w*|past|beyond|no more than|not more than|max(?:imum)?|up to|less than|"
                             r"never above|never higher)\b"),
     "min_words": re.compile(r"\b(?:above|over|higher than|at least|more than|min(?:imum)?|clearance of|"
-                            r"no lower than|not lower than)\b"),
+                            r"no lower than|not lower than|no less than|not less than)\b"),
+    # "keep its speed under 0.2 m/s": the word a speed term stands on
+    "speed_word": re.compile(r"\b(?:speed|speeds|velocity|velocities|pace)\b"),
+    # "it's fine if it tilts", "the cube may lean": a permission, not a request
+    "permit": re.compile(r"\b(?:(?:it|the (?:cube|block|gripper|hand|arm|robot)|you) (?:may|can|could)"
+                         r"(?!\s*not\b|n'?t\b|')|(?:it|the (?:cube|block|gripper|hand|arm|robot)|you) "
+                         r"(?:is|are) allowed to|(?:it'?s|that'?s|it is|that is) (?:ok|okay|fine|alright|"
+                         r"acceptable|allowed)|doesn'?t matter|does not matter|no need to|don'?t (?:need|have) to|"
+                         r"don'?t care|not (?:important|necessary|needed))\b"),
     # keep-out
     "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|"
                         r"out of the way of|steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
@@ -179,7 +187,24 @@ BOUND_CMP = {"slower": "slowly, at most", "closer": "within"}
 BOUND_CMP_RE = re.compile(r"\b(" + "|".join(sorted(BOUND_CMP, key=len, reverse=True)) +
                           r") than (?=\d|\.\d)")
 
-HEIGHT_CUE_RE = re.compile(r"\b(?:lift\w*|rais\w*|high\w*|height|elevat\w*|clearance)\b")
+HEIGHT_CUE_RE = re.compile(r"\b(?:lift\w*|rais\w*|high\w*|height|elevat\w*|clearance|ris(?:e|es|ing)|rose)\b")
+
+# Which way a height number bounds, from the bound phrase just before it: (pattern, direction,
+# whether a negation before the phrase turns it round). "at most" and "no lower than" say it
+# themselves; "above 5 cm" is a minimum, but "don't lift it higher than 5 cm" a maximum.
+HEIGHT_BOUNDS = (
+    (re.compile(r"\b(?:at most|no more than|not more than|no higher than|not higher than|no taller than|"
+                r"max(?:imum)?|up to|never (?:\w+ )?(?:above|higher|over)|exceed\w*|past|beyond)\b"), "max", False),
+    (re.compile(r"\b(?:at least|min(?:imum)?|clearance of|no lower than|not lower than|no less than|"
+                r"not less than|never (?:\w+ )?(?:below|lower|under))\b"), "min", False),
+    (re.compile(r"\b(?:below|under|beneath|lower than|less than)\b"), "max", True),
+    (re.compile(r"\b(?:above|over|higher than|more than|taller than)\b"), "min", True),
+)
+NEG_REACH_WORDS = 4     # "don't lift the cube higher than": a negation governs a bound this many words on
+# a vertical word right before a distance makes it a height even beside the target ("place it on the
+# mark, the cube never going over 9 cm"); "under 2 cm from the mark" is still a distance to the mark
+VERTICAL_BOUND_RE = re.compile(r"\b(?:above|over|below|beneath|higher than|lower than|taller than|"
+                               r"ris(?:e|es|ing)|rose)(?: (?:more|less) than)?\W*$")
 PLACE_CUE_RE = re.compile(r"\b(?:within|tolerance|accura\w*|precis\w*|from the (?:centre|center|middle))\b")
 
 # "without lifting it", "never raise the cube" (a number after it bounds the height instead)
@@ -203,6 +228,8 @@ RX_MEANS: dict[str, frozenset | None] = {
     **{k: frozenset({"smooth"}) for k in ("smooth", "smoother")},
     **{k: frozenset({"height_max", "height_min", "gentle_release"})
        for k in ("height", "keep_low", "keep_high", "higher", "lower_cmp")},
+    "speed_word": frozenset({"speed_limit", "time", "fast", "gentle_release", "no_toss"}),
+    "permit": None,
     "max_words": None, "min_words": None, "near": None, "left": None, "right": None, "stay_side": None,
     "avoid": frozenset({"keep_out"}),
     "gripper": None,    # the subject of a speed, a keep-out or an orientation
@@ -219,6 +246,6 @@ NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|c
                         r"cm|mm|m|s|degrees?|seconds?|centimet\w*|millimet\w*|met(?:er|re)s?|"
                         # what a complaint or an aside says around its request
                         r"even|first|few|may|might|longer|ends?|fail\w*|tolerance|error|limit|success\w*|rest\w*|or|times|"
-                        r"letting|staying)\b")
+                        r"letting|staying|if|ever|passed|arriv\w*)\b")
 EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,
                     re.compile(r"\d+(?:\.\d+)?|\.\d+"))
