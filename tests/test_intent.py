@@ -175,6 +175,11 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
     ("Place the cube on the mark; the cube may tilt up to 40 degrees", "place_on_pad", {"upright": 40.0}),
     ("Place the cube on the pad, the cube may not tilt", "place_on_pad", {"upright": 15.0}),
     ("Place the cube on the pad and you can't let it tilt", "place_on_pad", {"upright": 15.0}),
+    # a side the arm must not go to is a keep-out, never the goal's region
+    ("Place the cube on the marked spot, don't go to the right side", "place_on_pad", {"keep_out_right": None}),
+    # a clearance from the cupboard is a keep-out of that radius, not a placement tolerance
+    ("Place the cube on the marked spot, keeping at least 12 cm from the cupboard", "place_on_pad",
+     {"keep_out_cupboard": 0.12}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)
@@ -190,7 +195,7 @@ def test_instruction_paraphrases(text, goal, constraints):
         assert intent.goal.tolerance_m == pytest.approx(0.03)      # the stated number, not "centre" x 0.8
     if text.endswith("closer than 2 cm"):
         assert intent.goal.tolerance_m == pytest.approx(0.02)
-    if text.endswith("going over 9 cm"):
+    if text.endswith(("going over 9 cm", "from the cupboard")):
         assert intent.goal.tolerance_m == pytest.approx(0.03)
     check_intent(intent)
 
@@ -273,7 +278,8 @@ def test_instructions_the_vocabulary_explains_report_no_words():
             "Move the cube onto the pad within 2 cm, keeping your hand pointed straight down",
             "Place the cube on the marked spot and keep its speed under 20 cm/s",
             "Place the cube on the marked spot before 5 s have passed",
-            "Place the cube on the mark, it's fine if it tilts"]:
+            "Place the cube on the mark, it's fine if it tilts",
+            "I'd like the cube to end up in the cupboard"]:
         assert compile_instruction(text).unmapped == [], text
 
 

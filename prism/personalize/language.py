@@ -258,7 +258,9 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
     if RX["smoother"].search(n):
         hit("smooth", scale={"weight": _factor(1.5, n)})
 
-    # -- keep-out regions
+    # -- keep-out regions ("keeping at least 20 cm from the cupboard": a clearance, so a keep-out)
+    if m_cup and DIST_RE.search(n[:m_cup.start()]) and re.search(r"\b(?:away )?from (?:the )?$", n[:m_cup.start()]):
+        hit("keep_out", params={"region": "cupboard"})
     m_side = RX["stay_side"].search(n)
     if m_side:
         hit("keep_out", params={"region": "right" if m_side.group(1) == "left" else "left"})

@@ -59,7 +59,7 @@ thank ok okay good great nice close almost nearly better well looks look still b
 getting there yes fine perfect cool hmm try could can would should let keep very much more bit little
 one same like as too really quite pretty up for with from by while when every step steps entire whole
 episode whole-time throughout task job can't going go lot getting getting doing does did done keeps
-kept stays stay something some any
+kept stays stay something some any i'd i'm i'll we'd we'll
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
