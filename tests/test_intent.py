@@ -386,7 +386,7 @@ ALL_CONSTRAINTS = Intent(goal={"kind": "place_on_pad"}, constraints=[
     {"kind": "min_carry_height", "min_height_m": 0.08}, {"kind": "speed_limit", "max_speed_mps": 0.4},
     {"kind": "gripper_down", "max_angle_deg": 25}, {"kind": "keep_out", "region": "cupboard", "radius_m": 0.12},
     {"kind": "keep_out", "region": "right", "boundary_m": 0.3}, {"kind": "deadline", "deadline_s": 4.5},
-    {"kind": "gentle_release", "max_release_speed_mps": 0.15}, {"kind": "no_toss"}])
+    {"kind": "gentle_release", "max_release_speed_mps": 0.15, "max_drop_height_m": 0.012}, {"kind": "no_toss"}])
 
 
 def test_every_constraint_kind_is_covered_and_the_persons_sentences_edit_the_intent_exactly():
@@ -395,8 +395,15 @@ def test_every_constraint_kind_is_covered_and_the_persons_sentences_edit_the_int
         text = sentence_for(ALL_CONSTRAINTS, c.name)
         new, edits, _ = edit_intent(Intent(goal={"kind": "place_on_pad"}), text)
         assert [x.name for x in new.constraints] == [c.name], text
-        if c.threshold is not None:
-            assert new.get(c.name).threshold == pytest.approx(c.threshold), text
+        got = new.get(c.name).model_dump()
+        for k, v in c.model_dump().items():     # every field it says, not only the threshold
+            if k in ("radius_m", "boundary_m") and k not in text_fields(c):
+                continue                        # a keep-out's other region field is not said
+            assert got[k] == (pytest.approx(v) if isinstance(v, float) else v), (text, k)
+
+
+def text_fields(c) -> tuple[str, ...]:
+    return ("radius_m",) if getattr(c, "region", None) == "cupboard" else ("boundary_m",)
 
 
 def test_simulated_person_judges_its_own_intent_on_the_rollouts(tmp_path):
@@ -653,3 +660,16 @@ def test_a_speed_limit_is_the_controllers_too():
             top = max(top, float(env.state["eef_speed"].max()))
         speeds[name] = top
     assert speeds["limited"] <= 0.4 < speeds["free"]
+
+
+def test_a_complaint_about_the_drop_is_about_the_release_not_the_carry():
+    start = compile_instruction("Place the cube on the marked spot and put it down gently")
+    new, edits, _ = edit_intent(start, "It drops the cube from too high", 2)
+    assert new.get("max_height") is None, new.constraints
+    drop = new.get("gentle_release").max_drop_height_m
+    assert drop == pytest.approx(0.02 * 0.67)
+    assert ("tightened", "gentle_release.max_drop_height_m") in [(e.change, e.item) for e in edits]
+    # the carry's height is still the carry's
+    new, _, _ = edit_intent(start, "It's lifting the cube too high, keep it under 6 cm", 2)
+    assert new.get("max_height").max_height_m == pytest.approx(0.06)
+    assert new.get("gentle_release").max_drop_height_m == pytest.approx(0.02)

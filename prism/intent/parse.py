@@ -251,19 +251,23 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             edits.append(IntentEdit(sentence=sentence.strip(), change="added", item=name,
                                     after=c.threshold, iteration=iteration))
             continue
-        # a number stated for another field than the threshold (a gentle release's drop height)
+        # another field than the threshold, stated ("don't let go of it from above 3 cm": the gentle
+        # release's drop height) or complained about ("it drops the cube from too high")
         for p, f in fields.items():
-            if p in h.params and f != current.threshold_field and f != "region" \
-                    and not math.isclose(float(h.params[p]), float(getattr(current, f)), rel_tol=1e-6):
-                before_f = float(getattr(current, f))
-                try:
-                    setattr(current, f, float(h.params[p]))
-                except ValueError as exc:
-                    unused.append(f"{clause_text} (ignored: {f}={h.params[p]:g} is out of range: {exc})")
-                    continue
-                edits.append(IntentEdit(sentence=sentence.strip(), change="set", item=f"{name}.{f}",
-                                        before=round(before_f, 6), after=round(float(h.params[p]), 6),
-                                        iteration=iteration))
+            if f == current.threshold_field or f == "region" or (p not in h.params and p not in h.scale):
+                continue
+            before_f = float(getattr(current, f))
+            after_f = float(h.params[p]) if p in h.params else before_f * float(h.scale[p])
+            if math.isclose(after_f, before_f, rel_tol=1e-6):
+                continue
+            try:
+                setattr(current, f, after_f)
+            except ValueError as exc:
+                unused.append(f"{clause_text} (ignored: {f}={after_f:g} is out of range: {exc})")
+                continue
+            edits.append(IntentEdit(sentence=sentence.strip(), change="set" if p in h.params else
+                                    ("tightened" if after_f < before_f else "relaxed"), item=f"{name}.{f}",
+                                    before=round(before_f, 6), after=round(after_f, 6), iteration=iteration))
         field = current.threshold_field
         if not field:
             continue

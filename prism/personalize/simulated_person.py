@@ -55,7 +55,8 @@ def sentence_for(intent: Intent, item: str) -> str:
     if c.kind == "deadline":
         return f"Finish within {c.deadline_s:g} seconds."
     if c.kind == "gentle_release":
-        return f"Release the cube gently at under {c.max_release_speed_mps:g} m/s."
+        return (f"Release the cube gently from at most {c.max_drop_height_m * 100:g} cm above the table, "
+                f"at under {c.max_release_speed_mps:g} m/s.")
     if c.kind == "no_toss":
         return "Don't toss the cube."
     raise KeyError(f"no sentence for constraint kind {c.kind!r}")
