@@ -441,6 +441,38 @@ def test_a_finish_pays_in_full_only_while_the_every_step_constraints_held():
     assert at(plain, placed, max_cube_height=0.3, max_eef_speed=2.0) == pytest.approx(score(plain, placed))
 
 
+def test_a_finish_is_gated_by_the_constraints_checked_at_the_end_too():
+    """The constraints judged when the episode ends are known when the cube is placed: the carry's
+    highest point, the step it ended at, how fast and from how high the cube was let go."""
+    def at(code, state, **aggregates):
+        return score(code, dict(state, **{k: np.array([v]) for k, v in aggregates.items()}))
+    placed = variant(step=40.0)
+    high = _intent_code("Place the cube on the marked spot, lifting it at least 12 cm on the way")
+    ok, short, never = (at(high, placed, max_carry_height=h) for h in (0.13, 0.11, 0.03))
+    assert ok > short > never and ok - never > 50.0
+    assert (ok - short) == pytest.approx(0.2 * (ok - never), rel=1e-6)       # 1 cm short of 5 cm ramp
+    late = _intent_code("Place the cube on the marked spot and finish within 4 seconds")
+    # 80 steps is the deadline; the remaining steps' progress differs too, so compare to the ungated
+    plain = _intent_code("Place the cube on the marked spot")
+    for step, share in ((70.0, 1.0), (100.0, 0.75), (170.0, 0.0)):
+        finish = at(plain, variant(step=step)) - at(plain, variant(step=step, cube_pos=[0.5, 0.15, CUBE_HALF]))
+        gated = at(late, variant(step=step)) - at(late, variant(step=step, cube_pos=[0.5, 0.15, CUBE_HALF]))
+        assert gated == pytest.approx(share * finish, rel=0.05, abs=1.0), step
+    gentle = _intent_code("Put the cube down gently on the marked spot")
+    soft = at(gentle, placed, max_release_speed=0.05, max_release_height=0.01)
+    assert soft - at(gentle, placed, max_release_speed=0.3, max_release_height=0.01) > 50.0
+    assert soft - at(gentle, placed, max_release_speed=0.05, max_release_height=0.05) > 50.0
+
+
+def test_the_carry_aims_at_the_carry_height_asked_for():
+    code = spec_to_code(parse_instruction("place it on the mark and lift it at least 12 cm"))
+    hold = dict(grasped=1.0, finger_contacts=2.0, gripper_cmd=1.0)
+
+    def carry(z):         # the cube held 20 cm from the pad with its centre at z
+        return run_code(code, variant(cube_pos=[0.5, -0.1, z], eef_pos=[0.5, -0.1, z], **hold))[1]["carry"][0]
+    assert carry(0.14) > carry(0.075)
+
+
 def test_spec_limits_round_trip_and_untrusted_limits_are_refused():
     code = _intent_code("Place the cube on the marked spot and keep it below 10 cm")
     spec = spec_from_code(code)

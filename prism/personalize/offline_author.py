@@ -236,66 +236,82 @@ BEYOND_LIMIT = 0.5
 
 
 def _threshold_kind(primitive: str, region: str = "cupboard") -> str:
-    """The key of :data:`REWARD_MARGIN` and :data:`_FINISH_RAMP`: the primitive, with keep-out split
-    into the cupboard's zone and a table side (their thresholds differ in kind)."""
+    """The key of :data:`REWARD_MARGIN`: the primitive, with keep-out split into the cupboard's
+    zone and a table side (their thresholds differ in kind)."""
     if primitive != "keep_out":
         return primitive
     return "keep_out_cupboard" if region == "cupboard" else "keep_out_side"
 
 
-def _term_threshold(t: Term) -> tuple[str, str, str, float] | None:
-    """For an every-step constraint term with a threshold: (its threshold parameter, the episode
-    aggregate the intent bounds, the comparison that holds, the threshold's sign in it), mirroring
-    ``holds`` of its constraint in :mod:`prism.intent.schema`; None for any other term."""
+def _term_bounds(t: Term) -> list[tuple[str, str, str, float, str]]:
+    """What a constraint term's success bounds, mirroring ``holds`` of its constraint in
+    :mod:`prism.intent.schema`: for each threshold, (its parameter, the state value the intent
+    compares, the comparison that holds, the factor from the parameter's units to the value's (-1
+    for the right side: y < -boundary), the key of :data:`_FINISH_RAMP`). Every-step constraints
+    compare an episode aggregate; those checked at the end are known when the episode finishes
+    (the carry's highest point, the step it ended at, how the cube was let go). Empty for a term
+    no constraint measures."""
     from prism.intent.parse import PRIMITIVE_TO_CONSTRAINT
     from prism.intent.schema import CONSTRAINT_TYPES
     if t.primitive not in PRIMITIVE_TO_CONSTRAINT:
-        return None
-    cls = CONSTRAINT_TYPES[PRIMITIVE_TO_CONSTRAINT[t.primitive][0]]
-    if cls.checked != "every step":
-        return None
+        return []
     if t.primitive == "keep_out":
-        return {"cupboard": ("radius_m", "min_cupboard_dist", ">=", 1.0),
-                "left": ("boundary_m", "max_side_y", "<=", 1.0),
-                "right": ("boundary_m", "min_side_y", ">=", -1.0)}[t.params.get("region", "cupboard")]
+        region = t.params.get("region", "cupboard")
+        return [{"cupboard": ("radius_m", 'state["min_cupboard_dist"]', ">=", 1.0, "keep_out_cupboard"),
+                 "left": ("boundary_m", 'state["max_side_y"]', "<=", 1.0, "keep_out_side"),
+                 "right": ("boundary_m", 'state["min_side_y"]', ">=", -1.0, "keep_out_side")}[region]]  # y < -boundary
+    if t.primitive == "time":
+        return [("deadline_s", 'state["step"]', "<=", float(CONTROL_HZ), "time")] \
+            if float(t.params.get("deadline_s") or 0.0) > 0.0 else []
+    if t.primitive == "gentle_release":
+        return [("release_speed_mps", 'state["max_release_speed"]', "<=", 1.0, "gentle_release_speed"),
+                ("drop_height_m", 'state["max_release_height"]', "<=", 1.0, "gentle_release_drop")]
+    cls = CONSTRAINT_TYPES[PRIMITIVE_TO_CONSTRAINT[t.primitive][0]]
     aggregate = getattr(cls, "aggregate", "")
     fields = PRIMITIVE_TO_CONSTRAINT[t.primitive][1]
     if not aggregate or len(fields) != 1:
-        return None
-    return next(iter(fields)), aggregate, ("<=" if cls.stricter < 0 else ">="), 1.0
+        return []
+    value = "max_tilt" if aggregate == "max_tilt" else f'state["{aggregate}"]'
+    param = next(iter(fields))
+    return [(param, value, "<=" if cls.stricter < 0 else ">=", math.pi / 180.0 if param.endswith("_deg") else 1.0,
+             t.primitive)]
 
 
-# How far past an every-step constraint's threshold the finish's share falls to zero, in the
-# threshold's units (radians for degrees): the span over which the constraint's own cost grows, so
-# a placement a little over a cap still pays most of the finish, and more the closer it stayed.
+def limit_key(t: Term, param: str) -> str:
+    """The key of ``spec.limits`` for one of a term's thresholds: the term's name for its first,
+    ``name.param`` for another (a gentle release's drop height)."""
+    bounds = _term_bounds(t)
+    return t.name if bounds and bounds[0][0] == param else f"{t.name}.{param}"
+
+
+# How far past a constraint's threshold the finish's share falls to zero, in the state value's
+# units (radians, control steps): the span over which the constraint's own cost grows, so a
+# placement a little over a cap still pays most of the finish, and more the closer it stayed.
 # None: the threshold itself. Upright is a step: its cost already grows from half the limit.
-_FINISH_RAMP: dict[str, float | None] = {"upright": 0.0, "height_max": 0.05, "speed_limit": None,
-                                         "gripper_down": None, "keep_out_cupboard": None, "keep_out_side": 0.1}
+_FINISH_RAMP: dict[str, float | None] = {"upright": 0.0, "height_max": 0.05, "height_min": 0.05,
+                                         "speed_limit": None, "gripper_down": None, "keep_out_cupboard": None,
+                                         "keep_out_side": 0.1, "time": None, "gentle_release_speed": None,
+                                         "gentle_release_drop": 0.02}
 
 
 def constraints_held(spec: RewardSpec) -> str:
-    """Code for the share of a finish an episode earns from its every-step constraints with a
-    threshold: 1.0 while each has held so far at the intent's own threshold (``spec.limits``; the
-    term's parameter without one), falling linearly to 0 over :data:`_FINISH_RAMP` past it, the
-    product over the constraints. Paying a full finish after the cube went over a height cap
-    teaches the policy that the cap costs a few steps' progress and nothing more; paying none
-    makes a placement just over the cap worth no more than never placing."""
+    """Code for the share of a finish an episode earns from the constraints the intent measures:
+    1.0 while each has held at the intent's own threshold (``spec.limits``; the term's parameter
+    without one), falling linearly to 0 over :data:`_FINISH_RAMP` past it, the product over the
+    constraints. Paying a full finish after the cube went over a height cap teaches the policy
+    that the cap costs a few steps' progress and nothing more; paying none makes a placement just
+    over the cap worth no more than never placing."""
     parts = []
     for t in spec.terms:
-        bound = _term_threshold(t)
-        if bound is None:
-            continue
-        param, aggregate, op, sign = bound
-        limit = sign * float(spec.limits.get(t.name, t.params[param]))
-        limit = math.radians(limit) if param.endswith("_deg") else limit
-        value = "max_tilt" if aggregate == "max_tilt" else f'state["{aggregate}"]'
-        ramp = _FINISH_RAMP[_threshold_kind(t.primitive, t.params.get("region", "cupboard"))]
-        ramp = abs(limit) if ramp is None else ramp
-        if ramp <= 0.0:
-            parts.append(f"1.0 * ({value} {op} {_f(limit)})")
-            continue
-        excess = f"{value} - {_f(limit)}" if op == "<=" else f"{_f(limit)} - {value}"
-        parts.append(f"np.clip(1.0 - ({excess}) / {_f(ramp)}, 0.0, 1.0)")
+        for param, value, op, unit, ramp_key in _term_bounds(t):
+            limit = float(spec.limits.get(limit_key(t, param), t.params[param])) * unit
+            ramp = _FINISH_RAMP[ramp_key]
+            ramp = abs(limit) if ramp is None else ramp
+            if ramp <= 0.0:
+                parts.append(f"1.0 * ({value} {op} {_f(limit)})")
+                continue
+            excess = f"{value} - {_f(limit)}" if op == "<=" else f"{_f(limit)} - {value}"
+            parts.append(f"np.clip(1.0 - ({excess}) / {_f(ramp)}, 0.0, 1.0)")
     return " * ".join(parts) if parts else "1.0"
 
 
@@ -313,6 +329,8 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
         return [f"{name} = {w} * np.maximum(held, placed)"]
     if t.primitive == "carry":
         clearance = float(p["clearance_m"])
+        if spec.has("height_min"):      # nor below the carry height asked for, into its cost
+            clearance = max(clearance, float(spec.param("height_min", "min_height_m")) - CUBE_HALF)
         if spec.has("height_max"):      # the carry never aims above the height cap, into its cost
             cap = float(spec.param("height_max", "max_height_m"))
             clearance = min(clearance, max(cap - CUBE_HALF, 0.0))
@@ -667,9 +685,9 @@ def sync_spec_with_intent(spec: RewardSpec, intent) -> RewardSpec:
     # what success means, for the finish's gate (constraints_held); kept apart from the margin
     spec.limits = {}
     for t in spec.terms:
-        bound = _term_threshold(t)
-        if bound is not None and t.name in wanted and bound[0] in wanted[t.name][1]:
-            spec.limits[t.name] = float(wanted[t.name][1][bound[0]])
+        for param, *_ in _term_bounds(t):
+            if t.name in wanted and param in wanted[t.name][1]:
+                spec.limits[limit_key(t, param)] = float(wanted[t.name][1][param])
     spec.sort()
     spec.clamp()
     return spec

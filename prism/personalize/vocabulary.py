@@ -62,7 +62,7 @@ PRIMITIVES: dict[str, Primitive] = {p.name: p for p in (
               "reward for the cube released (no finger touching it) on the table at the target pad: "
               "exp(-d_xy / tolerance_m), more at rest; on the way, for opening the gripper on the pad and "
               "lifting the open hand; a placement within `tolerance_m` earns the remaining steps' progress "
-              "once, in full while every every-step constraint has held so far and less the further one "
+              "once, in full while every constraint the intent measures has held and less the further one "
               "went past its threshold; a terminal penalty if the cube falls off the table. Implies reach, "
               "grasp and carry",
               ("place the cube on the marked spot", "put the block down on the marker",
@@ -171,8 +171,9 @@ class RewardSpec:
     applied_feedback: list[str] = field(default_factory=list)
     instruction_sha1: str = ""      # set when read back from code (the stored instruction is cut)
     goal: dict = field(default_factory=dict)   # the intent's goal the stages serve ({} = the target pad)
-    # the intent's own threshold per every-step constraint term (its name -> value in the term's
-    # threshold unit): what success means, where the term's parameter sits a margin inside it
+    # the intent's own thresholds of the constraint terms (the term's name, or name.param for a
+    # second one, -> value in the parameter's unit): what success means, where the term's
+    # parameter sits a margin inside it
     limits: dict = field(default_factory=dict)
 
     def get(self, name: str) -> Term | None:
