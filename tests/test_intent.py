@@ -167,6 +167,11 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
      {"min_carry_height": 0.06}),
     ("Place the cube on the marked spot and don't let it rise more than 3 inches", "place_on_pad",
      {"max_height": 3 * 0.0254}),
+    # moved along the table: an instruction that begins with slide / push is a no-lift one
+    ("Slide the cube onto the marked spot", "place_on_pad", {"max_height": CUBE_HALF + 0.015}),
+    ("Push the cube to the left half of the table", "place_in_region", {"max_height": CUBE_HALF + 0.015}),
+    ("Place the cube on the mark, but never bring the gripper within 10 cm of the cupboard", "place_on_pad",
+     {"keep_out_cupboard": 0.10}),
     # a vertical word right before the number makes it a height even beside the target
     ("Place the cube on the marked spot with the cube never going over 9 cm", "place_on_pad", {"max_height": 0.09}),
     # a permission is not a request; with a number it bounds what is allowed
@@ -251,7 +256,7 @@ def test_no_goal_lists_the_goals_and_unmapped_phrases_are_kept():
 
 
 @pytest.mark.parametrize("text,words", [
-    ("Slide the cube to the marked spot without lifting it", ["slide"]),
+    ("Scoot the cube to the marked spot without lifting it", ["scoot"]),
     ("Drop the cube on the pad from high up", ["high"]),          # no height term came of "high"
     ("Toss the cube into the cupboard without hitting the table edge", ["hitting"]),
     ("Place the cube on the left without turning the gripper", ["turning"]),

@@ -18,7 +18,7 @@ from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND
                                        EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, HEIGHT_BOUNDS, HEIGHT_CUE_RE,
                                        NEG_REACH_WORDS, NEG_RE, NOT_LIFT_RE, NOT_LIFTED_M, NUMBER_WORDS, NUMWORD_RE,
                                        ONE_UNIT_RE, PLACE_CUE_RE, RX, RX_MEANS, SPEED_RE, SPLIT_RE, STOPWORDS, TIME_RE,
-                                       TOSS_VERBS, VERTICAL_BOUND_RE, metres_per)
+                                       SLIDE_VERBS, TOSS_VERBS, VERTICAL_BOUND_RE, metres_per)
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, IMPLIED, PRIMITIVES, REGIONS,
                                           WEIGHT_RANGE, RewardSpec, Term)
 from prism.tasks.state_api import CONTROL_HZ
@@ -259,7 +259,10 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
         hit("smooth", scale={"weight": _factor(1.5, n)})
 
     # -- keep-out regions ("keeping at least 20 cm from the cupboard": a clearance, so a keep-out)
-    if m_cup and DIST_RE.search(n[:m_cup.start()]) and re.search(r"\b(?:away )?from (?:the )?$", n[:m_cup.start()]):
+    # "never bring the gripper within 10 cm of the cupboard": the same, negated
+    if m_cup and DIST_RE.search(n[:m_cup.start()]) and (
+            re.search(r"\b(?:away )?from (?:the )?$", n[:m_cup.start()]) or
+            re.search(r"\bwithin \S+ ?\w* of (?:the )?$", n[:m_cup.start()]) and _negated_before(n, m_cup.start())):
         hit("keep_out", params={"region": "cupboard"})
     m_side = RX["stay_side"].search(n)
     if m_side:
@@ -277,7 +280,8 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
                 hit("keep_out", params={"region": region})
 
     # -- height
-    if NOT_LIFT_RE.search(n):      # "without lifting it", "don't raise the cube": it stays on the table
+    if NOT_LIFT_RE.search(n) or _is_imperative(n, SLIDE_VERBS):
+        # "without lifting it", "don't raise the cube", "slide it to the mark": it stays on the table
         hit("height_max", params={"max_height_m": NOT_LIFTED_M})
     # "it drops the cube from too high": the height it is let go from, not how high it is carried
     letting_go = bool(RX["release"].search(n) or m_drop) and not RX["move"].search(n)
@@ -321,7 +325,7 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
 
 
 def _unexplained_words(cl: _Clause) -> list[str]:
-    """The content words of a clause that no pattern behind its terms explains (*"slide"*, *"from
+    """The content words of a clause that no pattern behind its terms explains (*"scoot"*, *"from
     high up"* in a placement): reported, so that nothing a person asked for is dropped unsaid."""
     n = cl.norm
     found = {h.primitive for h in cl.hits} | {kind for kind, _ in cl.intents}

@@ -131,6 +131,8 @@ RX = {
                            r"\bnear the table\b|\bdon'?t lift " + ANY + r"(?:high|much)\b|\btoo high\b"),
     "keep_high": re.compile(r"\b(?:keep|carry|hold|stay|lift|raise|move)\w* " + ANY + r"high\b|\btoo low\b|"
                             r"\bclear (?:of )?the table\b|\bdrag\w*\b"),
+    # "slide the cube to the mark", "push it onto the pad": moved along the table, not lifted
+    "slide": re.compile(r"\b(?:slide|slides|sliding|slid|push|pushes|pushing|shove\w*|nudge\w*)\b"),
     "higher": re.compile(r"\bhigher\b"),
     "lower_cmp": re.compile(r"\blower\b(?! (?:it|the|them)\b)(?! (?:its |your )?speed)"),
     "max_words": re.compile(r"\b(?:below|under|beneath|lower than|at most|no higher than|not higher than|"
@@ -175,6 +177,7 @@ RX = {
 
 FLIP_VERBS = ("flip", "invert", "turn", "tip", "topple", "knock", "roll", "put", "place", "set", "lay",
               "leave", "make", "tilt", "stand", "rotate", "spin")
+SLIDE_VERBS = ("slide", "push", "shove", "nudge")
 TOSS_VERBS = ("toss", "throw", "fling", "hurl", "lob", "chuck", "launch", "yeet")
 
 SPLIT_RE = re.compile(r"[;!?\n]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
@@ -227,7 +230,7 @@ RX_MEANS: dict[str, frozenset | None] = {
     "finish": None,         # "it never finishes" is a complaint that it fails
     **{k: frozenset({"smooth"}) for k in ("smooth", "smoother")},
     **{k: frozenset({"height_max", "height_min", "gentle_release"})
-       for k in ("height", "keep_low", "keep_high", "higher", "lower_cmp")},
+       for k in ("height", "keep_low", "keep_high", "higher", "lower_cmp", "slide")},
     "speed_word": frozenset({"speed_limit", "time", "fast", "gentle_release", "no_toss"}),
     "permit": None,
     "max_words": None, "min_words": None, "near": None, "left": None, "right": None, "stay_side": None,
@@ -246,6 +249,6 @@ NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|c
                         r"cm|mm|m|s|degrees?|seconds?|centimet\w*|millimet\w*|met(?:er|re)s?|"
                         # what a complaint or an aside says around its request
                         r"even|first|few|may|might|longer|ends?|fail\w*|tolerance|error|limit|success\w*|rest\w*|or|times|"
-                        r"letting|staying|if|ever|passed|arriv\w*)\b")
+                        r"letting|staying|if|ever|passed|arriv\w*|care|ensure|possible)\b")
 EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,
                     re.compile(r"\d+(?:\.\d+)?|\.\d+"))
