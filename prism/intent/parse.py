@@ -260,10 +260,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             after_f = float(h.params[p]) if p in h.params else before_f * float(h.scale[p])
             if math.isclose(after_f, before_f, rel_tol=1e-6):
                 continue
-            try:
-                setattr(current, f, after_f)
-            except ValueError as exc:
-                unused.append(f"{clause_text} (ignored: {f}={after_f:g} is out of range: {exc})")
+            if not _set_field(current, f, after_f, clause_text, unused):
                 continue
             edits.append(IntentEdit(sentence=sentence.strip(), change="set" if p in h.params else
                                     ("tightened" if after_f < before_f else "relaxed"), item=f"{name}.{f}",
@@ -283,16 +280,23 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             after = before * (factor if current.stricter < 0 else 1.0 / factor)
         if after is None or math.isclose(after, before, rel_tol=1e-6):
             continue
-        try:
-            setattr(current, field, after)
-        except ValueError as exc:
-            unused.append(f"{clause_text} (ignored: {field}={after:g} is out of range: {exc})")
+        if not _set_field(current, field, after, clause_text, unused):
             continue
         stricter = (after - before) * current.stricter > 0
         edits.append(IntentEdit(sentence=sentence.strip(), change="tightened" if stricter else "relaxed",
                                 item=name, before=round(before, 6), after=round(after, 6), iteration=iteration))
     new.edits = list(intent.edits) + edits
     return new, edits, unused
+
+
+def _set_field(constraint, field: str, value: float, clause_text: str, unused: list[str]) -> bool:
+    """Set one field of a constraint; a value its schema refuses is reported in ``unused``."""
+    try:
+        setattr(constraint, field, value)
+    except ValueError as exc:
+        unused.append(f"{clause_text} (ignored: {field}={value:g} is out of range: {exc})")
+        return False
+    return True
 
 
 def _edit_tolerance(new: Intent, place: tuple, sentence: str, iteration: int | None) -> list[IntentEdit]:
