@@ -678,3 +678,13 @@ def test_a_complaint_about_the_drop_is_about_the_release_not_the_carry():
     new, _, _ = edit_intent(start, "It's lifting the cube too high, keep it under 6 cm", 2)
     assert new.get("max_height").max_height_m == pytest.approx(0.06)
     assert new.get("gentle_release").max_drop_height_m == pytest.approx(0.02)
+
+
+@pytest.mark.parametrize("sentence,item", [
+    ("Don't go so high", "max_height"),
+    ("It's almost there, just be a bit more careful when letting go", "gentle_release"),   # not a relaxation
+    ("Push it to the mark instead", "max_height"),
+])
+def test_feedback_that_asks_for_a_constraint_adds_it(sentence, item):
+    new, edits, _ = edit_intent(compile_instruction("Place the cube on the marked spot"), sentence, 1)
+    assert ("added", item) in [(e.change, e.item) for e in edits], (sentence, new.constraints)

@@ -45,7 +45,9 @@ _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by
 _REGION_ALIASES = {"far": "back", "rear": "back", "near": "front"}
 _CUPBOARD_GOAL_RE = re.compile(r"\b(?:in|into|inside)\s+(?:the\s+)?(?:cupboard|cabinet|shelf|closet|cubby|bin)\b")
 _RELAX_RE = re.compile(r"\b(?:may|can|could|allowed to|(?:it'?s|is) (?:ok|okay|fine)|allow\w*|relax\w*|"
-                       r"loosen\w*|looser|less strict|not so strict|more tolerance|tolerate\w*|a bit more)\b")
+                       r"loosen\w*|looser|less strict|not so strict|more tolerance|tolerate\w*|"
+                       # "a bit more tilt is fine", not "a bit more careful"
+                       r"a bit more (?:tilt|lean|slack|room|leeway|freedom|height|speed|time))\b")
 _REMOVE_RE = re.compile(r"\b(?:doesn'?t matter|does not matter|don'?t care|do not care|never ?mind|forget about|"
                         r"no need to|not important|ignore)\b")
 

@@ -286,9 +286,9 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
     # "it drops the cube from too high": the height it is let go from, not how high it is carried
     letting_go = bool(RX["release"].search(n) or m_drop) and not RX["move"].search(n)
     if RX["keep_low"].search(n) and letting_go:
-        hit("gentle_release", scale={"drop_height_m": 0.67} if re.search(r"\btoo high\b", n) else {})
+        hit("gentle_release", scale={"drop_height_m": 0.67} if re.search(r"\b(?:too|so) high\b", n) else {})
     elif RX["keep_low"].search(n):
-        hit("height_max", scale={"max_height_m": 0.67} if re.search(r"\btoo high\b", n) else {})
+        hit("height_max", scale={"max_height_m": 0.67} if re.search(r"\b(?:too|so) high\b", n) else {})
     if RX["keep_high"].search(n) and not RX["keep_low"].search(n):
         hit("height_min", scale={"min_height_m": 1.5} if re.search(r"\btoo low\b", n) else {})
     if RX["higher"].search(n) and not RX["min_words"].search(n):

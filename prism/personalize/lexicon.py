@@ -128,7 +128,7 @@ RX = {
     "height": re.compile(r"\b(?:high|higher|height|low|lower|lift\w*|rais\w*|clearance|altitude|elevat\w*|"
                          r"ris(?:e|es|ing)|rose|above the table|off the table|below|under|above|over the table)\b"),
     "keep_low": re.compile(r"\b(?:keep|carry|hold|stay|move)\w* " + ANY + r"low\b|\bclose to the table\b|"
-                           r"\bnear the table\b|\bdon'?t lift " + ANY + r"(?:high|much)\b|\btoo high\b"),
+                           r"\bnear the table\b|\bdon'?t (?:lift|go|carry|raise) " + ANY + r"(?:high|much)\b|\b(?:too|so) high\b"),
     "keep_high": re.compile(r"\b(?:keep|carry|hold|stay|lift|raise|move)\w* " + ANY + r"high\b|\btoo low\b|"
                             r"\bclear (?:of )?the table\b|\bdrag\w*\b"),
     # "slide the cube to the mark", "push it onto the pad": moved along the table, not lifted
