@@ -460,7 +460,7 @@ def test_a_finish_is_gated_by_the_constraints_checked_at_the_end_too():
         assert gated == pytest.approx(share * finish, rel=0.05, abs=1.0), step
     gentle = _intent_code("Put the cube down gently on the marked spot")
     soft = at(gentle, placed, max_release_speed=0.05, max_release_height=0.01)
-    assert soft - at(gentle, placed, max_release_speed=0.3, max_release_height=0.01) > 50.0
+    assert soft - at(gentle, placed, max_release_speed=0.5, max_release_height=0.01) > 50.0
     assert soft - at(gentle, placed, max_release_speed=0.05, max_release_height=0.05) > 50.0
 
 

@@ -287,10 +287,13 @@ def limit_key(t: Term, param: str) -> str:
 # How far past a constraint's threshold the finish's share falls to zero, in the state value's
 # units (radians, control steps): the span over which the constraint's own cost grows, so a
 # placement a little over a cap still pays most of the finish, and more the closer it stayed.
-# None: the threshold itself. Upright is a step: its cost already grows from half the limit.
+# None: the threshold itself. Upright is a step: its cost already grows from half the limit. A
+# placement lets go of a cube still moving at 0.12-0.29 m/s (5th-95th percentile, a trained
+# placement policy): over a 0.1 m/s limit, a ramp of the limit itself would pay those nothing, the
+# step gate that kept a no-lift policy from ever placing; 0.4 m/s still pays them most of it.
 _FINISH_RAMP: dict[str, float | None] = {"upright": 0.0, "height_max": 0.05, "height_min": 0.05,
                                          "speed_limit": None, "gripper_down": None, "keep_out_cupboard": None,
-                                         "keep_out_side": 0.1, "time": None, "gentle_release_speed": None,
+                                         "keep_out_side": 0.1, "time": None, "gentle_release_speed": 0.4,
                                          "gentle_release_drop": 0.02}
 
 
