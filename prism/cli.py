@@ -537,8 +537,8 @@ def main(argv=None) -> int:
     as one line ``prism: error: <message>``; argparse uses 2 for bad options too), 130 interrupted,
     1 a bug (any other exception: its traceback and a line saying where to report it)."""
     args = build_parser().parse_args(argv)
-    from prism.interrupt import install_sigint_handler
-    install_sigint_handler()
+    from prism.interrupt import install_interrupt_handler
+    install_interrupt_handler()
     try:
         return args.func(args) or 0
     except KeyboardInterrupt:

@@ -55,8 +55,8 @@ def _part_main(out_p: Path, preset: str, seed: int, part: str, policy: str | Non
     os.dup2(fd, 2)
     os.close(fd)
     sys.stdout.reconfigure(line_buffering=True)
-    from prism.interrupt import install_sigint_handler
-    install_sigint_handler()
+    from prism.interrupt import install_interrupt_handler
+    install_interrupt_handler()
     try:
         from prism import compare as cmp
         if part == "run":

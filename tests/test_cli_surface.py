@@ -337,7 +337,7 @@ def test_run_resume_reaches_the_pipeline_as_the_run_directory(monkeypatch, capsy
     import prism.pipeline as pipeline
     seen = []
     monkeypatch.setattr(pipeline, "run_pipeline", lambda **kw: seen.append(kw) or {"run_dir": kw["out"]})
-    monkeypatch.setattr("prism.interrupt.install_sigint_handler", lambda: None)
+    monkeypatch.setattr("prism.interrupt.install_interrupt_handler", lambda: None)
     assert main(["run", "--resume", "runs/q"]) == 0
     assert main(["run", "--out", "runs/q", "--resume"]) == 0
     assert main(["run", "--out", "runs/new"]) == 0

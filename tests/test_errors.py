@@ -88,7 +88,7 @@ def test_user_input_value_checks_raise_config_errors():
 
 
 def _main(monkeypatch, capsys, *argv):
-    monkeypatch.setattr("prism.interrupt.install_sigint_handler", lambda: None)
+    monkeypatch.setattr("prism.interrupt.install_interrupt_handler", lambda: None)
     rc = cli.main(list(argv))
     out, err = capsys.readouterr()
     return rc, out, err

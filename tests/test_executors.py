@@ -1,9 +1,12 @@
 """Candidate executors: the local process pool (timeouts, crashes, Ctrl-C, the fork server) and Ray
 against a local ray.init()."""
 import json
+import os
 import signal
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 import pytest
 
@@ -100,6 +103,69 @@ def test_ctrl_c_in_a_candidate_leaves_no_verdict_and_it_resumes(tmp_path, policy
     assert resumed[0]["status"] == "ok" and resumed[0]["env_steps"] == total
     after = (out / "metrics.csv").read_text().splitlines()
     assert after[:len(before)] == before and len(after) == len(before) + 2   # continued, not restarted
+
+
+# A long candidate through a LocalExecutor in the main thread of a process that installed PRISM's
+# interrupt handler, as the CLI does; a watcher thread writes the worker's pid once it has saved.
+TERMINATE_DURING_A_CANDIDATE = """
+import json, sys, threading, time
+import multiprocessing as mp
+from pathlib import Path
+from prism.interrupt import install_interrupt_handler
+from prism.personalize.executors import LocalExecutor
+job = json.loads(sys.argv[1])
+install_interrupt_handler()
+def watch():
+    while not (Path(job["out_dir"]) / "last.pt").exists():
+        time.sleep(0.05)
+    Path(sys.argv[2]).write_text(" ".join(str(p.pid) for p in mp.active_children()))
+threading.Thread(target=watch, daemon=True).start()
+try:
+    LocalExecutor(poll_s=0.05).run([job])
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+    raise SystemExit(130)
+"""
+
+
+def _running(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/status").read_text().split("State:")[1].split()[0]
+    except (FileNotFoundError, IndexError):
+        return False
+    return state not in ("Z", "X")
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads process states from /proc")
+def test_sigterm_stops_the_candidates_it_started(tmp_path, policy):
+    """``kill`` (SIGTERM) is an interrupt like Ctrl-C: the workers are stopped, not left training
+    orphaned into the run folder, and what finished is kept."""
+    long_job = job(tmp_path, policy, "c", total_steps=128 * 2000)
+    pids_file = tmp_path / "pids"
+    workers: list[int] = []
+    proc = subprocess.Popen([sys.executable, "-c", TERMINATE_DURING_A_CANDIDATE, json.dumps(long_job),
+                             str(pids_file)], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 300
+        while not pids_file.exists() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert pids_file.exists(), proc.communicate(timeout=60)
+        workers = [int(x) for x in pids_file.read_text().split()]
+        assert workers and all(_running(w) for w in workers)
+        proc.terminate()                                    # SIGTERM
+        out, err = proc.communicate(timeout=120)
+        time.sleep(1.0)
+        left = [w for w in workers if _running(w)]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        for w in workers:       # on a failure, leave no orphan training on behind the test
+            if _running(w):
+                os.kill(w, signal.SIGKILL)
+    assert proc.returncode == 130 and "interrupted" in out, err[-3000:]
+    assert not left, left
+    assert read_result(tmp_path / "c") is None              # not recorded as a failed reward
+    assert (tmp_path / "c" / "last.pt").exists()            # its saved progress is kept for a resume
 
 
 def test_ray_executor_against_local_ray(tmp_path, policy):

@@ -4,12 +4,12 @@ import sys
 
 SCRIPT = r"""
 import os, signal, time
-from prism.interrupt import INTERRUPTED, install_sigint_handler, raise_if_interrupted
+from prism.interrupt import INTERRUPTED, install_interrupt_handler, raise_if_interrupted
 
 # as in a terminal: a job started in the background (nohup, `&`) inherits SIGINT ignored, and the
 # handler rightly leaves an ignored SIGINT alone
 signal.signal(signal.SIGINT, signal.default_int_handler)
-install_sigint_handler()
+install_interrupt_handler()
 
 class Finalized:
     def __del__(self):
