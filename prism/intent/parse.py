@@ -84,12 +84,6 @@ def _goal_region(norm: str):
     return None
 
 
-def _negated_just_before(norm: str, pos: int, words: int = 4) -> bool:
-    """A negation a few words before ``pos`` ("don't go to the right side")."""
-    negs = list(L.NEG_RE.finditer(norm, 0, pos))
-    return bool(negs) and len(norm[negs[-1].end():pos].split()) <= words
-
-
 def _region_name(m) -> str:
     word = m.group(1) or m.group(2)        # "<side> half" or a bare "on the left"
     return _REGION_ALIASES.get(word, word)
@@ -115,7 +109,7 @@ def _goal_from_text(clauses, text: str):
     if region is None:
         m = _goal_region(norm)
         avoided_regions = {h.params.get("region") for cl in clauses for h in cl.hits if h.primitive == "keep_out"}
-        if m and _region_name(m) not in avoided_regions and not _negated_just_before(norm, m.start()):
+        if m and _region_name(m) not in avoided_regions and not L.negated_within(norm, m.start()):
             region = _region_name(m)
     place = [h.phrase for cl in clauses if id(cl) not in into_cupboard for h in cl.hits
              if h.mention and h.primitive == "place" and not _is_contrast(h.phrase)]

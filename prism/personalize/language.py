@@ -17,8 +17,8 @@ from prism.errors import InstructionError
 from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, HEIGHT_BOUNDS, HEIGHT_CUE_RE,
                                        NEG_REACH_WORDS, NEG_RE, NOT_LIFT_RE, NOT_LIFTED_M, NUMBER_WORDS, NUMWORD_RE,
-                                       ONE_UNIT_RE, PLACE_CUE_RE, RX, RX_MEANS, SPEED_RE, SPLIT_RE, STOPWORDS, TIME_RE,
-                                       SLIDE_VERBS, TOSS_VERBS, VERTICAL_BOUND_RE, metres_per)
+                                       ONE_UNIT_RE, PLACE_CUE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE, SPLIT_RE,
+                                       STOPWORDS, TIME_RE, TOSS_VERBS, VERTICAL_BOUND_RE, metres_per)
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, IMPLIED, PRIMITIVES, REGIONS,
                                           WEIGHT_RANGE, RewardSpec, Term)
 from prism.tasks.state_api import CONTROL_HZ
@@ -98,6 +98,13 @@ def _factor(base: float, clause: str) -> float:
 
 def _negated_before(norm: str, pos: int) -> bool:
     return bool(NEG_RE.search(norm[:pos]))
+
+
+def _negated_within(norm: str, pos: int, words: int = NEG_REACH_WORDS) -> bool:
+    """A negation at most ``words`` words before ``pos`` ("don't lift it higher than", "don't go to
+    the right side"): one that governs what stands at ``pos``."""
+    negs = list(NEG_RE.finditer(norm, 0, pos))
+    return bool(negs) and len(norm[negs[-1].end():pos].split()) <= words
 
 
 def _lead_word(norm: str) -> str:
@@ -363,8 +370,7 @@ def _height_bound(n: str, pos: int) -> str | None:
     if best is None:
         return None
     _, direction, flips, start = best
-    negs = list(NEG_RE.finditer(n, 0, start)) if flips else []
-    if negs and len(n[negs[-1].end():start].split()) <= NEG_REACH_WORDS:
+    if flips and _negated_within(n, start):
         return "min" if direction == "max" else "max"
     return direction
 
@@ -421,7 +427,8 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
             or any(p in prims for p in ("height_min", "height_max")) \
             or _height_cue_nearest(n[:pos]) \
             or bool(re.match(r"\W*(?:above|over|off) the (?:table|surface)\b", after)) \
-            or bool(VERTICAL_BOUND_RE.search(before)) and not to_something    # "8 cm above the table"
+            or bool(VERTICAL_BOUND_RE.search(before)) and not to_something
+        # (the last two: "8 cm above the table", "the cube never going over 9 cm")
         if height_ctx:
             is_max = bound == "max"
             is_min = bound == "min" or bound is None and bool(re.search(r"\b(?:lift\w*|rais\w*|clearance)\b", n))
@@ -674,6 +681,7 @@ def apply_feedback(spec: RewardSpec, feedback: str) -> tuple[RewardSpec, list[st
 # public names for the intent compiler
 normalize = _normalize
 negated_before = _negated_before
+negated_within = _negated_within
 analyse_text = _analyse_text
 clause_unmapped = _clause_unmapped
 words_not_understood = _words_not_understood
