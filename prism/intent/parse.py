@@ -27,6 +27,7 @@ from prism.intent.schema import (CONSTRAINT_TYPES, Deadline, GentleRelease, Grip
                                  KeepOut, MaxHeight, MinCarryHeight, NoToss, PlaceInRegion, PlaceOnPad,
                                  SpeedLimit, TossIntoCupboard, Upright)
 from prism.personalize import language as L
+from prism.personalize.lexicon import REMOVE_RE
 
 GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked spot')",
               "toss it into the cupboard (e.g. 'toss the cube into the cupboard')",
@@ -48,8 +49,6 @@ _RELAX_RE = re.compile(r"\b(?:may|can|could|allowed to|(?:it'?s|is) (?:ok|okay|f
                        r"loosen\w*|looser|less strict|not so strict|more tolerance|tolerate\w*|"
                        # "a bit more tilt is fine", not "a bit more careful"
                        r"a bit more (?:tilt|lean|slack|room|leeway|freedom|height|speed|time))\b")
-_REMOVE_RE = re.compile(r"\b(?:doesn'?t matter|does not matter|don'?t care|do not care|never ?mind|forget about|"
-                        r"no need to|not important|ignore)\b")
 
 # reward primitive -> (constraint kind, {primitive param: constraint field})
 PRIMITIVE_TO_CONSTRAINT: dict[str, tuple[str, dict[str, str]]] = {
@@ -205,7 +204,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     merged: dict[str, tuple] = {}
     for cl in L.analyse_text(sentence):
         relax = bool(_RELAX_RE.search(cl.norm))
-        remove = bool(_REMOVE_RE.search(cl.norm))
+        remove = bool(REMOVE_RE.search(cl.norm))
         mild = bool(L.RX["mild"].search(cl.norm))
         for h in cl.hits:
             key = f"keep_out_{h.params.get('region', 'cupboard')}" if h.primitive == "keep_out" else h.primitive

@@ -63,6 +63,11 @@ kept stays stay something some any i'd i'm i'll we'd we'll
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
+# "doesn't matter", "no need to": what a person says to drop a constraint (the intent editor removes
+# it; in an instruction it permits what it names)
+REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|never ?mind|forget about|"
+                r"no need to|not important|ignore)")
+REMOVE_RE = re.compile(r"\b" + REMOVE_WORDS + r"\b")
 RX = {
     # placement
     "target": re.compile(r"\b(?:target\w*|mark|marks|marked|marker\w*|marking\w*|spot|pad|goal|cross|dot|"
@@ -142,12 +147,12 @@ RX = {
                             r"no lower than|not lower than|no less than|not less than)\b"),
     # "keep its speed under 0.2 m/s": the word a speed term stands on
     "speed_word": re.compile(r"\b(?:speed|speeds|velocity|velocities|pace)\b"),
-    # "it's fine if it tilts", "the cube may lean": a permission, not a request
+    # "it's fine if it tilts", "the cube may lean", "no need to keep it upright": a permission, not a
+    # request (a bare "could" is not one: "could you place the cube ...")
     "permit": re.compile(r"\b(?:(?:it|the (?:cube|block|gripper|hand|arm|robot)|you) (?:may|can|could)"
                          r"(?!\s*not\b|n'?t\b|')|(?:it|the (?:cube|block|gripper|hand|arm|robot)|you) "
                          r"(?:is|are) allowed to|(?:it'?s|that'?s|it is|that is) (?:ok|okay|fine|alright|"
-                         r"acceptable|allowed)|doesn'?t matter|does not matter|no need to|don'?t (?:need|have) to|"
-                         r"don'?t care|not (?:important|necessary|needed))\b"),
+                         r"acceptable|allowed)|" + REMOVE_WORDS + r"|don'?t (?:need|have) to|not (?:necessary|needed))\b"),
     # keep-out
     "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|"
                         r"out of the way of|steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"

@@ -277,11 +277,10 @@ def _term_bounds(t: Term) -> list[tuple[str, str, str, float, str]]:
              t.primitive)]
 
 
-def limit_key(t: Term, param: str) -> str:
-    """The key of ``spec.limits`` for one of a term's thresholds: the term's name for its first,
-    ``name.param`` for another (a gentle release's drop height)."""
-    bounds = _term_bounds(t)
-    return t.name if bounds and bounds[0][0] == param else f"{t.name}.{param}"
+def _limit_key(t: Term, i: int, param: str) -> str:
+    """The key of ``spec.limits`` for a term's ``i``-th threshold in :func:`_term_bounds`: the term's
+    name for its first, ``name.param`` for another (a gentle release's drop height)."""
+    return t.name if i == 0 else f"{t.name}.{param}"
 
 
 # How far past a constraint's threshold the finish's share falls to zero, in the state value's
@@ -306,8 +305,8 @@ def constraints_held(spec: RewardSpec) -> str:
     over the cap worth no more than never placing."""
     parts = []
     for t in spec.terms:
-        for param, value, op, unit, ramp_key in _term_bounds(t):
-            limit = float(spec.limits.get(limit_key(t, param), t.params[param])) * unit
+        for i, (param, value, op, unit, ramp_key) in enumerate(_term_bounds(t)):
+            limit = float(spec.limits.get(_limit_key(t, i, param), t.params[param])) * unit
             ramp = _FINISH_RAMP[ramp_key]
             ramp = abs(limit) if ramp is None else ramp
             if ramp <= 0.0:
@@ -688,9 +687,9 @@ def sync_spec_with_intent(spec: RewardSpec, intent) -> RewardSpec:
     # what success means, for the finish's gate (constraints_held); kept apart from the margin
     spec.limits = {}
     for t in spec.terms:
-        for param, *_ in _term_bounds(t):
+        for i, (param, *_) in enumerate(_term_bounds(t)):
             if t.name in wanted and param in wanted[t.name][1]:
-                spec.limits[limit_key(t, param)] = float(wanted[t.name][1][param])
+                spec.limits[_limit_key(t, i, param)] = float(wanted[t.name][1][param])
     spec.sort()
     spec.clamp()
     return spec
