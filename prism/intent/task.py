@@ -8,6 +8,7 @@ constraints held on the way), when the cube falls off the table, or at the horiz
 """
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -16,6 +17,8 @@ from prism.intent.schema import Intent, SpeedLimit, TossIntoCupboard
 
 
 PERSONALIZED = "Personalized"
+
+MAX_SLOWDOWN = 4.0      # the most a speed limit stretches the task's horizon (x)
 
 
 class IntentPredicate:
@@ -44,6 +47,21 @@ def as_intent(intent) -> Intent:
     return Intent.model_validate(intent)
 
 
+def horizon_under_speed_limit(horizon: int, max_tcp_speed: float | None) -> int:
+    """The episode's length in control steps under the controller's speed limit.
+
+    At full speed a control step moves the TCP up to ``MAX_TRANSLATION`` along an axis; under a
+    limit of ``v`` m/s the same motion takes up to ``full / v`` steps. So a task whose horizon fits
+    its motions at full speed gets that factor more time (at most ``MAX_SLOWDOWN``): a person who
+    asks for a slower arm asks for a slower task, not for one it has no time to finish."""
+    if max_tcp_speed is None:
+        return int(horizon)
+    from prism.sim.vec_env import MAX_TRANSLATION
+    from prism.tasks.state_api import CONTROL_HZ
+    slowdown = min(MAX_SLOWDOWN, max(1.0, MAX_TRANSLATION * CONTROL_HZ / float(max_tcp_speed)))
+    return int(math.ceil(horizon * slowdown - 1e-9))
+
+
 def task_from_intent(intent) -> "TaskSpec":  # noqa: F821
     from prism.tasks.specs import TASKS
     intent = as_intent(intent)
@@ -51,10 +69,11 @@ def task_from_intent(intent) -> "TaskSpec":  # noqa: F821
     base = TASKS["PickToss" if toss else "PickPlaceUpright"]
     # a speed limit is also the controller's (BatchedEnv.step): the policy learns the task under it
     limits = [c.max_speed_mps for c in intent.constraints if isinstance(c, SpeedLimit)]
+    max_tcp_speed = min(limits) if limits else None
     return replace(base, name=PERSONALIZED, goal=base.goal, success_fn=IntentPredicate(intent),
                    terminate_on=intent.goal.metric, metrics=("success",) + intent.metric_names,
-                   description=intent.describe(), intent=intent,
-                   max_tcp_speed=min(limits) if limits else None)
+                   description=intent.describe(), intent=intent, max_tcp_speed=max_tcp_speed,
+                   horizon=horizon_under_speed_limit(base.horizon, max_tcp_speed))
 
 
 def intent_failure_modes(intent: Intent, state: dict, generic: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

@@ -647,8 +647,9 @@ class PersonalizationLoop:
             task = self._task()
             exported = export_policy(actor, self.out / "export", onnx=False, meta={
                 "task": "Personalized", "intent": intent.model_dump(),
-                # the controller setting the policy was trained and evaluated under (a speed limit)
-                "max_tcp_speed_mps": task.max_tcp_speed})
+                # the controller setting the policy was trained and evaluated under (a speed limit),
+                # and the episode length that came with it
+                "max_tcp_speed_mps": task.max_tcp_speed, "horizon_steps": task.horizon})
             summary["export"] = {k: str(v) for k, v in exported.items()}
             summary.update(success_rate=ev["success_rate"], success_ci95=ev["success_ci95"],
                            place_success=ev["metrics"].get("place_success", 0.0),
