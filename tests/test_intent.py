@@ -10,7 +10,7 @@ import pytest
 
 from prism.errors import InstructionError
 from prism.intent import (Intent, IntentConflictError, check_intent, compile_instruction, edit_intent,
-                          intent_conflicts, task_from_intent)
+                          intent_conflicts, intent_notes, task_from_intent)
 from prism.intent.schema import CONSTRAINT_TYPES
 from prism.personalize.simulated_person import SimulatedPerson, sentence_for
 from prism.personalize.types import Checkpoint
@@ -665,6 +665,36 @@ def test_a_speed_limit_is_the_controllers_too():
             top = max(top, float(env.state["eef_speed"].max()))
         speeds[name] = top
     assert speeds["limited"] <= 0.4 < speeds["free"]
+
+
+def test_a_speed_limit_gives_the_task_the_time_it_takes():
+    """Under a speed limit a motion takes up to full speed / limit times as long (1 m/s: 0.05 m per
+    step at 20 Hz), so the episode is that much longer, at most MAX_SLOWDOWN times; the env ends it
+    there, not at the task's own horizon, and the reward code sees the longer one."""
+    from prism.intent.task import MAX_SLOWDOWN
+    from prism.sim.vec_env import BatchedEnv
+    place = task_from_intent(compile_instruction("Place the cube on the marked spot"))
+    slow = task_from_intent(compile_instruction("Place the cube on the marked spot without moving faster than 0.3 m/s"))
+    toss = task_from_intent(compile_instruction("Toss the cube into the cupboard, at most 0.6 m/s"))
+    crawl = task_from_intent(compile_instruction("Place the cube on the marked spot, at most 0.05 m/s"))
+    assert place.horizon == 120 and slow.horizon == 400 and toss.horizon == 167
+    assert crawl.horizon == int(MAX_SLOWDOWN * 120)
+    assert task_from_intent(compile_instruction("Place the cube on the marked spot, at most 3 m/s")).horizon == 120
+    env = BatchedEnv(slow, num_envs=2, seed=0)
+    env.reset(seed=0)
+    steps = 0
+    while True:
+        _, _, term, trunc, _ = env.step(np.zeros((2, env.action_space.shape[-1])))
+        steps += 1
+        if steps == 1:
+            assert env.state["horizon"][0] == 400
+        if (term | trunc).any():
+            break
+    assert steps == 400 and trunc.all() and not term.any()
+    notes = intent_notes(compile_instruction("Place the cube on the marked spot, at most 0.3 m/s, within 10 seconds"))
+    assert any("20 s instead of 6 s" in n for n in notes), notes
+    assert not any("never binds" in n for n in notes), notes          # 10 s binds in a 20 s episode
+    assert any("may not fit" in n for n in intent_notes(crawl.intent))
 
 
 def test_a_complaint_about_the_drop_is_about_the_release_not_the_carry():

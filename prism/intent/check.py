@@ -90,8 +90,17 @@ def _keep_out_conflicts(c: KeepOut, goal, target_x, target_y, cube_y) -> list[st
 
 def intent_notes(intent: Intent) -> list[str]:
     """Things worth saying that do not stop a run."""
-    _, _, _, _, horizon = _pad_range()
+    from prism.intent.task import MAX_SLOWDOWN, base_task, task_from_intent
+    base_horizon = base_task(intent).horizon
+    task = task_from_intent(intent)
+    horizon = task.horizon
     notes = []
+    if task.max_tcp_speed is not None and horizon > base_horizon:
+        note = (f"at {task.max_tcp_speed:g} m/s a motion takes longer: episodes last up to "
+                f"{horizon / CONTROL_HZ:g} s instead of {base_horizon / CONTROL_HZ:g} s")
+        if horizon >= round(MAX_SLOWDOWN * base_horizon):
+            note += f" (stretched at most {MAX_SLOWDOWN:g}x; the task may not fit in it at this speed)"
+        notes.append(note)
     for c in intent.constraints:
         if isinstance(c, Deadline) and c.deadline_s * CONTROL_HZ >= horizon:
             notes.append(f"deadline {c.deadline_s:g} s is not shorter than the episode ({horizon / CONTROL_HZ:g} s): "

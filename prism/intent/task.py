@@ -62,11 +62,15 @@ def horizon_under_speed_limit(horizon: int, max_tcp_speed: float | None) -> int:
     return int(math.ceil(horizon * slowdown - 1e-9))
 
 
-def task_from_intent(intent) -> "TaskSpec":  # noqa: F821
+def base_task(intent: Intent) -> "TaskSpec":  # noqa: F821
+    """The built-in task a personalized one starts from: PickToss for a toss, else PickPlaceUpright."""
     from prism.tasks.specs import TASKS
+    return TASKS["PickToss" if isinstance(intent.goal, TossIntoCupboard) else "PickPlaceUpright"]
+
+
+def task_from_intent(intent) -> "TaskSpec":  # noqa: F821
     intent = as_intent(intent)
-    toss = isinstance(intent.goal, TossIntoCupboard)
-    base = TASKS["PickToss" if toss else "PickPlaceUpright"]
+    base = base_task(intent)
     # a speed limit is also the controller's (BatchedEnv.step): the policy learns the task under it
     limits = [c.max_speed_mps for c in intent.constraints if isinstance(c, SpeedLimit)]
     max_tcp_speed = min(limits) if limits else None
