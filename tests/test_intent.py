@@ -185,6 +185,13 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
     # a clearance from the cupboard is a keep-out of that radius, not a placement tolerance
     ("Place the cube on the marked spot, keeping at least 12 cm from the cupboard", "place_on_pad",
      {"keep_out_cupboard": 0.12}),
+    # a vertical word right after the number makes it a height too
+    ("Place the cube on the pad, holding it at least 10 cm up while moving", "place_on_pad",
+     {"min_carry_height": 0.10}),
+    # a negated "too" asks for the plain bound (the defaults), not a complaint's tightened one
+    ("Put the cube on the target pad, not too fast, not too high", "place_on_pad",
+     {"speed_limit": 0.25, "max_height": 0.15}),
+    ("Place the cube on the pad and don't go too fast", "place_on_pad", {"speed_limit": 0.25}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)
@@ -283,6 +290,7 @@ def test_instructions_the_vocabulary_explains_report_no_words():
             "Move the cube onto the pad within 2 cm, keeping your hand pointed straight down",
             "Place the cube on the marked spot and keep its speed under 20 cm/s",
             "Place the cube on the marked spot before 5 s have passed",
+            "Put the cube somewhere on the left half, slowly",
             "Place the cube on the mark, it's fine if it tilts",
             "I'd like the cube to end up in the cupboard"]:
         assert compile_instruction(text).unmapped == [], text
@@ -454,7 +462,7 @@ def test_the_person_finds_the_rollouts_of_a_run_started_with_a_relative_out(tmp_
 def test_task_from_intent_metrics_failure_modes_and_termination():
     from prism.sim.vec_env import BatchedEnv
     toss = task_from_intent(compile_instruction("toss it into the cupboard but move slowly"))
-    assert toss.terminate_on == "toss_success" and toss.horizon == 100
+    assert toss.terminate_on == "toss_success" and toss.horizon == 400      # 100 steps, stretched 4x at 0.25 m/s
     assert toss.metrics == ("success", "toss_success", "speed_limit_success")
     env = BatchedEnv(toss, 4, seed=0, threads=1, autoreset=False)
     env.reset(seed=0)
@@ -718,3 +726,15 @@ def test_a_complaint_about_the_drop_is_about_the_release_not_the_carry():
 def test_feedback_that_asks_for_a_constraint_adds_it(sentence, item):
     new, edits, _ = edit_intent(compile_instruction("Place the cube on the marked spot"), sentence, 1)
     assert ("added", item) in [(e.change, e.item) for e in edits], (sentence, new.constraints)
+
+
+def test_a_negated_too_is_moderation_in_an_instruction_and_a_complaint_in_feedback():
+    """"not too fast" in an instruction is the plain limit; "don't go too fast", said after watching
+    the robot, still says it went too fast, so an existing limit is tightened."""
+    start = compile_instruction("Place the cube on the marked spot slowly, below 10 cm")
+    assert start.get("speed_limit").max_speed_mps == pytest.approx(0.25)
+    new, edits, _ = edit_intent(start, "Don't go too fast", 1)
+    assert new.get("speed_limit").max_speed_mps == pytest.approx(0.25 * 0.67)
+    assert ("tightened", "speed_limit") in [(e.change, e.item) for e in edits]
+    new, _, _ = edit_intent(start, "Not too high please", 1)
+    assert new.get("max_height").max_height_m == pytest.approx(0.10 * 0.67)

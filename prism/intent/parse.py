@@ -202,7 +202,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     # one hit per constraint over the sentence's clauses ("keep it upright, within 10 degrees" is two
     # clauses about one constraint), with the clause's relax / remove words
     merged: dict[str, tuple] = {}
-    for cl in L.analyse_text(sentence):
+    for cl in L.analyse_text(sentence, feedback=True):
         relax = bool(_RELAX_RE.search(cl.norm))
         remove = bool(REMOVE_RE.search(cl.norm))
         mild = bool(L.RX["mild"].search(cl.norm))

@@ -16,9 +16,10 @@ from dataclasses import dataclass, field
 from prism.errors import InstructionError
 from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, HEIGHT_BOUNDS, HEIGHT_CUE_RE,
-                                       NEG_REACH_WORDS, NEG_RE, NOT_LIFT_RE, NOT_LIFTED_M, NUMBER_WORDS, NUMWORD_RE,
+                                       NEG_REACH_WORDS, NEG_RE, NOT_LIFT_RE, NOT_LIFTED_M, NOT_TOO_RE, NUMBER_WORDS, NUMWORD_RE,
                                        ONE_UNIT_RE, PLACE_CUE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE, SPLIT_RE,
-                                       STOPWORDS, TIME_RE, TOSS_VERBS, VERTICAL_BOUND_RE, metres_per)
+                                       STOPWORDS, TIME_RE, TOSS_VERBS, VERTICAL_AFTER_RE, VERTICAL_BOUND_RE,
+                                       metres_per)
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, IMPLIED, PRIMITIVES, REGIONS,
                                           WEIGHT_RANGE, RewardSpec, Term)
 from prism.tasks.state_api import CONTROL_HZ
@@ -153,7 +154,7 @@ def _extract_numbers(norm: str) -> tuple[dict[str, list[tuple[float, int, str]]]
     return out, s
 
 
-def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
+def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause:
     norm = _normalize(raw)
     cl = _Clause(raw, norm)
     nums, _ = _extract_numbers(norm)
@@ -174,6 +175,9 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
         return h
 
     n = norm
+    # the text the *too* of a complaint is read in. In an instruction "not too fast" asks for the
+    # plain bound; said after watching the robot, "don't go too fast" still says it went too fast
+    n_complaint = n if feedback else NOT_TOO_RE.sub(r"\1\2 ", n)
     # -- gripper orientation (before upright: "keep the gripper vertical" is not about the cube)
     gripper_ctx = bool(RX["gripper"].search(n) and RX["down_dir"].search(n)) or bool(RX["top_grasp"].search(n)) \
         or bool(RX["gripper_tilt"].search(n))
@@ -241,7 +245,7 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
         if _about_release(n) and (RX["slower"].search(n) or fast_neg or RX["slow"].search(n)):
             hit("gentle_release", scale={"weight": _factor(1.5, n), "release_speed_mps": _factor(0.67, n)}
                 if RX["slower"].search(n) else {})
-        elif RX["slower"].search(n):
+        elif RX["slower"].search(n_complaint):
             hit("speed_limit", scale={"max_speed_mps": _factor(0.67, n), "weight": _factor(1.25, n)})
         elif fast_neg:
             hit("speed_limit")
@@ -293,11 +297,11 @@ def _analyse(raw: str, prev_prims: list[str]) -> _Clause:
     # "it drops the cube from too high": the height it is let go from, not how high it is carried
     letting_go = bool(RX["release"].search(n) or m_drop) and not RX["move"].search(n)
     if RX["keep_low"].search(n) and letting_go:
-        hit("gentle_release", scale={"drop_height_m": 0.67} if re.search(r"\b(?:too|so) high\b", n) else {})
+        hit("gentle_release", scale={"drop_height_m": 0.67} if re.search(r"\b(?:too|so) high\b", n_complaint) else {})
     elif RX["keep_low"].search(n):
-        hit("height_max", scale={"max_height_m": 0.67} if re.search(r"\b(?:too|so) high\b", n) else {})
+        hit("height_max", scale={"max_height_m": 0.67} if re.search(r"\b(?:too|so) high\b", n_complaint) else {})
     if RX["keep_high"].search(n) and not RX["keep_low"].search(n):
-        hit("height_min", scale={"min_height_m": 1.5} if re.search(r"\btoo low\b", n) else {})
+        hit("height_min", scale={"min_height_m": 1.5} if re.search(r"\btoo low\b", n_complaint) else {})
     if RX["higher"].search(n) and not RX["min_words"].search(n):
         hit("height_min", scale={"min_height_m": _factor(1.5, n)})
     if RX["lower_cmp"].search(n) and not RX["max_words"].search(n) and not RX["put_down"].search(n):
@@ -426,9 +430,9 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
         height_ctx = bool(RX["height"].search(n)) and not RX["target"].search(n) \
             or any(p in prims for p in ("height_min", "height_max")) \
             or _height_cue_nearest(n[:pos]) \
-            or bool(re.match(r"\W*(?:above|over|off) the (?:table|surface)\b", after)) \
+            or bool(VERTICAL_AFTER_RE.match(after)) \
             or bool(VERTICAL_BOUND_RE.search(before)) and not to_something
-        # (the last two: "8 cm above the table", "the cube never going over 9 cm")
+        # (the last two: "8 cm above the table", "at least 10 cm up", "the cube never going over 9 cm")
         if height_ctx:
             is_max = bound == "max"
             is_min = bound == "min" or bound is None and bool(re.search(r"\b(?:lift\w*|rais\w*|clearance)\b", n))
@@ -462,11 +466,12 @@ _INTENT_OPPOSITE = {"flip": ("upright",), "toss": ("no_toss", "place", "gentle_r
 _INTENT_TEXT = {"flip": "turning the cube over", "toss": "tossing the cube", "fast": "moving fast"}
 
 
-def _analyse_text(text: str) -> list[_Clause]:
+def _analyse_text(text: str, feedback: bool = False) -> list[_Clause]:
+    """The clauses of an instruction, or of a sentence of feedback (``feedback``)."""
     clauses: list[_Clause] = []
     prev: list[str] = []
     for raw in _split_clauses(text):
-        cl = _analyse(raw, prev)
+        cl = _analyse(raw, prev, feedback)
         clauses.append(cl)
         if cl.hits:
             prev = [h.primitive for h in cl.hits]
@@ -638,7 +643,7 @@ def apply_feedback(spec: RewardSpec, feedback: str) -> tuple[RewardSpec, list[st
     fp = _fingerprint(feedback)
     if fp in spec.applied_feedback:
         return spec, []
-    clauses = _analyse_text(feedback)
+    clauses = _analyse_text(feedback, feedback=True)
     unmapped: list[str] = []
     intents = {i for cl in clauses for i, _ in cl.intents}
     slower = any(h.primitive == "speed_limit" and h.mention for cl in clauses for h in cl.hits)

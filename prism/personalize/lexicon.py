@@ -213,6 +213,11 @@ NEG_REACH_WORDS = 4     # "don't lift the cube higher than": a negation governs 
 # mark, the cube never going over 9 cm"); "under 2 cm from the mark" is still a distance to the mark
 VERTICAL_BOUND_RE = re.compile(r"\b(?:above|over|below|beneath|higher than|lower than|taller than|"
                                r"ris(?:e|es|ing)|rose)(?: (?:more|less) than)?\W*$")
+# a vertical word right after a distance makes it a height too ("at least 10 cm up", "8 cm above the table")
+VERTICAL_AFTER_RE = re.compile(r"\W*(?:(?:above|over|off) the (?:table|tabletop|surface|ground)|up|high|in the air)\b")
+# "not too fast", "don't go too high": a negated *too* asks for moderation, the plain bound, where an
+# unnegated one complains that a bound is too loose ("it goes too fast": tighten it)
+NOT_TOO_RE = re.compile(r"(\bnot|\bnever|\bnor|n't)((?: \w+){0,2}) (?:too|overly) (?=\w)")
 PLACE_CUE_RE = re.compile(r"\b(?:within|tolerance|accura\w*|precis\w*|from the (?:centre|center|middle))\b")
 
 # "without lifting it", "never raise the cube" (a number after it bounds the height instead)
@@ -248,7 +253,7 @@ RX_MEANS: dict[str, frozenset | None] = {
 # words that carry no request of their own: destinations the goal reads, and plain nouns of the scene
 NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|centre|center|middle|front|back|"
                         r"far|near|rear|half|side|part|portion|edge|end|hand|left|right|each|mark\w*|"
-                        r"without|with|within|into|onto|towards?|there|here|away|around|across|over|off|down|keeping|"
+                        r"without|with|within|into|onto|towards?|there|here|somewhere|anywhere|away|around|across|over|off|down|keeping|"
                         r"instead|rather|than|must|need|needs|want|wants|has|have|make|makes|let|lets|"
                         r"get|gets|take|takes|put|puts|while|whilst|until|before|after|during|once|"
                         r"cm|mm|m|s|degrees?|seconds?|centimet\w*|millimet\w*|met(?:er|re)s?|"
