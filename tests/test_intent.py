@@ -192,6 +192,14 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
     ("Put the cube on the target pad, not too fast, not too high", "place_on_pad",
      {"speed_limit": 0.25, "max_height": 0.15}),
     ("Place the cube on the pad and don't go too fast", "place_on_pad", {"speed_limit": 0.25}),
+    # a height stated with no bound is one to carry the cube at, never the placement's tolerance
+    ("Carry the cube 5 cm above the table to the pad and put it down", "place_on_pad", {"min_carry_height": 0.05}),
+    ("Pick up the cube, carry it at about 10 cm, then set it down on the marked spot", "place_on_pad",
+     {"min_carry_height": 0.10}),
+    ("Place the cube on the pad; while carrying it don't exceed 2 km/h", "place_on_pad", {"speed_limit": 2 / 3.6}),
+    ("Place the cube on the pad; tilting is allowed", "place_on_pad", {}),
+    ("Place the cube on the pad; no tilting is allowed", "place_on_pad", {"upright": 15.0}),
+    ("Toss the cube into the cupboard, speed up to 0.8 m/s", "toss_into_cupboard", {"speed_limit": 0.8}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)
@@ -260,6 +268,19 @@ def test_no_goal_lists_the_goals_and_unmapped_phrases_are_kept():
     assert any("sing a song" in u for u in i.unmapped)
     i = compile_instruction("place it on the mark, smoothly")
     assert i.preferences and not i.constraints       # shaped, not measured
+
+
+@pytest.mark.parametrize("text,reported", [
+    ("Toss the cube into the cupboard from at least 20 cm away", "could not tell what 20 cm refers to"),
+    ("Place the cube upside down on the pad", "cannot reward turning the cube over"),
+    ("Place the cube on the pad rotated 90 degrees", "could not tell what 90 degrees refers to"),
+])
+def test_what_the_goals_clause_leaves_unread_is_reported(text, reported):
+    """A clause that names the goal can still hold a number or a request nothing reads; it is
+    reported, not dropped because the goal explained the clause."""
+    intent = compile_instruction(text)
+    assert any(reported in u for u in intent.unmapped), intent.unmapped
+    assert not intent.constraints and not intent.preferences
 
 
 @pytest.mark.parametrize("text,words", [

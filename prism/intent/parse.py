@@ -168,8 +168,11 @@ def compile_instruction(text: str) -> Intent:
     unmapped = []
     for cl in clauses:
         found = L.clause_unmapped(cl)
-        if cl.text in goal_phrases:     # the goal explains the clause, but not every word of it
-            found = [L.words_not_understood(cl)] if cl.not_understood else []
+        if cl.text in goal_phrases:     # the goal explains the clause, but not every word or number of it
+            found = [u for u in found if u != cl.text]
+            words = L.words_not_understood(cl) if cl.not_understood else None
+            if words and words not in found:
+                found.append(words)
         for u in found:
             if isinstance(goal, TossIntoCupboard) and "tossing the cube" in u:
                 continue

@@ -17,7 +17,7 @@ from prism.errors import InstructionError
 from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, HEIGHT_BOUNDS, HEIGHT_CUE_RE,
                                        NEG_REACH_WORDS, NEG_RE, NOT_LIFT_RE, NOT_LIFTED_M, NOT_TOO_RE, NUMBER_WORDS, NUMWORD_RE,
-                                       ONE_UNIT_RE, PLACE_CUE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE, SPLIT_RE,
+                                       ONE_UNIT_RE, PASSIVE_PERMIT_RE, PLACE_CUE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE, SPLIT_RE,
                                        STOPWORDS, TIME_RE, TOSS_VERBS, VERTICAL_AFTER_RE, VERTICAL_BOUND_RE,
                                        metres_per)
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, IMPLIED, PRIMITIVES, REGIONS,
@@ -75,6 +75,8 @@ def _normalize(text: str) -> str:
     # a comparative with a number states the bound itself: "slower than 0.5 m/s" is a limit of
     # 0.5 m/s, not "slower" (a relative change of a default) plus a number
     s = BOUND_CMP_RE.sub(lambda m: BOUND_CMP[m.group(1)] + " ", s)
+    # "speed up to 0.8 m/s" is a limit, not a request to hurry
+    s = re.sub(r"\bspeed(?:s|ing)? up to (?=\d|\.\d)", "speed at most ", s)
     return s
 
 
@@ -330,7 +332,9 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
 
     if not cl.hits and not cl.intents and not cl.numbers_unassigned:
         cl.filler = not _content_words(n)
-    cl.permits = bool(RX["permit"].search(n))
+    m_permit = RX["permit"].search(n)
+    passive = m_permit and PASSIVE_PERMIT_RE.match(n, m_permit.start())
+    cl.permits = bool(m_permit) and not (passive and _negated_within(n, m_permit.start()))
     cl.not_understood = _unexplained_words(cl)
     return cl
 
@@ -393,9 +397,15 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
         cl.hits.append(h)
         return h
 
-    for v, _pos, _txt in nums["angle"]:
-        get("gripper_down" if "gripper_down" in prims else "upright").params[
-            "max_angle_deg" if "gripper_down" in prims else "max_tilt_deg"] = v
+    for v, _pos, txt in nums["angle"]:
+        # an angle bounds the gripper's tilt or the cube's ("keep it within 10 degrees"), the one
+        # angle an intent bounds; "rotated 90 degrees" is about neither
+        if "gripper_down" in prims:
+            get("gripper_down").params["max_angle_deg"] = v
+        elif "upright" in prims or not RX["rotate"].search(n):
+            get("upright").params["max_tilt_deg"] = v
+        else:
+            cl.numbers_unassigned.append(txt.strip())
     for v, _pos, _txt in nums["speed"]:
         # a speed about letting go ("release it slower, under 0.05 m/s") is the cube's speed then
         about_release = "gentle_release" in prims and (
@@ -439,7 +449,8 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
             if is_max or ("height_max" in prims and not is_min):
                 get("height_max").params["max_height_m"] = v
                 continue
-            if is_min or "height_min" in prims:
+            # a height stated with no bound ("carry it 5 cm above the table") is one to reach
+            if is_min or "height_min" in prims or bound is None:
                 get("height_min").params["min_height_m"] = v
                 continue
         if "place" in prims or RX["target"].search(n):

@@ -23,7 +23,7 @@ ONE_UNIT_RE = re.compile(r"\b(?:a|an)\b(?=\s+(?:inch|foot|centimet|millimet|met(
 NUMWORD_RE = re.compile(r"\b(" + "|".join(sorted(NUMBER_WORDS, key=len, reverse=True)) + r")\b" + UNIT_AHEAD)
 
 NUM = r"(\d+(?:\.\d+)?|\.\d+)"
-SPEED_RE = re.compile(NUM + r"\s*(m/s|cm/s|mm/s|in/s|ft/s|(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
+SPEED_RE = re.compile(NUM + r"\s*(km/h|kph|m/s|cm/s|mm/s|in/s|ft/s|(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
                       r"inch(?:es)?|feet|foot|ft|cm|mm|m)\s*(?:per|a|/)\s*(?:second|sec|s)\b)")
 ANGLE_RE = re.compile(NUM + r"\s*(°|degrees?\b|degs?\b|radians?\b|rads?\b)")
 DIST_RE = re.compile(NUM + r"\s*(mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?|inch(?:es)?|"
@@ -34,6 +34,8 @@ TIME_RE = re.compile(NUM + r"\s*(seconds?\b|secs?\b|s\b|minutes?\b|mins?\b|(?:co
 def metres_per(unit: str) -> float:
     """Metres in one ``unit`` of a length or speed (*cm*, *millimetres*, *in/s*, *feet per second*)."""
     u = unit.strip()
+    if u in ("km/h", "kph"):
+        return 1000.0 / 3600.0
     if u.startswith(("mm", "milli")):
         return 0.001
     if u.startswith(("cm", "centi")):
@@ -67,6 +69,10 @@ ANY = r"(?:\w+ ){0,3}"
 # it; in an instruction it permits what it names)
 REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|never ?mind|forget about|"
                 r"no need to|not important|ignore)")
+# "tilting is allowed", "some lean is fine": a permission in the passive, unless a negation governs it
+# ("no tilting is allowed")
+PASSIVE_PERMIT = r"(?:is|are) (?:allowed|permitted|acceptable|tolerated|fine|ok|okay)\b(?! to\b| if\b)"
+PASSIVE_PERMIT_RE = re.compile(r"\b" + PASSIVE_PERMIT)
 REMOVE_RE = re.compile(r"\b" + REMOVE_WORDS + r"\b")
 RX = {
     # placement
@@ -147,12 +153,12 @@ RX = {
                             r"no lower than|not lower than|no less than|not less than)\b"),
     # "keep its speed under 0.2 m/s": the word a speed term stands on
     "speed_word": re.compile(r"\b(?:speed|speeds|velocity|velocities|pace)\b"),
-    # "it's fine if it tilts", "the cube may lean", "no need to keep it upright": a permission, not a
+    # "it's fine if it tilts", "tilting is allowed", "the cube may lean", "no need to keep it upright": a permission, not a
     # request (a bare "could" is not one: "could you place the cube ...")
     "permit": re.compile(r"\b(?:(?:it|the (?:cube|block|gripper|hand|arm|robot)|you) (?:may|can|could)"
                          r"(?!\s*not\b|n'?t\b|')|(?:it|the (?:cube|block|gripper|hand|arm|robot)|you) "
                          r"(?:is|are) allowed to|(?:it'?s|that'?s|it is|that is) (?:ok|okay|fine|alright|"
-                         r"acceptable|allowed)|" + REMOVE_WORDS + r"|don'?t (?:need|have) to|not (?:necessary|needed))\b"),
+                         r"acceptable|allowed)|" + PASSIVE_PERMIT + "|" + REMOVE_WORDS + r"|don'?t (?:need|have) to|not (?:necessary|needed))\b"),
     # keep-out
     "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|"
                         r"out of the way of|steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
@@ -212,7 +218,9 @@ NEG_REACH_WORDS = 4     # "don't lift the cube higher than": a negation governs 
 # a vertical word right before a distance makes it a height even beside the target ("place it on the
 # mark, the cube never going over 9 cm"); "under 2 cm from the mark" is still a distance to the mark
 VERTICAL_BOUND_RE = re.compile(r"\b(?:above|over|below|beneath|higher than|lower than|taller than|"
-                               r"ris(?:e|es|ing)|rose)(?: (?:more|less) than)?\W*$")
+                               r"ris(?:e|es|ing)|rose)(?: (?:more|less) than)?\W*$|"
+                               # "carry it at about 10 cm": the height it is carried at
+                               r"\b(?:carr\w*|hold\w*) (?:it |the (?:cube|block) )?at(?: about| around| roughly)?\W*$")
 # a vertical word right after a distance makes it a height too ("at least 10 cm up", "8 cm above the table")
 VERTICAL_AFTER_RE = re.compile(r"\W*(?:(?:above|over|off) the (?:table|tabletop|surface|ground)|up|high|in the air)\b")
 # "not too fast", "don't go too high": a negated *too* asks for moderation, the plain bound, where an
@@ -259,6 +267,6 @@ NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|c
                         r"cm|mm|m|s|degrees?|seconds?|centimet\w*|millimet\w*|met(?:er|re)s?|"
                         # what a complaint or an aside says around its request
                         r"even|first|few|may|might|longer|ends?|fail\w*|tolerance|error|limit|success\w*|rest\w*|or|times|"
-                        r"letting|staying|if|ever|passed|arriv\w*|care|ensure|possible)\b")
+                        r"letting|staying|taking|about|if|ever|passed|arriv\w*|care|ensure|possible)\b")
 EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,
                     re.compile(r"\d+(?:\.\d+)?|\.\d+"))
