@@ -759,3 +759,33 @@ def test_a_negated_too_is_moderation_in_an_instruction_and_a_complaint_in_feedba
     assert ("tightened", "speed_limit") in [(e.change, e.item) for e in edits]
     new, _, _ = edit_intent(start, "Not too high please", 1)
     assert new.get("max_height").max_height_m == pytest.approx(0.10 * 0.67)
+
+
+@pytest.mark.parametrize("sentence,change,item,after", [
+    ("You can go a bit faster", "relaxed", "speed_limit", 0.25 * 1.5 ** 0.5),
+    ("Good, but it should be quicker", "relaxed", "speed_limit", 0.25 * 1.5),
+    ("Forget about the speed", "removed", "speed_limit", None),
+    ("Speed doesn't matter anymore", "removed", "speed_limit", None),
+    # "so much" complains about the height; it is not "don't lift it at all"
+    ("Don't lift it so much", "tightened", "max_height", 0.10 * 0.67),
+    ("It got too close to the cupboard", "added", "keep_out_cupboard", 0.15),
+    ("Stay further from the cupboard", "added", "keep_out_cupboard", 0.15),
+    # the bound in the clause after the one about letting go is the release's
+    ("It drops it from 5 cm, keep it under 1 cm", "added", "gentle_release", None),
+])
+def test_feedback_sentences_people_say_edit_the_constraint_they_name(sentence, change, item, after):
+    start = compile_instruction("Place the cube on the marked spot slowly and keep it upright, below 10 cm")
+    new, edits, _ = edit_intent(start, sentence, 1)
+    assert (change, item) in [(e.change, e.item) for e in edits], (sentence, edits)
+    if after is not None:
+        assert new.get(item).threshold == pytest.approx(after), (sentence, new.get(item))
+    if item == "gentle_release":
+        assert new.get("gentle_release").max_drop_height_m == pytest.approx(0.01)
+        assert new.get("max_height").max_height_m == pytest.approx(0.10)      # the carry's cap is untouched
+
+
+def test_a_wider_berth_from_the_cupboard_widens_the_keep_out():
+    start = compile_instruction("Place the cube on the marked spot and stay away from the cupboard")
+    new, edits, _ = edit_intent(start, "Stay further from the cupboard", 1)
+    assert new.get("keep_out_cupboard").radius_m == pytest.approx(0.15 * 1.5)
+    assert ("tightened", "keep_out_cupboard") in [(e.change, e.item) for e in edits]

@@ -17,8 +17,8 @@ from prism.errors import InstructionError
 from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, HEIGHT_BOUNDS, HEIGHT_CUE_RE,
                                        NEG_REACH_WORDS, NEG_RE, NOT_LIFT_RE, NOT_LIFTED_M, NOT_TOO_RE, NUMBER_WORDS, NUMWORD_RE,
-                                       ONE_UNIT_RE, PASSIVE_PERMIT_RE, PLACE_CUE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE, SPLIT_RE,
-                                       STOPWORDS, TIME_RE, TOSS_VERBS, VERTICAL_AFTER_RE, VERTICAL_BOUND_RE,
+                                       FURTHER_RE, ONE_UNIT_RE, PASSIVE_PERMIT_RE, PLACE_CUE_RE, REMOVE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE, SPLIT_RE,
+                                       STOPWORDS, TIME_RE, TOO_HIGH_RE, TOSS_VERBS, VERTICAL_AFTER_RE, VERTICAL_BOUND_RE,
                                        metres_per)
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, IMPLIED, PRIMITIVES, REGIONS,
                                           WEIGHT_RANGE, RewardSpec, Term)
@@ -258,12 +258,20 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
             else:
                 hit("speed_limit")
         elif m_fast:
+            if feedback and RX["faster"].search(n):
+                # "you can go a bit faster": a speed limit the intent has is relaxed (none is added)
+                hit("speed_limit", scale={"max_speed_mps": _factor(1.5, n)}, mention=False)
             if RX["finish"].search(n):
                 hit("time")
             elif RX["move"].search(n):
                 cl.intents.append(("fast", raw))
             else:
                 hit("time")
+
+    # "speed doesn't matter", "forget about the speed": about the speed limit, though no speed word
+    # above asked for one
+    if "speed_limit" not in hits and RX["speed_word"].search(n) and (REMOVE_RE.search(n) or RX["permit"].search(n)):
+        hit("speed_limit", mention=False)
 
     # -- smoothness
     if RX["smooth"].search(n):
@@ -290,7 +298,9 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
             if avoid or (neg and RX["near"].search(n) and _negated_before(n, m_reg.start())):
                 if region == "cupboard" and m_toss and not avoid:
                     continue
-                hit("keep_out", params={"region": region})
+                # "stay further from the cupboard", "it got too close to it": a wider berth
+                wider = region == "cupboard" and FURTHER_RE.search(n)
+                hit("keep_out", params={"region": region}, scale={"radius_m": _factor(1.5, n)} if wider else {})
 
     # -- height
     if NOT_LIFT_RE.search(n) or _is_imperative(n, SLIDE_VERBS):
@@ -299,9 +309,9 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
     # "it drops the cube from too high": the height it is let go from, not how high it is carried
     letting_go = bool(RX["release"].search(n) or m_drop) and not RX["move"].search(n)
     if RX["keep_low"].search(n) and letting_go:
-        hit("gentle_release", scale={"drop_height_m": 0.67} if re.search(r"\b(?:too|so) high\b", n_complaint) else {})
+        hit("gentle_release", scale={"drop_height_m": 0.67} if TOO_HIGH_RE.search(n_complaint) else {})
     elif RX["keep_low"].search(n):
-        hit("height_max", scale={"max_height_m": 0.67} if re.search(r"\b(?:too|so) high\b", n_complaint) else {})
+        hit("height_max", scale={"max_height_m": 0.67} if TOO_HIGH_RE.search(n_complaint) else {})
     if RX["keep_high"].search(n) and not RX["keep_low"].search(n):
         hit("height_min", scale={"min_height_m": 1.5} if re.search(r"\btoo low\b", n_complaint) else {})
     if RX["higher"].search(n) and not RX["min_words"].search(n):
@@ -425,7 +435,9 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
         to_something = bool(re.match(r"\W*(?:from|of|away|off|to the (?:left|right))\b", after))   # "2 cm from the mark"
         # "don't let go of it from higher than 3 cm", "releasing it at most 2 cm above the table",
         # "releasing it no higher than 1 cm": the height it is let go from, not how high it may be carried
-        if (RX["release"].search(n) or RX["drop"].search(n)) and (
+        # (the same for a clause of its own after one about letting go: "it drops it from 5 cm, keep it under 1 cm")
+        release_clause = RX["release"].search(n) or RX["drop"].search(n) or not cl.hits and "gentle_release" in prims
+        if release_clause and (
                 re.search(r"\bfrom\b", before) or re.search(r"^\W*(?:above|over|off) the (?:table|surface)\b", after)
                 or bound == "max" and not to_something and not RX["move"].search(n)):
             get("gentle_release").params["drop_height_m"] = v

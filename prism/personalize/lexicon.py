@@ -160,7 +160,7 @@ RX = {
                          r"(?:is|are) allowed to|(?:it'?s|that'?s|it is|that is) (?:ok|okay|fine|alright|"
                          r"acceptable|allowed)|" + PASSIVE_PERMIT + "|" + REMOVE_WORDS + r"|don'?t (?:need|have) to|not (?:necessary|needed))\b"),
     # keep-out
-    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|"
+    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|further from|farther from|(?:too|so) close to|(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|"
                         r"out of the way of|steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
                         r"knock\w* into)\b"),
     "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|reach\w*|swing\w*)\b"),
@@ -229,7 +229,13 @@ NOT_TOO_RE = re.compile(r"(\bnot|\bnever|\bnor|n't)((?: \w+){0,2}) (?:too|overly
 PLACE_CUE_RE = re.compile(r"\b(?:within|tolerance|accura\w*|precis\w*|from the (?:centre|center|middle))\b")
 
 # "without lifting it", "never raise the cube" (a number after it bounds the height instead)
-NOT_LIFT_RE = re.compile(r"\b(?:without|don'?t|do not|never|not|no)\s+(?:\w+\s+)?(?:lift\w*|rais\w*)\b")
+# (not "don't lift it so much", "never raise it higher than 8 cm": those bound how high)
+NOT_LIFT_RE = re.compile(r"\b(?:without|don'?t|do not|never|not|no)\s+(?:\w+\s+)?(?:lift\w*|rais\w*)\b"
+                         r"(?!(?:\s+\w+){0,2}?\s+(?:so|too|that|as|very|much|higher|more|above|over|beyond|past)\b)")
+# a complaint that the cube went too high: the bound it asks for is tighter
+TOO_HIGH_RE = re.compile(r"\b(?:too|so) (?:high|much)\b")
+# a keep-out asked wider: "stay further from the cupboard", "it got too close to the cupboard"
+FURTHER_RE = re.compile(r"\b(?:further|farther|more distance|(?:too|so) close|closer)\b")
 NOT_LIFTED_M = CUBE_HALF + 0.015     # the cube centre's height when its bottom is 1.5 cm off the table
 
 # Which vocabulary patterns explain a word, by the terms a clause came out with: a word explains
