@@ -325,12 +325,15 @@ def test_contradictory_and_impossible_intents_are_refused_naming_the_conflict():
         ("toss it into the cupboard, stay away from the cupboard", "keep_out_cupboard"),
         ("place on the mark but stay out of the left side", "target pads"),
         ("place it on the mark and finish within 0.5 seconds", "deadline"),
+        # 0.1 m/s for 2 s is 20 cm; the nearest pad is 21 cm from the nearest cube start
+        ("place it on the mark within 2 seconds, never faster than 0.1 m/s", "covers at most 20 cm"),
     ]
     for text, words in impossible:
         with pytest.raises(IntentConflictError, match=words):
             check_intent(compile_instruction(text))
     i = compile_instruction("place it on the mark and finish within 2 seconds")
     assert intent_conflicts(i) == []
+    assert intent_conflicts(compile_instruction("place it on the mark within 3 seconds, at most 0.1 m/s")) == []
     assert "shorter than every demonstration" in intent_conflicts(i, shortest_demo_s=3.0)[0]
     lo_hi = Intent(goal={"kind": "place_on_pad"}, constraints=[{"kind": "max_height", "max_height_m": 0.1},
                                                               {"kind": "min_carry_height", "min_height_m": 0.12}])

@@ -9,7 +9,7 @@ import numpy as np
 
 from prism.errors import InstructionError
 from prism.intent.schema import (Deadline, GentleRelease, Intent, KeepOut, MaxHeight, MinCarryHeight, NoToss,
-                                 PlaceInRegion, PlaceOnPad, TossIntoCupboard)
+                                 PlaceInRegion, PlaceOnPad, SpeedLimit, TossIntoCupboard)
 from prism.sim import scene
 from prism.tasks.state_api import CONTROL_HZ, CUBE_HALF
 
@@ -54,7 +54,24 @@ def intent_conflicts(intent: Intent, shortest_demo_s: float | None = None) -> li
             elif shortest_demo_s is not None and c.deadline_s < shortest_demo_s:
                 out.append(f"deadline {c.deadline_s:g} s is shorter than every demonstration "
                            f"(the shortest took {shortest_demo_s:.3g} s)")
+            out += _deadline_speed_conflicts(c, intent, goal, target_x, target_y, cube_x, cube_y)
     return out
+
+
+def _deadline_speed_conflicts(c: Deadline, intent: Intent, goal, target_x, target_y, cube_x, cube_y) -> list[str]:
+    """A deadline and a speed limit that leave no time to carry the cube to the nearest pad: the
+    hand, holding the cube, covers at most speed x deadline, and no episode's cube starts closer."""
+    speeds = [k.max_speed_mps for k in intent.constraints if isinstance(k, SpeedLimit)]
+    if not speeds or not isinstance(goal, PlaceOnPad):
+        return []
+    gap_x = max(0.0, cube_x[0] - target_x[1], target_x[0] - cube_x[1])
+    gap_y = max(0.0, cube_y[0] - target_y[1], target_y[0] - cube_y[1])
+    shortest = max(0.0, float(np.hypot(gap_x, gap_y)) - goal.tolerance_m)
+    reach = min(speeds) * c.deadline_s
+    if reach >= shortest:
+        return []
+    return [f"deadline {c.deadline_s:g} s at speed_limit {min(speeds):g} m/s covers at most {reach * 100:.3g} cm, "
+            f"but the nearest pad is {shortest * 100:.3g} cm from where the cube starts"]
 
 
 def _keep_out_conflicts(c: KeepOut, goal, target_x, target_y, cube_y) -> list[str]:
