@@ -200,6 +200,11 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
     ("Place the cube on the pad; tilting is allowed", "place_on_pad", {}),
     ("Place the cube on the pad; no tilting is allowed", "place_on_pad", {"upright": 15.0}),
     ("Toss the cube into the cupboard, speed up to 0.8 m/s", "toss_into_cupboard", {"speed_limit": 0.8}),
+    # comparison signs are the bounds they stand for; the pad is a green circle
+    ("Place the cube on the pad, height < 8 cm", "place_on_pad", {"max_height": 0.08}),
+    ("Place the cube on the pad, tilt <= 10 degrees", "place_on_pad", {"upright": 10.0}),
+    ("Put the object on the green circle", "place_on_pad", {}),
+    ("Set the cube on the pad with care", "place_on_pad", {"gentle_release": 0.1}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)

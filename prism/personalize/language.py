@@ -72,6 +72,11 @@ def _normalize(text: str) -> str:
     s = NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1)]), s)
     s = ONE_UNIT_RE.sub("1", s)
     s = re.sub(r"(\d)\s*,\s*(\d)", r"\1.\2", s)  # 1,5 cm
+    # "height < 8 cm", "tilt <= 10°": the symbols as the words they stand for
+    s = re.sub(r"\s*(?:<=|=<|≤)\s*", " at most ", s)
+    s = re.sub(r"\s*(?:>=|=>|≥)\s*", " at least ", s)
+    s = re.sub(r"\s*<\s*", " under ", s)
+    s = re.sub(r"\s*>\s*", " over ", s)
     # a comparative with a number states the bound itself: "slower than 0.5 m/s" is a limit of
     # 0.5 m/s, not "slower" (a relative change of a default) plus a number
     s = BOUND_CMP_RE.sub(lambda m: BOUND_CMP[m.group(1)] + " ", s)

@@ -77,9 +77,9 @@ REMOVE_RE = re.compile(r"\b" + REMOVE_WORDS + r"\b")
 RX = {
     # placement
     "target": re.compile(r"\b(?:target\w*|mark|marks|marked|marker\w*|marking\w*|spot|pad|goal|cross|dot|"
-                         r"sticker|the x|tape|destination)\b"),
+                         r"sticker|the x|tape|destination|circle|disc|disk)\b"),
     "place_verb": re.compile(r"\b(?:place|places|placed|placing|put|puts|putting|set|sets|setting|lay|lays|"
-                             r"laid|laying|position\w*|deposit\w*|rest|leave|leaves|leaving|bring\w*|"
+                             r"laid|laying|position\w*|deposit\w*|rest|leave|leaves|leaving|bring\w*|transfer\w*|"
                              r"brought|deliver\w*|land|lands|landing|stack\w*|release\w*|let go|lets go|"
                              r"letting go|drop it off|stand|stands)\b"),
     "on_table": re.compile(r"\b(?:on|onto|on to|at) the table\b"),
@@ -113,7 +113,7 @@ RX = {
     "drop": re.compile(r"\bdrop(?:s|ped|ping)?\b(?! it off| off)"),
     "gentle": re.compile(r"\b(?:gentle|gently|softly|soft|careful|carefully|delicate\w*|cautious\w*|slam\w*|"
                          r"bang\w*|crash\w*|thud\w*|bounce\w*|rough\w*|hard|lower it|lower the \w+|"
-                         r"lowers it|let it fall)\b"),
+                         r"lowers it|let it fall|with care)\b"),
     "gentler": re.compile(r"\b(?:gentler|more gentl\w*|more careful\w*|softer|more soft\w*|too rough\w*|"
                           r"less rough\w*|less force\w*|too hard)\b"),
     # speed
@@ -266,7 +266,7 @@ RX_MEANS: dict[str, frozenset | None] = {
 }
 # words that carry no request of their own: destinations the goal reads, and plain nouns of the scene
 NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|centre|center|middle|front|back|"
-                        r"far|near|rear|half|side|part|portion|edge|end|hand|left|right|each|mark\w*|"
+                        r"far|near|rear|half|side|part|portion|edge|end|hand|left|right|each|mark\w*|green|"
                         r"without|with|within|into|onto|towards?|there|here|somewhere|anywhere|away|around|across|over|off|down|keeping|"
                         r"instead|rather|than|must|need|needs|want|wants|has|have|make|makes|let|lets|"
                         r"get|gets|take|takes|put|puts|while|whilst|until|before|after|during|once|"
