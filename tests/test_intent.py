@@ -205,6 +205,7 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
     ("Place the cube on the pad, tilt <= 10 degrees", "place_on_pad", {"upright": 10.0}),
     ("Put the object on the green circle", "place_on_pad", {}),
     ("Set the cube on the pad with care", "place_on_pad", {"gentle_release": 0.1}),
+    ("Place the cube on the pad, never tilt the hand more than 30 degrees", "place_on_pad", {"gripper_down": 30.0}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)
@@ -790,6 +791,13 @@ def test_feedback_sentences_people_say_edit_the_constraint_they_name(sentence, c
     if item == "gentle_release":
         assert new.get("gentle_release").max_drop_height_m == pytest.approx(0.01)
         assert new.get("max_height").max_height_m == pytest.approx(0.10)      # the carry's cap is untouched
+
+
+def test_tilting_the_gripper_is_about_the_gripper():
+    start = compile_instruction("Put the cube on the left half of the table, keeping the gripper pointing down")
+    new, edits, _ = edit_intent(start, "It's fine to tilt the gripper", 1)
+    assert ("relaxed", "gripper_down") in [(e.change, e.item) for e in edits]
+    assert new.get("upright") is None
 
 
 def test_a_wider_berth_from_the_cupboard_widens_the_keep_out():

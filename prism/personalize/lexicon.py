@@ -173,7 +173,9 @@ RX = {
                            r"from the top|point\w*|facing the table|fac\w* down\w*)\b"),
     # "don't let the gripper tilt", "keep the hand level": the tilt word is about the gripper
     "gripper_tilt": re.compile(r"\b(?:gripper|hand|end effector|eef|wrist|claw|tool|tcp)(?: \w+){0,2} "
-                               r"(?:tilt\w*|tip\w*|lean\w*|level|skew\w*|wobbl\w*)\b"),
+                               r"(?:tilt\w*|tip\w*|lean\w*|level|skew\w*|wobbl\w*)\b|"
+                               r"\b(?:tilt\w*|tip\w*|lean\w*|skew\w*) (?:the |your |its )?"
+                               r"(?:gripper|hand|end effector|eef|wrist|claw|tool|tcp)\b"),
     "top_grasp": re.compile(r"\b(?:top down grasp\w*|(?:grasp|grab|pick|approach|reach|come)\w*(?: \w+){0,3} "
                             r"from (?:directly )?(?:above|the top))\b"),
     # stages
