@@ -206,6 +206,11 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
     ("Put the object on the green circle", "place_on_pad", {}),
     ("Set the cube on the pad with care", "place_on_pad", {"gentle_release": 0.1}),
     ("Place the cube on the pad, never tilt the hand more than 30 degrees", "place_on_pad", {"gripper_down": 30.0}),
+    ("Put the cube on the pad, but it doesn't have to be upright", "place_on_pad", {}),
+    ("Put the cube on the spot without ever letting it leave the table", "place_on_pad",
+     {"max_height": CUBE_HALF + 0.015}),
+    # a small lift is not a 10 cm carry minimum
+    ("Place the cube on the pad, lifting it just enough to clear the table", "place_on_pad", {}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)

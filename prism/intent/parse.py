@@ -178,7 +178,7 @@ def compile_instruction(text: str) -> Intent:
                 continue
             unmapped.append(u)
     intent = Intent(goal=goal, constraints=_dedupe(constraints), preferences=sorted(set(prefs)),
-                    unmapped=unmapped + ignored, instruction=text.strip())
+                    unmapped=list(dict.fromkeys(unmapped + ignored)), instruction=text.strip())
     return intent
 
 

@@ -17,7 +17,7 @@ from prism.errors import InstructionError
 from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, HEIGHT_BOUNDS, HEIGHT_CUE_RE,
                                        NEG_REACH_WORDS, NEG_RE, NOT_LIFT_RE, NOT_LIFTED_M, NOT_TOO_RE, NUMBER_WORDS, NUMWORD_RE,
-                                       FURTHER_RE, ONE_UNIT_RE, PASSIVE_PERMIT_RE, PLACE_CUE_RE, REMOVE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE, SPLIT_RE,
+                                       FURTHER_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, ONE_UNIT_RE, PASSIVE_PERMIT_RE, PLACE_CUE_RE, REMOVE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE, SPLIT_RE,
                                        STOPWORDS, TIME_RE, TOO_HIGH_RE, TOSS_VERBS, VERTICAL_AFTER_RE, VERTICAL_BOUND_RE,
                                        metres_per)
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, IMPLIED, PRIMITIVES, REGIONS,
@@ -308,7 +308,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
                 hit("keep_out", params={"region": region}, scale={"radius_m": _factor(1.5, n)} if wider else {})
 
     # -- height
-    if NOT_LIFT_RE.search(n) or _is_imperative(n, SLIDE_VERBS):
+    m_leave = LEAVE_TABLE_RE.search(n)
+    if NOT_LIFT_RE.search(n) or _is_imperative(n, SLIDE_VERBS) or (m_leave and _negated_within(n, m_leave.start())):
         # "without lifting it", "don't raise the cube", "slide it to the mark": it stays on the table
         hit("height_max", params={"max_height_m": NOT_LIFTED_M})
     # "it drops the cube from too high": the height it is let go from, not how high it is carried
@@ -317,7 +318,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
         hit("gentle_release", scale={"drop_height_m": 0.67} if TOO_HIGH_RE.search(n_complaint) else {})
     elif RX["keep_low"].search(n):
         hit("height_max", scale={"max_height_m": 0.67} if TOO_HIGH_RE.search(n_complaint) else {})
-    if RX["keep_high"].search(n) and not RX["keep_low"].search(n):
+    if RX["keep_high"].search(n) and not RX["keep_low"].search(n) and not JUST_ENOUGH_RE.search(n):
         hit("height_min", scale={"min_height_m": 1.5} if re.search(r"\btoo low\b", n_complaint) else {})
     if RX["higher"].search(n) and not RX["min_words"].search(n):
         hit("height_min", scale={"min_height_m": _factor(1.5, n)})

@@ -157,7 +157,8 @@ RX = {
     # request (a bare "could" is not one: "could you place the cube ...")
     "permit": re.compile(r"\b(?:(?:it|the (?:cube|block|gripper|hand|arm|robot)|you) (?:may|can|could)"
                          r"(?!\s*not\b|n'?t\b|')|(?:it|the (?:cube|block|gripper|hand|arm|robot)|you) "
-                         r"(?:is|are) allowed to|(?:it'?s|that'?s|it is|that is) (?:ok|okay|fine|alright|"
+                         r"(?:is|are) allowed to|(?:it|the (?:cube|block|gripper|hand|arm|robot)) (?:doesn'?t|does not|needn'?t) "
+                         r"(?:need to|have to|be)|(?:it'?s|that'?s|it is|that is) (?:ok|okay|fine|alright|"
                          r"acceptable|allowed)|" + PASSIVE_PERMIT + "|" + REMOVE_WORDS + r"|don'?t (?:need|have) to|not (?:necessary|needed))\b"),
     # keep-out
     "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|further from|farther from|(?:too|so) close to|(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|"
@@ -238,6 +239,10 @@ NOT_LIFT_RE = re.compile(r"\b(?:without|don'?t|do not|never|not|no)\s+(?:\w+\s+)
 TOO_HIGH_RE = re.compile(r"\b(?:too|so) (?:high|much)\b")
 # a keep-out asked wider: "stay further from the cupboard", "it got too close to the cupboard"
 FURTHER_RE = re.compile(r"\b(?:further|farther|more distance|(?:too|so) close|closer)\b")
+# "without ever letting it leave the table": the same, said of the table
+LEAVE_TABLE_RE = re.compile(r"\b(?:leav\w*|left|los\w*) (?:the )?(?:table|tabletop|surface)\b")
+# "lifting it just enough to clear the table": a small lift, not a carry height to reach
+JUST_ENOUGH_RE = re.compile(r"\b(?:just enough|barely|only just|only slightly|slightly)\b")
 NOT_LIFTED_M = CUBE_HALF + 0.015     # the cube centre's height when its bottom is 1.5 cm off the table
 
 # Which vocabulary patterns explain a word, by the terms a clause came out with: a word explains
@@ -275,6 +280,6 @@ NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|c
                         r"cm|mm|m|s|degrees?|seconds?|centimet\w*|millimet\w*|met(?:er|re)s?|"
                         # what a complaint or an aside says around its request
                         r"even|first|few|may|might|longer|ends?|fail\w*|tolerance|error|limit|success\w*|rest\w*|or|times|"
-                        r"letting|staying|taking|about|if|ever|passed|arriv\w*|care|ensure|possible)\b")
+                        r"letting|staying|taking|about|ideally|if|ever|passed|arriv\w*|care|ensure|possible)\b")
 EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,
                     re.compile(r"\d+(?:\.\d+)?|\.\d+"))
