@@ -15,11 +15,12 @@ from dataclasses import dataclass, field
 
 from prism.errors import InstructionError
 from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE, DIST_RE,
-                                       EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, HEIGHT_BOUNDS, HEIGHT_CUE_RE,
-                                       NEG_REACH_WORDS, NEG_RE, NOT_LIFT_RE, NOT_LIFTED_M, NOT_TOO_RE, NUMBER_WORDS, NUMWORD_RE,
-                                       FURTHER_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, ONE_UNIT_RE, PASSIVE_PERMIT_RE, PLACE_CUE_RE, REMOVE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE, SPLIT_RE,
-                                       STOPWORDS, TIME_RE, TOO_HIGH_RE, TOSS_VERBS, VERTICAL_AFTER_RE, VERTICAL_BOUND_RE,
-                                       metres_per)
+                                       EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, FURTHER_RE, HEIGHT_BOUNDS,
+                                       HEIGHT_CUE_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEG_REACH_WORDS,
+                                       NOT_LIFTED_M, NOT_LIFT_RE, NOT_TOO_RE, NUMBER_WORDS, NUMWORD_RE, ONE_UNIT_RE,
+                                       PASSIVE_PERMIT_RE, PLACE_CUE_RE, REMOVE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE,
+                                       SPLIT_RE, STOPWORDS, TIME_RE, TOO_HIGH_RE, TOSS_VERBS, VERTICAL_AFTER_RE,
+                                       VERTICAL_BOUND_RE, metres_per)
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, IMPLIED, PRIMITIVES, REGIONS,
                                           WEIGHT_RANGE, RewardSpec, Term)
 from prism.tasks.state_api import CONTROL_HZ
@@ -309,7 +310,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
 
     # -- height
     m_leave = LEAVE_TABLE_RE.search(n)
-    if NOT_LIFT_RE.search(n) or _is_imperative(n, SLIDE_VERBS) or (m_leave and _negated_within(n, m_leave.start())):
+    if NOT_LIFT_RE.search(n) or _is_imperative(n, SLIDE_VERBS) or \
+            (m_leave and _negated_within(n, m_leave.start())):
         # "without lifting it", "don't raise the cube", "slide it to the mark": it stays on the table
         hit("height_max", params={"max_height_m": NOT_LIFTED_M})
     # "it drops the cube from too high": the height it is let go from, not how high it is carried
@@ -442,7 +444,8 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
         # "don't let go of it from higher than 3 cm", "releasing it at most 2 cm above the table",
         # "releasing it no higher than 1 cm": the height it is let go from, not how high it may be carried
         # (the same for a clause of its own after one about letting go: "it drops it from 5 cm, keep it under 1 cm")
-        release_clause = RX["release"].search(n) or RX["drop"].search(n) or not cl.hits and "gentle_release" in prims
+        release_clause = RX["release"].search(n) or RX["drop"].search(n) or \
+            not cl.hits and "gentle_release" in prims
         if release_clause and (
                 re.search(r"\bfrom\b", before) or re.search(r"^\W*(?:above|over|off) the (?:table|surface)\b", after)
                 or bound == "max" and not to_something and not RX["move"].search(n)):

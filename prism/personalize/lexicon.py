@@ -23,7 +23,8 @@ ONE_UNIT_RE = re.compile(r"\b(?:a|an)\b(?=\s+(?:inch|foot|centimet|millimet|met(
 NUMWORD_RE = re.compile(r"\b(" + "|".join(sorted(NUMBER_WORDS, key=len, reverse=True)) + r")\b" + UNIT_AHEAD)
 
 NUM = r"(\d+(?:\.\d+)?|\.\d+)"
-SPEED_RE = re.compile(NUM + r"\s*(km/h|kph|m/s|cm/s|mm/s|in/s|ft/s|(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
+SPEED_RE = re.compile(NUM + r"\s*(km/h|kph|m/s|cm/s|mm/s|in/s|ft/s|"
+                      r"(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
                       r"inch(?:es)?|feet|foot|ft|cm|mm|m)\s*(?:per|a|/)\s*(?:second|sec|s)\b)")
 ANGLE_RE = re.compile(NUM + r"\s*(°|degrees?\b|degs?\b|radians?\b|rads?\b)")
 DIST_RE = re.compile(NUM + r"\s*(mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?|inch(?:es)?|"
@@ -153,15 +154,17 @@ RX = {
                             r"no lower than|not lower than|no less than|not less than)\b"),
     # "keep its speed under 0.2 m/s": the word a speed term stands on
     "speed_word": re.compile(r"\b(?:speed|speeds|velocity|velocities|pace)\b"),
-    # "it's fine if it tilts", "tilting is allowed", "the cube may lean", "no need to keep it upright": a permission, not a
-    # request (a bare "could" is not one: "could you place the cube ...")
+    # "it's fine if it tilts", "tilting is allowed", "the cube may lean", "no need to keep it upright":
+    # a permission, not a request (a bare "could" is not one: "could you place the cube ...")
     "permit": re.compile(r"\b(?:(?:it|the (?:cube|block|gripper|hand|arm|robot)|you) (?:may|can|could)"
                          r"(?!\s*not\b|n'?t\b|')|(?:it|the (?:cube|block|gripper|hand|arm|robot)|you) "
-                         r"(?:is|are) allowed to|(?:it|the (?:cube|block|gripper|hand|arm|robot)) (?:doesn'?t|does not|needn'?t) "
-                         r"(?:need to|have to|be)|(?:it'?s|that'?s|it is|that is) (?:ok|okay|fine|alright|"
-                         r"acceptable|allowed)|" + PASSIVE_PERMIT + "|" + REMOVE_WORDS + r"|don'?t (?:need|have) to|not (?:necessary|needed))\b"),
+                         r"(?:is|are) allowed to|(?:it|the (?:cube|block|gripper|hand|arm|robot)) "
+                         r"(?:doesn'?t|does not|needn'?t) (?:need to|have to|be)|"
+                         r"(?:it'?s|that'?s|it is|that is) (?:ok|okay|fine|alright|acceptable|allowed)|" +
+                         PASSIVE_PERMIT + "|" + REMOVE_WORDS + r"|don'?t (?:need|have) to|not (?:necessary|needed))\b"),
     # keep-out
-    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|further from|farther from|(?:too|so) close to|(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|"
+    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|further from|farther from|(?:too|so) close to|"
+                        r"(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|"
                         r"out of the way of|steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
                         r"knock\w* into)\b"),
     "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|reach\w*|swing\w*)\b"),
@@ -274,7 +277,8 @@ RX_MEANS: dict[str, frozenset | None] = {
 # words that carry no request of their own: destinations the goal reads, and plain nouns of the scene
 NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|centre|center|middle|front|back|"
                         r"far|near|rear|half|side|part|portion|edge|end|hand|left|right|each|mark\w*|green|"
-                        r"without|with|within|into|onto|towards?|there|here|somewhere|anywhere|away|around|across|over|off|down|keeping|"
+                        r"without|with|within|into|onto|towards?|there|here|somewhere|anywhere|away|around|across|"
+                        r"over|off|down|keeping|"
                         r"instead|rather|than|must|need|needs|want|wants|has|have|make|makes|let|lets|"
                         r"get|gets|take|takes|put|puts|while|whilst|until|before|after|during|once|"
                         r"cm|mm|m|s|degrees?|seconds?|centimet\w*|millimet\w*|met(?:er|re)s?|"
