@@ -9,7 +9,7 @@ import numpy as np
 
 from prism.errors import InstructionError
 from prism.intent.schema import (Deadline, GentleRelease, Intent, KeepOut, MaxHeight, MinCarryHeight, NoToss,
-                                 PlaceInRegion, PlaceOnPad, SpeedLimit, TossIntoCupboard)
+                                 PlaceInRegion, PlaceOnPad, TossIntoCupboard)
 from prism.sim import scene
 from prism.tasks.state_api import CONTROL_HZ, CUBE_HALF
 
@@ -23,12 +23,12 @@ class IntentConflictError(InstructionError):
 def _pad_range():
     from prism.tasks.specs import TASKS
     t = TASKS["PickPlaceUpright"]
-    return t.target_x, t.target_y, t.cube_x, t.cube_y, t.horizon
+    return t.target_x, t.target_y, t.cube_x, t.cube_y
 
 
 def intent_conflicts(intent: Intent, shortest_demo_s: float | None = None) -> list[str]:
     """Every reason the intent cannot be met ([] when it can)."""
-    target_x, target_y, cube_x, cube_y, horizon = _pad_range()
+    target_x, target_y, cube_x, cube_y = _pad_range()
     out: list[str] = []
     names = [c.name for c in intent.constraints]
     for n in sorted({n for n in names if names.count(n) > 1}):
@@ -61,16 +61,17 @@ def intent_conflicts(intent: Intent, shortest_demo_s: float | None = None) -> li
 def _deadline_speed_conflicts(c: Deadline, intent: Intent, goal, target_x, target_y, cube_x, cube_y) -> list[str]:
     """A deadline and a speed limit that leave no time to carry the cube to the nearest pad: the
     hand, holding the cube, covers at most speed x deadline, and no episode's cube starts closer."""
-    speeds = [k.max_speed_mps for k in intent.constraints if isinstance(k, SpeedLimit)]
-    if not speeds or not isinstance(goal, PlaceOnPad):
+    from prism.intent.task import speed_cap
+    speed = speed_cap(intent)
+    if speed is None or not isinstance(goal, PlaceOnPad):
         return []
     gap_x = max(0.0, cube_x[0] - target_x[1], target_x[0] - cube_x[1])
     gap_y = max(0.0, cube_y[0] - target_y[1], target_y[0] - cube_y[1])
     shortest = max(0.0, float(np.hypot(gap_x, gap_y)) - goal.tolerance_m)
-    reach = min(speeds) * c.deadline_s
+    reach = speed * c.deadline_s
     if reach >= shortest:
         return []
-    return [f"deadline {c.deadline_s:g} s at speed_limit {min(speeds):g} m/s covers at most {reach * 100:.3g} cm, "
+    return [f"deadline {c.deadline_s:g} s at speed_limit {speed:g} m/s covers at most {reach * 100:.3g} cm, "
             f"but the nearest pad is {shortest * 100:.3g} cm from where the cube starts"]
 
 
@@ -107,15 +108,15 @@ def _keep_out_conflicts(c: KeepOut, goal, target_x, target_y, cube_y) -> list[st
 
 def intent_notes(intent: Intent) -> list[str]:
     """Things worth saying that do not stop a run."""
-    from prism.intent.task import MAX_SLOWDOWN, base_task, task_from_intent
+    from prism.intent.task import MAX_SLOWDOWN, base_task, slowdown, speed_cap, task_from_intent
     base_horizon = base_task(intent).horizon
-    task = task_from_intent(intent)
-    horizon = task.horizon
+    horizon = task_from_intent(intent).horizon
+    speed = speed_cap(intent)
     notes = []
-    if task.max_tcp_speed is not None and horizon > base_horizon:
-        note = (f"at {task.max_tcp_speed:g} m/s a motion takes longer: episodes last up to "
+    if horizon > base_horizon:
+        note = (f"at {speed:g} m/s a motion takes longer: episodes last up to "
                 f"{horizon / CONTROL_HZ:g} s instead of {base_horizon / CONTROL_HZ:g} s")
-        if horizon >= round(MAX_SLOWDOWN * base_horizon):
+        if slowdown(speed) >= MAX_SLOWDOWN:
             note += f" (stretched at most {MAX_SLOWDOWN:g}x; the task may not fit in it at this speed)"
         notes.append(note)
     for c in intent.constraints:

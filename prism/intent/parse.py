@@ -167,13 +167,8 @@ def compile_instruction(text: str) -> Intent:
     constraints, prefs, ignored = _constraints_from_spec(spec, goal)
     unmapped = []
     for cl in clauses:
-        found = L.clause_unmapped(cl)
-        if cl.text in goal_phrases:     # the goal explains the clause, but not every word or number of it
-            found = [u for u in found if u != cl.text]
-            words = L.words_not_understood(cl) if cl.not_understood else None
-            if words and words not in found:
-                found.append(words)
-        for u in found:
+        # the goal explains its clause, but not every word or number of it
+        for u in L.clause_unmapped(cl, explained=cl.text in goal_phrases):
             if isinstance(goal, TossIntoCupboard) and "tossing the cube" in u:
                 continue
             unmapped.append(u)

@@ -47,19 +47,27 @@ def as_intent(intent) -> Intent:
     return Intent.model_validate(intent)
 
 
-def horizon_under_speed_limit(horizon: int, max_tcp_speed: float | None) -> int:
-    """The episode's length in control steps under the controller's speed limit.
+def speed_cap(intent: Intent) -> float | None:
+    """The controller's speed limit under an intent: its tightest speed limit (m/s), or None."""
+    limits = [c.max_speed_mps for c in intent.constraints if isinstance(c, SpeedLimit)]
+    return min(limits) if limits else None
 
-    At full speed a control step moves the TCP up to ``MAX_TRANSLATION`` along an axis; under a
-    limit of ``v`` m/s the same motion takes up to ``full / v`` steps. So a task whose horizon fits
-    its motions at full speed gets that factor more time (at most ``MAX_SLOWDOWN``): a person who
-    asks for a slower arm asks for a slower task, not for one it has no time to finish."""
+
+def slowdown(max_tcp_speed: float | None) -> float:
+    """How many times longer a motion can take under the speed limit than at full speed: a control
+    step moves the TCP up to ``MAX_TRANSLATION`` along an axis, so under ``v`` m/s the same motion
+    takes up to ``full / v`` steps (1 without a limit or above full speed; not capped)."""
     if max_tcp_speed is None:
-        return int(horizon)
-    from prism.sim.vec_env import MAX_TRANSLATION
-    from prism.tasks.state_api import CONTROL_HZ
-    slowdown = min(MAX_SLOWDOWN, max(1.0, MAX_TRANSLATION * CONTROL_HZ / float(max_tcp_speed)))
-    return int(math.ceil(horizon * slowdown - 1e-9))
+        return 1.0
+    from prism.tasks.state_api import CONTROL_HZ, MAX_TRANSLATION
+    return max(1.0, MAX_TRANSLATION * CONTROL_HZ / float(max_tcp_speed))
+
+
+def horizon_under_speed_limit(horizon: int, max_tcp_speed: float | None) -> int:
+    """The episode's length in control steps under the controller's speed limit: the task's horizon
+    times the :func:`slowdown`, at most ``MAX_SLOWDOWN`` times. A person who asks for a slower arm
+    asks for a slower task, not for one it has no time to finish."""
+    return int(math.ceil(horizon * min(MAX_SLOWDOWN, slowdown(max_tcp_speed)) - 1e-9))
 
 
 def base_task(intent: Intent) -> "TaskSpec":  # noqa: F821
@@ -72,8 +80,7 @@ def task_from_intent(intent) -> "TaskSpec":  # noqa: F821
     intent = as_intent(intent)
     base = base_task(intent)
     # a speed limit is also the controller's (BatchedEnv.step): the policy learns the task under it
-    limits = [c.max_speed_mps for c in intent.constraints if isinstance(c, SpeedLimit)]
-    max_tcp_speed = min(limits) if limits else None
+    max_tcp_speed = speed_cap(intent)
     return replace(base, name=PERSONALIZED, goal=base.goal, success_fn=IntentPredicate(intent),
                    terminate_on=intent.goal.metric, metrics=("success",) + intent.metric_names,
                    description=intent.describe(), intent=intent, max_tcp_speed=max_tcp_speed,

@@ -18,7 +18,7 @@ from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND
                                        EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, FURTHER_RE, HEIGHT_BOUNDS,
                                        HEIGHT_CUE_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEG_REACH_WORDS,
                                        NOT_LIFTED_M, NOT_LIFT_RE, NOT_TOO_RE, NUMBER_WORDS, NUMWORD_RE, ONE_UNIT_RE,
-                                       PASSIVE_PERMIT_RE, PLACE_CUE_RE, REMOVE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE,
+                                       PASSIVE_PERMIT_RE, PLACE_CUE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE,
                                        SPLIT_RE, STOPWORDS, TIME_RE, TOO_HIGH_RE, TOSS_VERBS, VERTICAL_AFTER_RE,
                                        VERTICAL_BOUND_RE, metres_per)
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, IMPLIED, PRIMITIVES, REGIONS,
@@ -276,7 +276,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
 
     # "speed doesn't matter", "forget about the speed": about the speed limit, though no speed word
     # above asked for one
-    if "speed_limit" not in hits and RX["speed_word"].search(n) and (REMOVE_RE.search(n) or RX["permit"].search(n)):
+    if "speed_limit" not in hits and RX["speed_word"].search(n) and RX["permit"].search(n):   # permit: removals too
         hit("speed_limit", mention=False)
 
     # -- smoothness
@@ -641,7 +641,9 @@ def parse_instruction(text: str) -> RewardSpec:
     return spec
 
 
-def _clause_unmapped(cl: _Clause) -> list[str]:
+def _clause_unmapped(cl: _Clause, explained: bool = False) -> list[str]:
+    """What of a clause nothing reads; ``explained``: a clause another reading explains (the goal's),
+    whose unread numbers, requests and words are still reported."""
     out = []
     for intent, phrase in cl.intents:
         if intent == "fast":
@@ -649,7 +651,7 @@ def _clause_unmapped(cl: _Clause) -> list[str]:
         out.append(f"{phrase} (not supported: the offline author cannot reward {_INTENT_TEXT[intent]})")
     if cl.numbers_unassigned:
         out.append(f"{cl.text} (could not tell what {', '.join(cl.numbers_unassigned)} refers to)")
-    if not cl.hits and not cl.intents and not cl.numbers_unassigned and not cl.filler:
+    if not cl.hits and not cl.intents and not cl.numbers_unassigned and not cl.filler and not explained:
         out.append(cl.text)
     elif cl.not_understood:
         out.append(_words_not_understood(cl))
@@ -721,7 +723,6 @@ negated_before = _negated_before
 negated_within = _negated_within
 analyse_text = _analyse_text
 clause_unmapped = _clause_unmapped
-words_not_understood = _words_not_understood
 
 
 def spec_from_clauses(clauses: list, text: str, clamp: bool = True) -> RewardSpec:

@@ -31,11 +31,10 @@ from prism.sim.kinematics import ArmKinematics
 from prism.sim.math3d import (axis_angle_to_quat, mat_to_quat, quat_axis_z, quat_mul, quat_to_mat, quat_yaw,
                               wrap_symmetric, yaw_quat)
 from prism.tasks.specs import TOSS_SPEED, MAX_TILT, TaskSpec, cube_in_cupboard, get_task, off_target
-from prism.tasks.state_api import CUBE_HALF, TABLE_Z
+from prism.tasks.state_api import CUBE_HALF, MAX_TRANSLATION, TABLE_Z
 
 ACT_DIM = 7
 GRIPPER_ACTION_DIM = 6       # > 0 closes the fingers
-MAX_TRANSLATION = 0.05      # m per control step at |action| = 1
 MAX_ROTATION = 0.5          # rad per control step at |action| = 1
 HAND_RADIUS = 0.10          # m: the fingertips' distance from the wrist, for the speed limit
 # The TCP target never goes below the height where the fingertip pads touch the table (pads pressed

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 TABLE_Z = 0.0          # height of the table top (m)
 CUBE_HALF = 0.025      # half edge length of the cube (m); the cube is 5 cm
 CONTROL_HZ = 20.0      # control steps per second
+MAX_TRANSLATION = 0.05  # m the controller moves the TCP target per control step at |action| = 1, per axis
 
 
 @dataclass(frozen=True)
