@@ -738,6 +738,10 @@ def test_a_speed_limit_gives_the_task_the_time_it_takes():
     assert any("20 s instead of 6 s" in n for n in notes), notes
     assert not any("never binds" in n for n in notes), notes          # 10 s binds in a 20 s episode
     assert any("may not fit" in n for n in intent_notes(crawl.intent))
+    # at 0.25 m/s the stretch is exactly the 4x slowdown: the episode fits the slower arm
+    at_cap = intent_notes(compile_instruction("Place the cube on the marked spot, at most 0.25 m/s"))
+    assert any("20 s instead of 6 s" not in n and "24 s instead of 6 s" in n for n in at_cap)
+    assert not any("may not fit" in n for n in at_cap), at_cap
 
 
 def test_a_complaint_about_the_drop_is_about_the_release_not_the_carry():

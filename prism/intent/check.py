@@ -116,7 +116,7 @@ def intent_notes(intent: Intent) -> list[str]:
     if horizon > base_horizon:
         note = (f"at {speed:g} m/s a motion takes longer: episodes last up to "
                 f"{horizon / CONTROL_HZ:g} s instead of {base_horizon / CONTROL_HZ:g} s")
-        if slowdown(speed) >= MAX_SLOWDOWN:
+        if slowdown(speed) > MAX_SLOWDOWN:      # the cap cut the stretch short
             note += f" (stretched at most {MAX_SLOWDOWN:g}x; the task may not fit in it at this speed)"
         notes.append(note)
     for c in intent.constraints:
