@@ -475,6 +475,34 @@ def test_simulated_person_judges_its_own_intent_on_the_rollouts(tmp_path):
     assert "marked spot" in SimulatedPerson(hidden).feedback(no_rollouts).text
 
 
+def test_a_deadline_missed_by_a_cube_that_never_got_there_is_the_goals_failure(tmp_path):
+    # 10 episodes: 3 placed in time, 1 placed late, 6 off the pad until the horizon. The deadline's
+    # predicate fails 7 of them, but a person (and the failure modes a reward revision reads) blames
+    # the clock only for the late one; the goal's 6 misses are what they complain about
+    from prism.intent.task import intent_failure_modes
+    from prism.io import write_npz_atomic
+    hidden = Intent(goal={"kind": "place_on_pad", "tolerance_m": 0.03},
+                    constraints=[{"kind": "deadline", "deadline_s": 5}])
+    st = base_state(10)
+    st["step"][3] = 110                               # placed, after 5.5 s
+    st["cube_to_target"][4:, 0] = 0.06                # 6 cm off the pad ...
+    st["step"][4:] = 120                              # ... until the horizon
+    write_npz_atomic(tmp_path / "ep.npz", st)
+    cp = Checkpoint(cycle=1, iteration=5, instruction="place it on the mark within 5 s", metrics=[],
+                    reward_curves={}, best_code="", videos={}, feedback_history=[],
+                    rollouts=str(tmp_path / "ep.npz"))
+    person = SimulatedPerson(hidden, accept_success=0.9)
+    assert person.rates(cp)["deadline_success"] == pytest.approx(0.3)      # the predicate is unchanged
+    assert person.rates(cp)["place_success"] == pytest.approx(0.4)
+    assert "marked spot" in person.feedback(cp).text
+    modes = intent_failure_modes(hidden, st, {})
+    assert modes["violated_deadline"].tolist() == [False] * 3 + [True] + [False] * 6
+    assert modes["off_target"].sum() == 6
+    st["cube_to_target"][4:, 0] = 0.0                 # every cube placed, 7 of them late
+    write_npz_atomic(tmp_path / "ep.npz", st)
+    assert "Finish within 5 seconds" in person.feedback(cp).text
+
+
 def test_the_person_finds_the_rollouts_of_a_run_started_with_a_relative_out(tmp_path, monkeypatch):
     # the loop's episode paths are as the command gave them (relative to where it started); the
     # checkpoint names them relative to the run folder, which the person joins with run_dir

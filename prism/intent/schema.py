@@ -122,6 +122,11 @@ class _Constraint(_Model):
     def threshold(self) -> float | None:
         return getattr(self, self.threshold_field) if self.threshold_field else None
 
+    def blamed(self, state, goal_met):
+        """The episodes whose failure is this constraint's (what a person watching would complain
+        about, and the failure mode a reward revision reads): those where it did not hold."""
+        return ~np.asarray(self.holds(state), dtype=bool)
+
 
 class _AggregateBound(_Constraint):
     """A bound on one episode aggregate of the state: ``aggregate <= threshold`` (``stricter`` -1) or
@@ -239,6 +244,10 @@ class Deadline(_Constraint):
 
     def holds(self, state):
         return state["step"] <= self.deadline_s * CONTROL_HZ
+
+    def blamed(self, state, goal_met):
+        # a goal never reached is the goal's failure, not the clock's: only a goal reached late is
+        return np.asarray(goal_met, dtype=bool) & ~np.asarray(self.holds(state), dtype=bool)
 
     def describe(self):
         return f"done within {self.deadline_s:g} s"

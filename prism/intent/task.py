@@ -90,15 +90,17 @@ def task_from_intent(intent) -> "TaskSpec":  # noqa: F821
 def intent_failure_modes(intent: Intent, state: dict, generic: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Failure modes of finished episodes under an intent: the generic ones that are failures for
     its goal (tossing is not a failure when the goal is a toss) and one ``violated_<constraint>`` per
-    constraint (the rows of ``state`` are the finished episodes)."""
+    constraint: the episodes it is to blame for (:meth:`~prism.intent.schema._Constraint.blamed`; a
+    deadline only where the goal was reached late). The rows of ``state`` are the finished episodes."""
     out = {k: v for k, v in generic.items() if k in ("dropped", "never_grasped", "timeout")}
     if not isinstance(intent.goal, TossIntoCupboard) and "tossed" in generic:
         out["tossed"] = generic["tossed"]
     if intent.goal.kind == "place_on_pad":
         from prism.tasks.specs import off_target
         out["off_target"] = off_target(state, intent.goal.tolerance_m)
+    goal_met = np.asarray(intent.goal.holds(state), dtype=bool)
     for c in intent.constraints:
-        out[f"violated_{c.name}"] = ~np.asarray(c.holds(state), dtype=bool)
+        out[f"violated_{c.name}"] = c.blamed(state, goal_met)
     return out
 
 

@@ -7,8 +7,9 @@ the best policy's evaluation episodes (``Checkpoint.rollouts``), on which it mea
 intent's goal and constraint rates. It never sees the policy, the reward or the loop's intent.
 
 It accepts when its own success rate reaches ``accept_success``; otherwise it names, in one
-sentence, the item it finds most wrong (the lowest rate among the goal and its constraints) with its
-own threshold -- sentences the intent editor (:func:`prism.intent.edit_intent`) and the offline
+sentence, the item it finds most wrong (the one with the most failures of its own among the goal
+and its constraints: a deadline missed by a cube that never got there counts against the goal,
+:meth:`~prism.intent.schema._Constraint.blamed`) with its own threshold -- sentences the intent editor (:func:`prism.intent.edit_intent`) and the offline
 reward author both read. Said twice in a row about the same item, it insists.
 """
 from __future__ import annotations
@@ -75,8 +76,8 @@ class SimulatedPerson:
         if not 0.0 < float(self.accept_success) <= 1.0:
             raise ConfigError(f"accept_success must be in (0, 1], got {self.accept_success}")
 
-    def rates(self, checkpoint: Checkpoint) -> dict[str, float] | None:
-        """Its own intent's rates on the checkpoint's rollouts (None when there are none)."""
+    def _states(self, checkpoint: Checkpoint) -> dict | None:
+        """The last states of the checkpoint's rollouts (None when there are none)."""
         path = checkpoint.rollouts
         if path and not Path(path).is_absolute() and checkpoint.run_dir:
             path = str(Path(checkpoint.run_dir) / path)
@@ -86,19 +87,33 @@ class SimulatedPerson:
         states = load_final_states(path)
         if not states or len(next(iter(states.values()))) == 0:
             return None
+        return states
+
+    def rates(self, checkpoint: Checkpoint) -> dict[str, float] | None:
+        """Its own intent's rates on the checkpoint's rollouts (None when there are none)."""
+        states = self._states(checkpoint)
+        if states is None:
+            return None
         m = self.hidden_intent.evaluate(states)
         return {k: float(np.mean(v)) for k, v in m.items()}
 
     def judge(self, checkpoint: Checkpoint) -> dict:
-        r = self.rates(checkpoint)
+        states = self._states(checkpoint)
         goal = self.hidden_intent.goal.metric
-        if r is None:
+        if states is None:
             return {"accept": False, "item": goal, "rates": {}, "reason": "no rollouts to watch yet"}
+        m = self.hidden_intent.evaluate(states)
+        r = {k: float(np.mean(v)) for k, v in m.items()}
         if r["success"] >= self.accept_success:
             return {"accept": True, "item": None, "rates": r, "reason": "its intent is met"}
-        items = [goal] + [c.name for c in self.hidden_intent.constraints]
-        worst = min(items, key=lambda it: (r[goal if it == goal else self.hidden_intent.get(it).metric], items.index(it)))
-        return {"accept": False, "item": worst, "rates": r, "reason": f"lowest rate: {worst}"}
+        # what it complains about: the item with the most failures of its own (a deadline missed
+        # because the cube never got there is the goal's failure, not the clock's)
+        failures = {goal: 1.0 - r[goal]}
+        for c in self.hidden_intent.constraints:
+            failures[c.name] = float(np.mean(c.blamed(states, m[goal])))
+        items = list(failures)
+        worst = max(items, key=lambda it: (failures[it], -items.index(it)))
+        return {"accept": False, "item": worst, "rates": r, "reason": f"most failures of its own: {worst}"}
 
     def feedback(self, checkpoint: Checkpoint) -> Feedback:
         v = self.judge(checkpoint)
