@@ -211,6 +211,19 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
      {"max_height": CUBE_HALF + 0.015}),
     # a small lift is not a 10 cm carry minimum
     ("Place the cube on the pad, lifting it just enough to clear the table", "place_on_pad", {}),
+    # milliseconds, a quarter, a possessive, asides that ask for nothing, a toss as the means
+    ("Put the cube on the pad in under 1500 ms", "place_on_pad", {"deadline": 1.5}),
+    ("Put the cube on the pad. Don't rush: a quarter of a metre per second at most", "place_on_pad",
+     {"speed_limit": 0.25}),
+    ("Keep the cube's tilt under 10 degrees and put it on the mark", "place_on_pad", {"upright": 10.0}),
+    ("Put the cube on the table's right half and don't go near the cupboard", "place_in_region",
+     {"keep_out_cupboard": 0.15}),
+    ("Please, if you can, carry the cube at least 0.25 m high on the way to the target", "place_on_pad",
+     {"min_carry_height": 0.25}),
+    ("Put the cube on the mark, and whatever you do don't drop it", "place_on_pad",
+     {"gentle_release": 0.1, "no_toss": None}),
+    ("Place the cube on the pad, slide it along the table", "place_on_pad", {"max_height": CUBE_HALF + 0.015}),
+    ("Get the cube into the cabinet by throwing it", "toss_into_cupboard", {}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)
@@ -828,6 +841,35 @@ def test_feedback_sentences_people_say_edit_the_constraint_they_name(sentence, c
     if item == "gentle_release":
         assert new.get("gentle_release").max_drop_height_m == pytest.approx(0.01)
         assert new.get("max_height").max_height_m == pytest.approx(0.10)      # the carry's cap is untouched
+
+
+def test_typos_are_read_as_the_words_they_stand_for_and_said():
+    # one edit from one word of the vocabulary, and not English: read as that word, and noted
+    intent = compile_instruction("put teh cube on the rihgt side of the tabel, slowley")
+    assert intent.goal.kind == "place_in_region" and intent.goal.region == "right"
+    assert {c.name: c.threshold for c in intent.constraints} == {"speed_limit": pytest.approx(0.25)}
+    assert not intent.unmapped
+    assert "read as typos: 'teh' as 'the', 'rihgt' as 'right', 'tabel' as 'table', 'slowley' as 'slowly'" \
+        in [f"{n}" for n in intent_notes(intent)]
+    assert compile_instruction("Put the cube into the cupbord, and go no faster than 1 m/s").goal.kind == \
+        "toss_into_cupboard"
+    # English words stay what they are ("closer" is one letter from "closet", a cupboard word); a
+    # word with two readings that differ (gentle, gently, gentler) is left and reported
+    from prism.personalize.spelling import correction
+    assert correction("closer") is None and correction("last") is None and correction("form") is None
+    assert correction("gentley") is None
+    assert "gentley" in " ".join(compile_instruction("Place the cube on the pad gentley").unmapped)
+
+
+def test_stay_off_it_names_the_region_said_before():
+    start = compile_instruction("Place the cube on the marked spot")
+    for sentence, region in [("it went over the right half, stay off it", "right"),
+                             ("it swung past the left side; keep off it", "left"),
+                             ("the cube hit the cupboard. stay away from it!", "cupboard")]:
+        new, edits, _ = edit_intent(start, sentence, 1)
+        assert ("added", f"keep_out_{region}") in [(e.change, e.item) for e in edits], sentence
+    new, _, _ = edit_intent(start, "don't tip it, avoid it", 1)      # no region said: "it" is the cube
+    assert [c.name for c in new.constraints] == ["upright"]
 
 
 def test_tilting_the_gripper_is_about_the_gripper():

@@ -123,6 +123,10 @@ def intent_notes(intent: Intent) -> list[str]:
         if isinstance(c, Deadline) and c.deadline_s * CONTROL_HZ >= horizon:
             notes.append(f"deadline {c.deadline_s:g} s is not shorter than the episode ({horizon / CONTROL_HZ:g} s): "
                          "it never binds")
+    from prism.personalize.spelling import corrections
+    typos = corrections(intent.instruction or "")
+    if typos:
+        notes.append("read as typos: " + ", ".join(f"'{w}' as '{c}'" for w, c in typos))
     return notes
 
 

@@ -35,7 +35,7 @@ GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked sp
 
 # "on the left half", "to the table's back side", "into the left-hand part", "to the back of the table"
 _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by|along)\s+the\s+"
-                        r"(?:robot'?s\s+|table'?s\s+)?"
+                        r"(?:(?:robot|table)(?:'?s)?\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?"
                         r"(?:\s*(?:half|side|part|end|portion|area|edge)\b|\s+of\s+the\s+table\b)"
                         # "place it on the left", "... on the right without tipping it": left / right

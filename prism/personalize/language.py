@@ -14,8 +14,9 @@ import re
 from dataclasses import dataclass, field
 
 from prism.errors import InstructionError
-from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE, DIST_RE,
-                                       EXPLAINED_ALWAYS, FILLER_RE, FLIP_VERBS, FURTHER_RE, HEIGHT_BOUNDS,
+from prism.personalize import spelling
+from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE,
+                                       CONTRACTED_S, DIST_RE, EXPLAINED_ALWAYS, HEDGE_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE, HEIGHT_BOUNDS,
                                        HEIGHT_CUE_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEG_REACH_WORDS,
                                        NOT_LIFTED_M, NOT_LIFT_RE, NOT_TOO_RE, NUMBER_WORDS, NUMWORD_RE, ONE_UNIT_RE,
                                        PASSIVE_PERMIT_RE, PLACE_CUE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE,
@@ -69,6 +70,11 @@ def avoided(n: str, m_reg) -> bool:
 def _normalize(text: str) -> str:
     s = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("º", "°")
     s = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", s)
+    s = re.sub(r"\s+", " ", s).strip()
+    s = spelling.correct(s)
+    # "the cube's tilt": the cube's is the cube ("it's", "that's" stay what they are)
+    s = re.sub(r"\b([a-z]+)'s\b", lambda m: m.group(0) if m.group(1) in CONTRACTED_S else m.group(1), s)
+    s = HEDGE_RE.sub(" ", s)
     s = re.sub(r"\s+", " ", s).strip()
     s = NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1)]), s)
     s = ONE_UNIT_RE.sub("1", s)
@@ -151,6 +157,8 @@ def _extract_numbers(norm: str) -> tuple[dict[str, list[tuple[float, int, str]]]
         v, unit = float(m.group(1)), m.group(2)
         if "step" in unit:
             v = v / CONTROL_HZ
+        elif unit.startswith(("ms", "milli")):
+            v = v / 1000.0
         elif unit.startswith("min"):
             v = v * 60.0
         out["time"].append((v, m.start(), m.group(0)))
@@ -219,8 +227,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
     if m_toss:
         if _negated_before(n, m_toss.start()):
             hit("no_toss")
-        elif _is_imperative(n, TOSS_VERBS):
-            cl.intents.append(("toss", raw))
+        elif _is_imperative(n, TOSS_VERBS) or re.search(r"\bby " + re.escape(m_toss.group(0)) + r"\b", n):
+            cl.intents.append(("toss", raw))    # "toss it in", "get it into the cupboard by throwing it"
         else:
             hit("no_toss")                      # a complaint: "it still tosses the cube"
     if RX["airborne"].search(n):
@@ -498,11 +506,37 @@ _INTENT_OPPOSITE = {"flip": ("upright",), "toss": ("no_toss", "place", "gentle_r
 _INTENT_TEXT = {"flip": "turning the cube over", "toss": "tossing the cube", "fast": "moving fast"}
 
 
+# "it went over the right half, stay off it": an avoid word's pronoun names the region said before
+AVOIDED_PRONOUN_RE = re.compile(r"^\W*(it|that|there|this|them|those)\b")
+REGION_WORDS = {"cupboard": "the cupboard", "left": "the left half", "right": "the right half"}
+
+
+def _last_region(norm: str) -> str | None:
+    found = [(m.start(), r) for r in REGIONS for m in RX[r].finditer(norm)]
+    return max(found)[1] if found else None
+
+
+def _resolve_avoided_pronoun(raw: str, region: str | None) -> str:
+    """``raw`` with the pronoun an avoid word governs ("stay off it", "avoid that") replaced by the
+    region named last before it, when the clause names no region of its own."""
+    n = _normalize(raw)
+    if region is None or _last_region(n) is not None:
+        return raw
+    for m in RX["avoid"].finditer(n):
+        p = AVOIDED_PRONOUN_RE.match(n[m.end():])
+        if p:
+            return n[:m.end() + p.start(1)] + REGION_WORDS[region] + n[m.end() + p.end(1):]
+    return raw
+
+
 def _analyse_text(text: str, feedback: bool = False) -> list[_Clause]:
     """The clauses of an instruction, or of a sentence of feedback (``feedback``)."""
     clauses: list[_Clause] = []
     prev: list[str] = []
+    region = None
     for raw in _split_clauses(text):
+        raw = _resolve_avoided_pronoun(raw, region)
+        region = _last_region(_normalize(raw)) or region
         cl = _analyse(raw, prev, feedback)
         clauses.append(cl)
         if cl.hits:

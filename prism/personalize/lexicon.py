@@ -15,9 +15,10 @@ NUMBER_WORDS = {
     "zero": 0, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7, "eight": 8,
     "nine": 9, "ten": 10, "eleven": 11, "twelve": 12, "fifteen": 15, "twenty": 20, "thirty": 30,
     "forty": 40, "forty five": 45, "fifty": 50, "sixty": 60, "ninety": 90, "half a": 0.5, "half": 0.5,
+    "a quarter of a": 0.25, "quarter of a": 0.25, "a quarter": 0.25, "quarter": 0.25,
 }
 UNIT_AHEAD = (r"(?=\s*(?:mm\b|cm\b|m\b|m/s|millimet|centimet|met(?:er|re)|inch|feet\b|foot\b|ft\b|deg|°|rad|"
-              r"sec|s\b|minute|step))")
+              r"sec|s\b|ms\b|minute|step))")
 # "an inch", "a second": one of a unit named right after it
 ONE_UNIT_RE = re.compile(r"\b(?:a|an)\b(?=\s+(?:inch|foot|centimet|millimet|met(?:er|re)|second|minute|degree)\w*\b)")
 NUMWORD_RE = re.compile(r"\b(" + "|".join(sorted(NUMBER_WORDS, key=len, reverse=True)) + r")\b" + UNIT_AHEAD)
@@ -29,7 +30,8 @@ SPEED_RE = re.compile(NUM + r"\s*(km/h|kph|m/s|cm/s|mm/s|in/s|ft/s|"
 ANGLE_RE = re.compile(NUM + r"\s*(°|degrees?\b|degs?\b|radians?\b|rads?\b)")
 DIST_RE = re.compile(NUM + r"\s*(mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?|inch(?:es)?|"
                      r"feet|foot|ft)\b")
-TIME_RE = re.compile(NUM + r"\s*(seconds?\b|secs?\b|s\b|minutes?\b|mins?\b|(?:control )?steps?\b)")
+TIME_RE = re.compile(NUM + r"\s*(milliseconds?\b|msecs?\b|ms\b|seconds?\b|secs?\b|s\b|minutes?\b|mins?\b|"
+                     r"(?:control )?steps?\b)")
 
 
 def metres_per(unit: str) -> float:
@@ -48,6 +50,11 @@ def metres_per(unit: str) -> float:
     return 1.0
 
 
+# asides that ask for nothing: "if you can", "whatever you do, don't drop it"
+HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)|if possible|if you don'?t mind|"
+                      r"whatever (?:else )?you do|as best (?:as )?you can|at all costs|no matter what)\b")
+# "'s" that is "is" or "us", not a possessive
+CONTRACTED_S = frozenset({"it", "that", "there", "here", "what", "who", "where", "let", "he", "she"})
 FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|try to|make sure to|"
                        r"i want you to|i'd like you to|you should|could you|can you|always|instead|"
                        r"first|finally|next)\s+)*")
@@ -165,6 +172,7 @@ RX = {
     # keep-out
     "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|further from|farther from|(?:too|so) close to|"
                         r"(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|"
+                        r"(?:stay\w*|keep\w*) off|"
                         r"out of the way of|steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
                         r"knock\w* into)\b"),
     "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|reach\w*|swing\w*)\b"),
@@ -278,7 +286,7 @@ RX_MEANS: dict[str, frozenset | None] = {
 NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|centre|center|middle|front|back|"
                         r"far|near|rear|half|side|part|portion|edge|end|hand|left|right|each|mark\w*|green|"
                         r"without|with|within|into|onto|towards?|there|here|somewhere|anywhere|away|around|across|"
-                        r"over|off|down|keeping|"
+                        r"over|off|down|keeping|along|alongside|"
                         r"instead|rather|than|must|need|needs|want|wants|has|have|make|makes|let|lets|"
                         r"get|gets|take|takes|put|puts|while|whilst|until|before|after|during|once|"
                         r"cm|mm|m|s|degrees?|seconds?|centimet\w*|millimet\w*|met(?:er|re)s?|"
