@@ -224,6 +224,23 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
      {"gentle_release": 0.1, "no_toss": None}),
     ("Place the cube on the pad, slide it along the table", "place_on_pad", {"max_height": CUBE_HALF + 0.015}),
     ("Get the cube into the cabinet by throwing it", "toss_into_cupboard", {}),
+    # fractions, ranges, a bound after the number, a tolerance given or taken, asked as a question
+    ("Put the cube on the pad and never lift it higher than a tenth of a metre", "place_on_pad",
+     {"max_height": 0.1}),
+    ("Place the cube on the pad, keeping it between 5 and 8 cm high while carrying it", "place_on_pad",
+     {"min_carry_height": 0.05, "max_height": 0.08}),
+    ("Carry the cube 3 to 4 inches off the table over to the left half", "place_in_region",
+     {"min_carry_height": 3 * 0.0254, "max_height": 4 * 0.0254}),
+    ("Put the cube on the pad within 1 centimeter, and keep it 20 centimeters or lower", "place_on_pad",
+     {"max_height": 0.2}),
+    ("Place the cube on the pad in 4 to 6 seconds", "place_on_pad", {"deadline": 6.0}),
+    ("Toss the cube into the cupboard in roughly 2 seconds", "toss_into_cupboard", {"deadline": 2.0}),
+    ("Place the cube on the pad, give or take 4 cm", "place_on_pad", {}),
+    ("Would you mind tossing the cube into the cupboard?", "toss_into_cupboard", {}),
+    ("Move the cube to the front, and don't go faster than 0.15 m/s or higher than 9 cm", "place_in_region",
+     {"speed_limit": 0.15, "max_height": 0.09}),
+    ("Don't forget not to go near the cupboard when you place the cube on the pad", "place_on_pad",
+     {"keep_out_cupboard": 0.15}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)
@@ -237,6 +254,14 @@ def test_instruction_paraphrases(text, goal, constraints):
         assert intent.goal.region == "back"
     if text.endswith("centre at most") or text.endswith("to the pad"):
         assert intent.goal.tolerance_m == pytest.approx(0.03)      # the stated number, not "centre" x 0.8
+    if "give or take" in text or text.endswith("20 centimeters or lower"):
+        assert intent.goal.tolerance_m == pytest.approx(0.04 if "give or take" in text else 0.01)
+    if text.startswith("Move the cube to the front"):
+        assert intent.goal.region == "front"
+    if any(w in text for w in ("1500 ms", "quarter", "cube's", "table's", "if you can", "whatever", "along",
+                               "by throwing", "tenth", "between", "inches", "or lower", "4 to 6", "roughly",
+                               "give or take", "mind", "0.15 m/s or", "forget")):
+        assert not intent.unmapped, (text, intent.unmapped)     # read whole, nothing left over
     if text.endswith("closer than 2 cm"):
         assert intent.goal.tolerance_m == pytest.approx(0.02)
     if text.endswith(("going over 9 cm", "from the cupboard")):

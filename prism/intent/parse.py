@@ -41,7 +41,10 @@ _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by
                         # "place it on the left", "... on the right without tipping it": left / right
                         # alone, not the side of something ("on the left of the pad", "left corner")
                         r"|\b(?:on|onto)\s+the\s+(left|right)\b(?!\s*(?:of\b|-|hand\b|side\b|half\b|part\b|"
-                        r"portion\b|end\b|edge\b|area\b|corner\b|one\b))")
+                        r"portion\b|end\b|edge\b|area\b|corner\b|one\b))"
+                        # "move the cube to the front", "towards the back": the front or back half
+                        r"|\b(?:to|towards?|onto)\s+the\s+(front|back|rear)\b(?!\s*(?:of\b|-|hand\b|side\b|half\b|"
+                        r"part\b|portion\b|end\b|edge\b|area\b|corner\b))")
 
 _REGION_ALIASES = {"far": "back", "rear": "back", "near": "front"}
 _CUPBOARD_GOAL_RE = re.compile(r"\b(?:in|into|inside)\s+(?:the\s+)?(?:cupboard|cabinet|shelf|closet|cubby|bin)\b")
@@ -75,7 +78,7 @@ def _goal_region(norm: str):
     it (*"avoid the left half"*, *"stay away from the left side"*), wherever else the clause avoids
     something (*"put it on the left half while avoiding the cupboard"*)."""
     for m in _REGION_RE.finditer(norm):
-        if L.avoided(norm, m) or (m.group(2) and L.RX["target"].search(norm)):
+        if L.avoided(norm, m) or ((m.group(2) or m.group(3)) and L.RX["target"].search(norm)):
             continue            # a bare "on the left" next to the pad says where the pad is
         if re.search(r"\b(?:stay\w*|remain\w*|keep\w* (?:\w+ )?)\s*$", norm[:m.start()]):
             continue            # "stay on the left side": where the arm keeps to, a keep-out
@@ -84,7 +87,7 @@ def _goal_region(norm: str):
 
 
 def _region_name(m) -> str:
-    word = m.group(1) or m.group(2)        # "<side> half" or a bare "on the left"
+    word = m.group(1) or m.group(2) or m.group(3)     # "<side> half", a bare "on the left", "to the front"
     return _REGION_ALIASES.get(word, word)
 
 

@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 
 from prism.errors import InstructionError
 from prism.personalize import spelling
-from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE,
-                                       CONTRACTED_S, DIST_RE, EXPLAINED_ALWAYS, HEDGE_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE, HEIGHT_BOUNDS,
+from prism.personalize.lexicon import (ANGLE_RE, APPROX_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE,
+                                       CONTRACTED_S, DIST_RE, EXPLAINED_ALWAYS, GIVE_OR_TAKE_RE, HEDGE_RE,
+                                       OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE, RANGE_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE, HEIGHT_BOUNDS,
                                        HEIGHT_CUE_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEG_REACH_WORDS,
                                        NOT_LIFTED_M, NOT_LIFT_RE, NOT_TOO_RE, NUMBER_WORDS, NUMWORD_RE, ONE_UNIT_RE,
                                        PASSIVE_PERMIT_RE, PLACE_CUE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE,
@@ -79,6 +80,10 @@ def _normalize(text: str) -> str:
     s = NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1)]), s)
     s = ONE_UNIT_RE.sub("1", s)
     s = re.sub(r"(\d)\s*,\s*(\d)", r"\1.\2", s)  # 1,5 cm
+    s = APPROX_RE.sub("", s)
+    s = GIVE_OR_TAKE_RE.sub("within ", s)
+    s = OR_BOUND_RE.sub(_or_bound, s)
+    s = RANGE_RE.sub(_range_as_bounds, s)
     # "height < 8 cm", "tilt <= 10°": the symbols as the words they stand for
     s = re.sub(r"\s*(?:<=|=<|≤)\s*", " at most ", s)
     s = re.sub(r"\s*(?:>=|=>|≥)\s*", " at least ", s)
@@ -92,7 +97,30 @@ def _normalize(text: str) -> str:
     return s
 
 
+def _or_bound(m: re.Match) -> str:
+    """"20 cm or lower": no higher than 20 cm; "5 cm or higher": at least 5 cm high; "2 s or less":
+    at most 2 s."""
+    value, unit, word = m.group(1), m.group(2), m.group(3)
+    if word == "lower":
+        return f"no higher than {value} {unit}"
+    if word == "higher":
+        return f"at least {value} {unit} high"
+    return f"{'at most' if word in OR_BOUND_MAX else 'at least'} {value} {unit}"
+
+
+def _range_as_bounds(m: re.Match) -> str:
+    """A range as the bounds it states: both ends of a height ("between 5 and 8 cm high": at least
+    5 cm and at most 8 cm high), the upper end of anything else ("2 to 3 seconds": at most 3)."""
+    low, high, unit, cue = m.group(1) or m.group(2), m.group(3), m.group(4), m.group(5)
+    before = m.string[:m.start()]
+    is_height = DIST_RE.fullmatch(f"1 {unit}") and (cue or RANGE_HEIGHT_CUE_RE.search(before[-40:]))
+    if is_height:
+        return f"at least {low} {unit}{cue} and at most {high} {unit}{cue}"
+    return f"at most {high} {unit}{cue}"
+
+
 def _split_clauses(text: str) -> list[str]:
+    text = RANGE_AND_RE.sub(r"\1 to ", text)     # "between 5 and 8 cm" is one range, not two clauses
     parts = [p.strip(" \t-*:\"'()") for p in SPLIT_RE.split(text.replace("\u2019", "'"))]
     return [p for p in parts if p and p.strip()]
 
@@ -119,7 +147,13 @@ def _negated_within(norm: str, pos: int, words: int = NEG_REACH_WORDS) -> bool:
     """A negation at most ``words`` words before ``pos`` ("don't lift it higher than", "don't go to
     the right side"): one that governs what stands at ``pos``."""
     negs = list(NEG_RE.finditer(norm, 0, pos))
-    return bool(negs) and len(norm[negs[-1].end():pos].split()) <= words
+    if not negs:
+        return False
+    gap = len(norm[negs[-1].end():pos].split())
+    # "don't go faster than 0.15 m/s or higher than 9 cm": the negation governs each item of the "or"
+    if re.search(r"\bor\s+$", norm[:pos]) and gap <= 3 * words:
+        return True
+    return gap <= words
 
 
 def _lead_word(norm: str) -> str:
@@ -130,7 +164,11 @@ def _lead_word(norm: str) -> str:
 
 def _is_imperative(norm: str, verbs: tuple[str, ...]) -> bool:
     w = _lead_word(norm)
-    return any(w == v or (w.startswith(v) and len(w) <= len(v) + 1) for v in verbs)
+    # "would you mind tossing it": the request's gerund
+    gerund = w.endswith("ing") and bool(re.search(r"\bmind " + re.escape(w), norm))
+    stem = w[:-3] if gerund else w
+    return any(stem == v or (stem.startswith(v) and len(stem) <= len(v) + 1) or (gerund and v.startswith(stem))
+               for v in verbs)
 
 
 def _content_words(norm: str) -> list[str]:

@@ -16,6 +16,8 @@ NUMBER_WORDS = {
     "nine": 9, "ten": 10, "eleven": 11, "twelve": 12, "fifteen": 15, "twenty": 20, "thirty": 30,
     "forty": 40, "forty five": 45, "fifty": 50, "sixty": 60, "ninety": 90, "half a": 0.5, "half": 0.5,
     "a quarter of a": 0.25, "quarter of a": 0.25, "a quarter": 0.25, "quarter": 0.25,
+    "three quarters of a": 0.75, "three quarters": 0.75, "a tenth of a": 0.1, "tenth of a": 0.1,
+    "a tenth": 0.1, "a fifth of a": 0.2, "a fifth": 0.2, "a third of a": 0.333, "a third": 0.333,
 }
 UNIT_AHEAD = (r"(?=\s*(?:mm\b|cm\b|m\b|m/s|millimet|centimet|met(?:er|re)|inch|feet\b|foot\b|ft\b|deg|°|rad|"
               r"sec|s\b|ms\b|minute|step))")
@@ -52,11 +54,33 @@ def metres_per(unit: str) -> float:
 
 # asides that ask for nothing: "if you can", "whatever you do, don't drop it"
 HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)|if possible|if you don'?t mind|"
-                      r"whatever (?:else )?you do|as best (?:as )?you can|at all costs|no matter what)\b")
+                      r"whatever (?:else )?you do|as best (?:as )?you can|at all costs|no matter what|"
+                      r"(?:don'?t|do not) forget(?: to)?|remember to|be sure to|before anything else|"
+                      r"first of all|above all|most importantly)\b")
+# a number with a unit, for the rewrites below (after number words became digits)
+_NUM_UNIT = (r"(\d+(?:\.\d+)?|\.\d+)\s*(km/h|kph|m/s|cm/s|mm/s|in/s|ft/s|mm|millimet(?:er|re)s?|cm|"
+             r"centimet(?:er|re)s?|met(?:er|re)s? (?:per|a) second|met(?:er|re)s?|m|inch(?:es)?|feet|foot|ft|°|"
+             r"degrees?|degs?|milliseconds?|ms|seconds?|secs?|s|minutes?|mins?)\b")
+# "about 2 seconds", "roughly 5 cm": the number as stated (an approximation word is no request)
+APPROX_RE = re.compile(r"\b(?:roughly|approximately|approx|around|circa|some|~)\s*(?=\d|\.\d)")
+# "20 cm or lower", "5 cm or more": the bound that follows the number
+OR_BOUND_RE = re.compile(_NUM_UNIT + r"\s+or\s+(lower|less|below|under|fewer|smaller|slower|"
+                         r"higher|more|above|over|greater|larger|longer)\b(?!\s+than\b)")
+OR_BOUND_MAX = frozenset({"lower", "less", "below", "under", "fewer", "smaller", "slower"})
+# "give or take 4 cm", "plus or minus 2 cm", "± 1 cm": a tolerance
+GIVE_OR_TAKE_RE = re.compile(r"(?:\bgive or take|\bplus or minus|±|\+/-)\s*(?=\d|\.\d)")
+# "between 5 and 8 cm high", "3 to 4 inches off the table", "from 2 to 3 s": a range
+RANGE_AND_RE = re.compile(r"(\bbetween\s+[\w.]+)\s+and\s+", re.IGNORECASE)
+RANGE_RE = re.compile(r"(?:\bbetween\s+(\d+(?:\.\d+)?)\s*(?:and|to|-|–)|(?:\bfrom\s+)?\b(\d+(?:\.\d+)?)\s*(?:to|-|–))\s*"
+                      + _NUM_UNIT + r"((?:\s+(?:high|tall|up|(?:above|over|off) the (?:table|tabletop|surface)))?)")
+# a range of heights bounds both ways; of anything else, its upper end is the limit
+RANGE_HEIGHT_CUE_RE = re.compile(r"\b(?:high|tall|up|above|over|off|height|lift\w*|carr\w*|rais\w*|hold\w*|"
+                                 r"keep\w*)\b")
 # "'s" that is "is" or "us", not a possessive
 CONTRACTED_S = frozenset({"it", "that", "there", "here", "what", "who", "where", "let", "he", "she"})
 FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|try to|make sure to|"
-                       r"i want you to|i'd like you to|you should|could you|can you|always|instead|"
+                       r"i want you to|i'd like you to|i need you to|you should|could you|can you|would you mind|"
+                       r"would you|will you|is it possible to|kindly|always|instead|"
                        r"first|finally|next)\s+)*")
 NEG_RE = re.compile(r"\b(?:don'?t|do not|does not|doesn'?t|never|no|not|without|avoid\w*|stop\w*|"
                     r"instead of|rather than|nor|shouldn'?t|mustn'?t|can'?t|cannot|won'?t|isn'?t|"
@@ -89,7 +113,7 @@ RX = {
     "place_verb": re.compile(r"\b(?:place|places|placed|placing|put|puts|putting|set|sets|setting|lay|lays|"
                              r"laid|laying|position\w*|deposit\w*|rest|leave|leaves|leaving|bring\w*|transfer\w*|"
                              r"brought|deliver\w*|land|lands|landing|stack\w*|release\w*|let go|lets go|"
-                             r"letting go|drop it off|stand|stands)\b"),
+                             r"letting go|drop it off|stand|stands|pop|pops|popping|shift\w*|relocat\w*)\b"),
     "on_table": re.compile(r"\b(?:on|onto|on to|at) the table\b"),
     "put_down": re.compile(r"\b(?:put|puts|putting|set|sets|setting|place|places|placing|lay|lays|lower|"
                            r"lowers|lowering)\b " + ANY + r"down\b"),
