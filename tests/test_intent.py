@@ -856,6 +856,11 @@ def test_a_negated_too_is_moderation_in_an_instruction_and_a_complaint_in_feedba
     ("Stay further from the cupboard", "added", "keep_out_cupboard", 0.15),
     # the bound in the clause after the one about letting go is the release's
     ("It drops it from 5 cm, keep it under 1 cm", "added", "gentle_release", None),
+    ("It's still a bit fast", "tightened", "speed_limit", None),
+    ("Much too slow", "relaxed", "speed_limit", 0.25 * 1.5 ** 2),      # "much": the strong step
+    ("Height limit is too strict, 20 cm is fine", "relaxed", "max_height", 0.20),
+    ("Doesnt need to be upright honestly", "removed", "upright", None),
+    ("Forget the speed limit", "removed", "speed_limit", None),
 ])
 def test_feedback_sentences_people_say_edit_the_constraint_they_name(sentence, change, item, after):
     start = compile_instruction("Place the cube on the marked spot slowly and keep it upright, below 10 cm")
@@ -895,6 +900,34 @@ def test_stay_off_it_names_the_region_said_before():
         assert ("added", f"keep_out_{region}") in [(e.change, e.item) for e in edits], sentence
     new, _, _ = edit_intent(start, "don't tip it, avoid it", 1)      # no region said: "it" is the cube
     assert [c.name for c in new.constraints] == ["upright"]
+
+
+@pytest.mark.parametrize("sentence,expected", [
+    ("Gripper orientation doesn't matter", {("removed", "gripper_down")}),
+    ("It's fine if the gripper angles a little", {("relaxed", "gripper_down")}),
+    ("the grpper is not pointing down enough", {("tightened", "gripper_down")}),
+    ("Set it down more gently and keep the gripper straighter", {("added", "gentle_release"),
+                                                                   ("tightened", "gripper_down")}),
+    ("Placement needs to be within 1 cm", set()),     # a region goal has no tolerance
+])
+def test_feedback_on_the_gripper_of_a_region_placement(sentence, expected):
+    start = compile_instruction("Put the cube down on the left half of the table, keeping the gripper pointing down")
+    _, edits, _ = edit_intent(start, sentence, 1)
+    assert {(e.change, e.item) for e in edits} == expected, sentence
+
+
+def test_feedback_on_a_toss_with_a_speed_limit():
+    start = compile_instruction("Toss the cube into the cupboard, but move slowly, at most 0.6 m/s")
+    new, edits, _ = edit_intent(start, "Great toss but it's still a bit fast", 1)     # praise is no complaint
+    assert [(e.change, e.item) for e in edits] == [("tightened", "speed_limit")]
+    new, edits, _ = edit_intent(start, "It takes too long, be faster", 1)      # one relaxation, not two
+    assert [(e.change, e.item) for e in edits] == [("relaxed", "speed_limit")]
+    assert new.get("speed_limit").max_speed_mps == pytest.approx(0.6 * 1.5)
+    new, edits, _ = edit_intent(start, "Takes forever, finish within 10 seconds", 1)   # the deadline said
+    assert [(e.change, e.item) for e in edits] == [("added", "deadline")]
+    start = compile_instruction("Place the cube on the marked spot")
+    new, edits, _ = edit_intent(start, "Placement needs to be within 1 cm", 1)
+    assert new.goal.tolerance_m == pytest.approx(0.01)
 
 
 def test_tilting_the_gripper_is_about_the_gripper():

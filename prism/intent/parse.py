@@ -50,8 +50,12 @@ _REGION_ALIASES = {"far": "back", "rear": "back", "near": "front"}
 _CUPBOARD_GOAL_RE = re.compile(r"\b(?:in|into|inside)\s+(?:the\s+)?(?:cupboard|cabinet|shelf|closet|cubby|bin)\b")
 _RELAX_RE = re.compile(r"\b(?:may|can|could|allowed to|(?:it'?s|is) (?:ok|okay|fine)|allow\w*|relax\w*|"
                        r"loosen\w*|looser|less strict|not so strict|more tolerance|tolerate\w*|"
+                       r"(?:too|overly) (?:strict|tight|harsh|restrictive|conservative)|"
                        # "a bit more tilt is fine", not "a bit more careful"
                        r"a bit more (?:tilt|lean|slack|room|leeway|freedom|height|speed|time))\b")
+
+# a complaint that what is constrained still goes wrong: a stricter threshold
+_STILL_WRONG_RE = re.compile(r"\b(?:still|keeps|again|every time|not \w+(?: \w+)? enough|not enough|more|better)\b")
 
 # reward primitive -> (constraint kind, {primitive param: constraint field})
 PRIMITIVE_TO_CONSTRAINT: dict[str, tuple[str, dict[str, str]]] = {
@@ -217,8 +221,16 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             m.params.update(h.params)
             m.mention = m.mention or h.mention
             for k, f in h.scale.items():
-                m.scale[k] = m.scale.get(k, 1.0) * f
+                # "it takes too long, be faster": two clauses that imply one relaxation ask for one
+                implied = not h.mention and not m.mention
+                m.scale[k] = max(m.scale.get(k, 1.0), f, key=lambda x: abs(math.log(x))) if implied \
+                    else m.scale.get(k, 1.0) * f
             merged[key] = (m, r0 or relax, d0 or remove, mi0 or mild, text)
+    # "takes forever, finish within 10 seconds": the deadline said is the change asked for, not a
+    # faster arm as well
+    if merged.get("time") and merged["time"][0].params.get("deadline_s") and "speed_limit" in merged \
+            and not merged["speed_limit"][0].mention and merged["speed_limit"][0].scale.get("max_speed_mps", 1.0) > 1.0:
+        del merged["speed_limit"]
     if "place" in merged and isinstance(new.goal, PlaceOnPad):
         edits += _edit_tolerance(new, merged["place"], sentence, iteration)
     for h, relax, remove, mild, clause_text in merged.values():
@@ -274,6 +286,11 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         elif relax:
             factor = 1.5 ** (0.5 if mild else 1.0)
             after = before * (factor if current.stricter < 0 else 1.0 / factor)
+        elif h.mention and _STILL_WRONG_RE.search(L.normalize(clause_text)):
+            # "the gripper is not pointing down enough", "it still tilts": complained about though
+            # constrained, so stricter
+            factor = 1.5 ** (0.5 if mild else 1.0)
+            after = before / factor if current.stricter < 0 else before * factor
         if after is None or math.isclose(after, before, rel_tol=1e-6):
             continue
         if not _set_field(current, field, after, clause_text, unused):

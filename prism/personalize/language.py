@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 from prism.errors import InstructionError
 from prism.personalize import spelling
 from prism.personalize.lexicon import (ANGLE_RE, APPROX_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE,
-                                       CONTRACTED_S, DIST_RE, EXPLAINED_ALWAYS, GIVE_OR_TAKE_RE, HEDGE_RE,
+                                       CONTRACTED_S, DIST_RE, EXPLAINED_ALWAYS, FAST_COMPLAINT_RE, GIVE_OR_TAKE_RE,
+                                       HEDGE_RE, HEIGHT_LIMIT_RE, PRAISE_BEFORE_RE,
                                        OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE, RANGE_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE, HEIGHT_BOUNDS,
                                        HEIGHT_CUE_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEG_REACH_WORDS,
                                        NOT_LIFTED_M, NOT_LIFT_RE, NOT_TOO_RE, NUMBER_WORDS, NUMWORD_RE, ONE_UNIT_RE,
@@ -257,12 +258,16 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
                 and not _negated_before(n, m_up.start()):
             hit("upright", scale={"max_tilt_deg": _factor(0.67, n_plain), "weight": _factor(1.5, n_plain)})
     tighter_tilt = bool(RX["upright"].search(n) and re.search(r"\btighter\b", n))
-    if RX["more_upright"].search(n) or tighter_tilt:
+    if (RX["more_upright"].search(n) or tighter_tilt) and gripper_ctx:
+        hit("gripper_down", scale={"max_angle_deg": _factor(0.67, n)})     # "keep the gripper straighter"
+    elif RX["more_upright"].search(n) or tighter_tilt:
         hit("upright", scale={"max_tilt_deg": _factor(0.67, n), "weight": _factor(1.5, n)})
 
     # -- toss
     m_toss = RX["toss"].search(n)
-    if m_toss:
+    if m_toss and PRAISE_BEFORE_RE.search(n[:m_toss.start()]):
+        pass                                    # "great toss": praise, neither a request nor a complaint
+    elif m_toss:
         if _negated_before(n, m_toss.start()):
             hit("no_toss")
         elif _is_imperative(n, TOSS_VERBS) or re.search(r"\bby " + re.escape(m_toss.group(0)) + r"\b", n):
@@ -293,6 +298,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
     # -- speed / time
     if RX["too_slow"].search(n):
         hit("time", scale={"weight": _factor(1.5, n)})
+        if feedback:        # "much too slow": a speed limit the intent has is relaxed (none is added)
+            hit("speed_limit", scale={"max_speed_mps": _factor(1.5, n)}, mention=False)
     else:
         m_fast = RX["fast"].search(n)
         fast_neg = bool(m_fast and _negated_before(n, m_fast.start()))
@@ -309,6 +316,9 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
                 cl.intents.append(("fast", raw))          # "don't move slowly"
             else:
                 hit("speed_limit")
+        elif m_fast and feedback and FAST_COMPLAINT_RE.search(n) and not RX["faster"].search(n):
+            # "it's still a bit fast": a complaint, a stricter limit
+            hit("speed_limit", scale={"max_speed_mps": _factor(0.67, n), "weight": _factor(1.25, n)})
         elif m_fast:
             if feedback and RX["faster"].search(n):
                 # "you can go a bit faster": a speed limit the intent has is relaxed (none is added)
@@ -324,6 +334,9 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
     # above asked for one
     if "speed_limit" not in hits and RX["speed_word"].search(n) and RX["permit"].search(n):   # permit: removals too
         hit("speed_limit", mention=False)
+
+    if HEIGHT_LIMIT_RE.search(n) and "height_max" not in hits:
+        hit("height_max")                       # "the height limit is too strict, 20 cm is fine"
 
     # -- smoothness
     if RX["smooth"].search(n):

@@ -100,7 +100,8 @@ ANY = r"(?:\w+ ){0,3}"
 # "doesn't matter", "no need to": what a person says to drop a constraint (the intent editor removes
 # it; in an instruction it permits what it names)
 REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|never ?mind|forget about|"
-                r"no need to|not important|ignore)")
+                r"forget (?:the|that)|no need to|not important|ignore|(?:doesn'?t|does not|needn'?t) "
+                r"(?:need|have) to)")
 # "tilting is allowed", "some lean is fine": a permission in the passive, unless a negation governs it
 # ("no tilting is allowed")
 PASSIVE_PERMIT = r"(?:is|are) (?:allowed|permitted|acceptable|tolerated|fine|ok|okay)\b(?! to\b| if\b)"
@@ -108,7 +109,7 @@ PASSIVE_PERMIT_RE = re.compile(r"\b" + PASSIVE_PERMIT)
 REMOVE_RE = re.compile(r"\b" + REMOVE_WORDS + r"\b")
 RX = {
     # placement
-    "target": re.compile(r"\b(?:target\w*|mark|marks|marked|marker\w*|marking\w*|spot|pad|goal|cross|dot|"
+    "target": re.compile(r"\b(?:target\w*|mark|marks|marked|marker\w*|marking\w*|spot|pad|goal|cross|dot|placement|"
                          r"sticker|the x|tape|destination|circle|disc|disk)\b"),
     "place_verb": re.compile(r"\b(?:place|places|placed|placing|put|puts|putting|set|sets|setting|lay|lays|"
                              r"laid|laying|position\w*|deposit\w*|rest|leave|leaves|leaving|bring\w*|transfer\w*|"
@@ -205,11 +206,12 @@ RX = {
     "stay_side": re.compile(r"\bstay (?:on|to|at) the (left|right)\b"),
     # gripper
     "gripper": re.compile(r"\b(?:gripper|hand|fingers|end effector|eef|wrist|claw|tool|tcp)\b"),
-    "down_dir": re.compile(r"\b(?:down|downward\w*|vertical\w*|straight|perpendicular|top down|from above|"
+    "down_dir": re.compile(r"\b(?:down|downward\w*|vertical\w*|straight|straighter|perpendicular|top down|from above|"
                            r"from the top|point\w*|facing the table|fac\w* down\w*)\b"),
     # "don't let the gripper tilt", "keep the hand level": the tilt word is about the gripper
     "gripper_tilt": re.compile(r"\b(?:gripper|hand|end effector|eef|wrist|claw|tool|tcp)(?: \w+){0,2} "
-                               r"(?:tilt\w*|tip\w*|lean\w*|level|skew\w*|wobbl\w*)\b|"
+                               r"(?:tilt\w*|tip\w*|lean\w*|level|skew\w*|wobbl\w*|angl\w*|twist\w*|orient\w*|"
+                               r"swivel\w*)\b|"
                                r"\b(?:tilt\w*|tip\w*|lean\w*|skew\w*) (?:the |your |its )?"
                                r"(?:gripper|hand|end effector|eef|wrist|claw|tool|tcp)\b"),
     "top_grasp": re.compile(r"\b(?:top down grasp\w*|(?:grasp|grab|pick|approach|reach|come)\w*(?: \w+){0,3} "
@@ -231,6 +233,15 @@ TOSS_VERBS = ("toss", "throw", "fling", "hurl", "lob", "chuck", "launch", "yeet"
 
 SPLIT_RE = re.compile(r"[;!?\n]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
                       r"(?=\brather than\b)", re.IGNORECASE)
+# feedback that it moves fast: "still a bit fast", "rather quick" (a request in an instruction)
+FAST_COMPLAINT_RE = re.compile(r"\b(?:still|a bit|a little|bit|rather|quite|pretty|kind of|way|much)(?: too)? "
+                               r"(?:fast|quick)\b")
+# praise is not a complaint: "great toss", "nice throw"
+PRAISE_BEFORE_RE = re.compile(r"\b(?:great|nice|good|perfect|lovely|excellent|beautiful|clean|solid|neat)\s+$")
+# "the height limit is too strict": a limit that is too strict asks to relax it
+TOO_STRICT_RE = re.compile(r"\b(?:too|overly|a bit|very) (?:strict|tight|harsh|restrictive|conservative)\b")
+# a limit named by its quantity: "the height limit", "the speed cap"
+HEIGHT_LIMIT_RE = re.compile(r"\bheight (?:limit|cap|restriction|constraint|bound|ceiling)\b")
 COMPLAINT_RE = re.compile(r"\b(?:too (?:much|often|far|many)|a lot|so much|still|keeps|again|every time)\b")
 ARM_MOTION_RE = re.compile(r"\b(?:mov\w*|motion\w*|arm|gripper|hand|end effector|travel\w*)\b")
 
