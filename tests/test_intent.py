@@ -873,6 +873,37 @@ def test_feedback_sentences_people_say_edit_the_constraint_they_name(sentence, c
         assert new.get("max_height").max_height_m == pytest.approx(0.10)      # the carry's cap is untouched
 
 
+@pytest.mark.parametrize("text", [
+    "Move the cube to the pad at a speed of at least 0.5 m/s",          # a minimum speed
+    "Take at least 10 seconds to place the cube on the pad",            # a minimum time
+    "Put the cube in the right half of the table but avoid the pad",
+    "Stay close to the cupboard while placing the cube on the pad",
+    "Shake the cube a few times and then set it on the pad",
+    "Place the cube in the centre of the table",
+    "Put the cube on the left edge of the pad",
+    "Put the cube next to the pad",
+    "Pick up the cube and just hold it",                                 # no destination said
+    "Put the cube on the pad, then move it to the left half of the table",   # two destinations
+    "Place the cube on the pad with the gripper pointing straight up",
+    "Tilt the cube to 45 degrees while carrying it to the pad",
+])
+def test_requests_nothing_can_reward_are_reported_not_read_as_the_nearest_term(text):
+    intent = compile_instruction(text)
+    assert intent.unmapped, (text, intent)
+    got = {c.name: c.threshold for c in intent.constraints}
+    assert "speed_limit" not in got and "deadline" not in got and "upright" not in got and \
+        "gripper_down" not in got, (text, got)
+    if "left edge" in text:
+        assert intent.goal.kind == "place_on_pad"         # a spot of the pad, not the left half
+
+
+def test_negated_bounds_of_an_or_list_are_still_limits():
+    intent = compile_instruction("Don't lift the cube above 10 cm or move it faster than 0.2 m/s when placing it on the pad")
+    assert {c.name: c.threshold for c in intent.constraints} == {"max_height": pytest.approx(0.1),
+                                                                  "speed_limit": pytest.approx(0.2)}
+    assert not intent.unmapped
+
+
 def test_typos_are_read_as_the_words_they_stand_for_and_said():
     # one edit from one word of the vocabulary, and not English: read as that word, and noted
     intent = compile_instruction("put teh cube on the rihgt side of the tabel, slowley")
@@ -909,6 +940,7 @@ def test_stay_off_it_names_the_region_said_before():
     ("Set it down more gently and keep the gripper straighter", {("added", "gentle_release"),
                                                                    ("tightened", "gripper_down")}),
     ("Placement needs to be within 1 cm", set()),     # a region goal has no tolerance
+    ("The gripper keeps twisting sideways, keep it pointing down", {("tightened", "gripper_down")}),
 ])
 def test_feedback_on_the_gripper_of_a_region_placement(sentence, expected):
     start = compile_instruction("Put the cube down on the left half of the table, keeping the gripper pointing down")

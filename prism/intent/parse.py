@@ -38,6 +38,7 @@ _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by
                         r"(?:(?:robot|table)(?:'?s)?\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?"
                         r"(?:\s*(?:half|side|part|end|portion|area|edge)\b|\s+of\s+the\s+table\b)"
+                        r"(?!\s+of\s+the\s+(?:pad|target|mark\w*|spot|goal|circle|cross|dot)\b)"   # "the left edge of the pad"
                         # "place it on the left", "... on the right without tipping it": left / right
                         # alone, not the side of something ("on the left of the pad", "left corner")
                         r"|\b(?:on|onto)\s+the\s+(left|right)\b(?!\s*(?:of\b|-|hand\b|side\b|half\b|part\b|"
@@ -179,9 +180,27 @@ def compile_instruction(text: str) -> Intent:
             if isinstance(goal, TossIntoCupboard) and "tossing the cube" in u:
                 continue
             unmapped.append(u)
+    unmapped += _destination_notes(clauses, goal, goal_phrases)
     intent = Intent(goal=goal, constraints=_dedupe(constraints), preferences=sorted(set(prefs)),
                     unmapped=list(dict.fromkeys(unmapped + ignored)), instruction=text.strip())
     return intent
+
+
+def _destination_notes(clauses, goal, goal_phrases) -> list[str]:
+    """What the goal leaves out of where the cube goes: a second destination ("put it on the pad,
+    then move it to the left half": the half is the goal, the pad is not), or none said at all
+    ("pick up the cube and hold it": the pad is assumed)."""
+    notes = []
+    if isinstance(goal, PlaceInRegion):
+        for cl in clauses:
+            if cl.text not in goal_phrases and L.RX["target"].search(cl.norm) and \
+                    any(h.primitive == "place" and h.mention for h in cl.hits) and not L.negated_before(
+                        cl.norm, L.RX["target"].search(cl.norm).start()):
+                notes.append(f"{cl.text} (ignored: the goal is the {goal.region} half of the table, not the pad)")
+    if isinstance(goal, PlaceOnPad) and not goal_phrases and \
+            not any(L.RX["target"].search(cl.norm) or L.RX["place_verb"].search(cl.norm) for cl in clauses):
+        notes.append("no destination said (the goal taken: the target pad)")
+    return notes
 
 
 def _dedupe(constraints: list) -> list:

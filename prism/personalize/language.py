@@ -17,7 +17,8 @@ from prism.errors import InstructionError
 from prism.personalize import spelling
 from prism.personalize.lexicon import (ANGLE_RE, APPROX_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE,
                                        CONTRACTED_S, DIST_RE, EXPLAINED_ALWAYS, FAST_COMPLAINT_RE, GIVE_OR_TAKE_RE,
-                                       HEDGE_RE, HEIGHT_LIMIT_RE, PRAISE_BEFORE_RE,
+                                       HEDGE_RE, HEIGHT_LIMIT_RE, MIN_SPEED_BEFORE_RE, MIN_TIME_BEFORE_RE,
+                                       PRAISE_BEFORE_RE, UNSUPPORTED_RE,
                                        OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE, RANGE_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE, HEIGHT_BOUNDS,
                                        HEIGHT_CUE_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEG_REACH_WORDS,
                                        NOT_LIFTED_M, NOT_LIFT_RE, NOT_TOO_RE, NUMBER_WORDS, NUMWORD_RE, ONE_UNIT_RE,
@@ -151,8 +152,9 @@ def _negated_within(norm: str, pos: int, words: int = NEG_REACH_WORDS) -> bool:
     if not negs:
         return False
     gap = len(norm[negs[-1].end():pos].split())
-    # "don't go faster than 0.15 m/s or higher than 9 cm": the negation governs each item of the "or"
-    if re.search(r"\bor\s+$", norm[:pos]) and gap <= 3 * words:
+    # "don't go faster than 0.15 m/s or higher than 9 cm", "don't lift it above 10 cm or move it
+    # faster than 0.2 m/s": the negation governs each item of the "or"
+    if re.search(r"\bor\b(?:\s+\S+){0,4}\s*$", norm[negs[-1].end():pos]) and gap <= 3 * words:
         return True
     return gap <= words
 
@@ -403,6 +405,22 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
     if RX["carry"].search(n):
         hit("carry")
 
+    # -- requests nothing rewards (reported, see UNSUPPORTED_RE)
+    lead = FILLER_RE.sub("", n)
+    for kind, rx in UNSUPPORTED_RE.items():
+        m_un = rx.search(lead if kind in ("shake", "tilt") else n)
+        if m_un and not (kind not in ("tilt",) and _negated_before(n, n.find(m_un.group(0)))):
+            # feedback says what happened ("it ends up next to the pad"), not a new request
+            if feedback:
+                if kind == "gripper_other":
+                    hit("gripper_down")         # "the gripper keeps twisting sideways": a complaint
+                continue
+            cl.intents.append((kind, raw))
+            if kind == "tilt":
+                hits.pop("upright", None)
+            if kind == "gripper_other":
+                hits.pop("gripper_down", None)
+
     # -- numbers
     cl.hits = list(hits.values())
     _assign_numbers(cl, nums, [h.primitive for h in cl.hits] or prev_prims)
@@ -474,16 +492,22 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
         cl.hits.append(h)
         return h
 
+    asked = {kind for kind, _ in cl.intents}
     for v, _pos, txt in nums["angle"]:
         # an angle bounds the gripper's tilt or the cube's ("keep it within 10 degrees"), the one
         # angle an intent bounds; "rotated 90 degrees" is about neither
+        if asked & {"tilt", "gripper_other"}:
+            continue                            # the angle of a request reported as unsupported
         if "gripper_down" in prims:
             get("gripper_down").params["max_angle_deg"] = v
         elif "upright" in prims or not RX["rotate"].search(n):
             get("upright").params["max_tilt_deg"] = v
         else:
             cl.numbers_unassigned.append(txt.strip())
-    for v, _pos, _txt in nums["speed"]:
+    for v, pos, _txt in nums["speed"]:
+        if MIN_SPEED_BEFORE_RE.search(n[max(0, pos - 25):pos]) and not _negated_within(n, pos, NEG_REACH_WORDS + 2):
+            cl.intents.append(("min_speed", cl.text))       # "at a speed of at least 0.5 m/s"
+            continue
         # a speed about letting go ("release it slower, under 0.05 m/s") is the cube's speed then
         about_release = "gentle_release" in prims and (
             "speed_limit" not in prims or re.search(r"\b(?:releas\w*|drop\w*|let go|land\w*|put|place|set)\b", n))
@@ -493,7 +517,10 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
             get("no_toss").params["max_free_speed_mps"] = v
         else:
             get("speed_limit").params["max_speed_mps"] = v
-    for v, _pos, _txt in nums["time"]:
+    for v, pos, _txt in nums["time"]:
+        if MIN_TIME_BEFORE_RE.search(n[max(0, pos - 25):pos]) and not _negated_within(n, pos, NEG_REACH_WORDS + 2):
+            cl.intents.append(("min_time", cl.text))        # "take at least 10 seconds"
+            continue
         get("time").params["deadline_s"] = v
     for v, pos, txt in nums["dist"]:
         before = n[max(0, pos - 30):pos]
@@ -553,10 +580,18 @@ def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
 # merging clauses into a spec
 # ----------------------------------------------------------------------------------------------
 
-_INTENT_OPPOSITE = {"flip": ("upright",), "toss": ("no_toss", "place", "gentle_release"), "fast": ("speed_limit",)}
-_INTENT_TEXT = {"flip": "turning the cube over", "toss": "tossing the cube", "fast": "moving fast"}
+_INTENT_OPPOSITE = {"flip": ("upright",), "toss": ("no_toss", "place", "gentle_release"), "fast": ("speed_limit",),
+                    **{k: () for k in UNSUPPORTED_RE}, "min_speed": (), "min_time": ()}
+_INTENT_TEXT = {"flip": "turning the cube over", "toss": "tossing the cube", "fast": "moving fast",
+                "near_cupboard": "staying near the cupboard", "beside_pad": "a spot beside the pad or on its edge",
+                "table_centre": "the centre of the table (the goal is the target pad or a half of the table)",
+                "shake": "shaking or bouncing the cube", "gripper_other": "a gripper pointing other than down",
+                "tilt": "tilting the cube on purpose (a tilt can only be bounded)", "avoid_pad": "avoiding the pad",
+                "min_speed": "a minimum speed (a speed can only be capped)",
+                "min_time": "taking at least some time (a time can only be a deadline)"}
 
 
+POINTING_IT_RE = re.compile(r"\b((?:keep|have|make|get|hold)\s+)it(\s+(?:point\w*|facing)\b)")
 # "it went over the right half, stay off it": an avoid word's pronoun names the region said before
 AVOIDED_PRONOUN_RE = re.compile(r"^\W*(it|that|there|this|them|those)\b")
 REGION_WORDS = {"cupboard": "the cupboard", "left": "the left half", "right": "the right half"}
@@ -585,9 +620,15 @@ def _analyse_text(text: str, feedback: bool = False) -> list[_Clause]:
     clauses: list[_Clause] = []
     prev: list[str] = []
     region = None
+    gripper_said = False
     for raw in _split_clauses(text):
         raw = _resolve_avoided_pronoun(raw, region)
-        region = _last_region(_normalize(raw)) or region
+        norm = _normalize(raw)
+        region = _last_region(norm) or region
+        # "the gripper keeps twisting, keep it pointing down": what points down is the gripper
+        if gripper_said and not RX["gripper"].search(norm) and POINTING_IT_RE.search(norm):
+            raw = POINTING_IT_RE.sub(r"\1the gripper\2", norm, count=1)
+        gripper_said = bool(RX["gripper"].search(_normalize(raw)))
         cl = _analyse(raw, prev, feedback)
         clauses.append(cl)
         if cl.hits:

@@ -57,6 +57,28 @@ HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)|if possible
                       r"whatever (?:else )?you do|as best (?:as )?you can|at all costs|no matter what|"
                       r"(?:don'?t|do not) forget(?: to)?|remember to|be sure to|before anything else|"
                       r"first of all|above all|most importantly)\b")
+# requests no term can reward, read as such so that they are reported rather than taken for the
+# nearest term: a minimum speed or time, staying near the cupboard, a spot beside the pad, the
+# table's centre, shaking the cube, a gripper that points other than down, tilting the cube on purpose
+MIN_SPEED_BEFORE_RE = re.compile(r"\b(?:at least|no less than|not less than|minimum(?: of)?|min|faster than|"
+                                 r"quicker than)\W*$")
+MIN_TIME_BEFORE_RE = re.compile(r"\b(?:at least|no less than|not less than|minimum(?: of)?|min|longer than|"
+                                r"more than|over)\W*$")
+UNSUPPORTED_RE = {
+    "near_cupboard": re.compile(r"\b(?:stay\w*|keep\w*|remain\w*|be|go|move\w*)\b(?: \w+)? (?:close to|near|next to|"
+                                r"by|beside|right by|against) (?:the )?(?:cupboard|cabinet|shelf|closet)\b"),
+    "beside_pad": re.compile(r"\b(?:next to|beside|behind|in front of|to the (?:left|right) of|(?:left|right|far|near|"
+                             r"front|back) (?:edge|side|corner|half) of|(?:edge|corner|rim|border) of|around|outside|"
+                             r"halfway between) (?:the )?(?:pad|target|mark|marker|spot|goal|circle|cross|dot)\b"),
+    "table_centre": re.compile(r"\b(?:centre|center|middle) of the table\b"),
+    "shake": re.compile(r"^(?:shake|wiggle|jiggle|twirl|bounce)\b"),
+    "gripper_other": re.compile(r"\bpoint\w* (?:straight )?(?:up|upward\w*|sideways|horizontal\w*|outward\w*|to the side)\b|"
+                                r"\b(?:gripper|hand)\b(?: \w+){0,2} (?:horizontal\w*|sideways|upside down)\b"),
+    "tilt": re.compile(r"^(?:tilt|lean|incline|tip)\b(?!.*\b(?:at most|no more than|not more than|within|up to|"
+                       r"less than|under|below|max\w*|limit\w*|never)\b)"),
+    "avoid_pad": re.compile(r"\b(?:avoid\w*|away from|stay\w* off|keep\w* off|clear of) (?:the )?(?:pad|target|mark|"
+                            r"marker|spot|circle)\b"),
+}
 # a number with a unit, for the rewrites below (after number words became digits)
 _NUM_UNIT = (r"(\d+(?:\.\d+)?|\.\d+)\s*(km/h|kph|m/s|cm/s|mm/s|in/s|ft/s|mm|millimet(?:er|re)s?|cm|"
              r"centimet(?:er|re)s?|met(?:er|re)s? (?:per|a) second|met(?:er|re)s?|m|inch(?:es)?|feet|foot|ft|°|"
@@ -200,7 +222,7 @@ RX = {
                         r"(?:stay\w*|keep\w*) off|"
                         r"out of the way of|steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
                         r"knock\w* into)\b"),
-    "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|reach\w*|swing\w*)\b"),
+    "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|come|comes|coming|reach\w*|swing\w*)\b"),
     "left": re.compile(r"\bleft\b(?! (?:of the|alone))"),
     "right": re.compile(r"\bright\b(?! (?:on|away|there|now|above|next))"),
     "stay_side": re.compile(r"\bstay (?:on|to|at) the (left|right)\b"),
