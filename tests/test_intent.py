@@ -241,6 +241,14 @@ def test_paper_intent_equals_pick_place_upright_on_recorded_states():
      {"speed_limit": 0.15, "max_height": 0.09}),
     ("Don't forget not to go near the cupboard when you place the cube on the pad", "place_on_pad",
      {"keep_out_cupboard": 0.15}),
+    # a region named as a region; the right-hand side is no hand; dragging slides; a contrast clause
+    ("Put the cube in the right region, never going above 0.1 m and never faster than 0.3 m/s", "place_in_region",
+     {"max_height": 0.1, "speed_limit": 0.3}),
+    ("Set the block down on the right-hand side of the table, gently and without tilting it", "place_in_region",
+     {"gentle_release": 0.1, "upright": 15.0}),
+    ("Drag the cube along the table to the front region, moving at most 10 cm/s", "place_in_region",
+     {"max_height": CUBE_HALF + 0.015, "speed_limit": 0.1}),
+    ("Instead of placing it, toss the cube into the cupboard within 4 s", "toss_into_cupboard", {"deadline": 4.0}),
 ])
 def test_instruction_paraphrases(text, goal, constraints):
     intent = compile_instruction(text)
@@ -260,7 +268,7 @@ def test_instruction_paraphrases(text, goal, constraints):
         assert intent.goal.region == "front"
     if any(w in text for w in ("1500 ms", "quarter", "cube's", "table's", "if you can", "whatever", "along",
                                "by throwing", "tenth", "between", "inches", "or lower", "4 to 6", "roughly",
-                               "give or take", "mind", "0.15 m/s or", "forget")):
+                               "give or take", "mind", "0.15 m/s or", "forget", "region", "right-hand", "Instead of placing")):
         assert not intent.unmapped, (text, intent.unmapped)     # read whole, nothing left over
     if text.endswith("closer than 2 cm"):
         assert intent.goal.tolerance_m == pytest.approx(0.02)

@@ -37,7 +37,7 @@ GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked sp
 _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by|along)\s+the\s+"
                         r"(?:(?:robot|table)(?:'?s)?\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?"
-                        r"(?:\s*(?:half|side|part|end|portion|area|edge)\b|\s+of\s+the\s+table\b)"
+                        r"(?:\s*(?:half|side|part|end|portion|area|edge|region|zone|section)\b|\s+of\s+the\s+table\b)"
                         r"(?!\s+of\s+the\s+(?:pad|target|mark\w*|spot|goal|circle|cross|dot)\b)"   # "the left edge of the pad"
                         # "place it on the left", "... on the right without tipping it": left / right
                         # alone, not the side of something ("on the left of the pad", "left corner")
@@ -176,7 +176,9 @@ def compile_instruction(text: str) -> Intent:
     unmapped = []
     for cl in clauses:
         # the goal explains its clause, but not every word or number of it
-        for u in L.clause_unmapped(cl, explained=cl.text in goal_phrases):
+        # "instead of placing it, toss it": the contrast names what the goal replaces
+        replaced = _is_contrast(cl.text)
+        for u in L.clause_unmapped(cl, explained=cl.text in goal_phrases or replaced):
             if isinstance(goal, TossIntoCupboard) and "tossing the cube" in u:
                 continue
             unmapped.append(u)

@@ -381,7 +381,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
         hit("gentle_release", scale={"drop_height_m": 0.67} if TOO_HIGH_RE.search(n_complaint) else {})
     elif RX["keep_low"].search(n):
         hit("height_max", scale={"max_height_m": 0.67} if TOO_HIGH_RE.search(n_complaint) else {})
-    if RX["keep_high"].search(n) and not RX["keep_low"].search(n) and not JUST_ENOUGH_RE.search(n):
+    if RX["keep_high"].search(n) and not RX["keep_low"].search(n) and not JUST_ENOUGH_RE.search(n) \
+            and not _is_imperative(n, SLIDE_VERBS):     # "drag it to the mark" slides it; "it drags" is too low
         hit("height_min", scale={"min_height_m": 1.5} if re.search(r"\btoo low\b", n_complaint) else {})
     if RX["higher"].search(n) and not RX["min_words"].search(n):
         hit("height_min", scale={"min_height_m": _factor(1.5, n)})

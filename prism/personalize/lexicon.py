@@ -227,11 +227,11 @@ RX = {
     "right": re.compile(r"\bright\b(?! (?:on|away|there|now|above|next))"),
     "stay_side": re.compile(r"\bstay (?:on|to|at) the (left|right)\b"),
     # gripper
-    "gripper": re.compile(r"\b(?:gripper|hand|fingers|end effector|eef|wrist|claw|tool|tcp)\b"),
-    "down_dir": re.compile(r"\b(?:down|downward\w*|vertical\w*|straight|straighter|perpendicular|top down|from above|"
+    "gripper": re.compile(r"\b(?:gripper|(?<!left )(?<!right )hand|fingers|end effector|eef|wrist|claw|tool|tcp)\b"),
+    "down_dir": re.compile(r"\b(?:down|downward\w*|vertical\w*|straight|straighter|perpendicular|top down|from above|aim\w*|"
                            r"from the top|point\w*|facing the table|fac\w* down\w*)\b"),
     # "don't let the gripper tilt", "keep the hand level": the tilt word is about the gripper
-    "gripper_tilt": re.compile(r"\b(?:gripper|hand|end effector|eef|wrist|claw|tool|tcp)(?: \w+){0,2} "
+    "gripper_tilt": re.compile(r"\b(?:gripper|(?<!left )(?<!right )hand|end effector|eef|wrist|claw|tool|tcp)(?: \w+){0,2} "
                                r"(?:tilt\w*|tip\w*|lean\w*|level|skew\w*|wobbl\w*|angl\w*|twist\w*|orient\w*|"
                                r"swivel\w*)\b|"
                                r"\b(?:tilt\w*|tip\w*|lean\w*|skew\w*) (?:the |your |its )?"
@@ -250,7 +250,7 @@ RX = {
 
 FLIP_VERBS = ("flip", "invert", "turn", "tip", "topple", "knock", "roll", "put", "place", "set", "lay",
               "leave", "make", "tilt", "stand", "rotate", "spin")
-SLIDE_VERBS = ("slide", "push", "shove", "nudge")
+SLIDE_VERBS = ("slide", "push", "shove", "nudge", "drag", "scoot")
 TOSS_VERBS = ("toss", "throw", "fling", "hurl", "lob", "chuck", "launch", "yeet")
 
 SPLIT_RE = re.compile(r"[;!?\n]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
@@ -265,7 +265,7 @@ TOO_STRICT_RE = re.compile(r"\b(?:too|overly|a bit|very) (?:strict|tight|harsh|r
 # a limit named by its quantity: "the height limit", "the speed cap"
 HEIGHT_LIMIT_RE = re.compile(r"\bheight (?:limit|cap|restriction|constraint|bound|ceiling)\b")
 COMPLAINT_RE = re.compile(r"\b(?:too (?:much|often|far|many)|a lot|so much|still|keeps|again|every time)\b")
-ARM_MOTION_RE = re.compile(r"\b(?:mov\w*|motion\w*|arm|gripper|hand|end effector|travel\w*)\b")
+ARM_MOTION_RE = re.compile(r"\b(?:mov\w*|motion\w*|arm|gripper|(?<!left )(?<!right )hand|end effector|travel\w*)\b")
 
 # comparative + "than" + a number -> the bound word it means
 BOUND_CMP = {"slower": "slowly, at most", "closer": "within"}
@@ -341,10 +341,10 @@ RX_MEANS: dict[str, frozenset | None] = {
 }
 # words that carry no request of their own: destinations the goal reads, and plain nouns of the scene
 NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|centre|center|middle|front|back|"
-                        r"far|near|rear|half|side|part|portion|edge|end|hand|left|right|each|mark\w*|green|"
+                        r"far|near|rear|half|side|part|portion|edge|end|hand|left|right|each|mark\w*|green|region|zone|section|"
                         r"without|with|within|into|onto|towards?|there|here|somewhere|anywhere|away|around|across|"
                         r"over|off|down|keeping|along|alongside|"
-                        r"instead|rather|than|must|need|needs|want|wants|has|have|make|makes|let|lets|"
+                        r"instead|rather|than|must|need|needs|want|wants|has|have|make|makes|making|ensuring|let|lets|"
                         r"get|gets|take|takes|put|puts|while|whilst|until|before|after|during|once|"
                         r"cm|mm|m|s|degrees?|seconds?|centimet\w*|millimet\w*|met(?:er|re)s?|"
                         # what a complaint or an aside says around its request
