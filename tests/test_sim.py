@@ -342,3 +342,29 @@ def test_expert_episodes_are_the_same_when_finished_worlds_are_not_stepped(monke
     assert sorted(frozen) == sorted(stepped)
     for k in frozen:
         np.testing.assert_array_equal(frozen[k], stepped[k])
+
+
+def test_a_training_episode_stops_once_the_cube_lies_still_off_the_goal():
+    # worlds 0 and 1 as if the cube had been picked up and let go: it lies still off the pad with
+    # the hand far from it. With stop_settled_misses their episodes are truncated (bootstrapped, not
+    # ended) after SETTLED_MISS_STEPS; a cube never picked up, or an env without it, runs on
+    from prism.intent import compile_instruction, task_from_intent
+    from prism.sim.vec_env import SETTLED_MISS_STEPS
+    task = task_from_intent(compile_instruction("Place the cube on the marked spot"))
+    for flag in (True, False):
+        env = BatchedEnv(task, 4, seed=0, threads=1, stop_settled_misses=flag)
+        env.reset()
+        env._trk.ever_grasped[:2] = True
+        act = np.zeros((4, 7), np.float32)
+        act[:, 6] = -1.0
+        ends = []
+        for _ in range(SETTLED_MISS_STEPS + 3):
+            _, _, term, trunc, _ = env.step(act)
+            assert not term.any()
+            ends.append(trunc.copy())
+        ends = np.array(ends)
+        if flag:
+            assert ends[SETTLED_MISS_STEPS - 1, :2].all() and not ends[:SETTLED_MISS_STEPS - 1].any()
+            assert not ends[:, 2:].any()
+        else:
+            assert not ends.any()

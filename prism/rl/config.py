@@ -45,6 +45,9 @@ class PPOConfig:
     processes: int = 1
     # a personalized task: the prism.intent.Intent (as a dict) whose success the task measures
     intent: dict | None = None
+    # a personalized task's training episodes stop (bootstrapped) once the cube lies still off the
+    # goal with the hand away (prism.sim.vec_env.BatchedEnv, stop_settled_misses); evaluations run on
+    stop_settled_misses: bool = False
 
     def task_spec(self):
         """The TaskSpec trained on: the intent's personalized task when given, else ``task``."""

@@ -34,7 +34,8 @@ def make_env(cfg: PPOConfig, rank: int = 0) -> BatchedEnv:
     """Rank ``rank``'s share of the batched env of ``cfg``'s task (personalized when ``cfg.intent``
     is set) and reward terms."""
     return BatchedEnv(cfg.task_spec(), cfg.num_envs // cfg.processes, seed=rank_seed(cfg.seed, rank),
-                      threads=cfg.threads, reward_terms=cfg.reward_terms)
+                      threads=cfg.threads, reward_terms=cfg.reward_terms,
+                      stop_settled_misses=cfg.intent is not None and cfg.stop_settled_misses)
 
 
 def check_layout(cfg: PPOConfig) -> None:

@@ -30,13 +30,16 @@ from prism.sim import scene
 from prism.sim.kinematics import ArmKinematics
 from prism.sim.math3d import (axis_angle_to_quat, mat_to_quat, quat_axis_z, quat_mul, quat_to_mat, quat_yaw,
                               wrap_symmetric, yaw_quat)
-from prism.tasks.specs import TOSS_SPEED, MAX_TILT, TaskSpec, cube_in_cupboard, get_task, off_target
+from prism.tasks.specs import (ON_TABLE_TOL, TOSS_SPEED, MAX_TILT, TaskSpec, at_rest, cube_in_cupboard, get_task,
+                               off_target)
 from prism.tasks.state_api import CUBE_HALF, MAX_TRANSLATION, TABLE_Z
 
 ACT_DIM = 7
 GRIPPER_ACTION_DIM = 6       # > 0 closes the fingers
 MAX_ROTATION = 0.5          # rad per control step at |action| = 1
 HAND_RADIUS = 0.10          # m: the fingertips' distance from the wrist, for the speed limit
+SETTLED_MISS_STEPS = 10      # 0.5 s of a cube lying still off the goal ends a training episode (stop_settled_misses)
+SETTLED_MISS_HAND_M = 0.06   # ... while the hand is at least this far from it (not about to pick it up again)
 # The TCP target never goes below the height where the fingertip pads touch the table (pads pressed
 # into the tabletop jam, the fingers cannot open and the cube stays in contact with them;
 # docs/results.md, "Letting go"), nor so low that the hand's underside comes within PALM_CLEARANCE of
@@ -177,8 +180,12 @@ class BatchedEnv(gym.vector.VectorEnv):
 
     def __init__(self, task: str | TaskSpec = "PickToss", num_envs: int = 16, seed: int = 0,
                  threads: int | None = None, reward_terms: dict[str, float] | None = None,
-                 autoreset: bool = True, arm: str = scene.DEFAULT_ARM):
+                 autoreset: bool = True, arm: str = scene.DEFAULT_ARM, stop_settled_misses: bool = False):
         self.task = get_task(task)
+        # training only: an episode whose cube was picked up, let go and lies still off the goal,
+        # with the hand away from it, is truncated after SETTLED_MISS_STEPS (bootstrapped, not ended):
+        # its return is the critic's, and the steps go to new attempts instead of a cube lying there
+        self.stop_settled_misses = bool(stop_settled_misses)
         if num_envs < 1:
             raise ConfigError(f"num_envs must be >= 1, got {num_envs}")
         self.num_envs = int(num_envs)
@@ -197,6 +204,7 @@ class BatchedEnv(gym.vector.VectorEnv):
         self._ctrl = np.zeros((n, self.nctrl))
         self._touch = np.zeros((n, 2))
         self._trk = _Trackers.zeros(n)
+        self._settled = np.zeros(n, np.int64)      # steps the cube has lain still off the goal (not checkpointed)
         self._state_out = np.zeros((n, scene.SUBSTEPS, self.nphys))
         self._sens_out = np.zeros((n, scene.SUBSTEPS, self.model.nsensordata))
         self._ctrl_seq = np.zeros((n, scene.SUBSTEPS, self.nctrl))
@@ -250,6 +258,17 @@ class BatchedEnv(gym.vector.VectorEnv):
         self._reset_rows(np.arange(self.num_envs))
         self._state = self._observe(np.arange(self.num_envs))
         return self._obs_from_state(self._state), {}
+
+    def _settled_misses(self, st: dict, metrics: dict, rows: np.ndarray | None) -> np.ndarray:
+        """Worlds whose cube has lain still off the goal for SETTLED_MISS_STEPS: picked up once, let
+        go, at rest on the table, the hand at least SETTLED_MISS_HAND_M from it, the goal not holding."""
+        still = ((st["ever_grasped"] > 0.5) & (st["grasped"] < 0.5) & (st["finger_contacts"] < 0.5)
+                 & (np.abs(st["cube_height"] - CUBE_HALF) < ON_TABLE_TOL) & at_rest(st)
+                 & (np.linalg.norm(st["eef_to_cube"], axis=-1) > SETTLED_MISS_HAND_M)
+                 & ~np.asarray(metrics[self.task.terminate_on], dtype=bool))
+        stepped = np.ones(self.num_envs, bool) if rows is None else np.isin(np.arange(self.num_envs), rows)
+        self._settled = np.where(stepped, np.where(still, self._settled + 1, 0), self._settled)
+        return stepped & (self._settled >= SETTLED_MISS_STEPS)
 
     def _reset_rows(self, rows: np.ndarray):
         """Sample the task's reset distribution for the given envs (MuJoCo state + trackers)."""
@@ -377,6 +396,8 @@ class BatchedEnv(gym.vector.VectorEnv):
         dropped = st["cube_pos"][:, 2] < TABLE_Z - 0.05
         terminated = metrics[self.task.terminate_on] | dropped | diverged
         truncated = (self._trk.step >= self.horizon) & ~terminated
+        if self.stop_settled_misses:
+            truncated |= self._settled_misses(st, metrics, rows) & ~terminated
         if rows is not None:    # a world left alone does not end
             left = np.ones(n, bool)
             left[rows] = False
