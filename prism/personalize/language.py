@@ -1,6 +1,6 @@
 """Reading instructions and feedback: clauses, negation, numbers with units, comparatives.
 
-The text is split into clauses, each clause is matched against the vocabulary of
+The text is split into clauses (:mod:`prism.personalize.clauses`), each clause is matched against the vocabulary of
 :mod:`prism.personalize.vocabulary` (with negation, numbers with units and comparatives) into
 :class:`Hit` s, and the hits of all clauses are merged into a :class:`RewardSpec`
 (:func:`parse_instruction`) or applied to one (:func:`apply_feedback`). The success compiler
@@ -14,19 +14,16 @@ import re
 from dataclasses import dataclass, field
 
 from prism.errors import InstructionError
-from prism.personalize import spelling
-from prism.personalize.lexicon import (ANGLE_RE, APPROX_RE, ARM_MOTION_RE, BOUND_CMP, BOUND_CMP_RE, COMPLAINT_RE,
-                                       CONTRACTED_S, DIST_RE, EXPLAINED_ALWAYS, FAST_COMPLAINT_RE, GIVE_OR_TAKE_RE,
-                                       HEDGE_RE, HEIGHT_LIMIT_RE, MIN_SPEED_BEFORE_RE, MIN_TIME_BEFORE_RE,
-                                       PRAISE_BEFORE_RE, UNSUPPORTED_RE,
-                                       OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE, RANGE_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE, HEIGHT_BOUNDS,
-                                       HEIGHT_CUE_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEG_REACH_WORDS,
-                                       NOT_LIFTED_M, NOT_LIFT_RE, NOT_TOO_RE, NUMBER_WORDS, NUMWORD_RE, ONE_UNIT_RE,
-                                       PASSIVE_PERMIT_RE, PLACE_CUE_RE, RX, RX_MEANS, SLIDE_VERBS, SPEED_RE,
-                                       SPLIT_RE, STOPWORDS, TIME_RE, TOO_HIGH_RE, TOSS_VERBS, VERTICAL_AFTER_RE,
-                                       VERTICAL_BOUND_RE, metres_per)
-from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, IMPLIED, PRIMITIVES, REGIONS,
-                                          WEIGHT_RANGE, RewardSpec, Term)
+from prism.personalize.clauses import clause_texts, normalize as _normalize
+from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, COMPLAINT_RE, DIST_RE, EXPLAINED_ALWAYS,
+                                       FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE, HEIGHT_BOUNDS,
+                                       HEIGHT_CUE_RE, HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE,
+                                       MIN_SPEED_BEFORE_RE, MIN_TIME_BEFORE_RE, NEG_RE, NEG_REACH_WORDS, NOT_LIFTED_M,
+                                       NOT_LIFT_RE, NOT_TOO_RE, PASSIVE_PERMIT_RE, PLACE_CUE_RE, PRAISE_BEFORE_RE, RX,
+                                       RX_MEANS, SLIDE_VERBS, SPEED_RE, STOPWORDS, TIME_RE, TOO_HIGH_RE, TOSS_VERBS,
+                                       UNSUPPORTED_RE, VERTICAL_AFTER_RE, VERTICAL_BOUND_RE, metres_per)
+from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, PRIMITIVES, REGIONS, WEIGHT_RANGE,
+                                          RewardSpec, Term)
 from prism.tasks.state_api import CONTROL_HZ
 
 # ----------------------------------------------------------------------------------------------
@@ -68,63 +65,6 @@ def avoided(n: str, m_reg) -> bool:
     if before and len(n[before[-1].end():m_reg.start()].split()) <= AVOID_REACH_WORDS:
         return True
     return bool(re.match(r"\W*(?:\w+\W+)?(?:be |is |are )?avoided\b", n[m_reg.end():]))
-
-
-def _normalize(text: str) -> str:
-    s = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("º", "°")
-    s = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", s)
-    s = re.sub(r"\s+", " ", s).strip()
-    s = spelling.correct(s)
-    # "the cube's tilt": the cube's is the cube ("it's", "that's" stay what they are)
-    s = re.sub(r"\b([a-z]+)'s\b", lambda m: m.group(0) if m.group(1) in CONTRACTED_S else m.group(1), s)
-    s = HEDGE_RE.sub(" ", s)
-    s = re.sub(r"\s+", " ", s).strip()
-    s = NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1)]), s)
-    s = ONE_UNIT_RE.sub("1", s)
-    s = re.sub(r"(\d)\s*,\s*(\d)", r"\1.\2", s)  # 1,5 cm
-    s = APPROX_RE.sub("", s)
-    s = GIVE_OR_TAKE_RE.sub("within ", s)
-    s = OR_BOUND_RE.sub(_or_bound, s)
-    s = RANGE_RE.sub(_range_as_bounds, s)
-    # "height < 8 cm", "tilt <= 10°": the symbols as the words they stand for
-    s = re.sub(r"\s*(?:<=|=<|≤)\s*", " at most ", s)
-    s = re.sub(r"\s*(?:>=|=>|≥)\s*", " at least ", s)
-    s = re.sub(r"\s*<\s*", " under ", s)
-    s = re.sub(r"\s*>\s*", " over ", s)
-    # a comparative with a number states the bound itself: "slower than 0.5 m/s" is a limit of
-    # 0.5 m/s, not "slower" (a relative change of a default) plus a number
-    s = BOUND_CMP_RE.sub(lambda m: BOUND_CMP[m.group(1)] + " ", s)
-    # "speed up to 0.8 m/s" is a limit, not a request to hurry
-    s = re.sub(r"\bspeed(?:s|ing)? up to (?=\d|\.\d)", "speed at most ", s)
-    return s
-
-
-def _or_bound(m: re.Match) -> str:
-    """"20 cm or lower": no higher than 20 cm; "5 cm or higher": at least 5 cm high; "2 s or less":
-    at most 2 s."""
-    value, unit, word = m.group(1), m.group(2), m.group(3)
-    if word == "lower":
-        return f"no higher than {value} {unit}"
-    if word == "higher":
-        return f"at least {value} {unit} high"
-    return f"{'at most' if word in OR_BOUND_MAX else 'at least'} {value} {unit}"
-
-
-def _range_as_bounds(m: re.Match) -> str:
-    """A range as the bounds it states: both ends of a height ("between 5 and 8 cm high": at least
-    5 cm and at most 8 cm high), the upper end of anything else ("2 to 3 seconds": at most 3)."""
-    low, high, unit, cue = m.group(1) or m.group(2), m.group(3), m.group(4), m.group(5)
-    before = m.string[:m.start()]
-    is_height = DIST_RE.fullmatch(f"1 {unit}") and (cue or RANGE_HEIGHT_CUE_RE.search(before[-40:]))
-    if is_height:
-        return f"at least {low} {unit}{cue} and at most {high} {unit}{cue}"
-    return f"at most {high} {unit}{cue}"
-
-
-def _split_clauses(text: str) -> list[str]:
-    text = RANGE_AND_RE.sub(r"\1 to ", text)     # "between 5 and 8 cm" is one range, not two clauses
-    parts = [p.strip(" \t-*:\"'()") for p in SPLIT_RE.split(text.replace("\u2019", "'"))]
-    return [p for p in parts if p and p.strip()]
 
 
 def _about_release(n: str) -> bool:
@@ -592,44 +532,11 @@ _INTENT_TEXT = {"flip": "turning the cube over", "toss": "tossing the cube", "fa
                 "min_time": "taking at least some time (a time can only be a deadline)"}
 
 
-POINTING_IT_RE = re.compile(r"\b((?:keep|have|make|get|hold)\s+)it(\s+(?:point\w*|facing)\b)")
-# "it went over the right half, stay off it": an avoid word's pronoun names the region said before
-AVOIDED_PRONOUN_RE = re.compile(r"^\W*(it|that|there|this|them|those)\b")
-REGION_WORDS = {"cupboard": "the cupboard", "left": "the left half", "right": "the right half"}
-
-
-def _last_region(norm: str) -> str | None:
-    found = [(m.start(), r) for r in REGIONS for m in RX[r].finditer(norm)]
-    return max(found)[1] if found else None
-
-
-def _resolve_avoided_pronoun(raw: str, region: str | None) -> str:
-    """``raw`` with the pronoun an avoid word governs ("stay off it", "avoid that") replaced by the
-    region named last before it, when the clause names no region of its own."""
-    n = _normalize(raw)
-    if region is None or _last_region(n) is not None:
-        return raw
-    for m in RX["avoid"].finditer(n):
-        p = AVOIDED_PRONOUN_RE.match(n[m.end():])
-        if p:
-            return n[:m.end() + p.start(1)] + REGION_WORDS[region] + n[m.end() + p.end(1):]
-    return raw
-
-
 def _analyse_text(text: str, feedback: bool = False) -> list[_Clause]:
     """The clauses of an instruction, or of a sentence of feedback (``feedback``)."""
     clauses: list[_Clause] = []
     prev: list[str] = []
-    region = None
-    gripper_said = False
-    for raw in _split_clauses(text):
-        raw = _resolve_avoided_pronoun(raw, region)
-        norm = _normalize(raw)
-        region = _last_region(norm) or region
-        # "the gripper keeps twisting, keep it pointing down": what points down is the gripper
-        if gripper_said and not RX["gripper"].search(norm) and POINTING_IT_RE.search(norm):
-            raw = POINTING_IT_RE.sub(r"\1the gripper\2", norm, count=1)
-        gripper_said = bool(RX["gripper"].search(_normalize(raw)))
+    for raw in clause_texts(text):
         cl = _analyse(raw, prev, feedback)
         clauses.append(cl)
         if cl.hits:
