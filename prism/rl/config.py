@@ -47,7 +47,7 @@ class PPOConfig:
     intent: dict | None = None
     # a personalized task's training episodes stop (bootstrapped) once the cube lies still off the
     # goal with the hand away (prism.sim.vec_env.BatchedEnv, stop_settled_misses); evaluations run on
-    stop_settled_misses: bool = False
+    stop_settled_misses: bool = True
 
     def task_spec(self):
         """The TaskSpec trained on: the intent's personalized task when given, else ``task``."""
