@@ -195,9 +195,9 @@ def _destination_notes(clauses, goal, goal_phrases) -> list[str]:
     notes = []
     if isinstance(goal, PlaceInRegion):
         for cl in clauses:
-            if cl.text not in goal_phrases and L.RX["target"].search(cl.norm) and \
-                    any(h.primitive == "place" and h.mention for h in cl.hits) and not L.negated_before(
-                        cl.norm, L.RX["target"].search(cl.norm).start()):
+            pad = L.RX["target"].search(cl.norm)
+            if pad and cl.text not in goal_phrases and not L.negated_before(cl.norm, pad.start()) and \
+                    any(h.primitive == "place" and h.mention for h in cl.hits):
                 notes.append(f"{cl.text} (ignored: the goal is the {goal.region} half of the table, not the pad)")
     if isinstance(goal, PlaceOnPad) and not goal_phrases and \
             not any(L.RX["target"].search(cl.norm) or L.RX["place_verb"].search(cl.norm) for cl in clauses):

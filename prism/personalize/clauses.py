@@ -83,31 +83,33 @@ def _last_region(norm: str) -> str | None:
     return max(found)[1] if found else None
 
 
-def _resolve_avoided_pronoun(raw: str, region: str | None) -> str:
-    """``raw`` with the pronoun an avoid word governs ("stay off it", "avoid that") replaced by the
-    region named last before it, when the clause names no region of its own."""
-    n = normalize(raw)
-    if region is None or _last_region(n) is not None:
-        return raw
-    for m in RX["avoid"].finditer(n):
-        p = AVOIDED_PRONOUN_RE.match(n[m.end():])
+def _resolve_avoided_pronoun(norm: str, region: str | None) -> str | None:
+    """``norm`` with the pronoun an avoid word governs ("stay off it", "avoid that") replaced by the
+    region named last before it, when the clause names no region of its own (None: nothing to do)."""
+    if region is None or _last_region(norm) is not None:
+        return None
+    for m in RX["avoid"].finditer(norm):
+        p = AVOIDED_PRONOUN_RE.match(norm[m.end():])
         if p:
-            return n[:m.end() + p.start(1)] + REGION_WORDS[region] + n[m.end() + p.end(1):]
-    return raw
+            return norm[:m.end() + p.start(1)] + REGION_WORDS[region] + norm[m.end() + p.end(1):]
+    return None
 
 
 def clause_texts(text: str) -> list[str]:
-    """The clauses of ``text``, each with the pronouns it borrows from the clauses before resolved."""
+    """The clauses of ``text``, each with the pronouns it borrows from the clauses before resolved
+    (a resolved clause is given normalized)."""
     out = []
     region = None
     gripper_said = False
     for raw in split_clauses(text):
-        raw = _resolve_avoided_pronoun(raw, region)
         norm = normalize(raw)
+        resolved = _resolve_avoided_pronoun(norm, region)
+        if resolved is not None:
+            raw = norm = resolved
         region = _last_region(norm) or region
         # "the gripper keeps twisting, keep it pointing down": what points down is the gripper
         if gripper_said and not RX["gripper"].search(norm) and POINTING_IT_RE.search(norm):
-            raw = POINTING_IT_RE.sub(r"\1the gripper\2", norm, count=1)
-        gripper_said = bool(RX["gripper"].search(normalize(raw)))
+            raw = norm = POINTING_IT_RE.sub(r"\1the gripper\2", norm, count=1)
+        gripper_said = bool(RX["gripper"].search(norm))
         out.append(raw)
     return out

@@ -207,9 +207,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
 
     # -- toss
     m_toss = RX["toss"].search(n)
-    if m_toss and PRAISE_BEFORE_RE.search(n[:m_toss.start()]):
-        pass                                    # "great toss": praise, neither a request nor a complaint
-    elif m_toss:
+    # "great toss": praise, neither a request nor a complaint
+    if m_toss and not PRAISE_BEFORE_RE.search(n[:m_toss.start()]):
         if _negated_before(n, m_toss.start()):
             hit("no_toss")
         elif _is_imperative(n, TOSS_VERBS) or re.search(r"\bby " + re.escape(m_toss.group(0)) + r"\b", n):
@@ -350,17 +349,15 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
     lead = FILLER_RE.sub("", n)
     for kind, rx in UNSUPPORTED_RE.items():
         m_un = rx.search(lead if kind in ("shake", "tilt") else n)
-        if m_un and not (kind not in ("tilt",) and _negated_before(n, n.find(m_un.group(0)))):
-            # feedback says what happened ("it ends up next to the pad"), not a new request
-            if feedback:
-                if kind == "gripper_other":
-                    hit("gripper_down")         # "the gripper keeps twisting sideways": a complaint
-                continue
-            cl.intents.append((kind, raw))
-            if kind == "tilt":
-                hits.pop("upright", None)
+        if not m_un or kind != "tilt" and _negated_before(n, n.find(m_un.group(0))):
+            continue                            # ("tilt" is a lead verb: "don't tilt it" never matches)
+        # feedback says what happened ("it ends up next to the pad"), not a new request
+        if feedback:
             if kind == "gripper_other":
-                hits.pop("gripper_down", None)
+                hit("gripper_down")             # "the gripper keeps twisting sideways": a complaint
+            continue
+        cl.intents.append((kind, raw))
+        hits.pop({"tilt": "upright", "gripper_other": "gripper_down"}.get(kind, ""), None)
 
     # -- numbers
     cl.hits = list(hits.values())

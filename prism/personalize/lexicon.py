@@ -26,14 +26,16 @@ ONE_UNIT_RE = re.compile(r"\b(?:a|an)\b(?=\s+(?:inch|foot|centimet|millimet|met(
 NUMWORD_RE = re.compile(r"\b(" + "|".join(sorted(NUMBER_WORDS, key=len, reverse=True)) + r")\b" + UNIT_AHEAD)
 
 NUM = r"(\d+(?:\.\d+)?|\.\d+)"
-SPEED_RE = re.compile(NUM + r"\s*(km/h|kph|m/s|cm/s|mm/s|in/s|ft/s|"
-                      r"(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
-                      r"inch(?:es)?|feet|foot|ft|cm|mm|m)\s*(?:per|a|/)\s*(?:second|sec|s)\b)")
-ANGLE_RE = re.compile(NUM + r"\s*(°|degrees?\b|degs?\b|radians?\b|rads?\b)")
-DIST_RE = re.compile(NUM + r"\s*(mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?|inch(?:es)?|"
-                     r"feet|foot|ft)\b")
-TIME_RE = re.compile(NUM + r"\s*(milliseconds?\b|msecs?\b|ms\b|seconds?\b|secs?\b|s\b|minutes?\b|mins?\b|"
-                     r"(?:control )?steps?\b)")
+# the units a number can carry, each alternative ending at its word's end
+SPEED_UNITS = (r"km/h|kph|m/s|cm/s|mm/s|in/s|ft/s|(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
+               r"inch(?:es)?|feet|foot|ft|cm|mm|m)\s*(?:per|a|/)\s*(?:second|sec|s)\b")
+ANGLE_UNITS = r"°|degrees?\b|degs?\b|radians?\b|rads?\b"
+DIST_UNITS = r"(?:mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?|inch(?:es)?|feet|foot|ft)\b"
+TIME_UNITS = r"milliseconds?\b|msecs?\b|ms\b|seconds?\b|secs?\b|s\b|minutes?\b|mins?\b|(?:control )?steps?\b"
+SPEED_RE = re.compile(NUM + r"\s*(" + SPEED_UNITS + ")")
+ANGLE_RE = re.compile(NUM + r"\s*(" + ANGLE_UNITS + ")")
+DIST_RE = re.compile(NUM + r"\s*(" + DIST_UNITS + ")")
+TIME_RE = re.compile(NUM + r"\s*(" + TIME_UNITS + ")")
 
 
 def metres_per(unit: str) -> float:
@@ -80,9 +82,7 @@ UNSUPPORTED_RE = {
                             r"marker|spot|circle)\b"),
 }
 # a number with a unit, for the rewrites below (after number words became digits)
-_NUM_UNIT = (r"(\d+(?:\.\d+)?|\.\d+)\s*(km/h|kph|m/s|cm/s|mm/s|in/s|ft/s|mm|millimet(?:er|re)s?|cm|"
-             r"centimet(?:er|re)s?|met(?:er|re)s? (?:per|a) second|met(?:er|re)s?|m|inch(?:es)?|feet|foot|ft|°|"
-             r"degrees?|degs?|milliseconds?|ms|seconds?|secs?|s|minutes?|mins?)\b")
+_NUM_UNIT = NUM + r"\s*(" + "|".join((SPEED_UNITS, TIME_UNITS, ANGLE_UNITS, DIST_UNITS)) + ")"
 # "about 2 seconds", "roughly 5 cm": the number as stated (an approximation word is no request)
 APPROX_RE = re.compile(r"\b(?:roughly|approximately|approx|around|circa|some|~)\s*(?=\d|\.\d)")
 # "20 cm or lower", "5 cm or more": the bound that follows the number

@@ -63,6 +63,10 @@ def sentence_for(intent: Intent, item: str) -> str:
     raise KeyError(f"no sentence for constraint kind {c.kind!r}")
 
 
+def _mean_rates(metrics: dict) -> dict[str, float]:
+    return {k: float(np.mean(v)) for k, v in metrics.items()}
+
+
 @dataclass
 class SimulatedPerson:
     hidden_intent: Intent
@@ -92,10 +96,7 @@ class SimulatedPerson:
     def rates(self, checkpoint: Checkpoint) -> dict[str, float] | None:
         """Its own intent's rates on the checkpoint's rollouts (None when there are none)."""
         states = self._states(checkpoint)
-        if states is None:
-            return None
-        m = self.hidden_intent.evaluate(states)
-        return {k: float(np.mean(v)) for k, v in m.items()}
+        return None if states is None else _mean_rates(self.hidden_intent.evaluate(states))
 
     def judge(self, checkpoint: Checkpoint) -> dict:
         states = self._states(checkpoint)
@@ -103,7 +104,7 @@ class SimulatedPerson:
         if states is None:
             return {"accept": False, "item": goal, "rates": {}, "reason": "no rollouts to watch yet"}
         m = self.hidden_intent.evaluate(states)
-        r = {k: float(np.mean(v)) for k, v in m.items()}
+        r = _mean_rates(m)
         if r["success"] >= self.accept_success:
             return {"accept": True, "item": None, "rates": r, "reason": "its intent is met"}
         # what it complains about: the item with the most failures of its own (a deadline missed

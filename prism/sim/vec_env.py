@@ -266,9 +266,13 @@ class BatchedEnv(gym.vector.VectorEnv):
                  & (np.abs(st["cube_height"] - CUBE_HALF) < ON_TABLE_TOL) & at_rest(st)
                  & (np.linalg.norm(st["eef_to_cube"], axis=-1) > SETTLED_MISS_HAND_M)
                  & ~np.asarray(metrics[self.task.terminate_on], dtype=bool))
-        stepped = np.ones(self.num_envs, bool) if rows is None else np.isin(np.arange(self.num_envs), rows)
-        self._settled = np.where(stepped, np.where(still, self._settled + 1, 0), self._settled)
-        return stepped & (self._settled >= SETTLED_MISS_STEPS)
+        if rows is None:
+            self._settled = np.where(still, self._settled + 1, 0)
+            return self._settled >= SETTLED_MISS_STEPS
+        self._settled[rows] = np.where(still[rows], self._settled[rows] + 1, 0)
+        out = np.zeros(self.num_envs, bool)
+        out[rows] = self._settled[rows] >= SETTLED_MISS_STEPS
+        return out
 
     def _reset_rows(self, rows: np.ndarray):
         """Sample the task's reset distribution for the given envs (MuJoCo state + trackers)."""
