@@ -22,19 +22,21 @@ from __future__ import annotations
 import math
 import re
 
+from pydantic import ValidationError
+
 from prism.errors import InstructionError
 from prism.intent.schema import (CONSTRAINT_TYPES, Deadline, GentleRelease, GripperDown, Intent, IntentEdit,
                                  KeepOut, MaxHeight, MinCarryHeight, NoToss, PlaceInRegion, PlaceOnPad,
                                  SpeedLimit, TossIntoCupboard, Upright)
 from prism.personalize import language as L
-from prism.personalize.lexicon import REMOVE_RE
+from prism.personalize.lexicon import AS_BEFORE_RE, NOT_PERFECTLY_RE, REMOVE_RE, TOSS_HARDER_RE
 
 GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked spot')",
               "toss it into the cupboard (e.g. 'toss the cube into the cupboard')",
               "place it on a half of the table (e.g. 'put the cube down on the left half of the table')")
 
 # "on the left half", "to the table's back side", "into the left-hand part", "to the back of the table"
-_REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by|along)\s+the\s+"
+_REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by|along|meant)\s+the\s+"
                         r"(?:(?:robot|table)(?:'?s)?\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?"
                         r"(?:\s*(?:half|side|part|end|portion|area|edge|region|zone|section)\b|\s+of\s+the\s+table\b)"
@@ -45,7 +47,11 @@ _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by
                         r"portion\b|end\b|edge\b|area\b|corner\b|one\b))"
                         # "move the cube to the front", "towards the back": the front or back half
                         r"|\b(?:to|towards?|onto)\s+the\s+(front|back|rear)\b(?!\s*(?:of\b|-|hand\b|side\b|half\b|"
-                        r"part\b|portion\b|end\b|edge\b|area\b|corner\b))")
+                        r"part\b|portion\b|end\b|edge\b|area\b|corner\b))"
+                        # "the half of the table nearest the robot" (front), "... farthest from it" (back)
+                        r"|\b(?:on|onto|in|into|to|at|over|toward|towards)\s+the\s+(?:half|side|part|end)\s+(?:of\s+the\s+table\s+)?"
+                        r"(?:(nearest|closest|nearer|closer)(?:\s+to)?|(farthest|furthest|further|farther)\s+from|"
+                        r"(?:away|far)\s+from)\s+(?:the\s+robot|the\s+base|you|me)\b")
 
 _REGION_ALIASES = {"far": "back", "rear": "back", "near": "front"}
 _CUPBOARD_GOAL_RE = re.compile(r"\b(?:in|into|inside)\s+(?:the\s+)?(?:cupboard|cabinet|shelf|closet|cubby|bin)\b")
@@ -56,7 +62,8 @@ _RELAX_RE = re.compile(r"\b(?:may|can|could|allowed to|(?:it'?s|is) (?:ok|okay|f
                        r"a bit more (?:tilt|lean|slack|room|leeway|freedom|height|speed|time))\b")
 
 # a complaint that what is constrained still goes wrong: a stricter threshold
-_STILL_WRONG_RE = re.compile(r"\b(?:still|keeps|again|every time|not \w+(?: \w+)? enough|not enough|more|better)\b")
+_STILL_WRONG_RE = re.compile(r"\b(?:still|keeps|again|every time|not \w+(?: \w+)? enough|not enough|more|better|"
+                             r"too much|too far)\b")
 
 # reward primitive -> (constraint kind, {primitive param: constraint field})
 PRIMITIVE_TO_CONSTRAINT: dict[str, tuple[str, dict[str, str]]] = {
@@ -93,6 +100,8 @@ def _goal_region(norm: str):
 
 def _region_name(m) -> str:
     word = m.group(1) or m.group(2) or m.group(3)     # "<side> half", a bare "on the left", "to the front"
+    if word is None:                                   # the half near the robot, or away from it
+        return "front" if m.group(4) else "back"
     return _REGION_ALIASES.get(word, word)
 
 
@@ -133,6 +142,20 @@ def _goal_from_text(clauses, text: str):
     return None, [], problems
 
 
+def _build(cls, phrase: str, **values):
+    """A goal or constraint from values read in ``phrase``; a value outside the schema's range
+    (*"within half a metre"* as a pad tolerance) is an :class:`InstructionError` naming the phrase and
+    the field, not a validation traceback."""
+    try:
+        return cls(**values)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        field = ".".join(str(x) for x in err.get("loc", ())) or "value"
+        raise InstructionError(f"{phrase.strip()!r} reads as {cls.__name__} {field}={err.get('input')!r}, "
+                               f"which is out of range ({err.get('msg', 'invalid')}); say the number differently "
+                               "or in other units") from None
+
+
 def _constraints_from_spec(spec, goal) -> tuple[list, list[str], list[str]]:
     """Constraints, preferences and ignored phrases from the reward spec the same text compiles to."""
     constraints, prefs, ignored = [], [], []
@@ -152,7 +175,7 @@ def _constraints_from_spec(spec, goal) -> tuple[list, list[str], list[str]]:
             continue
         kind, fields = PRIMITIVE_TO_CONSTRAINT[t.primitive]
         values = {f: t.params[p] for p, f in fields.items() if p in t.params}
-        constraints.append(CONSTRAINT_TYPES[kind](**values))
+        constraints.append(_build(CONSTRAINT_TYPES[kind], t.source, **values))
     return constraints, prefs, ignored
 
 
@@ -171,7 +194,7 @@ def compile_instruction(text: str) -> Intent:
                                + "; ".join(GOALS_TEXT))
     spec = L.spec_from_clauses(clauses, text, clamp=False)
     if isinstance(goal, PlaceOnPad) and spec.has("place"):
-        goal = PlaceOnPad(tolerance_m=float(spec.param("place", "tolerance_m")))
+        goal = _build(PlaceOnPad, text, tolerance_m=float(spec.param("place", "tolerance_m")))
     constraints, prefs, ignored = _constraints_from_spec(spec, goal)
     unmapped = []
     for cl in clauses:
@@ -215,6 +238,37 @@ def _dedupe(constraints: list) -> list:
 
 
 # ---------------------------------------------------------------------------------- feedback edits
+# a sentence that changes the goal says so: "actually, toss it in instead", "I meant the right half"
+_GOAL_SWITCH_RE = re.compile(r"\b(?:instead|actually|rather|change of plan|on second thought|scratch that|new plan|"
+                             r"i meant|i wanted|i asked for|i said|make it)\b")
+_GOAL_VERBS = ("place", "put", "set", "lay", "leave", "move", "get", "take", "bring", "drop", "toss", "throw", "fling",
+               "lob", "chuck", "hurl", "pop", "stash", "park", "deliver", "go", "just")
+_STATED_RE = re.compile(r"\bi (?:meant|wanted|asked for|said)\b")
+
+
+def _goal_label(goal) -> str:
+    return goal.region + " half" if isinstance(goal, PlaceInRegion) else goal.kind
+
+
+def _goal_switch(intent: Intent, sentence: str, clauses) -> tuple[object | None, str]:
+    """The goal a sentence of feedback switches to (None: it keeps the goal), and the clause that said
+    it. A switch is said outright: a cue word (*instead*, *actually*, *I meant*) and a goal stated
+    by an imperative (*"actually, toss it in"*) or by what the person meant (*"I meant the right
+    half"*); a description of what happened (*"it ended up on the right half"*) changes nothing."""
+    norm = L.normalize(sentence)
+    if not _GOAL_SWITCH_RE.search(norm):
+        return None, ""
+    stating = [cl for cl in clauses if L.is_imperative(cl.norm, _GOAL_VERBS) or _STATED_RE.search(cl.norm)]
+    if not stating:
+        return None, ""
+    goal, phrases, problems = _goal_from_text(stating, " ".join(cl.text for cl in stating))
+    if goal is None or problems or _goal_label(goal) == _goal_label(intent.goal):
+        return None, ""
+    if isinstance(goal, PlaceOnPad) and not any(L.RX["target"].search(cl.norm) for cl in stating):
+        return None, ""         # "actually, put it down gently": no destination, not a new goal
+    return goal, (phrases or [stating[0].text])[0]
+
+
 def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> tuple[Intent, list[IntentEdit], list[str]]:
     """Revise an intent with a person's sentence: a new number sets a threshold, a comparative
     scales it, *may / can / it's fine* relaxes it, *doesn't matter / no need to* removes the
@@ -225,12 +279,25 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     new = intent.model_copy(deep=True)
     edits: list[IntentEdit] = []
     unused: list[str] = []
+    clauses = L.analyse_text(sentence, feedback=True)
+    goal, _said = _goal_switch(intent, sentence, clauses)
+    if goal is not None:
+        if isinstance(goal, PlaceOnPad) and isinstance(intent.goal, PlaceOnPad):
+            goal = intent.goal
+        edits.append(IntentEdit(sentence=sentence.strip(), change="set", item="goal", before=_goal_label(intent.goal),
+                                after=_goal_label(goal), iteration=iteration))
+        new.goal = goal
+        if isinstance(goal, TossIntoCupboard):      # a toss lets the cube fly: what forbade it goes
+            for c in [c for c in new.constraints if c.kind in ("no_toss", "gentle_release")]:
+                new.constraints.remove(c)
+                edits.append(IntentEdit(sentence=sentence.strip(), change="removed", item=c.name, iteration=iteration))
     # one hit per constraint over the sentence's clauses ("keep it upright, within 10 degrees" is two
     # clauses about one constraint), with the clause's relax / remove words
     merged: dict[str, tuple] = {}
-    for cl in L.analyse_text(sentence, feedback=True):
-        relax = bool(_RELAX_RE.search(cl.norm))
-        remove = bool(REMOVE_RE.search(cl.norm))
+    for cl in clauses:
+        partly = bool(NOT_PERFECTLY_RE.search(cl.norm))     # "it doesn't have to be perfectly vertical"
+        relax = (bool(_RELAX_RE.search(cl.norm)) or partly) and not AS_BEFORE_RE.search(cl.norm)
+        remove = bool(REMOVE_RE.search(cl.norm)) and not partly
         mild = bool(L.RX["mild"].search(cl.norm))
         for h in cl.hits:
             key = f"keep_out_{h.params.get('region', 'cupboard')}" if h.primitive == "keep_out" else h.primitive
@@ -246,12 +313,17 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
                 implied = not h.mention and not m.mention
                 m.scale[k] = max(m.scale.get(k, 1.0), f, key=lambda x: abs(math.log(x))) if implied \
                     else m.scale.get(k, 1.0) * f
-            merged[key] = (m, r0 or relax, d0 or remove, mi0 or mild, text)
+            merged[key] = (m, r0 or relax, d0 or remove, mi0 or mild, f"{text}, {cl.text}")
     # "takes forever, finish within 10 seconds": the deadline said is the change asked for, not a
     # faster arm as well
     if merged.get("time") and merged["time"][0].params.get("deadline_s") and "speed_limit" in merged \
             and not merged["speed_limit"][0].mention and merged["speed_limit"][0].scale.get("max_speed_mps", 1.0) > 1.0:
         del merged["speed_limit"]
+    # "it falls short of the cupboard, throw harder": the speed limit holds the throw back
+    if isinstance(new.goal, TossIntoCupboard) and TOSS_HARDER_RE.search(L.normalize(sentence)) \
+            and "speed_limit" not in merged:
+        merged["speed_limit"] = (L.Hit("speed_limit", sentence, {}, {"max_speed_mps": 1.5}, False), False, False, False,
+                                 sentence)
     if "place" in merged and isinstance(new.goal, PlaceOnPad):
         edits += _edit_tolerance(new, merged["place"], sentence, iteration)
     for h, relax, remove, mild, clause_text in merged.values():
@@ -300,14 +372,17 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         prim_param = {f: p for p, f in fields.items()}.get(field)
         before = float(getattr(current, field))
         after = None
-        if prim_param in h.params:
+        # "it went above my 10 cm line again": the limit restated in a complaint is to be tightened
+        restated = prim_param in h.params and math.isclose(float(h.params[prim_param]), before, rel_tol=1e-6)
+        still_wrong = bool(_STILL_WRONG_RE.search(L.normalize(clause_text))) and (h.mention or restated)
+        if prim_param in h.params and not (still_wrong and restated):
             after = float(h.params[prim_param])
         elif prim_param in h.scale:
             after = before * float(h.scale[prim_param])
         elif relax:
             factor = 1.5 ** (0.5 if mild else 1.0)
             after = before * (factor if current.stricter < 0 else 1.0 / factor)
-        elif h.mention and _STILL_WRONG_RE.search(L.normalize(clause_text)):
+        elif still_wrong:
             # "the gripper is not pointing down enough", "it still tilts": complained about though
             # constrained, so stricter
             factor = 1.5 ** (0.5 if mild else 1.0)
@@ -319,8 +394,58 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         stricter = (after - before) * current.stricter > 0
         edits.append(IntentEdit(sentence=sentence.strip(), change="tightened" if stricter else "relaxed",
                                 item=name, before=round(before, 6), after=round(after, 6), iteration=iteration))
+    edits += _correction_edits(new, sentence, iteration, {e.item for e in edits})
     new.edits = list(intent.edits) + edits
     return new, edits, unused
+
+
+# "no, I said 8 cm, not 10", "I meant 0.4, not 0.6": a threshold put right
+_CORRECTION_RE = re.compile(r"\bi (?:said|meant|asked for|wanted|told you)\s+(\d+(?:\.\d+)?|\.\d+)\s*([a-z/°]+)?\W+"
+                            r"(?:not|rather than|instead of)\s+(\d+(?:\.\d+)?|\.\d+)\s*([a-z/°]+)?")
+# the units a threshold's field may be said in, by the field's suffix: (unit words, scale to SI)
+_FIELD_UNITS = {"_m": ((("mm", "millimet"), 0.001), (("cm", "centimet"), 0.01), (("m", "met"), 1.0)),
+                "_mps": ((("mm/s",), 0.001), (("cm/s",), 0.01), (("m/s",), 1.0)),
+                "_deg": ((("deg", "°"), 1.0),), "_s": ((("ms", "millisec"), 0.001), (("s", "sec"), 1.0),
+                                                     (("min",), 60.0))}
+
+
+def _field_scale(field: str, unit: str | None) -> list[float]:
+    """The SI scale of a number said in ``unit`` for ``field`` (every scale the field's units have,
+    when no unit was said; none when the unit is not one of the field's)."""
+    suffix = next(k for k in sorted(_FIELD_UNITS, key=len, reverse=True) if field.endswith(k))
+    scales = _FIELD_UNITS[suffix]
+    if not unit:
+        return [sc for _, sc in scales]
+    return [sc for words, sc in scales if any(unit == w or len(w) > 2 and unit.startswith(w) for w in words)][:1]
+
+
+def _correction_edits(new: Intent, sentence: str, iteration: int | None, done: set[str]) -> list[IntentEdit]:
+    """A threshold the person says they stated differently: the constraint whose threshold is the
+    number they say it is *not* (in the units either number was said in) is set to the one they said."""
+    m = _CORRECTION_RE.search(L.normalize(sentence))
+    if not m:
+        return []
+    said, said_unit, wrong, wrong_unit = float(m.group(1)), m.group(2), float(m.group(3)), m.group(4)
+    for c in new.constraints:
+        field = c.threshold_field
+        if not field or c.name in done or not any(field.endswith(k) for k in _FIELD_UNITS):
+            continue
+        before = float(getattr(c, field))
+        for scale in _field_scale(field, wrong_unit or said_unit):
+            if not math.isclose(wrong * scale, before, rel_tol=1e-3):
+                continue
+            said_scales = _field_scale(field, said_unit) if said_unit else [scale]
+            if not said_scales:
+                return []
+            after = said * said_scales[0]
+            try:
+                setattr(c, field, after)
+            except ValueError:
+                return []
+            stricter = (after - before) * c.stricter > 0
+            return [IntentEdit(sentence=sentence.strip(), change="tightened" if stricter else "relaxed", item=c.name,
+                               before=round(before, 6), after=round(after, 6), iteration=iteration)]
+    return []
 
 
 def _set_field(constraint, field: str, value: float, clause_text: str, unused: list[str]) -> bool:

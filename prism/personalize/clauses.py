@@ -9,9 +9,10 @@ from __future__ import annotations
 import re
 
 from prism.personalize import spelling
-from prism.personalize.lexicon import (APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE, GIVE_OR_TAKE_RE,
-                                       HEDGE_RE, NUMBER_WORDS, NUMWORD_RE, ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE,
-                                       RANGE_AND_RE, RANGE_HEIGHT_CUE_RE, RANGE_RE, RX, SPLIT_RE)
+from prism.personalize.lexicon import (AND_A_FRACTION_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
+                                       FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NUMBER_WORDS, NUMWORD_RE, PHRASE_REWRITES,
+                                       ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
+                                       RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE)
 from prism.personalize.vocabulary import REGIONS
 
 
@@ -24,6 +25,8 @@ def normalize(text: str) -> str:
     s = re.sub(r"\b([a-z]+)'s\b", lambda m: m.group(0) if m.group(1) in CONTRACTED_S else m.group(1), s)
     s = HEDGE_RE.sub(" ", s)
     s = re.sub(r"\s+", " ", s).strip()
+    s = SCIENTIFIC_RE.sub(lambda m: f"{float(m.group(1)) * 10.0 ** int(m.group(2)):.12g}", s)
+    s = _fractions_as_numbers(s)
     s = NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1)]), s)
     s = ONE_UNIT_RE.sub("1", s)
     s = re.sub(r"(\d)\s*,\s*(\d)", r"\1.\2", s)  # 1,5 cm
@@ -31,6 +34,8 @@ def normalize(text: str) -> str:
     s = GIVE_OR_TAKE_RE.sub("within ", s)
     s = OR_BOUND_RE.sub(_or_bound, s)
     s = RANGE_RE.sub(_range_as_bounds, s)
+    for rx, replacement in PHRASE_REWRITES:
+        s = rx.sub(replacement, s)
     # "height < 8 cm", "tilt <= 10°": the symbols as the words they stand for
     s = re.sub(r"\s*(?:<=|=<|≤)\s*", " at most ", s)
     s = re.sub(r"\s*(?:>=|=>|≥)\s*", " at least ", s)
@@ -66,8 +71,23 @@ def _range_as_bounds(m: re.Match) -> str:
     return f"at most {high} {unit}{cue}"
 
 
+def _fractions_as_numbers(text: str) -> str:
+    """"two and a half seconds" as 2.5 seconds, "a second and a half" as 1.5 seconds: one number,
+    whose "and" does not split a clause."""
+    text = UNIT_AND_A_HALF_RE.sub(lambda m: f"1.5 {m.group(1)}s", text)
+    return AND_A_FRACTION_RE.sub(lambda m: f"{float(NUMBER_WORDS.get(m.group(1).lower(), m.group(1))) + FRACTION_VALUES[m.group(2).lower()]:g}",
+                                 text)
+
+
+# abbreviations whose dot ends no sentence ("approx. 20 s", "e.g. 5 cm")
+_ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e)\.", re.IGNORECASE)
+
+
 def split_clauses(text: str) -> list[str]:
-    text = RANGE_AND_RE.sub(r"\1 to ", text)     # "between 5 and 8 cm" is one range, not two clauses
+    text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
+    for rx, replacement in PHRASE_REWRITES:
+        text = rx.sub(replacement, text)
+    text = _fractions_as_numbers(RANGE_AND_RE.sub(r"\1 to ", text))     # "between 5 and 8 cm" is one range, not two clauses
     parts = [p.strip(" \t-*:\"'()") for p in SPLIT_RE.split(text.replace("\u2019", "'"))]
     return [p for p in parts if p and p.strip()]
 
@@ -95,14 +115,29 @@ def _resolve_avoided_pronoun(norm: str, region: str | None) -> str | None:
     return None
 
 
+# "20 degrees off is too much, 10 at most": a bare number in a clause of its own, in the unit of the
+# number said before it
+_BARE_NUMBER_RE = re.compile(r"^(?:(?:at most|at least|no more than|no less than|max(?:imum)?|up to|under|below|"
+                             r"over|above|just|only|say|make it) )?(\d+(?:\.\d+)?|\.\d+)"
+                             r"(?: (?:at most|at least|max(?:imum)?|tops|or less|or more|at the most|then|instead))?\W*$")
+_UNIT_AFTER_NUMBER_RE = re.compile(r"(?:\d+(?:\.\d+)?|\.\d+)\s*(m/s|cm/s|mm/s|mm|cm|m|degrees?|°|seconds?|secs?|s|"
+                                   r"minutes?|mins?)\b")
+
+
 def clause_texts(text: str) -> list[str]:
     """The clauses of ``text``, each with the pronouns it borrows from the clauses before resolved
     (a resolved clause is given normalized)."""
     out = []
     region = None
     gripper_said = False
+    unit = None
     for raw in split_clauses(text):
         norm = normalize(raw)
+        bare = _BARE_NUMBER_RE.match(norm)
+        if bare and unit:
+            raw = norm = norm[:bare.end(1)] + f" {unit}" + norm[bare.end(1):]
+        said = _UNIT_AFTER_NUMBER_RE.findall(norm)
+        unit = said[-1] if said else unit
         resolved = _resolve_avoided_pronoun(norm, region)
         if resolved is not None:
             raw = norm = resolved

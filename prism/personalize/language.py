@@ -15,10 +15,11 @@ from dataclasses import dataclass, field
 
 from prism.errors import InstructionError
 from prism.personalize.clauses import clause_texts, normalize as _normalize
-from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, COMPLAINT_RE, DIST_RE, EXPLAINED_ALWAYS,
+from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE,
+                                       DESCRIBED_RE, DIST_RE, EXPLAINED_ALWAYS,
                                        FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE, HEIGHT_BOUNDS,
                                        HEIGHT_CUE_RE, HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE,
-                                       MIN_SPEED_BEFORE_RE, MIN_TIME_BEFORE_RE, NEG_RE, NEG_REACH_WORDS, NOT_LIFTED_M,
+                                       MIN_SPEED_BEFORE_RE, MIN_TIME_BEFORE_RE, NEG_RE, NEG_REACH_WORDS, NEUTRAL_RE, NOT_LIFTED_M,
                                        NOT_LIFT_RE, NOT_TOO_RE, PASSIVE_PERMIT_RE, PLACE_CUE_RE, PRAISE_BEFORE_RE, RX,
                                        RX_MEANS, SLIDE_VERBS, SPEED_RE, STOPWORDS, TIME_RE, TOO_HIGH_RE, TOSS_VERBS,
                                        UNSUPPORTED_RE, VERTICAL_AFTER_RE, VERTICAL_BOUND_RE, metres_per)
@@ -151,10 +152,27 @@ def _extract_numbers(norm: str) -> tuple[dict[str, list[tuple[float, int, str]]]
     return out, s
 
 
+# the words of a clause that is only a bound ("..., and slower than 5 cm/s", "or under 10 cm")
+_BOUND_ONLY_RE = re.compile(r"\b(?:slow\w*|fast\w*|quick\w*|low\w*|high\w*|under|below|above|over|at most|at least|"
+                            r"no more than|no less than|not more than|less than|more than|within|than|max(?:imum)?|"
+                            r"min(?:imum)?|or|and|but)\b|[,;]")
+
+
+def _is_bound_fragment(num_free: str) -> bool:
+    """Whether a clause, its numbers taken out (``num_free``), is a bare bound with nothing of its
+    own to bound: its numbers belong to what the clause before it was about."""
+    rest = _BOUND_ONLY_RE.sub(" ", FILLER_RE.sub("", num_free.strip()))
+    return num_free.strip() != "" and not _content_words(rest) and bool(_BOUND_ONLY_RE.search(num_free))
+
+
 def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause:
     norm = _normalize(raw)
     cl = _Clause(raw, norm)
-    nums, _ = _extract_numbers(norm)
+    nums, num_free = _extract_numbers(norm)
+    if prev_prims and any(nums.values()) and _is_bound_fragment(num_free):
+        # "release it no more than 1 cm above the table and slower than 5 cm/s": the release's speed
+        _assign_numbers(cl, nums, prev_prims)
+        return cl
     hits: dict[str, Hit] = {}
 
     def hit(prim: str, **kw) -> Hit:
@@ -253,7 +271,9 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
             hit("speed_limit")
         elif RX["slow"].search(n):
             m_slow = RX["slow"].search(n)
-            if _negated_before(n, m_slow.start()) and not re.search(r"\bno rush\b", n):
+            if feedback and DESCRIBED_RE.search(n[:m_slow.start()]):
+                pass                                        # "it went a bit slowly": what it did
+            elif _negated_before(n, m_slow.start()) and not re.search(r"\bno rush\b", n):
                 cl.intents.append(("fast", raw))          # "don't move slowly"
             else:
                 hit("speed_limit")
@@ -349,7 +369,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
     lead = FILLER_RE.sub("", n)
     for kind, rx in UNSUPPORTED_RE.items():
         m_un = rx.search(lead if kind in ("shake", "tilt") else n)
-        if not m_un or kind != "tilt" and _negated_before(n, n.find(m_un.group(0))):
+        if not m_un or kind not in ("tilt", "hold_on") and _negated_before(n, n.find(m_un.group(0))):
             continue                            # ("tilt" is a lead verb: "don't tilt it" never matches)
         # feedback says what happened ("it ends up next to the pad"), not a new request
         if feedback:
@@ -359,12 +379,23 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
         cl.intents.append((kind, raw))
         hits.pop({"tilt": "upright", "gripper_other": "gripper_down"}.get(kind, ""), None)
 
+    # "lift it as high as you need", "go as fast as you like": the bound on that quantity is dropped
+    m_as = AS_MUCH_AS_RE.search(n)
+    if m_as:
+        bound = AS_MUCH_AS_BOUND[re.sub(r"(?:er|est|ly)$", "", m_as.group(1))]
+        for opposite in ("height_min", "height_max", "speed_limit", "time"):
+            hits.pop(opposite, None)
+        cl.intents = [(k, p) for k, p in cl.intents if k != "fast"]
+        hit(bound, mention=False)
+    elif RX["permit"].search(n) and re.search(r"\bheights?\b", n) and not {"height_min", "height_max"} & set(hits):
+        hit("height_max", mention=False)        # "forget the height thing"
+
     # -- numbers
     cl.hits = list(hits.values())
     _assign_numbers(cl, nums, [h.primitive for h in cl.hits] or prev_prims)
 
     if not cl.hits and not cl.intents and not cl.numbers_unassigned:
-        cl.filler = not _content_words(n)
+        cl.filler = not _content_words(NEUTRAL_RE.sub(" ", n))    # "away from the robot": only scene words
     m_permit = RX["permit"].search(n)
     passive = m_permit and PASSIVE_PERMIT_RE.match(n, m_permit.start())
     cl.permits = bool(m_permit) and not (passive and _negated_within(n, m_permit.start()))
@@ -525,6 +556,7 @@ _INTENT_TEXT = {"flip": "turning the cube over", "toss": "tossing the cube", "fa
                 "table_centre": "the centre of the table (the goal is the target pad or a half of the table)",
                 "shake": "shaking or bouncing the cube", "gripper_other": "a gripper pointing other than down",
                 "tilt": "tilting the cube on purpose (a tilt can only be bounded)", "avoid_pad": "avoiding the pad",
+                "hold_on": "holding on to the cube (every goal lets go of it)",
                 "min_speed": "a minimum speed (a speed can only be capped)",
                 "min_time": "taking at least some time (a time can only be a deadline)"}
 
@@ -753,6 +785,7 @@ normalize = _normalize
 negated_before = _negated_before
 negated_within = _negated_within
 analyse_text = _analyse_text
+is_imperative = _is_imperative
 clause_unmapped = _clause_unmapped
 
 

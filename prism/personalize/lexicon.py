@@ -21,8 +21,19 @@ NUMBER_WORDS = {
 }
 UNIT_AHEAD = (r"(?=\s*(?:mm\b|cm\b|m\b|m/s|millimet|centimet|met(?:er|re)|inch|feet\b|foot\b|ft\b|deg|°|rad|"
               r"sec|s\b|ms\b|minute|step))")
-# "an inch", "a second": one of a unit named right after it
-ONE_UNIT_RE = re.compile(r"\b(?:a|an)\b(?=\s+(?:inch|foot|centimet|millimet|met(?:er|re)|second|minute|degree)\w*\b)")
+# "an inch", "a second": one of a unit named right after it (not the "a" of "half a metre a second")
+ONE_UNIT_RE = re.compile(r"(?<!\bper )(?<!metre )(?<!meter )(?<!metres )(?<!meters )(?<!\bcm )(?<!\bmm )"
+                         r"(?<!inch )(?<!inches )(?<!feet )(?<!foot )"
+                         r"\b(?:a|an)\b(?=\s+(?:inch|foot|centimet|millimet|met(?:er|re)|second|minute|degree)\w*\b)")
+# "two and a half seconds", "1 and a quarter cm": a whole number and a fraction of a unit
+AND_A_FRACTION_RE = re.compile(r"\b(\d+|" + "|".join(k for k, v in NUMBER_WORDS.items() if float(v).is_integer()) +
+                               r") and (?:a )?(half|quarter|third)\b", re.IGNORECASE)
+FRACTION_VALUES = {"half": 0.5, "quarter": 0.25, "third": 1 / 3}
+# "a second and a half", "a metre and a half": one and a half of the unit
+UNIT_AND_A_HALF_RE = re.compile(r"\b(?:a|an|one|1) (second|minute|met(?:er|re)|centimet(?:er|re)|inch|foot) and a half\b",
+                                re.IGNORECASE)
+# "1.5e-1 m/s": a number in scientific notation
+SCIENTIFIC_RE = re.compile(r"\b(\d+(?:\.\d+)?)e([+-]?\d+)\b")
 NUMWORD_RE = re.compile(r"\b(" + "|".join(sorted(NUMBER_WORDS, key=len, reverse=True)) + r")\b" + UNIT_AHEAD)
 
 NUM = r"(\d+(?:\.\d+)?|\.\d+)"
@@ -58,7 +69,9 @@ def metres_per(unit: str) -> float:
 HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)|if possible|if you don'?t mind|"
                       r"whatever (?:else )?you do|as best (?:as )?you can|at all costs|no matter what|"
                       r"(?:don'?t|do not) forget(?: to)?|remember to|be sure to|before anything else|"
-                      r"first of all|above all|most importantly)\b")
+                      r"first of all|above all|most importantly|when you have a (?:moment|minute|second|chance)|"
+                      r"(?:would|could) you be so kind as to|if you (?:would|could) be so kind|"
+                      r"i'?d prefer (?:it )?if|i would prefer (?:it )?if|i'?d prefer|i would prefer)\b")
 # requests no term can reward, read as such so that they are reported rather than taken for the
 # nearest term: a minimum speed or time, staying near the cupboard, a spot beside the pad, the
 # table's centre, shaking the cube, a gripper that points other than down, tilting the cube on purpose
@@ -78,11 +91,41 @@ UNSUPPORTED_RE = {
                                 r"\b(?:gripper|hand)\b(?: \w+){0,2} (?:horizontal\w*|sideways|upside down)\b"),
     "tilt": re.compile(r"^(?:tilt|lean|incline|tip)\b(?!.*\b(?:at most|no more than|not more than|within|up to|"
                        r"less than|under|below|max\w*|limit\w*|never)\b)"),
+    # "keep holding it there, don't let go of it": the goal lets go of the cube
+    "hold_on": re.compile(r"\bkeep (?:on )?holding\b|\bhold (?:it|the (?:cube|block)|on to it) (?:there|in place|still|up|forever)\b|"
+                          r"\b(?:don'?t|do not|never) (?:let (?:it |the (?:cube|block) )?go|release)(?: of)?(?: it| the (?:cube|block))?\W*$"),
     "avoid_pad": re.compile(r"\b(?:avoid\w*|away from|stay\w* off|keep\w* off|clear of) (?:the )?(?:pad|target|mark|"
                             r"marker|spot|circle)\b"),
 }
 # a number with a unit, for the rewrites below (after number words became digits)
 _NUM_UNIT = NUM + r"\s*(" + "|".join((SPEED_UNITS, TIME_UNITS, ANGLE_UNITS, DIST_UNITS)) + ")"
+_DIST_NUM = NUM + r"\s*(" + DIST_UNITS + ")"
+_FORBIDDEN = r"(?:a )?(?:no[ -]go|off limits|out of bounds|forbidden|not allowed)(?: zone| area| region)?"
+# idioms said as the words the vocabulary reads (number words are digits by then)
+# (also run on the raw text before it is split into clauses: "between everything and the cupboard"
+# and "nice and slow" are not two clauses)
+PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
+    # "give the cupboard a wide berth"
+    (r"\bgive (the (?:cupboard|cabinet|shelf|closet|left \w+|right \w+)) (?:a )?(?:wide |wider |good |big |clear )?berth\b",
+     r"stay clear of \1"),
+    # "everything beyond 30 cm to the right is a no-go zone"
+    (r"\b(?:everything|anything|the (?:area|region|zone|space)|all)? ?(?:beyond|past|more than|further than) " +
+     _DIST_NUM + r" to the (left|right)(?: side)? (?:is|are) " + _FORBIDDEN,
+     r"never go more than \1 \2 to the \3"),
+    # "the cupboard is off limits"
+    (r"\b(the (?:cupboard|cabinet|shelf|closet|left (?:half|side)|right (?:half|side))) (?:is|are) " + _FORBIDDEN,
+     r"stay out of \1"),
+    # "keep a 40 cm buffer between everything and the cupboard"
+    (r"\bkeep (?:a |an )?" + _DIST_NUM + r" (?:buffer|margin|gap|distance|clearance|berth)"
+     r"(?: between (?:\w+ ){1,3}and| from| to)? (the (?:cupboard|cabinet|shelf|closet))",
+     r"keep \1 \2 away from \3"),
+    # "at no point should the gripper ...", "at any point"
+    (r"\bat no (?:point|time|stage|moment)(?: should| does| do| will| may| can| is| are)?\b", "never"),
+    (r"\bat any (?:point|time|stage|moment)\b", "ever"),
+    # "nice and slow", "slow and steady": one manner, not two clauses
+    (r"\bnice and (slow\w*|easy|gentl\w*|steady|steadily|careful\w*)", r"\1"),
+    (r"\b(slow\w*) and steady\b", r"\1"),
+))
 # "about 2 seconds", "roughly 5 cm": the number as stated (an approximation word is no request)
 APPROX_RE = re.compile(r"\b(?:roughly|approximately|approx|around|circa|some|~)\s*(?=\d|\.\d)")
 # "20 cm or lower", "5 cm or more": the bound that follows the number
@@ -115,7 +158,7 @@ thank ok okay good great nice close almost nearly better well looks look still b
 getting there yes fine perfect cool hmm try could can would should let keep very much more bit little
 one same like as too really quite pretty up for with from by while when every step steps entire whole
 episode whole-time throughout task job can't going go lot getting getting doing does did done keeps
-kept stays stay something some any i'd i'm i'll we'd we'll
+kept stays stay something some any i'd i'm i'll we'd we'll you've you'll got yet though
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
@@ -123,7 +166,26 @@ ANY = r"(?:\w+ ){0,3}"
 # it; in an instruction it permits what it names)
 REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|never ?mind|forget about|"
                 r"forget (?:the|that)|no need to|not important|ignore|(?:doesn'?t|does not|needn'?t) "
-                r"(?:need|have) to)")
+                r"(?:need|have) to|pointless|unnecessary|needless|not needed|no point in|get rid of|"
+                r"(?:don'?t|do not) bother (?:with|about)|" + r"as (?:high|fast|quick\w*|low|long|slow\w*) as (?:you|it|they) "
+                r"(?:need|needs|want|wants|like|likes|please|can|could))")
+# "as high as you need", "as fast as you like": the bound the quantity stands for is dropped
+AS_MUCH_AS_RE = re.compile(r"\bas (high|fast|quick\w*|low|long|slow\w*) as (?:you|it|they) "
+                           r"(?:need|needs|want|wants|like|likes|please|can|could)\b")
+AS_MUCH_AS_BOUND = {"high": "height_max", "low": "height_min", "fast": "speed_limit", "quick": "speed_limit",
+                    "long": "time", "slow": "time"}
+# "it doesn't have to be perfectly vertical": less strict, not dropped
+NOT_PERFECTLY_RE = re.compile(r"\b(?:doesn'?t|does not|needn'?t|don'?t|do not) (?:need|have) to (?:\w+ ){0,2}"
+                              r"(?:perfectly|exactly|completely|totally|fully|precisely|absolutely|strictly|dead|100)\b")
+# "same speed as before is fine": what it did is what is wanted, nothing to change
+AS_BEFORE_RE = re.compile(r"\b(?:same \w+ as (?:before|now|last time|it is)|as (?:it is|is|before|last time)|"
+                          r"like (?:before|last time))\b")
+# "it went a bit slowly": what happened, said of the robot, not a request
+DESCRIBED_RE = re.compile(r"\b(?:it|that|this|the (?:arm|robot|gripper|hand|motion))\s+(?:went|was|moved|is|seems|seemed|"
+                          r"looked|looks|felt|feels|'s|goes|moves|ran|runs)\b(?:\s+\w+){0,3}\s*$")
+# feedback on a toss that falls short: a speed limit holds the throw back
+TOSS_HARDER_RE = re.compile(r"\b(?:harder|more force\w*|more power\w*|stronger|more oomph|fall\w* short|fell short|"
+                            r"short of the (?:cupboard|cabinet|shelf)|not far enough|doesn'?t reach|never reach\w*)\b")
 # "tilting is allowed", "some lean is fine": a permission in the passive, unless a negation governs it
 # ("no tilting is allowed")
 PASSIVE_PERMIT = r"(?:is|are) (?:allowed|permitted|acceptable|tolerated|fine|ok|okay)\b(?! to\b| if\b)"
@@ -136,13 +198,15 @@ RX = {
     "place_verb": re.compile(r"\b(?:place|places|placed|placing|put|puts|putting|set|sets|setting|lay|lays|"
                              r"laid|laying|position\w*|deposit\w*|rest|leave|leaves|leaving|bring\w*|transfer\w*|"
                              r"brought|deliver\w*|land|lands|landing|stack\w*|release\w*|let go|lets go|"
-                             r"letting go|drop it off|stand|stands|pop|pops|popping|shift\w*|relocat\w*)\b"),
+                             r"letting go|drop (?:it |the (?:cube|block) )?off|stand|stands|pop|pops|popping|shift\w*|relocat\w*|"
+                             r"plonk\w*|plop\w*|stash\w*|stuff|stuffs|stuffed|stuffing|park|parks|parked|parking|plant\w*)\b"),
     "on_table": re.compile(r"\b(?:on|onto|on to|at) the table\b"),
     "put_down": re.compile(r"\b(?:put|puts|putting|set|sets|setting|place|places|placing|lay|lays|lower|"
                            r"lowers|lowering)\b " + ANY + r"down\b"),
-    "release": re.compile(r"\b(?:releas\w*|let go|lets go|letting go|let (?:it|the \w+) go|open the gripper)\b"),
+    "release": re.compile(r"\b(?:releas\w*|let go|lets go|letting go|let (?:it|the \w+) go|open the gripper)\b"
+                          r"(?! (?:over|above|higher|past|beyond|faster|quicker|near|into|more|any|too|so|up)\b)"),
     "precise": re.compile(r"\b(?:precise|precisely|accurate|accurately|exact|exactly|cent(?:er|re)d?|"
-                          r"right on|dead on|spot on)\b"),
+                          r"right on|dead on|spot on|dead cent(?:er|re))\b"),
     "more_precise": re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|closer|"
                                r"tighter|off the mark|off target|miss|misses|missed|missing|short of|"
                                r"overshoot\w*|undershoot\w*|next to the (?:mark|target|pad|spot)|not on the)\b"),
@@ -165,15 +229,16 @@ RX = {
                        r"chuck\w*|launch\w*|yeet\w*)\b"),
     "airborne": re.compile(r"\b(?:fly|flies|flying|flew|airborne|in the air|mid air|midair)\b"),
     "cupboard": re.compile(r"\b(?:cupboard|cabinet|shelf|shelves|closet|cubby|bin)\b"),
-    "drop": re.compile(r"\bdrop(?:s|ped|ping)?\b(?! it off| off)"),
+    "drop": re.compile(r"\bdrop(?:s|ped|ping)?\b(?! (?:it|the (?:cube|block)|them) off| off)"),
     "gentle": re.compile(r"\b(?:gentle|gently|softly|soft|careful|carefully|delicate\w*|cautious\w*|slam\w*|"
                          r"bang\w*|crash\w*|thud\w*|bounce\w*|rough\w*|hard|lower it|lower the \w+|"
-                         r"lowers it|let it fall|with care)\b"),
+                         r"lowers it|let it fall|with care|fragile|eas(?:e|es|ing) (?:it |the (?:cube|block) )?down|like an egg|(?:like|as if) (?:it'?s|it is|it were|it was) "
+                         r"(?:made of )?glass)\b"),
     "gentler": re.compile(r"\b(?:gentler|more gentl\w*|more careful\w*|softer|more soft\w*|too rough\w*|"
                           r"less rough\w*|less force\w*|too hard)\b"),
     # speed
     "slow": re.compile(r"\b(?:slow|slowly|slower|slowed|take (?:your|its|their) time|no rush|gradual\w*|"
-                       r"leisurely|calm\w*|limit (?:the |its |your )?speed|speed limit|max(?:imum)? speed|"
+                       r"leisurely|calm\w*|crawl\w*|snail'?s pace|limit (?:the |its |your )?speed|speed limit|max(?:imum)? speed|"
                        r"reduce (?:the |its |your )?speed|lower (?:the |its |your )?speed)\b"),
     "slower": re.compile(r"\b(?:slower|more slowly|slow down|less fast|reduce (?:the |its |your )?speed|"
                          r"lower (?:the |its |your )?speed|too fast|too quick\w*|so fast)\b"),
@@ -184,26 +249,29 @@ RX = {
                            r"takes forever|dawdl\w*)\b"),
     "finish": re.compile(r"\b(?:finish\w*|complet\w*|done|task|job|sooner|soon|in time|asap|"
                          r"as soon as possible|efficient\w*|promptly|deadline)\b"),
-    "move": re.compile(r"\b(?:move|moves|moving|movement\w*|motion\w*|go|goes|carry|carries|carrying|swing\w*|"
-                       r"travel\w*|drive|arm)\b"),
+    "move": re.compile(r"\b(?:move|moves|moving|movement\w*|motion\w*|go|goes|went|gone|carry|carries|carrying|swing\w*|"
+                       r"travel\w*|drive|arm|stray\w*|wander\w*|ventur\w*)\b"),
     # smoothness
     "smooth": re.compile(r"\b(?:smooth\w*|jerk\w*|shak\w*|jitter\w*|twitch\w*|abrupt\w*|sudden\w*|"
                          r"oscillat\w*|vibrat\w*|steady|steadily|fluid\w*)\b"),
     "smoother": re.compile(r"\b(?:smoother|more smoothly|less jerk\w*|too jerk\w*|so jerk\w*)\b"),
     # height
-    "height": re.compile(r"\b(?:high|higher|height|low|lower|lift\w*|rais\w*|clearance|altitude|elevat\w*|"
+    "height": re.compile(r"\b(?:high|higher|height|low|lower|lift\w*|rais\w*|clearance|altitude|elevat\w*|hover\w*|"
+                         r"climb\w*|hoist\w*|"
                          r"ris(?:e|es|ing)|rose|above the table|off the table|below|under|above|over the table)\b"),
     "keep_low": re.compile(r"\b(?:keep|carry|hold|stay|move)\w* " + ANY + r"low\b|\bclose to the table\b|"
-                           r"\bnear the table\b|\bdon'?t (?:lift|go|carry|raise) " + ANY + r"(?:high|much)\b|\b(?:too|so) high\b"),
+                           r"\bnear the table\b|\bdon'?t (?:lift|go|carry|raise) " + ANY + r"(?:high|much)\b|"
+                           r"\b(?:too|so|sky|really|very|that) high\b|\bskim\w*|\bhug\w* the table\b"),
     "keep_high": re.compile(r"\b(?:keep|carry|hold|stay|lift|raise|move)\w* " + ANY + r"high\b|\btoo low\b|"
-                            r"\bclear (?:of )?the table\b|\bdrag\w*\b"),
+                            r"\bclear (?:of )?the table\b|\bdrag\w*\b|"
+                            r"\b(?:lift|rais|hoist)\w* (?:\w+ ){0,3}(?:well|way|high) (?:up|above|off|clear)\b"),
     # "slide the cube to the mark", "push it onto the pad": moved along the table, not lifted
     "slide": re.compile(r"\b(?:slide|slides|sliding|slid|push|pushes|pushing|shove\w*|nudge\w*)\b"),
     "higher": re.compile(r"\bhigher\b"),
     "lower_cmp": re.compile(r"\blower\b(?! (?:it|the|them)\b)(?! (?:its |your )?speed)"),
     "max_words": re.compile(r"\b(?:below|under|beneath|lower than|at most|no higher than|not higher than|"
                             r"exceed\w*|past|beyond|no more than|not more than|max(?:imum)?|up to|less than|"
-                            r"never above|never higher)\b"),
+                            r"never above|never higher|cap|caps|capped|ceiling|topping|tops? out)\b"),
     "min_words": re.compile(r"\b(?:above|over|higher than|at least|more than|min(?:imum)?|clearance of|"
                             r"no lower than|not lower than|no less than|not less than)\b"),
     # "keep its speed under 0.2 m/s": the word a speed term stands on
@@ -219,7 +287,7 @@ RX = {
     # keep-out
     "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|further from|farther from|(?:too|so) close to|"
                         r"(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|"
-                        r"(?:stay\w*|keep\w*) off|"
+                        r"(?:stay\w*|keep\w*) (?:it |the (?:cube|block|gripper|arm|hand) |them )?off|"
                         r"out of the way of|steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
                         r"knock\w* into)\b"),
     "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|come|comes|coming|reach\w*|swing\w*)\b"),
@@ -227,20 +295,23 @@ RX = {
     "right": re.compile(r"\bright\b(?! (?:on|away|there|now|above|next))"),
     "stay_side": re.compile(r"\bstay (?:on|to|at) the (left|right)\b"),
     # gripper
-    "gripper": re.compile(r"\b(?:gripper|(?<!left )(?<!right )hand|fingers|end effector|eef|wrist|claw|tool|tcp)\b"),
+    "gripper": re.compile(r"\b(?:gripper|(?<!left )(?<!right )hand|fingers|fingertips|end effector|eef|wrist|claw|"
+                          r"jaws?|pincers?|grabber|tool|tcp)\b"),
     "down_dir": re.compile(r"\b(?:down|downward\w*|vertical\w*|straight|straighter|perpendicular|top down|from above|aim\w*|"
-                           r"from the top|point\w*|facing the table|fac\w* down\w*)\b"),
+                           r"from the top|point\w*|facing the table|fac\w* down\w*|(?:at|to|toward|towards) the (?:floor|ground))\b"),
     # "don't let the gripper tilt", "keep the hand level": the tilt word is about the gripper
-    "gripper_tilt": re.compile(r"\b(?:gripper|(?<!left )(?<!right )hand|end effector|eef|wrist|claw|tool|tcp)(?: \w+){0,2} "
+    "gripper_tilt": re.compile(r"\b(?:gripper|(?<!left )(?<!right )hand|end effector|eef|wrist|claw|jaws?|tool|tcp)(?: \w+){0,2} "
                                r"(?:tilt\w*|tip\w*|lean\w*|level|skew\w*|wobbl\w*|angl\w*|twist\w*|orient\w*|"
-                               r"swivel\w*)\b|"
+                               r"swivel\w*|flip\w*|crooked|askew|sideways)\b|"
+                               # "keep it pointing down", "point straight down": only the gripper points
+                               r"\bpoint\w* (?:\w+ ){0,2}(?:down|downward\w*|at the (?:floor|ground|table))\b|"
                                r"\b(?:tilt\w*|tip\w*|lean\w*|skew\w*) (?:the |your |its )?"
                                r"(?:gripper|hand|end effector|eef|wrist|claw|tool|tcp)\b"),
     "top_grasp": re.compile(r"\b(?:top down grasp\w*|(?:grasp|grab|pick|approach|reach|come)\w*(?: \w+){0,3} "
-                            r"from (?:directly )?(?:above|the top))\b"),
+                            r"from (?:directly |straight )?(?:above|the top|overhead))\b"),
     # stages
     "grasp": re.compile(r"\b(?:pick\w*(?: \w+){0,2} up|pick|picks|grasp\w*|grab\w*|grip|grips|gripping|"
-                        r"hold|holds|holding|lift|lifts|lifting|raise|raises|raising|firm\w*)\b"),
+                        r"hold|holds|holding|lift|lifts|lifting|raise|raises|raising|hoist\w*|firm\w*)\b"),
     "reach": re.compile(r"\b(?:reach\w*|approach\w*)\b"),
     "carry": re.compile(r"\b(?:carry|carries|carrying|carried|transport\w*|bring\w*|move it)\b"),
     # intensity
@@ -272,14 +343,18 @@ BOUND_CMP = {"slower": "slowly, at most", "closer": "within"}
 BOUND_CMP_RE = re.compile(r"\b(" + "|".join(sorted(BOUND_CMP, key=len, reverse=True)) +
                           r") than (?=\d|\.\d)")
 
-HEIGHT_CUE_RE = re.compile(r"\b(?:lift\w*|rais\w*|high\w*|height|elevat\w*|clearance|ris(?:e|es|ing)|rose)\b")
+HEIGHT_CUE_RE = re.compile(r"\b(?:lift\w*|rais\w*|high\w*|height|elevat\w*|clearance|ris(?:e|es|ing)|rose|climb\w*|"
+                           r"hoist\w*|hover\w*)\b")
 
 # Which way a height number bounds, from the bound phrase just before it: (pattern, direction,
 # whether a negation before the phrase turns it round). "at most" and "no lower than" say it
 # themselves; "above 5 cm" is a minimum, but "don't lift it higher than 5 cm" a maximum.
 HEIGHT_BOUNDS = (
     (re.compile(r"\b(?:at most|no more than|not more than|no higher than|not higher than|no taller than|"
-                r"max(?:imum)?|up to|never (?:\w+ )?(?:above|higher|over)|exceed\w*|past|beyond)\b"), "max", False),
+                r"max(?:imum)?|up to|never (?:\w+ )?(?:above|higher|over)|exceed\w*|past|beyond|ceiling of|cap of|"
+                r"capped at|topping|tops? out at|"
+                # said of what happened: "it went up above my 10 cm line again" is over a maximum
+                r"(?:went|got|rose|climbed|came|was|were)(?: up| way)? (?:above|over|higher than|past|beyond))\b"), "max", False),
     (re.compile(r"\b(?:at least|min(?:imum)?|clearance of|no lower than|not lower than|no less than|"
                 r"not less than|never (?:\w+ )?(?:below|lower|under))\b"), "min", False),
     (re.compile(r"\b(?:below|under|beneath|lower than|less than)\b"), "max", True),
@@ -349,6 +424,9 @@ NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|c
                         r"cm|mm|m|s|degrees?|seconds?|centimet\w*|millimet\w*|met(?:er|re)s?|"
                         # what a complaint or an aside says around its request
                         r"even|first|few|may|might|longer|ends?|fail\w*|tolerance|error|limit|success\w*|rest\w*|or|times|"
-                        r"letting|staying|taking|about|ideally|if|ever|passed|arriv\w*|care|ensure|possible)\b")
+                        r"letting|staying|taking|about|ideally|if|ever|passed|arriv\w*|care|ensure|possible|inside|"
+                        # where a half of the table lies, said of the robot ("the half away from the robot")
+                        r"(?:away from|nearest|nearer|closest|closer|farthest|furthest|further|farther)(?: to| from)? "
+                        r"(?:the robot|the base|you|me))\b")
 EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,
                     re.compile(r"\d+(?:\.\d+)?|\.\d+"))

@@ -1,0 +1,144 @@
+"""Reading what people say in words the vocabulary's plain forms miss: number forms, idioms for each
+constraint, and feedback that changes the goal, corrects a number or describes without asking."""
+from __future__ import annotations
+
+import pytest
+
+from prism.errors import InstructionError
+from prism.intent import compile_instruction, edit_intent
+
+
+def read(text: str) -> tuple[str, dict]:
+    intent = compile_instruction(text)
+    goal = intent.goal.region if intent.goal.kind == "place_in_region" else intent.goal.kind
+    return goal, {c.name: c.threshold for c in intent.constraints if c.kind != "no_toss"}
+
+
+@pytest.mark.parametrize("text,name,value", [
+    ("Place the cube on the pad and don't exceed half a metre a second", "speed_limit", 0.5),
+    ("You've got two and a half seconds to put the cube on the marked spot", "deadline", 2.5),
+    ("Put it on the pad in Two and a half seconds", "deadline", 2.5),
+    ("Place it on the pad in a minute and a half", "deadline", 90.0),
+    ("Cap the gripper's speed at 1.5e-1 m/s while you put the cube on the marked spot", "speed_limit", 0.15),
+    ("Get the cube into the cupboard - approx. 20 secs max", "deadline", 20.0),
+    ("Keep the cube under a tenth of a metre off the table while you put it on the marked spot", "max_height", 0.1),
+])
+def test_number_forms_are_read_as_the_number_they_say(text, name, value):
+    _, got = read(text)
+    assert got.get(name) == pytest.approx(value), (text, got)
+    assert not compile_instruction(text).unmapped, text
+
+
+def test_a_number_outside_the_schema_is_a_clear_error_not_a_validation_traceback():
+    with pytest.raises(InstructionError, match="out of range") as err:
+        compile_instruction("Put the cube on the pad, within half a metre of the mark")
+    assert "tolerance_m" in str(err.value)
+
+
+@pytest.mark.parametrize("text,goal,constraints", [
+    ("Skim low over the table as you bring the cube to the pad", "place_on_pad", {"max_height"}),
+    ("Place the cube on the right-hand half with a ceiling of 150 millimetres on its height", "right",
+     {"max_height": 0.15}),
+    ("Don't ever let the cube climb past 0.12 metres; place it on the pad", "place_on_pad", {"max_height": 0.12}),
+    ("Put the cube onto the near half of the table, hoisting it at least 0.15 m during the carry", "front",
+     {"min_carry_height": 0.15}),
+    ("Raise the cube well up off the table while carrying it, then leave it on the pad", "place_on_pad",
+     {"min_carry_height"}),
+    ("Give the cupboard a wide berth while you place the cube on the pad", "place_on_pad", {"keep_out_cupboard"}),
+    ("Put the cube on the pad; everything beyond 30 cm to the right is a no-go zone", "place_on_pad",
+     {"keep_out_right": 0.3}),
+    ("Set the cube on the pad and keep a 12 cm buffer between everything and the cupboard", "place_on_pad",
+     {"keep_out_cupboard": 0.12}),
+    ("Set it down on the pad like it's made of glass", "place_on_pad", {"gentle_release"}),
+    ("Stuff the cube into the cupboard with the jaws pointing at the floor the entire time", "toss_into_cupboard",
+     {"gripper_down"}),
+    ("Leave the cube on the far half, moving at a crawl and skimming low over the table", "back",
+     {"speed_limit", "max_height"}),
+    ("Set the cube down on the half of the table nearest the robot", "front", set()),
+    ("Move the block over to the far half of the table, away from the robot", "back", set()),
+    # "at no point" is never; its "point" is not the gripper pointing
+    ("Put the cube on the front half. At no point should the gripper or the cube come within 10 cm of the "
+     "cupboard", "front", {"keep_out_cupboard": 0.1}),
+    # "drop it off" delivers; it asks nothing of the release
+    ("Don't stray more than 20 cm to the left while you drop the cube off on the front half", "front",
+     {"keep_out_left": 0.2}),
+    # a bound with nothing of its own to bound belongs to the clause before it
+    ("Set the cube down on the marked spot; release it no more than 1 cm above the table and slower than 5 cm/s",
+     "place_on_pad", {"gentle_release": 0.05}),
+    # "don't let it go over 40 cm" is about height, not letting go
+    ("i need the cube in the cupboard asap but at most 10 secs and dont let it go over 40cm", "toss_into_cupboard",
+     {"deadline": 10.0, "max_height": 0.4}),
+    ("Take it nice and slow as you set the cube on the pad", "place_on_pad", {"speed_limit"}),
+])
+def test_idioms_read_as_the_constraint_they_name(text, goal, constraints):
+    got_goal, got = read(text)
+    assert got_goal == goal, (text, got_goal)
+    assert set(got) == set(constraints), (text, got)
+    if isinstance(constraints, dict):
+        for name, value in constraints.items():
+            assert got[name] == pytest.approx(value), (text, name, got)
+    assert not compile_instruction(text).unmapped, text
+
+
+def test_holding_on_is_reported_not_read_as_a_placement():
+    intent = compile_instruction("Move the cube over the pad and keep holding it there - don't let go of it.")
+    assert any("holding on to the cube" in u for u in intent.unmapped), intent.unmapped
+    # a release bounded, not refused, is no request to hold on
+    assert not compile_instruction("Place it on the pad and don't let go of it from above 2 cm").unmapped
+
+
+PLACE = "Place the cube on the marked spot, keep it upright, move slowly and keep it below 10 cm"
+TOSS = "Toss the cube into the cupboard, but move slowly, at most 0.6 m/s"
+REGION = "Put the cube down on the left half of the table, keeping the gripper pointing down"
+
+
+@pytest.mark.parametrize("base,sentence,expected,goal", [
+    (PLACE, "Actually, just toss it into the cupboard instead", {("set", "goal")}, "toss_into_cupboard"),
+    (TOSS, "Actually, just put it down on the left half of the table instead", {("set", "goal")}, "left"),
+    (REGION, "Oops, I meant the right half, not the left", {("set", "goal")}, "right"),
+    # what happened is no new goal, whatever its words
+    (PLACE, "It ended up on the right half instead", set(), "place_on_pad"),
+    (REGION, "It went over the right half, stay off it", {("added", "keep_out_right")}, "left"),
+])
+def test_feedback_that_changes_the_goal_says_so(base, sentence, expected, goal):
+    new, edits, _ = edit_intent(compile_instruction(base), sentence, 1)
+    assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
+    assert (new.goal.region if new.goal.kind == "place_in_region" else new.goal.kind) == goal
+
+
+def test_a_switch_to_a_toss_drops_what_forbade_tossing():
+    start = compile_instruction("Place the cube gently on the pad")
+    new, edits, _ = edit_intent(start, "Actually, throw it into the cupboard instead", 1)
+    assert new.goal.kind == "toss_into_cupboard"
+    assert new.get("gentle_release") is None and ("removed", "gentle_release") in [(e.change, e.item) for e in edits]
+
+
+@pytest.mark.parametrize("base,sentence,expected,item,after", [
+    (PLACE, "No, I said 8 cm, not 10", {("tightened", "max_height")}, "max_height", 0.08),
+    (TOSS, "I said 0.4, not 0.6", {("tightened", "speed_limit")}, "speed_limit", 0.4),
+    (REGION, "I said pointing down; 20 degrees off is too much, 10 at most", {("tightened", "gripper_down")},
+     "gripper_down", 10.0),
+    (PLACE, "Hmm, the cube went up above my 10 cm line again", {("tightened", "max_height")}, "max_height", None),
+    (PLACE, "Tilting a little is okay, it doesn't have to be perfectly vertical", {("relaxed", "upright")},
+     "upright", None),
+    (REGION, "It doesn't need to point perfectly straight down, 30 degrees off is fine",
+     {("relaxed", "gripper_down")}, "gripper_down", 30.0),
+    (PLACE, "Forget the height thing, lift it as high as you need", {("removed", "max_height")}, None, None),
+    (TOSS, "Go as fast as you want, but don't lift it higher than 30 cm",
+     {("removed", "speed_limit"), ("added", "max_height")}, None, None),
+    (TOSS, "A speed limit is pointless for a throw, drop it", {("removed", "speed_limit")}, None, None),
+    (REGION, "Don't bother with the gripper orientation anymore", {("removed", "gripper_down")}, None, None),
+    (TOSS, "It keeps falling short of the cupboard, let it swing harder", {("relaxed", "speed_limit")},
+     "speed_limit", 0.9),
+    (TOSS, "It clipped the left edge of the table while winding up, keep it off the left side",
+     {("added", "keep_out_left")}, None, None),
+    (TOSS, "The gripper flips sideways mid-swing, keep it pointing down", {("added", "gripper_down")}, None, None),
+    # what it did, said and accepted: nothing to change
+    (TOSS, "Same speed as before is fine, it looked good", set(), None, None),
+    (REGION, "It went a bit slowly, but that's fine by me", set(), None, None),
+])
+def test_feedback_corrections_permissions_and_descriptions(base, sentence, expected, item, after):
+    new, edits, _ = edit_intent(compile_instruction(base), sentence, 1)
+    assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
+    if after is not None:
+        assert new.get(item).threshold == pytest.approx(after), (sentence, new.get(item))
