@@ -7,12 +7,13 @@ the right half, stay off it"*, *"the gripper twists, keep it pointing down"*).
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass, field
 
 from prism.personalize import spelling
 from prism.personalize.lexicon import (AND_A_FRACTION_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
-                                       FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NUMBER_WORDS, NUMWORD_RE, PHRASE_REWRITES,
+                                       FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUMBER_WORDS, NUMWORD_RE, PHRASE_REWRITES,
                                        ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
-                                       RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE)
+                                       RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS)
 from prism.personalize.vocabulary import REGIONS
 
 
@@ -148,3 +149,48 @@ def clause_texts(text: str) -> list[str]:
         gripper_said = bool(RX["gripper"].search(norm))
         out.append(raw)
     return out
+
+
+@dataclass
+class Hit:
+    """One primitive a clause asks for."""
+    primitive: str
+    phrase: str
+    params: dict = field(default_factory=dict)      # explicit values (override)
+    scale: dict = field(default_factory=dict)       # multiplicative factors ("weight" or a param)
+    mention: bool = True                            # False: only a number/comparative refined it
+
+
+@dataclass
+class Clause:
+    """One clause as read: its text, the terms it asks for, and what of it nothing explains."""
+    text: str                # original text
+    norm: str                # normalized text
+    hits: list[Hit] = field(default_factory=list)
+    intents: list[tuple[str, str]] = field(default_factory=list)    # ("flip"|"toss"|"fast", phrase)
+    numbers_unassigned: list[str] = field(default_factory=list)
+    filler: bool = False
+    not_understood: list[str] = field(default_factory=list)   # content words no pattern behind its terms explains
+    permits: bool = False    # "it's fine if it tilts": its constraints without a number are allowances
+
+
+def negated_before(norm: str, pos: int) -> bool:
+    return bool(NEG_RE.search(norm[:pos]))
+
+
+def negated_within(norm: str, pos: int, words: int = NEG_REACH_WORDS) -> bool:
+    """A negation at most ``words`` words before ``pos`` ("don't lift it higher than", "don't go to
+    the right side"): one that governs what stands at ``pos``."""
+    negs = list(NEG_RE.finditer(norm, 0, pos))
+    if not negs:
+        return False
+    gap = len(norm[negs[-1].end():pos].split())
+    # "don't go faster than 0.15 m/s or higher than 9 cm", "don't lift it above 10 cm or move it
+    # faster than 0.2 m/s": the negation governs each item of the "or"
+    if re.search(r"\bor\b(?:\s+\S+){0,4}\s*$", norm[negs[-1].end():pos]) and gap <= 3 * words:
+        return True
+    return gap <= words
+
+
+def content_words(norm: str) -> list[str]:
+    return [w for w in re.findall(r"[a-z][a-z']*", norm) if w not in STOPWORDS and len(w) > 1]

@@ -11,47 +11,22 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
 
 from prism.errors import InstructionError
-from prism.personalize.clauses import clause_texts, normalize as _normalize
-from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE,
-                                       DESCRIBED_RE, DIST_RE, EXPLAINED_ALWAYS,
-                                       FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE, HEIGHT_BOUNDS,
-                                       HEIGHT_CUE_RE, HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE,
-                                       MIN_SPEED_BEFORE_RE, MIN_TIME_BEFORE_RE, NEG_RE, NEG_REACH_WORDS, NEUTRAL_RE, NOT_LIFTED_M,
-                                       NOT_LIFT_RE, NOT_TOO_RE, PASSIVE_PERMIT_RE, PLACE_CUE_RE, PRAISE_BEFORE_RE, RX,
-                                       RX_MEANS, SLIDE_VERBS, SPEED_RE, STOPWORDS, TIME_RE, TOO_HIGH_RE, TOSS_VERBS,
-                                       UNSUPPORTED_RE, VERTICAL_AFTER_RE, VERTICAL_BOUND_RE, metres_per)
+from prism.personalize.clauses import (Clause, Hit, clause_texts, content_words, negated_before, negated_within,
+                                       normalize as _normalize)
+from prism.personalize.lexicon import (AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
+                                       EXPLAINED_ALWAYS, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
+                                       HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEUTRAL_RE,
+                                       NOT_LIFTED_M, NOT_LIFT_RE, NOT_TOO_RE, PASSIVE_PERMIT_RE, PRAISE_BEFORE_RE, RX,
+                                       RX_MEANS, SLIDE_VERBS, STOPWORDS, TOO_HIGH_RE, TOSS_VERBS, UNSUPPORTED_RE)
+from prism.personalize.numbers import about_release, assign_numbers, extract_numbers, is_bound_fragment
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, PRIMITIVES, REGIONS, WEIGHT_RANGE,
                                           RewardSpec, Term)
-from prism.tasks.state_api import CONTROL_HZ
 
 # ----------------------------------------------------------------------------------------------
 # text analysis
 # ----------------------------------------------------------------------------------------------
-
-
-@dataclass
-class Hit:
-    """One primitive a clause asks for."""
-    primitive: str
-    phrase: str
-    params: dict = field(default_factory=dict)      # explicit values (override)
-    scale: dict = field(default_factory=dict)       # multiplicative factors ("weight" or a param)
-    mention: bool = True                            # False: only a number/comparative refined it
-
-
-@dataclass
-class _Clause:
-    text: str                # original text
-    norm: str                # normalized text
-    hits: list[Hit] = field(default_factory=list)
-    intents: list[tuple[str, str]] = field(default_factory=list)    # ("flip"|"toss"|"fast", phrase)
-    numbers_unassigned: list[str] = field(default_factory=list)
-    filler: bool = False
-    not_understood: list[str] = field(default_factory=list)   # content words no pattern behind its terms explains
-    permits: bool = False    # "it's fine if it tilts": its constraints without a number are allowances
 
 
 # an avoid word names what it governs within this many words after it ("avoid hitting the cupboard")
@@ -68,36 +43,12 @@ def avoided(n: str, m_reg) -> bool:
     return bool(re.match(r"\W*(?:\w+\W+)?(?:be |is |are )?avoided\b", n[m_reg.end():]))
 
 
-def _about_release(n: str) -> bool:
-    """A clause about letting go and not about the arm's motion ("release it slower", "no faster
-    than 0.2 m/s when you let go"): its speed is the cube's when let go."""
-    return bool(RX["release"].search(n)) and not ARM_MOTION_RE.search(n)
-
-
 def _factor(base: float, clause: str) -> float:
     if RX["strong"].search(clause):
         return base ** 2
     if RX["mild"].search(clause):
         return base ** 0.5
     return base
-
-
-def _negated_before(norm: str, pos: int) -> bool:
-    return bool(NEG_RE.search(norm[:pos]))
-
-
-def _negated_within(norm: str, pos: int, words: int = NEG_REACH_WORDS) -> bool:
-    """A negation at most ``words`` words before ``pos`` ("don't lift it higher than", "don't go to
-    the right side"): one that governs what stands at ``pos``."""
-    negs = list(NEG_RE.finditer(norm, 0, pos))
-    if not negs:
-        return False
-    gap = len(norm[negs[-1].end():pos].split())
-    # "don't go faster than 0.15 m/s or higher than 9 cm", "don't lift it above 10 cm or move it
-    # faster than 0.2 m/s": the negation governs each item of the "or"
-    if re.search(r"\bor\b(?:\s+\S+){0,4}\s*$", norm[negs[-1].end():pos]) and gap <= 3 * words:
-        return True
-    return gap <= words
 
 
 def _lead_word(norm: str) -> str:
@@ -115,63 +66,13 @@ def _is_imperative(norm: str, verbs: tuple[str, ...]) -> bool:
                for v in verbs)
 
 
-def _content_words(norm: str) -> list[str]:
-    return [w for w in re.findall(r"[a-z][a-z']*", norm) if w not in STOPWORDS and len(w) > 1]
-
-
-def _extract_numbers(norm: str) -> tuple[dict[str, list[tuple[float, int, str]]], str]:
-    """Values with units in SI/degrees: {"speed"|"angle"|"dist"|"time": [(value, position, text)]}."""
-    out: dict[str, list[tuple[float, int, str]]] = {"speed": [], "angle": [], "dist": [], "time": []}
-    s = norm
-
-    def blank(m: re.Match) -> str:
-        return " " * (m.end() - m.start())
-
-    for m in SPEED_RE.finditer(s):
-        v, unit = float(m.group(1)), m.group(2)
-        out["speed"].append((v * metres_per(unit), m.start(), m.group(0)))
-    s = SPEED_RE.sub(blank, s)
-    for m in ANGLE_RE.finditer(s):
-        v, unit = float(m.group(1)), m.group(2)
-        out["angle"].append((math.degrees(v) if unit.startswith("rad") else v, m.start(), m.group(0)))
-    s = ANGLE_RE.sub(blank, s)
-    for m in TIME_RE.finditer(s):
-        v, unit = float(m.group(1)), m.group(2)
-        if "step" in unit:
-            v = v / CONTROL_HZ
-        elif unit.startswith(("ms", "milli")):
-            v = v / 1000.0
-        elif unit.startswith("min"):
-            v = v * 60.0
-        out["time"].append((v, m.start(), m.group(0)))
-    s = TIME_RE.sub(blank, s)
-    for m in DIST_RE.finditer(s):
-        v, unit = float(m.group(1)), m.group(2)
-        out["dist"].append((v * metres_per(unit), m.start(), m.group(0)))
-    s = DIST_RE.sub(blank, s)
-    return out, s
-
-
-# the words of a clause that is only a bound ("..., and slower than 5 cm/s", "or under 10 cm")
-_BOUND_ONLY_RE = re.compile(r"\b(?:slow\w*|fast\w*|quick\w*|low\w*|high\w*|under|below|above|over|at most|at least|"
-                            r"no more than|no less than|not more than|less than|more than|within|than|max(?:imum)?|"
-                            r"min(?:imum)?|or|and|but)\b|[,;]")
-
-
-def _is_bound_fragment(num_free: str) -> bool:
-    """Whether a clause, its numbers taken out (``num_free``), is a bare bound with nothing of its
-    own to bound: its numbers belong to what the clause before it was about."""
-    rest = _BOUND_ONLY_RE.sub(" ", FILLER_RE.sub("", num_free.strip()))
-    return num_free.strip() != "" and not _content_words(rest) and bool(_BOUND_ONLY_RE.search(num_free))
-
-
-def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause:
+def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> Clause:
     norm = _normalize(raw)
-    cl = _Clause(raw, norm)
-    nums, num_free = _extract_numbers(norm)
-    if prev_prims and any(nums.values()) and _is_bound_fragment(num_free):
+    cl = Clause(raw, norm)
+    nums, num_free = extract_numbers(norm)
+    if prev_prims and any(nums.values()) and is_bound_fragment(num_free):
         # "release it no more than 1 cm above the table and slower than 5 cm/s": the release's speed
-        _assign_numbers(cl, nums, prev_prims)
+        assign_numbers(cl, nums, prev_prims)
         return cl
     hits: dict[str, Hit] = {}
 
@@ -205,17 +106,17 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
 
     # -- flip / upright
     m_flip = RX["flip"].search(n)
-    if m_flip and not _negated_before(n, m_flip.start()) and _is_imperative(n, FLIP_VERBS):
+    if m_flip and not negated_before(n, m_flip.start()) and _is_imperative(n, FLIP_VERBS):
         cl.intents.append(("flip", raw))
     elif not gripper_ctx:
         m_up = RX["upright"].search(n)
         m_rot = RX["rotate"].search(n)
-        rot_of_cube = bool(m_rot) and _negated_before(n, m_rot.start()) and \
+        rot_of_cube = bool(m_rot) and negated_before(n, m_rot.start()) and \
             not RX["gripper"].search(n, m_rot.end(), m_rot.end() + 25)     # "without turning the gripper"
         if m_up or rot_of_cube or m_flip:   # m_flip: "without flipping it"
             hit("upright")
         if m_up and complaint and re.search(r"\b(?:tilt\w*|lean\w*|wobbl\w*|tip\w*)\b", n) \
-                and not _negated_before(n, m_up.start()):
+                and not negated_before(n, m_up.start()):
             hit("upright", scale={"max_tilt_deg": _factor(0.67, n_plain), "weight": _factor(1.5, n_plain)})
     tighter_tilt = bool(RX["upright"].search(n) and re.search(r"\btighter\b", n))
     if (RX["more_upright"].search(n) or tighter_tilt) and gripper_ctx:
@@ -227,7 +128,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
     m_toss = RX["toss"].search(n)
     # "great toss": praise, neither a request nor a complaint
     if m_toss and not PRAISE_BEFORE_RE.search(n[:m_toss.start()]):
-        if _negated_before(n, m_toss.start()):
+        if negated_before(n, m_toss.start()):
             hit("no_toss")
         elif _is_imperative(n, TOSS_VERBS) or re.search(r"\bby " + re.escape(m_toss.group(0)) + r"\b", n):
             cl.intents.append(("toss", raw))    # "toss it in", "get it into the cupboard by throwing it"
@@ -236,14 +137,14 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
     if RX["airborne"].search(n):
         hit("no_toss")
     m_cup = RX["cupboard"].search(n)
-    if m_cup and not RX["avoid"].search(n) and _negated_before(n, m_cup.start()) \
+    if m_cup and not RX["avoid"].search(n) and negated_before(n, m_cup.start()) \
             and re.search(r"\b(?:in|into|inside)\b", n):
         hit("no_toss")                          # "not into the cupboard"
 
     # -- drop / gentle
     m_drop = RX["drop"].search(n)
     if m_drop:
-        if _negated_before(n, m_drop.start()) or not _is_imperative(n, ("drop",)):
+        if negated_before(n, m_drop.start()) or not _is_imperative(n, ("drop",)):
             hit("gentle_release")
             hit("no_toss")
         else:
@@ -261,8 +162,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
             hit("speed_limit", scale={"max_speed_mps": _factor(1.5, n)}, mention=False)
     else:
         m_fast = RX["fast"].search(n)
-        fast_neg = bool(m_fast and _negated_before(n, m_fast.start()))
-        if _about_release(n) and (RX["slower"].search(n) or fast_neg or RX["slow"].search(n)):
+        fast_neg = bool(m_fast and negated_before(n, m_fast.start()))
+        if about_release(n) and (RX["slower"].search(n) or fast_neg or RX["slow"].search(n)):
             hit("gentle_release", scale={"weight": _factor(1.5, n), "release_speed_mps": _factor(0.67, n)}
                 if RX["slower"].search(n) else {})
         elif RX["slower"].search(n_complaint):
@@ -273,7 +174,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
             m_slow = RX["slow"].search(n)
             if feedback and DESCRIBED_RE.search(n[:m_slow.start()]):
                 pass                                        # "it went a bit slowly": what it did
-            elif _negated_before(n, m_slow.start()) and not re.search(r"\bno rush\b", n):
+            elif negated_before(n, m_slow.start()) and not re.search(r"\bno rush\b", n):
                 cl.intents.append(("fast", raw))          # "don't move slowly"
             else:
                 hit("speed_limit")
@@ -309,7 +210,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
     # "never bring the gripper within 10 cm of the cupboard": the same, negated
     if m_cup and DIST_RE.search(n[:m_cup.start()]) and (
             re.search(r"\b(?:away )?from (?:the )?$", n[:m_cup.start()]) or
-            re.search(r"\bwithin \S+ ?\w* of (?:the )?$", n[:m_cup.start()]) and _negated_before(n, m_cup.start())):
+            re.search(r"\bwithin \S+ ?\w* of (?:the )?$", n[:m_cup.start()]) and negated_before(n, m_cup.start())):
         hit("keep_out", params={"region": "cupboard"})
     m_side = RX["stay_side"].search(n)
     if m_side:
@@ -321,7 +222,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
             if not m_reg:
                 continue
             avoid = avoided(n, m_reg)
-            if avoid or (neg and RX["near"].search(n) and _negated_before(n, m_reg.start())):
+            if avoid or (neg and RX["near"].search(n) and negated_before(n, m_reg.start())):
                 if region == "cupboard" and m_toss and not avoid:
                     continue
                 # "stay further from the cupboard", "it got too close to it": a wider berth
@@ -331,7 +232,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
     # -- height
     m_leave = LEAVE_TABLE_RE.search(n)
     if NOT_LIFT_RE.search(n) or _is_imperative(n, SLIDE_VERBS) or \
-            (m_leave and _negated_within(n, m_leave.start())):
+            (m_leave and negated_within(n, m_leave.start())):
         # "without lifting it", "don't raise the cube", "slide it to the mark": it stays on the table
         hit("height_max", params={"max_height_m": NOT_LIFTED_M})
     # "it drops the cube from too high": the height it is let go from, not how high it is carried
@@ -369,7 +270,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
     lead = FILLER_RE.sub("", n)
     for kind, rx in UNSUPPORTED_RE.items():
         m_un = rx.search(lead if kind in ("shake", "tilt") else n)
-        if not m_un or kind not in ("tilt", "hold_on") and _negated_before(n, n.find(m_un.group(0))):
+        if not m_un or kind not in ("tilt", "hold_on") and negated_before(n, n.find(m_un.group(0))):
             continue                            # ("tilt" is a lead verb: "don't tilt it" never matches)
         # feedback says what happened ("it ends up next to the pad"), not a new request
         if feedback:
@@ -392,18 +293,18 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> _Clause
 
     # -- numbers
     cl.hits = list(hits.values())
-    _assign_numbers(cl, nums, [h.primitive for h in cl.hits] or prev_prims)
+    assign_numbers(cl, nums, [h.primitive for h in cl.hits] or prev_prims)
 
     if not cl.hits and not cl.intents and not cl.numbers_unassigned:
-        cl.filler = not _content_words(NEUTRAL_RE.sub(" ", n))    # "away from the robot": only scene words
+        cl.filler = not content_words(NEUTRAL_RE.sub(" ", n))    # "away from the robot": only scene words
     m_permit = RX["permit"].search(n)
     passive = m_permit and PASSIVE_PERMIT_RE.match(n, m_permit.start())
-    cl.permits = bool(m_permit) and not (passive and _negated_within(n, m_permit.start()))
+    cl.permits = bool(m_permit) and not (passive and negated_within(n, m_permit.start()))
     cl.not_understood = _unexplained_words(cl)
     return cl
 
 
-def _unexplained_words(cl: _Clause) -> list[str]:
+def _unexplained_words(cl: Clause) -> list[str]:
     """The content words of a clause that no pattern behind its terms explains (*"scoot"*, *"from
     high up"* in a placement): reported, so that nothing a person asked for is dropped unsaid."""
     n = cl.norm
@@ -419,130 +320,6 @@ def _unexplained_words(cl: _Clause) -> list[str]:
         if not covered[m.start()] and w not in STOPWORDS and len(w) > 1 and w not in out:
             out.append(w)
     return out
-
-
-def _height_cue_nearest(prefix: str) -> bool:
-    """Whether the words just before a distance are about height: of the height words (*lift*,
-    *raise*, *high*) and the placement words (the pad, *within*, *tolerance*) before it, the last
-    one is a height word."""
-    h = [m.end() for m in HEIGHT_CUE_RE.finditer(prefix)]
-    p = [m.end() for m in RX["target"].finditer(prefix)] + [m.end() for m in PLACE_CUE_RE.finditer(prefix)]
-    return bool(h) and (not p or max(h) > max(p))
-
-
-def _height_bound(n: str, pos: int) -> str | None:
-    """Which way the height number at ``pos`` bounds ("max" | "min" | None): the bound phrase that
-    ends last before it decides (the longer one on a tie: "no lower than" over "lower than"), turned
-    round by a negation a few words before it where the phrase allows ("don't lift it higher than")."""
-    best = None
-    for rx, direction, flips in HEIGHT_BOUNDS:
-        for m in rx.finditer(n, max(0, pos - 30), pos):
-            if best is None or (m.end(), -m.start()) > best[0]:
-                best = ((m.end(), -m.start()), direction, flips, m.start())
-    if best is None:
-        return None
-    _, direction, flips, start = best
-    if flips and _negated_within(n, start):
-        return "min" if direction == "max" else "max"
-    return direction
-
-
-def _assign_numbers(cl: _Clause, nums: dict, prims: list[str]) -> None:
-    """Attach parsed numbers to the clause's primitives (``prims``: this clause's or the previous)."""
-    n = cl.norm
-
-    def get(prim: str, region: str | None = None) -> Hit:
-        for h in cl.hits:
-            if h.primitive == prim and (region is None or h.params.get("region") == region):
-                return h
-        h = Hit(prim, cl.text, mention=False)
-        if region is not None:
-            h.params["region"] = region
-        cl.hits.append(h)
-        return h
-
-    asked = {kind for kind, _ in cl.intents}
-    for v, _pos, txt in nums["angle"]:
-        # an angle bounds the gripper's tilt or the cube's ("keep it within 10 degrees"), the one
-        # angle an intent bounds; "rotated 90 degrees" is about neither
-        if asked & {"tilt", "gripper_other"}:
-            continue                            # the angle of a request reported as unsupported
-        if "gripper_down" in prims:
-            get("gripper_down").params["max_angle_deg"] = v
-        elif "upright" in prims or not RX["rotate"].search(n):
-            get("upright").params["max_tilt_deg"] = v
-        else:
-            cl.numbers_unassigned.append(txt.strip())
-    for v, pos, _txt in nums["speed"]:
-        if MIN_SPEED_BEFORE_RE.search(n[max(0, pos - 25):pos]) and not _negated_within(n, pos, NEG_REACH_WORDS + 2):
-            cl.intents.append(("min_speed", cl.text))       # "at a speed of at least 0.5 m/s"
-            continue
-        # a speed about letting go ("release it slower, under 0.05 m/s") is the cube's speed then
-        about_release = "gentle_release" in prims and (
-            "speed_limit" not in prims or re.search(r"\b(?:releas\w*|drop\w*|let go|land\w*|put|place|set)\b", n))
-        if about_release or _about_release(n):
-            get("gentle_release").params["release_speed_mps"] = v
-        elif "no_toss" in prims and "speed_limit" not in prims and not RX["slow"].search(n):
-            get("no_toss").params["max_free_speed_mps"] = v
-        else:
-            get("speed_limit").params["max_speed_mps"] = v
-    for v, pos, _txt in nums["time"]:
-        if MIN_TIME_BEFORE_RE.search(n[max(0, pos - 25):pos]) and not _negated_within(n, pos, NEG_REACH_WORDS + 2):
-            cl.intents.append(("min_time", cl.text))        # "take at least 10 seconds"
-            continue
-        get("time").params["deadline_s"] = v
-    for v, pos, txt in nums["dist"]:
-        before = n[max(0, pos - 30):pos]
-        after = n[pos + len(txt):pos + len(txt) + 25]
-        bound = _height_bound(n, pos)
-        to_something = bool(re.match(r"\W*(?:from|of|away|off|to the (?:left|right))\b", after))   # "2 cm from the mark"
-        # "don't let go of it from higher than 3 cm", "releasing it at most 2 cm above the table",
-        # "releasing it no higher than 1 cm": the height it is let go from, not how high it may be carried
-        # (the same for a clause of its own after one about letting go: "it drops it from 5 cm, keep it under 1 cm")
-        release_clause = RX["release"].search(n) or RX["drop"].search(n) or \
-            not cl.hits and "gentle_release" in prims
-        if release_clause and (
-                re.search(r"\bfrom\b", before) or re.search(r"^\W*(?:above|over|off) the (?:table|surface)\b", after)
-                or bound == "max" and not to_something and not RX["move"].search(n)):
-            get("gentle_release").params["drop_height_m"] = v
-            continue
-        if any(p == "keep_out" for p in prims):
-            for h in [h for h in cl.hits if h.primitive == "keep_out"] or [get("keep_out", "cupboard")]:
-                if h.params.get("region", "cupboard") == "cupboard":
-                    h.params["radius_m"] = v
-                else:
-                    h.params["boundary_m"] = v
-            continue
-        height_ctx = bool(RX["height"].search(n)) and not RX["target"].search(n) \
-            or any(p in prims for p in ("height_min", "height_max")) \
-            or _height_cue_nearest(n[:pos]) \
-            or bool(VERTICAL_AFTER_RE.match(after)) \
-            or bool(VERTICAL_BOUND_RE.search(before)) and not to_something
-        # (the last two: "8 cm above the table", "at least 10 cm up", "the cube never going over 9 cm")
-        if height_ctx:
-            is_max = bound == "max"
-            is_min = bound == "min" or bound is None and bool(re.search(r"\b(?:lift\w*|rais\w*|clearance)\b", n))
-            if is_max or ("height_max" in prims and not is_min):
-                get("height_max").params["max_height_m"] = v
-                continue
-            # a height stated with no bound ("carry it 5 cm above the table") is one to reach
-            if is_min or "height_min" in prims or bound is None:
-                get("height_min").params["min_height_m"] = v
-                continue
-        if "place" in prims or RX["target"].search(n):
-            qualified = re.search(r"\b(?:within|inside|less than|under|at most|no more than|no further than|"
-                                  r"tolerance|accuracy|precision|error of|to)\W*$", before) or \
-                re.search(r"^\W*(?:tolerance|accuracy|precision|or (?:less|closer|better))\b", after) or \
-                re.search(r"\b(?:at most|at the most|or less|or closer|max(?:imum)?)\W*$", n[pos + len(txt):])
-            complaint = re.search(r"^\s*(?:off|away|short|from|wide|too far|to the (?:left|right)|out)\b", after) \
-                or RX["more_precise"].search(n)
-            if complaint and not qualified:     # "it stops 5 cm off the mark": be more precise
-                sc = get("place").scale
-                sc["tolerance_m"] = min(sc.get("tolerance_m", 1.0), 0.67)
-            else:
-                get("place").params["tolerance_m"] = v
-            continue
-        cl.numbers_unassigned.append(txt.strip())
 
 
 # ----------------------------------------------------------------------------------------------
@@ -561,9 +338,9 @@ _INTENT_TEXT = {"flip": "turning the cube over", "toss": "tossing the cube", "fa
                 "min_time": "taking at least some time (a time can only be a deadline)"}
 
 
-def _analyse_text(text: str, feedback: bool = False) -> list[_Clause]:
+def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
     """The clauses of an instruction, or of a sentence of feedback (``feedback``)."""
-    clauses: list[_Clause] = []
+    clauses: list[Clause] = []
     prev: list[str] = []
     for raw in clause_texts(text):
         cl = _analyse(raw, prev, feedback)
@@ -628,7 +405,7 @@ def _hit_key(h: Hit) -> str:
     return f"keep_out_{h.params.get('region', 'cupboard')}" if h.primitive == "keep_out" else h.primitive
 
 
-def _merged_hits(clauses: list[_Clause]) -> list[tuple[Hit, bool]]:
+def _merged_hits(clauses: list[Clause]) -> list[tuple[Hit, bool]]:
     """One hit per term over all clauses (later numbers win; of repeated comparatives the strongest
     counts once), each with ``solo``: some clause mentioned it as its only primitive."""
     merged: dict[str, Hit] = {}
@@ -652,7 +429,7 @@ def _merged_hits(clauses: list[_Clause]) -> list[tuple[Hit, bool]]:
     return [(h, solo[k]) for k, h in merged.items()]
 
 
-def _allowance(cl: _Clause, h: Hit) -> bool:
+def _allowance(cl: Clause, h: Hit) -> bool:
     """A constraint a clause only permits ("it's fine if it tilts", "the cube may lean"): no term.
     With a number it bounds what is allowed ("it may tilt up to 40 degrees") and stays a term."""
     return cl.permits and PRIMITIVES[h.primitive].kind == "constraint" and not [k for k in h.params if k != "region"]
@@ -704,7 +481,7 @@ def parse_instruction(text: str) -> RewardSpec:
     return spec
 
 
-def _clause_unmapped(cl: _Clause, explained: bool = False) -> list[str]:
+def _clause_unmapped(cl: Clause, explained: bool = False) -> list[str]:
     """What of a clause nothing reads; ``explained``: a clause another reading explains (the goal's),
     whose unread numbers, requests and words are still reported."""
     out = []
@@ -721,7 +498,7 @@ def _clause_unmapped(cl: _Clause, explained: bool = False) -> list[str]:
     return out
 
 
-def _words_not_understood(cl: _Clause) -> str:
+def _words_not_understood(cl: Clause) -> str:
     return f"{cl.text} (no meaning found for {', '.join(repr(w) for w in cl.not_understood)})"
 
 
@@ -782,8 +559,6 @@ def apply_feedback(spec: RewardSpec, feedback: str) -> tuple[RewardSpec, list[st
 
 # public names for the intent compiler
 normalize = _normalize
-negated_before = _negated_before
-negated_within = _negated_within
 analyse_text = _analyse_text
 is_imperative = _is_imperative
 clause_unmapped = _clause_unmapped

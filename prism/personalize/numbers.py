@@ -1,0 +1,190 @@
+"""Which term a number belongs to: numbers with units read from a clause (speeds, angles, times,
+distances, in SI units and degrees), and each attached to the term the words around it name (a
+height's bound and its direction, a release's drop height, a keep-out's radius, a pad's tolerance).
+"""
+from __future__ import annotations
+
+import math
+import re
+
+from prism.personalize.clauses import Clause, Hit, content_words, negated_within
+from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, DIST_RE, FILLER_RE, HEIGHT_BOUNDS, HEIGHT_CUE_RE,
+                                       MIN_SPEED_BEFORE_RE, MIN_TIME_BEFORE_RE, NEG_REACH_WORDS, PLACE_CUE_RE, RX,
+                                       SPEED_RE, TIME_RE, VERTICAL_AFTER_RE, VERTICAL_BOUND_RE, metres_per)
+from prism.tasks.state_api import CONTROL_HZ
+
+
+def about_release(n: str) -> bool:
+    """A clause about letting go and not about the arm's motion ("release it slower", "no faster
+    than 0.2 m/s when you let go"): its speed is the cube's when let go."""
+    return bool(RX["release"].search(n)) and not ARM_MOTION_RE.search(n)
+
+
+def extract_numbers(norm: str) -> tuple[dict[str, list[tuple[float, int, str]]], str]:
+    """Values with units in SI/degrees: {"speed"|"angle"|"dist"|"time": [(value, position, text)]}."""
+    out: dict[str, list[tuple[float, int, str]]] = {"speed": [], "angle": [], "dist": [], "time": []}
+    s = norm
+
+    def blank(m: re.Match) -> str:
+        return " " * (m.end() - m.start())
+
+    for m in SPEED_RE.finditer(s):
+        v, unit = float(m.group(1)), m.group(2)
+        out["speed"].append((v * metres_per(unit), m.start(), m.group(0)))
+    s = SPEED_RE.sub(blank, s)
+    for m in ANGLE_RE.finditer(s):
+        v, unit = float(m.group(1)), m.group(2)
+        out["angle"].append((math.degrees(v) if unit.startswith("rad") else v, m.start(), m.group(0)))
+    s = ANGLE_RE.sub(blank, s)
+    for m in TIME_RE.finditer(s):
+        v, unit = float(m.group(1)), m.group(2)
+        if "step" in unit:
+            v = v / CONTROL_HZ
+        elif unit.startswith(("ms", "milli")):
+            v = v / 1000.0
+        elif unit.startswith("min"):
+            v = v * 60.0
+        out["time"].append((v, m.start(), m.group(0)))
+    s = TIME_RE.sub(blank, s)
+    for m in DIST_RE.finditer(s):
+        v, unit = float(m.group(1)), m.group(2)
+        out["dist"].append((v * metres_per(unit), m.start(), m.group(0)))
+    s = DIST_RE.sub(blank, s)
+    return out, s
+
+
+# the words of a clause that is only a bound ("..., and slower than 5 cm/s", "or under 10 cm")
+_BOUND_ONLY_RE = re.compile(r"\b(?:slow\w*|fast\w*|quick\w*|low\w*|high\w*|under|below|above|over|at most|at least|"
+                            r"no more than|no less than|not more than|less than|more than|within|than|max(?:imum)?|"
+                            r"min(?:imum)?|or|and|but)\b|[,;]")
+
+
+def is_bound_fragment(num_free: str) -> bool:
+    """Whether a clause, its numbers taken out (``num_free``), is a bare bound with nothing of its
+    own to bound: its numbers belong to what the clause before it was about."""
+    rest = _BOUND_ONLY_RE.sub(" ", FILLER_RE.sub("", num_free.strip()))
+    return num_free.strip() != "" and not content_words(rest) and bool(_BOUND_ONLY_RE.search(num_free))
+
+
+def _height_cue_nearest(prefix: str) -> bool:
+    """Whether the words just before a distance are about height: of the height words (*lift*,
+    *raise*, *high*) and the placement words (the pad, *within*, *tolerance*) before it, the last
+    one is a height word."""
+    h = [m.end() for m in HEIGHT_CUE_RE.finditer(prefix)]
+    p = [m.end() for m in RX["target"].finditer(prefix)] + [m.end() for m in PLACE_CUE_RE.finditer(prefix)]
+    return bool(h) and (not p or max(h) > max(p))
+
+
+def _height_bound(n: str, pos: int) -> str | None:
+    """Which way the height number at ``pos`` bounds ("max" | "min" | None): the bound phrase that
+    ends last before it decides (the longer one on a tie: "no lower than" over "lower than"), turned
+    round by a negation a few words before it where the phrase allows ("don't lift it higher than")."""
+    best = None
+    for rx, direction, flips in HEIGHT_BOUNDS:
+        for m in rx.finditer(n, max(0, pos - 30), pos):
+            if best is None or (m.end(), -m.start()) > best[0]:
+                best = ((m.end(), -m.start()), direction, flips, m.start())
+    if best is None:
+        return None
+    _, direction, flips, start = best
+    if flips and negated_within(n, start):
+        return "min" if direction == "max" else "max"
+    return direction
+
+
+def assign_numbers(cl: Clause, nums: dict, prims: list[str]) -> None:
+    """Attach parsed numbers to the clause's primitives (``prims``: this clause's or the previous)."""
+    n = cl.norm
+
+    def get(prim: str, region: str | None = None) -> Hit:
+        for h in cl.hits:
+            if h.primitive == prim and (region is None or h.params.get("region") == region):
+                return h
+        h = Hit(prim, cl.text, mention=False)
+        if region is not None:
+            h.params["region"] = region
+        cl.hits.append(h)
+        return h
+
+    asked = {kind for kind, _ in cl.intents}
+    for v, _pos, txt in nums["angle"]:
+        # an angle bounds the gripper's tilt or the cube's ("keep it within 10 degrees"), the one
+        # angle an intent bounds; "rotated 90 degrees" is about neither
+        if asked & {"tilt", "gripper_other"}:
+            continue                            # the angle of a request reported as unsupported
+        if "gripper_down" in prims:
+            get("gripper_down").params["max_angle_deg"] = v
+        elif "upright" in prims or not RX["rotate"].search(n):
+            get("upright").params["max_tilt_deg"] = v
+        else:
+            cl.numbers_unassigned.append(txt.strip())
+    for v, pos, _txt in nums["speed"]:
+        if MIN_SPEED_BEFORE_RE.search(n[max(0, pos - 25):pos]) and not negated_within(n, pos, NEG_REACH_WORDS + 2):
+            cl.intents.append(("min_speed", cl.text))       # "at a speed of at least 0.5 m/s"
+            continue
+        # a speed about letting go ("release it slower, under 0.05 m/s") is the cube's speed then
+        of_release = "gentle_release" in prims and (
+            "speed_limit" not in prims or re.search(r"\b(?:releas\w*|drop\w*|let go|land\w*|put|place|set)\b", n))
+        if of_release or about_release(n):
+            get("gentle_release").params["release_speed_mps"] = v
+        elif "no_toss" in prims and "speed_limit" not in prims and not RX["slow"].search(n):
+            get("no_toss").params["max_free_speed_mps"] = v
+        else:
+            get("speed_limit").params["max_speed_mps"] = v
+    for v, pos, _txt in nums["time"]:
+        if MIN_TIME_BEFORE_RE.search(n[max(0, pos - 25):pos]) and not negated_within(n, pos, NEG_REACH_WORDS + 2):
+            cl.intents.append(("min_time", cl.text))        # "take at least 10 seconds"
+            continue
+        get("time").params["deadline_s"] = v
+    for v, pos, txt in nums["dist"]:
+        before = n[max(0, pos - 30):pos]
+        after = n[pos + len(txt):pos + len(txt) + 25]
+        bound = _height_bound(n, pos)
+        to_something = bool(re.match(r"\W*(?:from|of|away|off|to the (?:left|right))\b", after))   # "2 cm from the mark"
+        # "don't let go of it from higher than 3 cm", "releasing it at most 2 cm above the table",
+        # "releasing it no higher than 1 cm": the height it is let go from, not how high it may be carried
+        # (the same for a clause of its own after one about letting go: "it drops it from 5 cm, keep it under 1 cm")
+        release_clause = RX["release"].search(n) or RX["drop"].search(n) or \
+            not cl.hits and "gentle_release" in prims
+        if release_clause and (
+                re.search(r"\bfrom\b", before) or re.search(r"^\W*(?:above|over|off) the (?:table|surface)\b", after)
+                or bound == "max" and not to_something and not RX["move"].search(n)):
+            get("gentle_release").params["drop_height_m"] = v
+            continue
+        if any(p == "keep_out" for p in prims):
+            for h in [h for h in cl.hits if h.primitive == "keep_out"] or [get("keep_out", "cupboard")]:
+                if h.params.get("region", "cupboard") == "cupboard":
+                    h.params["radius_m"] = v
+                else:
+                    h.params["boundary_m"] = v
+            continue
+        height_ctx = bool(RX["height"].search(n)) and not RX["target"].search(n) \
+            or any(p in prims for p in ("height_min", "height_max")) \
+            or _height_cue_nearest(n[:pos]) \
+            or bool(VERTICAL_AFTER_RE.match(after)) \
+            or bool(VERTICAL_BOUND_RE.search(before)) and not to_something
+        # (the last two: "8 cm above the table", "at least 10 cm up", "the cube never going over 9 cm")
+        if height_ctx:
+            is_max = bound == "max"
+            is_min = bound == "min" or bound is None and bool(re.search(r"\b(?:lift\w*|rais\w*|clearance)\b", n))
+            if is_max or ("height_max" in prims and not is_min):
+                get("height_max").params["max_height_m"] = v
+                continue
+            # a height stated with no bound ("carry it 5 cm above the table") is one to reach
+            if is_min or "height_min" in prims or bound is None:
+                get("height_min").params["min_height_m"] = v
+                continue
+        if "place" in prims or RX["target"].search(n):
+            qualified = re.search(r"\b(?:within|inside|less than|under|at most|no more than|no further than|"
+                                  r"tolerance|accuracy|precision|error of|to)\W*$", before) or \
+                re.search(r"^\W*(?:tolerance|accuracy|precision|or (?:less|closer|better))\b", after) or \
+                re.search(r"\b(?:at most|at the most|or less|or closer|max(?:imum)?)\W*$", n[pos + len(txt):])
+            complaint = re.search(r"^\s*(?:off|away|short|from|wide|too far|to the (?:left|right)|out)\b", after) \
+                or RX["more_precise"].search(n)
+            if complaint and not qualified:     # "it stops 5 cm off the mark": be more precise
+                sc = get("place").scale
+                sc["tolerance_m"] = min(sc.get("tolerance_m", 1.0), 0.67)
+            else:
+                get("place").params["tolerance_m"] = v
+            continue
+        cl.numbers_unassigned.append(txt.strip())
