@@ -426,7 +426,7 @@ def test_the_height_it_is_let_go_from_and_its_speed_then_belong_to_a_gentle_rele
     i = compile_instruction("Place the cube on the mark and put it down gently")
     i, edits, _ = edit_intent(i, "don't let go of it from above 3 cm")
     assert i.get("gentle_release").max_drop_height_m == pytest.approx(0.03) and i.get("max_height") is None
-    assert [(e.change, e.item) for e in edits] == [("set", "gentle_release.max_drop_height_m")]
+    assert [(e.change, e.item) for e in edits] == [("relaxed", "gentle_release.max_drop_height_m")]      # 2 -> 3 cm
     i, edits, _ = edit_intent(i, "release it slower, under 0.05 m/s")
     assert i.get("gentle_release").max_release_speed_mps == pytest.approx(0.05) and i.get("speed_limit") is None
     i, edits, _ = edit_intent(i, "move slower, at most 0.3 m/s")         # the arm's speed

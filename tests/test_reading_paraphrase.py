@@ -142,3 +142,74 @@ def test_feedback_corrections_permissions_and_descriptions(base, sentence, expec
     assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
     if after is not None:
         assert new.get(item).threshold == pytest.approx(after), (sentence, new.get(item))
+
+
+@pytest.mark.parametrize("text,goal,constraints", [
+    ("pad, tol 2cm, v<0.3 m/s, tilt<10deg", "place_on_pad",
+     {"speed_limit": 0.3, "upright": 10.0}),
+    ("goal: left half; max height: 12 cm; deadline: 6 s", "left", {"max_height": 0.12, "deadline": 6.0}),
+    ("toss -> cupboard, dl 4 s", "toss_into_cupboard", {"deadline": 4.0}),
+    ("back half; lift ≥ 8 cm; ht ≤ 20 cm", "back", {"min_carry_height": 0.08, "max_height": 0.2}),
+    ("front half | EE down ≤10° | ht ≤ 15 cm | dl 20 s", "front",
+     {"gripper_down": 10.0, "max_height": 0.15, "deadline": 20.0}),
+    ("near half; carry ht min 3 in; no cupboard", "front", {"min_carry_height": 0.0762, "keep_out_cupboard": 0.15}),
+    ("place L half, vel ≤ 0.5 mph", "left", {"speed_limit": 0.5 * 0.44704}),
+    ("1) pick cube\n2) place on far half\n3) keep under 10 cm", "back", {"max_height": 0.1}),
+    ("goal=place_in_region region=front; max_height_m=0.08", "front", {"max_height": 0.08}),
+    ("pad; release from ≤ 5 mm, release vel ≤ 0.03 m/s", "place_on_pad", {"gentle_release": 0.03}),
+    ("toss into cupboard; carry ≥ 15 cm before release", "toss_into_cupboard", {"min_carry_height": 0.15}),
+])
+def test_a_terse_spec_reads_like_the_sentence_it_stands_for(text, goal, constraints):
+    got_goal, got = read(text)
+    assert got_goal == goal, (text, got_goal)
+    assert set(got) == set(constraints), (text, got)
+    for name, value in constraints.items():
+        assert got[name] == pytest.approx(value, rel=1e-3), (text, name, got)
+    assert not compile_instruction(text).unmapped, text
+
+
+def test_spec_shorthand_keeps_its_units_apart():
+    assert read("pad ±1 in, EE down")[1] == {"gripper_down": 20.0}
+    assert compile_instruction("pad ±1 in, EE down").goal.tolerance_m == pytest.approx(0.0254)
+    # an acceleration is no speed, nor a height: reported
+    intent = compile_instruction("toss into cupboard, accel < 2 m/s^2")
+    assert not [c for c in intent.constraints if c.kind != "no_toss"] and intent.unmapped
+    # "for 3 s" is how long, not a deadline; holding above the pad is no placement
+    intent = compile_instruction("hold cube 20 cm above pad for 3 s")
+    assert intent.get("deadline") is None and intent.unmapped
+
+
+D = "Place the cube on the pad within 2 cm, lifting it at least 12 cm on the way"
+E = "Put the cube on the right half of the table within 8 seconds, staying out of the cupboard"
+F = "Place the cube on the marked spot gently, never faster than 0.3 m/s"
+
+
+@pytest.mark.parametrize("base,sentence,expected,item,after", [
+    (D, "Still not lifting it high enough", {("tightened", "min_carry_height")}, None, None),
+    (D, "Forget about how high it lifts it", {("removed", "min_carry_height")}, None, None),
+    (D, "It should land within half an inch of the pad centre", {("tightened", "goal")}, None, None),
+    (D, "Within three centimetres is close enough for me", {("relaxed", "goal")}, None, None),
+    (D, "You don't need to worry about the cupboard", set(), None, None),
+    (D, "it shouldn't be so sloppy about where it lands, ten millimetres at most", {("tightened", "goal")},
+     None, None),
+    (E, "Maybe it can get a bit closer to the cupboard, ten centimetres is fine",
+     {("relaxed", "keep_out_cupboard")}, "keep_out_cupboard", 0.10),
+    (E, "Don't worry about the cupboard any more", {("removed", "keep_out_cupboard")}, None, None),
+    (E, "Give it a couple more seconds, it's rushing", {("relaxed", "deadline")}, "deadline", 10.0),
+    (E, "It's hurrying way too much; a full minute would be fine", {("relaxed", "deadline")}, "deadline", 60.0),
+    (E, "It shouldn't be so slow, finish a couple of seconds sooner", {("tightened", "deadline")}, "deadline", 6.0),
+    (E, "Actually, I'd rather have it on the left half", {("set", "goal")}, None, None),
+    (E, "Put it in the cupboard instead, so forget the stay-out rule",
+     {("set", "goal"), ("removed", "keep_out_cupboard")}, None, None),
+    (E, "Don't worry about the time limit, but keep it below twenty centimetres",
+     {("removed", "deadline"), ("added", "max_height")}, None, None),
+    (F, "It's still dropping the cube onto the spot", {("tightened", "gentle_release")}, None, None),
+    (F, "You can just drop it, I don't care how it lands", {("removed", "gentle_release")}, None, None),
+    (F, "Forget the gentle release and the speed limit, I just want it on the spot",
+     {("removed", "gentle_release"), ("removed", "speed_limit")}, None, None),
+])
+def test_feedback_in_the_words_people_use_while_watching(base, sentence, expected, item, after):
+    new, edits, _ = edit_intent(compile_instruction(base), sentence, 1)
+    assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
+    if after is not None:
+        assert new.get(item).threshold == pytest.approx(after), (sentence, new.get(item))

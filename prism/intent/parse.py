@@ -36,7 +36,7 @@ GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked sp
               "place it on a half of the table (e.g. 'put the cube down on the left half of the table')")
 
 # "on the left half", "to the table's back side", "into the left-hand part", "to the back of the table"
-_REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by|along|meant)\s+the\s+"
+_REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by|along|meant)\s+(?:the\s+)?"
                         r"(?:(?:robot|table)(?:'?s)?\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?"
                         r"(?:\s*(?:half|side|part|end|portion|area|edge|region|zone|section)\b|\s+of\s+the\s+table\b)"
@@ -48,6 +48,9 @@ _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by
                         # "move the cube to the front", "towards the back": the front or back half
                         r"|\b(?:to|towards?|onto)\s+the\s+(front|back|rear)\b(?!\s*(?:of\b|-|hand\b|side\b|half\b|"
                         r"part\b|portion\b|end\b|edge\b|area\b|corner\b))"
+                        # "left half; ...", "far half, slowly": a half named on its own, at the clause's start
+                        r"|^\W*(?:(?:place|put|move|set|leave|drop|bring|get|take)(?:\s+(?:it|the\s+cube|cube))?\s+)?"
+                        r"(left|right|front|back|far|near|rear)(?:[- ]hand)?\s+(?:half|side)\b(?!\s+of\s+the\s+(?:pad|target|mark\w*|spot))"
                         # "the half of the table nearest the robot" (front), "... farthest from it" (back)
                         r"|\b(?:on|onto|in|into|to|at|over|toward|towards)\s+the\s+(?:half|side|part|end)\s+(?:of\s+the\s+table\s+)?"
                         r"(?:(nearest|closest|nearer|closer)(?:\s+to)?|(farthest|furthest|further|farther)\s+from|"
@@ -99,9 +102,10 @@ def _goal_region(norm: str):
 
 
 def _region_name(m) -> str:
-    word = m.group(1) or m.group(2) or m.group(3)     # "<side> half", a bare "on the left", "to the front"
+    # "<side> half", a bare "on the left", "to the front", "<side> half" opening a clause
+    word = m.group(1) or m.group(2) or m.group(3) or m.group(4)
     if word is None:                                   # the half near the robot, or away from it
-        return "front" if m.group(4) else "back"
+        return "front" if m.group(5) else "back"
     return _REGION_ALIASES.get(word, word)
 
 
@@ -127,8 +131,9 @@ def _goal_from_text(clauses, text: str):
         avoided_regions = {h.params.get("region") for cl in clauses for h in cl.hits if h.primitive == "keep_out"}
         if m and _region_name(m) not in avoided_regions and not L.negated_within(norm, m.start()):
             region = _region_name(m)
-    place = [h.phrase for cl in clauses if id(cl) not in into_cupboard for h in cl.hits
-             if h.mention and h.primitive == "place" and not _is_contrast(h.phrase)]
+    # ("toss it; carry it high before release": letting go is part of a toss, no placement)
+    place = [h.phrase for cl in clauses if id(cl) not in into_cupboard and not (toss and _only_lets_go(cl.norm))
+             for h in cl.hits if h.mention and h.primitive == "place" and not _is_contrast(h.phrase)]
     problems = []
     if toss and (place or region):
         problems.append(f"'{toss[0]}' asks to toss the cube, but '{(place or region_clauses or [region])[0]}' "
@@ -154,6 +159,12 @@ def _build(cls, phrase: str, **values):
         raise InstructionError(f"{phrase.strip()!r} reads as {cls.__name__} {field}={err.get('input')!r}, "
                                f"which is out of range ({err.get('msg', 'invalid')}); say the number differently "
                                "or in other units") from None
+
+
+def _only_lets_go(norm: str) -> bool:
+    """A clause whose only placement word is letting go (no pad, no *put down*, no table)."""
+    return bool(L.RX["release"].search(norm)) and not (L.RX["target"].search(norm) or L.RX["put_down"].search(norm)
+                                                       or L.RX["on_table"].search(norm))
 
 
 def _constraints_from_spec(spec, goal) -> tuple[list, list[str], list[str]]:
@@ -238,12 +249,14 @@ def _dedupe(constraints: list) -> list:
 
 
 # ---------------------------------------------------------------------------------- feedback edits
+# a clause that is only a noun phrase ("..., and the speed limit"): an item of the list before it
+_LIST_ITEM_RE = re.compile(r"^\W*(?:the|its|your|that|this)\b")
 # a sentence that changes the goal says so: "actually, toss it in instead", "I meant the right half"
 _GOAL_SWITCH_RE = re.compile(r"\b(?:instead|actually|rather|change of plan|on second thought|scratch that|new plan|"
                              r"i meant|i wanted|i asked for|i said|make it)\b")
 _GOAL_VERBS = ("place", "put", "set", "lay", "leave", "move", "get", "take", "bring", "drop", "toss", "throw", "fling",
                "lob", "chuck", "hurl", "pop", "stash", "park", "deliver", "go", "just")
-_STATED_RE = re.compile(r"\bi (?:meant|wanted|asked for|said)\b")
+_STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rather|would like)|'d (?:rather|like))\b")
 
 
 def _goal_label(goal) -> str:
@@ -287,26 +300,30 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         edits.append(IntentEdit(sentence=sentence.strip(), change="set", item="goal", before=_goal_label(intent.goal),
                                 after=_goal_label(goal), iteration=iteration))
         new.goal = goal
-        if isinstance(goal, TossIntoCupboard):      # a toss lets the cube fly: what forbade it goes
-            for c in [c for c in new.constraints if c.kind in ("no_toss", "gentle_release")]:
+        if isinstance(goal, TossIntoCupboard):      # a toss lets the cube fly into the cupboard: what forbade it goes
+            for c in [c for c in new.constraints if c.kind in ("no_toss", "gentle_release") or c.name == "keep_out_cupboard"]:
                 new.constraints.remove(c)
                 edits.append(IntentEdit(sentence=sentence.strip(), change="removed", item=c.name, iteration=iteration))
     # one hit per constraint over the sentence's clauses ("keep it upright, within 10 degrees" is two
     # clauses about one constraint), with the clause's relax / remove words
     merged: dict[str, tuple] = {}
+    removing = False
     for cl in clauses:
         partly = bool(NOT_PERFECTLY_RE.search(cl.norm))     # "it doesn't have to be perfectly vertical"
         relax = (bool(_RELAX_RE.search(cl.norm)) or partly) and not AS_BEFORE_RE.search(cl.norm)
-        remove = bool(REMOVE_RE.search(cl.norm)) and not partly
+        # "forget the gentle release and the speed limit": an item of the list keeps the removal
+        remove = bool(REMOVE_RE.search(cl.norm)) and not partly or removing and bool(_LIST_ITEM_RE.match(cl.norm))
+        removing = remove
         mild = bool(L.RX["mild"].search(cl.norm))
         for h in cl.hits:
             key = f"keep_out_{h.params.get('region', 'cupboard')}" if h.primitive == "keep_out" else h.primitive
             if key not in merged:
-                merged[key] = (L.Hit(h.primitive, h.phrase, dict(h.params), dict(h.scale), h.mention),
+                merged[key] = (L.Hit(h.primitive, h.phrase, dict(h.params), dict(h.scale), h.mention, dict(h.delta)),
                                relax, remove, mild, cl.text)
                 continue
             m, r0, d0, mi0, text = merged[key]
             m.params.update(h.params)
+            m.delta.update(h.delta)
             m.mention = m.mention or h.mention
             for k, f in h.scale.items():
                 # "it takes too long, be faster": two clauses that imply one relaxation ask for one
@@ -329,15 +346,19 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     for h, relax, remove, mild, clause_text in merged.values():
         if h.primitive not in PRIMITIVE_TO_CONSTRAINT:
             continue
-        if h.primitive == "no_toss" and _is_contrast(h.phrase):
-            continue
-        if h.primitive == "time" and not h.params.get("deadline_s"):
+        if h.primitive == "no_toss" and (_is_contrast(h.phrase) or "gentle_release" in merged):
+            continue            # "it was dropping it": the gentle release it asks for bounds the drop
+        if h.primitive == "time" and not h.params.get("deadline_s") and not h.delta and not remove:
             continue
         if isinstance(new.goal, TossIntoCupboard) and h.primitive in ("no_toss", "gentle_release"):
             continue
         kind, fields = PRIMITIVE_TO_CONSTRAINT[h.primitive]
         name = f"keep_out_{h.params.get('region', 'cupboard')}" if kind == "keep_out" else kind
         current = new.get(name)
+        if remove and current is None and kind in ("max_height", "min_carry_height"):
+            # "forget about how high it lifts it": whichever height bound the intent has
+            name = kind = "min_carry_height" if kind == "max_height" else "max_height"
+            current = new.get(name)
         if remove:
             if current is not None:
                 new.constraints = [c for c in new.constraints if c.name != name]
@@ -354,6 +375,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             continue
         # another field than the threshold, stated ("don't let go of it from above 3 cm": the gentle
         # release's drop height) or complained about ("it drops the cube from too high")
+        other_field_said = False
         for p, f in fields.items():
             if f == current.threshold_field or f == "region" or (p not in h.params and p not in h.scale):
                 continue
@@ -363,9 +385,10 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
                 continue
             if not _set_field(current, f, after_f, clause_text, unused):
                 continue
-            edits.append(IntentEdit(sentence=sentence.strip(), change="set" if p in h.params else
-                                    ("tightened" if after_f < before_f else "relaxed"), item=f"{name}.{f}",
-                                    before=round(before_f, 6), after=round(after_f, 6), iteration=iteration))
+            other_field_said = other_field_said or p in h.params
+            edits.append(IntentEdit(sentence=sentence.strip(), change="tightened" if after_f < before_f else "relaxed",
+                                    item=f"{name}.{f}", before=round(before_f, 6), after=round(after_f, 6),
+                                    iteration=iteration))
         field = current.threshold_field
         if not field:
             continue
@@ -375,11 +398,13 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         # "it went above my 10 cm line again": the limit restated in a complaint is to be tightened
         restated = prim_param in h.params and math.isclose(float(h.params[prim_param]), before, rel_tol=1e-6)
         still_wrong = bool(_STILL_WRONG_RE.search(L.normalize(clause_text))) and (h.mention or restated)
-        if prim_param in h.params and not (still_wrong and restated):
+        if prim_param in h.delta:
+            after = before + float(h.delta[prim_param])      # "give it a couple more seconds"
+        elif prim_param in h.params and not (still_wrong and restated):
             after = float(h.params[prim_param])
         elif prim_param in h.scale:
             after = before * float(h.scale[prim_param])
-        elif relax:
+        elif relax and not other_field_said:     # "from an inch up is fine": the drop height said is the change
             factor = 1.5 ** (0.5 if mild else 1.0)
             after = before * (factor if current.stricter < 0 else 1.0 / factor)
         elif still_wrong:

@@ -10,8 +10,8 @@ import re
 from dataclasses import dataclass, field
 
 from prism.personalize import spelling
-from prism.personalize.lexicon import (AND_A_FRACTION_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
-                                       FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUMBER_WORDS, NUMWORD_RE, PHRASE_REWRITES,
+from prism.personalize.lexicon import (A_FULL_RE, AND_A_FRACTION_RE, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
+                                       FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUMBER_WORDS, NUMWORD_RE, PHRASE_REWRITES, SHORTHAND,
                                        ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS)
 from prism.personalize.vocabulary import REGIONS
@@ -21,6 +21,8 @@ def normalize(text: str) -> str:
     s = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("º", "°")
     s = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", s)
     s = re.sub(r"\s+", " ", s).strip()
+    for rx, replacement in SHORTHAND:
+        s = rx.sub(replacement, s)
     s = spelling.correct(s)
     # "the cube's tilt": the cube's is the cube ("it's", "that's" stay what they are)
     s = re.sub(r"\b([a-z]+)'s\b", lambda m: m.group(0) if m.group(1) in CONTRACTED_S else m.group(1), s)
@@ -28,6 +30,8 @@ def normalize(text: str) -> str:
     s = re.sub(r"\s+", " ", s).strip()
     s = SCIENTIFIC_RE.sub(lambda m: f"{float(m.group(1)) * 10.0 ** int(m.group(2)):.12g}", s)
     s = _fractions_as_numbers(s)
+    s = A_FULL_RE.sub("a ", s)      # "a full minute"
+    s = MORE_UNITS_RE.sub(r"\1 \3 \2", s)
     s = NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1)]), s)
     s = ONE_UNIT_RE.sub("1", s)
     s = re.sub(r"(\d)\s*,\s*(\d)", r"\1.\2", s)  # 1,5 cm
@@ -86,6 +90,7 @@ _ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e)\."
 
 def split_clauses(text: str) -> list[str]:
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
+    text = re.sub(r"\s*(?:->|→|=>)\s*", " to ", text)
     for rx, replacement in PHRASE_REWRITES:
         text = rx.sub(replacement, text)
     text = _fractions_as_numbers(RANGE_AND_RE.sub(r"\1 to ", text))     # "between 5 and 8 cm" is one range, not two clauses
@@ -159,6 +164,7 @@ class Hit:
     params: dict = field(default_factory=dict)      # explicit values (override)
     scale: dict = field(default_factory=dict)       # multiplicative factors ("weight" or a param)
     mention: bool = True                            # False: only a number/comparative refined it
+    delta: dict = field(default_factory=dict)       # additive changes of the current value ("two more seconds")
 
 
 @dataclass

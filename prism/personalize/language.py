@@ -212,6 +212,12 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> Clause:
             re.search(r"\b(?:away )?from (?:the )?$", n[:m_cup.start()]) or
             re.search(r"\bwithin \S+ ?\w* of (?:the )?$", n[:m_cup.start()]) and negated_before(n, m_cup.start())):
         hit("keep_out", params={"region": "cupboard"})
+    # "it can get a bit closer to the cupboard": a narrower berth; "don't worry about the cupboard": it goes
+    m_closer = re.search(r"\b(?:closer|nearer) to (?:the )?(?:cupboard|cabinet|shelf|closet)\b", n)
+    if m_closer:
+        hit("keep_out", params={"region": "cupboard"}, scale={"radius_m": _factor(0.67, n)}, mention=False)
+    elif m_cup and RX["permit"].search(n) and not RX["avoid"].search(n):
+        hit("keep_out", params={"region": "cupboard"}, mention=False)
     m_side = RX["stay_side"].search(n)
     if m_side:
         hit("keep_out", params={"region": "right" if m_side.group(1) == "left" else "left"})
@@ -288,8 +294,11 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> Clause:
             hits.pop(opposite, None)
         cl.intents = [(k, p) for k, p in cl.intents if k != "fast"]
         hit(bound, mention=False)
-    elif RX["permit"].search(n) and re.search(r"\bheights?\b", n) and not {"height_min", "height_max"} & set(hits):
-        hit("height_max", mention=False)        # "forget the height thing"
+    elif RX["permit"].search(n) and re.search(r"\bheights?\b|\bhow (?:high|low)\b", n) \
+            and not {"height_min", "height_max"} & set(hits):
+        hit("height_max", mention=False)        # "forget the height thing" (the editor finds which bound)
+    if RX["permit"].search(n) and re.search(r"\b(?:time limit|deadline|time)\b", n) and "time" not in hits:
+        hit("time", mention=False)              # "don't worry about the time limit"
 
     # -- numbers
     cl.hits = list(hits.values())

@@ -14,7 +14,8 @@ from prism.tasks.state_api import CUBE_HALF
 NUMBER_WORDS = {
     "zero": 0, "one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7, "eight": 8,
     "nine": 9, "ten": 10, "eleven": 11, "twelve": 12, "fifteen": 15, "twenty": 20, "thirty": 30,
-    "forty": 40, "forty five": 45, "fifty": 50, "sixty": 60, "ninety": 90, "half a": 0.5, "half": 0.5,
+    "forty": 40, "forty five": 45, "fifty": 50, "sixty": 60, "ninety": 90, "half a": 0.5, "half an": 0.5, "half": 0.5,
+    "a couple of": 2, "a couple": 2, "couple of": 2, "a few": 3,
     "a quarter of a": 0.25, "quarter of a": 0.25, "a quarter": 0.25, "quarter": 0.25,
     "three quarters of a": 0.75, "three quarters": 0.75, "a tenth of a": 0.1, "tenth of a": 0.1,
     "a tenth": 0.1, "a fifth of a": 0.2, "a fifth": 0.2, "a third of a": 0.333, "a third": 0.333,
@@ -22,6 +23,10 @@ NUMBER_WORDS = {
 UNIT_AHEAD = (r"(?=\s*(?:mm\b|cm\b|m\b|m/s|millimet|centimet|met(?:er|re)|inch|feet\b|foot\b|ft\b|deg|°|rad|"
               r"sec|s\b|ms\b|minute|step))")
 # "an inch", "a second": one of a unit named right after it (not the "a" of "half a metre a second")
+# "give it a couple more seconds": the number before the unit, the change after it ("2 seconds more")
+MORE_UNITS_RE = re.compile(r"\b((?:a )?couple(?: of)?|a few|\d+(?:\.\d+)?|\w+) (more|extra|fewer|less) "
+                           r"(seconds?|secs?|minutes?|mins?)\b")
+A_FULL_RE = re.compile(r"\b(?:a|one) full (?=(?:second|minute)\b)")
 ONE_UNIT_RE = re.compile(r"(?<!\bper )(?<!metre )(?<!meter )(?<!metres )(?<!meters )(?<!\bcm )(?<!\bmm )"
                          r"(?<!inch )(?<!inches )(?<!feet )(?<!foot )"
                          r"\b(?:a|an)\b(?=\s+(?:inch|foot|centimet|millimet|met(?:er|re)|second|minute|degree)\w*\b)")
@@ -38,10 +43,13 @@ NUMWORD_RE = re.compile(r"\b(" + "|".join(sorted(NUMBER_WORDS, key=len, reverse=
 
 NUM = r"(\d+(?:\.\d+)?|\.\d+)"
 # the units a number can carry, each alternative ending at its word's end
-SPEED_UNITS = (r"km/h|kph|m/s|cm/s|mm/s|in/s|ft/s|(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
-               r"inch(?:es)?|feet|foot|ft|cm|mm|m)\s*(?:per|a|/)\s*(?:second|sec|s)\b")
+SPEED_UNITS = (r"km/h|kph|mph|(?:m|cm|mm|in|ft)/s(?![\^²2\w])|(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
+               r"inch(?:es)?|feet|foot|ft|cm|mm|m)\s*(?:per|a|/)\s*(?:second|sec|s)\b(?![\^²]| squared)")
 ANGLE_UNITS = r"°|degrees?\b|degs?\b|radians?\b|rads?\b"
-DIST_UNITS = r"(?:mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?|inch(?:es)?|feet|foot|ft)\b"
+# ("6 in" is six inches; "in" before a word that makes it a preposition is not)
+DIST_UNITS = (r"(?:mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?|inch(?:es)?|feet|foot|ft|"
+              r"in(?!\s+(?:the|a|an|front|place|time|that|this|which|my|your|its|it|one|half|total|all|case|order|"
+              r"between|line|mid|\d)\b))\b(?!/)")
 TIME_UNITS = r"milliseconds?\b|msecs?\b|ms\b|seconds?\b|secs?\b|s\b|minutes?\b|mins?\b|(?:control )?steps?\b"
 SPEED_RE = re.compile(NUM + r"\s*(" + SPEED_UNITS + ")")
 ANGLE_RE = re.compile(NUM + r"\s*(" + ANGLE_UNITS + ")")
@@ -58,7 +66,9 @@ def metres_per(unit: str) -> float:
         return 0.001
     if u.startswith(("cm", "centi")):
         return 0.01
-    if u.startswith(("inch", "in/")):
+    if u == "mph":
+        return 0.44704
+    if u == "in" or u.startswith(("inch", "in/")):
         return 0.0254
     if u.startswith(("ft", "feet", "foot")):
         return 0.3048
@@ -78,7 +88,7 @@ HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)|if possible
 MIN_SPEED_BEFORE_RE = re.compile(r"\b(?:at least|no less than|not less than|minimum(?: of)?|min|faster than|"
                                  r"quicker than)\W*$")
 MIN_TIME_BEFORE_RE = re.compile(r"\b(?:at least|no less than|not less than|minimum(?: of)?|min|longer than|"
-                                r"more than|over)\W*$")
+                                r"more than|over|for)\W*$")     # ("hold it there for 3 s": a duration)
 UNSUPPORTED_RE = {
     "near_cupboard": re.compile(r"\b(?:stay\w*|keep\w*|remain\w*|be|go|move\w*)\b(?: \w+)? (?:close to|near|next to|"
                                 r"by|beside|right by|against) (?:the )?(?:cupboard|cabinet|shelf|closet)\b"),
@@ -92,7 +102,7 @@ UNSUPPORTED_RE = {
     "tilt": re.compile(r"^(?:tilt|lean|incline|tip)\b(?!.*\b(?:at most|no more than|not more than|within|up to|"
                        r"less than|under|below|max\w*|limit\w*|never)\b)"),
     # "keep holding it there, don't let go of it": the goal lets go of the cube
-    "hold_on": re.compile(r"\bkeep (?:on )?holding\b|\bhold (?:it|the (?:cube|block)|on to it) (?:there|in place|still|up|forever)\b|"
+    "hold_on": re.compile(r"\bkeep (?:on )?holding\b|^hold (?:the (?:cube|block) |it )?(?:[\d.]+ \w+ )?(?:above|over|in the air|up)\b|\bhold (?:it|the (?:cube|block)|on to it) (?:there|in place|still|up|forever)\b|"
                           r"\b(?:don'?t|do not|never) (?:let (?:it |the (?:cube|block) )?go|release)(?: of)?(?: it| the (?:cube|block))?\W*$"),
     "avoid_pad": re.compile(r"\b(?:avoid\w*|away from|stay\w* off|keep\w* off|clear of) (?:the )?(?:pad|target|mark|"
                             r"marker|spot|circle)\b"),
@@ -102,6 +112,31 @@ _NUM_UNIT = NUM + r"\s*(" + "|".join((SPEED_UNITS, TIME_UNITS, ANGLE_UNITS, DIST
 _DIST_NUM = NUM + r"\s*(" + DIST_UNITS + ")"
 _FORBIDDEN = r"(?:a )?(?:no[ -]go|off limits|out of bounds|forbidden|not allowed)(?: zone| area| region)?"
 # idioms said as the words the vocabulary reads (number words are digits by then)
+# the shorthand of a spec ("ht <= 20 cm", "dl 4 s", "EE down", "v_max 0.1 m/s"): its words
+SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
+    (r"\s*(?:->|→|=>)\s*", " to "),
+    (r"^\W*(?:goal|target|task|todo|ticket|note|nb|fyi|spec|req(?:uirement)?s?)\s*[:=\]]\s*", ""),   # a label
+    (r"^\W*\[\w+\]\s*", ""),
+    (r"^\W*constraints?\s*[:=]\s*(?:none|-)?\W*$", ""),
+    (r"\bv_?rel\b", "release speed"),
+    (r"\b(?:v_?max|vmax|spd|vel|velocity)\b", "speed"),
+    (r"\bv(?=\s*(?:<|≤|<=|=|:))", "speed"),
+    (r"\b(?:t_?max|dl|ddl)\b", "deadline"),
+    (r"\bht\b", "height"),
+    (r"\btol(?:erance)?\s*=\s*(0?\.\d+)(?!\s*[a-z])", r"within \1 m"),     # "tol=0.04": the schema's metres
+    (r"\btol\b", "tolerance"),
+    (r"\b(?:ee|eef)\b", "gripper"),
+    (r"\b(l|r)(?= half\b| side\b)", lambda m: "left" if m.group(1).lower() == "l" else "right"),
+    # the schema's own names: "goal=place_in_region region=front", "toss_into_cupboard"
+    (r"\bplace_in_region\W+region\s*[=:]\s*(\w+)", r"place it on the \1 half"),
+    (r"\bplace_on_pad\b", "place it on the pad"),
+    (r"\btoss_into_cupboard\b", "toss it into the cupboard"),
+    # "max_height_m=0.08": a schema field and its SI unit
+    (r"\b([a-z]+(?:_[a-z]+)*?)_(m|mps|s|deg)\s*[=:]\s*(\d+(?:\.\d+)?|\.\d+)",
+     lambda m: f"{m.group(1).replace('_', ' ')} {m.group(3)} {dict(m='m', mps='m/s', s='s', deg='degrees')[m.group(2)]}"),
+    # "no cupboard", "no left side": a region kept out of
+    (r"^\W*no (?:the )?(cupboard|cabinet|left (?:side|half)|right (?:side|half))\b", r"stay out of the \1"),
+))
 # (also run on the raw text before it is split into clauses: "between everything and the cupboard"
 # and "nice and slow" are not two clauses)
 PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
@@ -167,7 +202,7 @@ ANY = r"(?:\w+ ){0,3}"
 REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|never ?mind|forget about|"
                 r"forget (?:the|that)|no need to|not important|ignore|(?:doesn'?t|does not|needn'?t) "
                 r"(?:need|have) to|pointless|unnecessary|needless|not needed|no point in|get rid of|"
-                r"(?:don'?t|do not) bother (?:with|about)|" + r"as (?:high|fast|quick\w*|low|long|slow\w*) as (?:you|it|they) "
+                r"(?:don'?t|do not) bother (?:with|about)|(?:(?:don'?t|do not) (?:need to |have to )?|no need to |needn'?t )worry (?:about|over)|" + r"as (?:high|fast|quick\w*|low|long|slow\w*) as (?:you|it|they) "
                 r"(?:need|needs|want|wants|like|likes|please|can|could))")
 # "as high as you need", "as fast as you like": the bound the quantity stands for is dropped
 AS_MUCH_AS_RE = re.compile(r"\bas (high|fast|quick\w*|low|long|slow\w*) as (?:you|it|they) "
@@ -203,11 +238,15 @@ RX = {
     "on_table": re.compile(r"\b(?:on|onto|on to|at) the table\b"),
     "put_down": re.compile(r"\b(?:put|puts|putting|set|sets|setting|place|places|placing|lay|lays|lower|"
                            r"lowers|lowering)\b " + ANY + r"down\b"),
-    "release": re.compile(r"\b(?:releas\w*|let go|lets go|letting go|let (?:it|the \w+) go|open the gripper)\b"
-                          r"(?! (?:over|above|higher|past|beyond|faster|quicker|near|into|more|any|too|so|up)\b)"),
+    # ("don't let it go over 40 cm" is about height, not letting go)
+    "release": re.compile(r"\b(?:releas\w*|let go|lets go|letting go|open the gripper|"
+                          r"(?:let|lets|letting) (?:it|the \w+) go(?! (?:over|above|higher|past|beyond|faster|quicker|near|into|"
+                          r"too|so|up)\b))\b"),
     "precise": re.compile(r"\b(?:precise|precisely|accurate|accurately|exact|exactly|cent(?:er|re)d?|"
                           r"right on|dead on|spot on|dead cent(?:er|re))\b"),
-    "more_precise": re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|closer|"
+    "more_precise": re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|"
+                               r"closer(?! to (?:the )?(?:cupboard|cabinet|shelf|closet|left|right))|sloppy|sloppily|"
+                               r"imprecise\w*|inaccurate\w*|"
                                r"tighter|off the mark|off target|miss|misses|missed|missing|short of|"
                                r"overshoot\w*|undershoot\w*|next to the (?:mark|target|pad|spot)|not on the)\b"),
     # asked for outright (not a complaint that it misses): what tightens the placement goal itself
@@ -232,7 +271,7 @@ RX = {
     "drop": re.compile(r"\bdrop(?:s|ped|ping)?\b(?! (?:it|the (?:cube|block)|them) off| off)"),
     "gentle": re.compile(r"\b(?:gentle|gently|softly|soft|careful|carefully|delicate\w*|cautious\w*|slam\w*|"
                          r"bang\w*|crash\w*|thud\w*|bounce\w*|rough\w*|hard|lower it|lower the \w+|"
-                         r"lowers it|let it fall|with care|fragile|eas(?:e|es|ing) (?:it |the (?:cube|block) )?down|like an egg|(?:like|as if) (?:it'?s|it is|it were|it was) "
+                         r"lowers it|let it fall|with care|fragile|how (?:it|the (?:cube|block)) lands|landing|eas(?:e|es|ing) (?:it |the (?:cube|block) )?down|like an egg|(?:like|as if) (?:it'?s|it is|it were|it was) "
                          r"(?:made of )?glass)\b"),
     "gentler": re.compile(r"\b(?:gentler|more gentl\w*|more careful\w*|softer|more soft\w*|too rough\w*|"
                           r"less rough\w*|less force\w*|too hard)\b"),
@@ -324,7 +363,7 @@ FLIP_VERBS = ("flip", "invert", "turn", "tip", "topple", "knock", "roll", "put",
 SLIDE_VERBS = ("slide", "push", "shove", "nudge", "drag", "scoot")
 TOSS_VERBS = ("toss", "throw", "fling", "hurl", "lob", "chuck", "launch", "yeet")
 
-SPLIT_RE = re.compile(r"[;!?\n]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
+SPLIT_RE = re.compile(r"[;!?\n|]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
                       r"(?=\brather than\b)", re.IGNORECASE)
 # feedback that it moves fast: "still a bit fast", "rather quick" (a request in an instruction)
 FAST_COMPLAINT_RE = re.compile(r"\b(?:still|a bit|a little|bit|rather|quite|pretty|kind of|way|much)(?: too)? "
@@ -366,7 +405,9 @@ NEG_REACH_WORDS = 4     # "don't lift the cube higher than": a negation governs 
 VERTICAL_BOUND_RE = re.compile(r"\b(?:above|over|below|beneath|higher than|lower than|taller than|"
                                r"ris(?:e|es|ing)|rose)(?: (?:more|less) than)?\W*$|"
                                # "carry it at about 10 cm": the height it is carried at
-                               r"\b(?:carr\w*|hold\w*) (?:it |the (?:cube|block) )?at(?: about| around| roughly)?\W*$")
+                               r"\b(?:carr\w*|hold\w*) (?:it |the (?:cube|block) )?at(?: about| around| roughly)?\W*$|"
+                               # "carry >= 8 in", "lift min 4 in": a spec's carry height
+                               r"\b(?:carr\w*|lift\w*)(?: it| the (?:cube|block))?(?: height)? (?:at least|min(?:imum)?)\W*$")
 # a vertical word right after a distance makes it a height too ("at least 10 cm up", "8 cm above the table")
 VERTICAL_AFTER_RE = re.compile(r"\W*(?:(?:above|over|off) the (?:table|tabletop|surface|ground)|up|high|in the air)\b")
 # "not too fast", "don't go too high": a negated *too* asks for moderation, the plain bound, where an
@@ -377,7 +418,8 @@ PLACE_CUE_RE = re.compile(r"\b(?:within|tolerance|accura\w*|precis\w*|from the (
 # "without lifting it", "never raise the cube" (a number after it bounds the height instead)
 # (not "don't lift it so much", "never raise it higher than 8 cm": those bound how high)
 NOT_LIFT_RE = re.compile(r"\b(?:without|don'?t|do not|never|not|no)\s+(?:\w+\s+)?(?:lift\w*|rais\w*)\b"
-                         r"(?!(?:\s+\w+){0,2}?\s+(?:so|too|that|as|very|much|higher|more|above|over|beyond|past)\b)")
+                         r"(?!(?:\s+\w+){0,2}?\s+(?:so|too|that|as|very|much|higher|more|above|over|beyond|past|high|"
+                         r"enough|far)\b)")
 # a complaint that the cube went too high: the bound it asks for is tighter
 TOO_HIGH_RE = re.compile(r"\b(?:too|so) (?:high|much)\b")
 # a keep-out asked wider: "stay further from the cupboard", "it got too close to the cupboard"

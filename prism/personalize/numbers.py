@@ -135,6 +135,12 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str]) -> None:
         if MIN_TIME_BEFORE_RE.search(n[max(0, pos - 25):pos]) and not negated_within(n, pos, NEG_REACH_WORDS + 2):
             cl.intents.append(("min_time", cl.text))        # "take at least 10 seconds"
             continue
+        # "2 seconds more", "a couple of seconds sooner": a change of the deadline, not a new one
+        change = re.match(r"\s*(more|longer|extra|later|fewer|less|sooner|earlier|quicker|faster|shorter)\b",
+                          n[pos + len(_txt):])
+        if change:
+            get("time").delta["deadline_s"] = v if change.group(1) in ("more", "longer", "extra", "later") else -v
+            continue
         get("time").params["deadline_s"] = v
     for v, pos, txt in nums["dist"]:
         before = n[max(0, pos - 30):pos]
@@ -174,7 +180,9 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str]) -> None:
             if is_min or "height_min" in prims or bound is None:
                 get("height_min").params["min_height_m"] = v
                 continue
-        if "place" in prims or RX["target"].search(n):
+        # "within 3 cm is close enough": a placement's tolerance, said without the pad
+        close_enough = re.search(r"\bwithin\W*$", before) and re.search(r"\b(?:close|accurate|precise|near|good) enough\b", n)
+        if "place" in prims or RX["target"].search(n) or close_enough:
             qualified = re.search(r"\b(?:within|inside|less than|under|at most|no more than|no further than|"
                                   r"tolerance|accuracy|precision|error of|to)\W*$", before) or \
                 re.search(r"^\W*(?:tolerance|accuracy|precision|or (?:less|closer|better))\b", after) or \
