@@ -213,3 +213,47 @@ def test_feedback_in_the_words_people_use_while_watching(base, sentence, expecte
     assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
     if after is not None:
         assert new.get(item).threshold == pytest.approx(after), (sentence, new.get(item))
+
+
+@pytest.mark.parametrize("text,goal,constraints", [
+    # a number before the quantity it bounds, hyphenated or not
+    ("Put the cube on the left half of the table with a 10 cm height cap, a 0.3 m/s speed limit and a 5-second "
+     "deadline", "left", {"max_height": 0.1, "speed_limit": 0.3, "deadline": 5.0}),
+    ("With a 3-cm tolerance, a 12-cm height cap and a 12-second deadline, place the cube on the pad", "place_on_pad",
+     {"max_height": 0.12, "deadline": 12.0}),
+    ("Put the cube on the pad, 2 cm tolerance, 10 cm max height, 0.2 m/s max speed, 10 degree max tilt",
+     "place_on_pad", {"max_height": 0.1, "speed_limit": 0.2, "upright": 10.0}),
+    ("Place the cube on the pad: lift it to at least 10 cm, cap its height at 15 cm, keep its tilt under 5 degrees",
+     "place_on_pad", {"min_carry_height": 0.1, "max_height": 0.15, "upright": 5.0}),
+    ("Place the cube within 4 cm of the pad in under 7 s, staying out of a 12 cm zone around the cupboard",
+     "place_on_pad", {"deadline": 7.0, "keep_out_cupboard": 0.12}),
+    # every mention of a side is read: the goal's half and the bound on the same side
+    ("Put the cube on the right half of the table without ever going more than 35 cm to the right", "right",
+     {"keep_out_right": 0.35}),
+    ("Put the cube on the pad within 8 s and within 2 cm; speed no more than 0.6 m/s; height no more than 25 cm",
+     "place_on_pad", {"deadline": 8.0, "speed_limit": 0.6, "max_height": 0.25}),
+    # the scene's things by other names
+    ("Put the block on the green square.", "place_on_pad", {}),
+    ("Place the die on the sticker, within 1 cm of its centre.", "place_on_pad", {}),
+    ("Flick the wooden cube into the crate, but keep the arm slower than 1 m/s.", "toss_into_cupboard",
+     {"speed_limit": 1.0}),
+    ("Put the block on the landing spot, keep the robot slower than 0.3 m/s, and keep the block below 8 cm.",
+     "place_on_pad", {"speed_limit": 0.3, "max_height": 0.08}),
+    ("Move the brick to the half by the robot.", "front", {}),
+    ("Using the claw, set the block on the X without tipping it over.", "place_on_pad", {"upright": 15.0}),
+])
+def test_dense_numbers_and_other_names_for_the_scene(text, goal, constraints):
+    got_goal, got = read(text)
+    assert got_goal == goal, (text, got_goal)
+    assert set(got) == set(constraints), (text, got)
+    for name, value in constraints.items():
+        assert got[name] == pytest.approx(value, rel=1e-3), (text, name, got)
+    assert not compile_instruction(text).unmapped, text
+
+
+def test_things_not_in_the_scene_and_the_persons_own_left_are_reported():
+    for text in ("Move the red block into the cupboard", "Set the die down on the side of the table nearest me",
+                 "Put the brick on the green square and turn it 45 degrees about the vertical axis"):
+        intent = compile_instruction(text)
+        assert intent.unmapped, text
+        assert intent.get("upright") is None, text

@@ -20,6 +20,7 @@ from prism.personalize.vocabulary import REGIONS
 def normalize(text: str) -> str:
     s = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("º", "°")
     s = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", s)
+    s = re.sub(r"(?<=\d)-(?=[a-z°])", " ", s)      # "a 5-second deadline", "a 3-cm tolerance"
     s = re.sub(r"\s+", " ", s).strip()
     for rx, replacement in SHORTHAND:
         s = rx.sub(replacement, s)

@@ -66,13 +66,14 @@ def _is_imperative(norm: str, verbs: tuple[str, ...]) -> bool:
                for v in verbs)
 
 
-def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> Clause:
+def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbered: list[str] = ()) -> Clause:
     norm = _normalize(raw)
     cl = Clause(raw, norm)
     nums, num_free = extract_numbers(norm)
-    if prev_prims and any(nums.values()) and is_bound_fragment(num_free):
-        # "release it no more than 1 cm above the table and slower than 5 cm/s": the release's speed
-        assign_numbers(cl, nums, prev_prims)
+    if prev_numbered and any(nums.values()) and is_bound_fragment(num_free):
+        # "release it no more than 1 cm above the table and slower than 5 cm/s": the release's
+        # speed (what the clause before gave its number to)
+        assign_numbers(cl, nums, list(prev_numbered) + [p for p in prev_prims if PRIMITIVES[p].kind == "stage"])
         return cl
     hits: dict[str, Hit] = {}
 
@@ -224,10 +225,13 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False) -> Clause:
     else:
         neg = bool(NEG_RE.search(n))
         for region in REGIONS:
-            m_reg = RX[region].search(n)
-            if not m_reg:
+            # every mention: "put it on the right half without ever going more than 35 cm to the right"
+            for m_reg in RX[region].finditer(n):
+                avoid = avoided(n, m_reg)
+                if avoid or (neg and RX["near"].search(n) and negated_before(n, m_reg.start())):
+                    break
+            else:
                 continue
-            avoid = avoided(n, m_reg)
             if avoid or (neg and RX["near"].search(n) and negated_before(n, m_reg.start())):
                 if region == "cupboard" and m_toss and not avoid:
                     continue
@@ -351,9 +355,11 @@ def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
     """The clauses of an instruction, or of a sentence of feedback (``feedback``)."""
     clauses: list[Clause] = []
     prev: list[str] = []
+    numbered: list[str] = []    # what the clause before gave a number to: a bare bound after it continues that
     for raw in clause_texts(text):
-        cl = _analyse(raw, prev, feedback)
+        cl = _analyse(raw, prev, feedback, numbered)
         clauses.append(cl)
+        numbered = [h.primitive for h in cl.hits if set(h.params) - {"region"}]
         if cl.hits:
             prev = [h.primitive for h in cl.hits]
     return clauses

@@ -81,7 +81,9 @@ HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)|if possible
                       r"(?:don'?t|do not) forget(?: to)?|remember to|be sure to|before anything else|"
                       r"first of all|above all|most importantly|when you have a (?:moment|minute|second|chance)|"
                       r"(?:would|could) you be so kind as to|if you (?:would|could) be so kind|"
-                      r"i'?d prefer (?:it )?if|i would prefer (?:it )?if|i'?d prefer|i would prefer)\b")
+                      r"i'?d prefer (?:it )?if|i would prefer (?:it )?if|i'?d prefer|i would prefer|"
+                      r"however you (?:like|want|can|please)|as long as|"
+                      r"using (?:the|its|your) (?:claw|gripper|hand|fingers|arm|robot|end effector))\b")
 # requests no term can reward, read as such so that they are reported rather than taken for the
 # nearest term: a minimum speed or time, staying near the cupboard, a spot beside the pad, the
 # table's centre, shaking the cube, a gripper that points other than down, tilting the cube on purpose
@@ -150,6 +152,11 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # "the cupboard is off limits"
     (r"\b(the (?:cupboard|cabinet|shelf|closet|left (?:half|side)|right (?:half|side))) (?:is|are) " + _FORBIDDEN,
      r"stay out of \1"),
+    # "staying out of a 20 cm keep-out zone around the cupboard", "a 25 cm keep-out radius around the cupboard"
+    (r"\b(?:(?:stay\w*|keep\w*) )?(?:out of |outside |clear of )?(?:a |an |the )?" + _DIST_NUM +
+     r" (?:keep out |exclusion |no go |safety )?(?:zone|radius|area|margin|buffer|circle|bubble)"
+     r"(?: around| round| about| near| from| of)? (the (?:cupboard|cabinet|shelf|closet|crate|bin))",
+     r"staying at least \1 \2 away from \3"),
     # "keep a 40 cm buffer between everything and the cupboard"
     (r"\bkeep (?:a |an )?" + _DIST_NUM + r" (?:buffer|margin|gap|distance|clearance|berth)"
      r"(?: between (?:\w+ ){1,3}and| from| to)? (the (?:cupboard|cabinet|shelf|closet))",
@@ -193,7 +200,8 @@ thank ok okay good great nice close almost nearly better well looks look still b
 getting there yes fine perfect cool hmm try could can would should let keep very much more bit little
 one same like as too really quite pretty up for with from by while when every step steps entire whole
 episode whole-time throughout task job can't going go lot getting getting doing does did done keeps
-kept stays stay something some any i'd i'm i'll we'd we'll you've you'll got yet though
+kept stays stay something some any i'd i'm i'll we'd we'll you've you'll got yet though brick die dice wooden
+wood using
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
@@ -229,7 +237,7 @@ REMOVE_RE = re.compile(r"\b" + REMOVE_WORDS + r"\b")
 RX = {
     # placement
     "target": re.compile(r"\b(?:target\w*|mark|marks|marked|marker\w*|marking\w*|spot|pad|goal|cross|dot|placement|"
-                         r"sticker|the x|tape|destination|circle|disc|disk)\b"),
+                         r"sticker|the x|tape|destination|circle|disc|disk|square|tile|bull'?s ?eye|landing (?:spot|zone|area))\b"),
     "place_verb": re.compile(r"\b(?:place|places|placed|placing|put|puts|putting|set|sets|setting|lay|lays|"
                              r"laid|laying|position\w*|deposit\w*|rest|leave|leaves|leaving|bring\w*|transfer\w*|"
                              r"brought|deliver\w*|land|lands|landing|stack\w*|release\w*|let go|lets go|"
@@ -255,7 +263,7 @@ RX = {
     "less_precise": re.compile(r"\b(?:less precise(?:ly)?|looser|loosely|roughly|approximately|"
                                r"more tolerance|less strict)\b"),
     # orientation
-    "upright": re.compile(r"\b(?:upright|uprightness|vertical\w*|level|straight up|flat|tilt\w*|lean\w*|"
+    "upright": re.compile(r"\b(?:upright|uprightness|vertical\w*(?! axis)|level|straight up|flat|tilt\w*|lean\w*|"
                           r"wobbl\w*|orientation|tip\w*|toppl\w*|tumbl\w*|fall\w* over|fell over|falls? on its side|"
                           r"on its side|knock\w* " + ANY + r"over|roll\w* " + ANY + r"over)\b"),
     "rotate": re.compile(r"\b(?:rotat\w*|spin\w*|turn\w*)\b"),
@@ -265,13 +273,13 @@ RX = {
                                r"tilt\w* less|tighter tilt)\b"),
     # tossing / dropping
     "toss": re.compile(r"\b(?:toss\w*|throw\w*|threw|fling\w*|flung|hurl\w*|lob|lobs|lobbing|lobbed|"
-                       r"chuck\w*|launch\w*|yeet\w*)\b"),
+                       r"chuck\w*|launch\w*|yeet\w*|flick\w*)\b"),
     "airborne": re.compile(r"\b(?:fly|flies|flying|flew|airborne|in the air|mid air|midair)\b"),
-    "cupboard": re.compile(r"\b(?:cupboard|cabinet|shelf|shelves|closet|cubby|bin)\b"),
+    "cupboard": re.compile(r"\b(?:cupboard|cabinet|shelf(?: unit)?|shelves|closet|cubby|bin|crate|open box)\b"),
     "drop": re.compile(r"\bdrop(?:s|ped|ping)?\b(?! (?:it|the (?:cube|block)|them) off| off)"),
     "gentle": re.compile(r"\b(?:gentle|gently|softly|soft|careful|carefully|delicate\w*|cautious\w*|slam\w*|"
                          r"bang\w*|crash\w*|thud\w*|bounce\w*|rough\w*|hard|lower it|lower the \w+|"
-                         r"lowers it|let it fall|with care|fragile|how (?:it|the (?:cube|block)) lands|landing|eas(?:e|es|ing) (?:it |the (?:cube|block) )?down|like an egg|(?:like|as if) (?:it'?s|it is|it were|it was) "
+                         r"lowers it|let it fall|with care|fragile|how (?:it|the (?:cube|block)) lands|(?:soft|hard|gentle|rough) landing|eas(?:e|es|ing) (?:it |the (?:cube|block) )?down|like an egg|(?:like|as if) (?:it'?s|it is|it were|it was) "
                          r"(?:made of )?glass)\b"),
     "gentler": re.compile(r"\b(?:gentler|more gentl\w*|more careful\w*|softer|more soft\w*|too rough\w*|"
                           r"less rough\w*|less force\w*|too hard)\b"),
@@ -361,7 +369,7 @@ RX = {
 FLIP_VERBS = ("flip", "invert", "turn", "tip", "topple", "knock", "roll", "put", "place", "set", "lay",
               "leave", "make", "tilt", "stand", "rotate", "spin")
 SLIDE_VERBS = ("slide", "push", "shove", "nudge", "drag", "scoot")
-TOSS_VERBS = ("toss", "throw", "fling", "hurl", "lob", "chuck", "launch", "yeet")
+TOSS_VERBS = ("toss", "throw", "fling", "hurl", "lob", "chuck", "launch", "yeet", "flick")
 
 SPLIT_RE = re.compile(r"[;!?\n|]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
                       r"(?=\brather than\b)", re.IGNORECASE)
@@ -391,7 +399,7 @@ HEIGHT_CUE_RE = re.compile(r"\b(?:lift\w*|rais\w*|high\w*|height|elevat\w*|clear
 HEIGHT_BOUNDS = (
     (re.compile(r"\b(?:at most|no more than|not more than|no higher than|not higher than|no taller than|"
                 r"max(?:imum)?|up to|never (?:\w+ )?(?:above|higher|over)|exceed\w*|past|beyond|ceiling of|cap of|"
-                r"capped at|topping|tops? out at|"
+                r"capped at|topping|tops? out at|cap (?:\w+ ){0,2}at|"
                 # said of what happened: "it went up above my 10 cm line again" is over a maximum
                 r"(?:went|got|rose|climbed|came|was|were)(?: up| way)? (?:above|over|higher than|past|beyond))\b"), "max", False),
     (re.compile(r"\b(?:at least|min(?:imum)?|clearance of|no lower than|not lower than|no less than|"
@@ -458,7 +466,9 @@ RX_MEANS: dict[str, frozenset | None] = {
 }
 # words that carry no request of their own: destinations the goal reads, and plain nouns of the scene
 NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|centre|center|middle|front|back|"
-                        r"far|near|rear|half|side|part|portion|edge|end|hand|left|right|each|mark\w*|green|region|zone|section|"
+                        r"far|near|rear|half|side|part|portion|edge|end|hand|left|right|each|mark\w*|region|zone|section|"
+                        r"green|(?:colou?red|red|blue|yellow|orange|white|black|purple|pink|gr[ae]y)"
+                        r"(?= (?:square|tile|pad|spot|mark\w*|circle|dot|cross|sticker|target|zone|area|dis[ck]|tape|x)\b)|"
                         r"without|with|within|into|onto|towards?|there|here|somewhere|anywhere|away|around|across|"
                         r"over|off|down|keeping|along|alongside|"
                         r"instead|rather|than|must|need|needs|want|wants|has|have|make|makes|making|ensuring|let|lets|"
@@ -468,7 +478,7 @@ NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|c
                         r"even|first|few|may|might|longer|ends?|fail\w*|tolerance|error|limit|success\w*|rest\w*|or|times|"
                         r"letting|staying|taking|about|ideally|if|ever|passed|arriv\w*|care|ensure|possible|inside|"
                         # where a half of the table lies, said of the robot ("the half away from the robot")
-                        r"(?:away from|nearest|nearer|closest|closer|farthest|furthest|further|farther)(?: to| from)? "
-                        r"(?:the robot|the base|you|me))\b")
+                        r"(?:away from|nearest|nearer|closest|closer|farthest|furthest|further|farther|by)(?: to| from)? "
+                        r"(?:the robot(?: base)?|the base)|where)\b")
 EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,
                     re.compile(r"\d+(?:\.\d+)?|\.\d+"))

@@ -112,6 +112,10 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str]) -> None:
         # angle an intent bounds; "rotated 90 degrees" is about neither
         if asked & {"tilt", "gripper_other"}:
             continue                            # the angle of a request reported as unsupported
+        if re.search(r"\b(?:rotat\w*|turn\w*|spin\w*)(?: \w+){0,2} $", n[max(0, _pos - 30):_pos]) \
+                and not negated_within(n, _pos):
+            cl.numbers_unassigned.append(txt.strip())     # "turn it 45 degrees": a rotation asked for
+            continue
         if "gripper_down" in prims:
             get("gripper_down").params["max_angle_deg"] = v
         elif "upright" in prims or not RX["rotate"].search(n):
@@ -146,6 +150,11 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str]) -> None:
         before = n[max(0, pos - 30):pos]
         after = n[pos + len(txt):pos + len(txt) + 25]
         bound = _height_bound(n, pos)
+        # "10 cm max height", "a 12 cm height cap": the bound said after the number
+        said_after = re.match(r"\W*(?:(max(?:imum)?|at most|or less|height (?:cap|limit|ceiling)|ceiling|cap)|"
+                              r"(min(?:imum)?|at least|or more))\b", after)
+        if said_after:
+            bound = "max" if said_after.group(1) else "min"
         to_something = bool(re.match(r"\W*(?:from|of|away|off|to the (?:left|right))\b", after))   # "2 cm from the mark"
         # "don't let go of it from higher than 3 cm", "releasing it at most 2 cm above the table",
         # "releasing it no higher than 1 cm": the height it is let go from, not how high it may be carried
@@ -182,7 +191,8 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str]) -> None:
                 continue
         # "within 3 cm is close enough": a placement's tolerance, said without the pad
         close_enough = re.search(r"\bwithin\W*$", before) and re.search(r"\b(?:close|accurate|precise|near|good) enough\b", n)
-        if "place" in prims or RX["target"].search(n) or close_enough:
+        said_tolerance = re.match(r"\W*(?:tolerance|accuracy|precision)\b", after)    # "a 5 cm tolerance"
+        if "place" in prims or RX["target"].search(n) or close_enough or said_tolerance:
             qualified = re.search(r"\b(?:within|inside|less than|under|at most|no more than|no further than|"
                                   r"tolerance|accuracy|precision|error of|to)\W*$", before) or \
                 re.search(r"^\W*(?:tolerance|accuracy|precision|or (?:less|closer|better))\b", after) or \
