@@ -257,3 +257,62 @@ def test_things_not_in_the_scene_and_the_persons_own_left_are_reported():
         intent = compile_instruction(text)
         assert intent.unmapped, text
         assert intent.get("upright") is None, text
+
+
+@pytest.mark.parametrize("text,goal,constraints", [
+    ("Not the left half but the right half: that's where the cube should end up.", "right", {}),
+    ("Put the cube on the back half, not the front half.", "back", {}),
+    ("Don't place the cube; toss it into the cupboard.", "toss_into_cupboard", {}),
+    ("Anywhere on the table except the right half is fine for the cube.", "left", {}),
+    ("Apart from keeping the gripper under 0.15 m/s, there are no rules: put the cube on the left half.", "left",
+     {"speed_limit": 0.15}),
+    ("Place the cube on the pad; I don't mind if it tilts, but I do mind if it goes above 12 cm.", "place_on_pad",
+     {"max_height": 0.12}),
+    ("Fast or slow, either is fine; just toss the cube into the cupboard.", "toss_into_cupboard", {}),
+    ("No need for the gripper to point down; just don't let the cube tilt past 30 degrees on its way to the right "
+     "half.", "right", {"upright": 30.0}),
+    ("Never let the cube tilt more than 10 degrees, and keep the gripper and the cube at least 10 cm from the "
+     "cupboard, while you put it on the right half.", "right", {"upright": 10.0, "keep_out_cupboard": 0.1}),
+    ("Put the cube within 2 cm of the pad's centre, not just roughly on it.", "place_on_pad", {}),
+])
+def test_scope_and_contrast(text, goal, constraints):
+    got_goal, got = read(text)
+    assert got_goal == goal, (text, got_goal)
+    assert got == pytest.approx(constraints), (text, got)
+    assert not compile_instruction(text).unmapped, text
+
+
+@pytest.mark.parametrize("text", [
+    "Put the cube on the pad below 15 cm, and if you drop it, pick it up again.",
+    "Toss the cube into the cupboard; if you miss, put it on the pad instead.",
+    "Place the cube on the pad, either below 10 cm or slower than 0.1 m/s, whichever you prefer.",
+])
+def test_conditions_and_choices_are_reported_and_bind_nothing(text):
+    intent = compile_instruction(text)
+    assert intent.unmapped, text
+    assert intent.get("speed_limit") is None and intent.get("gentle_release") is None, text
+
+
+@pytest.mark.parametrize("base,sentence,expected", [
+    (PLACE, "The cube ended up tilted on the pad", {("tightened", "upright")}),
+    (PLACE, "Could it go twice as fast?", {("relaxed", "speed_limit")}),
+    (PLACE, "It can carry it up to twice as high if that helps", {("relaxed", "max_height")}),
+    (TOSS, "Instead of throwing it, could it just set it down on the marked spot?", {("set", "goal")}),
+    (TOSS, "Could it be done within 5 seconds?", {("added", "deadline")}),
+    (REGION, "It's a bit slow", set()),
+    (REGION, "Could it avoid reaching out over the right side of the table?", {("added", "keep_out_right")}),
+    (REGION, "The gripper can point any way it likes", {("removed", "gripper_down")}),
+    (D, "It barely clears the table on the way over", {("tightened", "min_carry_height")}),
+    (D, "Could it lift it 5 cm higher than now?", {("tightened", "min_carry_height")}),
+    (D, "Within 4 cm of the centre would be fine", {("relaxed", "goal")}),
+    (D, "It doesn't need to lift it that high, 8 cm is plenty", {("relaxed", "min_carry_height")}),
+    (E, "Why does it take so long?", {("tightened", "deadline")}),
+    (E, "It can take twice as long, there's no hurry", {("relaxed", "deadline")}),
+    (E, "It brushed the cupboard and took ages to finish", {("tightened", "deadline"), ("tightened", "keep_out_cupboard")}),
+    (F, "Half that speed would make me more comfortable", {("tightened", "speed_limit")}),
+    (F, "I'm not bothered about the speed anymore", {("removed", "speed_limit")}),
+    (PLACE, "It dips too low and scrapes the table, carry it at least 3 cm up", {("added", "min_carry_height")}),
+])
+def test_questions_comparisons_and_what_was_seen(base, sentence, expected):
+    new, edits, _ = edit_intent(compile_instruction(base), sentence, 1)
+    assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)

@@ -29,7 +29,8 @@ from prism.intent.schema import (CONSTRAINT_TYPES, Deadline, GentleRelease, Grip
                                  KeepOut, MaxHeight, MinCarryHeight, NoToss, PlaceInRegion, PlaceOnPad,
                                  SpeedLimit, TossIntoCupboard, Upright)
 from prism.personalize import language as L
-from prism.personalize.lexicon import AS_BEFORE_RE, NOT_PERFECTLY_RE, REMOVE_RE, TOSS_HARDER_RE
+from prism.personalize.lexicon import (AS_BEFORE_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE,
+                                       TOSS_HARDER_RE, VIOLATION_SAID_RE)
 
 GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked spot')",
               "toss it into the cupboard (e.g. 'toss the cube into the cupboard')",
@@ -49,7 +50,7 @@ _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by
                         r"|\b(?:to|towards?|onto)\s+the\s+(front|back|rear)\b(?!\s*(?:of\b|-|hand\b|side\b|half\b|"
                         r"part\b|portion\b|end\b|edge\b|area\b|corner\b))"
                         # "left half; ...", "far half, slowly": a half named on its own, at the clause's start
-                        r"|^\W*(?:(?:place|put|move|set|leave|drop|bring|get|take)(?:\s+(?:it|the\s+cube|cube))?\s+)?"
+                        r"|^\W*(?:(?:place|put|move|set|leave|drop|bring|get|take)(?:\s+(?:it|the\s+cube|cube))?\s+)?(?:the\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?\s+(?:half|side)\b(?!\s+of\s+the\s+(?:pad|target|mark\w*|spot))"
                         # "the half of the table nearest the robot" (front), "... farthest from it" (back)
                         r"|\b(?:on|onto|in|into|to|at|over|toward|towards)\s+the\s+(?:half|side|part|end)\s+(?:of\s+the\s+table\s+)?"
@@ -84,8 +85,17 @@ PRIMITIVE_TO_CONSTRAINT: dict[str, tuple[str, dict[str, str]]] = {
 PREFERENCES = {"smooth": "smooth motion (small action changes)", "time": "finish quickly"}
 
 
+# "put it on the back half, not the front half", "don't place the cube; toss it": what the goal replaces
+_NOT_THE_RE = re.compile(r"^\W*(?:and |but )?(?:not|never|don'?t|do not) (?:(?:place|put|set|leave|move)"
+                         r"(?: (?:it|the cube|the block))?(?: (?:on|onto|in|into) the \w+(?: half| side)?)?|(?:on |in )?the "
+                         r"(?:left|right|front|back|far|near) (?:half|side)|(?:on |onto )?the (?:pad|mark\w*|spot|target)|"
+                         r"(?:just )?roughly(?: on it| there)?)"
+                         r"(?: either)?\W*$")
+
+
 def _is_contrast(phrase: str) -> bool:
-    return phrase.strip().lower().startswith(("instead of", "rather than"))
+    p = phrase.strip().lower()
+    return p.startswith(("instead of", "rather than")) or bool(_NOT_THE_RE.match(p))
 
 
 def _goal_region(norm: str):
@@ -123,7 +133,9 @@ def _goal_from_text(clauses, text: str):
     region_clauses = []
     for cl in clauses:
         m = _goal_region(cl.norm)
-        if m and not L.negated_before(cl.norm, m.start()):
+        # (a negation a few words before: "don't put it on the left half"; not "don't let it tilt on
+        # its way to the right half")
+        if m and not L.negated_within(cl.norm, m.start(), 6):
             region = _region_name(m)
             region_clauses.append(cl.text)
     if region is None:
@@ -211,8 +223,9 @@ def compile_instruction(text: str) -> Intent:
     for cl in clauses:
         # the goal explains its clause, but not every word or number of it
         # "instead of placing it, toss it": the contrast names what the goal replaces
-        replaced = _is_contrast(cl.text)
-        for u in L.clause_unmapped(cl, explained=cl.text in goal_phrases or replaced):
+        if _is_contrast(cl.text):
+            continue
+        for u in L.clause_unmapped(cl, explained=cl.text in goal_phrases):
             if isinstance(goal, TossIntoCupboard) and "tossing the cube" in u:
                 continue
             unmapped.append(u)
@@ -271,7 +284,9 @@ def _goal_switch(intent: Intent, sentence: str, clauses) -> tuple[object | None,
     norm = L.normalize(sentence)
     if not _GOAL_SWITCH_RE.search(norm):
         return None, ""
-    stating = [cl for cl in clauses if L.is_imperative(cl.norm, _GOAL_VERBS) or _STATED_RE.search(cl.norm)]
+    # ("could it just set it down on the marked spot?": a request as a question)
+    stating = [cl for cl in clauses if L.is_imperative(QUESTION_RE.sub("", cl.norm).strip(), _GOAL_VERBS)
+               or _STATED_RE.search(cl.norm)]
     if not stating:
         return None, ""
     goal, phrases, problems = _goal_from_text(stating, " ".join(cl.text for cl in stating))
@@ -310,12 +325,17 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     removing = False
     for cl in clauses:
         partly = bool(NOT_PERFECTLY_RE.search(cl.norm))     # "it doesn't have to be perfectly vertical"
-        relax = (bool(_RELAX_RE.search(cl.norm)) or partly) and not AS_BEFORE_RE.search(cl.norm)
+        # ("could it keep the cube upright?" asks; "it could go faster" permits)
+        relax = (bool(_RELAX_RE.search(cl.norm)) or partly) and not AS_BEFORE_RE.search(cl.norm) \
+            and not QUESTION_RE.match(cl.norm)
         # "forget the gentle release and the speed limit": an item of the list keeps the removal
         remove = bool(REMOVE_RE.search(cl.norm)) and not partly or removing and bool(_LIST_ITEM_RE.match(cl.norm))
         removing = remove
         mild = bool(L.RX["mild"].search(cl.norm))
-        for h in cl.hits:
+        hits = cl.hits
+        if NO_HURRY_RE.search(cl.norm):     # "there's no hurry": a longer deadline, not a slower arm
+            hits, relax = [L.Hit("time", cl.text, mention=False)], True
+        for h in hits:
             key = f"keep_out_{h.params.get('region', 'cupboard')}" if h.primitive == "keep_out" else h.primitive
             if key not in merged:
                 merged[key] = (L.Hit(h.primitive, h.phrase, dict(h.params), dict(h.scale), h.mention, dict(h.delta)),
@@ -348,16 +368,27 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             continue
         if h.primitive == "no_toss" and (_is_contrast(h.phrase) or "gentle_release" in merged):
             continue            # "it was dropping it": the gentle release it asks for bounds the drop
-        if h.primitive == "time" and not h.params.get("deadline_s") and not h.delta and not remove:
+        # a time without a number changes a deadline the intent has ("why does it take so long?",
+        # "no hurry"); it adds none
+        if h.primitive == "time" and not h.params.get("deadline_s") and not h.delta and not remove \
+                and new.get("deadline") is None:
             continue
         if isinstance(new.goal, TossIntoCupboard) and h.primitive in ("no_toss", "gentle_release"):
             continue
         kind, fields = PRIMITIVE_TO_CONSTRAINT[h.primitive]
         name = f"keep_out_{h.params.get('region', 'cupboard')}" if kind == "keep_out" else kind
         current = new.get(name)
-        if remove and current is None and kind in ("max_height", "min_carry_height"):
-            # "forget about how high it lifts it": whichever height bound the intent has
-            name = kind = "min_carry_height" if kind == "max_height" else "max_height"
+        sibling = {"max_height": "min_carry_height", "min_carry_height": "max_height"}.get(kind)
+        if current is None and sibling and new.get(sibling) is not None and (remove or relax or h.delta):
+            # "forget about how high it lifts it", "it can carry it higher": the height bound the intent
+            # has, moved the same way (a number said for the other bound is not this one's)
+            other = "height_max" if h.primitive == "height_min" else "height_min"
+            param, other_param = PRIMITIVE_TO_CONSTRAINT[h.primitive][1], PRIMITIVE_TO_CONSTRAINT[other][1]
+            rename = dict(zip(param, other_param))
+            h = L.Hit(other, h.phrase, {}, {rename.get(k, k): f for k, f in h.scale.items()}, h.mention,
+                      {rename.get(k, k): d for k, d in h.delta.items()})
+            kind, fields = PRIMITIVE_TO_CONSTRAINT[other]
+            name = kind
             current = new.get(name)
         if remove:
             if current is not None:
@@ -397,7 +428,8 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         after = None
         # "it went above my 10 cm line again": the limit restated in a complaint is to be tightened
         restated = prim_param in h.params and math.isclose(float(h.params[prim_param]), before, rel_tol=1e-6)
-        still_wrong = bool(_STILL_WRONG_RE.search(L.normalize(clause_text))) and (h.mention or restated)
+        said = L.normalize(clause_text)
+        still_wrong = bool(_STILL_WRONG_RE.search(said) or VIOLATION_SAID_RE.search(said)) and (h.mention or restated)
         if prim_param in h.delta:
             after = before + float(h.delta[prim_param])      # "give it a couple more seconds"
         elif prim_param in h.params and not (still_wrong and restated):
@@ -407,9 +439,9 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         elif relax and not other_field_said:     # "from an inch up is fine": the drop height said is the change
             factor = 1.5 ** (0.5 if mild else 1.0)
             after = before * (factor if current.stricter < 0 else 1.0 / factor)
-        elif still_wrong:
-            # "the gripper is not pointing down enough", "it still tilts": complained about though
-            # constrained, so stricter
+        elif still_wrong or h.primitive == "time" and "weight" in h.scale:
+            # "the gripper is not pointing down enough", "it still tilts", "it took ages": complained
+            # about though constrained, so stricter
             factor = 1.5 ** (0.5 if mild else 1.0)
             after = before / factor if current.stricter < 0 else before * factor
         if after is None or math.isclose(after, before, rel_tol=1e-6):

@@ -10,7 +10,7 @@ import re
 from dataclasses import dataclass, field
 
 from prism.personalize import spelling
-from prism.personalize.lexicon import (A_FULL_RE, AND_A_FRACTION_RE, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
+from prism.personalize.lexicon import (A_FULL_RE, AND_A_FRACTION_RE, COMPARISONS, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
                                        FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUMBER_WORDS, NUMWORD_RE, PHRASE_REWRITES, SHORTHAND,
                                        ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS)
@@ -31,6 +31,8 @@ def normalize(text: str) -> str:
     s = re.sub(r"\s+", " ", s).strip()
     s = SCIENTIFIC_RE.sub(lambda m: f"{float(m.group(1)) * 10.0 ** int(m.group(2)):.12g}", s)
     s = _fractions_as_numbers(s)
+    for rx, replacement in COMPARISONS:
+        s = rx.sub(replacement, s)
     s = A_FULL_RE.sub("a ", s)      # "a full minute"
     s = MORE_UNITS_RE.sub(r"\1 \3 \2", s)
     s = NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1)]), s)
@@ -91,6 +93,9 @@ _ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e)\."
 
 def split_clauses(text: str) -> list[str]:
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
+    # "keep the gripper and the cube away from the cupboard": one subject, not two clauses
+    text = re.sub(r"\b(the (?:gripper|hand|claw|arm|robot|fingers)) and (the (?:cube|block))\b", r"\1 & \2", text,
+                  flags=re.IGNORECASE)
     text = re.sub(r"\s*(?:->|→|=>)\s*", " to ", text)
     for rx, replacement in PHRASE_REWRITES:
         text = rx.sub(replacement, text)
@@ -182,7 +187,10 @@ class Clause:
 
 
 def negated_before(norm: str, pos: int) -> bool:
-    return bool(NEG_RE.search(norm[:pos]))
+    """A negation before ``pos`` in its part of the clause ("there are no rules: put it on the left
+    half": the negation ends at the colon)."""
+    start = max(norm.rfind(":", 0, pos), norm.rfind(" - ", 0, pos)) + 1
+    return bool(NEG_RE.search(norm[start:pos]))
 
 
 def negated_within(norm: str, pos: int, words: int = NEG_REACH_WORDS) -> bool:

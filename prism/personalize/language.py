@@ -227,6 +227,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         for region in REGIONS:
             # every mention: "put it on the right half without ever going more than 35 cm to the right"
             for m_reg in RX[region].finditer(n):
+                if re.search(r"\b(?:its|the|their) way (?:over )?(?:to|towards?) (?:the )?$", n[:m_reg.start()]):
+                    continue                    # "on its way to the right half": where it goes
                 avoid = avoided(n, m_reg)
                 if avoid or (neg and RX["near"].search(n) and negated_before(n, m_reg.start())):
                     break
@@ -251,9 +253,11 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         hit("gentle_release", scale={"drop_height_m": 0.67} if TOO_HIGH_RE.search(n_complaint) else {})
     elif RX["keep_low"].search(n):
         hit("height_max", scale={"max_height_m": 0.67} if TOO_HIGH_RE.search(n_complaint) else {})
-    if RX["keep_high"].search(n) and not RX["keep_low"].search(n) and not JUST_ENOUGH_RE.search(n) \
+    # said after watching, "it barely clears the table" is too low; asked for, it is a small lift
+    barely = feedback and re.search(r"\b(?:barely|only just|hardly) clears?\b", n)
+    if RX["keep_high"].search(n) and not RX["keep_low"].search(n) and (barely or not JUST_ENOUGH_RE.search(n)) \
             and not _is_imperative(n, SLIDE_VERBS):     # "drag it to the mark" slides it; "it drags" is too low
-        hit("height_min", scale={"min_height_m": 1.5} if re.search(r"\btoo low\b", n_complaint) else {})
+        hit("height_min", scale={"min_height_m": 1.5} if barely or re.search(r"\btoo low\b", n_complaint) else {})
     if RX["higher"].search(n) and not RX["min_words"].search(n):
         hit("height_min", scale={"min_height_m": _factor(1.5, n)})
     if RX["lower_cmp"].search(n) and not RX["max_words"].search(n) and not RX["put_down"].search(n):
@@ -267,7 +271,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         hit("place", scale={"tolerance_m": 0.8})
     if RX["more_precise"].search(n) and not tighter_tilt:
         hit("place", scale={"tolerance_m": _factor(0.67, n), "weight": _factor(1.25, n)})
-    if RX["less_precise"].search(n):
+    m_loose = RX["less_precise"].search(n)
+    if m_loose and not negated_within(n, m_loose.start(), 2):      # "not just roughly on it" asks for precision
         hit("place", scale={"tolerance_m": _factor(1.5, n)})
     if RX["grasp"].search(n) and not gripper_ctx:
         hit("grasp")
@@ -289,6 +294,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
             continue
         cl.intents.append((kind, raw))
         hits.pop({"tilt": "upright", "gripper_other": "gripper_down"}.get(kind, ""), None)
+    if any(kind in ("conditional", "choice") for kind, _ in cl.intents):
+        return cl                               # nothing of a condition or a choice holds always: reported
 
     # "lift it as high as you need", "go as fast as you like": the bound on that quantity is dropped
     m_as = AS_MUCH_AS_RE.search(n)
@@ -347,6 +354,7 @@ _INTENT_TEXT = {"flip": "turning the cube over", "toss": "tossing the cube", "fa
                 "shake": "shaking or bouncing the cube", "gripper_other": "a gripper pointing other than down",
                 "tilt": "tilting the cube on purpose (a tilt can only be bounded)", "avoid_pad": "avoiding the pad",
                 "hold_on": "holding on to the cube (every goal lets go of it)",
+                "conditional": "a condition (an intent holds always)", "choice": "a choice between requests",
                 "min_speed": "a minimum speed (a speed can only be capped)",
                 "min_time": "taking at least some time (a time can only be a deadline)"}
 
@@ -356,8 +364,12 @@ def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
     clauses: list[Clause] = []
     prev: list[str] = []
     numbered: list[str] = []    # what the clause before gave a number to: a bare bound after it continues that
+    condition = False
     for raw in clause_texts(text):
         cl = _analyse(raw, prev, feedback, numbered)
+        if condition and not cl.intents:    # "if you miss, put it on the pad instead": the condition's consequence
+            cl = Clause(raw, cl.norm, intents=[("conditional", raw)])
+        condition = any(kind == "conditional" for kind, _ in cl.intents)
         clauses.append(cl)
         numbered = [h.primitive for h in cl.hits if set(h.params) - {"region"}]
         if cl.hits:

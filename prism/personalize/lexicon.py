@@ -26,6 +26,25 @@ UNIT_AHEAD = (r"(?=\s*(?:mm\b|cm\b|m\b|m/s|millimet|centimet|met(?:er|re)|inch|f
 # "give it a couple more seconds": the number before the unit, the change after it ("2 seconds more")
 MORE_UNITS_RE = re.compile(r"\b((?:a )?couple(?: of)?|a few|\d+(?:\.\d+)?|\w+) (more|extra|fewer|less) "
                            r"(seconds?|secs?|minutes?|mins?)\b")
+# comparisons with what it does now: "twice as fast", "half that speed", "twice as high", "twice as long"
+COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
+    (r"\b(?:twice|two times|double) as (?:fast|quick\w*)\b|\bdouble (?:the|its|that) speed\b", "much faster"),
+    (r"\b(?:twice|two times) as slow\w*\b|\bhalf (?:the|that|its|this|as much) speed\b|\bhalf as fast\b", "much slower"),
+    (r"\b(?:twice|two times|double) as high\b|\bdouble (?:the|its|that) height\b", "much higher"),
+    (r"\bhalf (?:the|that|its|this) height\b|\bhalf as high\b", "much lower"),
+    (r"\b(?:take|takes|taking) (?:twice|two times|double) as long\b|\b(?:twice|double) the time\b", "take more time"),
+))
+# a question is a request: "could it keep the cube upright too?", not a permission
+QUESTION_RE = re.compile(r"^\W*(?:(?:so|and|but|maybe|perhaps|also|please|hmm|ok|okay|then)\W+)*"
+                         r"(?:could|can|would|will|might)\s+(?:it|you|the (?:robot|arm|gripper))\b(?:\s+(?:maybe|please|just))?")
+# "there's no hurry", "take more time": the deadline may be longer
+NO_HURRY_RE = re.compile(r"\b(?:no hurry|no rush|not in a hurry|take (?:more|your) time|more time|take as long as)\b")
+# what went wrong, said: "the cube ended up tilted", "it brushed the cupboard", "it let the cube fall"
+VIOLATION_SAID_RE = re.compile(r"\b(?:ended up|ends up|end up|came out|tilted|tipped|leaning|leaned|wobbl\w*|crooked|"
+                               r"brush\w*|clipped|bumped|hit|touched|grazed|fell|let (?:it|the (?:cube|block)) fall|thud|"
+                               r"slammed|banged|dropped|too (?:much|far|high|low|fast|close)|barely|only just|hardly)\b")
+# "the last few centimetres", "the first 5 cm": a stretch of the motion, no bound
+STRETCH_BEFORE_RE = re.compile(r"\bthe (?:last|final|first)\s*$")
 A_FULL_RE = re.compile(r"\b(?:a|one) full (?=(?:second|minute)\b)")
 ONE_UNIT_RE = re.compile(r"(?<!\bper )(?<!metre )(?<!meter )(?<!metres )(?<!meters )(?<!\bcm )(?<!\bmm )"
                          r"(?<!inch )(?<!inches )(?<!feet )(?<!foot )"
@@ -83,7 +102,9 @@ HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)|if possible
                       r"(?:would|could) you be so kind as to|if you (?:would|could) be so kind|"
                       r"i'?d prefer (?:it )?if|i would prefer (?:it )?if|i'?d prefer|i would prefer|"
                       r"however you (?:like|want|can|please)|as long as|"
-                      r"using (?:the|its|your) (?:claw|gripper|hand|fingers|arm|robot|end effector))\b")
+                      r"using (?:the|its|your) (?:claw|gripper|hand|fingers|arm|robot|end effector)|"
+                      r"anything goes|there are no (?:other )?(?:rules|constraints|limits)|no other (?:rules|constraints)|"
+                      r"except for|apart from|other than that)\b")
 # requests no term can reward, read as such so that they are reported rather than taken for the
 # nearest term: a minimum speed or time, staying near the cupboard, a spot beside the pad, the
 # table's centre, shaking the cube, a gripper that points other than down, tilting the cube on purpose
@@ -103,6 +124,10 @@ UNSUPPORTED_RE = {
                                 r"\b(?:gripper|hand)\b(?: \w+){0,2} (?:horizontal\w*|sideways|upside down)\b"),
     "tilt": re.compile(r"^(?:tilt|lean|incline|tip)\b(?!.*\b(?:at most|no more than|not more than|within|up to|"
                        r"less than|under|below|max\w*|limit\w*|never)\b)"),
+    # "if you drop it, pick it up again", "either below 10 cm or slower than 0.1 m/s": conditions and
+    # choices, which an intent cannot hold
+    "conditional": re.compile(r"^(?:if|unless|in case|should it|whenever)\b"),
+    "choice": re.compile(r"\beither\b.+\bor\b|\bwhichever\b"),
     # "keep holding it there, don't let go of it": the goal lets go of the cube
     "hold_on": re.compile(r"\bkeep (?:on )?holding\b|^hold (?:the (?:cube|block) |it )?(?:[\d.]+ \w+ )?(?:above|over|in the air|up)\b|\bhold (?:it|the (?:cube|block)|on to it) (?:there|in place|still|up|forever)\b|"
                           r"\b(?:don'?t|do not|never) (?:let (?:it |the (?:cube|block) )?go|release)(?: of)?(?: it| the (?:cube|block))?\W*$"),
@@ -161,6 +186,17 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\bkeep (?:a |an )?" + _DIST_NUM + r" (?:buffer|margin|gap|distance|clearance|berth)"
      r"(?: between (?:\w+ ){1,3}and| from| to)? (the (?:cupboard|cabinet|shelf|closet))",
      r"keep \1 \2 away from \3"),
+    # "anywhere on the table except the right half": the other half
+    (r"\b(?:anywhere|any ?where|any place)(?: on the table)? (?:except|but|apart from|other than|besides) (?:on |in )?(?:the )?"
+     r"(left|right|front|back)(?: half| side)?\b",
+     lambda m: "on the " + {"left": "right", "right": "left", "front": "back", "back": "front"}[m.group(1).lower()] + " half"),
+    # "I don't mind if it tilts, but I do mind if it goes above 12 cm"
+    (r"\bi (?:do |would )?mind if (it|the cube)\b", r"never let \1"),
+    (r"\bi don'?t mind if\b", "it's fine if"),
+    # "fast or slow, either is fine", "whether it goes fast or slow doesn't matter": any speed
+    (r"\b(?:whether it (?:goes|moves) )?(?:fast or slow|slow or fast|quick or slow|slowly or quickly|quickly or slowly)\b",
+     "any speed"),
+    (r"\bat whatever (height|speed) (?:you|it) (?:likes?|wants?|please)\b", r"any \1 is fine"),
     # "at no point should the gripper ...", "at any point"
     (r"\bat no (?:point|time|stage|moment)(?: should| does| do| will| may| can| is| are)?\b", "never"),
     (r"\bat any (?:point|time|stage|moment)\b", "ever"),
@@ -201,7 +237,7 @@ getting there yes fine perfect cool hmm try could can would should let keep very
 one same like as too really quite pretty up for with from by while when every step steps entire whole
 episode whole-time throughout task job can't going go lot getting getting doing does did done keeps
 kept stays stay something some any i'd i'm i'll we'd we'll you've you'll got yet though brick die dice wooden
-wood using
+wood using either only both that's
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
@@ -210,7 +246,10 @@ ANY = r"(?:\w+ ){0,3}"
 REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|never ?mind|forget about|"
                 r"forget (?:the|that)|no need to|not important|ignore|(?:doesn'?t|does not|needn'?t) "
                 r"(?:need|have) to|pointless|unnecessary|needless|not needed|no point in|get rid of|"
-                r"(?:don'?t|do not) bother (?:with|about)|(?:(?:don'?t|do not) (?:need to |have to )?|no need to |needn'?t )worry (?:about|over)|" + r"as (?:high|fast|quick\w*|low|long|slow\w*) as (?:you|it|they) "
+                r"(?:don'?t|do not) bother (?:with|about)|(?:(?:don'?t|do not) (?:need to |have to )?|no need to |needn'?t )worry (?:about|over)|"
+                r"not bothered (?:about|with|by)|"
+                r"any (?:way|direction|angle|speed|height|orientation) (?:it|you|they) (?:likes?|wants?|please)|"
+                r"any (?:speed|height)(?: is fine)?|either (?:is fine|way)|no need for (?:the )?\w+ to|" + r"as (?:high|fast|quick\w*|low|long|slow\w*) as (?:you|it|they) "
                 r"(?:need|needs|want|wants|like|likes|please|can|could))")
 # "as high as you need", "as fast as you like": the bound the quantity stands for is dropped
 AS_MUCH_AS_RE = re.compile(r"\bas (high|fast|quick\w*|low|long|slow\w*) as (?:you|it|they) "
@@ -219,13 +258,14 @@ AS_MUCH_AS_BOUND = {"high": "height_max", "low": "height_min", "fast": "speed_li
                     "long": "time", "slow": "time"}
 # "it doesn't have to be perfectly vertical": less strict, not dropped
 NOT_PERFECTLY_RE = re.compile(r"\b(?:doesn'?t|does not|needn'?t|don'?t|do not) (?:need|have) to (?:\w+ ){0,2}"
-                              r"(?:perfectly|exactly|completely|totally|fully|precisely|absolutely|strictly|dead|100)\b")
+                              r"(?:perfectly|exactly|completely|totally|fully|precisely|absolutely|strictly|dead|100|"
+                              r"that|so|quite|this)\b")
 # "same speed as before is fine": what it did is what is wanted, nothing to change
 AS_BEFORE_RE = re.compile(r"\b(?:same \w+ as (?:before|now|last time|it is)|as (?:it is|is|before|last time)|"
                           r"like (?:before|last time))\b")
 # "it went a bit slowly": what happened, said of the robot, not a request
-DESCRIBED_RE = re.compile(r"\b(?:it|that|this|the (?:arm|robot|gripper|hand|motion))\s+(?:went|was|moved|is|seems|seemed|"
-                          r"looked|looks|felt|feels|'s|goes|moves|ran|runs)\b(?:\s+\w+){0,3}\s*$")
+DESCRIBED_RE = re.compile(r"\b(?:it|that|this|the (?:arm|robot|gripper|hand|motion))(?:'s|\s+(?:went|was|moved|is|seems|"
+                          r"seemed|looked|looks|felt|feels|goes|moves|ran|runs))\b(?:\s+\w+){0,3}\s*$")
 # feedback on a toss that falls short: a speed limit holds the throw back
 TOSS_HARDER_RE = re.compile(r"\b(?:harder|more force\w*|more power\w*|stronger|more oomph|fall\w* short|fell short|"
                             r"short of the (?:cupboard|cabinet|shelf)|not far enough|doesn'?t reach|never reach\w*)\b")
@@ -278,8 +318,8 @@ RX = {
     "cupboard": re.compile(r"\b(?:cupboard|cabinet|shelf(?: unit)?|shelves|closet|cubby|bin|crate|open box)\b"),
     "drop": re.compile(r"\bdrop(?:s|ped|ping)?\b(?! (?:it|the (?:cube|block)|them) off| off)"),
     "gentle": re.compile(r"\b(?:gentle|gently|softly|soft|careful|carefully|delicate\w*|cautious\w*|slam\w*|"
-                         r"bang\w*|crash\w*|thud\w*|bounce\w*|rough\w*|hard|lower it|lower the \w+|"
-                         r"lowers it|let it fall|with care|fragile|how (?:it|the (?:cube|block)) lands|(?:soft|hard|gentle|rough) landing|eas(?:e|es|ing) (?:it |the (?:cube|block) )?down|like an egg|(?:like|as if) (?:it'?s|it is|it were|it was) "
+                         r"bang\w*|crash\w*|thud\w*|bounce\w*|rough(?!ly)\w*|hard|lower it|lower the \w+|"
+                         r"lowers it|let (?:it|the (?:cube|block)) fall(?! over)|with care|fragile|how (?:it|the (?:cube|block)) lands|(?:soft|hard|gentle|rough) landing|eas(?:e|es|ing) (?:it |the (?:cube|block) )?down|like an egg|(?:like|as if) (?:it'?s|it is|it were|it was) "
                          r"(?:made of )?glass)\b"),
     "gentler": re.compile(r"\b(?:gentler|more gentl\w*|more careful\w*|softer|more soft\w*|too rough\w*|"
                           r"less rough\w*|less force\w*|too hard)\b"),
@@ -291,9 +331,9 @@ RX = {
                          r"lower (?:the |its |your )?speed|too fast|too quick\w*|so fast)\b"),
     "fast": re.compile(r"\b(?:fast|faster|quick|quickly|quicker|rapid|rapidly|swift\w*|hurry|speed up|"
                        r"rush|rushes|rushing)\b"),
-    "faster": re.compile(r"\b(?:faster|quicker|more quickly|speed up)\b"),
-    "too_slow": re.compile(r"\b(?:too slow\w*|so slow\w*|too long|takes? (?:so |too |forever)?long|"
-                           r"takes forever|dawdl\w*)\b"),
+    "faster": re.compile(r"\b(?:faster|quicker|more quickly|speed up|hurry up)\b"),
+    "too_slow": re.compile(r"\b(?:too slow\w*|so slow\w*|too long|takes? (?:so |too |forever)?long|take so long|"
+                           r"takes forever|dawdl\w*|t(?:ook|akes?) ages)\b"),
     "finish": re.compile(r"\b(?:finish\w*|complet\w*|done|task|job|sooner|soon|in time|asap|"
                          r"as soon as possible|efficient\w*|promptly|deadline)\b"),
     "move": re.compile(r"\b(?:move|moves|moving|movement\w*|motion\w*|go|goes|went|gone|carry|carries|carrying|swing\w*|"
@@ -310,6 +350,7 @@ RX = {
                            r"\bnear the table\b|\bdon'?t (?:lift|go|carry|raise) " + ANY + r"(?:high|much)\b|"
                            r"\b(?:too|so|sky|really|very|that) high\b|\bskim\w*|\bhug\w* the table\b"),
     "keep_high": re.compile(r"\b(?:keep|carry|hold|stay|lift|raise|move)\w* " + ANY + r"high\b|\btoo low\b|"
+                            r"\b(?:barely|only just|hardly) clears?\b|"
                             r"\bclear (?:of )?the table\b|\bdrag\w*\b|"
                             r"\b(?:lift|rais|hoist)\w* (?:\w+ ){0,3}(?:well|way|high) (?:up|above|off|clear)\b"),
     # "slide the cube to the mark", "push it onto the pad": moved along the table, not lifted
@@ -332,7 +373,8 @@ RX = {
                          r"(?:it'?s|that'?s|it is|that is) (?:ok|okay|fine|alright|acceptable|allowed)|" +
                          PASSIVE_PERMIT + "|" + REMOVE_WORDS + r"|don'?t (?:need|have) to|not (?:necessary|needed))\b"),
     # keep-out
-    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|further from|farther from|(?:too|so) close to|"
+    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|further from|farther from|(?:too|so) close to|brush\w*|graz\w*|"
+                        r"clip\w*|"
                         r"(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|"
                         r"(?:stay\w*|keep\w*) (?:it |the (?:cube|block|gripper|arm|hand) |them )?off|"
                         r"out of the way of|steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"

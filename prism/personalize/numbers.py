@@ -10,7 +10,8 @@ import re
 from prism.personalize.clauses import Clause, Hit, content_words, negated_within
 from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, DIST_RE, FILLER_RE, HEIGHT_BOUNDS, HEIGHT_CUE_RE,
                                        MIN_SPEED_BEFORE_RE, MIN_TIME_BEFORE_RE, NEG_REACH_WORDS, PLACE_CUE_RE, RX,
-                                       SPEED_RE, TIME_RE, VERTICAL_AFTER_RE, VERTICAL_BOUND_RE, metres_per)
+                                       SPEED_RE, STRETCH_BEFORE_RE, TIME_RE, VERTICAL_AFTER_RE, VERTICAL_BOUND_RE,
+                                       metres_per)
 from prism.tasks.state_api import CONTROL_HZ
 
 
@@ -149,6 +150,18 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str]) -> None:
     for v, pos, txt in nums["dist"]:
         before = n[max(0, pos - 30):pos]
         after = n[pos + len(txt):pos + len(txt) + 25]
+        if STRETCH_BEFORE_RE.search(before):
+            continue                            # "it let the cube fall the last few centimetres": no bound
+        # "lift it 5 cm higher than now": a change of the height bound, not a new one
+        rel = re.match(r"\s*(higher|lower|more|less)(?: than (?:now|before|currently|that|it is|last time))?\b", after)
+        if rel and re.search(r"\b(?:lift\w*|rais\w*|carr\w*|high\w*|low\w*|height)\b", n):
+            up = rel.group(1) in ("higher", "more")
+            prim = next((p for p in ("height_min", "height_max") if p in prims), "height_min")
+            h = get(prim)
+            h.delta["min_height_m" if prim == "height_min" else "max_height_m"] = v if up else -v
+            h.scale.pop("min_height_m", None)
+            h.scale.pop("max_height_m", None)
+            continue
         bound = _height_bound(n, pos)
         # "10 cm max height", "a 12 cm height cap": the bound said after the number
         said_after = re.match(r"\W*(?:(max(?:imum)?|at most|or less|height (?:cap|limit|ceiling)|ceiling|cap)|"
@@ -191,7 +204,9 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str]) -> None:
                 continue
         # "within 3 cm is close enough": a placement's tolerance, said without the pad
         close_enough = re.search(r"\bwithin\W*$", before) and re.search(r"\b(?:close|accurate|precise|near|good) enough\b", n)
-        said_tolerance = re.match(r"\W*(?:tolerance|accuracy|precision)\b", after)    # "a 5 cm tolerance"
+        # "a 5 cm tolerance", "within 4 cm of the centre"
+        said_tolerance = re.match(r"\W*(?:tolerance|accuracy|precision)\b", after) or \
+            re.search(r"\bwithin\W*$", before) and re.match(r"\W*(?:of|from) (?:the )?(?:cent(?:er|re)|middle)\b", after)
         if "place" in prims or RX["target"].search(n) or close_enough or said_tolerance:
             qualified = re.search(r"\b(?:within|inside|less than|under|at most|no more than|no further than|"
                                   r"tolerance|accuracy|precision|error of|to)\W*$", before) or \
