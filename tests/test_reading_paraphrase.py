@@ -316,3 +316,25 @@ def test_conditions_and_choices_are_reported_and_bind_nothing(text):
 def test_questions_comparisons_and_what_was_seen(base, sentence, expected):
     new, edits, _ = edit_intent(compile_instruction(base), sentence, 1)
     assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
+
+
+@pytest.mark.parametrize("text,goal,constraints", [
+    ("it should placed on the pad w/o going higher than 10cm", "place_on_pad", {"max_height": 0.1}),
+    ("can u move cube 2 left half pls", "left", {}),
+    ("cupboard pls", "toss_into_cupboard", {}),
+    ("cube 2 cupboard w/ gripper facing down max 30 deg", "toss_into_cupboard", {"gripper_down": 30.0}),
+    ("cube to pad, not higher 5 cm, not faster 0.1 m/s", "place_on_pad", {"max_height": 0.05, "speed_limit": 0.1}),
+    ("put cube on pad, tilt not more 10 degree", "place_on_pad", {"upright": 10.0}),
+    ("put cube at pad and keep under 100 mm high", "place_on_pad", {"max_height": 0.1}),
+    ("put cube on pad, stay max 12cm high, finish in 20s", "place_on_pad", {"max_height": 0.12, "deadline": 20.0}),
+    ("the cube in the cupboard you throw", "toss_into_cupboard", {}),
+    ("put cube on the side of tabel near to robot pls", "front", {}),
+    ("put on pad and dont let it fall from more 1 cm", "place_on_pad", {"gentle_release": 0.1}),
+])
+def test_hurried_and_non_native_english(text, goal, constraints):
+    got_goal, got = read(text)
+    assert got_goal == goal, (text, got_goal)
+    assert got == pytest.approx(constraints), (text, got)
+    assert not [u for u in compile_instruction(text).unmapped if "read as typos" not in u], text
+    if "fall from" in text:
+        assert compile_instruction(text).get("gentle_release").max_drop_height_m == pytest.approx(0.01)

@@ -53,12 +53,14 @@ _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by
                         r"|^\W*(?:(?:place|put|move|set|leave|drop|bring|get|take)(?:\s+(?:it|the\s+cube|cube))?\s+)?(?:the\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?\s+(?:half|side)\b(?!\s+of\s+the\s+(?:pad|target|mark\w*|spot))"
                         # "the half of the table nearest the robot" (front), "... farthest from it" (back)
-                        r"|\b(?:on|onto|in|into|to|at|over|toward|towards)\s+the\s+(?:half|side|part|end)\s+(?:of\s+the\s+table\s+)?"
-                        r"(?:(nearest|closest|nearer|closer|by|next\s+to|beside)(?:\s+to)?|(farthest|furthest|further|farther)\s+from|"
-                        r"(?:away|far)\s+from)\s+(?:the\s+robot(?:'?s)?(?:\s+base)?|the\s+base)\b")
+                        r"|\b(?:on|onto|in|into|to|at|over|toward|towards)\s+the\s+(?:half|side|part|end)\s+(?:of\s+(?:the\s+)?table\s+)?"
+                        r"(?:(nearest|closest|nearer|closer|by|next\s+to|beside|near)(?:\s+to)?|(farthest|furthest|further|farther)\s+from|"
+                        r"(?:away|far)\s+from)\s+(?:(?:the\s+)?robot(?:'?s)?(?:\s+base)?|the\s+base)\b")
 
 _REGION_ALIASES = {"far": "back", "rear": "back", "near": "front"}
-_CUPBOARD_GOAL_RE = re.compile(r"\b(?:in|into|inside)\s+(?:the\s+)?(?:cupboard|cabinet|shelf|closet|cubby|bin|crate|open box)\b")
+# ("cube to cupboard", "cupboard please": a short instruction's destination)
+_CUPBOARD_GOAL_RE = re.compile(r"\b(?:in|into|inside|to)\s+(?:the\s+)?(?:cupboard|cabinet|shelf|closet|cubby|bin|crate|open box)\b|"
+                               r"^\W*(?:the\s+)?(?:cube\s+)?(?:cupboard|cabinet|cubby|bin|crate)(?:\s+please)?\W*$")
 _RELAX_RE = re.compile(r"\b(?:may|can|could|allowed to|(?:it'?s|is) (?:ok|okay|fine)|allow\w*|relax\w*|"
                        r"loosen\w*|looser|less strict|not so strict|more tolerance|tolerate\w*|"
                        r"(?:too|overly) (?:strict|tight|harsh|restrictive|conservative)|"

@@ -131,7 +131,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     if m_toss and not PRAISE_BEFORE_RE.search(n[:m_toss.start()]):
         if negated_before(n, m_toss.start()):
             hit("no_toss")
-        elif _is_imperative(n, TOSS_VERBS) or re.search(r"\bby " + re.escape(m_toss.group(0)) + r"\b", n):
+        elif _is_imperative(n, TOSS_VERBS) or re.search(r"\bby " + re.escape(m_toss.group(0)) + r"\b", n) or \
+                re.search(r"\byou (?:should |must |can |could |will )?" + re.escape(m_toss.group(0)) + r"\b", n):
             cl.intents.append(("toss", raw))    # "toss it in", "get it into the cupboard by throwing it"
         else:
             hit("no_toss")                      # a complaint: "it still tosses the cube"

@@ -141,6 +141,12 @@ _FORBIDDEN = r"(?:a )?(?:no[ -]go|off limits|out of bounds|forbidden|not allowed
 # idioms said as the words the vocabulary reads (number words are digits by then)
 # the shorthand of a spec ("ht <= 20 cm", "dl 4 s", "EE down", "v_max 0.1 m/s"): its words
 SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
+    # text-speak: "w/o lifting it", "can u move cube 2 left half pls"
+    (r"\bw/o\b", "without"), (r"\bw/(?=\s)", "with"), (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bb4\b", "before"),
+    (r"\b(?:pls|plz|pleas)\b", "please"), (r"\b(?:thx|thanx|ty|tnx)\b", "thanks"),
+    (r"(?<=[a-z] )2(?= (?:the |a )?(?:left|right|front|back|far|near|pad|cupboard|cabinet|target|mark\w*|spot|bin)\b)", "to"),
+    # "not higher 5 cm", "tilt not more 10 degree": the "than" left out
+    (r"\b(higher|lower|faster|slower|more|less|further|closer|quicker)\s+(?=\d|\.\d)", r"\1 than "),
     (r"\s*(?:->|→|=>)\s*", " to "),
     (r"^\W*(?:goal|target|task|todo|ticket|note|nb|fyi|spec|req(?:uirement)?s?)\s*[:=\]]\s*", ""),   # a label
     (r"^\W*\[\w+\]\s*", ""),
@@ -291,7 +297,7 @@ RX = {
                           r"(?:let|lets|letting) (?:it|the \w+) go(?! (?:over|above|higher|past|beyond|faster|quicker|near|into|"
                           r"too|so|up)\b))\b"),
     "precise": re.compile(r"\b(?:precise|precisely|accurate|accurately|exact|exactly|cent(?:er|re)d?|"
-                          r"right on|dead on|spot on|dead cent(?:er|re))\b"),
+                          r"right on|dead on|spot on|dead cent(?:er|re)|accuracy|precision)\b"),
     "more_precise": re.compile(r"\b(?:more precise(?:ly)?|more accurate(?:ly)?|more exact(?:ly)?|"
                                r"closer(?! to (?:the )?(?:cupboard|cabinet|shelf|closet|left|right))|sloppy|sloppily|"
                                r"imprecise\w*|inaccurate\w*|"
@@ -349,7 +355,9 @@ RX = {
     "keep_low": re.compile(r"\b(?:keep|carry|hold|stay|move)\w* " + ANY + r"low\b|\bclose to the table\b|"
                            r"\bnear the table\b|\bdon'?t (?:lift|go|carry|raise) " + ANY + r"(?:high|much)\b|"
                            r"\b(?:too|so|sky|really|very|that) high\b|\bskim\w*|\bhug\w* the table\b"),
-    "keep_high": re.compile(r"\b(?:keep|carry|hold|stay|lift|raise|move)\w* " + ANY + r"high\b|\btoo low\b|"
+    # (not "keep it under 100 mm high", "stay max 12 cm high": a bound on how high)
+    "keep_high": re.compile(r"\b(?:keep|carry|hold|stay|lift|raise|move)\w* "
+                            r"(?:(?!under|below|beneath|max\w*|at|no|not|less|lower)\w+ ){0,3}high\b|\btoo low\b|"
                             r"\b(?:barely|only just|hardly) clears?\b|"
                             r"\bclear (?:of )?the table\b|\bdrag\w*\b|"
                             r"\b(?:lift|rais|hoist)\w* (?:\w+ ){0,3}(?:well|way|high) (?:up|above|off|clear)\b"),

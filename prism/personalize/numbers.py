@@ -172,7 +172,7 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str]) -> None:
         # "don't let go of it from higher than 3 cm", "releasing it at most 2 cm above the table",
         # "releasing it no higher than 1 cm": the height it is let go from, not how high it may be carried
         # (the same for a clause of its own after one about letting go: "it drops it from 5 cm, keep it under 1 cm")
-        release_clause = RX["release"].search(n) or RX["drop"].search(n) or \
+        release_clause = RX["release"].search(n) or RX["drop"].search(n) or re.search(r"\blet (?:it|the \w+) fall\b", n) or \
             not cl.hits and "gentle_release" in prims
         if release_clause and (
                 re.search(r"\bfrom\b", before) or re.search(r"^\W*(?:above|over|off) the (?:table|surface)\b", after)
