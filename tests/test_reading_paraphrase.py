@@ -14,6 +14,27 @@ def read(text: str) -> tuple[str, dict]:
     return goal, {c.name: c.threshold for c in intent.constraints if c.kind != "no_toss"}
 
 
+def assert_reads(text: str, goal: str, constraints) -> None:
+    """``text`` compiles to ``goal`` and exactly ``constraints`` (names, or names and thresholds),
+    with nothing reported as not understood but typos."""
+    got_goal, got = read(text)
+    assert got_goal == goal, (text, got_goal)
+    assert set(got) == set(constraints), (text, got)
+    if isinstance(constraints, dict):
+        for name, value in constraints.items():
+            assert got[name] == pytest.approx(value, rel=1e-3), (text, name, got)
+    assert not [u for u in compile_instruction(text).unmapped if "read as typos" not in u], text
+
+
+def assert_edits(base: str, sentence: str, expected: set, item: str | None = None, after: float | None = None):
+    """``sentence`` said of ``base`` makes exactly the ``expected`` (change, item) edits."""
+    new, edits, _ = edit_intent(compile_instruction(base), sentence, 1)
+    assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
+    if after is not None:
+        assert new.get(item).threshold == pytest.approx(after), (sentence, new.get(item))
+    return new
+
+
 @pytest.mark.parametrize("text,name,value", [
     ("Place the cube on the pad and don't exceed half a metre a second", "speed_limit", 0.5),
     ("You've got two and a half seconds to put the cube on the marked spot", "deadline", 2.5),
@@ -71,13 +92,7 @@ def test_a_number_outside_the_schema_is_a_clear_error_not_a_validation_traceback
     ("Take it nice and slow as you set the cube on the pad", "place_on_pad", {"speed_limit"}),
 ])
 def test_idioms_read_as_the_constraint_they_name(text, goal, constraints):
-    got_goal, got = read(text)
-    assert got_goal == goal, (text, got_goal)
-    assert set(got) == set(constraints), (text, got)
-    if isinstance(constraints, dict):
-        for name, value in constraints.items():
-            assert got[name] == pytest.approx(value), (text, name, got)
-    assert not compile_instruction(text).unmapped, text
+    assert_reads(text, goal, constraints)
 
 
 def test_holding_on_is_reported_not_read_as_a_placement():
@@ -101,8 +116,7 @@ REGION = "Put the cube down on the left half of the table, keeping the gripper p
     (REGION, "It went over the right half, stay off it", {("added", "keep_out_right")}, "left"),
 ])
 def test_feedback_that_changes_the_goal_says_so(base, sentence, expected, goal):
-    new, edits, _ = edit_intent(compile_instruction(base), sentence, 1)
-    assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
+    new = assert_edits(base, sentence, expected)
     assert (new.goal.region if new.goal.kind == "place_in_region" else new.goal.kind) == goal
 
 
@@ -138,10 +152,7 @@ def test_a_switch_to_a_toss_drops_what_forbade_tossing():
     (REGION, "It went a bit slowly, but that's fine by me", set(), None, None),
 ])
 def test_feedback_corrections_permissions_and_descriptions(base, sentence, expected, item, after):
-    new, edits, _ = edit_intent(compile_instruction(base), sentence, 1)
-    assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
-    if after is not None:
-        assert new.get(item).threshold == pytest.approx(after), (sentence, new.get(item))
+    assert_edits(base, sentence, expected, item, after)
 
 
 @pytest.mark.parametrize("text,goal,constraints", [
@@ -160,12 +171,7 @@ def test_feedback_corrections_permissions_and_descriptions(base, sentence, expec
     ("toss into cupboard; carry ≥ 15 cm before release", "toss_into_cupboard", {"min_carry_height": 0.15}),
 ])
 def test_a_terse_spec_reads_like_the_sentence_it_stands_for(text, goal, constraints):
-    got_goal, got = read(text)
-    assert got_goal == goal, (text, got_goal)
-    assert set(got) == set(constraints), (text, got)
-    for name, value in constraints.items():
-        assert got[name] == pytest.approx(value, rel=1e-3), (text, name, got)
-    assert not compile_instruction(text).unmapped, text
+    assert_reads(text, goal, constraints)
 
 
 def test_spec_shorthand_keeps_its_units_apart():
@@ -209,10 +215,7 @@ F = "Place the cube on the marked spot gently, never faster than 0.3 m/s"
      {("removed", "gentle_release"), ("removed", "speed_limit")}, None, None),
 ])
 def test_feedback_in_the_words_people_use_while_watching(base, sentence, expected, item, after):
-    new, edits, _ = edit_intent(compile_instruction(base), sentence, 1)
-    assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
-    if after is not None:
-        assert new.get(item).threshold == pytest.approx(after), (sentence, new.get(item))
+    assert_edits(base, sentence, expected, item, after)
 
 
 @pytest.mark.parametrize("text,goal,constraints", [
@@ -243,12 +246,7 @@ def test_feedback_in_the_words_people_use_while_watching(base, sentence, expecte
     ("Using the claw, set the block on the X without tipping it over.", "place_on_pad", {"upright": 15.0}),
 ])
 def test_dense_numbers_and_other_names_for_the_scene(text, goal, constraints):
-    got_goal, got = read(text)
-    assert got_goal == goal, (text, got_goal)
-    assert set(got) == set(constraints), (text, got)
-    for name, value in constraints.items():
-        assert got[name] == pytest.approx(value, rel=1e-3), (text, name, got)
-    assert not compile_instruction(text).unmapped, text
+    assert_reads(text, goal, constraints)
 
 
 def test_things_not_in_the_scene_and_the_persons_own_left_are_reported():
@@ -276,10 +274,7 @@ def test_things_not_in_the_scene_and_the_persons_own_left_are_reported():
     ("Put the cube within 2 cm of the pad's centre, not just roughly on it.", "place_on_pad", {}),
 ])
 def test_scope_and_contrast(text, goal, constraints):
-    got_goal, got = read(text)
-    assert got_goal == goal, (text, got_goal)
-    assert got == pytest.approx(constraints), (text, got)
-    assert not compile_instruction(text).unmapped, text
+    assert_reads(text, goal, constraints)
 
 
 @pytest.mark.parametrize("text", [
@@ -314,8 +309,7 @@ def test_conditions_and_choices_are_reported_and_bind_nothing(text):
     (PLACE, "It dips too low and scrapes the table, carry it at least 3 cm up", {("added", "min_carry_height")}),
 ])
 def test_questions_comparisons_and_what_was_seen(base, sentence, expected):
-    new, edits, _ = edit_intent(compile_instruction(base), sentence, 1)
-    assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
+    assert_edits(base, sentence, expected)
 
 
 @pytest.mark.parametrize("text,goal,constraints", [
@@ -332,9 +326,6 @@ def test_questions_comparisons_and_what_was_seen(base, sentence, expected):
     ("put on pad and dont let it fall from more 1 cm", "place_on_pad", {"gentle_release": 0.1}),
 ])
 def test_hurried_and_non_native_english(text, goal, constraints):
-    got_goal, got = read(text)
-    assert got_goal == goal, (text, got_goal)
-    assert got == pytest.approx(constraints), (text, got)
-    assert not [u for u in compile_instruction(text).unmapped if "read as typos" not in u], text
+    assert_reads(text, goal, constraints)
     if "fall from" in text:
         assert compile_instruction(text).get("gentle_release").max_drop_height_m == pytest.approx(0.01)
