@@ -308,3 +308,22 @@ def test_a_speed_limit_trains_under_a_looser_cap_first_and_is_measured_at_its_ow
             tiny_cfg(loose_cap_factor=bad)
     with pytest.raises(PersonalizeError, match="loose_cap_iterations"):
         tiny_cfg(loose_cap_iterations=-1)
+
+
+def test_feedback_that_switches_the_goal_trains_the_next_cycle_on_it(tmp_path, init_policy):
+    fb = RecordingFeedback(["Actually, just toss it into the cupboard instead", ""])
+    author = SpyAuthor()
+    loop = PersonalizationLoop(tiny_cfg(instruction="Place the cube gently on the marked spot", candidates=1),
+                               tmp_path, init_policy, author, fb, progress=False)
+    s = loop.run()
+    assert s["intent"]["goal"]["kind"] == "toss_into_cupboard"
+    assert not [c for c in s["intent"]["constraints"] if c["kind"] in ("gentle_release", "no_toss")]
+    edits = [(e["change"], e["item"]) for e in s["intent"]["edits"]]
+    assert ("set", "goal") in edits and ("removed", "gentle_release") in edits
+    # the second cycle's candidate trained and was measured on the toss
+    job = json.loads((tmp_path / "iter_001" / "cand_0" / "train" / "config.json").read_text())
+    assert job["ppo"]["intent"]["goal"]["kind"] == "toss_into_cupboard"
+    assert author.requests[1].intent["goal"]["kind"] == "toss_into_cupboard"
+    # the final evaluation measured the toss: its goal's rate is reported
+    from prism.intent import Intent
+    assert Intent.model_validate(s["intent"]).goal.metric in s["intent_metrics"], s["intent_metrics"]
