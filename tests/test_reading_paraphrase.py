@@ -329,3 +329,12 @@ def test_hurried_and_non_native_english(text, goal, constraints):
     assert_reads(text, goal, constraints)
     if "fall from" in text:
         assert compile_instruction(text).get("gentle_release").max_drop_height_m == pytest.approx(0.01)
+
+
+def test_feedback_with_a_number_out_of_range_is_reported_not_raised():
+    start = compile_instruction("Place the cube on the marked spot")
+    for sentence, field in (("keep it under 3 metres", "max_height_m"), ("stay 2 m from the cupboard", "radius_m"),
+                            ("finish within 2000 seconds", "deadline_s")):
+        new, edits, unused = edit_intent(start, sentence, 1)
+        assert edits == [] and new.constraints == start.constraints, sentence
+        assert len(unused) == 1 and f"{field}=" in unused[0] and "out of range" in unused[0], unused

@@ -168,11 +168,8 @@ def _build(cls, phrase: str, **values):
     try:
         return cls(**values)
     except ValidationError as exc:
-        err = exc.errors()[0]
-        field = ".".join(str(x) for x in err.get("loc", ())) or "value"
-        raise InstructionError(f"{phrase.strip()!r} reads as {cls.__name__} {field}={err.get('input')!r}, "
-                               f"which is out of range ({err.get('msg', 'invalid')}); say the number differently "
-                               "or in other units") from None
+        raise InstructionError(f"{phrase.strip()!r} reads as {cls.__name__} {_out_of_range(exc)}; say the number "
+                               "differently or in other units") from None
 
 
 def _only_lets_go(norm: str) -> bool:
@@ -401,7 +398,11 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             if relax or not h.mention and not h.params:
                 continue            # "it may tilt a bit" about a constraint it does not have
             values = {f: h.params[p] for p, f in fields.items() if p in h.params}
-            c = CONSTRAINT_TYPES[kind](**values)
+            try:
+                c = CONSTRAINT_TYPES[kind](**values)
+            except ValidationError as exc:      # "keep it under 3 metres": said, but out of the schema's range
+                unused.append(f"{clause_text} (ignored: {_out_of_range(exc)})")
+                continue
             new.constraints.append(c)
             edits.append(IntentEdit(sentence=sentence.strip(), change="added", item=name,
                                     after=c.threshold, iteration=iteration))
@@ -512,8 +513,22 @@ def _set_field(constraint, field: str, value: float, clause_text: str, unused: l
     try:
         setattr(constraint, field, value)
     except ValueError as exc:
-        unused.append(f"{clause_text} (ignored: {field}={value:g} is out of range: {exc})")
+        unused.append(f"{clause_text} (ignored: {_out_of_range(exc, field, value)})")
         return False
+
+
+def _out_of_range(exc: ValueError, field: str | None = None, value=None) -> str:
+    """"max_height_m=3 is out of range (Input should be less than or equal to 1)": one line of a
+    schema's validation error."""
+    errs = exc.errors() if isinstance(exc, ValidationError) else []
+    if errs:
+        field = field or ".".join(str(x) for x in errs[0].get("loc", ())) or "value"
+        value = errs[0].get("input") if value is None else value
+        why = errs[0].get("msg", "invalid")
+    else:
+        why = str(exc)
+    shown = f"{value:g}" if isinstance(value, (int, float)) else repr(value)
+    return f"{field}={shown} is out of range ({why})"
     return True
 
 
