@@ -515,6 +515,7 @@ def _set_field(constraint, field: str, value: float, clause_text: str, unused: l
     except ValueError as exc:
         unused.append(f"{clause_text} (ignored: {_out_of_range(exc, field, value)})")
         return False
+    return True
 
 
 def _out_of_range(exc: ValueError, field: str | None = None, value=None) -> str:
@@ -529,7 +530,6 @@ def _out_of_range(exc: ValueError, field: str | None = None, value=None) -> str:
         why = str(exc)
     shown = f"{value:g}" if isinstance(value, (int, float)) else repr(value)
     return f"{field}={shown} is out of range ({why})"
-    return True
 
 
 def _edit_tolerance(new: Intent, place: tuple, sentence: str, iteration: int | None) -> list[IntentEdit]:
