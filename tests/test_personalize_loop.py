@@ -281,35 +281,6 @@ def test_a_run_stopped_at_the_human_prompt_asks_again_on_resume(tmp_path, init_p
     assert [r["text"] for r in s["feedback"]] == ["keep it upright"]
 
 
-def test_a_speed_limit_trains_under_a_looser_cap_first_and_is_measured_at_its_own(tmp_path, init_policy):
-    from prism.rl.config import PPOConfig
-    loop = PersonalizationLoop(tiny_cfg(instruction="Place the cube on the marked spot without moving faster than "
-                                                    "0.25 m/s", loose_cap_iterations=1), tmp_path / "a",
-                               init_policy, SpyAuthor(), progress=False)
-    scales = []
-    for completed in (0, 1):
-        loop.state["completed"] = completed
-        att = tmp_path / f"att{completed}"
-        att.mkdir()
-        verdicts, jobs = loop._validate([GOOD], att)
-        assert verdicts == [None]
-        ppo = jobs[0][1]["ppo"]
-        scales.append(ppo["speed_cap_scale"])
-        cfg = PPOConfig(**ppo)
-        trained, measured = cfg.task_spec(), cfg.measured_task()
-        # the controller is looser (and the episode shorter) only while training; success is the intent's
-        assert measured.max_tcp_speed == pytest.approx(0.25) and measured.horizon == 480
-        assert trained.max_tcp_speed == pytest.approx(0.25 * scales[-1])
-        assert trained.horizon == (400 if completed == 0 else 480)
-        assert trained.success_fn.intent == measured.success_fn.intent
-    assert scales == [1.2, 1.0]
-    for bad in (0.9, float("nan"), True):
-        with pytest.raises(PersonalizeError, match="loose_cap_factor"):
-            tiny_cfg(loose_cap_factor=bad)
-    with pytest.raises(PersonalizeError, match="loose_cap_iterations"):
-        tiny_cfg(loose_cap_iterations=-1)
-
-
 def test_feedback_that_switches_the_goal_trains_the_next_cycle_on_it(tmp_path, init_policy):
     fb = RecordingFeedback(["Actually, just toss it into the cupboard instead", ""])
     author = SpyAuthor()

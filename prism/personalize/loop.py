@@ -92,14 +92,6 @@ class PersonalizeConfig:
     # thresholded gripper command of the mean is unchanged (GMMRNNPolicy.soften_action_means).
     # 1 disables it. Eureka-only's fresh policy is left as it is.
     gripper_mean_gain: float = 0.25
-    # Under a speed limit the controller caps the hand's speed (prism.sim.vec_env), and from the
-    # refined toss policy PPO found the slow placement at 0.3 m/s but not at 0.25, though the policy
-    # it found at 0.3 placed 95.5 % of cubes under 0.25 (docs/results.md, "A looser cap first"). The
-    # candidates of the first loose_cap_iterations iterations train under the cap loosened by
-    # loose_cap_factor; every fitness and the final evaluation measure the intent's own limit.
-    # 1 disables it.
-    loose_cap_factor: float = 1.2
-    loose_cap_iterations: int = 5
     seed: int = 0
     ppo: dict = field(default_factory=lambda: {
         # a new behaviour, not a polish: a larger step and more exploration than refinement
@@ -117,7 +109,7 @@ class PersonalizeConfig:
         from dataclasses import fields as _fields
 
         from prism.rl.config import PPOConfig
-        known = {f.name for f in _fields(PPOConfig)} - {"task", "intent", "total_steps", "seed", "speed_cap_scale"}
+        known = {f.name for f in _fields(PPOConfig)} - {"task", "intent", "total_steps", "seed"}
         unknown = sorted(set(self.ppo) - known)
         if unknown:     # a typo fails here, before anything trains, not in a worker an hour later
             raise PersonalizeError(f"unknown PPO setting(s) {unknown} in the personalize config; known: "
@@ -128,12 +120,6 @@ class PersonalizeConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise PersonalizeError(f"{name} must be a finite number > 0, got {v!r}")
-        v = self.loose_cap_factor
-        if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 1):
-            raise PersonalizeError(f"loose_cap_factor must be a finite number >= 1 (1: off), got {v!r}")
-        if isinstance(self.loose_cap_iterations, bool) or not isinstance(self.loose_cap_iterations, int) \
-                or self.loose_cap_iterations < 0:
-            raise PersonalizeError(f"loose_cap_iterations must be a whole number >= 0, got {self.loose_cap_iterations!r}")
 
     @property
     def total_iterations(self) -> int:
@@ -487,9 +473,7 @@ class PersonalizationLoop:
             fresh = self.cfg.mode == "eureka-only" and st["base"]["policy"] is None
             ppo = dict(cfg.ppo)
             # the candidates trained at once, and each one's data-parallel ranks, share cfg.threads
-            loose = st["completed"] < cfg.loose_cap_iterations
             ppo.update(task=cfg.task, intent=dict(st["intent"]), total_steps=cfg.candidate_steps,
-                       speed_cap_scale=cfg.loose_cap_factor if loose else 1.0,
                        seed=cfg.seed + 1000 * st["completed"] + ci,
                        **thread_counts(cfg.threads, cfg.workers * ppo.get("processes", 1)))
             jobs.append((ci, {

@@ -48,26 +48,11 @@ class PPOConfig:
     # a personalized task's training episodes stop (bootstrapped) once the cube lies still off the
     # goal with the hand away (prism.sim.vec_env.BatchedEnv, stop_settled_misses); evaluations run on
     stop_settled_misses: bool = True
-    # the controller's speed cap while training, as a multiple of the intent's speed limit (1: the
-    # limit itself); the evaluations always measure the intent (PersonalizeConfig.loose_cap_factor)
-    speed_cap_scale: float = 1.0
-
-    def measured_task(self):
-        """The TaskSpec evaluated on: the intent's personalized task when given, else ``task``."""
-        from prism.intent.task import resolve_task
-        return resolve_task(self.task, self.intent)
 
     def task_spec(self):
-        """The TaskSpec trained on: :meth:`measured_task`, its controller's speed cap (and the
-        episode's length under it) loosened by ``speed_cap_scale``."""
-        task = self.measured_task()
-        if self.speed_cap_scale == 1.0 or task.max_tcp_speed is None:
-            return task
-        from dataclasses import replace
-
-        from prism.intent.task import base_task, horizon_under_speed_limit
-        cap = task.max_tcp_speed * self.speed_cap_scale
-        return replace(task, max_tcp_speed=cap, horizon=horizon_under_speed_limit(base_task(task.intent).horizon, cap))
+        """The TaskSpec trained on: the intent's personalized task when given, else ``task``."""
+        from prism.intent.task import resolve_task
+        return resolve_task(self.task, self.intent)
 
     @property
     def cores(self) -> int:

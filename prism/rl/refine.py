@@ -82,7 +82,7 @@ def refine(policy_path: str | Path | None, out_dir: str | Path, cfg: PPOConfig, 
 
     def eval_fn(actor, episodes=cfg.eval_episodes):
         with all_cores(cfg):
-            return evaluate_policy(actor, cfg.measured_task(), episodes=episodes, seed=50_000, threads=cfg.cores)
+            return evaluate_policy(actor, cfg.task_spec(), episodes=episodes, seed=50_000, threads=cfg.cores)
 
     trainer = PPOTrainer(model, cfg, out, demo_dataset=demos, extra_terms=extra_terms, eval_fn=eval_fn,
                          progress=progress, log_name=log_name)
@@ -97,7 +97,7 @@ def refine(policy_path: str | Path | None, out_dir: str | Path, cfg: PPOConfig, 
     model.actor.set_std_bounds(cfg.std_min, cfg.std_max)
     # the observation layout: the start checkpoint's (IL: the dataset's keys), else the env's
     obs_keys = list(meta.get("obs_keys") or OBS_KEYS)
-    task = cfg.measured_task()
+    task = cfg.task_spec()
     save_checkpoint(out / "policy.pt", model, {"task": task.name, "stage": log_name, "obs_keys": obs_keys,
                                                 "env_steps": trainer.env_steps, "source": str(policy_path),
                                                 **({"intent": cfg.intent} if cfg.intent else {})})
