@@ -338,3 +338,47 @@ def test_feedback_with_a_number_out_of_range_is_reported_not_raised():
         new, edits, unused = edit_intent(start, sentence, 1)
         assert edits == [] and new.constraints == start.constraints, sentence
         assert len(unused) == 1 and f"{field}=" in unused[0] and "out of range" in unused[0], unused
+
+
+@pytest.mark.parametrize("text,goal,constraints", [
+    ("The cube should be thrown into the cupboard.", "toss_into_cupboard", {}),
+    ("Final position: the back half. Max height for this task: 12 cm.", "back", {"max_height": 0.12}),
+    ("It belongs on the right half. Tilting beyond 15 degrees is not allowed.", "right", {"upright": 15.0}),
+    ("The cube's destination is the cupboard; it is to be tossed in.", "toss_into_cupboard", {}),
+    ("The half nearest the robot is where the cube must be left.", "front", {}),
+    ("Its destination is the back half. The cube must not tip over at any point.", "back", {"upright": 15.0}),
+    ("Success means the cube is in the cupboard. There's a 10-second time limit.", "toss_into_cupboard",
+     {"deadline": 10.0}),
+    ("The cube should end up in the cupboard. The gripper must stay pointed down, no more than 25 degrees off "
+     "vertical.", "toss_into_cupboard", {"gripper_down": 25.0}),
+])
+def test_the_goal_as_a_state_and_rules_as_facts(text, goal, constraints):
+    assert_reads(text, goal, constraints)
+
+
+@pytest.mark.parametrize("base,sentence,expected", [
+    (PLACE, "Nice work overall. The speed is fine now; what bothers me is the height. In the third video it went "
+            "way up, well over the 10 cm I asked for, so keep it lower.", {("tightened", "max_height")}),
+    (PLACE, "The placement is a bit sloppy; I'd like the cube within 1 cm of the centre of the spot. Maybe it could "
+            "also move faster... actually no, keep the speed where it is.", {("tightened", "goal")}),
+    (TOSS, "Could you go a bit slower, say 0.4 m/s? Hmm, scratch that, 0.6 is fine as it is. What I really want is "
+           "the cube lifted at least 15 cm before it's thrown.", {("added", "min_carry_height")}),
+    (TOSS, "But in the second video the arm whipped around much faster than 0.6 m/s, which is exactly what I asked it "
+           "not to do. Please stick to the limit.", {("tightened", "speed_limit")}),
+    (TOSS, "Honestly, the speed rule is hurting the throws. Drop the speed limit altogether.", {("removed", "speed_limit")}),
+    (TOSS, "The throws look great. I've changed my mind about the task, though: instead of tossing the cube into the "
+           "cupboard, just put it on the marked spot.", {("set", "goal")}),
+    (D, "Lift it at least 20 cm. Hmm, no, 12 is fine, leave that as it is. But don't let it go above 30 cm either.",
+     {("added", "max_height")}),
+    (D, "You don't need to lift it so high; 8 cm is enough. And 3 cm from the centre of the pad is accurate enough too.",
+     {("relaxed", "goal"), ("relaxed", "min_carry_height")}),
+    (E, "In the third video the gripper brushed right past the cupboard. Give the cupboard a wider berth, say 25 cm.",
+     {("tightened", "keep_out_cupboard")}),
+    (E, "Please make it quicker, finish in 5 seconds. Actually, never mind, 8 seconds is fine. Just don't let it lift "
+        "the cube higher than 15 cm.", {("added", "max_height")}),
+    (F, "The release is gentle now, great. What bothers me is the speed: in the fourth video it goes way past 30 cm/s.",
+     {("tightened", "speed_limit")}),
+    (F, "Move faster, up to 1 m/s. Hmm, no, that would ruin the gentle release, keep it at 0.3.", set()),
+])
+def test_a_paragraph_of_feedback_and_what_it_takes_back(base, sentence, expected):
+    assert_edits(base, sentence, expected)

@@ -30,7 +30,7 @@ from prism.intent.schema import (CONSTRAINT_TYPES, Deadline, GentleRelease, Grip
                                  SpeedLimit, TossIntoCupboard, Upright)
 from prism.personalize import language as L
 from prism.personalize.lexicon import (AS_BEFORE_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE,
-                                       TOSS_HARDER_RE, VIOLATION_SAID_RE)
+                                       TAKEN_BACK_RE, TOSS_HARDER_RE, VIOLATION_SAID_RE)
 
 GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked spot')",
               "toss it into the cupboard (e.g. 'toss the cube into the cupboard')",
@@ -261,6 +261,8 @@ def _dedupe(constraints: list) -> list:
 
 
 # ---------------------------------------------------------------------------------- feedback edits
+# the merged hit's key of a constraint kind (the reward primitive it comes from)
+_KEY_OF = {kind: prim for prim, (kind, _) in PRIMITIVE_TO_CONSTRAINT.items() if kind != "keep_out"}
 # a clause that is only a noun phrase ("..., and the speed limit"): an item of the list before it
 _LIST_ITEM_RE = re.compile(r"^\W*(?:the|its|your|that|this)\b")
 # a sentence that changes the goal says so: "actually, toss it in instead", "I meant the right half"
@@ -322,7 +324,28 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     # clauses about one constraint), with the clause's relax / remove words
     merged: dict[str, tuple] = {}
     removing = False
+    said_before: list[str] = []     # the keys of the clause before, for one that takes it back
     for cl in clauses:
+        keys = [f"keep_out_{h.params.get('region', 'cupboard')}" if h.primitive == "keep_out" else h.primitive
+                for h in cl.hits]
+        # "maybe faster... actually no, keep the speed where it is", "hmm, scratch that, 0.6 is fine
+        # as it is": what was asked before is taken back, and what is kept is not changed
+        kept = bool(AS_BEFORE_RE.search(cl.norm))
+        if TAKEN_BACK_RE.search(cl.norm) or kept and not keys:
+            for k in said_before if (TAKEN_BACK_RE.search(cl.norm) or not keys) else []:
+                merged.pop(k, None)
+        if kept:
+            # "keep it at 0.3": the constraint whose threshold that is
+            for c in new.constraints if not keys else ():
+                for v in re.findall(r"(?<![\w.])(\d+(?:\.\d+)?|\.\d+)(?![\w.])", cl.norm):
+                    if c.threshold_field and any(math.isclose(float(v) * sc, float(c.threshold), rel_tol=1e-3)
+                                                 for sc in _field_scale(c.threshold_field, None)):
+                        merged.pop(_KEY_OF.get(c.kind, c.name), None)
+            for k in keys:
+                merged.pop(k, None)
+            said_before = keys or said_before
+            continue
+        said_before = keys or said_before
         partly = bool(NOT_PERFECTLY_RE.search(cl.norm))     # "it doesn't have to be perfectly vertical"
         # ("could it keep the cube upright?" asks; "it could go faster" permits)
         relax = (bool(_RELAX_RE.search(cl.norm)) or partly) and not AS_BEFORE_RE.search(cl.norm) \
@@ -435,7 +458,11 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         still_wrong = bool(_STILL_WRONG_RE.search(said) or VIOLATION_SAID_RE.search(said)) and (h.mention or restated)
         if prim_param in h.delta:
             after = before + float(h.delta[prim_param])      # "give it a couple more seconds"
-        elif prim_param in h.params and not (still_wrong and restated):
+        elif still_wrong and restated:
+            # "it went much faster than 0.6 m/s, which I asked it not to": the limit said again, broken
+            factor = 1.5 ** (0.5 if mild else 1.0)
+            after = before / factor if current.stricter < 0 else before * factor
+        elif prim_param in h.params:
             after = float(h.params[prim_param])
         elif prim_param in h.scale:
             after = before * float(h.scale[prim_param])

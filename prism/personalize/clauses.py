@@ -131,7 +131,8 @@ def _resolve_avoided_pronoun(norm: str, region: str | None) -> str | None:
 # number said before it
 _BARE_NUMBER_RE = re.compile(r"^(?:(?:at most|at least|no more than|no less than|max(?:imum)?|up to|under|below|"
                              r"over|above|just|only|say|make it) )?(\d+(?:\.\d+)?|\.\d+)"
-                             r"(?: (?:at most|at least|max(?:imum)?|tops|or less|or more|at the most|then|instead))?\W*$")
+                             r"(?: (?:at most|at least|max(?:imum)?|tops|or less|or more|at the most|then|instead|"
+                             r"(?:is|would be|'s|are) (?:fine|ok|okay|enough|plenty|good)))?\W*$")
 _UNIT_AFTER_NUMBER_RE = re.compile(r"(?:\d+(?:\.\d+)?|\.\d+)\s*(m/s|cm/s|mm/s|mm|cm|m|degrees?|°|seconds?|secs?|s|"
                                    r"minutes?|mins?)\b")
 

@@ -52,7 +52,7 @@ def _factor(base: float, clause: str) -> float:
 
 
 def _lead_word(norm: str) -> str:
-    rest = FILLER_RE.sub("", norm)
+    rest = FILLER_RE.sub("", norm.rsplit(":", 1)[-1].strip())     # "change of plan, though: toss it in"
     m = re.match(r"[a-z']+", rest)
     return m.group(0) if m else ""
 
@@ -73,7 +73,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     if prev_numbered and any(nums.values()) and is_bound_fragment(num_free):
         # "release it no more than 1 cm above the table and slower than 5 cm/s": the release's
         # speed (what the clause before gave its number to)
-        assign_numbers(cl, nums, list(prev_numbered) + [p for p in prev_prims if PRIMITIVES[p].kind == "stage"])
+        assign_numbers(cl, nums, list(prev_numbered) + [p for p in prev_prims if PRIMITIVES[p].kind == "stage"],
+                       feedback)
         return cl
     hits: dict[str, Hit] = {}
 
@@ -97,7 +98,9 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     n_complaint = n if feedback else NOT_TOO_RE.sub(r"\1\2 ", n)
     # -- gripper orientation (before upright: "keep the gripper vertical" is not about the cube)
     gripper_ctx = bool(RX["gripper"].search(n) and RX["down_dir"].search(n)) or bool(RX["top_grasp"].search(n)) \
-        or bool(RX["gripper_tilt"].search(n))
+        or bool(RX["gripper_tilt"].search(n)) \
+        or ("gripper_down" in prev_prims and bool(re.search(r"\b(?:off|from|of) (?:the )?vertical\b", n))
+            and not re.search(r"\b(?:cube|block|tilt\w*)\b", n))    # "..., no more than 25 degrees off vertical"
     # a complaint that it still happens ("it tilts too much", "the hand still tilts a bit") asks
     # for a stricter limit on a constraint the intent has
     complaint = bool(COMPLAINT_RE.search(n))
@@ -128,11 +131,17 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     # -- toss
     m_toss = RX["toss"].search(n)
     # "great toss": praise, neither a request nor a complaint
-    if m_toss and not PRAISE_BEFORE_RE.search(n[:m_toss.start()]):
+    # ("the throws look great": praise after the word too)
+    if m_toss and not PRAISE_BEFORE_RE.search(n[:m_toss.start()]) and not re.match(
+            r"\s+(?:look|looks|looked|are|were|was|is|went)\s+(?:\w+\s+)?(?:great|good|nice|fine|perfect|lovely|excellent|in)\b",
+            n[m_toss.end():]):
         if negated_before(n, m_toss.start()):
             hit("no_toss")
         elif _is_imperative(n, TOSS_VERBS) or re.search(r"\bby " + re.escape(m_toss.group(0)) + r"\b", n) or \
-                re.search(r"\byou (?:should |must |can |could |will )?" + re.escape(m_toss.group(0)) + r"\b", n):
+                re.search(r"\byou (?:should |must |can |could |will )?" + re.escape(m_toss.group(0)) + r"\b", n) or \
+                re.search(r"\b(?:be|is|are|being|been|gets?) (?:thrown|tossed|flung|lobbed|chucked|hurled)\b", n) or \
+                not feedback and re.search(r"\bthe (?:toss|throw)\b", n):
+            # "toss it in", "... by throwing it", "it is to be tossed in", "the toss must happen within 8 s"
             cl.intents.append(("toss", raw))    # "toss it in", "get it into the cupboard by throwing it"
         else:
             hit("no_toss")                      # a complaint: "it still tosses the cube"
@@ -306,7 +315,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
             hits.pop(opposite, None)
         cl.intents = [(k, p) for k, p in cl.intents if k != "fast"]
         hit(bound, mention=False)
-    elif RX["permit"].search(n) and re.search(r"\bheights?\b|\bhow (?:high|low)\b", n) \
+    elif RX["permit"].search(n) and re.search(r"\bheights?\b|\bhow (?:high|low)\b|\blift\w* (?:requirement|rule|limit)", n) \
             and not {"height_min", "height_max"} & set(hits):
         hit("height_max", mention=False)        # "forget the height thing" (the editor finds which bound)
     if RX["permit"].search(n) and re.search(r"\b(?:time limit|deadline|time)\b", n) and "time" not in hits:
@@ -314,7 +323,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
 
     # -- numbers
     cl.hits = list(hits.values())
-    assign_numbers(cl, nums, [h.primitive for h in cl.hits] or prev_prims)
+    assign_numbers(cl, nums, [h.primitive for h in cl.hits] or prev_prims, feedback)
 
     if not cl.hits and not cl.intents and not cl.numbers_unassigned:
         cl.filler = not content_words(NEUTRAL_RE.sub(" ", n))    # "away from the robot": only scene words

@@ -41,6 +41,7 @@ QUESTION_RE = re.compile(r"^\W*(?:(?:so|and|but|maybe|perhaps|also|please|hmm|ok
 NO_HURRY_RE = re.compile(r"\b(?:no hurry|no rush|not in a hurry|take (?:more|your) time|more time|take as long as)\b")
 # what went wrong, said: "the cube ended up tilted", "it brushed the cupboard", "it let the cube fall"
 VIOLATION_SAID_RE = re.compile(r"\b(?:ended up|ends up|end up|came out|tilted|tipped|leaning|leaned|wobbl\w*|crooked|"
+                               r"(?:much |way |far |well )?(?:faster|quicker|higher) than|(?:way|well|went|goes|going) (?:past|over)|"
                                r"brush\w*|clipped|bumped|hit|touched|grazed|fell|let (?:it|the (?:cube|block)) fall|thud|"
                                r"slammed|banged|dropped|too (?:much|far|high|low|fast|close)|barely|only just|hardly)\b")
 # "the last few centimetres", "the first 5 cm": a stretch of the motion, no bound
@@ -145,10 +146,13 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     (r"\bw/o\b", "without"), (r"\bw/(?=\s)", "with"), (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bb4\b", "before"),
     (r"\b(?:pls|plz|pleas)\b", "please"), (r"\b(?:thx|thanx|ty|tnx)\b", "thanks"),
     (r"(?<=[a-z] )2(?= (?:the |a )?(?:left|right|front|back|far|near|pad|cupboard|cabinet|target|mark\w*|spot|bin)\b)", "to"),
+    # "higher than that", "faster than now": a comparison with what it did, no bound
+    (r"\b(higher|lower|faster|slower|quicker)\s+than\s+(?:that|now|before|this|it does|it is|it did)\b", r"\1"),
     # "not higher 5 cm", "tilt not more 10 degree": the "than" left out
     (r"\b(higher|lower|faster|slower|more|less|further|closer|quicker)\s+(?=\d|\.\d)", r"\1 than "),
     (r"\s*(?:->|→|=>)\s*", " to "),
-    (r"^\W*(?:goal|target|task|todo|ticket|note|nb|fyi|spec|req(?:uirement)?s?)\s*[:=\]]\s*", ""),   # a label
+    (r"^\W*(?:goal|target|task|todo|ticket|note|nb|fyi|spec|req(?:uirement)?s?|destination|done means|success means|"
+     r"(?:final|end|target|goal) (?:position|location|state|spot|place))\s*[:=\]]\s*", ""),   # a label
     (r"^\W*\[\w+\]\s*", ""),
     (r"^\W*constraints?\s*[:=]\s*(?:none|-)?\W*$", ""),
     (r"\bv_?rel\b", "release speed"),
@@ -203,6 +207,17 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:whether it (?:goes|moves) )?(?:fast or slow|slow or fast|quick or slow|slowly or quickly|quickly or slowly)\b",
      "any speed"),
     (r"\bat whatever (height|speed) (?:you|it) (?:likes?|wants?|please)\b", r"any \1 is fine"),
+    # the goal as a state or a place: "its destination is the cupboard", "the cube belongs on the pad",
+    # "success means the cube is on the right half", "the pad is where it must end up"
+    (r"\b(?:(?:its|the cube'?s?|the)\s+)?(?:final\s+)?(?:destination|place|target|goal|resting place|position)\s+is\s+"
+     r"(?:the\s+)?(cupboard|cabinet|cubby|bin|crate)\b", r"put it into the \1"),
+    (r"\b(?:(?:its|the cube'?s?|the)\s+)?(?:final\s+)?(?:destination|place|resting place|position)\s+is\s+", "put it on "),
+    (r"\b(?:success|done|the goal)\s+(?:means|is)(?:\s+that)?\s+the cube\s+(?:is\s+|ends up\s+|rests\s+|sitting\s+|lands\s+)?"
+     r"(on|in|into)\b", r"put the cube \1"),
+    (r"\b(?:it|the cube)\s+belongs\s+(on|in|into)\b", r"put it \1"),
+    (r"^\W*(the\s+(?:cupboard|cabinet|cubby|bin|crate))\s+is\s+where\s+(?:it|the cube)\b.*$", r"put it into \1"),
+    (r"^\W*(the\s+[\w' ]+?)\s+is\s+where\s+(?:it|the cube)\s+(?:must|should|has to|is to|needs to)?\s*"
+     r"(?:be\s+left|be\s+put|be\s+placed|end\s+up|go|goes|belongs?|land|lands|rest|rests)\b.*$", r"put it on \1"),
     # "at no point should the gripper ...", "at any point"
     (r"\bat no (?:point|time|stage|moment)(?: should| does| do| will| may| can| is| are)?\b", "never"),
     (r"\bat any (?:point|time|stage|moment)\b", "ever"),
@@ -251,8 +266,11 @@ ANY = r"(?:\w+ ){0,3}"
 # it; in an instruction it permits what it names)
 REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|never ?mind|forget about|"
                 r"forget (?:the|that)|no need to|not important|ignore|(?:doesn'?t|does not|needn'?t) "
-                r"(?:need|have) to|pointless|unnecessary|needless|not needed|no point in|get rid of|"
-                r"(?:don'?t|do not) bother (?:with|about)|(?:(?:don'?t|do not) (?:need to |have to )?|no need to |needn'?t )worry (?:about|over)|"
+                r"(?:need|have) to|pointless|unnecessary|needless|not needed|(?:isn'?t|is not|aren'?t|are not) needed|"
+                r"no point in|get rid of|"
+                r"(?:don'?t|do not) bother (?:with|about)|(?:drop|lose|scrap|remove) the (?:\w+ )?(?:limit|rule|requirement|constraint|restriction)|"
+                r"(?:limit|rule|requirement|constraint|restriction) (?:can|could) go\b|"
+                r"(?:(?:don'?t|do not) (?:need to |have to )?|no need to |needn'?t )worry (?:about|over)|"
                 r"not bothered (?:about|with|by)|"
                 r"any (?:way|direction|angle|speed|height|orientation) (?:it|you|they) (?:likes?|wants?|please)|"
                 r"any (?:speed|height)(?: is fine)?|either (?:is fine|way)|no need for (?:the )?\w+ to|" + r"as (?:high|fast|quick\w*|low|long|slow\w*) as (?:you|it|they) "
@@ -268,7 +286,11 @@ NOT_PERFECTLY_RE = re.compile(r"\b(?:doesn'?t|does not|needn'?t|don'?t|do not) (
                               r"that|so|quite|this)\b")
 # "same speed as before is fine": what it did is what is wanted, nothing to change
 AS_BEFORE_RE = re.compile(r"\b(?:same \w+ as (?:before|now|last time|it is)|as (?:it is|is|before|last time)|"
-                          r"like (?:before|last time))\b")
+                          r"like (?:before|last time)|where it is|(?:fine|ok|okay|good|gentle|great) now|"
+                          r"leave (?:that|it|them)(?: alone)?|keep (?:it|that|the \w+) (?:at|where|as) )")
+# "actually no", "scratch that", "never mind": the clause before is taken back
+TAKEN_BACK_RE = re.compile(r"\b(?:never ?mind|scratch that|forget (?:that|what i said)|actually,? no|hmm,? no|no,? wait|"
+                           r"on second thought|on reflection|no,? (?:leave|keep))\b")
 # "it went a bit slowly": what happened, said of the robot, not a request
 DESCRIBED_RE = re.compile(r"\b(?:it|that|this|the (?:arm|robot|gripper|hand|motion))(?:'s|\s+(?:went|was|moved|is|seems|"
                           r"seemed|looked|looks|felt|feels|goes|moves|ran|runs))\b(?:\s+\w+){0,3}\s*$")
@@ -342,7 +364,7 @@ RX = {
                            r"takes forever|dawdl\w*|t(?:ook|akes?) ages)\b"),
     "finish": re.compile(r"\b(?:finish\w*|complet\w*|done|task|job|sooner|soon|in time|asap|"
                          r"as soon as possible|efficient\w*|promptly|deadline)\b"),
-    "move": re.compile(r"\b(?:move|moves|moving|movement\w*|motion\w*|go|goes|went|gone|carry|carries|carrying|swing\w*|"
+    "move": re.compile(r"\b(?:move|moves|moved|moving|movement\w*|motion\w*|go|goes|went|gone|carry|carries|carrying|swing\w*|"
                        r"travel\w*|drive|arm|stray\w*|wander\w*|ventur\w*)\b"),
     # smoothness
     "smooth": re.compile(r"\b(?:smooth\w*|jerk\w*|shak\w*|jitter\w*|twitch\w*|abrupt\w*|sudden\w*|"
@@ -358,7 +380,7 @@ RX = {
     # (not "keep it under 100 mm high", "stay max 12 cm high": a bound on how high)
     "keep_high": re.compile(r"\b(?:keep|carry|hold|stay|lift|raise|move)\w* "
                             r"(?:(?!under|below|beneath|max\w*|at|no|not|less|lower)\w+ ){0,3}high\b|\btoo low\b|"
-                            r"\b(?:barely|only just|hardly) clears?\b|"
+                            r"\b(?:barely|only just|hardly) (?:clears?|left|leaves|lifted|rose|got off)\b|"
                             r"\bclear (?:of )?the table\b|\bdrag\w*\b|"
                             r"\b(?:lift|rais|hoist)\w* (?:\w+ ){0,3}(?:well|way|high) (?:up|above|off|clear)\b"),
     # "slide the cube to the mark", "push it onto the pad": moved along the table, not lifted
@@ -389,7 +411,9 @@ RX = {
                         r"knock\w* into)\b"),
     "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|come|comes|coming|reach\w*|swing\w*)\b"),
     "left": re.compile(r"\bleft\b(?! (?:of the|alone))"),
-    "right": re.compile(r"\bright\b(?! (?:on|away|there|now|above|next))"),
+    # ("brushed right past the cupboard": an intensifier)
+    "right": re.compile(r"\bright\b(?! (?:on|away|there|now|above|next|past|by|into|through|up|behind|below|under|over|"
+                        r"onto|across|along|beside|against|in front))"),
     "stay_side": re.compile(r"\bstay (?:on|to|at) the (left|right)\b"),
     # gripper
     "gripper": re.compile(r"\b(?:gripper|(?<!left )(?<!right )hand|fingers|fingertips|end effector|eef|wrist|claw|"
@@ -398,7 +422,7 @@ RX = {
                            r"from the top|point\w*|facing the table|fac\w* down\w*|(?:at|to|toward|towards) the (?:floor|ground))\b"),
     # "don't let the gripper tilt", "keep the hand level": the tilt word is about the gripper
     "gripper_tilt": re.compile(r"\b(?:gripper|(?<!left )(?<!right )hand|end effector|eef|wrist|claw|jaws?|tool|tcp)(?: \w+){0,2} "
-                               r"(?:tilt\w*|tip\w*|lean\w*|level|skew\w*|wobbl\w*|angl\w*|twist\w*|orient\w*|"
+                               r"(?:tilt\w*|tip\w*|lean\w*|level|skew\w*|wobbl\w*|angl\w*|twist\w*|orient\w*|direction|"
                                r"swivel\w*|flip\w*|crooked|askew|sideways)\b|"
                                # "keep it pointing down", "point straight down": only the gripper points
                                r"\bpoint\w* (?:\w+ ){0,2}(?:down|downward\w*|at the (?:floor|ground|table))\b|"
@@ -528,6 +552,9 @@ NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|c
                         r"even|first|few|may|might|longer|ends?|fail\w*|tolerance|error|limit|success\w*|rest\w*|or|times|"
                         r"letting|staying|taking|about|ideally|if|ever|passed|arriv\w*|care|ensure|possible|inside|"
                         # where a half of the table lies, said of the robot ("the half away from the robot")
+                        # a rule's words: "tilting beyond 15 degrees is not allowed", "counts as a failure"
+                        r"allowed|permitted|forbidden|prohibited|required|mandatory|necessary|rules?|violation|failure|"
+                        r"counts?|success|means?|done|what|how|happen\w*|final|sitting|resting|deviation|having|been|"
                         r"(?:away from|nearest|nearer|closest|closer|farthest|furthest|further|farther|by)(?: to| from)? "
                         r"(?:the robot(?: base)?|the base)|where)\b")
 EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,

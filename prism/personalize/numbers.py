@@ -88,12 +88,12 @@ def _height_bound(n: str, pos: int) -> str | None:
     if best is None:
         return None
     _, direction, flips, start = best
-    if flips and negated_within(n, start):
+    if flips and negated_within(n, start, NEG_REACH_WORDS + 2):     # "don't let it lift the cube higher than"
         return "min" if direction == "max" else "max"
     return direction
 
 
-def assign_numbers(cl: Clause, nums: dict, prims: list[str]) -> None:
+def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = False) -> None:
     """Attach parsed numbers to the clause's primitives (``prims``: this clause's or the previous)."""
     n = cl.norm
 
@@ -124,15 +124,20 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str]) -> None:
         else:
             cl.numbers_unassigned.append(txt.strip())
     for v, pos, _txt in nums["speed"]:
-        if MIN_SPEED_BEFORE_RE.search(n[max(0, pos - 25):pos]) and not negated_within(n, pos, NEG_REACH_WORDS + 2):
+        # (said after watching, "it went much faster than 0.6 m/s" is the limit it broke)
+        if not feedback and MIN_SPEED_BEFORE_RE.search(n[max(0, pos - 25):pos]) \
+                and not negated_within(n, pos, NEG_REACH_WORDS + 2):
             cl.intents.append(("min_speed", cl.text))       # "at a speed of at least 0.5 m/s"
             continue
         # a speed about letting go ("release it slower, under 0.05 m/s") is the cube's speed then
-        of_release = "gentle_release" in prims and (
+        # a clause about the arm's motion ("move at up to 0.5 m/s", "it goes way past 30 cm/s") is the arm's speed
+        arm_moves = bool(ARM_MOTION_RE.search(n) or re.search(r"\b(?:go|goes|going|went)\b|\b(?:the|its) speed\b", n)) \
+            and not re.search(r"\brelease speed\b", n)
+        of_release = "gentle_release" in prims and not arm_moves and (
             "speed_limit" not in prims or re.search(r"\b(?:releas\w*|drop\w*|let go|land\w*|put|place|set)\b", n))
         if of_release or about_release(n):
             get("gentle_release").params["release_speed_mps"] = v
-        elif "no_toss" in prims and "speed_limit" not in prims and not RX["slow"].search(n):
+        elif "no_toss" in prims and "speed_limit" not in prims and not RX["slow"].search(n) and not arm_moves:
             get("no_toss").params["max_free_speed_mps"] = v
         else:
             get("speed_limit").params["max_speed_mps"] = v
@@ -175,7 +180,8 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str]) -> None:
         release_clause = RX["release"].search(n) or RX["drop"].search(n) or re.search(r"\blet (?:it|the \w+) fall\b", n) or \
             not cl.hits and "gentle_release" in prims
         if release_clause and (
-                re.search(r"\bfrom\b", before) or re.search(r"^\W*(?:above|over|off) the (?:table|surface)\b", after)
+                re.search(r"\bfrom\b|\b(?:drop|fall) of\W*$", before)
+                or re.search(r"^\W*(?:above|over|off) the (?:table|surface)\b", after)
                 or bound == "max" and not to_something and not RX["move"].search(n)):
             get("gentle_release").params["drop_height_m"] = v
             continue
@@ -203,11 +209,15 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str]) -> None:
                 get("height_min").params["min_height_m"] = v
                 continue
         # "within 3 cm is close enough": a placement's tolerance, said without the pad
-        close_enough = re.search(r"\bwithin\W*$", before) and re.search(r"\b(?:close|accurate|precise|near|good) enough\b", n)
+        close_enough = re.search(r"\b(?:close|accurate|precise|near|good) enough\b", n) and (
+            re.search(r"\bwithin\W*$", before) or re.match(r"\W*(?:from|of|off) (?:the )?(?:cent|middle|pad|mark|spot|target)", after))
         # "a 5 cm tolerance", "within 4 cm of the centre"
         said_tolerance = re.match(r"\W*(?:tolerance|accuracy|precision)\b", after) or \
             re.search(r"\bwithin\W*$", before) and re.match(r"\W*(?:of|from) (?:the )?(?:cent(?:er|re)|middle)\b", after)
-        if "place" in prims or RX["target"].search(n) or close_enough or said_tolerance:
+        if close_enough or said_tolerance:      # "3 cm from the centre is accurate enough": the tolerance itself
+            get("place").params["tolerance_m"] = v
+            continue
+        if "place" in prims or RX["target"].search(n):
             qualified = re.search(r"\b(?:within|inside|less than|under|at most|no more than|no further than|"
                                   r"tolerance|accuracy|precision|error of|to)\W*$", before) or \
                 re.search(r"^\W*(?:tolerance|accuracy|precision|or (?:less|closer|better))\b", after) or \
