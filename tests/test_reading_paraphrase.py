@@ -382,3 +382,28 @@ def test_the_goal_as_a_state_and_rules_as_facts(text, goal, constraints):
 ])
 def test_a_paragraph_of_feedback_and_what_it_takes_back(base, sentence, expected):
     assert_edits(base, sentence, expected)
+
+
+@pytest.mark.parametrize("text,goal,constraints", [
+    ("Place the cube on the front half. Max end-effector speed 150 mm/s. Max cube tilt pi/18 rad.", "front",
+     {"speed_limit": 0.15, "upright": 10.0}),
+    ("Place on pad, tolerance 5 mm, speed cap 0.08 m/s, time limit 90 s, peak cube height 0.1 m.", "place_on_pad",
+     {"speed_limit": 0.08, "deadline": 90.0, "max_height": 0.1}),
+    ("Don't tilt the cube past 12 degrees and don't exceed 0.4 m/s on the way into the cupboard.",
+     "toss_into_cupboard", {"upright": 12.0, "speed_limit": 0.4}),
+    ("No slamming it down: don't release it while it's moving faster than 0.1 m/s. Put it on the right half.",
+     "right", {"gentle_release": 0.1}),
+    ("The end result: the cube on the pad, let go so gently that it was moving at under 2 cm/s when released.",
+     "place_on_pad", {"gentle_release": 0.02}),
+    ("put it on the front half nd dont let it flip over", "front", {"upright": 15.0}),
+])
+def test_a_held_out_batch_of_mixed_writers(text, goal, constraints):
+    assert_reads(text, goal, constraints)
+
+
+def test_a_miss_by_more_than_is_the_tolerance_and_a_yaw_is_no_tilt():
+    intent = compile_instruction("Don't miss the centre of the pad by more than 1.5 cm, and don't take more than 75 seconds.")
+    assert intent.goal.tolerance_m == pytest.approx(0.015)
+    assert intent.get("deadline").deadline_s == pytest.approx(75.0)
+    intent = compile_instruction("Place the cube on the pad with its yaw aligned to the pad edges within 3 degrees.")
+    assert intent.get("upright") is None and intent.unmapped

@@ -128,7 +128,9 @@ def _goal_from_text(clauses, text: str):
     into_cupboard = set()      # clauses whose destination is the cupboard: a "drop / put it" there is that goal
     for cl in clauses:
         m = _CUPBOARD_GOAL_RE.search(cl.norm)
-        if m and not L.negated_before(cl.norm, m.start()) and not L.RX["avoid"].search(cl.norm):
+        # ("don't exceed 0.4 m/s on the way into the cupboard": the negation is the speed's)
+        on_its_way = m and re.search(r"\b(?:its|the|their) way\s*$", cl.norm[:m.start()])
+        if m and (on_its_way or not L.negated_within(cl.norm, m.start(), 6)) and not L.RX["avoid"].search(cl.norm):
             toss.append(cl.text)
             into_cupboard.add(id(cl))
     region = None

@@ -149,7 +149,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         hit("no_toss")
     m_cup = RX["cupboard"].search(n)
     if m_cup and not RX["avoid"].search(n) and negated_before(n, m_cup.start()) \
-            and re.search(r"\b(?:in|into|inside)\b", n):
+            and re.search(r"\b(?:in|into|inside)\b", n) \
+            and not re.search(r"\b(?:its|the|their) way (?:in)?to (?:the )?$", n[:m_cup.start()]):
         hit("no_toss")                          # "not into the cupboard"
 
     # -- drop / gentle
@@ -237,7 +238,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         for region in REGIONS:
             # every mention: "put it on the right half without ever going more than 35 cm to the right"
             for m_reg in RX[region].finditer(n):
-                if re.search(r"\b(?:its|the|their) way (?:over )?(?:to|towards?) (?:the )?$", n[:m_reg.start()]):
+                if re.search(r"\b(?:its|the|their) way (?:over )?(?:in)?(?:to|towards?) (?:the )?$", n[:m_reg.start()]):
                     continue                    # "on its way to the right half": where it goes
                 avoid = avoided(n, m_reg)
                 if avoid or (neg and RX["near"].search(n) and negated_before(n, m_reg.start())):

@@ -144,6 +144,15 @@ _FORBIDDEN = r"(?:a )?(?:no[ -]go|off limits|out of bounds|forbidden|not allowed
 SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
     # text-speak: "w/o lifting it", "can u move cube 2 left half pls"
     (r"\bw/o\b", "without"), (r"\bw/(?=\s)", "with"), (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bb4\b", "before"),
+    (r"\bnd\b", "and"), (r"\btho\b", "though"), (r"\b(?:yo|lol|rn|pls)\b", ""),
+    # "pi/18 rad": the number
+    (r"\b(?:pi|π)\s*/\s*(\d+(?:\.\d+)?)", lambda m: f"{3.141592653589793 / float(m.group(1)):.6g}"),
+    # "peak cube height 0.1 m", "total time no more than 1.5 min": the quantity's bound
+    (r"\bpeak (?=(?:cube |gripper |tcp |hand )?(?:height|speed)\b)", "max "),
+    (r"\btotal (?=time\b)", ""),
+    (r"\bhorizontal (?=tolerance\b)", ""),
+    # "don't miss the centre of the pad by more than 1.5 cm": a tolerance
+    (r"\b(?:don'?t|do not|never) miss (the [\w' ]+?) by more than\b", r"within at most of \1,"),
     (r"\b(?:pls|plz|pleas)\b", "please"), (r"\b(?:thx|thanx|ty|tnx)\b", "thanks"),
     (r"(?<=[a-z] )2(?= (?:the |a )?(?:left|right|front|back|far|near|pad|cupboard|cabinet|target|mark\w*|spot|bin)\b)", "to"),
     # "higher than that", "faster than now": a comparison with what it did, no bound
@@ -152,6 +161,7 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     (r"\b(higher|lower|faster|slower|more|less|further|closer|quicker)\s+(?=\d|\.\d)", r"\1 than "),
     (r"\s*(?:->|→|=>)\s*", " to "),
     (r"^\W*(?:goal|target|task|todo|ticket|note|nb|fyi|spec|req(?:uirement)?s?|destination|done means|success means|"
+     r"constraints?|(?:final|end) (?:picture|result|scene)|the end result|"
      r"(?:final|end|target|goal) (?:position|location|state|spot|place))\s*[:=\]]\s*", ""),   # a label
     (r"^\W*\[\w+\]\s*", ""),
     (r"^\W*constraints?\s*[:=]\s*(?:none|-)?\W*$", ""),
@@ -258,7 +268,7 @@ getting there yes fine perfect cool hmm try could can would should let keep very
 one same like as too really quite pretty up for with from by while when every step steps entire whole
 episode whole-time throughout task job can't going go lot getting getting doing does did done keeps
 kept stays stay something some any i'd i'm i'll we'd we'll you've you'll got yet though brick die dice wooden
-wood using either only both that's
+wood using either only both that's none
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
@@ -334,7 +344,7 @@ RX = {
     "upright": re.compile(r"\b(?:upright|uprightness|vertical\w*(?! axis)|level|straight up|flat|tilt\w*|lean\w*|"
                           r"wobbl\w*|orientation|tip\w*|toppl\w*|tumbl\w*|fall\w* over|fell over|falls? on its side|"
                           r"on its side|knock\w* " + ANY + r"over|roll\w* " + ANY + r"over)\b"),
-    "rotate": re.compile(r"\b(?:rotat\w*|spin\w*|turn\w*)\b"),
+    "rotate": re.compile(r"\b(?:rotat\w*|spin\w*|turn\w*|yaw\w*|heading)\b"),
     "flip": re.compile(r"\b(?:flip\w*|invert\w*|upside down|turn\w* " + ANY + r"over|tip\w* " + ANY +
                        r"over|knock\w* " + ANY + r"over|toppl\w*|tumbl\w*|on its side)\b"),
     "more_upright": re.compile(r"\b(?:more upright|more vertical|straighter|more level|less tilt\w*|"

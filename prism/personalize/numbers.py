@@ -18,7 +18,9 @@ from prism.tasks.state_api import CONTROL_HZ
 def about_release(n: str) -> bool:
     """A clause about letting go and not about the arm's motion ("release it slower", "no faster
     than 0.2 m/s when you let go"): its speed is the cube's when let go."""
-    return bool(RX["release"].search(n)) and not ARM_MOTION_RE.search(n)
+    # ("don't release it while it's moving faster than 0.1 m/s": the cube moving as it is let go)
+    return bool(RX["release"].search(n)) and (not ARM_MOTION_RE.search(n) or bool(
+        re.search(r"\b(?:while|when|as) (?:it'?s|it is|it was|the cube is) (?:still )?moving\b", n)))
 
 
 def extract_numbers(norm: str) -> tuple[dict[str, list[tuple[float, int, str]]], str]:
@@ -125,8 +127,9 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
             cl.numbers_unassigned.append(txt.strip())
     for v, pos, _txt in nums["speed"]:
         # (said after watching, "it went much faster than 0.6 m/s" is the limit it broke)
+        # ("don't release it while it's moving faster than 0.1 m/s" bounds the release)
         if not feedback and MIN_SPEED_BEFORE_RE.search(n[max(0, pos - 25):pos]) \
-                and not negated_within(n, pos, NEG_REACH_WORDS + 2):
+                and not negated_within(n, pos, NEG_REACH_WORDS + 2) and not RX["release"].search(n):
             cl.intents.append(("min_speed", cl.text))       # "at a speed of at least 0.5 m/s"
             continue
         # a speed about letting go ("release it slower, under 0.05 m/s") is the cube's speed then
@@ -135,7 +138,10 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
             and not re.search(r"\brelease speed\b", n)
         of_release = "gentle_release" in prims and not arm_moves and (
             "speed_limit" not in prims or re.search(r"\b(?:releas\w*|drop\w*|let go|land\w*|put|place|set)\b", n))
-        if of_release or about_release(n):
+        # ("moving at under 2 cm/s when released": the cube's speed at the release)
+        at_release = re.search(r"\bwhen (?:it(?:'s| is| was)? )?(?:released|let go)|\bat (?:the )?(?:release|moment of release)", n)
+        if of_release or about_release(n) or at_release or RX["release"].search(n) and not feedback and \
+                MIN_SPEED_BEFORE_RE.search(n[max(0, pos - 25):pos]):
             get("gentle_release").params["release_speed_mps"] = v
         elif "no_toss" in prims and "speed_limit" not in prims and not RX["slow"].search(n) and not arm_moves:
             get("no_toss").params["max_free_speed_mps"] = v
