@@ -29,7 +29,7 @@ from prism.intent.schema import (CONSTRAINT_TYPES, Deadline, GentleRelease, Grip
                                  KeepOut, MaxHeight, MinCarryHeight, NoToss, PlaceInRegion, PlaceOnPad,
                                  SpeedLimit, TossIntoCupboard, Upright)
 from prism.personalize import language as L
-from prism.personalize.lexicon import (AS_BEFORE_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE,
+from prism.personalize.lexicon import (NUM, AS_BEFORE_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE,
                                        TAKEN_BACK_RE, TOSS_HARDER_RE, VIOLATION_SAID_RE)
 
 GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked spot')",
@@ -279,25 +279,25 @@ def _goal_label(goal) -> str:
     return goal.region + " half" if isinstance(goal, PlaceInRegion) else goal.kind
 
 
-def _goal_switch(intent: Intent, sentence: str, clauses) -> tuple[object | None, str]:
-    """The goal a sentence of feedback switches to (None: it keeps the goal), and the clause that said
-    it. A switch is said outright: a cue word (*instead*, *actually*, *I meant*) and a goal stated
-    by an imperative (*"actually, toss it in"*) or by what the person meant (*"I meant the right
-    half"*); a description of what happened (*"it ended up on the right half"*) changes nothing."""
+def _goal_switch(intent: Intent, sentence: str, clauses):
+    """The goal a sentence of feedback switches to (None: it keeps the goal). A switch is said
+    outright: a cue word (*instead*, *actually*, *I meant*) and a goal stated by an imperative
+    (*"actually, toss it in"*) or by what the person meant (*"I meant the right half"*); a
+    description of what happened (*"it ended up on the right half"*) changes nothing."""
     norm = L.normalize(sentence)
     if not _GOAL_SWITCH_RE.search(norm):
-        return None, ""
+        return None
     # ("could it just set it down on the marked spot?": a request as a question)
     stating = [cl for cl in clauses if L.is_imperative(QUESTION_RE.sub("", cl.norm).strip(), _GOAL_VERBS)
                or _STATED_RE.search(cl.norm)]
     if not stating:
-        return None, ""
-    goal, phrases, problems = _goal_from_text(stating, " ".join(cl.text for cl in stating))
+        return None
+    goal, _phrases, problems = _goal_from_text(stating, " ".join(cl.text for cl in stating))
     if goal is None or problems or _goal_label(goal) == _goal_label(intent.goal):
-        return None, ""
+        return None
     if isinstance(goal, PlaceOnPad) and not any(L.RX["target"].search(cl.norm) for cl in stating):
-        return None, ""         # "actually, put it down gently": no destination, not a new goal
-    return goal, (phrases or [stating[0].text])[0]
+        return None         # "actually, put it down gently": no destination, not a new goal
+    return goal
 
 
 def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> tuple[Intent, list[IntentEdit], list[str]]:
@@ -311,7 +311,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     edits: list[IntentEdit] = []
     unused: list[str] = []
     clauses = L.analyse_text(sentence, feedback=True)
-    goal, _said = _goal_switch(intent, sentence, clauses)
+    goal = _goal_switch(intent, sentence, clauses)
     if goal is not None:
         if isinstance(goal, PlaceOnPad) and isinstance(intent.goal, PlaceOnPad):
             goal = intent.goal
@@ -328,8 +328,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     removing = False
     said_before: list[str] = []     # the keys of the clause before, for one that takes it back
     for cl in clauses:
-        keys = [f"keep_out_{h.params.get('region', 'cupboard')}" if h.primitive == "keep_out" else h.primitive
-                for h in cl.hits]
+        keys = [L.hit_key(h) for h in cl.hits]
         # "maybe faster... actually no, keep the speed where it is", "hmm, scratch that, 0.6 is fine
         # as it is": what was asked before is taken back, and what is kept is not changed
         kept = bool(AS_BEFORE_RE.search(cl.norm))
@@ -339,7 +338,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         if kept:
             # "keep it at 0.3": the constraint whose threshold that is
             for c in new.constraints if not keys else ():
-                for v in re.findall(r"(?<![\w.])(\d+(?:\.\d+)?|\.\d+)(?![\w.])", cl.norm):
+                for v in re.findall(r"(?<![\w.])" + NUM + r"(?![\w.])", cl.norm):
                     if c.threshold_field and any(math.isclose(float(v) * sc, float(c.threshold), rel_tol=1e-3)
                                                  for sc in _field_scale(c.threshold_field, None)):
                         merged.pop(_KEY_OF.get(c.kind, c.name), None)
@@ -360,7 +359,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         if NO_HURRY_RE.search(cl.norm):     # "there's no hurry": a longer deadline, not a slower arm
             hits, relax = [L.Hit("time", cl.text, mention=False)], True
         for h in hits:
-            key = f"keep_out_{h.params.get('region', 'cupboard')}" if h.primitive == "keep_out" else h.primitive
+            key = L.hit_key(h)
             if key not in merged:
                 merged[key] = (L.Hit(h.primitive, h.phrase, dict(h.params), dict(h.scale), h.mention, dict(h.delta)),
                                relax, remove, mild, cl.text)
@@ -489,8 +488,8 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
 
 
 # "no, I said 8 cm, not 10", "I meant 0.4, not 0.6": a threshold put right
-_CORRECTION_RE = re.compile(r"\bi (?:said|meant|asked for|wanted|told you)\s+(\d+(?:\.\d+)?|\.\d+)\s*([a-z/°]+)?\W+"
-                            r"(?:not|rather than|instead of)\s+(\d+(?:\.\d+)?|\.\d+)\s*([a-z/°]+)?")
+_CORRECTION_RE = re.compile(r"\bi (?:said|meant|asked for|wanted|told you)\s+" + NUM + r"\s*([a-z/°]+)?\W+"
+                            r"(?:not|rather than|instead of)\s+" + NUM + r"\s*([a-z/°]+)?")
 # the units a threshold's field may be said in, by the field's suffix: (unit words, scale to SI)
 _FIELD_UNITS = {"_m": ((("mm", "millimet"), 0.001), (("cm", "centimet"), 0.01), (("m", "met"), 1.0)),
                 "_mps": ((("mm/s",), 0.001), (("cm/s",), 0.01), (("m/s",), 1.0)),

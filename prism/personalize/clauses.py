@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 from prism.personalize import spelling
 from prism.personalize.lexicon import (A_FULL_RE, AND_A_FRACTION_RE, COMPARISONS, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
-                                       FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUMBER_WORDS, NUMWORD_RE, PHRASE_REWRITES, SHORTHAND,
+                                       FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE, PHRASE_REWRITES, SHORTHAND,
                                        ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS)
 from prism.personalize.vocabulary import REGIONS
@@ -133,8 +133,6 @@ _BARE_NUMBER_RE = re.compile(r"^(?:(?:at most|at least|no more than|no less than
                              r"over|above|just|only|say|make it) )?(\d+(?:\.\d+)?|\.\d+)"
                              r"(?: (?:at most|at least|max(?:imum)?|tops|or less|or more|at the most|then|instead|"
                              r"(?:is|would be|'s|are) (?:fine|ok|okay|enough|plenty|good)))?\W*$")
-_UNIT_AFTER_NUMBER_RE = re.compile(r"(?:\d+(?:\.\d+)?|\.\d+)\s*(m/s|cm/s|mm/s|mm|cm|m|degrees?|°|seconds?|secs?|s|"
-                                   r"minutes?|mins?)\b")
 
 
 def clause_texts(text: str) -> list[str]:
@@ -149,8 +147,8 @@ def clause_texts(text: str) -> list[str]:
         bare = _BARE_NUMBER_RE.match(norm)
         if bare and unit:
             raw = norm = norm[:bare.end(1)] + f" {unit}" + norm[bare.end(1):]
-        said = _UNIT_AFTER_NUMBER_RE.findall(norm)
-        unit = said[-1] if said else unit
+        said = NUM_UNIT_RE.findall(norm)
+        unit = said[-1][1] if said else unit
         resolved = _resolve_avoided_pronoun(norm, region)
         if resolved is not None:
             raw = norm = resolved

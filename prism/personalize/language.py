@@ -184,11 +184,10 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
             hit("speed_limit")
         elif RX["slow"].search(n):
             m_slow = RX["slow"].search(n)
-            if feedback and DESCRIBED_RE.search(n[:m_slow.start()]):
-                pass                                        # "it went a bit slowly": what it did
-            elif negated_before(n, m_slow.start()) and not re.search(r"\bno rush\b", n):
+            described = feedback and DESCRIBED_RE.search(n[:m_slow.start()])    # "it went a bit slowly": what it did
+            if not described and negated_before(n, m_slow.start()) and not re.search(r"\bno rush\b", n):
                 cl.intents.append(("fast", raw))          # "don't move slowly"
-            else:
+            elif not described:
                 hit("speed_limit")
         elif m_fast and feedback and FAST_COMPLAINT_RE.search(n) and not RX["faster"].search(n):
             # "it's still a bit fast": a complaint, a stricter limit
@@ -599,6 +598,7 @@ def apply_feedback(spec: RewardSpec, feedback: str) -> tuple[RewardSpec, list[st
 normalize = _normalize
 analyse_text = _analyse_text
 is_imperative = _is_imperative
+hit_key = _hit_key
 clause_unmapped = _clause_unmapped
 
 

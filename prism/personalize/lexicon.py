@@ -137,6 +137,7 @@ UNSUPPORTED_RE = {
 }
 # a number with a unit, for the rewrites below (after number words became digits)
 _NUM_UNIT = NUM + r"\s*(" + "|".join((SPEED_UNITS, TIME_UNITS, ANGLE_UNITS, DIST_UNITS)) + ")"
+NUM_UNIT_RE = re.compile(_NUM_UNIT)
 _DIST_NUM = NUM + r"\s*(" + DIST_UNITS + ")"
 _FORBIDDEN = r"(?:a )?(?:no[ -]go|off limits|out of bounds|forbidden|not allowed)(?: zone| area| region)?"
 # idioms said as the words the vocabulary reads (number words are digits by then)
