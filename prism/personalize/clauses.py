@@ -21,6 +21,7 @@ def normalize(text: str) -> str:
     s = text.lower().replace("\u2019", "'").replace("\u2018", "'").replace("º", "°")
     s = re.sub(r"(?<=[a-z])-(?=[a-z])", " ", s)
     s = re.sub(r"(?<=\d)-(?=[a-z°])", " ", s)      # "a 5-second deadline", "a 3-cm tolerance"
+    s = re.sub(r"(?<=\d)\s*(?:\"|\u201d|\u2033|'')", " inches", s)     # 5" is five inches
     s = re.sub(r"\s+", " ", s).strip()
     for rx, replacement in SHORTHAND:
         s = rx.sub(replacement, s)
@@ -42,6 +43,7 @@ def normalize(text: str) -> str:
     s = GIVE_OR_TAKE_RE.sub("within ", s)
     s = OR_BOUND_RE.sub(_or_bound, s)
     s = RANGE_RE.sub(_range_as_bounds, s)
+    s = _coordinate_bounds(s)
     for rx, replacement in PHRASE_REWRITES:
         s = rx.sub(replacement, s)
     # "height < 8 cm", "tilt <= 10°": the symbols as the words they stand for
@@ -55,6 +57,34 @@ def normalize(text: str) -> str:
     # "speed up to 0.8 m/s" is a limit, not a request to hurry
     s = re.sub(r"\bspeed(?:s|ing)? up to (?=\d|\.\d)", "speed at most ", s)
     return s
+
+
+# a bound on the y coordinate (+y is the robot's left): "stay at y <= 0.1 m", "the region y > 0.35 m"
+_Y_BOUND_RE = re.compile(r"\by\s*(<=|=<|≤|<|>=|=>|≥|>|=)\s*([+-]?)\s*(\d+(?:\.\d+)?|\.\d+)\s*(mm|cm|m)?\b")
+_STAY_BEFORE_RE = re.compile(r"\b(?:keep\w*|stay\w*|remain\w*)\b(?:\s+\S+){0,4}?\s+(?:at|to|in|within|inside|where)\s*$")
+
+
+def _coordinate_bounds(s: str) -> str:
+    """A bound on y as the side it keeps out of: the allowed side ("keep everything at y <= +10 cm")
+    as *never go more than 10 cm to the left*, the forbidden one ("not enter the region y > 0.35 m")
+    as *more than 0.35 m to the left*. The number's sign names the side, whichever way the bound
+    is said; a bound at y = 0 is the middle, which names no side by itself and is left as it is."""
+    out, last = [], 0
+    for m in _Y_BOUND_RE.finditer(s):
+        op, sign, value, unit = m.group(1), m.group(2), m.group(3), m.group(4) or "m"
+        if float(value) == 0.0:
+            continue
+        side = "right" if sign == "-" else "left"
+        allowed = (op in ("<=", "=<", "≤", "<")) == (side == "left") and op != "="
+        start = m.start()
+        if allowed:
+            stay = _STAY_BEFORE_RE.search(s, last, m.start())
+            start = stay.start() if stay else start
+            out.append(s[last:start] + f"never go more than {value} {unit} to the {side}")
+        else:
+            out.append(s[last:start] + f"more than {value} {unit} to the {side}")
+        last = m.end()
+    return "".join(out) + s[last:]
 
 
 def _or_bound(m: re.Match) -> str:
@@ -87,12 +117,20 @@ def _fractions_as_numbers(text: str) -> str:
                                  text)
 
 
+# the start of a list item or a heading ("1.", "2)", "-", "*", "##") and an enumerator inside a
+# sentence ("subject to: (i) ..., (ii) ...")
+LIST_MARKER_RE = re.compile(r"(?m)^[ \t]*(?:#{1,6}[ \t]*|[-*\u2022+][ \t]+|\(?\d{1,2}[.)](?=[ \t]+[A-Za-z])[ \t]+|"
+                            r"\(?[ivx]{1,4}\)[ \t]*)")
+INLINE_ENUMERATOR_RE = re.compile(r"\((?:[ivx]{1,4}|[a-h])\)[ \t]*")
 # abbreviations whose dot ends no sentence ("approx. 20 s", "e.g. 5 cm")
 _ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e)\.", re.IGNORECASE)
 
 
 def split_clauses(text: str) -> list[str]:
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
+    # a list's markers and a heading's hashes are layout, not numbers: "2. Lift it to 12 cm", "(ii) ..."
+    text = LIST_MARKER_RE.sub("", text)
+    text = INLINE_ENUMERATOR_RE.sub("", text)
     # "keep the gripper and the cube away from the cupboard": one subject, not two clauses
     text = re.sub(r"\b(the (?:gripper|hand|claw|arm|robot|fingers)) and (the (?:cube|block))\b", r"\1 & \2", text,
                   flags=re.IGNORECASE)

@@ -96,7 +96,12 @@ def metres_per(unit: str) -> float:
 
 
 # asides that ask for nothing: "if you can", "whatever you do, don't drop it"
-HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)|if possible|if you don'?t mind|"
+HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)(?: (?:manage|do) (?:it|that|so)| manage)?|"
+                      # politeness said as a condition: "if it's not too much trouble", "if at all possible"
+                      r"if (?:it'?s|it is) not too much (?:trouble|bother|to ask)|if at all possible|if (?:it'?s|it is) possible|"
+                      r"if (?:you|it) (?:would|will)(?= *[,.;]|$)|if you please|if you get the chance|"
+                      r"if (?:that'?s|that is) (?:ok|okay|alright|all right|possible|fine)|(?:where|when|whenever) possible|"
+                      r"if possible|if you don'?t mind|"
                       r"whatever (?:else )?you do|as best (?:as )?you can|at all costs|no matter what|"
                       r"(?:don'?t|do not) forget(?: to)?|remember to|be sure to|before anything else|"
                       r"first of all|above all|most importantly|when you have a (?:moment|minute|second|chance)|"
@@ -166,6 +171,9 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
      r"(?:final|end|target|goal) (?:position|location|state|spot|place))\s*[:=\]]\s*", ""),   # a label
     (r"^\W*\[\w+\]\s*", ""),
     (r"^\W*constraints?\s*[:=]\s*(?:none|-)?\W*$", ""),
+    # a heading alone: "## Constraints", "Rules:", "Steps"
+    (r"^\W*(?:constraints?|rules?|steps?|requirements?|restrictions?|limits?|notes?|details|instructions?|task|"
+     r"spec(?:ification)?s?|conditions?|success criteri(?:on|a)|procedure|plan)\W*$", ""),
     (r"\bv_?rel\b", "release speed"),
     (r"\b(?:v_?max|vmax|spd|vel|velocity)\b", "speed"),
     (r"\bv(?=\s*(?:<|≤|<=|=|:))", "speed"),
@@ -182,6 +190,8 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     # "max_height_m=0.08": a schema field and its SI unit
     (r"\b([a-z]+(?:_[a-z]+)*?)_(m|mps|s|deg)\s*[=:]\s*(\d+(?:\.\d+)?|\.\d+)",
      lambda m: f"{m.group(1).replace('_', ' ')} {m.group(3)} {dict(m='m', mps='m/s', s='s', deg='degrees')[m.group(2)]}"),
+    # a spec's keys: "max_speed: 0.2 m/s", "max_tilt: 8 deg"
+    (r"(?<=[a-z])_(?=[a-z])", " "),
     # "no cupboard", "no left side": a region kept out of
     (r"^\W*no (?:the )?(cupboard|cabinet|left (?:side|half)|right (?:side|half))\b", r"stay out of the \1"),
 ))
@@ -195,6 +205,34 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:everything|anything|the (?:area|region|zone|space)|all)? ?(?:beyond|past|more than|further than) " +
      _DIST_NUM + r" to the (left|right)(?: side)? (?:is|are) " + _FORBIDDEN,
      r"never go more than \1 \2 to the \3"),
+    # the table's centre line is y = 0: "never go right of the middle line" (not at all), "8 in to the
+    # left of the centreline", "inside 9 in of the centreline on the right side"
+    (r"\b(go|move|cross|pass|reach|swing|wander|stray)(\w*) (?:to the |over to the )?(left|right) of (?:the )?"
+     r"(?:centre|center|middle|mid)[ -]?line\b", r"\1\2 more than 0 cm to the \3"),
+    (r"\b(?:inside|within) " + _DIST_NUM + r" of (?:the )?(?:centre|center|middle|mid)[ -]?line on the (left|right)(?: side| half)?",
+     r"no more than \1 \2 to the \3"),
+    (r"\b(?:to the )?(left|right) of (?:the )?(?:centre|center|middle|mid)[ -]?line\b", r"to the \1"),
+    # "when it lets go, the cube should be moving slower than 5 cm/s": the speed at the release
+    (r"\b(?:when|as|once|at the moment|the moment) (?:it|you|the robot|the gripper) (?:lets? go(?: of (?:it|the cube|the block))?|"
+     r"releases?(?: it| the cube| the block)?|drops?(?: it| the cube| the block)?|opens? (?:the gripper|its fingers))\s*,\s*",
+     "at release "),
+    # "keep out of the area more than 30 cm to the right", "avoid the zone beyond 0.2 m to the left"
+    (r"\b(?:(?:stay|keep|get)\w* (?:\w+ ){0,2}out of|avoid\w*|(?:stay|keep)\w* clear of|"
+     r"(?:don'?t|do not|never|shall not|must not|should not) (?:enter|go into|cross into))\s+(?:the |any )?"
+     r"(?:area|region|zone|space|part(?: of the table)?|strip)\s+(?:more than|beyond|past|further than|farther than|over)\s+" +
+     _DIST_NUM + r"\s+to the (left|right)(?: side)?",
+     r"never go more than \1 \2 to the \3"),
+    # "stay out of the zone within half a foot of the cupboard"
+    (r"\b(?:(?:stay|keep|get)\w* (?:\w+ ){0,2}out of|avoid\w*|(?:stay|keep)\w* clear of|"
+     r"(?:don'?t|do not|never|shall not|must not|should not) (?:enter|go into))\s+(?:the |any )?"
+     r"(?:area|region|zone|space|bubble|circle)\s+(?:within|inside|closer than|less than|under)\s+" + _DIST_NUM +
+     r"\s+(?:of|from|around|round|about)\s+(the (?:cupboard|cabinet|shelf|closet))",
+     r"staying at least \1 \2 away from \3"),
+    # a spec's keep-out line: "keep_out: right, 0.3 m", "Keep-out: left beyond 0.40 m", "keep out: cupboard 12 cm"
+    (r"\bkeep[ _-]?outs?\s*[:=]\s*(?:the )?(left|right)(?: side| half)?\W*(?:beyond|past|more than|over|at|>)?\s*" + _DIST_NUM,
+     r"never go more than \2 \3 to the \1"),
+    (r"\bkeep[ _-]?outs?\s*[:=]\s*(?:the )?(cupboard|cabinet)\W*(?:radius|within|at|of|r\s*=)?\s*" + _DIST_NUM,
+     r"stay at least \2 \3 away from the \1"),
     # "the cupboard is off limits"
     (r"\b(the (?:cupboard|cabinet|shelf|closet|left (?:half|side)|right (?:half|side))) (?:is|are) " + _FORBIDDEN,
      r"stay out of \1"),
@@ -257,7 +295,7 @@ FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|try
                        r"i want you to|i'd like you to|i need you to|you should|could you|can you|would you mind|"
                        r"would you|will you|is it possible to|kindly|always|instead|"
                        r"first|finally|next)\s+)*")
-NEG_RE = re.compile(r"\b(?:don'?t|do not|does not|doesn'?t|never|no|not|without|avoid\w*|stop\w*|"
+NEG_RE = re.compile(r"\b(?:don'?t|do not|does not|doesn'?t|didn'?t|did not|never|no|not|without|avoid\w*|stop\w*|"
                     r"instead of|rather than|nor|shouldn'?t|mustn'?t|can'?t|cannot|won'?t|isn'?t|"
                     r"prevent\w*|refrain\w*|less)\b")
 
@@ -270,6 +308,11 @@ one same like as too really quite pretty up for with from by while when every st
 episode whole-time throughout task job can't going go lot getting getting doing does did done keeps
 kept stays stay something some any i'd i'm i'll we'd we'll you've you'll got yet though brick die dice wooden
 wood using either only both that's none
+um umm uh uhh er erm hmm yeah yep yup hey oh okay alright know mean wait sorry thats it'd you'd
+agent policy objective criterion criteria subject shall remain remains remaining occur occurs occur terminate
+terminates defined define default bounded peak manipulator workspace appreciate lovely love wonderful kindly
+fussy trouble mind preferably possibly manage completion complete completed transport specification lateral
+excursion deposit relocate grab pop robot's robots tiny whatsoever entirely
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"

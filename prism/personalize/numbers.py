@@ -15,6 +15,10 @@ from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, DIST_RE, FILLER_
 from prism.tasks.state_api import CONTROL_HZ
 
 
+# a bound said to hold all along, not at one moment: a height bound of the carry, not of the release
+EVERY_STEP_RE = re.compile(r"\b(?:never|always|at all times|the whole time|all the time|throughout|ever|though|however)\b")
+
+
 def about_release(n: str) -> bool:
     """A clause about letting go and not about the arm's motion ("release it slower", "no faster
     than 0.2 m/s when you let go"): its speed is the cube's when let go."""
@@ -134,7 +138,9 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
             continue
         # a speed about letting go ("release it slower, under 0.05 m/s") is the cube's speed then
         # a clause about the arm's motion ("move at up to 0.5 m/s", "it goes way past 30 cm/s") is the arm's speed
-        arm_moves = bool(ARM_MOTION_RE.search(n) or re.search(r"\b(?:go|goes|going|went)\b|\b(?:the|its) speed\b", n)) \
+        arm_moves = bool(ARM_MOTION_RE.search(n) or re.search(r"\b(?:go|goes|going|went)\b|\b(?:the|its) speed\b|"
+                                                              r"\bspeed (?:cap|limit|ceiling|max\w*|bound)\b|"
+                                                              r"^\W*(?:max\w* |top |peak )?speed\b", n)) \
             and not re.search(r"\brelease speed\b", n)
         of_release = "gentle_release" in prims and not arm_moves and (
             "speed_limit" not in prims or re.search(r"\b(?:releas\w*|drop\w*|let go|land\w*|put|place|set)\b", n))
@@ -182,8 +188,9 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
         # "don't let go of it from higher than 3 cm", "releasing it at most 2 cm above the table",
         # "releasing it no higher than 1 cm": the height it is let go from, not how high it may be carried
         # (the same for a clause of its own after one about letting go: "it drops it from 5 cm, keep it under 1 cm")
+        # (but not a bound that holds throughout: "released slowly, never more than 10 in off the table")
         release_clause = RX["release"].search(n) or RX["drop"].search(n) or re.search(r"\blet (?:it|the \w+) fall\b", n) or \
-            not cl.hits and "gentle_release" in prims
+            not cl.hits and "gentle_release" in prims and not EVERY_STEP_RE.search(n)
         if release_clause and (
                 re.search(r"\bfrom\b|\b(?:drop|fall) of\W*$", before)
                 or re.search(r"^\W*(?:above|over|off) the (?:table|surface)\b", after)
