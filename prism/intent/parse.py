@@ -180,6 +180,15 @@ def _only_lets_go(norm: str) -> bool:
                                                        or L.RX["on_table"].search(norm))
 
 
+def _forbids_tossing(phrase: str) -> bool:
+    """A phrase that forbids the toss itself: a toss word negated ("don't throw it", "tossing is
+    prohibited", "no tossing")."""
+    n = L.normalize(phrase)
+    m = L.RX["toss"].search(n)
+    return bool(m) and (L.negated_before(n, m.start()) or bool(
+        re.search(r"\b(?:prohibited|forbidden|not allowed|not permitted|banned|off the table)\b", n[m.end():])))
+
+
 def _constraints_from_spec(spec, goal) -> tuple[list, list[str], list[str]]:
     """Constraints, preferences and ignored phrases from the reward spec the same text compiles to."""
     constraints, prefs, ignored = [], [], []
@@ -194,7 +203,10 @@ def _constraints_from_spec(spec, goal) -> tuple[list, list[str], list[str]]:
             continue
         if t.primitive == "no_toss" and (_is_contrast(t.source) or t.source.startswith("implied")):
             continue
-        if isinstance(goal, TossIntoCupboard) and t.primitive in ("no_toss", "gentle_release"):
+        if isinstance(goal, TossIntoCupboard) and t.primitive in ("no_toss", "gentle_release") \
+                and not (t.primitive == "no_toss" and _forbids_tossing(t.source)):
+            # ("toss it in, don't drop it on the way": a drop is no rule against the toss); a toss
+            # forbidden in so many words is kept, and the conflict check refuses the two together
             ignored.append(f"{t.source} (ignored: the goal is to toss the cube)")
             continue
         kind, fields = PRIMITIVE_TO_CONSTRAINT[t.primitive]

@@ -29,6 +29,9 @@ from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS
 # ----------------------------------------------------------------------------------------------
 
 
+# "no rush", "there's no hurry": no time pressure, which asks for no slower arm
+NO_RUSH_RE = re.compile(r"\b(?:there'?s |there is )?(?:no (?:hurry|rush)|not in a hurry|no need to (?:rush|hurry))\b")
+
 # an avoid word names what it governs within this many words after it ("avoid hitting the cupboard")
 AVOID_REACH_WORDS = 4
 
@@ -92,7 +95,9 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
             h.scale[k] = h.scale.get(k, 1.0) * f
         return h
 
-    n = norm
+    # "no rush, but finish within 6 s": in an instruction no hurry asks for no slower arm (said after
+    # watching, it asks for a longer deadline: the intent editor reads it)
+    n = norm if feedback else NO_RUSH_RE.sub(" ", norm)
     # the text the *too* of a complaint is read in. In an instruction "not too fast" asks for the
     # plain bound; said after watching the robot, "don't go too fast" still says it went too fast
     n_complaint = n if feedback else NOT_TOO_RE.sub(r"\1\2 ", n)
@@ -137,7 +142,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
             n[m_toss.end():]):
         if negated_before(n, m_toss.start()):
             hit("no_toss")
-        elif _is_imperative(n, TOSS_VERBS) or re.search(r"\bby " + re.escape(m_toss.group(0)) + r"\b", n) or \
+        elif _is_imperative(n, TOSS_VERBS) or re.search(r"\bby (?:a |an |means of (?:a )?)?" + re.escape(m_toss.group(0)) + r"\b", n) or \
                 re.search(r"\byou (?:should |must |can |could |will )?" + re.escape(m_toss.group(0)) + r"\b", n) or \
                 re.search(r"\b(?:be|is|are|being|been|gets?) (?:thrown|tossed|flung|lobbed|chucked|hurled)\b", n) or \
                 not feedback and re.search(r"\bthe (?:toss|throw)\b", n):

@@ -64,7 +64,8 @@ NUMWORD_RE = re.compile(r"\b(" + "|".join(sorted(NUMBER_WORDS, key=len, reverse=
 NUM = r"(\d+(?:\.\d+)?|\.\d+)"
 # the units a number can carry, each alternative ending at its word's end
 SPEED_UNITS = (r"km/h|kph|mph|(?:m|cm|mm|in|ft)/s(?![\^²2\w])|(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
-               r"inch(?:es)?|feet|foot|ft|cm|mm|m)\s*(?:per|a|/)\s*(?:second|sec|s)\b(?![\^²]| squared)")
+               r"inch(?:es)?|feet|foot|ft|cm|mm|m)(?:\s*/\s*|\s+per\s+)(?:second|sec|s)\b(?![\^²]| squared)|"
+               r"(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|inch(?:es)?|feet|foot|ft|cm|mm|m)\s+a\s+(?:second|sec)\b")
 ANGLE_UNITS = r"°|degrees?\b|degs?\b|radians?\b|rads?\b"
 # ("6 in" is six inches; "in" before a word that makes it a preposition is not)
 DIST_UNITS = (r"(?:mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?|inch(?:es)?|feet|foot|ft|"
@@ -102,11 +103,14 @@ HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)(?: (?:manag
                       r"if (?:you|it) (?:would|will)(?= *[,.;]|$)|if you please|if you get the chance|"
                       r"if (?:that'?s|that is) (?:ok|okay|alright|all right|possible|fine)|(?:where|when|whenever) possible|"
                       r"if possible|if you don'?t mind|"
+                      r"(?:it|that) (?:would|'d) be (?:great|lovely|nice|wonderful|ideal|good|perfect|brilliant|awesome) if|"
+                      r"i'?d (?:love|like|appreciate) it if|i would (?:love|like|appreciate) it if|"
                       r"whatever (?:else )?you do|as best (?:as )?you can|at all costs|no matter what|"
                       r"(?:don'?t|do not) forget(?: to)?|remember to|be sure to|before anything else|"
                       r"first of all|above all|most importantly|when you have a (?:moment|minute|second|chance)|"
                       r"(?:would|could) you be so kind as to|if you (?:would|could) be so kind|"
-                      r"i'?d prefer (?:it )?if|i would prefer (?:it )?if|i'?d prefer|i would prefer|"
+                      r"i'?d (?:really |much |rather )?prefer (?:it )?if|i would (?:really |much |rather )?prefer (?:it )?if|"
+                      r"i'?d (?:really |much |rather )?prefer|i would (?:really |much |rather )?prefer|"
                       r"however you (?:like|want|can|please)|as long as|"
                       r"using (?:the|its|your) (?:claw|gripper|hand|fingers|arm|robot|end effector)|"
                       r"anything goes|there are no (?:other )?(?:rules|constraints|limits)|no other (?:rules|constraints)|"
@@ -312,7 +316,8 @@ um umm uh uhh er erm hmm yeah yep yup hey oh okay alright know mean wait sorry t
 agent policy objective criterion criteria subject shall remain remains remaining occur occurs occur terminate
 terminates defined define default bounded peak manipulator workspace appreciate lovely love wonderful kindly
 fussy trouble mind preferably possibly manage completion complete completed transport specification lateral
-excursion deposit relocate grab pop robot's robots tiny whatsoever entirely
+excursion deposit relocate grab pop robot's robots tiny whatsoever entirely rush hurry
+lies lying sits sitting
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
@@ -459,7 +464,7 @@ RX = {
     # keep-out
     "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|further from|farther from|(?:too|so) close to|brush\w*|graz\w*|"
                         r"clip\w*|"
-                        r"(?:stay\w*|keep\w*|get\w*) (?:\w+ ){0,2}out of|"
+                        r"(?:stay\w*|keep\w*|get\w*) (?:(?:\w+|&) ){0,5}?out of|"
                         r"(?:stay\w*|keep\w*) (?:it |the (?:cube|block|gripper|arm|hand) |them )?off|"
                         r"out of the way of|steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
                         r"knock\w* into)\b"),
