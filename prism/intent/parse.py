@@ -121,6 +121,11 @@ def _region_name(m) -> str:
     return _REGION_ALIASES.get(word, word)
 
 
+# a later destination said to replace the one before
+_REPLACES_RE = re.compile(r"\b(?:instead|actually|rather|i mean|i meant|correction|on second thought|scratch that|"
+                          r"change of plan|no wait|sorry)\b")
+
+
 def _goal_from_text(clauses, text: str):
     """(goal or None, the clause texts that stated it, contradictions)."""
     norm = L.normalize(text)
@@ -135,11 +140,17 @@ def _goal_from_text(clauses, text: str):
             into_cupboard.add(id(cl))
     region = None
     region_clauses = []
+    problems = []
     for cl in clauses:
         m = _goal_region(cl.norm)
         # (a negation a few words before: "don't put it on the left half"; not "don't let it tilt on
         # its way to the right half")
         if m and not L.negated_within(cl.norm, m.start(), 6):
+            # two halves asked for, the later not said to replace the earlier ("put it on the left
+            # half, actually the right half instead" replaces it): the instruction contradicts itself
+            if region is not None and _region_name(m) != region and not _REPLACES_RE.search(cl.norm):
+                problems.append(f"'{region_clauses[-1]}' asks for the {region} half of the table, but "
+                                f"'{cl.text}' asks for the {_region_name(m)} half")
             region = _region_name(m)
             region_clauses.append(cl.text)
     if region is None:
@@ -150,7 +161,6 @@ def _goal_from_text(clauses, text: str):
     # ("toss it; carry it high before release": letting go is part of a toss, no placement)
     place = [h.phrase for cl in clauses if id(cl) not in into_cupboard and not (toss and _only_lets_go(cl.norm))
              for h in cl.hits if h.mention and h.primitive == "place" and not _is_contrast(h.phrase)]
-    problems = []
     if toss and (place or region):
         problems.append(f"'{toss[0]}' asks to toss the cube, but '{(place or region_clauses or [region])[0]}' "
                         "asks to place it")

@@ -37,6 +37,8 @@ def normalize(text: str) -> str:
     s = A_FULL_RE.sub("a ", s)      # "a full minute"
     s = MORE_UNITS_RE.sub(r"\1 \3 \2", s)
     s = NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1)]), s)
+    # a decimal said aloud: "point four" (0.4), "one point five" (1.5), "zero point one five" (0.15)
+    s = _SPOKEN_DECIMAL_RE.sub(lambda m: f"{m.group(1) or '0'}.{m.group(2).replace(' ', '')}", s)
     s = ONE_UNIT_RE.sub("1", s)
     s = re.sub(r"(\d)\s*,\s*(\d)", r"\1.\2", s)  # 1,5 cm
     s = APPROX_RE.sub("", s)
@@ -59,6 +61,7 @@ def normalize(text: str) -> str:
     return s
 
 
+_SPOKEN_DECIMAL_RE = re.compile(r"(?<![\d.])(?:\b(\d+) |\b(?:oh|nought) )?\bpoint ((?:\d )*\d)\b(?![.\d])")
 # a bound on the y coordinate (+y is the robot's left): "stay at y <= 0.1 m", "the region y > 0.35 m"
 _Y_BOUND_RE = re.compile(r"\by\s*(<=|=<|≤|<|>=|=>|≥|>|=)\s*([+-]?)\s*(\d+(?:\.\d+)?|\.\d+)\s*(mm|cm|m)?\b")
 _STAY_BEFORE_RE = re.compile(r"\b(?:keep\w*|stay\w*|remain\w*)\b(?:\s+\S+){0,4}?\s+(?:at|to|in|within|inside|where)\s*$")

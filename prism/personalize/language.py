@@ -29,6 +29,8 @@ from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS
 # ----------------------------------------------------------------------------------------------
 
 
+# a clause that only takes back the one before: "no", "no wait", "sorry", "I mean"
+SELF_CORRECTION_RE = re.compile(r"^\W*(?:(?:no|nope|sorry|wait|oops|i mean|correction|scratch that|or rather|erm|um|uh)\W*)+$")
 # "no rush", "there's no hurry": no time pressure, which asks for no slower arm
 NO_RUSH_RE = re.compile(r"\b(?:there'?s |there is )?(?:no (?:hurry|rush)|not in a hurry|no need to (?:rush|hurry))\b")
 
@@ -382,6 +384,12 @@ def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
     condition = False
     for raw in clause_texts(text):
         cl = _analyse(raw, prev, feedback, numbered)
+        # "put it in the cupboard, no sorry, on the pad": a self-correction takes back the clause before
+        if SELF_CORRECTION_RE.match(cl.norm) and clauses:
+            clauses[-1] = Clause(clauses[-1].text, "", filler=True)
+            clauses.append(Clause(raw, cl.norm, filler=True))
+            prev, numbered = [], []
+            continue
         if condition and not cl.intents:    # "if you miss, put it on the pad instead": the condition's consequence
             cl = Clause(raw, cl.norm, intents=[("conditional", raw)])
         condition = any(kind == "conditional" for kind, _ in cl.intents)

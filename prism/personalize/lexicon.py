@@ -105,6 +105,7 @@ HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)(?: (?:manag
                       r"if possible|if you don'?t mind|"
                       r"(?:it|that) (?:would|'d) be (?:great|lovely|nice|wonderful|ideal|good|perfect|brilliant|awesome) if|"
                       r"i'?d (?:love|like|appreciate) it if|i would (?:love|like|appreciate) it if|"
+                      r"i'?d (?:much )?rather(?= (?:you|it|the|we|that)\b)|i would (?:much )?rather(?= (?:you|it|the|we|that)\b)|"
                       r"whatever (?:else )?you do|as best (?:as )?you can|at all costs|no matter what|"
                       r"(?:don'?t|do not) forget(?: to)?|remember to|be sure to|before anything else|"
                       r"first of all|above all|most importantly|when you have a (?:moment|minute|second|chance)|"
@@ -220,6 +221,9 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:when|as|once|at the moment|the moment) (?:it|you|the robot|the gripper) (?:lets? go(?: of (?:it|the cube|the block))?|"
      r"releases?(?: it| the cube| the block)?|drops?(?: it| the cube| the block)?|opens? (?:the gripper|its fingers))\s*,\s*",
      "at release "),
+    # "on both the left and the right half": two halves, each said
+    (r"\bboth (?:the )?(left|right|front|back)(?: half| side)? and (?:the )?(left|right|front|back) (half|side)s?\b",
+     r"the \1 \3 and on the \2 \3"),
     # "keep out of the area more than 30 cm to the right", "avoid the zone beyond 0.2 m to the left"
     (r"\b(?:(?:stay|keep|get)\w* (?:\w+ ){0,2}out of|avoid\w*|(?:stay|keep)\w* clear of|"
      r"(?:don'?t|do not|never|shall not|must not|should not) (?:enter|go into|cross into))\s+(?:the |any )?"
@@ -317,7 +321,7 @@ agent policy objective criterion criteria subject shall remain remains remaining
 terminates defined define default bounded peak manipulator workspace appreciate lovely love wonderful kindly
 fussy trouble mind preferably possibly manage completion complete completed transport specification lateral
 excursion deposit relocate grab pop robot's robots tiny whatsoever entirely rush hurry
-lies lying sits sitting
+lies lying sits sitting actually
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
@@ -413,7 +417,8 @@ RX = {
     # speed
     "slow": re.compile(r"\b(?:slow|slowly|slower|slowed|take (?:your|its|their) time|no rush|gradual\w*|"
                        r"leisurely|calm\w*|crawl\w*|snail'?s pace|limit (?:the |its |your )?speed|speed limit|max(?:imum)? speed|"
-                       r"reduce (?:the |its |your )?speed|lower (?:the |its |your )?speed)\b"),
+                       r"reduce (?:the |its |your )?speed|lower (?:the |its |your )?speed|"
+                       r"keep (?:the |its |your )?(?:speed|pace)s? (?:down|low)|(?:at )?(?:a )?low speed)\b"),
     "slower": re.compile(r"\b(?:slower|more slowly|slow down|less fast|reduce (?:the |its |your )?speed|"
                          r"lower (?:the |its |your )?speed|too fast|too quick\w*|so fast)\b"),
     "fast": re.compile(r"\b(?:fast|faster|quick|quickly|quicker|rapid|rapidly|swift\w*|hurry|speed up|"
@@ -468,7 +473,8 @@ RX = {
                         r"(?:stay\w*|keep\w*) (?:it |the (?:cube|block|gripper|arm|hand) |them )?off|"
                         r"out of the way of|steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
                         r"knock\w* into)\b"),
-    "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|come|comes|coming|reach\w*|swing\w*)\b"),
+    "near": re.compile(r"\b(?:near|close to|into|toward|towards|to|enter\w*|go|come|comes|coming|reach\w*|swing\w*|"
+                       r"wander\w*|stray\w*|drift\w*|ventur\w*)\b"),
     "left": re.compile(r"\bleft\b(?! (?:of the|alone))"),
     # ("brushed right past the cupboard": an intensifier)
     "right": re.compile(r"\bright\b(?! (?:on|away|there|now|above|next|past|by|into|through|up|behind|below|under|over|"
