@@ -135,8 +135,8 @@ def split_clauses(text: str) -> list[str]:
     text = LIST_MARKER_RE.sub("", text)
     text = INLINE_ENUMERATOR_RE.sub("", text)
     # "keep the gripper and the cube away from the cupboard": one subject, not two clauses
-    text = re.sub(r"\b(the (?:gripper|hand|claw|arm|robot|fingers)) and (the (?:cube|block))\b", r"\1 & \2", text,
-                  flags=re.IGNORECASE)
+    text = re.sub(r"\b(the (?:gripper|hand|claw|arm|robot|fingers|end[ -]effector|manipulator|ee)) and "
+                  r"((?:the )?(?:cube|block|object))\b", r"\1 & \2", text, flags=re.IGNORECASE)
     text = re.sub(r"\s*(?:->|→|=>)\s*", " to ", text)
     for rx, replacement in PHRASE_REWRITES:
         text = rx.sub(replacement, text)

@@ -189,7 +189,7 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     (r"\b(?:ee|eef)\b", "gripper"),
     (r"\b(l|r)(?= half\b| side\b)", lambda m: "left" if m.group(1).lower() == "l" else "right"),
     # the schema's own names: "goal=place_in_region region=front", "toss_into_cupboard"
-    (r"\bplace_in_region\W+region\s*[=:]\s*(\w+)", r"place it on the \1 half"),
+    (r"\bplace[_ ]in[_ ]region\W+region\s*[=:]\s*(\w+)", r"place it on the \1 half"),
     (r"\bplace_on_pad\b", "place it on the pad"),
     (r"\btoss_into_cupboard\b", "toss it into the cupboard"),
     # "max_height_m=0.08": a schema field and its SI unit
@@ -246,7 +246,7 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"stay out of \1"),
     # "staying out of a 20 cm keep-out zone around the cupboard", "a 25 cm keep-out radius around the cupboard"
     (r"\b(?:(?:stay\w*|keep\w*) )?(?:out of |outside |clear of )?(?:a |an |the )?" + _DIST_NUM +
-     r" (?:keep out |exclusion |no go |safety )?(?:zone|radius|area|margin|buffer|circle|bubble)"
+     r" (?:keep out |exclusion |no go |safety )?(?:zone|radius|area|region|space|margin|buffer|circle|bubble)"
      r"(?: around| round| about| near| from| of)? (the (?:cupboard|cabinet|shelf|closet|crate|bin))",
      r"staying at least \1 \2 away from \3"),
     # "keep a 40 cm buffer between everything and the cupboard"
@@ -321,7 +321,7 @@ agent policy objective criterion criteria subject shall remain remains remaining
 terminates defined define default bounded peak manipulator workspace appreciate lovely love wonderful kindly
 fussy trouble mind preferably possibly manage completion complete completed transport specification lateral
 excursion deposit relocate grab pop robot's robots tiny whatsoever entirely rush hurry
-lies lying sits sitting actually
+lies lying sits sitting actually constraint axis use closest
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
@@ -438,7 +438,7 @@ RX = {
     "height": re.compile(r"\b(?:high|higher|height|low|lower|lift\w*|rais\w*|clearance|altitude|elevat\w*|hover\w*|"
                          r"climb\w*|hoist\w*|"
                          r"ris(?:e|es|ing)|rose|above the table|off the table|below|under|above|over the table)\b"),
-    "keep_low": re.compile(r"\b(?:keep|carry|hold|stay|move)\w* " + ANY + r"low\b|\bclose to the table\b|"
+    "keep_low": re.compile(r"\b(?:keep|kept|carry|carried|hold|held|stay|move)\w* " + ANY + r"low\b|\bclose to the table\b|"
                            r"\bnear the table\b|\bdon'?t (?:lift|go|carry|raise) " + ANY + r"(?:high|much)\b|"
                            r"\b(?:too|so|sky|really|very|that) high\b|\bskim\w*|\bhug\w* the table\b"),
     # (not "keep it under 100 mm high", "stay max 12 cm high": a bound on how high)
@@ -469,7 +469,7 @@ RX = {
     # keep-out
     "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|further from|farther from|(?:too|so) close to|brush\w*|graz\w*|"
                         r"clip\w*|"
-                        r"(?:stay\w*|keep\w*|get\w*) (?:(?:\w+|&) ){0,5}?out of|"
+                        r"(?:stay\w*|keep\w*|get\w*) (?:(?:\w+|&) ){0,6}?out of|"
                         r"(?:stay\w*|keep\w*) (?:it |the (?:cube|block|gripper|arm|hand) |them )?off|"
                         r"out of the way of|steer clear|hit|hits|hitting|bump\w*|collid\w*|touch\w*|crash\w* into|"
                         r"knock\w* into)\b"),

@@ -236,7 +236,7 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
                 re.search(r"\b(?:at most|at the most|or less|or closer|max(?:imum)?)\W*$", n[pos + len(txt):])
             complaint = re.search(r"^\s*(?:off|away|short|from|wide|too far|to the (?:left|right)|out)\b", after) \
                 or RX["more_precise"].search(n)
-            if complaint and not qualified:     # "it stops 5 cm off the mark": be more precise
+            if complaint and not qualified and v > 0:     # "it stops 5 cm off the mark": be more precise
                 sc = get("place").scale
                 sc["tolerance_m"] = min(sc.get("tolerance_m", 1.0), 0.67)
             else:
