@@ -29,7 +29,7 @@ from prism.intent.schema import (CONSTRAINT_TYPES, Deadline, GentleRelease, Grip
                                  KeepOut, MaxHeight, MinCarryHeight, NoToss, PlaceInRegion, PlaceOnPad,
                                  SpeedLimit, TossIntoCupboard, Upright)
 from prism.personalize import language as L
-from prism.personalize.lexicon import (NUM, AS_BEFORE_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE,
+from prism.personalize.lexicon import (NUM, AS_BEFORE_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE, SATISFIED_RE, TOO_STRICT_RE,
                                        TAKEN_BACK_RE, TOSS_HARDER_RE, VIOLATION_SAID_RE)
 
 GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked spot')",
@@ -287,6 +287,8 @@ def _dedupe(constraints: list) -> list:
 # ---------------------------------------------------------------------------------- feedback edits
 # the merged hit's key of a constraint kind (the reward primitive it comes from)
 _KEY_OF = {kind: prim for prim, (kind, _) in PRIMITIVE_TO_CONSTRAINT.items() if kind != "keep_out"}
+# a clause about what the one before said: "that doesn't matter anymore", "forget it"
+_POINTS_BACK_RE = re.compile(r"^\W*(?:(?:but|and|so|actually|ok|okay)\W+)*(?:that|this|it|those|these)\b")
 # a clause that is only a noun phrase ("..., and the speed limit"): an item of the list before it
 _LIST_ITEM_RE = re.compile(r"^\W*(?:the|its|your|that|this)\b")
 # a sentence that changes the goal says so: "actually, toss it in instead", "I meant the right half"
@@ -311,7 +313,7 @@ def _goal_switch(intent: Intent, sentence: str, clauses):
         return None
     # ("could it just set it down on the marked spot?": a request as a question)
     stating = [cl for cl in clauses if L.is_imperative(QUESTION_RE.sub("", cl.norm).strip(), _GOAL_VERBS)
-               or _STATED_RE.search(cl.norm)]
+               or _STATED_RE.search(cl.norm) or _STATED_RE.search(cl.text.lower().replace("\u2019", "'"))]
     if not stating:
         return None
     goal, _phrases, problems = _goal_from_text(stating, " ".join(cl.text for cl in stating))
@@ -353,7 +355,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         keys = [L.hit_key(h) for h in cl.hits]
         # "maybe faster... actually no, keep the speed where it is", "hmm, scratch that, 0.6 is fine
         # as it is": what was asked before is taken back, and what is kept is not changed
-        kept = bool(AS_BEFORE_RE.search(cl.norm))
+        kept = bool(AS_BEFORE_RE.search(cl.norm) or SATISFIED_RE.match(cl.norm))
         if TAKEN_BACK_RE.search(cl.norm) or kept and not keys:
             for k in said_before if (TAKEN_BACK_RE.search(cl.norm) or not keys) else []:
                 merged.pop(k, None)
@@ -376,6 +378,12 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         # "forget the gentle release and the speed limit": an item of the list keeps the removal
         remove = bool(REMOVE_RE.search(cl.norm)) and not partly or removing and bool(_LIST_ITEM_RE.match(cl.norm))
         removing = remove
+        if remove and not keys and _POINTS_BACK_RE.match(cl.norm):
+            # "it can go near the cupboard, that doesn't matter anymore": what the clause before was about
+            for k in said_before:
+                if k in merged:
+                    merged[k] = merged[k][:2] + (True,) + merged[k][3:]
+            continue
         mild = bool(L.RX["mild"].search(cl.norm))
         hits = cl.hits
         if NO_HURRY_RE.search(cl.norm):     # "there's no hurry": a longer deadline, not a slower arm
@@ -481,6 +489,10 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         still_wrong = bool(_STILL_WRONG_RE.search(said) or VIOLATION_SAID_RE.search(said)) and (h.mention or restated)
         if prim_param in h.delta:
             after = before + float(h.delta[prim_param])      # "give it a couple more seconds"
+        elif restated and TOO_STRICT_RE.search(said):
+            # "5 seconds is too tight": the bound said is the one it has, and it is too strict
+            factor = 1.5 ** (0.5 if mild else 1.0)
+            after = before * (factor if current.stricter < 0 else 1.0 / factor)
         elif still_wrong and restated:
             # "it went much faster than 0.6 m/s, which I asked it not to": the limit said again, broken
             factor = 1.5 ** (0.5 if mild else 1.0)

@@ -16,10 +16,10 @@ from prism.errors import InstructionError
 from prism.personalize.clauses import (Clause, Hit, clause_texts, content_words, negated_before, negated_within,
                                        normalize as _normalize)
 from prism.personalize.lexicon import (AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
-                                       EXPLAINED_ALWAYS, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
+                                       EXPLAINED_ALWAYS, FACTOR_RE, FACTOR_WORDS, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
                                        HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEUTRAL_RE,
                                        NOT_LIFTED_M, NOT_LIFT_RE, NOT_TOO_RE, PASSIVE_PERMIT_RE, PRAISE_BEFORE_RE, RX,
-                                       RX_MEANS, SLIDE_VERBS, STOPWORDS, TOO_HIGH_RE, TOSS_VERBS, UNSUPPORTED_RE)
+                                       RX_MEANS, SIDE_APPROACH_RE, SLIDE_VERBS, STOPWORDS, TOO_HIGH_RE, TOSS_VERBS, UNSUPPORTED_RE)
 from prism.personalize.numbers import about_release, assign_numbers, extract_numbers, is_bound_fragment
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, PRIMITIVES, REGIONS, WEIGHT_RANGE,
                                           RewardSpec, Term)
@@ -152,8 +152,14 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
             cl.intents.append(("toss", raw))    # "toss it in", "get it into the cupboard by throwing it"
         else:
             hit("no_toss")                      # a complaint: "it still tosses the cube"
-    if RX["airborne"].search(n):
+    m_air = RX["airborne"].search(n)
+    if m_air and re.search(r"\b(?:arm|gripper|hand|robot|claw)\b(?:\s+\w+){0,3}\s*$", n[:m_air.start()]):
+        # "the arm was flying around really fast": the arm's speed, not a cube in flight
+        hit("speed_limit", scale={"max_speed_mps": _factor(0.67, n_plain)})
+    elif m_air:
         hit("no_toss")
+    if feedback and SIDE_APPROACH_RE.search(n) and not gripper_ctx:
+        hit("gripper_down")                     # "it came at the cube from the side": not pointing down
     m_cup = RX["cupboard"].search(n)
     if m_cup and not RX["avoid"].search(n) and negated_before(n, m_cup.start()) \
             and re.search(r"\b(?:in|into|inside)\b", n) \
@@ -305,6 +311,10 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         if not m_un or kind not in ("tilt", "hold_on") and negated_before(n, n.find(m_un.group(0))):
             continue                            # ("tilt" is a lead verb: "don't tilt it" never matches)
         # feedback says what happened ("it ends up next to the pad"), not a new request
+        if kind == "grip_force":                # "squeeze it more softly" is no gentler release
+            hits.pop("gentle_release", None)
+            if "speed_limit" in hits and not hits["speed_limit"].mention:
+                hits.pop("speed_limit")
         if feedback:
             if kind == "gripper_other":
                 hit("gripper_down")             # "the gripper keeps twisting sideways": a complaint
@@ -329,6 +339,15 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         hit("time", mention=False)              # "don't worry about the time limit"
 
     # -- numbers
+    # "half as fast", "twice as high": the factor said, not the comparative's usual step
+    m_factor = FACTOR_RE.search(n)
+    if m_factor:
+        for h in hits.values():
+            for k in [k for k in h.scale if k != "weight"]:
+                h.scale[k] = FACTOR_WORDS[m_factor.group(1)]
+    # "at release the cube should be moving slowly, at most 5 cm/s": the slowness is the release's
+    if n.startswith("at release ") and "speed_limit" in hits and not hits["speed_limit"].params:
+        hits.pop("speed_limit")
     cl.hits = list(hits.values())
     assign_numbers(cl, nums, [h.primitive for h in cl.hits] or prev_prims, feedback)
 
@@ -373,7 +392,8 @@ _INTENT_TEXT = {"flip": "turning the cube over", "toss": "tossing the cube", "fa
                 "hold_on": "holding on to the cube (every goal lets go of it)",
                 "conditional": "a condition (an intent holds always)", "choice": "a choice between requests",
                 "min_speed": "a minimum speed (a speed can only be capped)",
-                "min_time": "taking at least some time (a time can only be a deadline)"}
+                "min_time": "taking at least some time (a time can only be a deadline)",
+                "grip_force": "how hard the fingers squeeze the cube (no constraint bounds the grip)"}
 
 
 def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:

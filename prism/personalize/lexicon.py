@@ -28,12 +28,23 @@ MORE_UNITS_RE = re.compile(r"\b((?:a )?couple(?: of)?|a few|\d+(?:\.\d+)?|\w+) (
                            r"(seconds?|secs?|minutes?|mins?)\b")
 # comparisons with what it does now: "twice as fast", "half that speed", "twice as high", "twice as long"
 COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
-    (r"\b(?:twice|two times|double) as (?:fast|quick\w*)\b|\bdouble (?:the|its|that) speed\b", "much faster"),
-    (r"\b(?:twice|two times) as slow\w*\b|\bhalf (?:the|that|its|this|as much) speed\b|\bhalf as fast\b", "much slower"),
-    (r"\b(?:twice|two times|double) as high\b|\bdouble (?:the|its|that) height\b", "much higher"),
-    (r"\bhalf (?:the|that|its|this) height\b|\bhalf as high\b", "much lower"),
-    (r"\b(?:take|takes|taking) (?:twice|two times|double) as long\b|\b(?:twice|double) the time\b", "take more time"),
+    # (the factor said is kept as a word the reader scales by: "doubled", "halved")
+    (r"\b(?:twice|two times|double) as (?:fast|quick\w*)\b|\bdouble (?:the|its|that) speed\b", "much faster doubled"),
+    (r"\b(?:twice|two times) as slow\w*\b|\bhalf (?:the|that|its|this|as much) speed\b|\bhalf as fast\b|"
+     r"\bhalve (?:the|its|that|your) speed\b|\bslow (?:it )?down by half\b", "much slower halved"),
+    (r"\b(?:twice|two times|double) as high\b|\bdouble (?:the|its|that) height\b", "much higher doubled"),
+    (r"\bhalf (?:the|that|its|this) height\b|\bhalf as high\b", "much lower halved"),
+    (r"\b(?:take|takes|taking) (?:twice|two times|double) as long\b|\b(?:twice|double) the time\b", "take more time doubled"),
 ))
+# the factor a comparison said ("half as fast"), which scales the bound it is about
+FACTOR_WORDS = {"halved": 0.5, "doubled": 2.0}
+FACTOR_RE = re.compile(r"\b(halved|doubled)\b")
+# "speed is fine", "the height looks good now": satisfied, so kept as it is (not "faster is fine")
+SATISFIED_RE = re.compile(r"^\W*(?:the |its |your )?(?:speed|pace|height|tilt|angle|timing|time|release|placement|"
+                          r"accuracy|orientation|lift|gripper angle|gripper)(?: limit| now)? (?:is|looks|seems|was|feels) "
+                          r"(?:fine|ok|okay|good|great|perfect|right|spot on|about right|alright)(?: now| as it is| already)?\W*$")
+# the gripper coming at the cube from the side, seen: not pointing down
+SIDE_APPROACH_RE = re.compile(r"\b(?:gripper|hand|claw|it|arm)\b(?: \w+){0,5} from the side\b|\bside(?:ways)? (?:grasp|grip|approach)\b")
 # a question is a request: "could it keep the cube upright too?", not a permission
 QUESTION_RE = re.compile(r"^\W*(?:(?:so|and|but|maybe|perhaps|also|please|hmm|ok|okay|then)\W+)*"
                          r"(?:could|can|would|will|might)\s+(?:it|you|the (?:robot|arm|gripper))\b(?:\s+(?:maybe|please|just))?")
@@ -132,6 +143,7 @@ UNSUPPORTED_RE = {
     "table_centre": re.compile(r"\b(?:centre|center|middle) of the table\b"),
     "shake": re.compile(r"^(?:shake|wiggle|jiggle|twirl|bounce)\b"),
     "gripper_other": re.compile(r"\bpoint\w* (?:straight )?(?:up|upward\w*|sideways|horizontal\w*|outward\w*|to the side)\b|"
+                                r"\b(?:grasp\w*|grab\w*|pick\w*|approach\w*)\b(?: \w+){0,3} from the side\b|"
                                 r"\b(?:gripper|hand)\b(?: \w+){0,2} (?:horizontal\w*|sideways|upside down)\b"),
     "tilt": re.compile(r"^(?:tilt|lean|incline|tip)\b(?!.*\b(?:at most|no more than|not more than|within|up to|"
                        r"less than|under|below|max\w*|limit\w*|never)\b)"),
@@ -144,6 +156,10 @@ UNSUPPORTED_RE = {
                           r"\b(?:don'?t|do not|never) (?:let (?:it |the (?:cube|block) )?go|release)(?: of)?(?: it| the (?:cube|block))?\W*$"),
     "avoid_pad": re.compile(r"\b(?:avoid\w*|away from|stay\w* off|keep\w* off|clear of) (?:the )?(?:pad|target|mark|"
                             r"marker|spot|circle)\b"),
+    # how hard the fingers squeeze: "squeeze it more softly", "don't crush it", "less grip force"
+    "grip_force": re.compile(r"\b(?:squeez\w*|clamp\w*|pinch\w*|crush\w*)\b|\b(?:grip|gripping|squeeze|clamping|grasp\w*) "
+                             r"(?:force|strength|pressure)\b|\bhold\w* (?:it |the (?:cube|block) )?(?:more |less )?"
+                             r"(?:loosely|tightly|firmly|tighter|looser)\b"),
 }
 # a number with a unit, for the rewrites below (after number words became digits)
 _NUM_UNIT = NUM + r"\s*(" + "|".join((SPEED_UNITS, TIME_UNITS, ANGLE_UNITS, DIST_UNITS)) + ")"
@@ -221,6 +237,8 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:when|as|once|at the moment|the moment) (?:it|you|the robot|the gripper) (?:lets? go(?: of (?:it|the cube|the block))?|"
      r"releases?(?: it| the cube| the block)?|drops?(?: it| the cube| the block)?|opens? (?:the gripper|its fingers))\s*,\s*",
      "at release "),
+    # "I'd rather it put the cube on the pad than in the cupboard": the first wanted, the second not
+    (r"\b(i'?d|i would) (?:much )?rather (?:(?:it|you|the robot|the arm) )?(.+?) than\b", r"\1 rather \2 rather than"),
     # "on both the left and the right half": two halves, each said
     (r"\bboth (?:the )?(left|right|front|back)(?: half| side)? and (?:the )?(left|right|front|back) (half|side)s?\b",
      r"the \1 \3 and on the \2 \3"),
