@@ -65,7 +65,10 @@ _RELAX_RE = re.compile(r"\b(?:may|can|could|allowed to|(?:it'?s|is) (?:ok|okay|f
                        r"loosen\w*|looser|less strict|not so strict|more tolerance|tolerate\w*|"
                        r"(?:too|overly) (?:strict|tight|harsh|restrictive|conservative)|"
                        # "a bit more tilt is fine", not "a bit more careful"
-                       r"a bit more (?:tilt|lean|slack|room|leeway|freedom|height|speed|time))\b")
+                       r"a bit more (?:tilt|lean|slack|room|leeway|freedom|height|speed|time)|"
+                       # "could it let the cube lean a little more?", "it's being overly careful", "cramped"
+                       r"(?:tilt|lean|tip)\w* (?:a (?:little|bit|touch) )?more(?! than)|let (?:it|the cube|the block) (?:tilt|lean|tip)\w*|"
+                       r"(?:too|overly|excessively) (?:careful|cautious|timid|generous with)|cramped|too tight|too narrow)\b")
 
 # a complaint that what is constrained still goes wrong: a stricter threshold
 _STILL_WRONG_RE = re.compile(r"\b(?:still|keeps|again|every time|not \w+(?: \w+)? enough|not enough|more|better|"
@@ -287,6 +290,10 @@ def _dedupe(constraints: list) -> list:
 # ---------------------------------------------------------------------------------- feedback edits
 # the merged hit's key of a constraint kind (the reward primitive it comes from)
 _KEY_OF = {kind: prim for prim, (kind, _) in PRIMITIVE_TO_CONSTRAINT.items() if kind != "keep_out"}
+# a question that asks for a looser bound ("could it let the cube lean a little more?")
+_ASKS_LOOSER_RE = re.compile(r"\b(?:(?<!n't )(?<!not )let (?:it|the cube|the block) (?:\w+ )?(?:tilt|lean|tip|go|move|lift)\w*|more (?:tilt|lean|slack|"
+                             r"room|leeway|time)|(?:tilt|lean)\w* (?:a (?:little|bit|touch) )?more(?! than)|a (?:bit|little|touch) "
+                             r"(?:faster|quicker|higher|looser|longer)|faster|quicker)\b")
 # a clause about what the one before said: "that doesn't matter anymore", "forget it"
 _POINTS_BACK_RE = re.compile(r"^\W*(?:(?:but|and|so|actually|ok|okay)\W+)*(?:that|this|it|those|these)\b")
 # a clause that is only a noun phrase ("..., and the speed limit"): an item of the list before it
@@ -299,6 +306,18 @@ _GOAL_VERBS = ("place", "put", "set", "lay", "leave", "move", "get", "take", "br
 _STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rather|would like)|'d (?:rather|like))\b")
 
 
+def _threshold_param(h) -> str | None:
+    """The reward parameter of the threshold a hit's constraint has (*max_speed_mps* of a speed limit)."""
+    if h.primitive not in PRIMITIVE_TO_CONSTRAINT:
+        return None
+    kind, fields = PRIMITIVE_TO_CONSTRAINT[h.primitive]
+    if kind == "keep_out":
+        field = "radius_m" if h.params.get("region", "cupboard") == "cupboard" else "boundary_m"
+    else:
+        field = CONSTRAINT_TYPES[kind].threshold_field
+    return next((p for p, f in fields.items() if f == field), None)
+
+
 def _goal_label(goal) -> str:
     return goal.region + " half" if isinstance(goal, PlaceInRegion) else goal.kind
 
@@ -309,8 +328,8 @@ def _goal_switch(intent: Intent, sentence: str, clauses):
     (*"actually, toss it in"*) or by what the person meant (*"I meant the right half"*); a
     description of what happened (*"it ended up on the right half"*) changes nothing."""
     norm = L.normalize(sentence)
-    if not _GOAL_SWITCH_RE.search(norm):
-        return None
+    if not (_GOAL_SWITCH_RE.search(norm) or _GOAL_SWITCH_RE.search(sentence.lower().replace("\u2019", "'"))):
+        return None       # (the raw text too: "I'd rather it tossed it" loses its "rather" as a hedge)
     # ("could it just set it down on the marked spot?": a request as a question)
     stating = [cl for cl in clauses if L.is_imperative(QUESTION_RE.sub("", cl.norm).strip(), _GOAL_VERBS)
                or _STATED_RE.search(cl.norm) or _STATED_RE.search(cl.text.lower().replace("\u2019", "'"))]
@@ -374,11 +393,22 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         partly = bool(NOT_PERFECTLY_RE.search(cl.norm))     # "it doesn't have to be perfectly vertical"
         # ("could it keep the cube upright?" asks; "it could go faster" permits)
         relax = (bool(_RELAX_RE.search(cl.norm)) or partly) and not AS_BEFORE_RE.search(cl.norm) \
-            and not QUESTION_RE.match(cl.norm)
+            and (not QUESTION_RE.match(cl.norm) or bool(_ASKS_LOOSER_RE.search(cl.norm)))
         # "forget the gentle release and the speed limit": an item of the list keeps the removal
         remove = bool(REMOVE_RE.search(cl.norm)) and not partly or removing and bool(_LIST_ITEM_RE.match(cl.norm))
         removing = remove
-        if remove and not keys and _POINTS_BACK_RE.match(cl.norm):
+        m_factor = L.FACTOR_RE.search(cl.norm)
+        if m_factor and not keys:
+            # "that was too fast; halve it": the factor scales the bound the clause before was about
+            for k in said_before:
+                if k in merged:
+                    h0 = merged[k][0]
+                    param = _threshold_param(h0)
+                    if param:
+                        h0.scale[param] = L.FACTOR_WORDS[m_factor.group(1)]
+                        h0.params.pop(param, None)
+            continue
+        if remove and not keys and (_POINTS_BACK_RE.match(cl.norm) or re.search(r"\b(?:it|that|this|them)\b", cl.norm)):
             # "it can go near the cupboard, that doesn't matter anymore": what the clause before was about
             for k in said_before:
                 if k in merged:

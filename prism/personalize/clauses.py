@@ -171,7 +171,11 @@ def _resolve_avoided_pronoun(norm: str, region: str | None) -> str | None:
 # "20 degrees off is too much, 10 at most": a bare number in a clause of its own, in the unit of the
 # number said before it
 _BARE_NUMBER_RE = re.compile(r"^(?:(?:at most|at least|no more than|no less than|max(?:imum)?|up to|under|below|"
-                             r"over|above|just|only|say|make it|give it|allow|try|go with|use|let'?s say) )?(\d+(?:\.\d+)?|\.\d+)"
+                             r"over|above|just|only|within|say|make it|give it|allow|try|go with|use|let'?s say|"
+                             # "..., and the limit should be 8": the bound of what the clause before was about
+                             r"(?:the |its |that )?(?:limit|bound|threshold|cap|maximum|max|allowance|tolerance)"
+                             r"(?: should| must| has to| needs to| ought to| could| can)? (?:be|is|at|of|to)(?: at most| at| under)?) )?"
+                             r"(\d+(?:\.\d+)?|\.\d+)"
                              r"(?: (?:at most|at least|max(?:imum)?|tops|or less|or more|at the most|then|instead|"
                              r"(?:is|would be|'s|are) (?:fine|ok|okay|enough|plenty|good)))?\W*$")
 

@@ -29,6 +29,13 @@ from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS
 # ----------------------------------------------------------------------------------------------
 
 
+# a bound named by its noun: "the left boundary", "the keep-out on the right", "the cupboard clearance"
+NAMED_KEEP_OUT_RE = re.compile(r"\b(left|right|cupboard)(?: side| hand| half)? (?:boundary|limit|bound|border|fence|keep ?out|"
+                               r"zone|rule|margin|clearance|buffer|restriction|line)\b|\b(?:boundary|limit|bound|border|fence|"
+                               r"keep ?out|restriction) (?:on|to|at|of|near) the (left|right|cupboard)\b")
+NAMED_HEIGHT_RE = re.compile(r"\b(?:height|lift\w*|carry(?:ing)? height) (?:requirement|limit|rule|constraint|bound|thing|"
+                             r"restriction|cap|ceiling|floor|minimum)\b|\b(?:minimum|min) (?:lift|height|carry height)\b")
+MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry height)\b|\blift\w* (?:requirement|minimum|floor)\b")
 # a clause that only takes back the one before: "no", "no wait", "sorry", "I mean"
 SELF_CORRECTION_RE = re.compile(r"^\W*(?:(?:no|nope|sorry|wait|oops|i mean|correction|scratch that|or rather|erm|um|uh)\W*)+$")
 # "no rush", "there's no hurry": no time pressure, which asks for no slower arm
@@ -284,7 +291,17 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     if RX["higher"].search(n) and not RX["min_words"].search(n):
         hit("height_min", scale={"min_height_m": _factor(1.5, n)})
     if RX["lower_cmp"].search(n) and not RX["max_words"].search(n) and not RX["put_down"].search(n):
-        hit("height_max", scale={"max_height_m": _factor(0.67, n)})
+        if MIN_LIFT_RE.search(n):               # "could the minimum lift be a bit lower": the lift asked for
+            hit("height_min", scale={"min_height_m": _factor(0.67, n)})
+        else:
+            hit("height_max", scale={"max_height_m": _factor(0.67, n)})
+    # a bound named by its noun ("the left boundary feels cramped", "that height requirement, forget
+    # it"): the constraint the intent has, to be changed or dropped, never a new one
+    m_named = NAMED_KEEP_OUT_RE.search(n)
+    if m_named:
+        hit("keep_out", params={"region": m_named.group(1) or m_named.group(2)}, mention=False)
+    if NAMED_HEIGHT_RE.search(n) and not {"height_min", "height_max"} & set(hits):
+        hit("height_min" if MIN_LIFT_RE.search(n) else "height_max", mention=False)
 
     # -- stages
     if RX["target"].search(n) or RX["put_down"].search(n) or RX["release"].search(n) or \

@@ -32,6 +32,9 @@ COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for patter
     (r"\b(?:twice|two times|double) as (?:fast|quick\w*)\b|\bdouble (?:the|its|that) speed\b", "much faster doubled"),
     (r"\b(?:twice|two times) as slow\w*\b|\bhalf (?:the|that|its|this|as much) speed\b|\bhalf as fast\b|"
      r"\bhalve (?:the|its|that|your) speed\b|\bslow (?:it )?down by half\b", "much slower halved"),
+    # "that was too fast; halve it", "the boundary is cramped, double it": the bound named before
+    (r"\b(?:halve|cut (?:it|that|this) in half)\b", "halved"),
+    (r"\bdouble (?:it|that|this)\b", "doubled"),
     (r"\b(?:twice|two times|double) as high\b|\bdouble (?:the|its|that) height\b", "much higher doubled"),
     (r"\bhalf (?:the|that|its|this) height\b|\bhalf as high\b", "much lower halved"),
     (r"\b(?:take|takes|taking) (?:twice|two times|double) as long\b|\b(?:twice|double) the time\b", "take more time doubled"),
@@ -157,8 +160,8 @@ UNSUPPORTED_RE = {
     "avoid_pad": re.compile(r"\b(?:avoid\w*|away from|stay\w* off|keep\w* off|clear of) (?:the )?(?:pad|target|mark|"
                             r"marker|spot|circle)\b"),
     # how hard the fingers squeeze: "squeeze it more softly", "don't crush it", "less grip force"
-    "grip_force": re.compile(r"\b(?:squeez\w*|clamp\w*|pinch\w*|crush\w*)\b|\b(?:grip|gripping|squeeze|clamping|grasp\w*) "
-                             r"(?:force|strength|pressure)\b|\bhold\w* (?:it |the (?:cube|block) )?(?:more |less )?"
+    "grip_force": re.compile(r"\b(?:squeez\w*|clamp\w*|pinch\w*|crush\w*)\b|\b(?:grip\w*|squeez\w*|grasp\w*|hold\w*)\b"
+                             r"(?: \w+){0,3} (?:force|strength|pressure)\b|\bhold\w* (?:it |the (?:cube|block) )?(?:more |less )?"
                              r"(?:loosely|tightly|firmly|tighter|looser)\b"),
 }
 # a number with a unit, for the rewrites below (after number words became digits)
@@ -239,6 +242,10 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      "at release "),
     # "I'd rather it put the cube on the pad than in the cupboard": the first wanted, the second not
     (r"\b(i'?d|i would) (?:much )?rather (?:(?:it|you|the robot|the arm) )?(.+?) than\b", r"\1 rather \2 rather than"),
+    # "a clearance of at least 25 cm from the cupboard", "... from it" (the region said before)
+    (r"\b(?:i want |keep |leave |with |need )?(?:a |an )?(?:clearance|distance|gap|margin|buffer|berth|separation) of "
+     r"(?:at least |no less than |a minimum of )?" + _DIST_NUM + r" (?:from|to) (the (?:cupboard|cabinet|shelf|closet)|it)\b",
+     r"stay at least \1 \2 away from \3"),
     # "on both the left and the right half": two halves, each said
     (r"\bboth (?:the )?(left|right|front|back)(?: half| side)? and (?:the )?(left|right|front|back) (half|side)s?\b",
      r"the \1 \3 and on the \2 \3"),
@@ -350,7 +357,8 @@ REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|nev
                 r"(?:need|have) to|pointless|unnecessary|needless|not needed|(?:isn'?t|is not|aren'?t|are not) needed|"
                 r"no point in|get rid of|"
                 r"(?:don'?t|do not) bother (?:with|about)|(?:drop|lose|scrap|remove) the (?:\w+ )?(?:limit|rule|requirement|constraint|restriction)|"
-                r"(?:limit|rule|requirement|constraint|restriction) (?:can|could) go\b|"
+                r"(?:limit|rule|requirement|constraint|restriction) (?:can|could) go\b(?! (?:up|down|to|higher|faster|as|\d))|"
+                r"forget (?:it|about it)|skip (?:it|that)|"
                 r"(?:(?:don'?t|do not) (?:need to |have to )?|no need to |needn'?t )worry (?:about|over)|"
                 r"not bothered (?:about|with|by)|"
                 r"any (?:way|direction|angle|speed|height|orientation) (?:it|you|they) (?:likes?|wants?|please)|"
@@ -504,7 +512,8 @@ RX = {
     "down_dir": re.compile(r"\b(?:down|downward\w*|vertical\w*|straight|straighter|perpendicular|top down|from above|aim\w*|"
                            r"from the top|point\w*|facing the table|fac\w* down\w*|(?:at|to|toward|towards) the (?:floor|ground))\b"),
     # "don't let the gripper tilt", "keep the hand level": the tilt word is about the gripper
-    "gripper_tilt": re.compile(r"\b(?:gripper|(?<!left )(?<!right )hand|end effector|eef|wrist|claw|jaws?|tool|tcp)(?: \w+){0,2} "
+    "gripper_tilt": re.compile(r"\bgripper (?:angle )?(?:limit|tolerance|allowance)\b|"
+                               r"\b(?:gripper|(?<!left )(?<!right )hand|end effector|eef|wrist|claw|jaws?|tool|tcp)(?: \w+){0,3} "
                                r"(?:tilt\w*|tip\w*|lean\w*|level|skew\w*|wobbl\w*|angl\w*|twist\w*|orient\w*|direction|"
                                r"swivel\w*|flip\w*|crooked|askew|sideways)\b|"
                                # "keep it pointing down", "point straight down": only the gripper points

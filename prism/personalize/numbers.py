@@ -115,6 +115,12 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
 
     asked = {kind for kind, _ in cl.intents}
     for v, _pos, txt in nums["angle"]:
+        # "allow a couple of degrees more tilt", "5 degrees less": a change of the bound, not a new one
+        change = re.match(r"\s*(more|extra|less|fewer)\b", n[_pos + len(txt):])
+        if change and not asked & {"tilt", "gripper_other"}:
+            prim, param = ("gripper_down", "max_angle_deg") if "gripper_down" in prims else ("upright", "max_tilt_deg")
+            get(prim).delta[param] = v if change.group(1) in ("more", "extra") else -v
+            continue
         # an angle bounds the gripper's tilt or the cube's ("keep it within 10 degrees"), the one
         # angle an intent bounds; "rotated 90 degrees" is about neither
         if asked & {"tilt", "gripper_other"}:
@@ -161,6 +167,14 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
                           n[pos + len(_txt):])
         if change:
             get("time").delta["deadline_s"] = v if change.group(1) in ("more", "longer", "extra", "later") else -v
+            continue
+        # "shave a second off it", "cut 2 s off the time limit", "add 3 seconds"
+        if re.search(r"\b(?:shave|cut|take|knock|trim|shorten (?:it|that) by)\w*(?: \w+)?\W*$", n[max(0, pos - 25):pos]) \
+                and re.match(r"\s*(?:off|from)\b", n[pos + len(_txt):]):
+            get("time").delta["deadline_s"] = -v
+            continue
+        if re.search(r"\b(?:add|give it another|give it an extra|extend (?:it|that|the \w+) by)\W*$", n[max(0, pos - 25):pos]):
+            get("time").delta["deadline_s"] = v
             continue
         get("time").params["deadline_s"] = v
     for v, pos, txt in nums["dist"]:
