@@ -23,6 +23,8 @@ def normalize(text: str) -> str:
     s = re.sub(r"(?<=\d)-(?=[a-z°])", " ", s)      # "a 5-second deadline", "a 3-cm tolerance"
     s = re.sub(r"(?<=\d)\s*(?:\"|\u201d|\u2033|'')", " inches", s)     # 5" is five inches
     s = re.sub(r"\s+", " ", s).strip()
+    # "1/2 m/s": a fraction (not the "/" of a unit, which has letters on both sides)
+    s = re.sub(r"(?<![\w.])(\d+)\s*/\s*(\d+)(?![\w.])", lambda m: f"{int(m.group(1)) / max(int(m.group(2)), 1):.6g}", s)
     for rx, replacement in SHORTHAND:
         s = rx.sub(replacement, s)
     s = spelling.correct(s)
@@ -61,6 +63,7 @@ def normalize(text: str) -> str:
     return s
 
 
+NUMWORD_I_RE = re.compile(NUMWORD_RE.pattern, re.IGNORECASE)
 _SPOKEN_DECIMAL_RE = re.compile(r"(?<![\d.])(?:\b(\d+) |\b(?:oh|nought) )?\bpoint ((?:\d )*\d)\b(?![.\d])")
 # a bound on the y coordinate (+y is the robot's left): "stay at y <= 0.1 m", "the region y > 0.35 m"
 _Y_BOUND_RE = re.compile(r"\by\s*(<=|=<|≤|<|>=|=>|≥|>|=)\s*([+-]?)\s*(\d+(?:\.\d+)?|\.\d+)\s*(mm|cm|m)?\b")
@@ -138,6 +141,8 @@ def split_clauses(text: str) -> list[str]:
     text = re.sub(r"\b(the (?:gripper|hand|claw|arm|robot|fingers|end[ -]effector|manipulator|ee)) and "
                   r"((?:the )?(?:cube|block|object))\b", r"\1 & \2", text, flags=re.IGNORECASE)
     text = re.sub(r"\s*(?:->|→|=>)\s*", " to ", text)
+    text = NUMWORD_I_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1).lower()]),
+                            _fractions_as_numbers(text))     # "a dozen centimetres" (after "two and a half")
     for rx, replacement in PHRASE_REWRITES:
         text = rx.sub(replacement, text)
     text = _fractions_as_numbers(RANGE_AND_RE.sub(r"\1 to ", text))     # "between 5 and 8 cm" is one range, not two clauses

@@ -36,6 +36,10 @@ NAMED_KEEP_OUT_RE = re.compile(r"\b(left|right|cupboard)(?: side| hand| half)? (
 NAMED_HEIGHT_RE = re.compile(r"\b(?:height|lift\w*|carry(?:ing)? height) (?:requirement|limit|rule|constraint|bound|thing|"
                              r"restriction|cap|ceiling|floor|minimum)\b|\b(?:minimum|min) (?:lift|height|carry height)\b")
 MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry height)\b|\blift\w* (?:requirement|minimum|floor)\b")
+# a clause that gives a reason or an aside ("which is all the time we have", "that's where the
+# operator stands", "since the shelves are fragile")
+REASON_RE = re.compile(r"^\W*(?:which|so that|so it|that'?s (?:where|why|because|what|how|your|my|our)|because|since|"
+                       r"as that|who|for the sake of|otherwise|or else|we'?re|i'?m|it'?s for|this is for)\b")
 # a clause that only takes back the one before: "no", "no wait", "sorry", "I mean"
 SELF_CORRECTION_RE = re.compile(r"^\W*(?:(?:no|nope|sorry|wait|oops|i mean|correction|scratch that|or rather|erm|um|uh)\W*)+$")
 # "no rush", "there's no hurry": no time pressure, which asks for no slower arm
@@ -285,11 +289,19 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         hit("height_max", scale={"max_height_m": 0.67} if TOO_HIGH_RE.search(n_complaint) else {})
     # said after watching, "it barely clears the table" is too low; asked for, it is a small lift
     barely = feedback and re.search(r"\b(?:barely|only just|hardly) clears?\b", n)
-    if RX["keep_high"].search(n) and not RX["keep_low"].search(n) and (barely or not JUST_ENOUGH_RE.search(n)) \
+    m_high = RX["keep_high"].search(n)
+    if m_high and not RX["keep_low"].search(n) and (barely or not JUST_ENOUGH_RE.search(n)) \
             and not _is_imperative(n, SLIDE_VERBS):     # "drag it to the mark" slides it; "it drags" is too low
-        hit("height_min", scale={"min_height_m": 1.5} if barely or re.search(r"\btoo low\b", n_complaint) else {})
-    if RX["higher"].search(n) and not RX["min_words"].search(n):
-        hit("height_min", scale={"min_height_m": _factor(1.5, n)})
+        if not feedback and negated_within(n, m_high.start(), 3):
+            hit("height_max")                   # "not lifting it high": kept low
+        else:
+            hit("height_min", scale={"min_height_m": 1.5} if barely or re.search(r"\btoo low\b", n_complaint) else {})
+    m_higher = RX["higher"].search(n)
+    if m_higher and not RX["min_words"].search(n):
+        if not feedback and negated_within(n, m_higher.start(), 4) and "height_min" not in hits:
+            hit("height_max")                   # "don't lift it higher than your nose": a ceiling
+        else:
+            hit("height_min", scale={"min_height_m": _factor(1.5, n)})
     if RX["lower_cmp"].search(n) and not RX["max_words"].search(n) and not RX["put_down"].search(n):
         if MIN_LIFT_RE.search(n):               # "could the minimum lift be a bit lower": the lift asked for
             hit("height_min", scale={"min_height_m": _factor(0.67, n)})
@@ -369,11 +381,13 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     assign_numbers(cl, nums, [h.primitive for h in cl.hits] or prev_prims, feedback)
 
     if not cl.hits and not cl.intents and not cl.numbers_unassigned:
-        cl.filler = not content_words(NEUTRAL_RE.sub(" ", n))    # "away from the robot": only scene words
+        # "away from the robot": only scene words; "which would spoil the test", "so that it clears
+        # the clutter": a reason, which asks for nothing
+        cl.filler = not content_words(NEUTRAL_RE.sub(" ", n)) or bool(REASON_RE.match(n))
     m_permit = RX["permit"].search(n)
     passive = m_permit and PASSIVE_PERMIT_RE.match(n, m_permit.start())
     cl.permits = bool(m_permit) and not (passive and negated_within(n, m_permit.start()))
-    cl.not_understood = _unexplained_words(cl)
+    cl.not_understood = [] if cl.filler else _unexplained_words(cl)
     return cl
 
 

@@ -19,8 +19,14 @@ NUMBER_WORDS = {
     "a quarter of a": 0.25, "quarter of a": 0.25, "a quarter": 0.25, "quarter": 0.25,
     "three quarters of a": 0.75, "three quarters": 0.75, "a tenth of a": 0.1, "tenth of a": 0.1,
     "a tenth": 0.1, "a fifth of a": 0.2, "a fifth": 0.2, "a third of a": 0.333, "a third": 0.333,
+    "thirteen": 13, "fourteen": 14, "sixteen": 16, "seventeen": 17, "eighteen": 18, "nineteen": 19,
+    "seventy": 70, "eighty": 80, "a hundred": 100, "one hundred": 100, "a dozen": 12, "dozen": 12,
 }
-UNIT_AHEAD = (r"(?=\s*(?:mm\b|cm\b|m\b|m/s|millimet|centimet|met(?:er|re)|inch|feet\b|foot\b|ft\b|deg|°|rad|"
+# "twenty five" (and "twenty-five", its hyphen a space by then): one number
+NUMBER_WORDS.update({f"{tens} {unit}": NUMBER_WORDS[tens] + NUMBER_WORDS[unit]
+                     for tens in ("twenty", "thirty", "forty", "fifty", "sixty", "seventy", "eighty", "ninety")
+                     for unit in ("one", "two", "three", "four", "five", "six", "seven", "eight", "nine")})
+UNIT_AHEAD = (r"(?=\s*(?:mm\b|cm\b|dm\b|m\b|m/s|millimet|centimet|decimet|met(?:er|re)|inch|feet\b|foot\b|ft\b|deg|°|rad|"
               r"sec|s\b|ms\b|minute|step))")
 # "an inch", "a second": one of a unit named right after it (not the "a" of "half a metre a second")
 # "give it a couple more seconds": the number before the unit, the change after it ("2 seconds more")
@@ -77,12 +83,12 @@ NUMWORD_RE = re.compile(r"\b(" + "|".join(sorted(NUMBER_WORDS, key=len, reverse=
 
 NUM = r"(\d+(?:\.\d+)?|\.\d+)"
 # the units a number can carry, each alternative ending at its word's end
-SPEED_UNITS = (r"km/h|kph|mph|(?:m|cm|mm|in|ft)/s(?![\^²2\w])|(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
-               r"inch(?:es)?|feet|foot|ft|cm|mm|m)(?:\s*/\s*|\s+per\s+)(?:second|sec|s)\b(?![\^²]| squared)|"
-               r"(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|inch(?:es)?|feet|foot|ft|cm|mm|m)\s+a\s+(?:second|sec)\b")
+SPEED_UNITS = (r"km/h|kph|mph|(?:m|cm|mm|dm|in|ft)/s(?![\^²2\w])|(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|"
+               r"decimet(?:er|re)s?|inch(?:es)?|feet|foot|ft|cm|mm|dm|m)(?:\s*/\s*|\s+(?:per|every|each)\s+)(?:second|sec|s)\b(?![\^²]| squared)|"
+               r"(?:met(?:er|re)s?|centimet(?:er|re)s?|millimet(?:er|re)s?|decimet(?:er|re)s?|inch(?:es)?|feet|foot|ft|cm|mm|m)\s+a\s+(?:second|sec)\b")
 ANGLE_UNITS = r"°|degrees?\b|degs?\b|radians?\b|rads?\b"
 # ("6 in" is six inches; "in" before a word that makes it a preposition is not)
-DIST_UNITS = (r"(?:mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|m|met(?:er|re)s?|inch(?:es)?|feet|foot|ft|"
+DIST_UNITS = (r"(?:mm|millimet(?:er|re)s?|cm|centimet(?:er|re)s?|dm|decimet(?:er|re)s?|m|met(?:er|re)s?|inch(?:es)?|feet|foot|ft|"
               r"in(?!\s+(?:the|a|an|front|place|time|that|this|which|my|your|its|it|one|half|total|all|case|order|"
               r"between|line|mid|\d)\b))\b(?!/)")
 TIME_UNITS = r"milliseconds?\b|msecs?\b|ms\b|seconds?\b|secs?\b|s\b|minutes?\b|mins?\b|(?:control )?steps?\b"
@@ -101,6 +107,8 @@ def metres_per(unit: str) -> float:
         return 0.001
     if u.startswith(("cm", "centi")):
         return 0.01
+    if u.startswith(("dm", "deci")):
+        return 0.1
     if u == "mph":
         return 0.44704
     if u == "in" or u.startswith(("inch", "in/")):
@@ -155,7 +163,7 @@ UNSUPPORTED_RE = {
     "conditional": re.compile(r"^(?:if|unless|in case|should it|whenever)\b"),
     "choice": re.compile(r"\beither\b.+\bor\b|\bwhichever\b"),
     # "keep holding it there, don't let go of it": the goal lets go of the cube
-    "hold_on": re.compile(r"\bkeep (?:on )?holding\b|^hold (?:the (?:cube|block) |it )?(?:[\d.]+ \w+ )?(?:above|over|in the air|up)\b|\bhold (?:it|the (?:cube|block)|on to it) (?:there|in place|still|up|forever)\b|"
+    "hold_on": re.compile(r"\bkeep (?:on )?holding\b|^hold (?:the (?:cube|block) |it )?(?:[\d.]+ \w+ )?(?:above|over|in the air|up)\b(?! high)|\bhold (?:it|the (?:cube|block)|on to it) (?:there|in place|still|up|forever)\b|"
                           r"\b(?:don'?t|do not|never) (?:let (?:it |the (?:cube|block) )?go|release)(?: of)?(?: it| the (?:cube|block))?\W*$"),
     "avoid_pad": re.compile(r"\b(?:avoid\w*|away from|stay\w* off|keep\w* off|clear of) (?:the )?(?:pad|target|mark|"
                             r"marker|spot|circle)\b"),
@@ -168,7 +176,7 @@ UNSUPPORTED_RE = {
 _NUM_UNIT = NUM + r"\s*(" + "|".join((SPEED_UNITS, TIME_UNITS, ANGLE_UNITS, DIST_UNITS)) + ")"
 NUM_UNIT_RE = re.compile(_NUM_UNIT)
 _DIST_NUM = NUM + r"\s*(" + DIST_UNITS + ")"
-_FORBIDDEN = r"(?:a )?(?:no[ -]go|off limits|out of bounds|forbidden|not allowed)(?: zone| area| region)?"
+_FORBIDDEN = r"(?:a )?(?:no[ -]go|no[ -]no|off limits|out of bounds|forbidden|not allowed)(?: zone| area| region| place)?"
 # idioms said as the words the vocabulary reads (number words are digits by then)
 # the shorthand of a spec ("ht <= 20 cm", "dl 4 s", "EE down", "v_max 0.1 m/s"): its words
 SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
@@ -190,6 +198,8 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     # "not higher 5 cm", "tilt not more 10 degree": the "than" left out
     (r"\b(higher|lower|faster|slower|more|less|further|closer|quicker)\s+(?=\d|\.\d)", r"\1 than "),
     (r"\s*(?:->|→|=>)\s*", " to "),
+    (r"\b(\d+(?:\.\d+)?\s*[a-z/°]+) tops\b", r"at most \1"),        # "0.3 m/s tops"
+    (r"\bnothing (faster|quicker|higher|more|longer|further|farther) than\b", r"no \1 than"),
     (r"^\W*(?:goal|target|task|todo|ticket|note|nb|fyi|spec|req(?:uirement)?s?|destination|done means|success means|"
      r"constraints?|(?:final|end) (?:picture|result|scene)|the end result|"
      r"(?:final|end|target|goal) (?:position|location|state|spot|place))\s*[:=\]]\s*", ""),   # a label
@@ -246,6 +256,41 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:i want |keep |leave |with |need )?(?:a |an )?(?:clearance|distance|gap|margin|buffer|berth|separation) of "
      r"(?:at least |no less than |a minimum of )?" + _DIST_NUM + r" (?:from|to) (the (?:cupboard|cabinet|shelf|closet)|it)\b",
      r"stay at least \1 \2 away from \3"),
+    # a simile says how, not what: "slow like a turtle", "like you're carrying an egg" (an egg and
+    # glass are read: the gentle release they stand for)
+    (r"(?<!i'd )(?<!would )(?<!i )\b(?:just )?like (?:a|an|you'?re|you are|when|putting|carrying|shooting|holding|the way)\b"
+     r"(?! egg\b)(?!(?: \w+)? glass\b)[^,.;:!?\n]*", ""),
+    (r"\bnever,? ever\b", "never"),
+    (r"\b(?:don'?t|do not) not\b", ""),             # "don't not toss it": toss it
+    # "don't put it anywhere but the left half", "leave it nowhere but the front half": only there
+    (r"\b(?:(?:don'?t|do not|never|shouldn'?t|should not|must not|mustn'?t)\s+(?:\w+\s+){0,3}?anywhere|nowhere)\s+"
+     r"(?:on the table\s+)?(?:but|except|other than|apart from|besides|save)\s+(?:on\s+|in\s+)?(?:the\s+)?"
+     r"(left|right|front|back|near|far)(?:[ -]hand)?(?:\s+(?:half|side|part))?(?:\s+of the table)?",
+     r"put it on the \1 half"),
+    (r"\b(?:(?:don'?t|do not|never|shouldn'?t|should not|must not|mustn'?t)\s+(?:\w+\s+){0,3}?anywhere|nowhere)\s+"
+     r"(?:on the table\s+)?(?:but|except|other than|apart from|besides|save)\s+(?:on\s+|in\s+)?(?:the\s+)?"
+     r"(target pad|pad|marked spot|mark|target|spot)\b", r"put it on the \1"),
+    (r"\b(?:don'?t|do not|never) miss (the (?:target pad|pad|marked spot|mark|target|spot))\b(?! by)", r"put it on \1"),
+    (r"\b(?:don'?t|do not|never) skip (?:the )?(lift\w*|carry\w*)", r"\1"),
+    # "further to the right than 0.35 m from the centre line", "further left than 0.3 m"
+    (r"\b(?:further|farther|more) (?:to the )?(left|right) than " + _DIST_NUM +
+     r"(?: (?:from|of) (?:the )?(?:table'?s? )?(?:centre|center|middle|mid)(?:[ -]?line)?)?",
+     r"more than \2 \3 to the \1"),
+    # "keep a dozen centimetres between the arm and the cupboard"
+    (r"\bkeep (?:a |an |at least )?" + _DIST_NUM + r" between (?:[\w&]+ ){1,4}and (the (?:cupboard|cabinet|shelf|closet))",
+     r"stay at least \1 \2 away from \3"),
+    # "clear the jig by at least 12 cm": a lift
+    (r"\bclear (?:the )?(?:\w+ )?by (?:at least |a minimum of )?" + _DIST_NUM, r"lift it at least \1 \2"),
+    # a shop floor's words: "the left station", "the front of the bench", "cycle time 3 s", "the part"
+    (r"\b(?:work ?)?bench\b|\bworktop\b|\bwork surface\b", "table"),
+    (r"\b(left|right|front|back|far|near)(?:[ -]hand)? (?:station|bay|cell|lane|end)\b", r"\1 half"),
+    (r"\bthe (front|back|far|near) of the table\b", r"the \1 half of the table"),
+    (r"\bcycle time\b", "deadline"),
+    (r"\b(the|this|that|each|every|a|my) parts?\b(?! of\b)", r"\1 cube"),
+    (r"^\W*parts?\b(?! of\b)", "the cube"),
+    # "the right half is where it belongs" after a label or a "not ...:" ("Not the left half: the right ...")
+    (r"(?:^|(?<=[.;!?\n]))[^:.;!?\n]*:\s*(the\s+(?:left|right|front|back)\s+(?:half|side))\s+is\s+where\s+(?:it|the cube)\b[^.;!?\n]*",
+     r"put it on \1"),
     # "on both the left and the right half": two halves, each said
     (r"\bboth (?:the )?(left|right|front|back)(?: half| side)? and (?:the )?(left|right|front|back) (half|side)s?\b",
      r"the \1 \3 and on the \2 \3"),
@@ -346,7 +391,8 @@ agent policy objective criterion criteria subject shall remain remains remaining
 terminates defined define default bounded peak manipulator workspace appreciate lovely love wonderful kindly
 fussy trouble mind preferably possibly manage completion complete completed transport specification lateral
 excursion deposit relocate grab pop robot's robots tiny whatsoever entirely rush hurry
-lies lying sits sitting actually constraint axis use closest
+lies lying sits sitting actually constraint axis use closest held given accept being dare unacceptable
+acceptable further farther later sweetie honey buddy little fixture jig cycle bench workbench worktop
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
@@ -430,14 +476,15 @@ RX = {
                                r"tilt\w* less|tighter tilt)\b"),
     # tossing / dropping
     "toss": re.compile(r"\b(?:toss\w*|throw\w*|threw|fling\w*|flung|hurl\w*|lob|lobs|lobbing|lobbed|"
-                       r"chuck\w*|launch\w*|yeet\w*|flick\w*)\b"),
+                       r"chuck\w*|launch\w*|yeet\w*|flick\w*|pitch(?:es|ed|ing)?(?= (?:it|the|this|that)\b))\b"),
     "airborne": re.compile(r"\b(?:fly|flies|flying|flew|airborne|in the air|mid air|midair)\b"),
     "cupboard": re.compile(r"\b(?:cupboard|cabinet|shelf(?: unit)?|shelves|closet|cubby|bin|crate|open box)\b"),
     "drop": re.compile(r"\bdrop(?:s|ped|ping)?\b(?! (?:it|the (?:cube|block)|them) off| off)"),
     "gentle": re.compile(r"\b(?:gentle|gently|softly|soft|careful|carefully|delicate\w*|cautious\w*|slam\w*|"
                          r"bang\w*|crash\w*|thud\w*|bounce\w*|rough(?!ly)\w*|hard|lower it|lower the \w+|"
                          r"lowers it|let (?:it|the (?:cube|block)) fall(?! over)|with care|fragile|how (?:it|the (?:cube|block)) lands|(?:soft|hard|gentle|rough) landing|eas(?:e|es|ing) (?:it |the (?:cube|block) )?down|like an egg|(?:like|as if) (?:it'?s|it is|it were|it was) "
-                         r"(?:made of )?glass)\b"),
+                         r"(?:made of )?glass|easy on the (?:release|drop|landing|cube|block)|go easy|easy does it|"
+                         r"(?:down|land\w*|releas\w*|set\w*|put\w*)(?: \w+){0,3} (?:with|without) (?:a |any )?(?:bump|jolt|thump|jar))\b"),
     "gentler": re.compile(r"\b(?:gentler|more gentl\w*|more careful\w*|softer|more soft\w*|too rough\w*|"
                           r"less rough\w*|less force\w*|too hard)\b"),
     # speed
@@ -535,7 +582,7 @@ RX = {
 FLIP_VERBS = ("flip", "invert", "turn", "tip", "topple", "knock", "roll", "put", "place", "set", "lay",
               "leave", "make", "tilt", "stand", "rotate", "spin")
 SLIDE_VERBS = ("slide", "push", "shove", "nudge", "drag", "scoot")
-TOSS_VERBS = ("toss", "throw", "fling", "hurl", "lob", "chuck", "launch", "yeet", "flick")
+TOSS_VERBS = ("toss", "throw", "fling", "hurl", "lob", "chuck", "launch", "yeet", "flick", "pitch")
 
 SPLIT_RE = re.compile(r"[;!?\n|]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
                       r"(?=\brather than\b)", re.IGNORECASE)
