@@ -64,6 +64,7 @@ def normalize(text: str) -> str:
 
 
 NUMWORD_I_RE = re.compile(NUMWORD_RE.pattern, re.IGNORECASE)
+_FROM_MIDDLE_RE = re.compile(r"\d\s*[a-z]+ (?:from|off|of) the (?:middle|centre|center)(?:[ -]?line)?\b")
 _SPOKEN_DECIMAL_RE = re.compile(r"(?<![\d.])(?:\b(\d+) |\b(?:oh|nought) )?\bpoint ((?:\d )*\d)\b(?![.\d])")
 # a bound on the y coordinate (+y is the robot's left): "stay at y <= 0.1 m", "the region y > 0.35 m"
 _Y_BOUND_RE = re.compile(r"\by\s*(<=|=<|≤|<|>=|=>|≥|>|=)\s*([+-]?)\s*(\d+(?:\.\d+)?|\.\d+)\s*(mm|cm|m)?\b")
@@ -141,6 +142,8 @@ def split_clauses(text: str) -> list[str]:
     text = re.sub(r"\b(the (?:gripper|hand|claw|arm|robot|fingers|end[ -]effector|manipulator|ee)) and "
                   r"((?:the )?(?:cube|block|object))\b", r"\1 & \2", text, flags=re.IGNORECASE)
     text = re.sub(r"\s*(?:->|→|=>)\s*", " to ", text)
+    text = re.sub(r"\b(twenty|thirty|forty|fifty|sixty|seventy|eighty|ninety)-(one|two|three|four|five|six|seven|eight|nine)\b",
+                  r"\1 \2", text, flags=re.IGNORECASE)
     text = NUMWORD_I_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1).lower()]),
                             _fractions_as_numbers(text))     # "a dozen centimetres" (after "two and a half")
     for rx, replacement in PHRASE_REWRITES:
@@ -199,6 +202,9 @@ def clause_texts(text: str) -> list[str]:
             raw = norm = norm[:bare.end(1)] + f" {unit}" + norm[bare.end(1):]
         said = NUM_UNIT_RE.findall(norm)
         unit = said[-1][1] if said else unit
+        # "don't go over to the left side, ..., not past 30 cm from the middle": the side said before
+        if region in ("left", "right") and _FROM_MIDDLE_RE.search(norm) and not re.search(r"\b(?:left|right)\b", norm):
+            raw = norm = norm + f" to the {region}"
         resolved = _resolve_avoided_pronoun(norm, region)
         if resolved is not None:
             raw = norm = resolved

@@ -40,6 +40,8 @@ MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry heigh
 # operator stands", "since the shelves are fragile")
 REASON_RE = re.compile(r"^\W*(?:which|so that|so it|that'?s (?:where|why|because|what|how|your|my|our)|because|since|"
                        r"as that|who|for the sake of|otherwise|or else|we'?re|i'?m|it'?s for|this is for)\b")
+EMPHASIS_ONLY_RE = re.compile(r"^\W*(?:(?:never|ever|at all|no more|no less|not at all|okay|ok|please|got it|understood|"
+                              r"max|tops|at most|at the most|or less)\W*)+$")
 # a clause that only takes back the one before: "no", "no wait", "sorry", "I mean"
 SELF_CORRECTION_RE = re.compile(r"^\W*(?:(?:no|nope|sorry|wait|oops|i mean|correction|scratch that|or rather|erm|um|uh)\W*)+$")
 # "no rush", "there's no hurry": no time pressure, which asks for no slower arm
@@ -185,7 +187,12 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
             hit("no_toss")
         else:
             hit("place")                        # "drop it on the mark" (imperative)
-    if RX["gentle"].search(n):
+    m_gentle = RX["gentle"].search(n)
+    # ("since the cupboard's shelves are fragile": fragile said of the scene, not of the cube)
+    scene_fragile = m_gentle and m_gentle.group(0) in ("fragile", "delicate") and \
+        re.search(r"\b(?:cupboard|shel\w+|table|pad|robot|arm|gripper|sensor\w*|camera\w*)\b", n[:m_gentle.start()]) and \
+        not re.search(r"\b(?:cube|block|it)\b", n[:m_gentle.start()])
+    if m_gentle and not scene_fragile:
         hit("gentle_release")
     if RX["gentler"].search(n):
         hit("gentle_release", scale={"weight": _factor(1.5, n), "release_speed_mps": _factor(0.67, n)})
@@ -436,6 +443,9 @@ def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
     for raw in clause_texts(text):
         cl = _analyse(raw, prev, feedback, numbered)
         # "put it in the cupboard, no sorry, on the pad": a self-correction takes back the clause before
+        if EMPHASIS_ONLY_RE.match(cl.norm):    # "Never ever!", "no more": the clause before, said again
+            clauses.append(Clause(raw, cl.norm, filler=True))
+            continue
         if SELF_CORRECTION_RE.match(cl.norm) and clauses:
             clauses[-1] = Clause(clauses[-1].text, "", filler=True)
             clauses.append(Clause(raw, cl.norm, filler=True))

@@ -134,7 +134,7 @@ HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)(?: (?:manag
                       r"(?:would|could) you be so kind as to|if you (?:would|could) be so kind|"
                       r"i'?d (?:really |much |rather )?prefer (?:it )?if|i would (?:really |much |rather )?prefer (?:it )?if|"
                       r"i'?d (?:really |much |rather )?prefer|i would (?:really |much |rather )?prefer|"
-                      r"however you (?:like|want|can|please)|as long as|"
+                      r"however you (?:like|want|can|please)|as long as|so long as|given that|provided that|"
                       r"using (?:the|its|your) (?:claw|gripper|hand|fingers|arm|robot|end effector)|"
                       r"anything goes|there are no (?:other )?(?:rules|constraints|limits)|no other (?:rules|constraints)|"
                       r"except for|apart from|other than that)\b")
@@ -163,7 +163,7 @@ UNSUPPORTED_RE = {
     "conditional": re.compile(r"^(?:if|unless|in case|should it|whenever)\b"),
     "choice": re.compile(r"\beither\b.+\bor\b|\bwhichever\b"),
     # "keep holding it there, don't let go of it": the goal lets go of the cube
-    "hold_on": re.compile(r"\bkeep (?:on )?holding\b|^hold (?:the (?:cube|block) |it )?(?:[\d.]+ \w+ )?(?:above|over|in the air|up)\b(?! high)|\bhold (?:it|the (?:cube|block)|on to it) (?:there|in place|still|up|forever)\b|"
+    "hold_on": re.compile(r"\bkeep (?:on )?holding\b|^hold (?:the (?:cube|block) |it )?(?:[\d.]+ \w+ )?(?:above|over|in the air|up)\b(?! high)|\bhold (?:it|the (?:cube|block)|on to it) (?:there|in place|still|up|forever)\b(?! high)|"
                           r"\b(?:don'?t|do not|never) (?:let (?:it |the (?:cube|block) )?go|release)(?: of)?(?: it| the (?:cube|block))?\W*$"),
     "avoid_pad": re.compile(r"\b(?:avoid\w*|away from|stay\w* off|keep\w* off|clear of) (?:the )?(?:pad|target|mark|"
                             r"marker|spot|circle)\b"),
@@ -261,6 +261,10 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"(?<!i'd )(?<!would )(?<!i )\b(?:just )?like (?:a|an|you'?re|you are|when|putting|carrying|shooting|holding|the way)\b"
      r"(?! egg\b)(?!(?: \w+)? glass\b)[^,.;:!?\n]*", ""),
     (r"\bnever,? ever\b", "never"),
+    (r"\b(?:it|this|that) (?:must|should|may|can) not be the case that\b|\bunder no circumstances(?: should| must| may| can| is| will)?\b",
+     "never"),
+    (r"\bnothing (?:gets|is|should be|may be|will be|can be) (thrown|tossed|flung|lobbed|chucked|hurled)\b", r"never \1"),
+    (r"\bkeep (it|the cube|the block) square\b", r"keep \1 upright"),
     (r"\b(?:don'?t|do not) not\b", ""),             # "don't not toss it": toss it
     # "don't put it anywhere but the left half", "leave it nowhere but the front half": only there
     (r"\b(?:(?:don'?t|do not|never|shouldn'?t|should not|must not|mustn'?t)\s+(?:\w+\s+){0,3}?anywhere|nowhere)\s+"
@@ -393,6 +397,7 @@ fussy trouble mind preferably possibly manage completion complete completed tran
 excursion deposit relocate grab pop robot's robots tiny whatsoever entirely rush hurry
 lies lying sits sitting actually constraint axis use closest held given accept being dare unacceptable
 acceptable further farther later sweetie honey buddy little fixture jig cycle bench workbench worktop
+seat load walk line snag clear clearance circumstances case anything things today tonight behind parts operator
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"

@@ -211,8 +211,13 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
                 or bound == "max" and not to_something and not RX["move"].search(n)):
             get("gentle_release").params["drop_height_m"] = v
             continue
-        if any(p == "keep_out" for p in prims):
-            for h in [h for h in cl.hits if h.primitive == "keep_out"] or [get("keep_out", "cupboard")]:
+        own_keep_out = [h for h in cl.hits if h.primitive == "keep_out"]
+        # ("keep out of the right lane beyond 0.4 m, and keep the cube below 20 cm": a clause of its
+        # own with a vertical bound is a height, not the keep-out before it)
+        inherits = not own_keep_out and (re.search(r"\b(?:below|under|beneath|above|high\w*|low\w*|height|tall)\W*$", before)
+                                         or RX["height"].search(n))
+        if any(p == "keep_out" for p in prims) and not inherits:
+            for h in own_keep_out or [get("keep_out", "cupboard")]:
                 if h.params.get("region", "cupboard") == "cupboard":
                     h.params["radius_m"] = v
                 else:
@@ -239,7 +244,9 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
             re.search(r"\bwithin\W*$", before) or re.match(r"\W*(?:from|of|off) (?:the )?(?:cent|middle|pad|mark|spot|target)", after))
         # "a 5 cm tolerance", "within 4 cm of the centre"
         said_tolerance = re.match(r"\W*(?:tolerance|accuracy|precision)\b", after) or \
-            re.search(r"\bwithin\W*$", before) and re.match(r"\W*(?:of|from) (?:the )?(?:cent(?:er|re)|middle)\b", after)
+            re.search(r"\bwithin\W*$", before) and re.match(r"\W*(?:of|from) (?:the )?(?:cent(?:er|re)|middle)\b", after) or \
+            re.search(r"\b(?:inside|within|close|circle|at most|no more than|less than)\b", n) and \
+            re.match(r"\W*(?:of|from) (?:the )?(?:cent(?:er|re)|middle)\b", after) and "keep_out" not in prims
         if close_enough or said_tolerance:      # "3 cm from the centre is accurate enough": the tolerance itself
             get("place").params["tolerance_m"] = v
             continue
