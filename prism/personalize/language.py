@@ -304,8 +304,10 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         else:
             hit("height_min", scale={"min_height_m": 1.5} if barely or re.search(r"\btoo low\b", n_complaint) else {})
     m_higher = RX["higher"].search(n)
-    if m_higher and not RX["min_words"].search(n):
-        if not feedback and negated_within(n, m_higher.start(), 4) and "height_min" not in hits:
+    # ("don't lift it higher than your nose": a ceiling without a number; with one, the number's)
+    higher_negated = not feedback and bool(m_higher) and negated_within(n, m_higher.start(), 4) and not DIST_RE.search(n)
+    if m_higher and (not RX["min_words"].search(n) or higher_negated):
+        if higher_negated and "height_min" not in hits:
             hit("height_max")                   # "don't lift it higher than your nose": a ceiling
         else:
             hit("height_min", scale={"min_height_m": _factor(1.5, n)})

@@ -215,9 +215,10 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
         # ("keep out of the right lane beyond 0.4 m, and keep the cube below 20 cm": a clause of its
         # own with a vertical bound is a height, not the keep-out before it)
         inherits = not own_keep_out and (re.search(r"\b(?:below|under|beneath|above|high\w*|low\w*|height|tall)\W*$", before)
-                                         or RX["height"].search(n))
+                                         or re.search(r"\b(?:height|high\w*|tall|lift\w*|rais\w*)\b", n))
         if any(p == "keep_out" for p in prims) and not inherits:
-            for h in own_keep_out or [get("keep_out", "cupboard")]:
+            side = re.search(r"\bto the (left|right)\b", n)       # "past 40 cm from the middle, to the right"
+            for h in own_keep_out or [get("keep_out", side.group(1) if side else "cupboard")]:
                 if h.params.get("region", "cupboard") == "cupboard":
                     h.params["radius_m"] = v
                 else:
@@ -245,7 +246,7 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
         # "a 5 cm tolerance", "within 4 cm of the centre"
         said_tolerance = re.match(r"\W*(?:tolerance|accuracy|precision)\b", after) or \
             re.search(r"\bwithin\W*$", before) and re.match(r"\W*(?:of|from) (?:the )?(?:cent(?:er|re)|middle)\b", after) or \
-            re.search(r"\b(?:inside|within|close|circle|at most|no more than|less than)\b", n) and \
+            (re.search(r"\b(?:inside|within|close|circle|at most|no more than|less than)\b", n) or not before.strip()) and \
             re.match(r"\W*(?:of|from) (?:the )?(?:cent(?:er|re)|middle)\b", after) and "keep_out" not in prims
         if close_enough or said_tolerance:      # "3 cm from the centre is accurate enough": the tolerance itself
             get("place").params["tolerance_m"] = v
