@@ -922,12 +922,14 @@ def test_typos_are_read_as_the_words_they_stand_for_and_said():
         in [f"{n}" for n in intent_notes(intent)]
     assert compile_instruction("Put the cube into the cupbord, and go no faster than 1 m/s").goal.kind == \
         "toss_into_cupboard"
-    # English words stay what they are ("closer" is one letter from "closet", a cupboard word); a
-    # word with two readings that differ (gentle, gently, gentler) is left and reported
+    # English words stay what they are ("closer" is one letter from "closet", a cupboard word); of
+    # readings that differ (gentle, gently, gentler) the far more common one is taken, and a word
+    # whose readings are as common as each other is left and reported
     from prism.personalize.spelling import correction
     assert correction("closer") is None and correction("last") is None and correction("form") is None
-    assert correction("gentley") is None
-    assert "gentley" in " ".join(compile_instruction("Place the cube on the pad gentley").unmapped)
+    assert correction("gentley") == "gentle" and correction("carefull") == "careful"
+    assert correction("cubbord") == "cupboard"          # two edits from a long word
+    assert {c.name for c in compile_instruction("Place the cube on the pad gentley").constraints} == {"gentle_release"}
 
 
 def test_stay_off_it_names_the_region_said_before():

@@ -1,15 +1,17 @@
 """Typos in an instruction: a word that is neither English nor in the reader's vocabulary, and one
 edit (a letter dropped, added, changed, or two swapped) away from exactly one vocabulary word (or
 from several the reader reads alike), is read as that word: *"cupbaord"* as *cupboard*, *"slowley"*
-as *slowly*, *"teh"* as *the*. Two readings that differ (*"gentley"*: gentle, gently or gentler)
-leave the word as it is, and it is reported as not understood.
+as *slowly*, *"teh"* as *the*. Of readings that differ (*"gentley"*: gentle, gently or gentler),
+one at least twice as common in English as the next is taken; otherwise the word is left as it is
+and reported as not understood.
 
 The vocabulary is every word of :mod:`prism.personalize.lexicon`'s patterns and word lists, so a
 word the reader learns is one it also recognises misspelt. English words are never changed
 (*"closer"* stays itself though *closet* is one letter away): pyspellchecker's English word list
 decides what is English; without it nothing is corrected. A three-letter word is corrected only by a
 swap (*"teh"*), and a change other than a swap only to a word of five letters or more, so that short
-words are not turned into other short words.
+words are not turned into other short words. A word of seven letters or more that no single edit
+reaches may be two edits from one (*"cubbord"*).
 """
 from __future__ import annotations
 
@@ -84,10 +86,31 @@ def correction(word: str) -> str | None:
         return None
     found = sorted(c for c, kind in _edits(word).items()
                    if (kind == "swap" or (len(word) >= 4 and len(c) >= 5)) and _known(c))
+    if not found and len(word) >= 7:
+        # two edits from a long word ("cubbord": cupboard), when one edit reaches none
+        # (an English word of the vocabulary: not a stem of its patterns, "decimet" of "decimetre")
+        found = sorted(c for c in vocabulary() if abs(len(c) - len(word)) <= 2 and len(c) >= 7
+                       and c in english and _distance(word, c) <= 2)
     # two readings the reader cannot tell apart ("gentley": gentle or gently) are one reading
     if len({_meaning(c) for c in found}) == 1:
         return found[0]
+    # readings that differ: the one far more common in English, as a typist's slip most likely
+    # meant it ("carefull": careful, not carefully)
+    ranked = sorted(found, key=lambda c: -english.word_usage_frequency(c))
+    if len(ranked) >= 2 and english.word_usage_frequency(ranked[0]) >= 2.0 * english.word_usage_frequency(ranked[1]) > 0:
+        return ranked[0]
     return None
+
+
+def _distance(a: str, b: str) -> int:
+    """Edits (insert, delete, change, swap of neighbours) from ``a`` to ``b`` (Damerau-Levenshtein)."""
+    d = [[i + j if i * j == 0 else 0 for j in range(len(b) + 1)] for i in range(len(a) + 1)]
+    for i in range(1, len(a) + 1):
+        for j in range(1, len(b) + 1):
+            d[i][j] = min(d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] != b[j - 1]))
+            if i > 1 and j > 1 and a[i - 1] == b[j - 2] and a[i - 2] == b[j - 1]:
+                d[i][j] = min(d[i][j], d[i - 2][j - 2] + 1)
+    return d[len(a)][len(b)]
 
 
 def _meaning(word: str) -> tuple[int, ...]:
