@@ -112,6 +112,10 @@ def _goal_region(norm: str):
             continue            # a bare "on the left" next to the pad says where the pad is
         if re.search(r"\b(?:stay\w*|remain\w*|keep\w* (?:\w+ )?)\s*$", norm[:m.start()]):
             continue            # "stay on the left side": where the arm keeps to, a keep-out
+        if re.search(r"\b(?:swung|swing\w*|strayed|stray\w*|wander\w*|shot|drift\w*|reach\w*|veer\w*)(?: off| out| around)?\s+\S+\s*$",
+                     norm[:m.end() - len(m.group(0)) + len(m.group(0).split()[0])] + " ") \
+                or re.search(r"\b(?:swung|strayed|wandered|shot|drifted|reached|veered|went)\b", norm[:m.start()]):
+            continue            # "the arm swung out over the right edge": where it went, not where the cube goes
         return m
     return None
 
@@ -202,8 +206,9 @@ def _forbids_tossing(phrase: str) -> bool:
         re.search(r"\b(?:prohibited|forbidden|not allowed|not permitted|banned|off the table)\b", n[m.end():])))
 
 
-def _constraints_from_spec(spec, goal) -> tuple[list, list[str], list[str]]:
-    """Constraints, preferences and ignored phrases from the reward spec the same text compiles to."""
+def _constraints_from_spec(spec, goal, toss_forbidden: bool = False) -> tuple[list, list[str], list[str]]:
+    """Constraints, preferences and ignored phrases from the reward spec the same text compiles to
+    (``toss_forbidden``: a clause forbids the toss in so many words)."""
     constraints, prefs, ignored = [], [], []
     for t in spec.terms:
         if t.primitive in ("reach", "grasp", "carry", "place"):
@@ -217,7 +222,7 @@ def _constraints_from_spec(spec, goal) -> tuple[list, list[str], list[str]]:
         if t.primitive == "no_toss" and (_is_contrast(t.source) or t.source.startswith("implied")):
             continue
         if isinstance(goal, TossIntoCupboard) and t.primitive in ("no_toss", "gentle_release") \
-                and not (t.primitive == "no_toss" and _forbids_tossing(t.source)):
+                and not (t.primitive == "no_toss" and (toss_forbidden or _forbids_tossing(t.source))):
             # ("toss it in, don't drop it on the way": a drop is no rule against the toss); a toss
             # forbidden in so many words is kept, and the conflict check refuses the two together
             ignored.append(f"{t.source} (ignored: the goal is to toss the cube)")
@@ -244,7 +249,7 @@ def compile_instruction(text: str) -> Intent:
     spec = L.spec_from_clauses(clauses, text, clamp=False)
     if isinstance(goal, PlaceOnPad) and spec.has("place"):
         goal = _build(PlaceOnPad, text, tolerance_m=float(spec.param("place", "tolerance_m")))
-    constraints, prefs, ignored = _constraints_from_spec(spec, goal)
+    constraints, prefs, ignored = _constraints_from_spec(spec, goal, any(_forbids_tossing(cl.text) for cl in clauses))
     unmapped = []
     for cl in clauses:
         # the goal explains its clause, but not every word or number of it

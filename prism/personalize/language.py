@@ -41,7 +41,7 @@ MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry heigh
 REASON_RE = re.compile(r"^\W*(?:which|so that|so it|that'?s (?:where|why|because|what|how|your|my|our)|because|since|"
                        r"as that|who|for the sake of|otherwise|or else|we'?re|i'?m|it'?s for|this is for)\b")
 EMPHASIS_ONLY_RE = re.compile(r"^\W*(?:(?:never|ever|at all|no more|no less|not at all|okay|ok|please|got it|understood|"
-                              r"max|tops|at most|at the most|or less)\W*)+$")
+                              r"max|tops|at most|at the most|or less|don'?t|do not|not again|never again|don'?t do that)\W*)+$")
 # a clause that only takes back the one before: "no", "no wait", "sorry", "I mean"
 SELF_CORRECTION_RE = re.compile(r"^\W*(?:(?:no|nope|sorry|wait|oops|i mean|correction|scratch that|or rather|erm|um|uh)\W*)+$")
 # "no rush", "there's no hurry": no time pressure, which asks for no slower arm

@@ -134,7 +134,7 @@ HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)(?: (?:manag
                       r"(?:would|could) you be so kind as to|if you (?:would|could) be so kind|"
                       r"i'?d (?:really |much |rather )?prefer (?:it )?if|i would (?:really |much |rather )?prefer (?:it )?if|"
                       r"i'?d (?:really |much |rather )?prefer|i would (?:really |much |rather )?prefer|"
-                      r"however you (?:like|want|can|please)|as long as|so long as|given that|provided that|"
+                      r"however you (?:like|want|can|please)|given that|"
                       r"using (?:the|its|your) (?:claw|gripper|hand|fingers|arm|robot|end effector)|"
                       r"anything goes|there are no (?:other )?(?:rules|constraints|limits)|no other (?:rules|constraints)|"
                       r"except for|apart from|other than that)\b")
@@ -199,6 +199,15 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     (r"\b(higher|lower|faster|slower|more|less|further|closer|quicker)\s+(?=\d|\.\d)", r"\1 than "),
     (r"\s*(?:->|→|=>)\s*", " to "),
     (r"\b(\d+(?:\.\d+)?\s*[a-z/°]+) tops\b", r"at most \1"),        # "0.3 m/s tops"
+    # a chat's abbreviations: "atleast 5cm", "w/in 8 secs", "w/o tossing", "pls"
+    (r"\batleast\b", "at least"), (r"\batmost\b", "at most"), (r"\bw/in\b", "within"), (r"\bw/o\b", "without"),
+    (r"\bw/(?=\s|\w)", "with "), (r"\b(?:pls|plz|pl0x)\b", "please"), (r"\bb4\b", "before"), (r"\bthx\b", "thanks"),
+    # "5 seconds or 7 at the outside": the outer bound
+    (r"\b\d+(?:\.\d+)?\s*([a-z]+)? or (\d+(?:\.\d+)?)\s*(?:[a-z]+\s*)?(?:at the outside|at the most|at most|max(?:imum)?|tops)\b",
+     lambda m: f"at most {m.group(2)} {m.group(1) or ''}".rstrip()),
+    # "in under ten seconds, ideally five": the hard bound holds; what is ideal asks for nothing
+    (r",?\s*\b(?:ideally|preferably|hopefully)\s+(?:about |around |under |below |within )?\d+(?:\.\d+)?(?:\s*[a-z/°]+)?(?=\s*(?:,|;|\.|$| but| and))",
+     ""),
     (r"\bnothing (faster|quicker|higher|more|longer|further|farther) than\b", r"no \1 than"),
     (r"^\W*(?:goal|target|task|todo|ticket|note|nb|fyi|spec|req(?:uirement)?s?|destination|done means|success means|"
      r"constraints?|(?:final|end) (?:picture|result|scene)|the end result|"
@@ -295,6 +304,35 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # "the right half is where it belongs" after a label or a "not ...:" ("Not the left half: the right ...")
     (r"(?:^|(?<=[.;!?\n]))[^:.;!?\n]*:\s*(the\s+(?:left|right|front|back)\s+(?:half|side))\s+is\s+where\s+(?:it|the cube)\b[^.;!?\n]*",
      r"put it on \1"),
+    # a comparison with an everyday thing, then the number it stands for: "as high as a coffee mug,
+    # say 10 cm", "no higher than a hand's breadth, call it 9 cm", "a palm's width, 10 cm, from ..."
+    (r"\b(as \w+ as|than|within|about|around|roughly|below|under|above|over|beyond|past|to|of)\s+(?:about\s+|roughly\s+)?"
+     r"(?:a|an|the|your|my)\s+(?!(?:[\w']+\s+){0,5}?(?:half|side|pad|spot|mark\w*|cupboard|table|gripper|cube|block|"
+     r"limit|speed|target|middle|centre|center|be|is|are|was|were)\b)(?:[\w']+\s+){0,5}?[\w']+\s*,\s*"
+     r"(?:say\s+|call it\s+|about\s+|roughly\s+|approx\w*\s+|around\s+|so\s+|i\.?e\.?\s+)?(?=\d)", r"\1 "),
+    (r"(\d\s*(?:mm|cm|m|in|inches|millimet\w*|centimet\w*|met(?:er|re)s?))\s*,\s+(?=(?:from|of|away|off)\b)", r"\1 "),
+    (r"\bas (\w+) as (?:a|an) (?!(?:[\w']+ ){0,3}?(?:half|side|pad|cupboard|table|gripper|cube|block)\b)(?:[\w']+ ){0,3}[\w']+", r"\1"),
+    # British: "mind the cupboard", "steady on with the speed", "a tad slower than usual", "a fair bit"
+    (r"\b(?:do )?mind (?:the )?(cupboard|cabinet|shelf|closet)\b", r"avoid the \1"),
+    (r"\b(?:steady on|easy|go easy|careful|gently) with (?:the )?(?:letting go|release|releasing|drop\w*|landing|setting (?:it )?down)\b",
+     "release it gently"),
+    (r"\b(?:steady on|go easy|easy) (?:with|on) (?:the )?(?:speed|pace)\b", "slowly"),
+    (r"\b(slower|faster|higher|lower|quicker) than (?:usual|normal|before|now|it does|last time)\b", r"\1"),
+    (r"\blift (it|the cube|the block) (?:a fair bit|a good bit|quite a bit|a lot|plenty|well up)\b", r"lift \1 high"),
+    # "keep it within 0.5 m on the right", "nothing past 30 cm left": a side kept out of beyond it
+    (r"\b(?:keep|stay)\w* (?:it |the arm |the gripper |everything )?within " + _DIST_NUM + r" (?:on|to) the (left|right)(?: side)?\b",
+     r"never go more than \1 \2 to the \3"),
+    (r"\bnothing (?:past|beyond|further than|farther than|more than) " + _DIST_NUM + r" (?:to the )?(left|right)\b",
+     r"never go more than \1 \2 to the \3"),
+    (r"\b(?:past|beyond) " + _DIST_NUM + r" (left|right)\b", r"more than \1 \2 to the \3"),
+    # "while you're at it", "there's a good chap", "be a dear", "cheers": politeness
+    (r"\bwhile you'?re at it\b|\bthere'?s a (?:good chap|good lad|good girl|dear|love|star)\b|\bbe a (?:dear|love|star)(?: and)?\b|"
+     r"^\W*(?:cheers|ta|ta very much|thanks|thank you)\W*$", ""),
+    # "last time it knocked the cube over": what happened before, said as the reason for a rule
+    (r"\b(?:last time|the last time|last run|the last run|on the last run|last go|previously|in the last (?:run|video|attempt|try))\b",
+     ""),
+    # "keep it lower than 8 cm as long as you release it slowly": two requests, not a condition
+    (r"\b(?:as long as|so long as|provided that|providing that)\b", ";"),
     # "on both the left and the right half": two halves, each said
     (r"\bboth (?:the )?(left|right|front|back)(?: half| side)? and (?:the )?(left|right|front|back) (half|side)s?\b",
      r"the \1 \3 and on the \2 \3"),
@@ -398,6 +436,7 @@ excursion deposit relocate grab pop robot's robots tiny whatsoever entirely rush
 lies lying sits sitting actually constraint axis use closest held given accept being dare unacceptable
 acceptable further farther later sweetie honey buddy little fixture jig cycle bench workbench worktop
 seat load walk line snag clear clearance circumstances case anything things today tonight behind parts operator
+you're we're they're it'll took bit say call usual normal
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
@@ -445,7 +484,7 @@ REMOVE_RE = re.compile(r"\b" + REMOVE_WORDS + r"\b")
 RX = {
     # placement
     "target": re.compile(r"\b(?:target\w*|mark|marks|marked|marker\w*|marking\w*|spot|pad|goal|cross|dot|placement|"
-                         r"sticker|the x|tape|destination|circle|disc|disk|square|tile|bull'?s ?eye|landing (?:spot|zone|area))\b"),
+                         r"sticker|the x|tape|destination|circle|disc|disk|square|tile|mat|bull'?s ?eye|landing (?:spot|zone|area))\b"),
     "place_verb": re.compile(r"\b(?:place|places|placed|placing|put|puts|putting|set|sets|setting|lay|lays|"
                              r"laid|laying|position\w*|deposit\w*|rest|leave|leaves|leaving|bring\w*|transfer\w*|"
                              r"brought|deliver\w*|land|lands|landing|stack\w*|release\w*|let go|lets go|"
