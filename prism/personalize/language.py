@@ -38,6 +38,10 @@ NAMED_HEIGHT_RE = re.compile(r"\b(?:height|lift\w*|carry(?:ing)? height) (?:requ
 MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry height)\b|\blift\w* (?:requirement|minimum|floor)\b")
 # a clause that gives a reason or an aside ("which is all the time we have", "that's where the
 # operator stands", "since the shelves are fragile")
+# what happened, said in passing: "the arm swung out over the right edge", "it took forever"
+PAST_DESCRIPTION_RE = re.compile(r"^\W*(?:and |but |so )?(?:it|the (?:arm|gripper|robot|hand|cube|block))\s+(?:\w+ )?"
+                                 r"(?:\w+ed|went|shot|came|took|got|was|were|swung|threw|flung|hit|ran|spun|flew|fell|"
+                                 r"crept|slid|bent|stuck|dealt|struck)\b")
 REASON_RE = re.compile(r"^\W*(?:which|so that|so it|that'?s (?:where|why|because|what|how|your|my|our)|because|since|"
                        r"as that|who|for the sake of|otherwise|or else|we'?re|i'?m|it'?s for|this is for)\b")
 EMPHASIS_ONLY_RE = re.compile(r"^\W*(?:(?:never|ever|at all|no more|no less|not at all|okay|ok|please|got it|understood|"
@@ -392,7 +396,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     if not cl.hits and not cl.intents and not cl.numbers_unassigned:
         # "away from the robot": only scene words; "which would spoil the test", "so that it clears
         # the clutter": a reason, which asks for nothing
-        cl.filler = not content_words(NEUTRAL_RE.sub(" ", n)) or bool(REASON_RE.match(n))
+        cl.filler = not content_words(NEUTRAL_RE.sub(" ", n)) or bool(REASON_RE.match(n)) or \
+            not feedback and bool(PAST_DESCRIPTION_RE.match(n))
     m_permit = RX["permit"].search(n)
     passive = m_permit and PASSIVE_PERMIT_RE.match(n, m_permit.start())
     cl.permits = bool(m_permit) and not (passive and negated_within(n, m_permit.start()))
@@ -523,6 +528,7 @@ def _merged_hits(clauses: list[Clause]) -> list[tuple[Hit, bool]]:
     counts once), each with ``solo``: some clause mentioned it as its only primitive."""
     merged: dict[str, Hit] = {}
     solo: dict[str, bool] = {}
+    described: set[str] = set()     # keys whose comparative came from a description of what happened
     for cl in clauses:
         n_mentions = sum(1 for x in cl.hits if x.mention)
         for h in cl.hits:
@@ -533,12 +539,20 @@ def _merged_hits(clauses: list[Clause]) -> list[tuple[Hit, bool]]:
             if m is None:
                 m = merged[key] = Hit(h.primitive, h.phrase, dict(h.params), dict(h.scale), h.mention)
             else:
+                # a number said after what happened is the bound asked for, not a comparative to be
+                # outdone ("it went way too high, keep it under 20 cm": 20 cm; but "more precisely,
+                # within 3 cm" asks for more than 3 cm)
+                if key in described:
+                    for k in h.params:
+                        m.scale.pop(k, None)
                 m.params.update(h.params)
                 m.mention = m.mention or h.mention
                 for k, f in h.scale.items():
                     old = m.scale.get(k, 1.0)
                     m.scale[k] = f if abs(math.log(f)) > abs(math.log(old)) else old
             solo[key] = solo.get(key, False) or (h.mention and n_mentions <= 1)
+            if h.scale and PAST_DESCRIPTION_RE.match(cl.norm):
+                described.add(key)
     return [(h, solo[k]) for k, h in merged.items()]
 
 

@@ -206,7 +206,8 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     (r"\b\d+(?:\.\d+)?\s*([a-z]+)? or (\d+(?:\.\d+)?)\s*(?:[a-z]+\s*)?(?:at the outside|at the most|at most|max(?:imum)?|tops)\b",
      lambda m: f"at most {m.group(2)} {m.group(1) or ''}".rstrip()),
     # "in under ten seconds, ideally five": the hard bound holds; what is ideal asks for nothing
-    (r",?\s*\b(?:ideally|preferably|hopefully)\s+(?:about |around |under |below |within )?\d+(?:\.\d+)?(?:\s*[a-z/°]+)?(?=\s*(?:,|;|\.|$| but| and))",
+    (r",?\s*\b(?:ideally|preferably|hopefully)\s+(?:about |around |under |below |within )?(?:\d+(?:\.\d+)?|one|two|three|four|"
+     r"five|six|seven|eight|nine|ten|twelve|fifteen|twenty|thirty)(?:\s*[a-z/°]+)?(?=\s*(?:,|;|\.|$| but| and))",
      ""),
     (r"\bnothing (faster|quicker|higher|more|longer|further|farther) than\b", r"no \1 than"),
     (r"^\W*(?:goal|target|task|todo|ticket|note|nb|fyi|spec|req(?:uirement)?s?|destination|done means|success means|"
