@@ -299,16 +299,20 @@ _KEY_OF = {kind: prim for prim, (kind, _) in PRIMITIVE_TO_CONSTRAINT.items() if 
 _ASKS_LOOSER_RE = re.compile(r"\b(?:(?<!n't )(?<!not )let (?:it|the cube|the block) (?:\w+ )?(?:tilt|lean|tip|go|move|lift)\w*|more (?:tilt|lean|slack|"
                              r"room|leeway|time)|(?:tilt|lean)\w* (?:a (?:little|bit|touch) )?more(?! than)|a (?:bit|little|touch) "
                              r"(?:faster|quicker|higher|looser|longer)|faster|quicker)\b")
+# a clause that only takes back the one before: "well, not faster", "no, not higher"
+_NOT_THAT_RE = re.compile(r"^\W*(?:well|ok|okay|hmm|actually|no)?\W*(?:no,? )?not (?:faster|slower|higher|lower|quicker|"
+                          r"that|so fast|so slow|so high|so low|more|less)\W*$")
 # a clause about what the one before said: "that doesn't matter anymore", "forget it"
 _POINTS_BACK_RE = re.compile(r"^\W*(?:(?:but|and|so|actually|ok|okay)\W+)*(?:that|this|it|those|these)\b")
 # a clause that is only a noun phrase ("..., and the speed limit"): an item of the list before it
 _LIST_ITEM_RE = re.compile(r"^\W*(?:the|its|your|that|this)\b")
 # a sentence that changes the goal says so: "actually, toss it in instead", "I meant the right half"
-_GOAL_SWITCH_RE = re.compile(r"\b(?:instead|actually|rather|change of plan|on second thought|scratch that|new plan|"
+_GOAL_SWITCH_RE = re.compile(r"\b(?:instead|actually|rather|change of plan|on second thought|scratch that|new plan|let'?s try|"
                              r"i meant|i wanted|i asked for|i said|make it)\b")
 _GOAL_VERBS = ("place", "put", "set", "lay", "leave", "move", "get", "take", "bring", "drop", "toss", "throw", "fling",
                "lob", "chuck", "hurl", "pop", "stash", "park", "deliver", "go", "just")
-_STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rather|would like)|'d (?:rather|like))\b")
+_STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rather|would like)|'d (?:rather|like))\b|"
+                        r"\blet'?s (?:try|do|go with|go for|have|put|make it)\b")
 
 
 def _threshold_param(h) -> str | None:
@@ -376,9 +380,22 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     removing = False
     said_before: list[str] = []     # the keys of the clause before, for one that takes it back
     for cl in clauses:
+        if L.PAST_DESCRIPTION_RE.match(cl.norm):
+            # "it lifted the cube to about 40 cm", "it took 12 seconds": numbers seen, not asked for
+            # (a limit said again, "it went above my 10 cm line", is the one it broke)
+            limits = [float(c.threshold) for c in new.constraints if c.threshold is not None]
+            for h in cl.hits:
+                h.params = {k: v for k, v in h.params.items() if k == "region" or isinstance(v, (int, float)) and
+                            any(math.isclose(float(v), t, rel_tol=1e-6) for t in limits)}
         keys = [L.hit_key(h) for h in cl.hits]
         # "maybe faster... actually no, keep the speed where it is", "hmm, scratch that, 0.6 is fine
         # as it is": what was asked before is taken back, and what is kept is not changed
+        if _NOT_THAT_RE.match(cl.norm):
+            # "faster... well, not faster, but finish sooner": the clause before taken back
+            for k in said_before:
+                merged.pop(k, None)
+            said_before = []
+            continue
         kept = bool(AS_BEFORE_RE.search(cl.norm) or SATISFIED_RE.match(cl.norm))
         if TAKEN_BACK_RE.search(cl.norm) or kept and not keys:
             for k in said_before if (TAKEN_BACK_RE.search(cl.norm) or not keys) else []:
@@ -410,7 +427,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
                     h0 = merged[k][0]
                     param = _threshold_param(h0)
                     if param:
-                        h0.scale[param] = L.FACTOR_WORDS[m_factor.group(1)]
+                        h0.scale[param] = L.factor_of(m_factor.group(1))
                         h0.params.pop(param, None)
             continue
         if remove and not keys and (_POINTS_BACK_RE.match(cl.norm) or re.search(r"\b(?:it|that|this|them)\b", cl.norm)):
@@ -422,7 +439,9 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         mild = bool(L.RX["mild"].search(cl.norm))
         hits = cl.hits
         if NO_HURRY_RE.search(cl.norm):     # "there's no hurry": a longer deadline, not a slower arm
-            hits, relax = [L.Hit("time", cl.text, mention=False)], True
+            m_twice = L.FACTOR_RE.search(cl.norm)       # ("give it twice the time": by that factor)
+            hits, relax = [L.Hit("time", cl.text, {}, {"deadline_s": L.factor_of(m_twice.group(1))} if m_twice else {},
+                                 mention=False)], True
         for h in hits:
             key = L.hit_key(h)
             if key not in merged:

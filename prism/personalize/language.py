@@ -15,8 +15,8 @@ import re
 from prism.errors import InstructionError
 from prism.personalize.clauses import (Clause, Hit, clause_texts, content_words, negated_before, negated_within,
                                        normalize as _normalize)
-from prism.personalize.lexicon import (AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
-                                       EXPLAINED_ALWAYS, FACTOR_RE, FACTOR_WORDS, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
+from prism.personalize.lexicon import (factor_of, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
+                                       EXPLAINED_ALWAYS, FACTOR_RE, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
                                        HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEUTRAL_RE,
                                        NOT_LIFTED_M, NOT_LIFT_RE, NOT_TOO_RE, PASSIVE_PERMIT_RE, PRAISE_BEFORE_RE, RX,
                                        RX_MEANS, SIDE_APPROACH_RE, SLIDE_VERBS, STOPWORDS, TOO_HIGH_RE, TOSS_VERBS, UNSUPPORTED_RE)
@@ -38,6 +38,9 @@ NAMED_HEIGHT_RE = re.compile(r"\b(?:height|lift\w*|carry(?:ing)? height) (?:requ
 MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry height)\b|\blift\w* (?:requirement|minimum|floor)\b")
 # a clause that gives a reason or an aside ("which is all the time we have", "that's where the
 # operator stands", "since the shelves are fragile")
+# where the arm or the cube went: "right off the left edge", "out over the right side"
+OFF_SIDE_RE = re.compile(r"\b(?:off|over|past|beyond|across|out over|out to|out past|out across) (?:to )?the (?:far )?(left|right)"
+                         r"(?:[ -]hand)? (?:edge|side|half|end)\b")
 # what happened, said in passing: "the arm swung out over the right edge", "it took forever"
 PAST_DESCRIPTION_RE = re.compile(r"^\W*(?:and |but |so )?(?:it|the (?:arm|gripper|robot|hand|cube|block))\s+(?:\w+ )?"
                                  r"(?:\w+ed|went|shot|came|took|got|was|were|swung|threw|flung|hit|ran|spun|flew|fell|"
@@ -175,6 +178,14 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         hit("speed_limit", scale={"max_speed_mps": _factor(0.67, n_plain)})
     elif m_air:
         hit("no_toss")
+    m_off = OFF_SIDE_RE.search(n)
+    if feedback and m_off and PAST_DESCRIPTION_RE.match(n):
+        # "it carried the cube right off the left edge": a side it should stay out of
+        hit("keep_out", params={"region": m_off.group(1)})
+    if feedback and PAST_DESCRIPTION_RE.match(n) and RX["keep_high"].search(n) and not re.search(
+            r"\b(?:barely|only just|hardly|not (?:high|enough)|too low)\b", n):
+        hits.pop("height_min", None)            # "it hoisted the cube way up": too high, not a lift asked for
+        hit("height_max", scale={"max_height_m": 0.67})
     if feedback and SIDE_APPROACH_RE.search(n) and not gripper_ctx:
         hit("gripper_down")                     # "it came at the cube from the side": not pointing down
     m_cup = RX["cupboard"].search(n)
@@ -386,7 +397,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     if m_factor:
         for h in hits.values():
             for k in [k for k in h.scale if k != "weight"]:
-                h.scale[k] = FACTOR_WORDS[m_factor.group(1)]
+                h.scale[k] = factor_of(m_factor.group(1))
     # "at release the cube should be moving slowly, at most 5 cm/s": the slowness is the release's
     if n.startswith("at release ") and "speed_limit" in hits and not hits["speed_limit"].params:
         hits.pop("speed_limit")

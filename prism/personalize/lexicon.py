@@ -32,6 +32,17 @@ UNIT_AHEAD = (r"(?=\s*(?:mm\b|cm\b|dm\b|m\b|m/s|millimet|centimet|decimet|met(?:
 # "give it a couple more seconds": the number before the unit, the change after it ("2 seconds more")
 MORE_UNITS_RE = re.compile(r"\b((?:a )?couple(?: of)?|a few|\d+(?:\.\d+)?|\w+) (more|extra|fewer|less) "
                            r"(seconds?|secs?|minutes?|mins?)\b")
+def _percent(m: re.Match) -> str:
+    """"20% slower" as *slower factor800*; "50% more height" as *higher factor1500*."""
+    p = float(m.group(1)) / 100.0
+    word, noun = m.group(2), m.group(3)
+    up = word in ("faster", "quicker", "higher", "longer", "more")
+    if noun:
+        word = {"height": ("higher", "lower"), "speed": ("faster", "slower"), "time": ("more time", "less time"),
+                "tilt": ("more tilt", "more upright")}[noun][0 if up else 1]
+    return f"{word} factor{round((1 + p if up else max(1 - p, 0.05)) * 1000)}"
+
+
 # comparisons with what it does now: "twice as fast", "half that speed", "twice as high", "twice as long"
 COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
     # (the factor said is kept as a word the reader scales by: "doubled", "halved")
@@ -43,11 +54,19 @@ COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for patter
     (r"\bdouble (?:it|that|this)\b", "doubled"),
     (r"\b(?:twice|two times|double) as high\b|\bdouble (?:the|its|that) height\b", "much higher doubled"),
     (r"\bhalf (?:the|that|its|this) height\b|\bhalf as high\b", "much lower halved"),
+    (r"\bhalf (?:the|that|its|this) (?:tilt|lean|wobble)\b", "more upright halved"),
+    # "20% slower", "50% more height than now": the factor said
+    (r"\b(\d+(?:\.\d+)?)\s*(?:%|percent|per cent) (slower|faster|quicker|higher|lower|longer|shorter|more|less)"
+     r"(?: (height|speed|time|tilt))?\b", lambda m: _percent(m)),
     (r"\b(?:take|takes|taking) (?:twice|two times|double) as long\b|\b(?:twice|double) the time\b", "take more time doubled"),
 ))
-# the factor a comparison said ("half as fast"), which scales the bound it is about
+# the factor a comparison said ("half as fast", "20% slower": factor800), which scales the bound it is about
 FACTOR_WORDS = {"halved": 0.5, "doubled": 2.0}
-FACTOR_RE = re.compile(r"\b(halved|doubled)\b")
+FACTOR_RE = re.compile(r"\b(halved|doubled|factor\d+)\b")
+
+
+def factor_of(word: str) -> float:
+    return FACTOR_WORDS[word] if word in FACTOR_WORDS else int(word[len("factor"):]) / 1000.0
 # "speed is fine", "the height looks good now": satisfied, so kept as it is (not "faster is fine")
 SATISFIED_RE = re.compile(r"^\W*(?:the |its |your )?(?:speed|pace|height|tilt|angle|timing|time|release|placement|"
                           r"accuracy|orientation|lift|gripper angle|gripper)(?: limit| now)? (?:is|looks|seems|was|feels) "
@@ -199,6 +218,14 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     (r"\b(higher|lower|faster|slower|more|less|further|closer|quicker)\s+(?=\d|\.\d)", r"\1 than "),
     (r"\s*(?:->|→|=>)\s*", " to "),
     (r"\b(\d+(?:\.\d+)?\s*[a-z/°]+) tops\b", r"at most \1"),        # "0.3 m/s tops"
+    # which video it was: "in the 3rd clip", "in clip 5", "on the second attempt" (its number is no bound)
+    (r"^\W*(?:in|on|during) (?:the )?(?:\w+ )?(?:clip|video|attempt|run|try|take|episode|rollout|demo)s?(?: (?:number |no\.? |#)?\d+)?\W*",
+     ""),
+    (r"\b(?:drop|release|landing|let go) (?:speed|velocity) (?:is |was )?(?:too|2) (?:high|fast)\b", "it releases it too fast"),
+    # a chat's "2": "2 high", "2 close 2 the cupboard"
+    (r"\b2 (?=(?:high|low|fast|slow|much|close|far|quick|hard|rough|long|tight|strict|many|often|near)\b)", "too "),
+    (r"(?<=too close )2 |(?<=too near )2 ", "to "),
+    (r"\b(?:cupbd|cpbd|cupbrd|cbd)\b", "cupboard"), (r"\bfrm\b", "from"),
     # a chat's abbreviations: "atleast 5cm", "w/in 8 secs", "w/o tossing", "pls"
     (r"\batleast\b", "at least"), (r"\batmost\b", "at most"), (r"\bw/in\b", "within"), (r"\bw/o\b", "without"),
     (r"\bw/(?=\s|\w)", "with "), (r"\b(?:pls|plz|pl0x)\b", "please"), (r"\bb4\b", "before"), (r"\bthx\b", "thanks"),
@@ -243,8 +270,22 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
 # and "nice and slow" are not two clauses)
 PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
     # "give the cupboard a wide berth"
+    (r"\bgive (the (?:cupboard|cabinet|shelf|closet|left \w+|right \w+)) (?:a (?:bit|little|lot|touch) )?more (?:of )?(?:a )?"
+     r"(?:wide |wider |good |big |clear )?berth\b", r"stay further away from \1"),
     (r"\bgive (the (?:cupboard|cabinet|shelf|closet|left \w+|right \w+)) (?:a )?(?:wide |wider |good |big |clear )?berth\b",
      r"stay clear of \1"),
+    # "needn't be quite so precious about letting go", "so fussy about keeping the gripper down": less strict
+    (r"\b(?:it )?(?:needn'?t|doesn'?t need to|does not need to|don'?t need to|no need to) be (?:quite |so |that |as |too )*"
+     r"(?:precious|fussy|careful|strict|particular|picky|cautious|obsessive|gentle|nervous) (?:about|with|over|when) "
+     r"(?:the )?(?:letting go|release|releasing|the drop|dropping|landing|setting it down)\b", "it can release it less gently"),
+    (r"\b(?:it )?(?:needn'?t|doesn'?t need to|does not need to|don'?t need to|no need to) be (?:quite |so |that |as |too )*"
+     r"(?:precious|fussy|careful|strict|particular|picky|cautious|obsessive|nervous) (?:about|with|over|when)\b", "it can be less strict about"),
+    # "let's try the left half instead": a destination proposed
+    (r"\b(let'?s (?:try|go with|go for|do|have)) (the (?:left|right|front|back|far|near)(?:[ -]hand)? (?:half|side)|"
+     r"the (?:pad|marked spot|mark|target|spot))\b", r"\1 putting it on \2"),
+    (r"\b(let'?s (?:try|go with|go for|do|have)) (the (?:cupboard|cabinet))\b", r"\1 tossing it into \2"),
+    # "don't angle the gripper so much"
+    (r"\b(angle|tilt|tip|twist|cock)(\w*) the (gripper|hand|claw)\b", r"\3 \1\2"),
     # "everything beyond 30 cm to the right is a no-go zone"
     (r"\b(?:everything|anything|the (?:area|region|zone|space)|all)? ?(?:beyond|past|more than|further than) " +
      _DIST_NUM + r" to the (left|right)(?: side)? (?:is|are) " + _FORBIDDEN,
@@ -412,7 +453,7 @@ RANGE_HEIGHT_CUE_RE = re.compile(r"\b(?:high|tall|up|above|over|off|height|lift\
                                  r"keep\w*)\b")
 # "'s" that is "is" or "us", not a possessive
 CONTRACTED_S = frozenset({"it", "that", "there", "here", "what", "who", "where", "let", "he", "she"})
-FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|try to|make sure to|"
+FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|actually|perhaps|maybe|try to|make sure to|"
                        r"i want you to|i'd like you to|i need you to|you should|could you|can you|would you mind|"
                        r"would you|will you|is it possible to|kindly|always|instead|"
                        r"first|finally|next)\s+)*")
@@ -530,7 +571,7 @@ RX = {
                          r"lowers it|let (?:it|the (?:cube|block)) fall(?! over)|with care|fragile|how (?:it|the (?:cube|block)) lands|(?:soft|hard|gentle|rough) landing|eas(?:e|es|ing) (?:it |the (?:cube|block) )?down|like an egg|(?:like|as if) (?:it'?s|it is|it were|it was) "
                          r"(?:made of )?glass|easy on the (?:release|drop|landing|cube|block)|go easy|easy does it|"
                          r"(?:down|land\w*|releas\w*|set\w*|put\w*)(?: \w+){0,3} (?:with|without) (?:a |any )?(?:bump|jolt|thump|jar))\b"),
-    "gentler": re.compile(r"\b(?:gentler|more gentl\w*|more careful\w*|softer|more soft\w*|too rough\w*|"
+    "gentler": re.compile(r"\b(?:gentler|more gentl\w*|more careful\w*|softer|more soft\w*|too rough\w*|heavy handed|"
                           r"less rough\w*|less force\w*|too hard)\b"),
     # speed
     "slow": re.compile(r"\b(?:slow|slowly|slower|slowed|take (?:your|its|their) time|no rush|gradual\w*|"
@@ -632,7 +673,7 @@ TOSS_VERBS = ("toss", "throw", "fling", "hurl", "lob", "chuck", "launch", "yeet"
 SPLIT_RE = re.compile(r"[;!?\n|]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
                       r"(?=\brather than\b)", re.IGNORECASE)
 # feedback that it moves fast: "still a bit fast", "rather quick" (a request in an instruction)
-FAST_COMPLAINT_RE = re.compile(r"\b(?:still|a bit|a little|bit|rather|quite|pretty|kind of|way|much)(?: too)? "
+FAST_COMPLAINT_RE = re.compile(r"\b(?:still|a bit|a little|bit|rather|quite|pretty|kind of|way|much|a tad|tad|a touch)(?: too)? "
                                r"(?:fast|quick)\b")
 # praise is not a complaint: "great toss", "nice throw"
 PRAISE_BEFORE_RE = re.compile(r"\b(?:great|nice|good|perfect|lovely|excellent|beautiful|clean|solid|neat)\s+$")

@@ -212,6 +212,15 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
             get("gentle_release").params["drop_height_m"] = v
             continue
         own_keep_out = [h for h in cl.hits if h.primitive == "keep_out"]
+        # "stay an extra 5 cm away from the cupboard": a wider berth by that much
+        if re.search(r"\b(?:an? )?(?:extra|additional|further|another)\s*$", before) and \
+                (own_keep_out or RX["avoid"].search(n)):
+            for h in own_keep_out or [get("keep_out", "cupboard")]:
+                if h.params.get("region", "cupboard") == "cupboard":
+                    h.delta["radius_m"] = v
+                else:
+                    h.delta["boundary_m"] = -v
+            continue
         # ("keep out of the right lane beyond 0.4 m, and keep the cube below 20 cm": a clause of its
         # own with a vertical bound is a height, not the keep-out before it)
         inherits = not own_keep_out and (re.search(r"\b(?:below|under|beneath|above|high\w*|low\w*|height|tall)\W*$", before)
