@@ -420,7 +420,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         remove = bool(REMOVE_RE.search(cl.norm)) and not partly or removing and bool(_LIST_ITEM_RE.match(cl.norm))
         removing = remove
         m_factor = L.FACTOR_RE.search(cl.norm)
-        if m_factor and not keys:
+        if m_factor and not keys and not NO_HURRY_RE.search(cl.norm):
             # "that was too fast; halve it": the factor scales the bound the clause before was about
             for k in said_before:
                 if k in merged:
