@@ -10,10 +10,11 @@ import re
 from dataclasses import dataclass, field
 
 from prism.personalize import spelling
-from prism.personalize.lexicon import (A_FULL_RE, AND_A_FRACTION_RE, COMPARISONS, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
-                                       FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE, PHRASE_REWRITES, SHORTHAND,
+from prism.personalize.lexicon import (A_FULL_RE, AND_A_FRACTION_RE, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
+                                       FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE,
                                        ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS)
+from prism.personalize.rewrites import COMPARISONS, PHRASE_REWRITES, SHORTHAND
 from prism.personalize.vocabulary import REGIONS
 
 

@@ -1,0 +1,290 @@
+"""Text rewritten into the plain words the vocabulary reads, before a clause is matched.
+
+Three tables of (pattern, replacement), applied in order by :func:`prism.personalize.clauses.normalize`:
+``SHORTHAND`` (a spec's and a chat's notations: labels, schema names, abbreviations), ``COMPARISONS``
+(what a comparison with the robot's current behaviour says: *twice as fast*, *20 % slower*) and
+``PHRASE_REWRITES`` (idioms and registers said as the words the patterns of
+:mod:`prism.personalize.lexicon` read: *give the cupboard a wide berth*, *don't put it anywhere but
+the left half*, *a tad slower than usual*). ``PHRASE_REWRITES`` also run on the raw text before it
+is split into clauses, so that an idiom's commas and *and* do not split it.
+"""
+from __future__ import annotations
+
+import re
+
+from prism.personalize.lexicon import DIST_UNITS, NUM
+
+_DIST_NUM = NUM + r"\s*(" + DIST_UNITS + ")"
+_FORBIDDEN = r"(?:a )?(?:no[ -]go|no[ -]no|off limits|out of bounds|forbidden|not allowed)(?: zone| area| region| place)?"
+
+
+def _percent(m: re.Match) -> str:
+    """"20% slower" as *slower factor800*; "50% more height" as *higher factor1500*."""
+    p = float(m.group(1)) / 100.0
+    word, noun = m.group(2), m.group(3)
+    up = word in ("faster", "quicker", "higher", "longer", "more")
+    if noun:
+        word = {"height": ("higher", "lower"), "speed": ("faster", "slower"), "time": ("more time", "less time"),
+                "tilt": ("more tilt", "more upright")}[noun][0 if up else 1]
+    return f"{word} factor{round((1 + p if up else max(1 - p, 0.05)) * 1000)}"
+
+
+# comparisons with what it does now: "twice as fast", "half that speed", "twice as high", "twice as long"
+COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
+    # (the factor said is kept as a word the reader scales by: "doubled", "halved")
+    (r"\b(?:twice|two times|double) as (?:fast|quick\w*)\b|\bdouble (?:the|its|that) speed\b", "much faster doubled"),
+    (r"\b(?:twice|two times) as slow\w*\b|\bhalf (?:the|that|its|this|as much) speed\b|\bhalf as fast\b|"
+     r"\bhalve (?:the|its|that|your) speed\b|\bslow (?:it )?down by half\b", "much slower halved"),
+    # "that was too fast; halve it", "the boundary is cramped, double it": the bound named before
+    (r"\b(?:halve|cut (?:it|that|this) in half)\b", "halved"),
+    (r"\bdouble (?:it|that|this)\b", "doubled"),
+    (r"\b(?:twice|two times|double) as high\b|\bdouble (?:the|its|that) height\b", "much higher doubled"),
+    (r"\bhalf (?:the|that|its|this) height\b|\bhalf as high\b", "much lower halved"),
+    (r"\bhalf (?:the|that|its|this) (?:tilt|lean|wobble)\b", "more upright halved"),
+    # "20% slower", "50% more height than now": the factor said
+    (r"\b(\d+(?:\.\d+)?)\s*(?:%|percent|per cent) (slower|faster|quicker|higher|lower|longer|shorter|more|less)"
+     r"(?: (height|speed|time|tilt))?\b", lambda m: _percent(m)),
+    (r"\b(?:take|takes|taking) (?:twice|two times|double) as long\b|\b(?:twice|double) the time\b", "take more time doubled"),
+))
+
+
+# idioms said as the words the vocabulary reads (number words are digits by then)
+# the shorthand of a spec ("ht <= 20 cm", "dl 4 s", "EE down", "v_max 0.1 m/s"): its words
+SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
+    # text-speak: "w/o lifting it", "can u move cube 2 left half pls"
+    (r"\bw/o\b", "without"), (r"\bw/(?=\s)", "with"), (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bb4\b", "before"),
+    (r"\bnd\b", "and"), (r"\btho\b", "though"), (r"\b(?:yo|lol|rn|pls)\b", ""),
+    # "pi/18 rad": the number
+    (r"\b(?:pi|π)\s*/\s*(\d+(?:\.\d+)?)", lambda m: f"{3.141592653589793 / float(m.group(1)):.6g}"),
+    # "peak cube height 0.1 m", "total time no more than 1.5 min": the quantity's bound
+    (r"\bpeak (?=(?:cube |gripper |tcp |hand )?(?:height|speed)\b)", "max "),
+    (r"\btotal (?=time\b)", ""),
+    (r"\bhorizontal (?=tolerance\b)", ""),
+    # "don't miss the centre of the pad by more than 1.5 cm": a tolerance
+    (r"\b(?:don'?t|do not|never) miss (the [\w' ]+?) by more than\b", r"within at most of \1,"),
+    (r"\b(?:pls|plz|pleas)\b", "please"), (r"\b(?:thx|thanx|ty|tnx)\b", "thanks"),
+    (r"(?<=[a-z] )2(?= (?:the |a )?(?:left|right|front|back|far|near|pad|cupboard|cabinet|target|mark\w*|spot|bin)\b)", "to"),
+    # "higher than that", "faster than now": a comparison with what it did, no bound
+    (r"\b(higher|lower|faster|slower|quicker)\s+than\s+(?:that|now|before|this|it does|it is|it did)\b", r"\1"),
+    # "not higher 5 cm", "tilt not more 10 degree": the "than" left out
+    (r"\b(higher|lower|faster|slower|more|less|further|closer|quicker)\s+(?=\d|\.\d)", r"\1 than "),
+    (r"\s*(?:->|→|=>)\s*", " to "),
+    (r"\b(\d+(?:\.\d+)?\s*[a-z/°]+) tops\b", r"at most \1"),        # "0.3 m/s tops"
+    # which video it was: "in the 3rd clip", "in clip 5", "on the second attempt" (its number is no bound)
+    (r"^\W*(?:in|on|during) (?:the )?(?:\w+ )?(?:clip|video|attempt|run|try|take|episode|rollout|demo)s?(?: (?:number |no\.? |#)?\d+)?\W*",
+     ""),
+    (r"\b(?:drop|release|landing|let go) (?:speed|velocity) (?:is |was )?(?:too|2) (?:high|fast)\b", "it releases it too fast"),
+    # a chat's "2": "2 high", "2 close 2 the cupboard"
+    (r"\b2 (?=(?:high|low|fast|slow|much|close|far|quick|hard|rough|long|tight|strict|many|often|near)\b)", "too "),
+    (r"(?<=too close )2 |(?<=too near )2 ", "to "),
+    (r"\b(?:cupbd|cpbd|cupbrd|cbd)\b", "cupboard"), (r"\bfrm\b", "from"),
+    # a chat's abbreviations: "atleast 5cm", "w/in 8 secs", "w/o tossing", "pls"
+    (r"\batleast\b", "at least"), (r"\batmost\b", "at most"), (r"\bw/in\b", "within"), (r"\bw/o\b", "without"),
+    (r"\bw/(?=\s|\w)", "with "), (r"\b(?:pls|plz|pl0x)\b", "please"), (r"\bb4\b", "before"), (r"\bthx\b", "thanks"),
+    # "5 seconds or 7 at the outside": the outer bound
+    (r"\b\d+(?:\.\d+)?\s*([a-z]+)? or (\d+(?:\.\d+)?)\s*(?:[a-z]+\s*)?(?:at the outside|at the most|at most|max(?:imum)?|tops)\b",
+     lambda m: f"at most {m.group(2)} {m.group(1) or ''}".rstrip()),
+    # "in under ten seconds, ideally five": the hard bound holds; what is ideal asks for nothing
+    (r",?\s*\b(?:ideally|preferably|hopefully)\s+(?:about |around |under |below |within )?(?:\d+(?:\.\d+)?|one|two|three|four|"
+     r"five|six|seven|eight|nine|ten|twelve|fifteen|twenty|thirty)(?:\s*[a-z/°]+)?(?=\s*(?:,|;|\.|$| but| and))",
+     ""),
+    (r"\bnothing (faster|quicker|higher|more|longer|further|farther) than\b", r"no \1 than"),
+    (r"^\W*(?:goal|target|task|todo|ticket|note|nb|fyi|spec|req(?:uirement)?s?|destination|done means|success means|"
+     r"constraints?|(?:final|end) (?:picture|result|scene)|the end result|"
+     r"(?:final|end|target|goal) (?:position|location|state|spot|place))\s*[:=\]]\s*", ""),   # a label
+    (r"^\W*\[\w+\]\s*", ""),
+    (r"^\W*constraints?\s*[:=]\s*(?:none|-)?\W*$", ""),
+    # a heading alone: "## Constraints", "Rules:", "Steps"
+    (r"^\W*(?:constraints?|rules?|steps?|requirements?|restrictions?|limits?|notes?|details|instructions?|task|"
+     r"spec(?:ification)?s?|conditions?|success criteri(?:on|a)|procedure|plan)\W*$", ""),
+    (r"\bv_?rel\b", "release speed"),
+    (r"\b(?:v_?max|vmax|spd|vel|velocity)\b", "speed"),
+    (r"\bv(?=\s*(?:<|≤|<=|=|:))", "speed"),
+    (r"\b(?:t_?max|dl|ddl)\b", "deadline"),
+    (r"\bht\b", "height"),
+    (r"\btol(?:erance)?\s*=\s*(0?\.\d+)(?!\s*[a-z])", r"within \1 m"),     # "tol=0.04": the schema's metres
+    (r"\btol\b", "tolerance"),
+    (r"\b(?:ee|eef)\b", "gripper"),
+    (r"\b(l|r)(?= half\b| side\b)", lambda m: "left" if m.group(1).lower() == "l" else "right"),
+    # the schema's own names: "goal=place_in_region region=front", "toss_into_cupboard"
+    (r"\bplace[_ ]in[_ ]region\W+region\s*[=:]\s*(\w+)", r"place it on the \1 half"),
+    (r"\bplace_on_pad\b", "place it on the pad"),
+    (r"\btoss_into_cupboard\b", "toss it into the cupboard"),
+    # "max_height_m=0.08": a schema field and its SI unit
+    (r"\b([a-z]+(?:_[a-z]+)*?)_(m|mps|s|deg)\s*[=:]\s*(\d+(?:\.\d+)?|\.\d+)",
+     lambda m: f"{m.group(1).replace('_', ' ')} {m.group(3)} {dict(m='m', mps='m/s', s='s', deg='degrees')[m.group(2)]}"),
+    # a spec's keys: "max_speed: 0.2 m/s", "max_tilt: 8 deg"
+    (r"(?<=[a-z])_(?=[a-z])", " "),
+    # "no cupboard", "no left side": a region kept out of
+    (r"^\W*no (?:the )?(cupboard|cabinet|left (?:side|half)|right (?:side|half))\b", r"stay out of the \1"),
+))
+# (also run on the raw text before it is split into clauses: "between everything and the cupboard"
+# and "nice and slow" are not two clauses)
+PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
+    # "give the cupboard a wide berth"
+    (r"\bgive (the (?:cupboard|cabinet|shelf|closet|left \w+|right \w+)) (?:a (?:bit|little|lot|touch) )?more (?:of )?(?:a )?"
+     r"(?:wide |wider |good |big |clear )?berth\b", r"stay further away from \1"),
+    (r"\bgive (the (?:cupboard|cabinet|shelf|closet|left \w+|right \w+)) (?:a )?(?:wide |wider |good |big |clear )?berth\b",
+     r"stay clear of \1"),
+    # "needn't be quite so precious about letting go", "so fussy about keeping the gripper down": less strict
+    (r"\b(?:it )?(?:needn'?t|doesn'?t need to|does not need to|don'?t need to|no need to) be (?:quite |so |that |as |too )*"
+     r"(?:precious|fussy|careful|strict|particular|picky|cautious|obsessive|gentle|nervous) (?:about|with|over|when) "
+     r"(?:the )?(?:letting go|release|releasing|the drop|dropping|landing|setting it down)\b", "it can release it less gently"),
+    (r"\b(?:it )?(?:needn'?t|doesn'?t need to|does not need to|don'?t need to|no need to) be (?:quite |so |that |as |too )*"
+     r"(?:precious|fussy|careful|strict|particular|picky|cautious|obsessive|nervous) (?:about|with|over|when)\b", "it can be less strict about"),
+    # "let's try the left half instead": a destination proposed
+    (r"\b(let'?s (?:try|go with|go for|do|have)) (the (?:left|right|front|back|far|near)(?:[ -]hand)? (?:half|side)|"
+     r"the (?:pad|marked spot|mark|target|spot))\b", r"\1 putting it on \2"),
+    (r"\b(let'?s (?:try|go with|go for|do|have)) (the (?:cupboard|cabinet))\b", r"\1 tossing it into \2"),
+    # "don't angle the gripper so much"
+    (r"\b(angle|tilt|tip|twist|cock)(\w*) the (gripper|hand|claw)\b", r"\3 \1\2"),
+    # "everything beyond 30 cm to the right is a no-go zone"
+    (r"\b(?:everything|anything|the (?:area|region|zone|space)|all)? ?(?:beyond|past|more than|further than) " +
+     _DIST_NUM + r" to the (left|right)(?: side)? (?:is|are) " + _FORBIDDEN,
+     r"never go more than \1 \2 to the \3"),
+    # the table's centre line is y = 0: "never go right of the middle line" (not at all), "8 in to the
+    # left of the centreline", "inside 9 in of the centreline on the right side"
+    (r"\b(go|move|cross|pass|reach|swing|wander|stray)(\w*) (?:to the |over to the )?(left|right) of (?:the )?"
+     r"(?:centre|center|middle|mid)[ -]?line\b", r"\1\2 more than 0 cm to the \3"),
+    (r"\b(?:inside|within) " + _DIST_NUM + r" of (?:the )?(?:centre|center|middle|mid)[ -]?line on the (left|right)(?: side| half)?",
+     r"no more than \1 \2 to the \3"),
+    (r"\b(?:to the )?(left|right) of (?:the )?(?:centre|center|middle|mid)[ -]?line\b", r"to the \1"),
+    # "when it lets go, the cube should be moving slower than 5 cm/s": the speed at the release
+    (r"\b(?:when|as|once|at the moment|the moment) (?:it|you|the robot|the gripper) (?:lets? go(?: of (?:it|the cube|the block))?|"
+     r"releases?(?: it| the cube| the block)?|drops?(?: it| the cube| the block)?|opens? (?:the gripper|its fingers))\s*,\s*",
+     "at release "),
+    # "I'd rather it put the cube on the pad than in the cupboard": the first wanted, the second not
+    (r"\b(i'?d|i would) (?:much )?rather (?:(?:it|you|the robot|the arm) )?(.+?) than\b", r"\1 rather \2 rather than"),
+    # "a clearance of at least 25 cm from the cupboard", "... from it" (the region said before)
+    (r"\b(?:i want |keep |leave |with |need )?(?:a |an )?(?:clearance|distance|gap|margin|buffer|berth|separation) of "
+     r"(?:at least |no less than |a minimum of )?" + _DIST_NUM + r" (?:from|to) (the (?:cupboard|cabinet|shelf|closet)|it)\b",
+     r"stay at least \1 \2 away from \3"),
+    # a simile says how, not what: "slow like a turtle", "like you're carrying an egg" (an egg and
+    # glass are read: the gentle release they stand for)
+    (r"(?<!i'd )(?<!would )(?<!i )\b(?:just )?like (?:a|an|you'?re|you are|when|putting|carrying|shooting|holding|the way)\b"
+     r"(?! egg\b)(?!(?: \w+)? glass\b)[^,.;:!?\n]*", ""),
+    (r"\bnever,? ever\b", "never"),
+    (r"\b(?:it|this|that) (?:must|should|may|can) not be the case that\b|\bunder no circumstances(?: should| must| may| can| is| will)?\b",
+     "never"),
+    (r"\bnothing (?:gets|is|should be|may be|will be|can be) (thrown|tossed|flung|lobbed|chucked|hurled)\b", r"never \1"),
+    (r"\bkeep (it|the cube|the block) square\b", r"keep \1 upright"),
+    (r"\b(?:don'?t|do not) not\b", ""),             # "don't not toss it": toss it
+    # "don't put it anywhere but the left half", "leave it nowhere but the front half": only there
+    (r"\b(?:(?:don'?t|do not|never|shouldn'?t|should not|must not|mustn'?t)\s+(?:\w+\s+){0,3}?anywhere|nowhere)\s+"
+     r"(?:on the table\s+)?(?:but|except|other than|apart from|besides|save)\s+(?:on\s+|in\s+)?(?:the\s+)?"
+     r"(left|right|front|back|near|far)(?:[ -]hand)?(?:\s+(?:half|side|part))?(?:\s+of the table)?",
+     r"put it on the \1 half"),
+    (r"\b(?:(?:don'?t|do not|never|shouldn'?t|should not|must not|mustn'?t)\s+(?:\w+\s+){0,3}?anywhere|nowhere)\s+"
+     r"(?:on the table\s+)?(?:but|except|other than|apart from|besides|save)\s+(?:on\s+|in\s+)?(?:the\s+)?"
+     r"(target pad|pad|marked spot|mark|target|spot)\b", r"put it on the \1"),
+    (r"\b(?:don'?t|do not|never) miss (the (?:target pad|pad|marked spot|mark|target|spot))\b(?! by)", r"put it on \1"),
+    (r"\b(?:don'?t|do not|never) skip (?:the )?(lift\w*|carry\w*)", r"\1"),
+    # "further to the right than 0.35 m from the centre line", "further left than 0.3 m"
+    (r"\b(?:further|farther|more) (?:to the )?(left|right) than " + _DIST_NUM +
+     r"(?: (?:from|of) (?:the )?(?:table'?s? )?(?:centre|center|middle|mid)(?:[ -]?line)?)?",
+     r"more than \2 \3 to the \1"),
+    # "keep a dozen centimetres between the arm and the cupboard"
+    (r"\bkeep (?:a |an |at least )?" + _DIST_NUM + r" between (?:[\w&]+ ){1,4}and (the (?:cupboard|cabinet|shelf|closet))",
+     r"stay at least \1 \2 away from \3"),
+    # "clear the jig by at least 12 cm": a lift
+    (r"\bclear (?:the )?(?:\w+ )?by (?:at least |a minimum of )?" + _DIST_NUM, r"lift it at least \1 \2"),
+    # a shop floor's words: "the left station", "the front of the bench", "cycle time 3 s", "the part"
+    (r"\b(?:work ?)?bench\b|\bworktop\b|\bwork surface\b", "table"),
+    (r"\b(left|right|front|back|far|near)(?:[ -]hand)? (?:station|bay|cell|lane|end)\b", r"\1 half"),
+    (r"\bthe (front|back|far|near) of the table\b", r"the \1 half of the table"),
+    (r"\bcycle time\b", "deadline"),
+    (r"\b(the|this|that|each|every|a|my) parts?\b(?! of\b)", r"\1 cube"),
+    (r"^\W*parts?\b(?! of\b)", "the cube"),
+    # "the right half is where it belongs" after a label or a "not ...:" ("Not the left half: the right ...")
+    (r"(?:^|(?<=[.;!?\n]))[^:.;!?\n]*:\s*(the\s+(?:left|right|front|back)\s+(?:half|side))\s+is\s+where\s+(?:it|the cube)\b[^.;!?\n]*",
+     r"put it on \1"),
+    # a comparison with an everyday thing, then the number it stands for: "as high as a coffee mug,
+    # say 10 cm", "no higher than a hand's breadth, call it 9 cm", "a palm's width, 10 cm, from ..."
+    (r"\b(as \w+ as|than|within|about|around|roughly|below|under|above|over|beyond|past|to|of)\s+(?:about\s+|roughly\s+)?"
+     r"(?:a|an|the|your|my)\s+(?!(?:[\w']+\s+){0,5}?(?:half|side|pad|spot|mark\w*|cupboard|table|gripper|cube|block|"
+     r"limit|speed|target|middle|centre|center|be|is|are|was|were)\b)(?:[\w']+\s+){0,5}?[\w']+\s*,\s*"
+     r"(?:say\s+|call it\s+|about\s+|roughly\s+|approx\w*\s+|around\s+|so\s+|i\.?e\.?\s+)?(?=\d)", r"\1 "),
+    (r"(\d\s*(?:mm|cm|m|in|inches|millimet\w*|centimet\w*|met(?:er|re)s?))\s*,\s+(?=(?:from|of|away|off)\b)", r"\1 "),
+    (r"\bas (\w+) as (?:a|an) (?!(?:[\w']+ ){0,3}?(?:half|side|pad|cupboard|table|gripper|cube|block)\b)(?:[\w']+ ){0,3}[\w']+", r"\1"),
+    # British: "mind the cupboard", "steady on with the speed", "a tad slower than usual", "a fair bit"
+    (r"\b(?:do )?mind (?:the )?(cupboard|cabinet|shelf|closet)\b", r"avoid the \1"),
+    (r"\b(?:steady on|easy|go easy|careful|gently) with (?:the )?(?:letting go|release|releasing|drop\w*|landing|setting (?:it )?down)\b",
+     "release it gently"),
+    (r"\b(?:steady on|go easy|easy) (?:with|on) (?:the )?(?:speed|pace)\b", "slowly"),
+    (r"\b(slower|faster|higher|lower|quicker) than (?:usual|normal|before|now|it does|last time)\b", r"\1"),
+    (r"\blift (it|the cube|the block) (?:a fair bit|a good bit|quite a bit|a lot|plenty|well up)\b", r"lift \1 high"),
+    # "keep it within 0.5 m on the right", "nothing past 30 cm left": a side kept out of beyond it
+    (r"\b(?:keep|stay)\w* (?:it |the arm |the gripper |everything )?within " + _DIST_NUM + r" (?:on|to) the (left|right)(?: side)?\b",
+     r"never go more than \1 \2 to the \3"),
+    (r"\bnothing (?:past|beyond|further than|farther than|more than) " + _DIST_NUM + r" (?:to the )?(left|right)\b",
+     r"never go more than \1 \2 to the \3"),
+    (r"\b(?:past|beyond) " + _DIST_NUM + r" (left|right)\b", r"more than \1 \2 to the \3"),
+    # "while you're at it", "there's a good chap", "be a dear", "cheers": politeness
+    (r"\bwhile you'?re at it\b|\bthere'?s a (?:good chap|good lad|good girl|dear|love|star)\b|\bbe a (?:dear|love|star)(?: and)?\b|"
+     r"^\W*(?:cheers|ta|ta very much|thanks|thank you)\W*$", ""),
+    # "last time it knocked the cube over": what happened before, said as the reason for a rule
+    (r"\b(?:last time|the last time|last run|the last run|on the last run|last go|previously|in the last (?:run|video|attempt|try))\b",
+     ""),
+    # "keep it lower than 8 cm as long as you release it slowly": two requests, not a condition
+    (r"\b(?:as long as|so long as|provided that|providing that)\b", ";"),
+    # "on both the left and the right half": two halves, each said
+    (r"\bboth (?:the )?(left|right|front|back)(?: half| side)? and (?:the )?(left|right|front|back) (half|side)s?\b",
+     r"the \1 \3 and on the \2 \3"),
+    # "keep out of the area more than 30 cm to the right", "avoid the zone beyond 0.2 m to the left"
+    (r"\b(?:(?:stay|keep|get)\w* (?:\w+ ){0,2}out of|avoid\w*|(?:stay|keep)\w* clear of|"
+     r"(?:don'?t|do not|never|shall not|must not|should not) (?:enter|go into|cross into))\s+(?:the |any )?"
+     r"(?:area|region|zone|space|part(?: of the table)?|strip)\s+(?:more than|beyond|past|further than|farther than|over)\s+" +
+     _DIST_NUM + r"\s+to the (left|right)(?: side)?",
+     r"never go more than \1 \2 to the \3"),
+    # "stay out of the zone within half a foot of the cupboard"
+    (r"\b(?:(?:stay|keep|get)\w* (?:\w+ ){0,2}out of|avoid\w*|(?:stay|keep)\w* clear of|"
+     r"(?:don'?t|do not|never|shall not|must not|should not) (?:enter|go into))\s+(?:the |any )?"
+     r"(?:area|region|zone|space|bubble|circle)\s+(?:within|inside|closer than|less than|under)\s+" + _DIST_NUM +
+     r"\s+(?:of|from|around|round|about)\s+(the (?:cupboard|cabinet|shelf|closet))",
+     r"staying at least \1 \2 away from \3"),
+    # a spec's keep-out line: "keep_out: right, 0.3 m", "Keep-out: left beyond 0.40 m", "keep out: cupboard 12 cm"
+    (r"\bkeep[ _-]?outs?\s*[:=]\s*(?:the )?(left|right)(?: side| half)?\W*(?:beyond|past|more than|over|at|>)?\s*" + _DIST_NUM,
+     r"never go more than \2 \3 to the \1"),
+    (r"\bkeep[ _-]?outs?\s*[:=]\s*(?:the )?(cupboard|cabinet)\W*(?:radius|within|at|of|r\s*=)?\s*" + _DIST_NUM,
+     r"stay at least \2 \3 away from the \1"),
+    # "the cupboard is off limits"
+    (r"\b(the (?:cupboard|cabinet|shelf|closet|left (?:half|side)|right (?:half|side))) (?:is|are) " + _FORBIDDEN,
+     r"stay out of \1"),
+    # "staying out of a 20 cm keep-out zone around the cupboard", "a 25 cm keep-out radius around the cupboard"
+    (r"\b(?:(?:stay\w*|keep\w*) )?(?:out of |outside |clear of )?(?:a |an |the )?" + _DIST_NUM +
+     r" (?:keep out |exclusion |no go |safety )?(?:zone|radius|area|region|space|margin|buffer|circle|bubble)"
+     r"(?: around| round| about| near| from| of)? (the (?:cupboard|cabinet|shelf|closet|crate|bin))",
+     r"staying at least \1 \2 away from \3"),
+    # "keep a 40 cm buffer between everything and the cupboard"
+    (r"\bkeep (?:a |an )?" + _DIST_NUM + r" (?:buffer|margin|gap|distance|clearance|berth)"
+     r"(?: between (?:\w+ ){1,3}and| from| to)? (the (?:cupboard|cabinet|shelf|closet))",
+     r"keep \1 \2 away from \3"),
+    # "anywhere on the table except the right half": the other half
+    (r"\b(?:anywhere|any ?where|any place)(?: on the table)? (?:except|but|apart from|other than|besides) (?:on |in )?(?:the )?"
+     r"(left|right|front|back)(?: half| side)?\b",
+     lambda m: "on the " + {"left": "right", "right": "left", "front": "back", "back": "front"}[m.group(1).lower()] + " half"),
+    # "I don't mind if it tilts, but I do mind if it goes above 12 cm"
+    (r"\bi (?:do |would )?mind if (it|the cube)\b", r"never let \1"),
+    (r"\bi don'?t mind if\b", "it's fine if"),
+    # "fast or slow, either is fine", "whether it goes fast or slow doesn't matter": any speed
+    (r"\b(?:whether it (?:goes|moves) )?(?:fast or slow|slow or fast|quick or slow|slowly or quickly|quickly or slowly)\b",
+     "any speed"),
+    (r"\bat whatever (height|speed) (?:you|it) (?:likes?|wants?|please)\b", r"any \1 is fine"),
+    # the goal as a state or a place: "its destination is the cupboard", "the cube belongs on the pad",
+    # "success means the cube is on the right half", "the pad is where it must end up"
+    (r"\b(?:(?:its|the cube'?s?|the)\s+)?(?:final\s+)?(?:destination|place|target|goal|resting place|position)\s+is\s+"
+     r"(?:the\s+)?(cupboard|cabinet|cubby|bin|crate)\b", r"put it into the \1"),
+    (r"\b(?:(?:its|the cube'?s?|the)\s+)?(?:final\s+)?(?:destination|place|resting place|position)\s+is\s+", "put it on "),
+    (r"\b(?:success|done|the goal)\s+(?:means|is)(?:\s+that)?\s+the cube\s+(?:is\s+|ends up\s+|rests\s+|sitting\s+|lands\s+)?"
+     r"(on|in|into)\b", r"put the cube \1"),
+    (r"\b(?:it|the cube)\s+belongs\s+(on|in|into)\b", r"put it \1"),
+    (r"^\W*(the\s+(?:cupboard|cabinet|cubby|bin|crate))\s+is\s+where\s+(?:it|the cube)\b.*$", r"put it into \1"),
+    (r"^\W*(the\s+[\w' ]+?)\s+is\s+where\s+(?:it|the cube)\s+(?:must|should|has to|is to|needs to)?\s*"
+     r"(?:be\s+left|be\s+put|be\s+placed|end\s+up|go|goes|belongs?|land|lands|rest|rests)\b.*$", r"put it on \1"),
+    # "at no point should the gripper ...", "at any point"
+    (r"\bat no (?:point|time|stage|moment)(?: should| does| do| will| may| can| is| are)?\b", "never"),
+    (r"\bat any (?:point|time|stage|moment)\b", "ever"),
+    # "nice and slow", "slow and steady": one manner, not two clauses
+    (r"\bnice and (slow\w*|easy|gentl\w*|steady|steadily|careful\w*)", r"\1"),
+    (r"\b(slow\w*) and steady\b", r"\1"),
+))
