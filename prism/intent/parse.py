@@ -308,11 +308,13 @@ _POINTS_BACK_RE = re.compile(r"^\W*(?:(?:but|and|so|actually|ok|okay)\W+)*(?:tha
 _LIST_ITEM_RE = re.compile(r"^\W*(?:the|its|your|that|this)\b")
 # a sentence that changes the goal says so: "actually, toss it in instead", "I meant the right half"
 _GOAL_SWITCH_RE = re.compile(r"\b(?:instead|actually|rather|change of plan|on second thought|scratch that|new plan|let'?s try|"
+                             r"new goal|change the goal|goal change|"
                              r"i meant|i wanted|i asked for|i said|make it)\b")
 _GOAL_VERBS = ("place", "put", "set", "lay", "leave", "move", "get", "take", "bring", "drop", "toss", "throw", "fling",
                "lob", "chuck", "hurl", "pop", "stash", "park", "deliver", "go", "just")
 _STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rather|would like)|'d (?:rather|like))\b|"
-                        r"\blet'?s (?:try|do|go with|go for|have|put|make it)\b")
+                        r"\blet'?s (?:try|do|go with|go for|have|put|make it)\b|"
+                        r"^\W*(?:the cube|it) (?:goes|should go|must go|belongs|should be put|is to go) (?:on|in|into|to|onto)\b")
 
 
 def _threshold_param(h) -> str | None:
@@ -380,6 +382,8 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     removing = False
     said_before: list[str] = []     # the keys of the clause before, for one that takes it back
     for cl in clauses:
+        if re.match(r"^\W*(?:rather than|instead of)\b", cl.norm):
+            continue            # "I'd rather it gets it right than rushes it": what is not wanted names no change
         if L.PAST_DESCRIPTION_RE.match(cl.norm):
             # "it lifted the cube to about 40 cm", "it took 12 seconds": numbers seen, not asked for
             # (a limit said again, "it went above my 10 cm line", is the one it broke)
@@ -453,15 +457,17 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             m.delta.update(h.delta)
             m.mention = m.mention or h.mention
             for k, f in h.scale.items():
-                # "it takes too long, be faster": two clauses that imply one relaxation ask for one
+                # "it takes too long, be faster": two clauses that imply one relaxation ask for one;
+                # a factor said ("like, twice as high") is the change, not one more step
                 implied = not h.mention and not m.mention
-                m.scale[k] = max(m.scale.get(k, 1.0), f, key=lambda x: abs(math.log(x))) if implied \
-                    else m.scale.get(k, 1.0) * f
+                m.scale[k] = f if L.FACTOR_RE.search(cl.norm) and k != "weight" else \
+                    max(m.scale.get(k, 1.0), f, key=lambda x: abs(math.log(x))) if implied else m.scale.get(k, 1.0) * f
             merged[key] = (m, r0 or relax, d0 or remove, mi0 or mild, f"{text}, {cl.text}")
     # "takes forever, finish within 10 seconds": the deadline said is the change asked for, not a
     # faster arm as well
     if merged.get("time") and merged["time"][0].params.get("deadline_s") and "speed_limit" in merged \
-            and not merged["speed_limit"][0].mention and merged["speed_limit"][0].scale.get("max_speed_mps", 1.0) > 1.0:
+            and not merged["speed_limit"][0].mention and merged["speed_limit"][0].scale.get("max_speed_mps", 1.0) > 1.0 \
+            and not merged["speed_limit"][1]:       # ("..., and it can move a bit faster to make that happen": asked too)
         del merged["speed_limit"]
     # "it falls short of the cupboard, throw harder": the speed limit holds the throw back
     if isinstance(new.goal, TossIntoCupboard) and TOSS_HARDER_RE.search(L.normalize(sentence)) \

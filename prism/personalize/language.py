@@ -35,7 +35,8 @@ NAMED_KEEP_OUT_RE = re.compile(r"\b(left|right|cupboard)(?: side| hand| half)? (
                                r"keep ?out|restriction) (?:on|to|at|of|near) the (left|right|cupboard)\b")
 NAMED_HEIGHT_RE = re.compile(r"\b(?:height|lift\w*|carry(?:ing)? height) (?:requirement|limit|rule|constraint|bound|thing|"
                              r"restriction|cap|ceiling|floor|minimum)\b|\b(?:minimum|min) (?:lift|height|carry height)\b")
-MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry height)\b|\blift\w* (?:requirement|minimum|floor)\b")
+MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry height)\b|\blift\w* (?:requirement|minimum|floor)\b|"
+                         r"\bthe lift\b")
 # a clause that gives a reason or an aside ("which is all the time we have", "that's where the
 # operator stands", "since the shelves are fragile")
 # where the arm or the cube went: "right off the left edge", "out over the right side"
@@ -127,7 +128,10 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     gripper_ctx = bool(RX["gripper"].search(n) and RX["down_dir"].search(n)) or bool(RX["top_grasp"].search(n)) \
         or bool(RX["gripper_tilt"].search(n)) \
         or ("gripper_down" in prev_prims and bool(re.search(r"\b(?:off|from|of) (?:the )?vertical\b", n))
-            and not re.search(r"\b(?:cube|block|tilt\w*)\b", n))    # "..., no more than 25 degrees off vertical"
+            and not re.search(r"\b(?:cube|block|tilt\w*)\b", n)) \
+        or ("gripper_down" in prev_prims and bool(re.match(r"^\W*(?:but )?(?:not|no|never)?\s*(?:more than|over|above|beyond|"
+                                                           r"within|at most|up to)\s+\d", n))
+            and not re.search(r"\b(?:cube|block)\b", n))      # "keep the gripper down, not more than 15 degrees tilted"
     # a complaint that it still happens ("it tilts too much", "the hand still tilts a bit") asks
     # for a stricter limit on a constraint the intent has
     complaint = bool(COMPLAINT_RE.search(n))
@@ -190,6 +194,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         hit("gripper_down")                     # "it came at the cube from the side": not pointing down
     m_cup = RX["cupboard"].search(n)
     if m_cup and not RX["avoid"].search(n) and negated_before(n, m_cup.start()) \
+            and not re.match(r"\s*(?:area|zone|region|space|vicinity|surroundings)\b", n[m_cup.end():]) \
             and re.search(r"\b(?:in|into|inside)\b", n) \
             and not re.search(r"\b(?:its|the|their) way (?:in)?to (?:the )?$", n[:m_cup.start()]):
         hit("no_toss")                          # "not into the cupboard"

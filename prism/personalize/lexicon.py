@@ -49,7 +49,8 @@ SIDE_APPROACH_RE = re.compile(r"\b(?:gripper|hand|claw|it|arm)\b(?: \w+){0,5} fr
 QUESTION_RE = re.compile(r"^\W*(?:(?:so|and|but|maybe|perhaps|also|please|hmm|ok|okay|then)\W+)*"
                          r"(?:could|can|would|will|might)\s+(?:it|you|the (?:robot|arm|gripper))\b(?:\s+(?:maybe|please|just))?")
 # "there's no hurry", "take more time": the deadline may be longer
-NO_HURRY_RE = re.compile(r"\b(?:no hurry|no rush|not in a hurry|take (?:more|your) time|more time|take as long as)\b")
+NO_HURRY_RE = re.compile(r"\b(?:no hurry|no rush|not in a hurry|take (?:more|your) time|more time|take as long as|"
+                         r"(?:don'?t|do not|not|never) (?:want (?:it|you) )?(?:to )?(?:be )?rush\w*|without rushing)\b")
 # what went wrong, said: "the cube ended up tilted", "it brushed the cupboard", "it let the cube fall"
 VIOLATION_SAID_RE = re.compile(r"\b(?:ended up|ends up|end up|came out|tilted|tipped|leaning|leaned|wobbl\w*|crooked|"
                                r"(?:much |way |far |well )?(?:faster|quicker|higher) than|(?:way|well|went|goes|going) (?:past|over)|"
@@ -282,7 +283,7 @@ RX = {
     "less_precise": re.compile(r"\b(?:less precise(?:ly)?|looser|loosely|roughly|approximately|"
                                r"more tolerance|less strict)\b"),
     # orientation
-    "upright": re.compile(r"\b(?:upright|uprightness|vertical\w*(?! axis)|level|straight up|flat|tilt\w*|lean\w*|"
+    "upright": re.compile(r"\b(?:upright|uprightness|vertical\w*(?! axis)|level|straight up|flat(?! faces?\b| side\b| sides\b)|tilt\w*|lean\w*|"
                           r"wobbl\w*|orientation|tip\w*|toppl\w*|tumbl\w*|fall\w* over|fell over|falls? on its side|"
                           r"on its side|knock\w* " + ANY + r"over|roll\w* " + ANY + r"over)\b"),
     "rotate": re.compile(r"\b(?:rotat\w*|spin\w*|turn\w*|yaw\w*|heading)\b"),
@@ -367,7 +368,9 @@ RX = {
     "left": re.compile(r"\bleft\b(?! (?:of the|alone))"),
     # ("brushed right past the cupboard": an intensifier)
     "right": re.compile(r"\bright\b(?! (?:on|away|there|now|above|next|past|by|into|through|up|behind|below|under|over|"
-                        r"onto|across|along|beside|against|in front))"),
+                        r"onto|across|along|beside|against|in front|at the|at that|at this|at first|at once|at last|"
+                        r"before|after|off|then|here|when|as|to the end|"
+                        r"the first time|again|first|down|in the middle))"),
     "stay_side": re.compile(r"\bstay (?:on|to|at) the (left|right)\b"),
     # gripper
     "gripper": re.compile(r"\b(?:gripper|(?<!left )(?<!right )hand|fingers|fingertips|end effector|eef|wrist|claw|"

@@ -89,7 +89,7 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
      r"five|six|seven|eight|nine|ten|twelve|fifteen|twenty|thirty)(?:\s*[a-z/°]+)?(?=\s*(?:,|;|\.|$| but| and))",
      ""),
     (r"\bnothing (faster|quicker|higher|more|longer|further|farther) than\b", r"no \1 than"),
-    (r"^\W*(?:goal|target|task|todo|ticket|note|nb|fyi|spec|req(?:uirement)?s?|destination|done means|success means|"
+    (r"^\W*(?:goal|new goal|change (?:of|the) goal|goal change|target|task|todo|ticket|note|nb|fyi|spec|req(?:uirement)?s?|destination|done means|success means|"
      r"constraints?|(?:final|end) (?:picture|result|scene)|the end result|"
      r"(?:final|end|target|goal) (?:position|location|state|spot|place))\s*[:=\]]\s*", ""),   # a label
     (r"^\W*\[\w+\]\s*", ""),
@@ -132,6 +132,16 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"(?:the )?(?:letting go|release|releasing|the drop|dropping|landing|setting it down)\b", "it can release it less gently"),
     (r"\b(?:it )?(?:needn'?t|doesn'?t need to|does not need to|don'?t need to|no need to) be (?:quite |so |that |as |too )*"
      r"(?:precious|fussy|careful|strict|particular|picky|cautious|obsessive|nervous) (?:about|with|over|when)\b", "it can be less strict about"),
+    # "nothing should go more than 30 cm to the left": never
+    (r"\bnothing (?:should|may|must|can|shall|is allowed to|is to|will|ever) ", "never "),
+    # "raise the height cap to 250 mm", "lower the speed limit to 0.2 m/s": the bound set there
+    (r"\b(?:raise|increase|lift|bump up|loosen|relax) (?:the )?(?:height |max(?:imum)? height )(?:cap|limit|ceiling|maximum)\b(?: to)?",
+     "it may go higher, at most"),
+    (r"\b(?:lower|decrease|reduce|tighten) (?:the )?(?:height |max(?:imum)? height )(?:cap|limit|ceiling|maximum)\b(?: to)?",
+     "keep it lower, at most"),
+    # "the right side is free now": its keep-out goes
+    (r"\bthe (left|right)(?: side| half)? is (?:free|clear|open|available|no longer (?:blocked|off limits))(?: now)?\b",
+     r"the \1 side doesn't matter anymore"),
     # "let's try the left half instead": a destination proposed
     (r"\b(let'?s (?:try|go with|go for|do|have)) (the (?:left|right|front|back|far|near)(?:[ -]hand)? (?:half|side)|"
      r"the (?:pad|marked spot|mark|target|spot))\b", r"\1 putting it on \2"),
