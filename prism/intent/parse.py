@@ -37,10 +37,10 @@ GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked sp
               "place it on a half of the table (e.g. 'put the cube down on the left half of the table')")
 
 # "on the left half", "to the table's back side", "into the left-hand part", "to the back of the table"
-_REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by|along|meant)\s+(?:the\s+)?"
+_REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by|along|meant)\s+(?:the\s+|its\s+|their\s+)?"
                         r"(?:(?:robot|table)(?:'?s)?\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?"
-                        r"(?:\s*(?:half|side|part|end|portion|area|edge|region|zone|section)\b|\s+of\s+the\s+table\b)"
+                        r"(?:\s*(?:half|side|part|end|portion|area|edge|region|zone|section|bit)\b|\s+of\s+the\s+table\b)"
                         r"(?!\s+of\s+the\s+(?:pad|target|mark\w*|spot|goal|circle|cross|dot)\b)"   # "the left edge of the pad"
                         # "place it on the left", "... on the right without tipping it": left / right
                         # alone, not the side of something ("on the left of the pad", "left corner")
@@ -59,7 +59,7 @@ _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by
 
 _REGION_ALIASES = {"far": "back", "rear": "back", "near": "front"}
 # ("cube to cupboard", "cupboard please": a short instruction's destination)
-_CUPBOARD_GOAL_RE = re.compile(r"\b(?:in|into|inside|to)\s+(?:the\s+)?(?:cupboard|cabinet|shelf|closet|cubby|bin|crate|open box)\b|"
+_CUPBOARD_GOAL_RE = re.compile(r"\b(?:in|into|inside|to)\s+(?:the\s+|that\s+|this\s+)?(?:cupboard|cabinet|shelf|closet|cubby|bin|crate|open box)\b|"
                                r"^\W*(?:the\s+)?(?:cube\s+)?(?:cupboard|cabinet|cubby|bin|crate)(?:\s+please)?\W*$")
 _RELAX_RE = re.compile(r"\b(?:may|can|could|allowed to|(?:it'?s|is) (?:ok|okay|fine)|allow\w*|relax\w*|"
                        r"loosen\w*|looser|less strict|not so strict|more tolerance|tolerate\w*|"
@@ -103,6 +103,12 @@ def _is_contrast(phrase: str) -> bool:
     return p.startswith(("instead of", "rather than")) or bool(_NOT_THE_RE.match(p))
 
 
+# a clause about something other than the cube, stated as a fact: its regions say where that is
+_OTHER_SUBJECT_RE = re.compile(r"^\W*(?:the |our |my |your |a |an |some )?(?!cube\b|block\b|it\b|object\b|part\b)[a-z]+(?: [a-z]+)? "
+                               r"(?:is|are|sits?|stands?|works?|working|lives?|will be|stays?|is standing|are standing|"
+                               r"are working|is working|are sitting|is sitting|are placed|is placed|are mounted|is mounted)\b")
+
+
 def _goal_region(norm: str):
     """The first region mention that is a destination: not the object of an avoid word just before
     it (*"avoid the left half"*, *"stay away from the left side"*), wherever else the clause avoids
@@ -112,6 +118,8 @@ def _goal_region(norm: str):
             continue            # a bare "on the left" next to the pad says where the pad is
         if re.search(r"\b(?:stay\w*|remain\w*|keep\w* (?:\w+ )?)\s*$", norm[:m.start()]):
             continue            # "stay on the left side": where the arm keeps to, a keep-out
+        if _OTHER_SUBJECT_RE.match(norm[:m.start()]):
+            continue            # "personnel are working on the left-hand side", "our cameras are on the right"
         if re.search(r"\b(?:swung|swing\w*|strayed|stray\w*|wander\w*|shot|drift\w*|reach\w*|veer\w*)(?: off| out| around)?\s+\S+\s*$",
                      norm[:m.end() - len(m.group(0)) + len(m.group(0).split()[0])] + " ") \
                 or re.search(r"\b(?:swung|strayed|wandered|shot|drifted|reached|veered|went)\b", norm[:m.start()]):
@@ -199,9 +207,9 @@ def _only_lets_go(norm: str) -> bool:
 
 def _forbids_tossing(phrase: str) -> bool:
     """A phrase that forbids the toss itself: a toss word negated ("don't throw it", "tossing is
-    prohibited", "no tossing")."""
+    prohibited", "no tossing", "never in free flight")."""
     n = L.normalize(phrase)
-    m = L.RX["toss"].search(n)
+    m = L.RX["toss"].search(n) or re.search(r"\b(?:free flight|ballistic|flight phase|in flight)\b", n)
     return bool(m) and (L.negated_before(n, m.start()) or bool(
         re.search(r"\b(?:prohibited|forbidden|not allowed|not permitted|banned|off the table)\b", n[m.end():])))
 

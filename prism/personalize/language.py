@@ -15,7 +15,7 @@ import re
 from prism.errors import InstructionError
 from prism.personalize.clauses import (Clause, Hit, clause_texts, content_words, negated_before, negated_within,
                                        normalize as _normalize)
-from prism.personalize.lexicon import (factor_of, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
+from prism.personalize.lexicon import (factor_of, QUESTION_RE, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FACTOR_RE, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
                                        HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEUTRAL_RE,
                                        NOT_LIFTED_M, NOT_LIFT_RE, NOT_TOO_RE, PASSIVE_PERMIT_RE, PRAISE_BEFORE_RE, RX,
@@ -169,6 +169,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         if negated_before(n, m_toss.start()):
             hit("no_toss")
         elif _is_imperative(n, TOSS_VERBS) or re.search(r"\bby (?:a |an |means of (?:a )?)?" + re.escape(m_toss.group(0)) + r"\b", n) or \
+                not feedback and _is_imperative(QUESTION_RE.sub("", n).strip(), TOSS_VERBS) or \
                 re.search(r"\byou (?:should |must |can |could |will )?" + re.escape(m_toss.group(0)) + r"\b", n) or \
                 re.search(r"\b(?:be|is|are|being|been|gets?) (?:thrown|tossed|flung|lobbed|chucked|hurled)\b", n) or \
                 not feedback and re.search(r"\bthe (?:toss|throw)\b", n):
@@ -353,7 +354,9 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     if RX["more_precise"].search(n) and not tighter_tilt:
         hit("place", scale={"tolerance_m": _factor(0.67, n), "weight": _factor(1.25, n)})
     m_loose = RX["less_precise"].search(n)
-    if m_loose and not negated_within(n, m_loose.start(), 2):      # "not just roughly on it" asks for precision
+    # ("not just roughly on it" asks for precision; "the gripper roughly facing down" is no placement)
+    if m_loose and not negated_within(n, m_loose.start(), 2) and (
+            RX["target"].search(n) or RX["place_verb"].search(n) or re.search(r"\b(?:placement|precision|accura\w*)\b", n)):
         hit("place", scale={"tolerance_m": _factor(1.5, n)})
     if RX["grasp"].search(n) and not gripper_ctx:
         hit("grasp")

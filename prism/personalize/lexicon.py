@@ -148,7 +148,7 @@ UNSUPPORTED_RE = {
     "gripper_other": re.compile(r"\bpoint\w* (?:straight )?(?:up|upward\w*|sideways|horizontal\w*|outward\w*|to the side)\b|"
                                 r"\b(?:grasp\w*|grab\w*|pick\w*|approach\w*)\b(?: \w+){0,3} from the side\b|"
                                 r"\b(?:gripper|hand)\b(?: \w+){0,2} (?:horizontal\w*|sideways|upside down)\b"),
-    "tilt": re.compile(r"^(?:tilt|lean|incline|tip)\b(?!.*\b(?:at most|no more than|not more than|within|up to|"
+    "tilt": re.compile(r"^(?:tilt|lean|incline|tip)\b(?!.*\b(?:at most|no more than|not more than|within|up to|exceed\w*|over|above|"
                        r"less than|under|below|max\w*|limit\w*|never)\b)"),
     # "if you drop it, pick it up again", "either below 10 cm or slower than 0.1 m/s": conditions and
     # choices, which an intent cannot hold
@@ -210,6 +210,7 @@ lies lying sits sitting actually constraint axis use closest held given accept b
 acceptable further farther later sweetie honey buddy little fixture jig cycle bench workbench worktop
 seat load walk line snag clear clearance circumstances case anything things today tonight behind parts operator
 you're we're they're it'll took bit say call usual normal
+hard ooh wow cool
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
@@ -283,7 +284,7 @@ RX = {
     "less_precise": re.compile(r"\b(?:less precise(?:ly)?|looser|loosely|roughly|approximately|"
                                r"more tolerance|less strict)\b"),
     # orientation
-    "upright": re.compile(r"\b(?:upright|uprightness|vertical\w*(?! axis)|level|straight up|flat(?! faces?\b| side\b| sides\b)|tilt\w*|lean\w*|"
+    "upright": re.compile(r"\b(?:upright|uprightness|vertical\w*(?! axis)|level|straight up|up straight|flat(?! faces?\b| side\b| sides\b)|tilt\w*|lean\w*|"
                           r"wobbl\w*|orientation|tip\w*|toppl\w*|tumbl\w*|fall\w* over|fell over|falls? on its side|"
                           r"on its side|knock\w* " + ANY + r"over|roll\w* " + ANY + r"over)\b"),
     "rotate": re.compile(r"\b(?:rotat\w*|spin\w*|turn\w*|yaw\w*|heading)\b"),
@@ -308,7 +309,8 @@ RX = {
     "slow": re.compile(r"\b(?:slow|slowly|slower|slowed|take (?:your|its|their) time|no rush|gradual\w*|"
                        r"leisurely|calm\w*|crawl\w*|snail'?s pace|limit (?:the |its |your )?speed|speed limit|max(?:imum)? speed|"
                        r"reduce (?:the |its |your )?speed|lower (?:the |its |your )?speed|"
-                       r"keep (?:the |its |your )?(?:speed|pace)s? (?:down|low)|(?:at )?(?:a )?low speed)\b"),
+                       r"keep (?:the |its |your )?(?:speed|pace)s? (?:down|low)|(?:at )?(?:a )?low speed|"
+                       r"(?:speed|pace)s? (?:are |is )?(?:to be |should be |must be )?(?:kept )?(?:low|down))\b"),
     "slower": re.compile(r"\b(?:slower|more slowly|slow down|less fast|reduce (?:the |its |your )?speed|"
                          r"lower (?:the |its |your )?speed|too fast|too quick\w*|so fast)\b"),
     "fast": re.compile(r"\b(?:fast|faster|quick|quickly|quicker|rapid|rapidly|swift\w*|hurry|speed up|"
@@ -357,7 +359,7 @@ RX = {
                          r"(?:it'?s|that'?s|it is|that is) (?:ok|okay|fine|alright|acceptable|allowed)|" +
                          PASSIVE_PERMIT + "|" + REMOVE_WORDS + r"|don'?t (?:need|have) to|not (?:necessary|needed))\b"),
     # keep-out
-    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|further from|farther from|(?:too|so) close to|brush\w*|graz\w*|"
+    "avoid": re.compile(r"\b(?:avoid\w*|away from|clear of|further from|farther from|far from|(?:too|so) close to|brush\w*|graz\w*|"
                         r"clip\w*|"
                         r"(?:stay\w*|keep\w*|get\w*) (?:(?:\w+|&) ){0,6}?out of|"
                         r"(?:stay\w*|keep\w*) (?:it |the (?:cube|block|gripper|arm|hand) |them )?off|"

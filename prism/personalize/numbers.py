@@ -254,8 +254,10 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
             re.search(r"\bwithin\W*$", before) or re.match(r"\W*(?:from|of|off) (?:the )?(?:cent|middle|pad|mark|spot|target)", after))
         # "a 5 cm tolerance", "within 4 cm of the centre"
         said_tolerance = re.match(r"\W*(?:tolerance|accuracy|precision)\b", after) or \
+            re.search(r"\b(?:tolerance|accuracy|precision|error) of\W*$", before) or \
             re.search(r"\bwithin\W*$", before) and re.match(r"\W*(?:of|from) (?:the )?(?:cent(?:er|re)|middle)\b", after) or \
-            (re.search(r"\b(?:inside|within|close|circle|at most|no more than|less than)\b", n) or not before.strip()) and \
+            (re.search(r"\b(?:inside|within|close|circle|at most|no more than|less than|further than|farther than)\b", n)
+             or not before.strip()) and \
             re.match(r"\W*(?:of|from) (?:the )?(?:cent(?:er|re)|middle)\b", after) and "keep_out" not in prims
         if close_enough or said_tolerance:      # "3 cm from the centre is accurate enough": the tolerance itself
             get("place").params["tolerance_m"] = v

@@ -15,7 +15,7 @@ import re
 from prism.personalize.lexicon import DIST_UNITS, NUM
 
 _DIST_NUM = NUM + r"\s*(" + DIST_UNITS + ")"
-_FORBIDDEN = r"(?:a )?(?:no[ -]go|no[ -]no|off limits|out of bounds|forbidden|not allowed)(?: zone| area| region| place)?"
+_FORBIDDEN = r"(?:a )?(?:no[ -]go|no[ -]no|off limits|out of bounds|forbidden|not allowed|restricted)(?: zone| area| region| place)?"
 
 
 def _percent(m: re.Match) -> str:
@@ -132,8 +132,19 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"(?:the )?(?:letting go|release|releasing|the drop|dropping|landing|setting it down)\b", "it can release it less gently"),
     (r"\b(?:it )?(?:needn'?t|doesn'?t need to|does not need to|don'?t need to|no need to) be (?:quite |so |that |as |too )*"
      r"(?:precious|fussy|careful|strict|particular|picky|cautious|obsessive|nervous) (?:about|with|over|when)\b", "it can be less strict about"),
+    # a non-native comparative: "more high than 40 cm", "not more far than 2 cm"
+    (r"\bmore (high|low|fast|slow|quick|close)\b", lambda m: {"high": "higher", "low": "lower", "fast": "faster",
+                                                              "slow": "slower", "quick": "quicker", "close": "closer"}[m.group(1).lower()]),
+    (r"\bmore far\b", "further"),
+    (r"\bit is (?:forbidden|prohibited|not allowed|not permitted) (?:that|for) ", "never "),
+    (r"^\W*(?:cupboard|cabinet) toss\b", "toss it into the cupboard"),
+    # "past y = +0.35 on the left", "never go over y 0.3 on the left side": a side's keep-out
+    (r"\b(?:over|past|beyond|cross(?:es|ing)?)\s+y\s*=?\s*([+-]?)\s*(\d+(?:\.\d+)?|\.\d+)\s*(mm|cm|m)?(?:\s+on the (left|right)(?: side)?)?",
+     lambda m: f"go more than {m.group(2)} {m.group(3) or 'm'} to the {m.group(4) or ('right' if m.group(1) == '-' else 'left')}"),
+    (r"\bkeep[ -]?out (?:zone |region |area )?(?:on|to) the (left|right)(?: side)?,? (?:starting|beginning|from)(?: at)? (?:y\s*=?\s*)?[+-]?"
+     r"(\d+(?:\.\d+)?|\.\d+)\s*(mm|cm|m)?", lambda m: f"never go more than {m.group(2)} {m.group(3) or 'm'} to the {m.group(1)}"),
     # "nothing should go more than 30 cm to the left": never
-    (r"\bnothing (?:should|may|must|can|shall|is allowed to|is to|will|ever) ", "never "),
+    (r"\bnothing (?:should|may|must|can|shall|is allowed to|is to|will|ever|goes|gets|moves) ", "never "),
     # "raise the height cap to 250 mm", "lower the speed limit to 0.2 m/s": the bound set there
     (r"\b(?:raise|increase|lift|bump up|loosen|relax) (?:the )?(?:height |max(?:imum)? height )(?:cap|limit|ceiling|maximum)\b(?: to)?",
      "it may go higher, at most"),
@@ -154,11 +165,11 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"never go more than \1 \2 to the \3"),
     # the table's centre line is y = 0: "never go right of the middle line" (not at all), "8 in to the
     # left of the centreline", "inside 9 in of the centreline on the right side"
-    (r"\b(go|move|cross|pass|reach|swing|wander|stray)(\w*) (?:to the |over to the )?(left|right) of (?:the )?"
-     r"(?:centre|center|middle|mid)[ -]?line\b", r"\1\2 more than 0 cm to the \3"),
+    (r"\b(go|move|cross|pass|reach|swing|wander|stray)(\w*) (?:to the |over to the )?(left|right) of (?:the )?(?:table'?s? )?"
+     r"(?:centre|center|middle|mid)(?:[ -]?line)?\b", r"\1\2 more than 0 cm to the \3"),
     (r"\b(?:inside|within) " + _DIST_NUM + r" of (?:the )?(?:centre|center|middle|mid)[ -]?line on the (left|right)(?: side| half)?",
      r"no more than \1 \2 to the \3"),
-    (r"\b(?:to the )?(left|right) of (?:the )?(?:centre|center|middle|mid)[ -]?line\b", r"to the \1"),
+    (r"\b(?:to the )?(left|right) of (?:the )?(?:table'?s? )?(?:centre|center|middle|mid)(?:[ -]?line)?\b", r"to the \1"),
     # "when it lets go, the cube should be moving slower than 5 cm/s": the speed at the release
     (r"\b(?:when|as|once|at the moment|the moment) (?:it|you|the robot|the gripper) (?:lets? go(?: of (?:it|the cube|the block))?|"
      r"releases?(?: it| the cube| the block)?|drops?(?: it| the cube| the block)?|opens? (?:the gripper|its fingers))\s*,\s*",
