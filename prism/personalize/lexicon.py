@@ -188,7 +188,7 @@ FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|act
                        r"i want you to|i'd like you to|i need you to|you should|could you|can you|would you mind|"
                        r"would you|will you|is it possible to|kindly|always|instead|"
                        r"first|finally|next)\s+)*")
-NEG_RE = re.compile(r"\b(?:don'?t|do not|does not|doesn'?t|didn'?t|did not|never|no|not|without|avoid\w*|stop\w*|"
+NEG_RE = re.compile(r"\b(?:don'?t|do not|does not|doesn'?t|didn'?t|did not|never|no|not|neither|without|avoid\w*|stop\w*|"
                     r"instead of|rather than|nor|shouldn'?t|mustn'?t|can'?t|cannot|won'?t|isn'?t|"
                     r"prevent\w*|refrain\w*|less)\b")
 
@@ -210,7 +210,8 @@ lies lying sits sitting actually constraint axis use closest held given accept b
 acceptable further farther later sweetie honey buddy little fixture jig cycle bench workbench worktop
 seat load walk line snag clear clearance circumstances case anything things today tonight behind parts operator
 you're we're they're it'll took bit say call usual normal
-hard ooh wow cool
+hard ooh wow cool camera cameras trial trials see demo session run rollout render frame
+investor investors deck personnel our standard proper
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
@@ -295,7 +296,7 @@ RX = {
     # tossing / dropping
     "toss": re.compile(r"\b(?:toss\w*|throw\w*|threw|fling\w*|flung|hurl\w*|lob|lobs|lobbing|lobbed|"
                        r"chuck\w*|launch\w*|yeet\w*|flick\w*|pitch(?:es|ed|ing)?(?= (?:it|the|this|that)\b))\b"),
-    "airborne": re.compile(r"\b(?:fly|flies|flying|flew|airborne|in the air|mid air|midair)\b"),
+    "airborne": re.compile(r"\b(?:fly|flies|flying|flew|airborne|in the air|mid air|midair|free flight|in flight|ballistic|flight phase)\b"),
     "cupboard": re.compile(r"\b(?:cupboard|cabinet|shelf(?: unit)?|shelves|closet|cubby|bin|crate|open box)\b"),
     "drop": re.compile(r"\bdrop(?:s|ped|ping)?\b(?! (?:it|the (?:cube|block)|them) off| off)"),
     "gentle": re.compile(r"\b(?:gentle|gently|softly|soft|careful|carefully|delicate\w*|cautious\w*|slam\w*|"

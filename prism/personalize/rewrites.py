@@ -143,6 +143,7 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      lambda m: f"go more than {m.group(2)} {m.group(3) or 'm'} to the {m.group(4) or ('right' if m.group(1) == '-' else 'left')}"),
     (r"\bkeep[ -]?out (?:zone |region |area )?(?:on|to) the (left|right)(?: side)?,? (?:starting|beginning|from)(?: at)? (?:y\s*=?\s*)?[+-]?"
      r"(\d+(?:\.\d+)?|\.\d+)\s*(mm|cm|m)?", lambda m: f"never go more than {m.group(2)} {m.group(3) or 'm'} to the {m.group(1)}"),
+    (r"\bhard (constraints?|limits?|rules?|requirements?)\b", r"\1"),
     # "nothing should go more than 30 cm to the left": never
     (r"\bnothing (?:should|may|must|can|shall|is allowed to|is to|will|ever|goes|gets|moves) ", "never "),
     # "raise the height cap to 250 mm", "lower the speed limit to 0.2 m/s": the bound set there
