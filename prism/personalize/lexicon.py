@@ -45,6 +45,32 @@ SATISFIED_RE = re.compile(r"^\W*(?:the |its |your )?(?:speed|pace|height|tilt|an
                           r"(?:fine|ok|okay|good|great|perfect|right|spot on|about right|alright)(?: now| as it is| already)?\W*$")
 # the gripper coming at the cube from the side, seen: not pointing down
 SIDE_APPROACH_RE = re.compile(r"\b(?:gripper|hand|claw|it|arm)\b(?: \w+){0,5} from the side\b|\bside(?:ways)? (?:grasp|grip|approach)\b")
+# a bound named by its noun: "the left boundary", "the keep-out on the right", "the cupboard clearance"
+NAMED_KEEP_OUT_RE = re.compile(r"\b(left|right|cupboard)(?: side| hand| half)? (?:boundary|limit|bound|border|fence|keep ?out|"
+                               r"zone|rule|margin|clearance|buffer|restriction|line)\b|\b(?:boundary|limit|bound|border|fence|"
+                               r"keep ?out|restriction) (?:on|to|at|of|near) the (left|right|cupboard)\b")
+NAMED_HEIGHT_RE = re.compile(r"\b(?:height|lift\w*|carry(?:ing)? height) (?:requirement|limit|rule|constraint|bound|thing|"
+                             r"restriction|cap|ceiling|floor|minimum)\b|\b(?:minimum|min) (?:lift|height|carry height)\b")
+MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry height)\b|\blift\w* (?:requirement|minimum|floor)\b|"
+                         r"\bthe lift\b")
+# where the arm or the cube went: "right off the left edge", "out over the right side"
+OFF_SIDE_RE = re.compile(r"\b(?:off|over|past|beyond|across|out over|out to|out past|out across) (?:to )?the (?:far )?(left|right)"
+                         r"(?:[ -]hand)? (?:edge|side|half|end)\b")
+# what happened, said in passing: "the arm swung out over the right edge", "it took forever"
+PAST_DESCRIPTION_RE = re.compile(r"^\W*(?:and |but |so )?(?:it|the (?:arm|gripper|robot|hand|cube|block))\s+(?:\w+ )?"
+                                 r"(?:\w+ed|went|shot|came|took|got|was|were|swung|threw|flung|hit|ran|spun|flew|fell|"
+                                 r"crept|slid|bent|stuck|dealt|struck)\b")
+# a clause that gives a reason or an aside ("which is all the time we have", "that's where the
+# operator stands", "since the shelves are fragile")
+REASON_RE = re.compile(r"^\W*(?:which|so that|so it|that'?s (?:where|why|because|what|how|your|my|our)|because|since|"
+                       r"as that|who|for the sake of|otherwise|or else|we'?re|i'?m|it'?s for|this is for)\b")
+# a clause that only says the one before again: "Never ever!", "no more", "don't"
+EMPHASIS_ONLY_RE = re.compile(r"^\W*(?:(?:never|ever|at all|no more|no less|not at all|okay|ok|please|got it|understood|"
+                              r"max|tops|at most|at the most|or less|don'?t|do not|not again|never again|don'?t do that)\W*)+$")
+# a clause that only takes back the one before: "no", "no wait", "sorry", "I mean"
+SELF_CORRECTION_RE = re.compile(r"^\W*(?:(?:no|nope|sorry|wait|oops|i mean|correction|scratch that|or rather|erm|um|uh)\W*)+$")
+# "no rush", "there's no hurry": no time pressure, which asks for no slower arm
+NO_RUSH_RE = re.compile(r"\b(?:there'?s |there is )?(?:no (?:hurry|rush)|not in a hurry|no need to (?:rush|hurry))\b")
 # a question is a request: "could it keep the cube upright too?", not a permission
 QUESTION_RE = re.compile(r"^\W*(?:(?:so|and|but|maybe|perhaps|also|please|hmm|ok|okay|then)\W+)*"
                          r"(?:could|can|would|will|might)\s+(?:it|you|the (?:robot|arm|gripper))\b(?:\s+(?:maybe|please|just))?")
