@@ -109,6 +109,11 @@ _OTHER_SUBJECT_RE = re.compile(r"^\W*(?:the |our |my |your |a |an |some )?(?!cub
                                r"are working|is working|are sitting|is sitting|are placed|is placed|are mounted|is mounted)\b")
 
 
+# the arm's motion just before a region ("swung out over", "strayed over to", "went way past")
+_WENT_BEFORE_RE = re.compile(r"\b(?:swung|swing\w*|strayed|stray\w*|wander\w*|shot|drift\w*|reach\w*|veer\w*|went)\b"
+                             r"(?:\s+\S+){0,3}\s*$")
+
+
 def _goal_region(norm: str):
     """The first region mention that is a destination: not the object of an avoid word just before
     it (*"avoid the left half"*, *"stay away from the left side"*), wherever else the clause avoids
@@ -120,9 +125,7 @@ def _goal_region(norm: str):
             continue            # "stay on the left side": where the arm keeps to, a keep-out
         if _OTHER_SUBJECT_RE.match(norm[:m.start()]):
             continue            # "personnel are working on the left-hand side", "our cameras are on the right"
-        if re.search(r"\b(?:swung|swing\w*|strayed|stray\w*|wander\w*|shot|drift\w*|reach\w*|veer\w*)(?: off| out| around)?\s+\S+\s*$",
-                     norm[:m.end() - len(m.group(0)) + len(m.group(0).split()[0])] + " ") \
-                or re.search(r"\b(?:swung|strayed|wandered|shot|drifted|reached|veered|went)\b", norm[:m.start()]):
+        if _WENT_BEFORE_RE.search(norm[:m.start()]):
             continue            # "the arm swung out over the right edge": where it went, not where the cube goes
         return m
     return None
