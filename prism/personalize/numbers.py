@@ -223,9 +223,9 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
             continue
         # ("keep out of the right lane beyond 0.4 m, and keep the cube below 20 cm": a clause of its
         # own with a vertical bound is a height, not the keep-out before it)
-        inherits = not own_keep_out and (re.search(r"\b(?:below|under|beneath|above|high\w*|low\w*|height|tall)\W*$", before)
-                                         or re.search(r"\b(?:height|high\w*|tall|lift\w*|rais\w*)\b", n))
-        if any(p == "keep_out" for p in prims) and not inherits:
+        vertical_bound = not own_keep_out and (re.search(r"\b(?:below|under|beneath|above|high\w*|low\w*|height|tall)\W*$", before)
+                                               or re.search(r"\b(?:height|high\w*|tall|lift\w*|rais\w*)\b", n))
+        if any(p == "keep_out" for p in prims) and not vertical_bound:
             side = re.search(r"\bto the (left|right)\b", n)       # "past 40 cm from the middle, to the right"
             for h in own_keep_out or [get("keep_out", side.group(1) if side else "cupboard")]:
                 if h.params.get("region", "cupboard") == "cupboard":
