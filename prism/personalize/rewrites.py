@@ -78,9 +78,8 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     (r"\b2 (?=(?:high|low|fast|slow|much|close|far|quick|hard|rough|long|tight|strict|many|often|near)\b)", "too "),
     (r"(?<=too close )2 |(?<=too near )2 ", "to "),
     (r"\b(?:cupbd|cpbd|cupbrd|cbd)\b", "cupboard"), (r"\bfrm\b", "from"),
-    # a chat's abbreviations: "atleast 5cm", "w/in 8 secs", "w/o tossing", "pls"
-    (r"\batleast\b", "at least"), (r"\batmost\b", "at most"), (r"\bw/in\b", "within"), (r"\bw/o\b", "without"),
-    (r"\bw/(?=\s|\w)", "with "), (r"\b(?:pls|plz|pl0x)\b", "please"), (r"\bb4\b", "before"), (r"\bthx\b", "thanks"),
+    # a chat's run-together words: "atleast 5cm", "w/in 8 secs"
+    (r"\batleast\b", "at least"), (r"\batmost\b", "at most"), (r"\bw/in\b", "within"), (r"\b(?:plz|thx)\b", ""),
     # "5 seconds or 7 at the outside": the outer bound
     (r"\b\d+(?:\.\d+)?\s*([a-z]+)? or (\d+(?:\.\d+)?)\s*(?:[a-z]+\s*)?(?:at the outside|at the most|at most|max(?:imum)?|tops)\b",
      lambda m: f"at most {m.group(2)} {m.group(1) or ''}".rstrip()),
