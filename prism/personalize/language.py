@@ -296,13 +296,14 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     m_high = RX["keep_high"].search(n)
     if m_high and not RX["keep_low"].search(n) and (barely or not JUST_ENOUGH_RE.search(n)) \
             and not _is_imperative(n, SLIDE_VERBS):     # "drag it to the mark" slides it; "it drags" is too low
-        if not feedback and negated_within(n, m_high.start(), 3):
+        if not feedback and negated_within(n, m_high.start(), 3) and negated_before(n, m_high.start()):
             hit("height_max")                   # "not lifting it high": kept low
         else:
             hit("height_min", scale={"min_height_m": 1.5} if barely or re.search(r"\btoo low\b", n_complaint) else {})
     m_higher = RX["higher"].search(n)
     # ("don't lift it higher than your nose": a ceiling without a number; with one, the number's)
-    higher_negated = not feedback and bool(m_higher) and negated_within(n, m_higher.start(), 4) and not DIST_RE.search(n)
+    higher_negated = not feedback and bool(m_higher) and negated_within(n, m_higher.start(), 4) \
+        and negated_before(n, m_higher.start()) and not DIST_RE.search(n)     # (a negation ends at a colon)
     if m_higher and (not RX["min_words"].search(n) or higher_negated):
         if higher_negated and "height_min" not in hits:
             hit("height_max")                   # "don't lift it higher than your nose": a ceiling
