@@ -233,7 +233,7 @@ def _constraints_from_spec(spec, goal, toss_forbidden: bool = False) -> tuple[li
         if t.primitive == "no_toss" and (_is_contrast(t.source) or t.source.startswith("implied")):
             continue
         if isinstance(goal, TossIntoCupboard) and t.primitive in ("no_toss", "gentle_release") \
-                and not (t.primitive == "no_toss" and (toss_forbidden or _forbids_tossing(t.source))):
+                and not (t.primitive == "no_toss" and toss_forbidden):
             # ("toss it in, don't drop it on the way": a drop is no rule against the toss); a toss
             # forbidden in so many words is kept, and the conflict check refuses the two together
             ignored.append(f"{t.source} (ignored: the goal is to toss the cube)")

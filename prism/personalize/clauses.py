@@ -68,7 +68,9 @@ NUMWORD_I_RE = re.compile(NUMWORD_RE.pattern, re.IGNORECASE)
 _FROM_MIDDLE_RE = re.compile(r"\d\s*[a-z]+ (?:from|off|of) the (?:middle|centre|center)(?:[ -]?line)?\b")
 _SPOKEN_DECIMAL_RE = re.compile(r"(?<![\d.])(?:\b(\d+) |\b(?:oh|nought) )?\bpoint ((?:\d )*\d)\b(?![.\d])")
 # a bound on the y coordinate (+y is the robot's left): "stay at y <= 0.1 m", "the region y > 0.35 m"
-_Y_BOUND_RE = re.compile(r"\by\s*(<=|=<|≤|<|>=|=>|≥|>|=)\s*([+-]?)\s*(\d+(?:\.\d+)?|\.\d+)\s*(mm|cm|m)?\b")
+# (or crossing it: "goes past y = +0.35 on the left", "never go over y 0.3 on the left side")
+_Y_BOUND_RE = re.compile(r"\b(?:(over|past|beyond|cross(?:es|ing)?)\s+)?y\s*(<=|=<|≤|<|>=|=>|≥|>|=)?\s*([+-]?)\s*"
+                         r"(\d+(?:\.\d+)?|\.\d+)\s*(mm|cm|m)?\b(?:\s+on the (left|right)(?: side)?\b)?")
 _STAY_BEFORE_RE = re.compile(r"\b(?:keep\w*|stay\w*|remain\w*)\b(?:\s+\S+){0,4}?\s+(?:at|to|in|within|inside|where)\s*$")
 
 
@@ -79,13 +81,16 @@ def _coordinate_bounds(s: str) -> str:
     is said; a bound at y = 0 is the middle, which names no side by itself and is left as it is."""
     out, last = [], 0
     for m in _Y_BOUND_RE.finditer(s):
-        op, sign, value, unit = m.group(1), m.group(2), m.group(3), m.group(4) or "m"
-        if float(value) == 0.0:
+        crossed, op, sign, value, unit, said_side = m.groups()
+        unit = unit or "m"
+        if float(value) == 0.0 or not (op or crossed):
             continue
-        side = "right" if sign == "-" else "left"
-        allowed = (op in ("<=", "=<", "≤", "<")) == (side == "left") and op != "="
+        side = said_side or ("right" if sign == "-" else "left")
+        allowed = not crossed and (op in ("<=", "=<", "≤", "<")) == (side == "left") and op != "="
         start = m.start()
-        if allowed:
+        if crossed:
+            out.append(s[last:start] + f"go more than {value} {unit} to the {side}")
+        elif allowed:
             stay = _STAY_BEFORE_RE.search(s, last, m.start())
             start = stay.start() if stay else start
             out.append(s[last:start] + f"never go more than {value} {unit} to the {side}")

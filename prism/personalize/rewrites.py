@@ -137,9 +137,6 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\bmore far\b", "further"),
     (r"\bit is (?:forbidden|prohibited|not allowed|not permitted) (?:that|for) ", "never "),
     (r"^\W*(?:cupboard|cabinet) toss\b", "toss it into the cupboard"),
-    # "past y = +0.35 on the left", "never go over y 0.3 on the left side": a side's keep-out
-    (r"\b(?:over|past|beyond|cross(?:es|ing)?)\s+y\s*=?\s*([+-]?)\s*(\d+(?:\.\d+)?|\.\d+)\s*(mm|cm|m)?(?:\s+on the (left|right)(?: side)?)?",
-     lambda m: f"go more than {m.group(2)} {m.group(3) or 'm'} to the {m.group(4) or ('right' if m.group(1) == '-' else 'left')}"),
     (r"\bkeep[ -]?out (?:zone |region |area )?(?:on|to) the (left|right)(?: side)?,? (?:starting|beginning|from)(?: at)? (?:y\s*=?\s*)?[+-]?"
      r"(\d+(?:\.\d+)?|\.\d+)\s*(mm|cm|m)?", lambda m: f"never go more than {m.group(2)} {m.group(3) or 'm'} to the {m.group(1)}"),
     (r"\bhard (constraints?|limits?|rules?|requirements?)\b", r"\1"),
