@@ -395,6 +395,22 @@ def test_constraint_primitives_penalize_their_violation():
         assert bad_val < -0.01, text
 
 
+def test_a_fast_drop_onto_the_target_costs_like_the_toss_the_success_check_sees():
+    """The env counts a free cube above TOSS_HEIGHT faster than TOSS_SPEED as tossed, on the pad too."""
+    from prism.tasks.specs import TOSS_HEIGHT, TOSS_SPEED
+
+    spec = parse_instruction("move the cube to the pad and don't throw it")
+    code = spec_to_code(spec)
+    falling = [0.0, 0.0, -(TOSS_SPEED + 0.2)]
+    dropped = variant(cube_pos=[0.5, 0.1, TOSS_HEIGHT + 0.01], cube_linvel=falling)
+    landing = variant(cube_pos=[0.5, 0.1, CUBE_HALF + 0.002], cube_linvel=falling)
+    assert run_code(code, dropped)[1]["no_toss"][0] < -1e-3
+    assert run_code(code, landing)[1]["no_toss"][0] == pytest.approx(0.0, abs=1e-9)
+    # and a placement after a toss earns no finish, as the success check passes none
+    placed_after_toss = run_code(code, variant(ever_tossed=1.0))[0][0]
+    assert placed_after_toss < run_code(code, base_state())[0][0] - 1.0
+
+
 def test_the_carry_stays_under_a_height_cap():
     """The carry term aims no higher than a height cap: its best carry height is not one the cap forbids."""
     capped = spec_to_code(parse_instruction("place it on the mark and keep the cube below 6 cm"))

@@ -77,6 +77,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from prism.personalize.types import AuthorReply, AuthorRequest, RewardCandidate
+from prism.tasks.specs import TOSS_HEIGHT
 from prism.tasks.state_api import CONTROL_HZ, CUBE_HALF
 
 __all__ = [
@@ -314,6 +315,8 @@ def constraints_held(spec: RewardSpec) -> str:
                 continue
             excess = f"{value} - {_f(limit)}" if op == "<=" else f"{_f(limit)} - {value}"
             parts.append(f"np.clip(1.0 - ({excess}) / {_f(ramp)}, 0.0, 1.0)")
+        if t.primitive == "no_toss":    # NoToss holds on a flag, not a threshold: a tossed cube earns no finish
+            parts.append('1.0 * (state["ever_tossed"] < 0.5)')
     return " * ".join(parts) if parts else "1.0"
 
 
@@ -393,8 +396,13 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
                 f"v_{name} = held * tilt_soft"]
     if t.primitive == "no_toss":
         v = _f(p["max_free_speed_mps"])
-        return ["airborne = free * contact_free * np.clip((height - 0.045) / 0.1, 0.0, 1.0)",
-                f"flung = free * np.clip((cube_speed - {v}) / 0.3, 0.0, 1.0) * (1.0 - np.exp(-np.square(d_xy / 0.1)))",
+        toss_h = _f(TOSS_HEIGHT)
+        # a fast free cube costs away from the target at any height, and at the target too once it
+        # is above the toss height: the success check counts a fast drop onto the pad as a toss
+        return [f"airborne = free * contact_free * np.clip((height - {toss_h}) / 0.1, 0.0, 1.0)",
+                f"lifted = np.clip((height - {_f(TOSS_HEIGHT - 0.01)}) / 0.01, 0.0, 1.0)",
+                f"flung = free * np.clip((cube_speed - {v}) / 0.3, 0.0, 1.0) * "
+                f"np.maximum(1.0 - np.exp(-np.square(d_xy / 0.1)), lifted)",
                 f"v_{name} = np.maximum(np.maximum(airborne, flung), 1.0 * (state[\"cube_in_cupboard\"] > 0.5))"]
     if t.primitive == "gentle_release":
         v = _f(p["release_speed_mps"])

@@ -81,7 +81,8 @@ PRIMITIVES: dict[str, Primitive] = {p.name: p for p in (
                "within 10 degrees")),
     Primitive("no_toss", "constraint", 0.5, {"max_free_speed_mps": 0.1},
               "cost while the cube is free and airborne, free and moving faster than "
-              "`max_free_speed_mps` away from the target, or in the cupboard",
+              "`max_free_speed_mps` away from the target or, anywhere, above the toss height (2 cm over "
+              "resting), or in the cupboard",
               ("instead of tossing it", "don't throw it", "it still tosses the cube")),
     Primitive("gentle_release", "constraint", 0.3, {"release_speed_mps": 0.1, "drop_height_m": 0.02},
               "cost near the target while the free cube moves faster than `release_speed_mps` or "

@@ -30,7 +30,7 @@ from prism.sim import scene
 from prism.sim.kinematics import ArmKinematics
 from prism.sim.math3d import (axis_angle_to_quat, mat_to_quat, quat_axis_z, quat_mul, quat_to_mat, quat_yaw,
                               wrap_symmetric, yaw_quat)
-from prism.tasks.specs import (ON_TABLE_TOL, TOSS_SPEED, MAX_TILT, TaskSpec, at_rest, cube_in_cupboard, get_task,
+from prism.tasks.specs import (ON_TABLE_TOL, TOSS_HEIGHT, TOSS_SPEED, MAX_TILT, TaskSpec, at_rest, cube_in_cupboard, get_task,
                                off_target)
 from prism.tasks.state_api import CUBE_HALF, MAX_TRANSLATION, TABLE_Z
 
@@ -504,7 +504,7 @@ class BatchedEnv(gym.vector.VectorEnv):
         cube_height = cube_pos[:, 2] - TABLE_Z
         cube_linvel = cvel[:, :3]
         tossed_now = (grasped < 0.5) & (np.linalg.norm(cube_linvel, axis=1) > TOSS_SPEED) & \
-                     (cube_height > CUBE_HALF + 0.02) & (finger_contacts < 0.5)
+                     (cube_height > TOSS_HEIGHT) & (finger_contacts < 0.5)
         trk.tossed[rows] |= tossed_now
         step = trk.step[rows]
         eef_linvel = np.where(step[:, None] > 0, (tcp_pos - trk.prev_tcp[rows]) / CONTROL_DT, 0.0)

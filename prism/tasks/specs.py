@@ -21,6 +21,7 @@ ON_TABLE_TOL = 0.006    # m: |cube_height - CUBE_HALF| below this: resting on th
 PLACE_TOLERANCE = 0.03  # m: cube centre within this of the target pad centre (xy)
 MAX_TILT = math.radians(15.0)
 TOSS_SPEED = 0.4        # m/s: cube faster than this while free and above the table counts as tossed
+TOSS_HEIGHT = CUBE_HALF + 0.02  # m: "above the table" for a toss: the cube centre 2 cm over resting
 
 
 def cube_in_cupboard(cube_pos: np.ndarray) -> np.ndarray:
