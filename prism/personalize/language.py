@@ -236,8 +236,11 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     if "speed_limit" not in hits and RX["speed_word"].search(n) and RX["permit"].search(n):   # permit: removals too
         hit("speed_limit", mention=False)
 
-    if HEIGHT_LIMIT_RE.search(n) and "height_max" not in hits:
-        hit("height_max")                       # "the height limit is too strict, 20 cm is fine"
+    m_limit = HEIGHT_LIMIT_RE.search(n)
+    if m_limit and not {"height_max", "height_min"} & set(hits):
+        # "the height limit is too strict, 20 cm is fine"; "the min carry height constraint": a lift
+        lower = re.search(r"\b(?:min(?:imum)?|lowest|least)\b(?:\W+\w+){0,2}\W*$", n[:m_limit.start()])
+        hit("height_min" if lower else "height_max")
 
     # -- smoothness
     if RX["smooth"].search(n):
@@ -296,7 +299,10 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     m_high = RX["keep_high"].search(n)
     if m_high and not RX["keep_low"].search(n) and (barely or not JUST_ENOUGH_RE.search(n)) \
             and not _is_imperative(n, SLIDE_VERBS):     # "drag it to the mark" slides it; "it drags" is too low
-        if not feedback and negated_within(n, m_high.start(), 3) and negated_before(n, m_high.start()):
+        # a negation flips an ask to keep it high ("not lifting it high": kept low), not a word
+        # that already names the fault ("carried, not dragged" is lifted)
+        asks_high = not re.match(r"drag|too low|barely|only just|hardly", m_high.group())
+        if not feedback and asks_high and negated_within(n, m_high.start(), 3) and negated_before(n, m_high.start()):
             hit("height_max")                   # "not lifting it high": kept low
         else:
             hit("height_min", scale={"min_height_m": 1.5} if barely or re.search(r"\btoo low\b", n_complaint) else {})

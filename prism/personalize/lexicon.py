@@ -481,7 +481,10 @@ VERTICAL_BOUND_RE = re.compile(r"\b(?:above|over|below|beneath|higher than|lower
 VERTICAL_AFTER_RE = re.compile(r"\W*(?:(?:above|over|off) the (?:table|tabletop|surface|ground)|up|high|in the air)\b")
 # "not too fast", "don't go too high": a negated *too* asks for moderation, the plain bound, where an
 # unnegated one complains that a bound is too loose ("it goes too fast": tighten it)
-NOT_TOO_RE = re.compile(r"(\bnot|\bnever|\bnor|n't)((?: \w+){0,2}) (?:too|overly) (?=\w)")
+# ("don't have the arm whip round too fast": up to five words between, none of them a conjunction that
+# starts a new statement, "it isn't slow but moves too fast")
+NOT_TOO_RE = re.compile(r"(\bnot|\bnever|\bnor|n't)((?: (?!(?:but|and|or|yet|though|although|so)\b)\w+){0,5}) "
+                        r"(?:too|overly) (?=\w)")
 PLACE_CUE_RE = re.compile(r"\b(?:within|tolerance|accura\w*|precis\w*|from the (?:centre|center|middle))\b")
 
 # "without lifting it", "never raise the cube" (a number after it bounds the height instead)
