@@ -50,7 +50,8 @@ _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by
                         r"|\b(?:to|towards?|onto)\s+the\s+(front|back|rear)\b(?!\s*(?:of\b|-|hand\b|side\b|half\b|"
                         r"part\b|portion\b|end\b|edge\b|area\b|corner\b))"
                         # "left half; ...", "far half, slowly": a half named on its own, at the clause's start
-                        r"|^\W*(?:(?:place|put|move|set|leave|drop|bring|get|take)(?:\s+(?:it|the\s+cube|cube))?\s+)?(?:the\s+)?"
+                        # ("it's the front half!": said as what it is)
+                        r"|^\W*(?:(?:place|put|move|set|leave|drop|bring|get|take)(?:\s+(?:it|the\s+cube|cube))?\s+|it'?s\s+|it\s+is\s+)?(?:the\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?\s+(?:half|side)\b(?!\s+of\s+the\s+(?:pad|target|mark\w*|spot))"
                         # "the half of the table nearest the robot" (front), "... farthest from it" (back)
                         r"|\b(?:on|onto|in|into|to|at|over|toward|towards)\s+the\s+(?:half|side|part|end)\s+(?:of\s+(?:the\s+)?table\s+)?"
@@ -171,6 +172,10 @@ def _goal_from_text(clauses, text: str):
                                 f"'{cl.text}' asks for the {_region_name(m)} half")
             region = _region_name(m)
             region_clauses.append(cl.text)
+    for cl in clauses:      # "put it on both sides at the same time": no one place
+        m_both = re.search(r"\b(?:on|onto|to|in|into) both (?:sides|halves|halfs|ends)\b", cl.norm)
+        if m_both and not L.negated_within(cl.norm, m_both.start(), 6):
+            problems.append(f"'{cl.text}' asks for the cube on both halves of the table at once")
     if region is None:
         m = _goal_region(norm)
         avoided_regions = {h.params.get("region") for cl in clauses for h in cl.hits if h.primitive == "keep_out"}

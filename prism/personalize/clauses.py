@@ -58,7 +58,8 @@ def normalize(text: str) -> str:
     s = re.sub(r"\s*>\s*", " over ", s)
     # a comparative with a number states the bound itself: "slower than 0.5 m/s" is a limit of
     # 0.5 m/s, not "slower" (a relative change of a default) plus a number
-    s = BOUND_CMP_RE.sub(lambda m: BOUND_CMP[m.group(1)] + " ", s)
+    # (opening a clause, "..., slower than 8 cm/s" bounds what the clause before was about: the bound alone)
+    s = BOUND_CMP_RE.sub(lambda m: (BOUND_CMP[m.group(1)].split(", ")[-1] if m.start() == 0 else BOUND_CMP[m.group(1)]) + " ", s)
     # "speed up to 0.8 m/s" is a limit, not a request to hurry
     s = re.sub(r"\bspeed(?:s|ing)? up to (?=\d|\.\d)", "speed at most ", s)
     return s
@@ -135,6 +136,26 @@ def _fractions_as_numbers(text: str) -> str:
 LIST_MARKER_RE = re.compile(r"(?m)^[ \t]*(?:#{1,6}[ \t]*|[-*\u2022+][ \t]+|\(?\d{1,2}[.)](?=[ \t]+[A-Za-z])[ \t]+|"
                             r"\(?[ivx]{1,4}\)[ \t]*)")
 INLINE_ENUMERATOR_RE = re.compile(r"\((?:[ivx]{1,4}|[a-h])\)[ \t]*")
+# a label that numbers what follows: "Step two: throw it", "Condition 1: the tilt shall not ...", "First, ..."
+ENUMERATED_LABEL_RE = re.compile(r"(?m)(^|[.!?;:\n(]\s*)(?:(?:step|condition|rule|item|point|requirement|clause|part|stage|phase) "
+                                 r"(?:\d{1,2}|one|two|three|four|five|six|seven|eight|nine|ten|[ivx]{1,4}|[a-h])\s*[:.)-]"
+                                 r"|(?:first(?:ly)?|second(?:ly)?|third(?:ly)?|then|next|finally|lastly|after that|afterwards)"
+                                 r"\s*[,:])\s*", re.IGNORECASE)
+# a number in words with its digits in brackets, a drafter's habit: "two (2) centimetres", "twenty-five (25)"
+_WORDS_THEN_DIGITS_RE = re.compile(r"\b(?:(?:" + "|".join(sorted({w for k in NUMBER_WORDS for w in k.split()}, key=len, reverse=True))
+                                   + r"|and|one[ -]half|hundred)[ -]*)+\((\d+(?:\.\d+)?)\)", re.IGNORECASE)
+# "shall not, at any time, be raised": the aside between a negated verb and what it negates is not a clause break
+_NEGATION_ASIDE_RE = re.compile(r"\b((?:shall|must|should|may|will|can|is|are|does|do)(?: not|n't)),\s*"
+                                r"(at any (?:time|point|moment)|ever|at all|under any circumstances?|in any case|"
+                                r"whilst grasped|while (?:grasped|held|carried))\s*,\s*", re.IGNORECASE)
+# "upon release, its speed shall not exceed 5 cm/s": when it is let go is part of what follows
+_RELEASE_LEAD_RE = re.compile(r"\b(?:(?:up)?on|at|during|when|after) (release|releasing|letting go|let go|drop(?:ping)?|"
+                              r"(?:it is|it's) (?:released|let go))\s*,\s*", re.IGNORECASE)
+# a word or phrase said twice over a comma: "to, to put", "on the, on the marked pad", "at least, at least 8 cm"
+_STUTTER_RE = re.compile(r"\b((?:[\w']+\s+){0,3}[\w']+),\s+\1\b", re.IGNORECASE)
+# an interjection between commas: "don't go past, oh, thirty centimetres", "no faster than, let me see, 0.2 m/s"
+_INTERJECTION_RE = re.compile(r",\s*(?:oh|ooh|um+|uh+|er+m?|ah+|hmm+|let me see|let me think|let's see|you know|"
+                              r"mind you|dear|love|folks|mate)\s*,", re.IGNORECASE)
 # abbreviations whose dot ends no sentence ("approx. 20 s", "e.g. 5 cm")
 _ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e)\.", re.IGNORECASE)
 
@@ -144,6 +165,14 @@ def split_clauses(text: str) -> list[str]:
     # a list's markers and a heading's hashes are layout, not numbers: "2. Lift it to 12 cm", "(ii) ..."
     text = LIST_MARKER_RE.sub("", text)
     text = INLINE_ENUMERATOR_RE.sub("", text)
+    text = _WORDS_THEN_DIGITS_RE.sub(r"\1", text)
+    text = _INTERJECTION_RE.sub(" ", text)
+    for _ in range(3):      # "what I want, what I want, what I want is"
+        text = _STUTTER_RE.sub(r"\1", text)
+    text = ENUMERATED_LABEL_RE.sub(r"\1", text)
+    text = _NEGATION_ASIDE_RE.sub(r"\1 \2 ", text)
+    text = _RELEASE_LEAD_RE.sub(r"on \1 ", text)
+    text = key_values_as_words(text)
     # "keep the gripper and the cube away from the cupboard": one subject, not two clauses
     text = re.sub(r"\b(the (?:gripper|hand|claw|arm|robot|fingers|end[ -]effector|manipulator|ee)) and "
                   r"((?:the )?(?:cube|block|object))\b", r"\1 & \2", text, flags=re.IGNORECASE)
@@ -157,6 +186,58 @@ def split_clauses(text: str) -> list[str]:
     text = _fractions_as_numbers(RANGE_AND_RE.sub(r"\1 to ", text))     # "between 5 and 8 cm" is one range, not two clauses
     parts = [p.strip(" \t-*:\"'()") for p in SPLIT_RE.split(text.replace("\u2019", "'"))]
     return [p for p in parts if p and p.strip()]
+
+
+# a config file's "key: value" or "key=value" (one per line, or split by ";", "|" or ","): its goal
+# keys and flags said as words ("region=front": the front half; "upright=true": keep it upright;
+# "toss=forbidden": no toss); a key with a number ("max_v: 20cm/s") reads as its words already
+_KV_RE = re.compile(r"(?P<lead>^|[\n;|,]|\s{2,})\s*(?P<key>[A-Za-z][\w -]{0,30}?)\s*(?:=|:)\s*(?P<value>(?:[^\n;|,=:.]|\.(?=\d))*?)\s*(?=$|[\n;|,]|\.(?!\d))")
+_GOAL_KEYS = re.compile(r"^(?:goal|target|dest(?:ination)?|region|side|place|place[ _]region|mode|task|where|"
+                        r"table[ _]half|half|placement|objective)$", re.IGNORECASE)
+_TRUE_VALUES = ("true", "yes", "on", "required", "enabled", "1", "y")
+_FALSE_VALUES = ("false", "no", "off", "forbidden", "disabled", "not allowed", "0", "n", "none")
+
+
+def _kv_as_words(m: re.Match) -> str:
+    key, value = m.group("key").strip(), m.group("value").strip()
+    words = re.sub(r"[_-]+", " ", key).strip().lower()
+    v = re.sub(r"[_-]+", " ", value).lower()
+    if _GOAL_KEYS.match(key.replace(" ", "_")) and len(v.split()) <= 3:     # (a value, not a sentence)
+        side = re.search(r"\b(left|right|front|back)\b", v)
+        if side:
+            return m.group("lead") + f" put it on the {side.group(1)} half of the table "
+        if re.search(r"\b(?:cupboard|toss\w*|throw\w*)\b", v):
+            return m.group("lead") + " toss it into the cupboard "
+        if re.search(r"\b(?:pad|target|spot|mark\w*)\b", v):
+            return m.group("lead") + " place it on the pad "
+        return m.group(0)
+    if re.match(r"^[+-]?(?:\d|\.\d)", v):      # "speed_limit=0.4", "max_excursion_left=0.2m": its words
+        if re.fullmatch(r"[+-]?(?:\d+(?:\.\d+)?|\.\d+)", v):
+            unit = _key_unit(words)     # a bare number in the unit the key names ("timeout_s", "tilt_deg")
+            words = re.sub(r"\s+(?:deg|s|m|cm|mm|mps)$", "", words)
+            return m.group("lead") + f" {words} {value}{' ' + unit if unit else ''} "
+        return m.group("lead") + f" {words} {value} "
+    if v in _TRUE_VALUES:
+        return m.group("lead") + f" {words} "
+    if v in _FALSE_VALUES:
+        return m.group("lead") + f" no {words} "
+    return m.group(0)
+
+
+# a key's unit, from its suffix or the quantity it names ("speed_limit" in m/s, "max_tilt" in degrees)
+_KEY_UNITS = ((r"\bmps$|\bm/s$|speed|veloc|\bv ?max\b|\bvmax\b", "m/s"), (r"\bdeg$|\bdegrees?$|tilt|angle", "degrees"),
+              (r"\bcm$", "cm"), (r"\bmm$", "mm"), (r"\bs$|\bsec$|time|deadline|timeout", "s"),
+              (r"\bm$|height|tol|tolerance|radius|clearance|boundary|dist", "m"))
+
+
+def _key_unit(words: str) -> str | None:
+    return next((unit for rx, unit in _KEY_UNITS if re.search(rx, words)), None)
+
+
+def key_values_as_words(text: str) -> str:
+    """``text`` with a config-style list's goal keys and flags as the words they stand for; prose,
+    which has no such item, unchanged."""
+    return _KV_RE.sub(_kv_as_words, text)
 
 
 POINTING_IT_RE = re.compile(r"\b((?:keep|have|make|get|hold)\s+)it(\s+(?:point\w*|facing)\b)")
@@ -194,6 +275,11 @@ _BARE_NUMBER_RE = re.compile(r"^(?:(?:at most|at least|no more than|no less than
                              r"(?:is|would be|'s|are) (?:fine|ok|okay|enough|plenty|good)))?\W*$")
 
 
+# a clause that only says a number again, with its unit or without ("Fifteen degrees.", "Eight.")
+_ECHO_RE = re.compile(r"^(\d+(?:\.\d+)?|\.\d+)(?:\s*(?:[a-z°/]+)(?:\s+(?:a|per)\s+(?:second|sec))?)?"
+                      r"(?:\s+(?:mind|only|then|please|that's all|that is all|remember))?\W*$")
+
+
 def clause_texts(text: str) -> list[str]:
     """The clauses of ``text``, each with the pronouns it borrows from the clauses before resolved
     (a resolved clause is given normalized)."""
@@ -201,8 +287,14 @@ def clause_texts(text: str) -> list[str]:
     region = None
     gripper_said = False
     unit = None
+    numbers_said: set[float] = set()
     for raw in split_clauses(text):
         norm = normalize(raw)
+        echo = _ECHO_RE.match(norm)
+        word = norm.strip(" .!,")
+        if (echo and float(echo.group(1)) in numbers_said) or NUMBER_WORDS.get(word, -1.0) in numbers_said:
+            continue                # "no faster than 0.2 metres a second. Point two.": said again
+        numbers_said.update(float(x) for x in re.findall(r"(?<![\w.])(\d+(?:\.\d+)?|\.\d+)", norm))
         bare = _BARE_NUMBER_RE.match(norm)
         if bare and unit:
             raw = norm = norm[:bare.end(1)] + f" {unit}" + norm[bare.end(1):]

@@ -238,6 +238,7 @@ seat load walk line snag clear clearance circumstances case anything things toda
 you're we're they're it'll took bit say call usual normal
 hard ooh wow cool camera cameras trial trials see demo session run rollout render frame
 investor investors deck personnel our standard proper
+firstly secondly thirdly lastly afterwards herein hereby thereof
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"
@@ -405,7 +406,7 @@ RX = {
     "gripper": re.compile(r"\b(?:gripper|(?<!left )(?<!right )hand|fingers|fingertips|end effector|eef|wrist|claw|"
                           r"jaws?|pincers?|grabber|tool|tcp)\b"),
     "down_dir": re.compile(r"\b(?:down|downward\w*|vertical\w*|straight|straighter|perpendicular|top down|from above|aim\w*|"
-                           r"from the top|point\w*|facing the table|fac\w* down\w*|(?:at|to|toward|towards) the (?:floor|ground))\b"),
+                           r"from the top|(?<!any )(?<!a )(?<!no )(?<!the )(?<!one )(?<!some )(?<!every )point\w*|facing the table|fac\w* down\w*|(?:at|to|toward|towards) the (?:floor|ground))\b"),
     # "don't let the gripper tilt", "keep the hand level": the tilt word is about the gripper
     "gripper_tilt": re.compile(r"\bgripper (?:angle )?(?:limit|tolerance|allowance)\b|"
                                r"\b(?:gripper|(?<!left )(?<!right )hand|end effector|eef|wrist|claw|jaws?|tool|tcp)(?: \w+){0,3} "

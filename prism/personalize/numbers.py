@@ -7,6 +7,8 @@ from __future__ import annotations
 import math
 import re
 
+from prism.errors import InstructionError
+
 from prism.personalize.clauses import Clause, Hit, content_words, negated_within
 from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, DIST_RE, FILLER_RE, HEIGHT_BOUNDS, HEIGHT_CUE_RE,
                                        MIN_SPEED_BEFORE_RE, MIN_TIME_BEFORE_RE, NEG_REACH_WORDS, PLACE_CUE_RE, RX,
@@ -176,6 +178,9 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
         if re.search(r"\b(?:add|give it another|give it an extra|extend (?:it|that|the \w+) by)\W*$", n[max(0, pos - 25):pos]):
             get("time").delta["deadline_s"] = v
             continue
+        if v <= 0.0:        # (a deadline of 0 would read as "no deadline": the horizon)
+            raise InstructionError(f"{cl.text.strip()!r} asks for the task done in {v:g} s, which no "
+                                   "placement can meet; give a deadline above 0 s")
         get("time").params["deadline_s"] = v
     for v, pos, txt in nums["dist"]:
         before = n[max(0, pos - 30):pos]

@@ -58,6 +58,8 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     (r"\b(?:pi|π)\s*/\s*(\d+(?:\.\d+)?)", lambda m: f"{3.141592653589793 / float(m.group(1)):.6g}"),
     # "peak cube height 0.1 m", "total time no more than 1.5 min": the quantity's bound
     (r"\bpeak (?=(?:cube |gripper |tcp |hand )?(?:height|speed)\b)", "max "),
+    # "grip_vertical_tol_deg: 25": the gripper kept pointing down
+    (r"\bgrip(?:per)? (?:vertical\w*|down)(?: tol(?:erance)?)?(?: deg(?:rees?)?)? (?=\d|\.\d)", "gripper pointing down within "),
     (r"\btotal (?=time\b)", ""),
     (r"\bhorizontal (?=tolerance\b)", ""),
     # "don't miss the centre of the pad by more than 1.5 cm": a tolerance
@@ -120,6 +122,12 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
 # (also run on the raw text before it is split into clauses: "between everything and the cupboard"
 # and "nice and slow" are not two clauses)
 PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
+    # "more then 20 cm", "further then the middle": the comparison's *than*, mistyped
+    (r"\b(more|less|further|farther|faster|slower|higher|lower|other|rather) then\b(?=\s+(?:\d|\.\d|a |an |the |half|one|two|three|four|five|ten|twenty))", r"\1 than"),
+    # "hold it up at least 8 cm while you carry it": lifted
+    (r"\bhold (it|the cube|the block) up\b", r"lift \1"),
+    # "the cube's headed for the left half": where it goes
+    (r"\b(?:headed|heading|heads|bound|aiming|aims|making|makes) for (?=the )", "to "),
     # "give the cupboard a wide berth"
     (r"\bgive (the (?:cupboard|cabinet|shelf|closet|left \w+|right \w+)) (?:a (?:bit|little|lot|touch) )?more (?:of )?(?:a )?"
      r"(?:wide |wider |good |big |clear )?berth\b", r"stay further away from \1"),
@@ -197,6 +205,9 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"(target pad|pad|marked spot|mark|target|spot)\b", r"put it on the \1"),
     (r"\b(?:don'?t|do not|never) miss (the (?:target pad|pad|marked spot|mark|target|spot))\b(?! by)", r"put it on \1"),
     (r"\b(?:don'?t|do not|never) skip (?:the )?(lift\w*|carry\w*)", r"\1"),
+    # a config's "keep out right 15cm", "max excursion left 0.2m": how far to that side it may go
+    (r"\b(?:keep[ _]?out|max(?:imum)? (?:excursion|travel|reach|offset|drift|deviation)) (?:to the |of the )?(left|right)(?: side)?"
+     r"(?: (?:of|at|beyond|past))? " + _DIST_NUM, r"never go more than \2 \3 to the \1"),
     # "further to the right than 0.35 m from the centre line", "further left than 0.3 m"
     (r"\b(?:further|farther|more) (?:to the )?(left|right) than " + _DIST_NUM +
      r"(?: (?:from|of) (?:the )?(?:table'?s? )?(?:centre|center|middle|mid)(?:[ -]?line)?)?",
