@@ -29,7 +29,7 @@ from prism.intent.schema import (CONSTRAINT_TYPES, Deadline, GentleRelease, Grip
                                  KeepOut, MaxHeight, MinCarryHeight, NoToss, PlaceInRegion, PlaceOnPad,
                                  SpeedLimit, TossIntoCupboard, Upright)
 from prism.personalize import language as L
-from prism.personalize.lexicon import (NUM, AS_BEFORE_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE, SATISFIED_RE, TOO_STRICT_RE,
+from prism.personalize.lexicon import (NUM, ASKS_RE, AS_BEFORE_RE, MEASURED_RE, PASSED_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE, SATISFIED_RE, TOO_STRICT_RE,
                                        TAKEN_BACK_RE, TOSS_HARDER_RE, VIOLATION_SAID_RE)
 
 GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked spot')",
@@ -241,6 +241,8 @@ def _constraints_from_spec(spec, goal, toss_forbidden: bool = False) -> tuple[li
                 and not (t.primitive == "no_toss" and toss_forbidden):
             # ("toss it in, don't drop it on the way": a drop is no rule against the toss); a toss
             # forbidden in so many words is kept, and the conflict check refuses the two together
+            if t.primitive == "no_toss" and _CUPBOARD_GOAL_RE.search(L.normalize(t.source)):
+                continue        # "the Robot shall toss the Cube into the Cupboard": the goal itself said
             ignored.append(f"{t.source} (ignored: the goal is to toss the cube)")
             continue
         kind, fields = PRIMITIVE_TO_CONSTRAINT[t.primitive]
@@ -397,9 +399,14 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     merged: dict[str, tuple] = {}
     removing = False
     said_before: list[str] = []     # the keys of the clause before, for one that takes it back
+    # "Test passed: max speed recorded 0.27 m/s. No issues found.": a report that all is well; its
+    # numbers are measurements, and only a clause that asks for something changes the intent
+    passed = bool(PASSED_RE.search(L.normalize(sentence)))
     for cl in clauses:
         if re.match(r"^\W*(?:rather than|instead of)\b", cl.norm):
             continue            # "I'd rather it gets it right than rushes it": what is not wanted names no change
+        if (passed or MEASURED_RE.search(cl.norm)) and not ASKS_RE.search(cl.norm):
+            continue
         if L.PAST_DESCRIPTION_RE.match(cl.norm):
             # "it lifted the cube to about 40 cm", "it took 12 seconds": numbers seen, not asked for
             # (a limit said again, "it went above my 10 cm line", is the one it broke)

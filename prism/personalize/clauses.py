@@ -173,6 +173,9 @@ def split_clauses(text: str) -> list[str]:
     text = _NEGATION_ASIDE_RE.sub(r"\1 \2 ", text)
     text = _RELEASE_LEAD_RE.sub(r"on \1 ", text)
     text = key_values_as_words(text)
+    # a reason runs to the end of its sentence: "because the shelf is low and it nearly hit it" is one clause
+    text = re.sub(r"\b(?:because|since|given that|now that)\b[^.;!?\n]*",
+                  lambda m: re.sub(r",?\s+(?:and|but)\s+|,\s*", " & ", m.group(0)), text, flags=re.IGNORECASE)
     # "keep the gripper and the cube away from the cupboard": one subject, not two clauses
     text = re.sub(r"\b(the (?:gripper|hand|claw|arm|robot|fingers|end[ -]effector|manipulator|ee)) and "
                   r"((?:the )?(?:cube|block|object))\b", r"\1 & \2", text, flags=re.IGNORECASE)

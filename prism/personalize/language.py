@@ -16,7 +16,7 @@ from prism.errors import InstructionError
 from prism.personalize.clauses import (Clause, Hit, clause_texts, content_words, negated_before, negated_within,
                                        normalize as _normalize)
 from prism.personalize.lexicon import (EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NO_RUSH_RE,
-                                       OFF_SIDE_RE, PAST_DESCRIPTION_RE, QUESTION_RE, REASON_RE, SELF_CORRECTION_RE,
+                                       OFF_SIDE_RE, PAST_DESCRIPTION_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, SELF_CORRECTION_RE,
                                        factor_of, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FACTOR_RE, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
                                        HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEUTRAL_RE,
@@ -239,7 +239,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     m_limit = HEIGHT_LIMIT_RE.search(n)
     if m_limit and not {"height_max", "height_min"} & set(hits):
         # "the height limit is too strict, 20 cm is fine"; "the min carry height constraint": a lift
-        lower = re.search(r"\b(?:min(?:imum)?|lowest|least)\b(?:\W+\w+){0,2}\W*$", n[:m_limit.start()])
+        lower = re.search(r"\b(?:min(?:imum)?|lowest|least|carry|lift)\b(?:\W+\w+){0,2}\W*$", n[:m_limit.start()])
         hit("height_min" if lower else "height_max")
 
     # -- smoothness
@@ -398,7 +398,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     if not cl.hits and not cl.intents and not cl.numbers_unassigned:
         # "away from the robot": only scene words; "which would spoil the test", "so that it clears
         # the clutter": a reason, which asks for nothing
-        cl.filler = not content_words(NEUTRAL_RE.sub(" ", n)) or bool(REASON_RE.match(n)) or \
+        cl.filler = not content_words(NEUTRAL_RE.sub(" ", n)) or bool(REASON_RE.match(n)) or bool(CLOSING_RE.match(n)) or \
             not feedback and bool(PAST_DESCRIPTION_RE.match(n))
     m_permit = RX["permit"].search(n)
     passive = m_permit and PASSIVE_PERMIT_RE.match(n, m_permit.start())
@@ -467,6 +467,10 @@ def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
         numbered = [h.primitive for h in cl.hits if set(h.params) - {"region"}]
         if cl.hits:
             prev = [h.primitive for h in cl.hits]
+    # "lower the speed cap, because at 0.3 it rattles the table": a reason given for what another
+    # clause asks says why, and asks nothing of its own
+    if any(cl.hits and not BECAUSE_RE.match(cl.norm) for cl in clauses):
+        clauses = [Clause(cl.text, cl.norm, filler=True) if BECAUSE_RE.match(cl.norm) else cl for cl in clauses]
     return clauses
 
 

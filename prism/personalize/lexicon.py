@@ -60,6 +60,29 @@ OFF_SIDE_RE = re.compile(r"\b(?:off|over|past|beyond|across|out over|out to|out 
 PAST_DESCRIPTION_RE = re.compile(r"^\W*(?:and |but |so )?(?:it|the (?:arm|gripper|robot|hand|cube|block))\s+(?:\w+ )?"
                                  r"(?:\w+ed|went|shot|came|took|got|was|were|swung|threw|flung|hit|ran|spun|flew|fell|"
                                  r"crept|slid|bent|stuck|dealt|struck)\b")
+# a report that the run met its spec ("test passed", "all requirements met", "no issues found")
+PASSED_RE = re.compile(r"\b(?:tests? passed|(?:run|trial|episode|check)s? passed|all (?:requirements|constraints|checks|"
+                       r"criteria|limits|specs?) (?:met|satisfied|passed|held|ok)|no (?:issues|problems|defects|violations|"
+                       r"failures)(?: found| seen| observed| detected)?|within (?:spec|all limits)|meets? (?:the )?spec)\b")
+# a number measured, not asked for: "max speed recorded 0.27 m/s", "clocked 6.2 s"
+MEASURED_RE = re.compile(r"\b(?:recorded|measured|observed|logged|clocked|registered|landed (?:\w+ ){0,3}at)\b")
+# words that ask for something: an imperative, a modal of need, a comparative
+ASKS_RE = re.compile(r"^\W*(?:please |now |so |then )*(?:keep|make|stay|go|move|put|place|lift|lower|raise|reduce|increase|"
+                     r"cut|add|remove|drop|slow|speed|tighten|loosen|relax|change|set|use|try|give|let|don'?t|do not|"
+                     r"never|stop|avoid)\b|\b(?:should|must|needs? to|has to|have to|ought to|want|wants|expected|"
+                     r"too|faster|slower|higher|lower|tighter|looser|more|less|instead)\b")
+# a sign-off that asks nothing more: "that's all I want", "that's the whole spec", "no further conditions apply"
+CLOSING_RE = re.compile(r"^\W*(?:(?:and|so|ok|okay|right|well)\W+)*(?:"
+                        r"(?:that'?s|that is|this is|those are|it'?s) (?:all|it|everything|about it|"
+                        r"the (?:whole|entire|full) (?:\w+ )?(?:spec\w*|thing|task|play|job|list|request|brief)|"
+                        r"the (?:rules?|deal)(?: (?:of|for) (?:the |this |today'?s? )?\w+)?)"
+                        r"(?: (?:i want|i need|i ask|i'?m asking|for now|for today|there is|folks|really|today))*"
+                        r"|nothing (?:else|more|further|fancy)(?: \w+){0,3}"
+                        r"|no (?:other|further|more|extra|additional|special) (?:rules|conditions|constraints|requirements|"
+                        r"restrictions|limits)(?: \w+){0,3}"
+                        r"|(?:just )?keep it simple)\W*$")
+# a clause that says why: "because the shelf is low", "since we switched fixtures"
+BECAUSE_RE = re.compile(r"^\W*(?:and |but )?(?:because|since|'?cause|cos|given that|seeing as|now that)\b")
 # a clause that gives a reason or an aside ("which is all the time we have", "that's where the
 # operator stands", "since the shelves are fragile")
 REASON_RE = re.compile(r"^\W*(?:which|so that|so it|that'?s (?:where|why|because|what|how|your|my|our)|because|since|"
@@ -73,7 +96,8 @@ SELF_CORRECTION_RE = re.compile(r"^\W*(?:(?:no|nope|sorry|wait|oops|i mean|corre
 NO_RUSH_RE = re.compile(r"\b(?:there'?s |there is )?(?:no (?:hurry|rush)|not in a hurry|no need to (?:rush|hurry))\b")
 # a question is a request: "could it keep the cube upright too?", not a permission
 QUESTION_RE = re.compile(r"^\W*(?:(?:so|and|but|maybe|perhaps|also|please|hmm|ok|okay|then)\W+)*"
-                         r"(?:could|can|would|will|might)\s+(?:it|you|the (?:robot|arm|gripper))\b(?:\s+(?:maybe|please|just))?")
+                         r"(?:(?:is there (?:any |a )?way|is it possible(?: for (?:it|the (?:robot|arm)))?)\s+(?:that\s+|to\s+)?|"
+                         r"(?:could|can|would|will|might)\s+(?:it|you|the (?:robot|arm|gripper))\b(?:\s+(?:maybe|please|just))?)")
 # "there's no hurry", "take more time": the deadline may be longer
 NO_HURRY_RE = re.compile(r"\b(?:no hurry|no rush|not in a hurry|take (?:more|your) time|more time|take as long as|"
                          r"(?:don'?t|do not|not|never) (?:want (?:it|you) )?(?:to )?(?:be )?rush\w*|without rushing)\b")
@@ -247,8 +271,9 @@ ANY = r"(?:\w+ ){0,3}"
 REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|never ?mind|forget about|"
                 r"forget (?:the|that)|no need to|not important|ignore|(?:doesn'?t|does not|needn'?t) "
                 r"(?:need|have) to|pointless|unnecessary|needless|not needed|(?:isn'?t|is not|aren'?t|are not) needed|"
-                r"no point in|get rid of|"
-                r"(?:don'?t|do not) bother (?:with|about)|(?:drop|lose|scrap|remove) the (?:\w+ )?(?:limit|rule|requirement|constraint|restriction)|"
+                r"no point in|get rid of|no longer (?:needed|necessary|required|relevant|matters?|applies|an issue)|"
+                r"(?:don'?t|do not|won'?t) need to|(?:remove|delete|scrap) (?:it|that|this|them)\b|"
+                r"(?:don'?t|do not) bother (?:with|about)|(?:drop|lose|scrap|remove) the (?:\w+ ){0,3}(?:limit|rule|requirement|constraint|restriction)|"
                 r"(?:limit|rule|requirement|constraint|restriction) (?:can|could) go\b(?! (?:up|down|to|higher|faster|as|\d))|"
                 r"forget (?:it|about it)|skip (?:it|that)|"
                 r"(?:(?:don'?t|do not) (?:need to |have to )?|no need to |needn'?t )worry (?:about|over)|"
@@ -327,7 +352,7 @@ RX = {
     "cupboard": re.compile(r"\b(?:cupboard|cabinet|shelf(?: unit)?|shelves|closet|cubby|bin|crate|open box)\b"),
     "drop": re.compile(r"\bdrop(?:s|ped|ping)?\b(?! (?:it|the (?:cube|block)|them) off| off)"),
     "gentle": re.compile(r"\b(?:gentle|gently|softly|soft|careful|carefully|delicate\w*|cautious\w*|slam\w*|"
-                         r"bang\w*|crash\w*|thud\w*|bounce\w*|rough(?!ly)\w*|hard|lower it|lower the \w+|"
+                         r"bang\w*|crash\w*|thud\w*|bounce\w*|rough(?!ly)\w*|hard|lower it|lower the (?:cube|block|object|box)|"
                          r"lowers it|let (?:it|the (?:cube|block)) fall(?! over)|with care|fragile|how (?:it|the (?:cube|block)) lands|(?:soft|hard|gentle|rough) landing|eas(?:e|es|ing) (?:it |the (?:cube|block) )?down|like an egg|(?:like|as if) (?:it'?s|it is|it were|it was) "
                          r"(?:made of )?glass|easy on the (?:release|drop|landing|cube|block)|go easy|easy does it|"
                          r"(?:down|land\w*|releas\w*|set\w*|put\w*)(?: \w+){0,3} (?:with|without) (?:a |any )?(?:bump|jolt|thump|jar))\b"),
@@ -443,7 +468,7 @@ PRAISE_BEFORE_RE = re.compile(r"\b(?:great|nice|good|perfect|lovely|excellent|be
 # "the height limit is too strict": a limit that is too strict asks to relax it
 TOO_STRICT_RE = re.compile(r"\b(?:too|overly|a bit|very) (?:strict|tight|harsh|restrictive|conservative)\b")
 # a limit named by its quantity: "the height limit", "the speed cap"
-HEIGHT_LIMIT_RE = re.compile(r"\bheight (?:limit|cap|restriction|constraint|bound|ceiling)\b")
+HEIGHT_LIMIT_RE = re.compile(r"\bheight (?:limit|cap|restriction|constraint|bound|ceiling|rule|requirement)\b")
 COMPLAINT_RE = re.compile(r"\b(?:too (?:much|often|far|many)|a lot|so much|still|keeps|again|every time)\b")
 ARM_MOTION_RE = re.compile(r"\b(?:mov\w*|motion\w*|arm|gripper|(?<!left )(?<!right )hand|end effector|travel\w*)\b")
 

@@ -38,7 +38,12 @@ COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for patter
     # "that was too fast; halve it", "the boundary is cramped, double it": the bound named before
     (r"\b(?:halve|cut (?:it|that|this) in half)\b", "halved"),
     (r"\bdouble (?:it|that|this)\b", "doubled"),
-    (r"\b(?:twice|two times|double) as high\b|\bdouble (?:the|its|that) height\b", "much higher doubled"),
+    (r"\b(?:twice|two times|double) as high\b|\bdouble (?:the|its|that|this) (?:lift |carry |lifting )?height\b", "much higher doubled"),
+    # "stay twice as far from the cupboard as now"
+    (r"\b(?:twice|two times|double) as far (?:away )?from (the (?:cupboard|cabinet|shelf|closet))(?: as (?:now|before|it does|it is))?",
+     r"further away from \1 doubled"),
+    # "cut the gripper angle allowance in half": halve it
+    (r"\bcut (the [\w ]{1,40}?) in half\b", r"\1 halved"),
     (r"\bhalf (?:the|that|its|this) height\b|\bhalf as high\b", "much lower halved"),
     (r"\bhalf (?:the|that|its|this) (?:tilt|lean|wobble)\b", "more upright halved"),
     # "20% slower", "50% more height than now": the factor said
@@ -53,7 +58,8 @@ COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for patter
 SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
     # text-speak: "w/o lifting it", "can u move cube 2 left half pls"
     (r"\bw/o\b", "without"), (r"\bw/(?=\s)", "with"), (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bb4\b", "before"),
-    (r"\bnd\b", "and"), (r"\btho\b", "though"), (r"\b(?:yo|lol|rn|pls)\b", ""),
+    (r"\bnd\b", "and"), (r"\btho\b", "though"), (r"\bupon\b", "on"), (r"\bgonna\b", "going to"),
+    (r"\bgotta\b", "has to"), (r"\bwanna\b", "want to"), (r"\btime ?out\b", "time limit"), (r"\b(?:yo|lol|rn|pls)\b", ""),
     # "pi/18 rad": the number
     (r"\b(?:pi|π)\s*/\s*(\d+(?:\.\d+)?)", lambda m: f"{3.141592653589793 / float(m.group(1)):.6g}"),
     # "peak cube height 0.1 m", "total time no more than 1.5 min": the quantity's bound
@@ -212,6 +218,9 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:further|farther|more) (?:to the )?(left|right) than " + _DIST_NUM +
      r"(?: (?:from|of) (?:the )?(?:table'?s? )?(?:centre|center|middle|mid)(?:[ -]?line)?)?",
      r"more than \2 \3 to the \1"),
+    # "give the cupboard 30 cm of space": that much room around it
+    (r"\bgive (the (?:cupboard|cabinet|shelf|closet)) (?:at least )?" + _DIST_NUM + r" (?:of )?(?:space|room|clearance|distance|berth)\b",
+     r"stay at least \2 \3 away from \1"),
     # "keep a dozen centimetres between the arm and the cupboard"
     (r"\bkeep (?:a |an |at least )?" + _DIST_NUM + r" between (?:[\w&]+ ){1,4}and (the (?:cupboard|cabinet|shelf|closet))",
      r"stay at least \1 \2 away from \3"),
