@@ -19,6 +19,7 @@ What is a constraint and what only shapes the reward:
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 
@@ -105,7 +106,7 @@ def _is_contrast(phrase: str) -> bool:
 
 
 # a clause about something other than the cube, stated as a fact: its regions say where that is
-_OTHER_SUBJECT_RE = re.compile(r"^\W*(?:the |our |my |your |a |an |some )?(?!cube\b|block\b|it\b|object\b|part\b)[a-z]+(?: [a-z]+)? "
+_OTHER_SUBJECT_RE = re.compile(r"^\W*(?:the |our |my |your |a |an |some )?(?!(?:the |a |an |our |my |your )?(?:cube|block|it|object|part|specimen|sample|workpiece|payload|item)\b)[a-z]+(?: [a-z]+)? "
                                r"(?:is|are|sits?|stands?|works?|working|lives?|will be|stays?|is standing|are standing|"
                                r"are working|is working|are sitting|is sitting|are placed|is placed|are mounted|is mounted)\b")
 
@@ -327,12 +328,18 @@ _LIST_ITEM_RE = re.compile(r"^\W*(?:the|its|your|that|this)\b")
 # a sentence that changes the goal says so: "actually, toss it in instead", "I meant the right half"
 _GOAL_SWITCH_RE = re.compile(r"\b(?:instead|actually|rather|change of plan|on second thought|scratch that|new plan|let'?s try|"
                              r"new goal|change the goal|goal change|"
-                             r"i meant|i wanted|i asked for|i said|make it)\b")
+                             r"i meant|i wanted|i asked for|i said|make it|"
+                             # "wrong side! right half!", a bug report's "expected: the back half"
+                             r"wrong (?:side|half|end|place|spot)|switch (?:it|sides|halves)|expected|"
+                             r"supposed to (?:go|be|end up))\b")
 _GOAL_VERBS = ("place", "put", "set", "lay", "leave", "move", "get", "take", "bring", "drop", "toss", "throw", "fling",
                "lob", "chuck", "hurl", "pop", "stash", "park", "deliver", "go", "just")
 _STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rather|would like)|'d (?:rather|like))\b|"
                         r"\blet'?s (?:try|do|go with|go for|have|put|make it)\b|"
-                        r"^\W*(?:the cube|it) (?:goes|should go|must go|belongs|should be put|is to go) (?:on|in|into|to|onto)\b")
+                        r"^\W*(?:the cube|it) (?:goes|should go|must go|belongs|should be put|is to go) (?:on|in|into|to|onto)\b|"
+                        # "Right half!", "expected per updated spec: back half of the table": the half alone
+                        r"^\W*(?:expected\b[^:]{0,40}:\s*)?(?:the )?(?:left|right|front|back|far|near)(?:[- ]hand)? (?:half|side)"
+                        r"(?: of the table)?\W*$")
 
 
 def _threshold_param(h) -> str | None:
@@ -364,6 +371,8 @@ def _goal_switch(intent: Intent, sentence: str, clauses):
                or _STATED_RE.search(cl.norm) or _STATED_RE.search(cl.text.lower().replace("\u2019", "'"))]
     if not stating:
         return None
+    # (a report's label before the goal it expected is no part of the goal: "expected per spec: ...")
+    stating = [dataclasses.replace(cl, norm=re.sub(r"^\W*expected\b[^:]{0,40}:\s*", "", cl.norm)) for cl in stating]
     goal, _phrases, problems = _goal_from_text(stating, " ".join(cl.text for cl in stating))
     if goal is None or problems or _goal_label(goal) == _goal_label(intent.goal):
         return None

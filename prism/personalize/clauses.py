@@ -144,6 +144,22 @@ ENUMERATED_LABEL_RE = re.compile(r"(?m)(^|[.!?;:\n(]\s*)(?:(?:step|condition|rul
 # a number in words with its digits in brackets, a drafter's habit: "two (2) centimetres", "twenty-five (25)"
 _WORDS_THEN_DIGITS_RE = re.compile(r"\b(?:(?:" + "|".join(sorted({w for k in NUMBER_WORDS for w in k.split()}, key=len, reverse=True))
                                    + r"|and|one[ -]half|hundred)[ -]*)+\((\d+(?:\.\d+)?)\)", re.IGNORECASE)
+# a number said digit by digit, a radio habit: "one-five centimetres" (15), "two-five-zero", "niner" (9)
+_DIGIT_OF = {"zero": "0", "one": "1", "two": "2", "three": "3", "four": "4", "five": "5", "six": "6", "seven": "7",
+             "eight": "8", "nine": "9", "niner": "9"}
+_DIGIT_WORDS_RE = re.compile(r"\b(?:" + "|".join(_DIGIT_OF) + r")(?:-(?:" + "|".join(_DIGIT_OF) + r"))+\b|\bniner\b",
+                             re.IGNORECASE)
+# a number taken back for another: "0.3 m/s, er, I mean 0.2", "at least 10 - sorry, 15 centimetres"
+_NUMBER_CORRECTED_RE = re.compile(r"(\d+(?:\.\d+)?)(\s*[a-z/°]+(?:\s+(?:a|per)\s+second)?)?\s*(?:,|-+|\.{2,})\s*"
+                                  r"(?:(?:er+|um+|uh+|erm)\s*,?\s*)?(?:i mean|i meant|sorry|no|make that|or rather|rather|"
+                                  r"correction)\s*[,:]?\s*(\d+(?:\.\d+)?)(\s*[a-z/°]+)?", re.IGNORECASE)
+
+
+def _corrected_number(m: re.Match) -> str:
+    unit = m.group(4) or m.group(2) or ""
+    return f"{m.group(3)}{unit}"
+
+
 # "shall not, at any time, be raised": the aside between a negated verb and what it negates is not a clause break
 _NEGATION_ASIDE_RE = re.compile(r"\b((?:shall|must|should|may|will|can|is|are|does|do)(?: not|n't)),\s*"
                                 r"(at any (?:time|point|moment)|ever|at all|under any circumstances?|in any case|"
@@ -166,6 +182,8 @@ def split_clauses(text: str) -> list[str]:
     text = LIST_MARKER_RE.sub("", text)
     text = INLINE_ENUMERATOR_RE.sub("", text)
     text = _WORDS_THEN_DIGITS_RE.sub(r"\1", text)
+    text = _DIGIT_WORDS_RE.sub(lambda m: "".join(_DIGIT_OF[d.lower()] for d in re.split(r"[- ]", m.group(0))), text)
+    text = _NUMBER_CORRECTED_RE.sub(_corrected_number, text)
     text = _INTERJECTION_RE.sub(" ", text)
     for _ in range(3):      # "what I want, what I want, what I want is"
         text = _STUTTER_RE.sub(r"\1", text)

@@ -449,13 +449,17 @@ def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
     prev: list[str] = []
     numbered: list[str] = []    # what the clause before gave a number to: a bare bound after it continues that
     condition = False
-    for raw in clause_texts(text):
+    raws = clause_texts(text)
+    for i, raw in enumerate(raws):
         cl = _analyse(raw, prev, feedback, numbered)
         # "put it in the cupboard, no sorry, on the pad": a self-correction takes back the clause before
         if EMPHASIS_ONLY_RE.match(cl.norm):    # "Never ever!", "no more": the clause before, said again
             clauses.append(Clause(raw, cl.norm, filler=True))
             continue
-        if SELF_CORRECTION_RE.match(cl.norm) and clauses:
+        # ("toss it in, and - sorry, also count the tries": an apology before more, not a correction)
+        adds_more = i + 1 < len(raws) and re.search(re.escape(cl.norm.strip(" ,.-")) + r"\W+(?:and\W+)?(?:also|plus|one more thing|"
+                                                    r"another thing)\b", text.lower())
+        if SELF_CORRECTION_RE.match(cl.norm) and clauses and not adds_more:
             clauses[-1] = Clause(clauses[-1].text, "", filler=True)
             clauses.append(Clause(raw, cl.norm, filler=True))
             prev, numbered = [], []

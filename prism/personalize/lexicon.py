@@ -57,7 +57,9 @@ MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry heigh
 OFF_SIDE_RE = re.compile(r"\b(?:off|over|past|beyond|across|out over|out to|out past|out across) (?:to )?the (?:far )?(left|right)"
                          r"(?:[ -]hand)? (?:edge|side|half|end)\b")
 # what happened, said in passing: "the arm swung out over the right edge", "it took forever"
-PAST_DESCRIPTION_RE = re.compile(r"^\W*(?:and |but |so )?(?:it|the (?:arm|gripper|robot|hand|cube|block))\s+(?:\w+ )?"
+# (not the present passive of a specification: "the cube is placed on the back half", "is to be moved")
+PAST_DESCRIPTION_RE = re.compile(r"^\W*(?:and |but |so )?(?:it|the (?:arm|gripper|robot|hand|cube|block))\s+"
+                                 r"(?!(?:is|are|be|shall|must|should|will|gets?|has|needs?|ought)\b)(?:\w+ )?"
                                  r"(?:\w+ed|went|shot|came|took|got|was|were|swung|threw|flung|hit|ran|spun|flew|fell|"
                                  r"crept|slid|bent|stuck|dealt|struck)\b")
 # a report that the run met its spec ("test passed", "all requirements met", "no issues found")
@@ -485,14 +487,16 @@ HEIGHT_CUE_RE = re.compile(r"\b(?:lift\w*|rais\w*|high\w*|height|elevat\w*|clear
 # themselves; "above 5 cm" is a minimum, but "don't lift it higher than 5 cm" a maximum.
 HEIGHT_BOUNDS = (
     (re.compile(r"\b(?:at most|no more than|not more than|no higher than|not higher than|no taller than|"
-                r"max(?:imum)?|up to|never (?:\w+ )?(?:above|higher|over)|exceed\w*|past|beyond|ceiling of|cap of|"
+                r"max(?:imum)?|up to|never (?:\w+ )?(?:above|higher|over)|exceed\w*|past|beyond|ceiling(?: of)?|cap of|"
                 r"capped at|topping|tops? out at|cap (?:\w+ ){0,2}at|"
                 # said of what happened: "it went up above my 10 cm line again" is over a maximum
                 r"(?:went|got|rose|climbed|came|was|were)(?: up| way)? (?:above|over|higher than|past|beyond))\b"), "max", False),
     (re.compile(r"\b(?:at least|min(?:imum)?|clearance of|no lower than|not lower than|no less than|"
                 r"not less than|never (?:\w+ )?(?:below|lower|under))\b"), "min", False),
     (re.compile(r"\b(?:below|under|beneath|lower than|less than)\b"), "max", True),
-    (re.compile(r"\b(?:above|over|higher than|more than|taller than)\b"), "min", True),
+    # (not "above the table", the height's reference: "maximum elevation above the table surface: 100 mm")
+    (re.compile(r"\b(?:(?:above|over)(?! the (?:table|tabletop|surface|ground|floor)\b)|higher than|more than|taller than)\b"),
+     "min", True),
 )
 NEG_REACH_WORDS = 4     # "don't lift the cube higher than": a negation governs a bound this many words on
 # a vertical word right before a distance makes it a height even beside the target ("place it on the

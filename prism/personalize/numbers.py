@@ -9,7 +9,7 @@ import re
 
 from prism.errors import InstructionError
 
-from prism.personalize.clauses import Clause, Hit, content_words, negated_within
+from prism.personalize.clauses import Clause, Hit, content_words, negated_before, negated_within
 from prism.personalize.lexicon import (ANGLE_RE, ARM_MOTION_RE, DIST_RE, FILLER_RE, HEIGHT_BOUNDS, HEIGHT_CUE_RE,
                                        MIN_SPEED_BEFORE_RE, MIN_TIME_BEFORE_RE, NEG_REACH_WORDS, PLACE_CUE_RE, RX,
                                        SPEED_RE, STRETCH_BEFORE_RE, TIME_RE, VERTICAL_AFTER_RE, VERTICAL_BOUND_RE,
@@ -96,7 +96,8 @@ def _height_bound(n: str, pos: int) -> str | None:
     if best is None:
         return None
     _, direction, flips, start = best
-    if flips and negated_within(n, start, NEG_REACH_WORDS + 2):     # "don't let it lift the cube higher than"
+    # ("don't let it lift the cube higher than"; not "no steep climbs: cube stays below", past a colon)
+    if flips and negated_within(n, start, NEG_REACH_WORDS + 2) and negated_before(n, start):
         return "min" if direction == "max" else "max"
     return direction
 

@@ -59,7 +59,11 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     # text-speak: "w/o lifting it", "can u move cube 2 left half pls"
     (r"\bw/o\b", "without"), (r"\bw/(?=\s)", "with"), (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bb4\b", "before"),
     (r"\bnd\b", "and"), (r"\btho\b", "though"), (r"\bupon\b", "on"), (r"\bgonna\b", "going to"),
-    (r"\bgotta\b", "has to"), (r"\bwanna\b", "want to"), (r"\btime ?out\b", "time limit"), (r"\b(?:yo|lol|rn|pls)\b", ""),
+    (r"\bgotta\b", "has to"), (r"\bm\s*s\s*\^?\s*-\s*1\b|\bm\s*·\s*s\s*(?:\^-1|⁻¹)", "m/s"), (r"\binclination\b", "tilt"),
+    # port and starboard are the left and the right
+    (r"\bstarboard\b", "right"), (r"\bport(?= (?:half|side|waters|edge|end)\b)", "left"), (r"\bto port\b", "to the left"),
+    # a methods section's anatomy of the table: posterior / distal is the back half, anterior / proximal the front
+    (r"\b(?:posterior|distal)(?= (?:half|side|part)\b)", "back"), (r"\b(?:anterior|proximal)(?= (?:half|side|part)\b)", "front"), (r"\bwanna\b", "want to"), (r"\btime ?out\b", "time limit"), (r"\b(?:yo|lol|rn|pls)\b", ""),
     # "pi/18 rad": the number
     (r"\b(?:pi|π)\s*/\s*(\d+(?:\.\d+)?)", lambda m: f"{3.141592653589793 / float(m.group(1)):.6g}"),
     # "peak cube height 0.1 m", "total time no more than 1.5 min": the quantity's bound
