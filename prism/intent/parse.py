@@ -456,6 +456,12 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         remove = bool(REMOVE_RE.search(cl.norm)) and not partly or removing and bool(_LIST_ITEM_RE.match(cl.norm))
         removing = remove
         m_factor = L.FACTOR_RE.search(cl.norm)
+        if m_factor and keys and not NO_HURRY_RE.search(cl.norm):
+            # "gripper angle: double it": the factor scales the bound the clause names
+            for h in cl.hits:
+                param = _threshold_param(h)
+                if param and param not in h.params and not [k for k in h.scale if k != "weight"]:
+                    h.scale[param] = L.factor_of(m_factor.group(1))
         if m_factor and not keys and not NO_HURRY_RE.search(cl.norm):
             # "that was too fast; halve it": the factor scales the bound the clause before was about
             for k in said_before:
@@ -511,8 +517,10 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     for h, relax, remove, mild, clause_text in merged.values():
         if h.primitive not in PRIMITIVE_TO_CONSTRAINT:
             continue
-        if h.primitive == "no_toss" and (_is_contrast(h.phrase) or "gentle_release" in merged):
+        if h.primitive == "no_toss" and (_is_contrast(h.phrase) or "gentle_release" in merged and not _forbids_tossing(h.phrase)):
             continue            # "it was dropping it": the gentle release it asks for bounds the drop
+        if h.primitive == "no_toss" and goal is not None and _CUPBOARD_GOAL_RE.search(L.normalize(h.phrase)):
+            continue            # "not throw into cupboard, put cube on the pad instead": the goal replaced
         # a time without a number changes a deadline the intent has ("why does it take so long?",
         # "no hurry"); it adds none
         if h.primitive == "time" and not h.params.get("deadline_s") and not h.delta and not remove \

@@ -16,7 +16,7 @@ from prism.errors import InstructionError
 from prism.personalize.clauses import (Clause, Hit, clause_texts, content_words, negated_before, negated_within,
                                        normalize as _normalize)
 from prism.personalize.lexicon import (EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NO_RUSH_RE,
-                                       OFF_SIDE_RE, PAST_DESCRIPTION_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, SELF_CORRECTION_RE,
+                                       OFF_SIDE_RE, PAST_DESCRIPTION_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, FACT_OF_OTHER_RE, SELF_CORRECTION_RE,
                                        factor_of, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FACTOR_RE, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
                                        HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEUTRAL_RE,
@@ -459,7 +459,8 @@ def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
         # ("toss it in, and - sorry, also count the tries": an apology before more, not a correction)
         adds_more = i + 1 < len(raws) and re.search(re.escape(cl.norm.strip(" ,.-")) + r"\W+(?:and\W+)?(?:also|plus|one more thing|"
                                                     r"another thing)\b", text.lower())
-        if SELF_CORRECTION_RE.match(cl.norm) and clauses and not adds_more:
+        # (a "sorry!" at the very end apologizes; a correction has something after it)
+        if SELF_CORRECTION_RE.match(cl.norm) and clauses and not adds_more and i + 1 < len(raws):
             clauses[-1] = Clause(clauses[-1].text, "", filler=True)
             clauses.append(Clause(raw, cl.norm, filler=True))
             prev, numbered = [], []
@@ -473,8 +474,11 @@ def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
             prev = [h.primitive for h in cl.hits]
     # "lower the speed cap, because at 0.3 it rattles the table": a reason given for what another
     # clause asks says why, and asks nothing of its own
-    if any(cl.hits and not BECAUSE_RE.match(cl.norm) for cl in clauses):
-        clauses = [Clause(cl.text, cl.norm, filler=True) if BECAUSE_RE.match(cl.norm) else cl for cl in clauses]
+    # (so is a fact about something else said beside it: "the deadline can be 25 s, the rig is slower than we thought")
+    def aside(cl: Clause) -> bool:
+        return bool(BECAUSE_RE.match(cl.norm) or FACT_OF_OTHER_RE.match(cl.norm))
+    if any(cl.hits and not aside(cl) for cl in clauses):
+        clauses = [Clause(cl.text, cl.norm, filler=True) if aside(cl) else cl for cl in clauses]
     return clauses
 
 

@@ -83,6 +83,15 @@ CLOSING_RE = re.compile(r"^\W*(?:(?:and|so|ok|okay|right|well)\W+)*(?:"
                         r"|no (?:other|further|more|extra|additional|special) (?:rules|conditions|constraints|requirements|"
                         r"restrictions|limits)(?: \w+){0,3}"
                         r"|(?:just )?keep it simple)\W*$")
+# a fact about something other than the task ("the rig is slower than we thought", "our cameras are
+# on the right"): what the subject is, not what the robot is to do
+FACT_OF_OTHER_RE = re.compile(r"^\W*(?:the|our|my|your|a|an|some) (?!(?:cube|block|it|object|part|agent|policy|system|controller|"
+                              r"manipulator|end effector|eef|tcp|claw|"
+                              r"specimen|sample|workpiece|payload|item|arm|gripper|robot|hand|speed|pace|height|tilt|lean|"
+                              r"angle|deadline|time|limit|boundary|border|tolerance|release|lift|motion|movement|cupboard|"
+                              r"pad|target|goal|whole|entire|same|next|last|first)s?\b)[a-z]+(?: [a-z]+)? "
+                              r"(?:is|are|was|were|sits?|stands?|works?|working|lives?|will be|is standing|are standing|"
+                              r"are working|is working|are sitting|is sitting|are placed|is placed|are mounted|is mounted)\b")
 # a clause that says why: "because the shelf is low", "since we switched fixtures"
 BECAUSE_RE = re.compile(r"^\W*(?:and |but )?(?:because|since|'?cause|cos|given that|seeing as|now that)\b")
 # a clause that gives a reason or an aside ("which is all the time we have", "that's where the
@@ -274,6 +283,8 @@ REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|nev
                 r"forget (?:the|that)|no need to|not important|ignore|(?:doesn'?t|does not|needn'?t) "
                 r"(?:need|have) to|pointless|unnecessary|needless|not needed|(?:isn'?t|is not|aren'?t|are not) needed|"
                 r"no point in|get rid of|no longer (?:needed|necessary|required|relevant|matters?|applies|an issue)|"
+                r"not important any ?more|take away|abolish\w*|(?:limit|rule|ban|requirement) (?:\w+ )?remove|"
+                r"no longer (?:must|has to|needs to|should)|is (?:freed|lifted|broken|over)\b|"
                 r"(?:don'?t|do not|won'?t) need to|(?:remove|delete|scrap) (?:it|that|this|them)\b|"
                 r"(?:don'?t|do not) bother (?:with|about)|(?:drop|lose|scrap|remove) the (?:\w+ ){0,3}(?:limit|rule|requirement|constraint|restriction)|"
                 r"(?:limit|rule|requirement|constraint|restriction) (?:can|could) go\b(?! (?:up|down|to|higher|faster|as|\d))|"

@@ -90,7 +90,7 @@ def _height_bound(n: str, pos: int) -> str | None:
     round by a negation a few words before it where the phrase allows ("don't lift it higher than")."""
     best = None
     for rx, direction, flips in HEIGHT_BOUNDS:
-        for m in rx.finditer(n, max(0, pos - 30), pos):
+        for m in rx.finditer(n, max(0, pos - 50), pos):
             if best is None or (m.end(), -m.start()) > best[0]:
                 best = ((m.end(), -m.start()), direction, flips, m.start())
     if best is None:

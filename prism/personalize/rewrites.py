@@ -38,6 +38,7 @@ COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for patter
     # "that was too fast; halve it", "the boundary is cramped, double it": the bound named before
     (r"\b(?:halve|cut (?:it|that|this) in half)\b", "halved"),
     (r"\bdouble (?:it|that|this)\b", "doubled"),
+    (r"\b(?:twice|two times|double) the (?:tilt|lean|wobble)\b", "more tilt doubled"),
     (r"\b(?:twice|two times|double) as high\b|\bdouble (?:the|its|that|this) (?:lift |carry |lifting )?height\b", "much higher doubled"),
     # "stay twice as far from the cupboard as now"
     (r"\b(?:twice|two times|double) as far (?:away )?from (the (?:cupboard|cabinet|shelf|closet))(?: as (?:now|before|it does|it is))?",
@@ -134,6 +135,18 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
 PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
     # "more then 20 cm", "further then the middle": the comparison's *than*, mistyped
     (r"\b(more|less|further|farther|faster|slower|higher|lower|other|rather) then\b(?=\s+(?:\d|\.\d|a |an |the |half|one|two|three|four|five|ten|twenty))", r"\1 than"),
+    # "the speed, it is not important anymore": the topic said first is the subject
+    (r"\b(the (?:speed|height|tilt|lean|deadline|time limit|gripper angle|lift|lifting minimum|boundary)), (?:it|that) (is|was|'s)\b",
+     r"\1 \2"),
+    # "the limit of speed": the speed limit
+    (r"\bthe limit of (speed|height|tilt|time)\b", r"the \1 limit"),
+    # "the max height should be 4 inches, not 15 cm": the number it replaces names no bound
+    (r",\s*(?:not|rather than|instead of) (?:the )?\d+(?:\.\d+)?\s*(?:cm|mm|m|inch(?:es)?|seconds?|s|degrees?|m/s|cm/s)\b", ""),
+    # "8 centimetres above the table, no more": at most that
+    (r"\b(\d+(?:\.\d+)?\s*(?:cm|mm|m|centimet(?:er|re)s?|millimet(?:er|re)s?|inch(?:es)?)(?: (?:above|over|off) the table)?),?\s+"
+     r"(?:and )?no (?:more|higher)\b(?!\s+than)", r"at most \1"),
+    # "make it higher by 3 cm": 3 cm higher
+    (r"\b(higher|lower|further|farther|faster|slower) by (\d+(?:\.\d+)?\s*(?:cm|mm|m|centimet\w*|degrees?|seconds?|s))\b", r"\2 \1"),
     # "hold it up at least 8 cm while you carry it": lifted
     (r"\bhold (it|the cube|the block) up\b", r"lift \1"),
     # "the cube's headed for the left half": where it goes
