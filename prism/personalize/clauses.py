@@ -84,6 +84,12 @@ def _coordinate_bounds(s: str) -> str:
     for m in _Y_BOUND_RE.finditer(s):
         crossed, op, sign, value, unit, said_side = m.groups()
         unit = unit or "m"
+        side_after = re.match(r"\s+to the (left|right)\b", s[m.end():])
+        if float(value) == 0.0 and crossed and side_after:
+            # "beyond y = 0 m to the left": past the centre line, on that side
+            out.append(s[last:m.start()] + "go more than 0 m")
+            last = m.end()
+            continue
         if float(value) == 0.0 or not (op or crossed):
             continue
         side = said_side or ("right" if sign == "-" else "left")

@@ -15,7 +15,7 @@ import re
 from prism.personalize.lexicon import DIST_UNITS, NUM
 
 _DIST_NUM = NUM + r"\s*(" + DIST_UNITS + ")"
-_FORBIDDEN = r"(?:a )?(?:no[ -]go|no[ -]no|off limits|out of bounds|forbidden|not allowed|restricted)(?: zone| area| region| place)?"
+_FORBIDDEN = r"(?:a )?(?:no[ -]go|no[ -]no|off limits|out of bounds|forbidden|not allowed|not permitted|prohibited|banned|restricted)(?: zone| area| region| place)?"
 
 
 def _percent(m: re.Match) -> str:
@@ -188,7 +188,7 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # "don't angle the gripper so much"
     (r"\b(angle|tilt|tip|twist|cock)(\w*) the (gripper|hand|claw)\b", r"\3 \1\2"),
     # "everything beyond 30 cm to the right is a no-go zone"
-    (r"\b(?:everything|anything|the (?:area|region|zone|space)|all)? ?(?:beyond|past|more than|further than) " +
+    (r"\b(?:(?:everything|anything|the (?:area|region|zone|space)|all) )?(?:beyond|past|more than|further than) " +
      _DIST_NUM + r" to the (left|right)(?: side)? (?:is|are) " + _FORBIDDEN,
      r"never go more than \1 \2 to the \3"),
     # the table's centre line is y = 0: "never go right of the middle line" (not at all), "8 in to the
