@@ -30,7 +30,7 @@ from prism.intent.schema import (CONSTRAINT_TYPES, Deadline, GentleRelease, Grip
                                  KeepOut, MaxHeight, MinCarryHeight, NoToss, PlaceInRegion, PlaceOnPad,
                                  SpeedLimit, TossIntoCupboard, Upright)
 from prism.personalize import language as L
-from prism.personalize.lexicon import (NUM, ASKS_RE, AS_BEFORE_RE, MEASURED_RE, PASSED_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE, SATISFIED_RE, TOO_STRICT_RE,
+from prism.personalize.lexicon import (NUM, ASKS_RE, AS_BEFORE_RE, FACT_OF_OTHER_RE, MEASURED_RE, PASSED_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE, SATISFIED_RE, TOO_STRICT_RE,
                                        TAKEN_BACK_RE, TOSS_HARDER_RE, VIOLATION_SAID_RE)
 
 GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked spot')",
@@ -105,12 +105,6 @@ def _is_contrast(phrase: str) -> bool:
     return p.startswith(("instead of", "rather than")) or bool(_NOT_THE_RE.match(p))
 
 
-# a clause about something other than the cube, stated as a fact: its regions say where that is
-_OTHER_SUBJECT_RE = re.compile(r"^\W*(?:the |our |my |your |a |an |some )?(?!(?:the |a |an |our |my |your )?(?:cube|block|it|object|part|specimen|sample|workpiece|payload|item)\b)[a-z]+(?: [a-z]+)? "
-                               r"(?:is|are|sits?|stands?|works?|working|lives?|will be|stays?|is standing|are standing|"
-                               r"are working|is working|are sitting|is sitting|are placed|is placed|are mounted|is mounted)\b")
-
-
 # the arm's motion just before a region ("swung out over", "strayed over to", "went way past")
 _WENT_BEFORE_RE = re.compile(r"\b(?:swung|swing\w*|strayed|stray\w*|wander\w*|shot|drift\w*|reach\w*|veer\w*|went)\b"
                              r"(?:\s+\S+){0,3}\s*$")
@@ -125,7 +119,7 @@ def _goal_region(norm: str):
             continue            # a bare "on the left" next to the pad says where the pad is
         if re.search(r"\b(?:stay\w*|remain\w*|keep\w* (?:\w+ )?)\s*$", norm[:m.start()]):
             continue            # "stay on the left side": where the arm keeps to, a keep-out
-        if _OTHER_SUBJECT_RE.match(norm[:m.start()]):
+        if FACT_OF_OTHER_RE.match(norm[:m.start()]):
             continue            # "personnel are working on the left-hand side", "our cameras are on the right"
         if _WENT_BEFORE_RE.search(norm[:m.start()]):
             continue            # "the arm swung out over the right edge": where it went, not where the cube goes

@@ -85,11 +85,13 @@ CLOSING_RE = re.compile(r"^\W*(?:(?:and|so|ok|okay|right|well)\W+)*(?:"
                         r"|(?:just )?keep it simple)\W*$")
 # a fact about something other than the task ("the rig is slower than we thought", "our cameras are
 # on the right"): what the subject is, not what the robot is to do
-FACT_OF_OTHER_RE = re.compile(r"^\W*(?:the|our|my|your|a|an|some) (?!(?:cube|block|it|object|part|agent|policy|system|controller|"
-                              r"manipulator|end effector|eef|tcp|claw|"
-                              r"specimen|sample|workpiece|payload|item|arm|gripper|robot|hand|speed|pace|height|tilt|lean|"
-                              r"angle|deadline|time|limit|boundary|border|tolerance|release|lift|motion|movement|cupboard|"
-                              r"pad|target|goal|whole|entire|same|next|last|first)s?\b)[a-z]+(?: [a-z]+)? "
+FACT_OF_OTHER_RE = re.compile(r"^\W*(?:(?:the|our|my|your|a|an|some) )?(?!(?:the |a |an |our |my |your )?(?:cube|block|it|object|"
+                              r"part|specimen|sample|workpiece|payload|item|agent|policy|system|controller|manipulator|"
+                              r"end effector|eef|tcp|claw|arm|gripper|robot|hand|speed|pace|height|tilt|lean|angle|deadline|"
+                              r"time|limit|boundary|border|tolerance|release|lift|motion|movement|goal|you|we|i|this|that|"
+                              r"there|here|what|which|everything|nothing|whole|entire|same|next|last|first|so|and|but|then|"
+                              r"just|now|please|no|not|any|none|never|every|all|each|only)s?\b)"
+                              r"(?![a-z]+ing\b)[a-z]+(?: [a-z]+)? "      # ("tilting is allowed": a rule)
                               r"(?:is|are|was|were|sits?|stands?|works?|working|lives?|will be|is standing|are standing|"
                               r"are working|is working|are sitting|is sitting|are placed|is placed|are mounted|is mounted)\b")
 # a clause that says why: "because the shelf is low", "since we switched fixtures"
