@@ -275,7 +275,7 @@ seat load walk line snag clear clearance circumstances case anything things toda
 you're we're they're it'll took bit say call usual normal
 hard ooh wow cool camera cameras trial trials see demo session run rollout render frame
 investor investors deck personnel our standard proper
-firstly secondly thirdly lastly afterwards herein hereby thereof
+firstly secondly thirdly lastly afterwards herein hereby thereof specimen sample workpiece payload
 """.split())
 
 ANY = r"(?:\w+ ){0,3}"

@@ -189,8 +189,12 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(angle|tilt|tip|twist|cock)(\w*) the (gripper|hand|claw)\b", r"\3 \1\2"),
     # "everything beyond 30 cm to the right is a no-go zone"
     (r"\b(?:(?:everything|anything|the (?:area|region|zone|space)|all) )?(?:beyond|past|more than|further than) " +
-     _DIST_NUM + r" to the (left|right)(?: side)? (?:is|are) " + _FORBIDDEN,
-     r"never go more than \1 \2 to the \3"),
+     _DIST_NUM + r" to the (left|right)(?: side)?(?: of (?:the )?(?:table'?s? )?(?:centre|center|middle|mid)(?:[ -]?line)?)? "
+     r"(?:is|are) " + _FORBIDDEN, r"never go more than \1 \2 to the \3"),
+    # "an exclusion zone of radius 0.18 m is maintained around the cupboard": a keep-out radius
+    (r"\b(?:an? |the )?(?:exclusion|keep[ -]?out|safety|no[ -]go|buffer) (?:zone|area|radius|region|sphere)(?: of)?(?: radius)? " +
+     _DIST_NUM + r"(?: radius)?(?: (?:is|shall be|must be) (?:maintained|kept|enforced|observed))? around (the (?:cupboard|cabinet|shelf))",
+     r"stay at least \1 \2 away from \3"),
     # the table's centre line is y = 0: "never go right of the middle line" (not at all), "8 in to the
     # left of the centreline", "inside 9 in of the centreline on the right side"
     (r"\b(go|move|cross|pass|reach|swing|wander|stray)(\w*) (?:to the |over to the )?(left|right) of (?:the )?(?:table'?s? )?"
