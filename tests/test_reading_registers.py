@@ -425,6 +425,12 @@ INSTRUCTIONS = [
      'front', None, {}, True),
     ('The cube is placed on the right half of the table within 15 s, with the gripper approach axis held within 5° of vertical.',
      'right', None, {'deadline': 15, 'gripper_down': 5}, False),
+    ('The specimen is relocated onto the right half of the table (y < 0). An exclusion zone of radius 0.18 m is maintained around the cupboard for both gripper and cube.',
+     'right', None, {'keep_out_cupboard': 0.18}, False),
+    ('The cube is transferred to the left half. Excursion beyond 0.4 m to the right of the centre line is not permitted, and the cube shall not be elevated above 0.25 m.',
+     'left', None, {'keep_out_right': 0.4, 'max_height': 0.25}, False),
+    ('Set her down on the pad: the cube no faster than 5 cm/s when you let go.',
+     'place_on_pad', None, {'gentle_release': 0.05}, False),
 ]
 
 
