@@ -202,6 +202,12 @@ def _build(cls, phrase: str, **values):
                                "differently or in other units") from None
 
 
+def _says_toss_goal(phrase: str) -> bool:
+    """A phrase that names the cupboard as where the cube goes ("the Robot shall toss the Cube into
+    the Cupboard", "not throw into cupboard"): about the toss goal, not a rule against tossing."""
+    return bool(_CUPBOARD_GOAL_RE.search(L.normalize(phrase)))
+
+
 def _only_lets_go(norm: str) -> bool:
     """A clause whose only placement word is letting go (no pad, no *put down*, no table)."""
     return bool(L.RX["release"].search(norm)) and not (L.RX["target"].search(norm) or L.RX["put_down"].search(norm)
@@ -236,7 +242,7 @@ def _constraints_from_spec(spec, goal, toss_forbidden: bool = False) -> tuple[li
                 and not (t.primitive == "no_toss" and toss_forbidden):
             # ("toss it in, don't drop it on the way": a drop is no rule against the toss); a toss
             # forbidden in so many words is kept, and the conflict check refuses the two together
-            if t.primitive == "no_toss" and _CUPBOARD_GOAL_RE.search(L.normalize(t.source)):
+            if t.primitive == "no_toss" and _says_toss_goal(t.source):
                 continue        # "the Robot shall toss the Cube into the Cupboard": the goal itself said
             ignored.append(f"{t.source} (ignored: the goal is to toss the cube)")
             continue
@@ -328,11 +334,13 @@ _GOAL_SWITCH_RE = re.compile(r"\b(?:instead|actually|rather|change of plan|on se
                              r"supposed to (?:go|be|end up))\b")
 _GOAL_VERBS = ("place", "put", "set", "lay", "leave", "move", "get", "take", "bring", "drop", "toss", "throw", "fling",
                "lob", "chuck", "hurl", "pop", "stash", "park", "deliver", "go", "just")
+# a bug report's label before the goal it expected: "expected per updated spec: ..."
+_EXPECTED_LABEL = r"expected\b[^:]{0,40}:\s*"
 _STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rather|would like)|'d (?:rather|like))\b|"
                         r"\blet'?s (?:try|do|go with|go for|have|put|make it)\b|"
                         r"^\W*(?:the cube|it) (?:goes|should go|must go|belongs|should be put|is to go) (?:on|in|into|to|onto)\b|"
                         # "Right half!", "expected per updated spec: back half of the table": the half alone
-                        r"^\W*(?:expected\b[^:]{0,40}:\s*)?(?:the )?(?:left|right|front|back|far|near)(?:[- ]hand)? (?:half|side)"
+                        r"^\W*(?:" + _EXPECTED_LABEL + r")?(?:the )?(?:left|right|front|back|far|near)(?:[- ]hand)? (?:half|side)"
                         r"(?: of the table)?\W*$")
 
 
@@ -365,8 +373,7 @@ def _goal_switch(intent: Intent, sentence: str, clauses):
                or _STATED_RE.search(cl.norm) or _STATED_RE.search(cl.text.lower().replace("\u2019", "'"))]
     if not stating:
         return None
-    # (a report's label before the goal it expected is no part of the goal: "expected per spec: ...")
-    stating = [dataclasses.replace(cl, norm=re.sub(r"^\W*expected\b[^:]{0,40}:\s*", "", cl.norm)) for cl in stating]
+    stating = [dataclasses.replace(cl, norm=re.sub(r"^\W*" + _EXPECTED_LABEL, "", cl.norm)) for cl in stating]     # (no part of the goal)
     goal, _phrases, problems = _goal_from_text(stating, " ".join(cl.text for cl in stating))
     if goal is None or problems or _goal_label(goal) == _goal_label(intent.goal):
         return None
@@ -456,7 +463,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
                 param = _threshold_param(h)
                 if param and param not in h.params and not [k for k in h.scale if k != "weight"]:
                     h.scale[param] = L.factor_of(m_factor.group(1))
-        if m_factor and not keys and not NO_HURRY_RE.search(cl.norm):
+        elif m_factor and not NO_HURRY_RE.search(cl.norm):
             # "that was too fast; halve it": the factor scales the bound the clause before was about
             for k in said_before:
                 if k in merged:
@@ -513,7 +520,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             continue
         if h.primitive == "no_toss" and (_is_contrast(h.phrase) or "gentle_release" in merged and not _forbids_tossing(h.phrase)):
             continue            # "it was dropping it": the gentle release it asks for bounds the drop
-        if h.primitive == "no_toss" and goal is not None and _CUPBOARD_GOAL_RE.search(L.normalize(h.phrase)):
+        if h.primitive == "no_toss" and goal is not None and _says_toss_goal(h.phrase):
             continue            # "not throw into cupboard, put cube on the pad instead": the goal replaced
         # a time without a number changes a deadline the intent has ("why does it take so long?",
         # "no hurry"); it adds none

@@ -10,7 +10,7 @@ import re
 from dataclasses import dataclass, field
 
 from prism.personalize import spelling
-from prism.personalize.lexicon import (A_FULL_RE, AND_A_FRACTION_RE, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
+from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_RE, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
                                        FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE,
                                        ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS)
@@ -59,10 +59,15 @@ def normalize(text: str) -> str:
     # a comparative with a number states the bound itself: "slower than 0.5 m/s" is a limit of
     # 0.5 m/s, not "slower" (a relative change of a default) plus a number
     # (opening a clause, "..., slower than 8 cm/s" bounds what the clause before was about: the bound alone)
-    s = BOUND_CMP_RE.sub(lambda m: (BOUND_CMP[m.group(1)].split(", ")[-1] if m.start() == 0 else BOUND_CMP[m.group(1)]) + " ", s)
+    s = BOUND_CMP_RE.sub(_bound_of_comparison, s)
     # "speed up to 0.8 m/s" is a limit, not a request to hurry
     s = re.sub(r"\bspeed(?:s|ing)? up to (?=\d|\.\d)", "speed at most ", s)
     return s
+
+
+def _bound_of_comparison(m: re.Match) -> str:
+    mention, bound = BOUND_CMP[m.group(1)]
+    return (mention if m.start() > 0 else "") + bound + " "
 
 
 NUMWORD_I_RE = re.compile(NUMWORD_RE.pattern, re.IGNORECASE)
@@ -173,6 +178,8 @@ _NEGATION_ASIDE_RE = re.compile(r"\b((?:shall|must|should|may|will|can|is|are|do
 # "upon release, its speed shall not exceed 5 cm/s": when it is let go is part of what follows
 _RELEASE_LEAD_RE = re.compile(r"\b(?:(?:up)?on|at|during|when|after) (release|releasing|letting go|let go|drop(?:ping)?|"
                               r"(?:it is|it's) (?:released|let go))\s*,\s*", re.IGNORECASE)
+# a reason, to the end of its sentence
+_REASON_SPAN_RE = re.compile(r"\b" + REASON_WORDS + r"[^.;!?\n]*", re.IGNORECASE)
 # a word or phrase said twice over a comma: "to, to put", "on the, on the marked pad", "at least, at least 8 cm"
 _STUTTER_RE = re.compile(r"\b((?:[\w']+\s+){0,3}[\w']+),\s+\1\b", re.IGNORECASE)
 # an interjection between commas: "don't go past, oh, thirty centimetres", "no faster than, let me see, 0.2 m/s"
@@ -198,8 +205,7 @@ def split_clauses(text: str) -> list[str]:
     text = _RELEASE_LEAD_RE.sub(r"on \1 ", text)
     text = key_values_as_words(text)
     # a reason runs to the end of its sentence: "because the shelf is low and it nearly hit it" is one clause
-    text = re.sub(r"\b(?:because|since|given that|now that)\b[^.;!?\n]*",
-                  lambda m: re.sub(r",?\s+(?:and|but)\s+|,\s*", " & ", m.group(0)), text, flags=re.IGNORECASE)
+    text = _REASON_SPAN_RE.sub(lambda m: re.sub(r",?\s+(?:and|but)\s+|,\s*", " & ", m.group(0)), text)
     # "keep the gripper and the cube away from the cupboard": one subject, not two clauses
     text = re.sub(r"\b(the (?:gripper|hand|claw|arm|robot|fingers|end[ -]effector|manipulator|ee)) and "
                   r"((?:the )?(?:cube|block|object))\b", r"\1 & \2", text, flags=re.IGNORECASE)
@@ -219,8 +225,8 @@ def split_clauses(text: str) -> list[str]:
 # keys and flags said as words ("region=front": the front half; "upright=true": keep it upright;
 # "toss=forbidden": no toss); a key with a number ("max_v: 20cm/s") reads as its words already
 _KV_RE = re.compile(r"(?P<lead>^|[\n;|,]|\s{2,})\s*(?P<key>[A-Za-z][\w -]{0,30}?)\s*(?:=|:)\s*(?P<value>(?:[^\n;|,=:.]|\.(?=\d))*?)\s*(?=$|[\n;|,]|\.(?!\d))")
-_GOAL_KEYS = re.compile(r"^(?:goal|target|dest(?:ination)?|region|side|place|place[ _]region|mode|task|where|"
-                        r"table[ _]half|half|placement|objective)$", re.IGNORECASE)
+_GOAL_KEYS = re.compile(r"^(?:goal|target|dest(?:ination)?|region|side|place|place region|mode|task|where|"
+                        r"table half|half|placement|objective)$", re.IGNORECASE)
 _TRUE_VALUES = ("true", "yes", "on", "required", "enabled", "1", "y")
 _FALSE_VALUES = ("false", "no", "off", "forbidden", "disabled", "not allowed", "0", "n", "none")
 
@@ -229,7 +235,7 @@ def _kv_as_words(m: re.Match) -> str:
     key, value = m.group("key").strip(), m.group("value").strip()
     words = re.sub(r"[_-]+", " ", key).strip().lower()
     v = re.sub(r"[_-]+", " ", value).lower()
-    if _GOAL_KEYS.match(key.replace(" ", "_")) and len(v.split()) <= 3:     # (a value, not a sentence)
+    if _GOAL_KEYS.match(words) and len(v.split()) <= 3:     # (a value, not a sentence)
         side = re.search(r"\b(left|right|front|back)\b", v)
         if side:
             return m.group("lead") + f" put it on the {side.group(1)} half of the table "

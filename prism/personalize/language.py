@@ -456,11 +456,10 @@ def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
         if EMPHASIS_ONLY_RE.match(cl.norm):    # "Never ever!", "no more": the clause before, said again
             clauses.append(Clause(raw, cl.norm, filler=True))
             continue
-        # ("toss it in, and - sorry, also count the tries": an apology before more, not a correction)
-        adds_more = i + 1 < len(raws) and re.search(re.escape(cl.norm.strip(" ,.-")) + r"\W+(?:and\W+)?(?:also|plus|one more thing|"
-                                                    r"another thing)\b", text.lower())
-        # (a "sorry!" at the very end apologizes; a correction has something after it)
-        if SELF_CORRECTION_RE.match(cl.norm) and clauses and not adds_more and i + 1 < len(raws):
+        # (a correction has something after it: "sorry!" at the very end apologizes, and so does
+        # "toss it in, and - sorry, also count the tries")
+        if SELF_CORRECTION_RE.match(cl.norm) and clauses and i + 1 < len(raws) and not re.search(
+                re.escape(cl.norm.strip(" ,.-")) + r"\W+(?:and\W+)?(?:also|plus|one more thing|another thing)\b", text.lower()):
             clauses[-1] = Clause(clauses[-1].text, "", filler=True)
             clauses.append(Clause(raw, cl.norm, filler=True))
             prev, numbered = [], []

@@ -95,7 +95,8 @@ FACT_OF_OTHER_RE = re.compile(r"^\W*(?:(?:the|our|my|your|a|an|some) )?(?!(?:the
                               r"(?:is|are|was|were|sits?|stands?|works?|working|lives?|will be|is standing|are standing|"
                               r"are working|is working|are sitting|is sitting|are placed|is placed|are mounted|is mounted)\b")
 # a clause that says why: "because the shelf is low", "since we switched fixtures"
-BECAUSE_RE = re.compile(r"^\W*(?:and |but )?(?:because|since|'?cause|cos|given that|seeing as|now that)\b")
+REASON_WORDS = r"(?:because|since|given that|seeing as|now that)\b"
+BECAUSE_RE = re.compile(r"^\W*(?:and |but )?(?:" + REASON_WORDS + r"|'?cause\b|cos\b)")
 # a clause that gives a reason or an aside ("which is all the time we have", "that's where the
 # operator stands", "since the shelves are fragile")
 REASON_RE = re.compile(r"^\W*(?:which|so that|so it|that'?s (?:where|why|because|what|how|your|my|our)|because|since|"
@@ -488,7 +489,8 @@ COMPLAINT_RE = re.compile(r"\b(?:too (?:much|often|far|many)|a lot|so much|still
 ARM_MOTION_RE = re.compile(r"\b(?:mov\w*|motion\w*|arm|gripper|(?<!left )(?<!right )hand|end effector|travel\w*)\b")
 
 # comparative + "than" + a number -> the bound word it means
-BOUND_CMP = {"slower": "slowly, at most", "closer": "within"}
+# (the words it stands for: a mention of what it bounds, if any, and the bound)
+BOUND_CMP = {"slower": ("slowly, ", "at most"), "closer": ("", "within")}
 BOUND_CMP_RE = re.compile(r"\b(" + "|".join(sorted(BOUND_CMP, key=len, reverse=True)) +
                           r") than (?=\d|\.\d)")
 

@@ -154,8 +154,7 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
         of_release = "gentle_release" in prims and not arm_moves and (
             "speed_limit" not in prims or re.search(r"\b(?:releas\w*|drop\w*|let go|land\w*|put|place|set)\b", n))
         # ("moving at under 2 cm/s when released": the cube's speed at the release)
-        at_release = re.search(r"\bwhen (?:it(?:'s| is| was)? |you |we )?(?:released|let go|release)|"
-                               r"\bat (?:the )?(?:release|moment of release)", n)
+        at_release = re.search(r"\bwhen (?:it(?:'s| is| was)? )?(?:released|let go)|\bat (?:the )?(?:release|moment of release)", n)
         if of_release or about_release(n) or at_release:
             get("gentle_release").params["release_speed_mps"] = v
         elif "no_toss" in prims and "speed_limit" not in prims and not RX["slow"].search(n) and not arm_moves:
