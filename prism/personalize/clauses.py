@@ -147,6 +147,17 @@ def _fractions_as_numbers(text: str) -> str:
 LIST_MARKER_RE = re.compile(r"(?m)^[ \t]*(?:#{1,6}[ \t]*|[-*\u2022+][ \t]+|\(?\d{1,2}[.)](?=[ \t]+[A-Za-z])[ \t]+|"
                             r"\(?[ivx]{1,4}\)[ \t]*)")
 INLINE_ENUMERATOR_RE = re.compile(r"\((?:[ivx]{1,4}|[a-h])\)[ \t]*")
+# a list's number inside a paragraph: "Acceptance criteria: 1. The cube ends ... 2. Its tilt ..."
+INLINE_LIST_NUMBER_RE = re.compile(r"(?<=[.:;!?])([ \t]+)\(?\d{1,2}[.)](?=[ \t]+[A-Za-z])")
+# markdown emphasis and code marks: "**left half**", "_gently_", "`tol=1cm`"
+_MARKUP_RE = re.compile(r"\*\*|__|`|(?<![\w*])[*_](?=\S)|(?<=\S)[*_](?![\w*])")
+# a document's labels, which structure the request and ask nothing: "REQ-01:", "User story:",
+# "Acceptance criteria:", "As an operator, I want"
+_DOCUMENT_LABEL_RE = re.compile(r"(?m)(^|[.!?;\n]\s*)(?:(?:req|ac)[ -]?\d{1,3}[a-z]?\s*[:.)-]"
+                                r"|(?:user story|acceptance criteria|requirements|specification|summary|description|definition of done)\s*:"
+                                r"|as an? [a-z][\w -]{0,30}?,?\s+(?=i want|i need|i'd like|we want|we need))\s*", re.IGNORECASE)
+# what a document says is not asked, or why: "Out of scope: cycle time.", "Rationale: the hinge is a pinch point."
+_NOT_ASKED_SPAN_RE = re.compile(r"\b(?:out of scope|not in scope|non[ -]?goals?|rationale)\s*:[^\n.;!?]*", re.IGNORECASE)
 # a label that numbers what follows: "Step two: throw it", "Condition 1: the tilt shall not ...", "First, ..."
 ENUMERATED_LABEL_RE = re.compile(r"(?m)(^|[.!?;:\n(]\s*)(?:(?:step|condition|rule|item|point|requirement|clause|part|stage|phase) "
                                  r"(?:\d{1,2}|one|two|three|four|five|six|seven|eight|nine|ten|[ivx]{1,4}|[a-h])\s*[:.)-]"
@@ -192,8 +203,12 @@ _ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e)\."
 def split_clauses(text: str) -> list[str]:
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
     # a list's markers and a heading's hashes are layout, not numbers: "2. Lift it to 12 cm", "(ii) ..."
+    text = _MARKUP_RE.sub("", text)
     text = LIST_MARKER_RE.sub("", text)
     text = INLINE_ENUMERATOR_RE.sub("", text)
+    text = INLINE_LIST_NUMBER_RE.sub(r"\1", text)
+    text = _DOCUMENT_LABEL_RE.sub(r"\1", text)
+    text = _NOT_ASKED_SPAN_RE.sub(" ", text)
     text = _WORDS_THEN_DIGITS_RE.sub(r"\1", text)
     text = _DIGIT_WORDS_RE.sub(lambda m: "".join(_DIGIT_OF[d.lower()] for d in re.split(r"[- ]", m.group(0))), text)
     text = _NUMBER_CORRECTED_RE.sub(_corrected_number, text)

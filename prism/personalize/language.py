@@ -475,7 +475,8 @@ def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
     # clause asks says why, and asks nothing of its own
     # (so is a fact about something else said beside it: "the deadline can be 25 s, the rig is slower than we thought")
     def aside(cl: Clause) -> bool:
-        return bool(BECAUSE_RE.match(cl.norm) or FACT_OF_OTHER_RE.match(cl.norm))
+        # ("the spec is in imperial: the max height should be 4 inches": what follows the colon asks)
+        return bool(BECAUSE_RE.match(cl.norm) or (FACT_OF_OTHER_RE.match(cl.norm) and ":" not in cl.norm))
     if any(cl.hits and not aside(cl) for cl in clauses):
         clauses = [Clause(cl.text, cl.norm, filler=True) if aside(cl) else cl for cl in clauses]
     return clauses

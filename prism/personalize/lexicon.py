@@ -475,6 +475,11 @@ SLIDE_VERBS = ("slide", "push", "shove", "nudge", "drag", "scoot")
 TOSS_VERBS = ("toss", "throw", "fling", "hurl", "lob", "chuck", "launch", "yeet", "flick", "pitch")
 
 SPLIT_RE = re.compile(r"[;!?\n|]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
+                      r"(?<=[a-z%°)])\s+[-\u2013\u2014]+\s+(?=[a-z(])(?!(?:wait|scratch|sorry|i mean|i meant|no\b|make that|correction|"
+                      r"actually|or rather|rather|er\b|erm|um|uh|oops|hang on|hold on|"
+                      # ("the release - slower than 5 cm/s": the bound of what the dash follows)
+                      r"slower|faster|higher|lower|no more|no less|not more|not over|at most|at least|under|below|above|"
+                      r"over|within|max|min|less|more|up to|between)\b)|"
                       r"(?=\brather than\b)", re.IGNORECASE)
 # feedback that it moves fast: "still a bit fast", "rather quick" (a request in an instruction)
 FAST_COMPLAINT_RE = re.compile(r"\b(?:still|a bit|a little|bit|rather|quite|pretty|kind of|way|much|a tad|tad|a touch)(?: too)? "
