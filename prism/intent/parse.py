@@ -30,6 +30,7 @@ from prism.intent.schema import (CONSTRAINT_TYPES, Deadline, GentleRelease, Grip
                                  KeepOut, MaxHeight, MinCarryHeight, NoToss, PlaceInRegion, PlaceOnPad,
                                  SpeedLimit, TossIntoCupboard, Upright)
 from prism.personalize import language as L
+from prism.personalize.clauses import Clause
 from prism.personalize.lexicon import (NUM, ASKS_RE, AS_BEFORE_RE, FACT_OF_OTHER_RE, MEASURED_RE, PASSED_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE, SATISFIED_RE, TOO_STRICT_RE,
                                        TAKEN_BACK_RE, TOSS_HARDER_RE, VIOLATION_SAID_RE)
 
@@ -138,6 +139,12 @@ def _region_name(m) -> str:
 # a later destination said to replace the one before
 _REPLACES_RE = re.compile(r"\b(?:instead|actually|rather|i mean|i meant|correction|on second thought|scratch that|"
                           r"change of plan|no wait|sorry)\b")
+
+
+# a request for cubes the scene does not have: "stack 2 cubes", "both cubes", "another cube"
+_MORE_CUBES_RE = re.compile(r"\b(?:stack(?:s|ed|ing)?\b(?:\s+\S+){0,3}?\s+(?:on top|cubes?|blocks?|them)\b|"
+                            r"(?:[2-9]|two|three|four|five|both|all(?: the)?|several|multiple|many|these|those|other|more)\s+"
+                            r"(?:\w+\s+)?(?:cubes|blocks)\b|(?:another|a second|the second|the other|a 2nd) (?:cube|block)\b)")
 
 
 def _goal_from_text(clauses, text: str):
@@ -259,7 +266,14 @@ def compile_instruction(text: str) -> Intent:
         raise InstructionError("the instruction is empty; say what the robot should do, e.g. "
                                "'place the cube on the marked spot and keep it upright'")
     clauses = L.analyse_text(text)
-    goal, goal_phrases, problems = _goal_from_text(clauses, text)
+    # a clause about cubes the scene lacks asks nothing that can be done: reported, and refused
+    # when nothing else says where the one cube goes
+    more_cubes = [cl.text for cl in clauses if (m := _MORE_CUBES_RE.search(cl.norm)) and not L.negated_within(cl.norm, m.start(), 6)]
+    clauses = [Clause(cl.text, "", filler=True) if cl.text in more_cubes else cl for cl in clauses]
+    goal, goal_phrases, problems = _goal_from_text(clauses, re.sub("|".join(map(re.escape, more_cubes)) or r"(?!)", " ", text))
+    if goal is None and more_cubes:
+        raise InstructionError(f"{more_cubes[0].strip()!r} asks for more than one cube; the scene has one cube "
+                               "(say what to do with it, e.g. 'place the cube on the marked spot')")
     if problems:
         raise InstructionError("contradictory instruction: " + "; ".join(problems) + ".")
     if goal is None:
@@ -280,6 +294,7 @@ def compile_instruction(text: str) -> Intent:
                 continue
             unmapped.append(u)
     unmapped += _destination_notes(clauses, goal, goal_phrases)
+    unmapped += [f"{t} (not done: the scene has one cube)" for t in more_cubes]
     intent = Intent(goal=goal, constraints=_dedupe(constraints), preferences=sorted(set(prefs)),
                     unmapped=list(dict.fromkeys(unmapped + ignored)), instruction=text.strip())
     return intent
@@ -331,7 +346,10 @@ _GOAL_SWITCH_RE = re.compile(r"\b(?:instead|actually|rather|change of plan|on se
                              r"i meant|i wanted|i asked for|i said|make it|"
                              # "wrong side! right half!", a bug report's "expected: the back half"
                              r"wrong (?:side|half|end|place|spot)|switch (?:it|sides|halves)|expected|"
-                             r"supposed to (?:go|be|end up))\b")
+                             r"supposed to (?:go|be|end up)|"
+                             # "the task has changed: it should now be tossed in", "forget the cupboard, set it on the pad"
+                             r"should now|now (?:goes|should|must|needs to|has to)|forget (?:about )?(?:the|it|that)|"
+                             r"(?:task|requirement|goal|plan|spec|brief) (?:has |have |is )?changed|no longer|from now on)\b")
 _GOAL_VERBS = ("place", "put", "set", "lay", "leave", "move", "get", "take", "bring", "drop", "toss", "throw", "fling",
                "lob", "chuck", "hurl", "pop", "stash", "park", "deliver", "go", "just")
 # a bug report's label before the goal it expected: "expected per updated spec: ..."
@@ -339,6 +357,8 @@ _EXPECTED_LABEL = r"expected\b[^:]{0,40}:\s*"
 _STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rather|would like)|'d (?:rather|like))\b|"
                         r"\blet'?s (?:try|do|go with|go for|have|put|make it)\b|"
                         r"^\W*(?:the cube|it) (?:goes|should go|must go|belongs|should be put|is to go) (?:on|in|into|to|onto)\b|"
+                        r"^\W*(?:the cube|it) (?:should|must|needs to|has to|is to)(?: now)? (?:be (?:tossed|thrown|placed|put|set|moved|"
+                        r"dropped|delivered)|go|end up)\b|"
                         # "Right half!", "expected per updated spec: back half of the table": the half alone
                         r"^\W*(?:" + _EXPECTED_LABEL + r")?(?:the )?(?:left|right|front|back|far|near)(?:[- ]hand)? (?:half|side)"
                         r"(?: of the table)?\W*$")

@@ -106,8 +106,9 @@ def _coordinate_bounds(s: str) -> str:
             stay = _STAY_BEFORE_RE.search(s, last, m.start())
             start = stay.start() if stay else start
             out.append(s[last:start] + f"never go more than {value} {unit} to the {side}")
-        else:
-            out.append(s[last:start] + f"more than {value} {unit} to the {side}")
+        else:       # the forbidden side as a region: "keep out of y > 0.3 m" keeps out of the region beyond
+            region = "" if re.search(r"\b(?:region|zone|area|space|side|part)\s*$", s[last:start]) else "the region "
+            out.append(s[last:start] + f"{region}more than {value} {unit} to the {side}")
         last = m.end()
     return "".join(out) + s[last:]
 
@@ -177,6 +178,46 @@ _NUMBER_CORRECTED_RE = re.compile(r"(\d+(?:\.\d+)?)(\s*[a-z/°]+(?:\s+(?:a|per)\
                                   r"correction)\s*[,:]?\s*(\d+(?:\.\d+)?)(\s*[a-z/°]+)?", re.IGNORECASE)
 
 
+# a number in words with hundreds or thousands: "two hundred and fifty" (250), "eight thousand" (8000)
+_SMALL_NUMBERS = {w: int(v) for w, v in NUMBER_WORDS.items() if " " not in w and float(v).is_integer() and v < 100 and w != "dozen"}
+_COMPOUND_NUMBER_RE = re.compile(r"\b(?:(?:a|" + "|".join(sorted(_SMALL_NUMBERS, key=len, reverse=True)) + r")[ -]+)*?"
+                                 r"(?:a|" + "|".join(_SMALL_NUMBERS) + r")[ -]+(?:hundred|thousand)\b"
+                                 r"(?:[ -]+(?:and[ -]+)?(?:" + "|".join(sorted(_SMALL_NUMBERS, key=len, reverse=True)) +
+                                 r"|hundred|thousand)\b)*", re.IGNORECASE)
+
+
+def _compound_number(m: re.Match) -> str:
+    total = current = 0
+    for word in re.split(r"[ -]+", m.group(0).lower()):
+        if word == "hundred":
+            current = (current or 1) * 100
+        elif word == "thousand":
+            total, current = total + (current or 1) * 1000, 0
+        elif word in _SMALL_NUMBERS:
+            current += _SMALL_NUMBERS[word]
+        elif word == "a":
+            current += 1
+    return str(total + current)
+
+
+# a decimal said in words: "one point five metres a second", "point three" (0.3)
+_DIGIT_WORD_ALT = "zero|oh|nought|one|two|three|four|five|six|seven|eight|nine"
+_SPOKEN_DECIMAL_WORDS_RE = re.compile(r"\b(?:(" + "|".join(sorted(_SMALL_NUMBERS, key=len, reverse=True)) + r"|oh|nought) )?point"
+                                      r"((?: (?:" + _DIGIT_WORD_ALT + r"))+)\b", re.IGNORECASE)
+
+
+def _spoken_decimal(m: re.Match) -> str:
+    whole = m.group(1).lower() if m.group(1) else "zero"
+    digits = "".join(_DIGIT_OF.get(w, "0") for w in m.group(2).lower().split())
+    return f"{_SMALL_NUMBERS.get(whole, 0)}.{digits}"
+
+
+# a number word heard as its homophone before a unit: "within too centimetres", "in for seconds"
+_HOMOPHONE_NUMBER_RE = re.compile(r"\b(within|under|below|than|about|around|at most|at least|in|by|max|maximum|minimum|of) "
+                                  r"(too|to|for)(?= (?:centimet|millimet|met(?:er|re)|cm\b|mm\b|inch|seconds?\b|degrees?\b|minutes?\b))",
+                                  re.IGNORECASE)
+
+
 def _corrected_number(m: re.Match) -> str:
     unit = m.group(4) or m.group(2) or ""
     return f"{m.group(3)}{unit}"
@@ -196,6 +237,10 @@ _STUTTER_RE = re.compile(r"\b((?:[\w']+\s+){0,3}[\w']+),\s+\1\b", re.IGNORECASE)
 # an interjection between commas: "don't go past, oh, thirty centimetres", "no faster than, let me see, 0.2 m/s"
 _INTERJECTION_RE = re.compile(r",\s*(?:oh|ooh|um+|uh+|er+m?|ah+|hmm+|let me see|let me think|let's see|you know|"
                               r"mind you|dear|love|folks|mate)\s*,", re.IGNORECASE)
+# a hesitation sound anywhere, as speech-to-text writes it: "keep it under uh twelve centimetres"
+_FILLER_RE = re.compile(r"(?<![\w'])(?:um+|uh+|uhm+|erm+|er|hmm+)(?![\w'])\s*,?", re.IGNORECASE)
+# two to four words said twice with no comma between, as dictation runs on: "it takes it takes forever"
+_DICTATED_STUTTER_RE = re.compile(r"\b((?:[a-z']+\s+){1,3}[a-z']+)\s+\1\b", re.IGNORECASE)
 # abbreviations whose dot ends no sentence ("approx. 20 s", "e.g. 5 cm")
 _ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e)\.", re.IGNORECASE)
 
@@ -210,11 +255,16 @@ def split_clauses(text: str) -> list[str]:
     text = _DOCUMENT_LABEL_RE.sub(r"\1", text)
     text = _NOT_ASKED_SPAN_RE.sub(" ", text)
     text = _WORDS_THEN_DIGITS_RE.sub(r"\1", text)
+    text = _SPOKEN_DECIMAL_WORDS_RE.sub(_spoken_decimal, text)
+    text = _COMPOUND_NUMBER_RE.sub(_compound_number, text)
+    text = _HOMOPHONE_NUMBER_RE.sub(lambda m: f"{m.group(1)} {'4' if m.group(2).lower() == 'for' else '2'}", text)
     text = _DIGIT_WORDS_RE.sub(lambda m: "".join(_DIGIT_OF[d.lower()] for d in re.split(r"[- ]", m.group(0))), text)
     text = _NUMBER_CORRECTED_RE.sub(_corrected_number, text)
     text = _INTERJECTION_RE.sub(" ", text)
-    for _ in range(3):      # "what I want, what I want, what I want is"
+    text = _FILLER_RE.sub(" ", text)
+    for _ in range(3):      # "what I want, what I want, what I want is"; dictated: "can we can we cap it"
         text = _STUTTER_RE.sub(r"\1", text)
+        text = _DICTATED_STUTTER_RE.sub(r"\1", text)
     text = ENUMERATED_LABEL_RE.sub(r"\1", text)
     text = _NEGATION_ASIDE_RE.sub(r"\1 \2 ", text)
     text = _RELEASE_LEAD_RE.sub(r"on \1 ", text)

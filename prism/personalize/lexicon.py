@@ -475,6 +475,8 @@ SLIDE_VERBS = ("slide", "push", "shove", "nudge", "drag", "scoot")
 TOSS_VERBS = ("toss", "throw", "fling", "hurl", "lob", "chuck", "launch", "yeet", "flick", "pitch")
 
 SPLIT_RE = re.compile(r"[;!?\n|]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|but|then|also|plus)\b|(?=\binstead of\b)|"
+                      # (dictation runs a request on after what it saw: "it goes way up can we keep it under 12 cm")
+                      r"(?<=[a-z] )(?=(?:can|could|would) (?:we|you) (?!not\b))|"
                       r"(?<=[a-z%°)])\s+[-\u2013\u2014]+\s+(?=[a-z(])(?!(?:wait|scratch|sorry|i mean|i meant|no\b|make that|correction|"
                       r"actually|or rather|rather|er\b|erm|um|uh|oops|hang on|hold on|"
                       # ("the release - slower than 5 cm/s": the bound of what the dash follows)

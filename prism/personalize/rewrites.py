@@ -60,7 +60,7 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     # text-speak: "w/o lifting it", "can u move cube 2 left half pls"
     (r"\bw/o\b", "without"), (r"\bw/(?=\s)", "with"), (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bb4\b", "before"),
     (r"\bnd\b", "and"), (r"\btho\b", "though"), (r"\bupon\b", "on"), (r"\bgonna\b", "going to"),
-    (r"\bgotta\b", "has to"), (r"\bm\s*s\s*\^?\s*-\s*1\b|\bm\s*·\s*s\s*(?:\^-1|⁻¹)", "m/s"), (r"\binclination\b", "tilt"),
+    (r"\bgotta\b", "has to"), (r"\bobj\b", "cube"), (r"\bs\.t\.(?=\s)|\bsuch that\b", ","), (r"\bh(?=\s*(?:>=|<=|>|<|≥|≤))", "height"), (r"\bm\s*s\s*\^?\s*-\s*1\b|\bm\s*·\s*s\s*(?:\^-1|⁻¹)", "m/s"), (r"\binclination\b", "tilt"),
     # port and starboard are the left and the right
     (r"\bstarboard\b", "right"), (r"\bport(?= (?:half|side|waters|edge|end)\b)", "left"), (r"\bto port\b", "to the left"),
     # a methods section's anatomy of the table: posterior / distal is the back half, anterior / proximal the front
@@ -170,6 +170,25 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"^\W*(?:cupboard|cabinet) toss\b", "toss it into the cupboard"),
     (r"\bkeep[ -]?out (?:zone |region |area )?(?:on|to) the (left|right)(?: side)?,? (?:starting|beginning|from)(?: at)? (?:y\s*=?\s*)?[+-]?"
      r"(\d+(?:\.\d+)?|\.\d+)\s*(mm|cm|m)?", lambda m: f"never go more than {m.group(2)} {m.group(3) or 'm'} to the {m.group(1)}"),
+    # a keep-out named as a thing: "keep-out cupboard r=10cm", "the cupboard keep-out zone shall not be entered"
+    (r"\b(?:the )?(cupboard|cabinet|closet|shelf) keep[ -]?out(?: zone| area| region)?\b(?:[^.;\n]*?\b(?:shall|must|should|may|will|is|are)\s+(?:not|never)\s+be\s+entered\b)?",
+     r"keep out of the \1"),
+    (r"\bkeep[ -]?out(?: zone| area| region)?\s*[:=]?\s*(?=(?:the )?(?:cupboard|cabinet|closet|shelf|y\b|left|right)\b)", "keep out of "),
+    # "(default radius)": the default said, which is no number
+    (r"\(\s*(?:the )?default(?: radius| r| boundary| value| threshold| limit)?\s*\)", ""),
+    # "slowing the gripper down": slower, not the gripper pointing down
+    (r"\b(slow|slows|slowed|slowing)( (?:the |its )?(?:gripper|hand|arm|robot|claw|it)) down\b", r"\1\2"),
+    # "lower the height ceiling by 5 cm", "raise the cap by 3 cm": that much lower or higher
+    (r"\b(lower|raise|drop|reduce|increase|bump|push|bring)( (?:the |that |its )?(?:\w+ ){0,2}?(?:ceiling|cap|height limit|max(?:imum)? height|height))"
+     r"(?: up| down)? by (\d+(?:\.\d+)?\s*(?:cm|mm|m|centimet\w*|millimet\w*|inch(?:es)?))\b",
+     lambda m: f"{m.group(2).strip()} {m.group(3)} {'lower' if m.group(1).lower() in ('lower', 'drop', 'reduce') else 'higher'}"),
+    # "give it a shorter time limit", "a tighter deadline", "a lower ceiling": the bound made stricter
+    (r"\b(?:give (?:it|the robot) |set |use |have |with )?(?:a |an )(shorter|tighter|stricter|lower|smaller)( time limit| deadline| height limit| ceiling| speed limit| tolerance)\b",
+     r"tighten the\2"),
+    (r"\b(?:give (?:it|the robot) |set |use |have |with )?(?:a |an )(longer|looser|higher|bigger|more generous)( time limit| deadline| height limit| ceiling)\b",
+     r"relax the\2"),
+    # "raise the ceiling": the height cap, relaxed
+    (r"\b(?:raise|lift|bump up|increase)( the| that| its) (?:height )?(ceiling|cap|height limit)\b", r"relax\1 height limit"),
     (r"\bhard (constraints?|limits?|rules?|requirements?)\b", r"\1"),
     # "nothing should go more than 30 cm to the left": never
     (r"\bnothing (?:should|may|must|can|shall|is allowed to|is to|will|ever|goes|gets|moves) ", "never "),
@@ -199,6 +218,12 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # left of the centreline", "inside 9 in of the centreline on the right side"
     (r"\b(go|move|cross|pass|reach|swing|wander|stray)(\w*) (?:to the |over to the )?(left|right) of (?:the )?(?:table'?s? )?"
      r"(?:centre|center|middle|mid)(?:[ -]?line)?\b", r"\1\2 more than 0 cm to the \3"),
+    # "stay on the right side of the centre line", "remain right of the midline": never past it to the other side
+    (r"\b(stay|keep|remain)(\w*)(?: \w+){0,4}? (?:on |to )?(?:the )?(left|right)(?:[ -]hand)?(?: side| half)? of (?:the )?(?:table'?s? )?"
+     r"(?:centre|center|middle|mid)(?:[ -]?line)?\b",
+     lambda m: f"never go more than 0 cm to the {'right' if m.group(3).lower() == 'left' else 'left'}"),
+    (r"\b(?:go|move|cross|pass|reach|swing|wander|stray)\w* (?:past|over|across|beyond) (?:the )?(?:table'?s? )?(?:centre|center|middle|mid)(?:[ -]?line)? "
+     r"(?:to|on|towards) the (left|right)\b", r"go more than 0 cm to the \1"),
     (r"\b(?:inside|within) " + _DIST_NUM + r" of (?:the )?(?:centre|center|middle|mid)[ -]?line on the (left|right)(?: side| half)?",
      r"no more than \1 \2 to the \3"),
     (r"\b(?:to the )?(left|right) of (?:the )?(?:table'?s? )?(?:centre|center|middle|mid)(?:[ -]?line)?\b", r"to the \1"),
