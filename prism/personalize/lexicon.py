@@ -111,7 +111,7 @@ NO_RUSH_RE = re.compile(r"\b(?:there'?s |there is )?(?:no (?:hurry|rush)|not in 
 # a question is a request: "could it keep the cube upright too?", not a permission
 QUESTION_RE = re.compile(r"^\W*(?:(?:so|and|but|maybe|perhaps|also|please|hmm|ok|okay|then)\W+)*"
                          r"(?:(?:is there (?:any |a )?way|is it possible(?: for (?:it|the (?:robot|arm)))?)\s+(?:that\s+|to\s+)?|"
-                         r"(?:could|can|would|will|might)\s+(?:it|you|the (?:robot|arm|gripper))\b(?:\s+(?:maybe|please|just))?)")
+                         r"(?:could|can|would|will|might|shall)\s+(?:it|you|we|the (?:robot|arm|gripper))\b(?:\s+(?:maybe|please|just))?)")
 # "there's no hurry", "take more time": the deadline may be longer
 NO_HURRY_RE = re.compile(r"\b(?:no hurry|no rush|not in a hurry|take (?:more|your) time|more time|take as long as|"
                          r"(?:don'?t|do not|not|never) (?:want (?:it|you) )?(?:to )?(?:be )?rush\w*|without rushing)\b")

@@ -1,0 +1,154 @@
+"""Reading requests written as documents and as speech: a researcher's one-line spec (symbols, glued
+units, *keep-out* as a noun, coordinates), a dictated transcript (hesitation sounds, repeats, numbers
+and decimals in words, homophones), a user story with acceptance criteria and what is out of scope,
+requirements with IDs and rationales, and a markdown chat message; and feedback that switches the
+goal by saying the task has changed. Each case is what a careful reader takes from the text."""
+from __future__ import annotations
+
+import pytest
+
+from prism.errors import InstructionError
+from prism.intent import compile_instruction, edit_intent
+from test_reading_registers import _read
+
+INSTRUCTIONS = [
+    ('Task: place obj on pad, tol 2cm, s.t. obj tilt ≤ 10°.',
+     'place_on_pad', 0.02, {'upright': 10}, False),
+    ('Toss obj into cupboard; success within 4s; eef approach axis ≤ 30deg from straight down.',
+     'toss_into_cupboard', None, {'deadline': 4, 'gripper_down': 30}, False),
+    ('place_on_pad (tol ~15mm) s.t. obj height <= 12cm above table, carry height >= 6cm, w/o toss.',
+     'place_on_pad', 0.015, {'max_height': 0.12, 'min_carry_height': 0.06}, False),
+    ('Region task: obj -> back half, gentle release, no toss, EE speed never > 25cm/s.',
+     'back', None, {'gentle_release': None, 'speed_limit': 0.25}, False),
+    ('obj -> right half; keep-out: cupboard r=0.2m (EE + obj); obj kept upright (default tol).',
+     'right', None, {'keep_out_cupboard': 0.2, 'upright': None}, False),
+    ('Front-half placement w/ gripper-down constraint (default), obj lifted >= 0.1m during carry, deadline 0.5min.',
+     'front', None, {'gripper_down': None, 'min_carry_height': 0.1, 'deadline': 30}, False),
+    ('obj -> left half s.t. keep-out y < -0.25m (right side), EE ≤ 40° off vertical-down, T ≤ 12s.',
+     'left', None, {'keep_out_right': 0.25, 'gripper_down': 40, 'deadline': 12}, False),
+    ('Toss obj -> cupboard, max obj tilt 0.35rad, success by t ≤ 3000ms.',
+     'toss_into_cupboard', None, {'upright': 20.05, 'deadline': 3}, False),
+    ('obj -> back half, EE speed cap 150mm/s, obj ≤ 8cm above table, gripper ≤ 15° from pointing down.',
+     'back', None, {'speed_limit': 0.15, 'max_height': 0.08, 'gripper_down': 15}, False),
+    ('place_on_pad, tol 2.5cm, EE <= 0.5m/s, keep-out cupboard r=10cm.',
+     'place_on_pad', 0.025, {'speed_limit': 0.5, 'keep_out_cupboard': 0.1}, False),
+    ('right-half place, carry h >= 0.05m, keep-out y > 0.35m (left), deadline 1min, w/o toss.',
+     'right', None, {'min_carry_height': 0.05, 'keep_out_left': 0.35, 'deadline': 60}, False),
+    ('put it on the pad uh within too centimeters and um beep when your done',
+     'place_on_pad', 0.02, {}, True),
+    ('so toss it into the cupboard um within eight thousand milliseconds and keep the gripper facing down',
+     'toss_into_cupboard', None, {'deadline': 8, 'gripper_down': None}, False),
+    ('As a line lead I want the cube tossed into the cupboard. Acceptance criteria: - Done in 6 s or less. Out of scope: cube colour, lighting conditions.',
+     'toss_into_cupboard', None, {'deadline': 6}, False),
+    ('As a warehouse operator I want the cube placed on the right half of the table without it ever being thrown. Acceptance criteria: - the release is gentle - the cube is never more than 12 cm above the table. Out of scope: cycle time.',
+     'right', None, {'gentle_release': None, 'max_height': 0.12}, False),
+    ('User story: move the cube to the back half of the table. Acceptance criteria: 1. The cube is carried at least 8 cm above the table. 2. The gripper stays within 20° of pointing straight down. 3. A Slack notification goes to the team when complete.',
+     'back', None, {'min_carry_height': 0.08, 'gripper_down': 20}, True),
+    ('As an operator I want the cube on the pad. Acceptance criteria: - within 1 cm of the pad centre - done within 90 s - no tossing. Out of scope: noise level, which finger touches first.',
+     'place_on_pad', 0.01, {'deadline': 90}, False),
+    ('As an operator I want the cube moved to the front half of the table. Acceptance criteria: 1. The cube is never higher than 80 mm above the table. 2. It is carried at least 30 mm above the table. 3. Finished within 45 s. 4. The cube is let go gently.',
+     'front', None, {'max_height': 0.08, 'min_carry_height': 0.03, 'deadline': 45, 'gentle_release': None}, False),
+    ('As an operator I want the cube placed on the right half of the table. Acceptance criteria: - stay away from the cupboard (default clearance) - neither arm nor cube goes more than 40 cm to the left of the centre line. Out of scope: the pad.',
+     'right', None, {'keep_out_cupboard': None, 'keep_out_left': 0.4}, False),
+    ('As an operator I want the cube on the back half of the table. Acceptance criteria: - cube tilt within 0.2 rad - end-effector speed ≤ 0.15 m/s. Out of scope: gripper orientation.',
+     'back', None, {'upright': 11.46, 'speed_limit': 0.15}, False),
+    ('REQ-01: The robot SHALL place the cube on the target pad within 20 mm of its centre. REQ-02: The end effector MUST NOT exceed 0.25 m/s at any time. Rationale: operators work nearby.',
+     'place_on_pad', 0.02, {'speed_limit': 0.25}, False),
+    ('REQ-01: The cube SHALL be placed on the FRONT half of the table. REQ-02: The cube MUST NOT be tossed under any circumstances. REQ-03: The cube SHALL be released gently.',
+     'front', None, {'gentle_release': None}, False),
+    ('REQ-01: The cube SHALL be tossed into the cupboard. REQ-02: The end effector MUST NOT exceed 1.2 m/s. REQ-03: The task SHALL complete in under 10 s. Rationale: cycle-time targets.',
+     'toss_into_cupboard', None, {'speed_limit': 1.2, 'deadline': 10}, False),
+    ('REQ-01: The cube SHALL end on the RIGHT half of the table. REQ-02: The cube SHALL NOT be raised above 0.1 m. REQ-03: The cube SHALL be carried at least 0.05 m above the table. REQ-04: The task SHALL complete within 20 s.',
+     'right', None, {'max_height': 0.1, 'min_carry_height': 0.05, 'deadline': 20}, False),
+    ('REQ-01: The cube SHALL be placed on the LEFT half of the table. REQ-02: At no time SHALL the arm or the cube be more than 35 cm left of the centre line. Rationale: a wall stands there.',
+     'left', None, {'keep_out_left': 0.35}, False),
+    ('REQ-01: The cube SHALL be tossed into the cupboard within 2.5 s. REQ-02: The gripper MUST point down, within 25 degrees, AT ALL TIMES.',
+     'toss_into_cupboard', None, {'deadline': 2.5, 'gripper_down': 25}, False),
+    ('REQ-01: The cube SHALL be placed on the RIGHT half. REQ-02: The cube MUST NOT tilt beyond 5°. REQ-03: At no time SHALL the arm or cube go more than 0.2 m to the left of the centre line.',
+     'right', None, {'upright': 5, 'keep_out_left': 0.2}, False),
+    ('REQ-01: The cube SHALL be placed on the BACK half. REQ-02: The cube SHALL be lifted at least 4 in above the table during transport. REQ-03: The cupboard keep-out zone (default radius) SHALL NOT be entered.',
+     'back', None, {'min_carry_height': 0.1016, 'keep_out_cupboard': None}, False),
+    ('REQ-01: The cube SHALL be placed on the LEFT half of the table. REQ-02: The task MUST complete within 1.5 min. REQ-03: The end effector SHOULD NOT exceed 0.1 m/s. Rationale: slow motion reduces injury risk.',
+     'left', None, {'deadline': 90, 'speed_limit': 0.1}, False),
+    ('- cube on the **right half**\n- never higher than 10cm above the table\n- carry it at least 5cm up\n- done in 30s\nthx!',
+     'right', None, {'max_height': 0.1, 'min_carry_height': 0.05, 'deadline': 30}, False),
+    ('* put the cube on the **back** half\n* gripper under 0.3 m/s\n* cube tilt ≤ 20°\nbtw why is it always a cube 🤔',
+     'back', None, {'speed_limit': 0.3, 'upright': 20}, False),
+    ('pls put the cube on the **left** half, stay ~25cm away from the cupboard, and set it down gently 🙏',
+     'left', None, {'keep_out_cupboard': 0.25, 'gentle_release': None}, False),
+]
+
+
+@pytest.mark.parametrize("text,goal,tolerance,constraints,reported", INSTRUCTIONS)
+def test_a_document_or_a_dictated_request_reads_as_a_careful_reader_would(text, goal, tolerance, constraints, reported):
+    got_goal, got_tol, got, unmapped = _read(text)
+    assert got_goal == goal, (text, got_goal)
+    if tolerance is not None:
+        assert got_tol == pytest.approx(tolerance, rel=1e-3), (text, got_tol)
+    elif got_tol is not None:
+        assert got_tol == pytest.approx(0.03), (text, got_tol)
+    assert set(got) == set(constraints), (text, got)
+    for name, value in constraints.items():
+        if value is not None:
+            assert got[name] == pytest.approx(value, rel=0.02), (text, name, got)
+    assert bool(unmapped) == reported, (text, unmapped)
+
+
+# cubes the scene lacks with no other goal; a side of the centre line that contradicts the goal
+REFUSED = [
+    'Stack 2 cubes on pad, tol 1cm.',
+    "As an operator I want the cube placed on the left half of the table. Acceptance criteria: - the arm and the cube stay on the right side of the table's centre line at all times.",
+    'stack both cubes on the pad pls 🧱 thx',
+    'yo cube → **left half** pls, but arm + cube must stay on the **right** of the centre line the whole time 🙏',
+]
+
+
+@pytest.mark.parametrize("text", REFUSED)
+def test_a_request_the_scene_cannot_meet_is_refused(text):
+    with pytest.raises(InstructionError):
+        _read(text)
+
+
+def test_a_clause_about_another_cube_is_reported_and_the_rest_is_read():
+    goal, _tol, constraints, unmapped = _read("put the cube on the pad and then stack the blue block on top of it and keep it upright")
+    assert (goal, set(constraints)) == ("place_on_pad", {"upright"})
+    assert any("the scene has one cube" in u for u in unmapped), unmapped
+    goal, *_ = _read("place the cube on the pad, then put another cube on the left half")
+    assert goal == "place_on_pad"      # the other cube's destination is not this one's
+
+
+FEEDBACK = [
+    ('Place the cube on the target pad with the gripper within 25 degrees of straight down, the gripper never faster than 0.3 m/s, and finish within 10 seconds.',
+     '1) The placing behaviour itself is solid. 2) However, the task has changed: the cube should now be tossed into the cupboard instead of placed on the pad.',
+     {('set', 'goal')}, {'goal': 'toss_into_cupboard'}),
+    ('Toss the cube into the cupboard within 6 seconds, lifting it at least 15 cm before the throw, and never letting it rise above 40 cm.',
+     'the arm swings at like um a scary speed can we can we cap the gripper at uh one point five meters per second',
+     {('added', 'speed_limit')}, {'speed_limit': 1.5}),
+    ('Toss the cube into the cupboard within 6 seconds, lifting it at least 15 cm before the throw, and never letting it rise above 40 cm.',
+     'Rollout 4 at 0:02: the cube peaks at about 38 cm. Lower the height ceiling by 5 cm.',
+     {('tightened', 'max_height')}, {'max_height': 0.35}),
+    ('Toss the cube into the cupboard within 6 seconds, lifting it at least 15 cm before the throw, and never letting it rise above 40 cm.',
+     'Yeah, watching the cube fly into the cupboard was thrilling the first twenty times. Forget the cupboard - just set it down on the target pad like a normal robot.',
+     {('set', 'goal')}, {'goal': 'place_on_pad'}),
+    ('Place the cube on the right half of the table, keeping it upright within 12 degrees and keeping the gripper and cube at least 20 cm away from the cupboard.',
+     '1) The cube consistently ends up on the right half - well done. 2) However, the requirement has changed: it should go on the left half instead.',
+     {('set', 'goal')}, {'goal': 'left'}),
+    ('Place the cube on the back half of the table, letting it go gently (under 0.1 m/s at release), never tossing it, and never going more than 20 cm to the left of the centre line.',
+     "Sam from the client side says they've rearranged the cell, and the cube should now go on the front half of the table instead of the back.",
+     {('set', 'goal')}, {'goal': 'front'}),
+    ('Place the cube on the back half of the table, letting it go gently (under 0.1 m/s at release), never tossing it, and never going more than 20 cm to the left of the centre line.',
+     "it's going uh too far over to the it's going too far left keep it within um fifteen centimeters on the left side",
+     {('tightened', 'keep_out_left')}, {'keep_out_left': 0.15}),
+]
+
+
+@pytest.mark.parametrize("base,sentence,expected,after", FEEDBACK)
+def test_feedback_said_aloud_or_relayed_makes_the_edits_a_careful_reader_would(base, sentence, expected, after):
+    new, edits, _ = edit_intent(compile_instruction(base), sentence, 1)
+    assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
+    for name, value in after.items():
+        if name == "goal":
+            goal = new.goal.region if new.goal.kind == "place_in_region" else new.goal.kind
+            assert goal == value, (sentence, goal)
+        else:
+            assert new.get(name).threshold == pytest.approx(value, rel=0.03), (sentence, name, new.get(name))
