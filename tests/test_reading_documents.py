@@ -152,3 +152,30 @@ def test_feedback_said_aloud_or_relayed_makes_the_edits_a_careful_reader_would(b
             assert goal == value, (sentence, goal)
         else:
             assert new.get(name).threshold == pytest.approx(value, rel=0.03), (sentence, name, new.get(name))
+
+
+NAMED_DIRECTIONS = [
+    ("tighten the speed limit", "speed_limit", "tightened", 0.3 / 1.5),
+    ("make the time limit stricter", "deadline", "tightened", 10 / 1.5),
+    ("the deadline can be shorter", "deadline", "tightened", 10 / 1.5),
+    ("the deadline is too loose", "deadline", "tightened", 10 / 1.5),
+    ("loosen the deadline", "deadline", "relaxed", 15.0),
+    ("the ceiling can be a bit higher", "max_height", "relaxed", 0.2 * 1.5 ** 0.5),
+    ("raise the minimum lift", "min_carry_height", "tightened", 0.05 * 1.5),
+]
+
+
+@pytest.mark.parametrize("sentence,item,change,after", NAMED_DIRECTIONS)
+def test_a_constraint_named_with_a_direction_moves_its_bound_that_way(sentence, item, change, after):
+    start = compile_instruction("Place the cube on the pad, lift it at least 5 cm, never above 20 cm, "
+                                "the gripper slower than 0.3 m/s, within 10 seconds")
+    new, edits, _ = edit_intent(start, sentence, 1)
+    assert [(e.change, e.item) for e in edits] == [(change, item)], (sentence, edits)
+    assert new.get(item).threshold == pytest.approx(after, rel=1e-3)
+
+
+def test_a_direction_said_of_a_constraint_the_intent_lacks_or_negated_changes_nothing():
+    start = compile_instruction("Place the cube on the pad within 10 seconds")
+    for sentence in ("loosen the speed limit", "don't tighten the deadline"):
+        _, edits, _ = edit_intent(start, sentence, 1)
+        assert edits == [], (sentence, edits)

@@ -638,6 +638,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         edits.append(IntentEdit(sentence=sentence.strip(), change="tightened" if stricter else "relaxed",
                                 item=name, before=round(before, 6), after=round(after, 6), iteration=iteration))
     edits += _correction_edits(new, sentence, iteration, {e.item for e in edits})
+    edits += _named_direction_edits(new, clauses, sentence, iteration, {e.item for e in edits})
     new.edits = list(intent.edits) + edits
     return new, edits, unused
 
@@ -689,6 +690,59 @@ def _correction_edits(new: Intent, sentence: str, iteration: int | None, done: s
             return [IntentEdit(sentence=sentence.strip(), change="tightened" if stricter else "relaxed", item=c.name,
                                before=round(before, 6), after=round(after, 6), iteration=iteration)]
     return []
+
+
+# a constraint named by its noun, for "tighten the deadline", "make the speed limit stricter",
+# "the ceiling can be higher" (the longer names first: "time limit" before "time")
+_CONSTRAINT_NOUNS = (
+    ("min_carry_height", r"minimum lift|min(?:imum)? (?:carry |lift )?height|lift (?:requirement|height|minimum)|carry height"),
+    ("max_height", r"height (?:limit|cap|ceiling|bound)|ceiling|max(?:imum)? height"),
+    ("speed_limit", r"speed (?:limit|cap|bound)|max(?:imum)? speed|velocity limit"),
+    ("deadline", r"deadline|time (?:limit|budget|window|constraint)|cycle time|timeout"),
+    ("upright", r"tilt (?:limit|tolerance|bound)|max(?:imum)? tilt|upright (?:rule|constraint|limit|requirement)"),
+    ("gripper_down", r"gripper (?:angle|tolerance|rule|constraint|limit)|angle (?:limit|tolerance) (?:of|on) the gripper"),
+    ("keep_out_cupboard", r"keep out (?:zone|radius|distance|area)|cupboard (?:zone|radius|clearance|distance|keep out)|clearance|"
+                          r"(?:distance|zone|radius|gap) (?:around|from|to) the cupboard"),
+    ("keep_out_left", r"left (?:boundary|limit|bound|border|keep out)"),
+    ("keep_out_right", r"right (?:boundary|limit|bound|border|keep out)"),
+    ("speed_limit", r"speed"), ("max_height", r"height"), ("deadline", r"time"), ("upright", r"tilt"))
+_STRICTER_WORDS = r"tighten\w*|tighter|stricter|more strict|harder|less (?:lenient|generous)|too (?:loose|lenient|generous|lax)"
+_LOOSER_WORDS = r"relax\w*|loosen\w*|looser|less strict|more (?:lenient|generous|forgiving)|ease|too (?:strict|tight|harsh)"
+_UP_WORDS = r"raise|increase|higher|bigger|larger|longer|extend|widen|wider|more"
+_DOWN_WORDS = r"lower|reduce|decrease|smaller|shorter|shorten|narrow|cut|less"
+_DIRECTION_RE = re.compile(rf"\b(?:({_STRICTER_WORDS})|({_LOOSER_WORDS})|({_UP_WORDS})|({_DOWN_WORDS}))\b")
+_MILD_RE = re.compile(r"\b(?:a bit|a little|slightly|a touch|somewhat|a tad|a smidge)\b")
+
+
+def _named_direction_edits(new: Intent, clauses, sentence: str, iteration: int | None, done: set[str]) -> list[IntentEdit]:
+    """A constraint named by its noun with a direction and no number: *"tighten the deadline"*,
+    *"the speed limit can be a bit higher"* (looser for an upper bound), *"raise the minimum lift"*
+    (stricter for a lower bound). The step is the reader's usual factor of 1.5 (its root for *a bit*);
+    only a constraint the intent has, and only one no other reading of the sentence changed."""
+    out = []
+    for cl in clauses:
+        if cl.filler or re.search(r"(?<![\w.])(?:\d+(?:\.\d+)?|\.\d+)", cl.norm):
+            continue                # a number said is the change, read elsewhere
+        for name, nouns in _CONSTRAINT_NOUNS:
+            m_noun = re.search(rf"\b(?:{nouns})\b", cl.norm)
+            c = new.get(name) if m_noun else None
+            if c is None or name in done or not c.threshold_field:
+                continue
+            m_dir = _DIRECTION_RE.search(cl.norm)
+            if not m_dir or L.negated_within(cl.norm, m_dir.start(), 3):
+                break
+            stricter, looser, up, down = (bool(g) for g in m_dir.groups())
+            tighten = stricter or (up and c.stricter > 0) or (down and c.stricter < 0)
+            factor = 1.5 ** (0.5 if _MILD_RE.search(cl.norm) else 1.0)
+            before = float(c.threshold)
+            after = before * factor if tighten == (c.stricter > 0) else before / factor
+            if not _set_field(c, c.threshold_field, after, cl.text, []):
+                break
+            done.add(name)
+            out.append(IntentEdit(sentence=sentence.strip(), change="tightened" if tighten else "relaxed", item=name,
+                                  before=round(before, 6), after=round(after, 6), iteration=iteration))
+            break
+    return out
 
 
 def _set_field(constraint, field: str, value: float, clause_text: str, unused: list[str]) -> bool:

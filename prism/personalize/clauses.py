@@ -261,7 +261,7 @@ def split_clauses(text: str) -> list[str]:
     text = _DIGIT_WORDS_RE.sub(lambda m: "".join(_DIGIT_OF[d.lower()] for d in re.split(r"[- ]", m.group(0))), text)
     text = _NUMBER_CORRECTED_RE.sub(_corrected_number, text)
     text = _INTERJECTION_RE.sub(" ", text)
-    text = _FILLER_RE.sub(" ", text)
+    text = re.sub(r"[ \t]{2,}", " ", _FILLER_RE.sub(" ", text))
     for _ in range(3):      # "what I want, what I want, what I want is"; dictated: "can we can we cap it"
         text = _STUTTER_RE.sub(r"\1", text)
         text = _DICTATED_STUTTER_RE.sub(r"\1", text)

@@ -15,7 +15,7 @@ import re
 from prism.errors import InstructionError
 from prism.personalize.clauses import (Clause, Hit, clause_texts, content_words, negated_before, negated_within,
                                        normalize as _normalize)
-from prism.personalize.lexicon import (EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NO_RUSH_RE,
+from prism.personalize.lexicon import (CEILING_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NO_RUSH_RE,
                                        OFF_SIDE_RE, PAST_DESCRIPTION_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, FACT_OF_OTHER_RE, SELF_CORRECTION_RE,
                                        factor_of, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FACTOR_RE, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
@@ -313,6 +313,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     if m_higher and (not RX["min_words"].search(n) or higher_negated):
         if higher_negated and "height_min" not in hits:
             hit("height_max")                   # "don't lift it higher than your nose": a ceiling
+        elif CEILING_RE.search(n) and not MIN_LIFT_RE.search(n):
+            hit("height_max", scale={"max_height_m": _factor(1.5, n)}, mention=False)   # "the ceiling can be higher"
         else:
             hit("height_min", scale={"min_height_m": _factor(1.5, n)})
     if RX["lower_cmp"].search(n) and not RX["max_words"].search(n) and not RX["put_down"].search(n):

@@ -51,6 +51,8 @@ NAMED_KEEP_OUT_RE = re.compile(r"\b(left|right|cupboard)(?: side| hand| half)? (
                                r"keep ?out|restriction) (?:on|to|at|of|near) the (left|right|cupboard)\b")
 NAMED_HEIGHT_RE = re.compile(r"\b(?:height|lift\w*|carry(?:ing)? height) (?:requirement|limit|rule|constraint|bound|thing|"
                              r"restriction|cap|ceiling|floor|minimum)\b|\b(?:minimum|min) (?:lift|height|carry height)\b")
+# the height cap by its noun: "the ceiling", "the height limit", "the max height"
+CEILING_RE = re.compile(r"\b(?:ceiling|height (?:limit|cap|bound)|max(?:imum)? height)\b")
 MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry height)\b|\blift\w* (?:requirement|minimum|floor)\b|"
                          r"\bthe lift\b")
 # where the arm or the cube went: "right off the left edge", "out over the right side"

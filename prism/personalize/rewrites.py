@@ -240,7 +240,7 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # a simile says how, not what: "slow like a turtle", "like you're carrying an egg" (an egg and
     # glass are read: the gentle release they stand for)
     (r"(?<!i'd )(?<!would )(?<!i )\b(?:just )?like (?:a|an|you'?re|you are|when|putting|carrying|shooting|holding|the way)\b"
-     r"(?! egg\b)(?!(?: \w+)? glass\b)[^,.;:!?\n]*", ""),
+     r"(?! egg\b)(?!(?: \w+)? glass\b)(?:(?!\b(?:can|could|would|will) (?:we|you|it)\b)[^,.;:!?\n])*", ""),
     (r"\bnever,? ever\b", "never"),
     (r"\b(?:it|this|that) (?:must|should|may|can) not be the case that\b|\bunder no circumstances(?: should| must| may| can| is| will)?\b",
      "never"),
