@@ -241,6 +241,8 @@ _INTERJECTION_RE = re.compile(r",\s*(?:oh|ooh|um+|uh+|er+m?|ah+|hmm+|let me see|
 _FILLER_RE = re.compile(r"(?<![\w'])(?:um+|uh+|uhm+|erm+|er|hmm+)(?![\w'])\s*,?", re.IGNORECASE)
 # two to four words said twice with no comma between, as dictation runs on: "it takes it takes forever"
 _DICTATED_STUTTER_RE = re.compile(r"\b((?:[a-z']+\s+){1,3}[a-z']+)\s+\1\b", re.IGNORECASE)
+# one short word said twice: "that's that's fine", "it it went up"
+_DICTATED_WORD_TWICE_RE = re.compile(r"\b(it's|that's|it|the|we|you|can|i|is|to|and|so|a|uh)\s+\1\b", re.IGNORECASE)
 # abbreviations whose dot ends no sentence ("approx. 20 s", "e.g. 5 cm")
 _ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e)\.", re.IGNORECASE)
 
@@ -265,6 +267,7 @@ def split_clauses(text: str) -> list[str]:
     for _ in range(3):      # "what I want, what I want, what I want is"; dictated: "can we can we cap it"
         text = _STUTTER_RE.sub(r"\1", text)
         text = _DICTATED_STUTTER_RE.sub(r"\1", text)
+        text = _DICTATED_WORD_TWICE_RE.sub(r"\1", text)
     text = ENUMERATED_LABEL_RE.sub(r"\1", text)
     text = _NEGATION_ASIDE_RE.sub(r"\1 \2 ", text)
     text = _RELEASE_LEAD_RE.sub(r"on \1 ", text)

@@ -326,7 +326,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     # it"): the constraint the intent has, to be changed or dropped, never a new one
     m_named = NAMED_KEEP_OUT_RE.search(n)
     if m_named:
-        hit("keep_out", params={"region": m_named.group(1) or m_named.group(2)}, mention=False)
+        hit("keep_out", params={"region": next(g for g in m_named.groups() if g)}, mention=False)
     if NAMED_HEIGHT_RE.search(n) and not {"height_min", "height_max"} & set(hits):
         hit("height_min" if MIN_LIFT_RE.search(n) else "height_max", mention=False)
 

@@ -48,7 +48,9 @@ SIDE_APPROACH_RE = re.compile(r"\b(?:gripper|hand|claw|it|arm)\b(?: \w+){0,5} fr
 # a bound named by its noun: "the left boundary", "the keep-out on the right", "the cupboard clearance"
 NAMED_KEEP_OUT_RE = re.compile(r"\b(left|right|cupboard)(?: side| hand| half)? (?:boundary|limit|bound|border|fence|keep ?out|"
                                r"zone|rule|margin|clearance|buffer|restriction|line)\b|\b(?:boundary|limit|bound|border|fence|"
-                               r"keep ?out|restriction) (?:on|to|at|of|near) the (left|right|cupboard)\b")
+                               r"keep ?out|restriction) (?:on|to|at|of|near) the (left|right|cupboard)\b|"
+                               # "the distance it keeps from the cupboard", "the clearance to the cupboard"
+                               r"\b(?:distance|clearance|gap|margin|berth|space)(?: \w+){0,3}? (?:from|to|around) the (cupboard)\b")
 NAMED_HEIGHT_RE = re.compile(r"\b(?:height|lift\w*|carry(?:ing)? height) (?:requirement|limit|rule|constraint|bound|thing|"
                              r"restriction|cap|ceiling|floor|minimum)\b|\b(?:minimum|min) (?:lift|height|carry height)\b")
 # the height cap by its noun: "the ceiling", "the height limit", "the max height"
@@ -67,7 +69,10 @@ PAST_DESCRIPTION_RE = re.compile(r"^\W*(?:and |but |so )?(?:it|the (?:arm|grippe
 # a report that the run met its spec ("test passed", "all requirements met", "no issues found")
 PASSED_RE = re.compile(r"\b(?:tests? passed|(?:run|trial|episode|check)s? passed|all (?:requirements|constraints|checks|"
                        r"criteria|limits|specs?) (?:met|satisfied|passed|held|ok)|no (?:issues|problems|defects|violations|"
-                       r"failures)(?: found| seen| observed| detected)?|within (?:spec|all limits)|meets? (?:the )?spec)\b")
+                       r"failures)(?: found| seen| observed| detected)?|within (?:spec|all limits)|meets? (?:the )?spec|"
+                       # "No changes.", "leave it exactly like this": what was seen is reported, nothing asked
+                       r"no changes?(?: needed| required| necessary| please)?|change nothing|(?:don'?t|do not) change (?:a thing|anything)|"
+                       r"leave (?:it|everything) (?:exactly |just )?(?:like (?:this|that)|as (?:it is|is)|alone))\b")
 # a number measured, not asked for: "max speed recorded 0.27 m/s", "clocked 6.2 s"
 MEASURED_RE = re.compile(r"\b(?:recorded|measured|observed|logged|clocked|registered|landed (?:\w+ ){0,3}at)\b")
 # words that ask for something: an imperative, a modal of need, a comparative
@@ -293,6 +298,8 @@ REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|nev
                 r"(?:don'?t|do not|won'?t) need to|(?:remove|delete|scrap) (?:it|that|this|them)\b|"
                 r"(?:don'?t|do not) bother (?:with|about)|(?:drop|lose|scrap|remove) the (?:\w+ ){0,3}(?:limit|rule|requirement|constraint|restriction)|"
                 r"(?:limit|rule|requirement|constraint|restriction) (?:can|could) go\b(?! (?:up|down|to|higher|faster|as|\d))|"
+                # "the rule about keeping away from it can be dropped"
+                r"(?:limit|rule|requirement|constraint|restriction)\b(?: \w+){0,6}? (?:can|could|should|may) be (?:dropped|removed|scrapped|lifted|deleted|ignored)\b|"
                 r"forget (?:it|about it)|skip (?:it|that)|"
                 r"(?:(?:don'?t|do not) (?:need to |have to )?|no need to |needn'?t )worry (?:about|over)|"
                 r"not bothered (?:about|with|by)|"

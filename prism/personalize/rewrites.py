@@ -189,6 +189,10 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"relax the\2"),
     # "raise the ceiling": the height cap, relaxed
     (r"\b(?:raise|lift|bump up|increase)( the| that| its) (?:height )?(ceiling|cap|height limit)\b", r"relax\1 height limit"),
+    # "half its current speed limit": the limit it has
+    (r"\b(?:its|the|your|our) (?:current|present|existing|old) (?=(?:speed|height|time|tilt|gripper|deadline|ceiling|left|right|keep|distance|clearance|tolerance)\b)", "the "),
+    # "cut that distance in half": halve it
+    (r"\bcut (?:that|the|this|its) ((?:\w+ ){0,2}?\w+) in half\b", r"halve the \1"),
     (r"\bhard (constraints?|limits?|rules?|requirements?)\b", r"\1"),
     # "nothing should go more than 30 cm to the left": never
     (r"\bnothing (?:should|may|must|can|shall|is allowed to|is to|will|ever|goes|gets|moves) ", "never "),
