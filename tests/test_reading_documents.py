@@ -9,7 +9,7 @@ import pytest
 
 from prism.errors import InstructionError
 from prism.intent import compile_instruction, edit_intent
-from test_reading_registers import _read
+from test_reading_registers import _read, check_feedback, check_instruction
 
 INSTRUCTIONS = [
     ('Task: place obj on pad, tol 2cm, s.t. obj tilt ≤ 10°.',
@@ -81,17 +81,7 @@ INSTRUCTIONS = [
 
 @pytest.mark.parametrize("text,goal,tolerance,constraints,reported", INSTRUCTIONS)
 def test_a_document_or_a_dictated_request_reads_as_a_careful_reader_would(text, goal, tolerance, constraints, reported):
-    got_goal, got_tol, got, unmapped = _read(text)
-    assert got_goal == goal, (text, got_goal)
-    if tolerance is not None:
-        assert got_tol == pytest.approx(tolerance, rel=1e-3), (text, got_tol)
-    elif got_tol is not None:
-        assert got_tol == pytest.approx(0.03), (text, got_tol)
-    assert set(got) == set(constraints), (text, got)
-    for name, value in constraints.items():
-        if value is not None:
-            assert got[name] == pytest.approx(value, rel=0.02), (text, name, got)
-    assert bool(unmapped) == reported, (text, unmapped)
+    check_instruction(text, goal, tolerance, constraints, reported)
 
 
 # cubes the scene lacks with no other goal; a side of the centre line that contradicts the goal
@@ -159,14 +149,7 @@ FEEDBACK = [
 
 @pytest.mark.parametrize("base,sentence,expected,after", FEEDBACK)
 def test_feedback_said_aloud_or_relayed_makes_the_edits_a_careful_reader_would(base, sentence, expected, after):
-    new, edits, _ = edit_intent(compile_instruction(base), sentence, 1)
-    assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
-    for name, value in after.items():
-        if name == "goal":
-            goal = new.goal.region if new.goal.kind == "place_in_region" else new.goal.kind
-            assert goal == value, (sentence, goal)
-        else:
-            assert new.get(name).threshold == pytest.approx(value, rel=0.03), (sentence, name, new.get(name))
+    check_feedback(base, sentence, expected, after)
 
 
 NAMED_DIRECTIONS = [

@@ -434,8 +434,8 @@ INSTRUCTIONS = [
 ]
 
 
-@pytest.mark.parametrize("text,goal,tolerance,constraints,reported", INSTRUCTIONS)
-def test_an_instruction_in_another_register_reads_as_a_careful_reader_would(text, goal, tolerance, constraints, reported):
+def check_instruction(text, goal, tolerance, constraints, reported):
+    """The goal, tolerance (None: the default), constraints and whether something is reported."""
     got_goal, got_tol, got, unmapped = _read(text)
     assert got_goal == goal, (text, got_goal)
     if tolerance is not None:
@@ -447,6 +447,11 @@ def test_an_instruction_in_another_register_reads_as_a_careful_reader_would(text
         if value is not None:
             assert got[name] == pytest.approx(value, rel=0.02), (text, name, got)
     assert bool(unmapped) == reported, (text, unmapped)
+
+
+@pytest.mark.parametrize("text,goal,tolerance,constraints,reported", INSTRUCTIONS)
+def test_an_instruction_in_another_register_reads_as_a_careful_reader_would(text, goal, tolerance, constraints, reported):
+    check_instruction(text, goal, tolerance, constraints, reported)
 
 
 REFUSED = [
@@ -727,8 +732,8 @@ FEEDBACK = [
 ]
 
 
-@pytest.mark.parametrize("base,sentence,expected,after", FEEDBACK)
-def test_feedback_in_another_register_makes_the_edits_a_careful_reader_would(base, sentence, expected, after):
+def check_feedback(base, sentence, expected, after):
+    """The (change, item) edits a sentence makes of its base's intent, and the thresholds after."""
     new, edits, _ = edit_intent(compile_instruction(base), sentence, 1)
     assert {(e.change, e.item) for e in edits} == expected, (sentence, edits)
     for name, value in after.items():
@@ -737,3 +742,8 @@ def test_feedback_in_another_register_makes_the_edits_a_careful_reader_would(bas
             assert goal == value, (sentence, goal)
         else:
             assert new.get(name).threshold == pytest.approx(value, rel=0.03), (sentence, name, new.get(name))
+
+
+@pytest.mark.parametrize("base,sentence,expected,after", FEEDBACK)
+def test_feedback_in_another_register_makes_the_edits_a_careful_reader_would(base, sentence, expected, after):
+    check_feedback(base, sentence, expected, after)
