@@ -1,8 +1,10 @@
 """Reading requests written as documents and as speech: a researcher's one-line spec (symbols, glued
 units, *keep-out* as a noun, coordinates), a dictated transcript (hesitation sounds, repeats, numbers
 and decimals in words, homophones), a user story with acceptance criteria and what is out of scope,
-requirements with IDs and rationales, and a markdown chat message; and feedback that switches the
-goal by saying the task has changed. Each case is what a careful reader takes from the text."""
+requirements with IDs and rationales, a bug report (expected and current behaviour, environment), a
+shop floor's *mil*, a markdown chat message; and feedback that switches the goal by saying the task
+has changed, names a constraint with a direction, or asks to remove or cut it. Each case is what a
+careful reader takes from the text."""
 from __future__ import annotations
 
 import pytest
@@ -76,6 +78,46 @@ INSTRUCTIONS = [
      'back', None, {'speed_limit': 0.3, 'upright': 20}, False),
     ('pls put the cube on the **left** half, stay ~25cm away from the cupboard, and set it down gently 🙏',
      'left', None, {'keep_out_cupboard': 0.25, 'gentle_release': None}, False),
+    ('Put the cube on the pad with a 1.5 cm tolerance. Make sure the arm stays clear of the cupboard (the default keep-out radius is fine), and it should not throw the cube at any point.',
+     'place_on_pad', 0.015, {'keep_out_cupboard': None}, False),
+    ('Cube on the pad. Within 10 mil of the middle. NOW.',
+     'place_on_pad', 0.01, {}, False),
+    ('Cube down on the right half. Slow! Under 100 mil a second.',
+     'right', None, {'speed_limit': 0.1}, False),
+    ("Front half. Lift it no higher than 80 mil. Set it down soft, don't drop it.",
+     'front', None, {'max_height': 0.08, 'gentle_release': None}, False),
+    ("On the pad. No throwing it, I've seen you throw it. Done in 10 secs.",
+     'place_on_pad', None, {'deadline': 10}, False),
+    ('Pad. 25 mil tolerance. Carry it high, 150 mil minimum. Keep it upright. NOW.',
+     'place_on_pad', 0.025, {'min_carry_height': 0.15, 'upright': None}, False),
+    ('Right half. Stay off the right edge, nothing beyond 400 mil right. Gripper straight down, 10 degrees max.',
+     'right', None, {'keep_out_right': 0.4, 'gripper_down': 10}, False),
+    ('Front half. Half a metre a second max, no faster. Cube no higher than 200 mil.',
+     'front', None, {'speed_limit': 0.5, 'max_height': 0.2}, False),
+    ('Expected behaviour: the robot picks the cube and places it on the target pad, within 3 cm of the pad centre. Current behaviour: the cube tilts by about 40° during transport (should not happen, keep it under 15°). Environment: Ubuntu 22.04, Isaac Lab.',
+     'place_on_pad', 0.03, {'upright': 15}, False),
+    ('Expected behaviour: the cube ends up on the left half of the table. Current behaviour: the end effector moves at over 1 m/s (should not happen; cap it at 0.25 m/s). Environment: Franka Panda, sim only.',
+     'left', None, {'speed_limit': 0.25}, False),
+    ('Steps: 1. grasp the cube 2. lift it at least 15 cm above the table 3. toss it into the cupboard. Expected behaviour: cube at rest in the cupboard within 10 s. Environment: torch 2.3, CUDA 12.1.',
+     'toss_into_cupboard', None, {'min_carry_height': 0.15, 'deadline': 10}, False),
+    ('Expected behaviour: the cube is placed on the right half of the table and released gently. Current behaviour: the cube is dropped from about 10 cm and bounces (should not happen). Environment: commit abc123.',
+     'right', None, {'gentle_release': None}, False),
+    ('Expected behaviour: the cube is placed on the back half of the table with the gripper pointing down (max 20° off vertical) the whole time. Current behaviour: the gripper rolls sideways to about 60° (should not happen). Environment: Python 3.11.',
+     'back', None, {'gripper_down': 20}, False),
+    ('Steps: pick the cube, place it on the pad. Expected behaviour: cube within 1 cm of the pad centre, never lifted above 10 cm. Current behaviour: the arm swings the cube up to 40 cm (should not happen). Environment: RTX 4090.',
+     'place_on_pad', 0.01, {'max_height': 0.1}, False),
+    ('Steps: 1. pick the cube 2. carry it at 8 cm or higher 3. put it down on the back half of the table. Expected behaviour: done in under 15000 ms, with no tossing. Environment: nightly build.',
+     'back', None, {'min_carry_height': 0.08, 'deadline': 15}, False),
+    ('Expected behaviour: the cube is placed on the front half of the table, upright (default tilt limit), gripper pointing down (default limit), released gently. Current behaviour: the cube lands on its side (should not happen). Environment: v0.4.1.',
+     'front', None, {'upright': None, 'gripper_down': None, 'gentle_release': None}, False),
+    ('Steps: grasp, lift, toss into the cupboard. Current behaviour: the arm moves faster than 60 cm/s (should not happen). Expected behaviour: the cube lands in the cupboard with the gripper within 35° of straight down. Environment: CPU only.',
+     'toss_into_cupboard', None, {'speed_limit': 0.6, 'gripper_down': 35}, False),
+    ('Expected behaviour: the cube is placed on the back half of the table within 45 s, carried at least 2 in above the table, with its tilt never over 25°. Environment: Docker image prism:latest.',
+     'back', None, {'deadline': 45, 'min_carry_height': 0.0508, 'upright': 25}, False),
+    ('Please toss the cube into the cupboard with a maximal speed of the hand of 1,2 m/s, and it should be done in 6000 ms.',
+     'toss_into_cupboard', None, {'speed_limit': 1.2, 'deadline': 6}, False),
+    ('Please put the cube on the right half of the table, lay it down gently, and keep the arm 30 cm away from the cupboard. The gripper must point down, maximal 25 degrees.',
+     'right', None, {'gentle_release': None, 'keep_out_cupboard': 0.3, 'gripper_down': 25}, False),
 ]
 
 
@@ -90,6 +132,10 @@ REFUSED = [
     "As an operator I want the cube placed on the left half of the table. Acceptance criteria: - the arm and the cube stay on the right side of the table's centre line at all times.",
     'stack both cubes on the pad pls 🧱 thx',
     'yo cube → **left half** pls, but arm + cube must stay on the **right** of the centre line the whole time 🙏',
+    'Basically I want the arm to pick up the second cube (the red one) and stack it on top of the first cube. Make sure the stack stays upright within 5°.',
+    'Cube on the left half. And nothing goes left of centre, not the cube, not the gripper, zero mil. NOW.',
+    'Expected behaviour: the cube is tossed into the cupboard. Current behaviour: the cube or the gripper gets within 15 cm of the cupboard (should not happen). Environment: default scene.',
+    'First, pick up the cube. After that, walk it over to me and put it right into my hand. Can you do that?',
 ]
 
 
@@ -102,7 +148,7 @@ def test_a_request_the_scene_cannot_meet_is_refused(text):
 def test_a_clause_about_another_cube_is_reported_and_the_rest_is_read():
     goal, _tol, constraints, unmapped = _read("put the cube on the pad and then stack the blue block on top of it and keep it upright")
     assert (goal, set(constraints)) == ("place_on_pad", {"upright"})
-    assert any("the scene has one cube" in u for u in unmapped), unmapped
+    assert any("not done: the scene has one cube" in u for u in unmapped), unmapped
     goal, *_ = _read("place the cube on the pad, then put another cube on the left half")
     assert goal == "place_on_pad"      # the other cube's destination is not this one's
 
@@ -144,6 +190,45 @@ FEEDBACK = [
     ('Place the cube on the back half of the table, letting it go gently (under 0.1 m/s at release), never tossing it, and never going more than 20 cm to the left of the centre line.',
      "it's going uh too far over to the it's going too far left keep it within um fifteen centimeters on the left side",
      {('tightened', 'keep_out_left')}, {'keep_out_left': 0.15}),
+    ('Place the cube on the target pad, keep it upright within 10 degrees, move the gripper no faster than 0.2 m/s, and finish within 12 seconds.',
+     'The claw moves like a snail. The speed cap is set too low, let it go faster.',
+     {('relaxed', 'speed_limit')}, {}),
+    ('Place the cube on the target pad, keep it upright within 10 degrees, move the gripper no faster than 0.2 m/s, and finish within 12 seconds.',
+     "Forget the pad. Just chuck the box into the shelf thing, the cupboard, that's where it goes now.",
+     {('set', 'goal')}, {'goal': 'toss_into_cupboard'}),
+    ('Place the cube on the target pad, keep it upright within 10 degrees, move the gripper no faster than 0.2 m/s, and finish within 12 seconds.',
+     'obs: all 8 rollouts finish in ~6s, way under limit. todo: cut deadline by 4s, we care about cycle time.',
+     {('tightened', 'deadline')}, {'deadline': 8}),
+    ('Toss the cube into the cupboard within 10 seconds, lifting it at least 15 cm before the throw, with the gripper within 30 degrees of straight down.',
+     'The late throws otherwise look competent; it might be worth doubling the time allowance.',
+     {('relaxed', 'deadline')}, {'deadline': 20}),
+    ('Toss the cube into the cupboard within 10 seconds, lifting it at least 15 cm before the throw, with the gripper within 30 degrees of straight down.',
+     'obs: timing irrelevant for this eval, only landing matters. todo: remove deadline.',
+     {('removed', 'deadline')}, {}),
+    ('Toss the cube into the cupboard within 10 seconds, lifting it at least 15 cm before the throw, with the gripper within 30 degrees of straight down.',
+     'Bump the lift height up by 5 cm before it throws the box.',
+     {('tightened', 'min_carry_height')}, {'min_carry_height': 0.2}),
+    ('Place the cube on the right half of the table, never lifting it higher than 20 cm, staying at least 20 cm away from the cupboard, and releasing it gently.',
+     'obs: cube peaks ~18cm, looks risky near shelf. todo: lower max height by 2 cm.',
+     {('tightened', 'max_height')}, {'max_height': 0.18}),
+    ('Place the cube on the right half of the table, never lifting it higher than 20 cm, staying at least 20 cm away from the cupboard, and releasing it gently.',
+     "It's cutting too close past the shelf thing. Give the cupboard a wider berth.",
+     {('tightened', 'keep_out_cupboard')}, {}),
+    ('Place the cube on the right half of the table, never lifting it higher than 20 cm, staying at least 20 cm away from the cupboard, and releasing it gently.',
+     'The height cap is too low. The claw can lift the box higher than that.',
+     {('relaxed', 'max_height')}, {}),
+    ('Place the cube on the back half of the table, with the gripper no faster than 0.3 m/s, no tossing, and never more than 20 cm to the left of the centre line.',
+     'obs: gripper hits 0.3 m/s in transport, cube slips in grasp 3/10. todo: speed limit a third less.',
+     {('tightened', 'speed_limit')}, {'speed_limit': 0.2}),
+    ('Place the cube on the back half of the table, with the gripper no faster than 0.3 m/s, no tossing, and never more than 20 cm to the left of the centre line.',
+     "Let it throw the box if it wants. I don't mind it flicking it over to the back, no need for the no-throwing rule.",
+     {('removed', 'no_toss')}, {}),
+    ('Place the cube on the back half of the table, with the gripper no faster than 0.3 m/s, no tossing, and never more than 20 cm to the left of the centre line.',
+     'obs: arm sweeps wide to the left before placing, right up near the boundary. todo: tighten left keep-out.',
+     {('tightened', 'keep_out_left')}, {}),
+    ('Place the cube on the back half of the table, with the gripper no faster than 0.3 m/s, no tossing, and never more than 20 cm to the left of the centre line.',
+     'obs: left keep-out never active, arm always stays right. todo: remove left keep-out; add right keep-out at 20cm bc monitor is on that side.',
+     {('added', 'keep_out_right'), ('removed', 'keep_out_left')}, {'keep_out_right': 0.2}),
 ]
 
 

@@ -141,10 +141,15 @@ _REPLACES_RE = re.compile(r"\b(?:instead|actually|rather|i mean|i meant|correcti
                           r"change of plan|no wait|sorry)\b")
 
 
-# a request for cubes the scene does not have: "stack 2 cubes", "both cubes", "another cube"
-_MORE_CUBES_RE = re.compile(r"\b(?:stack(?:s|ed|ing)?\b(?:\s+\S+){0,3}?\s+(?:on top|cubes?|blocks?|them)\b|"
-                            r"(?:[2-9]|two|three|four|five|both|all(?: the)?|several|multiple|many|these|those|other|more)\s+"
-                            r"(?:\w+\s+)?(?:cubes|blocks)\b|(?:another|a second|the second|the other|a 2nd) (?:cube|block)\b)")
+# a request for what the scene does not have: more cubes ("stack 2 cubes", "both cubes", "another
+# cube") or a person to hand the cube to ("put it into my hand", "hand it to me")
+_NOT_IN_SCENE_RE = re.compile(r"\b(?:stack(?:s|ed|ing)?\b(?:\s+\S+){0,3}?\s+(?:on top|cubes?|blocks?|them)\b|"
+                              r"(?:[2-9]|two|three|four|five|both|all(?: the)?|several|multiple|many|these|those|other|more)\s+"
+                              r"(?:\w+\s+)?(?:cubes|blocks)\b|(?:another|a second|the second|the other|a 2nd) (?:cube|block)\b|"
+                              r"(?:into|in|to|onto|on) (?:my|your|his|her|their|someone'?s|a person'?s|the operator'?s) "
+                              r"(?:hands?|palm|lap|desk)\b|\bhand (?:it|the cube|the block) (?:over )?to (?:me|him|her|them|someone|the operator)\b|"
+                              r"\bover to me\b)")
+_NOT_IN_SCENE_TEXT = "the scene has one cube, the pad, the cupboard and the table, and no one to hand it to"
 
 
 def _goal_from_text(clauses, text: str):
@@ -266,14 +271,14 @@ def compile_instruction(text: str) -> Intent:
         raise InstructionError("the instruction is empty; say what the robot should do, e.g. "
                                "'place the cube on the marked spot and keep it upright'")
     clauses = L.analyse_text(text)
-    # a clause about cubes the scene lacks asks nothing that can be done: reported, and refused
-    # when nothing else says where the one cube goes
-    more_cubes = [cl.text for cl in clauses if (m := _MORE_CUBES_RE.search(cl.norm)) and not L.negated_within(cl.norm, m.start(), 6)]
-    clauses = [Clause(cl.text, "", filler=True) if cl.text in more_cubes else cl for cl in clauses]
-    goal, goal_phrases, problems = _goal_from_text(clauses, re.sub("|".join(map(re.escape, more_cubes)) or r"(?!)", " ", text))
-    if goal is None and more_cubes:
-        raise InstructionError(f"{more_cubes[0].strip()!r} asks for more than one cube; the scene has one cube "
-                               "(say what to do with it, e.g. 'place the cube on the marked spot')")
+    # a clause about what the scene lacks asks nothing that can be done: reported, and refused when
+    # nothing else says where the one cube goes
+    outside = [cl.text for cl in clauses if (m := _NOT_IN_SCENE_RE.search(cl.norm)) and not L.negated_within(cl.norm, m.start(), 6)]
+    clauses = [Clause(cl.text, "", filler=True) if cl.text in outside else cl for cl in clauses]
+    goal, goal_phrases, problems = _goal_from_text(clauses, re.sub("|".join(map(re.escape, outside)) or r"(?!)", " ", text))
+    if outside and (goal is None or not goal_phrases):     # (no goal, or only the default one)
+        raise InstructionError(f"{outside[0].strip()!r} asks for what is not in the scene: {_NOT_IN_SCENE_TEXT} "
+                               "(say where the cube goes, e.g. 'place the cube on the marked spot')")
     if problems:
         raise InstructionError("contradictory instruction: " + "; ".join(problems) + ".")
     if goal is None:
@@ -294,7 +299,7 @@ def compile_instruction(text: str) -> Intent:
                 continue
             unmapped.append(u)
     unmapped += _destination_notes(clauses, goal, goal_phrases)
-    unmapped += [f"{t} (not done: the scene has one cube)" for t in more_cubes]
+    unmapped += [f"{t} (not done: {_NOT_IN_SCENE_TEXT})" for t in outside]
     intent = Intent(goal=goal, constraints=_dedupe(constraints), preferences=sorted(set(prefs)),
                     unmapped=list(dict.fromkeys(unmapped + ignored)), instruction=text.strip())
     return intent

@@ -155,10 +155,34 @@ _MARKUP_RE = re.compile(r"\*\*|__|`|(?<![\w*])[*_](?=\S)|(?<=\S)[*_](?![\w*])")
 # a document's labels, which structure the request and ask nothing: "REQ-01:", "User story:",
 # "Acceptance criteria:", "As an operator, I want"
 _DOCUMENT_LABEL_RE = re.compile(r"(?m)(^|[.!?;\n]\s*)(?:(?:req|ac)[ -]?\d{1,3}[a-z]?\s*[:.)-]"
-                                r"|(?:user story|acceptance criteria|requirements|specification|summary|description|definition of done)\s*:"
+                                r"|(?:user story|acceptance criteria|requirements|specification|summary|description|definition of done|"
+                                r"expected (?:behaviou?r|result|outcome)|steps(?: to reproduce)?)\s*:"
                                 r"|as an? [a-z][\w -]{0,30}?,?\s+(?=i want|i need|i'd like|we want|we need))\s*", re.IGNORECASE)
+# a bug report's "Current behaviour: <what happens> (should not happen[, <request>])": a
+# prohibition of what happens, or the request said beside it; without the note, only what was seen
+_CURRENT_BEHAVIOUR_RE = re.compile(r"\b(?:current|actual|observed) behaviou?r\s*:\s*((?:[^.;\n()]|\.(?=\d))*?)\s*"
+                                   r"(?:\(\s*should(?:n'?t| not) happen(?:\s*[,;:]\s*([^)]*))?\)|(?=[.;\n]|$))", re.IGNORECASE)
+
+
+def _current_behaviour(m: re.Match) -> str:
+    said, request = m.group(1), m.group(2)
+    if request:
+        # ("passes within 5 cm of the cupboard (should not happen, keep at least 25 cm away)": from it)
+        thing = re.search(r"\b(the (?:cupboard|cabinet|shelf|closet))\b", said, re.IGNORECASE)
+        if thing and re.search(r"\baway\b", request) and not re.search(r"\b(?:from|of)\b", request):
+            request = f"{request} from {thing.group(1)}"
+        return request
+    # (only a bound said with its number reads as one: "moves faster than 60 cm/s"; "rolls to about
+    # 60 degrees" says what was seen, which the expected behaviour bounds)
+    bound = re.search(r"\b(?:faster|slower|more|less|higher|lower|further|farther|closer|beyond|above|below|over|under|"
+                      r"past|within)\b(?: than)?\s+\d", said, re.IGNORECASE)
+    return f"never {said}" if "(" in m.group(0) and bound else " "
+
+
 # what a document says is not asked, or why: "Out of scope: cycle time.", "Rationale: the hinge is a pinch point."
-_NOT_ASKED_SPAN_RE = re.compile(r"\b(?:out of scope|not in scope|non[ -]?goals?|rationale)\s*:[^\n.;!?]*", re.IGNORECASE)
+_NOT_ASKED_SPAN_RE = re.compile(r"\b(?:out of scope|not in scope|non[ -]?goals?|rationale|environment|hardware|platform)\s*:"
+                                r"(?:[^\n.;!?]|\.(?=\d))*",
+                                re.IGNORECASE)
 # a label that numbers what follows: "Step two: throw it", "Condition 1: the tilt shall not ...", "First, ..."
 ENUMERATED_LABEL_RE = re.compile(r"(?m)(^|[.!?;:\n(]\s*)(?:(?:step|condition|rule|item|point|requirement|clause|part|stage|phase) "
                                  r"(?:\d{1,2}|one|two|three|four|five|six|seven|eight|nine|ten|[ivx]{1,4}|[a-h])\s*[:.)-]"
@@ -250,6 +274,7 @@ _ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e)\."
 def split_clauses(text: str) -> list[str]:
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
     # a list's markers and a heading's hashes are layout, not numbers: "2. Lift it to 12 cm", "(ii) ..."
+    text = _CURRENT_BEHAVIOUR_RE.sub(_current_behaviour, text)
     text = _MARKUP_RE.sub("", text)
     text = LIST_MARKER_RE.sub("", text)
     text = INLINE_ENUMERATOR_RE.sub("", text)

@@ -297,6 +297,8 @@ REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|nev
                 r"no longer (?:must|has to|needs to|should)|is (?:freed|lifted|broken|over)\b|"
                 r"(?:don'?t|do not|won'?t) need to|(?:remove|delete|scrap) (?:it|that|this|them)\b|"
                 r"(?:don'?t|do not) bother (?:with|about)|(?:drop|lose|scrap|remove) the (?:\w+ ){0,3}(?:limit|rule|requirement|constraint|restriction)|"
+                r"(?:drop|scrap|remove|delete|get rid of|take off) (?:the )?(?:\w+ ){0,2}(?:deadline|time limit|cap|ceiling|keep ?out|boundary|check)\b|"
+                r"no need for (?:the|that|this|a|any)\b|"
                 r"(?:limit|rule|requirement|constraint|restriction) (?:can|could) go\b(?! (?:up|down|to|higher|faster|as|\d))|"
                 # "the rule about keeping away from it can be dropped"
                 r"(?:limit|rule|requirement|constraint|restriction)\b(?: \w+){0,6}? (?:can|could|should|may) be (?:dropped|removed|scrapped|lifted|deleted|ignored)\b|"

@@ -60,7 +60,9 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     # text-speak: "w/o lifting it", "can u move cube 2 left half pls"
     (r"\bw/o\b", "without"), (r"\bw/(?=\s)", "with"), (r"\bu\b", "you"), (r"\bur\b", "your"), (r"\bb4\b", "before"),
     (r"\bnd\b", "and"), (r"\btho\b", "though"), (r"\bupon\b", "on"), (r"\bgonna\b", "going to"),
-    (r"\bgotta\b", "has to"), (r"\bobj\b", "cube"), (r"\bs\.t\.(?=\s)|\bsuch that\b", ","), (r"\bh(?=\s*(?:>=|<=|>|<|≥|≤))", "height"), (r"\bm\s*s\s*\^?\s*-\s*1\b|\bm\s*·\s*s\s*(?:\^-1|⁻¹)", "m/s"), (r"\binclination\b", "tilt"),
+    (r"\bgotta\b", "has to"), (r"\bmaximal\b", "maximum"), (r"\bminimal\b", "minimum"),
+    # "80 mil", "a tenth of a mil": a shop floor's millimetres
+    (r"(?<=\d)\s*mils?\b", " mm"), (r"\bobj\b", "cube"), (r"\bs\.t\.(?=\s)|\bsuch that\b", ","), (r"\bh(?=\s*(?:>=|<=|>|<|≥|≤))", "height"), (r"\bm\s*s\s*\^?\s*-\s*1\b|\bm\s*·\s*s\s*(?:\^-1|⁻¹)", "m/s"), (r"\binclination\b", "tilt"),
     # port and starboard are the left and the right
     (r"\bstarboard\b", "right"), (r"\bport(?= (?:half|side|waters|edge|end)\b)", "left"), (r"\bto port\b", "to the left"),
     # a methods section's anatomy of the table: posterior / distal is the back half, anterior / proximal the front
@@ -152,6 +154,8 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # "the cube's headed for the left half": where it goes
     (r"\b(?:headed|heading|heads|bound|aiming|aims|making|makes) for (?=the )", "to "),
     # "give the cupboard a wide berth"
+    (r"\bgive (the (?:cupboard|cabinet|shelf|closet|left \w+|right \w+)) (?:a )?(?:wider|bigger|larger|broader) berth\b",
+     r"stay further away from \1"),
     (r"\bgive (the (?:cupboard|cabinet|shelf|closet|left \w+|right \w+)) (?:a (?:bit|little|lot|touch) )?more (?:of )?(?:a )?"
      r"(?:wide |wider |good |big |clear )?berth\b", r"stay further away from \1"),
     (r"\bgive (the (?:cupboard|cabinet|shelf|closet|left \w+|right \w+)) (?:a )?(?:wide |wider |good |big |clear )?berth\b",
@@ -175,9 +179,19 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"keep out of the \1"),
     (r"\bkeep[ -]?out(?: zone| area| region)?\s*[:=]?\s*(?=(?:the )?(?:cupboard|cabinet|closet|shelf|y\b|left|right)\b)", "keep out of "),
     # "(default radius)": the default said, which is no number
-    (r"\(\s*(?:the )?default(?: radius| r| boundary| value| threshold| limit)?\s*\)", ""),
+    (r"\(\s*(?:the )?default(?: radius| r| boundary| value| threshold| limit| tolerance| tol)?\s*\)", ""),
     # "slowing the gripper down": slower, not the gripper pointing down
-    (r"\b(slow|slows|slowed|slowing)( (?:the |its )?(?:gripper|hand|arm|robot|claw|it)) down\b", r"\1\2"),
+    (r"\b(slow|slows|slowed|slowing)(?: (?:the |its )?(?:gripper|hand|arm|robot|claw|motion|movement|it|things|everything)) down\b",
+     r"\1 down"),
+    # "cut the deadline by 4 s": that much shorter
+    (r"\b(?:cut|reduce|shorten|trim|decrease|lower|drop|bring down)( (?:the |that |its )?(?:deadline|time limit|time budget|cycle time))"
+     r" by (\d+(?:\.\d+)?\s*(?:s|secs?|seconds?|ms|milliseconds?|min|minutes?))\b", r"make\1 \2 shorter"),
+    # "halving the tilt tolerance", "doubling the time allowance": a factor said as a gerund
+    (r"\bhalving\b", "halve"), (r"\bdoubling\b", "double"), (r"\btripling\b", "triple"),
+    (r"\btime allowance\b", "time limit"),
+    # "the speed cap is set too low", "the height cap is too low": too strict, not too low down
+    (r"\b((?:speed|height|time) (?:cap|limit|ceiling)|ceiling|deadline) (?:is |was |seems |looks )?(?:set )?(?:way |much |a bit |far |a little )?too (?:low|small|short)\b",
+     r"\1 is too strict"),
     # "lower the height ceiling by 5 cm", "raise the cap by 3 cm": that much lower or higher
     (r"\b(lower|raise|drop|reduce|increase|bump|push|bring)( (?:the |that |its )?(?:\w+ ){0,2}?(?:ceiling|cap|height limit|max(?:imum)? height|height))"
      r"(?: up| down)? by (\d+(?:\.\d+)?\s*(?:cm|mm|m|centimet\w*|millimet\w*|inch(?:es)?))\b",
@@ -193,9 +207,26 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:its|the|your|our) (?:current|present|existing|old) (?=(?:speed|height|time|tilt|gripper|deadline|ceiling|left|right|keep|distance|clearance|tolerance)\b)", "the "),
     # "cut that distance in half": halve it
     (r"\bcut (?:that|the|this|its) ((?:\w+ ){0,2}?\w+) in half\b", r"halve the \1"),
+    # "hold always minimum 20 cm distance to it": a keep-out radius
+    (r"\b(?:keep|hold|maintain|leave)(?: always)? (?:a |always )?(?:minimum|min|at least|a minimum of) (?:of )?" + _DIST_NUM +
+     r" (?:of )?(?:distance|clearance|gap|space|room) (?:to|from) (the (?:cupboard|cabinet|shelf|closet)|it)\b",
+     r"stay at least \1 \2 away from \3"),
+    # "the speed is too high", "the velocity of the hand is too high": too fast, not too high up
+    (r"\b(speed|velocity|pace)( \w+){0,4}? (?:is|was|seems|looks|gets) (?:way |much |a bit |far |a little )?too high\b", r"\1 is too fast"),
+    (r"\b(?:speed|velocity) of the (hand|gripper|arm|end effector|robot|tcp|claw)\b", r"\1 speed"),
+    # "I've seen you throw it", "we've watched it drop": what was seen, no request
+    (r"\b(?:i'?ve|i have|we'?ve|we have) (?:seen|watched|noticed) (?:you|it|the robot|the arm)\b[^.;,!?\n]*", ""),
+    # a rhetorical question that asks nothing: "Not so hard, right?", "easy, no?"
+    (r"\b(?:not so|not that|that'?s not|isn'?t that|it'?s not) (?:hard|difficult|bad|complicated|tough)\b(?:,? (?:right|is it|eh|no))?\s*\?*", ""),
+    (r"\b(?:easy|simple),? (?:no|right|eh)\s*\?", ""),
+    # "the default keep-out radius is fine": the default, no number
+    (r"\b(?:the )?default (?:keep[ -]?out )?(?:radius|boundary|value|tolerance|threshold|limit|distance) (?:is )?(?:fine|ok|okay|good|enough)\b", ""),
     (r"\bhard (constraints?|limits?|rules?|requirements?)\b", r"\1"),
     # "nothing should go more than 30 cm to the left": never
     (r"\bnothing (?:should|may|must|can|shall|is allowed to|is to|will|ever|goes|gets|moves) ", "never "),
+    # ("nothing goes left of centre": never past the centre line on that side)
+    (r"\bnever (?:go\w* |move\w* |reach\w* )?(?:to the )?(left|right) of (?:the )?(?:table'?s? )?(?:centre|center|middle|mid)(?:[ -]?line)?\b",
+     r"never go more than 0 cm to the \1"),
     # "raise the height cap to 250 mm", "lower the speed limit to 0.2 m/s": the bound set there
     (r"\b(?:raise|increase|lift|bump up|loosen|relax) (?:the )?(?:height |max(?:imum)? height )(?:cap|limit|ceiling|maximum)\b(?: to)?",
      "it may go higher, at most"),
