@@ -566,6 +566,31 @@ def test_reflection_raises_weights_of_failing_terms():
     assert spec.weight("upright") == pytest.approx(oa.WEIGHT_RANGE[1] * oa.PRIMITIVES["upright"].weight)
 
 
+def test_a_cube_held_on_the_goal_to_the_time_limit_shifts_weight_to_letting_go():
+    from prism.intent import compile_instruction
+    from prism.intent.task import intent_failure_modes
+    intent = compile_instruction("Place the cube on the marked spot")
+    n = 3      # held on the pad, held 10 cm off it, let go on the pad; all at rest at the time limit
+    state = {"cube_to_target": np.array([[0.005, 0.0, 0.0], [0.10, 0.0, 0.0], [0.005, 0.0, 0.0]]),
+             "cube_height": np.full(n, CUBE_HALF), "finger_contacts": np.array([2.0, 2.0, 0.0]),
+             "grasped": np.array([1.0, 1.0, 0.0]), "cube_linvel": np.zeros((n, 3)), "cube_angvel": np.zeros((n, 3))}
+    generic = {"dropped": np.zeros(n, bool), "never_grasped": np.zeros(n, bool), "timeout": np.ones(n, bool)}
+    modes = intent_failure_modes(intent, state, generic)
+    assert modes["held_at_goal"].tolist() == [True, False, False]
+    assert modes["timeout"].tolist() == [False, True, True]
+    # the reflection answers it as the person's "let go of it" does: the place stage gains on the
+    # others, though it already sits at its cap (a timeout elsewhere raises the carry and place)
+    spec = parse_instruction(DEFAULT_INSTRUCTION)
+    for _ in range(4):
+        spec = revise_from_reflection(spec, "failure_mode timeout 0.9")
+    assert spec.weight("place") == pytest.approx(oa.WEIGHT_RANGE[1] * oa.PRIMITIVES["place"].weight)
+    held = revise_from_reflection(spec, "failure_mode held_at_goal 0.9")
+    assert held.weight("place") == pytest.approx(spec.weight("place"))
+    for stage in ("reach", "grasp", "carry"):
+        assert held.weight(stage) == pytest.approx(spec.weight(stage) / 1.9, rel=1e-3)
+    assert held.weight("upright") == spec.weight("upright")
+
+
 def test_human_feedback_revises_in_the_expected_direction():
     base = parse_instruction(DEFAULT_INSTRUCTION + ", and move slowly")
     spec, unmapped = apply_feedback(base, "it keeps knocking the cube over, be gentler")

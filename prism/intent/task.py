@@ -87,12 +87,23 @@ def task_from_intent(intent) -> "TaskSpec":  # noqa: F821
                    horizon=horizon_under_speed_limit(base.horizon, max_tcp_speed))
 
 
+def held_at_goal(intent: Intent, state: dict) -> np.ndarray:
+    """Episodes whose cube is still held, at rest where the goal would hold once the fingers let go."""
+    released = dict(state, finger_contacts=np.zeros_like(np.asarray(state["finger_contacts"], dtype=float)))
+    return (np.asarray(state["grasped"]) > 0.5) & np.asarray(intent.goal.holds(released), dtype=bool)
+
+
 def intent_failure_modes(intent: Intent, state: dict, generic: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """Failure modes of finished episodes under an intent: the generic ones that are failures for
     its goal (tossing is not a failure when the goal is a toss) and one ``violated_<constraint>`` per
     constraint: the episodes it is to blame for (:meth:`~prism.intent.schema._Constraint.blamed`; a
     deadline only where the goal was reached late). The rows of ``state`` are the finished episodes."""
     out = {k: v for k, v in generic.items() if k in ("dropped", "never_grasped", "timeout")}
+    if "timeout" in out and not isinstance(intent.goal, TossIntoCupboard):
+        # held at rest where the goal is, to the time limit: letting go is what is missing (apart
+        # from a timeout elsewhere, which asks for the carry)
+        held = held_at_goal(intent, state) & np.asarray(out["timeout"], dtype=bool)
+        out["held_at_goal"], out["timeout"] = held, np.asarray(out["timeout"], dtype=bool) & ~held
     if not isinstance(intent.goal, TossIntoCupboard) and "tossed" in generic:
         out["tossed"] = generic["tossed"]
     if intent.goal.kind == "place_on_pad":

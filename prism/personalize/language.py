@@ -512,7 +512,7 @@ def _apply_hit(spec: RewardSpec, h: Hit, emphasis: float = 1.0) -> Term | None:
     return t
 
 
-def _rescale_stages_under_cap(spec: RewardSpec) -> None:
+def rescale_stages_under_cap(spec: RewardSpec) -> None:
     """Feedback that raises a stage past its weight cap still shifts the stages' balance: all stage
     weights are divided by the overshoot, so their ratios are the ones asked for and the largest
     sits at its cap. (Clamping alone would undo a complaint about a stage the reflection had
@@ -524,7 +524,7 @@ def _rescale_stages_under_cap(spec: RewardSpec) -> None:
     if over > 1.0:
         for t in stages:
             t.weight /= over
-        spec.notes.append(f"feedback: stage weights divided by {over:.3g} to keep them under their cap")
+        spec.notes.append(f"stage weights divided by {over:.3g} to keep them under their cap")
 
 
 def _check_heights(spec: RewardSpec) -> str | None:
@@ -690,7 +690,7 @@ def apply_feedback(spec: RewardSpec, feedback: str) -> tuple[RewardSpec, list[st
         if h.mention and spec.has(_hit_key(h)) and (h.primitive not in ("reach", "grasp", "carry") or solo):
             emph = FEEDBACK_EMPHASIS        # a complaint about an existing term: it matters more
         _apply_hit(spec, h, emph)
-    _rescale_stages_under_cap(spec)
+    rescale_stages_under_cap(spec)
     msg = _check_heights(spec)
     if msg:
         unmapped.append(f"feedback: {feedback.strip()} (height limits now conflict: {msg})")

@@ -89,7 +89,7 @@ __all__ = [
 ]
 
 from prism.errors import InstructionError  # noqa: F401
-from prism.personalize.language import _fingerprint, apply_feedback, parse_instruction  # noqa: F401
+from prism.personalize.language import _fingerprint, apply_feedback, parse_instruction, rescale_stages_under_cap  # noqa: F401
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, MAX_WITHHELD, ORDER, PARAM_BOUNDS,  # noqa: F401
                                           PRIMITIVES, SPEC_MARKER, SPEC_VERSION, STAGES, TASK_ON_TABLE,
                                           TASK_PLACE_TOLERANCE, TASK_REST_ANGVEL, TASK_REST_LINVEL,
@@ -194,6 +194,10 @@ def revise_from_reflection(spec: RewardSpec, reflection: str) -> RewardSpec:
             for t in terms:
                 t.weight *= 1.0 + rate
             changes.append(f"{mode} {rate:.2f}: {p} x{1 + rate:.2f}")
+        if len(prims) == 1 and PRIMITIVES[prims[0]].kind == "stage":
+            # a failure one stage alone is to blame for (the cube held on the goal: the place stage's
+            # letting go) shifts the stages' balance even where that stage sits at its cap
+            rescale_stages_under_cap(spec)
     if not r.failure_modes and r.place_success is not None and r.upright_success is not None:
         if r.upright_success < r.place_success - 0.1 and spec.has("upright"):
             spec.get("upright").weight *= 1.2
