@@ -542,8 +542,8 @@ def main(argv=None) -> int:
     try:
         return args.func(args) or 0
     except KeyboardInterrupt:
-        # compare has no --resume: the same command reads every finished part back
-        how = "run the same command again" if args.func is cmd_compare else "rerun with --resume"
+        # a command without --resume (compare, personalize) reads every finished part back when run again
+        how = "rerun with --resume" if hasattr(args, "resume") else "run the same command again"
         print(f"\ninterrupted: finished work is saved; {how} to continue", file=sys.stderr)
         return 130
     except USER_ERRORS as exc:  # expected failures carry a message naming what and where

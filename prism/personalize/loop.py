@@ -349,7 +349,7 @@ class PersonalizationLoop:
             if results and all(r and STARTUP_FAILURE_HINT in str(r.get("error", "")) for r in results):
                 # no worker could even start: not the reward's fault, asking the author again cannot help
                 raise PersonalizeError(f"iteration {it + 1}: {results[0]['error']}. Finished work is kept; "
-                                       "rerun with --resume after fixing it.")
+                                       "run the same command again after fixing it (prism run: with --resume).")
             if self.progress_print:
                 print(f"[personalize] iteration {it + 1}: every candidate failed "
                       f"(attempt {attempt + 1}/{cfg.max_retries + 1}); errors go back to the author")
