@@ -29,6 +29,7 @@ from prism.errors import InstructionError
 from prism.intent.schema import (CONSTRAINT_TYPES, Deadline, GentleRelease, GripperDown, Intent, IntentEdit,
                                  KeepOut, MaxHeight, MinCarryHeight, NoToss, PlaceInRegion, PlaceOnPad,
                                  SpeedLimit, TossIntoCupboard, Upright)
+from prism.intent.sentence_edits import correction_edits, field_scale, named_direction_edits, out_of_range, set_field
 from prism.personalize import language as L
 from prism.personalize.clauses import Clause
 from prism.personalize.lexicon import (NUM, ASKS_RE, AS_BEFORE_RE, FACT_OF_OTHER_RE, MEASURED_RE, PASSED_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE, SATISFIED_RE, TOO_STRICT_RE,
@@ -210,7 +211,7 @@ def _build(cls, phrase: str, **values):
     try:
         return cls(**values)
     except ValidationError as exc:
-        raise InstructionError(f"{phrase.strip()!r} reads as {cls.__name__} {_out_of_range(exc)}; say the number "
+        raise InstructionError(f"{phrase.strip()!r} reads as {cls.__name__} {out_of_range(exc)}; say the number "
                                "differently or in other units") from None
 
 
@@ -467,7 +468,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             for c in new.constraints if not keys else ():
                 for v in re.findall(r"(?<![\w.])" + NUM + r"(?![\w.])", cl.norm):
                     if c.threshold_field and any(math.isclose(float(v) * sc, float(c.threshold), rel_tol=1e-3)
-                                                 for sc in _field_scale(c.threshold_field, None)):
+                                                 for sc in field_scale(c.threshold_field, None)):
                         merged.pop(_KEY_OF.get(c.kind, c.name), None)
             for k in keys:
                 merged.pop(k, None)
@@ -581,7 +582,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             try:
                 c = CONSTRAINT_TYPES[kind](**values)
             except ValidationError as exc:      # "keep it under 3 metres": said, but out of the schema's range
-                unused.append(f"{clause_text} (ignored: {_out_of_range(exc)})")
+                unused.append(f"{clause_text} (ignored: {out_of_range(exc)})")
                 continue
             new.constraints.append(c)
             edits.append(IntentEdit(sentence=sentence.strip(), change="added", item=name,
@@ -597,7 +598,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             after_f = float(h.params[p]) if p in h.params else before_f * float(h.scale[p])
             if math.isclose(after_f, before_f, rel_tol=1e-6):
                 continue
-            if not _set_field(current, f, after_f, clause_text, unused):
+            if not set_field(current, f, after_f, clause_text, unused):
                 continue
             other_field_said = other_field_said or p in h.params
             edits.append(IntentEdit(sentence=sentence.strip(), change="tightened" if after_f < before_f else "relaxed",
@@ -637,141 +638,15 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             after = before / factor if current.stricter < 0 else before * factor
         if after is None or math.isclose(after, before, rel_tol=1e-6):
             continue
-        if not _set_field(current, field, after, clause_text, unused):
+        if not set_field(current, field, after, clause_text, unused):
             continue
         stricter = (after - before) * current.stricter > 0
         edits.append(IntentEdit(sentence=sentence.strip(), change="tightened" if stricter else "relaxed",
                                 item=name, before=round(before, 6), after=round(after, 6), iteration=iteration))
-    edits += _correction_edits(new, sentence, iteration, {e.item for e in edits})
-    edits += _named_direction_edits(new, clauses, sentence, iteration, {e.item for e in edits})
+    edits += correction_edits(new, sentence, iteration, {e.item for e in edits})
+    edits += named_direction_edits(new, clauses, sentence, iteration, {e.item for e in edits})
     new.edits = list(intent.edits) + edits
     return new, edits, unused
-
-
-# "no, I said 8 cm, not 10", "I meant 0.4, not 0.6": a threshold put right
-_CORRECTION_RE = re.compile(r"\bi (?:said|meant|asked for|wanted|told you)\s+" + NUM + r"\s*([a-z/°]+)?\W+"
-                            r"(?:not|rather than|instead of)\s+" + NUM + r"\s*([a-z/°]+)?")
-# the units a threshold's field may be said in, by the field's suffix: (unit words, scale to SI)
-_FIELD_UNITS = {"_m": ((("mm", "millimet"), 0.001), (("cm", "centimet"), 0.01), (("m", "met"), 1.0)),
-                "_mps": ((("mm/s",), 0.001), (("cm/s",), 0.01), (("m/s",), 1.0)),
-                "_deg": ((("deg", "°"), 1.0),), "_s": ((("ms", "millisec"), 0.001), (("s", "sec"), 1.0),
-                                                     (("min",), 60.0))}
-
-
-def _field_scale(field: str, unit: str | None) -> list[float]:
-    """The SI scale of a number said in ``unit`` for ``field`` (every scale the field's units have,
-    when no unit was said; none when the unit is not one of the field's)."""
-    suffix = next(k for k in sorted(_FIELD_UNITS, key=len, reverse=True) if field.endswith(k))
-    scales = _FIELD_UNITS[suffix]
-    if not unit:
-        return [sc for _, sc in scales]
-    return [sc for words, sc in scales if any(unit == w or len(w) > 2 and unit.startswith(w) for w in words)][:1]
-
-
-def _correction_edits(new: Intent, sentence: str, iteration: int | None, done: set[str]) -> list[IntentEdit]:
-    """A threshold the person says they stated differently: the constraint whose threshold is the
-    number they say it is *not* (in the units either number was said in) is set to the one they said."""
-    m = _CORRECTION_RE.search(L.normalize(sentence))
-    if not m:
-        return []
-    said, said_unit, wrong, wrong_unit = float(m.group(1)), m.group(2), float(m.group(3)), m.group(4)
-    for c in new.constraints:
-        field = c.threshold_field
-        if not field or c.name in done or not any(field.endswith(k) for k in _FIELD_UNITS):
-            continue
-        before = float(getattr(c, field))
-        for scale in _field_scale(field, wrong_unit or said_unit):
-            if not math.isclose(wrong * scale, before, rel_tol=1e-3):
-                continue
-            said_scales = _field_scale(field, said_unit) if said_unit else [scale]
-            if not said_scales:
-                return []
-            after = said * said_scales[0]
-            try:
-                setattr(c, field, after)
-            except ValueError:
-                return []
-            stricter = (after - before) * c.stricter > 0
-            return [IntentEdit(sentence=sentence.strip(), change="tightened" if stricter else "relaxed", item=c.name,
-                               before=round(before, 6), after=round(after, 6), iteration=iteration)]
-    return []
-
-
-# a constraint named by its noun, for "tighten the deadline", "make the speed limit stricter",
-# "the ceiling can be higher" (the longer names first: "time limit" before "time")
-_CONSTRAINT_NOUNS = (
-    ("min_carry_height", r"minimum lift|min(?:imum)? (?:carry |lift )?height|lift (?:requirement|height|minimum)|carry height"),
-    ("max_height", r"height (?:limit|cap|ceiling|bound)|ceiling|max(?:imum)? height"),
-    ("speed_limit", r"speed (?:limit|cap|bound)|max(?:imum)? speed|velocity limit"),
-    ("deadline", r"deadline|time (?:limit|budget|window|constraint)|cycle time|timeout"),
-    ("upright", r"tilt (?:limit|tolerance|bound)|max(?:imum)? tilt|upright (?:rule|constraint|limit|requirement)"),
-    ("gripper_down", r"gripper (?:angle|tolerance|rule|constraint|limit)|angle (?:limit|tolerance) (?:of|on) the gripper"),
-    ("keep_out_cupboard", r"keep out (?:zone|radius|distance|area)|cupboard (?:zone|radius|clearance|distance|keep out)|clearance|"
-                          r"(?:distance|zone|radius|gap) (?:around|from|to) the cupboard"),
-    ("keep_out_left", r"left (?:boundary|limit|bound|border|keep out)"),
-    ("keep_out_right", r"right (?:boundary|limit|bound|border|keep out)"),
-    ("speed_limit", r"speed"), ("max_height", r"height"), ("deadline", r"time"), ("upright", r"tilt"))
-_STRICTER_WORDS = r"tighten\w*|tighter|stricter|more strict|harder|less (?:lenient|generous)|too (?:loose|lenient|generous|lax)"
-_LOOSER_WORDS = r"relax\w*|loosen\w*|looser|less strict|more (?:lenient|generous|forgiving)|ease|too (?:strict|tight|harsh)"
-_UP_WORDS = r"raise|increase|higher|bigger|larger|longer|extend|widen|wider|more"
-_DOWN_WORDS = r"lower|reduce|decrease|smaller|shorter|shorten|narrow|cut|less"
-_DIRECTION_RE = re.compile(rf"\b(?:({_STRICTER_WORDS})|({_LOOSER_WORDS})|({_UP_WORDS})|({_DOWN_WORDS}))\b")
-_MILD_RE = re.compile(r"\b(?:a bit|a little|slightly|a touch|somewhat|a tad|a smidge)\b")
-
-
-def _named_direction_edits(new: Intent, clauses, sentence: str, iteration: int | None, done: set[str]) -> list[IntentEdit]:
-    """A constraint named by its noun with a direction and no number: *"tighten the deadline"*,
-    *"the speed limit can be a bit higher"* (looser for an upper bound), *"raise the minimum lift"*
-    (stricter for a lower bound). The step is the reader's usual factor of 1.5 (its root for *a bit*);
-    only a constraint the intent has, and only one no other reading of the sentence changed."""
-    out = []
-    for cl in clauses:
-        if cl.filler or re.search(r"(?<![\w.])(?:\d+(?:\.\d+)?|\.\d+)", cl.norm):
-            continue                # a number said is the change, read elsewhere
-        for name, nouns in _CONSTRAINT_NOUNS:
-            m_noun = re.search(rf"\b(?:{nouns})\b", cl.norm)
-            c = new.get(name) if m_noun else None
-            if c is None or name in done or not c.threshold_field:
-                continue
-            m_dir = _DIRECTION_RE.search(cl.norm)
-            if not m_dir or L.negated_within(cl.norm, m_dir.start(), 3):
-                break
-            stricter, looser, up, down = (bool(g) for g in m_dir.groups())
-            tighten = stricter or (up and c.stricter > 0) or (down and c.stricter < 0)
-            factor = 1.5 ** (0.5 if _MILD_RE.search(cl.norm) else 1.0)
-            before = float(c.threshold)
-            after = before * factor if tighten == (c.stricter > 0) else before / factor
-            if not _set_field(c, c.threshold_field, after, cl.text, []):
-                break
-            done.add(name)
-            out.append(IntentEdit(sentence=sentence.strip(), change="tightened" if tighten else "relaxed", item=name,
-                                  before=round(before, 6), after=round(after, 6), iteration=iteration))
-            break
-    return out
-
-
-def _set_field(constraint, field: str, value: float, clause_text: str, unused: list[str]) -> bool:
-    """Set one field of a constraint; a value its schema refuses is reported in ``unused``."""
-    try:
-        setattr(constraint, field, value)
-    except ValueError as exc:
-        unused.append(f"{clause_text} (ignored: {_out_of_range(exc, field, value)})")
-        return False
-    return True
-
-
-def _out_of_range(exc: ValueError, field: str | None = None, value=None) -> str:
-    """"max_height_m=3 is out of range (Input should be less than or equal to 1)": one line of a
-    schema's validation error."""
-    errs = exc.errors() if isinstance(exc, ValidationError) else []
-    if errs:
-        field = field or ".".join(str(x) for x in errs[0].get("loc", ())) or "value"
-        value = errs[0].get("input") if value is None else value
-        why = errs[0].get("msg", "invalid")
-    else:
-        why = str(exc)
-    shown = f"{value:g}" if isinstance(value, (int, float)) else repr(value)
-    return f"{field}={shown} is out of range ({why})"
 
 
 def _edit_tolerance(new: Intent, place: tuple, sentence: str, iteration: int | None) -> list[IntentEdit]:
