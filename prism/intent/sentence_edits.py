@@ -102,7 +102,7 @@ def named_direction_edits(new: Intent, clauses, sentence: str, iteration: int | 
             m_dir = _DIRECTION_RE.search(cl.norm)
             if not m_dir or L.negated_within(cl.norm, m_dir.start(), 3):
                 break
-            stricter, looser, up, down = (bool(g) for g in m_dir.groups())
+            stricter, _looser, up, down = (bool(g) for g in m_dir.groups())    # (looser: neither of the others)
             tighten = stricter or (up and c.stricter > 0) or (down and c.stricter < 0)
             factor = 1.5 ** (0.5 if _MILD_RE.search(cl.norm) else 1.0)
             before = float(c.threshold)

@@ -102,8 +102,9 @@ def intent_failure_modes(intent: Intent, state: dict, generic: dict[str, np.ndar
     if "timeout" in out and not isinstance(intent.goal, TossIntoCupboard):
         # held at rest where the goal is, to the time limit: letting go is what is missing (apart
         # from a timeout elsewhere, which asks for the carry)
-        held = held_at_goal(intent, state) & np.asarray(out["timeout"], dtype=bool)
-        out["held_at_goal"], out["timeout"] = held, np.asarray(out["timeout"], dtype=bool) & ~held
+        timeout = np.asarray(out["timeout"], dtype=bool)
+        held = held_at_goal(intent, state) & timeout
+        out["held_at_goal"], out["timeout"] = held, timeout & ~held
     if not isinstance(intent.goal, TossIntoCupboard) and "tossed" in generic:
         out["tossed"] = generic["tossed"]
     if intent.goal.kind == "place_on_pad":

@@ -154,10 +154,8 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # "the cube's headed for the left half": where it goes
     (r"\b(?:headed|heading|heads|bound|aiming|aims|making|makes) for (?=the )", "to "),
     # "give the cupboard a wide berth"
-    (r"\bgive (the (?:cupboard|cabinet|shelf|closet|left \w+|right \w+)) (?:a )?(?:wider|bigger|larger|broader) berth\b",
-     r"stay further away from \1"),
-    (r"\bgive (the (?:cupboard|cabinet|shelf|closet|left \w+|right \w+)) (?:a (?:bit|little|lot|touch) )?more (?:of )?(?:a )?"
-     r"(?:wide |wider |good |big |clear )?berth\b", r"stay further away from \1"),
+    (r"\bgive (the (?:cupboard|cabinet|shelf|closet|left \w+|right \w+)) (?:(?:a (?:bit|little|lot|touch) )?more (?:of )?(?:a )?"
+     r"(?:wide |wider |good |big |clear )?|a (?:wider|bigger|larger|broader) )berth\b", r"stay further away from \1"),
     (r"\bgive (the (?:cupboard|cabinet|shelf|closet|left \w+|right \w+)) (?:a )?(?:wide |wider |good |big |clear )?berth\b",
      r"stay clear of \1"),
     # "needn't be quite so precious about letting go", "so fussy about keeping the gripper down": less strict
@@ -196,13 +194,6 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(lower|raise|drop|reduce|increase|bump|push|bring)( (?:the |that |its )?(?:\w+ ){0,2}?(?:ceiling|cap|height limit|max(?:imum)? height|height))"
      r"(?: up| down)? by (\d+(?:\.\d+)?\s*(?:cm|mm|m|centimet\w*|millimet\w*|inch(?:es)?))\b",
      lambda m: f"{m.group(2).strip()} {m.group(3)} {'lower' if m.group(1).lower() in ('lower', 'drop', 'reduce') else 'higher'}"),
-    # "give it a shorter time limit", "a tighter deadline", "a lower ceiling": the bound made stricter
-    (r"\b(?:give (?:it|the robot) |set |use |have |with )?(?:a |an )(shorter|tighter|stricter|lower|smaller)( time limit| deadline| height limit| ceiling| speed limit| tolerance)\b",
-     r"tighten the\2"),
-    (r"\b(?:give (?:it|the robot) |set |use |have |with )?(?:a |an )(longer|looser|higher|bigger|more generous)( time limit| deadline| height limit| ceiling)\b",
-     r"relax the\2"),
-    # "raise the ceiling": the height cap, relaxed
-    (r"\b(?:raise|lift|bump up|increase)( the| that| its) (?:height )?(ceiling|cap|height limit)\b", r"relax\1 height limit"),
     # "half its current speed limit": the limit it has
     (r"\b(?:its|the|your|our) (?:current|present|existing|old) (?=(?:speed|height|time|tilt|gripper|deadline|ceiling|left|right|keep|distance|clearance|tolerance)\b)", "the "),
     # "cut that distance in half": halve it
