@@ -155,7 +155,7 @@ _MARKUP_RE = re.compile(r"\*\*|__|`|(?<![\w*])[*_](?=\S)|(?<=\S)[*_](?![\w*])")
 # a document's labels, which structure the request and ask nothing: "REQ-01:", "User story:",
 # "Acceptance criteria:", "As an operator, I want"
 _DOCUMENT_LABEL_RE = re.compile(r"(?m)(^|[.!?;\n]\s*)(?:(?:req|ac)[ -]?\d{1,3}[a-z]?\s*[:.)-]"
-                                r"|(?:user story|acceptance criteria|requirements|specification|summary|description|definition of done|"
+                                r"|(?:user story|acceptance criteria|ac|requirements|specification|summary|description|definition of done|"
                                 r"expected (?:behaviou?r|result|outcome)|steps(?: to reproduce)?)\s*:"
                                 r"|as an? [a-z][\w -]{0,30}?,?\s+(?=i want|i need|i'd like|we want|we need))\s*", re.IGNORECASE)
 # a bug report's "Current behaviour: <what happens> (should not happen[, <request>])": a
@@ -180,7 +180,8 @@ def _current_behaviour(m: re.Match) -> str:
 
 
 # what a document says is not asked, or why: "Out of scope: cycle time.", "Rationale: the hinge is a pinch point."
-_NOT_ASKED_SPAN_RE = re.compile(r"\b(?:out of scope|not in scope|non[ -]?goals?|rationale|environment|hardware|platform)\s*:"
+_NOT_ASKED_SPAN_RE = re.compile(r"\b(?:out of scope|not in scope|non[ -]?goals?|rationale|environment|hardware|platform|"
+                                r"background|context|stakeholders?|priority|severity|assignee|labels?)\s*:"
                                 r"(?:[^\n.;!?]|\.(?=\d))*",
                                 re.IGNORECASE)
 # a label that numbers what follows: "Step two: throw it", "Condition 1: the tilt shall not ...", "First, ..."

@@ -90,6 +90,51 @@ CLOSING_RE = re.compile(r"^\W*(?:(?:and|so|ok|okay|right|well)\W+)*(?:"
                         r"|no (?:other|further|more|extra|additional|special) (?:rules|conditions|constraints|requirements|"
                         r"restrictions|limits)(?: \w+){0,3}"
                         r"|(?:just )?keep it simple)\W*$")
+# what an instruction says around its requests that asks nothing of the robot (a clause with
+# nothing read in it is not reported when it is one of these):
+# - a question that asks nothing: "why make it harder than it needs to be?", "isn't that easy?"
+#   (a suggestion asks: "why not lift it higher", "how about 5 cm", "what I want is ...")
+_RHETORICAL = (r"(?!why not\b|how about\b|what about\b|what if\b|how (?:high|fast|low|long|far|slow)\b|"
+               r"what (?:i|we) (?:want|need|'?d like|would like)\b)"
+               r"(?:why|what|how|isn'?t|aren'?t|wasn'?t|weren'?t|doesn'?t|didn'?t|hasn'?t|haven'?t|ain'?t|"
+               r"(?:is|was) (?:that|this|it|there)|(?:do|did|can|could|would) (?:you|we|they) (?:see|think|get|agree|"
+               r"know|believe|imagine|tell)|see how|right|eh|huh|innit)\b")
+# - a greeting, praise, a cheer or a sign-off, with nothing else in the clause
+_EXCLAMATION = (r"(?:(?:(?:good )?(?:morning|afternoon|evening)|hello|hi|hey|hiya|greetings|cheers|thanks?(?: you)?|many thanks|"
+                r"thank you (?:ever so much|kindly|very much|so much)|much obliged|roger(?: that)?|wilco|copy(?: that)?|"
+                r"over(?: and out)?|out|ahoy|aye(?: aye)?|matey|folks|everyone|everybody|guys|class|wow|whoa|boom|voila|"
+                r"bravo|nice|great|beautiful|lovely|magnificent|superb|brilliant|awesome|amazing|incredible|textbook|silky|"
+                r"splendid|marvell?ous|simple|easy|ready|go|here we go|off we go|let'?s go|good luck|have fun|no pressure|"
+                r"lol|haha|lmao|ngl|tbh|fyi|btw|what an? \w+(?: \w+)?|how (?:nice|lovely|easy|simple)|(?:isn'?t|ain'?t) (?:it|that|this)|"
+                r"right|no|eh|yes|yeah|yep|ok|okay|alright|cool|franka|panda|robot|buddy|mate|pal|"
+                r"(?:do )?(?:excuse|pardon|forgive) (?:my|me)(?: \w+)?|funnily enough|you understand|you see|you know|"
+                r"bless (?:him|her|them|you)|probably fine|no problem|no worries)\W*)+$")
+# - a statement about the people or the situation around the task: "there's a bloke standing
+#   there", "we've got a bus to catch", "my wife says I spend too long at this", "this is just a
+#   baseline run" (not "we have to ...", which asks)
+_SITUATION = (r"(?:there'?s|there (?:is|are|was|were|will be)|we'?ve(?! got to)|we (?:have|had|got)(?! to\b)|"
+              r"we (?:were|did|ran|saw|tried|spent|used to)|"
+              r"i (?:bet|think|guess|suppose|hope|believe|reckon|know|spent|learned|learnt|used to|was|had(?! to\b)|"
+              r"can'?t remember|love|hate|have(?! to\b)|got(?! to\b))|i'?d (?:hate|love) (?:for|it if)|i'?ve|"
+              r"i'?m (?:blessed|sure|afraid|told|not giving)|"
+              r"i (?:once|did|\w+ed)\b|(?:it|that|this) reminds? me|back in (?:my|the|our)\b|"
+              r"(?:my|our|his|their) |(?:in|at|during) (?:the|my|our) (?:navy|army|war|old days|past)|"
+              r"(?:the )?(?:operators?|personnel|staff|humans?|inspectors?|visitors?|people) (?:may|can|will|are|is|stands?)\b|"
+              r"(?:this|it|that) (?:is|was|'?s) (?:just|only|a|an|the|my|our) (?!rule|limit|requirement|constraint|must)|"
+              r"(?:investors|customers|people|the crowd|the audience|the class|everyone|nobody|the boss)\b)")
+# - a remark to an audience: "note that these two are different things", "as you'll see in the plots"
+_REMARK = r"(?:note (?:that|how)|as you(?:'ll| will| can)? see|as (?:we|i) (?:said|mentioned))\b"
+ASKS_NOTHING_RE = re.compile(r"^\W*(?:(?:and|so|but|also|now|well|ok|okay|anyway)\W+)*(?:" + _RHETORICAL + "|" + _EXCLAMATION +
+                             "|" + _SITUATION + "|" + _REMARK + ")")
+# the words that frame a request and add nothing to it: "remember, ...", "note that ...", "as you
+# can see", "basically"
+DISCOURSE_RE = re.compile(r"\b(?:remember(?: that| to)?|note(?: that| this)?|notice(?: that)?|mind you|recall that|"
+                          r"keep in mind(?: that)?|basically|essentially|obviously|of course|as you (?:can )?see|as you know|"
+                          r"as usual|fyi|btw|by the way|ngl|tbh|imo|title|don'?t forget(?: to| that)?|"
+                          r"for the avoidance of doubt|subject to the (?:conditions|terms) (?:herein|below|above)|"
+                          # a specification's words for keeping within a bound, which add nothing to the bound
+                          r"maintain\w*|deviat\w*|locat(?:ed|ion)|period|duration|commencement|constrain\w*|employ\w*|"
+                          r"limited|pass(?:es)?|appl(?:y|ies)|authori[sz]ed)\b")
 # a fact about something other than the task ("the rig is slower than we thought", "our cameras are
 # on the right"): what the subject is, not what the robot is to do
 FACT_OF_OTHER_RE = re.compile(r"^\W*(?:(?:the|our|my|your|a|an|some) )?(?!(?:the |a |an |our |my |your )?(?:cube|block|it|object|"
@@ -184,7 +229,8 @@ def metres_per(unit: str) -> float:
 # asides that ask for nothing: "if you can", "whatever you do, don't drop it"
 HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)(?: (?:manage|do) (?:it|that|so)| manage)?|"
                       # politeness said as a condition: "if it's not too much trouble", "if at all possible"
-                      r"if (?:it'?s|it is) not too much (?:trouble|bother|to ask)|if at all possible|if (?:it'?s|it is) possible|"
+                      r"if (?:it'?s|it is) not too much (?:trouble|bother|to ask)|if it (?:isn'?t|is not) too much (?:trouble|bother|to ask)|"
+                      r"if you'?d be so kind|if you (?:would|could|will) be so kind|if at all possible|if (?:it'?s|it is) possible|"
                       r"if (?:you|it) (?:would|will)(?= *[,.;]|$)|if you please|if you get the chance|"
                       r"if (?:that'?s|that is) (?:ok|okay|alright|all right|possible|fine)|(?:where|when|whenever) possible|"
                       r"if possible|if you don'?t mind|"
@@ -256,6 +302,10 @@ RANGE_HEIGHT_CUE_RE = re.compile(r"\b(?:high|tall|up|above|over|off|height|lift\
 # "'s" that is "is" or "us", not a possessive
 CONTRACTED_S = frozenset({"it", "that", "there", "here", "what", "who", "where", "let", "he", "she"})
 FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|actually|perhaps|maybe|try to|make sure to|"
+                       # a request said as a wish: "I'd be grateful if ...", "would you be good enough to ..."
+                       r"i'?d be (?:most |very |so )?(?:grateful|glad|obliged|delighted|happy|pleased) if|"
+                       r"i (?:would|should) be (?:most |very |so )?(?:grateful|glad|obliged|delighted|happy|pleased) if|"
+                       r"would you be (?:good|kind) enough to|would you kindly|"
                        r"i want you to|i'd like you to|i need you to|you should|could you|can you|would you mind|"
                        r"would you|will you|is it possible to|kindly|always|instead|"
                        r"first|finally|next)\s+)*")
@@ -611,5 +661,5 @@ NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|c
                         r"counts?|success|means?|done|what|how|happen\w*|final|sitting|resting|deviation|having|been|"
                         r"(?:away from|nearest|nearer|closest|closer|farthest|furthest|further|farther|by)(?: to| from)? "
                         r"(?:the robot(?: base)?|the base)|where)\b")
-EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,
+EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, DISCOURSE_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,
                     re.compile(r"\d+(?:\.\d+)?|\.\d+"))
