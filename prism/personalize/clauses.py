@@ -135,10 +135,23 @@ def _range_as_bounds(m: re.Match) -> str:
     return f"at most {high} {unit}{cue}"
 
 
+_PLURAL_UNIT = {"foot": "feet", "inch": "inches"}
+_FRACTION_OF = {"half a": 0.5, "half an": 0.5, "half of a": 0.5, "a half of a": 0.5, "a quarter of a": 0.25,
+                "a quarter of an": 0.25, "one quarter of a": 0.25, "one quarter of an": 0.25, "three quarters of a": 0.75,
+                "three quarters of an": 0.75, "three-quarters of a": 0.75, "three-quarters of an": 0.75,
+                "a third of a": 1 / 3, "a third of an": 1 / 3, "one third of a": 1 / 3, "two thirds of a": 2 / 3,
+                "two thirds of an": 2 / 3, "two-thirds of a": 2 / 3}
+_FRACTION_OF_UNIT_RE = re.compile(r"\b(" + "|".join(sorted((re.escape(k) for k in _FRACTION_OF), key=len, reverse=True)) +
+                                  r") (second|minute|met(?:er|re)|centimet(?:er|re)|millimet(?:er|re)|inch|foot|degree)\b",
+                                  re.IGNORECASE)
+
+
 def _fractions_as_numbers(text: str) -> str:
     """"two and a half seconds" as 2.5 seconds, "a second and a half" as 1.5 seconds: one number,
     whose "and" does not split a clause."""
-    text = UNIT_AND_A_HALF_RE.sub(lambda m: f"1.5 {m.group(1)}s", text)
+    text = UNIT_AND_A_HALF_RE.sub(lambda m: f"1.5 {_PLURAL_UNIT.get(m.group(1).lower(), m.group(1) + 's')}", text)
+    # "three quarters of an inch", "half a metre", "a third of a second": that part of one unit
+    text = _FRACTION_OF_UNIT_RE.sub(lambda m: f"{_FRACTION_OF[m.group(1).lower()]:g} {m.group(2)}", text)
     return AND_A_FRACTION_RE.sub(lambda m: f"{float(NUMBER_WORDS.get(m.group(1).lower(), m.group(1))) + FRACTION_VALUES[m.group(2).lower()]:g}",
                                  text)
 
@@ -155,7 +168,7 @@ _MARKUP_RE = re.compile(r"\*\*|__|`|(?<![\w*])[*_](?=\S)|(?<=\S)[*_](?![\w*])")
 # a document's labels, which structure the request and ask nothing: "REQ-01:", "User story:",
 # "Acceptance criteria:", "As an operator, I want"
 _DOCUMENT_LABEL_RE = re.compile(r"(?m)(^|[.!?;\n]\s*)(?:(?:req|ac)[ -]?\d{1,3}[a-z]?\s*[:.)-]"
-                                r"|(?:user story|acceptance criteria|ac|requirements|specification|summary|description|definition of done|"
+                                r"|(?:user story|story|acceptance criteria|ac|requirements|specification|summary|description|definition of done|"
                                 r"expected (?:behaviou?r|result|outcome)|steps(?: to reproduce)?)\s*:"
                                 r"|as an? [a-z][\w -]{0,30}?,?\s+(?=i want|i need|i'd like|we want|we need))\s*", re.IGNORECASE)
 # a bug report's "Current behaviour: <what happens> (should not happen[, <request>])": a
@@ -181,7 +194,8 @@ def _current_behaviour(m: re.Match) -> str:
 
 # what a document says is not asked, or why: "Out of scope: cycle time.", "Rationale: the hinge is a pinch point."
 _NOT_ASKED_SPAN_RE = re.compile(r"\b(?:out of scope|not in scope|non[ -]?goals?|rationale|environment|hardware|platform|"
-                                r"background|context|stakeholders?|priority|severity|assignee|labels?)\s*:"
+                                r"background|context|stakeholders?|priority|severity|assignee|labels?|justification|motivation|"
+                                r"business(?: value| case| reason)?|why)\s*:"
                                 r"(?:[^\n.;!?]|\.(?=\d))*",
                                 re.IGNORECASE)
 # a label that numbers what follows: "Step two: throw it", "Condition 1: the tilt shall not ...", "First, ..."
@@ -198,9 +212,18 @@ _DIGIT_OF = {"zero": "0", "one": "1", "two": "2", "three": "3", "four": "4", "fi
 _DIGIT_WORDS_RE = re.compile(r"\b(?:" + "|".join(_DIGIT_OF) + r")(?:-(?:" + "|".join(_DIGIT_OF) + r"))+\b|\bniner\b",
                              re.IGNORECASE)
 # a number taken back for another: "0.3 m/s, er, I mean 0.2", "at least 10 - sorry, 15 centimetres"
-_NUMBER_CORRECTED_RE = re.compile(r"(\d+(?:\.\d+)?)(\s*[a-z/°]+(?:\s+(?:a|per)\s+second)?)?\s*(?:,|-+|\.{2,})\s*"
-                                  r"(?:(?:er+|um+|uh+|erm)\s*,?\s*)?(?:i mean|i meant|sorry|no|make that|or rather|rather|"
-                                  r"correction)\s*[,:]?\s*(\d+(?:\.\d+)?)(\s*[a-z/°]+)?", re.IGNORECASE)
+# (said aloud, the taking back can run on: "3 cm, no, make that 2 cm", "0.5 m/s, actually no, let's
+# be conservative, 0.3", "10 cm up, sorry, 10 is too much, let's do 7 cm", "40 cm, or, hmm, 50 cm";
+# "5 cm, or 8 if you can" keeps both: the second is a preference)
+_UNIT_WORD = (r"\s*(?:(?:centi|milli)?met(?:er|re)s?(?:\s+(?:a|per)\s+second)?|[cm]?m/s|mm/s|[cm]?m|inch(?:es)?|in|ft|feet|"
+              r"foot|s|secs?|seconds?|min(?:ute)?s?|deg(?:rees?)?|°)(?![\w/])")
+_TAKE_BACK = (r"(?:i mean|i meant|sorry|no|nope|make that|make it|or rather|rather|correction|actually(?: no)?|or|maybe|"
+              r"let'?s (?:say|do|make it|go with|use)|let'?s be \w+|\d+(?:\.\d+)? is too (?:much|little|high|low|strict|"
+              r"tight|loose|long|short|fast|slow)|er+|um+|uh+|erm|hmm+)")
+_NUMBER_CORRECTED_RE = re.compile(r"(\d+(?:\.\d+)?)(" + _UNIT_WORD + r")?(\s+(?:up|high|away|off|long|wide))?"
+                                  r"\s*(?:,|-+|\.{2,})\s*(?:" + _TAKE_BACK + r"\s*[,:]?\s*)+"
+                                  r"(\d+(?:\.\d+)?)(?!\s*is too)(?!(?:" + _UNIT_WORD + r")?\s*(?:if|at (?:the )?(?:most|outside|best|"
+                                  r"worst|a push)|tops)\b)(" + _UNIT_WORD + r")?", re.IGNORECASE)
 
 
 # a number in words with hundreds or thousands: "two hundred and fifty" (250), "eight thousand" (8000)
@@ -244,8 +267,8 @@ _HOMOPHONE_NUMBER_RE = re.compile(r"\b(within|under|below|than|about|around|at m
 
 
 def _corrected_number(m: re.Match) -> str:
-    unit = m.group(4) or m.group(2) or ""
-    return f"{m.group(3)}{unit}"
+    unit = m.group(5) or m.group(2) or ""
+    return f"{m.group(4)}{unit}{m.group(3) or ''}"
 
 
 # "shall not, at any time, be raised": the aside between a negated verb and what it negates is not a clause break
@@ -260,7 +283,7 @@ _REASON_SPAN_RE = re.compile(r"\b" + REASON_WORDS + r"[^.;!?\n]*", re.IGNORECASE
 # a word or phrase said twice over a comma: "to, to put", "on the, on the marked pad", "at least, at least 8 cm"
 _STUTTER_RE = re.compile(r"\b((?:[\w']+\s+){0,3}[\w']+),\s+\1\b", re.IGNORECASE)
 # an interjection between commas: "don't go past, oh, thirty centimetres", "no faster than, let me see, 0.2 m/s"
-_INTERJECTION_RE = re.compile(r",\s*(?:oh|ooh|um+|uh+|er+m?|ah+|hmm+|let me see|let me think|let's see|you know|"
+_INTERJECTION_RE = re.compile(r",\s*(?:oh|ooh|um+|uh+|er+m?|ah+|hmm+|let me see|let me think|let's see|you know|say|let's say|"
                               r"mind you|dear|love|folks|mate)\s*,", re.IGNORECASE)
 # a hesitation sound anywhere, as speech-to-text writes it: "keep it under uh twelve centimetres"
 _FILLER_RE = re.compile(r"(?<![\w'])(?:um+|uh+|uhm+|erm+|er|hmm+)(?![\w'])\s*,?", re.IGNORECASE)
@@ -287,7 +310,8 @@ def split_clauses(text: str) -> list[str]:
     text = _COMPOUND_NUMBER_RE.sub(_compound_number, text)
     text = _HOMOPHONE_NUMBER_RE.sub(lambda m: f"{m.group(1)} {'4' if m.group(2).lower() == 'for' else '2'}", text)
     text = _DIGIT_WORDS_RE.sub(lambda m: "".join(_DIGIT_OF[d.lower()] for d in re.split(r"[- ]", m.group(0))), text)
-    text = _NUMBER_CORRECTED_RE.sub(_corrected_number, text)
+    for _ in range(3):      # "12 seconds, or 15, let's be generous, 15": each taking back in turn
+        text = _NUMBER_CORRECTED_RE.sub(_corrected_number, text)
     text = _INTERJECTION_RE.sub(" ", text)
     text = re.sub(r"[ \t]{2,}", " ", _FILLER_RE.sub(" ", text))
     for _ in range(3):      # "what I want, what I want, what I want is"; dictated: "can we can we cap it"

@@ -15,7 +15,7 @@ import re
 from prism.errors import InstructionError
 from prism.personalize.clauses import (Clause, Hit, clause_texts, content_words, negated_before, negated_within,
                                        normalize as _normalize)
-from prism.personalize.lexicon import (ASKS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NO_RUSH_RE,
+from prism.personalize.lexicon import (ANECDOTE_RE, ASKS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NO_RUSH_RE,
                                        OFF_SIDE_RE, PAST_DESCRIPTION_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, FACT_OF_OTHER_RE, SELF_CORRECTION_RE,
                                        factor_of, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FACTOR_RE, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
@@ -478,7 +478,8 @@ def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
     # (so is a fact about something else said beside it: "the deadline can be 25 s, the rig is slower than we thought")
     def aside(cl: Clause) -> bool:
         # ("the spec is in imperial: the max height should be 4 inches": what follows the colon asks)
-        return bool(BECAUSE_RE.match(cl.norm) or (FACT_OF_OTHER_RE.match(cl.norm) and ":" not in cl.norm))
+        return bool(BECAUSE_RE.match(cl.norm) or (FACT_OF_OTHER_RE.match(cl.norm) and ":" not in cl.norm)
+                    or not feedback and ANECDOTE_RE.match(cl.norm))
     if any(cl.hits and not aside(cl) for cl in clauses):
         clauses = [Clause(cl.text, cl.norm, filler=True) if aside(cl) else cl for cl in clauses]
     return clauses

@@ -149,6 +149,12 @@ FACT_OF_OTHER_RE = re.compile(r"^\W*(?:(?:the|our|my|your|a|an|some) )?(?!(?:the
 # a clause that says why: "because the shelf is low", "since we switched fixtures"
 REASON_WORDS = r"(?:because|since|given that|seeing as|now that)\b"
 BECAUSE_RE = re.compile(r"^\W*(?:and |but )?(?:" + REASON_WORDS + r"|'?cause\b|cos\b)")
+# in an instruction, a story of the speaker's told beside the request, whatever words it uses: "I
+# learned the hard way what tipping things does", "so I do appreciate a bit of precision"
+ANECDOTE_RE = re.compile(r"^\W*(?:and |but )?(?:i (?:once|did|spent|had|was|learned|learnt|used to)\b|"
+                         r"i (?!(?:wanted|asked|needed|meant|said|specified|requested|proceed)\b)\w{3,}ed\b|"
+                         r"so (?:i|we)(?! (?:want|need|would|'d|must|have to|ask|require|expect|really need))\b|"
+                         r"(?:my|our) \w+(?: \w+)? (?:kept|had|was|were|used to|says?|said)\b|back in (?:my|the|our)\b)")
 # a clause that gives a reason or an aside ("which is all the time we have", "that's where the
 # operator stands", "since the shelves are fragile")
 REASON_RE = re.compile(r"^\W*(?:which|so that|so it|that'?s (?:where|why|because|what|how|your|my|our)|because|since|"
@@ -306,6 +312,8 @@ FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|act
                        r"i'?d be (?:most |very |so )?(?:grateful|glad|obliged|delighted|happy|pleased) if|"
                        r"i (?:would|should) be (?:most |very |so )?(?:grateful|glad|obliged|delighted|happy|pleased) if|"
                        r"would you be (?:good|kind) enough to|would you kindly|"
+                       # a demonstrator's first person plural: "let's toss it in", "we'll give it 20 seconds"
+                       r"let'?s|let us|(?:i think |i guess )?(?:we'?ll|we will|we'?re going to|we are going to|we'?re gonna|i'?ll)|"
                        r"i want you to|i'd like you to|i need you to|you should|could you|can you|would you mind|"
                        r"would you|will you|is it possible to|kindly|always|instead|"
                        r"first|finally|next)\s+)*")
@@ -650,7 +658,7 @@ NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|c
                         r"without|with|within|into|onto|towards?|there|here|somewhere|anywhere|away|around|across|"
                         r"over|off|down|keeping|along|alongside|"
                         r"instead|rather|than|must|need|needs|want|wants|has|have|make|makes|making|ensuring|let|lets|"
-                        r"get|gets|take|takes|put|puts|while|whilst|until|before|after|during|once|"
+                        r"get|gets|take|takes|put|puts|give|gives|giving|while|whilst|until|before|after|during|once|"
                         r"cm|mm|m|s|degrees?|seconds?|centimet\w*|millimet\w*|met(?:er|re)s?|"
                         # what a complaint or an aside says around its request
                         r"even|first|few|may|might|longer|ends?|fail\w*|tolerance|error|limit|success\w*|rest\w*|or|times|"

@@ -84,8 +84,11 @@ def correction(word: str) -> str | None:
     english = _english()
     if english is None or word in english:
         return None
+    # (a reading is a word: one a pattern's wildcard only happens to match, "dragghtsman" of
+    # "drag\w*" for "draughtsman", is none unless English or short, as "dont")
     found = sorted(c for c, kind in _edits(word).items()
-                   if (kind == "swap" or (len(word) >= 4 and len(c) >= 5)) and _known(c))
+                   if (kind == "swap" or (len(word) >= 4 and len(c) >= 5)) and _known(c)
+                   and (c in vocabulary() or c in english or len(c) <= 5))
     if not found and len(word) >= 7:
         # two edits from a long word ("cubbord": cupboard), when one edit reaches none
         # (an English word of the vocabulary: not a stem of its patterns, "decimet" of "decimetre")
