@@ -342,6 +342,12 @@ _ASKS_LOOSER_RE = re.compile(r"\b(?:(?<!n't )(?<!not )let (?:it|the cube|the blo
 # a clause that only takes back the one before: "well, not faster", "no, not higher"
 _NOT_THAT_RE = re.compile(r"^\W*(?:well|ok|okay|hmm|actually|no)?\W*(?:no,? )?not (?:faster|slower|higher|lower|quicker|"
                           r"that|so fast|so slow|so high|so low|more|less)\W*$")
+# a clause that only approves what the one before reported: "Max height 0.19 m, fine."
+_APPROVAL_RE = re.compile(r"^\W*(?:(?:that'?s|that is|is|it'?s|which is|all)\s+)?(?:fine|ok|okay|good|acceptable|all good|"
+                          r"no problem|within (?:spec|limits?|tolerance)|passes|passed|as expected|as asked)\W*$")
+# "other side pls", "the opposite half": the goal's half mirrored
+_OTHER_SIDE_RE = re.compile(r"\b(?:the )?(?:other|opposite) (?:side|half)\b")
+_MIRRORED = {"left": "right", "right": "left", "front": "back", "back": "front"}
 # a clause about what the one before said: "that doesn't matter anymore", "forget it"
 _POINTS_BACK_RE = re.compile(r"^\W*(?:(?:but|and|so|actually|ok|okay)\W+)*(?:that|this|it|those|these)\b")
 # a clause that is only a noun phrase ("..., and the speed limit"): an item of the list before it
@@ -392,6 +398,9 @@ def _goal_switch(intent: Intent, sentence: str, clauses):
     (*"actually, toss it in"*) or by what the person meant (*"I meant the right half"*); a
     description of what happened (*"it ended up on the right half"*) changes nothing."""
     norm = L.normalize(sentence)
+    if isinstance(intent.goal, PlaceInRegion) and _OTHER_SIDE_RE.search(norm) and not L.negated_within(
+            norm, _OTHER_SIDE_RE.search(norm).start(), 3):
+        return PlaceInRegion(region=_MIRRORED[intent.goal.region])
     if not (_GOAL_SWITCH_RE.search(norm) or _GOAL_SWITCH_RE.search(sentence.lower().replace("\u2019", "'"))):
         return None       # (the raw text too: "I'd rather it tossed it" loses its "rather" as a hedge)
     # ("could it just set it down on the marked spot?": a request as a question)
@@ -438,11 +447,14 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     # "Test passed: max speed recorded 0.27 m/s. No issues found.": a report that all is well; its
     # numbers are measurements, and only a clause that asks for something changes the intent
     passed = bool(PASSED_RE.search(L.normalize(sentence)))
-    for cl in clauses:
+    for i, cl in enumerate(clauses):
         if re.match(r"^\W*(?:rather than|instead of)\b", cl.norm):
             continue            # "I'd rather it gets it right than rushes it": what is not wanted names no change
         if (passed or MEASURED_RE.search(cl.norm)) and not ASKS_RE.search(cl.norm):
             continue
+        if i + 1 < len(clauses) and _APPROVAL_RE.match(clauses[i + 1].norm) and re.search(r"\d", cl.norm) \
+                and not ASKS_RE.search(cl.norm) and not _RELAX_RE.search(cl.norm):
+            continue            # "Max height 0.19 m, fine.": a value seen, and approved
         if L.PAST_DESCRIPTION_RE.match(cl.norm):
             # "it lifted the cube to about 40 cm", "it took 12 seconds": numbers seen, not asked for
             # (a limit said again, "it went above my 10 cm line", is the one it broke)
@@ -453,7 +465,7 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         keys = [L.hit_key(h) for h in cl.hits]
         # "maybe faster... actually no, keep the speed where it is", "hmm, scratch that, 0.6 is fine
         # as it is": what was asked before is taken back, and what is kept is not changed
-        if _NOT_THAT_RE.match(cl.norm):
+        if _NOT_THAT_RE.match(cl.norm) and said_before:     # (alone, "not so high" asks for lower)
             # "faster... well, not faster, but finish sooner": the clause before taken back
             for k in said_before:
                 merged.pop(k, None)
@@ -570,6 +582,11 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             kind, fields = PRIMITIVE_TO_CONSTRAINT[other]
             name = kind
             current = new.get(name)
+        # "no need to lift it 10 cm, 5 cm is fine": a new value said beside the removal is the change
+        said_param = {f: p for p, f in fields.items()}.get(current.threshold_field) if current is not None else None
+        if remove and said_param in h.params and not math.isclose(float(h.params[said_param]), float(current.threshold),
+                                                                  rel_tol=1e-6):
+            remove = False
         if remove:
             if current is not None:
                 new.constraints = [c for c in new.constraints if c.name != name]

@@ -78,10 +78,15 @@ _CONSTRAINT_NOUNS = (
     ("keep_out_right", r"right (?:boundary|limit|bound|border|keep out)"),
     ("speed_limit", r"speed"), ("max_height", r"height"), ("deadline", r"time"), ("upright", r"tilt"))
 _STRICTER_WORDS = r"tighten\w*|tighter|stricter|more strict|harder|less (?:lenient|generous)|too (?:loose|lenient|generous|lax)"
-_LOOSER_WORDS = r"relax\w*|loosen\w*|looser|less strict|more (?:lenient|generous|forgiving)|ease|too (?:strict|tight|harsh)"
-_UP_WORDS = r"raise|increase|higher|bigger|larger|longer|extend|widen|wider|more"
-_DOWN_WORDS = r"lower|reduce|decrease|smaller|shorter|shorten|narrow|cut|less"
+# ("ease the deadline" relaxes it; "ease off the speed" takes the speed down, as "back off", "dial down")
+_LOOSER_WORDS = (r"relax\w*|loosen\w*|looser|less strict|more (?:lenient|generous|forgiving)|ease(?! (?:off|up|back))|"
+                 r"too (?:strict|tight|harsh)")
+_UP_WORDS = r"raise|increase|higher|bigger|larger|longer|extend|widen|wider|more|(?:turn|dial|crank|bump|ramp) up"
+_DOWN_WORDS = (r"lower|reduce|decrease|smaller|shorter|shorten|narrow|cut|less|ease (?:off|up|back)|back off|"
+               r"(?:dial|tone|turn|wind|throttle) (?:back|down)")
 _DIRECTION_RE = re.compile(rf"\b(?:({_STRICTER_WORDS})|({_LOOSER_WORDS})|({_UP_WORDS})|({_DOWN_WORDS}))\b")
+# "one more thing: ease off the speed": a more that counts remarks, not the constraint
+_ASIDE_MORE_RE = re.compile(r"\b(?:one|another|a few|two) more things?\b|\bone more\b")
 _MILD_RE = re.compile(r"\b(?:a bit|a little|slightly|a touch|somewhat|a tad|a smidge)\b")
 
 
@@ -99,7 +104,7 @@ def named_direction_edits(new: Intent, clauses, sentence: str, iteration: int | 
             c = new.get(name) if m_noun else None
             if c is None or name in done or not c.threshold_field:
                 continue
-            m_dir = _DIRECTION_RE.search(cl.norm)
+            m_dir = _DIRECTION_RE.search(_ASIDE_MORE_RE.sub(lambda m: " " * len(m.group(0)), cl.norm))
             if not m_dir or L.negated_within(cl.norm, m_dir.start(), 3):
                 break
             stricter, _looser, up, down = (bool(g) for g in m_dir.groups())    # (looser: neither of the others)

@@ -65,7 +65,7 @@ OFF_SIDE_RE = re.compile(r"\b(?:off|over|past|beyond|across|out over|out to|out 
 PAST_DESCRIPTION_RE = re.compile(r"^\W*(?:and |but |so )?(?:it|the (?:arm|gripper|robot|hand|cube|block))\s+"
                                  r"(?!(?:is|are|be|shall|must|should|will|gets?|has|needs?|ought)\b)(?:\w+ )?"
                                  r"(?:\w+ed|went|shot|came|took|got|was|were|swung|threw|flung|hit|ran|spun|flew|fell|"
-                                 r"crept|slid|bent|stuck|dealt|struck)\b")
+                                 r"crept|slid|bent|stuck|dealt|struck|left)\b")
 # a report that the run met its spec ("test passed", "all requirements met", "no issues found")
 PASSED_RE = re.compile(r"\b(?:tests? passed|(?:run|trial|episode|check)s? passed|all (?:requirements|constraints|checks|"
                        r"criteria|limits|specs?) (?:met|satisfied|passed|held|ok)|no (?:issues|problems|defects|violations|"
@@ -137,7 +137,7 @@ DISCOURSE_RE = re.compile(r"\b(?:remember(?: that| to)?|note(?: that| this)?|not
                           r"limited|pass(?:es)?|appl(?:y|ies)|authori[sz]ed)\b")
 # a fact about something other than the task ("the rig is slower than we thought", "our cameras are
 # on the right"): what the subject is, not what the robot is to do
-FACT_OF_OTHER_RE = re.compile(r"^\W*(?:(?:the|our|my|your|a|an|some) )?(?!(?:the |a |an |our |my |your )?(?:cube|block|it|object|"
+FACT_OF_OTHER_RE = re.compile(r"^\W*(?:(?:the|our|my|your|a|an|some) )?(?!(?:the |a |an |our |my |your )?(?:cube|block|box|brick|it|object|"
                               r"part|specimen|sample|workpiece|payload|item|agent|policy|system|controller|manipulator|"
                               r"end effector|eef|tcp|claw|arm|gripper|robot|hand|speed|pace|height|tilt|lean|angle|deadline|"
                               r"time|limit|boundary|border|tolerance|release|lift|motion|movement|goal|you|we|i|this|that|"
@@ -312,6 +312,7 @@ FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|act
                        r"i'?d be (?:most |very |so )?(?:grateful|glad|obliged|delighted|happy|pleased) if|"
                        r"i (?:would|should) be (?:most |very |so )?(?:grateful|glad|obliged|delighted|happy|pleased) if|"
                        r"would you be (?:good|kind) enough to|would you kindly|"
+                       r"ngl|tbh|fyi|btw|lol|honestly|frankly|basically|remember|note|"
                        # a demonstrator's first person plural: "let's toss it in", "we'll give it 20 seconds"
                        r"let'?s|let us|(?:i think |i guess )?(?:we'?ll|we will|we'?re going to|we are going to|we'?re gonna|i'?ll)|"
                        r"i want you to|i'd like you to|i need you to|you should|could you|can you|would you mind|"

@@ -140,6 +140,16 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # "the speed, it is not important anymore": the topic said first is the subject
     (r"\b(the (?:speed|height|tilt|lean|deadline|time limit|gripper angle|lift|lifting minimum|boundary)), (?:it|that) (is|was|'s)\b",
      r"\1 \2"),
+    # "bring the ceiling down to 18 cm", "turn the speed limit up": the phrasal verb's particle after its object
+    (r"\b(?:bring|take|turn|dial|knock|push|pull|crank|ramp|move)\s+(the (?:[\w-]+ ){0,3}?(?:limit|cap|ceiling|deadline|"
+     r"threshold|tolerance|radius|height|speed|time|minimum|maximum|clearance))\s+down\b", r"lower \1"),
+    (r"\b(?:bring|take|turn|dial|knock|push|pull|crank|ramp|move)\s+(the (?:[\w-]+ ){0,3}?(?:limit|cap|ceiling|deadline|"
+     r"threshold|tolerance|radius|height|speed|time|minimum|maximum|clearance))\s+up\b", r"raise \1"),
+    # "before I count to 5": within that many seconds
+    (r"\bbefore (?:i|you|we) (?:can )?count to (\d+(?:\.\d+)?)(?:\s*(?:seconds?|secs?|s)\b)?", r"within \1 seconds"),
+    # "the gentle-release rule was overkill, drop it": what is dropped is the rule just named
+    (r"\b(the ((?:[\w-]+ ){0,3}?)(rule|limit|constraint|requirement|cap|restriction)\b[^.;!?]*?[,;]\s*(?:so |just |please )?)"
+     r"(drop|remove|scrap|lose|ditch|delete|get rid of) (?:it|that)\b", r"\1\4 the \2\3"),
     # "the limit of speed": the speed limit
     (r"\bthe limit of (speed|height|tilt|time)\b", r"the \1 limit"),
     # "the max height should be 4 inches, not 15 cm": the number it replaces names no bound
