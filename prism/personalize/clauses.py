@@ -196,7 +196,7 @@ def _current_behaviour(m: re.Match) -> str:
 # what a document says is not asked, or why: "Out of scope: cycle time.", "Rationale: the hinge is a pinch point."
 _NOT_ASKED_SPAN_RE = re.compile(r"\b(?:out of scope|not in scope|non[ -]?goals?|rationale|environment|hardware|platform|"
                                 r"background|context|stakeholders?|priority|severity|assignee|labels?|justification|motivation|"
-                                r"business(?: value| case| reason)?|why)\s*:"
+                                r"business(?: value| case| reason| context)?|why)\s*:"
                                 r"(?:[^\n.;!?]|\.(?=\d))*",
                                 re.IGNORECASE)
 # a label that numbers what follows: "Step two: throw it", "Condition 1: the tilt shall not ...", "First, ..."
@@ -326,8 +326,11 @@ def split_clauses(text: str) -> list[str]:
     # a reason runs to the end of its sentence: "because the shelf is low and it nearly hit it" is one clause
     text = _REASON_SPAN_RE.sub(lambda m: re.sub(r",?\s+(?:and|but)\s+|,\s*", " & ", m.group(0)), text)
     # "keep the gripper and the cube away from the cupboard": one subject, not two clauses
-    text = re.sub(r"\b(the (?:gripper|hand|claw|arm|robot|fingers|end[ -]effector|manipulator|ee)) and "
+    text = re.sub(r"\b((?:the |both )?(?:gripper|hand|claw|arm|robot|fingers|end[ -]effector|manipulator|ee)) and "
                   r"((?:the )?(?:cube|block|object))\b", r"\1 & \2", text, flags=re.IGNORECASE)
+    # "consistent with clauses 2 and 3": a document's cross-reference, not numbers
+    text = re.sub(r"\b(clauses?|sections?|items?|requirements?|paragraphs?) \d+(?:\s*(?:,|and|&|to|-)\s*\d+)*\b", r"\1",
+                  text, flags=re.IGNORECASE)
     text = re.sub(r"\s*(?:->|→|=>)\s*", " to ", text)
     text = re.sub(r"\b(twenty|thirty|forty|fifty|sixty|seventy|eighty|ninety)-(one|two|three|four|five|six|seven|eight|nine)\b",
                   r"\1 \2", text, flags=re.IGNORECASE)

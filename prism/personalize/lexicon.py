@@ -87,7 +87,7 @@ CLOSING_RE = re.compile(r"^\W*(?:(?:and|so|ok|okay|right|well)\W+)*(?:"
                         r"the (?:rules?|deal)(?: (?:of|for) (?:the |this |today'?s? )?\w+)?)"
                         r"(?: (?:i want|i need|i ask|i'?m asking|for now|for today|there is|folks|really|today))*"
                         r"|nothing (?:else|more|further|fancy)(?: \w+){0,3}"
-                        r"|no (?:other|further|more|extra|additional|special) (?:rules|conditions|constraints|requirements|"
+                        r"|no (?:other|further|more|extra|additional|special) (?:rules|conditions|constraints|requirements|ac|criteria|"
                         r"restrictions|limits)(?: \w+){0,3}"
                         r"|(?:just )?keep it simple)\W*$")
 # what an instruction says around its requests that asks nothing of the robot (a clause with
@@ -108,7 +108,9 @@ _EXCLAMATION = (r"(?:(?:(?:good )?(?:morning|afternoon|evening)|hello|hi|hey|hiy
                 r"lol|haha|lmao|ngl|tbh|fyi|btw|what an? \w+(?: \w+)?|how (?:nice|lovely|easy|simple)|(?:isn'?t|ain'?t) (?:it|that|this)|"
                 r"right|no|eh|yes|yeah|yep|ok|okay|alright|cool|franka|panda|robot|buddy|mate|pal|"
                 r"(?:do )?(?:excuse|pardon|forgive) (?:my|me)(?: \w+)?|funnily enough|you understand|you see|you know|"
-                r"bless (?:him|her|them|you)|probably fine|no problem|no worries)\W*)+$")
+                r"bless (?:him|her|them|you)|probably fine|no problem|no worries|that'?s (?:another|a different|a long) story|"
+                r"(?:hello|hi|hey) (?:there|all|everyone|folks)|(?:for )?(?:this|the) (?:next |fun |last |first |easy |hard )?one|"
+                r"finally|lastly|first(?:ly)?|next|secondly|thirdly|then)\W*)+$")
 # - a statement about the people or the situation around the task: "there's a bloke standing
 #   there", "we've got a bus to catch", "my wife says I spend too long at this", "this is just a
 #   baseline run" (not "we have to ...", which asks)
@@ -124,6 +126,17 @@ _SITUATION = (r"(?:there'?s|there (?:is|are|was|were|will be)|we'?ve(?! got to)|
               r"(?:investors|customers|people|the crowd|the audience|the class|everyone|nobody|the boss)\b)")
 # - a remark to an audience: "note that these two are different things", "as you'll see in the plots"
 _REMARK = r"(?:note (?:that|how)|as you(?:'ll| will| can)? see|as (?:we|i) (?:said|mentioned))\b"
+# in an instruction, what asks nothing whatever words it has: a remark to an audience ("note how the
+# zone is a circle", "you'll see why in a minute"), a definition ("'above' refers to height over the
+# table", "tilt is measured on the cube's up axis"), a limit said to be absent ("this document
+# imposes no time limit", "no restriction is placed on speed")
+SAYS_NOTHING_RE = re.compile(r"^\W*(?:(?:and|so|but|now|well|ok|okay)\W+)*(?:note how|you'?ll see|you will see|as you'?ll see)\b|"
+                             r"\brefers? to\b|\bis (?:defined|measured|computed|taken) (?:as|on|at|from|in|over|relative)\b|"
+                             r"\bby [\w' ]{1,20} (?:i|we) mean\b|"
+                             r"\b(?:imposes?|places?|sets?|puts?|there'?s|there is|with) no (?:[\w-]+ ){0,2}(?:limits?|caps?|"
+                             r"restrictions?|constraints?|requirements?|rules?)\b|"
+                             r"\bno (?:[\w-]+ ){0,2}(?:restrictions?|limits?|caps?|constraints?) (?:is |are )?(?:placed|imposed|set|"
+                             r"applied|given)\b")
 ASKS_NOTHING_RE = re.compile(r"^\W*(?:(?:and|so|but|also|now|well|ok|okay|anyway)\W+)*(?:" + _RHETORICAL + "|" + _EXCLAMATION +
                              "|" + _SITUATION + "|" + _REMARK + ")")
 # the words that frame a request and add nothing to it: "remember, ...", "note that ...", "as you
@@ -132,6 +145,7 @@ DISCOURSE_RE = re.compile(r"\b(?:remember(?: that| to)?|note(?: that| this)?|not
                           r"keep in mind(?: that)?|basically|essentially|obviously|of course|as you (?:can )?see|as you know|"
                           r"as usual|fyi|btw|by the way|ngl|tbh|imo|title|don'?t forget(?: to| that)?|"
                           r"for the avoidance of doubt|subject to the (?:conditions|terms) (?:herein|below|above)|"
+                          r"(?:the )?whole point|to be safe|to be sure|to be on the safe side|"
                           # a specification's words for keeping within a bound, which add nothing to the bound
                           r"maintain\w*|deviat\w*|locat(?:ed|ion)|period|duration|commencement|constrain\w*|employ\w*|"
                           r"limited|pass(?:es)?|appl(?:y|ies)|authori[sz]ed)\b")
@@ -313,6 +327,7 @@ FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|act
                        r"i (?:would|should) be (?:most |very |so )?(?:grateful|glad|obliged|delighted|happy|pleased) if|"
                        r"would you be (?:good|kind) enough to|would you kindly|"
                        r"ngl|tbh|fyi|btw|lol|honestly|frankly|basically|remember|note|"
+                       r"(?:ask|tell|get) (?:it|the robot|the arm|the policy) to|have (?:it|the robot|the arm)|"
                        # a demonstrator's first person plural: "let's toss it in", "we'll give it 20 seconds"
                        r"let'?s|let us|(?:i think |i guess )?(?:we'?ll|we will|we'?re going to|we are going to|we'?re gonna|i'?ll)|"
                        r"i want you to|i'd like you to|i need you to|you should|could you|can you|would you mind|"
@@ -339,7 +354,7 @@ excursion deposit relocate grab pop robot's robots tiny whatsoever entirely rush
 lies lying sits sitting actually constraint axis use closest held given accept being dare unacceptable
 acceptable further farther later sweetie honey buddy little fixture jig cycle bench workbench worktop
 seat load walk line snag clear clearance circumstances case anything things today tonight behind parts operator
-you're we're they're it'll took bit say call usual normal
+you're we're they're it'll that'll this'll whatever took bit say call usual normal
 hard ooh wow cool camera cameras trial trials see demo session run rollout render frame
 investor investors deck personnel our standard proper
 firstly secondly thirdly lastly afterwards herein hereby thereof specimen sample workpiece payload
@@ -582,6 +597,8 @@ HEIGHT_BOUNDS = (
     (re.compile(r"\b(?:at most|no more than|not more than|no higher than|not higher than|no taller than|"
                 r"max(?:imum)?|up to|never (?:\w+ )?(?:above|higher|over)|exceed\w*|past|beyond|ceiling(?: of)?|cap of|"
                 r"capped at|topping|tops? out at|cap (?:\w+ ){0,2}at|"
+                # "limit the cube's height to 50 cm", "keep the height limited to 20 cm"
+                r"limit\w* (?:\w+ ){0,3}to|restrict\w* (?:\w+ ){0,3}to|"
                 # said of what happened: "it went up above my 10 cm line again" is over a maximum
                 r"(?:went|got|rose|climbed|came|was|were)(?: up| way)? (?:above|over|higher than|past|beyond))\b"), "max", False),
     (re.compile(r"\b(?:at least|min(?:imum)?|clearance of|no lower than|not lower than|no less than|"
