@@ -145,6 +145,8 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"threshold|tolerance|radius|height|speed|time|minimum|maximum|clearance))\s+down\b", r"lower \1"),
     (r"\b(?:bring|take|turn|dial|knock|push|pull|crank|ramp|move)\s+(the (?:[\w-]+ ){0,3}?(?:limit|cap|ceiling|deadline|"
      r"threshold|tolerance|radius|height|speed|time|minimum|maximum|clearance))\s+up\b", r"raise \1"),
+    # "why not lift it higher?", "why don't you slow down": a suggestion, not a negation
+    (r"\bwhy (?:not|don'?t you|don'?t we|do not you)\b", "please"),
     # "before I count to 5": within that many seconds
     (r"\bbefore (?:i|you|we) (?:can )?count to (\d+(?:\.\d+)?)(?:\s*(?:seconds?|secs?|s)\b)?", r"within \1 seconds"),
     # "the gentle-release rule was overkill, drop it": what is dropped is the rule just named

@@ -1,0 +1,155 @@
+"""Reading what is said around a request: a ticket's priority, story and acceptance-criteria
+labels; a retired hobbyist's greetings, anecdotes, inches and feet and polite wishes (*"I'd be
+grateful if"*); a safety officer's numbered SHALL clauses with *"for the avoidance of doubt"*; a
+lecturer's remarks to the class and numbers taken back aloud (*"3 cm, no, make that 2 cm"*,
+*"0.5, actually no, let's be conservative, 0.3"*); and feedback from a coach, a QA tester, a texter,
+a child and a reviewer. What asks nothing of the robot is not reported; what asks for something the
+reader cannot do still is. Each case is what a careful reader takes from the text."""
+from __future__ import annotations
+
+import pytest
+
+from prism.intent import compile_instruction, edit_intent
+from prism.personalize.clauses import split_clauses
+from test_reading_registers import _read, check_feedback, check_instruction
+
+INSTRUCTIONS = [
+    ('Priority: P1. Story: cube goes on the target pad. AC: cube resting on pad, within 2 cm of pad centre. AC: cube tilt never above 10 degrees. Business context: this unblocks the Q3 demo for the logistics customer.',
+     'place_on_pad', 0.02, {'upright': 10}, False),
+    ('Priority: P2. Cube to the back half of the table. AC: speed limit 0.3 m/s. AC: robot takes a photo of the cube once placed and attaches it to this ticket. Business value: QA traceability.',
+     'back', None, {'speed_limit': 0.3}, True),
+    ('Priority: P2. Place on pad. AC: lift cube at least 10 cm during carry. AC: cube stays within 20 degrees of upright. Definition of done: cube on pad, released, at rest. Background: in production the pad sits behind a 6 cm lip.',
+     'place_on_pad', None, {'min_carry_height': 0.1, 'upright': 20}, False),
+    ('put it on the right half then wave at me lol',
+     'right', None, {}, True),
+    ('Good afternoon. Would you kindly place the little cube on the target pad, within about an inch of its centre? I spent forty years as a draughtsman, so I do appreciate a bit of precision. Thank you ever so much.',
+     'place_on_pad', 0.0254, {}, False),
+    ("Hello there. I'd be grateful if the robot could set the block down on the left-hand half of the table, moving no faster than one foot per second. My grandson set this whole thing up for me last Christmas, bless him.",
+     'left', None, {'speed_limit': 0.3048}, False),
+    ('Would you please put the cube on the pad and keep it upright, never tipping it more than fifteen degrees? My late wife kept a china cabinet, and I learned the hard way what tipping things does.',
+     'place_on_pad', None, {'upright': 15}, False),
+    ("Would you be so kind as to place the cube on the right-hand half of the table, and afterwards give it a lick of blue paint? I've always fancied a blue one. Please keep the gripper under half a foot per second.",
+     'right', None, {'speed_limit': 0.1524}, True),
+    ("Kindly toss the cube into the cupboard within a minute and a half, and keep the gripper pointed downward within thirty degrees. I once pitched a horseshoe clean over the fence at the county fair, but that's another story.",
+     'toss_into_cupboard', None, {'deadline': 90, 'gripper_down': 30}, False),
+    ("Would you place the cube on the pad and then have the robot say 'hello' to my granddaughter, who is visiting this weekend? She'll be thrilled. Keep the cube level within five degrees, please.",
+     'place_on_pad', None, {'upright': 5}, True),
+    ("Kindly place the cube on the far half of the table. Please don't let the arm or the cube wander more than a foot and a half to the right of the centre line; that's where I keep my tea. Thank you kindly.",
+     'back', None, {'keep_out_right': 0.4572}, False),
+    ("If you'd be so kind, put the cube on the pad within three quarters of an inch, and be done within twenty seconds. Many thanks; my wife says I spend far too long at this computer.",
+     'place_on_pad', 0.01905, {'deadline': 20}, False),
+    ('1. The cube SHALL be placed on the target pad. 2. The cube MUST NOT be thrown. 3. For the avoidance of doubt, this document imposes no time limit.',
+     'place_on_pad', None, {}, False),
+    ('1. The cube SHALL be placed on the target pad. 2. The robot MUST log every joint torque to the safety audit file. 3. The gripper MUST NOT exceed 0.3 m/s.',
+     'place_on_pad', None, {'speed_limit': 0.3}, True),
+    ('1. The cube SHALL be tossed into the cupboard. 2. The task MUST be completed within 10 s. 3. For the avoidance of doubt, no restriction is placed on end-effector speed.',
+     'toss_into_cupboard', None, {'deadline': 10}, False),
+    ("Okay, so, as you can see, we've got a cube and a pad. Let's ask it to put the cube on the pad within, say, 3 cm, no, make that 2 cm. Note that I'm not giving it any other limits yet.",
+     'place_on_pad', 0.02, {}, False),
+    ("Right, for this next one, let's place the cube on the left half of the table and cap the speed at 0.5 metres per second, actually no, let's be conservative, 0.3. You'll see why in a minute.",
+     'left', None, {'speed_limit': 0.3}, False),
+    ("Now, the fun one. Toss the cube into the cupboard. I think we'll give it, hmm, 20 seconds. Note that the toss is the whole point here, so there's no speed cap.",
+     'toss_into_cupboard', None, {'deadline': 20}, False),
+    ("Okay, let's have it put the cube on the right half of the table and then, just for fun, stack a second cube on top of it. Note the second cube is sitting by the pad, as you can see.",
+     'right', None, {}, True),
+    ("For this one we put the cube on the far half, the half away from the robot, and we carry it at least 10 cm up, sorry, 10 is too much, let's do 7 cm. Note that this is checked at the end of the episode.",
+     'back', None, {'min_carry_height': 0.07}, False),
+    ("Okay, pad placement, 2.5 cm tolerance, lift it at least 5 cm while carrying, and let's give it a minute. Maybe a minute. Yes, 60 seconds.",
+     'place_on_pad', 0.025, {'min_carry_height': 0.05, 'deadline': 60}, False),
+    ("Now let's place the cube on the back half, and while it's doing that, have it record a video from the wrist camera so we can watch it afterwards. Speed limit, let's say, 0.4 metres per second.",
+     'back', None, {'speed_limit': 0.4}, True),
+    ("Toss it into the cupboard, and, note this, don't let the arm go more than 35 cm to the right of the centre line. And finish within 12 seconds, or 15, let's be generous, 15.",
+     'toss_into_cupboard', None, {'keep_out_right': 0.35, 'deadline': 15}, False),
+    ("And finally, put the cube on the back half, no tossing, done within 45 seconds. That's it for today, thanks everyone.",
+     'back', None, {'deadline': 45}, False),
+    # what still asks (not an aside): a request in a question, a request beside a story
+    ("Could you take a photo of the cube once it is on the pad? I spent years as a photographer.",
+     'place_on_pad', None, {}, True),
+    ("Let's not toss it: put the cube on the left half.",
+     'left', None, {}, False),
+    ("Why not lift it at least 10 cm on the way? Place the cube on the pad.",
+     'place_on_pad', None, {'min_carry_height': 0.1}, False),
+]
+
+
+@pytest.mark.parametrize("text,goal,tolerance,constraints,reported", INSTRUCTIONS)
+def test_what_is_said_around_a_request_asks_nothing(text, goal, tolerance, constraints, reported):
+    check_instruction(text, goal, tolerance, constraints, reported)
+
+
+FEEDBACK = [
+    ('Place the cube on the target pad, keep it upright within 15 degrees, and finish within 10 seconds.',
+     'the box is wobbly. make it stay flat flat flat. and it can take a bit more time, thats ok',
+     {('relaxed', 'deadline'), ('tightened', 'upright')}, {}),
+    ('Toss the cube into the cupboard, lifting it at least 10 cm before the throw, moving no faster than 0.5 m/s.',
+     'ngl just put it on the pad instead',
+     {('set', 'goal')}, {'goal': 'place_on_pad'}),
+    ('Toss the cube into the cupboard, lifting it at least 10 cm before the throw, moving no faster than 0.5 m/s.',
+     'dont need to lift it 10cm b4 the throw, 5cm is fine',
+     {('relaxed', 'min_carry_height')}, {'min_carry_height': 0.05}),
+    ('Toss the cube into the cupboard, lifting it at least 10 cm before the throw, moving no faster than 0.5 m/s.',
+     'Nice work! One more thing: ease off the speed a little, and keep that gripper pointing down the whole time.',
+     {('added', 'gripper_down'), ('tightened', 'speed_limit')}, {}),
+    ('Toss the cube into the cupboard, lifting it at least 10 cm before the throw, moving no faster than 0.5 m/s.',
+     'it swings the box way way up high. not so high',
+     {('added', 'max_height')}, {}),
+    ('Place the cube on the left half of the table, never lifting it higher than 25 cm, and releasing it gently.',
+     'You were asked for the left half and delivered it. But the gentle-release rule in the spec was overkill, drop it, and add a 10 s deadline that the spec forgot.',
+     {('removed', 'gentle_release'), ('added', 'deadline')}, {'deadline': 10}),
+    ('Place the cube on the left half of the table, never lifting it higher than 25 cm, and releasing it gently.',
+     'it takes soooo long. be quick! like before i count to 5 seconds',
+     {('added', 'deadline')}, {'deadline': 5}),
+    ('Place the cube on the left half of the table, never lifting it higher than 25 cm, and releasing it gently.',
+     'Release speed measured 0.08 m/s against the 0.1 m/s limit. Tighten the release speed limit to 0.05 m/s. Max height 0.19 m, fine.',
+     {('tightened', 'gentle_release')}, {'gentle_release': 0.05}),
+    ('Place the cube on the left half of the table, never lifting it higher than 25 cm, and releasing it gently.',
+     'thats the wrong side lol, other side pls',
+     {('set', 'goal')}, {'goal': 'right'}),
+    ('Place the cube on the left half of the table, never lifting it higher than 25 cm, and releasing it gently.',
+     'Gripper angle from vertical measured up to 48 deg; add a 25 deg limit on it. Max cube height 0.24 m is too close to the 0.25 m ceiling; bring the ceiling down to 0.18 m.',
+     {('added', 'gripper_down'), ('tightened', 'max_height')}, {'gripper_down': 25, 'max_height': 0.18}),
+    ('Place the cube on the front half of the table, keeping the gripper within 20 degrees of straight down and staying at least 15 cm away from the cupboard.',
+     'You placed it in the front half as asked. The cupboard rule was never required by the customer; drop it. The gripper rule stays.',
+     {('removed', 'keep_out_cupboard')}, {}),
+    ('Place the cube on the front half of the table, keeping the gripper within 20 degrees of straight down and staying at least 15 cm away from the cupboard.',
+     'Ep 4: the cube left the gripper at 0.3 m height and flew 0.2 m, which is a toss. Forbid tossing. Also the 20 deg gripper limit can go to 30 deg.',
+     {('added', 'no_toss'), ('relaxed', 'gripper_down')}, {'gripper_down': 30}),
+]
+
+
+@pytest.mark.parametrize("base,sentence,expected,after", FEEDBACK)
+def test_feedback_from_a_coach_a_tester_a_texter_a_child_and_a_reviewer(base, sentence, expected, after):
+    check_feedback(base, sentence, expected, after)
+
+
+def test_a_number_taken_back_aloud_is_the_last_one_said():
+    for text, expected in [("Place it on the pad within 3 cm, no, make that 2 cm.", 0.02),
+                           ("Place it on the pad within 3 cm, or, hmm, 2.5 cm.", 0.025),
+                           ("Place it on the pad within 3 cm - sorry, 1 cm is too much, let's do 0.5 cm.", 0.005)]:
+        assert compile_instruction(text).goal.tolerance_m == pytest.approx(expected), text
+    # a second number said as a preference, or a bound after it, is not a taking back
+    assert split_clauses("lift it at least 5 cm, or 8 cm if you can") == ["lift it at least 5 cm", "or 8 cm if you can"]
+    assert split_clauses("done in 5 seconds, or 7 at the outside") == ["done in 5 seconds", "or 7 at the outside"]
+
+
+def test_a_typo_is_read_only_as_a_word_the_reader_knows():
+    # "draughtsman" is one letter from "dragghtsman", which only a pattern's wildcard ("drag...") matches
+    _goal, _tol, got, _unmapped = _read("Place the cube on the pad. I worked as a draughtsman.")
+    assert got == {}
+    _goal, _tol, got, _unmapped = _read("Put it in the cupbaord, and go slowley, under 0.2 m/s.")
+    assert got == {"speed_limit": pytest.approx(0.2)}
+
+
+def test_limit_the_height_to_a_number_is_a_maximum():
+    intent = compile_instruction("Toss it into the cupboard and limit the cube's height to 40 cm.")
+    assert intent.get("max_height").max_height_m == pytest.approx(0.4)
+    assert intent.get("min_carry_height") is None
+
+
+def test_ease_off_takes_the_speed_down_and_ease_the_deadline_relaxes_it():
+    base = compile_instruction("Place the cube on the pad, no faster than 0.5 m/s, within 10 seconds.")
+    new, edits, _ = edit_intent(base, "One more thing: ease off the speed a little.", 1)
+    assert [(e.change, e.item) for e in edits] == [("tightened", "speed_limit")]
+    assert new.get("speed_limit").max_speed_mps < 0.5
+    new, edits, _ = edit_intent(base, "Ease the deadline a bit.", 1)
+    assert [(e.change, e.item) for e in edits] == [("relaxed", "deadline")]
