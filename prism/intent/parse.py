@@ -641,6 +641,9 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             # "it went much faster than 0.6 m/s, which I asked it not to": the limit said again, broken
             factor = 1.5 ** (0.5 if mild else 1.0)
             after = before / factor if current.stricter < 0 else before * factor
+        elif restated and prim_param in h.scale:
+            # "ten degrees seems generous; halve the tilt tolerance": the limit said, then scaled
+            after = before * float(h.scale[prim_param])
         elif prim_param in h.params:
             after = float(h.params[prim_param])
         elif prim_param in h.scale:

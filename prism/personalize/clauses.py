@@ -296,8 +296,13 @@ _DICTATED_WORD_TWICE_RE = re.compile(r"\b(it's|that's|it|the|we|you|can|i|is|to|
 _ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e)\.", re.IGNORECASE)
 
 
+# "SLOW. IT. DOWN.": one sentence said a word at a time
+_WORD_BY_WORD_RE = re.compile(r"(?:(?<![\w.])[A-Za-z']+[.!]+[ \t]+){2,}[A-Za-z']+(?=[.!]|\s*$)")
+
+
 def split_clauses(text: str) -> list[str]:
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
+    text = _WORD_BY_WORD_RE.sub(lambda m: re.sub(r"[.!]+", "", m.group(0)), text)
     # a list's markers and a heading's hashes are layout, not numbers: "2. Lift it to 12 cm", "(ii) ..."
     text = _CURRENT_BEHAVIOUR_RE.sub(_current_behaviour, text)
     text = _MARKUP_RE.sub("", text)
@@ -328,6 +333,9 @@ def split_clauses(text: str) -> list[str]:
     # "keep the gripper and the cube away from the cupboard": one subject, not two clauses
     text = re.sub(r"\b((?:the |both )?(?:gripper|hand|claw|arm|robot|fingers|end[ -]effector|manipulator|ee)) and "
                   r"((?:the )?(?:cube|block|object))\b", r"\1 & \2", text, flags=re.IGNORECASE)
+    # "add a speed cap + remove the max height": a plus between two requests joins clauses, not a subject
+    text = re.sub(r"\s+\+\s+(?=(?:add|remove|drop|make|set|raise|lower|keep|increase|decrease|cut|loosen|tighten|relax|"
+                  r"allow|forbid|change|put|lift|slow|speed)\b)", ", and ", text, flags=re.IGNORECASE)
     # "consistent with clauses 2 and 3": a document's cross-reference, not numbers
     text = re.sub(r"\b(clauses?|sections?|items?|requirements?|paragraphs?) \d+(?:\s*(?:,|and|&|to|-)\s*\d+)*\b", r"\1",
                   text, flags=re.IGNORECASE)

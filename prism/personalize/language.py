@@ -160,9 +160,11 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     elif m_air:
         hit("no_toss")
     m_off = OFF_SIDE_RE.search(n)
-    if feedback and m_off and PAST_DESCRIPTION_RE.match(n):
-        # "it carried the cube right off the left edge": a side it should stay out of
-        hit("keep_out", params={"region": m_off.group(1)})
+    if feedback and m_off and (PAST_DESCRIPTION_RE.match(n) or re.match(
+            r"^\W*(?:it|the (?:arm|gripper|robot|hand|claw|cube|block))\s+(?:still |always |keeps? )?\w+s\b", n)):
+        # "it carried the cube right off the left edge", "it swings way out to the right": a side it
+        # should stay out of
+        hit("keep_out", params={"region": next(g for g in m_off.groups() if g)})
     if feedback and PAST_DESCRIPTION_RE.match(n) and RX["keep_high"].search(n) and not re.search(
             r"\b(?:barely|only just|hardly|not (?:high|enough)|too low)\b", n):
         hits.pop("height_min", None)            # "it hoisted the cube way up": too high, not a lift asked for
@@ -381,7 +383,10 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     elif RX["permit"].search(n) and re.search(r"\bheights?\b|\bhow (?:high|low)\b|\blift\w* (?:requirement|rule|limit)", n) \
             and not {"height_min", "height_max"} & set(hits):
         hit("height_max", mention=False)        # "forget the height thing" (the editor finds which bound)
-    if RX["permit"].search(n) and re.search(r"\b(?:time limit|deadline|time)\b", n) and "time" not in hits:
+    # (not "the whole time", "every time": how long a rule holds, no time limit)
+    if RX["permit"].search(n) and re.search(r"\b(?:time limit|deadline|(?<!whole )(?<!entire )(?<!all the )(?<!every )(?<!each )"
+                                            r"(?<!any )(?<!this )(?<!next )(?<!last )(?<!first )(?<!same )time)\b", n) \
+            and "time" not in hits:
         hit("time", mention=False)              # "don't worry about the time limit"
 
     # -- numbers

@@ -59,7 +59,9 @@ MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry heigh
                          r"\bthe lift\b")
 # where the arm or the cube went: "right off the left edge", "out over the right side"
 OFF_SIDE_RE = re.compile(r"\b(?:off|over|past|beyond|across|out over|out to|out past|out across) (?:to )?the (?:far )?(left|right)"
-                         r"(?:[ -]hand)? (?:edge|side|half|end)\b")
+                         r"(?:[ -]hand)? (?:edge|side|half|end)\b|"
+                         # "it swings way out to the right": out to a side, as far as it goes
+                         r"\b(?:swing\w*|swung|veer\w*|stray\w*|drift\w*|wander\w*) (?:\w+ )?out (?:to|towards?) the (left|right)\b")
 # what happened, said in passing: "the arm swung out over the right edge", "it took forever"
 # (not the present passive of a specification: "the cube is placed on the back half", "is to be moved")
 PAST_DESCRIPTION_RE = re.compile(r"^\W*(?:and |but |so )?(?:it|the (?:arm|gripper|robot|hand|cube|block))\s+"
@@ -156,7 +158,8 @@ FACT_OF_OTHER_RE = re.compile(r"^\W*(?:(?:the|our|my|your|a|an|some) )?(?!(?:the
                               r"end effector|eef|tcp|claw|arm|gripper|robot|hand|speed|pace|height|tilt|lean|angle|deadline|"
                               r"time|limit|boundary|border|tolerance|release|lift|motion|movement|goal|you|we|i|this|that|"
                               r"there|here|what|which|everything|nothing|whole|entire|same|next|last|first|so|and|but|then|"
-                              r"just|now|please|no|not|any|none|never|every|all|each|only)s?\b)"
+                              r"just|now|please|no|not|any|none|never|every|all|each|only|why|how|what|when|where|who|"
+                              r"does|do|did)s?\b)"
                               r"(?![a-z]+ing\b)[a-z]+(?: [a-z]+)? "      # ("tilting is allowed": a rule)
                               r"(?:is|are|was|were|sits?|stands?|works?|working|lives?|will be|is standing|are standing|"
                               r"are working|is working|are sitting|is sitting|are placed|is placed|are mounted|is mounted)\b")
@@ -371,12 +374,14 @@ REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|nev
                 r"no longer (?:must|has to|needs to|should)|is (?:freed|lifted|broken|over)\b|"
                 r"(?:don'?t|do not|won'?t) need to|(?:remove|delete|scrap) (?:it|that|this|them)\b|"
                 r"(?:don'?t|do not) bother (?:with|about)|"
-                r"(?:drop|lose|scrap|remove|delete|get rid of|take off) (?:the )?(?:\w+ ){0,3}(?:limit|rule|requirement|constraint|"
+                r"(?:drop\w*|lose|losing|scrap\w*|remov\w*|delet\w*|get(?:ting)? rid of|tak(?:e|ing) off) (?:the )?(?:\w+ ){0,3}(?:limit|rule|requirement|constraint|"
                 r"restriction|deadline|cap|ceiling|keep ?out|boundary|check)\b|"
                 r"no need for (?:the|that|this|a|any)\b|"
                 r"(?:limit|rule|requirement|constraint|restriction) (?:can|could) go\b(?! (?:up|down|to|higher|faster|as|\d))|"
                 # "the rule about keeping away from it can be dropped"
                 r"(?:limit|rule|requirement|constraint|restriction)\b(?: \w+){0,6}? (?:can|could|should|may) be (?:dropped|removed|scrapped|lifted|deleted|ignored)\b|"
+                # "the rule about staying away from it you can take off": the rule said first
+                r"(?:limit|rule|requirement|constraint|restriction)\b(?: \w+){0,8}? (?:you|we) (?:can|could|may) (?:take off|drop|remove|scrap|lose|forget)\b|"
                 r"forget (?:it|about it)|skip (?:it|that)|"
                 r"(?:(?:don'?t|do not) (?:need to |have to )?|no need to |needn'?t )worry (?:about|over)|"
                 r"not bothered (?:about|with|by)|"
@@ -391,7 +396,10 @@ AS_MUCH_AS_BOUND = {"high": "height_max", "low": "height_min", "fast": "speed_li
 # "it doesn't have to be perfectly vertical": less strict, not dropped
 NOT_PERFECTLY_RE = re.compile(r"\b(?:doesn'?t|does not|needn'?t|don'?t|do not) (?:need|have) to (?:\w+ ){0,2}"
                               r"(?:perfectly|exactly|completely|totally|fully|precisely|absolutely|strictly|dead|100|"
-                              r"that|so|quite|this)\b")
+                              r"that|so|quite|this)\b|"
+                              # "it doesn't have to point straight down the whole time": not always, so looser
+                              r"\b(?:doesn'?t|does not|needn'?t|don'?t|do not) (?:need|have) to (?:\w+ ){1,5}?"
+                              r"(?:the (?:whole|entire) (?:time|way)|all the time|at all times|every (?:single )?time|throughout)\b")
 # "same speed as before is fine": what it did is what is wanted, nothing to change
 AS_BEFORE_RE = re.compile(r"\b(?:same \w+ as (?:before|now|last time|it is)|as (?:it is|is|before|last time)|"
                           r"like (?:before|last time)|where it is|(?:fine|ok|okay|good|gentle|great) now|"
@@ -472,6 +480,7 @@ RX = {
                        r"rush|rushes|rushing)\b"),
     "faster": re.compile(r"\b(?:faster|quicker|more quickly|speed up|hurry up)\b"),
     "too_slow": re.compile(r"\b(?:too slow\w*|so slow\w*|too long|takes? (?:so |too |forever)?long|take so long|"
+                           r"(?:for|like) a (?:snail|tortoise|turtle|sloth|glacier)|"
                            r"takes forever|dawdl\w*|t(?:ook|akes?) ages)\b"),
     "finish": re.compile(r"\b(?:finish\w*|complet\w*|done|task|job|sooner|soon|in time|asap|"
                          r"as soon as possible|efficient\w*|promptly|deadline)\b"),
