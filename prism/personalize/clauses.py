@@ -222,7 +222,7 @@ _TAKE_BACK = (r"(?:i mean|i meant|sorry|no|nope|make that|make it|or rather|rath
               r"let'?s (?:say|do|make it|go with|use)|let'?s be \w+|\d+(?:\.\d+)? is too (?:much|little|high|low|strict|"
               r"tight|loose|long|short|fast|slow)|er+|um+|uh+|erm|hmm+)")
 _NUMBER_CORRECTED_RE = re.compile(r"(\d+(?:\.\d+)?)(" + _UNIT_WORD + r")?(\s+(?:up|high|away|off|long|wide))?"
-                                  r"\s*(?:,|-+|\.{2,})\s*(?:" + _TAKE_BACK + r"\s*[,:]?\s*)+"
+                                  r"\s*(?:,|-+|\.{2,}|[\u2014\u2013])\s*(?:" + _TAKE_BACK + r"\s*[,:]?\s*)+"
                                   r"(\d+(?:\.\d+)?)(?!\s*is too)(?!(?:" + _UNIT_WORD + r")?\s*(?:if|at (?:the )?(?:most|outside|best|"
                                   r"worst|a push)|tops)\b)(" + _UNIT_WORD + r")?", re.IGNORECASE)
 
@@ -284,7 +284,7 @@ _REASON_SPAN_RE = re.compile(r"\b" + REASON_WORDS + r"[^.;!?\n]*", re.IGNORECASE
 # a word or phrase said twice over a comma: "to, to put", "on the, on the marked pad", "at least, at least 8 cm"
 _STUTTER_RE = re.compile(r"\b((?:[\w']+\s+){0,3}[\w']+),\s+\1\b", re.IGNORECASE)
 # an interjection between commas: "don't go past, oh, thirty centimetres", "no faster than, let me see, 0.2 m/s"
-_INTERJECTION_RE = re.compile(r",\s*(?:oh|ooh|um+|uh+|er+m?|ah+|hmm+|let me see|let me think|let's see|you know|say|let's say|"
+_INTERJECTION_RE = re.compile(r",\s*(?:oh|ooh|um+|uh+|er+m?|ah+|hmm+|let me see|let me think|let's see|you know|say|let's say|what|like|"
                               r"mind you|dear|love|folks|mate)\s*,", re.IGNORECASE)
 # a hesitation sound anywhere, as speech-to-text writes it: "keep it under uh twelve centimetres"
 _FILLER_RE = re.compile(r"(?<![\w'])(?:um+|uh+|uhm+|erm+|er|hmm+)(?![\w'])\s*,?", re.IGNORECASE)
@@ -296,6 +296,37 @@ _DICTATED_WORD_TWICE_RE = re.compile(r"\b(it's|that's|it|the|we|you|can|i|is|to|
 _ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e)\.", re.IGNORECASE)
 
 
+# a paper's cross-references, which hold section and figure numbers, not thresholds: "(cf. Sec. 3.1)",
+# "(see Fig. 4b)", "[12]", "(Smith et al., 2020)"
+_CITATION_RE = re.compile(r"\(\s*(?:cf\.?|see|e\.g\.,?|as in)?\s*(?:(?:sec(?:tion)?|fig(?:ure)?|ref|eq(?:uation)?|table|app(?:endix)?|"
+                          r"alg(?:orithm)?|chap(?:ter)?)s?\.?\s*[\[(]?[\w.]+[\])]?(?:\s*(?:,|and|&)\s*[\[(]?[\w.]+[\])]?)*|"
+                          r"[A-Z][a-z]+(?: et al\.?| and [A-Z][a-z]+)?,? (?:19|20)\d\d[a-z]?)\s*\)|\[\d+(?:\s*[,-]\s*\d+)*\]|"
+                          r"\b(?:cf\.?|see) (?:sec(?:tion)?|fig(?:ure)?|ref|eq|table)s?\.?\s*\[?[\w.]+\]?", re.IGNORECASE)
+# emoji and pictographs carry tone, not requests
+_EMOJI_RE = re.compile("[\U0001F000-\U0001FAFF\u2600-\u27BF\u2B00-\u2BFF\uFE0F\u200D]+")
+# "25 cm-ish", "down-ish": about that
+_ISH_RE = re.compile(r"(?<=[\w°])-ish\b|(?<=\d)ish\b", re.IGNORECASE)
+# a sentence said to someone else by name, about nothing of the task: "Mia, shoes on please.",
+# "Sam, put that down!" (said to the robot, or of the scene, it stays: "Franka, put the cube down")
+_VOCATIVE_RE = re.compile(r"(?:^|(?<=[.!?]))(\s*)([A-Z][a-z]{1,15})\s*[,!]\s*([^.!?\n]*[.!?]*)")
+_TASK_WORD_RE = re.compile(r"\b(?:cube|block|box|object|gripper|claw|hand|fingers|arm|robot|pad|cupboard|table|spot|mark|"
+                           r"speed|fast|slow|high|low|height|tilt|upright|drop|throw|toss|place|put it|lift|carry|"
+                           r"degrees?|cm|mm|seconds?|inch\w*|met(?:er|re)s?)\b|\d", re.IGNORECASE)
+_NOT_A_NAME = frozenset("ok okay please yes no well now so hey hi hello right alright oh also then first next finally "
+                        "sorry thanks great good nice look listen wait actually basically chat guys folks remember note "
+                        "again and but or".split())
+
+
+def _said_to_someone_else(m: re.Match) -> str:
+    name, rest = m.group(2), m.group(3)
+    from prism.personalize import spelling
+    if name.lower() in _NOT_A_NAME or name.lower() in spelling.vocabulary() or _TASK_WORD_RE.search(rest):
+        return m.group(0)
+    return m.group(1)
+
+
+# a phrase broken off and said again: "no more than— Sam, put that down! —no more than ten degrees"
+_INTERRUPTED_RE = re.compile(r"\b((?:\w+ ){0,3}\w+)\s*[\u2014\u2013]\s*[^\u2014\u2013]{1,80}?[\u2014\u2013]\s*\1\b", re.IGNORECASE)
 # "SLOW. IT. DOWN.": one sentence said a word at a time
 _WORD_BY_WORD_RE = re.compile(r"(?:(?<![\w.])[A-Za-z']+[.!]+[ \t]+){2,}[A-Za-z']+(?=[.!]|\s*$)")
 
@@ -303,6 +334,9 @@ _WORD_BY_WORD_RE = re.compile(r"(?:(?<![\w.])[A-Za-z']+[.!]+[ \t]+){2,}[A-Za-z']
 def split_clauses(text: str) -> list[str]:
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
     text = _WORD_BY_WORD_RE.sub(lambda m: re.sub(r"[.!]+", "", m.group(0)), text)
+    text = _ISH_RE.sub("", _EMOJI_RE.sub(" ", _CITATION_RE.sub(" ", text)))
+    text = _INTERRUPTED_RE.sub(r"\1", text)
+    text = _VOCATIVE_RE.sub(_said_to_someone_else, text)
     # a list's markers and a heading's hashes are layout, not numbers: "2. Lift it to 12 cm", "(ii) ..."
     text = _CURRENT_BEHAVIOUR_RE.sub(_current_behaviour, text)
     text = _MARKUP_RE.sub("", text)
@@ -336,6 +370,9 @@ def split_clauses(text: str) -> list[str]:
     # "add a speed cap + remove the max height": a plus between two requests joins clauses, not a subject
     text = re.sub(r"\s+\+\s+(?=(?:add|remove|drop|make|set|raise|lower|keep|increase|decrease|cut|loosen|tighten|relax|"
                   r"allow|forbid|change|put|lift|slow|speed)\b)", ", and ", text, flags=re.IGNORECASE)
+    # "carry it up at least 12 cm": the height it is carried at
+    text = re.sub(r"\b((?:carr|lift)\w*) (it|the cube|the block) up (?=at least|at most|to\b|by\b|no |about|around|\d)",
+                  r"\1 \2 ", text, flags=re.IGNORECASE)
     # "consistent with clauses 2 and 3": a document's cross-reference, not numbers
     text = re.sub(r"\b(clauses?|sections?|items?|requirements?|paragraphs?) \d+(?:\s*(?:,|and|&|to|-)\s*\d+)*\b", r"\1",
                   text, flags=re.IGNORECASE)
@@ -344,6 +381,8 @@ def split_clauses(text: str) -> list[str]:
                   r"\1 \2", text, flags=re.IGNORECASE)
     text = NUMWORD_I_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1).lower()]),
                             _fractions_as_numbers(text))     # "a dozen centimetres" (after "two and a half")
+    for _ in range(3):      # (again, for numbers said in words: "thirty sec- no, forty seconds")
+        text = _NUMBER_CORRECTED_RE.sub(_corrected_number, text)
     for rx, replacement in PHRASE_REWRITES:
         text = rx.sub(replacement, text)
     text = _fractions_as_numbers(RANGE_AND_RE.sub(r"\1 to ", text))     # "between 5 and 8 cm" is one range, not two clauses

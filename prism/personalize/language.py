@@ -452,6 +452,11 @@ _INTENT_TEXT = {"flip": "turning the cube over", "toss": "tossing the cube", "fa
                 "grip_force": "how hard the fingers squeeze the cube (no constraint bounds the grip)"}
 
 
+def _asks_nothing(norm: str) -> bool:
+    """A clause that asks nothing of the robot (an apology, thanks, a remark), by its form alone."""
+    return bool(ASKS_NOTHING_RE.match(norm) or CLOSING_RE.match(norm) or not content_words(norm))
+
+
 def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
     """The clauses of an instruction, or of a sentence of feedback (``feedback``)."""
     clauses: list[Clause] = []
@@ -467,8 +472,10 @@ def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
             continue
         # (a correction has something after it: "sorry!" at the very end apologizes, and so does
         # "toss it in, and - sorry, also count the tries")
+        # ("Sorry, I know that's a lot! Thanks!": an apology, with nothing after it that asks)
         if SELF_CORRECTION_RE.match(cl.norm) and clauses and i + 1 < len(raws) and not re.search(
-                re.escape(cl.norm.strip(" ,.-")) + r"\W+(?:and\W+)?(?:also|plus|one more thing|another thing)\b", text.lower()):
+                re.escape(cl.norm.strip(" ,.-")) + r"\W+(?:and\W+)?(?:also|plus|one more thing|another thing)\b", text.lower()) \
+                and not all(_asks_nothing(_normalize(r)) for r in raws[i + 1:]):
             clauses[-1] = Clause(clauses[-1].text, "", filler=True)
             clauses.append(Clause(raw, cl.norm, filler=True))
             prev, numbered = [], []

@@ -112,7 +112,19 @@ _EXCLAMATION = (r"(?:(?:(?:good )?(?:morning|afternoon|evening)|hello|hi|hey|hiy
                 r"(?:do )?(?:excuse|pardon|forgive) (?:my|me)(?: \w+)?|funnily enough|you understand|you see|you know|"
                 r"bless (?:him|her|them|you)|probably fine|no problem|no worries|that'?s (?:another|a different|a long) story|"
                 r"(?:hello|hi|hey) (?:there|all|everyone|folks)|(?:for )?(?:this|the) (?:next |fun |last |first |easy |hard )?one|"
-                r"finally|lastly|first(?:ly)?|next|secondly|thirdly|then)\W*)+$")
+                r"finally|lastly|first(?:ly)?|next|secondly|thirdly|then|"
+                # an apology, thanks, a hope or a wish: what a polite message says around its request
+                r"(?:so |very |really )?sorry(?: to bother you| for (?:the|all the|this) [\w ]{1,30}| if [\w' ]{1,40}| about [\w ]{1,30})?|"
+                r"apologies(?: in advance| for [\w ]{1,30}| if [\w' ]{1,40})?|my apologies|pardon me|"
+                r"thanks?(?: you)?(?: so+ much| a (?:lot|million|bunch|ton)| in advance| again)?|much appreciated|"
+                r"(?:i )?hope (?:that|this|it) (?:makes sense|helps|is clear|is ok)|does (?:that|this) make sense|"
+                r"(?:i )?hope you'?re having a [\w ]{1,20}|have a (?:great|good|nice|lovely) [\w ]{1,15}|"
+                r"you'?re (?:a |the )?(?:lifesaver|star|legend|best)|new (?:user|here)(?: here)?|quick question|just wondering|"
+                r"i know (?:that'?s|this is|it'?s) a lot|(?:that'?s|this is|it'?s) (?:a lot|too much) (?:to ask|i know)|"
+                # a broadcast's cheers and its audience
+                r"chat|y'?all|let'?s go+|gg|ez(?: clap)?|no cap|pog\w*|sheesh|w|"
+                # a speaker interrupted: "hang on", "start again"
+                r"hang on|hold on|one (?:sec|second|moment)|just a (?:sec|second|moment)|start (?:again|over)|where was i)\W*)+$")
 # - a statement about the people or the situation around the task: "there's a bloke standing
 #   there", "we've got a bus to catch", "my wife says I spend too long at this", "this is just a
 #   baseline run" (not "we have to ...", which asks)
@@ -133,7 +145,7 @@ _REMARK = r"(?:note (?:that|how)|as you(?:'ll| will| can)? see|as (?:we|i) (?:sa
 # table", "tilt is measured on the cube's up axis"), a limit said to be absent ("this document
 # imposes no time limit", "no restriction is placed on speed")
 SAYS_NOTHING_RE = re.compile(r"^\W*(?:(?:and|so|but|now|well|ok|okay)\W+)*(?:note how|you'?ll see|you will see|as you'?ll see)\b|"
-                             r"\brefers? to\b|\bis (?:defined|measured|computed|taken) (?:as|on|at|from|in|over|relative)\b|"
+                             r"\brefers? to\b|\b(?:is|being) (?:defined|measured|computed|taken) (?:as|on|at|from|in|over|relative)\b|"
                              r"\bby [\w' ]{1,20} (?:i|we) mean\b|"
                              r"\b(?:imposes?|places?|sets?|puts?|there'?s|there is|with) no (?:[\w-]+ ){0,2}(?:limits?|caps?|"
                              r"restrictions?|constraints?|requirements?|rules?)\b|"
@@ -420,7 +432,9 @@ PASSIVE_PERMIT_RE = re.compile(r"\b" + PASSIVE_PERMIT)
 REMOVE_RE = re.compile(r"\b" + REMOVE_WORDS + r"\b")
 RX = {
     # placement
-    "target": re.compile(r"\b(?:target\w*|mark|marks|marked|marker\w*|marking\w*|spot|pad|goal|cross|dot|placement|"
+    # ("reach the goal within 15 s": the task's goal, whatever it is, not a mark to place on)
+    "target": re.compile(r"\b(?:target\w*|mark|marks|marked|marker\w*|marking\w*|spot|pad|"
+                         r"(?<!reach the )(?<!reaches the )(?<!reached the )(?<!achieve the )(?<!meet the )goal(?! is reached)|cross|dot|placement|"
                          r"sticker|the x|tape|destination|circle|disc|disk|square|tile|mat|bull'?s ?eye|landing (?:spot|zone|area))\b"),
     "place_verb": re.compile(r"\b(?:place|places|placed|placing|put|puts|putting|set|sets|setting|lay|lays|"
                              r"laid|laying|position\w*|deposit\w*|rest|leave|leaves|leaving|bring\w*|transfer\w*|"

@@ -239,6 +239,11 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
                 else:
                     h.params["boundary_m"] = v
             continue
+        # "error under 5 mm", "placement accuracy within 1 cm": how far from the mark, not a height
+        if re.search(r"\b(?:error|offset|accuracy|precision|deviation|tolerance)\s+(?:(?:of|is|under|below|within|less than|"
+                     r"at most|max(?:imum)?|<=?|≤|=)\s*)*$", before) and "keep_out" not in prims:
+            get("place").params["tolerance_m"] = v
+            continue
         height_ctx = bool(RX["height"].search(n)) and not RX["target"].search(n) \
             or any(p in prims for p in ("height_min", "height_max")) \
             or _height_cue_nearest(n[:pos]) \
