@@ -358,6 +358,8 @@ _GOAL_SWITCH_RE = re.compile(r"\b(?:instead|actually|rather|change of plan|on se
                              r"i meant|i wanted|i asked for|i said|make it|"
                              # "wrong side! right half!", a bug report's "expected: the back half"
                              r"wrong (?:side|half|end|place|spot)|switch (?:it|sides|halves)|expected|"
+                             # "front, not back", "to the front side, not the right side": one half against another
+                             r"(?<=[,;] )not (?:the |on the |to the )?(?:left|right|front|back|near|far)(?= half| side|\W*$|\W)|"
                              r"supposed to (?:go|be|end up)|"
                              # "the task has changed: it should now be tossed in", "forget the cupboard, set it on the pad"
                              r"should now|now (?:goes|should|must|needs to|has to)|forget (?:about )?(?:the|it|that)|"
@@ -373,7 +375,9 @@ _STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rathe
                         r"dropped|delivered)|go|end up)\b|"
                         # "Right half!", "expected per updated spec: back half of the table": the half alone
                         r"^\W*(?:" + _EXPECTED_LABEL + r")?(?:the )?(?:left|right|front|back|far|near)(?:[- ]hand)? (?:half|side)"
-                        r"(?: of the table)?\W*$")
+                        r"(?: of the table)?\W*$|"
+                        r"^\W*(?:the )?(?:left|right|front|back)\W*$")
+_BARE_SIDE_RE = re.compile(r"^\W*(?:the )?(left|right|front|back)\W*$")
 
 
 def _threshold_param(h) -> str | None:
@@ -409,6 +413,9 @@ def _goal_switch(intent: Intent, sentence: str, clauses):
     if not stating:
         return None
     stating = [dataclasses.replace(cl, norm=re.sub(r"^\W*" + _EXPECTED_LABEL, "", cl.norm)) for cl in stating]     # (no part of the goal)
+    # ("Wrong half. Front, not back.": the half by its side alone)
+    stating = [dataclasses.replace(cl, norm=f"the {m.group(1)} half") if (m := _BARE_SIDE_RE.match(cl.norm)) else cl
+               for cl in stating]
     goal, _phrases, problems = _goal_from_text(stating, " ".join(cl.text for cl in stating))
     if goal is None or problems or _goal_label(goal) == _goal_label(intent.goal):
         return None

@@ -41,7 +41,8 @@ def factor_of(word: str) -> float:
     return FACTOR_WORDS[word] if word in FACTOR_WORDS else int(word[len("factor"):]) / 1000.0
 # "speed is fine", "the height looks good now": satisfied, so kept as it is (not "faster is fine")
 SATISFIED_RE = re.compile(r"^\W*(?:the |its |your )?(?:speed|pace|height|tilt|angle|timing|time|release|placement|"
-                          r"accuracy|orientation|lift|gripper angle|gripper)(?: limit| now)? (?:is|looks|seems|was|feels) "
+                          r"accuracy|orientation|lift|gripper angle|gripper)(?: limit| spec| rule| constraint| requirement| cap| bound| now)? "
+                          r"(?:is|looks|seems|was|feels) "
                           r"(?:fine|ok|okay|good|great|perfect|right|spot on|about right|alright)(?: now| as it is| already)?\W*$")
 # the gripper coming at the cube from the side, seen: not pointing down
 SIDE_APPROACH_RE = re.compile(r"\b(?:gripper|hand|claw|it|arm)\b(?: \w+){0,5} from the side\b|\bside(?:ways)? (?:grasp|grip|approach)\b")
@@ -51,10 +52,12 @@ NAMED_KEEP_OUT_RE = re.compile(r"\b(left|right|cupboard)(?: side| hand| half)? (
                                r"keep ?out|restriction) (?:on|to|at|of|near) the (left|right|cupboard)\b|"
                                # "the distance it keeps from the cupboard", "the clearance to the cupboard"
                                r"\b(?:distance|clearance|gap|margin|berth|space)(?: \w+){0,3}? (?:from|to|around) the (cupboard)\b")
-NAMED_HEIGHT_RE = re.compile(r"\b(?:height|lift\w*|carry(?:ing)? height) (?:requirement|limit|rule|constraint|bound|thing|"
+NAMED_HEIGHT_RE = re.compile(r"\b(?:height|z|lift\w*|carry(?:ing)? height) (?:requirement|limit|rule|constraint|bound|thing|"
                              r"restriction|cap|ceiling|floor|minimum)\b|\b(?:minimum|min) (?:lift|height|carry height)\b")
+# the other constraints by their nouns: "drop the release constraint", "the upright rule"
+NAMED_RELEASE_RE = re.compile(r"\b(?:gentle[ -])?release (?:constraint|rule|requirement|limit|spec|condition)\b")
 # the height cap by its noun: "the ceiling", "the height limit", "the max height"
-CEILING_RE = re.compile(r"\b(?:ceiling|height (?:limit|cap|bound)|max(?:imum)? height)\b")
+CEILING_RE = re.compile(r"\b(?:ceiling|(?:height|z) (?:limit|cap|bound)|max(?:imum)? (?:height|z))\b")
 MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry height)\b|\blift\w* (?:requirement|minimum|floor)\b|"
                          r"\bthe lift\b")
 # where the arm or the cube went: "right off the left edge", "out over the right side"
@@ -76,7 +79,11 @@ PASSED_RE = re.compile(r"\b(?:tests? passed|(?:run|trial|episode|check)s? passed
                        r"no changes?(?: needed| required| necessary| please)?|change nothing|(?:don'?t|do not) change (?:a thing|anything)|"
                        r"leave (?:it|everything) (?:exactly |just )?(?:like (?:this|that)|as (?:it is|is)|alone))\b")
 # a number measured, not asked for: "max speed recorded 0.27 m/s", "clocked 6.2 s"
-MEASURED_RE = re.compile(r"\b(?:recorded|measured|observed|logged|clocked|registered|landed (?:\w+ ){0,3}at)\b")
+MEASURED_RE = re.compile(r"\b(?:recorded|measured|observed|logged|clocked|registered|landed (?:\w+ ){0,3}at|"
+                         r"costs? (?:\w+ ){0,2}\d+(?:\.\d+)? ?\w* per (?:episode|run|trial|rollout)|"
+                         # a statistic of the episodes seen: "time median 9.1 s", "in 25% of episodes"
+                         r"median|mean|average|avg|std|percentile|p(?:50|90|95|99)|"
+                         r"\d+(?:\.\d+)? ?(?:%|percent) of (?:the )?(?:episodes|runs|trials|rollouts|attempts))\b")
 # words that ask for something: an imperative, a modal of need, a comparative
 ASKS_RE = re.compile(r"^\W*(?:please |now |so |then )*(?:keep|make|stay|go|move|put|place|lift|lower|raise|reduce|increase|"
                      r"cut|add|remove|drop|slow|speed|tighten|loosen|relax|change|set|use|try|give|let|don'?t|do not|"
@@ -378,7 +385,8 @@ firstly secondly thirdly lastly afterwards herein hereby thereof specimen sample
 ANY = r"(?:\w+ ){0,3}"
 # "doesn't matter", "no need to": what a person says to drop a constraint (the intent editor removes
 # it; in an instruction it permits what it names)
-REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|never ?mind|forget about|"
+REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|not care about|stop caring|never ?mind|forget about|"
+                r"(?:kill|nuke|axe|bin|ditch) (?:it|that|this|the (?:\w+ ){0,3}(?:limit|rule|requirement|constraint|cap))\b|"
                 r"forget (?:the|that)|no need to|not important|ignore|(?:doesn'?t|does not|needn'?t) "
                 r"(?:need|have) to|pointless|unnecessary|needless|not needed|(?:isn'?t|is not|aren'?t|are not) needed|"
                 r"no point in|get rid of|no longer (?:needed|necessary|required|relevant|matters?|applies|an issue)|"
@@ -461,7 +469,7 @@ RX = {
     "less_precise": re.compile(r"\b(?:less precise(?:ly)?|looser|loosely|roughly|approximately|"
                                r"more tolerance|less strict)\b"),
     # orientation
-    "upright": re.compile(r"\b(?:upright|uprightness|vertical\w*(?! axis)|level|straight up|up straight|flat(?! faces?\b| side\b| sides\b)|tilt\w*|lean\w*|"
+    "upright": re.compile(r"\b(?:upright|uprightness|(?:cube|block|box)'?s? angle|angle of the (?:cube|block|box)|vertical\w*(?! axis)|level|straight up|up straight|flat(?! faces?\b| side\b| sides\b)|tilt\w*|lean\w*|"
                           r"wobbl\w*|orientation|tip\w*|toppl\w*|tumbl\w*|fall\w* over|fell over|falls? on its side|"
                           r"on its side|knock\w* " + ANY + r"over|roll\w* " + ANY + r"over)\b"),
     "rotate": re.compile(r"\b(?:rotat\w*|spin\w*|turn\w*|yaw\w*|heading)\b"),

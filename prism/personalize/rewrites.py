@@ -150,8 +150,15 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # "before I count to 5": within that many seconds
     (r"\bbefore (?:i|you|we) (?:can )?count to (\d+(?:\.\d+)?)(?:\s*(?:seconds?|secs?|s)\b)?", r"within \1 seconds"),
     # "the gentle-release rule was overkill, drop it": what is dropped is the rule just named
-    (r"\b(the ((?:[\w-]+ ){0,3}?)(rule|limit|constraint|requirement|cap|restriction)\b[^.;!?]*?[,;]\s*(?:so |just |please )?)"
-     r"(drop|remove|scrap|lose|ditch|delete|get rid of) (?:it|that)\b", r"\1\4 the \2\3"),
+    # ("The min carry height requirement buys nothing. Kill it.": the next sentence's it too)
+    (r"\b(the ((?:[\w-]+ ){0,3}?)(rule|limit|constraint|requirement|cap|restriction)\b[^;!?]{0,60}?[,;.]\s*(?:so |just |please )?)"
+     r"(drop|remove|scrap|lose|ditch|delete|get rid of|kill|nuke|axe) (?:it|that)\b", r"\1\4 the \2\3"),
+    # "keep a 20 cm radius around it clear", "add a 15 cm exclusion radius": a keep-out of the cupboard
+    (r"\b(?:keep|leave|hold) (?:a |an )?(\d+(?:\.\d+)?\s*(?:cm|mm|m|centimet\w+|millimet\w+|met(?:er|re)s?|inch\w*)) "
+     r"(?:radius|zone|gap|berth|clearance|circle) around (?:it|the cupboard)(?: clear| free| empty)?\b",
+     r"stay \1 away from the cupboard"),
+    (r"\b(?:add|use|set|want|need|have) (?:a |an )?(\d+(?:\.\d+)?\s*(?:cm|mm|m|centimet\w+|millimet\w+|met(?:er|re)s?|inch\w*)) "
+     r"(?:exclusion|keep[ -]?out|safety|no[ -]go) (?:radius|zone|circle|area)\b", r"stay \1 away from the cupboard"),
     # "the limit of speed": the speed limit
     (r"\bthe limit of (speed|height|tilt|time)\b", r"the \1 limit"),
     # "the max height should be 4 inches, not 15 cm": the number it replaces names no bound
