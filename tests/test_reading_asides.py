@@ -1,10 +1,12 @@
 """Reading what is said around a request: a ticket's priority, story and acceptance-criteria
 labels; a retired hobbyist's greetings, anecdotes, inches and feet and polite wishes (*"I'd be
 grateful if"*); a safety officer's numbered SHALL clauses with *"for the avoidance of doubt"*; a
-lecturer's remarks to the class and numbers taken back aloud (*"3 cm, no, make that 2 cm"*,
-*"0.5, actually no, let's be conservative, 0.3"*); and feedback from a coach, a QA tester, a texter,
-a child and a reviewer. What asks nothing of the robot is not reported; what asks for something the
-reader cannot do still is. Each case is what a careful reader takes from the text."""
+lecturer's remarks to the class; a support chat's apologies; a paper's citations; a streamer's
+chat; a parent talking to a child mid-sentence; and numbers taken back aloud (*"3 cm, no, make
+that 2 cm"*, *"0.5, actually no, let's be conservative, 0.3"*). Feedback from a coach, a QA tester,
+a texter, a child, a reviewer, a statistician and a designer. What asks nothing of the robot is not
+reported; what asks for something the reader cannot do still is. Each case is what a careful reader
+takes from the text."""
 from __future__ import annotations
 
 import pytest
@@ -62,6 +64,51 @@ INSTRUCTIONS = [
      'toss_into_cupboard', None, {'keep_out_right': 0.35, 'deadline': 15}, False),
     ("And finally, put the cube on the back half, no tossing, done within 45 seconds. That's it for today, thanks everyone.",
      'back', None, {'deadline': 45}, False),
+    # a support chat, a methods paragraph with citations, a streamer, literal English, a busy parent
+    ("Hi there! 😊 Sorry to bother you, I'm new to this. Could the robot put the cube on the pad please? It needs to stay upright, no more than 10 degrees of tilt. Hope that makes sense! Thanks so much!!",
+     'place_on_pad', None, {'upright': 10}, False),
+    ('Hey! 👋 Apologies in advance, my last request was confusing. This time: just toss the cube into the cupboard, and please finish within 20 seconds. Thank you sooo much! 🙏',
+     'toss_into_cupboard', None, {'deadline': 20}, False),
+    ('Hi!! 😊 Could the robot place the cube on the pad and then take a photo of it for my report? Keep it under 15 cm high please. Sorry for the extra ask, thanks so much!!',
+     'place_on_pad', None, {'max_height': 0.15}, True),
+    ("Hi!! 😊 Could you toss the cube into the cupboard? Oh and please keep the gripper pointing downwards, no more than 45 degrees from straight down. Sorry, I know that's a lot! Thanks so much!!",
+     'toss_into_cupboard', None, {'gripper_down': 45}, False),
+    ('Hi there 🙂 Apologies if this is obvious. Please place the cube on the back half of the table, carrying it at least 8 cm above the table on the way. Thanks so much!!',
+     'back', None, {'min_carry_height': 0.08}, False),
+    ('The cube was required to be placed on the target pad with a horizontal tolerance of 1.5 cm (cf. Sec. 3). Throughout transport, the tilt of the cube was required to remain below 10°.',
+     'place_on_pad', 0.015, {'upright': 10}, False),
+    ('Placement on the pad was required, within ± 5 mm of the pad centre. The gripper approach axis was required to deviate by no more than 12° from the downward vertical (cf. Sec. 2.4).',
+     'place_on_pad', 0.005, {'gripper_down': 12}, False),
+    ('The cube was required to be placed in the half of the table nearest the robot base. Tossing of the object was not permitted, and release was required to be gentle, with a release speed not exceeding 0.05 m/s (cf. Sec. 3.1).',
+     'front', None, {'gentle_release': 0.05}, False),
+    ('The cube was required to be placed on the pad within 2 cm. In addition, the joint torques were to be logged at 100 Hz and exported as a CSV file for subsequent analysis (cf. Appendix B).',
+     'place_on_pad', 0.02, {}, True),
+    ('Placement on the pad was required within ± 8 mm. The cube was required to be released at a speed below 3 cm/s, and its tilt was required not to exceed 5° (cf. Sec. 2.2).',
+     'place_on_pad', 0.008, {'gentle_release': 0.03, 'upright': 5}, False),
+    ('Placement in the distal half of the table (far from the robot) was required, with the cube carried at a height of no less than 0.1 m (cf. Sec. 3.3).',
+     'back', None, {'min_carry_height': 0.1}, False),
+    ("chat we're going CRAZY today: place the cube on the pad and then make the robot do a little victory dance 💃 keep the cube under 20 cm high tho",
+     'place_on_pad', None, {'max_height': 0.2}, True),
+    ("right side of the table chat. don't let it wander more than 10 cm-ish to the left of the center line",
+     'right', None, {'keep_out_left': 0.1}, False),
+    ('Cube placing to pad, error under 5 mm. Releasing speed is under 2 cm/s. Cube tilt under 3 degree.',
+     'place_on_pad', 0.005, {'gentle_release': 0.02, 'upright': 3}, False),
+    ('Okay, put the cube on the pad, and keep it upright, no more than— Sam, put that down! —no more than ten degrees of tilt.',
+     'place_on_pad', None, {'upright': 10}, False),
+    ('Toss the cube into the cupboard, in, um, thirty sec— no, forty seconds. Forty. Mia, shoes on please.',
+     'toss_into_cupboard', None, {'deadline': 40}, False),
+    ("Put the cube on the front half, the half near the robot. Don't throw it. And let it go gently. Sam! Not on the sofa!",
+     'front', None, {'gentle_release': None}, False),
+    ("Put the cube on the pad, keep it under twenty centimetres high, and, hang on, and then play some music when it's done. Yes, play music.",
+     'place_on_pad', None, {'max_height': 0.2}, True),
+    ("Just put the cube on the pad. That's all. Mia, did you brush your teeth?",
+     'place_on_pad', None, {}, False),
+    ('Put the cube on the pad within one centimetre, let go of it gently, under three centimetres per second, and keep the tilt under five degrees. Sam, gentle with the cat!',
+     'place_on_pad', 0.01, {'gentle_release': 0.03, 'upright': 5}, False),
+    ('Right half of the table. Stay out of the left beyond, um, fifteen centimetres from the centre line. Mia, leave your brother alone.',
+     'right', None, {'keep_out_left': 0.15}, False),
+    ('Put the cube on the back half, the far side, and carry it at least three inches up. Three inches. Sam, come here.',
+     'back', None, {'min_carry_height': 0.0762}, False),
     # what still asks (not an aside): a request in a question, a request beside a story
     ("Could you take a photo of the cube once it is on the pad? I spent years as a photographer.",
      'place_on_pad', None, {}, True),
@@ -114,6 +161,38 @@ FEEDBACK = [
     ('Place the cube on the front half of the table, keeping the gripper within 20 degrees of straight down and staying at least 15 cm away from the cupboard.',
      'Ep 4: the cube left the gripper at 0.3 m height and flew 0.2 m, which is a toss. Forbid tossing. Also the 20 deg gripper limit can go to 30 deg.',
      {('added', 'no_toss'), ('relaxed', 'gripper_down')}, {'gripper_down': 30}),
+    # a senior engineer, a designer, a statistician, a non-native speaker, a bulleted review
+    ('Place the cube on the target pad within 2 cm, never lifting it higher than 20 cm, and finish within 15 seconds.',
+     "Over 50 episodes: 96% on the pad, peak height median 11 cm, time median 9.1 s. Is the 20 cm ceiling measured from the table top or from the cube's centre?",
+     set(), {}),
+    ('Place the cube on the back half of the table, moving no faster than 0.3 m/s and keeping it upright within 10 degrees.',
+     'Peak EE speed median 0.29 m/s, at the cap in 70% of episodes, median time 18 s. Raise the cap to 0.5 m/s.',
+     {('relaxed', 'speed_limit')}, {'speed_limit': 0.5}),
+    ('Place the cube on the back half of the table, moving no faster than 0.3 m/s and keeping it upright within 10 degrees.',
+     'Wrong half. Front, not back.',
+     {('set', 'goal')}, {'goal': 'front'}),
+    ('Place the cube on the back half of the table, moving no faster than 0.3 m/s and keeping it upright within 10 degrees.',
+     'Please not care about the cube angle. It is a cube, it is fine when it turns.',
+     {('removed', 'upright')}, {}),
+    ('Place the cube on the back half of the table, moving no faster than 0.3 m/s and keeping it upright within 10 degrees.',
+     "Speed cap's too generous. 0.15 m/s. Tilt spec is fine.",
+     {('tightened', 'speed_limit')}, {'speed_limit': 0.15}),
+    ('Place the cube on the back half of the table, moving no faster than 0.3 m/s and keeping it upright within 10 degrees.',
+     'In 25% of episodes the gripper passed within 8 cm of the cupboard. Keep a 20 cm radius around it clear.',
+     {('added', 'keep_out_cupboard')}, {'keep_out_cupboard': 0.2}),
+    ('Place the cube on the right half of the table, carrying it at least 8 cm above the table and releasing it gently, without tossing.',
+     'The min carry height requirement buys nothing. Kill it.',
+     {('removed', 'min_carry_height')}, {}),
+    ('Place the cube on the right half of the table, carrying it at least 8 cm above the table and releasing it gently, without tossing.',
+     'Please put it to the front side, not the right side.',
+     {('set', 'goal')}, {'goal': 'front'}),
+    ('Place the cube on the right half of the table, carrying it at least 8 cm above the table and releasing it gently, without tossing.',
+     "Stop caring how it's let go. Drop the release constraint.",
+     {('removed', 'gentle_release')}, {}),
+    ('Place the cube on the right half of the table, carrying it at least 8 cm above the table and releasing it gently, without tossing.',
+     'In 18% of episodes the gripper came within 10 cm of the cupboard, and median episode length is 21.7 s. Add a 15 cm exclusion radius and finish within 25 s.',
+     {('added', 'deadline'), ('added', 'keep_out_cupboard')}, {'keep_out_cupboard': 0.15, 'deadline': 25}),
+
 ]
 
 
