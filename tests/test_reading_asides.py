@@ -232,3 +232,27 @@ def test_ease_off_takes_the_speed_down_and_ease_the_deadline_relaxes_it():
     assert new.get("speed_limit").max_speed_mps < 0.5
     new, edits, _ = edit_intent(base, "Ease the deadline a bit.", 1)
     assert [(e.change, e.item) for e in edits] == [("relaxed", "deadline")]
+
+
+def test_an_unread_clause_is_reported_when_it_has_a_requests_form():
+    from prism.personalize.clauses import looks_like_request
+    for asks in ("take a photo of it", "sing a song", "could you wave at me", "the robot must beep twice",
+                 "i'd like a video", "a report of each run is emailed to me", "led_color=green",
+                 "turning the lights off after", "a notification goes to the team when complete"):
+        assert looks_like_request(asks), asks
+    for says in ("the weather's been dreadful here", "my wife says i spend far too long at this computer", "hope that makes sense",
+                 "magnificent", "consistent with prior work", "shoes on please", "investors have short attention spans"):
+        assert not looks_like_request(says), says
+
+
+def test_without_the_verb_word_list_every_unread_clause_is_reported(monkeypatch):
+    import builtins
+    from prism.personalize import clauses
+    real_import = builtins.__import__
+
+    def no_lemminflect(name, *args, **kwargs):
+        if name == "lemminflect":
+            raise ImportError(name)
+        return real_import(name, *args, **kwargs)
+    monkeypatch.setattr(builtins, "__import__", no_lemminflect)
+    assert clauses.looks_like_request("the light in my den hangs rather low")

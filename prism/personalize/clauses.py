@@ -13,7 +13,7 @@ from prism.personalize import spelling
 from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_RE, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
                                        FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE,
                                        ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
-                                       RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS)
+                                       RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS, FILLER_RE)
 from prism.personalize.rewrites import COMPARISONS, PHRASE_REWRITES, SHORTHAND
 from prism.personalize.vocabulary import REGIONS
 
@@ -564,3 +564,49 @@ def negated_within(norm: str, pos: int, words: int = NEG_REACH_WORDS) -> bool:
 
 def content_words(norm: str) -> list[str]:
     return [w for w in re.findall(r"[a-z][a-z']*", norm) if w not in STOPWORDS and len(w) > 1]
+
+
+# What a request looks like, whatever it asks for: an imperative (its first word a verb's base
+# form: "take a photo", "sing"), a modal or a wish ("the robot must beep", "I'd like a photo", "can
+# you wave?"), or a sentence about the task's things or numbers ("the cube glows at the end"). A
+# clause with nothing read in it that has none of these forms (a remark about the weather, praise,
+# a fragment) asks nothing and is not reported.
+_REQUEST_FORM_RE = re.compile(
+    r"\b(?:must|mustn'?t|shall|should|shouldn'?t|needs? to|has to|have to|got to|gotta|ought to|"
+    r"wants? (?:it|you|the robot|the arm|him|her|them) to|i want|we want|i need|we need|i'?d (?:like|love|want|prefer)|"
+    r"i would (?:like|love|prefer)|would be (?:nice|great|good|cool|lovely|ideal|better)|"
+    r"(?:can|could|would|will) (?:you|it|the robot|we)\b|make sure|ensure|don'?t|do not|never)\b|"
+    # a specification's passive: "a report of each run is emailed to me", "the torques were to be logged"
+    r"\b(?:is|are|be|gets?|been)\s+(?:\w+ly\s+)?(?:\w+ed|sent|done|made|taken|given|shown|kept|written|drawn|put|set)\b|"
+    # something done at a point of the task: "a notification goes to the team when complete"
+    r"\b(?:when (?:complete|completed|done|finished)|after (?:each|every) (?:run|episode|trial)|at the end of (?:the|each|every) "
+    r"(?:run|episode|trial|task))\b|"
+    # a configuration's item ("led_color=green") and an activity beside the task ("while also turning the lights off")
+    r"\w\s*[=:]\s*\w|^\W*(?:while|and|also|plus|then)\s+(?:also\s+)?\w+ing\b")
+# verbs that open a formula rather than a request: "hope that makes sense", "thank you", "watch this"
+_VERB_FORMULAE = frozenset("hope thank thanks excuse pardon forgive bless wish guess imagine remember note notice watch "
+                           "look listen see mind hang hold wait welcome enjoy cheer love".split())
+
+
+def _verb_lemmas(word: str) -> tuple[str, ...] | None:
+    """The base forms ``word`` has as a verb (None when the word list is not installed)."""
+    try:
+        from lemminflect import getAllLemmas
+    except ImportError:
+        return None
+    return getAllLemmas(word).get("VERB", ())
+
+
+def looks_like_request(norm: str) -> bool:
+    """Whether a clause has the form of a request (see above); True when that cannot be told."""
+    if _REQUEST_FORM_RE.search(norm) or _TASK_WORD_RE.search(norm):
+        return True
+    m = re.match(r"[a-z']+", FILLER_RE.sub("", norm).strip())
+    if not m or m.group(0) in _VERB_FORMULAE:
+        return False
+    word = m.group(0)
+    lemmas = _verb_lemmas(word)
+    if lemmas is None:
+        return True
+    # the verb's base form, or its -ing form leading an activity ("turning the lights off after")
+    return word in lemmas or word.endswith("ing") and bool(lemmas) and not set(lemmas) & _VERB_FORMULAE

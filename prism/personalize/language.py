@@ -13,7 +13,7 @@ import math
 import re
 
 from prism.errors import InstructionError
-from prism.personalize.clauses import (Clause, Hit, clause_texts, content_words, negated_before, negated_within,
+from prism.personalize.clauses import (Clause, Hit, clause_texts, content_words, looks_like_request, negated_before, negated_within,
                                        normalize as _normalize)
 from prism.personalize.lexicon import (ANECDOTE_RE, ASKS_NOTHING_RE, SAYS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NAMED_RELEASE_RE, NO_RUSH_RE,
                                        OFF_SIDE_RE, PAST_DESCRIPTION_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, FACT_OF_OTHER_RE, SELF_CORRECTION_RE,
@@ -408,7 +408,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         # "away from the robot": only scene words; "which would spoil the test", "so that it clears
         # the clutter": a reason, which asks for nothing
         cl.filler = not content_words(NEUTRAL_RE.sub(" ", DISCOURSE_RE.sub(" ", n))) or bool(REASON_RE.match(n)) or \
-            bool(CLOSING_RE.match(n)) or not feedback and bool(PAST_DESCRIPTION_RE.match(n) or ASKS_NOTHING_RE.match(n))
+            bool(CLOSING_RE.match(n)) or not feedback and bool(PAST_DESCRIPTION_RE.match(n) or ASKS_NOTHING_RE.match(n)
+                                                                or not looks_like_request(n))
     m_permit = RX["permit"].search(n)
     passive = m_permit and PASSIVE_PERMIT_RE.match(n, m_permit.start())
     cl.permits = bool(m_permit) and not (passive and negated_within(n, m_permit.start()))

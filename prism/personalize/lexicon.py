@@ -181,7 +181,10 @@ FACT_OF_OTHER_RE = re.compile(r"^\W*(?:(?:the|our|my|your|a|an|some) )?(?!(?:the
                               r"does|do|did)s?\b)"
                               r"(?![a-z]+ing\b)[a-z]+(?: [a-z]+)? "      # ("tilting is allowed": a rule)
                               r"(?:is|are|was|were|sits?|stands?|works?|working|lives?|will be|is standing|are standing|"
-                              r"are working|is working|are sitting|is sitting|are placed|is placed|are mounted|is mounted)\b")
+                              r"are working|is working|are sitting|is sitting|are placed|is placed|are mounted|is mounted)\b"
+                              # (a specification's passive is a requirement: "the run is logged to the spreadsheet")
+                              r"(?!\s+(?:to be\s+)?(?:\w+ly\s+)?(?:logged|emailed|sent|saved|recorded|stored|written|"
+                              r"exported|uploaded|printed|reported|photographed|filmed|notified|announced|displayed)\b)")
 # a clause that says why: "because the shelf is low", "since we switched fixtures"
 REASON_WORDS = r"(?:because|since|given that|seeing as|now that)\b"
 BECAUSE_RE = re.compile(r"^\W*(?:and |but )?(?:" + REASON_WORDS + r"|'?cause\b|cos\b)")
@@ -354,7 +357,7 @@ FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|act
                        r"let'?s|let us|(?:i think |i guess )?(?:we'?ll|we will|we'?re going to|we are going to|we'?re gonna|i'?ll)|"
                        r"i want you to|i'd like you to|i need you to|you should|could you|can you|would you mind|"
                        r"would you|will you|is it possible to|kindly|always|instead|"
-                       r"first|finally|next)\s+)*")
+                       r"first|finally|next|afterwards|after that|later|and then)\s+)*")
 NEG_RE = re.compile(r"\b(?:don'?t|do not|does not|doesn'?t|didn'?t|did not|never|no|not|neither|without|avoid\w*|stop\w*|"
                     r"instead of|rather than|nor|shouldn'?t|mustn'?t|can'?t|cannot|won'?t|isn'?t|"
                     r"prevent\w*|refrain\w*|less)\b")
