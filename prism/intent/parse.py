@@ -368,15 +368,16 @@ _GOAL_VERBS = ("place", "put", "set", "lay", "leave", "move", "get", "take", "br
                "lob", "chuck", "hurl", "pop", "stash", "park", "deliver", "go", "just")
 # a bug report's label before the goal it expected: "expected per updated spec: ..."
 _EXPECTED_LABEL = r"expected\b[^:]{0,40}:\s*"
-_STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rather|would like)|'d (?:rather|like))\b|"
-                        r"\blet'?s (?:try|do|go with|go for|have|put|make it)\b|"
+_STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rather|would like|would prefer|prefer)|'d (?:rather|like|prefer))\b|"
+                        r"\blet(?:'?s| us) (?:try|do|go with|go for|have|put|make it)\b|"
                         r"^\W*(?:the cube|it) (?:goes|should go|must go|belongs|should be put|is to go) (?:on|in|into|to|onto)\b|"
-                        r"(?:^\W*|[:;]\s*)(?:the cube|it) (?:should|must|needs to|has to|is to)(?: now)? (?:be (?:tossed|thrown|placed|put|set|moved|"
+                        r"(?:^\W*|[:;]\s*)(?:the cube|it) (?:should|must|shall|needs to|has to|is to)(?: now)? (?:be (?:tossed|thrown|placed|put|set|moved|"
                         r"dropped|delivered)|go|end up)\b|"
                         # "Right half!", "expected per updated spec: back half of the table": the half alone
                         r"^\W*(?:" + _EXPECTED_LABEL + r")?(?:the )?(?:left|right|front|back|far|near)(?:[- ]hand)? (?:half|side)"
                         r"(?: of the table)?\W*$|"
-                        r"^\W*(?:the )?(?:left|right|front|back)\W*$")
+                        r"^\W*(?:the )?(?:left|right|front|back)\W*$|"
+                        r"^\W*(?:meh|nah|ok|okay|hmm)?\W*(?:the )?(?:left|right|front|back) (?:half|side)(?: of the table)?(?: instead| please| pls)*\W*$")
 _BARE_SIDE_RE = re.compile(r"^\W*(?:the )?(left|right|front|back)\W*$")
 
 

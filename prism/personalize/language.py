@@ -15,7 +15,7 @@ import re
 from prism.errors import InstructionError
 from prism.personalize.clauses import (Clause, Hit, clause_texts, content_words, looks_like_request, negated_before, negated_within,
                                        normalize as _normalize)
-from prism.personalize.lexicon import (ANECDOTE_RE, ASKS_NOTHING_RE, SAYS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NAMED_RELEASE_RE, NO_RUSH_RE,
+from prism.personalize.lexicon import (ANECDOTE_RE, ASKS_NOTHING_RE, SAYS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NAMED_RELEASE_RE, NAMED_GRIPPER_RE, NO_RUSH_RE,
                                        OFF_SIDE_RE, PAST_DESCRIPTION_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, FACT_OF_OTHER_RE, SELF_CORRECTION_RE,
                                        factor_of, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FACTOR_RE, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
@@ -331,6 +331,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         hit("keep_out", params={"region": next(g for g in m_named.groups() if g)}, mention=False)
     if NAMED_RELEASE_RE.search(n) and "gentle_release" not in hits:
         hit("gentle_release", mention=False)
+    if NAMED_GRIPPER_RE.search(n) and "gripper_down" not in hits:
+        hit("gripper_down", mention=False)
     if NAMED_HEIGHT_RE.search(n) and not {"height_min", "height_max"} & set(hits):
         hit("height_min" if MIN_LIFT_RE.search(n) else "height_max", mention=False)
 

@@ -48,14 +48,16 @@ SATISFIED_RE = re.compile(r"^\W*(?:the |its |your )?(?:speed|pace|height|tilt|an
 SIDE_APPROACH_RE = re.compile(r"\b(?:gripper|hand|claw|it|arm)\b(?: \w+){0,5} from the side\b|\bside(?:ways)? (?:grasp|grip|approach)\b")
 # a bound named by its noun: "the left boundary", "the keep-out on the right", "the cupboard clearance"
 NAMED_KEEP_OUT_RE = re.compile(r"\b(left|right|cupboard)(?: side| hand| half)? (?:boundary|limit|bound|border|fence|keep ?out|"
-                               r"zone|rule|margin|clearance|buffer|restriction|line)\b|\b(?:boundary|limit|bound|border|fence|"
+                               r"zone|rule|margin|clearance|buffer|restriction|line|gap|radius|distance)\b|\b(?:boundary|limit|bound|border|fence|"
                                r"keep ?out|restriction) (?:on|to|at|of|near) the (left|right|cupboard)\b|"
                                # "the distance it keeps from the cupboard", "the clearance to the cupboard"
                                r"\b(?:distance|clearance|gap|margin|berth|space)(?: \w+){0,3}? (?:from|to|around) the (cupboard)\b")
 NAMED_HEIGHT_RE = re.compile(r"\b(?:height|z|lift\w*|carry(?:ing)? height) (?:requirement|limit|rule|constraint|bound|thing|"
                              r"restriction|cap|ceiling|floor|minimum)\b|\b(?:minimum|min) (?:lift|height|carry height)\b")
 # the other constraints by their nouns: "drop the release constraint", "the upright rule"
-NAMED_RELEASE_RE = re.compile(r"\b(?:gentle[ -])?release (?:constraint|rule|requirement|limit|spec|condition)\b")
+NAMED_RELEASE_RE = re.compile(r"\b(?:gentle[ -])?release (?:constraint|rule|requirement|limit|spec|condition|check)\b")
+NAMED_GRIPPER_RE = re.compile(r"\b(?:straight[ -]down|pointing[ -]down|gripper(?: angle| orientation)?|top[ -]down) "
+                              r"(?:requirement|rule|constraint|limit|check|spec)\b")
 # the height cap by its noun: "the ceiling", "the height limit", "the max height"
 CEILING_RE = re.compile(r"\b(?:ceiling|(?:height|z) (?:limit|cap|bound)|max(?:imum)? (?:height|z))\b")
 MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry height)\b|\blift\w* (?:requirement|minimum|floor)\b|"
@@ -351,14 +353,14 @@ FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|act
                        r"i'?d be (?:most |very |so )?(?:grateful|glad|obliged|delighted|happy|pleased) if|"
                        r"i (?:would|should) be (?:most |very |so )?(?:grateful|glad|obliged|delighted|happy|pleased) if|"
                        r"would you be (?:good|kind) enough to|would you kindly|"
-                       r"ngl|tbh|fyi|btw|lol|honestly|frankly|basically|remember|note|"
+                       r"ngl|tbh|fyi|btw|lol|honestly|frankly|basically|remember|note|meh|nah|welp|hmm|"
                        r"(?:ask|tell|get) (?:it|the robot|the arm|the policy) to|have (?:it|the robot|the arm)|"
                        # a demonstrator's first person plural: "let's toss it in", "we'll give it 20 seconds"
                        r"let'?s|let us|(?:i think |i guess )?(?:we'?ll|we will|we'?re going to|we are going to|we'?re gonna|i'?ll)|"
                        r"i want you to|i'd like you to|i need you to|you should|could you|can you|would you mind|"
                        r"would you|will you|is it possible to|kindly|always|instead|"
                        r"first|finally|next|afterwards|after that|later|and then)\s+)*")
-NEG_RE = re.compile(r"\b(?:don'?t|do not|does not|doesn'?t|didn'?t|did not|never|no|not|neither|without|avoid\w*|stop\w*|"
+NEG_RE = re.compile(r"\b(?:don'?t|do not|does not|doesn'?t|didn'?t|did not|never|no|not|neither|without|avoid\w*|stop\w*|ceas\w*|"
                     r"instead of|rather than|nor|shouldn'?t|mustn'?t|can'?t|cannot|won'?t|isn'?t|"
                     r"prevent\w*|refrain\w*|less)\b")
 
@@ -395,7 +397,8 @@ REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|not
                 r"no point in|get rid of|no longer (?:needed|necessary|required|relevant|matters?|applies|an issue)|"
                 r"not important any ?more|take away|abolish\w*|(?:limit|rule|ban|requirement) (?:\w+ )?remove|"
                 r"no longer (?:must|has to|needs to|should)|is (?:freed|lifted|broken|over)\b|"
-                r"(?:don'?t|do not|won'?t) need to|(?:remove|delete|scrap) (?:it|that|this|them)\b|"
+                r"(?:don'?t|do not|won'?t) need to|(?:don'?t|do not|doesn'?t|does not) need (?:the|a|any|that|this)\b|"
+                r"(?:remove|delete|scrap) (?:it|that|this|them)\b|"
                 r"(?:don'?t|do not) bother (?:with|about)|"
                 r"(?:drop\w*|lose|losing|scrap\w*|remov\w*|delet\w*|get(?:ting)? rid of|tak(?:e|ing) off) (?:the )?(?:\w+ ){0,3}(?:limit|rule|requirement|constraint|"
                 r"restriction|deadline|cap|ceiling|keep ?out|boundary|check)\b|"
@@ -426,7 +429,9 @@ NOT_PERFECTLY_RE = re.compile(r"\b(?:doesn'?t|does not|needn'?t|don'?t|do not) (
 # "same speed as before is fine": what it did is what is wanted, nothing to change
 AS_BEFORE_RE = re.compile(r"\b(?:same \w+ as (?:before|now|last time|it is)|as (?:it is|is|before|last time)|"
                           r"like (?:before|last time)|where it is|(?:fine|ok|okay|good|gentle|great) now|"
-                          r"leave (?:that|it|them)(?: alone)?|keep (?:it|that|the \w+) (?:at|where|as) )")
+                          r"leave (?:that|it|them)(?: alone)?|keep (?:it|that|the \w+) (?:at|where|as) |"
+                          # "the gripper rule stays", "the deadline remains"
+                          r"(?:rule|limit|constraint|requirement|cap|deadline|check)s? (?:stays?|remains?|is kept|(?:is )?unchanged)\b)")
 # "actually no", "scratch that", "never mind": the clause before is taken back
 TAKEN_BACK_RE = re.compile(r"\b(?:never ?mind|scratch that|forget (?:that|what i said)|actually,? no|hmm,? no|no,? wait|"
                            r"on second thought|on reflection|no,? (?:leave|keep))\b")

@@ -145,13 +145,17 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"threshold|tolerance|radius|height|speed|time|minimum|maximum|clearance))\s+down\b", r"lower \1"),
     (r"\b(?:bring|take|turn|dial|knock|push|pull|crank|ramp|move)\s+(the (?:[\w-]+ ){0,3}?(?:limit|cap|ceiling|deadline|"
      r"threshold|tolerance|radius|height|speed|time|minimum|maximum|clearance))\s+up\b", r"raise \1"),
+    # "its to slow", "way to high": the "too" of a complaint, typed as "to"
+    (r"\b(it'?s|is|its|was|way|much|far|bit|little|lot|so|all) to (fast|slow|high|low|quick|long|short|close|far|strict|"
+     r"tight|loose|rough|hard|jerky|shaky|wobbly|near|big|small|early|late)\b", r"\1 too \2"),
     # "why not lift it higher?", "why don't you slow down": a suggestion, not a negation
     (r"\bwhy (?:not|don'?t you|don'?t we|do not you)\b", "please"),
     # "before I count to 5": within that many seconds
     (r"\bbefore (?:i|you|we) (?:can )?count to (\d+(?:\.\d+)?)(?:\s*(?:seconds?|secs?|s)\b)?", r"within \1 seconds"),
     # "the gentle-release rule was overkill, drop it": what is dropped is the rule just named
     # ("The min carry height requirement buys nothing. Kill it.": the next sentence's it too)
-    (r"\b(the ((?:[\w-]+ ){0,3}?)(rule|limit|constraint|requirement|cap|restriction)\b[^;!?]{0,60}?[,;.]\s*(?:so |just |please )?)"
+    (r"\b((?:the )?((?:(?!but |and |so |or |then )[\w-]+ ){0,3}?)(rule|limit|constraint|requirement|cap|restriction|check)\b"
+     r"[^;!?]{0,60}?[,;.]\s*(?:so |just |please )?)"
      r"(drop|remove|scrap|lose|ditch|delete|get rid of|kill|nuke|axe) (?:it|that)\b", r"\1\4 the \2\3"),
     # "keep a 20 cm radius around it clear", "add a 15 cm exclusion radius": a keep-out of the cupboard
     (r"\b(?:keep|leave|hold) (?:a |an )?(\d+(?:\.\d+)?\s*(?:cm|mm|m|centimet\w+|millimet\w+|met(?:er|re)s?|inch\w*)) "

@@ -85,10 +85,10 @@ def correction(word: str) -> str | None:
     if english is None or word in english:
         return None
     # (a reading is a word: one a pattern's wildcard only happens to match, "dragghtsman" of
-    # "drag\w*" for "draughtsman", is none unless English or short, as "dont")
+    # "drag\w*" for "draughtsman", "highg" of "high\w*" for "hihg", is none unless English)
     found = sorted(c for c, kind in _edits(word).items()
                    if (kind == "swap" or (len(word) >= 4 and len(c) >= 5)) and _known(c)
-                   and (c in vocabulary() or c in english or len(c) <= 5))
+                   and (c in vocabulary() or c in english))
     if not found and len(word) >= 7:
         # two edits from a long word ("cubbord": cupboard), when one edit reaches none
         # (an English word of the vocabulary: not a stem of its patterns, "decimet" of "decimetre")
@@ -100,7 +100,8 @@ def correction(word: str) -> str | None:
     # readings that differ: the one far more common in English, as a typist's slip most likely
     # meant it ("carefull": careful, not carefully)
     ranked = sorted(found, key=lambda c: -english.word_usage_frequency(c))
-    if len(ranked) >= 2 and english.word_usage_frequency(ranked[0]) >= 2.0 * english.word_usage_frequency(ranked[1]) > 0:
+    if len(ranked) >= 2 and english.word_usage_frequency(ranked[0]) >= 2.0 * english.word_usage_frequency(ranked[1]) \
+            and english.word_usage_frequency(ranked[0]) > 0:
         return ranked[0]
     return None
 
