@@ -4,9 +4,9 @@ grateful if"*); a safety officer's numbered SHALL clauses with *"for the avoidan
 lecturer's remarks to the class; a support chat's apologies; a paper's citations; a streamer's
 chat; a parent talking to a child mid-sentence; and numbers taken back aloud (*"3 cm, no, make
 that 2 cm"*, *"0.5, actually no, let's be conservative, 0.3"*). Feedback from a coach, a QA tester,
-a texter, a child, a reviewer, a statistician and a designer. What asks nothing of the robot is not
-reported; what asks for something the reader cannot do still is. Each case is what a careful reader
-takes from the text."""
+a texter, a child, a reviewer, a statistician, a designer, a professor, a safety auditor, a shift
+log and a frustrated typist. What asks nothing of the robot is not reported; what asks for
+something the reader cannot do still is. Each case is what a careful reader takes from the text."""
 from __future__ import annotations
 
 import pytest
@@ -193,6 +193,35 @@ FEEDBACK = [
      'In 18% of episodes the gripper came within 10 cm of the cupboard, and median episode length is 21.7 s. Add a 15 cm exclusion radius and finish within 25 s.',
      {('added', 'deadline'), ('added', 'keep_out_cupboard')}, {'keep_out_cupboard': 0.15, 'deadline': 25}),
 
+    # a professor's email, a safety auditor, a shift log, a frustrated typist
+    ('Toss the cube into the cupboard within 8 seconds, keeping the gripper within 30 degrees of straight down.',
+     'observation: cube projected in a ballistic arc across the workspace. corrective action required: cease tossing entirely; the cube shall be placed on the target pad instead.',
+     {('added', 'no_toss'), ('set', 'goal')}, {'goal': 'place_on_pad'}),
+    ('Toss the cube into the cupboard within 8 seconds, keeping the gripper within 30 degrees of straight down.',
+     '09:15 run 7 - gripper angle rule is failing good tosses. drop the straight-down requirement, doesnt matter for a throw. pls fix',
+     {('removed', 'gripper_down')}, {}),
+    ('Toss the cube into the cupboard within 8 seconds, keeping the gripper within 30 degrees of straight down.',
+     'its to slow, shoud be in the cubbord way quicker then that',
+     {('tightened', 'deadline')}, {}),
+    ('Toss the cube into the cupboard within 8 seconds, keeping the gripper within 30 degrees of straight down.',
+     'dont need the time limit at all, just get it in teh cubbord',
+     {('removed', 'deadline')}, {}),
+    ('Place the cube on the left half of the table, keeping it upright within 20 degrees and never above 25 cm.',
+     'dont lift it so hihg, 10cm max',
+     {('tightened', 'max_height')}, {'max_height': 0.1}),
+    ('Place the cube on the front half of the table, releasing it gently and finishing within 20 seconds.',
+     'Dear Alex, on second thought, let us have the cube placed on the target pad rather than the front half. Please also make sure it is never thrown. Best,',
+     {('added', 'no_toss'), ('set', 'goal')}, {'goal': 'place_on_pad'}),
+    ('Place the cube on the front half of the table, releasing it gently and finishing within 20 seconds.',
+     'meh, back half instead',
+     {('set', 'goal')}, {'goal': 'back'}),
+    ('Place the cube on the front half of the table, releasing it gently and finishing within 20 seconds.',
+     '13:55 run 8 - gentle release check failing eps that look fine. drop it. also 5 s quicker pls',
+     {('removed', 'gentle_release'), ('tightened', 'deadline')}, {'deadline': 15}),
+    ('Place the cube on the front half of the table, releasing it gently and finishing within 20 seconds.',
+     'its way to slow, shoud be done in like 10 secs',
+     {('tightened', 'deadline')}, {'deadline': 10}),
+
 ]
 
 
@@ -256,3 +285,10 @@ def test_without_the_verb_word_list_every_unread_clause_is_reported(monkeypatch)
         return real_import(name, *args, **kwargs)
     monkeypatch.setattr(builtins, "__import__", no_lemminflect)
     assert clauses.looks_like_request("the light in my den hangs rather low")
+
+
+def test_a_typo_with_one_english_reading_is_read_as_it():
+    from prism.personalize.spelling import correction
+    assert correction("hihg") == "high"         # ("highg", which a pattern's wildcard matches, is no word)
+    assert correction("cubbord") == "cupboard"
+    assert correction("uprite") is None         # three edits away: reported, not guessed
