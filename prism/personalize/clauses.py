@@ -168,7 +168,8 @@ _MARKUP_RE = re.compile(r"\*\*|__|`|(?<![\w*])[*_](?=\S)|(?<=\S)[*_](?![\w*])")
 # a document's labels, which structure the request and ask nothing: "REQ-01:", "User story:",
 # "Acceptance criteria:", "As an operator, I want"
 _DOCUMENT_LABEL_RE = re.compile(r"(?m)(^|[.!?;\n]\s*)(?:(?:req|ac)[ -]?\d{1,3}[a-z]?\s*[:.)-]"
-                                r"|(?:ep(?:isode)?|run|trial|seed|rollout|iter(?:ation)?)\s*#?\d{1,6}\s*[:)-]"
+                                r"|(?:\d{1,2}:\d{2}(?::\d{2})?\s+)?(?:ep(?:isode)?|run|trial|seed|rollout|iter(?:ation)?)\s*#?\d{1,6}\s*[:)-]"
+                                r"|\d{1,2}:\d{2}(?::\d{2})?\s*[-:]\s"
                                 r"|(?:user story|story|acceptance criteria|ac|requirements|specification|summary|description|definition of done|"
                                 r"expected (?:behaviou?r|result|outcome)|steps(?: to reproduce)?)\s*:"
                                 r"|as an? [a-z][\w -]{0,30}?,?\s+(?=i want|i need|i'd like|we want|we need))\s*", re.IGNORECASE)
