@@ -292,3 +292,13 @@ def test_a_typo_with_one_english_reading_is_read_as_it():
     assert correction("hihg") == "high"         # ("highg", which a pattern's wildcard matches, is no word)
     assert correction("cubbord") == "cupboard"
     assert correction("uprite") is None         # three edits away: reported, not guessed
+
+
+def test_the_words_that_frame_a_request_are_not_reported_and_an_apology_takes_nothing_back():
+    _goal, _tol, got, unmapped = _read("Caution: End-effector speed must not exceed 0.4 m/s. Verify that the cube stays "
+                                       "upright, within 8 degrees. The Party shall place the Cube upon the Pad.")
+    assert got == {"speed_limit": pytest.approx(0.4), "upright": pytest.approx(8)} and unmapped == []
+    # the request before "Sorry, that's probably silly" stands, and is reported (no term waves)
+    _goal, _tol, got, unmapped = _read("I think the cube should go on the pad, and then maybe the robot could wave at "
+                                       "me afterwards? Sorry, that's probably silly.")
+    assert any("wave" in u for u in unmapped), unmapped

@@ -310,9 +310,9 @@ _ISH_RE = re.compile(r"(?<=[\w°])-ish\b|(?<=\d)ish\b", re.IGNORECASE)
 # a sentence said to someone else by name, about nothing of the task: "Mia, shoes on please.",
 # "Sam, put that down!" (said to the robot, or of the scene, it stays: "Franka, put the cube down")
 _VOCATIVE_RE = re.compile(r"(?:^|(?<=[.!?]))(\s*)([A-Z][a-z]{1,15})\s*[,!]\s*([^.!?\n]*[.!?]*)")
-_TASK_WORD_RE = re.compile(r"\b(?:cube|block|box|object|gripper|claw|hand|fingers|arm|robot|pad|cupboard|table|spot|mark|"
+TASK_WORD_RE = re.compile(r"\b(?:cube|block|box|object|gripper|claw|hand|fingers|arm|robot|pad|cupboard|table|spot|mark|"
                            r"speed|fast|slow|high|low|height|tilt|upright|drop|throw|toss|place|put it|lift|carry|"
-                           r"degrees?|cm|mm|seconds?|inch\w*|met(?:er|re)s?)\b|\d", re.IGNORECASE)
+                           r"degrees?|cm|mm|seconds?|inch\w*|feet|foot|(?:centi|milli)?met(?:er|re)s?)\b|\d", re.IGNORECASE)
 _NOT_A_NAME = frozenset("ok okay please yes no well now so hey hi hello right alright oh also then first next finally "
                         "sorry thanks great good nice look listen wait actually basically chat guys folks remember note "
                         "again and but or".split())
@@ -321,7 +321,7 @@ _NOT_A_NAME = frozenset("ok okay please yes no well now so hey hi hello right al
 def _said_to_someone_else(m: re.Match) -> str:
     name, rest = m.group(2), m.group(3)
     from prism.personalize import spelling
-    if name.lower() in _NOT_A_NAME or name.lower() in spelling.vocabulary() or _TASK_WORD_RE.search(rest):
+    if name.lower() in _NOT_A_NAME or name.lower() in spelling.vocabulary() or TASK_WORD_RE.search(rest):
         return m.group(0)
     return m.group(1)
 
@@ -600,7 +600,7 @@ def _verb_lemmas(word: str) -> tuple[str, ...] | None:
 
 def looks_like_request(norm: str) -> bool:
     """Whether a clause has the form of a request (see above); True when that cannot be told."""
-    if _REQUEST_FORM_RE.search(norm) or _TASK_WORD_RE.search(norm):
+    if _REQUEST_FORM_RE.search(norm) or TASK_WORD_RE.search(norm):
         return True
     m = re.match(r"[a-z']+", FILLER_RE.sub("", norm).strip())
     if not m or m.group(0) in _VERB_FORMULAE:

@@ -13,7 +13,7 @@ import math
 import re
 
 from prism.errors import InstructionError
-from prism.personalize.clauses import (Clause, Hit, clause_texts, content_words, looks_like_request, negated_before, negated_within,
+from prism.personalize.clauses import (TASK_WORD_RE, Clause, Hit, clause_texts, content_words, looks_like_request, negated_before, negated_within,
                                        normalize as _normalize)
 from prism.personalize.lexicon import (ANECDOTE_RE, ASKS_NOTHING_RE, SAYS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NAMED_RELEASE_RE, NAMED_GRIPPER_RE, NO_RUSH_RE,
                                        OFF_SIDE_RE, PAST_DESCRIPTION_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, FACT_OF_OTHER_RE, SELF_CORRECTION_RE,
@@ -457,9 +457,12 @@ _INTENT_TEXT = {"flip": "turning the cube over", "toss": "tossing the cube", "fa
                 "grip_force": "how hard the fingers squeeze the cube (no constraint bounds the grip)"}
 
 
-def _asks_nothing(norm: str) -> bool:
-    """A clause that asks nothing of the robot (an apology, thanks, a remark), by its form alone."""
-    return bool(ASKS_NOTHING_RE.match(norm) or CLOSING_RE.match(norm) or not content_words(norm))
+def _reads_something(raw: str, feedback: bool) -> bool:
+    """Whether a clause asks for something the reader reads (a term, an intent, a number): what
+    follows a self-correction's *sorry* replaces what it takes back ("sorry, that's probably
+    silly" replaces nothing: an apology)."""
+    cl = _analyse(raw, [], feedback)
+    return bool(cl.hits or cl.intents or cl.numbers_unassigned or TASK_WORD_RE.search(raw))   # ("no, centimetres")
 
 
 def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
@@ -480,7 +483,7 @@ def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
         # ("Sorry, I know that's a lot! Thanks!": an apology, with nothing after it that asks)
         if SELF_CORRECTION_RE.match(cl.norm) and clauses and i + 1 < len(raws) and not re.search(
                 re.escape(cl.norm.strip(" ,.-")) + r"\W+(?:and\W+)?(?:also|plus|one more thing|another thing)\b", text.lower()) \
-                and not all(_asks_nothing(_normalize(r)) for r in raws[i + 1:]):
+                and any(_reads_something(r, feedback) for r in raws[i + 1:]):
             clauses[-1] = Clause(clauses[-1].text, "", filler=True)
             clauses.append(Clause(raw, cl.norm, filler=True))
             prev, numbered = [], []

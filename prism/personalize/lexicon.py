@@ -726,5 +726,14 @@ NEUTRAL_RE = re.compile(r"\b(?:table|surface|location|position|place|spot|area|c
                         r"counts?|success|means?|done|what|how|happen\w*|final|sitting|resting|deviation|having|been|"
                         r"(?:away from|nearest|nearer|closest|closer|farthest|furthest|further|farther|by)(?: to| from)? "
                         r"(?:the robot(?: base)?|the base)|where)\b")
-EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, DISCOURSE_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,
+# the words around a request that frame it, by where they stand: a label before the clause's colon
+# ("Caution:", "FIXME:", "Procedure:"), the subject of its modal ("the Party shall", "the operator
+# must"), a hedge ("I think", "I read that"), a verb that frames what is checked ("verify that",
+# "ensure that") and a contract's connectives ("hereinafter", "provided further that")
+FRAMING_RE = re.compile(r"^[^:]{1,25}:|^\W*(?:the |a |an )?(?:[\w'-]+ ){0,2}(?=(?:shall|must|may|should|will|is to|are to)\b)|"
+                        r"\b(?:i|we) (?:think|guess|believe|suppose|reckon|feel|expect|assume|read|heard|know)(?: that)?\b|"
+                        r"\b(?:verify|ensure|check|confirm|make certain|see to it|ascertain|undertakes? to)(?: that)?\b|"
+                        r"\b(?:hereinafter|hereby|herein|thereof|therein|notwithstanding|provided(?: further| always)?(?: that)?|"
+                        r"such that|(?:the )?party|parties)\b")
+EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, DISCOURSE_RE, FRAMING_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,
                     re.compile(r"\d+(?:\.\d+)?|\.\d+"))
