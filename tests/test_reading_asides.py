@@ -5,8 +5,9 @@ lecturer's remarks to the class; a support chat's apologies; a paper's citations
 chat; a parent talking to a child mid-sentence; and numbers taken back aloud (*"3 cm, no, make
 that 2 cm"*, *"0.5, actually no, let's be conservative, 0.3"*). Feedback from a coach, a QA tester,
 a texter, a child, a reviewer, a statistician, a designer, a professor, a safety auditor, a shift
-log and a frustrated typist. What asks nothing of the robot is not reported; what asks for
-something the reader cannot do still is. Each case is what a careful reader takes from the text."""
+log, a frustrated typist, a gamer, a schoolteacher and a chatbot user. What asks nothing of the
+robot is not reported; what asks for something the reader cannot do still is. Each case is what a
+careful reader takes from the text."""
 from __future__ import annotations
 
 import pytest
@@ -221,6 +222,26 @@ FEEDBACK = [
     ('Place the cube on the front half of the table, releasing it gently and finishing within 20 seconds.',
      'its way to slow, shoud be done in like 10 secs',
      {('tightened', 'deadline')}, {'deadline': 10}),
+
+    # a gamer, a schoolteacher, an imperial engineer, a chatbot user
+    ('Place the cube on the back half of the table, lifting it at least 6 cm and never faster than 0.25 m/s.',
+     'A 6 cm lift clearance is excessive for a flat table. 3/4 in. minimum carry height is adequate.',
+     {('relaxed', 'min_carry_height')}, {'min_carry_height': 0.01905}),
+    ('Place the cube on the back half of the table, lifting it at least 6 cm and never faster than 0.25 m/s.',
+     "it's going full speedrun mode, nerf the speed",
+     {('tightened', 'speed_limit')}, {}),
+    ('Toss the cube into the cupboard, lifting it at least 12 cm first and never going more than 35 cm to the left of the centre line.',
+     'nah the left-side wall is a skill issue, just delete that rule fr',
+     {('removed', 'keep_out_left')}, {}),
+    ('Place the cube on the left half of the table, keeping it upright within 12 degrees and staying at least 15 cm from the cupboard.',
+     'hey prism, change of plans: toss the cube into the cupboard instead, and drop the rule about staying away from the cupboard',
+     {('set', 'goal'), ('removed', 'keep_out_cupboard')}, {'goal': 'toss_into_cupboard'}),
+    ('Place the cube on the left half of the table, keeping it upright within 12 degrees and staying at least 15 cm from the cupboard.',
+     'C. It goes to the left half, but I wanted the back half. Please correct that next time.',
+     {('set', 'goal')}, {'goal': 'back'}),
+    ('Place the cube on the left half of the table, keeping it upright within 12 degrees and staying at least 15 cm from the cupboard.',
+     'hey prism can you make it finish within 9 seconds? and keep it from lifting the cube above 12 cm',
+     {('added', 'deadline'), ('added', 'max_height')}, {'deadline': 9, 'max_height': 0.12}),
 
 ]
 

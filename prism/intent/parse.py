@@ -40,7 +40,7 @@ GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked sp
               "place it on a half of the table (e.g. 'put the cube down on the left half of the table')")
 
 # "on the left half", "to the table's back side", "into the left-hand part", "to the back of the table"
-_REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by|along|meant)\s+(?:the\s+|its\s+|their\s+)?"
+_REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by|along|meant|wanted|want|prefer|asked for)\s+(?:the\s+|its\s+|their\s+)?"
                         r"(?:(?:robot|table)(?:'?s)?\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?"
                         r"(?:\s*(?:half|side|part|end|portion|area|edge|region|zone|section|bit)\b|\s+of\s+the\s+table\b)"
@@ -138,8 +138,8 @@ def _region_name(m) -> str:
 
 
 # a later destination said to replace the one before
-_REPLACES_RE = re.compile(r"\b(?:instead|actually|rather|i mean|i meant|correction|on second thought|scratch that|"
-                          r"change of plan|no wait|sorry)\b")
+_REPLACES_RE = re.compile(r"\b(?:instead|actually|rather|i mean|i meant|i wanted|i asked for|correction|on second thought|"
+                          r"scratch that|change of plans?|no wait|sorry)\b")
 
 
 # a request for what the scene does not have: more cubes ("stack 2 cubes", "both cubes", "another
@@ -353,7 +353,7 @@ _POINTS_BACK_RE = re.compile(r"^\W*(?:(?:but|and|so|actually|ok|okay)\W+)*(?:tha
 # a clause that is only a noun phrase ("..., and the speed limit"): an item of the list before it
 _LIST_ITEM_RE = re.compile(r"^\W*(?:the|its|your|that|this)\b")
 # a sentence that changes the goal says so: "actually, toss it in instead", "I meant the right half"
-_GOAL_SWITCH_RE = re.compile(r"\b(?:instead|actually|rather|change of plan|on second thought|scratch that|new plan|let'?s try|"
+_GOAL_SWITCH_RE = re.compile(r"\b(?:instead|actually|rather|change of plans?|on second thought|scratch that|new plan|let'?s try|"
                              r"new goal|change the goal|goal change|"
                              r"i meant|i wanted|i asked for|i said|make it|"
                              # "wrong side! right half!", a bug report's "expected: the back half"
@@ -409,8 +409,10 @@ def _goal_switch(intent: Intent, sentence: str, clauses):
     if not (_GOAL_SWITCH_RE.search(norm) or _GOAL_SWITCH_RE.search(sentence.lower().replace("\u2019", "'"))):
         return None       # (the raw text too: "I'd rather it tossed it" loses its "rather" as a hedge)
     # ("could it just set it down on the marked spot?": a request as a question)
-    stating = [cl for cl in clauses if L.is_imperative(QUESTION_RE.sub("", cl.norm).strip(), _GOAL_VERBS)
-               or _STATED_RE.search(cl.norm) or _STATED_RE.search(cl.text.lower().replace("\u2019", "'"))]
+    # ("drop the rule about the cupboard": a rule dropped, no destination)
+    stating = [cl for cl in clauses if (L.is_imperative(QUESTION_RE.sub("", cl.norm).strip(), _GOAL_VERBS)
+               or _STATED_RE.search(cl.norm) or _STATED_RE.search(cl.text.lower().replace("\u2019", "'")))
+               and not REMOVE_RE.search(cl.norm)]
     if not stating:
         return None
     stating = [dataclasses.replace(cl, norm=re.sub(r"^\W*" + _EXPECTED_LABEL, "", cl.norm)) for cl in stating]     # (no part of the goal)

@@ -81,8 +81,8 @@ _STRICTER_WORDS = r"tighten\w*|tighter|stricter|more strict|harder|less (?:lenie
 # ("ease the deadline" relaxes it; "ease off the speed" takes the speed down, as "back off", "dial down")
 _LOOSER_WORDS = (r"relax\w*|loosen\w*|looser|less strict|more (?:lenient|generous|forgiving)|ease(?! (?:off|up|back))|"
                  r"too (?:strict|tight|harsh)")
-_UP_WORDS = r"raise|increase|higher|bigger|larger|longer|extend|widen|wider|more|(?:turn|dial|crank|bump|ramp) up"
-_DOWN_WORDS = (r"lower|reduce|decrease|smaller|shorter|shorten|narrow|cut|less|ease (?:off|up|back)|back off|"
+_UP_WORDS = r"raise|increase|higher|bigger|larger|longer|extend|widen|wider|more|(?:turn|dial|crank|bump|ramp) up|buff"
+_DOWN_WORDS = (r"lower|reduce|decrease|smaller|shorter|shorten|narrow|cut|less|ease (?:off|up|back)|back off|nerf|shrink|"
                r"(?:dial|tone|turn|wind|throttle) (?:back|down)")
 _DIRECTION_RE = re.compile(rf"\b(?:({_STRICTER_WORDS})|({_LOOSER_WORDS})|({_UP_WORDS})|({_DOWN_WORDS}))\b")
 # "one more thing: ease off the speed": a more that counts remarks, not the constraint

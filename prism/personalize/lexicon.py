@@ -48,7 +48,7 @@ SATISFIED_RE = re.compile(r"^\W*(?:the |its |your )?(?:speed|pace|height|tilt|an
 SIDE_APPROACH_RE = re.compile(r"\b(?:gripper|hand|claw|it|arm)\b(?: \w+){0,5} from the side\b|\bside(?:ways)? (?:grasp|grip|approach)\b")
 # a bound named by its noun: "the left boundary", "the keep-out on the right", "the cupboard clearance"
 NAMED_KEEP_OUT_RE = re.compile(r"\b(left|right|cupboard)(?: side| hand| half)? (?:boundary|limit|bound|border|fence|keep ?out|"
-                               r"zone|rule|margin|clearance|buffer|restriction|line|gap|radius|distance)\b|\b(?:boundary|limit|bound|border|fence|"
+                               r"zone|rule|margin|clearance|buffer|restriction|line|gap|radius|distance|wall|envelope)\b|\b(?:boundary|limit|bound|border|fence|"
                                r"keep ?out|restriction) (?:on|to|at|of|near) the (left|right|cupboard)\b|"
                                # "the distance it keeps from the cupboard", "the clearance to the cupboard"
                                r"\b(?:distance|clearance|gap|margin|berth|space)(?: \w+){0,3}? (?:from|to|around) the (cupboard)\b")
@@ -477,7 +477,7 @@ RX = {
     "less_precise": re.compile(r"\b(?:less precise(?:ly)?|looser|loosely|roughly|approximately|"
                                r"more tolerance|less strict)\b"),
     # orientation
-    "upright": re.compile(r"\b(?:upright|uprightness|(?:cube|block|box)'?s? angle|angle of the (?:cube|block|box)|vertical\w*(?! axis)|level|straight up|up straight|flat(?! faces?\b| side\b| sides\b)|tilt\w*|lean\w*|"
+    "upright": re.compile(r"\b(?:upright|uprightness|(?:cube|block|box)'?s? angle|angle of the (?:cube|block|box)|vertical\w*(?! axis)|level|straight up|up straight|flat(?! faces?\b| side\b| sides\b| table\b| surface\b| floor\b| ground\b| tabletop\b)|tilt\w*|lean\w*|"
                           r"wobbl\w*|orientation|tip\w*|toppl\w*|tumbl\w*|fall\w* over|fell over|falls? on its side|"
                           r"on its side|knock\w* " + ANY + r"over|roll\w* " + ANY + r"over)\b"),
     "rotate": re.compile(r"\b(?:rotat\w*|spin\w*|turn\w*|yaw\w*|heading)\b"),

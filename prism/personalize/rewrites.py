@@ -148,6 +148,9 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # "its to slow", "way to high": the "too" of a complaint, typed as "to"
     (r"\b(it'?s|is|its|was|way|much|far|bit|little|lot|so|all) to (fast|slow|high|low|quick|long|short|close|far|strict|"
      r"tight|loose|rough|hard|jerky|shaky|wobbly|near|big|small|early|late)\b", r"\1 too \2"),
+    # "keep it from lifting the cube above 12 cm", "stop the arm from going past 20 cm": never that
+    (r"\b(?:keep|stop|prevent)\s+(?:it|him|her|them|the (?:arm|gripper|robot|hand|claw|cube|block)(?: (?:&|and) (?:the )?cube)?)\s+"
+     r"from\s+(?=\w+ing\b)", "never "),
     # "why not lift it higher?", "why don't you slow down": a suggestion, not a negation
     (r"\bwhy (?:not|don'?t you|don'?t we|do not you)\b", "please"),
     # "before I count to 5": within that many seconds
