@@ -323,3 +323,15 @@ def test_the_words_that_frame_a_request_are_not_reported_and_an_apology_takes_no
     _goal, _tol, got, unmapped = _read("I think the cube should go on the pad, and then maybe the robot could wave at "
                                        "me afterwards? Sorry, that's probably silly.")
     assert any("wave" in u for u in unmapped), unmapped
+
+
+def test_hard_as_an_intensifier_and_a_complaint_of_caution_ask_for_no_gentler_release():
+    base = compile_instruction("Place the cube on the target pad, keeping the gripper within 20 degrees of straight "
+                               "down and finishing within 12 seconds.")
+    _new, edits, _ = edit_intent(base, "Bro it's lagging so hard, 12 sec is way too tight. Buff the timer to 20 s.", 1)
+    assert {(e.change, e.item) for e in edits} == {("relaxed", "deadline")}
+    _new, edits, _ = edit_intent(base, "It's so cautious it looks timid; let it move faster.", 1)
+    assert "gentle_release" not in {e.item for e in edits}
+    # about letting go, the same words are the release's
+    _new, edits, _ = edit_intent(base, "It drops the cube so hard it bounces.", 1)
+    assert ("added", "gentle_release") in {(e.change, e.item) for e in edits}

@@ -191,7 +191,14 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     scene_fragile = m_gentle and m_gentle.group(0) in ("fragile", "delicate") and \
         re.search(r"\b(?:cupboard|shel\w+|table|pad|robot|arm|gripper|sensor\w*|camera\w*)\b", n[:m_gentle.start()]) and \
         not re.search(r"\b(?:cube|block|it)\b", n[:m_gentle.start()])
-    if m_gentle and not scene_fragile:
+    # ("lagging so hard": an intensifier, with nothing let go of; "it's so cautious it looks timid",
+    # said of what it did: too slow, not a softer release)
+    intensifier = m_gentle and m_gentle.group(0) == "hard" and not re.search(
+        r"\b(?:drop\w*|land\w*|releas\w*|let\w* (?:it |the cube )?(?:go|fall)|put\w*|set\w*|plac\w*|lower\w*|hit\w*|slam\w*|"
+        r"bang\w*|down|fall\w*|bounc\w*)\b", n)
+    too_careful = feedback and m_gentle and re.search(r"\b(?:so|too|overly|very|really) (?:cautious|careful)\w*", n) \
+        and not RX["release"].search(n) and not re.search(r"\blet\w* (?:it |the cube )?go\b", n)
+    if m_gentle and not scene_fragile and not intensifier and not too_careful:
         hit("gentle_release")
     if RX["gentler"].search(n):
         hit("gentle_release", scale={"weight": _factor(1.5, n), "release_speed_mps": _factor(0.67, n)})
