@@ -305,7 +305,10 @@ def test_without_the_verb_word_list_every_unread_clause_is_reported(monkeypatch)
             raise ImportError(name)
         return real_import(name, *args, **kwargs)
     monkeypatch.setattr(builtins, "__import__", no_lemminflect)
+    clauses._verb_lemmas.cache_clear()
     assert clauses.looks_like_request("the light in my den hangs rather low")
+    assert clauses.looks_like_request("the weather's been dreadful here")
+    clauses._verb_lemmas.cache_clear()
 
 
 def test_a_typo_with_one_english_reading_is_read_as_it():

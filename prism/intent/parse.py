@@ -403,8 +403,8 @@ def _goal_switch(intent: Intent, sentence: str, clauses):
     (*"actually, toss it in"*) or by what the person meant (*"I meant the right half"*); a
     description of what happened (*"it ended up on the right half"*) changes nothing."""
     norm = L.normalize(sentence)
-    if isinstance(intent.goal, PlaceInRegion) and _OTHER_SIDE_RE.search(norm) and not L.negated_within(
-            norm, _OTHER_SIDE_RE.search(norm).start(), 3):
+    m_other = _OTHER_SIDE_RE.search(norm)
+    if isinstance(intent.goal, PlaceInRegion) and m_other and not L.negated_within(norm, m_other.start(), 3):
         return PlaceInRegion(region=_MIRRORED[intent.goal.region])
     if not (_GOAL_SWITCH_RE.search(norm) or _GOAL_SWITCH_RE.search(sentence.lower().replace("\u2019", "'"))):
         return None       # (the raw text too: "I'd rather it tossed it" loses its "rather" as a hedge)

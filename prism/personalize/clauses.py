@@ -6,6 +6,7 @@ the right half, stay off it"*, *"the gripper twists, keep it pointing down"*).
 """
 from __future__ import annotations
 
+import functools
 import re
 from dataclasses import dataclass, field
 
@@ -268,6 +269,14 @@ _HOMOPHONE_NUMBER_RE = re.compile(r"\b(within|under|below|than|about|around|at m
                                   re.IGNORECASE)
 
 
+def _numbers_taken_back(text: str) -> str:
+    """Each number taken back replaced by the one said after it, in turn ("12 seconds, or 15, let's
+    be generous, 15")."""
+    for _ in range(3):
+        text = _NUMBER_CORRECTED_RE.sub(_corrected_number, text)
+    return text
+
+
 def _corrected_number(m: re.Match) -> str:
     unit = m.group(5) or m.group(2) or ""
     return f"{m.group(4)}{unit}{m.group(3) or ''}"
@@ -320,7 +329,6 @@ _NOT_A_NAME = frozenset("ok okay please yes no well now so hey hi hello right al
 
 def _said_to_someone_else(m: re.Match) -> str:
     name, rest = m.group(2), m.group(3)
-    from prism.personalize import spelling
     if name.lower() in _NOT_A_NAME or name.lower() in spelling.vocabulary() or TASK_WORD_RE.search(rest):
         return m.group(0)
     return m.group(1)
@@ -351,8 +359,7 @@ def split_clauses(text: str) -> list[str]:
     text = _COMPOUND_NUMBER_RE.sub(_compound_number, text)
     text = _HOMOPHONE_NUMBER_RE.sub(lambda m: f"{m.group(1)} {'4' if m.group(2).lower() == 'for' else '2'}", text)
     text = _DIGIT_WORDS_RE.sub(lambda m: "".join(_DIGIT_OF[d.lower()] for d in re.split(r"[- ]", m.group(0))), text)
-    for _ in range(3):      # "12 seconds, or 15, let's be generous, 15": each taking back in turn
-        text = _NUMBER_CORRECTED_RE.sub(_corrected_number, text)
+    text = _numbers_taken_back(text)
     text = _INTERJECTION_RE.sub(" ", text)
     text = re.sub(r"[ \t]{2,}", " ", _FILLER_RE.sub(" ", text))
     for _ in range(3):      # "what I want, what I want, what I want is"; dictated: "can we can we cap it"
@@ -382,8 +389,7 @@ def split_clauses(text: str) -> list[str]:
                   r"\1 \2", text, flags=re.IGNORECASE)
     text = NUMWORD_I_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1).lower()]),
                             _fractions_as_numbers(text))     # "a dozen centimetres" (after "two and a half")
-    for _ in range(3):      # (again, for numbers said in words: "thirty sec- no, forty seconds")
-        text = _NUMBER_CORRECTED_RE.sub(_corrected_number, text)
+    text = _numbers_taken_back(text)     # (again, for numbers said in words: "thirty sec- no, forty seconds")
     for rx, replacement in PHRASE_REWRITES:
         text = rx.sub(replacement, text)
     text = _fractions_as_numbers(RANGE_AND_RE.sub(r"\1 to ", text))     # "between 5 and 8 cm" is one range, not two clauses
@@ -589,6 +595,7 @@ _VERB_FORMULAE = frozenset("hope thank thanks excuse pardon forgive bless wish g
                            "look listen see mind hang hold wait welcome enjoy cheer love".split())
 
 
+@functools.lru_cache(maxsize=4096)
 def _verb_lemmas(word: str) -> tuple[str, ...] | None:
     """The base forms ``word`` has as a verb (None when the word list is not installed)."""
     try:
