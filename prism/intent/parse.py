@@ -465,13 +465,15 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         if i + 1 < len(clauses) and _APPROVAL_RE.match(clauses[i + 1].norm) and re.search(r"\d", cl.norm) \
                 and not ASKS_RE.search(cl.norm) and not _RELAX_RE.search(cl.norm):
             continue            # "Max height 0.19 m, fine.": a value seen, and approved
-        if L.PAST_DESCRIPTION_RE.match(cl.norm):
+        if L.describes_what_happened(cl.norm):
             # "it lifted the cube to about 40 cm", "it took 12 seconds": numbers seen, not asked for
             # (a limit said again, "it went above my 10 cm line", is the one it broke)
-            limits = [float(c.threshold) for c in new.constraints if c.threshold is not None]
+            # (the limit's unit is the number's: "lifted to 40 cm" under a 0.4 m/s cap restates nothing)
+            limits = [(c.threshold_field.rsplit("_", 1)[-1], float(c.threshold)) for c in new.constraints
+                      if c.threshold is not None and c.threshold_field]
             for h in cl.hits:
                 h.params = {k: v for k, v in h.params.items() if k == "region" or isinstance(v, (int, float)) and
-                            any(math.isclose(float(v), t, rel_tol=1e-6) for t in limits)}
+                            any(u == k.rsplit("_", 1)[-1] and math.isclose(float(v), t, rel_tol=1e-6) for u, t in limits)}
         keys = [L.hit_key(h) for h in cl.hits]
         # "maybe faster... actually no, keep the speed where it is", "hmm, scratch that, 0.6 is fine
         # as it is": what was asked before is taken back, and what is kept is not changed

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from prism.personalize import spelling
 from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_RE, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
-                                       FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE,
+                                       FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE, PAST_DESCRIPTION_RE,
                                        ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS, FILLER_RE)
 from prism.personalize.rewrites import COMPARISONS, PHRASE_REWRITES, SHORTHAND
@@ -618,3 +618,59 @@ def looks_like_request(norm: str) -> bool:
         return True
     # the verb's base form, or its -ing form leading an activity ("turning the lights off after")
     return word in lemmas or word.endswith("ing") and bool(lemmas) and not set(lemmas) & _VERB_FORMULAE
+
+
+# What was seen rather than asked for: a clause whose first verb is in the past ("it swung out to
+# the right", "cube raised to 31 cm in run 4", "lifted to 40 cm for no reason"), its subject the
+# scene's things, or in an instruction anyone ("the TA marked us down"). A modal, a present verb or
+# an imperative before it makes it something else; "was supposed to", "wanted" are wishes.
+_DETERMINERS = frozenset("the a an this that its my our their his her your".split())
+_SUBJECT_WORDS = _DETERMINERS | frozenset("it they i we you he she "
+                           "arm gripper robot hand claw cube block box part object ee tcp tip effector end "
+                           "fingers policy placement release run episode trial".split())
+_AUXILIARIES = frozenset("is are am be been shall must will can should would could may might do does don't doesn't "
+                         "has have need needs ought gets get won't can't shouldn't mustn't isn't aren't let's".split())
+_PAST_AUXILIARIES = frozenset("was were wasn't weren't had did didn't".split())
+_WISH_PAST_RE = re.compile(r"\b(?:was|were) (?:supposed|meant|required|asked|told|to be)\b|\b(?:wanted|hoped|expected)\b")
+# forms that are more often something else here: "left half", "it's set", "the cube's bent edge"
+_NOT_PAST_HERE = frozenset("left right set cut put let hit read spread shut quit".split())
+
+
+@functools.lru_cache(maxsize=4096)
+def _past_form(word: str) -> bool:
+    """Whether ``word`` is a verb's simple past or past participle ("raised", "swept", "came")."""
+    if word in _NOT_PAST_HERE:
+        return False
+    try:
+        from lemminflect import getAllLemmas, getInflection
+    except ImportError:
+        return False
+    return any(word in getInflection(lemma, tag="VBD") or word in getInflection(lemma, tag="VBN")
+               for lemma in getAllLemmas(word).get("VERB", ()) if lemma != word)
+
+
+def describes_what_happened(norm: str, any_subject: bool = False) -> bool:
+    """Whether a clause says what happened in a run (see above) rather than asking for something."""
+    if PAST_DESCRIPTION_RE.match(norm):
+        return True
+    if _WISH_PAST_RE.search(norm) or any_subject and _REQUEST_FORM_RE.search(norm):
+        return False
+    # (after a label: "non-conformance: cube raised to 31 cm", "run 6 - lifted to 40 cm")
+    body = re.sub(r"^[^:]{0,30}:\s*(?=\S)", "", norm)
+    words = re.findall(r"[a-z][a-z']*|\d+(?:\.\d+)?", FILLER_RE.sub(" ", body))
+    while words and words[0] in ("and", "but", "so", "then", "also"):
+        words = words[1:]
+    for i, w in enumerate(words[:6]):
+        if w in _PAST_AUXILIARIES:
+            return True
+        if w in _AUXILIARIES:
+            return False
+        if _past_form(w) and not (i and words[i - 1] in _DETERMINERS):     # ("the printed logo faces ...")
+            return True
+        if w in _SUBJECT_WORDS or w[0].isdigit() or w.endswith("ly") or w in ("still", "just", "already", "only", "even", "then", "again"):
+            continue
+        lemmas = _verb_lemmas(w)
+        if any_subject and i < 4 and not (lemmas and (w in lemmas or w.endswith("s"))):
+            continue            # a word of the subject: "the TA", "iirc the 45s"
+        return False
+    return False

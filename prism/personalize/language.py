@@ -13,10 +13,10 @@ import math
 import re
 
 from prism.errors import InstructionError
-from prism.personalize.clauses import (TASK_WORD_RE, Clause, Hit, clause_texts, content_words, looks_like_request, negated_before, negated_within,
+from prism.personalize.clauses import (TASK_WORD_RE, Clause, Hit, clause_texts, content_words, describes_what_happened, looks_like_request, negated_before, negated_within,
                                        normalize as _normalize)
 from prism.personalize.lexicon import (ANECDOTE_RE, ASKS_NOTHING_RE, SAYS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NAMED_RELEASE_RE, NAMED_GRIPPER_RE, NO_RUSH_RE,
-                                       OFF_SIDE_RE, PAST_DESCRIPTION_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, FACT_OF_OTHER_RE, SELF_CORRECTION_RE,
+                                       OFF_SIDE_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, FACT_OF_OTHER_RE, SELF_CORRECTION_RE,
                                        factor_of, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FACTOR_RE, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
                                        HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEUTRAL_RE,
@@ -160,12 +160,12 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     elif m_air:
         hit("no_toss")
     m_off = OFF_SIDE_RE.search(n)
-    if feedback and m_off and (PAST_DESCRIPTION_RE.match(n) or re.match(
+    if feedback and m_off and (describes_what_happened(n) or re.match(
             r"^\W*(?:it|the (?:arm|gripper|robot|hand|claw|cube|block))\s+(?:still |always |keeps? )?\w+s\b", n)):
         # "it carried the cube right off the left edge", "it swings way out to the right": a side it
         # should stay out of
         hit("keep_out", params={"region": next(g for g in m_off.groups() if g)})
-    if feedback and PAST_DESCRIPTION_RE.match(n) and RX["keep_high"].search(n) and not re.search(
+    if feedback and describes_what_happened(n) and RX["keep_high"].search(n) and not re.search(
             r"\b(?:barely|only just|hardly|not (?:high|enough)|too low)\b", n):
         hits.pop("height_min", None)            # "it hoisted the cube way up": too high, not a lift asked for
         hit("height_max", scale={"max_height_m": 0.67})
@@ -417,7 +417,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         # "away from the robot": only scene words; "which would spoil the test", "so that it clears
         # the clutter": a reason, which asks for nothing
         cl.filler = not content_words(NEUTRAL_RE.sub(" ", DISCOURSE_RE.sub(" ", n))) or bool(REASON_RE.match(n)) or \
-            bool(CLOSING_RE.match(n)) or not feedback and bool(PAST_DESCRIPTION_RE.match(n) or ASKS_NOTHING_RE.match(n)
+            bool(CLOSING_RE.match(n)) or not feedback and bool(describes_what_happened(n, any_subject=True) or ASKS_NOTHING_RE.match(n)
                                                                 or not looks_like_request(n))
     m_permit = RX["permit"].search(n)
     passive = m_permit and PASSIVE_PERMIT_RE.match(n, m_permit.start())
@@ -597,7 +597,7 @@ def _merged_hits(clauses: list[Clause]) -> list[tuple[Hit, bool]]:
                     old = m.scale.get(k, 1.0)
                     m.scale[k] = f if abs(math.log(f)) > abs(math.log(old)) else old
             solo[key] = solo.get(key, False) or (h.mention and n_mentions <= 1)
-            if h.scale and PAST_DESCRIPTION_RE.match(cl.norm):
+            if h.scale and describes_what_happened(cl.norm):
                 described.add(key)
     return [(h, solo[k]) for k, h in merged.items()]
 
