@@ -437,7 +437,8 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
     new = intent.model_copy(deep=True)
     edits: list[IntentEdit] = []
     unused: list[str] = []
-    clauses = L.analyse_text(sentence, feedback=True)
+    sides = {c.region for c in intent.constraints if isinstance(c, KeepOut) and c.region != "cupboard"}
+    clauses = L.analyse_text(sentence, feedback=True, bounded_side=next(iter(sides)) if len(sides) == 1 else None)
     goal = _goal_switch(intent, sentence, clauses)
     if goal is not None:
         if isinstance(goal, PlaceOnPad) and isinstance(intent.goal, PlaceOnPad):

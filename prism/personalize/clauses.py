@@ -303,7 +303,9 @@ _DICTATED_STUTTER_RE = re.compile(r"\b((?:[a-z']+\s+){1,3}[a-z']+)\s+\1\b", re.I
 # one short word said twice: "that's that's fine", "it it went up"
 _DICTATED_WORD_TWICE_RE = re.compile(r"\b(it's|that's|it|the|we|you|can|i|is|to|and|so|a|uh)\s+\1\b", re.IGNORECASE)
 # abbreviations whose dot ends no sentence ("approx. 20 s", "e.g. 5 cm")
-_ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e)\.", re.IGNORECASE)
+# (and a unit's: "6 in. to the right", "3 ft. up", where the sentence goes on in lower case)
+_ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e|(?<=\d )(?:in|ft|sec|min|deg)(?=\.(?-i: [a-z])))\.",
+                                  re.IGNORECASE)
 
 
 # a paper's cross-references, which hold section and figure numbers, not thresholds: "(cf. Sec. 3.1)",

@@ -22,6 +22,7 @@ from prism.personalize.lexicon import (ANECDOTE_RE, ASKS_NOTHING_RE, SAYS_NOTHIN
                                        HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEUTRAL_RE,
                                        NOT_LIFTED_M, NOT_LIFT_RE, NOT_TOO_RE, PASSIVE_PERMIT_RE, PRAISE_BEFORE_RE, RX,
                                        RX_MEANS, SIDE_APPROACH_RE, SLIDE_VERBS, STOPWORDS, TOO_HIGH_RE, TOSS_VERBS, UNSUPPORTED_RE)
+from prism.personalize.rewrites import centre_distances_sided
 from prism.personalize.numbers import about_release, assign_numbers, extract_numbers, is_bound_fragment
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, PRIMITIVES, REGIONS, WEIGHT_RANGE,
                                           RewardSpec, Term)
@@ -472,8 +473,10 @@ def _reads_something(raw: str, feedback: bool) -> bool:
     return bool(cl.hits or cl.intents or cl.numbers_unassigned or TASK_WORD_RE.search(raw))   # ("no, centimetres")
 
 
-def _analyse_text(text: str, feedback: bool = False) -> list[Clause]:
-    """The clauses of an instruction, or of a sentence of feedback (``feedback``)."""
+def _analyse_text(text: str, feedback: bool = False, bounded_side: str | None = None) -> list[Clause]:
+    """The clauses of an instruction, or of a sentence of feedback (``feedback``); ``bounded_side``:
+    the one side of the table the intent a feedback edits keeps out of."""
+    text = centre_distances_sided(text, bounded_side)
     clauses: list[Clause] = []
     prev: list[str] = []
     numbered: list[str] = []    # what the clause before gave a number to: a bare bound after it continues that

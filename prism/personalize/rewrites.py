@@ -276,7 +276,11 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      lambda m: f"never go more than 0 cm to the {'right' if m.group(3).lower() == 'left' else 'left'}"),
     (r"\b(?:go|move|cross|pass|reach|swing|wander|stray)\w* (?:past|over|across|beyond) (?:the )?(?:table'?s? )?(?:centre|center|middle|mid)(?:[ -]?line)? "
      r"(?:to|on|towards) the (left|right)\b", r"go more than 0 cm to the \1"),
-    (r"\b(?:inside|within) " + _DIST_NUM + r" of (?:the )?(?:centre|center|middle|mid)[ -]?line on the (left|right)(?: side| half)?",
+    (r"\b(?:inside|within|inboard of|no (?:further|farther) (?:out )?than) " + _DIST_NUM +
+     r" (?:of|from) (?:the )?(?:table'?s? )?(?:centre|center|middle|mid)(?:[ -]?line)? (?:on|to) the (left|right)(?:[ -]hand)?(?: side| half)?",
+     r"no more than \1 \2 to the \3"),
+    # "inboard of 6 in to the right of centerline", "bound it at 20 cm left"
+    (r"\b(?:inside|within|inboard of|(?:bound|cap|limit)(?: it)? at) " + _DIST_NUM + r" (?:to the )?(left|right)\b(?![ -]?(?:hand )?half)",
      r"no more than \1 \2 to the \3"),
     (r"\b(?:to the )?(left|right) of (?:the )?(?:table'?s? )?(?:centre|center|middle|mid)(?:[ -]?line)?\b", r"to the \1"),
     # "when it lets go, the cube should be moving slower than 5 cm/s": the speed at the release
@@ -424,3 +428,25 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\bnice and (slow\w*|easy|gentl\w*|steady|steadily|careful\w*)", r"\1"),
     (r"\b(slow\w*) and steady\b", r"\1"),
 ))
+
+
+# "stay within 20 cm of the middle" said after "it wanders far to the left": a distance from the
+# centre line is on the side the sentence names, or on the one side the intent bounds when the
+# line is named as such ("within 20 cm of the centre line"; "within 2 cm of the centre" is the pad's)
+_CENTRE_DISTANCE_RE = re.compile(r"\b(?:within|inside|inboard of|no (?:further|farther) (?:out )?than) [^,.;:!?()]{1,30}? (?:of|from) "
+                                 r"(?:the )?(?:table'?s? )?(?:centre|center|middle|mid)([ -]?line)?\b(?! (?:on|to) the (?:left|right))",
+                                 re.IGNORECASE)
+_SIDE_SAID_RE = re.compile(r"\b(?:the|to|towards?|its) (left|right)\b(?![ -]?(?:hand )?half)|\b(left|right)(?:[ -]hand)? (?:side|edge)\b",
+                           re.IGNORECASE)
+
+
+def centre_distances_sided(text: str, bounded_side: str | None = None) -> str:
+    """``text`` with the side a distance from the centre line is on said after it (above)."""
+    if not _CENTRE_DISTANCE_RE.search(text):
+        return text
+    sides = {(m.group(1) or m.group(2)).lower() for m in _SIDE_SAID_RE.finditer(text)}
+
+    def sided(m: re.Match) -> str:
+        side = next(iter(sides)) if len(sides) == 1 else bounded_side if m.group(1) and not sides else None
+        return f"{m.group(0)} on the {side}" if side else m.group(0)
+    return _CENTRE_DISTANCE_RE.sub(sided, text)
