@@ -313,7 +313,7 @@ _ABBREVIATION_DOT_RE = re.compile(r"\b(approx|ca|circa|vs|esp|incl|e\.g|i\.e|(?<
 _CITATION_RE = re.compile(r"\(\s*(?:cf\.?|see|e\.g\.,?|as in)?\s*(?:(?:sec(?:tion)?|fig(?:ure)?|ref|eq(?:uation)?|table|app(?:endix)?|"
                           r"alg(?:orithm)?|chap(?:ter)?)s?\.?\s*[\[(]?[\w.]+[\])]?(?:\s*(?:,|and|&)\s*[\[(]?[\w.]+[\])]?)*|"
                           r"[A-Z][a-z]+(?: et al\.?| and [A-Z][a-z]+)?,? (?:19|20)\d\d[a-z]?)\s*\)|\[\d+(?:\s*[,-]\s*\d+)*\]|"
-                          r"\b(?:cf\.?|see) (?:sec(?:tion)?|fig(?:ure)?|ref|eq|table)s?\.?\s*\[?[\w.]+\]?", re.IGNORECASE)
+                          r"\b(?:cf\.?|see|in) (?:sec(?:tion)?|fig(?:ure)?|ref|eq|table|app(?:endix)?)s?\.?\s*\[?\d[\w.]*\]?", re.IGNORECASE)
 # emoji and pictographs carry tone, not requests
 _EMOJI_RE = re.compile("[\U0001F000-\U0001FAFF\u2600-\u27BF\u2B00-\u2BFF\uFE0F\u200D]+")
 # "25 cm-ish", "down-ish": about that
@@ -342,7 +342,24 @@ _INTERRUPTED_RE = re.compile(r"\b((?:\w+ ){0,3}\w+)\s*[\u2014\u2013]\s*[^\u2014\
 _WORD_BY_WORD_RE = re.compile(r"(?:(?<![\w.])[A-Za-z']+[.!]+[ \t]+){2,}[A-Za-z']+(?=[.!]|\s*$)")
 
 
+# a paper's LaTeX ("$\\leq$ \\SI{0.2}{m/s}", "$10^\\circ$", "$\\pm$1.5\\,cm"): the symbols and units it typesets
+_LATEX = ((r"\\(?:SI|qty)\s*\{([^{}]*)\}\s*\{([^{}]*)\}", r"\1 \2"), (r"\\(?:num|text|textrm|mathrm|mbox|emph|textit|textbf)\s*\{([^{}]*)\}", r"\1"),
+          (r"\^\s*\{?\s*\\circ\s*\}?|\\(?:degree|textdegree)\b(?:\{\})?", "°"), (r"\\(?:leq|le|leqslant)\b", "≤"),
+          (r"\\(?:geq|ge|geqslant)\b", "≥"), (r"\\pm\b", "±"), (r"\\(?:times|cdot)\b", "x"), (r"\\%", "%"),
+          (r"\\[,;:!]|\\ |~", " "), (r"\$", " "), (r"\\(?:approx|sim)\b", "about"))
+_LATEX_RE = re.compile(r"\\[A-Za-z]+|\$|\^\s*\{?\s*\\circ")
+
+
+def _latex_as_text(text: str) -> str:
+    if not _LATEX_RE.search(text):
+        return text
+    for pattern, replacement in _LATEX:
+        text = re.sub(pattern, replacement, text)
+    return re.sub(r"[ \t]+", " ", text)
+
+
 def split_clauses(text: str) -> list[str]:
+    text = _latex_as_text(text)
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
     text = _WORD_BY_WORD_RE.sub(lambda m: re.sub(r"[.!]+", "", m.group(0)), text)
     text = _ISH_RE.sub("", _EMOJI_RE.sub(" ", _CITATION_RE.sub(" ", text)))

@@ -316,7 +316,8 @@ UNSUPPORTED_RE = {
                        r"less than|under|below|max\w*|limit\w*|never)\b)"),
     # "if you drop it, pick it up again", "either below 10 cm or slower than 0.1 m/s": conditions and
     # choices, which an intent cannot hold
-    "conditional": re.compile(r"^(?:if|unless|in case|should it|whenever)\b"),
+    # ("if the gripper could stay pointed down", "if you would": a request said politely, no condition)
+    "conditional": re.compile(r"^(?:if(?! (?:\w+ ){1,3}(?:could|would|might)\b)|unless|in case|should it|whenever)\b"),
     "choice": re.compile(r"\beither\b.+\bor\b|\bwhichever\b"),
     # "keep holding it there, don't let go of it": the goal lets go of the cube
     "hold_on": re.compile(r"\bkeep (?:on )?holding\b|^hold (?:the (?:cube|block) |it )?(?:[\d.]+ \w+ )?(?:above|over|in the air|up)\b(?! high)|\bhold (?:it|the (?:cube|block)|on to it) (?:there|in place|still|up|forever)\b(?! high)|"
@@ -361,7 +362,7 @@ FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|act
                        r"would you|will you|is it possible to|kindly|always|instead|"
                        r"first|finally|next|afterwards|after that|later|and then)\s+)*")
 NEG_RE = re.compile(r"\b(?:don'?t|do not|does not|doesn'?t|didn'?t|did not|never|no|not|neither|without|avoid\w*|stop\w*|ceas\w*|"
-                    r"instead of|rather than|nor|shouldn'?t|mustn'?t|can'?t|cannot|won'?t|isn'?t|"
+                    r"instead of|rather than|nor|shouldn'?t|mustn'?t|can'?t|cannot|won'?t|isn'?t|wouldn'?t|couldn'?t|aren'?t|"
                     r"prevent\w*|refrain\w*|less)\b")
 
 STOPWORDS = frozenset("""

@@ -99,12 +99,20 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     (r"\b\d+(?:\.\d+)?\s*([a-z]+)? or (\d+(?:\.\d+)?)\s*(?:[a-z]+\s*)?(?:at the outside|at the most|at most|max(?:imum)?|tops)\b",
      lambda m: f"at most {m.group(2)} {m.group(1) or ''}".rstrip()),
     # "in under ten seconds, ideally five": the hard bound holds; what is ideal asks for nothing
-    (r",?\s*\b(?:ideally|preferably|hopefully)\s+(?:about |around |under |below |within )?(?:\d+(?:\.\d+)?|one|two|three|four|"
-     r"five|six|seven|eight|nine|ten|twelve|fifteen|twenty|thirty)(?:\s*[a-z/°]+)?(?=\s*(?:,|;|\.|$| but| and))",
-     ""),
+    # (after a number: "ideally within 2 cm" alone is the bound asked for)
+    (r"(\b(?:\d+(?:\.\d+)?|one|two|three|four|five|six|seven|eight|nine|ten|twelve|fifteen|twenty|thirty)(?:\s*[a-z/°]+)?)"
+     r"\s*,?\s*\b(?:ideally|preferably|hopefully)\s+(?:about |around |under |below |within )?(?:\d+(?:\.\d+)?|one|two|three|four|"
+     r"five|six|seven|eight|nine|ten|twelve|fifteen|twenty|thirty)(?:\s*[a-z/°]+)?(?=\s*(?:,|;|\.(?!\d)|$| but| and))",
+     r"\1"),
     (r"\bnothing (faster|quicker|higher|more|longer|further|farther) than\b", r"no \1 than"),
+    # "cube tilt unconstrained", "the speed is left unbounded": any is fine ("EE speed is unbounded"
+    # says what is so now)
+    (r"\b(tilt|speed|velocity|height|angle|time|deadline)s? (?:(?:is |are )?left )?(?:unconstrained|unbounded|unrestricted|unlimited|"
+     r"not (?:constrained|bounded|restricted|limited))\b", r"any \1 is fine"),
+    # "end-effector speed capped at the default limit": a limit on it
+    (r"\b(speed|velocity|height|tilt) (?:is |are )?(?:capped|bounded|restricted)\b(?! at \d)", r"\1 limit"),
     (r"^\W*(?:goal|new goal|change (?:of|the) goal|goal change|target|task|todo|ticket|note|nb|fyi|spec|req(?:uirement)?s?|destination|done means|success means|"
-     r"constraints?|(?:final|end) (?:picture|result|scene)|the end result|"
+     r"horizon|post[- ]?condition|pre[- ]?condition|constraints?|(?:final|end) (?:picture|result|scene)|the end result|"
      r"(?:final|end|target|goal) (?:position|location|state|spot|place))\s*[:=\]]\s*", ""),   # a label
     (r"^\W*\[\w+\]\s*", ""),
     (r"^\W*constraints?\s*[:=]\s*(?:none|-)?\W*$", ""),

@@ -21,7 +21,7 @@ import string
 
 from prism.personalize import lexicon
 
-WORD_RE = re.compile(r"[a-z]+")
+WORD_RE = re.compile(r"[a-z]+(?:'[a-z]+)*")     # a contraction is one word ("wouldn't" is no typo of "would")
 
 
 @functools.lru_cache(maxsize=1)
@@ -79,7 +79,7 @@ def _edits(word: str) -> dict[str, str]:
 @functools.lru_cache(maxsize=8192)
 def correction(word: str) -> str | None:
     """The vocabulary word a typo stands for, or None (not a typo, or no single reading)."""
-    if len(word) < 3 or _known(word):
+    if len(word) < 3 or "'" in word or _known(word):
         return None
     english = _english()
     if english is None or word in english:
