@@ -123,8 +123,10 @@ def _goal_region(norm: str):
             continue            # "stay on the left side": where the arm keeps to, a keep-out
         if FACT_OF_OTHER_RE.match(norm[:m.start()]):
             continue            # "personnel are working on the left-hand side", "our cameras are on the right"
-        if _WENT_BEFORE_RE.search(norm[:m.start()]):
-            continue            # "the arm swung out over the right edge": where it went, not where the cube goes
+        if _WENT_BEFORE_RE.search(norm[:m.start()]) and not re.search(r"\bthe (?:cube|block) went\s*$", norm[:m.start()]):
+            # "the arm swung out over the right edge": where it went, not where the cube goes ("it would
+            # be lovely if the cube went on the left half": where the cube is wished to go)
+            continue
         return m
     return None
 

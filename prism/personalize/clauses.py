@@ -137,14 +137,20 @@ def _range_as_bounds(m: re.Match) -> str:
 
 
 _PLURAL_UNIT = {"foot": "feet", "inch": "inches"}
-_FRACTION_OF = {"half a": 0.5, "half an": 0.5, "half of a": 0.5, "a half of a": 0.5, "a quarter of a": 0.25,
-                "a quarter of an": 0.25, "one quarter of a": 0.25, "one quarter of an": 0.25, "three quarters of a": 0.75,
-                "three quarters of an": 0.75, "three-quarters of a": 0.75, "three-quarters of an": 0.75,
-                "a third of a": 1 / 3, "a third of an": 1 / 3, "one third of a": 1 / 3, "two thirds of a": 2 / 3,
-                "two thirds of an": 2 / 3, "two-thirds of a": 2 / 3}
-_FRACTION_OF_UNIT_RE = re.compile(r"\b(" + "|".join(sorted((re.escape(k) for k in _FRACTION_OF), key=len, reverse=True)) +
-                                  r") (second|minute|met(?:er|re)|centimet(?:er|re)|millimet(?:er|re)|inch|foot|degree)\b",
-                                  re.IGNORECASE)
+# "three quarters of an inch", "half a metre", "eight tenths of a single second", "a twentieth part of
+# a metre": that part of one unit
+_DENOMINATORS = {"half": 2, "halve": 2, "third": 3, "quarter": 4, "fourth": 4, "fifth": 5, "sixth": 6, "seventh": 7,
+                 "eighth": 8, "ninth": 9, "tenth": 10, "twelfth": 12, "sixteenth": 16, "twentieth": 20,
+                 "fiftieth": 50, "hundredth": 100, "thousandth": 1000}
+_FRACTION_OF_UNIT_RE = re.compile(r"\b(?:(a|an|one|two|three|four|five|six|seven|eight|nine|ten|\d+)[ -])?(" + "|".join(_DENOMINATORS) +
+                                  r")s?(?: part)?(?: of)? (?:a|an|one)(?: single)? "
+                                  r"(second|minute|met(?:er|re)|centimet(?:er|re)|millimet(?:er|re)|inch|foot|degree)\b", re.IGNORECASE)
+
+
+def _fraction_of_unit(m: re.Match) -> str:
+    count = m.group(1).lower() if m.group(1) else "a"
+    count = 1.0 if count in ("a", "an") else float(NUMBER_WORDS.get(count, count))
+    return f"{count / _DENOMINATORS[m.group(2).lower()]:g} {m.group(3)}"
 
 
 def _fractions_as_numbers(text: str) -> str:
@@ -152,7 +158,7 @@ def _fractions_as_numbers(text: str) -> str:
     whose "and" does not split a clause."""
     text = UNIT_AND_A_HALF_RE.sub(lambda m: f"1.5 {_PLURAL_UNIT.get(m.group(1).lower(), m.group(1) + 's')}", text)
     # "three quarters of an inch", "half a metre", "a third of a second": that part of one unit
-    text = _FRACTION_OF_UNIT_RE.sub(lambda m: f"{_FRACTION_OF[m.group(1).lower()]:g} {m.group(2)}", text)
+    text = _FRACTION_OF_UNIT_RE.sub(_fraction_of_unit, text)
     return AND_A_FRACTION_RE.sub(lambda m: f"{float(NUMBER_WORDS.get(m.group(1).lower(), m.group(1))) + FRACTION_VALUES[m.group(2).lower()]:g}",
                                  text)
 

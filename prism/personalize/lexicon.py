@@ -132,6 +132,9 @@ _EXCLAMATION = (r"(?:(?:(?:good )?(?:morning|afternoon|evening)|hello|hi|hey|hiy
                 r"i know (?:that'?s|this is|it'?s) a lot|(?:that'?s|this is|it'?s) (?:a lot|too much) (?:to ask|i know)|"
                 # a broadcast's cheers and its audience
                 r"chat|y'?all|let'?s go+|gg|ez(?: clap)?|no cap|pog\w*|sheesh|w|"
+                # the robot addressed: "brave arm!", "steadfast arm", "noble servant of steel", "good arm"
+                r"(?:(?:o|oh|my|good|dear|brave|noble|gallant|steadfast|swift|trusty|faithful|mighty|little|hark)\W+)+"
+                r"(?:arm|robot|bot|machine|servant(?: of \w+)?|champion)|good morrow|hark|"
                 # a speaker interrupted: "hang on", "start again"
                 r"hang on|hold on|one (?:sec|second|moment)|just a (?:sec|second|moment)|start (?:again|over)|where was i)\W*)+$")
 # - a statement about the people or the situation around the task: "there's a bloke standing
@@ -188,7 +191,7 @@ FACT_OF_OTHER_RE = re.compile(r"^\W*(?:(?:the|our|my|your|a|an|some) )?(?!(?:the
                               r"(?!\s+(?:to be\s+)?(?:\w+ly\s+)?(?:logged|emailed|sent|saved|recorded|stored|written|"
                               r"exported|uploaded|printed|reported|photographed|filmed|notified|announced|displayed)\b)")
 # a clause that says why: "because the shelf is low", "since we switched fixtures"
-REASON_WORDS = r"(?:because|since|given that|seeing as|now that)\b"
+REASON_WORDS = r"(?:because|since|given that|seeing as|now that|lest)\b"
 BECAUSE_RE = re.compile(r"^\W*(?:and |but )?(?:" + REASON_WORDS + r"|'?cause\b|cos\b)")
 # in an instruction, a story of the speaker's told beside the request, whatever words it uses: "I
 # learned the hard way what tipping things does", "so I do appreciate a bit of precision"

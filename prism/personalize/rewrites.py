@@ -343,9 +343,24 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\bcycle time\b", "deadline"),
     (r"\b(the|this|that|each|every|a|my) parts?\b(?! of\b)", r"\1 cube"),
     (r"^\W*parts?\b(?! of\b)", "the cube"),
+    # older English: "toss it not", "thou shalt", "no swifter than", "upon thy claw"
+    (r"\b(toss|throw|fling|hurl|launch|drop|tilt|tip|lift|raise|move|release|spin|flip|turn) (it|the cube|the block|them) not\b", r"do not \1 \2"),
+    (r"\bthou (?:shalt|shall|must)\b", "you must"), (r"\bthou (?:shalt|shall|must) not\b", "you must not"),
+    (r"\b(?:thou|thee|ye)\b", "you"), (r"\b(?:thy|thine)\b", "your"), (r"\bthyself\b", "yourself"), (r"\bupon\b", "on"),
+    (r"\bswift(er|est)?\b", lambda m: "fast" + (m.group(1) or "")), (r"\bnigh\b", "near"),
+    # "should not cross 10 degrees": exceed it; "kindly do the needful", "on the pad itself", "2 cm only": courtesy and emphasis
+    (r"\bcross(?:es|ed|ing)?\s+(?=\d)", "exceed "), (r"(?:^|,)\s*going forward\b,?", " "), (r"\b(?:kindly )?do the needful\b", "please"),
+    (r"(?<=[a-z]) (?:itself|only)(?=\s*(?:[,.;!?]|$))", ""),
+    # "our cycle-time target for Q3", "my target": an aim of the speaker's, not the pad
+    (r"\b(our|my|their|your|his|her|the team'?s?) ((?:[\w-]+ ){0,2})targets?\b", r"\1 \2aim"),
+    # "(default clearance is fine)": the default threshold
+    (r"\b(?:the )?(?:default|standard|usual) (?:[\w-]+ ){0,2}(?:is|are) (?:fine|ok|okay|good|enough)\b", ""),
     # "the right half is where it belongs" after a label or a "not ...:" ("Not the left half: the right ...")
     (r"(?:^|(?<=[.;!?\n]))[^:.;!?\n]*:\s*(the\s+(?:left|right|front|back)\s+(?:half|side))\s+is\s+where\s+(?:it|the cube)\b[^.;!?\n]*",
      r"put it on \1"),
+    # (without a label: "the left half of the table is where the cube goes")
+    (r"\b(the\s+(?:left|right|front|back|far|near)(?:[ -]hand)?\s+(?:half|side)(?: of the table)?)\s+is\s+where\s+(?:it|the cube|the block)\s+"
+     r"(?:goes|belongs|(?:should|must|needs to|has to|will) (?:go|end up|be put)|ends up|is going)\b", r"put it on \1"),
     # a comparison with an everyday thing, then the number it stands for: "as high as a coffee mug,
     # say 10 cm", "no higher than a hand's breadth, call it 9 cm", "a palm's width, 10 cm, from ..."
     (r"\b(as \w+ as|than|within|about|around|roughly|below|under|above|over|beyond|past|to|of)\s+(?:about\s+|roughly\s+)?"
