@@ -69,10 +69,15 @@ def _is_imperative(norm: str, verbs: tuple[str, ...]) -> bool:
                for v in verbs)
 
 
-def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbered: list[str] = ()) -> Clause:
+def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbered: list[str] = (),
+             released_gently: bool = False) -> Clause:
     norm = _normalize(raw)
     cl = Clause(raw, norm)
     nums, num_free = extract_numbers(norm)
+    # ("release it gently, no faster than 5 cm/s": a bare speed after a release said with its manner
+    # is the release's; "gentle release, nothing faster than 0.3 m/s" lists two items)
+    if not prev_numbered and released_gently and nums["speed"] and not (nums["angle"] or nums["dist"] or nums["time"]):
+        prev_numbered = ["gentle_release"]
     if prev_numbered and any(nums.values()) and is_bound_fragment(num_free):
         # "release it no more than 1 cm above the table and slower than 5 cm/s": the release's
         # speed (what the clause before gave its number to)
@@ -480,10 +485,11 @@ def _analyse_text(text: str, feedback: bool = False, bounded_side: str | None = 
     clauses: list[Clause] = []
     prev: list[str] = []
     numbered: list[str] = []    # what the clause before gave a number to: a bare bound after it continues that
+    released_gently = False     # the clause before let go "gently", with no number
     condition = False
     raws = clause_texts(text)
     for i, raw in enumerate(raws):
-        cl = _analyse(raw, prev, feedback, numbered)
+        cl = _analyse(raw, prev, feedback, numbered, released_gently)
         # "put it in the cupboard, no sorry, on the pad": a self-correction takes back the clause before
         if EMPHASIS_ONLY_RE.match(cl.norm):    # "Never ever!", "no more": the clause before, said again
             clauses.append(Clause(raw, cl.norm, filler=True))
@@ -503,6 +509,8 @@ def _analyse_text(text: str, feedback: bool = False, bounded_side: str | None = 
         condition = any(kind == "conditional" for kind, _ in cl.intents)
         clauses.append(cl)
         numbered = [h.primitive for h in cl.hits if set(h.params) - {"region"}]
+        released_gently = any(h.primitive == "gentle_release" and not h.params for h in cl.hits) and \
+            bool(re.search(r"\b(?:gently|softly|carefully|slowly)\b", cl.norm))
         if cl.hits:
             prev = [h.primitive for h in cl.hits]
     # "lower the speed cap, because at 0.3 it rattles the table": a reason given for what another

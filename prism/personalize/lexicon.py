@@ -286,6 +286,10 @@ HEDGE_RE = re.compile(r"\b(?:if (?:you|it) (?:can|could)(?!'| not\b)(?: (?:manag
                       r"if possible|if you don'?t mind|"
                       r"(?:it|that) (?:would|'d) be (?:great|lovely|nice|wonderful|ideal|good|perfect|brilliant|awesome) if|"
                       r"i'?d (?:love|like|appreciate) it if|i would (?:love|like|appreciate) it if|"
+                      # "I was wondering whether it could ...", "would it be too much to ask for the cube to ..."
+                      r"i (?:was|am|'m) (?:just )?wondering (?:whether|if)|i wonder (?:whether|if)|"
+                      r"(?:would|will) it be (?:too much|possible|ok|okay|alright) (?:to ask )?(?:for|to|that|if)|"
+                      r"(?:is|would) (?:it|that) (?:be )?too much to ask (?:for|that)|"
                       r"i'?d (?:much )?rather(?= (?:you|it|the|we|that)\b)|i would (?:much )?rather(?= (?:you|it|the|we|that)\b)|"
                       r"whatever (?:else )?you do|as best (?:as )?you can|at all costs|no matter what|"
                       r"(?:don'?t|do not) forget(?: to)?|remember to|be sure to|before anything else|"
@@ -465,7 +469,7 @@ RX = {
     "put_down": re.compile(r"\b(?:put|puts|putting|set|sets|setting|place|places|placing|lay|lays|lower|"
                            r"lowers|lowering)\b " + ANY + r"down\b"),
     # ("don't let it go over 40 cm" is about height, not letting go)
-    "release": re.compile(r"\b(?:releas\w*|let go|lets go|letting go|open the gripper|"
+    "release": re.compile(r"\b(?:releas\w*|let go|lets go|letting go|open the gripper|(?:leaves|leaving|leave) (?:your|the|its|my) (?:grasp|grip|hand|gripper|fingers|claw)|"
                           r"(?:let|lets|letting) (?:it|the \w+) go(?! (?:over|above|higher|past|beyond|faster|quicker|near|into|"
                           r"too|so|up)\b))\b"),
     "precise": re.compile(r"\b(?:precise|precisely|accurate|accurately|exact|exactly|cent(?:er|re)d?|"

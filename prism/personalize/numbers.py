@@ -64,7 +64,7 @@ def extract_numbers(norm: str) -> tuple[dict[str, list[tuple[float, int, str]]],
 
 # the words of a clause that is only a bound ("..., and slower than 5 cm/s", "or under 10 cm")
 _BOUND_ONLY_RE = re.compile(r"\b(?:slow\w*|fast\w*|quick\w*|low\w*|high\w*|under|below|above|over|at most|at least|"
-                            r"no more than|no less than|not more than|less than|more than|within|than|max(?:imum)?|"
+                            r"no more than|no less than|not more than|less than|more than|within|than|no|not|max(?:imum)?|"
                             r"min(?:imum)?|or|and|but)\b|[,;]")
 
 
