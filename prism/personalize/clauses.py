@@ -335,11 +335,23 @@ _NOT_A_NAME = frozenset("ok okay please yes no well now so hey hi hello right al
                         "again and but or".split())
 
 
+_ADDRESSEES = frozenset("team all everyone everybody folks guys boss sir madam".split())
+
+
 def _said_to_someone_else(m: re.Match) -> str:
     name, rest = m.group(2), m.group(3)
-    if name.lower() in _NOT_A_NAME or name.lower() in spelling.vocabulary() or TASK_WORD_RE.search(rest):
+    if name.lower() not in _ADDRESSEES and (name.lower() in _NOT_A_NAME or name.lower() in spelling.vocabulary()):
         return m.group(0)
-    return m.group(1)
+    # ("Priya, put the cube on the pad": the person the request is addressed to)
+    return m.group(1) + rest if TASK_WORD_RE.search(rest) else m.group(1)
+
+
+# a message's greeting and signature: "Hi Carlos,", "Hello all!", "Thanks, Sarah", "Best regards, Will"
+_GREETING_RE = re.compile(r"(?:^|(?<=[.!?\n]))\s*(?:hi|hello|hey|hiya|dear|greetings|good (?:morning|afternoon|evening)|morning)"
+                          r"(?: there)?\s+(?:[A-Z][a-z]{1,15}|all|team|everyone|folks|guys|sir|madam)\s*[,!:]", re.IGNORECASE)
+_SIGNATURE_RE = re.compile(r"(?<=[,.!?;\n])\s*(?:many thanks|thanks(?: again)?|thank you|cheers|best(?: regards| wishes)?|(?:kind |warm )?regards|"
+                           r"sincerely|yours(?: truly| sincerely)?)\s*[,!.]?\s*(?-i:[A-Z][a-z]{1,15}(?: [A-Z][a-z]{1,15})?)?\s*[.!]?\s*$",
+                           re.IGNORECASE)
 
 
 # a phrase broken off and said again: "no more than— Sam, put that down! —no more than ten degrees"
@@ -370,6 +382,7 @@ def split_clauses(text: str) -> list[str]:
     text = _WORD_BY_WORD_RE.sub(lambda m: re.sub(r"[.!]+", "", m.group(0)), text)
     text = _ISH_RE.sub("", _EMOJI_RE.sub(" ", _CITATION_RE.sub(" ", text)))
     text = _INTERRUPTED_RE.sub(r"\1", text)
+    text = _SIGNATURE_RE.sub("", _GREETING_RE.sub(" ", text))
     text = _VOCATIVE_RE.sub(_said_to_someone_else, text)
     # a list's markers and a heading's hashes are layout, not numbers: "2. Lift it to 12 cm", "(ii) ..."
     text = _CURRENT_BEHAVIOUR_RE.sub(_current_behaviour, text)

@@ -742,6 +742,15 @@ FRAMING_RE = re.compile(r"^[^:]{1,25}:|^\W*(?:the |a |an )?(?:[\w'-]+ ){0,2}(?=(
                         r"\b(?:i|we) (?:think|guess|believe|suppose|reckon|feel|expect|assume|read|heard|know)(?: that)?\b|"
                         r"\b(?:verify|ensure|check|confirm|make certain|see to it|ascertain|undertakes? to)(?: that)?\b|"
                         r"\b(?:hereinafter|hereby|herein|thereof|therein|notwithstanding|provided(?: further| always)?(?: that)?|"
-                        r"such that|(?:the )?party|parties)\b")
+                        r"such that|(?:the )?party|parties)\b|"
+                        # someone else's wish, which the request then states: "the client wants the cube on the pad"
+                        r"\b(?:the |our |my |your )?(?:client|customer|boss|manager|supervisor|professor|team|lab|company|user)s? "
+                        r"(?:wants?|needs?|would like|asked for|asks for|requires?|expects?)\b|"
+                        # a business message's framing: "per our call", "following up on our call", "as discussed"
+                        r"\b(?:(?:as )?per (?:our|my|your|the) (?:call|conversation|chat|meeting|discussion|email)(?: this \w+| yesterday| today)?|"
+                        r"following up on (?:our|my|the) (?:call|conversation|meeting|email)|as discussed|as agreed|going forward)\b|"
+                        # a default named as such: "at the default thresholds", "default tilt bound"
+                        r"\b(?:the |its |at the |with the )?(?:default|standard|usual|customary) (?:\w+ )?(?:bounds?|thresholds?|limits?|values?|"
+                        r"settings?|radius|clearance|tolerance|manner|way)\b")
 EXPLAINED_ALWAYS = (NEG_RE, FILLER_RE, NEUTRAL_RE, DISCOURSE_RE, FRAMING_RE, SPEED_RE, ANGLE_RE, DIST_RE, TIME_RE,
                     re.compile(r"\d+(?:\.\d+)?|\.\d+"))

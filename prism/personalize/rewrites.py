@@ -348,6 +348,12 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\bthou (?:shalt|shall|must)\b", "you must"), (r"\bthou (?:shalt|shall|must) not\b", "you must not"),
     (r"\b(?:thou|thee|ye)\b", "you"), (r"\b(?:thy|thine)\b", "your"), (r"\bthyself\b", "yourself"), (r"\bupon\b", "on"),
     (r"\bswift(er|est)?\b", lambda m: "fast" + (m.group(1) or "")), (r"\bnigh\b", "near"),
+    (r"\bwhilst\b", "while"), (r"\bunto\b", "to"), (r"\bere\b", "before"), (r"\baloft\b", "up"), (r"\bearthwards?\b", "downward"),
+    (r"\bbear (it|the cube|the block)\b", r"carry \1"), (r"\bcast (it|the cube|the block) (into|in)\b", r"toss \1 \2"),
+    (r"\btarry not (?:beyond|past|longer than|more than)\b", "finish within"),
+    # a chat's particles and a Singaporean "can already" (that is fine)
+    (r"[, ]+(?:lah|leh|lor|hor)\b", ""), (r"\bcan already\b", "is fine"),
+    (r"\b(?:the )?robot'?s? base\b", "the robot"),
     # "should not cross 10 degrees": exceed it; "kindly do the needful", "on the pad itself", "2 cm only": courtesy and emphasis
     (r"\bcross(?:es|ed|ing)?\s+(?=\d)", "exceed "), (r"(?:^|,)\s*going forward\b,?", " "), (r"\b(?:kindly )?do the needful\b", "please"),
     (r"(?<=[a-z]) (?:itself|only)(?=\s*(?:[,.;!?]|$))", ""),
