@@ -72,6 +72,8 @@ def _bound_of_comparison(m: re.Match) -> str:
 
 
 NUMWORD_I_RE = re.compile(NUMWORD_RE.pattern, re.IGNORECASE)
+_BARE_NUMWORD_RE = re.compile(r"(?<=\bthan )(" + "|".join(sorted((w for w in NUMBER_WORDS if " " not in w), key=len, reverse=True)) +
+                              r")(?=\s*(?:[,.;!?)]|$))", re.IGNORECASE)
 _FROM_MIDDLE_RE = re.compile(r"\d\s*[a-z]+ (?:from|off|of) the (?:middle|centre|center)(?:[ -]?line)?\b")
 _SPOKEN_DECIMAL_RE = re.compile(r"(?<![\d.])(?:\b(\d+) |\b(?:oh|nought) )?\bpoint ((?:\d )*\d)\b(?![.\d])")
 # a bound on the y coordinate (+y is the robot's left): "stay at y <= 0.1 m", "the region y > 0.35 m"
@@ -427,6 +429,8 @@ def split_clauses(text: str) -> list[str]:
                   r"\1 \2", text, flags=re.IGNORECASE)
     text = NUMWORD_I_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1).lower()]),
                             _fractions_as_numbers(text))     # "a dozen centimetres" (after "two and a half")
+    # "no lower than five centimetres nor higher than twelve": a bound's number, its unit said before
+    text = _BARE_NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1).lower()]), text)
     text = _numbers_taken_back(text)     # (again, for numbers said in words: "thirty sec- no, forty seconds")
     for rx, replacement in PHRASE_REWRITES:
         text = rx.sub(replacement, text)

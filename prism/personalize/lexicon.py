@@ -133,8 +133,8 @@ _EXCLAMATION = (r"(?:(?:(?:good )?(?:morning|afternoon|evening)|hello|hi|hey|hiy
                 # a broadcast's cheers and its audience
                 r"chat|y'?all|let'?s go+|gg|ez(?: clap)?|no cap|pog\w*|sheesh|w|"
                 # the robot addressed: "brave arm!", "steadfast arm", "noble servant of steel", "good arm"
-                r"(?:(?:o|oh|my|good|dear|brave|noble|gallant|steadfast|swift|trusty|faithful|mighty|little|hark)\W+)+"
-                r"(?:arm|robot|bot|machine|servant(?: of \w+)?|champion)|good morrow|hark|"
+                r"(?:(?:o|oh|my|good|dear|brave|noble|gallant|steadfast|swift|trusty|faithful|mighty|little|valiant|hark)\W+)+"
+                r"(?:arm|robot|bot|machine|servant(?: of \w+)?|champion)|(?:arm|servant|robot) of (?:\w+ ){0,2}\w+|good morrow|hark|hear me|"
                 # a speaker interrupted: "hang on", "start again"
                 r"hang on|hold on|one (?:sec|second|moment)|just a (?:sec|second|moment)|start (?:again|over)|where was i)\W*)+$")
 # - a statement about the people or the situation around the task: "there's a bloke standing

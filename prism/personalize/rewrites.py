@@ -353,7 +353,8 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\btarry not (?:beyond|past|longer than|more than)\b", "finish within"),
     # a chat's particles and a Singaporean "can already" (that is fine)
     (r"[, ]+(?:lah|leh|lor|hor)\b", ""), (r"\bcan already\b", "is fine"),
-    (r"\b(?:the )?robot'?s? base\b", "the robot"),
+    (r"\b(?:the )?robot'?s? base\b", "the robot"), (r"\b(your|its|the) grip (?=point|fac|aim|turn|stay|kept|keep)", r"\1 gripper "),
+    (r"\bkeep (?:your|its|a) distance from\b", "stay away from"),
     # "should not cross 10 degrees": exceed it; "kindly do the needful", "on the pad itself", "2 cm only": courtesy and emphasis
     (r"\bcross(?:es|ed|ing)?\s+(?=\d)", "exceed "), (r"(?:^|,)\s*going forward\b,?", " "), (r"\b(?:kindly )?do the needful\b", "please"),
     (r"(?<=[a-z]) (?:itself|only)(?=\s*(?:[,.;!?]|$))", ""),
