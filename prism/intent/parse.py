@@ -366,13 +366,24 @@ _GOAL_SWITCH_RE = re.compile(r"\b(?:instead|actually|rather|change of plans?|on 
                              # "the task has changed: it should now be tossed in", "forget the cupboard, set it on the pad"
                              r"should now|now (?:goes|should|must|needs to|has to)|forget (?:about )?(?:the|it|that)|"
                              r"(?:task|requirement|goal|plan|spec|brief) (?:has |have |is )?changed|no longer|from now on)\b")
+# a clause that names its own subject: "the time box stays as is" (not "that stays as it is")
+_NAMED_SUBJECT_RE = re.compile(r"^\W*(?:and |but |so )?(?:the|its|your|our) (?!same\b)[a-z]+(?: [a-z]+)? (?:stays?|remains?|is|can stay|should stay|"
+                               r"is kept|is fine|looks fine)\b")
+_PUT_IT_RE = re.compile(r"^\W*(?:(?:just|please|now|then|so|and|but|ok|okay|instead)\W+)*(?:place|put|set|lay|move|bring|deliver|toss|throw|"
+                        r"chuck|fling|lob|drop|get|take|park|pop|stash)\s+(?:it|the cube|the block|that)\b")
 _GOAL_VERBS = ("place", "put", "set", "lay", "leave", "move", "get", "take", "bring", "drop", "toss", "throw", "fling",
                "lob", "chuck", "hurl", "pop", "stash", "park", "deliver", "go", "just")
 # a bug report's label before the goal it expected: "expected per updated spec: ..."
 _EXPECTED_LABEL = r"expected\b[^:]{0,40}:\s*"
+_NEW_GOAL_LABEL_RE = re.compile(r"^.{0,40}?\b(?:new (?:mark|target|goal|destination|spot|location|place|blocking)\W*(?::|is)?|"
+                                r"(?:the )?(?:deliverable|destination|objective|end state) (?:is|now is|is now|will be|becomes))\s*(?:now\s+)?")
 _STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rather|would like|would prefer|prefer)|'d (?:rather|like|prefer))\b|"
                         r"\blet(?:'?s| us) (?:try|do|go with|go for|have|put|make it)\b|"
-                        r"^\W*(?:the cube|it) (?:goes|should go|must go|belongs|should be put|is to go) (?:on|in|into|to|onto)\b|"
+                        r"^\W*(?:(?:nah|no|so|and|but|well|ok|okay|honestly|whatever)\W+)*(?:the cube|it) (?:now )?(?:goes|should go|must go|belongs|"
+                        r"should be put|is to go) (?:now )?(?:on|in|into|to|onto)\b|"
+                        # "New mark: the back half", "the deliverable is now the front half"
+                        r"\bnew (?:mark|target|goal|destination|spot|location|place|blocking)\b|"
+                        r"\b(?:deliverable|destination|objective|end state) (?:is|now is|is now|will be|becomes)\b|"
                         r"(?:^\W*|[:;]\s*)(?:the cube|it) (?:should|must|shall|needs to|has to|is to)(?: now)? (?:be (?:tossed|thrown|placed|put|set|moved|"
                         r"dropped|delivered)|go|end up)\b|"
                         # "Right half!", "expected per updated spec: back half of the table": the half alone
@@ -408,16 +419,21 @@ def _goal_switch(intent: Intent, sentence: str, clauses):
     m_other = _OTHER_SIDE_RE.search(norm)
     if isinstance(intent.goal, PlaceInRegion) and m_other and not L.negated_within(norm, m_other.start(), 3):
         return PlaceInRegion(region=_MIRRORED[intent.goal.region])
-    if not (_GOAL_SWITCH_RE.search(norm) or _GOAL_SWITCH_RE.search(sentence.lower().replace("\u2019", "'"))):
-        return None       # (the raw text too: "I'd rather it tossed it" loses its "rather" as a hedge)
+    cue = bool(_GOAL_SWITCH_RE.search(norm) or _GOAL_SWITCH_RE.search(sentence.lower().replace("\u2019", "'")))
+    # (the raw text too: "I'd rather it tossed it" loses its "rather" as a hedge)
     # ("could it just set it down on the marked spot?": a request as a question)
     # ("drop the rule about the cupboard": a rule dropped, no destination)
     stating = [cl for cl in clauses if (L.is_imperative(QUESTION_RE.sub("", cl.norm).strip(), _GOAL_VERBS)
                or _STATED_RE.search(cl.norm) or _STATED_RE.search(cl.text.lower().replace("\u2019", "'")))
                and not REMOVE_RE.search(cl.norm)]
+    # without a cue word, a destination said outright switches too ("put it on the left half", "I want
+    # it on the left half now"); "go easy on the left half" names no new place for the cube
+    if not cue:
+        stating = [cl for cl in stating if _PUT_IT_RE.match(cl.norm) or _STATED_RE.search(cl.norm)]
     if not stating:
         return None
-    stating = [dataclasses.replace(cl, norm=re.sub(r"^\W*" + _EXPECTED_LABEL, "", cl.norm)) for cl in stating]     # (no part of the goal)
+    stating = [dataclasses.replace(cl, norm=_NEW_GOAL_LABEL_RE.sub("put it on ", re.sub(r"^\W*" + _EXPECTED_LABEL, "", cl.norm)))
+               for cl in stating]     # (no part of the goal: "new mark: the back half", "the deliverable is now ...")
     # ("Wrong half. Front, not back.": the half by its side alone)
     stating = [dataclasses.replace(cl, norm=f"the {m.group(1)} half") if (m := _BARE_SIDE_RE.match(cl.norm)) else cl
                for cl in stating]
@@ -487,7 +503,9 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             said_before = []
             continue
         kept = bool(AS_BEFORE_RE.search(cl.norm) or SATISFIED_RE.match(cl.norm))
-        if TAKEN_BACK_RE.search(cl.norm) or kept and not keys:
+        # ("drop the tilt rule. The time box stays as is.": what is kept is named, and is not the tilt)
+        kept_other = kept and not keys and bool(_NAMED_SUBJECT_RE.match(cl.norm))
+        if TAKEN_BACK_RE.search(cl.norm) or kept and not keys and not kept_other:
             for k in said_before if (TAKEN_BACK_RE.search(cl.norm) or not keys) else []:
                 merged.pop(k, None)
         if kept:

@@ -396,7 +396,8 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:last time|the last time|last run|the last run|on the last run|last go|previously|in the last (?:run|video|attempt|try))\b",
      ""),
     # "keep it lower than 8 cm as long as you release it slowly": two requests, not a condition
-    (r"\b(?:as long as|so long as|provided that|providing that)\b", ";"),
+    # (not "take as long as it needs": how long it may take)
+    (r"\b(?<!take )(?<!takes )(?<!taking )(?:as long as|so long as|provided that|providing that)\b(?! (?:you|it|they) (?:need|needs|want|wants|like|likes|please)\b)", ";"),
     # "on both the left and the right half": two halves, each said
     (r"\bboth (?:the )?(left|right|front|back)(?: half| side)? and (?:the )?(left|right|front|back) (half|side)s?\b",
      r"the \1 \3 and on the \2 \3"),
