@@ -15,7 +15,7 @@ import re
 from prism.errors import InstructionError
 from prism.personalize.clauses import (TASK_WORD_RE, Clause, Hit, clause_texts, content_words, describes_what_happened, looks_like_request, negated_before, negated_within,
                                        normalize as _normalize)
-from prism.personalize.lexicon import (ANECDOTE_RE, ASKS_NOTHING_RE, SAYS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NAMED_RELEASE_RE, NAMED_GRIPPER_RE, NO_RUSH_RE,
+from prism.personalize.lexicon import (SLOW_COMPLAINT_RE, FACTOR_RE, NAMED_DEADLINE_RE, ANECDOTE_RE, ASKS_NOTHING_RE, SAYS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NAMED_RELEASE_RE, NAMED_GRIPPER_RE, NO_RUSH_RE,
                                        OFF_SIDE_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, FACT_OF_OTHER_RE, SELF_CORRECTION_RE,
                                        factor_of, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FACTOR_RE, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
@@ -211,7 +211,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         hit("speed_limit", scale={"max_speed_mps": _factor(0.8, n)}, mention=False)
 
     # -- speed / time
-    if RX["too_slow"].search(n):
+    # (feedback: "bit slow getting there", "it's giving slow", "a tad slow": a complaint, as too slow)
+    if RX["too_slow"].search(n) or feedback and SLOW_COMPLAINT_RE.search(n) and not negated_before(n, SLOW_COMPLAINT_RE.search(n).start()):
         hit("time", scale={"weight": _factor(1.5, n)})
         if feedback:        # "much too slow": a speed limit the intent has is relaxed (none is added)
             hit("speed_limit", scale={"max_speed_mps": _factor(1.5, n)}, mention=False)
@@ -348,6 +349,12 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
         hit("gripper_down", mention=False)
     if NAMED_HEIGHT_RE.search(n) and not {"height_min", "height_max"} & set(hits):
         hit("height_min" if MIN_LIFT_RE.search(n) else "height_max", mention=False)
+    # ("halve the time limit", "the deadline: double it", "the lift height, half that")
+    if feedback and FACTOR_RE.search(n):
+        if NAMED_DEADLINE_RE.search(n) and "time" not in hits:
+            hit("time", mention=False)
+        if re.search(r"\b(?:lift|carry) height\b|\blift\b", n) and not {"height_min", "height_max"} & set(hits):
+            hit("height_min", mention=False)
 
     # -- stages
     if RX["target"].search(n) or RX["put_down"].search(n) or RX["release"].search(n) or \

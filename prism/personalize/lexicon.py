@@ -58,6 +58,11 @@ NAMED_HEIGHT_RE = re.compile(r"\b(?:height|z|lift\w*|carry(?:ing)? height) (?:re
 NAMED_RELEASE_RE = re.compile(r"\b(?:gentle[ -])?release (?:constraint|rule|requirement|limit|spec|condition|check)\b")
 NAMED_GRIPPER_RE = re.compile(r"\b(?:straight[ -]down|pointing[ -]down|gripper(?: angle| orientation)?|top[ -]down) "
                               r"(?:requirement|rule|constraint|limit|check|spec)\b")
+# feedback that it is slow, said without "too": "bit slow getting there", "it's giving slow"
+SLOW_COMPLAINT_RE = re.compile(r"\b(?:still|a bit|a little|bit|rather|quite|pretty|kind of|kinda|way|really|very|a tad|tad|a touch|"
+                               r"giving|painfully|awfully|super)(?: too)? slow\b|\bslow (?:getting|to get|going|to finish|to arrive)\b")
+# the deadline by its noun: "the time limit", "the timer", "the time box"
+NAMED_DEADLINE_RE = re.compile(r"\b(?:deadline|time ?limit|time ?box|time budget|timer|cycle time|clock|time)\b")
 # the height cap by its noun: "the ceiling", "the height limit", "the max height"
 CEILING_RE = re.compile(r"\b(?:ceiling|(?:height|z) (?:limit|cap|bound)|max(?:imum)? (?:height|z))\b")
 MIN_LIFT_RE = re.compile(r"\b(?:minimum|min|least) (?:lift\w*|height|carry height)\b|\blift\w* (?:requirement|minimum|floor)\b|"

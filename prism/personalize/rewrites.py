@@ -37,6 +37,14 @@ COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for patter
      r"\bhalve (?:the|its|that|your) speed\b|\bslow (?:it )?down by half\b", "much slower halved"),
     # "that was too fast; halve it", "the boundary is cramped, double it": the bound named before
     (r"\b(?:halve|cut (?:it|that|this) in half)\b", "halved"),
+    # "get it up at least 15 cm before the throw", "reckon 12 cm before it lets fly": the lift
+    (r"\bget (it|the cube|the block) up\b", r"lift \1"),
+    (r"^\W*(?:(?:reckon|say|maybe|about|around|like|at least|ok|okay|and)\W+)*(\d+(?:\.\d+)?\s*(?:cm|mm|m|in|inch\w*|centimet\w*|millimet\w*|met(?:er|re)s?)) "
+     r"(?:up |high )?(?=before (?:the (?:throw|toss|release)|throwing|tossing|it (?:lets fly|throws|tosses|lets go|releases)|letting (?:fly|go)|release))",
+     r"lift it \1 "),
+    # "finish in half the time", "half that lift height is plenty", "cut the time limit in half"
+    (r"\b(?:in )?half (?:the|that|its|this) ((?:lift |carry |lifting )?height|lift|time(?: limit)?|deadline)\b", r"\1 halved"),
+    (r"\bcut (the (?:time limit|deadline|time|lift|lift height|height|speed(?: limit)?)) in half\b", r"\1 halved"),
     (r"\bdouble (?:it|that|this)\b", "doubled"),
     (r"\b(?:twice|two times|double) the (?:tilt|lean|wobble)\b", "more tilt doubled"),
     (r"\b(?:twice|two times|double) as high\b|\bdouble (?:the|its|that|this) (?:lift |carry |lifting )?height\b", "much higher doubled"),
