@@ -15,14 +15,14 @@ import re
 from prism.errors import InstructionError
 from prism.personalize.clauses import (TASK_WORD_RE, Clause, Hit, clause_texts, content_words, describes_what_happened, looks_like_request, negated_before, negated_within,
                                        normalize as _normalize)
-from prism.personalize.lexicon import (SLOW_COMPLAINT_RE, FACTOR_RE, NAMED_DEADLINE_RE, ANECDOTE_RE, ASKS_NOTHING_RE, SAYS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NAMED_RELEASE_RE, NAMED_GRIPPER_RE, NO_RUSH_RE,
+from prism.personalize.lexicon import (PURPOSE_RE, SLOW_COMPLAINT_RE, FACTOR_RE, NAMED_DEADLINE_RE, ANECDOTE_RE, ASKS_NOTHING_RE, SAYS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NAMED_RELEASE_RE, NAMED_GRIPPER_RE, NO_RUSH_RE,
                                        OFF_SIDE_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, FACT_OF_OTHER_RE, SELF_CORRECTION_RE,
                                        factor_of, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FACTOR_RE, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
                                        HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEUTRAL_RE,
                                        NOT_LIFTED_M, NOT_LIFT_RE, NOT_TOO_RE, PASSIVE_PERMIT_RE, PRAISE_BEFORE_RE, RX,
                                        RX_MEANS, SIDE_APPROACH_RE, SLIDE_VERBS, STOPWORDS, TOO_HIGH_RE, TOSS_VERBS, UNSUPPORTED_RE)
-from prism.personalize.rewrites import centre_distances_sided
+from prism.personalize.rewrites import said_in_context
 from prism.personalize.numbers import about_release, assign_numbers, extract_numbers, is_bound_fragment
 from prism.personalize.vocabulary import (DEFAULT_INSTRUCTION, FEEDBACK_EMPHASIS, PRIMITIVES, REGIONS, WEIGHT_RANGE,
                                           RewardSpec, Term)
@@ -488,7 +488,7 @@ def _reads_something(raw: str, feedback: bool) -> bool:
 def _analyse_text(text: str, feedback: bool = False, bounded_side: str | None = None) -> list[Clause]:
     """The clauses of an instruction, or of a sentence of feedback (``feedback``); ``bounded_side``:
     the one side of the table the intent a feedback edits keeps out of."""
-    text = centre_distances_sided(text, bounded_side)
+    text = said_in_context(text, bounded_side)
     clauses: list[Clause] = []
     prev: list[str] = []
     numbered: list[str] = []    # what the clause before gave a number to: a bare bound after it continues that
@@ -511,6 +511,8 @@ def _analyse_text(text: str, feedback: bool = False, bounded_side: str | None = 
             clauses.append(Clause(raw, cl.norm, filler=True))
             prev, numbered = [], []
             continue
+        if PURPOSE_RE.match(cl.norm) and clauses and any(set(h.params) - {"region"} for h in clauses[-1].hits):
+            cl = Clause(raw, cl.norm, filler=True)      # (the number before it is what it asks; the purpose asks nothing more)
         if condition and not cl.intents:    # "if you miss, put it on the pad instead": the condition's consequence
             cl = Clause(raw, cl.norm, intents=[("conditional", raw)])
         condition = any(kind == "conditional" for kind, _ in cl.intents)

@@ -621,7 +621,13 @@ SPLIT_RE = re.compile(r"[;!?\n|]|(?<!\d),|,(?!\d)|(?<!\d)\.|\.(?!\d)|\b(?:and|bu
                       # ("the release - slower than 5 cm/s": the bound of what the dash follows)
                       r"slower|faster|higher|lower|no more|no less|not more|not over|at most|at least|under|below|above|"
                       r"over|within|max|min|less|more|up to|between)\b)|"
-                      r"(?=\brather than\b)", re.IGNORECASE)
+                      r"(?=\brather than\b)|"
+                      # "cap the height at 30 cm so it never clips the shelf": the purpose, a clause of its own
+                      r"(?<=[a-z0-9] )(?=so (?:that )?(?:it|the cube|the block|the arm|the robot) (?:never|doesn'?t|won'?t|can'?t|does not|"
+                      r"will not|cannot|isn'?t|wouldn'?t)\b)", re.IGNORECASE)
+# the purpose of the request before it, said as what it prevents: "so it never clips the shelf"
+PURPOSE_RE = re.compile(r"^\W*so (?:that )?(?:it|the cube|the block|the arm|the robot) (?:never|doesn'?t|won'?t|can'?t|does not|will not|cannot|"
+                        r"isn'?t|wouldn'?t)\b")
 # feedback that it moves fast: "still a bit fast", "rather quick" (a request in an instruction)
 FAST_COMPLAINT_RE = re.compile(r"\b(?:still|a bit|a little|bit|rather|quite|pretty|kind of|way|much|a tad|tad|a touch)(?: too)? "
                                r"(?:fast|quick)\b")

@@ -37,6 +37,10 @@ COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for patter
      r"\bhalve (?:the|its|that|your) speed\b|\bslow (?:it )?down by half\b", "much slower halved"),
     # "that was too fast; halve it", "the boundary is cramped, double it": the bound named before
     (r"\b(?:halve|cut (?:it|that|this) in half)\b", "halved"),
+    # "stay 5 cm further away from the cupboard": 5 cm more than now
+    (r"\b" + _DIST_NUM + r" (?:further|farther|more) (?:away )?(?:from|off) (the (?:cupboard|cabinet|shelf|closet))\b", r"an extra \1 \2 away from \3"),
+    # "cap the cube's height at 30 cm": at most that
+    (r"\b(?:cap|limit|bound) (the |its |your )?((?:cube'?s? |arm'?s? |gripper'?s? )?(?:height|speed|velocity|tilt))\s+at\b", r"keep \1\2 no more than"),
     # "get it up at least 15 cm before the throw", "reckon 12 cm before it lets fly": the lift
     (r"\bget (it|the cube|the block) up\b", r"lift \1"),
     (r"^\W*(?:(?:reckon|say|maybe|about|around|like|at least|ok|okay|and)\W+)*(\d+(?:\.\d+)?\s*(?:cm|mm|m|in|inch\w*|centimet\w*|millimet\w*|met(?:er|re)s?)) "
@@ -479,8 +483,27 @@ _SIDE_SAID_RE = re.compile(r"\b(?:the|to|towards?|its) (left|right)\b(?![ -]?(?:
                            re.IGNORECASE)
 
 
-def centre_distances_sided(text: str, bounded_side: str | None = None) -> str:
-    """``text`` with the side a distance from the centre line is on said after it (above)."""
+# "stay further off the cupboard: 20 cm of clearance minimum", "that was close to the cupboard. Give it
+# 5 cm more room": room and clearance said in a sentence that names the cupboard are the cupboard's
+_ROOM_RE = re.compile(r"\b(?:(give (?:it|the cupboard|the cabinet) )?" + _DIST_NUM + r" (more )?(?:of )?(?:clearance|room|space|berth|gap|margin)"
+                      r"(?: minimum| at least| min)?)\b(?! (?:above|over|from the table|off the table|under))", re.IGNORECASE)
+_CUPBOARD_SAID_RE = re.compile(r"\b(?:cupboard|cabinet|shelf|closet)\b", re.IGNORECASE)
+
+
+def said_in_context(text: str, bounded_side: str | None = None) -> str:
+    """``text`` with what its other sentences say made explicit: the side of a distance from the
+    centre line (above) and the cupboard that room is kept from."""
+    if _CUPBOARD_SAID_RE.search(text) and not re.search(r"\b(?:lift|height|high|above the table|off the table)\b", text, re.IGNORECASE):
+        def room(m: re.Match) -> str:
+            if _CUPBOARD_SAID_RE.search(m.group(0)):
+                return m.group(0)
+            extra = m.group(1) or m.group(4)
+            return f"stay {'an extra ' if extra else 'at least '}{m.group(2)} {m.group(3)} away from the cupboard"
+        text = _ROOM_RE.sub(room, text)
+    return _centre_distances_sided(text, bounded_side)
+
+
+def _centre_distances_sided(text: str, bounded_side: str | None = None) -> str:
     if not _CENTRE_DISTANCE_RE.search(text):
         return text
     sides = {(m.group(1) or m.group(2)).lower() for m in _SIDE_SAID_RE.finditer(text)}
