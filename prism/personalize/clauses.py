@@ -72,6 +72,9 @@ def _bound_of_comparison(m: re.Match) -> str:
 
 
 NUMWORD_I_RE = re.compile(NUMWORD_RE.pattern, re.IGNORECASE)
+# ("no lower than 5 cm nor higher than 12": the 12 in the unit said before it)
+_UNIT_SAID_BEFORE_RE = re.compile(r"(\d+(?:\.\d+)?\s*(cm|mm|centimet(?:er|re)s?|millimet(?:er|re)s?|met(?:er|re)s?|inch(?:es)?|degrees?|seconds?)\b"
+                                  r"[^.;!?\d]{1,60}?\bthan )(\d+(?:\.\d+)?)(?=\s*(?:[;!?)]|[.,](?!\d)|$))", re.IGNORECASE)
 _BARE_NUMWORD_RE = re.compile(r"(?<=\bthan )(" + "|".join(sorted((w for w in NUMBER_WORDS if " " not in w), key=len, reverse=True)) +
                               r")(?=\s*(?:[,.;!?)]|$))", re.IGNORECASE)
 _FROM_MIDDLE_RE = re.compile(r"\d\s*[a-z]+ (?:from|off|of) the (?:middle|centre|center)(?:[ -]?line)?\b")
@@ -431,6 +434,7 @@ def split_clauses(text: str) -> list[str]:
                             _fractions_as_numbers(text))     # "a dozen centimetres" (after "two and a half")
     # "no lower than five centimetres nor higher than twelve": a bound's number, its unit said before
     text = _BARE_NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1).lower()]), text)
+    text = _UNIT_SAID_BEFORE_RE.sub(r"\1\3 \2", text)
     text = _numbers_taken_back(text)     # (again, for numbers said in words: "thirty sec- no, forty seconds")
     for rx, replacement in PHRASE_REWRITES:
         text = rx.sub(replacement, text)
@@ -693,10 +697,10 @@ def _past_form(word: str) -> bool:
 
 def describes_what_happened(norm: str, any_subject: bool = False) -> bool:
     """Whether a clause says what happened in a run (see above) rather than asking for something."""
-    if PAST_DESCRIPTION_RE.match(norm):
-        return True
     if _WISH_PAST_RE.search(norm) or any_subject and _REQUEST_FORM_RE.search(norm):
         return False
+    if PAST_DESCRIPTION_RE.match(norm):
+        return True
     # (after a label: "non-conformance: cube raised to 31 cm", "run 6 - lifted to 40 cm")
     body = re.sub(r"^[^:]{0,30}:\s*(?=\S)", "", norm)
     words = re.findall(r"[a-z][a-z']*|\d+(?:\.\d+)?", FILLER_RE.sub(" ", body))

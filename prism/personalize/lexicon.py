@@ -55,9 +55,9 @@ NAMED_KEEP_OUT_RE = re.compile(r"\b(left|right|cupboard)(?: side| hand| half)? (
 NAMED_HEIGHT_RE = re.compile(r"\b(?:height|z|lift\w*|carry(?:ing)? height) (?:requirement|limit|rule|constraint|bound|thing|"
                              r"restriction|cap|ceiling|floor|minimum)\b|\b(?:minimum|min) (?:lift|height|carry height)\b")
 # the other constraints by their nouns: "drop the release constraint", "the upright rule"
-NAMED_RELEASE_RE = re.compile(r"\b(?:gentle[ -])?release (?:constraint|rule|requirement|limit|spec|condition|check)\b")
+NAMED_RELEASE_RE = re.compile(r"\b(?:gentle[ -])?release (?:constraint|rule|requirement|limit|spec|condition|check|note)\b")
 NAMED_GRIPPER_RE = re.compile(r"\b(?:straight[ -]down|pointing[ -]down|gripper(?: angle| orientation)?|top[ -]down) "
-                              r"(?:requirement|rule|constraint|limit|check|spec)\b")
+                              r"(?:requirement|rule|constraint|limit|check|spec|note)\b")
 # feedback that it is slow, said without "too": "bit slow getting there", "it's giving slow"
 SLOW_COMPLAINT_RE = re.compile(r"\b(?:still|a bit|a little|bit|rather|quite|pretty|kind of|kinda|way|really|very|a tad|tad|a touch|"
                                r"giving|painfully|awfully|super)(?: too)? slow\b|\bslow (?:getting|to get|going|to finish|to arrive)\b")
