@@ -121,6 +121,8 @@ def _goal_region(norm: str):
             continue            # a bare "on the left" next to the pad says where the pad is
         if re.search(r"\b(?:stay\w*|remain\w*|keep\w* (?:\w+ )?)\s*$", norm[:m.start()]):
             continue            # "stay on the left side": where the arm keeps to, a keep-out
+        if re.search(r"\b(?:cupboard|cabinet|shelf|closet)\s*$", norm[:m.start()]):
+            continue            # "the cupboard on the far side is a Victorian piece": where the cupboard is
         if FACT_OF_OTHER_RE.match(norm[:m.start()]):
             continue            # "personnel are working on the left-hand side", "our cameras are on the right"
         if _WENT_BEFORE_RE.search(norm[:m.start()]) and not re.search(r"\bthe (?:cube|block) went\s*$", norm[:m.start()]):

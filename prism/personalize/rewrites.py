@@ -155,6 +155,21 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
 # (also run on the raw text before it is split into clauses: "between everything and the cupboard"
 # and "nice and slow" are not two clauses)
 PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
+    # a surgeon's "Ceiling, fifteen centimetres.", "Pad, five millimetres.", "Tilt, sixty degrees maximum.": a label and its value
+    (r"\b(ceiling|peak height|max(?:imum)? height|carry height|lift|hand speed|speed|tilt|deadline|time limit|tolerance|pad|"
+     r"clearance)\s*[,:]\s+(?=\d|(?:half|a|one|two|three|four|five|six|seven|eight|nine|ten|eleven|twelve|fifteen|twenty|thirty|"
+     r"forty|fifty|sixty|ninety)\b)", r"\1 "),
+    (r"(?:^|(?<=[.;!?:] ))ceiling (?=\d|(?:half|a|one|two|three|four|five|six|seven|eight|nine|ten|eleven|twelve|fifteen|twenty|thirty|forty|fifty)\b)",
+     "max height "),
+    (r"\bpad (?=\d+(?:\.\d+)?\s*(?:mm|cm|millimet|centimet|inch))", "pad within "),
+    # "Cupboard clear by ten centimetres", "Cupboard: stay clear, 15 cm": a keep-out
+    (r"\b(?:the )?(cupboard|cabinet|shelf)\s*[:,]?\s*(?:stay |keep )?clear(?: of it)?,?\s*(?:by )?(?=\d|(?:a|one|two|three|four|five|six|"
+     r"seven|eight|nine|ten|twelve|fifteen|twenty|thirty|forty|fifty)\b)(.*?)(\s*(?:cm|mm|m|centimet\w*|millimet\w*|met(?:er|re)s?|inch\w*))\b",
+     r"stay at least \2\3 away from the \1"),
+    # French calques: "must not pass 10 cm", "centimetres by second", "the pince", "the liberation", "elevated of minimum"
+    (r"\bpass(?:es|ed|ing)?\s+(?=\d)", "exceed "), (r"(?<=[a-z]) by second\b", " per second"),
+    (r"\bpince\b", "gripper"), (r"\bliberation\b", "release"), (r"\belevated of (?:minimum|at least)\b", "lifted at least"),
+    (r"\brealise the placement of (the cube|it)\b", r"place \1"), (r"\bof height\b", "high"),
     # "more then 20 cm", "further then the middle": the comparison's *than*, mistyped
     (r"\b(more|less|further|farther|faster|slower|higher|lower|other|rather) then\b(?=\s+(?:\d|\.\d|a |an |the |half|one|two|three|four|five|ten|twenty))", r"\1 than"),
     # "the speed, it is not important anymore": the topic said first is the subject
