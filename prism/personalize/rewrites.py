@@ -156,7 +156,7 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
 # and "nice and slow" are not two clauses)
 PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
     # a surgeon's "Ceiling, fifteen centimetres.", "Pad, five millimetres.", "Tilt, sixty degrees maximum.": a label and its value
-    (r"\b(ceiling|peak height|max(?:imum)? height|carry height|lift|hand speed|speed|tilt|deadline|time limit|tolerance|pad|"
+    (r"(?:^|(?<=[.;!?] ))(ceiling|peak height|max(?:imum)? height|carry height|lift|hand speed|speed|tilt|deadline|time limit|tolerance|pad|"
      r"clearance)\s*[,:]\s+(?=\d|(?:half|a|one|two|three|four|five|six|seven|eight|nine|ten|eleven|twelve|fifteen|twenty|thirty|"
      r"forty|fifty|sixty|ninety)\b)", r"\1 "),
     (r"(?:^|(?<=[.;!?:] ))ceiling (?=\d|(?:half|a|one|two|three|four|five|six|seven|eight|nine|ten|eleven|twelve|fifteen|twenty|thirty|forty|fifty)\b)",
