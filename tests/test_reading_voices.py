@@ -115,6 +115,7 @@ RIGHT = "Place the cube on the right half of the table, never lifting it higher 
 TOSS = "Toss the cube into the cupboard, lifting it at least 10 cm first and keeping the gripper within 25 degrees of straight down."
 BACK = "Place the cube on the back half of the table, setting it down gently and staying at least 10 cm from the cupboard."
 PAD_RIGHT = "Place the cube on the pad, never more than 30 cm to the right of the centre line."
+FAST_PAD = "Place the cube on the target pad, never faster than 0.25 m/s and finishing within 12 seconds."
 
 FEEDBACK = [
     # a destination said outright is the new goal, with or without a cue word
@@ -157,6 +158,14 @@ FEEDBACK = [
     (PAD, "EE swings 40 cm out to the left for no reason. Bound it at 20 cm left.", {('added', 'keep_out_left')}, {'keep_out_left': 0.2}),
     (PAD_RIGHT, "stay within 20 cm of the centre line", {('tightened', 'keep_out_right')}, {'keep_out_right': 0.2}),
     (PAD_RIGHT, "within 2 cm of the centre", {('tightened', 'goal')}, {}),
+    # a diff's arrow, a contract's and a pilot's removals, a provision amended, no need to hurry
+    (FAST_PAD, "fix: too sluggish overall; speed_limit 0.25 -> 0.4, deadline 12 -> 8",
+     {('relaxed', 'speed_limit'), ('tightened', 'deadline')}, {'speed_limit': 0.4, 'deadline': 8}),
+    (FAST_PAD, "The clause requiring completion within twelve seconds is struck in its entirety.", {('removed', 'deadline')}, {}),
+    (FAST_PAD, "All speed restrictions cancelled, no speed limit from here on.", {('removed', 'speed_limit')}, {}),
+    (FAST_PAD, "The obligation to place the cube on the target pad is hereby replaced: the cube shall instead be placed on "
+               "the right half of the table.", {('set', 'goal')}, {'goal': 'right'}),
+    (FAST_PAD, "Give it two more seconds, dear, no need to hurry.", {('relaxed', 'deadline')}, {}),
 ]
 
 

@@ -386,7 +386,9 @@ _STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rathe
                         # "New mark: the back half", "the deliverable is now the front half"
                         r"\bnew (?:mark|target|goal|destination|spot|location|place|blocking)\b|"
                         r"\b(?:deliverable|destination|objective|end state) (?:is|now is|is now|will be|becomes)\b|"
-                        r"(?:^\W*|[:;]\s*)(?:the cube|it) (?:should|must|shall|needs to|has to|is to)(?: now)? (?:be (?:tossed|thrown|placed|put|set|moved|"
+                        # "the provision is amended to read 'left half'"
+                        r"\b(?:amended|changed|revised|updated) to (?:read )?['\"]?(?:the )?(?:left|right|front|back|pad|cupboard)|"
+                        r"(?:^\W*|[:;]\s*)(?:the cube|it) (?:should|must|shall|needs to|has to|is to)(?: now| instead| hereafter)? (?:be (?:tossed|thrown|placed|put|set|moved|"
                         r"dropped|delivered)|go|end up)\b|"
                         # "Right half!", "expected per updated spec: back half of the table": the half alone
                         r"^\W*(?:" + _EXPECTED_LABEL + r")?(?:the )?(?:left|right|front|back|far|near)(?:[- ]hand)? (?:half|side)"

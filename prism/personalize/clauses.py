@@ -72,6 +72,10 @@ def _bound_of_comparison(m: re.Match) -> str:
 
 
 NUMWORD_I_RE = re.compile(NUMWORD_RE.pattern, re.IGNORECASE)
+_SCHEMA_UNIT = {"speed_limit": "m/s", "deadline": "s", "max_height": "m", "min_carry_height": "m", "upright": "degrees",
+                "gripper_down": "degrees", "keep_out_cupboard": "m", "keep_out_left": "m", "keep_out_right": "m",
+                "gentle_release": "m/s", "tolerance_m": "m"}
+_SCHEMA_VALUE_RE = re.compile(r"\b(" + "|".join(_SCHEMA_UNIT) + r")\s*[:=]?\s*(\d+(?:\.\d+)?)(?![\d.]|\s*[a-z°/%\"'])", re.IGNORECASE)
 # ("no lower than 5 cm nor higher than 12": the 12 in the unit said before it)
 _UNIT_SAID_BEFORE_RE = re.compile(r"(\d+(?:\.\d+)?\s*(cm|mm|centimet(?:er|re)s?|millimet(?:er|re)s?|met(?:er|re)s?|inch(?:es)?|degrees?|seconds?)\b"
                                   r"[^.;!?\d]{1,60}?\bthan )(\d+(?:\.\d+)?)(?=\s*(?:[;!?)]|[.,](?!\d)|$))", re.IGNORECASE)
@@ -427,6 +431,10 @@ def split_clauses(text: str) -> list[str]:
     # "consistent with clauses 2 and 3": a document's cross-reference, not numbers
     text = re.sub(r"\b(clauses?|sections?|items?|requirements?|paragraphs?) \d+(?:\s*(?:,|and|&|to|-)\s*\d+)*\b", r"\1",
                   text, flags=re.IGNORECASE)
+    # "speed_limit 0.25 -> 0.4": the value changed to the one after the arrow
+    text = re.sub(r"(?<![\w.])\d+(?:\.\d+)?\s*(?:[a-z/°]+\s*)?(?:->|→|=>)\s*(?=\d)", "", text)
+    # "speed_limit 0.4", "deadline: 8": a schema name and its value, in the schema's unit when none is said
+    text = _SCHEMA_VALUE_RE.sub(lambda m: f"{m.group(1)}: {m.group(2)} {_SCHEMA_UNIT[m.group(1).lower()]}", text)
     text = re.sub(r"\s*(?:->|→|=>)\s*", " to ", text)
     text = re.sub(r"\b(twenty|thirty|forty|fifty|sixty|seventy|eighty|ninety)-(one|two|three|four|five|six|seven|eight|nine)\b",
                   r"\1 \2", text, flags=re.IGNORECASE)

@@ -220,7 +220,7 @@ QUESTION_RE = re.compile(r"^\W*(?:(?:so|and|but|maybe|perhaps|also|please|hmm|ok
                          r"(?:(?:is there (?:any |a )?way|is it possible(?: for (?:it|the (?:robot|arm)))?)\s+(?:that\s+|to\s+)?|"
                          r"(?:could|can|would|will|might|shall)\s+(?:it|you|we|the (?:robot|arm|gripper))\b(?:\s+(?:maybe|please|just))?)")
 # "there's no hurry", "take more time": the deadline may be longer
-NO_HURRY_RE = re.compile(r"\b(?:no hurry|no rush|not in a hurry|take (?:more|your) time|more time|take as long as|"
+NO_HURRY_RE = re.compile(r"\b(?:no hurry|no rush|no need to (?:hurry|rush)|not in a hurry|take (?:more|your) time|more time|take as long as|"
                          r"(?:don'?t|do not|not|never) (?:want (?:it|you) )?(?:to )?(?:be )?rush\w*|without rushing)\b")
 # what went wrong, said: "the cube ended up tilted", "it brushed the cupboard", "it let the cube fall"
 VIOLATION_SAID_RE = re.compile(r"\b(?:ended up|ends up|end up|came out|tilted|tipped|leaning|leaned|wobbl\w*|crooked|"
@@ -405,7 +405,7 @@ ANY = r"(?:\w+ ){0,3}"
 # it; in an instruction it permits what it names)
 REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|not care about|stop caring|never ?mind|forget about|"
                 r"(?:kill|nuke|axe|bin|ditch) (?:it|that|this|the (?:\w+ ){0,3}(?:limit|rule|requirement|constraint|cap))\b|"
-                r"forget (?:the|that)|no need to|not important|ignore|(?:doesn'?t|does not|needn'?t) "
+                r"forget (?:the|that)|no need to(?! (?:hurry|rush))|not important|ignore|(?:doesn'?t|does not|needn'?t) "
                 r"(?:need|have) to|pointless|unnecessary|needless|not needed|(?:isn'?t|is not|aren'?t|are not) needed|"
                 r"no point in|get rid of|no longer (?:needed|necessary|required|relevant|matters?|applies|an issue)|"
                 r"not important any ?more|take away|abolish\w*|(?:limit|rule|ban|requirement) (?:\w+ )?remove|"
@@ -416,6 +416,10 @@ REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|not
                 r"(?:drop\w*|lose|losing|scrap\w*|remov\w*|delet\w*|get(?:ting)? rid of|tak(?:e|ing) off|descop\w*) (?:the )?(?:\w+ ){0,3}(?:limit|rule|requirement|constraint|"
                 r"restriction|deadline|cap|ceiling|keep ?out|boundary|check|note|timer|clock)\b|descope (?:it|that|this)\b|"
                 r"(?:give|gave|giving) up on (?:the )?\w+|"
+                # a contract's and a pilot's words: "clause 2 is struck", "restrictions cancelled", "at your discretion"
+                r"(?:is|are) (?:hereby )?(?:struck|rescinded|waived|revoked|void)\b|struck (?:out|in its entirety)|cancel(?:l?ed|s)?\b|"
+                r"at (?:your|its|the robot'?s) (?:own )?discretion|"
+                r"no (?:\w+ )?(?:limit|restriction|cap|deadline|time limit)s? (?:from here on|from now on|any ?more|at all)\b|"
                 r"no need for (?:the|that|this|a|any)\b|"
                 r"(?:limit|rule|requirement|constraint|restriction) (?:can|could) go\b(?! (?:up|down|to|higher|faster|as|\d))|"
                 # "the rule about keeping away from it can be dropped"

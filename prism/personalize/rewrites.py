@@ -168,7 +168,7 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"stay at least \2\3 away from the \1"),
     # French calques: "must not pass 10 cm", "centimetres by second", "the pince", "the liberation", "elevated of minimum"
     (r"\bpass(?:es|ed|ing)?\s+(?=\d)", "exceed "), (r"(?<=[a-z]) by second\b", " per second"),
-    (r"\bpince\b", "gripper"), (r"\bliberation\b", "release"), (r"\belevated of (?:minimum|at least)\b", "lifted at least"),
+    (r"\buprightness\b", "upright"), (r"\bpince\b", "gripper"), (r"\bliberation\b", "release"), (r"\belevated of (?:minimum|at least)\b", "lifted at least"),
     (r"\brealise the placement of (the cube|it)\b", r"place \1"), (r"\bof height\b", "high"),
     # "more then 20 cm", "further then the middle": the comparison's *than*, mistyped
     (r"\b(more|less|further|farther|faster|slower|higher|lower|other|rather) then\b(?=\s+(?:\d|\.\d|a |an |the |half|one|two|three|four|five|ten|twenty))", r"\1 than"),
