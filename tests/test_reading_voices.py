@@ -62,6 +62,15 @@ INSTRUCTIONS = [
     ("Quick update per our call: the client wants the cube on the pad within 0.5 inch of centre. Keep the arm out of the "
      "cupboard zone (default clearance is fine).",
      'place_on_pad', 0.0127, {'keep_out_cupboard': None}, False),
+    # half-structured snippets inside prose
+    ("set goal -> right half. keep_out: [left, 30cm], min_carry_height = 8cm.",
+     'right', None, {'keep_out_left': 0.3, 'min_carry_height': 0.08}, False),
+    ("params: [front half], speed_limit: 15 cm/s, deadline: 1min, keep_out: {cupboard, r: 20cm}.",
+     'front', None, {'speed_limit': 0.15, 'deadline': 60, 'keep_out_cupboard': 0.2}, False),
+    ("Copying from my notes: `goal: pad`, `tol: 5 mm`, `speed_limit: 0.05` (m/s).",
+     'place_on_pad', 0.005, {'speed_limit': 0.05}, False),
+    ("Config for today's run: goal=cupboard (toss it in), max_height: 40cm, deadline: 45 s",
+     'toss_into_cupboard', None, {'max_height': 0.4, 'deadline': 45}, False),
     # what happened, said beside a request, asks nothing
     ("Put the cube on the pad within 2 cm; the TA graded us harshly last week.",
      'place_on_pad', 0.02, {}, False),

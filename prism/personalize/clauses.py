@@ -416,7 +416,7 @@ def split_clauses(text: str) -> list[str]:
     text = ENUMERATED_LABEL_RE.sub(r"\1", text)
     text = _NEGATION_ASIDE_RE.sub(r"\1 \2 ", text)
     text = _RELEASE_LEAD_RE.sub(r"on \1 ", text)
-    text = key_values_as_words(text)
+    text = key_values_as_words(_flattened_snippet(text))
     # a reason runs to the end of its sentence: "because the shelf is low and it nearly hit it" is one clause
     text = _REASON_SPAN_RE.sub(lambda m: re.sub(r",?\s+(?:and|but)\s+|,\s*", " & ", m.group(0)), text)
     # "keep the gripper and the cube away from the cupboard": one subject, not two clauses
@@ -495,6 +495,24 @@ _KEY_UNITS = ((r"\bmps$|\bm/s$|speed|veloc|\bv ?max\b|\bvmax\b", "m/s"), (r"\bde
 
 def _key_unit(words: str) -> str | None:
     return next((unit for rx, unit in _KEY_UNITS if re.search(rx, words)), None)
+
+
+# a half-structured snippet inside prose: "keep_out: [left, 30cm]", "{goal: front, upright: 5deg}",
+# "keep_out: {cupboard: {radius: 25cm}}", "`speed_limit: 0.05` (m/s)"
+_SNIPPET_RE = re.compile(r"\w\s*[:=]\s*[\[{(]|[\[{]\s*\w+\s*[:=]")
+_KEEP_OUT_SNIPPET_RE = re.compile(r"\bkeep[_ -]?out\s*[:=]\s*[\[{(]\s*(left|right|cupboard)\s*[,:]\s*(?:[\[{(]\s*)?"
+                                  r"(?:(?:r|radius|boundary|dist(?:ance)?|y)\s*[:=]\s*)?(\d+(?:\.\d+)?\s*[a-z]*)\s*[\]})]+", re.IGNORECASE)
+
+
+def _flattened_snippet(text: str) -> str:
+    text = re.sub(r"(\d)\s*\(\s*(m/s|cm/s|mm/s|s|sec|min|cm|mm|m|deg|degrees)\s*\)", r"\1 \2", text)
+    # "goal=cupboard (toss it in)": the value without its gloss
+    text = re.sub(r"\b(goal|dest(?:ination)?|target)\s*([:=])\s*(\w+(?: half)?)\s*\([^()]{0,40}\)", r"; \1\2 \3", text,
+                  flags=re.IGNORECASE)
+    if not _SNIPPET_RE.search(text):
+        return text
+    text = _KEEP_OUT_SNIPPET_RE.sub(lambda m: f"; keep_out_{m.group(1).lower()}: {m.group(2)}", text)
+    return re.sub(r"\s*[{}\[\]]+\s*", "; ", text)
 
 
 def key_values_as_words(text: str) -> str:
