@@ -174,7 +174,7 @@ FEEDBACK = [
     (FAST_PAD, "All speed restrictions cancelled, no speed limit from here on.", {('removed', 'speed_limit')}, {}),
     (FAST_PAD, "The obligation to place the cube on the target pad is hereby replaced: the cube shall instead be placed on "
                "the right half of the table.", {('set', 'goal')}, {'goal': 'right'}),
-    (FAST_PAD, "Give it two more seconds, dear, no need to hurry.", {('relaxed', 'deadline')}, {}),
+    (FAST_PAD, "Give it two more seconds, dear, no need to hurry.", {('relaxed', 'deadline')}, {'deadline': 14}),
 ]
 
 

@@ -558,8 +558,10 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
         hits = cl.hits
         if NO_HURRY_RE.search(cl.norm):     # "there's no hurry": a longer deadline, not a slower arm
             m_twice = L.FACTOR_RE.search(cl.norm)       # ("give it twice the time": by that factor)
-            hits, relax = [L.Hit("time", cl.text, {}, {"deadline_s": L.factor_of(m_twice.group(1))} if m_twice else {},
-                                 mention=False)], True
+            # ("give it two more seconds, no need to hurry": the time said is the change)
+            said = [h for h in cl.hits if h.primitive == "time" and (h.delta or h.params)]
+            hits, relax = said or [L.Hit("time", cl.text, {}, {"deadline_s": L.factor_of(m_twice.group(1))} if m_twice else {},
+                                         mention=False)], True
         for h in hits:
             key = L.hit_key(h)
             if key not in merged:
