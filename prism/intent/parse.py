@@ -377,15 +377,16 @@ _GOAL_VERBS = ("place", "put", "set", "lay", "leave", "move", "get", "take", "br
                "lob", "chuck", "hurl", "pop", "stash", "park", "deliver", "go", "just")
 # a bug report's label before the goal it expected: "expected per updated spec: ..."
 _EXPECTED_LABEL = r"expected\b[^:]{0,40}:\s*"
-_NEW_GOAL_LABEL_RE = re.compile(r"^.{0,40}?\b(?:new (?:mark|target|goal|destination|spot|location|place|blocking)\W*(?::|is)?|"
-                                r"(?:the )?(?:deliverable|destination|objective|end state) (?:is|now is|is now|will be|becomes))\s*(?:now\s+)?")
+# a new goal said by its label: "New mark: the back half", "the deliverable is now the front half"
+_NEW_MARK = r"new (?:mark|target|goal|destination|spot|location|place|blocking)"
+_GOAL_IS = r"(?:deliverable|destination|objective|end state) (?:is|now is|is now|will be|becomes)"
+_NEW_GOAL_LABEL_RE = re.compile(r"^.{0,40}?\b(?:" + _NEW_MARK + r"\W*(?::|is)?|(?:the )?" + _GOAL_IS + r")\s*(?:now\s+)?")
 _STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rather|would like|would prefer|prefer)|'d (?:rather|like|prefer))\b|"
                         r"\blet(?:'?s| us) (?:try|do|go with|go for|have|put|make it)\b|"
                         r"^\W*(?:(?:nah|no|so|and|but|well|ok|okay|honestly|whatever)\W+)*(?:the cube|it) (?:now )?(?:goes|should go|must go|belongs|"
                         r"should be put|is to go) (?:now )?(?:on|in|into|to|onto)\b|"
                         # "New mark: the back half", "the deliverable is now the front half"
-                        r"\bnew (?:mark|target|goal|destination|spot|location|place|blocking)\b|"
-                        r"\b(?:deliverable|destination|objective|end state) (?:is|now is|is now|will be|becomes)\b|"
+                        r"\b" + _NEW_MARK + r"\b|\b" + _GOAL_IS + r"\b|"
                         # "the provision is amended to read 'left half'"
                         r"\b(?:amended|changed|revised|updated) to (?:read )?['\"]?(?:the )?(?:left|right|front|back|pad|cupboard)|"
                         r"(?:^\W*|[:;]\s*)(?:the cube|it) (?:should|must|shall|needs to|has to|is to)(?: now| instead| hereafter)? (?:be (?:tossed|thrown|placed|put|set|moved|"

@@ -72,10 +72,10 @@ def _bound_of_comparison(m: re.Match) -> str:
 
 
 NUMWORD_I_RE = re.compile(NUMWORD_RE.pattern, re.IGNORECASE)
-_SCHEMA_UNIT = {"speed_limit": "m/s", "deadline": "s", "max_height": "m", "min_carry_height": "m", "upright": "degrees",
-                "gripper_down": "degrees", "keep_out_cupboard": "m", "keep_out_left": "m", "keep_out_right": "m",
-                "gentle_release": "m/s", "tolerance_m": "m"}
-_SCHEMA_VALUE_RE = re.compile(r"\b(" + "|".join(_SCHEMA_UNIT) + r")\s*[:=]?\s*(\d+(?:\.\d+)?)(?![\d.]|\s*[a-z°/%\"'])", re.IGNORECASE)
+# the schema's constraint names, said with a bare value ("deadline 8"): in the unit the key names (_key_unit)
+_SCHEMA_NAMES = ("speed_limit", "deadline", "max_height", "min_carry_height", "upright", "gripper_down", "keep_out_cupboard",
+                 "keep_out_left", "keep_out_right", "gentle_release", "tolerance_m")
+_SCHEMA_VALUE_RE = re.compile(r"\b(" + "|".join(_SCHEMA_NAMES) + r")\s*[:=]?\s*(\d+(?:\.\d+)?)(?![\d.]|\s*[a-z°/%\"'])", re.IGNORECASE)
 # ("no lower than 5 cm nor higher than 12": the 12 in the unit said before it)
 _UNIT_SAID_BEFORE_RE = re.compile(r"(\d+(?:\.\d+)?\s*(cm|mm|centimet(?:er|re)s?|millimet(?:er|re)s?|met(?:er|re)s?|inch(?:es)?|degrees?|seconds?)\b"
                                   r"[^.;!?\d]{1,60}?\bthan )(\d+(?:\.\d+)?)(?=\s*(?:[;!?)]|[.,](?!\d)|$))", re.IGNORECASE)
@@ -434,7 +434,7 @@ def split_clauses(text: str) -> list[str]:
     # "speed_limit 0.25 -> 0.4": the value changed to the one after the arrow
     text = re.sub(r"(?<![\w.])\d+(?:\.\d+)?\s*(?:[a-z/°]+\s*)?(?:->|→|=>)\s*(?=\d)", "", text)
     # "speed_limit 0.4", "deadline: 8": a schema name and its value, in the schema's unit when none is said
-    text = _SCHEMA_VALUE_RE.sub(lambda m: f"{m.group(1)}: {m.group(2)} {_SCHEMA_UNIT[m.group(1).lower()]}", text)
+    text = _SCHEMA_VALUE_RE.sub(lambda m: f"{m.group(1)}: {m.group(2)} {_key_unit(m.group(1).lower().replace('_', ' '))}", text)
     text = re.sub(r"\s*(?:->|→|=>)\s*", " to ", text)
     text = re.sub(r"\b(twenty|thirty|forty|fifty|sixty|seventy|eighty|ninety)-(one|two|three|four|five|six|seven|eight|nine)\b",
                   r"\1 \2", text, flags=re.IGNORECASE)
@@ -488,9 +488,10 @@ def _kv_as_words(m: re.Match) -> str:
 
 
 # a key's unit, from its suffix or the quantity it names ("speed_limit" in m/s, "max_tilt" in degrees)
-_KEY_UNITS = ((r"\bmps$|\bm/s$|speed|veloc|\bv ?max\b|\bvmax\b", "m/s"), (r"\bdeg$|\bdegrees?$|tilt|angle", "degrees"),
+_KEY_UNITS = ((r"\bmps$|\bm/s$|speed|veloc|\bv ?max\b|\bvmax\b|^gentle release$", "m/s"),
+              (r"\bdeg$|\bdegrees?$|tilt|angle|^upright$|^gripper down$", "degrees"),
               (r"\bcm$", "cm"), (r"\bmm$", "mm"), (r"\bs$|\bsec$|time|deadline|timeout", "s"),
-              (r"\bm$|height|tol|tolerance|radius|clearance|boundary|dist", "m"))
+              (r"\bm$|height|tol|tolerance|radius|clearance|boundary|dist|^keep out (?:cupboard|left|right)$", "m"))
 
 
 def _key_unit(words: str) -> str | None:

@@ -212,7 +212,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
 
     # -- speed / time
     # (feedback: "bit slow getting there", "it's giving slow", "a tad slow": a complaint, as too slow)
-    if RX["too_slow"].search(n) or feedback and SLOW_COMPLAINT_RE.search(n) and not negated_before(n, SLOW_COMPLAINT_RE.search(n).start()):
+    m_slow_said = feedback and SLOW_COMPLAINT_RE.search(n)
+    if RX["too_slow"].search(n) or m_slow_said and not negated_before(n, m_slow_said.start()):
         hit("time", scale={"weight": _factor(1.5, n)})
         if feedback:        # "much too slow": a speed limit the intent has is relaxed (none is added)
             hit("speed_limit", scale={"max_speed_mps": _factor(1.5, n)}, mention=False)
@@ -353,7 +354,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     if feedback and FACTOR_RE.search(n):
         if NAMED_DEADLINE_RE.search(n) and "time" not in hits:
             hit("time", mention=False)
-        if re.search(r"\b(?:lift|carry) height\b|\blift\b", n) and not {"height_min", "height_max"} & set(hits):
+        if re.search(r"\b(?:carry height|lift)\b", n) and not {"height_min", "height_max"} & set(hits):
             hit("height_min", mention=False)
 
     # -- stages

@@ -15,6 +15,9 @@ import re
 from prism.personalize.lexicon import DIST_UNITS, NUM
 
 _DIST_NUM = NUM + r"\s*(" + DIST_UNITS + ")"
+# a number said next, in digits or in words ("Ceiling, fifteen centimetres")
+_NUMBER_AHEAD = (r"(?=\d|(?:half|a|one|two|three|four|five|six|seven|eight|nine|ten|eleven|twelve|fifteen|twenty|thirty|forty|fifty|"
+                 r"sixty|ninety)\b)")
 _FORBIDDEN = r"(?:a )?(?:no[ -]go|no[ -]no|off limits|out of bounds|forbidden|not allowed|not permitted|prohibited|banned|restricted)(?: zone| area| region| place)?"
 
 
@@ -157,14 +160,12 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
 PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
     # a surgeon's "Ceiling, fifteen centimetres.", "Pad, five millimetres.", "Tilt, sixty degrees maximum.": a label and its value
     (r"(?:^|(?<=[.;!?] ))(ceiling|peak height|max(?:imum)? height|carry height|lift|hand speed|speed|tilt|deadline|time limit|tolerance|pad|"
-     r"clearance)\s*[,:]\s+(?=\d|(?:half|a|one|two|three|four|five|six|seven|eight|nine|ten|eleven|twelve|fifteen|twenty|thirty|"
-     r"forty|fifty|sixty|ninety)\b)", r"\1 "),
-    (r"(?:^|(?<=[.;!?:] ))ceiling (?=\d|(?:half|a|one|two|three|four|five|six|seven|eight|nine|ten|eleven|twelve|fifteen|twenty|thirty|forty|fifty)\b)",
-     "max height "),
+     r"clearance)\s*[,:]\s+" + _NUMBER_AHEAD, r"\1 "),
+    (r"(?:^|(?<=[.;!?:] ))ceiling " + _NUMBER_AHEAD, "max height "),
     (r"\bpad (?=\d+(?:\.\d+)?\s*(?:mm|cm|millimet|centimet|inch))", "pad within "),
     # "Cupboard clear by ten centimetres", "Cupboard: stay clear, 15 cm": a keep-out
-    (r"\b(?:the )?(cupboard|cabinet|shelf)\s*[:,]?\s*(?:stay |keep )?clear(?: of it)?,?\s*(?:by )?(?=\d|(?:a|one|two|three|four|five|six|"
-     r"seven|eight|nine|ten|twelve|fifteen|twenty|thirty|forty|fifty)\b)(.*?)(\s*(?:cm|mm|m|centimet\w*|millimet\w*|met(?:er|re)s?|inch\w*))\b",
+    (r"\b(?:the )?(cupboard|cabinet|shelf)\s*[:,]?\s*(?:stay |keep )?clear(?: of it)?,?\s*(?:by )?" + _NUMBER_AHEAD +
+     r"(.*?)(\s*(?:cm|mm|m|centimet\w*|millimet\w*|met(?:er|re)s?|inch\w*))\b",
      r"stay at least \2\3 away from the \1"),
     # French calques: "must not pass 10 cm", "centimetres by second", "the pince", "the liberation", "elevated of minimum"
     (r"\bpass(?:es|ed|ing)?\s+(?=\d)", "exceed "), (r"(?<=[a-z]) by second\b", " per second"),
