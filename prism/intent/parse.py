@@ -176,7 +176,9 @@ def _goal_from_text(clauses, text: str):
         m = _goal_region(cl.norm)
         # (a negation a few words before: "don't put it on the left half"; not "don't let it tilt on
         # its way to the right half")
-        if m and not L.negated_within(cl.norm, m.start(), 6):
+        # ("never more than 40 cm to the right side": a distance toward a side keeps out of it, no destination)
+        kept_out = {h.params.get("region") for h in cl.hits if h.primitive == "keep_out"}
+        if m and not L.negated_within(cl.norm, m.start(), 6) and _region_name(m) not in kept_out:
             # two halves asked for, the later not said to replace the earlier ("put it on the left
             # half, actually the right half instead" replaces it): the instruction contradicts itself
             if region is not None and _region_name(m) != region and not _REPLACES_RE.search(cl.norm):
@@ -194,7 +196,8 @@ def _goal_from_text(clauses, text: str):
         if m and _region_name(m) not in avoided_regions and not L.negated_within(norm, m.start()):
             region = _region_name(m)
     # ("toss it; carry it high before release": letting go is part of a toss, no placement)
-    place = [h.phrase for cl in clauses if id(cl) not in into_cupboard and not (toss and _only_lets_go(cl.norm))
+    # ("toss it in, don't get sloppy": a precision word alone asks for an accurate toss, no placement)
+    place = [h.phrase for cl in clauses if id(cl) not in into_cupboard and not (toss and (_only_lets_go(cl.norm) or _only_precision(cl.norm)))
              for h in cl.hits if h.mention and h.primitive == "place" and not _is_contrast(h.phrase)]
     if toss and (place or region):
         problems.append(f"'{toss[0]}' asks to toss the cube, but '{(place or region_clauses or [region])[0]}' "
@@ -231,6 +234,12 @@ def _only_lets_go(norm: str) -> bool:
                                                        or L.RX["on_table"].search(norm))
 
 
+def _only_precision(norm: str) -> bool:
+    """A clause whose only placement word is about precision (*sloppy*, *precisely*), with no pad and no putting down."""
+    return bool(L.RX["more_precise"].search(norm) or L.RX["precise"].search(norm)) and not (
+        L.RX["target"].search(norm) or L.RX["put_down"].search(norm) or L.RX["on_table"].search(norm))
+
+
 def _forbids_tossing(phrase: str) -> bool:
     """A phrase that forbids the toss itself: a toss word negated ("don't throw it", "tossing is
     prohibited", "no tossing", "never in free flight")."""
@@ -255,8 +264,10 @@ def _constraints_from_spec(spec, goal, toss_forbidden: bool = False) -> tuple[li
             continue
         if t.primitive == "no_toss" and (_is_contrast(t.source) or t.source.startswith("implied")):
             continue
+        # (letting go gently said in so many words is kept too: "toss it, but let go of it gently" contradicts itself)
         if isinstance(goal, TossIntoCupboard) and t.primitive in ("no_toss", "gentle_release") \
-                and not (t.primitive == "no_toss" and toss_forbidden):
+                and not (t.primitive == "no_toss" and toss_forbidden) \
+                and not (t.primitive == "gentle_release" and L.RX["release"].search(L.normalize(t.source))):
             # ("toss it in, don't drop it on the way": a drop is no rule against the toss); a toss
             # forbidden in so many words is kept, and the conflict check refuses the two together
             if t.primitive == "no_toss" and _says_toss_goal(t.source):

@@ -15,6 +15,7 @@ from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_R
                                        FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE, PAST_DESCRIPTION_RE,
                                        ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS, FILLER_RE)
+from prism.personalize.notation import notation_as_words, tables_as_lines
 from prism.personalize.rewrites import COMPARISONS, PHRASE_REWRITES, SHORTHAND
 from prism.personalize.vocabulary import REGIONS
 
@@ -152,8 +153,9 @@ _DENOMINATORS = {"half": 2, "halve": 2, "third": 3, "quarter": 4, "fourth": 4, "
                  "eighth": 8, "ninth": 9, "tenth": 10, "twelfth": 12, "sixteenth": 16, "twentieth": 20,
                  "fiftieth": 50, "hundredth": 100, "thousandth": 1000}
 _FRACTION_OF_UNIT_RE = re.compile(r"\b(?:(a|an|one|two|three|four|five|six|seven|eight|nine|ten|\d+)[ -])?(" + "|".join(_DENOMINATORS) +
-                                  r")s?(?: part)?(?: of)? (?:a|an|one)(?: single)? "
-                                  r"(second|minute|met(?:er|re)|centimet(?:er|re)|millimet(?:er|re)|inch|foot|degree)\b", re.IGNORECASE)
+                                  r")s?(?: part)?(?: of)? (?:(?:a|an|one)(?: single)? )?"
+                                  r"(second|minute|met(?:er|re)|centimet(?:er|re)|millimet(?:er|re)|inch|foot|degree|mph|miles? (?:an|per|a) hour)\b",
+                                  re.IGNORECASE)
 
 
 def _fraction_of_unit(m: re.Match) -> str:
@@ -386,7 +388,7 @@ def _latex_as_text(text: str) -> str:
 
 
 def split_clauses(text: str) -> list[str]:
-    text = _latex_as_text(text)
+    text = notation_as_words(tables_as_lines(_latex_as_text(text)))
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
     text = _WORD_BY_WORD_RE.sub(lambda m: re.sub(r"[.!]+", "", m.group(0)), text)
     text = _ISH_RE.sub("", _EMOJI_RE.sub(" ", _CITATION_RE.sub(" ", text)))

@@ -78,7 +78,7 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     # is the release's; "gentle release, nothing faster than 0.3 m/s" lists two items)
     if not prev_numbered and released_gently and nums["speed"] and not (nums["angle"] or nums["dist"] or nums["time"]):
         prev_numbered = ["gentle_release"]
-    if prev_numbered and any(nums.values()) and is_bound_fragment(num_free):
+    if prev_numbered and any(nums.values()) and is_bound_fragment(num_free) and not _OTHER_QUANTITY_RE.search(norm):
         # "release it no more than 1 cm above the table and slower than 5 cm/s": the release's
         # speed (what the clause before gave its number to)
         assign_numbers(cl, nums, list(prev_numbered) + [p for p in prev_prims if PRIMITIVES[p].kind == "stage"],
@@ -128,6 +128,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     elif not gripper_ctx:
         m_up = RX["upright"].search(n)
         m_rot = RX["rotate"].search(n)
+        if m_up and m_up.group(0) == "orientation" and m_rot and not negated_before(n, m_rot.start()):
+            m_up = None     # "the yaw rotated by 90° from its initial orientation": a rotation asked for
         rot_of_cube = bool(m_rot) and negated_before(n, m_rot.start()) and \
             not RX["gripper"].search(n, m_rot.end(), m_rot.end() + 25)     # "without turning the gripper"
         if m_up or rot_of_cube or m_flip:   # m_flip: "without flipping it"
@@ -425,7 +427,8 @@ def _analyse(raw: str, prev_prims: list[str], feedback: bool = False, prev_numbe
     if n.startswith("at release ") and "speed_limit" in hits and not hits["speed_limit"].params:
         hits.pop("speed_limit")
     cl.hits = list(hits.values())
-    assign_numbers(cl, nums, [h.primitive for h in cl.hits] or prev_prims, feedback)
+    # (a clause about a quantity no rule has, "the yaw rotated by 90°", lends its number to no rule before it)
+    assign_numbers(cl, nums, [h.primitive for h in cl.hits] or ([] if _OTHER_QUANTITY_RE.search(n) else prev_prims), feedback)
 
     if not cl.hits and not cl.intents and not cl.numbers_unassigned:
         # "away from the robot": only scene words; "which would spoil the test", "so that it clears
@@ -514,6 +517,8 @@ def _analyse_text(text: str, feedback: bool = False, bounded_side: str | None = 
             continue
         if PURPOSE_RE.match(cl.norm) and clauses and any(set(h.params) - {"region"} for h in clauses[-1].hits):
             cl = Clause(raw, cl.norm, filler=True)      # (the number before it is what it asks; the purpose asks nothing more)
+        if not (cl.hits or cl.intents or cl.numbers_unassigned) and _cheered(raw, text):
+            cl = Clause(raw, cl.norm, filler=True)      # "Finish strong!", "let's go!": a cheer asks nothing
         if condition and not cl.intents:    # "if you miss, put it on the pad instead": the condition's consequence
             cl = Clause(raw, cl.norm, intents=[("conditional", raw)])
         condition = any(kind == "conditional" for kind, _ in cl.intents)
@@ -533,6 +538,18 @@ def _analyse_text(text: str, feedback: bool = False, bounded_side: str | None = 
     if any(cl.hits and not aside(cl) for cl in clauses):
         clauses = [Clause(cl.text, cl.norm, filler=True) if aside(cl) else cl for cl in clauses]
     return clauses
+
+
+_OTHER_QUANTITY_RE = re.compile(r"\b(?:yaw|heading|rotat\w*|spin\w*|orientation|colou?r|temperature|force|torque|weight|mass)\b")
+
+
+def _cheered(raw: str, text: str) -> bool:
+    """``raw`` is a short part of an exclamation in ``text`` ("Full send!", "..., explode up!",
+    "Finish strong, leave it all out there!")."""
+    if not 0 < len(raw.split()) <= 5:
+        return False
+    m = re.search(r"(?:^|[.!?,;:\n])\s*" + re.escape(raw.strip()) + r"\b[^.!?\n]*([.!?\n]|$)", text, re.IGNORECASE)
+    return bool(m) and m.group(1) == "!"
 
 
 def _apply_hit(spec: RewardSpec, h: Hit, emphasis: float = 1.0) -> Term | None:

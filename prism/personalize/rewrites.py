@@ -45,7 +45,7 @@ COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for patter
     # "cap the cube's height at 30 cm": at most that
     (r"\b(?:cap|limit|bound) (the |its |your )?((?:cube'?s? |arm'?s? |gripper'?s? )?(?:height|speed|velocity|tilt))\s+at\b", r"keep \1\2 no more than"),
     # "get it up at least 15 cm before the throw", "reckon 12 cm before it lets fly": the lift
-    (r"\bget (it|the cube|the block) up\b", r"lift \1"),
+    (r"\bget (it|(?:the|that|this) (?:cube|block)) up\b", r"lift \1"),
     (r"^\W*(?:(?:reckon|say|maybe|about|around|like|at least|ok|okay|and)\W+)*(\d+(?:\.\d+)?\s*(?:cm|mm|m|in|inch\w*|centimet\w*|millimet\w*|met(?:er|re)s?)) "
      r"(?:up |high )?(?=before (?:the (?:throw|toss|release)|throwing|tossing|it (?:lets fly|throws|tosses|lets go|releases)|letting (?:fly|go)|release))",
      r"lift it \1 "),
@@ -128,7 +128,7 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     (r"\b(speed|velocity|height|tilt) (?:is |are )?(?:capped|bounded|restricted)\b(?! at \d)", r"\1 limit"),
     (r"^\W*(?:goal|new goal|change (?:of|the) goal|goal change|target|task|todo|ticket|note|nb|fyi|spec|req(?:uirement)?s?|destination|done means|success means|"
      r"horizon|post[- ]?condition|pre[- ]?condition|constraints?|(?:final|end) (?:picture|result|scene)|the end result|"
-     r"(?:final|end|target|goal) (?:position|location|state|spot|place))\s*[:=\]]\s*", ""),   # a label
+     r"(?:final|end|target|goal) (?:position|location|state|spot|place))\s*(?:[:=\]]|\bis\b(?=\s+the\s+(?:pad|cupboard|cabinet|left|right|front|back)\b))\s*", ""),   # a label
     (r"^\W*\[\w+\]\s*", ""),
     (r"^\W*constraints?\s*[:=]\s*(?:none|-)?\W*$", ""),
     # a heading alone: "## Constraints", "Rules:", "Steps"
@@ -171,6 +171,30 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\bpass(?:es|ed|ing)?\s+(?=\d)", "exceed "), (r"(?<=[a-z]) by second\b", " per second"),
     (r"\buprightness\b", "upright"), (r"\bpince\b", "gripper"), (r"\bliberation\b", "release"), (r"\belevated of (?:minimum|at least)\b", "lifted at least"),
     (r"\brealise the placement of (the cube|it)\b", r"place \1"), (r"\bof height\b", "high"),
+    # Spanish and Portuguese calques: "must not surpass 10 degrees of inclination", "realize the movement of
+    # putting it", "put attention", "is important that", "in the moment of liberate it", "at the final"
+    (r"\bsurpass(?:es|ed|ing)?\s+(?:the\s+)?(?=\d)", "exceed "), (r"\bsurpass(?:es|ed|ing)?\b", "exceed"),
+    (r"\breali[sz]e the placement\b", "place it"),
+    (r"\breali[sz]e (?:the|a) (?:movement|task|action|operation|motion|manoeuvre|maneuver) of (?=\w+ing\b)", ""),
+    (r"\bput (?:the |much |special )?attention(?: (?:that|to|on|in))?\b\s*:?\s*", "make sure "),
+    (r"\b(?:it )?is (?:very )?important that\b", "make sure"), (r"\bincline(?:s|d)?\b", "tilt"),
+    (r"\b(?:in|at) the (?:moment|instant|time|point) (?:of|when|that) (?:(?:liberat|releas)(?:e|ing) (?:it|the cube)|(?:the )?(?:release|liberation))\b",
+     "at release"), (r"\b(?:in|at) the (?:moment|instant|time|point) of\b", "at"),
+    (r"\bliberat(?:e|es|ing) (it|the cube|the block)\b", r"release \1"), (r"\bat the final\b", "at the end"),
+    (r"\b(?:keep|keeping|maintain|maintaining|conserv(?:e|ing)) a distance of (?:minimum |a minimum of |at least |min\.? )?(?=\d)",
+     "staying at least "),
+    # an American's units and idioms: "half a mile an hour", "ballpark 30 seconds", "top speed", "so it clears everything"
+    (r"\bmiles? (?:an|per|a|each) hour\b", "mph"), (r"\bballpark\b", "about"), (r"\btop speed\b", "max speed"),
+    (r",?\s*\bso (?:that )?it clears (?:everything|the table|the clutter|stuff|things|it all)\b", ""),
+    # a coach's drills: "Pad rep.", "Drill one:", "Form check:", "the entire rep", "on the carry"
+    (r"^\W*(?:drill|rep|set|round|form check|warm[ -]?up)(?: (?:one|two|three|\d+))?\s*:\s*", ""),
+    (r"\b(pad|cupboard|left|right|front|back)(?: half)? (?:rep|drill|set|round)\b", r"\1"),
+    (r"\b(?:the )?(?:entire|whole|full) (?:rep|set|drill|movement|motion)\b", "the whole time"),
+    (r"\bon the carry\b", "while carrying it"),
+    (r"\bnail (?:it|the (?:toss|throw|placement|landing))\b", "do it"),
+    (r"\bnothing (?:above|higher than)\b", "never above"),
+    (r"\bexclusion (?:zone|area|region)\b", "no go zone"), (r"\bballistic (?:phase|flight|motion|trajectory|arc)\b", "toss"),
+    (r"\b(?:ie|eg|viz)\b,?", ""), (r"\bradial (?=tolerance\b)", ""),
     # "more then 20 cm", "further then the middle": the comparison's *than*, mistyped
     (r"\b(more|less|further|farther|faster|slower|higher|lower|other|rather) then\b(?=\s+(?:\d|\.\d|a |an |the |half|one|two|three|four|five|ten|twenty))", r"\1 than"),
     # "the speed, it is not important anymore": the topic said first is the subject

@@ -1,0 +1,175 @@
+"""Layouts and notations said as the plain lines the reader reads, before the text is split.
+
+Two families, both ways of writing a request that carry no words of their own:
+
+- a table or a checklist pasted into a message: a markdown table's rows, CSV rows (``goal,pad``,
+  ``max_tilt_deg,8``) and checkbox items. Each row becomes a ``key: value`` line, which
+  :func:`prism.personalize.clauses.key_values_as_words` then reads like a config file's; a header
+  row of generic column names says nothing, and an unticked box (``- [ ] gentle release``) asks for
+  nothing;
+- a physicist's notation: superscript exponents and scientific notation (``2×10⁻¹ m/s``), the
+  symbols of a bound (``⩽``, ``∀t``, ``h ∈ [5, 15] cm``), and the symbols a methods section names
+  the quantities by (``Δt``, ``θ``, ``h_max``, ``v_eef``, ``‖x_cube − x_pad‖``), each as the words
+  the vocabulary reads; a coordinate's gloss of a table half (``the left half (y > 0)``) restates
+  the half and is dropped.
+"""
+from __future__ import annotations
+
+import re
+
+# ---------------------------------------------------------------------------- tables and checklists
+
+# a header's column names: words that name the columns, not a request
+_HEADER_WORDS = frozenset("constraint constraints value values field fields key keys parameter parameters param params "
+                          "setting settings limit limits name names item items rule rules requirement requirements spec "
+                          "what goal target unit units bound bounds quantity property threshold notes note".split())
+_GOAL_COLUMN = frozenset(("goal", "target", "task"))
+_TABLE_SEPARATOR_RE = re.compile(r"^\s*\|?\s*:?-{2,}:?\s*(?:\|\s*:?-{2,}:?\s*)*\|?\s*$")
+_CSV_ROW_RE = re.compile(r"^\s*[A-Za-z][\w]*(?:,[^,\n]*[^,\s][^,\n]*){1,3}\s*$")
+_UNTICKED_RE = re.compile(r"(?m)^[ \t]*(?:[-*+][ \t]+)?(?:\[ \]|\u2610)[^\n]*(?:\n|$)")
+_TICKED_RE = re.compile(r"(?m)^([ \t]*(?:[-*+][ \t]+)?)(?:\[[xX\u2713\u2714]\]|[\u2611\u2705\u2714])[ \t]*")
+
+
+def _cells(line: str) -> list[str]:
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def _is_header(cells: list[str]) -> bool:
+    words = [w for c in cells for w in re.split(r"[\s_/()-]+", c.lower()) if w]
+    return bool(words) and all(w in _HEADER_WORDS for w in words)
+
+
+def _row_as_line(cells: list[str], header: list[str] | None) -> str:
+    """One row as ``key: value`` lines: a goal column's cell as the goal, the rest as the key (the
+    first cells) and its value (the last)."""
+    lines = []
+    if header:
+        for i, name in enumerate(header):
+            if name.lower() in _GOAL_COLUMN and i < len(cells) and cells[i]:
+                lines.append(f"goal: {cells[i]}")
+        cells = [c for i, c in enumerate(cells) if not (i < len(header) and header[i].lower() in _GOAL_COLUMN)]
+    cells = [c for c in cells if c]
+    if len(cells) == 1:
+        lines.append(cells[0])
+    elif cells:
+        key = cells[0]
+        if key.lower() in _GOAL_COLUMN:     # "goal,region,back": the goal is the rest
+            lines.append(f"{key}: {' '.join(cells[1:])}")
+        else:
+            lines.append(f"{' '.join(cells[:-1])}: {cells[-1]}")
+    return "\n".join(lines)
+
+
+def _table_as_lines(block: list[str], csv: bool) -> list[str]:
+    rows = [(line.split(",") if csv else _cells(line)) for line in block if not _TABLE_SEPARATOR_RE.match(line)]
+    rows = [[c.strip() for c in r] for r in rows]
+    header = None
+    if rows and _is_header(rows[0]):
+        header, rows = rows[0], rows[1:]
+    return [_row_as_line(r, header) for r in rows]
+
+
+# the line that introduces a list or a table: "Please run with these settings:", "task checklist:"
+_LEAD_IN_RE = re.compile(r"(?m)^([^\n]*):[ \t]*\n(?=(?:[ \t]*\n)*[ \t]*(?:[-*+\u2022][ \t]|\||\d{1,2}[.)][ \t]|[A-Za-z]\w*,\S))")
+_THESE_ITEMS_RE = re.compile(r"\s*\b(?:(?:with|using|per|under|given)\s+)?(?:these|the following|this|the below|the) "
+                             r"(?:limits|settings|constraints|parameters|params|values|rules|specs?|requirements|options|"
+                             r"config(?:uration)?|items|conditions)\b(?:\s+please)?", re.IGNORECASE)
+_ASKING_WORD_RE = re.compile(r"\d|\b(?:cube|block|pad|cupboard|table|left|right|front|back|toss\w*|throw\w*|place|put|lift\w*|"
+                             r"gripper|upright|tilt|speed|height|deadline|slow\w*|fast\w*|gentl\w*|carry|drop)\b", re.IGNORECASE)
+
+
+def _lead_in(m: re.Match) -> str:
+    line = _THESE_ITEMS_RE.sub("", m.group(1)).rstrip(" ,")
+    return (line + ".\n") if _ASKING_WORD_RE.search(line) else "\n"
+
+
+def tables_as_lines(text: str) -> str:
+    """``text`` with its markdown tables, CSV rows and checkbox items as one ``key: value`` line per
+    row, and the line that introduces them (*these settings:*) as what it asks itself; prose unchanged."""
+    text = _TICKED_RE.sub(r"\1", _UNTICKED_RE.sub("", text))
+    text = _LEAD_IN_RE.sub(_lead_in, text)
+    if "|" not in text and "," not in text:
+        return text
+    lines = text.split("\n")
+    out: list[str] = []
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        kind = "md" if line.strip().startswith("|") and line.count("|") >= 2 else \
+            "csv" if _CSV_ROW_RE.match(line) and ", " not in line else None
+        if kind is None:
+            out.append(line)
+            i += 1
+            continue
+        j = i
+        while j < len(lines) and (
+                (kind == "md" and lines[j].strip().startswith("|") and lines[j].count("|") >= 2) or
+                (kind == "csv" and _CSV_ROW_RE.match(lines[j]) and ", " not in lines[j])):
+            j += 1
+        block = lines[i:j]
+        if kind == "csv" and len(block) == 1 and len(lines) == 1 and not re.match(r"(?i)goal\b", block[0]):
+            out.append(line)        # one line of text with commas and no spaces is not a table by itself
+        else:
+            out.extend(f"{row}." if row and not row.endswith((".", ":")) else row for row in _table_as_lines(block, kind == "csv"))
+        i = j
+    return "\n".join(out)
+
+
+# ---------------------------------------------------------------------------- a physicist's notation
+
+_SUPERSCRIPT = str.maketrans("⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺", "0123456789-+")
+_SUPERSCRIPT_RUN_RE = re.compile(r"[⁻⁺]?[⁰¹²³⁴⁵⁶⁷⁸⁹]+")
+# "2×10^-1", "2.0 x 10^1", "8·10^-2" (superscripts are carets by then)
+_TIMES_TEN_RE = re.compile(r"(?<![\w.])(\d+(?:\.\d+)?)\s*[×x*·]\s*10\s*\^\s*\(?\s*([+-]?\d+)\s*\)?")
+_SYMBOLS = (("\u2212", "-"), ("⩽", "≤"), ("≦", "≤"), ("⩾", "≥"), ("≧", "≥"), ("≈", "about "), ("∼", "about "),
+            ("‖", "|"), ("∥", "|"))
+
+# the quantities' symbols: a subscript names what the symbol is of ("θ_gripper", "h_carry")
+_SYMBOL_WORDS = (
+    # "‖x_cube − x_pad‖ ≤ 1.5 cm": within that of the pad; "d(gripper ∪ cube, cupboard) ≥ 0.2 m": that far from it
+    (r"\|\s*x_?(?:cube|c|obj)\s*-\s*x_?(?:pad|p|target|goal)\s*\|\s*(?:≤|<=|<)\s*", "within "),
+    (r"\b[dD]\s*\(\s*(?:gripper|ee|eef|cube|hand)[^()]{0,30}?,\s*(?:the )?cupboard\s*\)\s*(?:≥|>=|>)\s*(\d+(?:\.\d+)?\s*[a-z]+)",
+     r"stay at least \1 away from the cupboard"),
+    (r"(?:Δ|\\Delta\s*)t\b|\bt_?(?:final|f|end|done|max|total)\b|\bT(?=\s*(?:≤|<|<=)\s*\d)", "the time"),
+    (r"[θϑα](?:_?(?:gripper|grip|ee|eef|g|hand|axis|approach))\b", "the gripper angle"),
+    (r"[θϑ]_?max\b", "max tilt"),
+    (r"[θϑ](?:_?(?:tilt|cube|c|obj|tilt_?max))?(?![\w])", "tilt"),
+    (r"\bh_?(?:max|peak|top)\b|\bz_?(?:max|cube|c)(?:\s*\(\s*t\s*\))?", "max height"),
+    (r"\bh_?(?:carry|min|lift|c|transport)\b", "carry height"),
+    (r"\b[vV]_?(?:eef|ee|gripper|grip|hand|tcp|arm)\b", "gripper speed"),
+    (r"\b[vV]_?(?:release|rel|drop|r)\b", "release speed"),
+    (r"\b[vV]_?(?:cube|c|obj)\b", "cube speed"),
+    (r"\b(?:ε|ϵ|δ|r_?tol|tol_?r)\b|(?<![\w])[εϵδ](?![\w])", "tolerance"),
+    (r"(?:Δ\s*)?[ψφ](?![\w])", "the yaw"),
+)
+_SYMBOL_WORDS_RE = tuple((re.compile(p), w) for p, w in _SYMBOL_WORDS)
+# "∀t", "for all t", "(t)" after a symbol: every moment, which a bound means already
+_FOR_ALL_RE = re.compile(r"\s*(?:∀\s*t\b|\bfor all t\b|\bat all t\b|\(\s*t\s*\))")
+# "h ∈ [5, 15] cm": between the two ends
+_INTERVAL_RE = re.compile(r"\s*∈\s*[\[(]\s*(\d+(?:\.\d+)?)\s*,\s*(\d+(?:\.\d+)?)\s*[\])]\s*")
+# "-ẑ", "the -z axis": straight down
+_DOWN_AXIS_RE = re.compile(r"(?:-\s*ẑ|-\s*z\^|\bthe -z(?: axis)?\b|-\s*\\hat\s*\{?z\}?)")
+# a half's gloss in coordinates: "the left half of the table (y > 0)", "front half (x < 0.45 m)"
+# "≤ 1.5 cm (horizontal)": the plane a tolerance is measured in, which it is anyway
+_PLANE_GLOSS_RE = re.compile(r"\s*\(\s*(?:horizontal(?:ly)?|radial(?:ly)?|planar|in[- ]plane|in the plane|xy|in xy)\s*\)", re.IGNORECASE)
+_COORDINATE_GLOSS_RE = re.compile(r"((?:half|side|part)(?: of the table)?)\s*\(\s*[xy](?:_\w+)?\s*(?:<=|>=|≤|≥|<|>)\s*[^()]{1,20}\)",
+                                  re.IGNORECASE)
+
+
+def notation_as_words(text: str) -> str:
+    """``text`` with scientific notation as plain numbers and a bound's symbols as the words of the
+    quantities they stand for."""
+    for sym, plain in _SYMBOLS:
+        text = text.replace(sym, plain)
+    text = _SUPERSCRIPT_RUN_RE.sub(lambda m: "^" + m.group(0).translate(_SUPERSCRIPT), text)
+    text = _TIMES_TEN_RE.sub(lambda m: f"{float(m.group(1)) * 10.0 ** int(m.group(2)):.12g}", text)
+    if not re.search(r"[=<>≤≥∈∀_|θϑαεδΔ]|for all t", text):
+        return text
+    text = _PLANE_GLOSS_RE.sub("", _COORDINATE_GLOSS_RE.sub(r"\1", text))
+    text = _FOR_ALL_RE.sub("", text)
+    text = _INTERVAL_RE.sub(lambda m: f" between {m.group(1)} and {m.group(2)} ", text)
+    text = _DOWN_AXIS_RE.sub("straight down", text)
+    for rx, words in _SYMBOL_WORDS_RE:
+        text = rx.sub(words, text)
+    # "|v| < 0.2 m/s": the magnitude's bars
+    return re.sub(r"\|\s*([A-Za-z][\w ]{0,20}?)\s*\|", r"\1", text)
