@@ -177,8 +177,9 @@ def _goal_from_text(clauses, text: str):
         # (a negation a few words before: "don't put it on the left half"; not "don't let it tilt on
         # its way to the right half")
         # ("never more than 40 cm to the right side": a distance toward a side keeps out of it, no destination)
-        kept_out = {h.params.get("region") for h in cl.hits if h.primitive == "keep_out"}
-        if m and not L.negated_within(cl.norm, m.start(), 6) and _region_name(m) not in kept_out:
+        kept_out = m and _region_name(m) in {h.params.get("region") for h in cl.hits if h.primitive == "keep_out"} \
+            and re.search(r"\d\s*[a-z]+\s*$", cl.norm[:m.start()])
+        if m and not L.negated_within(cl.norm, m.start(), 6) and not kept_out:
             # two halves asked for, the later not said to replace the earlier ("put it on the left
             # half, actually the right half instead" replaces it): the instruction contradicts itself
             if region is not None and _region_name(m) != region and not _REPLACES_RE.search(cl.norm):
@@ -509,6 +510,10 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             for h in cl.hits:
                 h.params = {k: v for k, v in h.params.items() if k == "region" or isinstance(v, (int, float)) and
                             any(u == k.rsplit("_", 1)[-1] and math.isclose(float(v), t, rel_tol=1e-6) for u, t in limits)}
+        if not cl.hits and REMOVE_RE.search(cl.norm):
+            # "forget about the left side": a removal naming a side the intent keeps out of
+            cl.hits = [L.Hit("keep_out", cl.text, {"region": side}, {}, True) for side in dict.fromkeys(
+                re.findall(r"\bthe (left|right)\b", cl.norm)) if new.get(f"keep_out_{side}") is not None]
         keys = [L.hit_key(h) for h in cl.hits]
         # "maybe faster... actually no, keep the speed where it is", "hmm, scratch that, 0.6 is fine
         # as it is": what was asked before is taken back, and what is kept is not changed

@@ -77,9 +77,9 @@ NUMWORD_I_RE = re.compile(NUMWORD_RE.pattern, re.IGNORECASE)
 _SCHEMA_NAMES = ("speed_limit", "deadline", "max_height", "min_carry_height", "upright", "gripper_down", "keep_out_cupboard",
                  "keep_out_left", "keep_out_right", "gentle_release", "tolerance_m")
 _SCHEMA_VALUE_RE = re.compile(r"\b(" + "|".join(_SCHEMA_NAMES) + r")\s*[:=]?\s*(\d+(?:\.\d+)?)(?![\d.]|\s*[a-z°/%\"'])", re.IGNORECASE)
-# ("no lower than 5 cm nor higher than 12": the 12 in the unit said before it)
+# ("no lower than 5 cm nor higher than 12", "within 15 seconds, now within 12": the 12 in the unit said before it)
 _UNIT_SAID_BEFORE_RE = re.compile(r"(\d+(?:\.\d+)?\s*(cm|mm|centimet(?:er|re)s?|millimet(?:er|re)s?|met(?:er|re)s?|inch(?:es)?|degrees?|seconds?)\b"
-                                  r"[^.;!?\d]{1,60}?\bthan )(\d+(?:\.\d+)?)(?=\s*(?:[;!?)]|[.,](?!\d)|$))", re.IGNORECASE)
+                                  r"[^.;!?\d]{1,60}?\b(?:than|within) )(\d+(?:\.\d+)?)(?=\s*(?:[;!?)]|[.,](?!\d)|$))", re.IGNORECASE)
 _BARE_NUMWORD_RE = re.compile(r"(?<=\bthan )(" + "|".join(sorted((w for w in NUMBER_WORDS if " " not in w), key=len, reverse=True)) +
                               r")(?=\s*(?:[,.;!?)]|$))", re.IGNORECASE)
 _FROM_MIDDLE_RE = re.compile(r"\d\s*[a-z]+ (?:from|off|of) the (?:middle|centre|center)(?:[ -]?line)?\b")

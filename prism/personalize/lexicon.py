@@ -404,6 +404,7 @@ ANY = r"(?:\w+ ){0,3}"
 # "doesn't matter", "no need to": what a person says to drop a constraint (the intent editor removes
 # it; in an instruction it permits what it names)
 REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|not care about|stop caring|never ?mind|forget about|"
+                r"stop worrying about|(?:rule|limit|requirement|constraint|cap)(?:'s| is) gone\b|"
                 r"(?:kill|nuke|axe|bin|ditch) (?:it|that|this|the (?:\w+ ){0,3}(?:limit|rule|requirement|constraint|cap))\b|"
                 r"forget (?:the|that)|no need to(?! (?:hurry|rush))|not important|ignore|(?:doesn'?t|does not|needn'?t) "
                 r"(?:need|have) to|pointless|unnecessary|needless|not needed|(?:isn'?t|is not|aren'?t|are not) needed|"
@@ -414,7 +415,7 @@ REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|not
                 r"(?:remove|delete|scrap) (?:it|that|this|them)\b|"
                 r"(?:don'?t|do not) bother (?:with|about)|"
                 r"(?:drop\w*|lose|losing|scrap\w*|remov\w*|delet\w*|get(?:ting)? rid of|tak(?:e|ing) off|descop\w*) (?:the )?(?:\w+ ){0,3}(?:limit|rule|requirement|constraint|"
-                r"restriction|deadline|cap|ceiling|keep ?out|boundary|check|note|timer|clock)\b|descope (?:it|that|this)\b|"
+                r"restriction|deadline|cap|ceiling|keep ?out|boundary|bound|check|note|timer|clock)\b|descope (?:it|that|this)\b|"
                 r"(?:give|gave|giving) up on (?:the )?\w+|"
                 # a contract's and a pilot's words: "clause 2 is struck", "restrictions cancelled", "at your discretion"
                 r"(?:is|are) (?:hereby )?(?:struck|rescinded|waived|revoked|void)\b|struck (?:out|in its entirety)|cancel(?:l?ed|s)?\b|"
@@ -497,10 +498,10 @@ RX = {
     # orientation
     "upright": re.compile(r"\b(?:upright|uprightness|(?:cube|block|box)'?s? angle|angle of the (?:cube|block|box)|vertical\w*(?! axis)|level|straight up|up straight|flat(?! faces?\b| side\b| sides\b| table\b| surface\b| floor\b| ground\b| tabletop\b)|tilt\w*|lean\w*|"
                           r"wobbl\w*|orientation|tip\w*|toppl\w*|tumbl\w*|fall\w* over|fell over|falls? on its side|"
-                          r"on its side|knock\w* " + ANY + r"over|roll\w* " + ANY + r"over)\b"),
+                          r"on its side|knock\w* (?:it|them|(?:the |that |this )?(?:cube|block|box)) over|roll\w* " + ANY + r"over)\b"),
     "rotate": re.compile(r"\b(?:rotat\w*|spin\w*|turn\w*|yaw\w*|heading)\b"),
     "flip": re.compile(r"\b(?:flip\w*|invert\w*|upside down|turn\w* " + ANY + r"over|tip\w* " + ANY +
-                       r"over|knock\w* " + ANY + r"over|toppl\w*|tumbl\w*|on its side)\b"),
+                       r"over|knock\w* (?:it|them|(?:the |that |this )?(?:cube|block|box)) over|toppl\w*|tumbl\w*|on its side)\b"),
     "more_upright": re.compile(r"\b(?:more upright|more vertical|straighter|more level|less tilt\w*|"
                                r"tilt\w* less|tighter tilt)\b"),
     # tossing / dropping
@@ -634,7 +635,11 @@ PURPOSE_RE = re.compile(r"^\W*so (?:that )?(?:it|the cube|the block|the arm|the 
                         r"isn'?t|wouldn'?t)\b")
 # feedback that it moves fast: "still a bit fast", "rather quick" (a request in an instruction)
 FAST_COMPLAINT_RE = re.compile(r"\b(?:still|a bit|a little|bit|rather|quite|pretty|kind of|way|much|a tad|tad|a touch)(?: too)? "
-                               r"(?:fast|quick)\b")
+                               r"(?:fast|quick)\b|"
+                               # what it did, said: "the arm was moving really fast", "it went very fast"
+                               r"\b(?:it|the (?:arm|robot|gripper|hand))\s+(?:was|were|went|moved|kept)\s+(?:\w+ing\s+)?(?:around\s+|about\s+)?"
+                               r"(?:really|very|so|super|awfully|incredibly|extremely)\s+(?:fast|quick\w*)\b"
+                               r"(?![^.;!?]*\b(?:great|good|nice|perfect|love\w*|excellent|well done|brilliant|awesome|impressive)\b)")
 # praise is not a complaint: "great toss", "nice throw"
 PRAISE_BEFORE_RE = re.compile(r"\b(?:great|nice|good|perfect|lovely|excellent|beautiful|clean|solid|neat)\s+$")
 # "the height limit is too strict": a limit that is too strict asks to relax it

@@ -136,6 +136,7 @@ _SYMBOL_WORDS = (
     (r"[θϑ](?:_?(?:tilt|cube|c|obj|tilt_?max))?(?![\w])", "tilt"),
     (r"\bh_?(?:max|peak|top)\b|\bz_?(?:max|cube|c)(?:\s*\(\s*t\s*\))?", "max height"),
     (r"\bh_?(?:carry|min|lift|c|transport)\b", "carry height"),
+    (r"\bh(?=\s*(?:≤|<|>|≥|=|∈))", "height"), (r"\b[vV](?=\s*(?:≤|<|>|≥|=))", "speed"),
     (r"\b[vV]_?(?:eef|ee|gripper|grip|hand|tcp|arm)\b", "gripper speed"),
     (r"\b[vV]_?(?:release|rel|drop|r)\b", "release speed"),
     (r"\b[vV]_?(?:cube|c|obj)\b", "cube speed"),
@@ -171,5 +172,8 @@ def notation_as_words(text: str) -> str:
     text = _DOWN_AXIS_RE.sub("straight down", text)
     for rx, words in _SYMBOL_WORDS_RE:
         text = rx.sub(words, text)
+    # "drop the h ≤ 20 cm bound": the bound named by its quantity
+    text = re.sub(r"\b(the [\w ]{1,30}?)\s*(?:≤|<=|<|≥|>=|>|=)\s*\d+(?:\.\d+)?\s*[a-z°/]*\s+(bound|limit|constraint|cap|rule|requirement)\b",
+                  r"\1 \2", text)
     # "|v| < 0.2 m/s": the magnitude's bars
     return re.sub(r"\|\s*([A-Za-z][\w ]{0,20}?)\s*\|", r"\1", text)

@@ -102,6 +102,17 @@ def _height_bound(n: str, pos: int) -> str | None:
     return direction
 
 
+# "decrease θ_max by 5°", "tighten the tilt by 5 degrees", "loosen the speed cap by 0.1 m/s": a change by the number
+_CHANGE_BY_RE = re.compile(r"\b(?:(increas|rais|loosen|relax|widen|extend|lengthen|grow|bump|buff)|"
+                           r"(decreas|reduc|lower|cut|tighten|narrow|shorten|shrink|trim|nerf))\w*\b[^.;,]{0,40}?\bby\s*$")
+
+
+def changed_by(n: str, pos: int) -> int:
+    """+1 or -1 when the number at ``pos`` says by how much a bound goes up or down, else 0."""
+    m = _CHANGE_BY_RE.search(n[max(0, pos - 60):pos])
+    return 0 if not m else 1 if m.group(1) else -1
+
+
 def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = False) -> None:
     """Attach parsed numbers to the clause's primitives (``prims``: this clause's or the previous)."""
     n = cl.norm
@@ -120,9 +131,10 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
     for v, _pos, txt in nums["angle"]:
         # "allow a couple of degrees more tilt", "5 degrees less": a change of the bound, not a new one
         change = re.match(r"\s*(more|extra|less|fewer)\b", n[_pos + len(txt):])
-        if change and not asked & {"tilt", "gripper_other"}:
+        by = changed_by(n, _pos) if feedback else 0
+        if (change or by) and not asked & {"tilt", "gripper_other"}:
             prim, param = ("gripper_down", "max_angle_deg") if "gripper_down" in prims else ("upright", "max_tilt_deg")
-            get(prim).delta[param] = v if change.group(1) in ("more", "extra") else -v
+            get(prim).delta[param] = by * v if by else v if change.group(1) in ("more", "extra") else -v
             continue
         # an angle bounds the gripper's tilt or the cube's ("keep it within 10 degrees"), the one
         # angle an intent bounds; "rotated 90 degrees" is about neither
@@ -139,6 +151,9 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
         else:
             cl.numbers_unassigned.append(txt.strip())
     for v, pos, _txt in nums["speed"]:
+        if feedback and (by := changed_by(n, pos)) and "gentle_release" not in prims:
+            get("speed_limit").delta["max_speed_mps"] = by * v      # "reduce the speed limit by 0.1 m/s"
+            continue
         # (said after watching, "it went much faster than 0.6 m/s" is the limit it broke)
         # ("don't release it while it's moving faster than 0.1 m/s" bounds the release)
         if not feedback and MIN_SPEED_BEFORE_RE.search(n[max(0, pos - 25):pos]) \
@@ -154,7 +169,8 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
         of_release = "gentle_release" in prims and not arm_moves and (
             "speed_limit" not in prims or re.search(r"\b(?:releas\w*|drop\w*|let go|land\w*|put|place|set)\b", n))
         # ("moving at under 2 cm/s when released": the cube's speed at the release)
-        at_release = re.search(r"\bwhen (?:it(?:'s| is| was)? )?(?:released|let go)|\bat (?:the )?(?:release|moment of release)", n)
+        at_release = re.search(r"\bwhen (?:it(?:'s| is| was)? )?(?:released|let go)|\bat (?:the )?(?:release|moment of release)", n) or \
+            (not arm_moves and RX["put_down"].search(n[:pos]))     # "set it down at no more than 5 cm/s"
         if of_release or about_release(n) or at_release:
             get("gentle_release").params["release_speed_mps"] = v
         elif "no_toss" in prims and "speed_limit" not in prims and not RX["slow"].search(n) and not arm_moves:

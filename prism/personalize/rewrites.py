@@ -32,12 +32,30 @@ def _percent(m: re.Match) -> str:
     return f"{word} factor{round((1 + p if up else max(1 - p, 0.05)) * 1000)}"
 
 
+def _by_factor(m: re.Match) -> str:
+    """"reduce the speed by a factor of 2" as *slower factor500*: the quantity's comparative and the scale."""
+    down = m.group(1).lower() in ("reduc", "decreas", "lower", "cut", "shrink", "divid", "slow")
+    f = max(float(m.group(3)), 1e-3)
+    quantity = m.group(2).lower()
+    noun = next(k for k in ("speed", "height", "tilt", "time", "deadline", "lift") if k in quantity)
+    word = {"speed": ("faster", "slower"), "height": ("higher", "lower"), "lift": ("higher", "lower"), "tilt": ("more tilt", "more upright"),
+            "time": ("more time", "less time"), "deadline": ("more time", "less time")}[noun][1 if down else 0]
+    if "release" in quantity:
+        word = f"release {word}"
+    return f"{word} factor{round((1 / f if down else f) * 1000)}"
+
+
 # comparisons with what it does now: "twice as fast", "half that speed", "twice as high", "twice as long"
 COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
     # (the factor said is kept as a word the reader scales by: "doubled", "halved")
     (r"\b(?:twice|two times|double) as (?:fast|quick\w*)\b|\bdouble (?:the|its|that) speed\b", "much faster doubled"),
-    (r"\b(?:twice|two times) as slow\w*\b|\bhalf (?:the|that|its|this|as much) speed\b|\bhalf as fast\b|"
+    (r"\bhalve (?:the|that|its|your|this) (?:release|drop|landing|letting go|set[ -]?down) speed\b", "release it at half the speed"),
+    (r"\b(?:twice|two times) as slow\w*\b|\bhalf (?:the|that|its|this|as much) (?:(?:top|max(?:imum)?|peak|current|allowed) )?speed\b|\bhalf as fast\b|"
      r"\bhalve (?:the|its|that|your) speed\b|\bslow (?:it )?down by half\b", "much slower halved"),
+    # "reduce v_max by a factor of 2", "increase the deadline by a factor of 1.5": the bound scaled by it
+    (r"\b(reduc|decreas|lower|cut|shrink|divid|slow|increas|rais|grow|extend|multipl)\w*\s+(?:the |its |that |your )?"
+     r"((?:max(?:imum)? |top |peak |lift |carry |release )?(?:speed|height|time limit|time|deadline|tilt|lift|release speed))"
+     r"\s+by a factor (?:of )?(\d+(?:\.\d+)?)\b", lambda m: _by_factor(m)),
     # "that was too fast; halve it", "the boundary is cramped, double it": the bound named before
     (r"\b(?:halve|cut (?:it|that|this) in half)\b", "halved"),
     # "stay 5 cm further away from the cupboard": 5 cm more than now
@@ -191,6 +209,17 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(pad|cupboard|left|right|front|back)(?: half)? (?:rep|drill|set|round)\b", r"\1"),
     (r"\b(?:the )?(?:entire|whole|full) (?:rep|set|drill|movement|motion)\b", "the whole time"),
     (r"\bon the carry\b", "while carrying it"),
+    # a side's distance allowed: "you can swing out up to 45 cm to the left", "go out to 40 cm on the right"
+    (r"\b(?:(?:you|it|the arm|the gripper|the cube)\s+)?(?:can|may|could|are allowed to|is allowed to|get to)\s+(?:\w+\s+)?(?:out\s+)?"
+     r"(?:up to|as far as|out to)\s+" + _DIST_NUM + r"\s+(?:to|on|toward|towards) the (left|right)\b", r"never go more than \1 \2 to the \3"),
+    (r"\b(?:allow(?:ed)?|permit(?:ted)?)\s+(?:it\s+)?(?:to\s+\w+\s+)?(?:out\s+)?(?:up to|as far as)\s+" + _DIST_NUM +
+     r"\s+(?:to|on|toward|towards) the (left|right)\b", r"never go more than \1 \2 to the \3"),
+    (r"\b(?:go|swing|move|reach|venture|travel)\s+out\s+(?:up to|as far as|to)\s+" + _DIST_NUM + r"\s+(?:to|on|toward|towards) the (left|right)\b",
+     r"never go more than \1 \2 to the \3"),
+    (r"\b(left|right)(?:[ -]hand)? (?:touchline|sideline|wing|flank|touch line|side line)\b", r"\1 side"),
+    # a gamer's "respawn it on the left", a coach's "take an extra 5 seconds", "flying about like headless chickens"
+    (r"\brespawn\w*\b", "put"), (r"\bbuff(?:s|ed|ing)?\b", "raise"), (r"\bnerf(?:s|ed|ing)?\b", "lower"), (r"\b(?:take|have|get|use) (an extra|another|\d+(?:\.\d+)? (?:more|extra)\b)", r"give it \1"),
+    (r"\bfl(?:y|ying|ies|ew) (?:about|around)\b", "moving around"),
     (r"\bnail (?:it|the (?:toss|throw|placement|landing))\b", "do it"),
     (r"\bnothing (?:above|higher than)\b", "never above"),
     (r"\bexclusion (?:zone|area|region)\b", "no go zone"), (r"\bballistic (?:phase|flight|motion|trajectory|arc)\b", "toss"),
