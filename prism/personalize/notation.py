@@ -120,7 +120,7 @@ def tables_as_lines(text: str) -> str:
 _SUPERSCRIPT = str.maketrans("⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺", "0123456789-+")
 _SUPERSCRIPT_RUN_RE = re.compile(r"[⁻⁺]?[⁰¹²³⁴⁵⁶⁷⁸⁹]+")
 # "2×10^-1", "2.0 x 10^1", "8·10^-2" (superscripts are carets by then)
-_TIMES_TEN_RE = re.compile(r"(?<![\w.])(\d+(?:\.\d+)?)\s*[×x*·]\s*10\s*\^\s*\(?\s*([+-]?\d+)\s*\)?")
+_TIMES_TEN_RE = re.compile(r"(?<![\w.])(\d+(?:\.\d+)?)\s*[×x*·]\s*10\s*\^\s*(?:\(\s*([+-]?\d+)\s*\)|([+-]?\d+))")
 _SYMBOLS = (("\u2212", "-"), ("⩽", "≤"), ("≦", "≤"), ("⩾", "≥"), ("≧", "≥"), ("≈", "about "), ("∼", "about "),
             ("‖", "|"), ("∥", "|"))
 
@@ -163,15 +163,15 @@ def notation_as_words(text: str) -> str:
     for sym, plain in _SYMBOLS:
         text = text.replace(sym, plain)
     text = _SUPERSCRIPT_RUN_RE.sub(lambda m: "^" + m.group(0).translate(_SUPERSCRIPT), text)
-    text = _TIMES_TEN_RE.sub(lambda m: f"{float(m.group(1)) * 10.0 ** int(m.group(2)):.12g}", text)
+    text = _TIMES_TEN_RE.sub(lambda m: f"{float(m.group(1)) * 10.0 ** int(m.group(2) or m.group(3)):.12g}", text)
     if not re.search(r"[=<>≤≥∈∀_|θϑαεδΔ]|for all t", text):
         return text
     text = _PLANE_GLOSS_RE.sub("", _COORDINATE_GLOSS_RE.sub(r"\1", text))
     text = _FOR_ALL_RE.sub("", text)
-    text = _INTERVAL_RE.sub(lambda m: f" between {m.group(1)} and {m.group(2)} ", text)
     text = _DOWN_AXIS_RE.sub("straight down", text)
     for rx, words in _SYMBOL_WORDS_RE:
         text = rx.sub(words, text)
+    text = _INTERVAL_RE.sub(lambda m: f" between {m.group(1)} and {m.group(2)} ", text)
     # "drop the h ≤ 20 cm bound": the bound named by its quantity
     text = re.sub(r"\b(the [\w ]{1,30}?)\s*(?:≤|<=|<|≥|>=|>|=)\s*\d+(?:\.\d+)?\s*[a-z°/]*\s+(bound|limit|constraint|cap|rule|requirement)\b",
                   r"\1 \2", text)
