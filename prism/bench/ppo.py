@@ -240,7 +240,7 @@ def bench_ppo(num_envs: int = 256, threads: int = 2, iterations: int = 6, rollou
             "policy": (f"GMM-{lstm_desc}, critic {critic_desc} (PRISM) vs {lstm_desc} + MLP "
                        f"{'x'.join(map(str, pcfg.mlp_hidden))}, critic {critic_desc} (RecurrentPPO) "
                        "vs MLP 64x64 (SB3)"),
-            "targets": {"env_steps_per_s": 2834, "ratio_vs_sb3": 1.0}}
+            "targets": {"ratio_vs_recurrentppo": 2.0, "ratio_to_env_only": 0.5}}
 
 
 def env_only_seconds(task: str, num_envs: int, threads: int, steps: int, seed: int = 0,

@@ -15,7 +15,7 @@ from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_R
                                        FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE, PAST_DESCRIPTION_RE,
                                        ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS, FILLER_RE)
-from prism.personalize.notation import notation_as_words, tables_as_lines
+from prism.personalize.notation import code_as_words, key_unit, notation_as_words, tables_as_lines
 from prism.personalize.rewrites import COMPARISONS, PHRASE_REWRITES, SHORTHAND
 from prism.personalize.vocabulary import REGIONS
 
@@ -73,7 +73,7 @@ def _bound_of_comparison(m: re.Match) -> str:
 
 
 NUMWORD_I_RE = re.compile(NUMWORD_RE.pattern, re.IGNORECASE)
-# the schema's constraint names, said with a bare value ("deadline 8"): in the unit the key names (_key_unit)
+# the schema's constraint names, said with a bare value ("deadline 8"): in the unit the key names (key_unit)
 _SCHEMA_NAMES = ("speed_limit", "deadline", "max_height", "min_carry_height", "upright", "gripper_down", "keep_out_cupboard",
                  "keep_out_left", "keep_out_right", "gentle_release", "tolerance_m")
 _SCHEMA_VALUE_RE = re.compile(r"\b(" + "|".join(_SCHEMA_NAMES) + r")\s*[:=]?\s*(\d+(?:\.\d+)?)(?![\d.]|\s*[a-z°/%\"'])", re.IGNORECASE)
@@ -388,7 +388,7 @@ def _latex_as_text(text: str) -> str:
 
 
 def split_clauses(text: str) -> list[str]:
-    text = notation_as_words(tables_as_lines(_latex_as_text(text)))
+    text = notation_as_words(code_as_words(tables_as_lines(_latex_as_text(text))))
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
     text = _WORD_BY_WORD_RE.sub(lambda m: re.sub(r"[.!]+", "", m.group(0)), text)
     text = _ISH_RE.sub("", _EMOJI_RE.sub(" ", _CITATION_RE.sub(" ", text)))
@@ -436,7 +436,7 @@ def split_clauses(text: str) -> list[str]:
     # "speed_limit 0.25 -> 0.4": the value changed to the one after the arrow
     text = re.sub(r"(?<![\w.])\d+(?:\.\d+)?\s*(?:[a-z/°]+\s*)?(?:->|→|=>)\s*(?=\d)", "", text)
     # "speed_limit 0.4", "deadline: 8": a schema name and its value, in the schema's unit when none is said
-    text = _SCHEMA_VALUE_RE.sub(lambda m: f"{m.group(1)}: {m.group(2)} {_key_unit(m.group(1).lower().replace('_', ' '))}", text)
+    text = _SCHEMA_VALUE_RE.sub(lambda m: f"{m.group(1)}: {m.group(2)} {key_unit(m.group(1).lower().replace('_', ' '))}", text)
     text = re.sub(r"\s*(?:->|→|=>)\s*", " to ", text)
     text = re.sub(r"\b(twenty|thirty|forty|fifty|sixty|seventy|eighty|ninety)-(one|two|three|four|five|six|seven|eight|nine)\b",
                   r"\1 \2", text, flags=re.IGNORECASE)
@@ -478,7 +478,7 @@ def _kv_as_words(m: re.Match) -> str:
         return m.group(0)
     if re.match(r"^[+-]?(?:\d|\.\d)", v):      # "speed_limit=0.4", "max_excursion_left=0.2m": its words
         if re.fullmatch(r"[+-]?(?:\d+(?:\.\d+)?|\.\d+)", v):
-            unit = _key_unit(words)     # a bare number in the unit the key names ("timeout_s", "tilt_deg")
+            unit = key_unit(words)     # a bare number in the unit the key names ("timeout_s", "tilt_deg")
             words = re.sub(r"\s+(?:deg|s|m|cm|mm|mps)$", "", words)
             return m.group("lead") + f" {words} {value}{' ' + unit if unit else ''} "
         return m.group("lead") + f" {words} {value} "
@@ -487,17 +487,6 @@ def _kv_as_words(m: re.Match) -> str:
     if v in _FALSE_VALUES:
         return m.group("lead") + f" no {words} "
     return m.group(0)
-
-
-# a key's unit, from its suffix or the quantity it names ("speed_limit" in m/s, "max_tilt" in degrees)
-_KEY_UNITS = ((r"\bmps$|\bm/s$|speed|veloc|\bv ?max\b|\bvmax\b|^gentle release$", "m/s"),
-              (r"\bdeg$|\bdegrees?$|tilt|angle|^upright$|^gripper down$", "degrees"),
-              (r"\bcm$", "cm"), (r"\bmm$", "mm"), (r"\bs$|\bsec$|time|deadline|timeout", "s"),
-              (r"\bm$|height|tol|tolerance|radius|clearance|boundary|dist|^keep out (?:cupboard|left|right)$", "m"))
-
-
-def _key_unit(words: str) -> str | None:
-    return next((unit for rx, unit in _KEY_UNITS if re.search(rx, words)), None)
 
 
 # a half-structured snippet inside prose: "keep_out: [left, 30cm]", "{goal: front, upright: 5deg}",

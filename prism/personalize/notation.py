@@ -1,12 +1,14 @@
 """Layouts and notations said as the plain lines the reader reads, before the text is split.
 
-Two families, both ways of writing a request that carry no words of their own:
+Three families, all ways of writing a request that carry no words of their own:
 
 - a table or a checklist pasted into a message: a markdown table's rows, CSV rows (``goal,pad``,
   ``max_tilt_deg,8``) and checkbox items. Each row becomes a ``key: value`` line, which
   :func:`prism.personalize.clauses.key_values_as_words` then reads like a config file's; a header
   row of generic column names says nothing, and an unticked box (``- [ ] gentle release``) asks for
   nothing;
+- a programmer's edits: ``deadline += 5``, ``speed_limit *= 0.5``, ``del max_height``, with a
+  comment after the code (``# was too low``) dropped;
 - a physicist's notation: superscript exponents and scientific notation (``2×10⁻¹ m/s``), the
   symbols of a bound (``⩽``, ``∀t``, ``h ∈ [5, 15] cm``), and the symbols a methods section names
   the quantities by (``Δt``, ``θ``, ``h_max``, ``v_eef``, ``‖x_cube − x_pad‖``), each as the words
@@ -113,6 +115,49 @@ def tables_as_lines(text: str) -> str:
             out.extend(f"{row}." if row and not row.endswith((".", ":")) else row for row in _table_as_lines(block, kind == "csv"))
         i = j
     return "\n".join(out)
+
+
+# a key's unit, from its suffix or the quantity it names ("speed_limit" in m/s, "max_tilt" in degrees)
+_KEY_UNITS = ((r"\bmps$|\bm/s$|speed|veloc|\bv ?max\b|\bvmax\b|^gentle release$", "m/s"),
+              (r"\bdeg$|\bdegrees?$|tilt|angle|^upright$|^gripper down$", "degrees"),
+              (r"\bcm$", "cm"), (r"\bmm$", "mm"), (r"\bs$|\bsec$|time|deadline|timeout", "s"),
+              (r"\bm$|height|tol|tolerance|radius|clearance|boundary|dist|^keep out (?:cupboard|left|right)$", "m"))
+
+
+def key_unit(words: str) -> str | None:
+    return next((unit for rx, unit in _KEY_UNITS if re.search(rx, words)), None)
+
+
+# ---------------------------------------------------------------------------- a programmer's notation
+
+# "deadline += 5", "speed_limit *= 0.5", "cfg.max_height -= 0.05", "del deadline", and a comment after code
+_AUGMENTED_RE = re.compile(r"(?<![\w.])(?:\w+\.|\w+\[['\"])?([A-Za-z]\w*)['\"]?\]?\s*(\+=|-=|\*=|/=)\s*(\d+(?:\.\d+)?|\.\d+)"
+                           r"(?:\s*([a-z°/]+))?")
+_DEL_RE = re.compile(r"(?<![\w.])del\s+(?:\w+\.|\w+\[['\"])?([A-Za-z]\w*)['\"]?\]?")
+_NONE_RE = re.compile(r"(?<![\w.])(?:\w+\.)?([A-Za-z]\w*)\s*=\s*(?:None|null|nil)\b")
+_CODE_COMMENT_RE = re.compile(r"(?m)^([^#\n]*(?:[=(\[{]|\bdel\b)[^#\n]*?)\s+#(?!\d)[^\n]*$")
+
+
+def _augmented(m: re.Match) -> str:
+    words = re.sub(r"_+", " ", m.group(1)).strip().lower()
+    op, value, unit = m.group(2), float(m.group(3)), m.group(4) or key_unit(words) or ""
+    if op in ("*=", "/="):
+        factor = value if op == "*=" else 1.0 / max(value, 1e-9)
+        return (f"increase the {words} by a factor of {factor:g}" if factor >= 1
+                else f"reduce the {words} by a factor of {1.0 / max(factor, 1e-9):g}")
+    return f"{'raise' if op == '+=' else 'reduce'} the {words} by {m.group(3)} {unit}".rstrip()
+
+
+def code_as_words(text: str) -> str:
+    """``text`` with a programmer's edits of a bound as the words they stand for: an augmented
+    assignment as a change by its number or factor, ``del`` and ``= None`` as the rule removed; a
+    comment after a line of code says why, and is dropped."""
+    if not re.search(r"[+\-*/]=|\bdel\s|=\s*(?:None|null)\b|\s#\s", text):
+        return text
+    text = _CODE_COMMENT_RE.sub(r"\1", text)
+    text = _DEL_RE.sub(lambda m: f"remove the {re.sub(r'_+', ' ', m.group(1)).lower()} rule", text)
+    text = _NONE_RE.sub(lambda m: f"remove the {re.sub(r'_+', ' ', m.group(1)).lower()} rule", text)
+    return _AUGMENTED_RE.sub(_augmented, text)
 
 
 # ---------------------------------------------------------------------------- a physicist's notation

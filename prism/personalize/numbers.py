@@ -178,6 +178,9 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
         else:
             get("speed_limit").params["max_speed_mps"] = v
     for v, pos, _txt in nums["time"]:
+        if feedback and (by := changed_by(n, pos)) and not re.match(r"\s*(?:off|from)\b", n[pos + len(_txt):]):
+            get("time").delta["deadline_s"] = by * v      # "raise the deadline by 5 seconds"
+            continue
         if MIN_TIME_BEFORE_RE.search(n[max(0, pos - 25):pos]) and not negated_within(n, pos, NEG_REACH_WORDS + 2):
             cl.intents.append(("min_time", cl.text))        # "take at least 10 seconds"
             continue
@@ -249,11 +252,13 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
                                                or re.search(r"\b(?:height|high\w*|tall|lift\w*|rais\w*)\b", n))
         if any(p == "keep_out" for p in prims) and not vertical_bound:
             side = re.search(r"\bto the (left|right)\b", n)       # "past 40 cm from the middle, to the right"
+            by = changed_by(n, pos) if feedback else 0      # "raise the cupboard keep-out by 10 cm"
             for h in own_keep_out or [get("keep_out", side.group(1) if side else "cupboard")]:
-                if h.params.get("region", "cupboard") == "cupboard":
-                    h.params["radius_m"] = v
+                key = "radius_m" if h.params.get("region", "cupboard") == "cupboard" else "boundary_m"
+                if by:
+                    h.delta[key] = by * v
                 else:
-                    h.params["boundary_m"] = v
+                    h.params[key] = v
             continue
         # "error under 5 mm", "placement accuracy within 1 cm": how far from the mark, not a height
         if re.search(r"\b(?:error|offset|accuracy|precision|deviation|tolerance)\s+(?:(?:of|is|under|below|within|less than|"

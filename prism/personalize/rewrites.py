@@ -54,7 +54,8 @@ COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for patter
      r"\bhalve (?:the|its|that|your) speed\b|\bslow (?:it )?down by half\b", "much slower halved"),
     # "reduce v_max by a factor of 2", "increase the deadline by a factor of 1.5": the bound scaled by it
     (r"\b(reduc|decreas|lower|cut|shrink|divid|slow|increas|rais|grow|extend|multipl)\w*\s+(?:the |its |that |your )?"
-     r"((?:max(?:imum)? |top |peak |lift |carry |release )?(?:speed|height|time limit|time|deadline|tilt|lift|release speed))"
+     r"((?:max(?:imum)? |top |peak |lift |carry |release )?(?:speed|height|time limit|time|deadline|tilt|lift|release speed)"
+     r"(?: limit| cap| bound| ceiling)?)"
      r"\s+by a factor (?:of )?(\d+(?:\.\d+)?)\b", lambda m: _by_factor(m)),
     # "that was too fast; halve it", "the boundary is cramped, double it": the bound named before
     (r"\b(?:halve|cut (?:it|that|this) in half)\b", "halved"),
@@ -209,6 +210,7 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(pad|cupboard|left|right|front|back)(?: half)? (?:rep|drill|set|round)\b", r"\1"),
     (r"\b(?:the )?(?:entire|whole|full) (?:rep|set|drill|movement|motion)\b", "the whole time"),
     (r"\bon the carry\b", "while carrying it"),
+    (r"\b(\d+(?:\.\d+)?\s*(?:seconds?|secs?|s|minutes?|mins?)) flat\b", r"\1"),     # "done in 10 seconds flat"
     # a side's distance allowed: "you can swing out up to 45 cm to the left", "go out to 40 cm on the right"
     (r"\b(?:(?:you|it|the arm|the gripper|the cube)\s+)?(?:can|may|could|are allowed to|is allowed to|get to)\s+(?:\w+\s+)?(?:out\s+)?"
      r"(?:up to|as far as|out to)\s+" + _DIST_NUM + r"\s+(?:to|on|toward|towards) the (left|right)\b", r"never go more than \1 \2 to the \3"),
@@ -556,6 +558,7 @@ _SIDE_SAID_RE = re.compile(r"\b(?:the|to|towards?|its) (left|right)\b(?![ -]?(?:
 # 5 cm more room": room and clearance said in a sentence that names the cupboard are the cupboard's
 _ROOM_RE = re.compile(r"\b(?:(give (?:it|the cupboard|the cabinet) )?" + _DIST_NUM + r" (more )?(?:of )?(?:clearance|room|space|berth|gap|margin)"
                       r"(?: minimum| at least| min)?)\b(?! (?:above|over|from the table|off the table|under))", re.IGNORECASE)
+_AWAY_RE = re.compile(r"\b(?:keep|stay|remain)\w*\s+(?:at least\s+)?" + _DIST_NUM + r"\s+away\b(?!\s+(?:from|of|off)\b)", re.IGNORECASE)
 _CUPBOARD_SAID_RE = re.compile(r"\b(?:cupboard|cabinet|shelf|closet)\b", re.IGNORECASE)
 
 
@@ -569,6 +572,8 @@ def said_in_context(text: str, bounded_side: str | None = None) -> str:
             extra = m.group(1) or m.group(4)
             return f"stay {'an extra ' if extra else 'at least '}{m.group(2)} {m.group(3)} away from the cupboard"
         text = _ROOM_RE.sub(room, text)
+        # ("it comes close to the cupboard. Please keep 30 cm away.": away from it)
+        text = _AWAY_RE.sub(lambda m: f"stay at least {m.group(1)} {m.group(2)} away from the cupboard", text)
     return _centre_distances_sided(text, bounded_side)
 
 
