@@ -1,12 +1,14 @@
 """Layouts and notations said as the plain lines the reader reads, before the text is split.
 
-Three families, all ways of writing a request that carry no words of their own:
+Four families, all ways of writing a request that carry no words of their own:
 
 - a table or a checklist pasted into a message: a markdown table's rows, CSV rows (``goal,pad``,
   ``max_tilt_deg,8``) and checkbox items. Each row becomes a ``key: value`` line, which
   :func:`prism.personalize.clauses.key_values_as_words` then reads like a config file's; a header
   row of generic column names says nothing, and an unticked box (``- [ ] gentle release``) asks for
   nothing;
+- acceptance criteria (*Given ..., When ..., Then ..., And ...*) and a user story (*As a tester I
+  want ... so that ...*): what is given, when it runs and why are scaffolding;
 - a programmer's edits: ``deadline += 5``, ``speed_limit *= 0.5``, ``del max_height``, with a
   comment after the code (``# was too low``) dropped;
 - a physicist's notation: superscript exponents and scientific notation (``2×10⁻¹ m/s``), the
@@ -118,7 +120,8 @@ def tables_as_lines(text: str) -> str:
 
 
 # a key's unit, from its suffix or the quantity it names ("speed_limit" in m/s, "max_tilt" in degrees)
-_KEY_UNITS = ((r"\bmps$|\bm/s$|speed|veloc|\bv ?max\b|\bvmax\b|^gentle release$", "m/s"),
+_KEY_UNITS = ((r"\bcm (?:per )?s$|\bcm/s$|\bcmps$", "cm/s"), (r"\bmm (?:per )?s$|\bmm/s$", "mm/s"),
+              (r"\bmps$|\bm/s$|speed|veloc|\bv ?max\b|\bvmax\b|^gentle release$", "m/s"),
               (r"\bdeg$|\bdegrees?$|tilt|angle|^upright$|^gripper down$", "degrees"),
               (r"\bcm$", "cm"), (r"\bmm$", "mm"), (r"\bs$|\bsec$|time|deadline|timeout", "s"),
               (r"\bm$|height|tol|tolerance|radius|clearance|boundary|dist|^keep out (?:cupboard|left|right)$", "m"))
@@ -126,6 +129,27 @@ _KEY_UNITS = ((r"\bmps$|\bm/s$|speed|veloc|\bv ?max\b|\bvmax\b|^gentle release$"
 
 def key_unit(words: str) -> str | None:
     return next((unit for rx, unit in _KEY_UNITS if re.search(rx, words)), None)
+
+
+# acceptance criteria: "Given the cube on the table, When the robot runs, Then the cube rests on the pad,
+# And the tilt never exceeds 10°"; a user story's "As a tester, I want ... so that the tests pass"
+_GHERKIN_RE = re.compile(r"(?:^|(?<=[\s,.;]))(?:Given|When)\b")
+_SCENARIO_LABEL_RE = re.compile(r"(?m)(?:^|(?<=[.\n]))\s*(?:Scenario(?: Outline)?|Feature|Background|User story|Story|Acceptance criteria)\s*:[^.\n]*[.\n]?")
+_GIVEN_WHEN_RE = re.compile(r"(?:^|(?<=[\s,.;]))(?:Given|When)\b[^\n]*?(?=,?\s*\b(?:When|Then)\b|\n|$)")
+_THEN_AND_RE = re.compile(r"(?:^|(?<=[\s,;]))(?:Then|And|But)\b\s*")
+_AS_A_RE = re.compile(r"\b[Aa]s an? (?:[\w-]+ ){0,3}?(?=I (?:want|need|would like)\b)|,?\s*\bso that\b[^.\n]*")
+
+
+def scaffolding_as_lines(text: str) -> str:
+    """``text`` with acceptance criteria's and a user story's scaffolding dropped: the labels, what
+    is given, when it runs and why; what *Then* and *And* state is what is asked."""
+    if _GHERKIN_RE.search(text) and re.search(r"\bThen\b", text):
+        text = _SCENARIO_LABEL_RE.sub(" ", text)
+        text = _GIVEN_WHEN_RE.sub("", text)
+        text = _THEN_AND_RE.sub("; make sure ", text)     # (each one a requirement, said as one)
+    elif re.search(r"\b[Aa]s an? (?:[\w-]+ ){0,3}?I (?:want|need|would like)\b", text):
+        text = _AS_A_RE.sub("", re.sub(r"\b(?:User story|Story)\s*:\s*", "", text))
+    return text
 
 
 # ---------------------------------------------------------------------------- a programmer's notation
@@ -148,13 +172,48 @@ def _augmented(m: re.Match) -> str:
     return f"{'raise' if op == '+=' else 'reduce'} the {words} by {m.group(3)} {unit}".rstrip()
 
 
+# a Python call or dict pasted in: "dict(goal='pad', max_speed=0.2)", "cfg = {'goal': 'back', 'deadline_s': 40}"
+# (a call's name touches its bracket, and an argument is named or quoted: "the left half (y > 0)" is prose)
+_PYTHON_RE = re.compile(r"\b[A-Za-z_][\w.]*\(\s*(?:[A-Za-z_]\w*\s*=(?!=)|\*\*|['\"])|\{\s*['\"]\w+['\"]\s*:")
+_RADIANS_OF_DEGREES_RE = re.compile(r"\b(?:np|numpy|math|torch)\.(?:deg2rad|radians)\(\s*(\d+(?:\.\d+)?)\s*\)")
+_ASSIGNED_TO_RE = re.compile(r"(?m)(^|[:;\n])\s*[A-Za-z_][\w.]*\s*=\s*(?=[A-Za-z_][\w.]*\s*\(|\{)")
+# "tilt<=10" inside a call: the bound, in the unit the key names
+_KEY_BOUND_RE = re.compile(r"\b([A-Za-z_]\w*)\s*(<=|>=|<|>)\s*(\d+(?:\.\d+)?|\.\d+)(?!\s*[a-z°%/])")
+# "keep_out='cupboard', keep_out_radius=0.2", "avoid='left', boundary_m=0.3": one keep-out and its distance
+_KEEP_OUT_KEY_RE = re.compile(r"\b(?:keep_?out(?:_side|_region|_zone)?|avoid|exclude|no_?go(?:_zone)?)\s*[:=]\s*(cupboard|left|right)\b"
+                              r"(?:[,;\s]+(?:keep_?out_)?(?:radius|boundary|dist(?:ance)?|margin|clearance)(?:_m)?\s*[:=]\s*(\d+(?:\.\d+)?|\.\d+))?")
+_CALL_HEAD_RE = re.compile(r"\b[A-Za-z_][\w.]*\(\s*(?=[A-Za-z_]\w*\s*(?:=|<=|>=|<|>)|\*\*|['\"]|\))")
+_SPLAT_RE = re.compile(r"\*\*\s*\w+")
+
+
+def _python_as_lines(text: str) -> str:
+    """A pasted call's or dict's arguments as ``key: value`` items: the call's name, the brackets,
+    the quotes and ``**kwargs`` are layout."""
+    text = re.sub(r"(?m)^\s*#[^\n]*(?:\n|$)", "", text)       # a line of comment in code says why
+    text = _RADIANS_OF_DEGREES_RE.sub(r"\1 degrees", text)
+    text = _ASSIGNED_TO_RE.sub(r"\1 ", text)
+    text = _SPLAT_RE.sub("", _CALL_HEAD_RE.sub("; ", text))
+    text = re.sub(r"['\"]\s*(\w[\w ]*?)\s*['\"]\s*:", r"\1:", text)         # 'goal': -> goal:
+    text = re.sub(r"([:=])\s*['\"]([^'\"\n]*)['\"]", r"\1 \2", text)          # ='pad' -> = pad
+    text = re.sub(r"\b(True|False|None)\b", lambda m: m.group(1).lower(), text)
+    text = re.sub(r"\b(goal|task)\s*:\s*(?:region|place_in_region|half)\s*,\s*region\s*:", r"\1:", text)   # the region's goal, then which
+    text = _KEEP_OUT_KEY_RE.sub(lambda m: f"keep_out_{m.group(1)}: {m.group(2)} m" if m.group(2) else f"stay out of the {m.group(1)}"
+                                + (" side" if m.group(1) != "cupboard" else ""), text)
+    text = _KEY_BOUND_RE.sub(lambda m: f"{m.group(1).replace('_', ' ')} {'at most' if m.group(2).startswith('<') else 'at least'} "
+                                       f"{m.group(3)} {key_unit(m.group(1).replace('_', ' ').lower()) or ''}".rstrip(), text)
+    return re.sub(r"\s*[{}()]\s*", "; ", text)
+
+
 def code_as_words(text: str) -> str:
     """``text`` with a programmer's edits of a bound as the words they stand for: an augmented
     assignment as a change by its number or factor, ``del`` and ``= None`` as the rule removed; a
-    comment after a line of code says why, and is dropped."""
-    if not re.search(r"[+\-*/]=|\bdel\s|=\s*(?:None|null)\b|\s#\s", text):
+    pasted call's or dict's arguments as ``key: value`` items; a comment after a line of code says
+    why, and is dropped."""
+    if not re.search(r"[+\-*/]=|\bdel\s|=\s*(?:None|null)\b|\s#\s", text) and not _PYTHON_RE.search(text):
         return text
     text = _CODE_COMMENT_RE.sub(r"\1", text)
+    if _PYTHON_RE.search(text):
+        text = _python_as_lines(text)
     text = _DEL_RE.sub(lambda m: f"remove the {re.sub(r'_+', ' ', m.group(1)).lower()} rule", text)
     text = _NONE_RE.sub(lambda m: f"remove the {re.sub(r'_+', ' ', m.group(1)).lower()} rule", text)
     return _AUGMENTED_RE.sub(_augmented, text)

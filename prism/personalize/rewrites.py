@@ -210,6 +210,22 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(pad|cupboard|left|right|front|back)(?: half)? (?:rep|drill|set|round)\b", r"\1"),
     (r"\b(?:the )?(?:entire|whole|full) (?:rep|set|drill|movement|motion)\b", "the whole time"),
     (r"\bon the carry\b", "while carrying it"),
+    (r"\bstay (?:at most|within|no more than|less than|under) " + _DIST_NUM + r" to the (left|right)\b", r"never go more than \1 \2 to the \3"),
+    (r"^\W*(?:the )?(?:cube|block) (?:to |on |onto |in )?(?:the )?(left|right|front|back) half\b", r"put the cube on the \1 half"),
+    (r"\b(?:everything|all of it|the whole thing)(?= within| in under| in \d)", "finish"),
+    (r"\b(?:shall |should |must |will )?(?:become|be|get) (?:ready|done|finished)\b", "finish"),
+    # literal German: "maximally 10 degrees", "becomes placed", "until 1 minute", "shall show downwards"
+    (r"\bmaximally\b", "at most"), (r"\bminimally\b", "at least"), (r"\bbecomes? (?=\w+ed\b|laid\b|put\b|set\b|let\b)", "be "),
+    (r"\buntil (?=\d+(?:\.\d+)?\s*(?:seconds?|secs?|s|minutes?|mins?)\b)", "within "),
+    (r"\b(?:show|shows|showing) (?:also )?(?:downwards?|down)\b", "point down"),
+    # a teenager's texting and an Australian's slang
+    (r"\bda\b", "the"), (r"(?<=[a-z] )n(?= [a-z])", "and"), (r"\b(?:fr|ngl|tbh|bro|bruh|mate|righto|lol|lmao)\b,?", ""),
+    (r"\bidc (?:about )?(?:how )?(fast|quick|slow|high|long)\b", r"any \1 is fine"), (r"\bidc about anything else\b", ""),
+    (r"\bstick (it|the cube|the block)\b", r"put \1"), (r"\bsuper (?=gentl|slow|careful|fast|quick|low|high)", ""),
+    (r"\bchuck (it|the cube|the block) (in|into)\b", r"toss \1 \2"), (r"\bflat out(?: like a lizard drinking)?\b", "fast"),
+    (r"\barse over (?:tit|head)\b", "tip over"), (r"\ba good (?=\d)", ""),
+    (r"\ba good (foot|metre|meter|inch|half)\b", r"a \1"), (r"\ba fair whack\b,?", ""), (r"\bkeep her\b", "keep it"),
+    (r"\bgentle as a lamb\b", "gently"), (r"\btake it easy on the (?:gear|gas|arm)\b", "move slowly"),
     (r"\b(\d+(?:\.\d+)?\s*(?:seconds?|secs?|s|minutes?|mins?)) flat\b", r"\1"),     # "done in 10 seconds flat"
     # a side's distance allowed: "you can swing out up to 45 cm to the left", "go out to 40 cm on the right"
     (r"\b(?:(?:you|it|the arm|the gripper|the cube)\s+)?(?:can|may|could|are allowed to|is allowed to|get to)\s+(?:\w+\s+)?(?:out\s+)?"
