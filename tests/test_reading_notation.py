@@ -1,8 +1,9 @@
 """Reading a physicist's notation (superscript exponents, ``×10⁻¹``, ``∀t``, ``h ∈ [5, 15] cm``, ``Δt``,
-``θ``, ``h_max``, ``v_eef``, ``‖x_cube − x_pad‖``), markdown tables, CSV rows and checklists pasted
-into a message, imperial units and idioms, a coach's pep talk and Spanish or Portuguese calques;
-feedback that changes a bound by an amount or a factor, allows a distance toward a side, drops a
-side or a bound named by its symbol, and complains that the arm was moving really fast."""
+``θ``, ``h_max``, ``v_eef``, ``‖x_cube − x_pad‖``), markdown tables, CSV rows, checklists, Python
+calls and acceptance criteria pasted into a message, imperial units and idioms, a coach's pep talk,
+Spanish, Portuguese and German calques, texting and Australian slang; feedback that changes a bound
+by an amount or a factor (in words or as ``deadline += 5``), allows a distance toward a side, drops
+a side or a bound named by its symbol, and complains that the arm was moving really fast."""
 from __future__ import annotations
 
 import pytest
@@ -10,7 +11,7 @@ import pytest
 from prism.errors import InstructionError
 from prism.intent import compile_instruction
 from prism.intent.check import check_intent
-from prism.personalize.notation import notation_as_words, tables_as_lines
+from prism.personalize.notation import code_as_words, notation_as_words, scaffolding_as_lines, tables_as_lines
 from test_reading_registers import check_feedback, check_instruction
 
 INSTRUCTIONS = [
@@ -76,6 +77,38 @@ INSTRUCTIONS = [
      'front', None, {'keep_out_cupboard': 0.25}, False),
     ("Carry the cube to the pad. Neither the gripper nor the cube can pass more than 40 centimetres to the right side.",
      'place_on_pad', None, {'keep_out_right': 0.4}, False),
+    # a Python call or dict pasted in
+    ("dict(goal='pad', max_speed=0.2)", 'place_on_pad', None, {'speed_limit': 0.2}, False),
+    ("run(task='left_half', tilt<=10)", 'left', None, {'upright': 10}, False),
+    ("cfg = {'goal': 'region', 'region': 'back', 'max_height_m': 0.12, 'deadline_s': 40}",
+     'back', None, {'max_height': 0.12, 'deadline': 40}, False),
+    ("run(task='pad', speed_cm_per_s=15, deadline=60)  # cm/s, seconds", 'place_on_pad', None, {'speed_limit': 0.15, 'deadline': 60}, False),
+    ("place cube on pad: kwargs = dict(max_tilt=np.deg2rad(12), gripper_down=True)",
+     'place_on_pad', None, {'upright': 12, 'gripper_down': None}, False),
+    ("task = dict(goal='right', keep_out='cupboard', keep_out_radius=0.2)", 'right', None, {'keep_out_cupboard': 0.2}, False),
+    ("run(goal='left', keep_out_side='right', boundary=0.35)  # never past 35 cm right of the centre line",
+     'left', None, {'keep_out_right': 0.35}, False),
+    ("run(goal='pad', tol=0.02, led_color='green')  # want the LED green once it's placed", 'place_on_pad', 0.02, {}, True),
+    # acceptance criteria and a user story
+    ("Given the cube on the table, When the robot runs, Then the cube rests on the pad within 2 cm\nAnd the tilt never exceeds 10°",
+     'place_on_pad', 0.02, {'upright': 10}, False),
+    ("Given the cube on the table, When the robot runs, Then the cube rests on the pad, And the cube is released gently at no more "
+     "than 0.08 m/s, And the carry height is at least 6 cm.", 'place_on_pad', None, {'gentle_release': 0.08, 'min_carry_height': 0.06}, False),
+    ("Given the cube on the table\nWhen the robot finishes\nThen the cube rests on the pad\nAnd the status LED turns green",
+     'place_on_pad', None, {}, True),
+    ("User story: As a tester I want the cube put on the pad within 5 mm so that the alignment tests pass.",
+     'place_on_pad', 0.005, {}, False),
+    # literal German, texting, Australian slang
+    ("Lay the cube on the back half. The cube may be lifted maximally 18 cm high.", 'back', None, {'max_height': 0.18}, False),
+    ("The cube shall become lifted at least 12 cm, then laid on the pad. Everything until 1 minute please.",
+     'place_on_pad', None, {'min_carry_height': 0.12, 'deadline': 60}, False),
+    ("Put the cube on the pad. The gripper shall show also downwards, maximally 15 degrees off.",
+     'place_on_pad', None, {'gripper_down': 15}, False),
+    ("stick it on the left half but dont go past like 30cm on the right", 'left', None, {'keep_out_right': 0.3}, False),
+    ("cube front half tilt max 25 deg speed max 0.4 m/s idc about anything else", 'front', None, {'upright': 25, 'speed_limit': 0.4}, False),
+    ("Righto, chuck it in the cupboard mate, flat out like a lizard drinking.", 'toss_into_cupboard', None, {}, False),
+    ("Mate, lift that cube a fair whack, at least 15 centimetres, then put it down on the right side.",
+     'right', None, {'min_carry_height': 0.15}, False),
 ]
 
 
@@ -109,6 +142,17 @@ def test_tables_become_key_value_lines_and_an_unticked_box_asks_nothing():
     # prose with commas is no CSV, and a lone line without a goal key is left alone
     assert tables_as_lines("Place it on the pad, slowly, please.") == "Place it on the pad, slowly, please."
     assert tables_as_lines("speed,slow") == "speed,slow"
+
+
+def test_code_and_scaffolding_become_plain_items():
+    assert code_as_words("deadline += 5") == "raise the deadline by 5 s"
+    assert code_as_words("speed_limit *= 0.5") == "reduce the speed limit by a factor of 2"
+    assert code_as_words("del max_height") == "remove the max height rule"
+    assert code_as_words("max_height = 0.45  # was too low") == "max_height = 0.45"
+    # a bracket in prose is no call: "the left half (y > 0)" stays as it is
+    assert code_as_words("the left half (y > 0), within 2 cm") == "the left half (y > 0), within 2 cm"
+    assert "Given" not in scaffolding_as_lines("Given the cube on the table, When the robot runs, Then it rests on the pad")
+    assert scaffolding_as_lines("Put it on the pad, then lift it.") == "Put it on the pad, then lift it."
 
 
 def test_notation_becomes_numbers_and_words():
@@ -160,6 +204,17 @@ FEEDBACK = [
      {('tightened', 'speed_limit')}, {'speed_limit': 0.2}),
     (RIGHT, "The arm was moving really fast.", {('added', 'speed_limit')}, {}),
     (PAD, "respawn it on the left side of the table instead of the pad", {('set', 'goal')}, {'goal': 'left'}),
+    # a programmer's edits
+    (PAD, "deadline += 5", {('relaxed', 'deadline')}, {'deadline': 20}),
+    (PAD, "speed_limit *= 0.5", {('tightened', 'speed_limit')}, {'speed_limit': 0.15}),
+    (PAD, "del deadline", {('removed', 'deadline')}, {}),
+    (RIGHT, "max_height = 0.45  # was too low", {('relaxed', 'max_height')}, {'max_height': 0.45}),
+    (RIGHT, 'goal = "place_on_pad"; del max_height', {('set', 'goal'), ('removed', 'max_height')}, {'goal': 'place_on_pad'}),
+    (PAD, "raise the deadline by 5 seconds", {('relaxed', 'deadline')}, {'deadline': 20}),
+    # keeping away from a cupboard another sentence names
+    ("Place the cube on the front half of the table, staying at least 20 cm away from the cupboard.",
+     "Excuse me, it comes a little bit close to the cupboard maybe. Please kindly keep 30 cm away.",
+     {('tightened', 'keep_out_cupboard')}, {'keep_out_cupboard': 0.3}),
 ]
 
 
