@@ -15,7 +15,8 @@ from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_R
                                        FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE, PAST_DESCRIPTION_RE,
                                        ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS, FILLER_RE)
-from prism.personalize.notation import code_as_words, key_unit, notation_as_words, scaffolding_as_lines, tables_as_lines
+from prism.personalize.notation import (bare_bounds_in_key_units, code_as_words, key_unit, notation_as_words, scaffolding_as_lines,
+                                        tables_as_lines)
 from prism.personalize.rewrites import COMPARISONS, PHRASE_REWRITES, SHORTHAND
 from prism.personalize.vocabulary import REGIONS
 
@@ -388,7 +389,7 @@ def _latex_as_text(text: str) -> str:
 
 
 def split_clauses(text: str) -> list[str]:
-    text = notation_as_words(code_as_words(tables_as_lines(scaffolding_as_lines(_latex_as_text(text)))))
+    text = bare_bounds_in_key_units(notation_as_words(code_as_words(tables_as_lines(scaffolding_as_lines(_latex_as_text(text))))))
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
     text = _WORD_BY_WORD_RE.sub(lambda m: re.sub(r"[.!]+", "", m.group(0)), text)
     text = _ISH_RE.sub("", _EMOJI_RE.sub(" ", _CITATION_RE.sub(" ", text)))

@@ -9,8 +9,10 @@ Four families, all ways of writing a request that carry no words of their own:
   nothing;
 - acceptance criteria (*Given ..., When ..., Then ..., And ...*) and a user story (*As a tester I
   want ... so that ...*): what is given, when it runs and why are scaffolding;
-- a programmer's edits: ``deadline += 5``, ``speed_limit *= 0.5``, ``del max_height``, with a
-  comment after the code (``# was too low``) dropped;
+- a programmer's edits: ``deadline += 5``, ``speed_limit *= 0.5``, ``del max_height``, their SQL
+  (``UPDATE limits SET speed = speed * 0.6``, ``DELETE FROM constraints WHERE name = 'tilt'``), and a
+  bound with no unit (``tilt <= 5``) in the unit its name has, with a comment after the code (``# was
+  too low``, ``-- too far right``) dropped;
 - a physicist's notation: superscript exponents and scientific notation (``2×10⁻¹ m/s``), the
   symbols of a bound (``⩽``, ``∀t``, ``h ∈ [5, 15] cm``), and the symbols a methods section names
   the quantities by (``Δt``, ``θ``, ``h_max``, ``v_eef``, ``‖x_cube − x_pad‖``), each as the words
@@ -178,7 +180,8 @@ _PYTHON_RE = re.compile(r"\b[A-Za-z_][\w.]*\(\s*(?:[A-Za-z_]\w*\s*=(?!=)|\*\*|['
 _RADIANS_OF_DEGREES_RE = re.compile(r"\b(?:np|numpy|math|torch)\.(?:deg2rad|radians)\(\s*(\d+(?:\.\d+)?)\s*\)")
 _ASSIGNED_TO_RE = re.compile(r"(?m)(^|[:;\n])\s*[A-Za-z_][\w.]*\s*=\s*(?=[A-Za-z_][\w.]*\s*\(|\{)")
 # "tilt<=10" inside a call: the bound, in the unit the key names
-_KEY_BOUND_RE = re.compile(r"\b([A-Za-z_]\w*)\s*(<=|>=|<|>)\s*(\d+(?:\.\d+)?|\.\d+)(?!\s*[a-z°%/])")
+_KEY_BOUND_RE = re.compile(r"\b([A-Za-z_]\w*)\s*(<=|>=|<|>)\s*(\d+(?:\.\d+)?|\.\d+)(?![\d.])"
+                           r"(?!\s*(?:°|%|/|(?:mm|cm|m|s|secs?|seconds?|deg|degrees?|rad|min|mins?|minutes?|in|inch\w*|ft|feet|mph)(?![a-z])))")
 # "keep_out='cupboard', keep_out_radius=0.2", "avoid='left', boundary_m=0.3": one keep-out and its distance
 _KEEP_OUT_KEY_RE = re.compile(r"\b(?:keep_?out(?:_side|_region|_zone)?|avoid|exclude|no_?go(?:_zone)?)\s*[:=]\s*(cupboard|left|right)\b"
                               r"(?:[,;\s]+(?:keep_?out_)?(?:radius|boundary|dist(?:ance)?|margin|clearance)(?:_m)?\s*[:=]\s*(\d+(?:\.\d+)?|\.\d+))?")
@@ -199,9 +202,35 @@ def _python_as_lines(text: str) -> str:
     text = re.sub(r"\b(goal|task)\s*:\s*(?:region|place_in_region|half)\s*,\s*region\s*:", r"\1:", text)   # the region's goal, then which
     text = _KEEP_OUT_KEY_RE.sub(lambda m: f"keep_out_{m.group(1)}: {m.group(2)} m" if m.group(2) else f"stay out of the {m.group(1)}"
                                 + (" side" if m.group(1) != "cupboard" else ""), text)
-    text = _KEY_BOUND_RE.sub(lambda m: f"{m.group(1).replace('_', ' ')} {'at most' if m.group(2).startswith('<') else 'at least'} "
-                                       f"{m.group(3)} {key_unit(m.group(1).replace('_', ' ').lower()) or ''}".rstrip(), text)
+    text = bare_bounds_in_key_units(text)
     return re.sub(r"\s*[{}()]\s*", "; ", text)
+
+
+# "SET deadline = deadline + 5", "max_height = max_height * 0.6": the augmented assignment it is
+_SELF_ASSIGNED_RE = re.compile(r"(?<![\w.])([A-Za-z]\w*)\s*=\s*\1\s*([+\-*/])\s*(\d+(?:\.\d+)?(?:\s*/\s*\d+(?:\.\d+)?)?)")
+# SQL: "UPDATE limits SET speed = 0.15", "DELETE FROM constraints WHERE name = 'min lift height'",
+# "INSERT INTO constraints (name, value) VALUES ('max_speed', 0.4)", "-- a comment"
+_SQL_COMMENT_RE = re.compile(r"\s+--\s[^\n]*")
+_SQL_UPDATE_RE = re.compile(r"\b(?:UPDATE|ALTER TABLE)\s+\w+\s+SET\s+", re.IGNORECASE)
+_SQL_DELETE_RE = re.compile(r"\bDELETE\s+(?:FROM\s+\w+\s+WHERE\s+(?:name|key|constraint|rule)\s*=\s*)?['\"]?([\w ]+?)['\"]?"
+                            r"(?=\s*(?:;|$|\n|constraint\b|rule\b|limit\b))", re.IGNORECASE)
+_SQL_INSERT_RE = re.compile(r"\bINSERT\s+INTO\s+\w+\s*(?:\([^()]*\))?\s*VALUES\s*\(\s*['\"]([\w ]+)['\"]\s*,\s*([^()]+?)\s*\)",
+                            re.IGNORECASE)
+
+
+def _sql_as_code(text: str) -> str:
+    text = _SQL_COMMENT_RE.sub("", text)
+    text = _SQL_INSERT_RE.sub(lambda m: f"{m.group(1).replace(' ', '_')}: {m.group(2).strip(chr(39) + chr(34))}", text)
+    text = _SQL_DELETE_RE.sub(lambda m: f"del {m.group(1).strip().replace(' ', '_')}", text)
+    return _SQL_UPDATE_RE.sub("", text)
+
+
+def _self_assigned(m: re.Match) -> str:
+    value = m.group(3)
+    if "/" in value:
+        a, b = (float(x) for x in value.split("/"))
+        value = f"{a / max(b, 1e-9):.6g}"
+    return f"{m.group(1)} {m.group(2)}= {value}"
 
 
 def code_as_words(text: str) -> str:
@@ -209,6 +238,9 @@ def code_as_words(text: str) -> str:
     assignment as a change by its number or factor, ``del`` and ``= None`` as the rule removed; a
     pasted call's or dict's arguments as ``key: value`` items; a comment after a line of code says
     why, and is dropped."""
+    if re.search(r"\b(?:UPDATE|ALTER TABLE|DELETE|INSERT INTO)\b|\s--\s", text):
+        text = _sql_as_code(text)
+    text = _SELF_ASSIGNED_RE.sub(_self_assigned, text)
     if not re.search(r"[+\-*/]=|\bdel\s|=\s*(?:None|null)\b|\s#\s", text) and not _PYTHON_RE.search(text):
         return text
     text = _CODE_COMMENT_RE.sub(r"\1", text)
@@ -217,6 +249,13 @@ def code_as_words(text: str) -> str:
     text = _DEL_RE.sub(lambda m: f"remove the {re.sub(r'_+', ' ', m.group(1)).lower()} rule", text)
     text = _NONE_RE.sub(lambda m: f"remove the {re.sub(r'_+', ' ', m.group(1)).lower()} rule", text)
     return _AUGMENTED_RE.sub(_augmented, text)
+
+
+def bare_bounds_in_key_units(text: str) -> str:
+    """"tilt <= 5 from now on", "speed < 0.2": a quantity's bound with no unit, in the unit its name has."""
+    return _KEY_BOUND_RE.sub(lambda m: f"{m.group(1).replace('_', ' ')} {'at most' if m.group(2).startswith('<') else 'at least'} "
+                                       f"{m.group(3)} {key_unit(m.group(1).replace('_', ' ').lower())}"
+                             if key_unit(m.group(1).replace('_', ' ').lower()) else m.group(0), text)
 
 
 # ---------------------------------------------------------------------------- a physicist's notation

@@ -130,11 +130,12 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
     asked = {kind for kind, _ in cl.intents}
     for v, _pos, txt in nums["angle"]:
         # "allow a couple of degrees more tilt", "5 degrees less": a change of the bound, not a new one
-        change = re.match(r"\s*(more|extra|less|fewer)\b", n[_pos + len(txt):])
+        # ("5 degrees tighter", "a few degrees looser": the same change, said by its strictness)
+        change = re.match(r"\s*(more|extra|less|fewer|tighter|stricter|looser)\b", n[_pos + len(txt):])
         by = changed_by(n, _pos) if feedback else 0
         if (change or by) and not asked & {"tilt", "gripper_other"}:
             prim, param = ("gripper_down", "max_angle_deg") if "gripper_down" in prims else ("upright", "max_tilt_deg")
-            get(prim).delta[param] = by * v if by else v if change.group(1) in ("more", "extra") else -v
+            get(prim).delta[param] = by * v if by else v if change.group(1) in ("more", "extra", "looser") else -v
             continue
         # an angle bounds the gripper's tilt or the cube's ("keep it within 10 degrees"), the one
         # angle an intent bounds; "rotated 90 degrees" is about neither
@@ -180,6 +181,9 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
     for v, pos, _txt in nums["time"]:
         if feedback and (by := changed_by(n, pos)) and not re.match(r"\s*(?:off|from)\b", n[pos + len(_txt):]):
             get("time").delta["deadline_s"] = by * v      # "raise the deadline by 5 seconds"
+            continue
+        if feedback and re.search(r"\b(?:an? )?(?:extra|additional|another)\s*$", n[max(0, pos - 25):pos]):
+            get("time").delta["deadline_s"] = v          # "prescribe an extra 5 seconds"
             continue
         if MIN_TIME_BEFORE_RE.search(n[max(0, pos - 25):pos]) and not negated_within(n, pos, NEG_REACH_WORDS + 2):
             cl.intents.append(("min_time", cl.text))        # "take at least 10 seconds"
