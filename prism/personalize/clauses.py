@@ -18,6 +18,7 @@ from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_R
 from prism.personalize.notation import (bare_bounds_in_key_units, code_as_words, key_unit, notation_as_words, scaffolding_as_lines,
                                         tables_as_lines)
 from prism.personalize.rewrites import COMPARISONS, PHRASE_REWRITES, SHORTHAND
+from prism.personalize.structured import structured_as_lines
 from prism.personalize.vocabulary import REGIONS
 
 
@@ -80,7 +81,7 @@ _SCHEMA_NAMES = ("speed_limit", "deadline", "max_height", "min_carry_height", "u
 _SCHEMA_VALUE_RE = re.compile(r"\b(" + "|".join(_SCHEMA_NAMES) + r")\s*[:=]?\s*(\d+(?:\.\d+)?)(?![\d.]|\s*[a-z°/%\"'])", re.IGNORECASE)
 # ("no lower than 5 cm nor higher than 12", "within 15 seconds, now within 12": the 12 in the unit said before it)
 _UNIT_SAID_BEFORE_RE = re.compile(r"(\d+(?:\.\d+)?\s*(cm|mm|centimet(?:er|re)s?|millimet(?:er|re)s?|met(?:er|re)s?|inch(?:es)?|degrees?|seconds?)\b"
-                                  r"[^.;!?\d]{1,60}?\b(?:than|within) )(\d+(?:\.\d+)?)(?=\s*(?:[;!?)]|[.,](?!\d)|$))", re.IGNORECASE)
+                                  r"[^.;!?\d]{1,60}?\b(?:than|within|above|below|beyond) )(\d+(?:\.\d+)?)(?=\s*(?:[;!?)]|[.,](?!\d)|$))", re.IGNORECASE)
 _BARE_NUMWORD_RE = re.compile(r"(?<=\bthan )(" + "|".join(sorted((w for w in NUMBER_WORDS if " " not in w), key=len, reverse=True)) +
                               r")(?=\s*(?:[,.;!?)]|$))", re.IGNORECASE)
 _FROM_MIDDLE_RE = re.compile(r"\d\s*[a-z]+ (?:from|off|of) the (?:middle|centre|center)(?:[ -]?line)?\b")
@@ -389,6 +390,7 @@ def _latex_as_text(text: str) -> str:
 
 
 def split_clauses(text: str) -> list[str]:
+    text = structured_as_lines(text)      # (a pasted YAML block or JSON object, parsed)
     text = bare_bounds_in_key_units(notation_as_words(code_as_words(tables_as_lines(scaffolding_as_lines(_latex_as_text(text))))))
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
     text = _WORD_BY_WORD_RE.sub(lambda m: re.sub(r"[.!]+", "", m.group(0)), text)
@@ -480,7 +482,7 @@ def _kv_as_words(m: re.Match) -> str:
     if re.match(r"^[+-]?(?:\d|\.\d)", v):      # "speed_limit=0.4", "max_excursion_left=0.2m": its words
         if re.fullmatch(r"[+-]?(?:\d+(?:\.\d+)?|\.\d+)", v):
             unit = key_unit(words)     # a bare number in the unit the key names ("timeout_s", "tilt_deg")
-            words = re.sub(r"\s+(?:(?:cm|mm|m) per s|deg|s|m|cm|mm|mps|cmps)$", "", words)
+            words = re.sub(r"\s+(?:(?:cm|mm|m|ft) (?:per )?s|deg|s|secs?|ms|m|cm|mm|mps|cmps|min|in|ft)$", "", words)
             return m.group("lead") + f" {words} {value}{' ' + unit if unit else ''} "
         return m.group("lead") + f" {words} {value} "
     if v in _TRUE_VALUES:

@@ -122,11 +122,13 @@ def tables_as_lines(text: str) -> str:
 
 
 # a key's unit, from its suffix or the quantity it names ("speed_limit" in m/s, "max_tilt" in degrees)
-_KEY_UNITS = ((r"\bcm (?:per )?s$|\bcm/s$|\bcmps$", "cm/s"), (r"\bmm (?:per )?s$|\bmm/s$", "mm/s"),
+_KEY_UNITS = ((r"\bcm (?:per )?s$|\bcm/s$|\bcmps$", "cm/s"), (r"\bmm (?:per )?s$|\bmm/s$", "mm/s"), (r"\bft (?:per )?s$|\bft/s$", "ft/s"),
+              (r"(?:time|deadline|duration|elapsed|timeout)\w* (?:min|minutes?)$", "minutes"),
+              (r"(?:height|dist\w*|lift|clearance|radius|boundary|tol\w*) (?:in|inch(?:es)?)$", "inches"),
               (r"\bmps$|\bm/s$|speed|veloc|\bv ?max\b|\bvmax\b|^gentle release$", "m/s"),
               (r"\bdeg$|\bdegrees?$|tilt|angle|^upright$|^gripper down$", "degrees"),
-              (r"\bcm$", "cm"), (r"\bmm$", "mm"), (r"\bs$|\bsec$|time|deadline|timeout", "s"),
-              (r"\bm$|height|tol|tolerance|radius|clearance|boundary|dist|^keep out (?:cupboard|left|right)$", "m"))
+              (r"\bms$|\bmsec$", "ms"), (r"\bcm$", "cm"), (r"\bmm$", "mm"), (r"\bs$|\bsecs?$|\bseconds$|time|deadline|timeout|duration|elapsed", "s"),
+              (r"\bm$|height|tol|tolerance|radius|clearance|boundary|dist|lift|carry|^keep out (?:cupboard|left|right)$", "m"))
 
 
 def key_unit(words: str) -> str | None:
@@ -161,7 +163,7 @@ _AUGMENTED_RE = re.compile(r"(?<![\w.])(?:\w+\.|\w+\[['\"])?([A-Za-z]\w*)['\"]?\
                            r"(?:\s*([a-z°/]+))?")
 _DEL_RE = re.compile(r"(?<![\w.])del\s+(?:\w+\.|\w+\[['\"])?([A-Za-z]\w*)['\"]?\]?")
 _NONE_RE = re.compile(r"(?<![\w.])(?:\w+\.)?([A-Za-z]\w*)\s*=\s*(?:None|null|nil)\b")
-_CODE_COMMENT_RE = re.compile(r"(?m)^([^#\n]*(?:[=(\[{]|\bdel\b)[^#\n]*?)\s+#(?!\d)[^\n]*$")
+_CODE_COMMENT_RE = re.compile(r"(?m)^([^#\n]*(?:[=(\[{:]|\bdel\b)[^#\n]*?)\s+#(?!\d)[^\n]*$")
 
 
 def _augmented(m: re.Match) -> str:
@@ -218,8 +220,28 @@ _SQL_INSERT_RE = re.compile(r"\bINSERT\s+INTO\s+\w+\s*(?:\([^()]*\))?\s*VALUES\s
                             re.IGNORECASE)
 
 
+# a query's or a spreadsheet's condition: "SELECT goal = 'pad' WHERE tilt <= 10 AND speed < 0.2",
+# "=AND(goal=\"pad\", height_in < 6)", "duration_s BETWEEN 0 AND 45", "ever_tossed = FALSE"
+_QUERY_WORDS_RE = re.compile(r"\bSELECT\s+(?:\*\s+)?(?:FROM\s+\w+\s+)?|\bFROM\s+\w+\s*|\bWHERE\b|=\s*(?:IF|AND|OR)\s*\(|\b(?:IF|AND|OR)\s*\(|"
+                             r",\s*\"pass\"\s*,\s*\"fail\"\s*|\)")
+_BETWEEN_RE = re.compile(r"\b(\w+)\s+BETWEEN\s+[\d.]+\s+AND\s+(\d+(?:\.\d+)?)")
+_QUOTED_VALUE_RE = re.compile(r"\b(\w+)\s*=\s*['\"]([^'\"]*)['\"]")
+_FLAG_RE = re.compile(r"\b(\w*toss\w*)\s*=\s*(FALSE|TRUE|0|1)\b", re.IGNORECASE)
+
+
+def _query_as_items(text: str) -> str:
+    text = _BETWEEN_RE.sub(r"\1 <= \2", text)
+    text = _FLAG_RE.sub(lambda m: "never toss it" if (m.group(2).upper() in ("FALSE", "0")) != m.group(1).lower().startswith("no")
+                        else "toss it", text)
+    text = _QUOTED_VALUE_RE.sub(r"\1: \2", text)
+    text = _QUERY_WORDS_RE.sub("; ", text)
+    return re.sub(r"\s+AND\s+", ", ", text)
+
+
 def _sql_as_code(text: str) -> str:
     text = _SQL_COMMENT_RE.sub("", text)
+    if re.search(r"\bSELECT\b|\bWHERE\b|=\s*(?:IF|AND)\s*\(", text):
+        text = _query_as_items(text)
     text = _SQL_INSERT_RE.sub(lambda m: f"{m.group(1).replace(' ', '_')}: {m.group(2).strip(chr(39) + chr(34))}", text)
     text = _SQL_DELETE_RE.sub(lambda m: f"del {m.group(1).strip().replace(' ', '_')}", text)
     return _SQL_UPDATE_RE.sub("", text)
@@ -238,7 +260,7 @@ def code_as_words(text: str) -> str:
     assignment as a change by its number or factor, ``del`` and ``= None`` as the rule removed; a
     pasted call's or dict's arguments as ``key: value`` items; a comment after a line of code says
     why, and is dropped."""
-    if re.search(r"\b(?:UPDATE|ALTER TABLE|DELETE|INSERT INTO)\b|\s--\s", text):
+    if re.search(r"\b(?:UPDATE|ALTER TABLE|DELETE|INSERT INTO|SELECT|WHERE)\b|\s--\s|=\s*(?:IF|AND)\s*\(", text):
         text = _sql_as_code(text)
     text = _SELF_ASSIGNED_RE.sub(_self_assigned, text)
     if not re.search(r"[+\-*/]=|\bdel\s|=\s*(?:None|null)\b|\s#\s", text) and not _PYTHON_RE.search(text):
@@ -253,9 +275,17 @@ def code_as_words(text: str) -> str:
 
 def bare_bounds_in_key_units(text: str) -> str:
     """"tilt <= 5 from now on", "speed < 0.2": a quantity's bound with no unit, in the unit its name has."""
-    return _KEY_BOUND_RE.sub(lambda m: f"{m.group(1).replace('_', ' ')} {'at most' if m.group(2).startswith('<') else 'at least'} "
-                                       f"{m.group(3)} {key_unit(m.group(1).replace('_', ' ').lower())}"
-                             if key_unit(m.group(1).replace('_', ' ').lower()) else m.group(0), text)
+    def said(m: re.Match) -> str:
+        words = m.group(1).replace("_", " ").lower()
+        unit = key_unit(words)
+        if not unit:
+            return m.group(0)
+        words = re.sub(r"\s+(?:(?:cm|mm|m|ft) (?:per )?s|deg|s|secs?|ms|m|cm|mm|mps|cmps|min|in|ft)$", "", words)
+        if re.search(r"\bcupboard\b", words) and re.search(r"\b(?:dist\w*|clearance|gap|margin)\b", words):
+            return f"stay at least {m.group(3)} {unit} away from the cupboard"     # "min_cupboard_dist >= 0.2"
+        words = re.sub(r"^(?:elapsed|duration|total time|episode time)$", "the time", words)
+        return f"{words} {'at most' if m.group(2).startswith('<') else 'at least'} {m.group(3)} {unit}"
+    return _KEY_BOUND_RE.sub(said, text)
 
 
 # ---------------------------------------------------------------------------- a physicist's notation

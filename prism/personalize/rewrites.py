@@ -118,7 +118,7 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     # "not higher 5 cm", "tilt not more 10 degree": the "than" left out
     (r"\b(higher|lower|faster|slower|more|less|further|closer|quicker)\s+(?=\d|\.\d)", r"\1 than "),
     (r"\s*(?:->|→|=>)\s*", " to "),
-    (r"\b(\d+(?:\.\d+)?\s*[a-z/°]+) tops\b", r"at most \1"),        # "0.3 m/s tops"
+    (r"\b(\d+(?:\.\d+)?\s*[a-z/°]+),? tops\b", r"at most \1"),        # "0.3 m/s tops", "20 seconds, tops"
     # which video it was: "in the 3rd clip", "in clip 5", "on the second attempt" (its number is no bound)
     (r"^\W*(?:in|on|during) (?:the )?(?:\w+ )?(?:clip|video|attempt|run|try|take|episode|rollout|demo)s?(?: (?:number |no\.? |#)?\d+)?\W*",
      ""),
@@ -210,6 +210,36 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(pad|cupboard|left|right|front|back)(?: half)? (?:rep|drill|set|round)\b", r"\1"),
     (r"\b(?:the )?(?:entire|whole|full) (?:rep|set|drill|movement|motion)\b", "the whole time"),
     (r"\bon the carry\b", "while carrying it"),
+    # a hedged affirmative and a doubled negative said plainly: "I would not object to the cube being tossed
+    # into the cupboard", "it is not unacceptable to place it", "under no circumstances should it not end up on
+    # the pad", "it is not permissible for the cube to tilt beyond 5 degrees, for the gripper to exceed ..."
+    (r",?\s*\bto which (?:i|we) (?:do not|don't|would not|wouldn't) object,?", ""),
+    # (only where what is not objected to is the task itself: "I don't mind if it tilts" permits, and asks nothing)
+    (r"\b(?:i|we) (?:would|will|do|does|shall|could)?\s*(?:not|n't),?(?: however,)? (?:object|be opposed|be against) to"
+     r"(?: (the cube|it|the robot) (?:being|moving)\b| (a toss)\b|(?= (?:placing|putting|moving|tossing|throwing)\b))",
+     lambda m: f"I want {m.group(1) or m.group(2) or ''}".rstrip() + (" to move" if (m.group(1) or "").lower() == "the robot" else "")),
+    (r"\b(?:i cannot say )?it (?:is|would be|would not be|'s) (?:not |hardly )?(?:unacceptable|inappropriate|unreasonable|objectionable|"
+     r"out of the question)(?: for (the cube|it))? to(?: be)?\b", lambda m: f"I want {m.group(1) or 'you'} to" if m.group(1) else "please"),
+    (r"\bunder no circumstances (?:should|shall|must|is|may) (the \w+|it) (?:not|fail to|be allowed to fail to)\b", r"\1 must"),
+    (r"\bunder no circumstances (?:is|should|shall) (the \w+|it) to fail to\b", r"\1 must"),
+    (r"\b(?:it is|it's|nor is it) not (?:acceptable|permissible|permitted|allowed|admissible) for (the \w+|it) to\b", r"\1 must not"),
+    (r"\bnor is it (?:acceptable|permissible|permitted|allowed) for (the \w+|it) to\b", r"\1 must not"),
+    (r"(?<=[a-z0-9]),?\s*(?:or |nor )?for (the (?:cube|gripper|arm|hand|robot|job|task)) to (?=[a-z]+ (?:beyond|above|over|more|exceed|faster|higher|longer)\b|exceed\b|rise\b|take\b)",
+     r", or \1 must not "),
+    (r"\b(?:i|we) (?:would|will|do)?\s*not,?(?: however,)? be (?:comfortable|happy|ok|okay|content) with (it|the cube) being\b", r"\1 must not be"),
+    (r"\b(?:i|we) would object,?(?: however,)? to (the \w+) being\b", r"\1 must not be"),
+    (r"(?:,\s*)?\bor to (the \w+) not being\b", r", and \1 must be"),
+    (r"\b(?:is|are) never not\b", "is always"), (r"\bis not disregarded\b", "is kept"),
+    (r"\b(?:must|should|shall) not be (let go|released|set down|put down) in any (?:manner|way|fashion) that is not (?:gentle|gentl\w*)\b",
+     r"must be \1 gently"),
+    # a director's blocking: "Stage left, and set it down", "Downstage with the cube", "hit your mark", "on the cross", "ten beats"
+    (r"(?:^|(?<=[.!?;] ))\W*(?:cross |go |move )?(?:to )?stage[ -](left|right)\b(?=\s*(?:[.,;]|with\b|and\b))(?: with (?:the cube|it))?",
+     r"put the cube on the \1 half"),
+    (r"(?:^|(?<=[.!?;] ))\W*(?:cross |go |move )?(upstage|downstage)\b(?=\s*(?:[.,;]|with\b|and\b))(?: with (?:the cube|it))?",
+     lambda m: f"put the cube on the {'back' if m.group(1).lower() == 'upstage' else 'front'} half"),
+    (r"\bhit your mark\b", "place it on the pad"), (r"\b(?:to )?your mark\b", "to the pad"),
+    (r"\b(?:on|during|in) the cross\b", "while carrying it"), (r"\b(\d+(?:\.\d+)?|a few|one|two|three|four|five|six|seven|eight|nine|ten|eleven|twelve|fifteen|twenty|"
+     r"thirty|forty|fifty|sixty) beats?\b", r"\1 seconds"),
     # a theatre's stage (stage left is the robot's left, upstage the back), a referee's cards, literal Italian
     (r"\bstage[ -](left|right)\b", r"\1"), (r"\bupstage\b", "the back half"), (r"\bdownstage\b", "the front half"),
     (r"\b(?:yellow|red) card for (?:the )?(?:speed\w*|pace)\b", "too fast"), (r"\b(?:yellow|red) card for (?:the )?height\b", "too high"),
@@ -220,6 +250,19 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"(?<=[a-z]) for second\b", " per second"), (r"\bnot any ?more (?=the )", "no longer need "),
     (r"\bthe half (?:in )?(front|behind)\b", lambda m: "the front half" if m.group(1).lower() == "front" else "the back half"),
     (r"\bstay (?:at )?(?:maximum|most|max|maximally) " + _DIST_NUM + r" from the (centre|center|middle)\b", r"stay within \1 \2 of the \3"),
+    (r"\b(?:the )?part (left|right) of the table\b|\b(?:the )?(left|right) part of the table\b", lambda m: f"the {m.group(1) or m.group(2)} half of the table"),
+    (r"\b(?:the )?part (?:in )?(behind|in front|front)(?: of the table)?\b", lambda m: "the back half" if m.group(1).lower() == "behind" else "the front half"),
+    # ("the cube lands right on the pad" is no side; "the cube goes in the front half, not the back" already names it)
+    (r"\b(?:the )?(?:cube|block|it) (?:goes|lands|ends up|lives|sits|arrives) (?:(?:on |in |at |to )?the (left|right|front|back)|"
+     r"(?:on |in |at |to )?(left|right|front|back) (?:half|side)|(left|right|front|back)(?=\s*(?:[.,;!]|$)))(?: half| side)?(?: of the table)?\b"
+     r"(?![^.;!?]*\bnot\b)", lambda m: f"put the cube on the {m.group(1) or m.group(2) or m.group(3)} half"),
+    (r"\bnot more of\b", "no more than"), (r"\b(faster|higher|slower|lower|more|less|further|closer) of (?=\d|\.\d|one\b|two\b|three\b|five\b|ten\b|half\b)", r"\1 than "),
+    (r"\bat least of\b", "at least"), (r"\bmaximum of (?=\d)", "at most "), (r"\bdritto\b", "upright"), (r"\bpiano,? piano\b", "slowly"),
+    (r"\bpincers?\b", "gripper"), (r"\b(?:towards|to|toward) the floor\b", "pointing down"), (r"\bwith delicacy\b", "gently"),
+    (r"\bwhen you leave it\b", "when you release it"), (r"\bstay (at least " + _DIST_NUM + r") far\b", r"stay \1 away"),
+    (r"\b(one|two|three|four|five|\d+) (centimet\w+|millimet\w+|met(?:er|re)s?|seconds?|degrees?|inch\w*) and (?:a )?half\b",
+     lambda m: f"{({'one': 1, 'two': 2, 'three': 3, 'four': 4, 'five': 5}.get(m.group(1).lower()) or float(m.group(1))) + 0.5:g} {m.group(2)}"),
+    (r"\battention to (the (?:cupboard|cabinet|shelf|table|pad))\b", r"be careful around \1"), (r"\bslow cross\b", "move slowly"),
     (r"\bstay (?:at most|within|no more than|less than|under) " + _DIST_NUM + r" to the (left|right)\b", r"never go more than \1 \2 to the \3"),
     (r"^\W*(?:the )?(?:cube|block) (?:to |on |onto |in )?(?:the )?(left|right|front|back) half\b", r"put the cube on the \1 half"),
     (r"\b(?:everything|all of it|the whole thing)(?= within| in under| in \d)", "finish"),

@@ -1,0 +1,102 @@
+"""A YAML block or a JSON object pasted as the request, parsed with a real parser and said as
+``key: value`` lines.
+
+A nested block (``task:`` / ``  limits:`` / ``    max_tilt_deg: 10``, or ``{"goal": {"type":
+"place_in_region", "region": "right"}, "constraints": {...}}``) is walked to its leaves. A
+container's key (*task*, *limits*, *params*) says nothing; a field under a constraint's name
+(``upright: {max_tilt: 20 deg}``, ``gentle_release: {max_release_speed_mps: 0.05}``) is that
+constraint's threshold, in the unit the field's name has; a keep-out's region names which keep-out
+(``keep_out: {region: cupboard, radius_m: 0.2}``); a typed item (``{"type": "min_carry_height",
+"value": "8 cm"}``) is the item its type names. Text that is not such a block is left as it is.
+"""
+from __future__ import annotations
+
+import json
+import re
+
+import yaml
+
+from prism.personalize.notation import key_unit
+
+# the schema's constraint names and the names a config gives them: a leaf under one of them is its threshold
+_ITEMS = frozenset("upright tilt gripper_down gripper gentle_release release speed_limit speed max_speed max_height height ceiling "
+                   "min_carry_height min_lift lift carry_height deadline time_limit timeout no_toss keep_out avoid tolerance "
+                   "tol".split())
+_GOAL_KEYS = frozenset(("goal", "target", "task_goal", "destination"))
+_TYPE_KEYS = ("type", "kind", "name", "constraint", "id")
+_REGION_KEYS = ("region", "side", "zone", "area")
+_FENCE_RE = re.compile(r"```[a-zA-Z]*\n(.*?)```", re.DOTALL)
+# a nested YAML block: a key alone on its line, then an indented key under it
+_NESTED_YAML_RE = re.compile(r"(?m)^[ \t]*[\w-]+:[ \t]*(?:#[^\n]*)?\n[ \t]+(?:[\w-]+:|-[ \t])")
+
+
+def _parsed(text: str):
+    """The mapping ``text`` (or its fenced block) holds, if it is nested data; else None."""
+    fenced = _FENCE_RE.search(text)
+    body = fenced.group(1) if fenced else text
+    obj = None
+    brace = body.find("{")
+    if brace >= 0 and body.rstrip().endswith("}"):
+        try:
+            obj = json.loads(body[brace:])
+        except ValueError:
+            obj = None
+    if obj is None and _NESTED_YAML_RE.search(body):
+        try:
+            obj = yaml.safe_load(body)
+        except yaml.YAMLError:
+            obj = None
+    nested = isinstance(obj, dict) and any(isinstance(v, (dict, list)) for v in obj.values())
+    return obj if nested else None
+
+
+def _walk(node, path: list[str], out: list[tuple[list[str], object]]) -> None:
+    if isinstance(node, dict):
+        kind = next((node[k] for k in _TYPE_KEYS if isinstance(node.get(k), str)), None)
+        if kind is not None:        # {"type": "min_carry_height", "value": "8 cm"}: the item its type names
+            rest = {k: v for k, v in node.items() if k not in _TYPE_KEYS}
+            if not rest or any(p in _GOAL_KEYS for p in path) and not any(k in rest for k in _REGION_KEYS):
+                out.append((path + [kind], True))
+            if rest:
+                _walk(rest, path + [kind], out)
+            return
+        region = next((node[k] for k in _REGION_KEYS if isinstance(node.get(k), str)), None)
+        if region and path and path[-1] in ("keep_out", "avoid"):
+            rest = {k: v for k, v in node.items() if k not in _REGION_KEYS}
+            _walk(rest or True, path[:-1] + [f"keep_out_{region.lower()}"], out)
+            return
+        for k, v in node.items():
+            _walk(v, path + [str(k)], out)
+    elif isinstance(node, list):
+        for v in node:
+            if isinstance(v, (dict, list)):
+                _walk(v, path, out)
+            else:
+                out.append((path + [str(v)], True))      # a list of flags: [no_toss, upright]
+    else:
+        out.append((path, node))
+
+
+def _line(path: list[str], value) -> str:
+    if not path:
+        return ""
+    said = "true" if value is True else "false" if value is False else str(value)
+    if any(p in _GOAL_KEYS for p in path):
+        return f"goal: {path[-1] if value is True else said}"
+    leaf = path[-1]
+    owner = next((p for p in reversed(path[:-1]) if p in _ITEMS or p.startswith("keep_out_")), None)
+    if owner and leaf not in _ITEMS and not leaf.startswith("keep_out_"):
+        unit = key_unit(leaf.replace("_", " ").lower()) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
+        return f"{owner}: {said}{' ' + unit if unit else ''}"
+    return f"{leaf}: {said}"
+
+
+def structured_as_lines(text: str) -> str:
+    """``text`` as ``key: value`` lines if it is a nested YAML block or JSON object, else unchanged."""
+    obj = _parsed(text)
+    if obj is None:
+        return text
+    leaves: list[tuple[list[str], object]] = []
+    _walk(obj, [], leaves)
+    lines = [_line(path, value) for path, value in leaves]
+    return "\n".join(line for line in lines if line)
