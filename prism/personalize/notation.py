@@ -240,10 +240,10 @@ def _query_as_items(text: str) -> str:
 
 def _sql_as_code(text: str) -> str:
     text = _SQL_COMMENT_RE.sub("", text)
-    if re.search(r"\bSELECT\b|\bWHERE\b|=\s*(?:IF|AND)\s*\(", text):
-        text = _query_as_items(text)
     text = _SQL_INSERT_RE.sub(lambda m: f"{m.group(1).replace(' ', '_')}: {m.group(2).strip(chr(39) + chr(34))}", text)
     text = _SQL_DELETE_RE.sub(lambda m: f"del {m.group(1).strip().replace(' ', '_')}", text)
+    if re.search(r"\bSELECT\b|\bWHERE\b|=\s*(?:IF|AND)\s*\(", text):
+        text = _query_as_items(text)
     return _SQL_UPDATE_RE.sub("", text)
 
 

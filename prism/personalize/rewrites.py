@@ -253,9 +253,10 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:the )?part (left|right) of the table\b|\b(?:the )?(left|right) part of the table\b", lambda m: f"the {m.group(1) or m.group(2)} half of the table"),
     (r"\b(?:the )?part (?:in )?(behind|in front|front)(?: of the table)?\b", lambda m: "the back half" if m.group(1).lower() == "behind" else "the front half"),
     # ("the cube lands right on the pad" is no side; "the cube goes in the front half, not the back" already names it)
-    (r"\b(?:the )?(?:cube|block|it) (?:goes|lands|ends up|lives|sits|arrives) (?:(?:on |in |at |to )?the (left|right|front|back)|"
+    (r"\b(?:the )?(?:cube|block) (?:goes|lands|ends up|lives|sits|arrives) (?:(?:on |in |at |to )?the (left|right|front|back)|"
      r"(?:on |in |at |to )?(left|right|front|back) (?:half|side)|(left|right|front|back)(?=\s*(?:[.,;!]|$)))(?: half| side)?(?: of the table)?\b"
      r"(?![^.;!?]*\bnot\b)", lambda m: f"put the cube on the {m.group(1) or m.group(2) or m.group(3)} half"),
+    (r"\bthe (limit|rule|restriction|cap|bound|constraint) (?:of|on|for) the (tilt|speed|height|time|lift|release|deadline)\b", r"the \2 \1"),
     (r"\bnot more of\b", "no more than"), (r"\b(faster|higher|slower|lower|more|less|further|closer) of (?=\d|\.\d|one\b|two\b|three\b|five\b|ten\b|half\b)", r"\1 than "),
     (r"\bat least of\b", "at least"), (r"\bmaximum of (?=\d)", "at most "), (r"\bdritto\b", "upright"), (r"\bpiano,? piano\b", "slowly"),
     (r"\bpincers?\b", "gripper"), (r"\b(?:towards|to|toward) the floor\b", "pointing down"), (r"\bwith delicacy\b", "gently"),
