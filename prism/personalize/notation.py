@@ -191,6 +191,12 @@ _CALL_HEAD_RE = re.compile(r"\b[A-Za-z_][\w.]*\(\s*(?=[A-Za-z_]\w*\s*(?:=|<=|>=|
 _SPLAT_RE = re.compile(r"\*\*\s*\w+")
 
 
+def keep_out_keys_as_one(text: str) -> str:
+    """"keep_out: cupboard" and the radius key after it as one keep-out and its distance."""
+    return _KEEP_OUT_KEY_RE.sub(lambda m: f"keep_out_{m.group(1)}: {m.group(2)} m" if m.group(2) else f"stay out of the {m.group(1)}"
+                                + (" side" if m.group(1) != "cupboard" else ""), text)
+
+
 def _python_as_lines(text: str) -> str:
     """A pasted call's or dict's arguments as ``key: value`` items: the call's name, the brackets,
     the quotes and ``**kwargs`` are layout."""
@@ -202,8 +208,7 @@ def _python_as_lines(text: str) -> str:
     text = re.sub(r"([:=])\s*['\"]([^'\"\n]*)['\"]", r"\1 \2", text)          # ='pad' -> = pad
     text = re.sub(r"\b(True|False|None)\b", lambda m: m.group(1).lower(), text)
     text = re.sub(r"\b(goal|task)\s*:\s*(?:region|place_in_region|half)\s*,\s*region\s*:", r"\1:", text)   # the region's goal, then which
-    text = _KEEP_OUT_KEY_RE.sub(lambda m: f"keep_out_{m.group(1)}: {m.group(2)} m" if m.group(2) else f"stay out of the {m.group(1)}"
-                                + (" side" if m.group(1) != "cupboard" else ""), text)
+    text = keep_out_keys_as_one(text)
     text = bare_bounds_in_key_units(text)
     return re.sub(r"\s*[{}()]\s*", "; ", text)
 
@@ -260,6 +265,10 @@ def code_as_words(text: str) -> str:
     assignment as a change by its number or factor, ``del`` and ``= None`` as the rule removed; a
     pasted call's or dict's arguments as ``key: value`` items; a comment after a line of code says
     why, and is dropped."""
+    # a config's edits said in words: "set region = \"front\"", "remove max_height from [limits]"
+    text = re.sub(r"\bset\s+([A-Za-z]\w*)\s*=\s*['\"]?([\w.]+)['\"]?", r"\1: \2", text)
+    text = re.sub(r"\b(?:remove|delete|drop)\s+([a-z]+(?:_[a-z]+)+)\s+from\s+\[[\w.]+\]",
+                  lambda m: f"remove the {m.group(1).replace('_', ' ')} rule", text)
     if re.search(r"\b(?:UPDATE|ALTER TABLE|DELETE|INSERT INTO|SELECT|WHERE)\b|\s--\s|=\s*(?:IF|AND)\s*\(", text):
         text = _sql_as_code(text)
     text = _SELF_ASSIGNED_RE.sub(_self_assigned, text)

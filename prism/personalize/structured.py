@@ -1,5 +1,5 @@
-"""A YAML block or a JSON object pasted as the request, parsed with a real parser and said as
-``key: value`` lines.
+"""A YAML block, a JSON object or a TOML / INI file pasted as the request, parsed with a real
+parser and said as ``key: value`` lines.
 
 A nested block (``task:`` / ``  limits:`` / ``    max_tilt_deg: 10``, or ``{"goal": {"type":
 "place_in_region", "region": "right"}, "constraints": {...}}``) is walked to its leaves. A
@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import json
 import re
+import tomllib
 
 import yaml
 
-from prism.personalize.notation import key_unit
+from prism.personalize.notation import keep_out_keys_as_one, key_unit
 
 # the schema's constraint names and the names a config gives them: a leaf under one of them is its threshold
 _ITEMS = frozenset("upright tilt gripper_down gripper gentle_release release speed_limit speed max_speed max_height height ceiling "
@@ -30,13 +31,38 @@ _FENCE_RE = re.compile(r"```[a-zA-Z]*\n(.*?)```", re.DOTALL)
 _NESTED_YAML_RE = re.compile(r"(?m)^[ \t]*[\w-]+:[ \t]*(?:#[^\n]*)?\n[ \t]+(?:[\w-]+:|-[ \t])")
 
 
+# a TOML or INI file: "[limits]" headers over "key = value" lines, or dotted keys ("task.goal = \"pad\"")
+_TOML_SECTION_RE = re.compile(r"(?m)^[ \t]*\[[\w.]+\][ \t]*(?:\n|(?=\s*\w+\s*=))")
+_TOML_DOTTED_RE = re.compile(r"(?m)^[ \t]*\w+\.\w+[\w.]*[ \t]*=")
+
+
+def _toml(body: str):
+    """``body`` as a TOML document, from the first section header or dotted key on (INI's ``;``
+    comments and bare values are made TOML's)."""
+    start = min((m.start() for m in (_TOML_SECTION_RE.search(body), _TOML_DOTTED_RE.search(body)) if m), default=-1)
+    if start < 0:
+        return None
+    lines = []
+    for line in body[start:].split("\n"):
+        line = re.sub(r"\s;\s.*$", "", line)                                  # an INI comment
+        line = re.sub(r"^(\s*\[[\w.]+\])\s+(?=\w+\s*=)", r"\1\n", line)         # "[limits] speed = 0.15"
+        m = re.match(r"^(\s*[\w.]+\s*=\s*)([^\s\"'\[{\d.+\-#][^#]*?|\d[^#]*?[a-z%][^#]*?)\s*(#.*)?$", line)
+        if m and not re.fullmatch(r"true|false", m.group(2).strip()):
+            line = f'{m.group(1)}"{m.group(2).strip()}"'                     # a bare word or a number with its unit: a string
+        lines.append(line)
+    try:
+        return tomllib.loads("\n".join(lines))
+    except (tomllib.TOMLDecodeError, ValueError):
+        return None
+
+
 def _parsed(text: str):
     """The mapping ``text`` (or its fenced block) holds, if it is nested data; else None."""
     fenced = _FENCE_RE.search(text)
     body = fenced.group(1) if fenced else text
-    obj = None
+    obj = _toml(body) if (_TOML_SECTION_RE.search(body) or _TOML_DOTTED_RE.search(body)) else None
     brace = body.find("{")
-    if brace >= 0 and body.rstrip().endswith("}"):
+    if obj is None and brace >= 0 and body.rstrip().endswith("}"):
         try:
             obj = json.loads(body[brace:])
         except ValueError:
@@ -66,7 +92,10 @@ def _walk(node, path: list[str], out: list[tuple[list[str], object]]) -> None:
             _walk(rest or True, path[:-1] + [f"keep_out_{region.lower()}"], out)
             return
         for k, v in node.items():
-            _walk(v, path + [str(k)], out)
+            if path and path[-1] in ("keep_out", "avoid") and str(k).lower() in ("cupboard", "left", "right"):
+                _walk(v, path[:-1] + [f"keep_out_{str(k).lower()}"], out)     # [keep_out.cupboard] radius = 0.4
+            else:
+                _walk(v, path + [str(k)], out)
     elif isinstance(node, list):
         for v in node:
             if isinstance(v, (dict, list)):
@@ -81,7 +110,7 @@ def _line(path: list[str], value) -> str:
     if not path:
         return ""
     said = "true" if value is True else "false" if value is False else str(value)
-    if any(p in _GOAL_KEYS for p in path):
+    if path[-1] in _GOAL_KEYS or value is True and any(p in _GOAL_KEYS for p in path):
         return f"goal: {path[-1] if value is True else said}"
     leaf = path[-1]
     owner = next((p for p in reversed(path[:-1]) if p in _ITEMS or p.startswith("keep_out_")), None)
@@ -99,4 +128,8 @@ def structured_as_lines(text: str) -> str:
     leaves: list[tuple[list[str], object]] = []
     _walk(obj, [], leaves)
     lines = [_line(path, value) for path, value in leaves]
-    return "\n".join(line for line in lines if line)
+    region = next((line.split(":", 1)[1].strip() for line in lines if re.match(r"(?:region|side):", line)), None)
+    if region and "goal: place_in_region" in lines:      # the region's goal, then which region
+        lines = [f"goal: {region}" if line == "goal: place_in_region" else line for line in lines
+                 if not re.match(r"(?:region|side):", line)]
+    return keep_out_keys_as_one("\n".join(line for line in lines if line))
