@@ -389,6 +389,12 @@ def _latex_as_text(text: str) -> str:
     return re.sub(r"[ \t]+", " ", text)
 
 
+# a duration in two units, "1 minute 30 seconds", and a clock's "1:30" after a time word: its seconds
+_DURATION_RE = re.compile(r"\b(\d+(?:\.\d+)?)\s*(?:minutes?|mins?)\s*(?:and\s+)?(\d+(?:\.\d+)?)\s*(?:seconds?|secs?|s)\b", re.IGNORECASE)
+_CLOCK_TIME_RE = re.compile(r"\b((?:within|in|under|finish within|timer|time limit|deadline|limit|clock)\s*:?\s*)(\d{1,2}):([0-5]\d)\b"
+                            r"(?!\s*(?:am|pm|h\b|o'?clock))", re.IGNORECASE)
+
+
 def split_clauses(text: str) -> list[str]:
     text = structured_as_lines(text)      # (a pasted YAML block or JSON object, parsed)
     text = bare_bounds_in_key_units(notation_as_words(code_as_words(tables_as_lines(scaffolding_as_lines(_latex_as_text(text))))))
@@ -451,6 +457,8 @@ def split_clauses(text: str) -> list[str]:
     text = _numbers_taken_back(text)     # (again, for numbers said in words: "thirty sec- no, forty seconds")
     for rx, replacement in PHRASE_REWRITES:
         text = rx.sub(replacement, text)
+    text = _DURATION_RE.sub(lambda m: f"{float(m.group(1)) * 60 + float(m.group(2)):g} seconds", text)
+    text = _CLOCK_TIME_RE.sub(lambda m: f"{m.group(1)}{int(m.group(2)) * 60 + int(m.group(3))} seconds", text)
     text = _fractions_as_numbers(RANGE_AND_RE.sub(r"\1 to ", text))     # "between 5 and 8 cm" is one range, not two clauses
     parts = [p.strip(" \t-*:\"'()") for p in SPLIT_RE.split(text.replace("\u2019", "'"))]
     return [p for p in parts if p and p.strip()]

@@ -240,6 +240,32 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\bhit your mark\b", "place it on the pad"), (r"\b(?:to )?your mark\b", "to the pad"),
     (r"\b(?:on|during|in) the cross\b", "while carrying it"), (r"\b(\d+(?:\.\d+)?|a few|one|two|three|four|five|six|seven|eight|nine|ten|eleven|twelve|fifteen|twenty|"
      r"thirty|forty|fifty|sixty) beats?\b", r"\1 seconds"),
+    # a quest log and a briefing: labels, a fail condition, a forbidden zone, a time on target, sign-offs
+    # (a quest's title, in capitals, names no task: "Quest: Cupboard Slam Dunk", "New quest unlocked: Back Row.")
+    (r"(?m)^\W*(?:side quest|main quest|quest|boss fight|new quest unlocked|level|chapter)\s*:\s*(?:(?-i:The) )?(?:(?-i:[A-Z])[\w'-]*[ \t]*){1,4}(?=[.\n]|$)", ""),
+    (r"(?m)^\W*(?:quest log|mission log|briefing|sitrep|mission brief)\W*$", ""),
+    (r"(?:^|(?<=[.!?\n]))\s*(?:flash traffic|be advised|listen up|urgent)\s*[.!:]", " "),
+    (r"^\W*(?:side quest|main quest|quest|new quest unlocked|boss fight|mission|(?:primary |main |bonus )?objective|(?:priority )?tasking|"
+     r"opord|warno|frago|flash traffic|roe|rules of engagement|approach vector|hard mode)\s*:?\s*(?=\w)", ""),
+    (r"^\W*(?:fail(?:ure)? (?:condition|state)|lose condition|game over)\s*:\s*|\bfail (?:if|when)\b", "never let "),
+    (r"^([^,\n:;=]{3,60}?)\s*=\s*fail(?:ure)?\b", r"never \1"),
+    (r"\b(?:forbidden zone|avoid grid|no[- ]go (?:zone|grid)|restricted (?:zone|grid))\s*:\s*(?:anything |everything )?(?:the )?"
+     r"(left|right)(?: side)?(?: of (?:the )?(?:centre|center)[- ]?line)?,? (?:beyond|past) " + _DIST_NUM,
+     r"never go more than \2 \3 to the \1"),
+    (r"\b(?:forbidden zone|avoid grid|no[- ]go (?:zone|grid)|restricted (?:zone|grid))\s*:\s*(?:anything |everything )?(?:beyond |past )?"
+     + _DIST_NUM + r" (?:to the )?(left|right) of (?:the )?(?:centre|center)[- ]?line", r"never go more than \1 \2 to the \3"),
+    (r"\b(?:forbidden zone|avoid grid|no[- ]go (?:zone|grid)|restricted (?:zone|grid))\s*:\s*(?:the )?", "stay out of the "),
+    (r"\btime on target\s*:?\s*|\btimer\s*:\s*", "finish within "), (r"\b(\d+(?:\.\d+)?\s*(?:s|sec|seconds?|min|minutes?)) timer\b", r"finish within \1"),
+    (r"\bstandoff (?:from|to) (?:the )?cupboard\s*:?\s*(" + _DIST_NUM + r")\s*(?:minimum|min|at least)?", r"stay at least \1 away from the cupboard"),
+    (r"\baltitude ceiling\b", "max height"), (r"\baltitude\b", "height"), (r"\b(gripper|hand) attitude\b", r"\1 angle"),
+    (r"(?:^|(?<=[.!?\n]))\s*(?:confirm|acknowledge|execute|roger|wilco|copy that|over and out)\s*[.!]", " "),
+    (r"\bexecute (?=within|in under|in \d)", "finish "), (r"\binsert (the cube|it) into\b", r"put \1 into"),
+    (r"\bpackage \((?:the )?cube\)|\bthe package\b", "the cube"), (r"\b(front|back|left|right) sector\b", r"\1 half"),
+    (r"\bextract (the cube|cube|it) and\b", r"pick up \1 and"),
+    # literal Russian: "one meter in second", "distance to cupboard minimum 20 cm", "from down direction", "when robot release cube"
+    (r"(?<=[a-z]) in second\b", " per second"), (r"\bfrom (?:the )?down direction\b", "from straight down"),
+    (r"\bdistance to (?:the )?cupboard (?:minimum|at least|min\.?|not less than) (" + _DIST_NUM + r")", r"stay at least \1 away from the cupboard"),
+    (r"\bwhen (?:the )?(?:robot|arm|gripper|you) (?:release|releases|let go|lets go)(?: of)?(?: (?:the )?cube| it)?\b,?", "at release"),
     # a theatre's stage (stage left is the robot's left, upstage the back), a referee's cards, literal Italian
     (r"\bstage[ -](left|right)\b", r"\1"), (r"\bupstage\b", "the back half"), (r"\bdownstage\b", "the front half"),
     (r"\b(?:yellow|red) card for (?:the )?(?:speed\w*|pace)\b", "too fast"), (r"\b(?:yellow|red) card for (?:the )?height\b", "too high"),
