@@ -60,7 +60,7 @@ NAMED_GRIPPER_RE = re.compile(r"\b(?:straight[ -]down|pointing[ -]down|gripper(?
                               r"(?:requirement|rule|constraint|limit|check|spec|note)\b")
 # feedback that it is slow, said without "too": "bit slow getting there", "it's giving slow"
 SLOW_COMPLAINT_RE = re.compile(r"\b(?:still|a bit|a little|bit|rather|quite|pretty|kind of|kinda|way|really|very|a tad|tad|a touch|"
-                               r"giving|painfully|awfully|super)(?: too)? slow\b|\bslow (?:getting|to get|going|to finish|to arrive)\b")
+                               r"giving|painfully|awfully|super|running|going|moving)(?: too)? slow\b|\bslow (?:getting|to get|going|to finish|to arrive)\b")
 # the deadline by its noun: "the time limit", "the timer", "the time box"
 NAMED_DEADLINE_RE = re.compile(r"\b(?:deadline|time ?limit|time ?box|time budget|timer|cycle time|clock|time)\b")
 # the height cap by its noun: "the ceiling", "the height limit", "the max height"
@@ -406,6 +406,7 @@ ANY = r"(?:\w+ ){0,3}"
 # it; in an instruction it permits what it names)
 REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|not care about|stop caring|never ?mind|forget about|"
                 r"stop worrying about|(?:rule|limit|requirement|constraint|cap)(?:'s| is) gone\b|no longer need (?:the|a|any|that)\b|"
+                r"write off (?:the|that|this)\b|"
                 r"discontinu\w* (?:the )?(?:\w+ ){0,3}(?:limit|rule|requirement|constraint|restriction|order|cap|check)\b|"
                 r"(?:is|are|be|been) waived\b|waive (?:the|that|this)\b|cut (?:the|that|this) (?:\w+ ){0,3}(?:restriction|rule|requirement)\b|"
                 r"(?:kill|nuke|axe|bin|ditch) (?:it|that|this|the (?:\w+ ){0,3}(?:limit|rule|requirement|constraint|cap))\b|"
@@ -413,7 +414,7 @@ REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|not
                 r"(?:need|have) to|pointless|unnecessary|needless|not needed|(?:isn'?t|is not|aren'?t|are not) needed|"
                 r"no point in|get rid of|no longer (?:needed|necessary|required|relevant|matters?|applies|an issue)|"
                 r"not important any ?more|take away|abolish\w*|(?:limit|rule|ban|requirement) (?:\w+ )?remove|"
-                r"no longer (?:must|has to|needs to|should)|is (?:freed|lifted|broken|over)\b|"
+                r"no longer (?:must|has to|needs to|should)|is (?:freed|lifted|broken|over)\b(?! (?:budget|the|a|an|\d))|"
                 r"(?:don'?t|do not|won'?t) need to|(?:don'?t|do not|doesn'?t|does not) need (?:the|a|any|that|this)\b|"
                 r"(?:remove|delete|scrap) (?:it|that|this|them)\b|"
                 r"(?:don'?t|do not) bother (?:with|about)|"

@@ -103,13 +103,16 @@ def _height_bound(n: str, pos: int) -> str | None:
 
 
 # "decrease θ_max by 5°", "tighten the tilt by 5 degrees", "loosen the speed cap by 0.1 m/s": a change by the number
-_CHANGE_BY_RE = re.compile(r"\b(?:(increas|rais|loosen|relax|widen|extend|lengthen|grow|bump|buff)|"
-                           r"(decreas|reduc|lower|cut|tighten|narrow|shorten|shrink|trim|nerf))\w*\b[^.;,]{0,40}?\bby\s*$")
+_CHANGE_BY_RE = re.compile(r"\b(?:(increas|rais|loosen|relax|widen|extend|lengthen|grow|bump|buff|(?:goes|go|going|went|moves?|moved) up)|"
+                           r"(decreas|reduc|lower|cut|tighten|narrow|shorten|shrink|trim|nerf|(?:goes|go|going|went|moves?|moved) down))"
+                           r"\w*\b[^.;,]{0,40}?\bby\s*$")
+# "trim 3 degrees", "shave 2 seconds off", "add 5 cm": the change said by its verb alone, right before the number
+_CHANGE_DIRECT_RE = re.compile(r"\b(?:(add|another)|(trim|shave|knock off|take off))\s*$")
 
 
 def changed_by(n: str, pos: int) -> int:
     """+1 or -1 when the number at ``pos`` says by how much a bound goes up or down, else 0."""
-    m = _CHANGE_BY_RE.search(n[max(0, pos - 60):pos])
+    m = _CHANGE_BY_RE.search(n[max(0, pos - 60):pos]) or _CHANGE_DIRECT_RE.search(n[max(0, pos - 20):pos])
     return 0 if not m else 1 if m.group(1) else -1
 
 

@@ -45,6 +45,16 @@ def _by_factor(m: re.Match) -> str:
     return f"{word} factor{round((1 / f if down else f) * 1000)}"
 
 
+def _by_percent(m: re.Match) -> str:
+    """"cut the speed by 20%" as *slower factor800*."""
+    down = m.group(1).lower() in ("reduc", "decreas", "lower", "cut", "trim", "shrink")
+    p = min(float(m.group(3)) / 100.0, 0.95)
+    noun = next(k for k in ("speed", "height", "tilt", "time", "deadline", "lift") if k in m.group(2).lower())
+    word = {"speed": ("faster", "slower"), "height": ("higher", "lower"), "lift": ("higher", "lower"), "tilt": ("more tilt", "more upright"),
+            "time": ("more time", "less time"), "deadline": ("more time", "less time")}[noun][1 if down else 0]
+    return f"{'release ' if 'release' in m.group(2).lower() else ''}{word} factor{round((1 - p if down else 1 + p) * 1000)}"
+
+
 # comparisons with what it does now: "twice as fast", "half that speed", "twice as high", "twice as long"
 COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern, replacement in (
     # (the factor said is kept as a word the reader scales by: "doubled", "halved")
@@ -57,6 +67,10 @@ COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for patter
      r"((?:max(?:imum)? |top |peak |lift |carry |release )?(?:speed|height|time limit|time|deadline|tilt|lift|release speed)"
      r"(?: limit| cap| bound| ceiling)?)"
      r"\s+by a factor (?:of )?(\d+(?:\.\d+)?)\b", lambda m: _by_factor(m)),
+    # "cut the speed allowance by 20%", "increase the time allocation by 50%": the bound scaled by it
+    (r"\b(reduc|decreas|lower|cut|trim|shrink|increas|rais|extend|grow)\w*\s+(?:the |its |that |your )?"
+     r"((?:max(?:imum)? |lift |release )?(?:speed|height|time|deadline|tilt|lift))(?: limit| cap| allowance| allocation| budget| bound)?"
+     r"\s+by (\d+(?:\.\d+)?)\s*(?:%|percent|per cent)", lambda m: _by_percent(m)),
     # "that was too fast; halve it", "the boundary is cramped, double it": the bound named before
     (r"\b(?:halve|cut (?:it|that|this) in half)\b", "halved"),
     # "stay 5 cm further away from the cupboard": 5 cm more than now
@@ -210,6 +224,13 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(pad|cupboard|left|right|front|back)(?: half)? (?:rep|drill|set|round)\b", r"\1"),
     (r"\b(?:the )?(?:entire|whole|full) (?:rep|set|drill|movement|motion)\b", "the whole time"),
     (r"\bon the carry\b", "while carrying it"),
+    # a speed with no unit beside its noun: "speed can be 0.4", "speed allowance up to 0.35", "loosen the speed a hair, say 0.35"
+    (r"\b(speed|velocity)(?: limit| cap| allowance| max)?(?:\s+a (?:hair|touch|bit|notch|tad))?,?\s*(?:can be|could be|to|up to|down to|of|at|"
+     r"should be|is|=|say|maybe)\s+(\d*\.\d+|[1-4](?:\.\d+)?)(?![\d.a-z]|\s*(?:m\b|met|cm|centimet|mm|millimet|km|kilomet|mph|mile|ft|feet|foot|in\b|inch|%|/|x\b|times|seconds?|s\b))",
+     r"\1 limit at most \2 m/s"),
+    (r"\bsoften (?:the|that|its|your) (?:release|landing|drop|set[- ]?down)\b", "release it more gently"),
+    (r"\blet (?:the )?(height|tilt|speed|time limit|deadline)(?: limit| cap)? out to\b", r"raise the \1 limit to"),
+    (r"\b(bump|raise|set|up|move) the minimum to\b", r"\1 the minimum lift to"),
     # a hedged affirmative and a doubled negative said plainly: "I would not object to the cube being tossed
     # into the cupboard", "it is not unacceptable to place it", "under no circumstances should it not end up on
     # the pad", "it is not permissible for the cube to tilt beyond 5 degrees, for the gripper to exceed ..."
