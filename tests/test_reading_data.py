@@ -1,7 +1,8 @@
-"""Reading requests pasted as data (a nested YAML block, a JSON object, a SQL query or a
-spreadsheet condition), a safety inspector's hedged affirmatives and doubled negatives, a theatre
-director's blocking and literal Italian; feedback as SQL edits, a doctor's orders, a referee's calls
-and literal Italian."""
+"""Reading requests pasted as data (a nested YAML block, a JSON object, a TOML or INI file, a SQL
+query or a spreadsheet condition), a quest log and a briefing, a safety inspector's hedged
+affirmatives and doubled negatives, a theatre director's blocking, literal Italian and Russian;
+feedback as SQL or config edits, a doctor's orders, a referee's calls, an accountant's percentages
+and a mechanic's trims."""
 from __future__ import annotations
 
 import pytest
@@ -60,6 +61,35 @@ INSTRUCTIONS = [
      'place_on_pad', 0.015, {}, False),
     ("Bring the cube in the part in front of the table, the one more near to the robot. Not lift it more high of 12 centimetres.",
      'front', None, {'max_height': 0.12}, False),
+    # a TOML or INI file
+    ("[task]\ngoal = \"pad\"\n[limits]\nmax_tilt_deg = 10", 'place_on_pad', None, {'upright': 10}, False),
+    ("[goal]\ntype = toss\ntarget = cupboard\n\n[limits]\ntimeout = 15s", 'toss_into_cupboard', None, {'deadline': 15}, False),
+    ("Trying this, does it parse?\n\n[task]\ngoal = \"pad\"\n\n[safety]\ngripper_down_max_deg = 15\nspeed_max = 0.3  ; m/s\ndeadline_s = 40",
+     'place_on_pad', None, {'gripper_down': 15, 'speed_limit': 0.3, 'deadline': 40}, False),
+    ('task.goal = "place_in_region"\ntask.region = "right"\nlimits.keep_out = "cupboard"\nlimits.keep_out_radius_m = 0.2',
+     'right', None, {'keep_out_cupboard': 0.2}, False),
+    ('[task]\ngoal = "place_in_region"\nregion = "left"\n\n[keep_out]\nside = "right"\nboundary_m = 0.35\n\n[limits]\nmin_carry_height_m = 0.08',
+     'left', None, {'keep_out_right': 0.35, 'min_carry_height': 0.08}, False),
+    # a quest log and a briefing
+    ("QUEST LOG\n- Deliver cube to pad (must land within 2 cm of the centre)\n- Speed cap: 0.25 m/s\n- Timer: 1:30",
+     'place_on_pad', 0.02, {'speed_limit': 0.25, 'deadline': 90}, False),
+    ("Quest: Cupboard Slam Dunk\nObjective: throw the cube into the cupboard\nFail condition: gripper faster than 1.5 m/s",
+     'toss_into_cupboard', None, {'speed_limit': 1.5}, False),
+    ("Side quest: Right Flank\nObjective: cube to the right half of the table\nForbidden zone: anything past 40 cm left of the centreline",
+     'right', None, {'keep_out_left': 0.4}, False),
+    ("New quest unlocked: Back Row. Move the cube to the back half of the table. Fail if it goes above 20cm.",
+     'back', None, {'max_height': 0.2}, False),
+    ("Objective: place cube on target pad. ROE: no throwing. Time on target: 25 seconds. Confirm.", 'place_on_pad', None, {'deadline': 25}, False),
+    ("Objective: relocate cube to the front sector of the table. Standoff from cupboard: 25 cm minimum. Time on target: 40 seconds. Confirm.",
+     'front', None, {'keep_out_cupboard': 0.25, 'deadline': 40}, False),
+    ("Objective: cube on pad. Approach vector: gripper vertical, deviation not to exceed 12 degrees. Time on target: one minute "
+     "thirty seconds. Confirm.", 'place_on_pad', None, {'gripper_down': 12, 'deadline': 90}, False),
+    # literal Russian
+    ("Throw cube in cupboard, but gripper must not move faster than one meter in second.", 'toss_into_cupboard', None, {'speed_limit': 1.0}, False),
+    ("Put cube to front half of table. Do not go in cupboard zone, distance to cupboard minimum 20 centimeters.",
+     'front', None, {'keep_out_cupboard': 0.2}, False),
+    ("Put cube on pad. When robot release cube, speed of cube must be not more than 5 centimeters in second.",
+     'place_on_pad', None, {'gentle_release': 0.05}, False),
 ]
 
 
@@ -112,6 +142,25 @@ FEEDBACK = [
     (B, "I want it on the half in front, not behind", {('set', 'goal')}, {'goal': 'front'}),
     (A, "Yellow card for speed.", {('tightened', 'speed_limit')}, {}),
     (C, "The right side restriction is waived, play on.", {('removed', 'keep_out_right')}, {}),
+    # config edits, an accountant's percentages, a mechanic's trims
+    (A, "[limits] speed = 0.15", {('tightened', 'speed_limit')}, {'speed_limit': 0.15}),
+    (D, "remove max_height from [limits]", {('removed', 'max_height')}, {}),
+    (B, 'set region = "front"', {('set', 'goal')}, {'goal': 'front'}),
+    ("Place the cube on the front half of the table, staying at least 25 cm away from the cupboard.",
+     "[keep_out.cupboard] radius = 0.40  # was 0.25", {('tightened', 'keep_out_cupboard')}, {'keep_out_cupboard': 0.4}),
+    (A, "cut the speed allowance by 20%", {('tightened', 'speed_limit')}, {'speed_limit': 0.24}),
+    (A, "increase the time allocation by 50%", {('relaxed', 'deadline')}, {'deadline': 37.5}),
+    (B, "the tilt tolerance is over budget, trim 3 degrees", {('tightened', 'upright')}, {'upright': 9}),
+    ("Place the cube on the front half of the table, staying at least 25 cm away from the cupboard.",
+     "the cupboard clearance line item goes up by 10 cm", {('tightened', 'keep_out_cupboard')}, {'keep_out_cupboard': 0.35}),
+    (A, "Time is too short. Give 40 seconds, and speed can be 0.4.", {('relaxed', 'deadline'), ('relaxed', 'speed_limit')},
+     {'deadline': 40, 'speed_limit': 0.4}),
+    (A, "loosen the speed a hair, say 0.35", {('relaxed', 'speed_limit')}, {'speed_limit': 0.35}),
+    ("Place the cube on the right half of the table, keeping it upright within 15 degrees and never lifting it higher than 20 cm.",
+     "back the tilt off to 20 degrees and let the height out to 30 cm", {('relaxed', 'upright'), ('relaxed', 'max_height')},
+     {'upright': 20, 'max_height': 0.3}),
+    (C, "she's running slow, shave 2 seconds off the clock", {('tightened', 'deadline')}, {'deadline': 13}),
+    (D, "write off the height rule", {('removed', 'max_height')}, {}),
 ]
 
 
