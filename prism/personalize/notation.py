@@ -89,6 +89,34 @@ def _lead_in(m: re.Match) -> str:
     return (line + ".\n") if _ASKING_WORD_RE.search(line) else "\n"
 
 
+# a web form's fields: "Max speed: [0.2] m/s", "Goal: [Pad]", "Max height (cm): 25", "Field 2 (Keep out right, m): 0.35",
+# and a query string "goal=place_on_pad&tolerance_cm=2"
+_FORM_BRACKET_RE = re.compile(r"(?m)(^|(?<=\])[ \t]*|(?<=\][ \t]m/s)[ \t]*)([^\n:\[\]]{1,40}):[ \t]*\[([^\[\]\n]*)\]")
+_FORM_UNIT_LABEL_RE = re.compile(r"(?m)^(?:field \d+\s*)?\(?([^\n:()]{1,40}?)(?:,\s*|\s*\()(mm|cm|m|s|sec|seconds|deg|degrees|m/s|cm/s|min)\)?\)?:[ \t]*"
+                                 r"(-?\d+(?:\.\d+)?)[ \t]*$", re.IGNORECASE)
+_FIELD_LABEL_RE = re.compile(r"(?m)^field \d+\s*\(([^\n()]{1,40})\)\s*:", re.IGNORECASE)
+
+
+def form_fields_as_lines(text: str) -> str:
+    """A web form's fields as ``key: value`` lines: the brackets around a value, a unit said in the
+    label, a numbered field's name; a query string's ``&`` parts as lines."""
+    if re.fullmatch(r"\s*\w+=[^\s&]+(?:&\w+=[^\s&]*)+\s*", text):
+        text = text.strip().replace("&", "\n")
+    def field(m: re.Match) -> str:
+        label, value = m.group(2).strip(), m.group(3).strip()
+        if value.lower() in ("x", "✓", "✔", "yes", "on", "true"):
+            return f"\n{label}."                      # a ticked field: what its label names
+        return "\n" if not value else f"\n{label}: {value}"
+    if len(_FORM_BRACKET_RE.findall(text)) >= 2:      # (a form has fields; one bracket is a snippet's list)
+        text = _FORM_BRACKET_RE.sub(field, text)
+    text = _FIELD_LABEL_RE.sub(r"\1:", text)
+    text = _FORM_UNIT_LABEL_RE.sub(r"\1: \3 \2", text)
+    if re.search(r"(?im)^\s*region\s*[:=]", text):      # "Task type: Place in region" then "Region: Left": the region is the goal
+        text = re.sub(r"(?im)^[^\n:=]{0,20}[:=]\s*place[ _]in[ _]region\s*$", "", text)
+    # ("keep_out=right; boundary_m=0.3": one keep-out and its distance; "keep_out: right, 0.3 m" is read as it is)
+    return _KEEP_OUT_KEY_RE.sub(lambda m: f"keep_out_{m.group(1)}: {m.group(2)} m" if m.group(2) else m.group(0), text)
+
+
 def tables_as_lines(text: str) -> str:
     """``text`` with its markdown tables, CSV rows and checkbox items as one ``key: value`` line per
     row, and the line that introduces them (*these settings:*) as what it asks itself; prose unchanged."""
@@ -122,7 +150,7 @@ def tables_as_lines(text: str) -> str:
 
 
 # a key's unit, from its suffix or the quantity it names ("speed_limit" in m/s, "max_tilt" in degrees)
-_KEY_UNITS = ((r"\bcm (?:per )?s$|\bcm/s$|\bcmps$", "cm/s"), (r"\bmm (?:per )?s$|\bmm/s$", "mm/s"), (r"\bft (?:per )?s$|\bft/s$", "ft/s"),
+_KEY_UNITS = ((r"\bkmh$|\bkph$|\bkm (?:per )?h$", "km/h"), (r"\bcm (?:per )?s$|\bcm/s$|\bcmps$", "cm/s"), (r"\bmm (?:per )?s$|\bmm/s$", "mm/s"), (r"\bft (?:per )?s$|\bft/s$", "ft/s"),
               (r"(?:time|deadline|duration|elapsed|timeout)\w* (?:min|minutes?)$", "minutes"),
               (r"(?:height|dist\w*|lift|clearance|radius|boundary|tol\w*) (?:in|inch(?:es)?)$", "inches"),
               (r"\bmps$|\bm/s$|speed|veloc|\bv ?max\b|\bvmax\b|^gentle release$", "m/s"),

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import re
 import tomllib
+import xml.etree.ElementTree as ElementTree
 
 import yaml
 
@@ -54,6 +55,45 @@ def _toml(body: str):
         return tomllib.loads("\n".join(lines))
     except (tomllib.TOMLDecodeError, ValueError):
         return None
+
+
+# XML or HTML: "<task><goal>pad</goal><max_tilt unit=\"deg\">10</max_tilt></task>", "<input name=\"goal\" value=\"pad\">"
+_XML_RE = re.compile(r"<([A-Za-z_][\w.-]*)(?:\s[^<>]*)?/?>")
+
+
+def _xml_lines(text: str) -> list[str] | None:
+    """Each element of an XML or HTML snippet as a ``key: value`` line: its tag (or ``name``
+    attribute) and its text (or ``value`` attribute) in the unit its ``unit`` attribute says."""
+    if len(_XML_RE.findall(text)) < 2:
+        return None
+    body = re.sub(r"<(input|br|hr|img|meta)\b([^<>]*?)\s*/?>", r"<\1\2/>", text)        # HTML's void elements closed
+    try:
+        root = ElementTree.fromstring(f"<root>{body}</root>")
+    except ElementTree.ParseError:
+        return None
+    lines = []
+    for el in root.iter():
+        if el is root:
+            continue
+        attrs = {k.lower(): v for k, v in el.attrib.items()}
+        key = attrs.get("name") or attrs.get("type") if el.tag.lower() in ("input", "constraint", "field", "param", "item") else None
+        key = key or el.tag
+        value = (attrs.get("value") or (el.text or "").strip())
+        unit = attrs.get("unit", "")
+        rest = {k: v for k, v in attrs.items() if k not in ("name", "value", "unit", "class", "id")}
+        if key.lower() in ("goal", "target", "task", "region", "type") and not value and rest:
+            value = next(iter(rest.values()))                          # <goal region="back"/>, <goal type="toss_into_cupboard"/>
+            rest = {}
+        numbers = {k: v for k, v in rest.items() if re.fullmatch(r"-?\d+(?:\.\d+)?", v.strip())}
+        if value:
+            lines.append(f"{key}: {value}{' ' + unit if unit else ''}")
+        elif not list(el) and not numbers and key.lower() not in ("div", "span", "label", "form", "br", "p"):
+            lines.append(f"{key}: true")                               # <no_toss/>
+        for k, v in numbers.items():                                   # <constraint name="gripper_down" max_angle_deg="15"/>
+            unit_of = key_unit(k.replace("_", " "))
+            lines.append(f"{key}: {v}{' ' + unit_of if unit_of else ''}")
+    # an HTML form's label and its value: "<label>Goal</label><span>Toss into cupboard</span>"
+    return [re.sub(r"^(?:label|span|div|p|td|th): ", "", line) for line in lines]
 
 
 def _parsed(text: str):
@@ -121,15 +161,26 @@ def _line(path: list[str], value) -> str:
 
 
 def structured_as_lines(text: str) -> str:
-    """``text`` as ``key: value`` lines if it is a nested YAML block or JSON object, else unchanged."""
+    """``text`` as ``key: value`` lines if it is a nested YAML block, a JSON object, a TOML / INI
+    file or an XML / HTML snippet, else unchanged."""
+    xml_lines = _xml_lines(text) if "<" in text and ">" in text else None
+    if xml_lines is not None:
+        labels = [line for line in xml_lines if ":" not in line]
+        pairs = [f"{labels[i]}: {labels[i + 1]}" for i in range(0, len(labels) - 1, 2)] if labels else []
+        return keep_out_keys_as_one("\n".join(_region_goal([line for line in xml_lines if ":" in line] + pairs)))
     obj = _parsed(text)
     if obj is None:
         return text
     leaves: list[tuple[list[str], object]] = []
     _walk(obj, [], leaves)
-    lines = [_line(path, value) for path, value in leaves]
-    region = next((line.split(":", 1)[1].strip() for line in lines if re.match(r"(?:region|side):", line)), None)
-    if region and "goal: place_in_region" in lines:      # the region's goal, then which region
-        lines = [f"goal: {region}" if line == "goal: place_in_region" else line for line in lines
-                 if not re.match(r"(?:region|side):", line)]
+    lines = _region_goal([_line(path, value) for path, value in leaves])
     return keep_out_keys_as_one("\n".join(line for line in lines if line))
+
+
+def _region_goal(lines: list[str]) -> list[str]:
+    """"goal: place_in_region" and "region: back" as the one goal "goal: back"."""
+    region = next((line.split(":", 1)[1].strip() for line in lines if re.match(r"(?:region|side):", line)), None)
+    if not region or "goal: place_in_region" not in lines:
+        return lines
+    return [f"goal: {region}" if line == "goal: place_in_region" else line for line in lines
+            if not re.match(r"(?:region|side):", line)]
