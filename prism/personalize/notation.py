@@ -350,6 +350,7 @@ _SYMBOL_WORDS = (
     (r"\b[vV]_?(?:eef|ee|gripper|grip|hand|tcp|arm)\b", "gripper speed"),
     (r"\b[vV]_?(?:release|rel|drop|r)\b", "release speed"),
     (r"\b[vV]_?(?:cube|c|obj)\b", "cube speed"),
+    (r"\by_?(?:eef|ee|cube|c|gripper|grip|hand|tcp)(?:\s*\(\s*t\s*\))?(?![\w])", "y"),
     (r"\b(?:ε|ϵ|δ|r_?tol|tol_?r)\b|(?<![\w])[εϵδ](?![\w])", "tolerance"),
     (r"(?:Δ\s*)?[ψφ](?![\w])", "the yaw"),
 )
@@ -367,6 +368,43 @@ _COORDINATE_GLOSS_RE = re.compile(r"((?:half|side|part)(?: of the table)?)\s*\(\
                                   re.IGNORECASE)
 
 
+# a formal specification: "Let g be the pad.", "Region R = right half of the table", "Require: ∀t, tilt(t) < 10°",
+# "Subject to: v(t) ≤ 0.2 m/s", "Terminate by T = 30 s", "cube ∈ interior(cupboard)", "tilt(t) ≤ π/18", "C = ∅"
+_SYMBOL_DEFINED_RE = re.compile(r"(?:\b[Ll]et|\b[Rr]egion)\s+([A-Z])\s+(?:be|denote|=)\s+(the [^.,;\n]+?|[a-z ]*half[^.,;\n]*?)(?:\s*\([^()]*\))?\s*(?=[.;,\n]|$)\.?")
+_GOAL_SYMBOL_RE = re.compile(r"\b[Ll]et\s+g\s+(?:be|denote)\s+(?=the\b)|\b[gG]\s*=\s*(?=(?:the )?(?:target |goal )?(?:pad|cupboard|left|right|front|back)\b)")
+_DEFINITION_RE = re.compile(r"\b[Ll]et\s+([a-zθϑψφ][\w]*)(?:\(t\))?\s+(?:be|denote)\s+([^.;\n]*)[.;]?")
+_SPEC_LABEL_RE = re.compile(r"\b(?:[Rr]equire|[Ss]ubject to|[Ee]nsure|[Aa]ssume|[Aa]dditionally)\b\s*:?\s*")
+_FUNCTION_OF_T_RE = re.compile(r"\b([A-Za-zθϑαψφ][\w]*)\s*\(\s*[tT]\s*\)")
+_PI_ANGLE_RE = re.compile(r"(?:π|\bpi)\s*/\s*(\d+(?:\.\d+)?)(?![\d.])(?!\s*rad)")
+_IN_CUPBOARD_RE = re.compile(r"\b(?:the )?cube\s*∈\s*(?:interior\s*\(\s*)?(?:the )?cupboard\s*\)?")
+
+
+def _definitions_applied(text: str) -> str:
+    """"Let θ(t) denote the angle of the gripper's approach axis. Require θ(t) ≤ 15°": each symbol a
+    definition names replaced by what it stands for, and the definition dropped."""
+    text = _GOAL_SYMBOL_RE.sub("the goal is ", text)
+    for m in list(_DEFINITION_RE.finditer(text)):
+        symbol, meaning = m.group(1), m.group(2).strip()
+        rest = text[m.end():]
+        rest = re.sub(r"(?<![\w])" + re.escape(symbol) + r"(?:\s*\(\s*[tT]\s*\))?(?![\w])", meaning, rest)
+        text = text[:m.start()] + rest
+    return text
+
+
+def _formal_spec_as_words(text: str) -> str:
+    for symbol, meaning in _SYMBOL_DEFINED_RE.findall(text):      # "Let B be the back half ... cube ∈ B": the half itself
+        text = re.sub(r"∈\s*" + symbol + r"\b", "on " + meaning, text)
+    text = _SYMBOL_DEFINED_RE.sub("", text)
+    text = _IN_CUPBOARD_RE.sub("put the cube into the cupboard", text)
+    text = re.sub(r"\b(?:the )?cube\s*∈\s*", "put the cube ", text)
+    text = _FUNCTION_OF_T_RE.sub(r"\1", _SPEC_LABEL_RE.sub("", text))
+    text = re.sub(r"\b(?:sup|max)_t\b\s*", "", text)
+    text = re.sub(r"\b[Tt]erminate (?:by|within|before)\s*(?:T\s*=\s*)?", "finish within ", text)
+    text = re.sub(r"(?:^|(?<=[.:;]\s))\(\d{1,2}\)\s*", "", text)          # "(3) ∀t, y(t) ≤ 0.3 m": an item's number
+    text = re.sub(r"[^.;\n]*\b(?:otherwise unconstrained|C\s*=\s*∅)[^.;\n]*[.;]?", "", text)
+    return _PI_ANGLE_RE.sub(lambda m: f"{180.0 / max(float(m.group(1)), 1e-9):g} degrees", text)
+
+
 def notation_as_words(text: str) -> str:
     """``text`` with scientific notation as plain numbers and a bound's symbols as the words of the
     quantities they stand for."""
@@ -376,7 +414,9 @@ def notation_as_words(text: str) -> str:
     text = _TIMES_TEN_RE.sub(lambda m: f"{float(m.group(1)) * 10.0 ** int(m.group(2) or m.group(3)):.12g}", text)
     if not re.search(r"[=<>≤≥∈∀_|θϑαεδΔ]|for all t", text):
         return text
+    text = _definitions_applied(text)
     text = _PLANE_GLOSS_RE.sub("", _COORDINATE_GLOSS_RE.sub(r"\1", text))
+    text = _formal_spec_as_words(text)
     text = _FOR_ALL_RE.sub("", text)
     text = _DOWN_AXIS_RE.sub("straight down", text)
     for rx, words in _SYMBOL_WORDS_RE:
