@@ -90,6 +90,24 @@ INSTRUCTIONS = [
      'front', None, {'keep_out_cupboard': 0.2}, False),
     ("Put cube on pad. When robot release cube, speed of cube must be not more than 5 centimeters in second.",
      'place_on_pad', None, {'gentle_release': 0.05}, False),
+    # XML and HTML, a web form, a query string
+    ('<task><goal>pad</goal><max_tilt unit="deg">10</max_tilt></task>', 'place_on_pad', None, {'upright': 10}, False),
+    ('<intent><goal type="toss_into_cupboard"/><deadline unit="s">20</deadline></intent>', 'toss_into_cupboard', None, {'deadline': 20}, False),
+    ('<task>\n  <goal region="back"/>\n  <constraint name="gripper_down" max_angle_deg="15"/>\n</task>', 'back', None, {'gripper_down': 15}, False),
+    ('<form><input name="goal" value="place_in_region"><input name="region" value="back"><input name="max_speed_kmh" value="1.44"></form>',
+     'back', None, {'speed_limit': 0.4}, False),
+    ('<min_carry_height unit="cm">8</min_carry_height><goal>left</goal><no_toss/>', 'left', None, {'min_carry_height': 0.08}, False),
+    ("Goal: [pad] Max speed: [0.2] m/s", 'place_on_pad', None, {'speed_limit': 0.2}, False),
+    ("Task type: Place in region\nRegion: Left\nMax height (cm): 25\nDeadline (s): 40", 'left', None, {'max_height': 0.25, 'deadline': 40}, False),
+    ("goal=place_on_pad&tolerance_cm=2&speed_limit_mps=0.15&no_toss=on", 'place_on_pad', 0.02, {'speed_limit': 0.15}, False),
+    # a formal specification
+    ("Let g be the pad. Require: ∀t, tilt(t) < 10°. Subject to: v(t) ≤ 0.2 m/s. Terminate by T = 30 s.",
+     'place_on_pad', None, {'upright': 10, 'speed_limit': 0.2, 'deadline': 30}, False),
+    ("Let g be the pad. Require tilt(t) ≤ π/18 ∀t.", 'place_on_pad', None, {'upright': 10}, False),
+    ("Let B be the back half of the table. Require: cube ∈ B at T, having been grasped; ∀t: h(t) ≤ 0.3 m; T ≤ 90 s.",
+     'back', None, {'max_height': 0.3, 'deadline': 90}, False),
+    ("Goal: toss the cube into the cupboard. Constraint: ∀t, y_eef(t) ≥ −0.3 m and y_cube(t) ≥ −0.3 m.",
+     'toss_into_cupboard', None, {'keep_out_right': 0.3}, False),
 ]
 
 
