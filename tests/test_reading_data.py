@@ -179,6 +179,17 @@ FEEDBACK = [
      {'upright': 20, 'max_height': 0.3}),
     (C, "she's running slow, shave 2 seconds off the clock", {('tightened', 'deadline')}, {'deadline': 13}),
     (D, "write off the height rule", {('removed', 'max_height')}, {}),
+    # a web form's and an XML element's edits, a mathematician's assignments, Dutch English, a line moved up
+    (A, "Max speed: [0.2] m/s", {('tightened', 'speed_limit')}, {'speed_limit': 0.2}),
+    (A, "<deadline>20</deadline>", {('tightened', 'deadline')}, {'deadline': 20}),
+    (B, "Tilt limit: [x] remove", {('removed', 'upright')}, {}),
+    (C, "Time limit: [15 -> 9] s", {('tightened', 'deadline')}, {'deadline': 9}),
+    (A, "let T := T + 5 s", {('relaxed', 'deadline')}, {'deadline': 30}),
+    (A, "replace v_max by v_max/2", {('tightened', 'speed_limit')}, {'speed_limit': 0.15}),
+    (C, "T ← 3T/4", {('tightened', 'deadline')}, {'deadline': 11.25}),
+    (B, "h_min := 2·h_min", {('tightened', 'min_carry_height')}, {'min_carry_height': 0.08}),
+    (A, "it goes too hard, make it slower as 0.2", {('tightened', 'speed_limit')}, {'speed_limit': 0.2}),
+    (B, "the tilt rule may go away", {('removed', 'upright')}, {}),
 ]
 
 

@@ -406,7 +406,7 @@ ANY = r"(?:\w+ ){0,3}"
 # it; in an instruction it permits what it names)
 REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|not care about|stop caring|never ?mind|forget about|"
                 r"stop worrying about|(?:rule|limit|requirement|constraint|cap)(?:'s| is) gone\b|no longer need (?:the|a|any|that)\b|"
-                r"write off (?:the|that|this)\b|"
+                r"write off (?:the|that|this)\b|(?:can|may|could|should|must) go away\b|"
                 r"discontinu\w* (?:the )?(?:\w+ ){0,3}(?:limit|rule|requirement|constraint|restriction|order|cap|check)\b|"
                 r"(?:is|are|be|been) waived\b|waive (?:the|that|this)\b|cut (?:the|that|this) (?:\w+ ){0,3}(?:restriction|rule|requirement)\b|"
                 r"(?:kill|nuke|axe|bin|ditch) (?:it|that|this|the (?:\w+ ){0,3}(?:limit|rule|requirement|constraint|cap))\b|"

@@ -107,7 +107,15 @@ def form_fields_as_lines(text: str) -> str:
         if value.lower() in ("x", "✓", "✔", "yes", "on", "true"):
             return f"\n{label}."                      # a ticked field: what its label names
         return "\n" if not value else f"\n{label}: {value}"
-    if len(_FORM_BRACKET_RE.findall(text)) >= 2:      # (a form has fields; one bracket is a snippet's list)
+    # (a form has fields, or one field holding a number, a tick or an edit; a lone bracketed word list is a snippet's)
+    fields = _FORM_BRACKET_RE.findall(text)
+    if len(fields) >= 2 or fields and re.fullmatch(r"\s*(?:-?\d+(?:\.\d+)?(?:\s*(?:->|→)\s*-?\d+(?:\.\d+)?)?|x|remove|delete|none)\s*",
+                                                  fields[0][2], re.IGNORECASE):
+        text = re.sub(r"\[\s*-?\d+(?:\.\d+)?\s*(?:->|→)\s*(-?\d+(?:\.\d+)?)\s*\]", r"[\1]", text)      # "[12 -> 9]": the new value
+        text = re.sub(r"(?m)^([^\n:\[\]]{1,40}):[ \t]*\[\s*(?:x\s*\]\s*remove|remove|delete|none)\s*\]?", r"remove the \1", text,
+                      flags=re.IGNORECASE)
+        text = re.sub(r"(?<=[;|])\s*([^\n:\[\];|]{1,40}):[ \t]*\[\s*(?:remove|delete)\s*\]", r" remove the \1", text, flags=re.IGNORECASE)
+        text = re.sub(r"\|?\s*[^|\n:]{1,40}:\s*\[[^\]]*\][^|\n]*\(unchanged\)", "", text)     # a field left as it is
         text = _FORM_BRACKET_RE.sub(field, text)
     text = _FIELD_LABEL_RE.sub(r"\1:", text)
     text = _FORM_UNIT_LABEL_RE.sub(r"\1: \3 \2", text)
@@ -280,6 +288,26 @@ def _sql_as_code(text: str) -> str:
     return _SQL_UPDATE_RE.sub("", text)
 
 
+# a mathematician's edit: "T := T + 5 s", "replace v_max by v_max/2", "T ← 3T/4", "h_min := 2·h_min"
+_MATH_NAMES = {"T": "deadline", "t_max": "deadline", "T_max": "deadline", "v_max": "speed_limit", "v": "speed_limit",
+               "h_min": "min_carry_height", "h_max": "max_height"}
+
+
+def _math_assignment_as_code(text: str) -> str:
+    if not re.search(r":=|←|\breplace\s+\w+\s+by\b", text):
+        return text
+    text = re.sub(r"\s*(?::=|←)\s*", " = ", text)
+    text = re.sub(r"\breplace\s+(\w+)\s+by\s+", r"\1 = ", text)
+    name = r"(T|t_max|T_max|v_max|v|h_min|h_max)"
+    text = re.sub(r"\b" + name + r" = (\d+(?:\.\d+)?)\s*(?:·|\*|×)?\s*\1\b(?:\s*/\s*(\d+(?:\.\d+)?))?",
+                  lambda m: f"{m.group(1)} = {m.group(1)} * {float(m.group(2)) / float(m.group(3) or 1):.6g}", text)
+    text = re.sub(r"\b" + name + r" = \1\s*/\s*(\d+(?:\.\d+)?)", r"\1 = \1 / \2", text)
+    text = re.sub(r"\b" + name + r" = \1\s*([+\-])\s*(\d+(?:\.\d+)?)\s*(?:s|sec|seconds|m/s|m|cm)?\b", r"\1 = \1 \2 \3", text)
+    if not re.search(r"\b" + name + r" = ", text):
+        return text
+    return re.sub(r"(?<![\w.])" + name + r"(?![\w])", lambda m: _MATH_NAMES[m.group(1)], text)
+
+
 def _self_assigned(m: re.Match) -> str:
     value = m.group(3)
     if "/" in value:
@@ -299,6 +327,7 @@ def code_as_words(text: str) -> str:
                   lambda m: f"remove the {m.group(1).replace('_', ' ')} rule", text)
     if re.search(r"\b(?:UPDATE|ALTER TABLE|DELETE|INSERT INTO|SELECT|WHERE)\b|\s--\s|=\s*(?:IF|AND)\s*\(", text):
         text = _sql_as_code(text)
+    text = _math_assignment_as_code(text)
     text = _SELF_ASSIGNED_RE.sub(_self_assigned, text)
     if not re.search(r"[+\-*/]=|\bdel\s|=\s*(?:None|null)\b|\s#\s", text) and not _PYTHON_RE.search(text):
         return text

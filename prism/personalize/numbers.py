@@ -107,7 +107,8 @@ _CHANGE_BY_RE = re.compile(r"\b(?:(increas|rais|loosen|relax|widen|extend|length
                            r"(decreas|reduc|lower|cut|tighten|narrow|shorten|shrink|trim|nerf|(?:goes|go|going|went|moves?|moved) down))"
                            r"\w*\b[^.;,]{0,40}?\bby\s*$")
 # "trim 3 degrees", "shave 2 seconds off", "add 5 cm": the change said by its verb alone, right before the number
-_CHANGE_DIRECT_RE = re.compile(r"\b(?:(add|another)|(trim|shave|knock off|take off))\s*$")
+_CHANGE_DIRECT_RE = re.compile(r"\b(?:(add|another|(?:move|bump|push|raise|nudge) (?:it|that|this) up)|"
+                               r"(trim|shave|knock off|take off|(?:move|bump|push|lower|nudge) (?:it|that|this) down))\s*$")
 
 
 def changed_by(n: str, pos: int) -> int:

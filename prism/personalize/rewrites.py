@@ -64,12 +64,12 @@ COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for patter
      r"\bhalve (?:the|its|that|your) speed\b|\bslow (?:it )?down by half\b", "much slower halved"),
     # "reduce v_max by a factor of 2", "increase the deadline by a factor of 1.5": the bound scaled by it
     (r"\b(reduc|decreas|lower|cut|shrink|divid|slow|increas|rais|grow|extend|multipl)\w*\s+(?:the |its |that |your )?"
-     r"((?:max(?:imum)? |top |peak |lift |carry |release )?(?:speed|height|time limit|time|deadline|tilt|lift|release speed)"
+     r"((?:(?:max(?:imum)?|min(?:imum)?|top|peak|lift|carry|release) )*(?:speed|height|time limit|time|deadline|tilt|lift|release speed)"
      r"(?: limit| cap| bound| ceiling)?)"
      r"\s+by a factor (?:of )?(\d+(?:\.\d+)?)\b", lambda m: _by_factor(m)),
     # "cut the speed allowance by 20%", "increase the time allocation by 50%": the bound scaled by it
     (r"\b(reduc|decreas|lower|cut|trim|shrink|increas|rais|extend|grow)\w*\s+(?:the |its |that |your )?"
-     r"((?:max(?:imum)? |lift |release )?(?:speed|height|time|deadline|tilt|lift))(?: limit| cap| allowance| allocation| budget| bound)?"
+     r"((?:(?:max(?:imum)?|min(?:imum)?|lift|carry|release) )*(?:speed|height|time|deadline|tilt|lift))(?: limit| cap| allowance| allocation| budget| bound)?"
      r"\s+by (\d+(?:\.\d+)?)\s*(?:%|percent|per cent)", lambda m: _by_percent(m)),
     # "that was too fast; halve it", "the boundary is cramped, double it": the bound named before
     (r"\b(?:halve|cut (?:it|that|this) in half)\b", "halved"),
@@ -229,6 +229,10 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"should be|is|=|say|maybe)\s+(\d*\.\d+|[1-4](?:\.\d+)?)(?![\d.a-z]|\s*(?:m\b|met|cm|centimet|mm|millimet|km|kilomet|mph|mile|ft|feet|foot|in\b|inch|%|/|x\b|times|seconds?|s\b))",
      r"\1 limit at most \2 m/s"),
     (r"\bsoften (?:the|that|its|your) (?:release|landing|drop|set[- ]?down)\b", "release it more gently"),
+    (r"\b(slower|faster|higher|lower|more|less) as (?=\d|\.\d)", r"\1 than "),
+    (r"\b(?:goes|go|going|moves?|moving|drives?|driving) (?:much |way )?too hard\b", "moves too fast"),     # Dutch "te hard": too fast
+    (r"\b(slower|faster) than (\d*\.\d+|[1-4](?:\.\d+)?)(?![\d.a-z]|\s*(?:m\b|met|cm|centimet|mm|millimet|km|kilomet|mph|mile|ft|feet|foot|yard|in\b|inch|%|/|x\b|times))",
+     r"\1 than \2 m/s"),
     (r"\blet (?:the )?(height|tilt|speed|time limit|deadline)(?: limit| cap)? out to\b", r"raise the \1 limit to"),
     (r"\b(bump|raise|set|up|move) the minimum to\b", r"\1 the minimum lift to"),
     # a hedged affirmative and a doubled negative said plainly: "I would not object to the cube being tossed

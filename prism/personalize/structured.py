@@ -64,7 +64,7 @@ _XML_RE = re.compile(r"<([A-Za-z_][\w.-]*)(?:\s[^<>]*)?/?>")
 def _xml_lines(text: str) -> list[str] | None:
     """Each element of an XML or HTML snippet as a ``key: value`` line: its tag (or ``name``
     attribute) and its text (or ``value`` attribute) in the unit its ``unit`` attribute says."""
-    if len(_XML_RE.findall(text)) < 2:
+    if not _XML_RE.search(text) or not re.search(r"</\w|/>", text):
         return None
     body = re.sub(r"<(input|br|hr|img|meta)\b([^<>]*?)\s*/?>", r"<\1\2/>", text)        # HTML's void elements closed
     try:
