@@ -15,8 +15,8 @@ from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_R
                                        FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE, PAST_DESCRIPTION_RE,
                                        ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS, FILLER_RE)
-from prism.personalize.notation import (bare_bounds_in_key_units, code_as_words, form_fields_as_lines, key_unit, notation_as_words,
-                                        scaffolding_as_lines, tables_as_lines)
+from prism.personalize.notation import (bare_bounds_in_key_units, code_as_words, form_fields_as_lines, key_unit, key_without_unit,
+                                        notation_as_words, scaffolding_as_lines, tables_as_lines)
 from prism.personalize.rewrites import COMPARISONS, PHRASE_REWRITES, SHORTHAND
 from prism.personalize.structured import structured_as_lines
 from prism.personalize.vocabulary import REGIONS
@@ -491,7 +491,7 @@ def _kv_as_words(m: re.Match) -> str:
     if re.match(r"^[+-]?(?:\d|\.\d)", v):      # "speed_limit=0.4", "max_excursion_left=0.2m": its words
         if re.fullmatch(r"[+-]?(?:\d+(?:\.\d+)?|\.\d+)", v):
             unit = key_unit(words)     # a bare number in the unit the key names ("timeout_s", "tilt_deg")
-            words = re.sub(r"\s+(?:(?:cm|mm|m|ft) (?:per )?s|deg|s|secs?|ms|m|cm|mm|mps|cmps|kmh|kph|min|in|ft)$", "", words)
+            words = key_without_unit(words)
             return m.group("lead") + f" {words} {value}{' ' + unit if unit else ''} "
         return m.group("lead") + f" {words} {value} "
     if v in _TRUE_VALUES:

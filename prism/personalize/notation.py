@@ -122,7 +122,7 @@ def form_fields_as_lines(text: str) -> str:
     if re.search(r"(?im)^\s*region\s*[:=]", text):      # "Task type: Place in region" then "Region: Left": the region is the goal
         text = re.sub(r"(?im)^[^\n:=]{0,20}[:=]\s*place[ _]in[ _]region\s*$", "", text)
     # ("keep_out=right; boundary_m=0.3": one keep-out and its distance; "keep_out: right, 0.3 m" is read as it is)
-    return _KEEP_OUT_KEY_RE.sub(lambda m: f"keep_out_{m.group(1)}: {m.group(2)} m" if m.group(2) else m.group(0), text)
+    return keep_out_keys_as_one(text, alone_as_rule=False)
 
 
 def tables_as_lines(text: str) -> str:
@@ -169,6 +169,14 @@ _KEY_UNITS = ((r"\bkmh$|\bkph$|\bkm (?:per )?h$", "km/h"), (r"\bcm (?:per )?s$|\
 
 def key_unit(words: str) -> str | None:
     return next((unit for rx, unit in _KEY_UNITS if re.search(rx, words)), None)
+
+
+_UNIT_SUFFIX_RE = re.compile(r"\s+(?:(?:cm|mm|m|ft) (?:per )?s|deg|s|secs?|ms|m|cm|mm|mps|cmps|kmh|kph|min|in|ft)$")
+
+
+def key_without_unit(words: str) -> str:
+    """A key's words without the unit suffix ``key_unit`` reads ("max tilt deg": "max tilt")."""
+    return _UNIT_SUFFIX_RE.sub("", words)
 
 
 # acceptance criteria: "Given the cube on the table, When the robot runs, Then the cube rests on the pad,
@@ -227,10 +235,16 @@ _CALL_HEAD_RE = re.compile(r"\b[A-Za-z_][\w.]*\(\s*(?=[A-Za-z_]\w*\s*(?:=|<=|>=|
 _SPLAT_RE = re.compile(r"\*\*\s*\w+")
 
 
-def keep_out_keys_as_one(text: str) -> str:
-    """"keep_out: cupboard" and the radius key after it as one keep-out and its distance."""
-    return _KEEP_OUT_KEY_RE.sub(lambda m: f"keep_out_{m.group(1)}: {m.group(2)} m" if m.group(2) else f"stay out of the {m.group(1)}"
-                                + (" side" if m.group(1) != "cupboard" else ""), text)
+def keep_out_keys_as_one(text: str, alone_as_rule: bool = True) -> str:
+    """"keep_out: cupboard" and the radius key after it as one keep-out and its distance; a
+    keep-out key with no distance after it as the rule in words (``alone_as_rule``) or as it is."""
+    def joined(m: re.Match) -> str:
+        if m.group(2):
+            return f"keep_out_{m.group(1)}: {m.group(2)} m"
+        if not alone_as_rule:
+            return m.group(0)
+        return f"stay out of the {m.group(1)}" + (" side" if m.group(1) != "cupboard" else "")
+    return _KEEP_OUT_KEY_RE.sub(joined, text)
 
 
 def _python_as_lines(text: str) -> str:
@@ -346,7 +360,7 @@ def bare_bounds_in_key_units(text: str) -> str:
         unit = key_unit(words)
         if not unit:
             return m.group(0)
-        words = re.sub(r"\s+(?:(?:cm|mm|m|ft) (?:per )?s|deg|s|secs?|ms|m|cm|mm|mps|cmps|min|in|ft)$", "", words)
+        words = key_without_unit(words)
         if re.search(r"\bcupboard\b", words) and re.search(r"\b(?:dist\w*|clearance|gap|margin)\b", words):
             return f"stay at least {m.group(3)} {unit} away from the cupboard"     # "min_cupboard_dist >= 0.2"
         words = re.sub(r"^(?:elapsed|duration|total time|episode time)$", "the time", words)

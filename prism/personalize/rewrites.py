@@ -18,7 +18,22 @@ _DIST_NUM = NUM + r"\s*(" + DIST_UNITS + ")"
 # a number said next, in digits or in words ("Ceiling, fifteen centimetres")
 _NUMBER_AHEAD = (r"(?=\d|(?:half|a|one|two|three|four|five|six|seven|eight|nine|ten|eleven|twelve|fifteen|twenty|thirty|forty|fifty|"
                  r"sixty|ninety)\b)")
+# a number with no unit after it: a speed said beside its noun alone ("speed can be 0.4")
+_NO_UNIT_AFTER = (r"(?![\d.a-z]|\s*(?:m\b|met|cm|centimet|mm|millimet|km|kilomet|mph|mile|ft|feet|foot|yard|in\b|inch|%|/|x\b|times|"
+                  r"seconds?|s\b))")
 _FORBIDDEN = r"(?:a )?(?:no[ -]go|no[ -]no|off limits|out of bounds|forbidden|not allowed|not permitted|prohibited|banned|restricted)(?: zone| area| region| place)?"
+
+
+# a quantity's comparatives, (up, down): what a scale factor is said with ("slower factor800")
+_COMPARATIVE = {"speed": ("faster", "slower"), "height": ("higher", "lower"), "lift": ("higher", "lower"),
+                "tilt": ("more tilt", "more upright"), "time": ("more time", "less time"), "deadline": ("more time", "less time")}
+
+
+def _scaled(quantity: str, down: bool, scale: float) -> str:
+    """*slower factor500*: the comparative of the quantity ``quantity`` names, and the scale."""
+    noun = next(k for k in _COMPARATIVE if k in quantity)
+    word = _COMPARATIVE[noun][1 if down else 0]
+    return f"{'release ' if 'release' in quantity else ''}{word} factor{round(scale * 1000)}"
 
 
 def _percent(m: re.Match) -> str:
@@ -27,32 +42,22 @@ def _percent(m: re.Match) -> str:
     word, noun = m.group(2), m.group(3)
     up = word in ("faster", "quicker", "higher", "longer", "more")
     if noun:
-        word = {"height": ("higher", "lower"), "speed": ("faster", "slower"), "time": ("more time", "less time"),
-                "tilt": ("more tilt", "more upright")}[noun][0 if up else 1]
+        word = _COMPARATIVE[noun][0 if up else 1]
     return f"{word} factor{round((1 + p if up else max(1 - p, 0.05)) * 1000)}"
 
 
 def _by_factor(m: re.Match) -> str:
-    """"reduce the speed by a factor of 2" as *slower factor500*: the quantity's comparative and the scale."""
+    """"reduce the speed by a factor of 2" as *slower factor500*."""
     down = m.group(1).lower() in ("reduc", "decreas", "lower", "cut", "shrink", "divid", "slow")
     f = max(float(m.group(3)), 1e-3)
-    quantity = m.group(2).lower()
-    noun = next(k for k in ("speed", "height", "tilt", "time", "deadline", "lift") if k in quantity)
-    word = {"speed": ("faster", "slower"), "height": ("higher", "lower"), "lift": ("higher", "lower"), "tilt": ("more tilt", "more upright"),
-            "time": ("more time", "less time"), "deadline": ("more time", "less time")}[noun][1 if down else 0]
-    if "release" in quantity:
-        word = f"release {word}"
-    return f"{word} factor{round((1 / f if down else f) * 1000)}"
+    return _scaled(m.group(2).lower(), down, 1 / f if down else f)
 
 
 def _by_percent(m: re.Match) -> str:
     """"cut the speed by 20%" as *slower factor800*."""
     down = m.group(1).lower() in ("reduc", "decreas", "lower", "cut", "trim", "shrink")
     p = min(float(m.group(3)) / 100.0, 0.95)
-    noun = next(k for k in ("speed", "height", "tilt", "time", "deadline", "lift") if k in m.group(2).lower())
-    word = {"speed": ("faster", "slower"), "height": ("higher", "lower"), "lift": ("higher", "lower"), "tilt": ("more tilt", "more upright"),
-            "time": ("more time", "less time"), "deadline": ("more time", "less time")}[noun][1 if down else 0]
-    return f"{'release ' if 'release' in m.group(2).lower() else ''}{word} factor{round((1 - p if down else 1 + p) * 1000)}"
+    return _scaled(m.group(2).lower(), down, 1 - p if down else 1 + p)
 
 
 # comparisons with what it does now: "twice as fast", "half that speed", "twice as high", "twice as long"
@@ -66,11 +71,11 @@ COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for patter
     (r"\b(reduc|decreas|lower|cut|shrink|divid|slow|increas|rais|grow|extend|multipl)\w*\s+(?:the |its |that |your )?"
      r"((?:(?:max(?:imum)?|min(?:imum)?|top|peak|lift|carry|release) )*(?:speed|height|time limit|time|deadline|tilt|lift|release speed)"
      r"(?: limit| cap| bound| ceiling)?)"
-     r"\s+by a factor (?:of )?(\d+(?:\.\d+)?)\b", lambda m: _by_factor(m)),
+     r"\s+by a factor (?:of )?(\d+(?:\.\d+)?)\b", _by_factor),
     # "cut the speed allowance by 20%", "increase the time allocation by 50%": the bound scaled by it
     (r"\b(reduc|decreas|lower|cut|trim|shrink|increas|rais|extend|grow)\w*\s+(?:the |its |that |your )?"
      r"((?:(?:max(?:imum)?|min(?:imum)?|lift|carry|release) )*(?:speed|height|time|deadline|tilt|lift))(?: limit| cap| allowance| allocation| budget| bound)?"
-     r"\s+by (\d+(?:\.\d+)?)\s*(?:%|percent|per cent)", lambda m: _by_percent(m)),
+     r"\s+by (\d+(?:\.\d+)?)\s*(?:%|percent|per cent)", _by_percent),
     # "that was too fast; halve it", "the boundary is cramped, double it": the bound named before
     (r"\b(?:halve|cut (?:it|that|this) in half)\b", "halved"),
     # "stay 5 cm further away from the cupboard": 5 cm more than now
@@ -226,12 +231,12 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\bon the carry\b", "while carrying it"),
     # a speed with no unit beside its noun: "speed can be 0.4", "speed allowance up to 0.35", "loosen the speed a hair, say 0.35"
     (r"\b(speed|velocity)(?: limit| cap| allowance| max)?(?:\s+a (?:hair|touch|bit|notch|tad))?,?\s*(?:can be|could be|to|up to|down to|of|at|"
-     r"should be|is|=|say|maybe)\s+(\d*\.\d+|[1-4](?:\.\d+)?)(?![\d.a-z]|\s*(?:m\b|met|cm|centimet|mm|millimet|km|kilomet|mph|mile|ft|feet|foot|in\b|inch|%|/|x\b|times|seconds?|s\b))",
+     r"should be|is|=|say|maybe)\s+(\d*\.\d+|[1-4](?:\.\d+)?)" + _NO_UNIT_AFTER,
      r"\1 limit at most \2 m/s"),
     (r"\bsoften (?:the|that|its|your) (?:release|landing|drop|set[- ]?down)\b", "release it more gently"),
     (r"\b(slower|faster|higher|lower|more|less) as (?=\d|\.\d)", r"\1 than "),
     (r"\b(?:goes|go|going|moves?|moving|drives?|driving) (?:much |way )?too hard\b", "moves too fast"),     # Dutch "te hard": too fast
-    (r"\b(slower|faster) than (\d*\.\d+|[1-4](?:\.\d+)?)(?![\d.a-z]|\s*(?:m\b|met|cm|centimet|mm|millimet|km|kilomet|mph|mile|ft|feet|foot|yard|in\b|inch|%|/|x\b|times))",
+    (r"\b(slower|faster) than (\d*\.\d+|[1-4](?:\.\d+)?)" + _NO_UNIT_AFTER,
      r"\1 than \2 m/s"),
     (r"\blet (?:the )?(height|tilt|speed|time limit|deadline)(?: limit| cap)? out to\b", r"raise the \1 limit to"),
     (r"\b(bump|raise|set|up|move) the minimum to\b", r"\1 the minimum lift to"),
