@@ -54,7 +54,8 @@ _REGION_RE = re.compile(r"\b(?:on|onto|in|into|to|at|over|toward|towards|near|by
                         r"part\b|portion\b|end\b|edge\b|area\b|corner\b))"
                         # "left half; ...", "far half, slowly": a half named on its own, at the clause's start
                         # ("it's the front half!": said as what it is)
-                        r"|^\W*(?:(?:place|put|move|set|leave|drop|bring|get|take)(?:\s+(?:it|the\s+cube|cube))?\s+|it'?s\s+|it\s+is\s+)?(?:the\s+)?"
+                        r"|^\W*(?:(?:so|well|okay|ok|right|and|now|then|alright)\W+)*"       # ("so the right half": said aloud)
+                        r"(?:(?:place|put|move|set|leave|drop|bring|get|take)(?:\s+(?:it|the\s+cube|cube))?\s+|it'?s\s+|it\s+is\s+)?(?:the\s+)?"
                         r"(left|right|front|back|far|near|rear)(?:[- ]hand)?\s+(?:half|side)\b(?!\s+of\s+the\s+(?:pad|target|mark\w*|spot))"
                         # "the half of the table nearest the robot" (front), "... farthest from it" (back)
                         r"|\b(?:on|onto|in|into|to|at|over|toward|towards)\s+the\s+(?:half|side|part|end)\s+(?:of\s+(?:the\s+)?table\s+)?"
@@ -245,7 +246,7 @@ def _forbids_tossing(phrase: str) -> bool:
     """A phrase that forbids the toss itself: a toss word negated ("don't throw it", "tossing is
     prohibited", "no tossing", "never in free flight")."""
     n = L.normalize(phrase)
-    m = L.RX["toss"].search(n) or re.search(r"\b(?:free flight|ballistic|flight phase|in flight)\b", n)
+    m = L.RX["toss"].search(n) or re.search(r"\b(?:free flight|ballistic|flight phase|in flight|fl(?:y|ies|ying|ew) free|airborne)\b", n)
     return bool(m) and (L.negated_before(n, m.start()) or bool(
         re.search(r"\b(?:prohibited|forbidden|not allowed|not permitted|banned|off the table)\b", n[m.end():])))
 
@@ -411,6 +412,27 @@ _STATED_RE = re.compile(r"\bi(?: (?:meant|wanted|asked for|said|want|would rathe
 _BARE_SIDE_RE = re.compile(r"^\W*(?:the )?(left|right|front|back)\W*$")
 
 
+# a clause that is only a value: "like 0.2", "put it at 0.2", "make it 12"
+_VALUE_ONLY_RE = re.compile(r"^\W*(?:(?:make it|put it at|set it (?:to|at)|put it to|to|say|at|more like|try|go with|use|maybe)\s+)?"
+                            r"(\d+(?:\.\d+)?|\.\d+)\W*$")
+
+
+def _value_of_change(h, value: float, intent: Intent) -> None:
+    """Give a hit that scales a threshold (``slower``) the value said after it instead, in the unit
+    of the field's that puts it nearest the intent's threshold (0.2 for a 0.25 m/s cap is 0.2 m/s)."""
+    param = _threshold_param(h)
+    if not param:
+        return
+    kind, fields = PRIMITIVE_TO_CONSTRAINT[h.primitive]
+    field = fields[param]
+    current = next((c for c in intent.constraints if c.kind == kind and c.threshold is not None), None)
+    scales = field_scale(field, None) or [1.0]
+    scale = min(scales, key=lambda sc: abs(math.log(value * sc / float(current.threshold)))) \
+        if current is not None and value > 0 else scales[0]
+    h.params[param] = value * scale
+    h.scale.pop(param, None)
+
+
 def _threshold_param(h) -> str | None:
     """The reward parameter of the threshold a hit's constraint has (*max_speed_mps* of a speed limit)."""
     if h.primitive not in PRIMITIVE_TO_CONSTRAINT:
@@ -523,6 +545,12 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
                 merged.pop(k, None)
             said_before = []
             continue
+        m_value = _VALUE_ONLY_RE.match(cl.norm)
+        if m_value and not keys and len(said_before) == 1 and said_before[0] in merged:
+            # "slower, like 0.2", "it goes too fast, put it at 0.2": the number is the value the
+            # clause before asked to move
+            _value_of_change(merged[said_before[0]][0], float(m_value.group(1)), new)
+            continue
         kept = bool(AS_BEFORE_RE.search(cl.norm) or SATISFIED_RE.match(cl.norm))
         # ("drop the tilt rule. The time box stays as is.": what is kept is named, and is not the tilt)
         kept_other = kept and not keys and bool(_NAMED_SUBJECT_RE.match(cl.norm))
@@ -633,8 +661,11 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
             other = "height_max" if h.primitive == "height_min" else "height_min"
             param, other_param = PRIMITIVE_TO_CONSTRAINT[h.primitive][1], PRIMITIVE_TO_CONSTRAINT[other][1]
             rename = dict(zip(param, other_param))
-            h = L.Hit(other, h.phrase, {}, {rename.get(k, k): f for k, f in h.scale.items()}, h.mention,
-                      {rename.get(k, k): d for k, d in h.delta.items()})
+            # (a relaxing number said with it is the sibling's: "it can go higher, like 30 cm" on a 25 cm cap)
+            kept_params = {rename.get(k, k): v for k, v in h.params.items() if relax and isinstance(v, (int, float))
+                           and (v > float(new.get(sibling).threshold)) == (sibling == "max_height")}
+            h = L.Hit(other, h.phrase, kept_params, {rename.get(k, k): f for k, f in h.scale.items() if rename.get(k, k) not in kept_params},
+                      h.mention, {rename.get(k, k): d for k, d in h.delta.items()})
             kind, fields = PRIMITIVE_TO_CONSTRAINT[other]
             name = kind
             current = new.get(name)

@@ -17,8 +17,10 @@ from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_R
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS, FILLER_RE)
 from prism.personalize.notation import (bare_bounds_in_key_units, code_as_words, form_fields_as_lines, key_unit, key_without_unit,
                                         notation_as_words, scaffolding_as_lines, tables_as_lines)
+from prism.personalize.corrections import clauses_taken_back, numbers_taken_back
 from prism.personalize.rewrites import COMPARISONS, PHRASE_REWRITES, SHORTHAND
 from prism.personalize.structured import structured_as_lines
+from prism.personalize.temporal_logic import temporal_logic_as_words
 from prism.personalize.vocabulary import REGIONS
 
 
@@ -80,9 +82,10 @@ _SCHEMA_NAMES = ("speed_limit", "deadline", "max_height", "min_carry_height", "u
                  "keep_out_left", "keep_out_right", "gentle_release", "tolerance_m")
 _SCHEMA_VALUE_RE = re.compile(r"\b(" + "|".join(_SCHEMA_NAMES) + r")\s*[:=]?\s*(\d+(?:\.\d+)?)(?![\d.]|\s*[a-z°/%\"'])", re.IGNORECASE)
 # ("no lower than 5 cm nor higher than 12", "within 15 seconds, now within 12": the 12 in the unit said before it)
-_UNIT_SAID_BEFORE_RE = re.compile(r"(\d+(?:\.\d+)?\s*(cm|mm|centimet(?:er|re)s?|millimet(?:er|re)s?|met(?:er|re)s?|inch(?:es)?|degrees?|seconds?)\b"
+_UNIT_SAID_BEFORE_RE = re.compile(r"(\d+(?:\.\d+)?\s*((?:cm|mm|centimet(?:er|re)s?|millimet(?:er|re)s?|met(?:er|re)s?|inch(?:es)?)"
+                                  r"(?:\s+(?:a|per) second\b|/s)?|degrees?|seconds?)\b"
                                   r"[^.;!?\d]{1,60}?\b(?:than|within|above|below|beyond) )(\d+(?:\.\d+)?)(?=\s*(?:[;!?)]|[.,](?!\d)|$))", re.IGNORECASE)
-_BARE_NUMWORD_RE = re.compile(r"(?<=\bthan )(" + "|".join(sorted((w for w in NUMBER_WORDS if " " not in w), key=len, reverse=True)) +
+_BARE_NUMWORD_RE = re.compile(r"(?:(?<=\bthan )|(?<=\babove )|(?<=\bbelow )|(?<=\bunder )|(?<=\bover )|(?<=\bpast )|(?<=\bat most )|(?<=\bat least ))(" + "|".join(sorted((w for w in NUMBER_WORDS if " " not in w), key=len, reverse=True)) +
                               r")(?=\s*(?:[,.;!?)]|$))", re.IGNORECASE)
 _FROM_MIDDLE_RE = re.compile(r"\d\s*[a-z]+ (?:from|off|of) the (?:middle|centre|center)(?:[ -]?line)?\b")
 _SPOKEN_DECIMAL_RE = re.compile(r"(?<![\d.])(?:\b(\d+) |\b(?:oh|nought) )?\bpoint ((?:\d )*\d)\b(?![.\d])")
@@ -233,21 +236,6 @@ _DIGIT_OF = {"zero": "0", "one": "1", "two": "2", "three": "3", "four": "4", "fi
              "eight": "8", "nine": "9", "niner": "9"}
 _DIGIT_WORDS_RE = re.compile(r"\b(?:" + "|".join(_DIGIT_OF) + r")(?:-(?:" + "|".join(_DIGIT_OF) + r"))+\b|\bniner\b",
                              re.IGNORECASE)
-# a number taken back for another: "0.3 m/s, er, I mean 0.2", "at least 10 - sorry, 15 centimetres"
-# (said aloud, the taking back can run on: "3 cm, no, make that 2 cm", "0.5 m/s, actually no, let's
-# be conservative, 0.3", "10 cm up, sorry, 10 is too much, let's do 7 cm", "40 cm, or, hmm, 50 cm";
-# "5 cm, or 8 if you can" keeps both: the second is a preference)
-_UNIT_WORD = (r"\s*(?:(?:centi|milli)?met(?:er|re)s?(?:\s+(?:a|per)\s+second)?|[cm]?m/s|mm/s|[cm]?m|inch(?:es)?|in|ft|feet|"
-              r"foot|s|secs?|seconds?|min(?:ute)?s?|deg(?:rees?)?|°)(?![\w/])")
-_TAKE_BACK = (r"(?:i mean|i meant|sorry|no|nope|make that|make it|or rather|rather|correction|actually(?: no)?|or|maybe|"
-              r"let'?s (?:say|do|make it|go with|use)|let'?s be \w+|\d+(?:\.\d+)? is too (?:much|little|high|low|strict|"
-              r"tight|loose|long|short|fast|slow)|er+|um+|uh+|erm|hmm+)")
-_NUMBER_CORRECTED_RE = re.compile(r"(\d+(?:\.\d+)?)(" + _UNIT_WORD + r")?(\s+(?:up|high|away|off|long|wide))?"
-                                  r"\s*(?:,|-+|\.{2,}|[\u2014\u2013])\s*(?:" + _TAKE_BACK + r"\s*[,:]?\s*)+"
-                                  r"(\d+(?:\.\d+)?)(?!\s*is too)(?!(?:" + _UNIT_WORD + r")?\s*(?:if|at (?:the )?(?:most|outside|best|"
-                                  r"worst|a push)|tops)\b)(" + _UNIT_WORD + r")?", re.IGNORECASE)
-
-
 # a number in words with hundreds or thousands: "two hundred and fifty" (250), "eight thousand" (8000)
 _SMALL_NUMBERS = {w: int(v) for w, v in NUMBER_WORDS.items() if " " not in w and float(v).is_integer() and v < 100 and w != "dozen"}
 _COMPOUND_NUMBER_RE = re.compile(r"\b(?:(?:a|" + "|".join(sorted(_SMALL_NUMBERS, key=len, reverse=True)) + r")[ -]+)*?"
@@ -288,19 +276,6 @@ _HOMOPHONE_NUMBER_RE = re.compile(r"\b(within|under|below|than|about|around|at m
                                   re.IGNORECASE)
 
 
-def _numbers_taken_back(text: str) -> str:
-    """Each number taken back replaced by the one said after it, in turn ("12 seconds, or 15, let's
-    be generous, 15")."""
-    for _ in range(3):
-        text = _NUMBER_CORRECTED_RE.sub(_corrected_number, text)
-    return text
-
-
-def _corrected_number(m: re.Match) -> str:
-    unit = m.group(5) or m.group(2) or ""
-    return f"{m.group(4)}{unit}{m.group(3) or ''}"
-
-
 # "shall not, at any time, be raised": the aside between a negated verb and what it negates is not a clause break
 _NEGATION_ASIDE_RE = re.compile(r"\b((?:shall|must|should|may|will|can|is|are|does|do)(?: not|n't)),\s*"
                                 r"(at any (?:time|point|moment)|ever|at all|under any circumstances?|in any case|"
@@ -315,6 +290,8 @@ _STUTTER_RE = re.compile(r"\b((?:[\w']+\s+){0,3}[\w']+),\s+\1\b", re.IGNORECASE)
 # an interjection between commas: "don't go past, oh, thirty centimetres", "no faster than, let me see, 0.2 m/s"
 _INTERJECTION_RE = re.compile(r",\s*(?:oh|ooh|um+|uh+|er+m?|ah+|hmm+|let me see|let me think|let's see|you know|say|let's say|what|like|"
                               r"mind you|dear|love|folks|mate)\s*,", re.IGNORECASE)
+_CLAUSE_LEAD_RE = re.compile(r"\s*(?:no|not|never|don'?t|and|but|then|so|actually|wait|keep|also|just|yeah|yes|okay|ok)\b",
+                             re.IGNORECASE)
 # a hesitation sound anywhere, as speech-to-text writes it: "keep it under uh twelve centimetres"
 _FILLER_RE = re.compile(r"(?<![\w'])(?:um+|uh+|uhm+|erm+|er|hmm+)(?![\w'])\s*,?", re.IGNORECASE)
 # two to four words said twice with no comma between, as dictation runs on: "it takes it takes forever"
@@ -395,10 +372,10 @@ _CLOCK_TIME_RE = re.compile(r"\b((?:within|in|under|finish within|timer|time lim
                             r"(?!\s*(?:am|pm|h\b|o'?clock))", re.IGNORECASE)
 
 
-def split_clauses(text: str) -> list[str]:
+def split_clauses(text: str, feedback: bool = False) -> list[str]:
     text = structured_as_lines(text)      # (a pasted YAML block or JSON object, parsed)
     text = bare_bounds_in_key_units(notation_as_words(code_as_words(tables_as_lines(form_fields_as_lines(scaffolding_as_lines(
-        _latex_as_text(text)))))))
+        temporal_logic_as_words(_latex_as_text(text))))))))
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
     text = _WORD_BY_WORD_RE.sub(lambda m: re.sub(r"[.!]+", "", m.group(0)), text)
     text = _ISH_RE.sub("", _EMOJI_RE.sub(" ", _CITATION_RE.sub(" ", text)))
@@ -418,13 +395,18 @@ def split_clauses(text: str) -> list[str]:
     text = _COMPOUND_NUMBER_RE.sub(_compound_number, text)
     text = _HOMOPHONE_NUMBER_RE.sub(lambda m: f"{m.group(1)} {'4' if m.group(2).lower() == 'for' else '2'}", text)
     text = _DIGIT_WORDS_RE.sub(lambda m: "".join(_DIGIT_OF[d.lower()] for d in re.split(r"[- ]", m.group(0))), text)
-    text = _numbers_taken_back(text)
-    text = _INTERJECTION_RE.sub(" ", text)
+    text = numbers_taken_back(text)
+    # (before what starts a clause of its own the comma stays: "no tossing, uh, no, actually, keep it")
+    text = _INTERJECTION_RE.sub(lambda m: ", " if _CLAUSE_LEAD_RE.match(text, m.end()) else " ", text)
     text = re.sub(r"[ \t]{2,}", " ", _FILLER_RE.sub(" ", text))
     for _ in range(3):      # "what I want, what I want, what I want is"; dictated: "can we can we cap it"
         text = _STUTTER_RE.sub(r"\1", text)
         text = _DICTATED_STUTTER_RE.sub(r"\1", text)
         text = _DICTATED_WORD_TWICE_RE.sub(r"\1", text)
+    text = clauses_taken_back(text, feedback)
+    # "and tilt, max twenty degrees": a quantity named, then its bound
+    text = re.sub(r"\b(tilt|speed|height|lift|deadline|time limit|time)\s*,\s*(?=(?:max(?:imum)?|min(?:imum)?|at most|at least|under|"
+                  r"below|no more than|up to|tops)\b)", r"\1 ", text, flags=re.IGNORECASE)
     text = ENUMERATED_LABEL_RE.sub(r"\1", text)
     text = _NEGATION_ASIDE_RE.sub(r"\1 \2 ", text)
     text = _RELEASE_LEAD_RE.sub(r"on \1 ", text)
@@ -455,7 +437,7 @@ def split_clauses(text: str) -> list[str]:
     # "no lower than five centimetres nor higher than twelve": a bound's number, its unit said before
     text = _BARE_NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1).lower()]), text)
     text = _UNIT_SAID_BEFORE_RE.sub(r"\1\3 \2", text)
-    text = _numbers_taken_back(text)     # (again, for numbers said in words: "thirty sec- no, forty seconds")
+    text = numbers_taken_back(text)     # (again, for numbers said in words: "thirty sec- no, forty seconds")
     for rx, replacement in PHRASE_REWRITES:
         text = rx.sub(replacement, text)
     text = _DURATION_RE.sub(lambda m: f"{float(m.group(1)) * 60 + float(m.group(2)):g} seconds", text)
@@ -473,6 +455,9 @@ _GOAL_KEYS = re.compile(r"^(?:goal|target|dest(?:ination)?|region|side|place|pla
                         r"table half|half|placement|objective)$", re.IGNORECASE)
 _TRUE_VALUES = ("true", "yes", "on", "required", "enabled", "1", "y")
 _FALSE_VALUES = ("false", "no", "off", "forbidden", "disabled", "not allowed", "0", "n", "none")
+_REMOVED_VALUE_RE = re.compile(r"^\W*(?:\[\s*x?\s*\]\s*)?(?:remove[ds]?|delete[ds]?|drop(?:ped)?|unchecked|not required|not needed|"
+                               r"n/?a|\[\s*\])\W*$")
+_REMOVE_KEY_RE = re.compile(r"^(?:remove|delete|drop|disable|removed|dropped)$")
 
 
 def _kv_as_words(m: re.Match) -> str:
@@ -496,8 +481,15 @@ def _kv_as_words(m: re.Match) -> str:
         return m.group("lead") + f" {words} {value} "
     if v in _TRUE_VALUES:
         return m.group("lead") + f" {words} "
-    if v in _FALSE_VALUES:
-        return m.group("lead") + f" no {words} "
+    permission = re.match(r"^(?:allow|permit|enable|can)\s+(.+)$|^(.+?)\s+(?:allowed|ok|permitted|enabled)$", words)
+    if permission and (v in _FALSE_VALUES or v in _TRUE_VALUES):      # "allow_toss = false": no tossing
+        what = permission.group(1) or permission.group(2)
+        return m.group("lead") + (f" {what} is allowed " if v in _TRUE_VALUES else f" no {what} ")
+    if v in _FALSE_VALUES or _REMOVED_VALUE_RE.match(v):
+        # ("upright: false" in a form, "deadline: remove" in feedback: that rule is not wanted)
+        return m.group("lead") + f" the {key_without_unit(words)} rule is not needed "
+    if _REMOVE_KEY_RE.match(words):     # "remove: max_height"
+        return m.group("lead") + f" the {v} rule is not needed "
     return m.group(0)
 
 
@@ -522,6 +514,9 @@ def _flattened_snippet(text: str) -> str:
 def key_values_as_words(text: str) -> str:
     """``text`` with a config-style list's goal keys and flags as the words they stand for; prose,
     which has no such item, unchanged."""
+    # "remove: upright, max_height": each item of the list removed
+    text = re.sub(r"(?im)^(\s*(?:remove|delete|drop|disable)\s*[:=]\s*)([\w ]+(?:\s*,\s*[\w ]+)+)\s*$",
+                  lambda m: "; ".join(f"remove: {item.strip()}" for item in m.group(2).split(",")), text)
     return _KV_RE.sub(_kv_as_words, text)
 
 
@@ -550,7 +545,7 @@ def _resolve_avoided_pronoun(norm: str, region: str | None) -> str | None:
 
 # "20 degrees off is too much, 10 at most": a bare number in a clause of its own, in the unit of the
 # number said before it
-_BARE_NUMBER_RE = re.compile(r"^(?:(?:at most|at least|no more than|no less than|max(?:imum)?|up to|under|below|"
+_BARE_NUMBER_RE = re.compile(r"^(?:(?:but |and )?(?:never |not )?(?:go |going )?(?:at most|at least|no more than|no less than|max(?:imum)?|up to|under|below|"
                              r"over|above|just|only|within|say|make it|give it|allow|try|go with|use|let'?s say|"
                              # "..., and the limit should be 8": the bound of what the clause before was about
                              r"(?:the |its |that )?(?:limit|bound|threshold|cap|maximum|max|allowance|tolerance)"
@@ -565,7 +560,21 @@ _ECHO_RE = re.compile(r"^(\d+(?:\.\d+)?|\.\d+)(?:\s*(?:[a-z°/]+)(?:\s+(?:a|per)
                       r"(?:\s+(?:mind|only|then|please|that's all|that is all|remember))?\W*$")
 
 
-def clause_texts(text: str) -> list[str]:
+_QUANTITY_WORDS = {"speed": r"slow\w*|fast\w*|quick\w*|speed", "dist": r"high\w*|low\w*|height|lift\w*",
+                   "angle": r"tilt\w*|upright|lean\w*|angle", "time": r"time|deadline|longer|shorter|sooner"}
+
+
+def _names_other_quantity(norm: str, unit: str | None) -> bool:
+    """Whether a clause names a quantity, with no number, other than the one ``unit`` measures."""
+    if not unit:
+        return False
+    of_unit = "speed" if re.search(r"/|second$|\bsec$|mps", unit) and re.search(r"m|met|inch|ft|feet", unit) else \
+        "angle" if unit.startswith(("deg", "°", "rad")) else "time" if unit.startswith(("s", "min")) else "dist"
+    named = {q for q, words in _QUANTITY_WORDS.items() if re.search(r"\b(?:" + words + r")\b", norm)}
+    return bool(named) and of_unit not in named
+
+
+def clause_texts(text: str, feedback: bool = False) -> list[str]:
     """The clauses of ``text``, each with the pronouns it borrows from the clauses before resolved
     (a resolved clause is given normalized)."""
     out = []
@@ -573,7 +582,7 @@ def clause_texts(text: str) -> list[str]:
     gripper_said = False
     unit = None
     numbers_said: set[float] = set()
-    for raw in split_clauses(text):
+    for raw in split_clauses(text, feedback):
         norm = normalize(raw)
         echo = _ECHO_RE.match(norm)
         word = norm.strip(" .!,")
@@ -584,7 +593,9 @@ def clause_texts(text: str) -> list[str]:
         if bare and unit:
             raw = norm = norm[:bare.end(1)] + f" {unit}" + norm[bare.end(1):]
         said = NUM_UNIT_RE.findall(norm)
-        unit = said[-1][1] if said else unit
+        # (a clause that names another quantity without a number ends the unit's reach: "12 seconds,
+        # and slower too, like 0.2" is a speed)
+        unit = said[-1][1] if said else None if _names_other_quantity(norm, unit) else unit
         # "don't go over to the left side, ..., not past 30 cm from the middle": the side said before
         if region in ("left", "right") and _FROM_MIDDLE_RE.search(norm) and not re.search(r"\b(?:left|right)\b", norm):
             raw = norm = norm + f" to the {region}"

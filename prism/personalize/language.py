@@ -498,7 +498,7 @@ def _analyse_text(text: str, feedback: bool = False, bounded_side: str | None = 
     numbered: list[str] = []    # what the clause before gave a number to: a bare bound after it continues that
     released_gently = False     # the clause before let go "gently", with no number
     condition = False
-    raws = clause_texts(text)
+    raws = clause_texts(text, feedback)
     for i, raw in enumerate(raws):
         cl = _analyse(raw, prev, feedback, numbered, released_gently)
         # "put it in the cupboard, no sorry, on the pad": a self-correction takes back the clause before
@@ -607,6 +607,11 @@ def _hit_key(h: Hit) -> str:
     return f"keep_out_{h.params.get('region', 'cupboard')}" if h.primitive == "keep_out" else h.primitive
 
 
+# a rule said earlier and withdrawn by name ("no need to drop it from high" asks for a gentle drop)
+_WITHDRAWS_RE = re.compile(r"\b(?:forget (?:about )?the|scratch the|ignore the|never ?mind the|(?:doesn'?t|does not) matter|"
+                           r"don'?t care about|get rid of the|drop the|lose the|no need for (?:the|a|any))\b")
+
+
 def _merged_hits(clauses: list[Clause]) -> list[tuple[Hit, bool]]:
     """One hit per term over all clauses (later numbers win; of repeated comparatives the strongest
     counts once), each with ``solo``: some clause mentioned it as its only primitive."""
@@ -617,6 +622,8 @@ def _merged_hits(clauses: list[Clause]) -> list[tuple[Hit, bool]]:
         n_mentions = sum(1 for x in cl.hits if x.mention)
         for h in cl.hits:
             if _allowance(cl, h):
+                if _WITHDRAWS_RE.search(cl.norm):
+                    merged.pop(_hit_key(h), None)   # "keep it under 0.5 m/s ... forget the speed limit": withdrawn
                 continue
             key = _hit_key(h)
             m = merged.get(key)

@@ -184,7 +184,7 @@ DISCOURSE_RE = re.compile(r"\b(?:remember(?: that| to)?|note(?: that| this)?|not
 # on the right"): what the subject is, not what the robot is to do
 FACT_OF_OTHER_RE = re.compile(r"^\W*(?:(?:the|our|my|your|a|an|some) )?(?!(?:the |a |an |our |my |your )?(?:cube|block|box|brick|it|object|"
                               r"max|maximum|min|minimum|top|peak|part|specimen|sample|workpiece|payload|item|agent|policy|system|controller|manipulator|"
-                              r"end effector|eef|tcp|claw|arm|gripper|robot|hand|speed|pace|height|tilt|lean|angle|deadline|"
+                              r"end effector|eef|tcp|claw|arm|gripper|robot|hand|speed|pace|height|tilt|upright|lean|angle|deadline|rule|constraint|"
                               r"time|limit|boundary|border|tolerance|release|lift|motion|movement|goal|you|we|i|this|that|"
                               r"there|here|what|which|everything|nothing|whole|entire|same|next|last|first|so|and|but|then|"
                               r"just|now|please|no|not|any|none|never|every|all|each|only|why|how|what|when|where|who|"
@@ -346,7 +346,8 @@ UNSUPPORTED_RE = {
 _NUM_UNIT = NUM + r"\s*(" + "|".join((SPEED_UNITS, TIME_UNITS, ANGLE_UNITS, DIST_UNITS)) + ")"
 NUM_UNIT_RE = re.compile(_NUM_UNIT)
 # "about 2 seconds", "roughly 5 cm": the number as stated (an approximation word is no request)
-APPROX_RE = re.compile(r"\b(?:roughly|approximately|approx|around|circa|some|~)\s*(?=\d|\.\d)")
+# (said aloud, "like" is one: "slower, like 0.2", "it can go higher, like 30 centimetres")
+APPROX_RE = re.compile(r"\b(?:roughly|approximately|approx|around|circa|some|~|(?<![a-z] )like,?)\s*(?=\d|\.\d)")
 # "20 cm or lower", "5 cm or more": the bound that follows the number
 OR_BOUND_RE = re.compile(_NUM_UNIT + r"\s+or\s+(lower|less|below|under|fewer|smaller|slower|"
                          r"higher|more|above|over|greater|larger|longer)\b(?!\s+than\b)")
@@ -367,7 +368,7 @@ FILLER_RE = re.compile(r"^(?:(?:please|now|just|then|and|also|so|ok|okay|but|act
                        r"i'?d be (?:most |very |so )?(?:grateful|glad|obliged|delighted|happy|pleased) if|"
                        r"i (?:would|should) be (?:most |very |so )?(?:grateful|glad|obliged|delighted|happy|pleased) if|"
                        r"would you be (?:good|kind) enough to|would you kindly|"
-                       r"ngl|tbh|fyi|btw|lol|honestly|frankly|basically|remember|note|meh|nah|welp|hmm|"
+                       r"ngl|tbh|fyi|btw|lol|honestly|frankly|basically|remember|note|meh|nah|welp|hmm|definitely|absolutely|"
                        r"(?:ask|tell|get) (?:it|the robot|the arm|the policy) to|have (?:it|the robot|the arm)|"
                        # a demonstrator's first person plural: "let's toss it in", "we'll give it 20 seconds"
                        r"let'?s|let us|(?:i think |i guess )?(?:we'?ll|we will|we'?re going to|we are going to|we'?re gonna|i'?ll)|"
@@ -410,6 +411,7 @@ REMOVE_WORDS = (r"(?:doesn'?t matter|does not matter|don'?t care|do not care|not
                 r"discontinu\w* (?:the )?(?:\w+ ){0,3}(?:limit|rule|requirement|constraint|restriction|order|cap|check)\b|"
                 r"(?:is|are|be|been) waived\b|waive (?:the|that|this)\b|cut (?:the|that|this) (?:\w+ ){0,3}(?:restriction|rule|requirement)\b|"
                 r"(?:kill|nuke|axe|bin|ditch) (?:it|that|this|the (?:\w+ ){0,3}(?:limit|rule|requirement|constraint|cap))\b|"
+                r"scratch the (?:\w+ ){0,2}(?:thing|part|bit|limit|rule|requirement|constraint|cap)\b|"
                 r"forget (?:the|that)|no need to(?! (?:hurry|rush))|not important|ignore|(?:doesn'?t|does not|needn'?t) "
                 r"(?:need|have) to|pointless|unnecessary|needless|not needed|(?:isn'?t|is not|aren'?t|are not) needed|"
                 r"no point in|get rid of|no longer (?:needed|necessary|required|relevant|matters?|applies|an issue)|"
@@ -466,7 +468,8 @@ TOSS_HARDER_RE = re.compile(r"\b(?:harder|more force\w*|more power\w*|stronger|m
                             r"short of the (?:cupboard|cabinet|shelf)|not far enough|doesn'?t reach|never reach\w*)\b")
 # "tilting is allowed", "some lean is fine": a permission in the passive, unless a negation governs it
 # ("no tilting is allowed")
-PASSIVE_PERMIT = r"(?:is|are) (?:allowed|permitted|acceptable|tolerated|fine|ok|okay)\b(?! to\b| if\b)"
+# (a form's "tossing allowed" says it without the verb)
+PASSIVE_PERMIT = r"(?:(?:is|are) )?(?:allowed|permitted)\b(?! to\b| if\b)|(?:is|are) (?:acceptable|tolerated|fine|ok|okay)\b(?! to\b| if\b)"
 PASSIVE_PERMIT_RE = re.compile(r"\b" + PASSIVE_PERMIT)
 REMOVE_RE = re.compile(r"\b" + REMOVE_WORDS + r"\b")
 RX = {

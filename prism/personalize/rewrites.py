@@ -206,9 +206,55 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"(.*?)(\s*(?:cm|mm|m|centimet\w*|millimet\w*|met(?:er|re)s?|inch\w*))\b",
      r"stay at least \2\3 away from the \1"),
     # French calques: "must not pass 10 cm", "centimetres by second", "the pince", "the liberation", "elevated of minimum"
+    # ("the rule of height" before "of height" is read as "high")
+    (r"\bthe (limit|rule|constraint|restriction|cap) of (?:the )?(height|speed|time|tilt|inclination|lift|distance)\b", r"the \2 \1"),
     (r"\bpass(?:es|ed|ing)?\s+(?=\d)", "exceed "), (r"(?<=[a-z]) by second\b", " per second"),
     (r"\buprightness\b", "upright"), (r"\bpince\b", "gripper"), (r"\bliberation\b", "release"), (r"\belevated of (?:minimum|at least)\b", "lifted at least"),
     (r"\brealise the placement of (the cube|it)\b", r"place \1"), (r"\bof height\b", "high"),
+    # ("the half of left of the table", "the part of behind", "the side of the front": that side's half)
+    (r"\bthe (?:half|part|side|zone|portion) (?:of |at |on )?(?:the )?(left|right|front|back|behind|before|forward|rear|in front)(?: (?:side|half|part))?\b(?! of (?!the table))(?!\s+(?:the|a|an|it|its|you|we)\b)",
+     lambda m: "the " + {"behind": "back", "rear": "back", "before": "front", "forward": "front", "in front": "front"}.get(m.group(1).lower(), m.group(1).lower()) + " half"),
+    (r"\bthe side of the (?:robot|arm|base)\b", "the side nearest the robot"), (r"\bthe side (?:opposite|opposed) (?:to|of|from) the robot\b", "the side far from the robot"),
+    # "30 cm at left of the centre", "at right": to that side
+    (r"\bat (?:the )?(left|right) of\b", r"to the \1 of"), (r"(?<=[a-z]) at (left|right)\b(?! half| side| part| angle)", r" to the \1"),
+    # "in less of 1 minute 30": ninety seconds
+    (r"(?<![\d.])\b(\d+) ?(?:minutes?|mins?|min) (?:and )?([0-5]?\d)(?![\d.])(?:\s*(?:seconds?|secs?|s)\b)?"
+     r"(?!\s*(?:,\d|cm|mm|m\b|met|centimet|millimet|inch|in\b|ft\b|feet|foot|degrees?|°|%|/|times|steps?|tries|attempts|x\b))",
+     lambda m: f"{int(m.group(1)) * 60 + int(m.group(2))} seconds"),
+    # the reflexive verb: "it must not incline itself", "do not approach yourself of the cupboard"
+    (r"\b(incline|tilt|lean|approach|move|displace|rise|lower|turn|rotate|tip|stay|hold|hurry|dépêche)(s|es|ed|ing)? (?:itself|yourself|oneself|themselves)\b", r"\1\2"),
+    (r"\b(?:do not|don'?t|never|must not|mustn'?t|should not|shall not)\s+(?:\w+\s+)?approach(?:es|ing)?(?:\s+(?:of|to|from))?\s+(the (?:cupboard|cabinet|shelf|closet))"
+     r"\s+(?:at |to |by |of )?(?:less|under|nearer|closer) (?:of |than )" + _DIST_NUM, r"stay at least \2 \3 away from \1"),
+    (r"\b(?:stay|remain|keep)(?: it)? at (?:more|plus) (?:of|than) " + _DIST_NUM + r" (?:of|from) (the (?:cupboard|cabinet|shelf|closet))", r"stay at least \1 \2 away from \3"),
+    # "pointed towards the bottom, at the maximum 15 degrees of gap": pointing down, within 15 degrees
+    (r"\b(?:pointed|pointing|points?|turned|oriented|orientated|directed|facing) (?:towards?|to|at|in (?:the )?direction of) the (?:bottom|low|ground)\b(?! of)", "pointing down"),
+    (r"\b(\d+(?:\.\d+)?\s*(?:°|degrees?|degs?))\s+of (?:gap|deviation|difference|ecart|écart|offset|divergence|discrepancy)\b", r"\1 off"),
+    (r"\bwith (?:a lot of |much |great |some |all the )?(?:softness|gentleness|sweetness|douceur|tenderness|finesse|smoothness)\b", "gently"),
+    # "make a photo of it", "make a sound of bip": take one, beep; "and after make": and then
+    (r"\bmake (a|an|one|some) (photo|picture|photograph|video|film|snapshot|selfie)", r"take \1 \2"),
+    (r"\bmake (?:a |an |one )?(?:(?:sound|noise|signal) of )?(?:bip|beep)\b|\bbip\b", "beep"),
+    (r"\b(and|,) after (?=(?:make|take|beep|send|say|tell|show|ring|play|give|do)\b)", r"\1 then "),
+    # "it goes too much fast, put it at 0.2": the speed it names, set
+    (r"\b(too (?:much )?(?:fast|quick|rapid|slow)|(?:more )?(?:faster|quicker|slower|more fast|more slow))\b([^.;!?]{0,40}?)\b(?:put|set|bring|fix|adjust|pass|lower|reduce|raise|"
+     r"increase|descend) (?:it|that|this|her|him) (?:at|to|on|down to|up to) (?=(?:\d*\.\d+|[1-4](?:\.\d+)?)(?:\s*m/s)?" + _NO_UNIT_AFTER + ")", r"\1\2 put the speed at "),
+    # "give it 5 seconds of more", "2 cm of less": that much more, less
+    (r"\b(\d+(?:\.\d+)?\s*(?:seconds?|secs?|s|minutes?|mins?|cm|centimet\w*|mm|millimet\w*|degrees?|°)) of (more|less|plus|extra|supplement\w*)\b",
+     lambda m: f"{m.group(1)} {'less' if m.group(2).lower() == 'less' else 'more'}"),
+    # "the limit of time serves to nothing, you can suppress it": not needed, remove it
+    (r"\b(?:serves?|served|is useful|is good) (?:to|for) nothing\b|\bdoes(?: not|n'?t) serve (?:to |for )?(?:anything|nothing)\b|"
+     r"(?<=rule |imit |ined |line |heck |ment | cap )(?:is|are) (?:useless|of no use)\b", "is not needed"),
+    (r"\bsuppress(?:es|ed|ing)?\b", "remove"), (r"\bpos(e|es|ed|ing)\b(?= (?:it|the cube|the block|them)\b)", lambda m: {"ing": "putting", "es": "puts"}.get(m.group(1).lower(), "put")),
+    # "it suffices to lift it of 3 cm, 5 cm it is too much": just 3 cm; the 5 cm it replaces asks nothing
+    (r"\b(?:it )?suffices? (?:to|of|that (?:you|it))\b|\bit is sufficient to\b", "just"),
+    (r"\b(lift|rais|elevat|rise)(\w*) (it|the cube|the block) of (?=\d|at least|minimum|a minimum)", r"\1\2 \3 "),
+    (r"(\b\d+(?:\.\d+)?\s*(?:cm|mm|m|centimet\w*|millimet\w*|seconds?|s|degrees?|°)[^.;!?\d]{0,40}?)\s*,\s*(?:but |and )?\d+(?:\.\d+)?\s*(?:cm|mm|m|centimet\w*|"
+     r"millimet\w*|seconds?|s|degrees?|°)\s+(?:it |that |this )?(?:is|was|'s) (?:too much|too many|excessive|exaggerated|overkill|too strict)\b", r"\1"),
+    # "it can go more far to the left, until 50 cm": that far to that side
+    (r"\b(?:more far|further|farther|more) (?:to|toward|towards|on|at) (?:the )?(left|right),?\s*(?:until|up to|as far as|till)\s+" + _DIST_NUM, r"up to \2 \3 to the \1"),
+    (r"(?:^|(?<=[.;!?] ))finally,?\s+(?=[a-z])", "in the end, "),     # "finally pose it on ...": a change of mind, no last step
+    # "I wanted to say to let it go more high, but finally no, leave it like that": the request taken back
+    (r"(?:^|(?<=[.;!?] ))[^.;!?]*?\b(?:finally|actually|in fact|in the end|after reflection|on reflection),? no\s*[,.;:!]+\s*"
+     r"(?=(?:leave|keep|don'?t change|do not change|change nothing|(?:it|that)'?s? (?:is )?(?:fine|good|ok)|forget it)\b)", ""),
     # Spanish and Portuguese calques: "must not surpass 10 degrees of inclination", "realize the movement of
     # putting it", "put attention", "is important that", "in the moment of liberate it", "at the final"
     (r"\bsurpass(?:es|ed|ing)?\s+(?:the\s+)?(?=\d)", "exceed "), (r"\bsurpass(?:es|ed|ing)?\b", "exceed"),
@@ -223,7 +269,7 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      "staying at least "),
     # an American's units and idioms: "half a mile an hour", "ballpark 30 seconds", "top speed", "so it clears everything"
     (r"\bmiles? (?:an|per|a|each) hour\b", "mph"), (r"\bballpark\b", "about"), (r"\btop speed\b", "max speed"),
-    (r",?\s*\bso (?:that )?it clears (?:everything|the table|the clutter|stuff|things|it all)\b", ""),
+    (r",?\s*\bso (?:that )?it clears (?:everything|the table|the clutter|stuff|things|it all|the (?:lip|rim|edge))\b", ""),
     # a coach's drills: "Pad rep.", "Drill one:", "Form check:", "the entire rep", "on the carry"
     (r"^\W*(?:drill|rep|set|round|form check|warm[ -]?up)(?: (?:one|two|three|\d+))?\s*:\s*", ""),
     (r"\b(pad|cupboard|left|right|front|back)(?: half)? (?:rep|drill|set|round)\b", r"\1"),
@@ -514,6 +560,9 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # glass are read: the gentle release they stand for)
     (r"(?<!i'd )(?<!would )(?<!i )\b(?:just )?like (?:a|an|you'?re|you are|when|putting|carrying|shooting|holding|the way)\b"
      r"(?! egg\b)(?!(?: \w+)? glass\b)(?:(?!\b(?:can|could|would|will) (?:we|you|it)\b)[^,.;:!?\n])*", ""),
+    # ("like piping a rosette", "like you'd keep clear of a hot oven door": a simile with no number and no task word)
+    (r"(?<!i'd )(?<!would )(?<!i )(?<!feel )\blike (?:you'?d|you would|you do|you'?ll|someone|somebody|it'?s|it is|it were|it was|"
+     r"(?![a-z]*thing\b)[a-z]{2,}ing\b)(?![^,.;:!?\n]*(?:\d|\b(?:cupboard|pad|table|half|left|right|centre|center|gripper|cube|block|glass)\b))[^,.;:!?\n]*", ""),
     (r"\bnever,? ever\b", "never"),
     (r"\b(?:it|this|that) (?:must|should|may|can) not be the case that\b|\bunder no circumstances(?: should| must| may| can| is| will)?\b",
      "never"),
@@ -545,8 +594,31 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"stay at least \1 \2 away from \3"),
     # "clear the jig by at least 12 cm": a lift
     (r"\bclear (?:the )?(?:\w+ )?by (?:at least |a minimum of )?" + _DIST_NUM, r"lift it at least \1 \2"),
+    # a chef's words: "plate it on the pad", "serve it on", "fold it onto", "we're plating on the right half", "have it
+    # out in under 30 s", "a good hard toss", "flipping it through the air", "no throwing in my kitchen", "the tongs"
+    # (a recipe's labels and its setting out, "Mise en place: cube on the table.", ask nothing; a bake time is a time limit)
+    (r"(?:^|(?<=[.;!?\n] ))\W*(?:mise en place\s*:[^.;!?\n]*[.;!?]?|(?:recipe(?: for [^:.;\n]{1,40})?|method|directions|to serve|plating)\s*:)\s*", ""),
+    (r"\b(?:bake|baking|cook|cooking|prep|oven) time\b", "time limit"), (r"\b(?:the |your |my )?(?:kitchen )?tongs\b", "the gripper"),
+    (r"(?<!the )(?<!a )(?<!my )(?<!your )(?<!this )\b(plat|serv)(e|es|ed|ing)\b(?=\s+(?:it|the cube|the block|them|on|onto|up)\b)", r"plac\2"),
+    (r"\bfold(?:s|ed|ing)? (it|the cube|the block) (on|onto|in|into)\b", r"put \1 \2"), (r"\bwhip(?:s|ped|ping)? (it|the cube) (?:a?round|about)\b", r"move \1 fast"),
+    (r"\b(?:we'?re|we are|we'?ll be|we will be) (?:plat|plac|serv)ing(?: (?:it|the cube|this one|this|the dish))?(?= (?:on|onto|in|into|up on)\b)", "put it"),
+    (r"\b(?:have|get) (it|the cube) (?:out|plated|served)(?= (?:on|onto|into|in the)\b)", r"put \1"),
+    (r"\b(?:have|get) (?:it|the cube|the dish|that|this|everything) (?:out|done|plated|served|on the pass|up on the pass)(?= (?:in|within|under|before|by)\b)", "finish"),
+    (r"\bgive (?:it|the cube|the block) (?:a|one) ((?:(?:real|good|proper|big|nice|hard|strong|solid|quick|fast|little|short) )*)(?:flick|toss|throw|fling|lob|heave)\b|"
+     r"\b(?:a|one) ((?:(?:real|good|proper|big|nice|hard|strong|solid|quick|fast|little|short) )+)(?:flick|toss|throw|fling|lob|heave)\b",
+     lambda m: "toss it" + (" hard" if re.search(r"real|good|proper|big|hard|strong|solid", (m.group(1) or "") + (m.group(2) or "")) else "")),
+    (r"\b(?:flip|send|fling|sail|launch|fly)(s|ped|ed|ping|ing)? (it|the cube|the block) (?:through|into|across|in) the air\b",
+     lambda m: ("tossing " if (m.group(1) or "").endswith("ing") else "toss ") + m.group(2)),
+    (r"\s*\b(?:in|on|at) (?:my|our|this) (?:kitchen|restaurant|bistro|pass)\b", ""),
+    # "quick as a flambé", "smooth as butter": the manner, not the thing; "Low and steady, ...": kept low
+    (r"(?:^|(?<=[,;:(] ))(quick|fast|slow|gentle|soft|smooth|steady|light|low|flat|level|straight|careful|calm|cool|easy|still|neat|clean|swift|firm|"
+     r"gently|softly|slowly|quickly|smoothly|carefully|steadily|lightly)"
+     r" as (?:a |an |the )?(?!(?:[\w']+ ){0,3}?(?:half|side|pad|cupboard|table|gripper|cube|block)\b)[^\d,.;:!?()]{1,30}?(?=\s*(?:[,.;:!?)]|$))", r"\1"),
+    (r"(?:^|(?<=[.;!?] ))(low|level|flat)(?: and (?:steady|slow|smooth|gentle|easy|careful))?(?=\s*(?:[,;]|:(?!\s*\d)))|^\W*(low|level|flat)\W*$",
+     lambda m: f"keep it {m.group(1) or m.group(2)}"),
     # a shop floor's words: "the left station", "the front of the bench", "cycle time 3 s", "the part"
-    (r"\b(?:work ?)?bench\b|\bworktop\b|\bwork surface\b", "table"),
+    (r"\b(?:work ?)?bench\b|\bworktop\b|\bwork surface\b|\bkitchen counter(?:top)?s?\b|"
+     r"(?:(?<=\bthe )|(?<=\bmy )|(?<=\bour )|(?<=\bthis )|(?<=\byour ))counter(?:top)?s?\b(?! ?clockwise)", "table"),     # (and a kitchen's)
     (r"\b(left|right|front|back|far|near)(?:[ -]hand)? (?:station|bay|cell|lane|end)\b", r"\1 half"),
     (r"\bthe (front|back|far|near) of the table\b", r"the \1 half of the table"),
     (r"\bcycle time\b", "deadline"),

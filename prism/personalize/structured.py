@@ -15,6 +15,8 @@ import json
 import re
 import tomllib
 import xml.etree.ElementTree as ElementTree
+from html.parser import HTMLParser
+from urllib.parse import parse_qsl
 
 import yaml
 
@@ -117,6 +119,9 @@ def _parsed(text: str):
 
 
 def _walk(node, path: list[str], out: list[tuple[list[str], object]]) -> None:
+    if isinstance(node, dict) and set(node) == {"value", "unit"} and isinstance(node["value"], (int, float)):
+        out.append((path, f"{node['value']} {node['unit']}"))      # {"value": 40, "unit": "s"}: one quantity
+        return
     if isinstance(node, dict):
         kind = next((node[k] for k in _TYPE_KEYS if isinstance(node.get(k), str)), None)
         if kind is not None:        # {"type": "min_carry_height", "value": "8 cm"}: the item its type names
@@ -153,6 +158,8 @@ def _line(path: list[str], value) -> str:
     if path[-1] in _GOAL_KEYS or value is True and any(p in _GOAL_KEYS for p in path):
         return f"goal: {path[-1] if value is True else said}"
     leaf = path[-1]
+    if value is True and any(p.lower() in ("remove", "delete", "drop", "disable") for p in path[:-1]):
+        return f"remove: {leaf}"                        # {"remove": ["max_height"]}
     owner = next((p for p in reversed(path[:-1]) if p in _ITEMS or p.startswith("keep_out_")), None)
     if owner and leaf not in _ITEMS and not leaf.startswith("keep_out_"):
         unit = key_unit(leaf.replace("_", " ").lower()) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
@@ -160,9 +167,133 @@ def _line(path: list[str], value) -> str:
     return f"{leaf}: {said}"
 
 
+# an HTML form's controls: "<input name=\"max_speed\" value=\"0.2\"> m/s", "<select name=\"goal\"><option selected>pad"
+_FORM_CONTROL_RE = re.compile(r"<(?:input|select|textarea)\b", re.IGNORECASE)
+_UNIT_TEXT_RE = re.compile(r"^\s*\(?\s*(m/s|cm/s|mm/s|mm|cm|m|s|sec|secs|seconds?|min|minutes?|ms|deg|degrees?|°|rad|radians?|%)\s*\)?\s*$",
+                           re.IGNORECASE)
+_LABEL_UNIT_RE = re.compile(r"\((m/s|cm/s|mm/s|mm|cm|m|s|sec|seconds?|min|minutes?|deg|degrees?|°|rad|radians?)\)", re.IGNORECASE)
+
+
+class _FormReader(HTMLParser):
+    """An HTML form's filled-in state, as a browser would submit it: each control's name and value
+    (a ticked box ``true``, an unticked one ``false``, a radio group's checked value, a select's
+    selected option), with the unit its label or the text after it says; a textarea's prose as it is."""
+
+    def __init__(self):
+        super().__init__(convert_charrefs=True)
+        self.lines: list[str] = []
+        self._label = ""            # the text of the label before the control
+        self._in: str | None = None     # "label" | "option" | "textarea" | "after" (the text after a control)
+        self._select: dict | None = None
+        self._last: int | None = None   # the line the text after a number field may give a unit to
+
+    def handle_starttag(self, tag, attrs):
+        a = {k.lower(): (v if v is not None else "") for k, v in attrs}
+        tag = tag.lower()
+        if tag == "label":
+            self._in, self._label = "label", ""
+        elif tag == "input":
+            self._input(a)
+        elif tag == "select":
+            self._select = {"name": a.get("name") or a.get("id") or "goal", "chosen": None}
+        elif tag == "option" and self._select is not None:
+            self._in = "option"
+            self._option = a
+            self._option_text = ""
+        elif tag == "textarea":
+            self._in, self._text = "textarea", ""
+        elif tag in ("button", "form", "br", "div", "span", "p", "fieldset", "legend"):
+            self._in = None if self._in == "after" else self._in
+
+    def _input(self, a: dict) -> None:
+        kind, name, value = a.get("type", "text").lower(), a.get("name") or a.get("id") or "", a.get("value", "")
+        self._last = None
+        if kind in ("submit", "button", "reset", "image") or not name:
+            self._in = None
+        elif kind == "checkbox":
+            self.lines.append(f"{name}: {'true' if 'checked' in a else 'false'}")
+            self._in = "label_after"        # its label follows it, and says nothing more
+        elif kind == "radio":
+            if "checked" in a:
+                self.lines.append(f"{name}: {value}")
+            self._in = "label_after"
+        elif value.strip():
+            unit = a.get("unit") or a.get("data-unit") or (m.group(1) if (m := _LABEL_UNIT_RE.search(self._label)) else "")
+            self.lines.append(f"{name}: {value}{' ' + unit if unit else ''}")
+            self._last = None if unit else len(self.lines) - 1
+            self._in = "after"
+        self._label = ""
+
+    def handle_endtag(self, tag):
+        tag = tag.lower()
+        if tag == "option" and self._select is not None:
+            if "selected" in self._option and "disabled" not in self._option:
+                self._select["chosen"] = self._option.get("value") or self._option_text.strip()
+            self._in = None
+        elif tag == "select" and self._select is not None:
+            if self._select["chosen"]:
+                self.lines.append(f"{self._select['name']}: {self._select['chosen']}")
+            self._select = None
+        elif tag == "textarea" and self._in == "textarea":
+            self.lines.append(self._text.strip().rstrip(".") + ".")
+            self._in = None
+        elif tag == "label" and self._in in ("label", "label_after"):
+            self._in = None
+
+    def handle_data(self, data):
+        if self._in == "label":
+            self._label += data
+        elif self._in == "option":
+            self._option_text += data
+        elif self._in == "textarea":
+            self._text += data
+        elif self._in == "after" and data.strip():
+            m = _UNIT_TEXT_RE.match(data)
+            if m and self._last is not None:
+                self.lines[self._last] += f" {m.group(1)}"
+            self._in = None
+        # the other text beside the controls is their labels
+
+
+def _html_form_lines(text: str) -> list[str] | None:
+    if not _FORM_CONTROL_RE.search(text):
+        return None
+    reader = _FormReader()
+    reader.feed(text)
+    reader.close()
+    return reader.lines
+
+
+# a request sent to the robot's web API: "https://robot.local/run?goal=left&max_height_cm=20",
+# "curl -X POST https://robot.local/run -d 'goal=back&no_toss=on'", "POST /api/run {\"goal\": \"pad\"}"
+_URL_QUERY_RE = re.compile(r"(?:https?://|(?<![\w/])/)[\w.:/-]*\?([^\s'\"]+)")
+_CURL_DATA_RE = re.compile(r"\bcurl\b[^\n]*?\s(?:-d|--data(?:-urlencode|-raw)?)\s+(['\"])([^'\"]+)\1")
+_HTTP_LEAD_RE = re.compile(r"^\s*(?:curl\s+(?:-\w+\s+\S+\s+)*)?(?:(?:GET|POST|PUT|PATCH)\s+)?(?:https?://\S+|/[\w./-]+)\s+(?=[{\[])")
+
+
+def _request_lines(text: str) -> str:
+    """A web request's query string or form body as ``key: value`` lines; its method, host and path,
+    which ask nothing, taken out."""
+    m = _CURL_DATA_RE.search(text)
+    query = m.group(2) if m and "=" in m.group(2) else None
+    if query is None and (m := _URL_QUERY_RE.search(text)) and "=" in m.group(1):
+        query = m.group(1)
+    if query is None:
+        return _HTTP_LEAD_RE.sub("", text)
+    start = m.start()       # (with the method said before the address: "GET /run?...")
+    if lead := re.search(r"(?:\b(?:GET|POST|PUT|PATCH)\s+)$", text[:start]):
+        start = lead.start()
+    lines = "\n".join(f"{k}: {v}" for k, v in parse_qsl(query, keep_blank_values=True))
+    return f"{text[:start].rstrip()}\n{lines}\n{text[m.end():].lstrip()}".strip()
+
+
 def structured_as_lines(text: str) -> str:
     """``text`` as ``key: value`` lines if it is a nested YAML block, a JSON object, a TOML / INI
-    file or an XML / HTML snippet, else unchanged."""
+    file, an XML / HTML snippet, an HTML form or a web request, else unchanged."""
+    form_lines = _html_form_lines(text)
+    if form_lines:
+        return keep_out_keys_as_one("\n".join(_region_goal(form_lines)))
+    text = _request_lines(text)
     xml_lines = _xml_lines(text) if "<" in text and ">" in text else None
     if xml_lines is not None:
         labels = [line for line in xml_lines if ":" not in line]
