@@ -1,7 +1,9 @@
-"""Reading an HTML form's filled-in state and a request sent to the robot's web API (its query
-string, a curl command's body, a POST's JSON), a form's unticked boxes and removals, and what a
-speaker takes back as they talk: a number, a place, a verb or a whole clause corrected or withdrawn,
-and a bare value said right after the comparative it sets."""
+"""Reading an HTML form's filled-in state, a request sent to the robot's web API (its query string,
+a curl command's body, a POST's JSON) or written as the call itself (GraphQL, protobuf text, a
+Python call, environment variables), a form's unticked boxes and removals; what a speaker takes
+back as they talk (a number, a place, a verb or a whole clause corrected or withdrawn) and what a
+chat's writer edits (struck out, *s/a/b/*, a starred word, *edit: ...*); numbers said digit by digit; a
+bare value said right after the comparative it sets."""
 from __future__ import annotations
 
 import pytest
@@ -34,6 +36,31 @@ INSTRUCTIONS = [
     ("curl -s -X POST http://robot/api/run --data 'goal=pad&max_height_cm=18'", 'place_on_pad', None, {'max_height': 0.18}, False),
     ('PUT /v2/jobs {"goal": "right", "deadline": {"value": 1, "unit": "min"}}', 'right', None, {'deadline': 60}, False),
     ("Keep it slow. GET /run?goal=back&speed=120mm%2Fs", 'back', None, {'speed_limit': 0.12}, False),
+    # the call itself
+    ('mutation { startJob(target: REGION_BACK, limits: {maxTiltDeg: 8, timeLimitS: 40}) { jobId } }',
+     'back', None, {'upright': 8, 'deadline': 40}, False),
+    ('{"jsonrpc": "2.0", "method": "task.start", "params": {"goal": "right", "maxSpeedCmS": 15}, "id": 3}',
+     'right', None, {'speed_limit': 0.15}, False),
+    ('goal: PLACE_ON_PAD  max_height { value: 18 unit: CENTIMETERS }  deadline { seconds: 25 }',
+     'place_on_pad', None, {'max_height': 0.18, 'deadline': 25}, False),
+    ('httpx.post("http://arm.local/jobs", json={"goal": "front", "gripperDown": {"maxAngleDeg": 15}, "noToss": True})',
+     'front', None, {'gripper_down': 15}, False),
+    ('arm.execute(goal="left", avoid={"region": "cupboard", "radius_m": 0.25})', 'left', None, {'keep_out_cupboard': 0.25}, False),
+    ("GOAL=front MAX_SPEED_MPS=0.3 DEADLINE_MIN=1 python run_task.py", 'front', None, {'speed_limit': 0.3, 'deadline': 60}, False),
+    # a chat's self-edits
+    ("put it on the back half, keep it under ~~25 cm~~ 18 cm", 'back', None, {'max_height': 0.18}, False),
+    ("put it on the pad within 3 cm of the middle, tilt under 15 degrees\n~~tilt under 15 degrees~~", 'place_on_pad', 0.03, {}, False),
+    ("put it on the front half within 20 s\ns/20/35/", 'front', None, {'deadline': 35}, False),
+    ("put it on the lfet half\n*left", 'left', None, {}, False),
+    ("put it on the front half of the table\n*back half", 'back', None, {}, False),
+    ("put it on the pad in 40 seconds\nedit: make that 25 s", 'place_on_pad', None, {'deadline': 25}, False),
+    ("put it on the right half, never above 150 cm\ntypo: 15 cm not 150", 'right', None, {'max_height': 0.15}, False),
+    ("put it on the left half, lift it at least 8 cm, keep it upright\n(ignore the lift part)", 'left', None, {'upright': None}, False),
+    ("put it on the front half\nwait I meant the back half not the front", 'back', None, {}, False),
+    # numbers said digit by digit
+    ("Place it on the pad, time limit four five seconds, tilt at most one five degrees", 'place_on_pad', None,
+     {'deadline': 45, 'upright': 15}, False),
+    ("Place it on the back half, speed not above zero decimal two metres per second", 'back', None, {'speed_limit': 0.2}, False),
     # a form's boolean said false is no rule
     ("goal: back; tossing allowed; deadline: 30", 'back', None, {'deadline': 30}, False),
     # what a speaker takes back
@@ -123,6 +150,16 @@ FEEDBACK = [
     (B, "max_height: remove", {('removed', 'max_height')}, {}),
     (B, "remove: upright, max_height", {('removed', 'upright'), ('removed', 'max_height')}, {}),
     (B, "upright: off", {('removed', 'upright')}, {}),
+    (A, 'mutation { updateIntent(set: {deadlineS: 25}) { ok } }', {('relaxed', 'deadline')}, {'deadline': 25}),
+    (A, "DEADLINE_S=10 ./rerun.sh", {('tightened', 'deadline')}, {'deadline': 10}),
+    (B, 'PUT /intent/constraints/max_height {"max_height_m": 0.2}', {('tightened', 'max_height')}, {'max_height': 0.2}),
+    # a chat's self-edits
+    (A, "never faster than ~~0.2~~ 0.1 m/s", {('tightened', 'speed_limit')}, {'speed_limit': 0.1}),
+    (A, "s/15 seconds/20 seconds/", {('relaxed', 'deadline')}, {'deadline': 20}),
+    (B, "s/25 cm/30 cm/ for the height cap", {('relaxed', 'max_height')}, {'max_height': 0.3}),
+    (A, "make it 10 s. edit: no, 12 s", {('tightened', 'deadline')}, {'deadline': 12}),
+    (B, "drop the tilt rule ~~and the height cap~~", {('removed', 'upright')}, {}),
+    (A, "give it 30 seconds -- actually ignore that, 15 is fine", set(), {}),
     # a value said right after the comparative it sets
     (A, "slower, like 0.2", {('tightened', 'speed_limit')}, {'speed_limit': 0.2}),
     (A, "it's too quick, put it at 0.15", {('tightened', 'speed_limit')}, {'speed_limit': 0.15}),

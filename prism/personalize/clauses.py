@@ -17,9 +17,12 @@ from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_R
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS, FILLER_RE)
 from prism.personalize.notation import (bare_bounds_in_key_units, code_as_words, form_fields_as_lines, key_unit, key_without_unit,
                                         notation_as_words, scaffolding_as_lines, tables_as_lines)
-from prism.personalize.corrections import clauses_taken_back, numbers_taken_back
+from prism.personalize.corrections import chat_edits_applied, clauses_taken_back, numbers_taken_back
 from prism.personalize.rewrites import COMPARISONS, PHRASE_REWRITES, SHORTHAND
+from prism.personalize.source_code import program_code_as_words
 from prism.personalize.structured import structured_as_lines
+from prism.personalize.logic_programs import logic_as_words
+from prism.personalize.planning_language import pddl_as_words
 from prism.personalize.temporal_logic import temporal_logic_as_words
 from prism.personalize.vocabulary import REGIONS
 
@@ -234,8 +237,13 @@ _WORDS_THEN_DIGITS_RE = re.compile(r"\b(?:(?:" + "|".join(sorted({w for k in NUM
 # a number said digit by digit, a radio habit: "one-five centimetres" (15), "two-five-zero", "niner" (9)
 _DIGIT_OF = {"zero": "0", "one": "1", "two": "2", "three": "3", "four": "4", "five": "5", "six": "6", "seven": "7",
              "eight": "8", "nine": "9", "niner": "9"}
-_DIGIT_WORDS_RE = re.compile(r"\b(?:" + "|".join(_DIGIT_OF) + r")(?:-(?:" + "|".join(_DIGIT_OF) + r"))+\b|\bniner\b",
-                             re.IGNORECASE)
+_DIGIT_ALT = "|".join(_DIGIT_OF)
+# (said with spaces, "three zero seconds", "two zero degrees", the digits run up to a unit; "zero
+# decimal three metres" is 0.3)
+_DIGIT_WORDS_RE = re.compile(r"\b(?:" + _DIGIT_ALT + r")(?:-(?:" + _DIGIT_ALT + r"))+\b|\bniner\b|"
+                             r"\b(?:" + _DIGIT_ALT + r")(?: (?:" + _DIGIT_ALT + r"))+(?= (?:centimet|millimet|met(?:er|re)|cm\b|mm\b|m\b|"
+                             r"seconds?\b|secs?\b|s\b|degrees?\b|deg\b|minutes?\b|inch))", re.IGNORECASE)
+_DECIMAL_SAID_RE = re.compile(r"\b(" + _DIGIT_ALT + r") decimal (?=(?:" + _DIGIT_ALT + r")\b)", re.IGNORECASE)
 # a number in words with hundreds or thousands: "two hundred and fifty" (250), "eight thousand" (8000)
 _SMALL_NUMBERS = {w: int(v) for w, v in NUMBER_WORDS.items() if " " not in w and float(v).is_integer() and v < 100 and w != "dozen"}
 _COMPOUND_NUMBER_RE = re.compile(r"\b(?:(?:a|" + "|".join(sorted(_SMALL_NUMBERS, key=len, reverse=True)) + r")[ -]+)*?"
@@ -373,9 +381,10 @@ _CLOCK_TIME_RE = re.compile(r"\b((?:within|in|under|finish within|timer|time lim
 
 
 def split_clauses(text: str, feedback: bool = False) -> list[str]:
-    text = structured_as_lines(text)      # (a pasted YAML block or JSON object, parsed)
+    # (a pasted YAML block or JSON object parsed, client code said as its fields)
+    text = program_code_as_words(structured_as_lines(chat_edits_applied(text)))
     text = bare_bounds_in_key_units(notation_as_words(code_as_words(tables_as_lines(form_fields_as_lines(scaffolding_as_lines(
-        temporal_logic_as_words(_latex_as_text(text))))))))
+        pddl_as_words(logic_as_words(temporal_logic_as_words(_latex_as_text(text))))))))))
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
     text = _WORD_BY_WORD_RE.sub(lambda m: re.sub(r"[.!]+", "", m.group(0)), text)
     text = _ISH_RE.sub("", _EMOJI_RE.sub(" ", _CITATION_RE.sub(" ", text)))
@@ -391,7 +400,7 @@ def split_clauses(text: str, feedback: bool = False) -> list[str]:
     text = _DOCUMENT_LABEL_RE.sub(r"\1", text)
     text = _NOT_ASKED_SPAN_RE.sub(" ", text)
     text = _WORDS_THEN_DIGITS_RE.sub(r"\1", text)
-    text = _SPOKEN_DECIMAL_WORDS_RE.sub(_spoken_decimal, text)
+    text = _SPOKEN_DECIMAL_WORDS_RE.sub(_spoken_decimal, _DECIMAL_SAID_RE.sub(r"\1 point ", text))
     text = _COMPOUND_NUMBER_RE.sub(_compound_number, text)
     text = _HOMOPHONE_NUMBER_RE.sub(lambda m: f"{m.group(1)} {'4' if m.group(2).lower() == 'for' else '2'}", text)
     text = _DIGIT_WORDS_RE.sub(lambda m: "".join(_DIGIT_OF[d.lower()] for d in re.split(r"[- ]", m.group(0))), text)

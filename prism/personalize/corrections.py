@@ -121,3 +121,166 @@ def clauses_taken_back(text: str, feedback: bool = False) -> str:
         start = m.start(1) + joins[-1].start() if joins else m.start()
         text = text[:start] + " " + text[m.end():]
     return re.sub(r"[ \t]{2,}", " ", text).strip()
+
+
+# -- a written chat's self-edits: "~~20 cm~~ 15 cm", "s/20/15/", "*back half", "edit: make that 30 s",
+# "typo: 10 degrees not 100", "(ignore the lift part)", "wait I meant the right half not left"
+_STRUCK_RE = re.compile(r"~~([^~\n]+?)~~[ \t]*")
+_SED_RE = re.compile(r"(?:^|(?<=\s))s/([^/\n]+)/([^/\n]*)/g?(?=\s|$)[ \t]*([^\n]*)", re.MULTILINE)
+_STAR_RE = re.compile(r"(?:^|(?<=[.!?:]\s)|(?<=\n))[ \t]*\*([\w][^\n*.;]*?)\s*(?=$|[\n.;])", re.MULTILINE)
+_EDIT_LABEL_RE = re.compile(r"(?:^|(?<=[.!?]\s)|(?<=\n))[ \t]*(?:edit|typo|correction|update|fix|eta)\s*:\s*", re.IGNORECASE | re.MULTILINE)
+_NOT_B_RE = re.compile(r"^(?:i meant\s+|i mean\s+)?(.+?),?\s+not\s+(?:the\s+)?([\w. ]+?)\W*$", re.IGNORECASE)
+_IGNORE_PART_RE = re.compile(r"\(?\s*(?:please\s+)?(?:ignore|disregard|skip|forget|drop)\s+the\s+(.+?)\s+(?:part|bit|one|thing|clause)"
+                             r"(?:\s*,[^)\n]*)?\s*\)?", re.IGNORECASE)
+_MEANT_RE = re.compile(r"(?:^|(?<=\n)|(?<=[.!?]\s))[ \t]*(?:wait,?\s+|oh,?\s+|oops,?\s+|sorry,?\s+)*i meant\s+([^\n]+)", re.IGNORECASE | re.MULTILINE)
+_NUMBER_UNIT_RE = re.compile(r"(?<![\w.])(\d+(?:\.\d+)?)\s*(" + _UNIT_WORD.strip(r"\s*") + r")?")
+_CLAUSE_SPLIT_RE = re.compile(r"[,;\n]|(?<=[.!?])\s")
+_VERB_LEAD_RE = re.compile(r"^\s*(?:" + _MOTION_VERB + r"|keep|stay|finish|go)\w*\b", re.IGNORECASE)
+
+
+def _unit_kind(unit: str | None) -> str | None:
+    if not unit:
+        return None
+    u = unit.strip().lower()
+    if "/" in u or "second" in u and re.match(r"(?:centi|milli)?met|[cm]?m\b|inch|ft|feet|foot", u):
+        return "speed"
+    if u.startswith(("deg", "°")):
+        return "angle"
+    if re.match(r"(?:s|secs?|seconds?|min(?:ute)?s?)$", u):
+        return "time"
+    return "dist"
+
+
+def _replace_last_before(text: str, end: int, old: str, new: str) -> str | None:
+    """``text`` with the last whole-word ``old`` before ``end`` replaced by ``new``; None if there is none."""
+    hits = list(re.finditer(r"(?<![\w.])" + re.escape(old) + r"(?![\w])", text[:end], re.IGNORECASE))
+    if not hits:
+        return None
+    m = hits[-1]
+    return text[:m.start()] + new + text[m.end():]
+
+
+def _number_corrected(before: str, said: str) -> str | None:
+    """``before`` with its last number of the kind ``said`` measures ("30 s": a time) set to ``said``."""
+    m = _NUMBER_UNIT_RE.search(said)
+    if not m:
+        return None
+    kind = _unit_kind(m.group(2))
+    for old in reversed(list(_NUMBER_UNIT_RE.finditer(before))):
+        if kind is None or _unit_kind(old.group(2)) == kind:
+            unit = m.group(2) or old.group(2) or ""
+            return before[:old.start()] + f"{m.group(1)} {unit}".strip() + before[old.end():]
+    return None
+
+
+def _last_place_replaced(before: str, new: str, old: str | None = None) -> str | None:
+    """``before`` with its last place of the kind ``new`` is (a half, or the pad or cupboard), or the
+    last that says ``old``, replaced by ``new``."""
+    half = re.search(r"\b(?:left|right|front|back)\b", new, re.IGNORECASE) is not None
+    places = [m for m in re.finditer(r"\b" + _PLACE + r"\b", before, re.IGNORECASE)
+              if (re.search(r"\b" + re.escape(old) + r"\b", m.group(0), re.IGNORECASE) if old else
+                  (re.search(r"\b(?:left|right|front|back)\b", m.group(0), re.IGNORECASE) is not None) == half)]
+    if not places:
+        return None
+    m = places[-1]
+    said = new.strip() if re.match(r"the\b", new.strip(), re.IGNORECASE) or not re.match(r"the\b", m.group(0), re.IGNORECASE) \
+        else "the " + new.strip()
+    return before[:m.start()] + said + before[m.end():]
+
+
+def _place_or_word_replaced(before: str, new: str) -> str | None:
+    """``before`` with the place or the near-spelled word that ``new`` corrects replaced by it."""
+    if re.fullmatch(_PLACE, new.strip(), re.IGNORECASE) and (placed := _last_place_replaced(before, new)) is not None:
+        return placed
+    if _NUMBER_UNIT_RE.match(new.strip()):
+        return _number_corrected(before, new)
+    if " " not in new.strip():
+        import difflib
+        words = re.findall(r"[A-Za-z]+", before)
+        close = difflib.get_close_matches(new.strip().lower(), [w.lower() for w in words], n=1, cutoff=0.6)
+        if close:
+            return _replace_last_before(before, len(before), close[0], new.strip())
+    return None
+
+
+def _clause_removed(text: str, end: int, phrase: str) -> str | None:
+    """``text`` with the last clause before ``end`` that says ``phrase`` (or its first word) taken out."""
+    spans, start = [], 0
+    for m in _CLAUSE_SPLIT_RE.finditer(text[:end]):
+        spans.append((start, m.start()))
+        start = m.end()
+    spans.append((start, end))
+    for words in (phrase, phrase.split()[0]):
+        for a, b in reversed(spans):
+            if re.search(r"\b" + re.escape(words) + r"\b", text[a:b], re.IGNORECASE):
+                return text[:a] + text[b:]
+    return None
+
+
+def chat_edits_applied(text: str) -> str:
+    """``text`` with a written chat's self-edits carried out on what was typed before them; an edit
+    that finds nothing to change before it is left as it was said (in feedback it edits the intent)."""
+    # ("give it 20 seconds -- actually ignore that": a dash before a take-back is a pause, not a code comment)
+    text = re.sub(r"\s+(?:-{2,}|\u2014|\u2013)\s+(?=(?:actually|no|wait|scratch|never ?mind|ignore|forget|disregard)\b)", ", ", text,
+                  flags=re.IGNORECASE)
+    if "~~" in text:
+        for m in reversed(list(_STRUCK_RE.finditer(text))):
+            struck, rest = m.group(1).strip(), text[m.end():]
+            head = _NUMBER_UNIT_RE.match(rest) if _NUMBER_UNIT_RE.fullmatch(struck) else None
+            earlier = _replace_last_before(text, m.start(), struck, head.group(0).strip() if head else "")
+            if earlier is not None:         # "within 2 cm ... wait, ~~2 cm~~ 5 cm is fine": the earlier 2 cm is 5 cm
+                # (the correcting clause goes with its lead: "wait, ... is fine")
+                shift = len(earlier) - len(text)
+                end = m.end() + (head.end() if head else 0)
+                end += len(re.match(r"[^,.;\n]*", text[end:]).group(0))
+                lead = re.search(r"(?:(?:wait|oh|oops|sorry|no|actually)\W*)*$", text[:m.start()], re.IGNORECASE)
+                text = earlier[:lead.start() + shift] + earlier[end + shift:]
+            else:                           # "keep it under ~~20 cm~~ 15 cm": struck where it stands
+                text = text[:m.start()] + text[m.end():]
+    for m in reversed(list(_SED_RE.finditer(text))):
+        changed = _replace_last_before(text, m.start(), m.group(1), m.group(2))
+        if changed is not None:
+            text = changed[:m.start() - len(text) + len(changed)] + changed[m.end() - len(text) + len(changed):]
+        else:                               # (feedback: "s/15 seconds/10 seconds/" edits the intent's words)
+            what = re.sub(r"^(?:for|on|in|of)\s+", "", m.group(3).strip())
+            said = f"{what}: {m.group(2)}" if what else f"{m.group(2)} instead of {m.group(1)}"
+            text = text[:m.start()] + said + text[m.end():]
+    for m in reversed(list(_IGNORE_PART_RE.finditer(text))):
+        removed = _clause_removed(text, m.start(), m.group(1))
+        if removed is not None:
+            text = removed[:m.start() - len(text) + len(removed)] + removed[m.end() - len(text) + len(removed):]
+    for m in reversed(list(_MEANT_RE.finditer(text))):
+        said = m.group(1).strip()
+        if (nb := _NOT_B_RE.match(said)) and m.start() > 0:
+            new, old = nb.group(1), nb.group(2).strip()
+            if _VERB_LEAD_RE.match(new):     # "I meant toss it into the cupboard, not the pad": the clause that said it
+                removed = _clause_removed(text, m.start(), old)
+                if removed is not None:
+                    text = removed[:m.start() - len(text) + len(removed)] + new + removed[m.end() - len(text) + len(removed):]
+                    continue
+            changed = _last_place_replaced(text[:m.start()], new, old) if re.fullmatch(_PLACE, new, re.IGNORECASE) else None
+            changed = changed + text[m.start():] if changed is not None else _replace_last_before(text, m.start(), old, new)
+            if changed is not None:
+                text = changed[:m.start() - len(text) + len(changed)] + changed[m.end() - len(text) + len(changed):]
+    for m in reversed(list(_EDIT_LABEL_RE.finditer(text))):
+        before, rest = text[:m.start()], text[m.end():]
+        line, tail = (rest.split("\n", 1) + [""])[:2]
+        said = re.sub(r"^(?:no,?\s*|make (?:that|it)\s*|\*)", "", line.strip(), flags=re.IGNORECASE)
+        changed = None
+        if (nb := _NOT_B_RE.match(said)) and before:
+            new, old = nb.group(1), nb.group(2)
+            if re.fullmatch(r"[a-z]+", old.strip(), re.IGNORECASE) and (n := _NUMBER_UNIT_RE.match(new)):
+                changed = _replace_last_before(before, len(before), f"{n.group(1)} {old.strip()}", new.strip())
+            elif re.fullmatch(r"\d+(?:\.\d+)?", old.strip()) and (n := _NUMBER_UNIT_RE.fullmatch(new.strip())) and n.group(2):
+                # "typo: 10 degrees not 100": the 100 said with its unit
+                changed = _number_corrected(before, new) if re.search(r"(?<![\w.])" + re.escape(old.strip()) + r"(?![\w.])", before) else None
+            else:
+                changed = _replace_last_before(before, len(before), old.strip(), new.strip())
+        elif _NUMBER_UNIT_RE.fullmatch(said) and before:
+            changed = _number_corrected(before, said)
+        text = (changed + "\n" + tail) if changed is not None else before + rest
+    for m in reversed(list(_STAR_RE.finditer(text))):
+        changed = _place_or_word_replaced(text[:m.start()], m.group(1))
+        if changed is not None:
+            text = changed + text[m.end():]
+    return text.strip()

@@ -458,7 +458,7 @@ AS_BEFORE_RE = re.compile(r"\b(?:same \w+ as (?:before|now|last time|it is)|as (
                           # "the gripper rule stays", "the deadline remains"
                           r"(?:rule|limit|constraint|requirement|cap|deadline|check)s? (?:stays?|remains?|is kept|(?:is )?unchanged)\b)")
 # "actually no", "scratch that", "never mind": the clause before is taken back
-TAKEN_BACK_RE = re.compile(r"\b(?:never ?mind|scratch that|forget (?:that|what i said)|actually,? no|hmm,? no|no,? wait|"
+TAKEN_BACK_RE = re.compile(r"\b(?:never ?mind|scratch that|forget (?:that|what i said)|ignore that|disregard(?: that)?|actually,? no|hmm,? no|no,? wait|"
                            r"on second thought|on reflection|no,? (?:leave|keep))\b")
 # "it went a bit slowly": what happened, said of the robot, not a request
 DESCRIBED_RE = re.compile(r"\b(?:it|that|this|the (?:arm|robot|gripper|hand|motion))(?:'s|\s+(?:went|was|moved|is|seems|"
@@ -476,7 +476,7 @@ RX = {
     # placement
     # ("reach the goal within 15 s": the task's goal, whatever it is, not a mark to place on)
     "target": re.compile(r"\b(?:target\w*|mark|marks|marked|marker\w*|marking\w*|spot|pad|"
-                         r"(?<!reach the )(?<!reaches the )(?<!reached the )(?<!achieve the )(?<!meet the )goal(?! is reached)|cross|dot|placement|"
+                         r"(?<!reach the )(?<!reaches the )(?<!reached the )(?<!achieve the )(?<!meet the )(?<!no )goal(?! is reached| comes? later| yet| to come| tbd)|cross|dot|placement|"
                          r"sticker|the x|tape|destination|circle|disc|disk|square|tile|mat|bull'?s ?eye|landing (?:spot|zone|area))\b"),
     "place_verb": re.compile(r"\b(?:place|places|placed|placing|put|puts|putting|set|sets|setting|lay|lays|"
                              r"laid|laying|position\w*|deposit\w*|rest|leave|leaves|leaving|bring\w*|transfer\w*|"

@@ -158,8 +158,8 @@ def tables_as_lines(text: str) -> str:
 
 
 # a key's unit, from its suffix or the quantity it names ("speed_limit" in m/s, "max_tilt" in degrees)
-_KEY_UNITS = ((r"\brads?$|\bradians?$", "radians"), (r"\bkmh$|\bkph$|\bkm (?:per )?h$", "km/h"), (r"\bcm (?:per )?s$|\bcm/s$|\bcmps$", "cm/s"), (r"\bmm (?:per )?s$|\bmm/s$", "mm/s"), (r"\bft (?:per )?s$|\bft/s$", "ft/s"),
-              (r"(?:time|deadline|duration|elapsed|timeout)\w* (?:min|minutes?)$", "minutes"),
+_KEY_UNITS = ((r"\brads?$|\bradians?$", "radians"), (r"\bkmh$|\bkph$|\bkm (?:per )?h$", "km/h"), (r"\bcm (?:per )?s(?:ec(?:ond)?s?)?$|\bcm/s$|\bcmps$", "cm/s"), (r"\bmm (?:per )?s$|\bmm/s$", "mm/s"), (r"\bft (?:per )?s$|\bft/s$", "ft/s"),
+              (r"(?:^|(?:time|deadline|duration|elapsed|timeout)\w* )(?:min|minutes?)$", "minutes"),
               (r"(?:height|dist\w*|lift|clearance|radius|boundary|tol\w*) (?:in|inch(?:es)?)$", "inches"),
               (r"\bmps$|\bm/s$|speed|veloc|\bv ?max\b|\bvmax\b|^gentle release$", "m/s"),
               (r"\bdeg$|\bdegrees?$|tilt|angle|^upright$|^gripper down$", "degrees"),
@@ -171,7 +171,7 @@ def key_unit(words: str) -> str | None:
     return next((unit for rx, unit in _KEY_UNITS if re.search(rx, words)), None)
 
 
-_UNIT_SUFFIX_RE = re.compile(r"\s+(?:(?:cm|mm|m|ft) (?:per )?s|deg|rad|s|secs?|ms|m|cm|mm|mps|cmps|kmh|kph|min|in|ft)$")
+_UNIT_SUFFIX_RE = re.compile(r"\s+(?:(?:cm|mm|m|ft) (?:per )?s(?:ec(?:ond)?s?)?|deg|rad|s|secs?|ms|m|cm|mm|mps|cmps|kmh|kph|min|in|ft)$")
 
 
 def key_without_unit(words: str) -> str:
@@ -246,6 +246,9 @@ def keep_out_keys_as_one(text: str, alone_as_rule: bool = True) -> str:
         return f"stay out of the {m.group(1)}" + (" side" if m.group(1) != "cupboard" else "")
     # ("keep_out_cupboard: true" is "keep_out: cupboard": a form's ticked box, its radius in the next field)
     text = re.sub(r"\b(?:keep_?out|avoid)_(cupboard|left|right)\s*[:=]\s*(?:true|yes|on|1)\b", r"keep_out: \1", text)
+    # ("keep_out_left_boundary_cm: 20", "avoid_right_side_boundary_m: 0.35": one keep-out and its distance in the key's unit)
+    text = re.sub(r"\b(?:keep_?out|avoid)_(cupboard|left|right)(?:_side|_zone)?_(?:boundary|radius|dist(?:ance)?|margin|clearance)"
+                  r"(?:_(cm|mm|m))?\s*[:=]\s*(\d+(?:\.\d+)?)", lambda m: f"keep_out_{m.group(1)}: {m.group(3)} {m.group(2) or 'm'}", text)
     return _KEEP_OUT_KEY_RE.sub(joined, text)
 
 

@@ -5,22 +5,25 @@ Three tables of (pattern, replacement), applied in order by :func:`prism.persona
 (what a comparison with the robot's current behaviour says: *twice as fast*, *20 % slower*) and
 ``PHRASE_REWRITES`` (idioms and registers said as the words the patterns of
 :mod:`prism.personalize.lexicon` read: *give the cupboard a wide berth*, *don't put it anywhere but
-the left half*, *a tad slower than usual*). ``PHRASE_REWRITES`` also run on the raw text before it
+the left half*, *a tad slower than usual*; a non-native speaker's calques are
+:mod:`prism.personalize.calques`' tables, spliced in). ``PHRASE_REWRITES`` also run on the raw text before it
 is split into clauses, so that an idiom's commas and *and* do not split it.
 """
 from __future__ import annotations
 
 import re
 
+from prism.personalize.calques import CHINESE_ENGLISH, DUTCH, FRENCH, GERMAN, ITALIAN, NO_UNIT_AFTER as _NO_UNIT_AFTER, RUSSIAN, SPANISH_PORTUGUESE
 from prism.personalize.lexicon import DIST_UNITS, NUM
 
 _DIST_NUM = NUM + r"\s*(" + DIST_UNITS + ")"
 # a number said next, in digits or in words ("Ceiling, fifteen centimetres")
 _NUMBER_AHEAD = (r"(?=\d|(?:half|a|one|two|three|four|five|six|seven|eight|nine|ten|eleven|twelve|fifteen|twenty|thirty|forty|fifty|"
                  r"sixty|ninety)\b)")
-# a number with no unit after it: a speed said beside its noun alone ("speed can be 0.4")
-_NO_UNIT_AFTER = (r"(?![\d.a-z]|\s*(?:m\b|met|cm|centimet|mm|millimet|km|kilomet|mph|mile|ft|feet|foot|yard|in\b|inch|%|/|x\b|times|"
-                  r"seconds?|s\b))")
+# a radio call's call sign: one or two capitalized words that name no task thing ("Arm", "Robot One", "Tower")
+_TASK_WORD = (r"(?:cube|block|part|pad|target|left|right|front|back|far|near|cupboard|cabinet|table|half|side|toss|throw|place|put|keep|lift|move|"
+              r"set|go|stay|speed|tilt|height|limit|deadline|time|gripper|max|min|goal|task|then|and|no|not|don't|never)\b")
+_CALL_SIGN = r"(?!" + _TASK_WORD + r")(?-i:[A-Z])[\w-]*(?: (?!" + _TASK_WORD + r")(?-i:[A-Z0-9])[\w-]*)?"
 _FORBIDDEN = r"(?:a )?(?:no[ -]go|no[ -]no|off limits|out of bounds|forbidden|not allowed|not permitted|prohibited|banned|restricted)(?: zone| area| region| place)?"
 
 
@@ -205,68 +208,7 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:the )?(cupboard|cabinet|shelf)\s*[:,]?\s*(?:stay |keep )?clear(?: of it)?,?\s*(?:by )?" + _NUMBER_AHEAD +
      r"(.*?)(\s*(?:cm|mm|m|centimet\w*|millimet\w*|met(?:er|re)s?|inch\w*))\b",
      r"stay at least \2\3 away from the \1"),
-    # French calques: "must not pass 10 cm", "centimetres by second", "the pince", "the liberation", "elevated of minimum"
-    # ("the rule of height" before "of height" is read as "high")
-    (r"\bthe (limit|rule|constraint|restriction|cap) of (?:the )?(height|speed|time|tilt|inclination|lift|distance)\b", r"the \2 \1"),
-    (r"\bpass(?:es|ed|ing)?\s+(?=\d)", "exceed "), (r"(?<=[a-z]) by second\b", " per second"),
-    (r"\buprightness\b", "upright"), (r"\bpince\b", "gripper"), (r"\bliberation\b", "release"), (r"\belevated of (?:minimum|at least)\b", "lifted at least"),
-    (r"\brealise the placement of (the cube|it)\b", r"place \1"), (r"\bof height\b", "high"),
-    # ("the half of left of the table", "the part of behind", "the side of the front": that side's half)
-    (r"\bthe (?:half|part|side|zone|portion) (?:of |at |on )?(?:the )?(left|right|front|back|behind|before|forward|rear|in front)(?: (?:side|half|part))?\b(?! of (?!the table))(?!\s+(?:the|a|an|it|its|you|we)\b)",
-     lambda m: "the " + {"behind": "back", "rear": "back", "before": "front", "forward": "front", "in front": "front"}.get(m.group(1).lower(), m.group(1).lower()) + " half"),
-    (r"\bthe side of the (?:robot|arm|base)\b", "the side nearest the robot"), (r"\bthe side (?:opposite|opposed) (?:to|of|from) the robot\b", "the side far from the robot"),
-    # "30 cm at left of the centre", "at right": to that side
-    (r"\bat (?:the )?(left|right) of\b", r"to the \1 of"), (r"(?<=[a-z]) at (left|right)\b(?! half| side| part| angle)", r" to the \1"),
-    # "in less of 1 minute 30": ninety seconds
-    (r"(?<![\d.])\b(\d+) ?(?:minutes?|mins?|min) (?:and )?([0-5]?\d)(?![\d.])(?:\s*(?:seconds?|secs?|s)\b)?"
-     r"(?!\s*(?:,\d|cm|mm|m\b|met|centimet|millimet|inch|in\b|ft\b|feet|foot|degrees?|°|%|/|times|steps?|tries|attempts|x\b))",
-     lambda m: f"{int(m.group(1)) * 60 + int(m.group(2))} seconds"),
-    # the reflexive verb: "it must not incline itself", "do not approach yourself of the cupboard"
-    (r"\b(incline|tilt|lean|approach|move|displace|rise|lower|turn|rotate|tip|stay|hold|hurry|dépêche)(s|es|ed|ing)? (?:itself|yourself|oneself|themselves)\b", r"\1\2"),
-    (r"\b(?:do not|don'?t|never|must not|mustn'?t|should not|shall not)\s+(?:\w+\s+)?approach(?:es|ing)?(?:\s+(?:of|to|from))?\s+(the (?:cupboard|cabinet|shelf|closet))"
-     r"\s+(?:at |to |by |of )?(?:less|under|nearer|closer) (?:of |than )" + _DIST_NUM, r"stay at least \2 \3 away from \1"),
-    (r"\b(?:stay|remain|keep)(?: it)? at (?:more|plus) (?:of|than) " + _DIST_NUM + r" (?:of|from) (the (?:cupboard|cabinet|shelf|closet))", r"stay at least \1 \2 away from \3"),
-    # "pointed towards the bottom, at the maximum 15 degrees of gap": pointing down, within 15 degrees
-    (r"\b(?:pointed|pointing|points?|turned|oriented|orientated|directed|facing) (?:towards?|to|at|in (?:the )?direction of) the (?:bottom|low|ground)\b(?! of)", "pointing down"),
-    (r"\b(\d+(?:\.\d+)?\s*(?:°|degrees?|degs?))\s+of (?:gap|deviation|difference|ecart|écart|offset|divergence|discrepancy)\b", r"\1 off"),
-    (r"\bwith (?:a lot of |much |great |some |all the )?(?:softness|gentleness|sweetness|douceur|tenderness|finesse|smoothness)\b", "gently"),
-    # "make a photo of it", "make a sound of bip": take one, beep; "and after make": and then
-    (r"\bmake (a|an|one|some) (photo|picture|photograph|video|film|snapshot|selfie)", r"take \1 \2"),
-    (r"\bmake (?:a |an |one )?(?:(?:sound|noise|signal) of )?(?:bip|beep)\b|\bbip\b", "beep"),
-    (r"\b(and|,) after (?=(?:make|take|beep|send|say|tell|show|ring|play|give|do)\b)", r"\1 then "),
-    # "it goes too much fast, put it at 0.2": the speed it names, set
-    (r"\b(too (?:much )?(?:fast|quick|rapid|slow)|(?:more )?(?:faster|quicker|slower|more fast|more slow))\b([^.;!?]{0,40}?)\b(?:put|set|bring|fix|adjust|pass|lower|reduce|raise|"
-     r"increase|descend) (?:it|that|this|her|him) (?:at|to|on|down to|up to) (?=(?:\d*\.\d+|[1-4](?:\.\d+)?)(?:\s*m/s)?" + _NO_UNIT_AFTER + ")", r"\1\2 put the speed at "),
-    # "give it 5 seconds of more", "2 cm of less": that much more, less
-    (r"\b(\d+(?:\.\d+)?\s*(?:seconds?|secs?|s|minutes?|mins?|cm|centimet\w*|mm|millimet\w*|degrees?|°)) of (more|less|plus|extra|supplement\w*)\b",
-     lambda m: f"{m.group(1)} {'less' if m.group(2).lower() == 'less' else 'more'}"),
-    # "the limit of time serves to nothing, you can suppress it": not needed, remove it
-    (r"\b(?:serves?|served|is useful|is good) (?:to|for) nothing\b|\bdoes(?: not|n'?t) serve (?:to |for )?(?:anything|nothing)\b|"
-     r"(?<=rule |imit |ined |line |heck |ment | cap )(?:is|are) (?:useless|of no use)\b", "is not needed"),
-    (r"\bsuppress(?:es|ed|ing)?\b", "remove"), (r"\bpos(e|es|ed|ing)\b(?= (?:it|the cube|the block|them)\b)", lambda m: {"ing": "putting", "es": "puts"}.get(m.group(1).lower(), "put")),
-    # "it suffices to lift it of 3 cm, 5 cm it is too much": just 3 cm; the 5 cm it replaces asks nothing
-    (r"\b(?:it )?suffices? (?:to|of|that (?:you|it))\b|\bit is sufficient to\b", "just"),
-    (r"\b(lift|rais|elevat|rise)(\w*) (it|the cube|the block) of (?=\d|at least|minimum|a minimum)", r"\1\2 \3 "),
-    (r"(\b\d+(?:\.\d+)?\s*(?:cm|mm|m|centimet\w*|millimet\w*|seconds?|s|degrees?|°)[^.;!?\d]{0,40}?)\s*,\s*(?:but |and )?\d+(?:\.\d+)?\s*(?:cm|mm|m|centimet\w*|"
-     r"millimet\w*|seconds?|s|degrees?|°)\s+(?:it |that |this )?(?:is|was|'s) (?:too much|too many|excessive|exaggerated|overkill|too strict)\b", r"\1"),
-    # "it can go more far to the left, until 50 cm": that far to that side
-    (r"\b(?:more far|further|farther|more) (?:to|toward|towards|on|at) (?:the )?(left|right),?\s*(?:until|up to|as far as|till)\s+" + _DIST_NUM, r"up to \2 \3 to the \1"),
-    (r"(?:^|(?<=[.;!?] ))finally,?\s+(?=[a-z])", "in the end, "),     # "finally pose it on ...": a change of mind, no last step
-    # "I wanted to say to let it go more high, but finally no, leave it like that": the request taken back
-    (r"(?:^|(?<=[.;!?] ))[^.;!?]*?\b(?:finally|actually|in fact|in the end|after reflection|on reflection),? no\s*[,.;:!]+\s*"
-     r"(?=(?:leave|keep|don'?t change|do not change|change nothing|(?:it|that)'?s? (?:is )?(?:fine|good|ok)|forget it)\b)", ""),
-    # Spanish and Portuguese calques: "must not surpass 10 degrees of inclination", "realize the movement of
-    # putting it", "put attention", "is important that", "in the moment of liberate it", "at the final"
-    (r"\bsurpass(?:es|ed|ing)?\s+(?:the\s+)?(?=\d)", "exceed "), (r"\bsurpass(?:es|ed|ing)?\b", "exceed"),
-    (r"\breali[sz]e the placement\b", "place it"),
-    (r"\breali[sz]e (?:the|a) (?:movement|task|action|operation|motion|manoeuvre|maneuver) of (?=\w+ing\b)", ""),
-    (r"\bput (?:the |much |special )?attention(?: (?:that|to|on|in))?\b\s*:?\s*", "make sure "),
-    (r"\b(?:it )?is (?:very )?important that\b", "make sure"), (r"\bincline(?:s|d)?\b", "tilt"),
-    (r"\b(?:in|at) the (?:moment|instant|time|point) (?:of|when|that) (?:(?:liberat|releas)(?:e|ing) (?:it|the cube)|(?:the )?(?:release|liberation))\b",
-     "at release"), (r"\b(?:in|at) the (?:moment|instant|time|point) of\b", "at"),
-    (r"\bliberat(?:e|es|ing) (it|the cube|the block)\b", r"release \1"), (r"\bat the final\b", "at the end"),
-    (r"\b(?:keep|keeping|maintain|maintaining|conserv(?:e|ing)) a distance of (?:minimum |a minimum of |at least |min\.? )?(?=\d)",
-     "staying at least "),
+    *FRENCH, *SPANISH_PORTUGUESE, *DUTCH,
     # an American's units and idioms: "half a mile an hour", "ballpark 30 seconds", "top speed", "so it clears everything"
     (r"\bmiles? (?:an|per|a|each) hour\b", "mph"), (r"\bballpark\b", "about"), (r"\btop speed\b", "max speed"),
     (r",?\s*\bso (?:that )?it clears (?:everything|the table|the clutter|stuff|things|it all|the (?:lip|rim|edge))\b", ""),
@@ -280,8 +222,6 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"should be|is|=|say|maybe)\s+(\d*\.\d+|[1-4](?:\.\d+)?)" + _NO_UNIT_AFTER,
      r"\1 limit at most \2 m/s"),
     (r"\bsoften (?:the|that|its|your) (?:release|landing|drop|set[- ]?down)\b", "release it more gently"),
-    (r"\b(slower|faster|higher|lower|more|less) as (?=\d|\.\d)", r"\1 than "),
-    (r"\b(?:goes|go|going|moves?|moving|drives?|driving) (?:much |way )?too hard\b", "moves too fast"),     # Dutch "te hard": too fast
     (r"\b(slower|faster) than (\d*\.\d+|[1-4](?:\.\d+)?)" + _NO_UNIT_AFTER,
      r"\1 than \2 m/s"),
     (r"\blet (?:the )?(height|tilt|speed|time limit|deadline)(?: limit| cap)? out to\b", r"raise the \1 limit to"),
@@ -338,42 +278,53 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\bexecute (?=within|in under|in \d)", "finish "), (r"\binsert (the cube|it) into\b", r"put \1 into"),
     (r"\bpackage \((?:the )?cube\)|\bthe package\b", "the cube"), (r"\b(front|back|left|right) sector\b", r"\1 half"),
     (r"\bextract (the cube|cube|it) and\b", r"pick up \1 and"),
-    # literal Russian: "one meter in second", "distance to cupboard minimum 20 cm", "from down direction", "when robot release cube"
-    (r"(?<=[a-z]) in second\b", " per second"), (r"\bfrom (?:the )?down direction\b", "from straight down"),
-    (r"\bdistance to (?:the )?cupboard (?:minimum|at least|min\.?|not less than) (" + _DIST_NUM + r")", r"stay at least \1 away from the cupboard"),
-    (r"\bwhen (?:the )?(?:robot|arm|gripper|you) (?:release|releases|let go|lets go)(?: of)?(?: (?:the )?cube| it)?\b,?", "at release"),
-    # a theatre's stage (stage left is the robot's left, upstage the back), a referee's cards, literal Italian
+    # a pilot's radio phraseology: a clearance is the goal ("cleared to the pad", "cleared for the toss into the
+    # cupboard", "descend and land on the back half"), a "negative" forbids, a hold short keeps away, the wings
+    # level and a bank are the cube's tilt, a touchdown is the release, a climb the lift, a readback asks nothing
+    (r"\bcleared (?:direct(?:ly)? )?(?:to|for) (?:the |a )?(?:(?:cupboard|cabinet) )?(?:toss|throw)\b(?: (?:into|to|in) (?:the )?(?:cupboard|cabinet))?", "toss it into the cupboard"),
+    (r"\bcleared (?:direct(?:ly)? )?(?:to|for) (?=(?:toss|throw|place|put|land|set|lower|drop|move|bring|take|deliver|carry)\w*\b)", ""),
+    (r"\bcleared (?:direct(?:ly)? )?(?:(?:to|for) (?:land(?:ing)?|touch ?down|(?:the )?approach|(?:the )?final|descen[dt])\s+)?(?:on(?:to)?|to|at|for|into)\s+(?:the\s+)?"
+     r"(?=(?:[\w-]+\s+){0,3}?(?:pad|half|side|spot|mark|target)\b)", "put the cube on the "),
+    (r"(?:^|(?<=[,.;:!?] ))\W*(?:proceed(?:s|ing)? (?:direct(?:ly)? )?to|descend(?:ing)?(?: and land)? (?:on(?:to)?|to|at)|land (?:on(?:to)?|at)) (?:the )?"
+     r"(?=(?:[\w-]+\s+){0,3}?(?:pad|half|side|spot|mark|target)\b)", "put the cube on the "),
+    (r",?\s*\b(?:approved|clearance (?:approved|granted)|you are cleared|cleared as (?:filed|requested))\b(?=\s*(?:[,.;!]|$))", ""),
+    (r"\bnegative (?:on (?:the )?)?(?:toss\w*|throw\w*|fling\w*|lob\w*)\b", "no tossing"), (r",?\s*\bi say again\b,?", ","),
+    (r"\bhold(?:ing)? short of (the (?:cupboard|cabinet|shelf))(?: by)? (?:at least )?" + _DIST_NUM, r"stay at least \2 \3 away from \1"),
+    (r"\bhold(?:ing)? short of (the (?:cupboard|cabinet|shelf))\b", r"stay clear of \1"),
+    (r"\b(?:maintain |keep |hold )?(?:the )?wings level\b", "keep the cube upright"),
+    (r"\b(\d+(?:\.\d+)?\s*(?:°|degrees?|degs?)) (?:of |angle of )?bank\b", r"\1 of tilt"), (r"\b(?:angle of bank|bank(?:ing)? angle|bank)(?= (?:limit|restriction|not|no|max|at most|below|under|within|less|of|to)\b|\s*[:\d])", "tilt"),
+    (r"\b(?:soft|gentle|smooth|light|feather(?:ed)?|greased?) (?:touch ?down|landing)\b", "release it gently"),
+    (r"\btouch ?down (?=within\b)", "place it "), (r"\b(?:on|at|upon|after) touch ?down\b", "at release"), (r"\btouch ?down\b", "release"),
+    (r",?\s*\b(?:on |short )?final(?: approach)?\b(?=\s*(?:[,.;!]|$))", ""),
+    (r"\bclimb(?:ing)?(?: and (?:maintain|hold)| to)?(?: at least| not below| no lower than| minimum| at or above| above)?\s+(?=\d)", "lift it at least "),
+    (r"\bdescend(?:ing)? and (?=maintain|place|put|set|lower|release|drop)", ""),
+    (r"\b(?:request(?:ing)?\s+)?(?:an? |the )?(?:straight[- ]in |visual |precision |direct |final )?approach (?:to|for|into) (?:the )?"
+     r"(?=(?:[\w-]+\s+){0,3}?(?:pad|half|side|spot|mark|target)\b)", "put the cube on the "),
+    (r",?\s*\b(?:straight[- ]in|visual|precision|instrument) approach\b(?=\s*(?:[,.;!]|$))", ""),
+    # the cube's attitude is its tilt (level: upright), the gripper's nose down is it pointing down, an airspeed a speed
+    (r"\b(?:the )?(cube|block)'?s? attitude (?:level|flat|wings level)\b(?!\s*(?:within|to|at|no|not|under|below|less|max))", r"keep the \1 upright"),
+    (r"\b(?:the )?(cube|block)'?s? attitude(?: level| flat)?\b", r"the \1 tilt"),
+    (r"\bnose[ -]?down\b", "pointing down"), (r"\bairspeed\b", "speed"), (r"\b(?:the )?(?:whole|entire) flight\b", "the whole time"),
+    (r"\bcruis(?:e|ing)(?: altitude)?(?: at)?\b", "carry it at"),
+    (r"\b(?:avoid|stay out of|keep out of|remain clear of)\s+(?:the\s+)?(?:restricted|prohibited|controlled|no[- ]fly)\s+(?:airspace|zone|area)\s*[:,]?\s*"
+     r"(?:the\s+)?(cupboard|cabinet)\s*,?\s*(?:by\s+)?(?:a\s+)?" + _DIST_NUM + r"(?:\s+radius)?", r"stay at least \2 \3 away from the \1"),
+    (r"\b(gripper|hand|claw)( \w+)? heading\b", r"\1\2 pointing"), (r"\bplus or minus\b", "within"),
+    (r"(?:^|(?<=[,.;:!?] ))\s*(?:roger(?: that)?|wilco|copy(?: that)?|affirm(?:ative)?|read ?back(?: correct)?)\b\s*(?:[,.;!]|$)|,?\s*\b(?:roger|wilco)\W*$", " "),
+    (r"(?:^|(?<=[,.;:!?] ))\s*affirm(?:ative)? on (?=[a-z])", ""),     # "affirmative on pad placement": yes to it
+    # a call's call signs ("Arm, this is Base.", "Base to Arm,", "Arm, Base.") and its procedure words ("how copy?",
+    # "radio check", "read you loud and clear", "nothing further", "copy all"): no request (call signs are capitalized)
+    (r"(?:^|(?<=[.!?\n] ))\s*" + _CALL_SIGN + r"(?:,? this is " + _CALL_SIGN + r"\s*[.,:]| to " + _CALL_SIGN + r"\s*[.,:]|, " + _CALL_SIGN + r"\s*[.:])\s*", " "),
+    (r"(?:^|(?<=[,.;:!?] ))\s*(?:how (?:do you )?copy|radio check|(?:i )?read you [\w ]{0,20}|nothing further|copy all|over and out|over|out)\s*(?:[,.;!?]|$)", " "),
+    (r"\bnegative (?:on )?(?:any )?(?:movement|motion|travel|going|excursion)\b(?= (?:to the )?(?:left|right) of)", "never move"),
+    # "negative on the tilt limit": that rule off; "say again current speed limit?": a question, no request
+    (r"\bnegative (?:on )?(?:the |that |any )?((?:(?:speed|tilt|bank|height|altitude|time|deadline|lift|carry|gripper|angle|release|boundary|keep[ -]?out|"
+     r"upright\w*|left|right|cupboard) ){1,2}(?:limit|restriction|rule|constraint|requirement|cap|ceiling))\b", r"remove the \1"),
+    (r"(?:^|(?<=[.!?] ))\s*(?<!i )say again\b[^.!?]*\?", " "),
+    # a theatre's stage (stage left is the robot's left, upstage the back) and a referee's cards
     (r"\bstage[ -](left|right)\b", r"\1"), (r"\bupstage\b", "the back half"), (r"\bdownstage\b", "the front half"),
     (r"\b(?:yellow|red) card for (?:the )?(?:speed\w*|pace)\b", "too fast"), (r"\b(?:yellow|red) card for (?:the )?height\b", "too high"),
     (r"\b(?:yellow|red) card for (?:the )?(?:tilt\w*|lean\w*)\b", "it tilts too much"),
-    (r"\btoo much (high|low|fast|slow|quick|close|far)\b", r"too \1"),
-    (r"\bmore (fast|slow|high|low|quick)\b", lambda m: {"fast": "faster", "slow": "slower", "high": "higher", "low": "lower", "quick": "quicker"}[m.group(1).lower()]),
-    (r"\buntil (?=\d+(?:\.\d+)?\s*(?:cm|mm|m\b|centimet|millimet|met|inch|feet|foot|m/s|cm/s|degrees?)\b)", "up to "),
-    (r"(?<=[a-z]) for second\b", " per second"), (r"\bnot any ?more (?=the )", "no longer need "),
-    (r"\bthe half (?:in )?(front|behind)\b", lambda m: "the front half" if m.group(1).lower() == "front" else "the back half"),
-    (r"\bstay (?:at )?(?:maximum|most|max|maximally) " + _DIST_NUM + r" from the (centre|center|middle)\b", r"stay within \1 \2 of the \3"),
-    (r"\b(?:the )?part (left|right) of the table\b|\b(?:the )?(left|right) part of the table\b", lambda m: f"the {m.group(1) or m.group(2)} half of the table"),
-    (r"\b(?:the )?part (?:in )?(behind|in front|front)(?: of the table)?\b", lambda m: "the back half" if m.group(1).lower() == "behind" else "the front half"),
-    # ("the cube lands right on the pad" is no side; "the cube goes in the front half, not the back" already names it)
-    (r"\b(?:the )?(?:cube|block) (?:goes|lands|ends up|lives|sits|arrives) (?:(?:on |in |at |to )?the (left|right|front|back)|"
-     r"(?:on |in |at |to )?(left|right|front|back) (?:half|side)|(left|right|front|back)(?=\s*(?:[.,;!]|$)))(?: half| side)?(?: of the table)?\b"
-     r"(?![^.;!?]*\bnot\b)", lambda m: f"put the cube on the {m.group(1) or m.group(2) or m.group(3)} half"),
-    (r"\bthe (limit|rule|restriction|cap|bound|constraint) (?:of|on|for) the (tilt|speed|height|time|lift|release|deadline)\b", r"the \2 \1"),
-    (r"\bnot more of\b", "no more than"), (r"\b(faster|higher|slower|lower|more|less|further|closer) of (?=\d|\.\d|one\b|two\b|three\b|five\b|ten\b|half\b)", r"\1 than "),
-    (r"\bat least of\b", "at least"), (r"\bmaximum of (?=\d)", "at most "), (r"\bdritto\b", "upright"), (r"\bpiano,? piano\b", "slowly"),
-    (r"\bpincers?\b", "gripper"), (r"\b(?:towards|to|toward) the floor\b", "pointing down"), (r"\bwith delicacy\b", "gently"),
-    (r"\bwhen you leave it\b", "when you release it"), (r"\bstay (at least " + _DIST_NUM + r") far\b", r"stay \1 away"),
-    (r"\b(one|two|three|four|five|\d+) (centimet\w+|millimet\w+|met(?:er|re)s?|seconds?|degrees?|inch\w*) and (?:a )?half\b",
-     lambda m: f"{({'one': 1, 'two': 2, 'three': 3, 'four': 4, 'five': 5}.get(m.group(1).lower()) or float(m.group(1))) + 0.5:g} {m.group(2)}"),
-    (r"\battention to (the (?:cupboard|cabinet|shelf|table|pad))\b", r"be careful around \1"), (r"\bslow cross\b", "move slowly"),
-    (r"\bstay (?:at most|within|no more than|less than|under) " + _DIST_NUM + r" to the (left|right)\b", r"never go more than \1 \2 to the \3"),
-    (r"^\W*(?:the )?(?:cube|block) (?:to |on |onto |in )?(?:the )?(left|right|front|back) half\b", r"put the cube on the \1 half"),
-    (r"\b(?:everything|all of it|the whole thing)(?= within| in under| in \d)", "finish"),
-    (r"\b(?:shall |should |must |will )?(?:become|be|get) (?:ready|done|finished)\b", "finish"),
-    # literal German: "maximally 10 degrees", "becomes placed", "until 1 minute", "shall show downwards"
-    (r"\bmaximally\b", "at most"), (r"\bminimally\b", "at least"), (r"\bbecomes? (?=\w+ed\b|laid\b|put\b|set\b|let\b)", "be "),
-    (r"\buntil (?=\d+(?:\.\d+)?\s*(?:seconds?|secs?|s|minutes?|mins?)\b)", "within "),
-    (r"\b(?:show|shows|showing) (?:also )?(?:downwards?|down)\b", "point down"),
+    *RUSSIAN, *ITALIAN, *GERMAN, *CHINESE_ENGLISH,
     # a teenager's texting and an Australian's slang
     (r"\bda\b", "the"), (r"(?<=[a-z] )n(?= [a-z])", "and"), (r"\b(?:fr|ngl|tbh|bro|bruh|mate|righto|lol|lmao)\b,?", ""),
     (r"\bidc (?:about )?(?:how )?(fast|quick|slow|high|long)\b", r"any \1 is fine"), (r"\bidc about anything else\b", ""),

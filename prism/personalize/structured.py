@@ -20,6 +20,7 @@ from urllib.parse import parse_qsl
 
 import yaml
 
+from prism.personalize.api_calls import api_call_mapping, request_mapping
 from prism.personalize.notation import keep_out_keys_as_one, key_unit
 
 # the schema's constraint names and the names a config gives them: a leaf under one of them is its threshold
@@ -102,7 +103,12 @@ def _parsed(text: str):
     """The mapping ``text`` (or its fenced block) holds, if it is nested data; else None."""
     fenced = _FENCE_RE.search(text)
     body = fenced.group(1) if fenced else text
-    obj = _toml(body) if (_TOML_SECTION_RE.search(body) or _TOML_DOTTED_RE.search(body)) else None
+    call = api_call_mapping(body)       # (a GraphQL mutation, a protobuf message, a Python call, env vars)
+    if call:
+        return call
+    # (a statement of code, "intent.minCarryHeight = 0.12;", is no TOML dotted key)
+    toml = (_TOML_SECTION_RE.search(body) or _TOML_DOTTED_RE.search(body)) and not re.search(r"(?<=[\w)\]'\"]);|//", body)
+    obj = _toml(body) if toml else None
     brace = body.find("{")
     if obj is None and brace >= 0 and body.rstrip().endswith("}"):
         try:
@@ -115,12 +121,13 @@ def _parsed(text: str):
         except yaml.YAMLError:
             obj = None
     nested = isinstance(obj, dict) and any(isinstance(v, (dict, list)) for v in obj.values())
-    return obj if nested else None
+    return request_mapping(obj) if nested else None
 
 
 def _walk(node, path: list[str], out: list[tuple[list[str], object]]) -> None:
     if isinstance(node, dict) and set(node) == {"value", "unit"} and isinstance(node["value"], (int, float)):
-        out.append((path, f"{node['value']} {node['unit']}"))      # {"value": 40, "unit": "s"}: one quantity
+        # {"value": 40, "unit": "s"}, protobuf's {value: 0.05, unit: METERS_PER_SECOND}: one quantity
+        out.append((path, f"{node['value']} {str(node['unit']).lower().replace('_', ' ')}"))
         return
     if isinstance(node, dict):
         kind = next((node[k] for k in _TYPE_KEYS if isinstance(node.get(k), str)), None)
@@ -267,18 +274,28 @@ def _html_form_lines(text: str) -> list[str] | None:
 # a request sent to the robot's web API: "https://robot.local/run?goal=left&max_height_cm=20",
 # "curl -X POST https://robot.local/run -d 'goal=back&no_toss=on'", "POST /api/run {\"goal\": \"pad\"}"
 _URL_QUERY_RE = re.compile(r"(?:https?://|(?<![\w/])/)[\w.:/-]*\?([^\s'\"]+)")
-_CURL_DATA_RE = re.compile(r"\bcurl\b[^\n]*?\s(?:-d|--data(?:-urlencode|-raw)?)\s+(['\"])([^'\"]+)\1")
+_CURL_DATA_RE = re.compile(r"\bcurl\b[^\n]*?\s(?:-d|--data(?:-urlencode|-raw)?)\s+(?:'([^']+)'|\"([^\"]+)\")")
 _HTTP_LEAD_RE = re.compile(r"^\s*(?:curl\s+(?:-\w+\s+\S+\s+)*)?(?:(?:GET|POST|PUT|PATCH)\s+)?(?:https?://\S+|/[\w./-]+)\s+(?=[{\[])")
+
+
+_PATH_BODY_RE = re.compile(r"^\s*(?:(?:GET|POST|PUT|PATCH)\s+)?(/[\w./-]*?/?([A-Za-z_]+))\s+(\{.*\})\s*(?:#[^\n]*)?$", re.DOTALL)
+_SCHEMA_NAMES = frozenset(("keep_out_cupboard", "keep_out_left", "keep_out_right"))
 
 
 def _request_lines(text: str) -> str:
     """A web request's query string or form body as ``key: value`` lines; its method, host and path,
     which ask nothing, taken out."""
     m = _CURL_DATA_RE.search(text)
-    query = m.group(2) if m and "=" in m.group(2) else None
+    data = (m.group(1) or m.group(2)) if m else ""
+    if data.lstrip().startswith("{"):
+        return data                # (a JSON body: the request is its data)
+    query = data if "=" in data else None
     if query is None and (m := _URL_QUERY_RE.search(text)) and "=" in m.group(1):
         query = m.group(1)
     if query is None:
+        # "PATCH /intent/constraints/gripper_down {"max_angle_deg": 20}": the body is the named item's
+        if (m := _PATH_BODY_RE.match(text)) and m.group(2).lower() in _ITEMS | _SCHEMA_NAMES:
+            return f'{{"{m.group(2)}": {m.group(3)}}}'
         return _HTTP_LEAD_RE.sub("", text)
     start = m.start()       # (with the method said before the address: "GET /run?...")
     if lead := re.search(r"(?:\b(?:GET|POST|PUT|PATCH)\s+)$", text[:start]):
@@ -311,7 +328,8 @@ def structured_as_lines(text: str) -> str:
 def _region_goal(lines: list[str]) -> list[str]:
     """"goal: place_in_region" and "region: back" as the one goal "goal: back"."""
     region = next((line.split(":", 1)[1].strip() for line in lines if re.match(r"(?:region|side):", line)), None)
-    if not region or "goal: place_in_region" not in lines:
+    said = next((line for line in lines if line in ("goal: place_in_region", "goal: region")), None)
+    if not region or said is None:
         return lines
-    return [f"goal: {region}" if line == "goal: place_in_region" else line for line in lines
+    return [f"goal: {region}" if line == said else line for line in lines
             if not re.match(r"(?:region|side):", line)]

@@ -241,7 +241,7 @@ def _definitions(s: str) -> str:
 
 def temporal_logic_as_words(text: str) -> str:
     """``text`` with its temporal-logic formulas as sentences; unchanged when it holds none."""
-    if not _TL_RE.search(text):
+    if not _TL_RE.search(text) or _planning_language(text):
         return text
     s = text
     for pattern, plain in _SYMBOLS:
@@ -287,6 +287,12 @@ def temporal_logic_as_words(text: str) -> str:
     s = re.sub(r"(?<![\w\ue000])(¬\s*\w+)(?![\w(])", lambda m: hold(r) if (r := _reading(m.group(1))) else m.group(0), s)
     s = re.sub(r"(?:(?:the\s+)?cube\s*∈\s*)?\b\w+_(?:half|side|pad|cupboard)\w*(?:\([^()]*\))?|\b(?:in|on|at)_\w+(?:\([^()]*\))?",
                lambda m: hold(r) if (r := _reading(m.group(0))) and r.get("goal") else m.group(0), s)
+    return edits_as_words(s, readings)
+
+
+def edits_as_words(s: str, readings: list[dict]) -> str:
+    """``s`` with each held formula (``\ue000i\ue001``, ``readings[i]`` its reading) said in words, and the
+    edits said of them: *X to Y* as Y, *drop X* as dropping X's constraints, *add X* as *also X*."""
     held = r"\ue000(\d+)\ue001"
     # an edit: X to/by/with Y says Y; Y instead of X says Y; drop the X conjunct; conjoin / add X
     verbs = r"strengthen|tighten|relax|weaken|loosen|change|replace|swap|update|modify|revise|turn|make|set|substitute|amend"
@@ -313,5 +319,11 @@ def temporal_logic_as_words(text: str) -> str:
     return re.sub(r"[ \t]{2,}", " ", s)
 
 
+def _planning_language(text: str) -> bool:
+    """A PDDL goal or constraint, ``(always (< (speed gripper) 0.2))``: planning_language.py reads it, after this."""
+    from prism.personalize.planning_language import pddl_as_words      # (here: that module imports this one)
+    return pddl_as_words(text) != text
+
+
 def _keys(r: dict) -> list[str]:
-    return [k for k, _ in r["items"] if k != "tolerance"] + (["deadline"] if r.get("deadline") else [])
+    return [k for k, _ in r["items"] if k not in ("tolerance", "unread")] + (["deadline"] if r.get("deadline") else [])
