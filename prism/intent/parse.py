@@ -29,7 +29,8 @@ from prism.errors import InstructionError
 from prism.intent.schema import (CONSTRAINT_TYPES, Deadline, GentleRelease, GripperDown, Intent, IntentEdit,
                                  KeepOut, MaxHeight, MinCarryHeight, NoToss, PlaceInRegion, PlaceOnPad,
                                  SpeedLimit, TossIntoCupboard, Upright)
-from prism.intent.sentence_edits import correction_edits, field_scale, named_direction_edits, out_of_range, set_field
+from prism.intent.sentence_edits import (correction_edits, field_scale, named_direction_edits, one_edit_per_item, out_of_range,
+                                         set_field)
 from prism.personalize import language as L
 from prism.personalize.clauses import Clause
 from prism.personalize.lexicon import (NUM, ASKS_RE, AS_BEFORE_RE, FACT_OF_OTHER_RE, MEASURED_RE, PASSED_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE, SATISFIED_RE, TOO_STRICT_RE,
@@ -752,8 +753,10 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
                                 item=name, before=round(before, 6), after=round(after, 6), iteration=iteration))
     edits += correction_edits(new, sentence, iteration, {e.item for e in edits})
     edits += named_direction_edits(new, clauses, sentence, iteration, {e.item for e in edits})
+    edits = one_edit_per_item(edits)
     new.edits = list(intent.edits) + edits
     return new, edits, unused
+
 
 
 def _edit_tolerance(new: Intent, place: tuple, sentence: str, iteration: int | None) -> list[IntentEdit]:

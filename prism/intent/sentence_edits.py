@@ -143,3 +143,19 @@ def out_of_range(exc: ValueError, field: str | None = None, value=None) -> str:
         why = str(exc)
     shown = f"{value:g}" if isinstance(value, (int, float)) else repr(value)
     return f"{field}={shown} is out of range ({why})"
+
+
+def one_edit_per_item(edits: list[IntentEdit]) -> list[IntentEdit]:
+    """Two changes of one threshold read from one sentence as the one change they make together
+    ("raise the height limit to 30 cm": a relaxing comparative and the value said are one edit)."""
+    out: list[IntentEdit] = []
+    for e in edits:
+        prev = next((p for p in out if p.item == e.item), None)
+        if prev is None or prev.change not in ("tightened", "relaxed") or e.change not in ("tightened", "relaxed") \
+                or not isinstance(prev.before, float) or not isinstance(e.after, float):
+            out.append(e)
+            continue
+        lower_is_stricter = (prev.change == "tightened") == (prev.after < prev.before)
+        change = "tightened" if (e.after < prev.before) == lower_is_stricter else "relaxed"
+        out[out.index(prev)] = prev.model_copy(update={"after": e.after, "change": change})
+    return [e for e in out if e.change not in ("tightened", "relaxed") or e.before is None or e.before != e.after]

@@ -1,5 +1,5 @@
 """Non-native English said as the plain words the vocabulary reads: the calques of a French, Spanish or
-Portuguese, Dutch, Russian, Italian, German and Chinese speaker (*must not pass 10 cm*, *in less of 1 minute 30*,
+Portuguese, Dutch, Russian, Italian, German, Chinese and Indian English speaker (*must not pass 10 cm*, *in less of 1 minute 30*,
 *must not surpass*, *slower as 0.2*, *one meter in second*, *too much high*, *maximally 10 degrees*, *speed not can exceed 0.2 metre each second*).
 
 One table of (pattern, replacement) per voice, applied as slices of
@@ -214,4 +214,37 @@ CHINESE_ENGLISH = (
      r"not want(?:ed)?)(?: (?:anymore|any more|again|already))?\b(?! (?:to )?change)", r"\1 is not needed"),
 )
 
-CALQUES = FRENCH + SPANISH_PORTUGUESE + DUTCH + RUSSIAN + ITALIAN + GERMAN + CHINESE_ENGLISH
+_IN_QUANTITY = r"(?:tilt|tilting|upright\w*|speed|velocity|height|lift|lifting|time|deadline|gripper(?: angle)?|angle|cupboard|left(?: side)?|right(?: side)?|toss\w*|throw\w*|release|distance)"
+
+INDIAN_ENGLISH = (
+    # Indian English office idiom: "kindly do the needful", "prepone the deadline", "kept in the left side half itself",
+    # "reduce the speed to 0.2 only", "please revert if any issues", "remove the same", "too less"
+    (r"\b(?:please |kindly )*do the needful\b\s*(?:and |:|,|-|\u2014)?\s*", ""), (r"\btoo less\b", "too little"),
+    # a reason given for a rule ("it may get damaged only"), a courtesy ("please revert if any issues", "no issues"): no request
+    (r",?\s*\b(?:as |because |since |else |otherwise )?(?:it|the cube|cube) (?:may|might|can|could|will) (?:get |be )?(?:damaged|broken|break|spoil(?:ed)?|scratched|dented)(?: only)?\b", ""),
+    (r",?\s*\b(?:please |kindly )*revert(?: back)?(?: to me)?(?: (?:if|in case of|for) any (?:issues?|quer(?:y|ies)|doubts?|problems?|concerns?|clarifications?))?\b", ""),
+    (r",?\s*\bno issues?\b(?=\s*(?:[,.;!?]|$))", ""),
+    # "only", "itself" at a clause's end are emphasis, not a limit ("0.2 only", "in the left side half itself")
+    (r"(?<=[\w%/°]) +(?:only|itself)(?= *(?:[,.;:!?)]|$| is\b| also\b| and\b| please\b))", ""),
+    # "prepone" is to move earlier: a deadline made shorter, by or to a number
+    (r"\bprepone (?:the |my |our )?(deadline|time(?: limit)?|timing|task|work) by (\d+(?:\.\d+)?)\s*(seconds?|secs?|s|minutes?|mins?)\b", r"make the deadline \2 \3 shorter"),
+    (r"\bprepone (?:it|the deadline|the time(?: limit)?|the timing|the task) to\b", "make the deadline"), (r"\bprepone (?:the |this )?(?:task|work|job)\b\s*:?\s*", ""),
+    # "the tilt condition is not required, please remove the same": that rule removed; "remove the same": remove it
+    (r"\b(" + _IN_QUANTITY + r") condition\b", r"\1 limit"),
+    (r"\bnot (?:required|needed|necessary|wanted)(?! to\b)(?: now| anymore)?(?:,?\s*(?:so )?(?:please |kindly )*(?:remove|delete|drop|cancel) (?:the same|it|that)\b)?", "not needed"),
+    (r"\b(remove|delete|drop|cancel|do) the same\b", r"\1 it"),
+    # "the left side restriction you may kindly remove": the rule named first, then what is done to it
+    (r"\bthe ((?:[\w-]+ ){0,2}?" + _IN_QUANTITY + r" (?:limit|rule|constraint|cap|restriction|condition))(?: also)? (?:you |we )?(?:may |can |could |please |kindly |should |pl(?:s|z) )*(remove|delete|drop|relax|cancel|increase|reduce|tighten)\b",
+     r"\2 the \1"),
+    # "shift the placing to the left side": the goal moved there
+    (r"\bshift (?:the )?(?:placing|placement|position|location|place|cube|block|it)(?: of (?:the )?(?:cube|block))? (?:to|into|in) (?:the )?", "put it on the "),
+    # "5 cm is too less" after the number asked for: the reason for it, no request of its own
+    (r"(\d[^,.;!?]*?),\s*\d+(?:\.\d+)?\s*[a-z/°]+ (?:is|was) (?:too|very|much too) (?:little|less|low|small|short|much|high|fast|slow|long)\b", r"\1"),
+    # "maintain 25 cm distance from it": that far away; "near to robot": near it
+    (r"\b(?:maintain|keep|give)s? (?:a )?(?:minimum |min |at least )?(" + _DIST_NUM + r") (?:of )?(?:distance|gap|clearance) (?:from|to|with)\b", r"stay at least \1 away from"),
+    (r"\bnear to (?=(?:the )?(?:robot|cupboard|cabinet|arm|base|pad)\b)", "near "),
+    # "tilt should not be more than 10 degrees", "tilt also should be within 20 degrees": the article left out, "also" said early
+    (r"(?:^|(?<=[,;.!?] ))\s*(?:and )?(tilt|speed|height|gripper angle)( also)? (should|must|can|shall)\b", r" the \1 \3"),
+)
+
+CALQUES = FRENCH + SPANISH_PORTUGUESE + DUTCH + RUSSIAN + ITALIAN + GERMAN + CHINESE_ENGLISH + INDIAN_ENGLISH

@@ -74,7 +74,7 @@ _VERB_CORRECTED_RE = re.compile(r"(?:(?<=^)|(?<=[,.;!?]))(\s*(?:then |and |just 
                                 r"(?=" + _MOTION_VERB + r"\w*\b)", re.IGNORECASE)
 # a clause withdrawn: "keep it under 20 cm, scratch that", "drop the tilt rule. Actually, no, leave it"
 _WITHDRAWN_RE = re.compile(r"([^,.;!?\n\u2014\u2026]*?)" + _BOUNDARY + r"+\s*(?:no,?\s+)?(?:actually,?\s+)?"
-                           r"(?:scratch that|strike that|never ?mind(?: that)?|forget (?:that|i said that)|ignore that|"
+                           r"(?:scratch that|strike that|belay that(?! last)|never ?mind(?: that)?|forget (?:that|i said that)|ignore that|"
                            r"cancel that|disregard that|delete that|take that back|actually,? no|no,? actually|no,? no,? no)"
                            r"(?:\s+(?:part|bit|one|last (?:bit|part)))?\s*(?:" + _BOUNDARY + r"+|$|\s+(?=[a-z]))", re.IGNORECASE)
 # "don't toss it... actually tossing is fine": the clause after *actually* says again what the one

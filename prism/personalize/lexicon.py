@@ -458,7 +458,7 @@ AS_BEFORE_RE = re.compile(r"\b(?:same \w+ as (?:before|now|last time|it is)|as (
                           # "the gripper rule stays", "the deadline remains"
                           r"(?:rule|limit|constraint|requirement|cap|deadline|check)s? (?:stays?|remains?|is kept|(?:is )?unchanged)\b)")
 # "actually no", "scratch that", "never mind": the clause before is taken back
-TAKEN_BACK_RE = re.compile(r"\b(?:never ?mind|scratch that|forget (?:that|what i said)|ignore that|disregard(?: that)?|actually,? no|hmm,? no|no,? wait|"
+TAKEN_BACK_RE = re.compile(r"\b(?:never ?mind|scratch that|belay that(?! last)|forget (?:that|what i said)|ignore that|disregard(?: that)?|actually,? no|hmm,? no|no,? wait|"
                            r"on second thought|on reflection|no,? (?:leave|keep))\b")
 # "it went a bit slowly": what happened, said of the robot, not a request
 DESCRIBED_RE = re.compile(r"\b(?:it|that|this|the (?:arm|robot|gripper|hand|motion))(?:'s|\s+(?:went|was|moved|is|seems|"
@@ -510,7 +510,7 @@ RX = {
     "flip": re.compile(r"\b(?:flip\w*|invert\w*|upside down|turn\w* " + ANY + r"over|tip\w* " + ANY +
                        r"over|knock\w* (?:it|them|(?:the |that |this )?(?:cube|block|box)) over|toppl\w*|tumbl\w*|on its side)\b"),
     "more_upright": re.compile(r"\b(?:more upright|more vertical|straighter|more level|less tilt\w*|"
-                               r"tilt\w* less|tighter tilt)\b"),
+                               r"tilt\w* less(?! than)|tighter tilt)\b"),      # ("tilt less than 12 degrees" is the bound)
     # tossing / dropping
     "toss": re.compile(r"\b(?:toss\w*|throw\w*|threw|fling\w*|flung|hurl\w*|lob|lobs|lobbing|lobbed|"
                        r"chuck\w*|launch\w*|yeet\w*|flick\w*|pitch(?:es|ed|ing)?(?= (?:it|the|this|that)\b))\b"),

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import re
 
-from prism.personalize.calques import CHINESE_ENGLISH, DUTCH, FRENCH, GERMAN, ITALIAN, NO_UNIT_AFTER as _NO_UNIT_AFTER, RUSSIAN, SPANISH_PORTUGUESE
+from prism.personalize.calques import CHINESE_ENGLISH, DUTCH, FRENCH, GERMAN, INDIAN_ENGLISH, ITALIAN, NO_UNIT_AFTER as _NO_UNIT_AFTER, RUSSIAN, SPANISH_PORTUGUESE
 from prism.personalize.lexicon import DIST_UNITS, NUM
 
 _DIST_NUM = NUM + r"\s*(" + DIST_UNITS + ")"
@@ -320,11 +320,35 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\bnegative (?:on )?(?:the |that |any )?((?:(?:speed|tilt|bank|height|altitude|time|deadline|lift|carry|gripper|angle|release|boundary|keep[ -]?out|"
      r"upright\w*|left|right|cupboard) ){1,2}(?:limit|restriction|rule|constraint|requirement|cap|ceiling))\b", r"remove the \1"),
     (r"(?:^|(?<=[.!?] ))\s*(?<!i )say again\b[^.!?]*\?", " "),
+    # a ship's orders: the cube is "she", port and starboard are left and right, heel and list are tilt, an even keel
+    # upright, the hoist the lift; "belay that" takes back the order before, "belay"/"strike"/"ease" an order drop or relax it
+    (r"\bshe(?='s|'ll| is| goes| will| must| should| can)\b", "it"),
+    (r"\b(let|lob|hoist|keep|give|bring|set|lift|heave|heaving|take|carry|lower|land|stow|put|get|lay|ease|steady|have) her\b(?! (?:own|hand|left|right)\b)", r"\1 it"),
+    (r"\b(?:(?:the )?robot'?s )?(?:port|larboard)(?: hand| side)?\b(?= of (?:the )?cent(?:re|er) ?line)", "the left"), (r"\b(?:(?:the )?robot'?s )?starboard(?: hand| side)?\b(?= of (?:the )?cent(?:re|er) ?line)", "the right"),
+    (r"[,;—–-]*\s*\bthe robot'?s (?:port|starboard|larboard)(?: hand| side)?\s*[,;—–-]*(?=\s*(?:[,.;!?—–-]|and\b|$))", ""),
+    (r"\b(?:port|larboard)(?= half| side)", "left"), (r"\bstarboard(?= half| side)", "right"),
+    (r"\bnothing (?:is )?to (?:go|stray|pass|wander)\b", "never go"), (r"\b(?:on )?an even keel\b", "upright"),
+    (r"\b(heel|list)(?:s|ing)?\b(?= (?:no more|not more|more than|under|below|less|over|beyond|past|within|at most|to|of|limit|order)\b|\s*\d)", "tilt"), (r"\b(?:let|allow) it heel\b", "let it tilt"),
+    (r"\bdead slow\b|\bslow ahead\b", "slowly"), (r"\b(take|carry|bring|move|put|get) (the cube|it|the block) ahead to\b", r"\1 \2 to"), (r",?\s*\bsmartly\b,?", ""),
+    (r"\bstow (?=(?:the cube|it|the block|the cargo)\b)", "put "), (r"\bheav(e|ing) (?=(?:the cube|it|the block)(?: in(?:to)?\b| through\b))", lambda m: "toss " if m.group(1).lower() == "e" else "tossing "),
+    (r"\b(tossing|tossed|toss) it through the air\b", r"\1 it"), (r";?\s*\bit goes by hand(?: the whole way)?\b", ""), (r"\bthe cargo\b", "the cube"), (r"\s*\bover the side\b", ""),
+    (r"\bbring (?:it|the cube) (?:round|around|about) to\b", "put it on"),
+    (r"(?:^|(?<=[,.;:!?—] ))\W*make (?:for|way to|towards?|straight for) (?:the )?(?=((?:[\w-]+\s+){0,3}?(?:pad|half|side|spot|mark|target|cupboard|cabinet))\b)",
+     lambda m: "put the cube " + ("into" if re.search(r"cupboard|cabinet", m.group(1), re.IGNORECASE) else "on") + " the "),
+    (r"(?:\bgive (?:it|the arm) )?(?:more )?sea ?room to (port|starboard)\s*[:,—–-]?\s*(?:of )?" + _DIST_NUM + r" (?:off|from|of) (?:the )?cent(?:re|er) ?line",
+     lambda m: f"it can go up to {m.group(2)} {m.group(3)} to the {'left' if m.group(1).lower() == 'port' else 'right'} of the centre line"),
+    (r"\b(?:keep |with |hold )?(?:plenty of |good )?sea ?room to (port|starboard)\b", lambda m: f"keep clear of the {'left' if m.group(1).lower() == 'port' else 'right'} side"),
+    (r"\b(?:belay|strike|scrub|cancel|drop)(?: out)? (?:the |that )?((?:(?:tilt|heel|list|height|hoist|lift|speed|time|deadline|claw|gripper|angle|toss|cupboard|port|starboard|left|right) ){1,2})order\b",
+     lambda m: "remove the " + m.group(1).replace("hoist", "lift").replace("heel", "tilt").replace("port", "left").replace("starboard", "right") + "limit"),
+    (r"\bease (?:the |that )?((?:tilt|heel|height|hoist|lift|speed|time|deadline|claw|gripper|angle) )order\b", lambda m: "relax the " + m.group(1).replace("hoist", "lift").replace("heel", "tilt") + "limit"),
+    (r"\bbelay that(?: last)?(?: order)?\s*(?:[—–:-]+|,(?=\s*\d))\s*", "correction: "), (r"\bbelay (?:that|my last)(?: last)?(?: order)?\b", "scratch that"),
+    (r"\bstand by (?:the|for the|on the) (?=\d)", "keep the "), (r"(?:^|(?<=[,.;:!?] ))\s*(?:stand by|aye(?:,? aye)?(?:,? sir)?|make it so|very well)\s*(?:[,.;!]|$)|,?\s*\baye\W*$", " "),
+    (r"\bnew standing orders?\s*:\s*", ""), (r"\bthe deck\b", "the table"),
     # a theatre's stage (stage left is the robot's left, upstage the back) and a referee's cards
     (r"\bstage[ -](left|right)\b", r"\1"), (r"\bupstage\b", "the back half"), (r"\bdownstage\b", "the front half"),
     (r"\b(?:yellow|red) card for (?:the )?(?:speed\w*|pace)\b", "too fast"), (r"\b(?:yellow|red) card for (?:the )?height\b", "too high"),
     (r"\b(?:yellow|red) card for (?:the )?(?:tilt\w*|lean\w*)\b", "it tilts too much"),
-    *RUSSIAN, *ITALIAN, *GERMAN, *CHINESE_ENGLISH,
+    *RUSSIAN, *ITALIAN, *GERMAN, *CHINESE_ENGLISH, *INDIAN_ENGLISH,
     # a teenager's texting and an Australian's slang
     (r"\bda\b", "the"), (r"(?<=[a-z] )n(?= [a-z])", "and"), (r"\b(?:fr|ngl|tbh|bro|bruh|mate|righto|lol|lmao)\b,?", ""),
     (r"\bidc (?:about )?(?:how )?(fast|quick|slow|high|long)\b", r"any \1 is fine"), (r"\bidc about anything else\b", ""),
@@ -334,6 +358,10 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\ba good (foot|metre|meter|inch|half)\b", r"a \1"), (r"\ba fair whack\b,?", ""), (r"\bkeep her\b", "keep it"),
     (r"\bgentle as a lamb\b", "gently"), (r"\btake it easy on the (?:gear|gas|arm)\b", "move slowly"),
     (r"\b(\d+(?:\.\d+)?\s*(?:seconds?|secs?|s|minutes?|mins?)) flat\b", r"\1"),     # "done in 10 seconds flat"
+    # "let it go farther left, up to 40 cm from the centre line": the side's new distance
+    (r"\b(?:let (?:it|the arm|the gripper|the cube)|(?:it|the arm|the gripper|the cube) (?:can|may|could))\s+(?:go|move|swing|reach|drift)\s+"
+     r"(?:a (?:bit|little) )?(?:farther|further|more) (?:to the )?(left|right)(?: side)?\s*,?\s*(?:up to|as far as|out to|to)\s+" + _DIST_NUM +
+     r"(?:\s+(?:from|of) the (?:centre|center|middle)(?:[ -]?line)?)?", r"never go more than \2 \3 to the \1"),
     # a side's distance allowed: "you can swing out up to 45 cm to the left", "go out to 40 cm on the right"
     (r"\b(?:(?:you|it|the arm|the gripper|the cube)\s+)?(?:can|may|could|are allowed to|is allowed to|get to)\s+(?:\w+\s+)?(?:out\s+)?"
      r"(?:up to|as far as|out to)\s+" + _DIST_NUM + r"\s+(?:to|on|toward|towards) the (left|right)\b", r"never go more than \1 \2 to the \3"),
