@@ -160,6 +160,11 @@ FEEDBACK = [
     (A, "make it 10 s. edit: no, 12 s", {('tightened', 'deadline')}, {'deadline': 12}),
     (B, "drop the tilt rule ~~and the height cap~~", {('removed', 'upright')}, {}),
     (A, "give it 30 seconds -- actually ignore that, 15 is fine", set(), {}),
+    # a height's cap set by its noun, and a side's distance let out after a comparative
+    (B, "bring the height down to 18 cm", {('tightened', 'max_height')}, {'max_height': 0.18}),
+    (B, "raise the height limit to 30 cm", {('relaxed', 'max_height')}, {'max_height': 0.3}),
+    ("Place the cube on the front half of the table, never going more than 25 cm to the right of the centre line.",
+     "it can go a bit further to the right, up to 40 cm", {('relaxed', 'keep_out_right')}, {'keep_out_right': 0.4}),
     # a value said right after the comparative it sets
     (A, "slower, like 0.2", {('tightened', 'speed_limit')}, {'speed_limit': 0.2}),
     (A, "it's too quick, put it at 0.15", {('tightened', 'speed_limit')}, {'speed_limit': 0.15}),

@@ -363,7 +363,7 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
      r"(?:a (?:bit|little) )?(?:farther|further|more) (?:to the )?(left|right)(?: side)?\s*,?\s*(?:up to|as far as|out to|to)\s+" + _DIST_NUM +
      r"(?:\s+(?:from|of) the (?:centre|center|middle)(?:[ -]?line)?)?", r"never go more than \2 \3 to the \1"),
     # a side's distance allowed: "you can swing out up to 45 cm to the left", "go out to 40 cm on the right"
-    (r"\b(?:(?:you|it|the arm|the gripper|the cube)\s+)?(?:can|may|could|are allowed to|is allowed to|get to)\s+(?:\w+\s+)?(?:out\s+)?"
+    (r"\b(?:(?:you|it|the arm|the gripper|the cube)\s+)?(?:can|may|could|are allowed to|is allowed to|get to)\s+(?:\w+\s+){0,3}?(?:out\s+)?"
      r"(?:up to|as far as|out to)\s+" + _DIST_NUM + r"\s+(?:to|on|toward|towards) the (left|right)\b", r"never go more than \1 \2 to the \3"),
     (r"\b(?:allow(?:ed)?|permit(?:ted)?)\s+(?:it\s+)?(?:to\s+\w+\s+)?(?:out\s+)?(?:up to|as far as)\s+" + _DIST_NUM +
      r"\s+(?:to|on|toward|towards) the (left|right)\b", r"never go more than \1 \2 to the \3"),
@@ -489,6 +489,9 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # "raise the height cap to 250 mm", "lower the speed limit to 0.2 m/s": the bound set there
     (r"\b(?:raise|increase|lift|bump up|loosen|relax) (?:the )?(?:height |max(?:imum)? height )(?:cap|limit|ceiling|maximum)\b(?: to)?",
      "it may go higher, at most"),
+    # ("reduce the height to 18 cm", "bring the height down to 18 cm": the height's cap set there)
+    (r"\b(?:lower|decrease|reduce|tighten|cut|bring(?: down)?|drop) (?:the |its )?(?:max(?:imum)? |carry(?:ing)? )?height"
+     r"(?: (?:cap|limit|ceiling|maximum))?(?: down)? to\b(?=\s*\d)", "never lift it higher than"),
     (r"\b(?:lower|decrease|reduce|tighten) (?:the )?(?:height |max(?:imum)? height )(?:cap|limit|ceiling|maximum)\b(?: to)?",
      "keep it lower, at most"),
     # "the right side is free now": its keep-out goes
