@@ -18,7 +18,7 @@ from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_R
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS, FILLER_RE)
 from prism.personalize.notation import (bare_bounds_in_key_units, code_as_words, form_fields_as_lines, key_unit, key_without_unit,
                                         notation_as_words, scaffolding_as_lines, tables_as_lines)
-from prism.personalize.corrections import chat_edits_applied, clauses_taken_back, numbers_taken_back
+from prism.personalize.corrections import chat_edits_applied, clauses_taken_back, numbers_taken_back, unit_kind
 from prism.personalize.rewrites import COMPARISONS, PHRASE_REWRITES, SHORTHAND
 from prism.personalize.source_code import program_code_as_words
 from prism.personalize.structured import structured_as_lines
@@ -578,8 +578,7 @@ def _names_other_quantity(norm: str, unit: str | None) -> bool:
     """Whether a clause names a quantity, with no number, other than the one ``unit`` measures."""
     if not unit:
         return False
-    of_unit = "speed" if re.search(r"/|second$|\bsec$|mps", unit) and re.search(r"m|met|inch|ft|feet", unit) else \
-        "angle" if unit.startswith(("deg", "°", "rad")) else "time" if unit.startswith(("s", "min")) else "dist"
+    of_unit = unit_kind(unit)
     named = {q for q, words in _QUANTITY_WORDS.items() if re.search(r"\b(?:" + words + r")\b", norm)}
     return bool(named) and of_unit not in named
 

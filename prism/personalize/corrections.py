@@ -9,6 +9,7 @@ gone, and what replaced it stands where it was said.
 """
 from __future__ import annotations
 
+import difflib
 import re
 
 from prism.personalize.lexicon import NUMBER_WORDS
@@ -138,17 +139,16 @@ _CLAUSE_SPLIT_RE = re.compile(r"[,;\n]|(?<=[.!?])\s")
 _VERB_LEAD_RE = re.compile(r"^\s*(?:" + _MOTION_VERB + r"|keep|stay|finish|go)\w*\b", re.IGNORECASE)
 
 
-def _unit_kind(unit: str | None) -> str | None:
+def unit_kind(unit: str | None) -> str | None:
+    """The quantity a unit measures: "speed", "angle", "time" or "dist" (None for no unit)."""
     if not unit:
         return None
     u = unit.strip().lower()
-    if "/" in u or "second" in u and re.match(r"(?:centi|milli)?met|[cm]?m\b|inch|ft|feet|foot", u):
+    if re.search(r"/|second$|\bsec$|mps", u) and re.search(r"m|met|inch|ft|feet", u):
         return "speed"
-    if u.startswith(("deg", "°")):
+    if u.startswith(("deg", "°", "rad")):
         return "angle"
-    if re.match(r"(?:s|secs?|seconds?|min(?:ute)?s?)$", u):
-        return "time"
-    return "dist"
+    return "time" if u.startswith(("s", "min")) else "dist"
 
 
 def _replace_last_before(text: str, end: int, old: str, new: str) -> str | None:
@@ -165,9 +165,9 @@ def _number_corrected(before: str, said: str) -> str | None:
     m = _NUMBER_UNIT_RE.search(said)
     if not m:
         return None
-    kind = _unit_kind(m.group(2))
+    kind = unit_kind(m.group(2))
     for old in reversed(list(_NUMBER_UNIT_RE.finditer(before))):
-        if kind is None or _unit_kind(old.group(2)) == kind:
+        if kind is None or unit_kind(old.group(2)) == kind:
             unit = m.group(2) or old.group(2) or ""
             return before[:old.start()] + f"{m.group(1)} {unit}".strip() + before[old.end():]
     return None
@@ -195,7 +195,6 @@ def _place_or_word_replaced(before: str, new: str) -> str | None:
     if _NUMBER_UNIT_RE.match(new.strip()):
         return _number_corrected(before, new)
     if " " not in new.strip():
-        import difflib
         words = re.findall(r"[A-Za-z]+", before)
         close = difflib.get_close_matches(new.strip().lower(), [w.lower() for w in words], n=1, cutoff=0.6)
         if close:

@@ -279,7 +279,7 @@ _HTTP_LEAD_RE = re.compile(r"^\s*(?:curl\s+(?:-\w+\s+\S+\s+)*)?(?:(?:GET|POST|PU
 
 
 _PATH_BODY_RE = re.compile(r"^\s*(?:(?:GET|POST|PUT|PATCH)\s+)?(/[\w./-]*?/?([A-Za-z_]+))\s+(\{.*\})\s*(?:#[^\n]*)?$", re.DOTALL)
-_SCHEMA_NAMES = frozenset(("keep_out_cupboard", "keep_out_left", "keep_out_right"))
+_KEEP_OUT_NAMES = frozenset(("keep_out_cupboard", "keep_out_left", "keep_out_right"))
 
 
 def _request_lines(text: str) -> str:
@@ -294,7 +294,7 @@ def _request_lines(text: str) -> str:
         query = m.group(1)
     if query is None:
         # "PATCH /intent/constraints/gripper_down {"max_angle_deg": 20}": the body is the named item's
-        if (m := _PATH_BODY_RE.match(text)) and m.group(2).lower() in _ITEMS | _SCHEMA_NAMES:
+        if (m := _PATH_BODY_RE.match(text)) and m.group(2).lower() in _ITEMS | _KEEP_OUT_NAMES:
             return f'{{"{m.group(2)}": {m.group(3)}}}'
         return _HTTP_LEAD_RE.sub("", text)
     start = m.start()       # (with the method said before the address: "GET /run?...")
