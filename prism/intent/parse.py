@@ -32,8 +32,9 @@ from prism.intent.schema import (CONSTRAINT_TYPES, Deadline, GentleRelease, Grip
 from prism.intent.sentence_edits import (correction_edits, field_scale, named_direction_edits, one_edit_per_item, out_of_range,
                                          set_field)
 from prism.personalize import language as L
-from prism.personalize.clauses import Clause
-from prism.personalize.lexicon import (NUM, ASKS_RE, AS_BEFORE_RE, FACT_OF_OTHER_RE, MEASURED_RE, PASSED_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE, SATISFIED_RE, TOO_STRICT_RE,
+from prism.personalize.asides import fact_of_other
+from prism.personalize.clauses import Clause, describes_what_happened
+from prism.personalize.lexicon import (NUM, ASKS_RE, AS_BEFORE_RE, MEASURED_RE, PASSED_RE, NO_HURRY_RE, NOT_PERFECTLY_RE, QUESTION_RE, REMOVE_RE, SATISFIED_RE, TOO_STRICT_RE,
                                        TAKEN_BACK_RE, TOSS_HARDER_RE, VIOLATION_SAID_RE)
 
 GOALS_TEXT = ("place it on the target pad (e.g. 'place the cube on the marked spot')",
@@ -125,7 +126,7 @@ def _goal_region(norm: str):
             continue            # "stay on the left side": where the arm keeps to, a keep-out
         if re.search(r"\b(?:cupboard|cabinet|shelf|closet)\s*$", norm[:m.start()]):
             continue            # "the cupboard on the far side is a Victorian piece": where the cupboard is
-        if FACT_OF_OTHER_RE.match(norm[:m.start()]):
+        if fact_of_other(norm[:m.start()]):
             continue            # "personnel are working on the left-hand side", "our cameras are on the right"
         if _WENT_BEFORE_RE.search(norm[:m.start()]) and not re.search(r"\bthe (?:cube|block) went\s*$", norm[:m.start()]):
             # "the arm swung out over the right edge": where it went, not where the cube goes ("it would
@@ -165,7 +166,8 @@ def _goal_from_text(clauses, text: str):
     toss = [phrase for cl in clauses for kind, phrase in cl.intents if kind == "toss"]
     into_cupboard = set()      # clauses whose destination is the cupboard: a "drop / put it" there is that goal
     for cl in clauses:
-        m = _CUPBOARD_GOAL_RE.search(cl.norm)
+        # ("there's a fragile sensor inside the cupboard": where something else is, no destination)
+        m = None if cl.filler and fact_of_other(cl.norm) else _CUPBOARD_GOAL_RE.search(cl.norm)
         # ("don't exceed 0.4 m/s on the way into the cupboard": the negation is the speed's)
         on_its_way = m and re.search(r"\b(?:its|the|their) way\s*$", cl.norm[:m.start()])
         if m and (on_its_way or not L.negated_within(cl.norm, m.start(), 6)) and not L.RX["avoid"].search(cl.norm):
@@ -292,7 +294,9 @@ def compile_instruction(text: str) -> Intent:
     clauses = L.analyse_text(text)
     # a clause about what the scene lacks asks nothing that can be done: reported, and refused when
     # nothing else says where the one cube goes
-    outside = [cl.text for cl in clauses if (m := _NOT_IN_SCENE_RE.search(cl.norm)) and not L.negated_within(cl.norm, m.start(), 6)]
+    # ("several cubes went flying" yesterday: what happened, not a request for more cubes)
+    outside = [cl.text for cl in clauses if (m := _NOT_IN_SCENE_RE.search(cl.norm)) and not L.negated_within(cl.norm, m.start(), 6)
+               and not describes_what_happened(cl.norm, any_subject=True)]
     clauses = [Clause(cl.text, "", filler=True) if cl.text in outside else cl for cl in clauses]
     goal, goal_phrases, problems = _goal_from_text(clauses, re.sub("|".join(map(re.escape, outside)) or r"(?!)", " ", text))
     if outside and (goal is None or not goal_phrases):     # (no goal, or only the default one)

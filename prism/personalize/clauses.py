@@ -11,6 +11,7 @@ import re
 from dataclasses import dataclass, field
 
 from prism.personalize import spelling
+from prism.personalize.asides import bracketed_context_removed
 from prism.personalize.homophones import homophones_undone
 from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_RE, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
                                        FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE, PAST_DESCRIPTION_RE,
@@ -383,7 +384,7 @@ _CLOCK_TIME_RE = re.compile(r"\b((?:within|in|under|finish within|timer|time lim
 
 def split_clauses(text: str, feedback: bool = False) -> list[str]:
     # (a pasted YAML block or JSON object parsed, client code said as its fields)
-    text = program_code_as_words(structured_as_lines(homophones_undone(chat_edits_applied(text))))
+    text = bracketed_context_removed(program_code_as_words(structured_as_lines(homophones_undone(chat_edits_applied(text)))))
     text = bare_bounds_in_key_units(notation_as_words(code_as_words(tables_as_lines(form_fields_as_lines(scaffolding_as_lines(
         pddl_as_words(logic_as_words(temporal_logic_as_words(_latex_as_text(text))))))))))
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)

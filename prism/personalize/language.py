@@ -13,10 +13,11 @@ import math
 import re
 
 from prism.errors import InstructionError
+from prism.personalize.asides import continues_fact, fact_of_other
 from prism.personalize.clauses import (TASK_WORD_RE, Clause, Hit, clause_texts, content_words, describes_what_happened, looks_like_request, negated_before, negated_within,
                                        normalize as _normalize)
 from prism.personalize.lexicon import (PURPOSE_RE, SLOW_COMPLAINT_RE, NAMED_DEADLINE_RE, ANECDOTE_RE, ASKS_NOTHING_RE, SAYS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NAMED_RELEASE_RE, NAMED_GRIPPER_RE, NO_RUSH_RE,
-                                       OFF_SIDE_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, FACT_OF_OTHER_RE, SELF_CORRECTION_RE,
+                                       OFF_SIDE_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, SELF_CORRECTION_RE,
                                        factor_of, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FACTOR_RE, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
                                        HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEUTRAL_RE,
@@ -533,10 +534,15 @@ def _analyse_text(text: str, feedback: bool = False, bounded_side: str | None = 
     # (so is a fact about something else said beside it: "the deadline can be 25 s, the rig is slower than we thought")
     def aside(cl: Clause) -> bool:
         # ("the spec is in imperial: the max height should be 4 inches": what follows the colon asks)
-        return bool(BECAUSE_RE.match(cl.norm) or (FACT_OF_OTHER_RE.match(cl.norm) and ":" not in cl.norm)
+        return bool(BECAUSE_RE.match(cl.norm) or (fact_of_other(cl.norm, feedback) and ":" not in cl.norm)
                     or not feedback and ANECDOTE_RE.match(cl.norm))
     if any(cl.hits and not aside(cl) for cl in clauses):
-        clauses = [Clause(cl.text, cl.norm, filler=True) if aside(cl) else cl for cl in clauses]
+        out = []
+        for cl in clauses:
+            # ("it's a 5 cm cube and weighs about 60 grams": the fact's own verb, no subject of its own)
+            fact_goes_on = bool(out) and out[-1].filler and fact_of_other(out[-1].norm, feedback) and continues_fact(cl.norm)
+            out.append(Clause(cl.text, cl.norm, filler=True) if aside(cl) or fact_goes_on else cl)
+        clauses = out
     return clauses
 
 

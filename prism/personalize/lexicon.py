@@ -182,13 +182,16 @@ DISCOURSE_RE = re.compile(r"\b(?:remember(?: that| to)?|note(?: that| this)?|not
                           r"limited|pass(?:es)?|appl(?:y|ies)|authori[sz]ed)\b")
 # a fact about something other than the task ("the rig is slower than we thought", "our cameras are
 # on the right"): what the subject is, not what the robot is to do
-FACT_OF_OTHER_RE = re.compile(r"^\W*(?:(?:the|our|my|your|a|an|some) )?(?!(?:the |a |an |our |my |your )?(?:cube|block|box|brick|it|object|"
-                              r"max|maximum|min|minimum|top|peak|part|specimen|sample|workpiece|payload|item|agent|policy|system|controller|manipulator|"
-                              r"end effector|eef|tcp|claw|arm|gripper|robot|hand|speed|pace|height|tilt|upright|lean|angle|deadline|rule|constraint|"
-                              r"time|limit|boundary|border|tolerance|release|lift|motion|movement|goal|you|we|i|this|that|"
-                              r"there|here|what|which|everything|nothing|whole|entire|same|next|last|first|so|and|but|then|"
-                              r"just|now|please|no|not|any|none|never|every|all|each|only|why|how|what|when|where|who|"
-                              r"does|do|did)s?\b)"
+# the words a clause's subject starts with when it speaks of the task itself (its things, its
+# quantities, the person), not of something else in the room
+OWN_SUBJECT_WORDS = (r"cube|block|box|brick|it|object|"
+                     r"max|maximum|min|minimum|top|peak|part|specimen|sample|workpiece|payload|item|agent|policy|system|controller|manipulator|"
+                     r"end effector|eef|tcp|claw|arm|gripper|robot|hand|speed|pace|height|tilt|upright|lean|angle|deadline|rule|constraint|"
+                     r"time|limit|boundary|border|tolerance|release|lift|motion|movement|goal|you|we|i|this|that|"
+                     r"there|here|what|which|everything|nothing|whole|entire|same|next|last|first|so|and|but|then|"
+                     r"just|now|please|no|not|any|none|never|every|all|each|only|why|how|what|when|where|who|"
+                     r"does|do|did")
+FACT_OF_OTHER_RE = re.compile(r"^\W*(?:(?:the|our|my|your|a|an|some) )?(?!(?:the |a |an |our |my |your )?(?:" + OWN_SUBJECT_WORDS + r")s?\b)"
                               r"(?![a-z]+ing\b)(?!(?:carry|lift|release|travel) (?:height|speed|angle|limit|clearance)s?\b)"
                               r"[a-z]+(?: [a-z]+)? "      # ("tilting is allowed", "the carry height is 6 cm": a rule)
                               r"(?:is|are|was|were|sits?|stands?|works?|working|lives?|will be|is standing|are standing|"

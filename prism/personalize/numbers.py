@@ -178,7 +178,10 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
             (not arm_moves and RX["put_down"].search(n[:pos]))     # "set it down at no more than 5 cm/s"
         if of_release or about_release(n) or at_release:
             get("gentle_release").params["release_speed_mps"] = v
-        elif "no_toss" in prims and "speed_limit" not in prims and not RX["slow"].search(n) and not arm_moves:
+        # (the cube's free speed only where this clause forbids the toss or says the cube flies: "no
+        # tossing. stay under 0.2 m/s" bounds the arm)
+        elif "no_toss" in prims and "speed_limit" not in prims and not RX["slow"].search(n) and not arm_moves and (
+                any(h.primitive == "no_toss" for h in cl.hits) or re.search(r"\b(?:fl[yi]\w*|flew|thr[oe]w\w*|toss\w*|airborne|free)\b", n)):
             get("no_toss").params["max_free_speed_mps"] = v
         else:
             get("speed_limit").params["max_speed_mps"] = v

@@ -1,0 +1,130 @@
+"""What is said beside a request about something else: facts of the room and the setup ("the cupboard
+door sticks a bit", "the grading camera sits on the right", "there's a fragile sensor inside the
+cupboard", "it's a 5 cm cube"), and asides in brackets that give one ("(we had a wrist collision last
+week)", "[the cube has a sensor glued on top]"). Such a fact's words (a side, a number, the cupboard)
+ask for nothing, so the reader neither reads them as a request nor reports them as not understood.
+
+A fact is told by its form, not its words: a subject that is not one of the task's things or
+quantities (:data:`OWN_SUBJECT_WORDS`) and a verb in the present with no modal before it; or "there
+is a ...", "it's a ...". A predicate that judges ("is fine", "is off limits") makes it a rule.
+"""
+from __future__ import annotations
+
+import functools
+import re
+
+from prism.personalize.lexicon import FACT_OF_OTHER_RE, OWN_SUBJECT_WORDS, REASON_WORDS
+
+_OWN_WORD_RE = re.compile(r"(?:" + OWN_SUBJECT_WORDS + r")s?")
+_DETERMINER_RE = re.compile(r"^\W*(?:(?:and|but|also|so|plus)\W+)?(?:the|our|my|your|a|an|some|this|that|its|their) ")
+_PREPOSITIONS = frozenset("on in at of near by under above behind beside inside outside over along next to from for with".split())
+_ADVERBS = frozenset("only just also always usually still often already normally sometimes really".split())
+# what makes a clause a rule whatever its subject: a modal, a wish, a judgement of what is allowed
+_RULE_RE = re.compile(r"\b(?:must|mustn'?t|should|shouldn'?t|shall|needs? to|has to|have to|ought|wants?|make sure|ensure|"
+                      r"don'?t|do not|is to|are to|(?:is|are|'s|'re) (?:(?:not|never|always) )?(?:fine|ok|okay|allowed|permitted|"
+                      r"acceptable|forbidden|off[- ]limits|out of bounds|banned|prohibited|required|mandatory|important|"
+                      r"critical|essential|optional|irrelevant|needed|necessary|unnecessary|preferred|a must|key|the (?:goal|target|"
+                      r"destination|aim)|where|what)|(?:was|were) to)\b|"
+                      # a specification's passive is a requirement: "the approach axis is oriented within 12 degrees"
+                      r"\b(?:is|are|be|gets?|been)\s+(?:\w+ly\s+)?(?:\w+ed|sent|done|made|taken|given|shown|kept|written|drawn|put|set)\b")
+# "there's a fragile sensor inside the cupboard" (not "there's no ...", "there is to be ...")
+_EXISTENTIAL_RE = re.compile(r"^\W*(?:(?:and|but|also|so|note|fyi)\W+)?there(?:'s| is| are|'re) "
+                             r"(?:a|an|some|one|two|several|many|lots|plenty|\d+)\b")
+# "it's a 5 cm cube", "this is an instrumented cube" (not "it's a toss", "this is a timed task")
+_WHAT_IT_IS_RE = re.compile(r"^\W*(?:(?:and|but|also|so)\W+)?(?:it|this)(?:'s| is) (?:just |only )?an? "
+                            r"(?!(?:\w+ )?(?:toss|throw|placement|place|drop|task|job|challenge|test|race|run|trial|request)\b)")
+# "we're testing how throws cope", "I'm standing opposite the robot" (not "we're aiming for 10 s")
+_WHAT_WE_DO_RE = re.compile(r"^\W*(?:(?:and|but|also|so)\W+)?(?:we'?re|we are|i'?m|i am) (?!(?:asking|requesting|hoping|wanting|"
+                            r"expecting|looking|going|trying|aiming|planning|counting|putting|placing|tossing|throwing|moving|"
+                            r"lifting|carrying|dropping|setting|bringing|taking|getting|doing)\b)[a-z]+ing\b")
+# the task's own possession: "the cube has a sensor glued on top" (not "has a 10 degree limit")
+_HAS_A_RE = re.compile(r"^\W*(?:(?:and|but|also|so)\W+)?(?:the|our|this|its) (?:\w+ ){0,2}(?:has|have) (?:a|an|some)\b"
+                       r"(?!(?: [\w-]+){0,3} (?:limit|cap|maximum|minimum|tolerance|deadline|budget|bound)s?\b)")
+
+
+# the verbs of where a thing is and what it is like ("sits", "runs along", "sticks", "weighs"); a verb
+# of doing with another subject is a specification's requirement ("the logo faces the client")
+_STATE_VERBS = frozenset("is are has have sit stand lie hang run rest lean stick open close jam rattle wobble see weigh "
+                         "contain cover block overlook belong measure cost look seem".split())
+
+
+@functools.lru_cache(maxsize=4096)
+def _present_verb(word: str) -> bool:
+    """Whether ``word`` is a stative verb's third person present ("sits", "sticks", "is", "has")."""
+    if word in ("is", "are", "has", "have"):
+        return True
+    if not word.endswith("s"):
+        return False
+    try:
+        from lemminflect import getAllLemmas, getInflection
+    except ImportError:
+        return False
+    return any(word in getInflection(lemma, tag="VBZ") for lemma in getAllLemmas(word).get("VERB", ())
+               if lemma != word and lemma in _STATE_VERBS)
+
+
+def fact_of_other(norm: str, feedback: bool = False) -> bool:
+    """Whether the (normalized) clause states a fact about something other than the task. (In
+    feedback, a sentence in the present is mostly what the person saw: "the ban on throwing is
+    broken"; there only the short forms of :data:`FACT_OF_OTHER_RE` count.)"""
+    return bool(FACT_OF_OTHER_RE.match(norm)) or not feedback and _states_a_fact(norm)
+
+
+def _states_a_fact(norm: str) -> bool:
+    if _RULE_RE.search(norm):
+        return False
+    if _EXISTENTIAL_RE.match(norm) or _WHAT_IT_IS_RE.match(norm) or _WHAT_WE_DO_RE.match(norm) or _HAS_A_RE.match(norm):
+        return True
+    m = _DETERMINER_RE.match(norm)
+    if not m:
+        return False
+    words = re.findall(r"[a-z][a-z'-]*|\d+(?:\.\d+)?", norm[m.end():])
+    subject, in_phrase = [], False
+    for i, w in enumerate(words[:8]):
+        if subject and w in _ADVERBS:
+            continue
+        if subject and _present_verb(w):
+            # a gerund alone is an activity ("tilting is allowed"), two words a thing ("the grading camera")
+            return not (len(subject) == 1 and subject[0].endswith("ing"))
+        if w in _PREPOSITIONS and subject:
+            in_phrase = True
+            continue
+        if not in_phrase:
+            if _OWN_WORD_RE.fullmatch(w) or w[0].isdigit():
+                return False
+            subject.append(w)
+    return False
+
+
+# a fact's second half, with the fact's subject: "(it's a 5 cm cube) and weighs about 60 grams",
+# "(the door sticks) and only opens about 20 cm", "(the camera sits on the right), about 1.5 m away"
+_HOW_FAR_RE = re.compile(r"^\W*(?:and\W+)?(?:about|around|roughly|approximately|some|nearly|almost|maybe|only|just)?\s*"
+                         r"\d[\d.]*\s*[a-z]+ (?:away|off|from|wide|long|tall|high|deep|thick|across|apart)\b")
+
+
+def continues_fact(norm: str) -> bool:
+    """Whether a clause with no subject of its own goes on with the fact said before it."""
+    if _RULE_RE.search(norm) or _HOW_FAR_RE.match(norm):
+        return not _RULE_RE.search(norm)
+    words = [w for w in re.findall(r"[a-z][a-z'-]*", norm) if w not in _ADVERBS and w != "and"]
+    return bool(words) and _present_verb(words[0])
+
+
+# an aside in brackets: "(we had a wrist collision last week)", "[so it clears the pad edge]"
+_BRACKETED_RE = re.compile(r"\s*(?:\(([^()\n]{3,160})\)|\[([^\[\]\n]{3,160})\])")
+_PAST_ASIDE_RE = re.compile(r"^\W*(?:we|i|it|they|someone|the \w+(?: \w+)?) (?:had|was|were|did|got|broke|hit|dropped|"
+                            r"crashed|knocked|used to|\w+ed)\b")
+_REASON_ASIDE_RE = re.compile(r"^\W*(?:" + REASON_WORDS + r"|so (?:it|that|the)|to (?:avoid|protect|keep|clear|spare|save)|for (?:the|a|our))\b")
+
+
+def bracketed_context_removed(text: str) -> str:
+    """``text`` without the asides in brackets that state a fact, say what happened or give a reason;
+    an aside that asks ("(within 10 degrees)", "(no throwing!)") stays."""
+    def drop(m: re.Match) -> str:
+        inner = (m.group(1) or m.group(2)).strip().lower()
+        if re.search(r"\d", inner):     # ("(the inclination maximum is 8 degrees)": a number of the task's, kept)
+            return m.group(0)
+        if _states_a_fact(inner) or _PAST_ASIDE_RE.match(inner) or _REASON_ASIDE_RE.match(inner):
+            return ""
+        return m.group(0)
+    return _BRACKETED_RE.sub(drop, text)
