@@ -145,11 +145,24 @@ def _or_bound(m: re.Match) -> str:
     return f"{'at most' if word in OR_BOUND_MAX else 'at least'} {value} {unit}"
 
 
+_UPPER_BOUND_BEFORE_RE = re.compile(r"\b(?:above|below|under|over|within|at most|max(?:imum)?(?: \w+)?(?: of)?|(?:no|not) more than|"
+                                    r"less than|up to|(?:not |never )?exceed\w*|cap\w* (?:\w+ )?at|limit\w* (?:\w+ )?(?:at|to))\s*$")
+_LOWER_BOUND_BEFORE_RE = re.compile(r"\b(?:at least|min(?:imum)?(?: \w+)?(?: of)?|(?:no|not) less than|more than|no lower than)\s*$")
+
+
 def _range_as_bounds(m: re.Match) -> str:
     """A range as the bounds it states: both ends of a height ("between 5 and 8 cm high": at least
     5 cm and at most 8 cm high), the upper end of anything else ("2 to 3 seconds": at most 3)."""
     low, high, unit, cue = m.group(1) or m.group(2), m.group(3), m.group(4), m.group(5)
     before = m.string[:m.start()]
+    # a range after its bound's word is one bound, its stricter end: "never above 10-15 cm" is at most
+    # 10 cm, "a minimum height of 8-10 cm" at least 10
+    # ("at most from 20 to 30 cm": a change from one bound to another)
+    a_change = re.match(r"from\b", m.group(0), re.IGNORECASE)
+    if not a_change and _UPPER_BOUND_BEFORE_RE.search(before[-40:]):
+        return f"{low} {unit}{cue}"
+    if not a_change and _LOWER_BOUND_BEFORE_RE.search(before[-40:]):
+        return f"{high} {unit}{cue}"
     is_height = DIST_RE.fullmatch(f"1 {unit}") and (cue or RANGE_HEIGHT_CUE_RE.search(before[-40:]))
     if is_height:
         return f"at least {low} {unit}{cue} and at most {high} {unit}{cue}"

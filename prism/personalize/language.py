@@ -14,6 +14,7 @@ import re
 
 from prism.errors import InstructionError
 from prism.personalize.asides import continues_fact, fact_of_other
+from prism.personalize.viewpoint import speaker_sides_as_robot_sides
 from prism.personalize.clauses import (TASK_WORD_RE, Clause, Hit, clause_texts, content_words, describes_what_happened, looks_like_request, negated_before, negated_within,
                                        normalize as _normalize)
 from prism.personalize.lexicon import (PURPOSE_RE, SLOW_COMPLAINT_RE, NAMED_DEADLINE_RE, ANECDOTE_RE, ASKS_NOTHING_RE, SAYS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NAMED_RELEASE_RE, NAMED_GRIPPER_RE, NO_RUSH_RE,
@@ -493,7 +494,7 @@ def _reads_something(raw: str, feedback: bool) -> bool:
 def _analyse_text(text: str, feedback: bool = False, bounded_side: str | None = None) -> list[Clause]:
     """The clauses of an instruction, or of a sentence of feedback (``feedback``); ``bounded_side``:
     the one side of the table the intent a feedback edits keeps out of."""
-    text = said_in_context(text, bounded_side)
+    text = said_in_context(speaker_sides_as_robot_sides(text), bounded_side)
     clauses: list[Clause] = []
     prev: list[str] = []
     numbered: list[str] = []    # what the clause before gave a number to: a bare bound after it continues that

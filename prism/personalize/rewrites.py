@@ -208,6 +208,17 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:the )?(cupboard|cabinet|shelf)\s*[:,]?\s*(?:stay |keep )?clear(?: of it)?,?\s*(?:by )?" + _NUMBER_AHEAD +
      r"(.*?)(\s*(?:cm|mm|m|centimet\w*|millimet\w*|met(?:er|re)s?|inch\w*))\b",
      r"stay at least \2\3 away from the \1"),
+    # plain English: "capping its height at 8 cm", "no greater than 1.2 m/s", "nowhere near the
+    # cupboard", "never let it fly free", "don't lift it less than 12 cm", "the small box", "the top
+    # face up", "the zone of the cupboard, radius 25 cm"
+    (r"\bcapp(?:ing|ed)\b(?= (?:its|the|their|it|his|her)\b)", "cap"),
+    (r"\b(no|not|never) (?:greater|larger|bigger)\b(?= than)", r"\1 more"),
+    (r"\bnowhere near\b", "away from"),
+    (r"\b(?:don'?t|do not|never) (lift|carry|raise|hold) (it|the cube|the block) (?:less|lower) than\b", r"\1 \2 at least"),
+    (r"\b(?:small|little|tiny) (?=(?:cube|block|box|object)\b)", ""),
+    (r"\b(?:the |its )?top (?:face|side) (?:up|upwards?|facing up)\b", "upright"),
+    (r",?\s*\b(?:with )?(?:a )?radius(?: of)?\s+(?=\d)", " "),
+    (r"\b(?:in|at) the (?:moment|instant|time) (?:you|it|the (?:gripper|robot|arm)) (?:opens?|releases?|lets? go)(?: (?:of )?(?:the gripper|it|the cube))?\b", "at release"),
     *FRENCH, *SPANISH_PORTUGUESE, *DUTCH,
     # an American's units and idioms: "half a mile an hour", "ballpark 30 seconds", "top speed", "so it clears everything"
     (r"\bmiles? (?:an|per|a|each) hour\b", "mph"), (r"\bballpark\b", "about"), (r"\btop speed\b", "max speed"),
@@ -323,11 +334,14 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # a ship's orders: the cube is "she", port and starboard are left and right, heel and list are tilt, an even keel
     # upright, the hoist the lift; "belay that" takes back the order before, "belay"/"strike"/"ease" an order drop or relax it
     (r"\bshe(?='s|'ll| is| goes| will| must| should| can)\b", "it"),
-    (r"\b(let|lob|hoist|keep|give|bring|set|lift|heave|heaving|take|carry|lower|land|stow|put|get|lay|ease|steady|have) her\b(?! (?:own|hand|left|right)\b)", r"\1 it"),
+    (r"\b(let|lob|hoist|keep|give|bring|set|lift|heave|heaving|take|carry|lower|land|stow|put|get|lay|ease|steady|have|release|drop|place|"
+     r"throw|toss|hold|move) (?:her|him)\b(?! (?:own|hand|left|right)\b)", r"\1 it"),
+    (r"\b(release|drop|put|set|place|lower|land) it soft\b", r"\1 it softly"),
     (r"\b(?:(?:the )?robot'?s )?(?:port|larboard)(?: hand| side)?\b(?= of (?:the )?cent(?:re|er) ?line)", "the left"), (r"\b(?:(?:the )?robot'?s )?starboard(?: hand| side)?\b(?= of (?:the )?cent(?:re|er) ?line)", "the right"),
     (r"[,;—–-]*\s*\bthe robot'?s (?:port|starboard|larboard)(?: hand| side)?\s*[,;—–-]*(?=\s*(?:[,.;!?—–-]|and\b|$))", ""),
     (r"\b(?:port|larboard)(?= half| side)", "left"), (r"\bstarboard(?= half| side)", "right"),
-    (r"\bnothing (?:is )?to (?:go|stray|pass|wander)\b", "never go"), (r"\b(?:on )?an even keel\b", "upright"),
+    (r"\bnothing (?:is )?to (?:go|stray|pass|wander)\b", "never go"),
+    (r"\bnothing (?:ever )?(?:swings?|goes|moves|strays|wanders|drifts|reaches|gets)(?: out| over)? (?=(?:more|further|farther) than|beyond|past)", "never go "), (r"\b(?:on )?an even keel\b", "upright"),
     (r"\b(heel|list)(?:s|ing)?\b(?= (?:no more|not more|more than|under|below|less|over|beyond|past|within|at most|to|of|limit|order)\b|\s*\d)", "tilt"), (r"\b(?:let|allow) it heel\b", "let it tilt"),
     (r"\bdead slow\b|\bslow ahead\b", "slowly"), (r"\b(take|carry|bring|move|put|get) (the cube|it|the block) ahead to\b", r"\1 \2 to"), (r",?\s*\bsmartly\b,?", ""),
     (r"\bstow (?=(?:the cube|it|the block|the cargo)\b)", "put "), (r"\bheav(e|ing) (?=(?:the cube|it|the block)(?: in(?:to)?\b| through\b))", lambda m: "toss " if m.group(1).lower() == "e" else "tossing "),

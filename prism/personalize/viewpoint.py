@@ -1,0 +1,46 @@
+"""Sides said from where the speaker stands. The scene's left and right are the robot's (y to the
+robot's left, ``prism.tasks.state_api``). A person who says they face the robot ("standing opposite
+the robot", "facing it from across the table") has the robot's left on their right, so "the half to
+my left" is the robot's right half; a person who says nothing of where they stand, or speaks "from
+the robot's point of view", is read in the robot's frame. The sentence that says where the speaker
+stands asks for nothing and is taken out.
+"""
+from __future__ import annotations
+
+import re
+
+_FACING = r"(?:facing (?:the robot|the arm|it)|opposite (?:the robot|the arm|it)|across (?:the table )?from (?:the robot|the arm|it)|" \
+          r"(?:from )?across the table|in front of (?:the robot|the arm)|with the robot facing me)"
+_FACES_ROBOT_RE = re.compile(r"\b(?:i'?m|i am|standing|sitting|seen|looking|" + _FACING + r")\b[^.;:!?]{0,40}?\b" + _FACING, re.IGNORECASE)
+_FACES_ONCE_RE = re.compile(r"\b" + _FACING, re.IGNORECASE)
+# the sentence or lead that only says where the speaker stands: "Standing facing the robot:",
+# "I'm standing opposite the robot, facing it.", "standing here facing the robot,", "From the robot's
+# own point of view:"
+_STANDPOINT_RE = re.compile(r"(?:(?<=^)|(?<=[.;:!?,]\s)|(?<=\n))\s*(?:also,?\s+)?(?:(?:i'?m|i am)\s+)?(?:(?:standing|sitting)(?:\s+here)?\s+)?"
+                            r"(?:" + _FACING + r"(?:,?\s+(?:facing it|from across the table|" + _FACING + r"))*|"
+                            r"from the robot'?s (?:own )?(?:point of view|perspective|viewpoint|side))\s*[:.,;]\s*",
+                            re.IGNORECASE)
+_MY_SIDE_RE = re.compile(r"\b(?:(to|on|at|toward|towards)\s+)?my\s+(left|right)(?:[- ]hand)?(\s+(?:side|half))?\b", re.IGNORECASE)
+_ITS_SIDE_RE = re.compile(r"\b(?:(to|on|at|toward|towards)\s+)?(?:its|the robot'?s)\s+(?:own\s+)?(left|right)(?:[- ]hand)?(\s+(?:side|half))?\b",
+                          re.IGNORECASE)
+# "the half of the table to my left" -> "the left half of the table"
+_HALF_TO_SIDE_RE = re.compile(r"\bthe (half|side)( of the table)? (?:to|on|at) the (left|right)(?:[- ]hand)?(?: side)?\b", re.IGNORECASE)
+_MIRROR = {"left": "right", "right": "left"}
+
+
+def speaker_sides_as_robot_sides(text: str) -> str:
+    """``text`` with "my left / right" said as the robot's side, and the standpoint taken out."""
+    if not re.search(r"\b(?:my|its|robot'?s)\s+(?:own\s+)?(?:left|right)\b|\bthe (?:half|side)(?: of the table)? (?:to|on|at) the\b",
+                     text, re.IGNORECASE):
+        return text
+    mirror = bool(_FACES_ROBOT_RE.search(text) or _FACES_ONCE_RE.search(text)) and \
+        not re.search(r"\bfrom the robot'?s (?:own )?(?:point of view|perspective|viewpoint)\b", text, re.IGNORECASE)
+    text = _STANDPOINT_RE.sub(" ", text)
+
+    def side(m: re.Match, flip: bool) -> str:
+        word = m.group(2).lower()
+        word = _MIRROR[word] if flip else word
+        return f"{m.group(1) + ' ' if m.group(1) else ''}the {word}{m.group(3) or ''}"
+    text = _MY_SIDE_RE.sub(lambda m: side(m, mirror), text)
+    text = _ITS_SIDE_RE.sub(lambda m: side(m, False), text)
+    return _HALF_TO_SIDE_RE.sub(lambda m: f"the {m.group(3).lower()} {m.group(1)}{m.group(2) or ''}", text)
