@@ -20,11 +20,13 @@ from prism.personalize.lexicon import NUMBER_WORDS
 # "5 cm, or 8 if you can" keeps both: the second is a preference)
 _UNIT_WORD = (r"\s*(?:(?:centi|milli)?met(?:er|re)s?(?:\s+(?:a|per)\s+second)?|[cm]?m/s|mm/s|[cm]?m|inch(?:es)?|in|ft|feet|"
               r"foot|s|secs?|seconds?|min(?:ute)?s?|deg(?:rees?)?|°)(?![\w/])")
-_TAKE_BACK = (r"(?:i mean|i meant|sorry|no|nope|make that|make it|or rather|rather|correction|actually(?: no)?|or|maybe|scratch that|"
+_TAKE_BACK = (r"(?:i mean|i meant|sorry|no|nope|wait(?=[,!.])|make that|make it|or rather|rather|correction|actually(?: no)?|or|maybe|scratch that|"
               r"let'?s (?:say|do|make it|go with|use)|let'?s be \w+|\d+(?:\.\d+)? is too (?:much|little|high|low|strict|"
               r"tight|loose|long|short|fast|slow)|er+|um+|uh+|erm|hmm+)")
+# ("beyond 30 cm, no wait, beyond 5 cm": the bound's word said again with the number)
+_BOUND_SAID_AGAIN = r"(?:(?:beyond|past|over|under|below|above|within|at most|at least|up to|max(?:imum)?|min(?:imum)?|about|around)\s+)?"
 _NUMBER_CORRECTED_RE = re.compile(r"(\d+(?:\.\d+)?)(" + _UNIT_WORD + r")?(\s+(?:up|high|away|off|long|wide))?"
-                                  r"\s*(?:,|-+|\.{2,}|[\u2014\u2013])\s*(?:" + _TAKE_BACK + r"\s*[,:]?\s*)+"
+                                  r"\s*(?:,|-+|\.{2,}|[\u2014\u2013])\s*(?:" + _TAKE_BACK + r"\s*[,:]?\s*)+" + _BOUND_SAID_AGAIN +
                                   r"(\d+(?:\.\d+)?)(?!\s*is too)(?!(?:" + _UNIT_WORD + r")?\s*(?:if|at (?:the )?(?:most|outside|best|"
                                   r"worst|a push)|tops)\b)(" + _UNIT_WORD + r")?", re.IGNORECASE)
 # "within 2 centimetres of the centre, actually 1": a number taken back past the words that said what
@@ -41,6 +43,7 @@ def numbers_taken_back(text: str) -> str:
     # ("30 seconds, I mean forty": the number that replaces one in digits, in digits)
     text = _WORDS_AFTER_TAKE_BACK_RE.sub(lambda m: f"{m.group(1)}{NUMBER_WORDS[m.group(2).lower()]:g}", text)
     text = _WORDS_BEFORE_TAKE_BACK_RE.sub(lambda m: f"{NUMBER_WORDS[m.group(1).lower()]:g}{m.group(2)}", text)     # "ten, no, 12 s"
+    text = _ONE_UNIT_TAKEN_BACK_RE.sub(r"1 \1", text)      # "in under a minute, scratch that, 40 seconds"
     for _ in range(3):
         text = _NUMBER_CORRECTED_RE.sub(_corrected_number, text)
     return _NUMBER_CORRECTED_AFTER_WORDS_RE.sub(lambda m: f"{m.group(4)}{m.group(5) or m.group(2) or ''}{m.group(3)}", text)
@@ -53,6 +56,10 @@ _WORDS_AFTER_TAKE_BACK_RE = re.compile(r"(\d(?:" + _UNIT_WORD + r")?\s*(?:,|\.{1
 
 _WORDS_BEFORE_TAKE_BACK_RE = re.compile(r"\b(" + "|".join(sorted(NUMBER_WORDS, key=len, reverse=True)) + r")(\s*(?:,|\.{1,3}|-+|[\u2014\u2013])"
                                         r"\s*(?:" + _TAKE_BACK + r"\s*[,:]?\s*)+\d)", re.IGNORECASE)
+
+
+_ONE_UNIT_TAKEN_BACK_RE = re.compile(r"\b(?:a|an|one) (second|minute|met(?:er|re)|centimet(?:er|re)|foot|inch)\b(?=\s*(?:,|\.{1,3}|-+|[\u2014\u2013])\s*"
+                                     r"(?:" + _TAKE_BACK + r")\s*[,:]?\s*\d)", re.IGNORECASE)
 
 
 def _corrected_number(m: re.Match) -> str:
@@ -100,6 +107,11 @@ def _place_replaced(m: re.Match) -> str:
     return f"{m.group(3)}{m.group(2)}"
 
 
+_ALL_TAKEN_BACK_RE = re.compile(r"\b(?:scratch|forget|ignore|disregard|cancel|drop|strike) (?:all (?:of )?(?:that|this|the above|of it)|"
+                                r"everything(?: (?:i (?:just )?said|above|before|so far))?)\b|\b(?:let'?s |let me )?start (?:over|again)\b",
+                                re.IGNORECASE)
+
+
 def clauses_taken_back(text: str, feedback: bool = False) -> str:
     """``text`` with each place, verb and clause the speaker took back replaced by what they said
     instead, or gone when they said nothing instead (numbers: :func:`numbers_taken_back`). In
@@ -111,6 +123,10 @@ def clauses_taken_back(text: str, feedback: bool = False) -> str:
         # (a marker that opens a sentence takes back the sentence before: "drop the tilt rule. Actually, no, leave it")
         text = re.sub(r"(?<!\.)[.!?](?!\.)\s+(actually,?\s+no|scratch that|never ?mind)\b", r", \1", text, flags=re.IGNORECASE)
         return re.sub(r"\bactually,\s+no\b", "actually no", text, flags=re.IGNORECASE)
+    # "put it on the pad and go slow. actually scratch all that, just toss it": only what follows counts
+    restarts = list(_ALL_TAKEN_BACK_RE.finditer(text))
+    if restarts and text[restarts[-1].end():].strip(" ,.;:!-"):
+        text = re.sub(r"^[\s,.;:!-]*(?:just\s+)?", "", text[restarts[-1].end():])
     text = _ACTUALLY_RE.sub(_actually_replaces, text)
     for _ in range(3):
         m = _WITHDRAWN_RE.search(text)
@@ -131,8 +147,10 @@ _SED_RE = re.compile(r"(?:^|(?<=\s))s/([^/\n]+)/([^/\n]*)/g?(?=\s|$)[ \t]*([^\n]
 _STAR_RE = re.compile(r"(?:^|(?<=[.!?:]\s)|(?<=\n))[ \t]*\*([\w][^\n*.;]*?)\s*(?=$|[\n.;])", re.MULTILINE)
 _EDIT_LABEL_RE = re.compile(r"(?:^|(?<=[.!?]\s)|(?<=\n))[ \t]*(?:edit|typo|correction|update|fix|eta)\s*:\s*", re.IGNORECASE | re.MULTILINE)
 _NOT_B_RE = re.compile(r"^(?:i meant\s+|i mean\s+)?(.+?),?\s+not\s+(?:the\s+)?([\w. ]+?)\W*$", re.IGNORECASE)
-_IGNORE_PART_RE = re.compile(r"\(?\s*(?:please\s+)?(?:ignore|disregard|skip|forget|drop)\s+the\s+(.+?)\s+(?:part|bit|one|thing|clause)"
-                             r"(?:\s*,[^)\n]*)?\s*\)?", re.IGNORECASE)
+# (the words after a comma go with the edit only inside its brackets: "(ignore the lift part, it's fine)";
+# "forget the cupboard thing, just don't go past 25 cm" keeps what follows)
+_IGNORE_PART_RE = re.compile(r"(\()?\s*(?:please\s+)?(?:ignore|disregard|skip|forget|drop)\s+the\s+(.+?)\s+(?:part|bit|one|thing|clause)\b"
+                             r"(?(1)(?:\s*,[^)\n]*)?\s*\)?)", re.IGNORECASE)
 _MEANT_RE = re.compile(r"(?:^|(?<=\n)|(?<=[.!?]\s))[ \t]*(?:wait,?\s+|oh,?\s+|oops,?\s+|sorry,?\s+)*i meant\s+([^\n]+)", re.IGNORECASE | re.MULTILINE)
 _NUMBER_UNIT_RE = re.compile(r"(?<![\w.])(\d+(?:\.\d+)?)\s*(" + _UNIT_WORD.strip(r"\s*") + r")?")
 _CLAUSE_SPLIT_RE = re.compile(r"[,;\n]|(?<=[.!?])\s")
@@ -245,7 +263,7 @@ def chat_edits_applied(text: str) -> str:
             said = f"{what}: {m.group(2)}" if what else f"{m.group(2)} instead of {m.group(1)}"
             text = text[:m.start()] + said + text[m.end():]
     for m in reversed(list(_IGNORE_PART_RE.finditer(text))):
-        removed = _clause_removed(text, m.start(), m.group(1))
+        removed = _clause_removed(text, m.start(), m.group(2))
         if removed is not None:
             text = removed[:m.start() - len(text) + len(removed)] + removed[m.end() - len(text) + len(removed):]
     for m in reversed(list(_MEANT_RE.finditer(text))):
