@@ -614,6 +614,10 @@ def edit_intent(intent: Intent, sentence: str, iteration: int | None = None) -> 
                                          mention=False)], True
         for h in hits:
             key = L.hit_key(h)
+            # ("you can speed up a bit, 0.4 m/s is fine": a faster arm allowed, no deadline named)
+            if h.primitive == "time" and relax and not (h.params or h.delta or h.scale) and any(x.primitive == "speed_limit" for x in hits) \
+                    and not re.search(r"\b(?:deadline|time|seconds?|finish\w*|done|complet\w*|sooner|takes?|took|long)\b", cl.norm):
+                continue
             if key not in merged:
                 merged[key] = (L.Hit(h.primitive, h.phrase, dict(h.params), dict(h.scale), h.mention, dict(h.delta)),
                                relax, remove, mild, cl.text)

@@ -743,7 +743,7 @@ _AUXILIARIES = frozenset("is are am be been shall must will can should would cou
 _PAST_AUXILIARIES = frozenset("was were wasn't weren't had did didn't".split())
 _WISH_PAST_RE = re.compile(r"\b(?:was|were) (?:supposed|meant|required|asked|told|to be)\b|\b(?:wanted|hoped|expected)\b")
 # forms that are more often something else here: "left half", "it's set", "the cube's bent edge"
-_NOT_PAST_HERE = frozenset("left right set cut put let hit read spread shut quit".split())
+_NOT_PAST_HERE = frozenset("left right set cut put let hit read spread shut quit done".split())
 
 
 @functools.lru_cache(maxsize=4096)

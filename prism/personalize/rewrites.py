@@ -107,6 +107,10 @@ COMPARISONS = tuple((re.compile(pattern, re.IGNORECASE), replacement) for patter
     (r"\b(\d+(?:\.\d+)?)\s*(?:%|percent|per cent) (slower|faster|quicker|higher|lower|longer|shorter|more|less)"
      r"(?: (height|speed|time|tilt))?\b", lambda m: _percent(m)),
     (r"\b(?:take|takes|taking) (?:twice|two times|double) as long\b|\b(?:twice|double) the time\b", "take more time doubled"),
+    # "the deadline can be twice as long", "Deadline: twice as long", "Gripper angle: half that": the bound named before it
+    (r"\b(deadline|time limit|time)\s*(?::|can be|may be|could be|should be|is)?\s*(?:twice|two times|double) as long\b", r"\1 doubled"),
+    (r"\b((?:gripper |tilt |wrist )?angle|tilt|lean|height(?: limit| cap)?|speed(?: limit| cap)?|deadline|time limit)\s*(?::|can be|should be)?\s*"
+     r"(?:half (?:that|of that|of it|it)|halve (?:it|that))\b", r"\1 halved"),
 ))
 
 
@@ -218,6 +222,12 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:small|little|tiny) (?=(?:cube|block|box|object)\b)", ""),
     (r"\b(?:the |its )?top (?:face|side) (?:up|upwards?|facing up)\b", "upright"),
     (r",?\s*\b(?:with )?(?:a )?radius(?: of)?\s+(?=\d)", " "),
+    (r"\bneedn'?t\b", "doesn't need to"),
+    (r"\b(?:it |the (?:cube|block) )?(?:can|may) (?:lean|tilt|tip)\w* (?:however|as much as|any way|whichever way) (?:it |you )?(?:wants?|likes?|pleases?)\b",
+     "tilting doesn't matter"),
+    (r"\b(?:it |the (?:gripper|hand|claw) )?(?:can|may) (?:angle|orient|point|rotate)\w* (?:however|as much as|any way|whichever way) (?:it |you )?"
+     r"(?:wants?|likes?|pleases?)\b", "the gripper angle doesn't matter"),
+    (r"\bbump (.{1,30}?) up to\b", r"raise \1 to"), (r"\b(\d+(?:\.\d+)?) more (cm|mm|centimet\w*|millimet\w*|inch\w*|degrees?|seconds?)\b", r"\1 \2 more"),
     (r"\b(?:in|at) the (?:moment|instant|time) (?:you|it|the (?:gripper|robot|arm)) (?:opens?|releases?|lets? go)(?: (?:of )?(?:the gripper|it|the cube))?\b", "at release"),
     *FRENCH, *SPANISH_PORTUGUESE, *DUTCH,
     # an American's units and idioms: "half a mile an hour", "ballpark 30 seconds", "top speed", "so it clears everything"
