@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import re
 
-from prism.personalize.lexicon import FACT_OF_OTHER_RE, OWN_SUBJECT_WORDS, REASON_WORDS
+from prism.personalize.lexicon import ANECDOTE_RE, BECAUSE_RE, FACT_OF_OTHER_RE, OWN_SUBJECT_WORDS, REASON_WORDS
 
 _OWN_WORD_RE = re.compile(r"(?:" + OWN_SUBJECT_WORDS + r")s?")
 _DETERMINER_RE = re.compile(r"^\W*(?:(?:and|but|also|so|plus)\W+)?(?:the|our|my|your|a|an|some|this|that|its|their) ")
@@ -27,6 +27,9 @@ _RULE_RE = re.compile(r"\b(?:must|mustn'?t|should|shouldn'?t|shall|needs? to|has
                       r"destination|aim)|where|what)|(?:was|were) to)\b|"
                       # a specification's passive is a requirement: "the approach axis is oriented within 12 degrees"
                       r"\b(?:is|are|be|gets?|been)\s+(?:\w+ly\s+)?(?:\w+ed|sent|done|made|taken|given|shown|kept|written|drawn|put|set)\b")
+# a judgement of what is allowed makes any subject's clause a rule: "the cupboard is off limits"
+_JUDGED_RE = re.compile(r"\b(?:is|are|'s|'re) (?:(?:not|never|always|strictly) )?(?:fine|ok|okay|allowed|permitted|acceptable|forbidden|"
+                        r"off[- ]limits|out of bounds|banned|prohibited|required|mandatory|a no[- ]go(?: zone| area)?)\b")
 # "there's a fragile sensor inside the cupboard" (not "there's no ...", "there is to be ...")
 _EXISTENTIAL_RE = re.compile(r"^\W*(?:(?:and|but|also|so|note|fyi)\W+)?there(?:'s| is| are|'re) "
                              r"(?:a|an|some|one|two|several|many|lots|plenty|\d+)\b")
@@ -67,6 +70,8 @@ def fact_of_other(norm: str, feedback: bool = False) -> bool:
     """Whether the (normalized) clause states a fact about something other than the task. (In
     feedback, a sentence in the present is mostly what the person saw: "the ban on throwing is
     broken"; there only the short forms of :data:`FACT_OF_OTHER_RE` count.)"""
+    if _JUDGED_RE.search(norm):
+        return False
     return bool(FACT_OF_OTHER_RE.match(norm)) or not feedback and _states_a_fact(norm)
 
 
@@ -128,3 +133,29 @@ def bracketed_context_removed(text: str) -> str:
             return ""
         return m.group(0)
     return _BRACKETED_RE.sub(drop, text)
+
+
+# in an instruction, what happened before, told with its own subject: "several cubes went flying",
+# "the last run knocked the pad" (a verb that is only a simple past: "placed" may be a specification's)
+_STORY_RE = re.compile(r"^\W*(?:(?:and|but|so)\W+)?(?:\w+\s+){1,4}?(?:went|ran|flew|fell|broke|threw|knocked|crashed|slipped|tipped|rolled|"
+                       r"ended up|came (?:off|loose|apart))\b(?!.*\b(?:less than|more than|under|within|at most|below|above|no more|over)\b)")
+
+
+def asides_marked(clauses: list, feedback: bool) -> list:
+    """The clauses with those that ask nothing of their own marked so, when another clause asks
+    something: a reason given for what another clause asks ("lower the speed cap, because at 0.3 it
+    rattles the table"), a fact about something else said beside it ("the deadline can be 25 s, the
+    rig is slower than we thought") and the fact's second half, and in an instruction a story."""
+    def aside(cl) -> bool:
+        # ("the spec is in imperial: the max height should be 4 inches": what follows the colon asks)
+        return bool(BECAUSE_RE.match(cl.norm) or (fact_of_other(cl.norm, feedback) and ":" not in cl.norm)
+                    or not feedback and (ANECDOTE_RE.match(cl.norm) or _STORY_RE.match(cl.norm) and not _RULE_RE.search(cl.norm)
+                                         and not re.match(r"\W*(?:it|the (?:cube|block|arm|gripper|robot|hand))\b", cl.norm)))
+    if not any(cl.hits and not aside(cl) for cl in clauses):
+        return clauses
+    out = []
+    for cl in clauses:
+        # ("it's a 5 cm cube and weighs about 60 grams": the fact's own verb, no subject of its own)
+        fact_goes_on = bool(out) and out[-1].filler and fact_of_other(out[-1].norm, feedback) and continues_fact(cl.norm)
+        out.append(type(cl)(cl.text, cl.norm, filler=True) if aside(cl) or fact_goes_on else cl)
+    return out

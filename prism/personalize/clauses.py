@@ -780,7 +780,8 @@ def describes_what_happened(norm: str, any_subject: bool = False) -> bool:
         if w in _SUBJECT_WORDS or w[0].isdigit() or w.endswith("ly") or w in ("still", "just", "already", "only", "even", "then", "again"):
             continue
         lemmas = _verb_lemmas(w)
-        if any_subject and i < 4 and not (lemmas and (w in lemmas or w.endswith("s"))):
-            continue            # a word of the subject: "the TA", "iirc the 45s"
+        # (a word of the subject: "the TA", "iirc the 45s", "several cubes went flying")
+        if any_subject and i < 4 and (not (lemmas and (w in lemmas or w.endswith("s"))) or i + 1 < len(words) and _past_form(words[i + 1])):
+            continue
         return False
     return False

@@ -13,7 +13,7 @@ import math
 import re
 
 from prism.errors import InstructionError
-from prism.personalize.asides import continues_fact, fact_of_other
+from prism.personalize.asides import asides_marked
 from prism.personalize.viewpoint import speaker_sides_as_robot_sides
 from prism.personalize.clauses import (TASK_WORD_RE, Clause, Hit, clause_texts, content_words, describes_what_happened, looks_like_request, negated_before, negated_within,
                                        normalize as _normalize)
@@ -530,21 +530,7 @@ def _analyse_text(text: str, feedback: bool = False, bounded_side: str | None = 
             bool(re.search(r"\b(?:gently|softly|carefully|slowly)\b", cl.norm))
         if cl.hits:
             prev = [h.primitive for h in cl.hits]
-    # "lower the speed cap, because at 0.3 it rattles the table": a reason given for what another
-    # clause asks says why, and asks nothing of its own
-    # (so is a fact about something else said beside it: "the deadline can be 25 s, the rig is slower than we thought")
-    def aside(cl: Clause) -> bool:
-        # ("the spec is in imperial: the max height should be 4 inches": what follows the colon asks)
-        return bool(BECAUSE_RE.match(cl.norm) or (fact_of_other(cl.norm, feedback) and ":" not in cl.norm)
-                    or not feedback and ANECDOTE_RE.match(cl.norm))
-    if any(cl.hits and not aside(cl) for cl in clauses):
-        out = []
-        for cl in clauses:
-            # ("it's a 5 cm cube and weighs about 60 grams": the fact's own verb, no subject of its own)
-            fact_goes_on = bool(out) and out[-1].filler and fact_of_other(out[-1].norm, feedback) and continues_fact(cl.norm)
-            out.append(Clause(cl.text, cl.norm, filler=True) if aside(cl) or fact_goes_on else cl)
-        clauses = out
-    return clauses
+    return asides_marked(clauses, feedback)
 
 
 _OTHER_QUANTITY_RE = re.compile(r"\b(?:yaw|heading|rotat\w*|spin\w*|orientation|colou?r|temperature|force|torque|weight|mass)\b")
