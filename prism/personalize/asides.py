@@ -16,7 +16,9 @@ import re
 from prism.personalize.lexicon import ANECDOTE_RE, BECAUSE_RE, FACT_OF_OTHER_RE, OWN_SUBJECT_WORDS, REASON_WORDS
 
 _OWN_WORD_RE = re.compile(r"(?:" + OWN_SUBJECT_WORDS + r")s?")
-_DETERMINER_RE = re.compile(r"^\W*(?:(?:and|but|also|so|plus)\W+)?(?:the|our|my|your|a|an|some|this|that|its|their) ")
+# (a name's possessive is one too: "marco's calibration target sits on a stand")
+_DETERMINER_RE = re.compile(r"^\W*(?:(?:and|but|also|so|plus)\W+)?(?:the|our|my|your|a|an|some|this|that|its|their|"
+                            r"(?!(?:it|that|there|here|what|who|where|let|he|she)'s)[a-z]+'s) ")
 _PREPOSITIONS = frozenset("on in at of near by under above behind beside inside outside over along next to from for with".split())
 _ADVERBS = frozenset("only just also always usually still often already normally sometimes really".split())
 # what makes a clause a rule whatever its subject: a modal, a wish, a judgement of what is allowed
@@ -41,7 +43,8 @@ _WHAT_WE_DO_RE = re.compile(r"^\W*(?:(?:and|but|also|so)\W+)?(?:we'?re|we are|i'
                             r"expecting|looking|going|trying|aiming|planning|counting|putting|placing|tossing|throwing|moving|"
                             r"lifting|carrying|dropping|setting|bringing|taking|getting|doing)\b)[a-z]+ing\b")
 # the task's own possession: "the cube has a sensor glued on top" (not "has a 10 degree limit")
-_HAS_A_RE = re.compile(r"^\W*(?:(?:and|but|also|so)\W+)?(?:the|our|this|its) (?:\w+ ){0,2}(?:has|have) (?:a|an|some)\b"
+_HAS_A_RE = re.compile(r"^\W*(?:(?:and|but|also|so)\W+)?(?:(?:the|our|this|its) (?:\w+ ){0,2}|we |i |they |(?!(?:it|you)\b)[a-z]+ )"
+                       r"(?:has|have|'ve got|have got) (?:a|an|some|two|three|four|several|her|his|their)\b"
                        r"(?!(?: [\w-]+){0,3} (?:limit|cap|maximum|minimum|tolerance|deadline|budget|bound)s?\b)")
 
 
@@ -113,6 +116,34 @@ def continues_fact(norm: str) -> bool:
         return not _RULE_RE.search(norm)
     words = [w for w in re.findall(r"[a-z][a-z'-]*", norm) if w not in _ADVERBS and w != "and"]
     return bool(words) and _present_verb(words[0])
+
+
+# a purpose or reason said after a request, inside its sentence: "lift it at least 10 cm so it clears
+# the 5 cm ruler", "within 15 seconds so the next group, who start in 5 minutes, aren't kept waiting",
+# "upright within 5 degrees because the sensor inside it is fragile"; it runs to the sentence's end or
+# to the next request ("..., then place it", "..., but keep it below 20 cm")
+_PURPOSE_TAIL_RE = re.compile(r"(,?\s+)(?:so (?:that )?(?:it|its|the|a|an|nobody|no one|we|they|i|you|our|my|people|everyone|anyone)\b"
+                              r"(?!\s+(?:\w+\s+)?(?:never|doesn'?t|won'?t|can'?t|isn'?t|does not|will not|cannot|stays? (?:below|under|above|within)))"
+                              r"|(?:because|since) (?:the|its|it|our|my|a|an|we|they|there)\b)"
+                              r"((?:(?!,\s*(?:and|but|then|also|plus|while|keep|put|place|set|toss|throw|lift|move|stay|don'?t|never|finish)\b)[^.;!?\n])*)",
+                              re.IGNORECASE)
+_NUMBER_RE = re.compile(r"\d")
+
+
+def purposes_removed(text: str, feedback: bool = False) -> str:
+    """``text`` without the purposes and reasons said inside a request's sentence whose numbers are
+    not the request's: the request before it said its own number, or the purpose has none, and it
+    asks nothing itself. (Feedback's reasons often hold the change: "so the deadline can come down
+    to 8 s"; they stay.)"""
+    if feedback:
+        return text
+    def drop(m: re.Match) -> str:
+        before = text[max(0, text.rfind(".", 0, m.start()) + 1, text.rfind(";", 0, m.start()) + 1):m.start()]
+        if _NUMBER_RE.search(m.group(2)) and not _NUMBER_RE.search(before) or _RULE_RE.search(m.group(2)) \
+                or re.search(r"\b(?:can|could|may|will|mustn'?t|won'?t)\b", m.group(2), re.IGNORECASE):
+            return m.group(0)       # ("set it down gently so it lands at under 5 cm/s", "so it mustn't go above 10 cm": asked for)
+        return ""
+    return _PURPOSE_TAIL_RE.sub(drop, text)
 
 
 # an aside in brackets: "(we had a wrist collision last week)", "[so it clears the pad edge]"

@@ -11,7 +11,7 @@ import re
 from dataclasses import dataclass, field
 
 from prism.personalize import spelling
-from prism.personalize.asides import bracketed_context_removed
+from prism.personalize.asides import bracketed_context_removed, purposes_removed
 from prism.personalize.homophones import homophones_undone
 from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_RE, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
                                        FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE, PAST_DESCRIPTION_RE,
@@ -159,7 +159,7 @@ def _range_as_bounds(m: re.Match) -> str:
     # 10 cm, "a minimum height of 8-10 cm" at least 10
     # ("at most from 20 to 30 cm": a change from one bound to another)
     a_change = re.match(r"from\b", m.group(0), re.IGNORECASE)
-    if not a_change and _UPPER_BOUND_BEFORE_RE.search(before[-40:]):
+    if not a_change and (_UPPER_BOUND_BEFORE_RE.search(before[-40:]) or re.search(r"\b(?:don'?t|never|not|no)\b(?:\s+\w+){0,3}\s+more than\s*$", before[-40:])):
         return f"{low} {unit}{cue}"
     if not a_change and _LOWER_BOUND_BEFORE_RE.search(before[-40:]):
         return f"{high} {unit}{cue}"
@@ -428,13 +428,15 @@ def split_clauses(text: str, feedback: bool = False) -> list[str]:
         text = _DICTATED_STUTTER_RE.sub(r"\1", text)
         text = _DICTATED_WORD_TWICE_RE.sub(r"\1", text)
     text = clauses_taken_back(text, feedback)
+    # "in 10-15 seconds, tops": the range's bound said after it
+    text = re.sub(r"(\d+(?:\.\d+)?\s*(?:-|–|to)\s*\d+(?:\.\d+)?\s*[a-z/]+),?\s+(?:tops|at (?:the )?most)\b", r"at most \1", text, flags=re.IGNORECASE)
     # "and tilt, max twenty degrees": a quantity named, then its bound
     text = re.sub(r"\b(tilt|speed|height|lift|deadline|time limit|time)\s*,\s*(?=(?:max(?:imum)?|min(?:imum)?|at most|at least|under|"
                   r"below|no more than|up to|tops)\b)", r"\1 ", text, flags=re.IGNORECASE)
     text = ENUMERATED_LABEL_RE.sub(r"\1", text)
     text = _NEGATION_ASIDE_RE.sub(r"\1 \2 ", text)
     text = _RELEASE_LEAD_RE.sub(r"on \1 ", text)
-    text = key_values_as_words(_flattened_snippet(text))
+    text = purposes_removed(key_values_as_words(_flattened_snippet(text)), feedback)
     # a reason runs to the end of its sentence: "because the shelf is low and it nearly hit it" is one clause
     text = _REASON_SPAN_RE.sub(lambda m: re.sub(r",?\s+(?:and|but)\s+|,\s*", " & ", m.group(0)), text)
     # "keep the gripper and the cube away from the cupboard": one subject, not two clauses

@@ -31,7 +31,7 @@ _NUMBER_CORRECTED_RE = re.compile(r"(\d+(?:\.\d+)?)(" + _UNIT_WORD + r")?(\s+(?:
                                   r"worst|a push)|tops)\b)(" + _UNIT_WORD + r")?", re.IGNORECASE)
 # "within 2 centimetres of the centre, actually 1": a number taken back past the words that said what
 # it bounds (only for a marker that can mean nothing else)
-_STRONG_TAKE_BACK = r"(?:i mean|i meant|sorry|make that|scratch that|strike that|correction:?|or rather|no,? wait|wait|actually)"
+_STRONG_TAKE_BACK = r"(?:i mean|i meant|sorry|make that|make it|scratch that|strike that|correction:?|or rather|no,? wait|wait|actually)"
 _NUMBER_CORRECTED_AFTER_WORDS_RE = re.compile(r"(\d+(?:\.\d+)?)(" + _UNIT_WORD + r")?((?:\s+[a-z']+){0,4}?)\s*(?:,|\.{1,3}|[\u2014\u2013]|-+)\s*"
                                               r"(?:no,?\s*)?(?:" + _STRONG_TAKE_BACK + r"\s*[,:]?\s*)+(\d+(?:\.\d+)?)(" + _UNIT_WORD +
                                               r")?(?=\s*(?:[,.;!?]|$))(?!\s*(?:,|\.{1,3})\s*(?:no|nope|sorry|i mean|actually|wait)\b)", re.IGNORECASE)

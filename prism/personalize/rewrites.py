@@ -222,7 +222,8 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:small|little|tiny) (?=(?:cube|block|box|object)\b)", ""),
     (r"\b(?:the |its )?top (?:face|side) (?:up|upwards?|facing up)\b", "upright"),
     (r",?\s*\b(?:with )?(?:a )?radius(?: of)?\s+(?=\d)", " "),
-    (r"\bneedn'?t\b", "doesn't need to"),
+    (r"\bneedn'?t\b", "doesn't need to"), (r"\bnot (?:a hair|a whisker|one bit|a jot|an inch) (over|above|more than|past|beyond)\b", r"not \1"),
+    (r"\bat the very (most|least)\b", r"at \1"), (r"\bin transit\b", "while carrying"),
     (r"\b(?:it |the (?:cube|block) )?(?:can|may) (?:lean|tilt|tip)\w* (?:however|as much as|any way|whichever way) (?:it |you )?(?:wants?|likes?|pleases?)\b",
      "tilting doesn't matter"),
     (r"\b(?:it |the (?:gripper|hand|claw) )?(?:can|may) (?:angle|orient|point|rotate)\w* (?:however|as much as|any way|whichever way) (?:it |you )?"
