@@ -329,6 +329,10 @@ def _graded(ratio: str) -> str:
     return f"(np.clip({ratio}, 0.0, 1.0) + {_f(BEYOND_LIMIT)} * np.clip({ratio} - 1.0, 0.0, 2.0))"
 
 
+def _region_goal(spec: RewardSpec) -> bool:
+    return (spec.goal or {}).get("kind") == "place_in_region"
+
+
 def _term_code(t: Term, spec: RewardSpec) -> list[str]:
     w, p, name = _f(t.weight), t.params, t.name
     k = _f(TERMINAL_PENALTY)
@@ -358,13 +362,15 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
                 "approach = np.clip(v_toward / 0.2, -1.0, 1.0) * np.clip(d_carry / 0.1, 0.0, 1.0)",
                 # credit for where the cube is, held or resting on the table: letting go near the pad
                 # keeps it, so holding on is never worth more than putting the cube down
-                "resting = on_table * (cube_speed < 0.1)",
+                # (a table half is wide: a cube never picked up would earn credit where it lies)
+                "resting = on_table * (cube_speed < 0.1)" + (' * (state["ever_grasped"] > 0.5)' if _region_goal(spec) else ""),
                 f"{name} = {w} * (np.maximum(np.maximum(held, resting) * carry_score, placed) + held * approach)"]
     if t.primitive == "place":
         tol = _f(p["tolerance_m"])
         miss_scale = _f(max(TASK_PLACE_TOLERANCE - p["tolerance_m"], 0.005))
         stage_sum = _f(sum(tt.weight for tt in spec.terms if PRIMITIVES[tt.primitive].kind == "stage"))
-        return [f"place_score = contact_free * on_table * np.exp(-d_xy / {tol}) * (0.5 + 0.5 * at_rest)",
+        picked = ' * (state["ever_grasped"] > 0.5)' if _region_goal(spec) else ""
+        return [f"place_score = contact_free * on_table * np.exp(-d_xy / {tol}) * (0.5 + 0.5 * at_rest){picked}",
                 # letting go is a two-step skill PPO does not find by chance: open the gripper with
                 # the cube on the pad, then lift the hand clear (a finger still touching the cube
                 # keeps pushing it). Each step earns a share of the place reward on the way
@@ -372,7 +378,7 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
                 "let_go = on_pad * (1.0 - contact_free) * 0.5 * (1.0 - state[\"action\"][:, 6])",
                 "lift_off = on_pad * (state[\"gripper_cmd\"] <= 0.0) * "
                 "np.clip((0.02 - state[\"eef_to_cube\"][:, 2]) / 0.04, 0.0, 1.0)",
-                ("within = 1.0" if (spec.goal or {}).get("kind") == "place_in_region" else
+                ("within = 1.0" if _region_goal(spec) else
                  f"within = np.clip(1.0 - (d_xy - {tol}) / {miss_scale}, 0.0, 1.0)"),
                 # the episode ends here: pay the progress reward of every step it gives up, so
                 # finishing sooner is always better than lingering near the pad
