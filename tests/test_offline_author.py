@@ -733,3 +733,20 @@ def test_reads_the_loops_reflection_builder():
     base = parse_instruction(DEFAULT_INSTRUCTION)
     assert rev.weight("upright") == pytest.approx(1.5 * base.weight("upright"))
     assert rev.weight("place") > base.weight("place")
+
+
+def test_a_table_half_pays_no_credit_for_a_cube_never_picked_up():
+    # a half is wide: a policy that never grasps (an upright bound penalises the grasp's tilt) must
+    # not be paid for where the cube already lies
+    from prism.intent import compile_instruction
+    from prism.personalize.language import parse_instruction
+    from prism.personalize.offline_author import sync_spec_with_intent
+    text = "Put the cube on the back half of the table and don't let it tilt more than 10 degrees"
+    code = spec_to_code(sync_spec_with_intent(parse_instruction(text), compile_instruction(text)))
+    lying = dict(cube_pos=[0.6, -0.1, CUBE_HALF], eef_pos=[0.3, 0.0, 0.3], gripper_cmd=-1.0)
+    _, untouched = run_code(code, variant(**lying))
+    _, put_down = run_code(code, variant(ever_grasped=1.0, **lying))
+    place = next(k for k in untouched if k.endswith("place"))
+    carry = next(k for k in untouched if k.endswith("carry"))
+    assert float(untouched[place][0]) == 0.0 and float(untouched[carry][0]) == 0.0
+    assert float(put_down[place][0]) > 0.0 and float(put_down[carry][0]) > 0.0
