@@ -17,8 +17,8 @@ from prism.personalize.asides import asides_marked
 from prism.personalize.viewpoint import speaker_sides_as_robot_sides
 from prism.personalize.clauses import (TASK_WORD_RE, Clause, Hit, clause_texts, content_words, describes_what_happened, looks_like_request, negated_before, negated_within,
                                        normalize as _normalize)
-from prism.personalize.lexicon import (PURPOSE_RE, SLOW_COMPLAINT_RE, NAMED_DEADLINE_RE, ANECDOTE_RE, ASKS_NOTHING_RE, SAYS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NAMED_RELEASE_RE, NAMED_GRIPPER_RE, NO_RUSH_RE,
-                                       OFF_SIDE_RE, QUESTION_RE, REASON_RE, CLOSING_RE, BECAUSE_RE, SELF_CORRECTION_RE,
+from prism.personalize.lexicon import (PURPOSE_RE, SLOW_COMPLAINT_RE, NAMED_DEADLINE_RE, ASKS_NOTHING_RE, SAYS_NOTHING_RE, CEILING_RE, DISCOURSE_RE, EMPHASIS_ONLY_RE, MIN_LIFT_RE, NAMED_HEIGHT_RE, NAMED_KEEP_OUT_RE, NAMED_RELEASE_RE, NAMED_GRIPPER_RE, NO_RUSH_RE,
+                                       OFF_SIDE_RE, QUESTION_RE, REASON_RE, CLOSING_RE, SELF_CORRECTION_RE,
                                        factor_of, AS_MUCH_AS_BOUND, AS_MUCH_AS_RE, COMPLAINT_RE, DESCRIBED_RE, DIST_RE,
                                        EXPLAINED_ALWAYS, FACTOR_RE, FAST_COMPLAINT_RE, FILLER_RE, FLIP_VERBS, FURTHER_RE,
                                        HEIGHT_LIMIT_RE, JUST_ENOUGH_RE, LEAVE_TABLE_RE, NEG_RE, NEUTRAL_RE,
