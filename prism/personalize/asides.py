@@ -5,8 +5,11 @@ week)", "[the cube has a sensor glued on top]"). Such a fact's words (a side, a 
 ask for nothing, so the reader neither reads them as a request nor reports them as not understood.
 
 A fact is told by its form, not its words: a subject that is not one of the task's things or
-quantities (:data:`OWN_SUBJECT_WORDS`) and a verb in the present with no modal before it; or "there
-is a ...", "it's a ...". A predicate that judges ("is fine", "is off limits") makes it a rule.
+quantities (:data:`OWN_SUBJECT_WORDS`) and a verb of state in the present with no modal before it;
+or "there is a ...", "it's a ...", "we're testing ...", "X has a ...". A predicate that judges ("is
+fine", "is off limits") or a specification's passive ("is logged") makes it a rule. The same holds
+for a purpose said inside a request's sentence ("so it clears the 5 cm ruler"), whose numbers are
+not the request's, and for a story of an earlier run told in an instruction.
 """
 from __future__ import annotations
 
@@ -16,9 +19,7 @@ import re
 from prism.personalize.lexicon import ANECDOTE_RE, BECAUSE_RE, FACT_OF_OTHER_RE, OWN_SUBJECT_WORDS, REASON_WORDS
 
 _OWN_WORD_RE = re.compile(r"(?:" + OWN_SUBJECT_WORDS + r")s?")
-# (a name's possessive is one too: "marco's calibration target sits on a stand")
-_DETERMINER_RE = re.compile(r"^\W*(?:(?:and|but|also|so|plus)\W+)?(?:the|our|my|your|a|an|some|this|that|its|their|"
-                            r"(?!(?:it|that|there|here|what|who|where|let|he|she)'s)[a-z]+'s) ")
+_DETERMINER_RE = re.compile(r"^\W*(?:(?:and|but|also|so|plus)\W+)?(?:the|our|my|your|a|an|some|this|that|its|their) ")
 _PREPOSITIONS = frozenset("on in at of near by under above behind beside inside outside over along next to from for with".split())
 _ADVERBS = frozenset("only just also always usually still often already normally sometimes really".split())
 # what makes a clause a rule whatever its subject: a modal, a wish, a judgement of what is allowed
