@@ -296,7 +296,7 @@ def compile_instruction(text: str) -> Intent:
     # nothing else says where the one cube goes
     # ("several cubes went flying" yesterday: what happened, not a request for more cubes)
     outside = [cl.text for cl in clauses if (m := _NOT_IN_SCENE_RE.search(cl.norm)) and not L.negated_within(cl.norm, m.start(), 6)
-               and not describes_what_happened(cl.norm, any_subject=True) and not re.search(r"\b(?:went|were|was|flew|fell|ended up)\b", cl.norm)]
+               and not describes_what_happened(cl.norm, any_subject=True)]
     clauses = [Clause(cl.text, "", filler=True) if cl.text in outside else cl for cl in clauses]
     goal, goal_phrases, problems = _goal_from_text(clauses, re.sub("|".join(map(re.escape, outside)) or r"(?!)", " ", text))
     if outside and (goal is None or not goal_phrases):     # (no goal, or only the default one)

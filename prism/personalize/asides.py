@@ -16,23 +16,21 @@ from __future__ import annotations
 import functools
 import re
 
-from prism.personalize.lexicon import ANECDOTE_RE, BECAUSE_RE, FACT_OF_OTHER_RE, OWN_SUBJECT_WORDS, REASON_WORDS
+from prism.personalize.lexicon import ANECDOTE_RE, BECAUSE_RE, FACT_OF_OTHER_RE, OWN_SUBJECT_WORDS, REASON_WORDS, SPEC_PASSIVE
 
 _OWN_WORD_RE = re.compile(r"(?:" + OWN_SUBJECT_WORDS + r")s?")
 _DETERMINER_RE = re.compile(r"^\W*(?:(?:and|but|also|so|plus)\W+)?(?:the|our|my|your|a|an|some|this|that|its|their) ")
 _PREPOSITIONS = frozenset("on in at of near by under above behind beside inside outside over along next to from for with".split())
 _ADVERBS = frozenset("only just also always usually still often already normally sometimes really".split())
-# what makes a clause a rule whatever its subject: a modal, a wish, a judgement of what is allowed
+_ALLOWED = r"fine|ok|okay|allowed|permitted|acceptable|forbidden|off[- ]limits|out of bounds|banned|prohibited|required|mandatory"
+# what makes a clause a rule whatever its subject: a modal, a wish, a judgement, a specification's passive
 _RULE_RE = re.compile(r"\b(?:must|mustn'?t|should|shouldn'?t|shall|needs? to|has to|have to|ought|wants?|make sure|ensure|"
-                      r"don'?t|do not|is to|are to|(?:is|are|'s|'re) (?:(?:not|never|always) )?(?:fine|ok|okay|allowed|permitted|"
-                      r"acceptable|forbidden|off[- ]limits|out of bounds|banned|prohibited|required|mandatory|important|"
+                      r"don'?t|do not|is to|are to|(?:is|are|'s|'re) (?:(?:not|never|always) )?(?:" + _ALLOWED + r"|important|"
                       r"critical|essential|optional|irrelevant|needed|necessary|unnecessary|preferred|a must|key|the (?:goal|target|"
-                      r"destination|aim)|where|what)|(?:was|were) to)\b|"
-                      # a specification's passive is a requirement: "the approach axis is oriented within 12 degrees"
-                      r"\b(?:is|are|be|gets?|been)\s+(?:\w+ly\s+)?(?:\w+ed|sent|done|made|taken|given|shown|kept|written|drawn|put|set)\b")
-# a judgement of what is allowed makes any subject's clause a rule: "the cupboard is off limits"
-_JUDGED_RE = re.compile(r"\b(?:is|are|'s|'re) (?:(?:not|never|always|strictly) )?(?:fine|ok|okay|allowed|permitted|acceptable|forbidden|"
-                        r"off[- ]limits|out of bounds|banned|prohibited|required|mandatory|a no[- ]go(?: zone| area)?)\b")
+                      r"destination|aim)|where|what)|(?:was|were) to)\b|" + SPEC_PASSIVE)
+# a judgement of what is allowed makes any subject's clause a rule, the short forms of FACT_OF_OTHER_RE
+# included: "the cupboard is off limits" (not "the throw rule is not needed", which those forms read as a fact)
+_JUDGED_RE = re.compile(r"\b(?:is|are|'s|'re) (?:(?:not|never|always|strictly) )?(?:" + _ALLOWED + r"|a no[- ]go(?: zone| area)?)\b")
 # "there's a fragile sensor inside the cupboard" (not "there's no ...", "there is to be ...")
 _EXISTENTIAL_RE = re.compile(r"^\W*(?:(?:and|but|also|so|note|fyi)\W+)?there(?:'s| is| are|'re) "
                              r"(?:a|an|some|one|two|several|many|lots|plenty|\d+)\b")
@@ -141,7 +139,7 @@ def purposes_removed(text: str, feedback: bool = False) -> str:
     def drop(m: re.Match) -> str:
         before = text[max(0, text.rfind(".", 0, m.start()) + 1, text.rfind(";", 0, m.start()) + 1):m.start()]
         if _NUMBER_RE.search(m.group(2)) and not _NUMBER_RE.search(before) or _RULE_RE.search(m.group(2)) \
-                or re.search(r"\b(?:can|could|may|will|mustn'?t|won'?t)\b", m.group(2), re.IGNORECASE):
+                or re.search(r"\b(?:can|could|may|will|won'?t)\b", m.group(2), re.IGNORECASE):
             return m.group(0)       # ("set it down gently so it lands at under 5 cm/s", "so it mustn't go above 10 cm": asked for)
         return ""
     return _PURPOSE_TAIL_RE.sub(drop, text)
@@ -159,7 +157,7 @@ def bracketed_context_removed(text: str) -> str:
     an aside that asks ("(within 10 degrees)", "(no throwing!)") stays."""
     def drop(m: re.Match) -> str:
         inner = (m.group(1) or m.group(2)).strip().lower()
-        if re.search(r"\d", inner):     # ("(the inclination maximum is 8 degrees)": a number of the task's, kept)
+        if _NUMBER_RE.search(inner):     # ("(the inclination maximum is 8 degrees)": a number of the task's, kept)
             return m.group(0)
         if _states_a_fact(inner) or _PAST_ASIDE_RE.match(inner) or _REASON_ASIDE_RE.match(inner):
             return ""

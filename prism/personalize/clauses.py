@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from prism.personalize import spelling
 from prism.personalize.asides import bracketed_context_removed, purposes_removed
 from prism.personalize.homophones import homophones_undone
-from prism.personalize.lexicon import (REASON_WORDS, A_FULL_RE, AND_A_FRACTION_RE, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
+from prism.personalize.lexicon import (REASON_WORDS, SPEC_PASSIVE, A_FULL_RE, AND_A_FRACTION_RE, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
                                        FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE, PAST_DESCRIPTION_RE,
                                        ONE_UNIT_RE, OR_BOUND_MAX, OR_BOUND_RE, RANGE_AND_RE, RANGE_HEIGHT_CUE_RE,
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS, FILLER_RE)
@@ -145,7 +145,8 @@ def _or_bound(m: re.Match) -> str:
     return f"{'at most' if word in OR_BOUND_MAX else 'at least'} {value} {unit}"
 
 
-_UPPER_BOUND_BEFORE_RE = re.compile(r"\b(?:above|below|under|over|within|at most|max(?:imum)?(?: \w+)?(?: of)?|(?:no|not) more than|"
+_UPPER_BOUND_BEFORE_RE = re.compile(r"\b(?:above|below|under|over|within|at most|max(?:imum)?(?: \w+)?(?: of)?|"
+                                    r"(?:don'?t|never|not|no)\b(?:\s+\w+){0,3}\s+more than|"
                                     r"less than|up to|(?:not |never )?exceed\w*|cap\w* (?:\w+ )?at|limit\w* (?:\w+ )?(?:at|to))\s*$")
 _LOWER_BOUND_BEFORE_RE = re.compile(r"\b(?:at least|min(?:imum)?(?: \w+)?(?: of)?|(?:no|not) less than|more than|no lower than)\s*$")
 
@@ -159,7 +160,7 @@ def _range_as_bounds(m: re.Match) -> str:
     # 10 cm, "a minimum height of 8-10 cm" at least 10
     # ("at most from 20 to 30 cm": a change from one bound to another)
     a_change = re.match(r"from\b", m.group(0), re.IGNORECASE)
-    if not a_change and (_UPPER_BOUND_BEFORE_RE.search(before[-40:]) or re.search(r"\b(?:don'?t|never|not|no)\b(?:\s+\w+){0,3}\s+more than\s*$", before[-40:])):
+    if not a_change and _UPPER_BOUND_BEFORE_RE.search(before[-40:]):
         return f"{low} {unit}{cue}"
     if not a_change and _LOWER_BOUND_BEFORE_RE.search(before[-40:]):
         return f"{high} {unit}{cue}"
@@ -696,7 +697,7 @@ _REQUEST_FORM_RE = re.compile(
     r"i would (?:like|love|prefer)|would be (?:nice|great|good|cool|lovely|ideal|better)|"
     r"(?:can|could|would|will) (?:you|it|the robot|we)\b|make sure|ensure|don'?t|do not|never)\b|"
     # a specification's passive: "a report of each run is emailed to me", "the torques were to be logged"
-    r"\b(?:is|are|be|gets?|been)\s+(?:\w+ly\s+)?(?:\w+ed|sent|done|made|taken|given|shown|kept|written|drawn|put|set)\b|"
+    + SPEC_PASSIVE + r"|"
     # something done at a point of the task: "a notification goes to the team when complete"
     r"\b(?:when (?:complete|completed|done|finished)|after (?:each|every) (?:run|episode|trial)|at the end of (?:the|each|every) "
     r"(?:run|episode|trial|task))\b|"

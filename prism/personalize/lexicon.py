@@ -182,6 +182,9 @@ DISCOURSE_RE = re.compile(r"\b(?:remember(?: that| to)?|note(?: that| this)?|not
                           r"limited|pass(?:es)?|appl(?:y|ies)|authori[sz]ed)\b")
 # a fact about something other than the task ("the rig is slower than we thought", "our cameras are
 # on the right"): what the subject is, not what the robot is to do
+# a specification's passive is a requirement: "a report of each run is emailed to me", "the approach
+# axis is oriented within 12 degrees"
+SPEC_PASSIVE = r"\b(?:is|are|be|gets?|been)\s+(?:\w+ly\s+)?(?:\w+ed|sent|done|made|taken|given|shown|kept|written|drawn|put|set)\b"
 # the words a clause's subject starts with when it speaks of the task itself (its things, its
 # quantities, the person), not of something else in the room
 OWN_SUBJECT_WORDS = (r"cube|block|box|brick|it|object|"

@@ -333,6 +333,12 @@ def _region_goal(spec: RewardSpec) -> bool:
     return (spec.goal or {}).get("kind") == "place_in_region"
 
 
+def _picked_up(spec: RewardSpec) -> str:
+    """The factor a table-half goal puts on credit for where the cube lies: the half is wide, and a
+    cube never picked up would earn it where it started."""
+    return ' * (state["ever_grasped"] > 0.5)' if _region_goal(spec) else ""
+
+
 def _term_code(t: Term, spec: RewardSpec) -> list[str]:
     w, p, name = _f(t.weight), t.params, t.name
     k = _f(TERMINAL_PENALTY)
@@ -362,15 +368,13 @@ def _term_code(t: Term, spec: RewardSpec) -> list[str]:
                 "approach = np.clip(v_toward / 0.2, -1.0, 1.0) * np.clip(d_carry / 0.1, 0.0, 1.0)",
                 # credit for where the cube is, held or resting on the table: letting go near the pad
                 # keeps it, so holding on is never worth more than putting the cube down
-                # (a table half is wide: a cube never picked up would earn credit where it lies)
-                "resting = on_table * (cube_speed < 0.1)" + (' * (state["ever_grasped"] > 0.5)' if _region_goal(spec) else ""),
+                "resting = on_table * (cube_speed < 0.1)" + _picked_up(spec),
                 f"{name} = {w} * (np.maximum(np.maximum(held, resting) * carry_score, placed) + held * approach)"]
     if t.primitive == "place":
         tol = _f(p["tolerance_m"])
         miss_scale = _f(max(TASK_PLACE_TOLERANCE - p["tolerance_m"], 0.005))
         stage_sum = _f(sum(tt.weight for tt in spec.terms if PRIMITIVES[tt.primitive].kind == "stage"))
-        picked = ' * (state["ever_grasped"] > 0.5)' if _region_goal(spec) else ""
-        return [f"place_score = contact_free * on_table * np.exp(-d_xy / {tol}) * (0.5 + 0.5 * at_rest){picked}",
+        return [f"place_score = contact_free * on_table * np.exp(-d_xy / {tol}) * (0.5 + 0.5 * at_rest){_picked_up(spec)}",
                 # letting go is a two-step skill PPO does not find by chance: open the gripper with
                 # the cube on the pad, then lift the hand clear (a finger still touching the cube
                 # keeps pushing it). Each step earns a share of the place reward on the way

@@ -14,8 +14,7 @@ _FACING = r"(?:facing (?:the robot|the arm|it)|opposite (?:the robot|the arm|it)
           r"(?:on|at) the (?:far|other|opposite) (?:side|end) of the table)"
 # standing where the robot looks the same way: its sides are the speaker's
 _BESIDE = r"(?:behind|beside|next to|alongside) (?:the robot|the arm|it)"
-_FACES_ROBOT_RE = re.compile(r"\b(?:i'?m|i am|standing|sitting|seen|looking|" + _FACING + r")\b[^.;:!?]{0,40}?\b" + _FACING, re.IGNORECASE)
-_FACES_ONCE_RE = re.compile(r"\b" + _FACING, re.IGNORECASE)
+_FACES_ROBOT_RE = re.compile(r"\b" + _FACING, re.IGNORECASE)
 # the sentence or lead that only says where the speaker stands: "Standing facing the robot:",
 # "I'm standing opposite the robot, facing it.", "standing here facing the robot,", "From the robot's
 # own point of view:"
@@ -37,7 +36,7 @@ def speaker_sides_as_robot_sides(text: str) -> str:
                      r"\b(?:closest|nearest|closer|nearer|furthest|farthest|further|farther) (?:to|from) me\b|\b" + _BESIDE,
                      text, re.IGNORECASE):
         return text
-    mirror = bool(_FACES_ROBOT_RE.search(text) or _FACES_ONCE_RE.search(text)) and \
+    mirror = bool(_FACES_ROBOT_RE.search(text)) and \
         not re.search(r"\bfrom the robot'?s (?:own )?(?:point of view|perspective|viewpoint)\b", text, re.IGNORECASE)
     beside = bool(re.search(r"\b" + _BESIDE, text, re.IGNORECASE))
     text = _STANDPOINT_RE.sub(" ", text)
