@@ -72,7 +72,7 @@ def fact_of_other(norm: str, feedback: bool = False) -> bool:
     """Whether the (normalized) clause states a fact about something other than the task. (In
     feedback, a sentence in the present is mostly what the person saw: "the ban on throwing is
     broken"; there only the short forms of :data:`FACT_OF_OTHER_RE` count.)"""
-    if _JUDGED_RE.search(norm):
+    if _JUDGED_RE.search(norm) or re.search(r"\b(?:is|are|'s) (?:simply |just )?to [a-z]", norm):    # "the task is to put it ..."
         return False
     return bool(FACT_OF_OTHER_RE.match(norm)) or not feedback and _states_a_fact(norm)
 
@@ -124,7 +124,7 @@ def continues_fact(norm: str) -> bool:
 _PURPOSE_TAIL_RE = re.compile(r"(,?\s+)(?:so (?:that )?(?:it|its|the|a|an|nobody|no one|we|they|i|you|our|my|people|everyone|anyone)\b"
                               r"(?!\s+(?:\w+\s+)?(?:never|doesn'?t|won'?t|can'?t|isn'?t|does not|will not|cannot|stays? (?:below|under|above|within)))"
                               r"|(?:because|since) (?:the|its|it|our|my|a|an|we|they|there)\b)"
-                              r"((?:(?!,\s*(?:and|but|then|also|plus|while|keep|put|place|set|toss|throw|lift|move|stay|don'?t|never|finish)\b)[^.;!?\n])*)",
+                              r"((?:(?!,\s*(?:and|but|then|also|plus|while|keep|put|place|set|toss|throw|lift|move|stay|don'?t|never|finish)\b)(?:[^.;!?\n]|\.(?=\d)))*)",
                               re.IGNORECASE)
 _NUMBER_RE = re.compile(r"\d")
 
@@ -163,6 +163,129 @@ def bracketed_context_removed(text: str) -> str:
             return ""
         return m.group(0)
     return _BRACKETED_RE.sub(drop, text)
+
+
+# A report of an earlier run, a sentence of its own: an incident's label ("INC-4471:", "Bug #902.",
+# "Post-mortem:") or a time before this one ("last run", "the previous attempt", "yesterday"), then
+# what happened, in the past, asking nothing. Its numbers and sides are what went wrong, not bounds.
+_REPORT_LABEL_RE = re.compile(r"^\W*(?:inc(?:ident)?(?:[- ]?#?\d+)?(?: report)?|bug(?:\s*#?\s*\d+)?|ticket(?:\s*#?\s*\d+)?|"
+                              r"issue(?:\s*#?\s*\d+)?|post-?mortem|near[- ]miss(?: report)?|event log|observed|observations?|"
+                              r"what happened|root cause|symptoms?|problem)\b\s*(?:[:.\-–—]+\s*|$)", re.IGNORECASE)
+_EARLIER_RE = re.compile(r"\b(?:(?:the |our |a |in the |on the |during the )?(?:last|previous|prior|earlier|first|old) (?:run|time|shift|"
+                         r"attempt|trial|episode|round|go|try|session|test|placement|toss|week|night|month|quarter|year)s?|yesterday(?:'s)?|"
+                         r"earlier today|this morning|the other day)\b", re.IGNORECASE)
+_PAST_VERB_RE = re.compile(r"\b(?:was|were|had|did|took|went|came|hit|knocked|swung|ran|fell|flew|broke|threw|got|left|"
+                           r"made|slid|let|kept|drove|spun|caught|struck|stuck|tore|wore|bent|lost|(?!(?:speed|need|feed|seed|"
+                           r"shed|embed|proceed|exceed|succeed)\b)[a-z]{2,}ed)\b", re.IGNORECASE)
+# what turns a sentence into a request whatever its tense: a modal, a time from now on, an imperative
+_ASKS_RE = re.compile(r"\b(?:must(?:n'?t)?|should(?:n'?t)?|shall|can'?t|cannot|needs? to|has to|have to|please|make sure|ensure|don'?t|do not|never|now|"
+                      r"this (?:run|time)|going forward|from now on|next (?:run|time)|required|i want|we want|"
+                      r"nothing (?:past|beyond|over|above|more)|no (?:more|further|higher|faster|closer) than|at (?:most|least)|"
+                      r"(?:under|below|within) (?:about |around )?\d|max(?:imum)?|min(?:imum)?|or (?:less|more)|tops)\b|"
+                      r"(?:^|[,;:]\s*(?:and |then )?)\W*(?:keep|put|place|toss|throw|lift|carry|set|move|stay|finish|do|go|make|"
+                      r"get|let|bring|drop)\b", re.IGNORECASE)
+_SENTENCE_END_RE = re.compile(r"((?<=[.!?;])\s+|\n+)")
+
+
+def _sentences_edited(text: str, edit) -> str:
+    """``text`` with each sentence (ended by . ! ? ; or a line break) replaced by ``edit(sentence)``,
+    dropped where that is None; the sentences kept keep their own separators."""
+    parts = _SENTENCE_END_RE.split(text)
+    out = []
+    for i in range(0, len(parts), 2):
+        new = edit(parts[i])
+        if new is not None:
+            out.append(new + (parts[i + 1] if i + 1 < len(parts) else ""))
+    return "".join(out).rstrip()
+
+
+def _told_of_another(sentence: str) -> bool:
+    """Whether the sentence's subject is someone or something else and its verb is in the past: "our
+    lab lost 3 samples at 45 degrees", "the risk assessment assumed 2 m/s"."""
+    m = re.match(r"\W*(?:(?:and|but|so)\W+)?(?:our|my|the|a|an|their|his|her|this|that) ", sentence.lower())
+    words = re.findall(r"[a-z][\w'-]*", sentence.lower()[m.end():])[:5] if m else []
+    for k in range(1, len(words)):
+        if _OWN_WORD_RE.fullmatch(words[k - 1]):
+            return False
+        if _PAST_VERB_RE.fullmatch(words[k]):
+            return True
+    return False
+
+
+def past_reports_removed(text: str) -> str:
+    """An instruction without its reports of earlier runs (see :data:`_REPORT_LABEL_RE`), and without
+    an incident's label before a request ("Ticket 118 - put it on the pad")."""
+    if not (_REPORT_LABEL_RE.search(text) or _EARLIER_RE.search(text) or _PAST_VERB_RE.search(text)):
+        return text
+    def edit(sentence: str) -> str | None:
+        label = _REPORT_LABEL_RE.match(sentence)
+        body = sentence[label.end():] if label else sentence
+        if label and not body.strip(" .!?;:-"):
+            return None             # "Bug #902."
+        if (label or _EARLIER_RE.search(body) or _told_of_another(body)) and _PAST_VERB_RE.search(body) \
+                and not _ASKS_RE.search(body):
+            return None
+        return body                 # ("Ticket 118 - put it on the pad": the request alone)
+    return _sentences_edited(text, edit)
+
+
+# An illustration: what would happen ("a 20 degree wobble, for instance, would fail the run", "if it
+# went 1 m/s that would be too fast", "15 cm would hit it"). Its numbers show what the bound rules
+# out; they are not one. A hedged request ("I would not object to a toss") has no example's marker.
+_WOULD_RE = re.compile(r"\b(?:would|could|might)\b", re.IGNORECASE)
+_EXAMPLE_RE = re.compile(r"\b(?:for example|for instance|e\.g\.|say,|imagine|suppose)|^\W*if\b[^.;]*\b(?:that|it|this|which)\s+"
+                         r"(?:would|could|might)\b|^\W*(?:an? |at )?\d[^.;]{0,30}\b(?:would|could|might)\b", re.IGNORECASE)
+_WISH_RE = re.compile(r"\b(?:i|we)(?:'d| would) (?:like|love|prefer|want|rather|appreciate)\b|\b(?:could|would|can|will) you\b",
+                      re.IGNORECASE)
+
+
+# an aside said as one ("as an aside, ...", "for reference, ..."), and what usually happens
+_ASIDE_LEAD_RE = re.compile(r"^\W*(?:as an aside|by the way|side ?note|fyi|for context|for reference|for what it'?s worth|"
+                            r"just so you know|incidentally)\b|\b(?:usually|normally|typically|generally) (?:takes|needs|runs|goes|"
+                            r"moves|lifts|finishes|does)\b", re.IGNORECASE)
+
+
+def illustrations_removed(text: str) -> str:
+    """An instruction without the sentences that only illustrate (:data:`_WOULD_RE`) or are said as
+    an aside (:data:`_ASIDE_LEAD_RE`)."""
+    if not (_WOULD_RE.search(text) or _ASIDE_LEAD_RE.search(text)):
+        return text
+    def edit(sentence: str) -> str | None:
+        illustrates = _WOULD_RE.search(sentence) and _EXAMPLE_RE.search(sentence) and not _WISH_RE.search(sentence)
+        return None if (illustrates or _ASIDE_LEAD_RE.search(sentence)) and not _ASKS_RE.search(sentence) else sentence
+    return _sentences_edited(text, edit)
+
+
+# Someone else's rule quoted: 'my supervisor said "no faster than 0.3 m/s"', 'the procedure says "...",
+# 'our lab manual: "..."'. The quote is the request; who said it is not.
+_QUOTED_RULE_RE = re.compile(r"(?:(?<=^)|(?<=[.!?;]\s)|(?<=\n))[^\"“”.!?;\n]{0,60}?(?:\b(?:said|says|say|told (?:me|us)|tells (?:me|us)|"
+                             r"insists?|insisted|wrote|writes|states?|stated|reads|asks?|asked|recommends?|recommended|"
+                             r"requires?|required)\s*(?:that\s*)?:?|:)\s*[\"“]([^\"“”]{3,200})[\"”]\.?", re.IGNORECASE)
+
+
+# whose rule or wish it is: "according to the spec sheet,", "per Kenji", "Priya wants it tossed", "Priya's rule is"
+_SENTENCE_START = r"(?:(?<=^)|(?<=[.!?;:]\s)|(?<=\n))"
+_ACCORDING_RE = re.compile(_SENTENCE_START + r"\W*[Aa]ccording to [^,\"“.;]{1,40},\s*|\bper [A-Z][a-z]+\b,?\s*")
+_SOMEONES_WISH_RE = re.compile(_SENTENCE_START + r"(?:(?!(?:It|This|That|There|He|She|They|Everyone|Nobody|Everything|Nothing|"
+                               r"What|Who|Which|Nothing|Safety|Speed|Time)\b)[A-Z][a-z]+|(?:[Mm]y|[Oo]ur) [a-z]+) (wants|would like|needs|asks for|prefers)\b")
+_SOMEONES_RULE_RE = re.compile(_SENTENCE_START + r"(?:[A-Z][a-z]+'s|[Hh]is|[Hh]er|[Tt]heir) (rule|limit|preference|requirement) is\b")
+_WE = {"wants": "we want", "would like": "we would like", "needs": "we need", "asks for": "we ask for", "prefers": "we prefer"}
+
+
+def quoted_rules_unwrapped(text: str) -> str:
+    """``text`` with each quoted rule (:data:`_QUOTED_RULE_RE`) in place of its attribution, and
+    with whose rule or wish it is said as the speaker's own."""
+    if '"' in text or "“" in text:
+        text = _QUOTED_RULE_RE.sub(lambda m: m.group(1).strip().rstrip(".") + ".", text)
+    text = _ACCORDING_RE.sub("", text)
+    def wish(m: re.Match) -> str:
+        who = m.group(0).split()[0].lower()
+        # a name, not a task's word or a common noun ("Placement needs to be within 1 cm")
+        if _OWN_WORD_RE.fullmatch(who) or re.search(r"(?:ment|tion|sion|ness|ity|ing|ance|ence|ure|al)$", who):
+            return m.group(0)
+        return _WE[m.group(1)]
+    text = _SOMEONES_WISH_RE.sub(wish, text)
+    return _SOMEONES_RULE_RE.sub(r"the \1 is", text)
 
 
 # in an instruction, what happened before, told with its own subject: "several cubes went flying",

@@ -11,7 +11,7 @@ import re
 from dataclasses import dataclass, field
 
 from prism.personalize import spelling
-from prism.personalize.asides import bracketed_context_removed, purposes_removed
+from prism.personalize.asides import bracketed_context_removed, illustrations_removed, past_reports_removed, purposes_removed, quoted_rules_unwrapped
 from prism.personalize.homophones import homophones_undone
 from prism.personalize.lexicon import (REASON_WORDS, SPEC_PASSIVE, A_FULL_RE, AND_A_FRACTION_RE, MORE_UNITS_RE, APPROX_RE, BOUND_CMP, BOUND_CMP_RE, CONTRACTED_S, DIST_RE,
                                        FRACTION_VALUES, GIVE_OR_TAKE_RE, UNIT_AND_A_HALF_RE, HEDGE_RE, NEG_RE, NEG_REACH_WORDS, NUM_UNIT_RE, NUMBER_WORDS, NUMWORD_RE, PAST_DESCRIPTION_RE,
@@ -26,6 +26,7 @@ from prism.personalize.structured import structured_as_lines
 from prism.personalize.logic_programs import logic_as_words
 from prism.personalize.planning_language import pddl_as_words
 from prism.personalize.temporal_logic import temporal_logic_as_words
+from prism.personalize.terse import RANGE_THEN_BOUND_RE, range_units_once, terse_notes_as_words, topics_carried
 from prism.personalize.vocabulary import REGIONS
 
 
@@ -399,6 +400,8 @@ _CLOCK_TIME_RE = re.compile(r"\b((?:within|in|under|finish within|timer|time lim
 def split_clauses(text: str, feedback: bool = False) -> list[str]:
     # (a pasted YAML block or JSON object parsed, client code said as its fields)
     text = bracketed_context_removed(program_code_as_words(structured_as_lines(homophones_undone(chat_edits_applied(text)))))
+    text = topics_carried(quoted_rules_unwrapped(text))
+    text = text if feedback else illustrations_removed(past_reports_removed(text))
     text = bare_bounds_in_key_units(notation_as_words(code_as_words(tables_as_lines(form_fields_as_lines(scaffolding_as_lines(
         pddl_as_words(logic_as_words(temporal_logic_as_words(_latex_as_text(text))))))))))
     text = _ABBREVIATION_DOT_RE.sub(lambda m: m.group(1).replace(".", ""), text)
@@ -430,13 +433,14 @@ def split_clauses(text: str, feedback: bool = False) -> list[str]:
         text = _DICTATED_WORD_TWICE_RE.sub(r"\1", text)
     text = clauses_taken_back(text, feedback)
     # "in 10-15 seconds, tops": the range's bound said after it
-    text = re.sub(r"(\d+(?:\.\d+)?\s*(?:-|–|to)\s*\d+(?:\.\d+)?\s*[a-z/]+),?\s+(?:tops|at (?:the )?most)\b", r"at most \1", text, flags=re.IGNORECASE)
+    text = RANGE_THEN_BOUND_RE.sub(r"at most \1", text)
     # "and tilt, max twenty degrees": a quantity named, then its bound
     text = re.sub(r"\b(tilt|speed|height|lift|deadline|time limit|time)\s*,\s*(?=(?:max(?:imum)?|min(?:imum)?|at most|at least|under|"
                   r"below|no more than|up to|tops)\b)", r"\1 ", text, flags=re.IGNORECASE)
     text = ENUMERATED_LABEL_RE.sub(r"\1", text)
     text = _NEGATION_ASIDE_RE.sub(r"\1 \2 ", text)
     text = _RELEASE_LEAD_RE.sub(r"on \1 ", text)
+    text = terse_notes_as_words(text)
     text = purposes_removed(key_values_as_words(_flattened_snippet(text)), feedback)
     # a reason runs to the end of its sentence: "because the shelf is low and it nearly hit it" is one clause
     text = _REASON_SPAN_RE.sub(lambda m: re.sub(r",?\s+(?:and|but)\s+|,\s*", " & ", m.group(0)), text)
@@ -465,6 +469,7 @@ def split_clauses(text: str, feedback: bool = False) -> list[str]:
     text = _BARE_NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1).lower()]), text)
     text = _UNIT_SAID_BEFORE_RE.sub(r"\1\3 \2", text)
     text = numbers_taken_back(text)     # (again, for numbers said in words: "thirty sec- no, forty seconds")
+    text = range_units_once(text)       # "10 cm to 15 cm", "half a second to a second"
     for rx, replacement in PHRASE_REWRITES:
         text = rx.sub(replacement, text)
     text = _DURATION_RE.sub(lambda m: f"{float(m.group(1)) * 60 + float(m.group(2)):g} seconds", text)

@@ -240,7 +240,8 @@ def assign_numbers(cl: Clause, nums: dict, prims: list[str], feedback: bool = Fa
         # (the same for a clause of its own after one about letting go: "it drops it from 5 cm, keep it under 1 cm")
         # (but not a bound that holds throughout: "released slowly, never more than 10 in off the table")
         release_clause = RX["release"].search(n) or RX["drop"].search(n) or re.search(r"\blet (?:it|the \w+) fall\b", n) or \
-            not cl.hits and "gentle_release" in prims and not EVERY_STEP_RE.search(n)
+            not cl.hits and "gentle_release" in prims and not EVERY_STEP_RE.search(n) \
+            and not re.search(r"\b(?:height|ceiling)\b", n)     # ("..., stay under 25 cm height": its own quantity)
         if release_clause and (
                 re.search(r"\bfrom\b|\b(?:drop|fall) of\W*$", before)
                 or re.search(r"^\W*(?:above|over|off) the (?:table|surface)\b", after)

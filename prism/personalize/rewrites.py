@@ -122,7 +122,7 @@ SHORTHAND = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pattern,
     (r"\bnd\b", "and"), (r"\btho\b", "though"), (r"\bupon\b", "on"), (r"\bgonna\b", "going to"),
     (r"\bgotta\b", "has to"), (r"\bmaximal\b", "maximum"), (r"\bminimal\b", "minimum"),
     # "80 mil", "a tenth of a mil": a shop floor's millimetres
-    (r"(?<=\d)\s*mils?\b", " mm"), (r"\bobj\b", "cube"), (r"\bs\.t\.(?=\s)|\bsuch that\b", ","), (r"\bh(?=\s*(?:>=|<=|>|<|≥|≤))", "height"), (r"\bm\s*s\s*\^?\s*-\s*1\b|\bm\s*·\s*s\s*(?:\^-1|⁻¹)", "m/s"), (r"\binclination\b", "tilt"),
+    (r"(?<=\d)\s*mils?\b", " mm"), (r"(?<=\d)\s*(c|m)?mps\b", r" \1m/s"), (r"\bobj\b", "cube"), (r"\bs\.t\.(?=\s)|\bsuch that\b", ","), (r"\bh(?=\s*(?:>=|<=|>|<|≥|≤))", "height"), (r"\bm\s*s\s*\^?\s*-\s*1\b|\bm\s*·\s*s\s*(?:\^-1|⁻¹)", "m/s"), (r"\binclination\b", "tilt"),
     # port and starboard are the left and the right
     (r"\bstarboard\b", "right"), (r"\bport(?= (?:half|side|waters|edge|end)\b)", "left"), (r"\bto port\b", "to the left"),
     # a methods section's anatomy of the table: posterior / distal is the back half, anterior / proximal the front

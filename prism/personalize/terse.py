@@ -1,0 +1,61 @@
+"""Requests said in few words, as the forms the clause reader reads: a quantity and its number
+alone ("speed 0.1", "deadline 20 s"), a removal ("left limit off", "no deadline"), a topic named in a
+sentence of its own and the command that follows it ("The speed. Halve it.", "That height cap? Drop
+it."), and a range with its unit said at both ends ("10 cm to 15 cm", "half a second to a second").
+"""
+from __future__ import annotations
+
+import re
+
+_SENTENCE_START = r"(?:^|(?<=[.;,!?]\s)|(?<=\n))"
+
+# "speed 0.1", "tilt 5", "deadline 20 s": read as "speed: 0.1"
+_TERSE_VALUE_RE = re.compile(_SENTENCE_START + r"\s*((?:max(?:imum)? |min(?:imum)? )?(?:speed|tilt|deadline|time limit|height|"
+                             r"lift height|carry height|lift|tolerance|pad tol(?:erance)?|tol|release speed))\s+(\d+(?:\.\d+)?"
+                             r"(?:\s*[a-z/°]+)?)(?=\s*(?:[.;,!?]|$))", re.IGNORECASE)
+# "left limit off", "no deadline", said alone
+_LIMIT_NAME = (r"(?:(?:left|right|side|height|speed|time|tilt|gripper|angle|cupboard|lift)[\w -]{0,15}?(?:limit|cap|rule|constraint|"
+               r"bound|boundary|clearance)|deadline|time limit|speed limit|height cap|tilt limit|clock)")
+_TERSE_REMOVAL_RE = re.compile(_SENTENCE_START + r"\s*(?:the )?(" + _LIMIT_NAME + r")\s+off\b(?=\s*(?:[.;,!?]|$))|"
+                               + _SENTENCE_START + r"\s*no (" + _LIMIT_NAME + r")(?=\s*(?:[.;,!?]|$))", re.IGNORECASE)
+# a topic alone: "The speed.", "That time limit?", "That boundary on the left." (a determiner, a
+# limit's words, no verb and no number), then a sentence that says "it"
+_TOPIC_RE = re.compile(r"(?:^|(?<=[.!?]\s))((?:the|that|this|your|its) (?:[\w-]+ ){0,4}?(?:speed|time limit|deadline|limit|cap|"
+                       r"boundary|bound|tilt|lift height|lift|height|rule|clock|tolerance|release|angle|clearance)"
+                       r"(?: (?:on|for|of) the [\w-]+)?)\s*[.?]\s+([^.?!]*\bit\b[^.?!]*[.?!]?)", re.IGNORECASE)
+
+
+def terse_notes_as_words(text: str) -> str:
+    text = _TERSE_VALUE_RE.sub(r"\1: \2", text)
+    return _TERSE_REMOVAL_RE.sub(lambda m: f"remove the {m.group(1) or m.group(2)}", text)
+
+
+def topics_carried(text: str) -> str:
+    """"The speed. Halve it." as "Halve the speed."; the first "it" of the command is the topic."""
+    def carry(m: re.Match) -> str:
+        topic, command = m.group(1), m.group(2)
+        return re.sub(r"\bit\b", topic[0].lower() + topic[1:], command, count=1)
+    return _TOPIC_RE.sub(carry, text)
+
+
+# "in 10-15 seconds, tops": a range, then its bound's word
+RANGE_THEN_BOUND_RE = re.compile(r"(\d+(?:\.\d+)?\s*(?:-|–|to)\s*\d+(?:\.\d+)?\s*[a-z/]+),?\s+(?:tops|at (?:the )?most)\b",
+                                 re.IGNORECASE)
+_RANGE_UNIT_TWICE_RE = re.compile(r"(?<!from )(\bbetween\s+)?\b(\d+(?:\.\d+)?)\s*([a-z/]+)\s*(-|–|to|and)\s*(\d+(?:\.\d+)?|an?\b|one\b)\s*"
+                                  r"([a-z/]+)\b", re.IGNORECASE)
+
+
+def _range_unit_once(m: re.Match) -> str:
+    between, low, unit, sep, high, unit2 = m.groups()
+    same = unit.lower().rstrip("s") == unit2.lower().rstrip("s")
+    if not same or (sep.lower() == "and" and not between):
+        return m.group(0)
+    high = "1" if high.lower() in ("a", "an", "one") else high     # "half a second to a second"
+    return f"{between or ''}{low} {sep} {high} {unit2}"
+
+
+def range_units_once(text: str) -> str:
+    """"10 cm to 15 cm", "between 5 cm and 8 cm" as "10 to 15 cm", "between 5 and 8 cm" (the form
+    the range rules read), and a bound said after the range. Two different units stay, and so does
+    "from 20 cm to 30 cm" (a change from one bound to another)."""
+    return RANGE_THEN_BOUND_RE.sub(r"at most \1", _RANGE_UNIT_TWICE_RE.sub(_range_unit_once, text))

@@ -1,0 +1,106 @@
+"""Reading what an instruction says about other times and other people: a report of an earlier run
+(*"INC-88: last run the arm swung past 40 cm to the left"*, *"our lab lost two cubes at 30
+degrees"*), an illustration of what a bound rules out (*"a 25 degree lean, for example, would fail"*),
+an aside said as one (*"as an aside, it usually needs about 12 s"*), someone else's rule quoted or
+named (*'the safety sheet says "no faster than 0.2 m/s"'*, *"Priya wants it tossed"*); and requests
+said in few words (*"speed 0.1"*, *"left limit off"*, *"The speed. Halve it."*, *"10 cm to 15 cm,
+tops"*). Each case is what a careful reader takes from the text."""
+from __future__ import annotations
+
+import pytest
+
+from prism.personalize.asides import illustrations_removed, past_reports_removed, quoted_rules_unwrapped
+from prism.personalize.terse import range_units_once, topics_carried
+from test_reading_registers import check_feedback, check_instruction
+
+INSTRUCTIONS = [
+    # a report of an earlier run: its numbers, sides and tosses are what went wrong, not requests
+    ('INC-88: last run the arm swung 40 cm out to the left and clipped a cable. Required now: cube on the pad, speed at most 0.2 m/s.',
+     'place_on_pad', None, {'speed_limit': 0.2}, False),
+    ('Ticket 31 - the previous attempt tossed the cube into the cupboard. This run: put it on the pad within 2 cm.',
+     'place_on_pad', 0.02, {}, False),
+    ('Post-mortem: the arm lifted the cube to 40 cm and nearly hit the shelf. Going forward: cube onto the left half, never higher than 15 cm.',
+     'left', None, {'max_height': 0.15}, False),
+    ('Yesterday the robot took 2 minutes. Toss the cube into the cupboard within 30 seconds.',
+     'toss_into_cupboard', None, {'deadline': 30}, False),
+    ('Bug #12. Place the cube on the back half and keep it upright within 10 degrees.',
+     'back', None, {'upright': 10}, False),
+    ('Place the cube on the front half. The cube must never tilt beyond 8 degrees; our lab lost two cubes at 30 degrees.',
+     'front', None, {'upright': 8}, False),
+    # a report beside a request in the same sentence keeps the request
+    ('Last time it drifted to the right, nothing past 25 cm right this time. Put the cube on the pad.',
+     'place_on_pad', None, {'keep_out_right': 0.25}, False),
+    ("Last time the arm raced around; it mustn't go over 0.3 m/s. Put the cube on the back half.",
+     'back', None, {'speed_limit': 0.3}, False),
+    # an illustration of what the bound rules out, and an aside said as one
+    ('Put the cube on the pad and keep it within 5 degrees of upright. A 25 degree lean, for example, would fail.',
+     'place_on_pad', None, {'upright': 5}, False),
+    ('The cube goes on the right half. Keep it under 12 cm; 20 cm would hit the shelf.',
+     'right', None, {'max_height': 0.12}, False),
+    ('Toss the cube into the cupboard within 40 seconds. If it went 2 m/s that would be too fast, but there is no speed limit.',
+     'toss_into_cupboard', None, {'deadline': 40}, False),
+    ('Put the cube on the back half within 60 seconds. As an aside, it usually needs about 12 s.',
+     'back', None, {'deadline': 60}, False),
+    # a hedged request with "would" is still a request
+    ('I would not object to a toss into the cupboard, but I would not want it lifted higher than 30 cm.',
+     'toss_into_cupboard', None, {'max_height': 0.3}, False),
+    # someone else's rule, quoted or named
+    ('My supervisor said "no faster than 0.3 m/s". Put the cube on the pad.', 'place_on_pad', None, {'speed_limit': 0.3}, False),
+    ('According to the manual, "the gripper shall stay within 15 degrees of vertical". Place the cube on the left half.',
+     'left', None, {'gripper_down': 15}, False),
+    ("Priya wants it tossed into the cupboard. Her rule is the gripper within 20 degrees of straight down.",
+     'toss_into_cupboard', None, {'gripper_down': 20}, False),
+    ("Kenji's rule is 0.25 m/s max for the arm. Put the cube on the pad.", 'place_on_pad', None, {'speed_limit': 0.25}, False),
+    ('The task is to put the cube on the back half.', 'back', None, {}, False),
+    # a range with its unit said twice; a unit run together ("0.3mps")
+    ('Put the cube on the pad, never raising it above 10 cm to 15 cm.', 'place_on_pad', None, {'max_height': 0.1}, False),
+    ('Lift it between 5 cm and 8 cm high and place it on the pad.', 'place_on_pad', None,
+     {'min_carry_height': 0.05, 'max_height': 0.08}, False),
+    ('put the cube on the pad, max 0.3mps pls', 'place_on_pad', None, {'speed_limit': 0.3}, False),
+    ('back half, set it down soft, under 0.05mps release, stay under 25cm height', 'back', None,
+     {'gentle_release': 0.05, 'max_height': 0.25}, False),
+    # a reason's decimal is inside the reason
+    ('Place the cube on the pad. Release it gently, no faster than 4 cm/s, since the pad chipped when a cube hit it at 0.4 m/s.',
+     'place_on_pad', None, {'gentle_release': 0.04}, False),
+]
+
+
+@pytest.mark.parametrize("text,goal,tolerance,constraints,reported", INSTRUCTIONS)
+def test_an_instruction_about_other_times_and_people_reads_as_a_careful_reader_would(text, goal, tolerance, constraints, reported):
+    check_instruction(text, goal, tolerance, constraints, reported)
+
+
+BASE_A = "Place the cube on the target pad within 15 seconds, never moving faster than 0.25 m/s."
+BASE_B = "Place the cube on the left half of the table, keeping it upright within 10 degrees and never lifting it higher than 25 cm."
+BASE_D = "Place the cube on the back half of the table, lifting it at least 5 cm and keeping the gripper within 20 degrees of straight down."
+
+FEEDBACK = [
+    (BASE_A, "speed 0.1", {("tightened", "speed_limit")}, {"speed_limit": 0.1}),
+    (BASE_A, "no deadline", {("removed", "deadline")}, {}),
+    (BASE_A, "speed limit off", {("removed", "speed_limit")}, {}),
+    (BASE_B, "tilt 5", {("tightened", "upright")}, {"upright": 5}),
+    (BASE_A, "The speed. Halve it.", {("tightened", "speed_limit")}, {"speed_limit": 0.125}),
+    (BASE_A, "That time limit? Get rid of it.", {("removed", "deadline")}, {}),
+    (BASE_B, "That height cap? Drop it.", {("removed", "max_height")}, {}),
+    (BASE_D, "That lift height. Make it 15 cm.", {("tightened", "min_carry_height")}, {"min_carry_height": 0.15}),
+    (BASE_A, 'Sam said "give it 20 seconds".', {("relaxed", "deadline")}, {"deadline": 20}),
+]
+
+
+@pytest.mark.parametrize("base,sentence,expected,after", FEEDBACK)
+def test_feedback_in_few_words_or_quoted_reads_as_a_careful_reader_would(base, sentence, expected, after):
+    check_feedback(base, sentence, expected, after)
+
+
+def test_the_sentences_removed_and_the_ones_kept():
+    # the list's markers and line breaks stay where nothing is removed
+    text = "1. Pick up the cube\n2. Lift it to at least 12 cm"
+    assert past_reports_removed(text) == text and illustrations_removed(text) == text
+    assert past_reports_removed("Last run it went too fast. Put it on the pad.") == "Put it on the pad."
+    assert illustrations_removed("Keep it under 5 degrees. A 20 degree tilt, for instance, would fail.") == "Keep it under 5 degrees."
+    assert quoted_rules_unwrapped('The sheet says "keep it upright". Go.') == "keep it upright. Go."
+    # "from 20 cm to 30 cm" is a change, two different units stay
+    assert range_units_once("from 20 cm to 30 cm") == "from 20 cm to 30 cm"
+    assert range_units_once("5 s to 10 cm") == "5 s to 10 cm"
+    assert range_units_once("0.5 second to a second, tops") == "at most 0.5 to 1 second"
+    assert topics_carried("The speed. Halve it.") == "Halve the speed."
