@@ -179,7 +179,8 @@ _PAST_VERB_RE = re.compile(r"\b(?:was|were|had|did|took|went|came|hit|knocked|sw
                            r"shed|embed|proceed|exceed|succeed)\b)[a-z]{2,}ed)\b", re.IGNORECASE)
 # what turns a sentence into a request whatever its tense: a modal, a time from now on, an imperative
 _ASKS_RE = re.compile(r"\b(?:must(?:n'?t)?|should(?:n'?t)?|shall|can'?t|cannot|needs? to|has to|have to|please|make sure|ensure|don'?t|do not|never|now|"
-                      r"this (?:run|time)|going forward|from now on|next (?:run|time)|required|i want|we want|"
+                      r"this (?:run|time)|going forward|from now on|next (?:run|time)|required|i want|we want|got to|gotta|"
+                      r"no [a-z]+ing|"
                       r"nothing (?:past|beyond|over|above|more)|no (?:more|further|higher|faster|closer) than|at (?:most|least)|"
                       r"(?:under|below|within) (?:about |around )?\d|max(?:imum)?|min(?:imum)?|or (?:less|more)|tops)\b|"
                       r"(?:^|[,;:]\s*(?:and |then )?)\W*(?:keep|put|place|toss|throw|lift|carry|set|move|stay|finish|do|go|make|"
@@ -205,8 +206,9 @@ def _told_of_another(sentence: str) -> bool:
     m = re.match(r"\W*(?:(?:and|but|so)\W+)?(?:our|my|the|a|an|their|his|her|this|that) ", sentence.lower())
     words = re.findall(r"[a-z][\w'-]*", sentence.lower()[m.end():])[:5] if m else []
     for k in range(1, len(words)):
-        if _OWN_WORD_RE.fullmatch(words[k - 1]):
-            return False
+        word = re.sub(r"'s$", "", words[k - 1])
+        if _OWN_WORD_RE.fullmatch(word) or word in _PREPOSITIONS or word in ("to", "the", "a", "an") or word != words[k - 1]:
+            return False        # ("the cube's headed for ...", "the cube's going to the left half": the task's own)
         if _PAST_VERB_RE.fullmatch(words[k]):
             return True
     return False
@@ -240,7 +242,7 @@ _WISH_RE = re.compile(r"\b(?:i|we)(?:'d| would) (?:like|love|prefer|want|rather|
 
 
 # an aside said as one ("as an aside, ...", "for reference, ..."), and what usually happens
-_ASIDE_LEAD_RE = re.compile(r"^\W*(?:as an aside|by the way|side ?note|fyi|for context|for reference|for what it'?s worth|"
+_ASIDE_LEAD_RE = re.compile(r"^\W*(?:as an aside|by the way|side ?note|for context|for reference|for what it'?s worth|"
                             r"just so you know|incidentally)\b|\b(?:usually|normally|typically|generally) (?:takes|needs|runs|goes|"
                             r"moves|lifts|finishes|does)\b", re.IGNORECASE)
 
@@ -258,9 +260,9 @@ def illustrations_removed(text: str) -> str:
 
 # Someone else's rule quoted: 'my supervisor said "no faster than 0.3 m/s"', 'the procedure says "...",
 # 'our lab manual: "..."'. The quote is the request; who said it is not.
-_QUOTED_RULE_RE = re.compile(r"(?:(?<=^)|(?<=[.!?;]\s)|(?<=\n))[^\"“”.!?;\n]{0,60}?(?:\b(?:said|says|say|told (?:me|us)|tells (?:me|us)|"
-                             r"insists?|insisted|wrote|writes|states?|stated|reads|asks?|asked|recommends?|recommended|"
-                             r"requires?|required)\s*(?:that\s*)?:?|:)\s*[\"“]([^\"“”]{3,200})[\"”]\.?", re.IGNORECASE)
+_QUOTED_RULE_RE = re.compile(r"(?:(?<=^)|(?<=[.!?;]\s)|(?<=\n))[^\"“”.!?;\n]{0,60}?(?:\b(?:said|says|told (?:me|us)|tells (?:me|us)|"
+                             r"insists|insisted|wrote|writes|states|stated|reads|asks|asked|recommends|recommended|"
+                             r"requires|required)\s*(?:that\s*)?:?|:)\s*[\"“]([^\"“”]{3,200})[\"”]\.?", re.IGNORECASE)
 
 
 # whose rule or wish it is: "according to the spec sheet,", "per Kenji", "Priya wants it tossed", "Priya's rule is"
