@@ -2,7 +2,8 @@
 (*"INC-88: last run the arm swung past 40 cm to the left"*, *"our lab lost two cubes at 30
 degrees"*), an illustration of what a bound rules out (*"a 25 degree lean, for example, would fail"*),
 an aside said as one (*"as an aside, it usually needs about 12 s"*), someone else's rule quoted or
-named (*'the safety sheet says "no faster than 0.2 m/s"'*, *"Priya wants it tossed"*); and requests
+named (*'the safety sheet says "no faster than 0.2 m/s"'*, *"Priya wants it tossed"*); a bound said
+relative to the schema's default (*"half the default speed limit"*); and requests
 said in few words (*"speed 0.1"*, *"left limit off"*, *"The speed. Halve it."*, *"10 cm to 15 cm,
 tops"*). Each case is what a careful reader takes from the text."""
 from __future__ import annotations
@@ -10,7 +11,8 @@ from __future__ import annotations
 import pytest
 
 from prism.personalize.asides import illustrations_removed, past_reports_removed, quoted_rules_unwrapped
-from prism.personalize.terse import range_units_once, topics_carried
+from prism.personalize.references import topics_carried
+from prism.personalize.terse import range_units_once
 from test_reading_registers import check_feedback, check_instruction
 
 INSTRUCTIONS = [
@@ -59,6 +61,18 @@ INSTRUCTIONS = [
     ('put the cube on the pad, max 0.3mps pls', 'place_on_pad', None, {'speed_limit': 0.3}, False),
     ('back half, set it down soft, under 0.05mps release, stay under 25cm height', 'back', None,
      {'gentle_release': 0.05, 'max_height': 0.25}, False),
+    # a report's number that the request after it refers to
+    ('Last run it moved at 0.3 m/s. Do not go faster than that, and put the cube on the pad.',
+     'place_on_pad', None, {'speed_limit': 0.3}, False),
+    ('Yesterday it took 40 seconds. Do it in half the time: cube onto the front half.', 'front', None, {'deadline': 20}, False),
+    # a bound said relative to the schema's default
+    ('Half the default speed limit, and put the cube on the left half.', 'left', None, {'speed_limit': 0.125}, False),
+    ('Place it on the pad with half the default tolerance.', 'place_on_pad', 0.015, {}, False),
+    ('Put it on the right half, 5 cm lower than the default height limit.', 'right', None, {'max_height': 0.10}, False),
+    ('Ten degrees stricter on the tilt than the default, cube on the front half.', 'front', None, {'upright': 5}, False),
+    ('Default cupboard clearance plus 10 cm, and put the cube on the back half.', 'back', None, {'keep_out_cupboard': 0.25}, False),
+    ('Toss it into the cupboard, carrying it 50% higher than the default minimum carry height.', 'toss_into_cupboard', None,
+     {'min_carry_height': 0.15}, False),
     # a reason's decimal is inside the reason
     ('Place the cube on the pad. Release it gently, no faster than 4 cm/s, since the pad chipped when a cube hit it at 0.4 m/s.',
      'place_on_pad', None, {'gentle_release': 0.04}, False),

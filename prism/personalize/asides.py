@@ -214,19 +214,47 @@ def _told_of_another(sentence: str) -> bool:
     return False
 
 
+# the number a report told, referred to by the request after it: "don't go faster than that", "in
+# half the time", "half of that"
+_REPORTED_NUMBER_RE = re.compile(r"(\d+(?:\.\d+)?)\s*(m/s|cm/s|mm/s|seconds?|secs?|s|minutes?|degrees?|deg|cm|mm|m)\b", re.IGNORECASE)
+_REFERS_BACK_RE = re.compile(r"\b(?:(half|twice|double) (?:of )?(?:that|the time|that time|that much)|(?:than|to|at|under|below) that\b)",
+                             re.IGNORECASE)
+
+
+def _reference_filled(sentence: str, told: re.Match | None) -> str:
+    if told is None:
+        return sentence
+    value, unit = float(told.group(1)), told.group(2)
+    def fill(m: re.Match) -> str:
+        factor = {"half": 0.5, "twice": 2.0, "double": 2.0}.get((m.group(1) or "").lower(), 1.0)
+        if m.group(1):
+            return f"{value * factor:g} {unit}"
+        return m.group(0)[:-len("that")] + f"{value:g} {unit}"
+    return _REFERS_BACK_RE.sub(fill, sentence, count=1)
+
+
 def past_reports_removed(text: str) -> str:
     """An instruction without its reports of earlier runs (see :data:`_REPORT_LABEL_RE`), and without
-    an incident's label before a request ("Ticket 118 - put it on the pad")."""
+    an incident's label before a request ("Ticket 118 - put it on the pad"). The request right after
+    a report may name its number ("Yesterday it took 50 s. Do it in half the time."): that number."""
     if not (_REPORT_LABEL_RE.search(text) or _EARLIER_RE.search(text) or _PAST_VERB_RE.search(text)):
         return text
+    told = told_of = None
     def edit(sentence: str) -> str | None:
+        nonlocal told, told_of
         label = _REPORT_LABEL_RE.match(sentence)
         body = sentence[label.end():] if label else sentence
         if label and not body.strip(" .!?;:-"):
             return None             # "Bug #902."
         if (label or _EARLIER_RE.search(body) or _told_of_another(body)) and _PAST_VERB_RE.search(body) \
                 and not _ASKS_RE.search(body):
+            told = _REPORTED_NUMBER_RE.search(body)
+            # ("the gripper drifted 35 degrees. Keep it to half of that": it is the gripper)
+            told_of = re.search(r"\b(gripper|hand|wrist)\b", body, re.IGNORECASE) if not re.search(r"\b(?:cube|block)\b", body, re.IGNORECASE) else None
             return None
+        if told and told_of and _REFERS_BACK_RE.search(body):
+            body = re.sub(r"\bit\b", f"the {told_of.group(1).lower()}", body, count=1)
+        body, told = _reference_filled(body, told), None
         return body                 # ("Ticket 118 - put it on the pad": the request alone)
     return _sentences_edited(text, edit)
 
@@ -271,15 +299,29 @@ _ACCORDING_RE = re.compile(_SENTENCE_START + r"\W*[Aa]ccording to [^,\"“.;]{1,
 _SOMEONES_WISH_RE = re.compile(_SENTENCE_START + r"(?:(?!(?:It|This|That|There|He|She|They|Everyone|Nobody|Everything|Nothing|"
                                r"What|Who|Which|Nothing|Safety|Speed|Time)\b)[A-Z][a-z]+|(?:[Mm]y|[Oo]ur) [a-z]+) (wants|would like|needs|asks for|prefers)\b")
 _SOMEONES_RULE_RE = re.compile(_SENTENCE_START + r"(?:[A-Z][a-z]+'s|[Hh]is|[Hh]er|[Tt]heir) (rule|limit|preference|requirement) is\b")
+# a rule said after whose it is, without quotes: "Our lab manager Ruth says keep the cube under 30 cm",
+# "Sofia's rule says the cube never goes above 40 cm", "Kenji likes the gripper within 45 degrees"
+_SAYS_RE = re.compile(r"(?:(?<=^)|(?<=[.!?;:]\s)|(?<=\n)|(?<=\band\s)|(?<=\bbut\s)|(?<=,\s))(?:(?:[Oo]ur|[Mm]y|[Tt]he|[A-Z][\w.]*'s|[A-Z][\w.]*) )(?:[\w.']+ ){0,4}?(?:says|said|insists|"
+                      r"likes|prefers)(?: that)? (?=(?:keep|stay|never|no|don'?t|do not|put|place|toss|lift|carry|the (?:cube|gripper|"
+                      r"arm|hand|speed|tilt|height)|it (?:must|should|has to|needs to)|it'?s? )\b)")
+_SET_ASIDE_RE = re.compile(r"\b(?:ignore (?:it|that|them|this)|disregard (?:it|that|them|this)|(?:does ?n[o']t|do ?n[o']t) apply|"
+                           r"is outdated|is out of date|no longer applies)\b", re.IGNORECASE)
+_ATTRIBUTED_RE = re.compile(r"\b(?:says|said|rule|sheet|manual|checklist|procedure|instructions?)\b", re.IGNORECASE)
 _WE = {"wants": "we want", "would like": "we would like", "needs": "we need", "asks for": "we ask for", "prefers": "we prefer"}
 
 
 def quoted_rules_unwrapped(text: str) -> str:
     """``text`` with each quoted rule (:data:`_QUOTED_RULE_RE`) in place of its attribution, and
     with whose rule or wish it is said as the speaker's own."""
+    # someone's rule set aside: 'the sheet says keep out of the right half, but that rule is for the other
+    # cell, so ignore it'
+    if _SET_ASIDE_RE.search(text):
+        text = _sentences_edited(text, lambda sentence: None if _SET_ASIDE_RE.search(sentence) and _ATTRIBUTED_RE.search(sentence)
+                                 else sentence)
     if '"' in text or "“" in text:
         text = _QUOTED_RULE_RE.sub(lambda m: m.group(1).strip().rstrip(".") + ".", text)
     text = _ACCORDING_RE.sub("", text)
+    text = _SAYS_RE.sub("", text)
     def wish(m: re.Match) -> str:
         who = m.group(0).split()[0].lower()
         # a name, not a task's word or a common noun ("Placement needs to be within 1 cm")

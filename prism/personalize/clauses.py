@@ -19,6 +19,7 @@ from prism.personalize.lexicon import (REASON_WORDS, SPEC_PASSIVE, A_FULL_RE, AN
                                        RANGE_RE, RX, SCIENTIFIC_RE, SPLIT_RE, STOPWORDS, FILLER_RE)
 from prism.personalize.notation import (bare_bounds_in_key_units, code_as_words, form_fields_as_lines, key_unit, key_without_unit,
                                         notation_as_words, scaffolding_as_lines, tables_as_lines)
+from prism.personalize.defaults_said import defaults_as_numbers
 from prism.personalize.corrections import chat_edits_applied, clauses_taken_back, numbers_taken_back, unit_kind
 from prism.personalize.rewrites import COMPARISONS, PHRASE_REWRITES, SHORTHAND
 from prism.personalize.source_code import program_code_as_words
@@ -26,7 +27,8 @@ from prism.personalize.structured import structured_as_lines
 from prism.personalize.logic_programs import logic_as_words
 from prism.personalize.planning_language import pddl_as_words
 from prism.personalize.temporal_logic import temporal_logic_as_words
-from prism.personalize.terse import RANGE_THEN_BOUND_RE, range_units_once, terse_notes_as_words, topics_carried
+from prism.personalize.references import places_carried, topics_carried
+from prism.personalize.terse import RANGE_THEN_BOUND_RE, range_units_once, terse_notes_as_words
 from prism.personalize.vocabulary import REGIONS
 
 
@@ -400,7 +402,7 @@ _CLOCK_TIME_RE = re.compile(r"\b((?:within|in|under|finish within|timer|time lim
 def split_clauses(text: str, feedback: bool = False) -> list[str]:
     # (a pasted YAML block or JSON object parsed, client code said as its fields)
     text = bracketed_context_removed(program_code_as_words(structured_as_lines(homophones_undone(chat_edits_applied(text)))))
-    text = topics_carried(quoted_rules_unwrapped(text))
+    text = places_carried(topics_carried(quoted_rules_unwrapped(text)))
     text = text if feedback else illustrations_removed(past_reports_removed(text))
     text = bare_bounds_in_key_units(notation_as_words(code_as_words(tables_as_lines(form_fields_as_lines(scaffolding_as_lines(
         pddl_as_words(logic_as_words(temporal_logic_as_words(_latex_as_text(text))))))))))
@@ -469,7 +471,7 @@ def split_clauses(text: str, feedback: bool = False) -> list[str]:
     text = _BARE_NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1).lower()]), text)
     text = _UNIT_SAID_BEFORE_RE.sub(r"\1\3 \2", text)
     text = numbers_taken_back(text)     # (again, for numbers said in words: "thirty sec- no, forty seconds")
-    text = range_units_once(text)       # "10 cm to 15 cm", "half a second to a second"
+    text = defaults_as_numbers(range_units_once(text))      # "10 cm to 15 cm"; "half the default speed limit"
     for rx, replacement in PHRASE_REWRITES:
         text = rx.sub(replacement, text)
     text = _DURATION_RE.sub(lambda m: f"{float(m.group(1)) * 60 + float(m.group(2)):g} seconds", text)

@@ -737,9 +737,9 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     (r"\b(?:success|done|the goal)\s+(?:means|is)(?:\s+that)?\s+the cube\s+(?:is\s+|ends up\s+|rests\s+|sitting\s+|lands\s+)?"
      r"(on|in|into)\b", r"put the cube \1"),
     (r"\b(?:it|the cube)\s+belongs\s+(on|in|into)\b", r"put it \1"),
-    (r"^\W*(the\s+(?:cupboard|cabinet|cubby|bin|crate))\s+is\s+where\s+(?:it|the cube)\b.*$", r"put it into \1"),
+    (r"^\W*(the\s+(?:cupboard|cabinet|cubby|bin|crate))\s+is\s+where\s+(?:it|the cube)\b[^.;!?\n]*", r"put it into \1"),
     (r"^\W*(the\s+[\w' ]+?)\s+is\s+where\s+(?:it|the cube)\s+(?:must|should|has to|is to|needs to)?\s*"
-     r"(?:be\s+left|be\s+put|be\s+placed|end\s+up|go|goes|belongs?|land|lands|rest|rests)\b.*$", r"put it on \1"),
+     r"(?:be\s+left|be\s+put|be\s+placed|end\s+up|go|goes|belongs?|land|lands|rest|rests)\b[^.;!?\n]*", r"put it on \1"),
     # "at no point should the gripper ...", "at any point"
     (r"\bat no (?:point|time|stage|moment)(?: should| does| do| will| may| can| is| are)?\b", "never"),
     (r"\bat any (?:point|time|stage|moment)\b", "ever"),

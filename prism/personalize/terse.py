@@ -1,7 +1,6 @@
 """Requests said in few words, as the forms the clause reader reads: a quantity and its number
-alone ("speed 0.1", "deadline 20 s"), a removal ("left limit off", "no deadline"), a topic named in a
-sentence of its own and the command that follows it ("The speed. Halve it.", "That height cap? Drop
-it."), and a range with its unit said at both ends ("10 cm to 15 cm", "half a second to a second").
+alone ("speed 0.1", "deadline 20 s"), a removal ("left limit off", "no deadline"), and a range with
+its unit said at both ends ("10 cm to 15 cm", "half a second to a second").
 """
 from __future__ import annotations
 
@@ -18,24 +17,11 @@ _LIMIT_NAME = (r"(?:(?:left|right|side|height|speed|time|tilt|gripper|angle|cupb
                r"bound|boundary|clearance)|deadline|time limit|speed limit|height cap|tilt limit|clock)")
 _TERSE_REMOVAL_RE = re.compile(_SENTENCE_START + r"\s*(?:the )?(" + _LIMIT_NAME + r")\s+off\b(?=\s*(?:[.;,!?]|$))|"
                                + _SENTENCE_START + r"\s*no (" + _LIMIT_NAME + r")(?=\s*(?:[.;,!?]|$))", re.IGNORECASE)
-# a topic alone: "The speed.", "That time limit?", "That boundary on the left." (a determiner, a
-# limit's words, no verb and no number), then a sentence that says "it"
-_TOPIC_RE = re.compile(r"(?:^|(?<=[.!?]\s))((?:the|that|this|your|its) (?:[\w-]+ ){0,4}?(?:speed|time limit|deadline|limit|cap|"
-                       r"boundary|bound|tilt|lift height|lift|height|rule|clock|tolerance|release|angle|clearance)"
-                       r"(?: (?:on|for|of) the [\w-]+)?)\s*[.?]\s+([^.?!]*\bit\b[^.?!]*[.?!]?)", re.IGNORECASE)
 
 
 def terse_notes_as_words(text: str) -> str:
     text = _TERSE_VALUE_RE.sub(r"\1: \2", text)
     return _TERSE_REMOVAL_RE.sub(lambda m: f"remove the {m.group(1) or m.group(2)}", text)
-
-
-def topics_carried(text: str) -> str:
-    """"The speed. Halve it." as "Halve the speed."; the first "it" of the command is the topic."""
-    def carry(m: re.Match) -> str:
-        topic, command = m.group(1), m.group(2)
-        return re.sub(r"\bit\b", topic[0].lower() + topic[1:], command, count=1)
-    return _TOPIC_RE.sub(carry, text)
 
 
 # "in 10-15 seconds, tops": a range, then its bound's word

@@ -1,0 +1,88 @@
+"""A bound said relative to the schema's default ("half the default speed limit", "5 cm lower than
+the default height limit", "ten degrees stricter on the tilt than the default", "the default
+cupboard clearance plus 10 cm", "keep the default max height") as the bound itself, in words the
+clause reader reads ("at most 0.125 m/s"). The defaults are the schema's own (``prism.intent.schema``).
+"""
+from __future__ import annotations
+
+import re
+
+# item: (words that name it, the schema's default, the unit said, how the bound is said, stricter is lower)
+_ITEMS = {
+    "speed_limit": (r"(?:(?:hand |arm |end[- ]effector |top |max(?:imum)? )?speed(?: limit| cap)?|speed limit)", 0.25, "m/s",
+                    "at most {v} m/s", True),
+    "tolerance": (r"(?:(?:pad |placement )?tolerance|precision)", 3.0, "cm", "on the pad within {v} cm", True),
+    "max_height": (r"(?:max(?:imum)? height|height (?:limit|cap|ceiling)|height|ceiling)", 15.0, "cm",
+                   "never higher than {v} cm", True),
+    "min_carry_height": (r"(?:min(?:imum)? carry height|carry height|lift height|minimum lift|lift)", 10.0, "cm",
+                         "carrying it at least {v} cm high", False),
+    "upright": (r"(?:tilt(?: limit)?|upright(?: limit)?|tilt allowance)", 15.0, "degrees", "tilt at most {v} degrees", True),
+    "gripper_down": (r"(?:gripper (?:angle|tilt)(?: limit| rule)?|gripper limit)", 20.0, "degrees",
+                     "keeping the gripper within {v} degrees of straight down", True),
+    "gentle_release": (r"(?:release speed|release velocity|drop speed|landing speed)", 0.1, "m/s", "release it at under {v} m/s", True),
+    "keep_out_cupboard": (r"(?:cupboard (?:clearance|distance|keep[- ]out)|clearance from the cupboard|distance from the cupboard)",
+                          15.0, "cm", "stay at least {v} cm from the cupboard", False),
+}
+_UNIT_IN = {"cm": 1.0, "centimetres": 1.0, "centimeters": 1.0, "mm": 0.1, "m": 100.0, "degrees": 1.0, "deg": 1.0, "m/s": 1.0,
+            "cm/s": 0.01, "mm/s": 0.001}
+_NUM = r"(\d+(?:\.\d+)?)"
+_UNIT = r"\s*(cm|mm|m/s|cm/s|mm/s|m|centimet(?:re|er)s|degrees?|deg)\b"
+_FACTORS = {"half": 0.5, "a half of": 0.5, "a third of": 1 / 3, "one third of": 1 / 3, "a quarter of": 0.25, "twice": 2.0,
+            "double": 2.0, "two times": 2.0, "three times": 3.0, "triple": 3.0}
+
+
+def _fmt(v: float) -> str:
+    return f"{v:.4g}"
+
+
+def _said(item: str, value: float) -> str:
+    return _ITEMS[item][3].format(v=_fmt(value))
+
+
+def _offset(item: str, amount: float, unit: str | None, direction: str) -> float:
+    """The signed change of ``item``'s default by ``amount`` ``unit`` in ``direction``."""
+    words, default, said_unit, _, lower_is_stricter = _ITEMS[item]
+    if unit:
+        unit = unit.lower().rstrip("s") if unit.lower() not in ("m/s", "cm/s", "mm/s") else unit.lower()
+        unit = {"centimetre": "cm", "centimeter": "cm", "degree": "degrees", "deg": "degrees"}.get(unit, unit)
+        if said_unit == "cm" and unit in ("cm", "mm", "m"):
+            amount *= _UNIT_IN[unit]
+        elif said_unit == "m/s" and unit in ("m/s", "cm/s", "mm/s"):
+            amount *= _UNIT_IN[unit]
+    if direction in ("stricter", "tighter"):
+        direction = "lower" if lower_is_stricter else "higher"
+    elif direction in ("looser", "laxer", "more relaxed"):
+        direction = "higher" if lower_is_stricter else "lower"
+    return amount if direction in ("higher", "more", "plus", "further", "longer", "faster", "wider") else -amount
+
+
+def defaults_as_numbers(text: str) -> str:
+    if "default" not in text.lower():
+        return text
+    for item, (words, default, unit, _, _) in _ITEMS.items():
+        factor_words = "|".join(sorted(map(re.escape, _FACTORS), key=len, reverse=True))
+        # "half the default speed limit", "a third of the default speed limit"
+        text = re.sub(rf"\b({factor_words})\s+(?:of\s+)?(?:the|our|your)\s+default\s+{words}\b",
+                      lambda m: _said(item, default * _FACTORS[m.group(1).lower()]), text, flags=re.IGNORECASE)
+        # "50% higher than the default minimum carry height"
+        text = re.sub(rf"\b{_NUM}\s*%\s+(higher|lower|more|less|faster|slower)\s+than\s+(?:the\s+)?default\s+{words}\b",
+                      lambda m: _said(item, default * (1 + _offset(item, float(m.group(1)) / 100, None, m.group(2).lower()))),
+                      text, flags=re.IGNORECASE)
+        # "5 cm lower than the default height limit", "ten degrees stricter on the tilt than the default"
+        text = re.sub(rf"\b{_NUM}{_UNIT}\s+(higher|lower|more|less|stricter|tighter|looser|further|faster|slower)\s+"
+                      rf"(?:(?:on|for)\s+the\s+{words}\s+than\s+the\s+default\b|than\s+(?:the\s+)?default\s+{words}\b)",
+                      lambda m: _said(item, default + _offset(item, float(m.group(1)), m.group(2), m.group(3).lower())),
+                      text, flags=re.IGNORECASE)
+        # "the default cupboard clearance plus 10 cm"
+        text = re.sub(rf"\b(?:the\s+)?default\s+{words}\s+(plus|minus)\s+{_NUM}{_UNIT}",
+                      lambda m: _said(item, default + _offset(item, float(m.group(2)), m.group(3),
+                                                              "plus" if m.group(1).lower() == "plus" else "minus")),
+                      text, flags=re.IGNORECASE)
+        # "higher than the default minimum carry height - double it"
+        text = re.sub(rf"\b(?:\w+\s+than\s+)?(?:the\s+)?default\s+{words}\s*(?:-|–|,)\s*(double|triple|halve)\s+it\b",
+                      lambda m: _said(item, default * {"double": 2.0, "triple": 3.0, "halve": 0.5}[m.group(1).lower()]),
+                      text, flags=re.IGNORECASE)
+        # "keep the default max height", "use the default tolerance": the default itself
+        text = re.sub(rf"\b(?:keep|use|with|at)\s+(?:the\s+)?default\s+{words}\b", lambda m: _said(item, default),
+                      text, flags=re.IGNORECASE)
+    return text
