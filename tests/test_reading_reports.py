@@ -86,6 +86,7 @@ def test_an_instruction_about_other_times_and_people_reads_as_a_careful_reader_w
 
 BASE_A = "Place the cube on the target pad within 15 seconds, never moving faster than 0.25 m/s."
 BASE_B = "Place the cube on the left half of the table, keeping it upright within 10 degrees and never lifting it higher than 25 cm."
+BASE_C = "Toss the cube into the cupboard within 12 seconds, never going more than 30 cm to the left of the centre line."
 BASE_D = "Place the cube on the back half of the table, lifting it at least 5 cm and keeping the gripper within 20 degrees of straight down."
 
 FEEDBACK = [
@@ -98,6 +99,14 @@ FEEDBACK = [
     (BASE_B, "That height cap? Drop it.", {("removed", "max_height")}, {}),
     (BASE_D, "That lift height. Make it 15 cm.", {("tightened", "min_carry_height")}, {"min_carry_height": 0.15}),
     (BASE_A, 'Sam said "give it 20 seconds".', {("relaxed", "deadline")}, {"deadline": 20}),
+    # a side limit given up or moved, a constraint dismissed, a goal asked for as a wish
+    (BASE_C, "Let it go as far left as it needs.", {("removed", "keep_out_left")}, {}),
+    (BASE_C, "Let it wander 20 cm further to the left than before.", {("relaxed", "keep_out_left")}, {"keep_out_left": 0.5}),
+    (BASE_C, "Move the left limit out to 55 cm.", {("relaxed", "keep_out_left")}, {"keep_out_left": 0.55}),
+    (BASE_C, "The left limit has to go.", {("removed", "keep_out_left")}, {}),
+    (BASE_D, "The gripper angle rule. It can go.", {("removed", "gripper_down")}, {}),
+    (BASE_A, "Jo thinks the speed limit is why it misses, so take it off.", {("removed", "speed_limit")}, {}),
+    (BASE_B, "Could we have it on the back half instead?", {("set", "goal")}, {"goal": "back"}),
 ]
 
 

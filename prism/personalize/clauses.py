@@ -20,6 +20,7 @@ from prism.personalize.lexicon import (REASON_WORDS, SPEC_PASSIVE, A_FULL_RE, AN
 from prism.personalize.notation import (bare_bounds_in_key_units, code_as_words, form_fields_as_lines, key_unit, key_without_unit,
                                         notation_as_words, scaffolding_as_lines, tables_as_lines)
 from prism.personalize.defaults_said import defaults_as_numbers
+from prism.personalize.feedback_forms import feedback_forms_as_words
 from prism.personalize.corrections import chat_edits_applied, clauses_taken_back, numbers_taken_back, unit_kind
 from prism.personalize.rewrites import COMPARISONS, PHRASE_REWRITES, SHORTHAND
 from prism.personalize.source_code import program_code_as_words
@@ -403,6 +404,7 @@ def split_clauses(text: str, feedback: bool = False) -> list[str]:
     # (a pasted YAML block or JSON object parsed, client code said as its fields)
     text = bracketed_context_removed(program_code_as_words(structured_as_lines(homophones_undone(chat_edits_applied(text)))))
     text = places_carried(topics_carried(quoted_rules_unwrapped(text)))
+    text = feedback_forms_as_words(text) if feedback else text
     text = text if feedback else illustrations_removed(past_reports_removed(text))
     text = bare_bounds_in_key_units(notation_as_words(code_as_words(tables_as_lines(form_fields_as_lines(scaffolding_as_lines(
         pddl_as_words(logic_as_words(temporal_logic_as_words(_latex_as_text(text))))))))))

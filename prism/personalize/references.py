@@ -18,7 +18,7 @@ def topics_carried(text: str) -> str:
     """"The speed. Halve it." as "Halve the speed."; the first "it" of the command is the topic."""
     def carry(m: re.Match) -> str:
         topic, command = m.group(1), m.group(2)
-        return re.sub(r"\bit\b", topic[0].lower() + topic[1:], command, count=1)
+        return re.sub(r"\bit\b", topic[0].lower() + topic[1:], command, count=1, flags=re.IGNORECASE)
     return _TOPIC_RE.sub(carry, text)
 
 
