@@ -73,6 +73,14 @@ INSTRUCTIONS = [
     ('Default cupboard clearance plus 10 cm, and put the cube on the back half.', 'back', None, {'keep_out_cupboard': 0.25}, False),
     ('Toss it into the cupboard, carrying it 50% higher than the default minimum carry height.', 'toss_into_cupboard', None,
      {'min_carry_height': 0.15}, False),
+    # a to-do checklist's boxes, a number that replaces another, a percentage of a unit, "min carry"
+    ('Checklist:\n[ ] cube onto pad, within 2 cm\n[ ] no tossing\n[ ] gripper vertical, max 15 deg off', 'place_on_pad', 0.02,
+     {'gripper_down': 15}, False),
+    ('Cube on the pad with a deadline of 12 seconds instead of 20 seconds.', 'place_on_pad', None, {'deadline': 12}, False),
+    ('Place the cube on the pad to within 2% of a metre.', 'place_on_pad', 0.02, {}, False),
+    ('left half, min carry 8cm, 40s max', 'left', None, {'min_carry_height': 0.08, 'deadline': 40}, False),
+    # a rule someone said, then set aside or contrasted, is not the request
+    ('The old sheet says keep out of the left half, but that sheet is outdated. Place the cube on the back half.', 'back', None, {}, False),
     # a reason's decimal is inside the reason
     ('Place the cube on the pad. Release it gently, no faster than 4 cm/s, since the pad chipped when a cube hit it at 0.4 m/s.',
      'place_on_pad', None, {'gentle_release': 0.04}, False),

@@ -301,9 +301,11 @@ _SOMEONES_WISH_RE = re.compile(_SENTENCE_START + r"(?:(?!(?:It|This|That|There|H
 _SOMEONES_RULE_RE = re.compile(_SENTENCE_START + r"(?:[A-Z][a-z]+'s|[Hh]is|[Hh]er|[Tt]heir) (rule|limit|preference|requirement) is\b")
 # a rule said after whose it is, without quotes: "Our lab manager Ruth says keep the cube under 30 cm",
 # "Sofia's rule says the cube never goes above 40 cm", "Kenji likes the gripper within 45 degrees"
-_SAYS_RE = re.compile(r"(?:(?<=^)|(?<=[.!?;:]\s)|(?<=\n)|(?<=\band\s)|(?<=\bbut\s)|(?<=,\s))(?:(?:[Oo]ur|[Mm]y|[Tt]he|[A-Z][\w.]*'s|[A-Z][\w.]*) )(?:[\w.']+ ){0,4}?(?:says|said|insists|"
-                      r"likes|prefers)(?: that)? (?=(?:keep|stay|never|no|don'?t|do not|put|place|toss|lift|carry|the (?:cube|gripper|"
-                      r"arm|hand|speed|tilt|height)|it (?:must|should|has to|needs to)|it'?s? )\b)")
+_SAYS_RE = re.compile(r"(?:(?<=^)|(?<=[.!?;:]\s)|(?<=\n)|(?<=\band\s)|(?<=\bbut\s)|(?<=,\s))(?:(?:[Oo]ur|[Mm]y|[Tt]he|[A-Z][\w.]*'s|"
+                      r"[A-Z][\w.]*) )(?:[\w.']+ ){0,4}?(?:says|said|insists|likes|prefers)(?: that)? (?=(?:keep|stay|never|don'?t|do not|"
+                      r"put|place|toss|lift|carry|the (?:cube|gripper|arm|hand|speed|tilt|height) (?:must|should|has to|needs to|never|"
+                      r"stays?|keeps?|within|under|below|at most|no more than|pointing)|it (?:must|should|has to|needs to))\b)"
+                      r"(?![^.;!?]*\b(?:but|however|though|instead)\b)")
 _SET_ASIDE_RE = re.compile(r"\b(?:ignore (?:it|that|them|this)|disregard (?:it|that|them|this)|(?:does ?n[o']t|do ?n[o']t) apply|"
                            r"is outdated|is out of date|no longer applies)\b", re.IGNORECASE)
 _ATTRIBUTED_RE = re.compile(r"\b(?:says|said|rule|sheet|manual|checklist|procedure|instructions?)\b", re.IGNORECASE)

@@ -33,6 +33,7 @@ _GOAL_COLUMN = frozenset(("goal", "target", "task"))
 _TABLE_SEPARATOR_RE = re.compile(r"^\s*\|?\s*:?-{2,}:?\s*(?:\|\s*:?-{2,}:?\s*)*\|?\s*$")
 _CSV_ROW_RE = re.compile(r"^\s*[A-Za-z][\w]*(?:,[^,\n]*[^,\s][^,\n]*){1,3}\s*$")
 _UNTICKED_RE = re.compile(r"(?m)^[ \t]*(?:[-*+][ \t]+)?(?:\[ \]|\u2610)[^\n]*(?:\n|$)")
+_UNTICKED_BOX_RE = re.compile(r"(?m)^([ \t]*(?:[-*+][ \t]+)?)(?:\[ \]|\u2610)[ \t]*")
 _TICKED_RE = re.compile(r"(?m)^([ \t]*(?:[-*+][ \t]+)?)(?:\[[xX\u2713\u2714]\]|[\u2611\u2705\u2714])[ \t]*")
 
 
@@ -128,7 +129,8 @@ def form_fields_as_lines(text: str) -> str:
 def tables_as_lines(text: str) -> str:
     """``text`` with its markdown tables, CSV rows and checkbox items as one ``key: value`` line per
     row, and the line that introduces them (*these settings:*) as what it asks itself; prose unchanged."""
-    text = _TICKED_RE.sub(r"\1", _UNTICKED_RE.sub("", text))
+    # unticked boxes beside ticked ones are options not chosen; with none ticked, a to-do list's items
+    text = _TICKED_RE.sub(r"\1", _UNTICKED_RE.sub("", text)) if _TICKED_RE.search(text) else _UNTICKED_BOX_RE.sub(r"\1", text)
     text = _LEAD_IN_RE.sub(_lead_in, text)
     if "|" not in text and "," not in text:
         return text

@@ -42,7 +42,7 @@ def places_carried(text: str) -> str:
     for sentence in _SENTENCE_RE.findall(text):
         if place:
             where = "into the cupboard" if place == "the cupboard" else "on the pad"
-            sentence = re.sub(r"\b(?:in |on |onto |into )?there\b(?! (?:is|are|was|were|'s)\b)", where, sentence, count=1,
+            sentence = re.sub(r"\b(?:in |on |onto |into )?there\b(?!'s|'re| (?:is|are|was|were)\b)", where, sentence, count=1,
                               flags=re.IGNORECASE)
             sentence = re.sub(r"\b(onto|on|into|in|from|of|near|clear of|away from) it\b", rf"\1 {place}", sentence, count=1,
                               flags=re.IGNORECASE)

@@ -10,7 +10,7 @@ _SENTENCE_START = r"(?:^|(?<=[.;,!?]\s)|(?<=\n))"
 
 # "speed 0.1", "tilt 5", "deadline 20 s": read as "speed: 0.1"
 _TERSE_VALUE_RE = re.compile(_SENTENCE_START + r"\s*((?:max(?:imum)? |min(?:imum)? )?(?:speed|tilt|deadline|time limit|height|"
-                             r"lift height|carry height|lift|tolerance|pad tol(?:erance)?|tol|release speed))\s+(\d+(?:\.\d+)?"
+                             r"lift height|carry height|carry|lift|tolerance|pad tol(?:erance)?|tol|release speed))\s+(\d+(?:\.\d+)?"
                              r"(?:\s*[a-z/°]+)?)(?=\s*(?:[.;,!?]|$))", re.IGNORECASE)
 # "left limit off", "no deadline", said alone
 _LIMIT_NAME = (r"(?:(?:left|right|side|height|speed|time|tilt|gripper|angle|cupboard|lift)[\w -]{0,15}?(?:limit|cap|rule|constraint|"
@@ -20,7 +20,8 @@ _TERSE_REMOVAL_RE = re.compile(_SENTENCE_START + r"\s*(?:the )?(" + _LIMIT_NAME 
 
 
 def terse_notes_as_words(text: str) -> str:
-    text = _TERSE_VALUE_RE.sub(r"\1: \2", text)
+    # ("min carry 10cm": the carry height)
+    text = _TERSE_VALUE_RE.sub(lambda m: f"{re.sub(r'carry$', 'carry height', m.group(1))}: {m.group(2)}", text)
     return _TERSE_REMOVAL_RE.sub(lambda m: f"remove the {m.group(1) or m.group(2)}", text)
 
 
