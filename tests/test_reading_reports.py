@@ -115,6 +115,11 @@ FEEDBACK = [
     (BASE_D, "The gripper angle rule. It can go.", {("removed", "gripper_down")}, {}),
     (BASE_A, "Jo thinks the speed limit is why it misses, so take it off.", {("removed", "speed_limit")}, {}),
     (BASE_B, "Could we have it on the back half instead?", {("set", "goal")}, {"goal": "back"}),
+    # a change offered on a condition about the run; the verb said last
+    (BASE_A, "If it can't reach the pad in 15 seconds, I guess give it 22.", {("relaxed", "deadline")}, {"deadline": 22}),
+    (BASE_A, "If 15 seconds is too tight, 19 would be fine.", {("relaxed", "deadline")}, {"deadline": 19}),
+    (BASE_B, "Higher than 12 centimetre never you lift it.", {("tightened", "max_height")}, {"max_height": 0.12}),
+    (BASE_B, "On the back half you put it please.", {("set", "goal")}, {"goal": "back"}),
 ]
 
 

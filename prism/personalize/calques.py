@@ -129,6 +129,11 @@ GERMAN = (
     (r"\bmaximally\b", "at most"), (r"\bminimally\b", "at least"), (r"\bbecomes? (?=\w+ed\b|laid\b|put\b|set\b|let\b)", "be "),
     (r"\buntil (?=\d+(?:\.\d+)?\s*(?:seconds?|secs?|s|minutes?|mins?)\b)", "within "),
     (r"\b(?:show|shows|showing) (?:also )?(?:downwards?|down)\b", "point down"),
+    # the verb last: "on the front half you put it", "higher than 15 cm never you lift it"
+    (r"\b((?:on|onto|in|into|to) (?:the )?[\w ]{1,30}?) you (put|place|set|toss|throw|move|carry|bring)(?: it| the cube)?( down)?\b",
+     r"\2 it\3 \1"),
+    (r"\b((?:higher|lower|faster|slower|further|farther|closer|more|less) than \d+(?:\.\d+)?\s*[a-z/]+) (?:(never|always|not) )?you "
+     r"(lift|carry|move|raise|take|bring|put) it\b", lambda m: f"{m.group(2) or ''} {m.group(3)} it {m.group(1)}".strip()),
 )
 
 # a bound's words in the order a literal Chinese-English speaker says them ("not more than", "not over")

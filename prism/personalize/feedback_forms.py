@@ -1,8 +1,9 @@
 """Feedback said in forms the clause reader does not read directly, as the forms it does: a side
 limit given up (*"let it go as far left as it likes"*), moved (*"move the left limit out to 70 cm"*,
 *"let it wander 30 cm further to the left"*), a constraint dismissed (*"the gripper rule can go"*,
-*"take the speed limit off"*, *"the speed limit is the problem, so take it off"*), and a goal asked
-for as a wish (*"could we have it on the front half?"*).
+*"take the speed limit off"*, *"the speed limit is the problem, so take it off"*), a change offered on
+a condition about the run (*"if it can't make it in 15 s, give it 20"*), and a goal asked for as a
+wish (*"could we have it on the front half?"*).
 """
 from __future__ import annotations
 
@@ -11,6 +12,14 @@ import re
 _ITEM = (r"(?:(?:left|right)(?:[- ]side)? (?:limit|boundary|bound)|gripper (?:angle )?(?:rule|limit)|speed (?:limit|cap)|"
          r"height (?:cap|limit)|time limit|deadline|tilt (?:limit|rule)|upright rule|lift (?:height|rule)|cupboard (?:clearance|limit))")
 _NUM_UNIT = r"(\d+(?:\.\d+)?\s*(?:cm|mm|m|centimet(?:re|er)s?|inch(?:es)?))"
+def _unit_from_condition(condition: str, change: str) -> str:
+    """The change, its bare number in the unit the condition said ("in 15 seconds, ... give it 20")."""
+    unit = re.search(r"\d+(?:\.\d+)?\s*(seconds?|s|cm|mm|degrees?|m/s|cm/s)\b", condition, re.IGNORECASE)
+    if unit:
+        change = re.sub(r"\b(\d+(?:\.\d+)?)\b(?!\s*(?:[a-z/°%]|\.\d))", rf"\1 {unit.group(1)}", change, count=1)
+    return change
+
+
 _FORMS = tuple((re.compile(p, re.IGNORECASE), r) for p, r in (
     # a side limit given up: "let it go as far left as it likes / needs"
     (r"\b(?:let|allow) (?:it|the arm|the hand|the robot)(?: to)? (?:go |reach |wander |move |swing )?as far (left|right)"
@@ -29,6 +38,13 @@ _FORMS = tuple((re.compile(p, re.IGNORECASE), r) for p, r in (
     # "the speed limit is what's making it miss, ... so take it off": the item said before the pronoun
     (r"\b(?:the |that )(" + _ITEM + r")\b([^.;!?]{0,80}?)\b(?:take|drop|scrap|ditch|lose|remove) it(?: off| away| out)?\b",
      r"the \1\2remove the \1"),
+    # a change offered on a condition about the run: "if it can't make the pad in 15 s, give it 20"; the
+    # condition's number is the current one, the change is what follows it
+    (r"^\W*if (?:it|the robot|the arm|the hand) (?:can'?t|cannot|doesn'?t|won'?t|isn'?t able to|struggles to|fails to)\b([^,;]{0,80}),\s*"
+     r"(?:(?:i|we) (?:suppose|guess|think)\s*,?\s*)?(?:then\s+)?([^.;!?]*)", lambda m: _unit_from_condition(m.group(1), m.group(2))),
+    (r"^\W*if (?:the )?(\d+(?:\.\d+)?)\s*(seconds?|s|cm|degrees?|m/s)\b[^,;]{0,40}\bis (?:too|a bit|rather) (?:tight|strict|short|"
+     r"little|long|much|low|high|fast|slow)\b[^,;]*,\s*(?:(?:i|we) (?:suppose|guess|think)\s*,?\s*)?(\d+(?:\.\d+)?)\b(?!\s*[a-z/]*\d)",
+     r"\3 \2"),
     # a goal asked for as a wish: "could we have it on the front half instead?"
     (r"\b(?:could|can) (?:we|you|i) (?:please )?have (?:it|the cube) (on|in|into)\b", r"put it \1"),
 ))
