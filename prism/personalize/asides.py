@@ -275,13 +275,20 @@ _ASIDE_LEAD_RE = re.compile(r"^\W*(?:as an aside|by the way|side ?note|for conte
                             r"moves|lifts|finishes|does)\b", re.IGNORECASE)
 
 
+# a question for information: "How close to the pad does it have to be by default?" (not "how about
+# ...", "why not ...", "what if ...", which suggest)
+_INFO_QUESTION_RE = re.compile(r"^\W*(?:how|what|why|when|which|who|where)\b(?! about| not| if)[^?]*\?\s*$", re.IGNORECASE)
+
+
 def illustrations_removed(text: str) -> str:
     """An instruction without the sentences that only illustrate (:data:`_WOULD_RE`) or are said as
     an aside (:data:`_ASIDE_LEAD_RE`)."""
-    if not (_WOULD_RE.search(text) or _ASIDE_LEAD_RE.search(text)):
+    if not (_WOULD_RE.search(text) or _ASIDE_LEAD_RE.search(text) or "?" in text):
         return text
     def edit(sentence: str) -> str | None:
         illustrates = _WOULD_RE.search(sentence) and _EXAMPLE_RE.search(sentence) and not _WISH_RE.search(sentence)
+        if _INFO_QUESTION_RE.match(sentence) and not _WISH_RE.search(sentence):
+            return None
         return None if (illustrates or _ASIDE_LEAD_RE.search(sentence)) and not _ASKS_RE.search(sentence) else sentence
     return _sentences_edited(text, edit)
 
