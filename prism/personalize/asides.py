@@ -185,6 +185,10 @@ _ASKS_RE = re.compile(r"\b(?:must(?:n'?t)?|should(?:n'?t)?|shall|can'?t|cannot|n
                       r"(?:under|below|within) (?:about |around )?\d|max(?:imum)?|min(?:imum)?|or (?:less|more)|tops)\b|"
                       r"(?:^|[,;:]\s*(?:and |then )?)\W*(?:keep|put|place|toss|throw|lift|carry|set|move|stay|finish|do|go|make|"
                       r"get|let|bring|drop)\b", re.IGNORECASE)
+# a command whatever else the sentence holds: a modal or an imperative (not a bound's words alone)
+_COMMANDS_RE = re.compile(r"\b(?:must(?:n'?t)?|should(?:n'?t)?|shall|needs? to|has to|have to|please|make sure|ensure|don'?t|do not)\b|"
+                          r"(?:^|[,;:]\s*(?:and |then |so )?)\W*(?:keep|put|place|toss|throw|lift|carry|set|move|stay|finish|get|"
+                          r"bring|drop|use|give)\b", re.IGNORECASE)
 _SENTENCE_END_RE = re.compile(r"((?<=[.!?;])\s+|\n+)")
 
 
@@ -233,10 +237,19 @@ def _reference_filled(sentence: str, told: re.Match | None) -> str:
     return _REFERS_BACK_RE.sub(fill, sentence, count=1)
 
 
+# a request's own label: "Today:", "Final requirement:", "So the requirement is:", "Task for today:"
+_REQUEST_LABEL_RE = re.compile(r"^\W*(?:so\s+)?(?:today|(?:the\s+)?(?:actual\s+|final\s+|real\s+)?requirements?(?:\s+is)?|"
+                               r"(?:today'?s\s+)?task(?:\s+for\s+today|\s+from\s+me)?|action\s+items?|request|for\s+this\s+lesson)\s*:\s*",
+                               re.IGNORECASE)
+
+
 def past_reports_removed(text: str) -> str:
     """An instruction without its reports of earlier runs (see :data:`_REPORT_LABEL_RE`), and without
     an incident's label before a request ("Ticket 118 - put it on the pad"). The request right after
     a report may name its number ("Yesterday it took 50 s. Do it in half the time."): that number."""
+    text = notebook_entries_read(text)
+    if re.search(r"(?:today|requirements?|requirement is|task|tasks|items?|request|lesson)\s*:", text, re.IGNORECASE):
+        text = _sentences_edited(text, lambda sentence: _REQUEST_LABEL_RE.sub("", sentence))
     if not (_REPORT_LABEL_RE.search(text) or _EARLIER_RE.search(text) or _PAST_VERB_RE.search(text)):
         return text
     told = told_of = None
@@ -259,12 +272,52 @@ def past_reports_removed(text: str) -> str:
     return _sentences_edited(text, edit)
 
 
+# A notebook's dated entries: "2024-03-11: ...", "Mon 4 Mar: ...", "12.02 run 3: ...", "5/2: ...",
+# "17/08 - ...". Of two or more, the one marked today (or a request), else the last, is the request;
+# the others tell what happened then.
+_MONTH = r"(?:jan|feb|mar|apr|may|jun|jul|aug|sep|sept|oct|nov|dec)[a-z]*\.?"
+_DATE_LABEL_RE = re.compile(r"^\W*(?:(?:mon|tue|wed|thu|fri|sat|sun)[a-z]*\.?,? )?(?:\d{4}-\d{1,2}-\d{1,2}|\d{1,2}[./]\d{1,2}(?:[./]\d{2,4})?|"
+                            r"\d{1,2}(?:st|nd|rd|th)? " + _MONTH + r"(?: \d{4})?|" + _MONTH + r" \d{1,2}(?:st|nd|rd|th)?(?:,? \d{4})?)"
+                            r"(?P<rest>(?: (?:run|entry|session|trial|attempt) \d+)?(?: ?\((?:today|now)\)| today| request| notes?)*)"
+                            r"\s*(?:[:\-–—]\s*|(?=\s+(?:today|request)\b))|"
+                            r"^\W*(?:today|yesterday|entry \d+|run log|log|day \d+)\b[^:.\n]{0,25}:\s*", re.IGNORECASE)
+
+
+def notebook_entries_read(text: str) -> str:
+    """The request of a notebook of dated entries (:data:`_DATE_LABEL_RE`), without the others and
+    without its date; text with fewer than two dated entries is unchanged."""
+    parts = _SENTENCE_END_RE.split(text)
+    sentences, seps = parts[::2], parts[1::2] + [""]
+    dated = [i for i, sentence in enumerate(sentences) if _DATE_LABEL_RE.match(sentence)]
+    if len(dated) < 2:
+        return text
+    marked = [i for i in dated if re.search(r"\b(?:today|request|now)\b", _DATE_LABEL_RE.match(sentences[i]).group(0), re.IGNORECASE)]
+    current = marked[-1] if marked else dated[-1]
+    out = []
+    for i, sentence in enumerate(sentences):
+        entry = max((d for d in dated if d <= i), default=None)      # the entry this sentence belongs to
+        if entry is not None and entry != current:
+            continue
+        if i == current:
+            sentence = sentence[_DATE_LABEL_RE.match(sentence).end():]
+        out.append(sentence + seps[i])
+    return "".join(out).strip()
+
+
 # An illustration: what would happen ("a 20 degree wobble, for instance, would fail the run", "if it
 # went 1 m/s that would be too fast", "15 cm would hit it"). Its numbers show what the bound rules
 # out; they are not one. A hedged request ("I would not object to a toss") has no example's marker.
 _WOULD_RE = re.compile(r"\b(?:would|could|might)\b", re.IGNORECASE)
 _EXAMPLE_RE = re.compile(r"\b(?:for example|for instance|e\.g\.|say,|imagine|suppose)|^\W*if\b[^.;]*\b(?:that|it|this|which)\s+"
                          r"(?:would|could|might)\b|^\W*(?:an? |at )?\d[^.;]{0,30}\b(?:would|could|might)\b", re.IGNORECASE)
+# a lesson's what-if said without "would": "Suppose the hand moved at 0.5 m/s - too fast", "Consider
+# tilt.", "Worked example: ..."; and a value judged as one not to use ("within 1 mm is unrealistic",
+# "lifting to 40 cm is showing off", "a half-second deadline is impossible")
+_WHAT_IF_RE = re.compile(r"^\W*(?:suppose|imagine|say,? (?:the|it|you)|consider|think (?:of|about)|compare|let'?s (?:think|say|consider)|"
+                         r"worked example|units check|for (?:example|instance))\b", re.IGNORECASE)
+_VALUE_JUDGED_RE = re.compile(r"\d[^,;.]{0,30}?\b(?:is|are|'s|would be)\s+(?:(?:just|simply|really|way|far|a bit) )?(?:sloppy|unrealistic|"
+                              r"overcautious|over-cautious|risky|pointless|impossible|too (?:much|fast|slow|low|high|tight|strict|loose)|"
+                              r"a lot|showing off|dangerous|overkill|excessive|unnecessary|a bump|silly)\b", re.IGNORECASE)
 _WISH_RE = re.compile(r"\b(?:i|we)(?:'d| would) (?:like|love|prefer|want|rather|appreciate)\b|\b(?:could|would|can|will) you\b",
                       re.IGNORECASE)
 
@@ -283,9 +336,14 @@ _INFO_QUESTION_RE = re.compile(r"^\W*(?:how|what|why|when|which|who|where)\b(?! 
 def illustrations_removed(text: str) -> str:
     """An instruction without the sentences that only illustrate (:data:`_WOULD_RE`) or are said as
     an aside (:data:`_ASIDE_LEAD_RE`)."""
-    if not (_WOULD_RE.search(text) or _ASIDE_LEAD_RE.search(text) or "?" in text):
+    if not (_WOULD_RE.search(text) or _ASIDE_LEAD_RE.search(text) or "?" in text or _WHAT_IF_RE.search(text)
+            or _VALUE_JUDGED_RE.search(text)):
         return text
     def edit(sentence: str) -> str | None:
+        judged = _VALUE_JUDGED_RE.search(sentence) and not re.search(r"\b(?:put|place|toss|throw|carry|lift|move|keep|set|let'?s|do|"
+                                                                     r"make|go|give|use)\b", sentence, re.IGNORECASE)
+        if (_WHAT_IF_RE.match(sentence) or judged) and not _COMMANDS_RE.search(sentence):
+            return None
         illustrates = _WOULD_RE.search(sentence) and _EXAMPLE_RE.search(sentence) and not _WISH_RE.search(sentence)
         if _INFO_QUESTION_RE.match(sentence) and not _WISH_RE.search(sentence):
             return None
