@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import pytest
 
+from prism.errors import InstructionError
+from prism.intent import compile_instruction
 from prism.personalize.asides import illustrations_removed, past_reports_removed, quoted_rules_unwrapped
 from prism.personalize.references import topics_carried
 from prism.personalize.terse import range_units_once
@@ -81,6 +83,27 @@ INSTRUCTIONS = [
     ('left half, min carry 8cm, 40s max', 'left', None, {'min_carry_height': 0.08, 'deadline': 40}, False),
     # a rule someone said, then set aside or contrasted, is not the request
     ('The old sheet says keep out of the left half, but that sheet is outdated. Place the cube on the back half.', 'back', None, {}, False),
+    # a notebook's dated entries: the one marked today (else the last) is the request
+    ('3 Mar: tossed it, fine. 4 Mar: tried a 15 cm height cap, it fell short. 5 Mar today: place the cube on the pad, tilt under 10 degrees.',
+     'place_on_pad', None, {'upright': 10}, False),
+    ('2024-05-01: ran at 0.4 m/s, the cube slipped. 2024-05-02: right half of the table, speed at most 0.2 m/s.',
+     'right', None, {'speed_limit': 0.2}, False),
+    # a lesson's what-ifs and values judged unusable, and the requirement's own label
+    ('Suppose the hand moved at 0.6 m/s - too fast. Within 1 mm is unrealistic. Requirement: the cube on the pad within 1 cm, speed under 0.2 m/s.',
+     'place_on_pad', 0.01, {'speed_limit': 0.2}, False),
+    ('Imagine the cupboard as a hot stove: coming within 5 cm is risky. Today: front half of the table, 20 cm clear of the cupboard.',
+     'front', None, {'keep_out_cupboard': 0.2}, False),
+    # terse keys with bare numbers, and a goal said in one word
+    ('front, tilt 20, cupboard clearance 25cm, 1 min', 'front', None, {'upright': 20, 'keep_out_cupboard': 0.25, 'deadline': 60}, False),
+    ('toss. carry 25cm. tilt 40. speed 0.6.', 'toss_into_cupboard', None, {'min_carry_height': 0.25, 'upright': 40, 'speed_limit': 0.6}, False),
+    ('pad, 4mm tol, grip down 5', 'place_on_pad', 0.004, {'gripper_down': 5}, False),
+    # the item, then its value against the default
+    ('Pad placement, tolerance twice the default, tilt limit two thirds of the default.', 'place_on_pad', 0.06, {'upright': 10}, False),
+    ('Right half, gripper angle limit 5 degrees tighter than the default, speed the default plus 0.05 m/s.', 'right', None,
+     {'gripper_down': 15, 'speed_limit': 0.3}, False),
+    ('Put the cube on the pad; release speed limit at half the default gentle-release speed.', 'place_on_pad', None,
+     {'gentle_release': 0.05}, False),
+    ('Toss it in the cupboard, minimum carry height 3 cm under the default.', 'toss_into_cupboard', None, {'min_carry_height': 0.07}, False),
     # a reason's decimal is inside the reason
     ('Place the cube on the pad. Release it gently, no faster than 4 cm/s, since the pad chipped when a cube hit it at 0.4 m/s.',
      'place_on_pad', None, {'gentle_release': 0.04}, False),
@@ -126,6 +149,11 @@ FEEDBACK = [
 @pytest.mark.parametrize("base,sentence,expected,after", FEEDBACK)
 def test_feedback_in_few_words_or_quoted_reads_as_a_careful_reader_would(base, sentence, expected, after):
     check_feedback(base, sentence, expected, after)
+
+
+def test_a_question_for_information_alone_is_refused_for_want_of_a_goal():
+    with pytest.raises(InstructionError):
+        compile_instruction("How close to the pad centre does the cube have to be by default?")
 
 
 def test_the_sentences_removed_and_the_ones_kept():

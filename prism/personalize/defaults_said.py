@@ -8,27 +8,43 @@ from __future__ import annotations
 import re
 
 # item: (words that name it, the schema's default, the unit said, how the bound is said, stricter is lower)
-_ITEMS = {
+_ITEMS = {      # (the more specific first: "release speed" before "speed", "carry height" before "height")
+    "gentle_release": (r"(?:(?:gentle[- ])?release speed(?: limit)?|release velocity|drop speed|landing speed)", 0.1, "m/s",
+                       "release it at under {v} m/s", True),
+    "min_carry_height": (r"(?:min(?:imum)? carry height|carry height|lift height|minimum lift|lift)", 10.0, "cm",
+                         "carrying it at least {v} cm high", False),
+    "keep_out_cupboard": (r"(?:cupboard (?:clearance|distance|keep[- ]?out)(?: radius)?|clearance from the cupboard|distance from the "
+                          r"cupboard|keep[- ]?out radius(?: around the cupboard)?)", 15.0, "cm", "stay at least {v} cm from the cupboard", False),
+    "keep_out_left": (r"(?:left(?:[- ]side)? (?:keep[- ]?out|limit|boundary)(?: boundary)?)", 25.0, "cm", "never more than {v} cm to the left",
+                      True),
+    "keep_out_right": (r"(?:right(?:[- ]side)? (?:keep[- ]?out|limit|boundary)(?: boundary)?)", 25.0, "cm",
+                       "never more than {v} cm to the right", True),
     "speed_limit": (r"(?:(?:hand |arm |end[- ]effector |top |max(?:imum)? )?speed(?: limit| cap)?|speed limit)", 0.25, "m/s",
                     "at most {v} m/s", True),
     "tolerance": (r"(?:(?:pad |placement )?tolerance|precision)", 3.0, "cm", "on the pad within {v} cm", True),
     "max_height": (r"(?:max(?:imum)? height|height (?:limit|cap|ceiling)|height|ceiling)", 15.0, "cm",
                    "never higher than {v} cm", True),
-    "min_carry_height": (r"(?:min(?:imum)? carry height|carry height|lift height|minimum lift|lift)", 10.0, "cm",
-                         "carrying it at least {v} cm high", False),
-    "upright": (r"(?:tilt(?: limit)?|upright(?: limit)?|tilt allowance)", 15.0, "degrees", "tilt at most {v} degrees", True),
-    "gripper_down": (r"(?:gripper (?:angle|tilt)(?: limit| rule)?|gripper limit)", 20.0, "degrees",
+    "upright": (r"(?:tilt(?: limit| cap)?|upright(?: limit)?|tilt allowance)", 15.0, "degrees", "tilt at most {v} degrees", True),
+    "gripper_down": (r"(?:gripper(?:[- ]down)?(?: angle| tilt)?(?: limit| rule)|gripper (?:angle|tilt))", 20.0, "degrees",
                      "keeping the gripper within {v} degrees of straight down", True),
-    "gentle_release": (r"(?:release speed|release velocity|drop speed|landing speed)", 0.1, "m/s", "release it at under {v} m/s", True),
-    "keep_out_cupboard": (r"(?:cupboard (?:clearance|distance|keep[- ]out)|clearance from the cupboard|distance from the cupboard)",
-                          15.0, "cm", "stay at least {v} cm from the cupboard", False),
 }
 _UNIT_IN = {"cm": 1.0, "centimetres": 1.0, "centimeters": 1.0, "mm": 0.1, "m": 100.0, "degrees": 1.0, "deg": 1.0, "m/s": 1.0,
             "cm/s": 0.01, "mm/s": 0.001}
 _NUM = r"(\d+(?:\.\d+)?)"
-_UNIT = r"\s*(cm|mm|m/s|cm/s|mm/s|m|centimet(?:re|er)s|degrees?|deg)\b"
+_UNIT = r"\s*(cm|mm|m/s|cm/s|mm/s|m|centimet(?:re|er)s|degrees?|deg|°)(?:\b|(?<=°))"
 _FACTORS = {"half": 0.5, "a half of": 0.5, "a third of": 1 / 3, "one third of": 1 / 3, "a quarter of": 0.25, "twice": 2.0,
-            "double": 2.0, "two times": 2.0, "three times": 3.0, "triple": 3.0}
+            "double": 2.0, "two times": 2.0, "three times": 3.0, "triple": 3.0, "a sixth of": 1 / 6, "a fifth of": 0.2,
+            "a tenth of": 0.1}
+
+
+def _factor(expr: str) -> float:
+    """The multiple of the default an expression says: "half", "two thirds", "4 times", "1.5x", "80%"."""
+    expr = expr.lower().strip()
+    words = {"two thirds": 2 / 3, "three quarters": 0.75} | _FACTORS
+    if expr in words:
+        return words[expr]
+    number = float(re.match(r"\d+(?:\.\d+)?", expr).group(0))
+    return number / 100 if expr.endswith("%") else number
 
 
 def _fmt(v: float) -> str:
@@ -44,7 +60,7 @@ def _offset(item: str, amount: float, unit: str | None, direction: str) -> float
     words, default, said_unit, _, lower_is_stricter = _ITEMS[item]
     if unit:
         unit = unit.lower().rstrip("s") if unit.lower() not in ("m/s", "cm/s", "mm/s") else unit.lower()
-        unit = {"centimetre": "cm", "centimeter": "cm", "degree": "degrees", "deg": "degrees"}.get(unit, unit)
+        unit = {"centimetre": "cm", "centimeter": "cm", "degree": "degrees", "deg": "degrees", "°": "degrees"}.get(unit, unit)
         if said_unit == "cm" and unit in ("cm", "mm", "m"):
             amount *= _UNIT_IN[unit]
         elif said_unit == "m/s" and unit in ("m/s", "cm/s", "mm/s"):
@@ -82,6 +98,28 @@ def defaults_as_numbers(text: str) -> str:
         text = re.sub(rf"\b(?:\w+\s+than\s+)?(?:the\s+)?default\s+{words}\s*(?:-|–|,)\s*(double|triple|halve)\s+it\b",
                       lambda m: _said(item, default * {"double": 2.0, "triple": 3.0, "halve": 0.5}[m.group(1).lower()]),
                       text, flags=re.IGNORECASE)
+        # "the default tolerance halved"
+        text = re.sub(rf"\b(?:the\s+)?default\s+{words}\s+(halved|doubled|tripled)\b",
+                      lambda m: _said(item, default * {"halved": 0.5, "doubled": 2.0, "tripled": 3.0}[m.group(1).lower()]),
+                      text, flags=re.IGNORECASE)
+        # the item, then its value against the default: "tolerance twice the default", "tilt limit two
+        # thirds of the default", "speed 80% of the default", "speed cap 4 times the default", "tilt 1.5x
+        # the default", "gripper angle limit 5 degrees tighter than the default", "minimum carry height
+        # 3 cm under the default", "speed the default plus 0.05 m/s", "max height at the default"
+        text = re.sub(rf"\b(?:the\s+)?{words}\s+(?:limit\s+|cap\s+)?(?:at\s+|of\s+|set\s+to\s+|to\s+|is\s+|=\s*)?"
+                      rf"(?P<expr>{factor_words}|two thirds|three quarters|{_NUM}\s*(?:x|times|%))\s+(?:of\s+)?the\s+default\b(?:\s+(?:{words}|boundary|limit|value))?",
+                      lambda m: _said(item, default * _factor(m.group("expr"))), text, flags=re.IGNORECASE)
+        text = re.sub(rf"\b(?:the\s+)?{words}\s+(?:limit\s+|cap\s+)?{_NUM}{_UNIT}\s+(tighter|stricter|looser|lower|higher|more|less|"
+                      rf"under|over|below|above|further out|further)\s+(?:than\s+)?the\s+default\b(?:\s+{words})?",
+                      lambda m: _said(item, default + _offset(item, float(m.group(1)), m.group(2), {"under": "lower", "below": "lower",
+                                      "over": "higher", "above": "higher", "further out": "further"}.get(m.group(3).lower(),
+                                                                                                       m.group(3).lower()))),
+                      text, flags=re.IGNORECASE)
+        text = re.sub(rf"\b(?:the\s+)?{words}\s+(?:limit\s+|cap\s+)?(?:at\s+|is\s+)?the\s+default(?:\s+\w+)?\s+(plus|minus)\s+{_NUM}{_UNIT}",
+                      lambda m: _said(item, default + _offset(item, float(m.group(2)), m.group(3), m.group(1).lower())),
+                      text, flags=re.IGNORECASE)
+        text = re.sub(rf"\b(?:the\s+)?{words}\s+(?:limit\s+|cap\s+)?(?:at|of|is|to)\s+(?:the|its)\s+default\b(?!\s+(?:plus|minus))(?:\s+{words})?",
+                      lambda m: _said(item, default), text, flags=re.IGNORECASE)
         # "keep the default max height", "use the default tolerance": the default itself
         text = re.sub(rf"\b(?:keep|use|with|at)\s+(?:the\s+)?default\s+{words}\b", lambda m: _said(item, default),
                       text, flags=re.IGNORECASE)

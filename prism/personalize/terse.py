@@ -9,9 +9,35 @@ import re
 _SENTENCE_START = r"(?:^|(?<=[.;,!?]\s)|(?<=\n))"
 
 # "speed 0.1", "tilt 5", "deadline 20 s": read as "speed: 0.1"
-_TERSE_VALUE_RE = re.compile(_SENTENCE_START + r"\s*((?:max(?:imum)? |min(?:imum)? )?(?:speed|tilt|deadline|time limit|height|"
-                             r"lift height|carry height|carry|lift|tolerance|pad tol(?:erance)?|tol|release speed))\s+(\d+(?:\.\d+)?"
-                             r"(?:\s*[a-z/°]+)?)(?=\s*(?:[.;,!?]|$))", re.IGNORECASE)
+_TERSE_VALUE_RE = re.compile(r"(?:^|(?<=[.;,!?/]\s)|(?<=\n))\s*((?:max(?:imum)? |min(?:imum)? )?(?:speed|tilt|deadline|time limit|height|"
+                             r"lift height|carry height|carry|lift|tolerance|pad tol(?:erance)?|tol|release speed|grip(?:per)? down|ht|"
+                             r"(?:left|right)(?: side)? (?:limit|keep[- ]?out|boundary)|cupboard clearance))\s+(\d+(?:\.\d+)?"
+                             r"(?:\s*[a-z/°]+)?)(?=\s*(?:[.;,!?/]|$))", re.IGNORECASE)
+# the terse key as the words the reader takes it by ("tilt 8" is a bound on the tilt, not a tilt asked for)
+_TERSE_KEYS = ((r"^(?:max(?:imum)? )?tilt$", "max tilt"), (r"^(?:max(?:imum)? )?speed$", "max speed"), (r"^(?:min(?:imum)? )?carry$", "carry height"),
+               (r"^grip(?:per)? down$", "gripper down"), (r"^(?:max(?:imum)? )?ht$", "max height"),
+               (r"^(left|right)(?: side)? (?:limit|keep[- ]?out|boundary)$", r"\1 limit"))
+# a goal said as one word opening a note: "front, tilt 20", "right. max ht 20 cm"
+# ("Right, for this next one, ..." is a discourse marker: after a comma, a note must follow)
+_ONE_WORD_GOAL_RE = re.compile(r"^\W*(front|back|left|right)(?=\s*(?:[.;/]|$)|\s*,\s*(?:\d|max|min|no |tilt|speed|carry|lift|grip|tol|"
+                               r"deadline|keep|stay|cupboard|gentle|under|within|[a-z]+ \d))", re.IGNORECASE)
+
+
+# a bare number's unit where the key leaves one reading (a distance's "20" could be cm or m: none)
+_BARE_UNITS = {"max tilt": "{v} degrees", "max speed": "{v} m/s", "gripper down": "within {v} degrees of straight down",
+               "deadline": "{v} seconds", "time limit": "{v} seconds"}
+
+
+def _terse_note(m: re.Match) -> str:
+    key, value = m.group(1), m.group(2)
+    for pattern, words in _TERSE_KEYS:
+        if re.match(pattern, key, re.IGNORECASE):
+            key = re.sub(pattern, words, key, flags=re.IGNORECASE)
+            break
+    said = _BARE_UNITS.get(key.lower())
+    if said and re.fullmatch(r"\d+(?:\.\d+)?", value):
+        return f"{'gripper' if key.lower() == 'gripper down' else key} {said.format(v=value)}"
+    return f"{key}: {value}"
 # "left limit off", "no deadline", said alone
 _LIMIT_NAME = (r"(?:(?:left|right|side|height|speed|time|tilt|gripper|angle|cupboard|lift)[\w -]{0,15}?(?:limit|cap|rule|constraint|"
                r"bound|boundary|clearance)|deadline|time limit|speed limit|height cap|tilt limit|clock)")
@@ -21,7 +47,8 @@ _TERSE_REMOVAL_RE = re.compile(_SENTENCE_START + r"\s*(?:the )?(" + _LIMIT_NAME 
 
 def terse_notes_as_words(text: str) -> str:
     # ("min carry 10cm": the carry height)
-    text = _TERSE_VALUE_RE.sub(lambda m: f"{re.sub(r'carry$', 'carry height', m.group(1))}: {m.group(2)}", text)
+    text = _ONE_WORD_GOAL_RE.sub(r"\1 half", text)
+    text = _TERSE_VALUE_RE.sub(_terse_note, text)
     return _TERSE_REMOVAL_RE.sub(lambda m: f"remove the {m.group(1) or m.group(2)}", text)
 
 
