@@ -313,7 +313,7 @@ _EXAMPLE_RE = re.compile(r"\b(?:for example|for instance|e\.g\.|say,|imagine|sup
 # a lesson's what-if said without "would": "Suppose the hand moved at 0.5 m/s - too fast", "Consider
 # tilt.", "Worked example: ..."; and a value judged as one not to use ("within 1 mm is unrealistic",
 # "lifting to 40 cm is showing off", "a half-second deadline is impossible")
-_WHAT_IF_RE = re.compile(r"^\W*(?:suppose|imagine|say,? (?:the|it|you)|consider|think (?:of|about)|compare|let'?s (?:think|say|consider)|"
+_WHAT_IF_RE = re.compile(r"^\W*(?:suppose|imagine|say,? (?:the|it|you)|consider|think (?:of|about)|compare|let'?s (?:think|consider)|"
                          r"worked example|units check|for (?:example|instance))\b", re.IGNORECASE)
 _VALUE_JUDGED_RE = re.compile(r"\d[^,;.]{0,30}?\b(?:is|are|'s|would be)\s+(?:(?:just|simply|really|way|far|a bit) )?(?:sloppy|unrealistic|"
                               r"overcautious|over-cautious|risky|pointless|impossible|too (?:much|fast|slow|low|high|tight|strict|loose)|"
@@ -330,7 +330,9 @@ _ASIDE_LEAD_RE = re.compile(r"^\W*(?:as an aside|by the way|side ?note|for conte
 
 # a question for information: "How close to the pad does it have to be by default?" (not "how about
 # ...", "why not ...", "what if ...", which suggest)
-_INFO_QUESTION_RE = re.compile(r"^\W*(?:how|what|why|when|which|who|where)\b(?! about| not| if)[^?]*\?\s*$", re.IGNORECASE)
+# (nor "how do I make it ...", which asks for it)
+_INFO_QUESTION_RE = re.compile(r"^\W*(?:how|what|why|when|which|who|where)\b(?! about| not| if| (?:do|can|could|would|should|shall) "
+                               r"(?:i|we|you)\b)[^?]*\?\s*$", re.IGNORECASE)
 
 
 def illustrations_removed(text: str) -> str:
