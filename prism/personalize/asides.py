@@ -170,7 +170,9 @@ def bracketed_context_removed(text: str) -> str:
 # what happened, in the past, asking nothing. Its numbers and sides are what went wrong, not bounds.
 _REPORT_LABEL_RE = re.compile(r"^\W*(?:inc(?:ident)?(?:[- ]?#?\d+)?(?: report)?|bug(?:\s*#?\s*\d+)?|ticket(?:\s*#?\s*\d+)?|"
                               r"issue(?:\s*#?\s*\d+)?|post-?mortem|near[- ]miss(?: report)?|event log|observed|observations?|"
-                              r"what happened|root cause|symptoms?|problem)\b\s*(?:[:.\-–—]+\s*|$)", re.IGNORECASE)
+                              r"what happened|root cause|symptoms?|problem|findings?)\b\s*(?:[:.\-–—]+\s*|$)", re.IGNORECASE)
+# who was there: "Attendees: Priya (ops), Tom (safety)."
+_ATTENDEES_RE = re.compile(r"^\W*(?:attendees|present|participants|invited|cc)\s*:", re.IGNORECASE)
 _EARLIER_RE = re.compile(r"\b(?:(?:the |our |a |in the |on the |during the )?(?:last|previous|prior|earlier|first|old) (?:run|time|shift|"
                          r"attempt|trial|episode|round|go|try|session|test|placement|toss|week|night|month|quarter|year)s?|yesterday(?:'s)?|"
                          r"earlier today|this morning|the other day)\b", re.IGNORECASE)
@@ -250,15 +252,15 @@ def past_reports_removed(text: str) -> str:
     text = notebook_entries_read(text)
     if re.search(r"(?:today|requirements?|requirement is|task|tasks|items?|request|lesson)\s*:", text, re.IGNORECASE):
         text = _sentences_edited(text, lambda sentence: _REQUEST_LABEL_RE.sub("", sentence))
-    if not (_REPORT_LABEL_RE.search(text) or _EARLIER_RE.search(text) or _PAST_VERB_RE.search(text)):
+    if not (_REPORT_LABEL_RE.search(text) or _EARLIER_RE.search(text) or _PAST_VERB_RE.search(text) or _ATTENDEES_RE.search(text)):
         return text
     told = told_of = None
     def edit(sentence: str) -> str | None:
         nonlocal told, told_of
         label = _REPORT_LABEL_RE.match(sentence)
         body = sentence[label.end():] if label else sentence
-        if label and not body.strip(" .!?;:-"):
-            return None             # "Bug #902."
+        if label and not body.strip(" .!?;:-") or _ATTENDEES_RE.match(sentence):
+            return None             # "Bug #902.", "Attendees: ..."
         if (label or _EARLIER_RE.search(body) or _told_of_another(body)) and _PAST_VERB_RE.search(body) \
                 and not _ASKS_RE.search(body):
             told = _REPORTED_NUMBER_RE.search(body)

@@ -8,6 +8,8 @@ reads what rules before it left, and rules after it read what it leaves); ``CALQ
 """
 from __future__ import annotations
 
+import re
+
 from prism.personalize.lexicon import DIST_UNITS, NUM
 
 _DIST_NUM = NUM + r"\s*(" + DIST_UNITS + ")"
@@ -134,6 +136,16 @@ GERMAN = (
      r"\2 it\3 \1"),
     (r"\b((?:higher|lower|faster|slower|further|farther|closer|more|less) than \d+(?:\.\d+)?\s*[a-z/]+) (?:(never|always|not) )?you "
      r"(lift|carry|move|raise|take|bring|put) it\b", lambda m: f"{m.group(2) or ''} {m.group(3)} it {m.group(1)}".strip()),
+    # the bound first, the verb and its negation last: "faster than 0.2 never you move", "higher than 10 cm the
+    # cube never goes", "to the left more than 20 cm the arm not goes", "to the right past 35 cm you go not"
+    (r"^\W*((?:(?:to the (?:left|right)(?: side)?|near the cupboard) )?(?:faster|slower|higher|lower|closer|further|farther|more|less|past)"
+     r"(?: than)? \d+(?:\.\d+)?\s*[a-z/ ]*?)\s+(?:the cube |the arm |you |it )?(?:never|not|do not|don'?t) (?:you )?"
+     r"(move|go|goes|come|comes|lift|lifts|carry|reach|reaches)(?: not)?\b|"
+     r"^\W*((?:to the (?:left|right)(?: side)?) past \d+(?:\.\d+)?\s*[a-z]+) you (go|move) not\b",
+     lambda m: f"never {re.sub(r'(?:es|s)$', '', m.group(2) or m.group(4)) if (m.group(2) or m.group(4)) not in ('goes',) else 'go'} "
+               f"{m.group(1) or m.group(3)}"),
+    # "the cube on the left side you put": the verb first
+    (r"^\W*the cube ((?:on|onto|in|into|to) (?:the )?[\w ]{1,30}?) you (put|place|set|toss|bring|move)\b", r"\2 the cube \1"),
 )
 
 # a bound's words in the order a literal Chinese-English speaker says them ("not more than", "not over")

@@ -28,7 +28,7 @@ _SENTENCE_RE = re.compile(r"[^.!?\n]+[.!?]*\s*|\n")
 _PLACE_SUBJECT_RE = re.compile(r"^\W*(?:there(?:'s| is) an? |the |our |this )(?:\w+ )?(pad|target|mark|spot|cupboard|cabinet)\b",
                                re.IGNORECASE)
 _PLACE_NAMED_RE = re.compile(r"\b(?:into|in|to) the (cupboard|cabinet)\b", re.IGNORECASE)
-_SIDE_RE = re.compile(r"\b(?:is|are|sits?|stands?|lies?|runs?) (?:\w+ )?(?:on|to) the (left|right)\b", re.IGNORECASE)
+_SIDE_RE = re.compile(r"\b(?:on|to|along|at) the (left|right)\b(?! half)", re.IGNORECASE)
 _PLACE_WORDS = {"pad": "the pad", "target": "the pad", "mark": "the pad", "spot": "the pad", "cupboard": "the cupboard",
                 "cabinet": "the cupboard"}
 
@@ -47,10 +47,12 @@ def places_carried(text: str) -> str:
             sentence = re.sub(r"\b(onto|on|into|in|from|of|near|clear of|away from) it\b", rf"\1 {place}", sentence, count=1,
                               flags=re.IGNORECASE)
         if side:
-            sentence = re.sub(r"\b(?:to )?that (?:side|way)\b", f"to the {side}", sentence, count=1, flags=re.IGNORECASE)
+            sentence = re.sub(r"\b(?:(?:over )?(?:to|toward|towards) )?that (?:side|way)\b|\b(?:over )?(?:toward|towards) it\b", f"to the {side}",
+                              sentence, count=1, flags=re.IGNORECASE)
         subject = _PLACE_SUBJECT_RE.match(sentence)
         named = _PLACE_NAMED_RE.search(sentence)
         place = _PLACE_WORDS[(subject or named).group(1).lower()] if subject or named else None
+        # (a side named by a request is its own: "put it on the left half" points nothing out)
         side_m = _SIDE_RE.search(sentence)
         side = side_m.group(1).lower() if side_m else None
         out.append(sentence)
