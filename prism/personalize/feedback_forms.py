@@ -50,7 +50,33 @@ _FORMS = tuple((re.compile(p, re.IGNORECASE), r) for p, r in (
 ))
 
 
+_CHANGE_VERBS = (r"(?:cap|raise|allow|let|give|have|make|set|lower|drop|remove|move|put|increase|decrease|use|switch|keep|loosen|"
+                 r"tighten|relax|widen|extend|push|take|scrap|lift|bring|go with|add)")
+# a condition, or someone's view, then the change: "if the 25 cm height cap is what's slowing it down,
+# raise it to 35 cm", "Priya thinks it's too slow, so let it move at up to 0.4 m/s"; the change is
+# what is asked, and its "it" is the item the condition named
+_CONDITION_THEN_CHANGE_RE = re.compile(r"^\W*(?:(?i:if)\b(?P<cond>[^,;]{3,120}),|(?:[A-Z][a-z]+|[Tt]he [\w ]{2,20}?|[Mm]y \w+) (?:thinks|reckons|"
+                                       r"says|feels|believes|points out)\b(?P<view>[^;]{3,120}?),?\s+(?:so|and so)\b)\s*"
+                                       r"(?:(?:i|we) (?:suppose|guess|think)\s*,?\s*)?(?:then\s+)?(?=" + _CHANGE_VERBS + r"\b)")
+_ITEM_RE = re.compile(r"\b(?:the |that )?(?:\d+(?:\.\d+)?\s*(?:cm|s|seconds?|degrees?|m/s)\s+)?(" + _ITEM + r")\b", re.IGNORECASE)
+
+
+def _change_after_condition(text: str) -> str:
+    m = _CONDITION_THEN_CHANGE_RE.match(text)
+    if not m:
+        return text
+    change = text[m.end():]
+    item = _ITEM_RE.search(m.group("cond") or m.group("view") or "")
+    if item:     # "raise it to 35 cm": it is the height cap
+        change = re.sub(r"^(" + _CHANGE_VERBS + r") it\b", rf"\1 the {item.group(1)}", change, count=1, flags=re.IGNORECASE)
+    # a change that names nothing of its own ("allow 4 cm") needs its condition to say what it changes
+    if not (_ITEM_RE.search(change) or re.search(r"\b(?:speed|height|tilt|upright|deadline|time|seconds?|limit|half|pad|cupboard|"
+                                                 r"gripper|left|right|m/s|degrees?)\b", change, re.IGNORECASE)):
+        return text
+    return change
+
+
 def feedback_forms_as_words(text: str) -> str:
     for rx, replacement in _FORMS:
         text = rx.sub(replacement, text)
-    return text
+    return _change_after_condition(text)
