@@ -145,7 +145,7 @@ FEEDBACK = [
     (BASE_B, "On the back half you put it please.", {("set", "goal")}, {"goal": "back"}),
     # a condition or someone's view, then the change; the change's "it" is the item the condition named
     (BASE_B, "If the 25 cm height cap is what's holding it back, raise it to 30 cm.", {("relaxed", "max_height")}, {"max_height": 0.30}),
-    (BASE_A, "If it keeps rushing at the pad, cap the speed at 0.15.", {("tightened", "speed_limit")}, {"speed_limit": 0.15}),
+    (BASE_A, "If it keeps rushing at the pad, cap the speed at 0.15 m/s.", {("tightened", "speed_limit")}, {"speed_limit": 0.15}),
     (BASE_A, "Priya thinks it's too slow, so let it move at up to 0.35 m/s.", {("relaxed", "speed_limit")}, {"speed_limit": 0.35}),
 ]
 
