@@ -191,7 +191,7 @@ _ASKS_RE = re.compile(r"\b(?:must(?:n'?t)?|should(?:n'?t)?|shall|can'?t|cannot|n
 _COMMANDS_RE = re.compile(r"\b(?:must(?:n'?t)?|should(?:n'?t)?|shall|needs? to|has to|have to|please|make sure|ensure|don'?t|do not)\b|"
                           r"(?:^|[,;:]\s*(?:and |then |so )?)\W*(?:keep|put|place|toss|throw|lift|carry|set|move|stay|finish|get|"
                           r"bring|drop|use|give)\b", re.IGNORECASE)
-_SENTENCE_END_RE = re.compile(r"((?<=[.!?;])\s+|\n+)")
+_SENTENCE_END_RE = re.compile(r"((?<=[.!?;])\s+|(?<=[.!?;][\"”'’])\s+|\n+)")
 
 
 def _sentences_edited(text: str, edit) -> str:
@@ -241,7 +241,7 @@ def _reference_filled(sentence: str, told: re.Match | None) -> str:
 
 # a request's own label: "Today:", "Final requirement:", "So the requirement is:", "Task for today:"
 _REQUEST_LABEL_RE = re.compile(r"^\W*(?:so\s+)?(?:today|(?:the\s+)?(?:actual\s+|final\s+|real\s+)?requirements?(?:\s+is)?|"
-                               r"(?:today'?s\s+)?task(?:\s+for\s+today|\s+from\s+me)?|action\s+items?|request|for\s+this\s+lesson)\s*:\s*",
+                               r"(?:today'?s\s+)?task(?:\s+for\s+today|\s+from\s+me)?|action\s+items?|request|for\s+this\s+lesson|add|also)\s*:\s*",
                                re.IGNORECASE)
 
 
@@ -250,7 +250,7 @@ def past_reports_removed(text: str) -> str:
     an incident's label before a request ("Ticket 118 - put it on the pad"). The request right after
     a report may name its number ("Yesterday it took 50 s. Do it in half the time."): that number."""
     text = notebook_entries_read(text)
-    if re.search(r"(?:today|requirements?|requirement is|task|tasks|items?|request|lesson)\s*:", text, re.IGNORECASE):
+    if re.search(r"(?:today|requirements?|requirement is|task|tasks|items?|request|lesson|me|add|also)\s*:", text, re.IGNORECASE):
         text = _sentences_edited(text, lambda sentence: _REQUEST_LABEL_RE.sub("", sentence))
     if not (_REPORT_LABEL_RE.search(text) or _EARLIER_RE.search(text) or _PAST_VERB_RE.search(text) or _ATTENDEES_RE.search(text)):
         return text
@@ -309,14 +309,15 @@ def notebook_entries_read(text: str) -> str:
 # An illustration: what would happen ("a 20 degree wobble, for instance, would fail the run", "if it
 # went 1 m/s that would be too fast", "15 cm would hit it"). Its numbers show what the bound rules
 # out; they are not one. A hedged request ("I would not object to a toss") has no example's marker.
-_WOULD_RE = re.compile(r"\b(?:would|could|might)\b", re.IGNORECASE)
+_WOULD_RE = re.compile(r"\b(?:would|could|might)\b|\b(?:you|it|that|we|they)'d\b", re.IGNORECASE)
 _EXAMPLE_RE = re.compile(r"\b(?:for example|for instance|e\.g\.|say,|imagine|suppose)|^\W*if\b[^.;]*\b(?:that|it|this|which)\s+"
                          r"(?:would|could|might)\b|^\W*(?:an? |at )?\d[^.;]{0,30}\b(?:would|could|might)\b", re.IGNORECASE)
 # a lesson's what-if said without "would": "Suppose the hand moved at 0.5 m/s - too fast", "Consider
 # tilt.", "Worked example: ..."; and a value judged as one not to use ("within 1 mm is unrealistic",
 # "lifting to 40 cm is showing off", "a half-second deadline is impossible")
 _WHAT_IF_RE = re.compile(r"^\W*(?:suppose|imagine|say,? (?:the|it|you)|consider|think (?:of|about)|compare|let'?s (?:think|consider)|"
-                         r"worked example|units check|for (?:example|instance))\b", re.IGNORECASE)
+                         r"worked example|units check|for (?:example|instance)|combining limits|"
+                         r"at \d+(?:\.\d+)?\s*[a-z/]+,? (?:it|the cube|the arm|the hand|you)\b)", re.IGNORECASE)
 _VALUE_JUDGED_RE = re.compile(r"\d[^,;.]{0,30}?\b(?:is|are|'s|would be)\s+(?:(?:just|simply|really|way|far|a bit) )?(?:sloppy|unrealistic|"
                               r"overcautious|over-cautious|risky|pointless|impossible|too (?:much|fast|slow|low|high|tight|strict|loose)|"
                               r"a lot|showing off|dangerous|overkill|excessive|unnecessary|a bump|silly)\b", re.IGNORECASE)
@@ -357,7 +358,7 @@ def illustrations_removed(text: str) -> str:
 
 # Someone else's rule quoted: 'my supervisor said "no faster than 0.3 m/s"', 'the procedure says "...",
 # 'our lab manual: "..."'. The quote is the request; who said it is not.
-_QUOTED_RULE_RE = re.compile(r"(?:(?<=^)|(?<=[.!?;]\s)|(?<=\n))[^\"“”.!?;\n]{0,60}?(?:\b(?:said|says|told (?:me|us)|tells (?:me|us)|"
+_QUOTED_RULE_RE = re.compile(r"(?:(?<=^)|(?<=[.!?;]\s)|(?<=\n))(?:[^\"“”.!?;\n]|\.(?=\d)){0,60}?(?:\b(?:said|says|told (?:me|us)|tells (?:me|us)|"
                              r"insists|insisted|wrote|writes|states|stated|reads|asks|asked|recommends|recommended|"
                              r"requires|required)\s*(?:that\s*)?:?|:)\s*[\"“]([^\"“”]{3,200})[\"”]\.?", re.IGNORECASE)
 
