@@ -29,7 +29,7 @@ from prism.personalize.logic_programs import logic_as_words
 from prism.personalize.planning_language import pddl_as_words
 from prism.personalize.temporal_logic import temporal_logic_as_words
 from prism.personalize.references import places_carried, topics_carried
-from prism.personalize.terse import RANGE_THEN_BOUND_RE, range_units_once, terse_notes_as_words
+from prism.personalize.terse import RANGE_THEN_BOUND_RE, parts_of_units_as_numbers, range_units_once, terse_notes_as_words
 from prism.personalize.vocabulary import REGIONS
 
 
@@ -94,7 +94,7 @@ _SCHEMA_VALUE_RE = re.compile(r"\b(" + "|".join(_SCHEMA_NAMES) + r")\s*[:=]?\s*(
 _UNIT_SAID_BEFORE_RE = re.compile(r"(\d+(?:\.\d+)?\s*((?:cm|mm|centimet(?:er|re)s?|millimet(?:er|re)s?|met(?:er|re)s?|inch(?:es)?)"
                                   r"(?:\s+(?:a|per) second\b|/s)?|degrees?|seconds?)\b"
                                   r"[^.;!?\d]{1,60}?\b(?:than|within|above|below|beyond) )(\d+(?:\.\d+)?)(?=\s*(?:[;!?)]|[.,](?!\d)|$))", re.IGNORECASE)
-_BARE_NUMWORD_RE = re.compile(r"(?:(?<=\bthan )|(?<=\babove )|(?<=\bbelow )|(?<=\bunder )|(?<=\bover )|(?<=\bpast )|(?<=\bat most )|(?<=\bat least ))(" + "|".join(sorted((w for w in NUMBER_WORDS if " " not in w), key=len, reverse=True)) +
+_BARE_NUMWORD_RE = re.compile(r"(?:(?<=\bbetween )|(?<=\bthan )|(?<=\babove )|(?<=\bbelow )|(?<=\bunder )|(?<=\bover )|(?<=\bpast )|(?<=\bat most )|(?<=\bat least ))(" + "|".join(sorted((w for w in NUMBER_WORDS if " " not in w), key=len, reverse=True)) +
                               r")(?=\s*(?:[,.;!?)]|$))", re.IGNORECASE)
 _FROM_MIDDLE_RE = re.compile(r"\d\s*[a-z]+ (?:from|off|of) the (?:middle|centre|center)(?:[ -]?line)?\b")
 _SPOKEN_DECIMAL_RE = re.compile(r"(?<![\d.])(?:\b(\d+) |\b(?:oh|nought) )?\bpoint ((?:\d )*\d)\b(?![.\d])")
@@ -473,7 +473,7 @@ def split_clauses(text: str, feedback: bool = False) -> list[str]:
     text = _BARE_NUMWORD_RE.sub(lambda m: str(NUMBER_WORDS[m.group(1).lower()]), text)
     text = _UNIT_SAID_BEFORE_RE.sub(r"\1\3 \2", text)
     text = numbers_taken_back(text)     # (again, for numbers said in words: "thirty sec- no, forty seconds")
-    text = defaults_as_numbers(range_units_once(text))      # "10 cm to 15 cm"; "half the default speed limit"
+    text = defaults_as_numbers(range_units_once(parts_of_units_as_numbers(text)))      # "10 cm to 15 cm"; "half the default speed"
     for rx, replacement in PHRASE_REWRITES:
         text = rx.sub(replacement, text)
     text = _DURATION_RE.sub(lambda m: f"{float(m.group(1)) * 60 + float(m.group(2)):g} seconds", text)

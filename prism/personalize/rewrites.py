@@ -436,8 +436,6 @@ PHRASE_REWRITES = tuple((re.compile(pattern, re.IGNORECASE), replacement) for pa
     # "the limit of speed": the speed limit
     (r"\bthe limit of (speed|height|tilt|time)\b", r"the \1 limit"),
     # "the max height should be 4 inches, not 15 cm": the number it replaces names no bound
-    # "within 5% of a metre": that part of the unit
-    (r"\b(\d+(?:\.\d+)?)\s*(?:%|per ?cent) of (?:a|an|one) (met(?:er|re)|second|minute|degree)\b", lambda m: f"{float(m.group(1)) / 100:g} {m.group(2)}"),
     # ("a deadline of 800 milliseconds instead of 8 seconds": the number said first is the new one)
     (r"(?:,\s*not|,\s*rather than|,?\s*instead of) (?:the )?\d+(?:\.\d+)?\s*(?:cm|mm|m|inch(?:es)?|seconds?|s|degrees?|m/s|cm/s)\b", ""),
     # "8 centimetres above the table, no more": at most that

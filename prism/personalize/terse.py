@@ -1,10 +1,13 @@
 """Requests said in few words, as the forms the clause reader reads: a quantity and its number
-alone ("speed 0.1", "deadline 20 s"), a removal ("left limit off", "no deadline"), and a range with
-its unit said at both ends ("10 cm to 15 cm", "half a second to a second").
+alone ("speed 0.1", "deadline 20 s"), a removal ("left limit off", "no deadline"), a range with its
+unit said at both ends ("10 cm to 15 cm", "half a second to a second"), and an angle said as part
+of a turn ("a quarter of a right angle").
 """
 from __future__ import annotations
 
 import re
+
+from prism.personalize.lexicon import NUMBER_WORDS
 
 _SENTENCE_START = r"(?:^|(?<=[.;,!?]\s)|(?<=\n))"
 
@@ -68,8 +71,33 @@ def _range_unit_once(m: re.Match) -> str:
     return f"{between or ''}{low} {sep} {high} {unit2}"
 
 
+_BETWEEN_WORD_RE = re.compile(r"\bbetween (" + "|".join(sorted((w for w in NUMBER_WORDS if " " not in w), key=len, reverse=True))
+                              + r") (and|to)\b", re.IGNORECASE)
+
+
 def range_units_once(text: str) -> str:
     """"10 cm to 15 cm", "between 5 cm and 8 cm" as "10 to 15 cm", "between 5 and 8 cm" (the form
     the range rules read), and a bound said after the range. Two different units stay, and so does
     "from 20 cm to 30 cm" (a change from one bound to another)."""
+    # ("between ten and twenty centimetres": the range's first number in words, its unit said once)
+    text = _BETWEEN_WORD_RE.sub(lambda m: f"between {NUMBER_WORDS[m.group(1).lower()]:g} {m.group(2)}", text)
     return RANGE_THEN_BOUND_RE.sub(r"at most \1", _RANGE_UNIT_TWICE_RE.sub(_range_unit_once, text))
+
+
+# "within 5% of a metre": that part of the unit; an angle as part of a turn, after a bound's words
+# only ("give it a quarter turn" asks for a rotation, no bound)
+_PERCENT_OF_UNIT_RE = re.compile(r"\b(\d+(?:\.\d+)?)\s*(?:%|per ?cent) of (?:a|an|one) (met(?:er|re)|second|minute|degree)\b", re.IGNORECASE)
+_TURN_PART_RE = re.compile(r"(?:(?<=as much as )|(?<=than )|(?<=under )|(?<=within )|(?<=at most )|(?<=up to )|(?<=beyond )|(?<=past )|"
+                           r"(?<=over ))(?:(a quarter|half|a third) of a |(half) a |a )?(?:quarter turn|right angle)\b", re.IGNORECASE)
+
+
+def parts_of_units_as_numbers(text: str) -> str:
+    text = _PERCENT_OF_UNIT_RE.sub(lambda m: f"{float(m.group(1)) / 100:g} {m.group(2)}", text)
+    return _TURN_PART_RE.sub(turn_part_as_degrees, text)
+
+
+def turn_part_as_degrees(m: re.Match) -> str:
+    """"a quarter turn" and "a right angle" as 90 degrees, "a quarter of a right angle" as 22.5,
+    "half a right angle" as 45 (groups: the part said before "of a", the "half" before "a")."""
+    part = (m.group(1) or m.group(2) or "").lower()
+    return f"{90 * {'a quarter': 0.25, 'half': 0.5, 'a third': 1 / 3}.get(part, 1.0):g} degrees"
