@@ -45,7 +45,8 @@ def _terse_note(m: re.Match) -> str:
 _LIMIT_NAME = (r"(?:(?:left|right|side|height|speed|time|tilt|gripper|angle|cupboard|lift)[\w -]{0,15}?(?:limit|cap|rule|constraint|"
                r"bound|boundary|clearance)|deadline|time limit|speed limit|height cap|tilt limit|clock)")
 _TERSE_REMOVAL_RE = re.compile(_SENTENCE_START + r"\s*(?:the )?(" + _LIMIT_NAME + r")\s+off\b(?=\s*(?:[.;,!?]|$))|"
-                               + _SENTENCE_START + r"\s*no (" + _LIMIT_NAME + r")(?=\s*(?:[.;,!?]|$))", re.IGNORECASE)
+                               + _SENTENCE_START + r"\s*no (" + _LIMIT_NAME + r")(?: this time| today| at all| needed)?(?=\s*(?:[.;,!?]|$))",
+                               re.IGNORECASE)
 
 
 def terse_notes_as_words(text: str) -> str:
