@@ -179,18 +179,19 @@ _EARLIER_RE = re.compile(r"\b(?:(?:the |our |a |in the |on the |during the )?(?:
 _PAST_VERB_RE = re.compile(r"\b(?:was|were|had|did|took|went|came|hit|knocked|swung|ran|fell|flew|broke|threw|got|left|"
                            r"made|slid|let|kept|drove|spun|caught|struck|stuck|tore|wore|bent|lost|(?!(?:speed|need|feed|seed|"
                            r"shed|embed|proceed|exceed|succeed)\b)[a-z]{2,}ed)\b", re.IGNORECASE)
-# what turns a sentence into a request whatever its tense: a modal, a time from now on, an imperative
-_ASKS_RE = re.compile(r"\b(?:must(?:n'?t)?|should(?:n'?t)?|shall|can'?t|cannot|needs? to|has to|have to|please|make sure|ensure|don'?t|do not|never|now|"
-                      r"this (?:run|time)|going forward|from now on|next (?:run|time)|required|i want|we want|got to|gotta|"
-                      r"no [a-z]+ing|"
+# a modal and an imperative: what makes a sentence a command whatever else it holds
+_MODAL = r"must(?:n'?t)?|should(?:n'?t)?|shall|needs? to|has to|have to|please|make sure|ensure|don'?t|do not"
+_IMPERATIVE = r"keep|put|place|toss|throw|lift|carry|set|move|stay|finish|get|bring|drop"
+# what turns a sentence into a request whatever its tense: a modal, a time from now on, a bound's
+# words, an imperative
+_ASKS_RE = re.compile(r"\b(?:" + _MODAL + r"|can'?t|cannot|never|now|this (?:run|time)|going forward|from now on|next (?:run|time)|"
+                      r"required|i want|we want|got to|gotta|no [a-z]+ing|"
                       r"nothing (?:past|beyond|over|above|more)|no (?:more|further|higher|faster|closer) than|at (?:most|least)|"
                       r"(?:under|below|within) (?:about |around )?\d|max(?:imum)?|min(?:imum)?|or (?:less|more)|tops)\b|"
-                      r"(?:^|[,;:]\s*(?:and |then )?)\W*(?:keep|put|place|toss|throw|lift|carry|set|move|stay|finish|do|go|make|"
-                      r"get|let|bring|drop)\b", re.IGNORECASE)
+                      r"(?:^|[,;:]\s*(?:and |then )?)\W*(?:" + _IMPERATIVE + r"|do|go|make|let)\b", re.IGNORECASE)
 # a command whatever else the sentence holds: a modal or an imperative (not a bound's words alone)
-_COMMANDS_RE = re.compile(r"\b(?:must(?:n'?t)?|should(?:n'?t)?|shall|needs? to|has to|have to|please|make sure|ensure|don'?t|do not)\b|"
-                          r"(?:^|[,;:]\s*(?:and |then |so )?)\W*(?:keep|put|place|toss|throw|lift|carry|set|move|stay|finish|get|"
-                          r"bring|drop|use|give)\b", re.IGNORECASE)
+_COMMANDS_RE = re.compile(r"\b(?:" + _MODAL + r")\b|(?:^|[,;:]\s*(?:and |then |so )?)\W*(?:" + _IMPERATIVE + r"|use|give)\b",
+                          re.IGNORECASE)
 _SENTENCE_END_RE = re.compile(r"((?<=[.!?;])\s+|(?<=[.!?;][\"”'’])\s+|\n+)")
 
 
