@@ -97,6 +97,10 @@ INSTRUCTIONS = [
     ('front, tilt 20, cupboard clearance 25cm, 1 min', 'front', None, {'upright': 20, 'keep_out_cupboard': 0.25, 'deadline': 60}, False),
     ('toss. carry 25cm. tilt 40. speed 0.6.', 'toss_into_cupboard', None, {'min_carry_height': 0.25, 'upright': 40, 'speed_limit': 0.6}, False),
     ('pad, 4mm tol, grip down 5', 'place_on_pad', 0.004, {'gripper_down': 5}, False),
+    # a bound's number without its unit after a quantity whose unit leaves one reading
+    ('Put it on the pad and keep the speed under 0.2.', 'place_on_pad', None, {'speed_limit': 0.2}, False),
+    ('Put it on the left half, keep the tilt under 10, with a deadline of 20.', 'left', None, {'upright': 10, 'deadline': 20}, False),
+    ('Put it on the pad, speed limit 0.15.', 'place_on_pad', None, {'speed_limit': 0.15}, False),
     # the item, then its value against the default
     ('Pad placement, tolerance twice the default, tilt limit two thirds of the default.', 'place_on_pad', 0.06, {'upright': 10}, False),
     ('Right half, gripper angle limit 5 degrees tighter than the default, speed the default plus 0.05 m/s.', 'right', None,

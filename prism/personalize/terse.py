@@ -13,11 +13,12 @@ _SENTENCE_START = r"(?:^|(?<=[.;,!?]\s)|(?<=\n))"
 
 # "speed 0.1", "tilt 5", "deadline 20 s": read as "speed: 0.1"
 _TERSE_VALUE_RE = re.compile(r"(?:^|(?<=[.;,!?/]\s)|(?<=\n))\s*((?:max(?:imum)? |min(?:imum)? )?(?:speed|tilt|deadline|time limit|height|"
-                             r"lift height|carry height|carry|lift|tolerance|pad tol(?:erance)?|tol|release speed|grip(?:per)? down|ht|"
+                             r"lift height|carry height|carry|lift|tolerance|pad tol(?:erance)?|tol|release speed|grip(?:per)? down|ht|speed (?:limit|cap)|"
+                             r"tilt (?:limit|cap)|"
                              r"(?:left|right)(?: side)? (?:limit|keep[- ]?out|boundary)|cupboard clearance))\s+(\d+(?:\.\d+)?"
-                             r"(?:\s*[a-z/°]+)?)(?=\s*(?:[.;,!?/]|$))", re.IGNORECASE)
+                             r"(?:\s*[a-z/°]+)?)(?=\s*(?:[;,!?/]|\.(?!\d)|$))", re.IGNORECASE)
 # the terse key as the words the reader takes it by ("tilt 8" is a bound on the tilt, not a tilt asked for)
-_TERSE_KEYS = ((r"^(?:max(?:imum)? )?tilt$", "max tilt"), (r"^(?:max(?:imum)? )?speed$", "max speed"), (r"^(?:min(?:imum)? )?carry$", "carry height"),
+_TERSE_KEYS = ((r"^(?:max(?:imum)? )?tilt(?: limit| cap)?$", "max tilt"), (r"^(?:max(?:imum)? )?speed(?: limit| cap)?$", "max speed"), (r"^(?:min(?:imum)? )?carry$", "carry height"),
                (r"^grip(?:per)? down$", "gripper down"), (r"^(?:max(?:imum)? )?ht$", "max height"),
                (r"^(left|right)(?: side)? (?:limit|keep[- ]?out|boundary)$", r"\1 limit"))
 # a goal said as one word opening a note: "front, tilt 20", "right. max ht 20 cm"
@@ -49,7 +50,23 @@ _TERSE_REMOVAL_RE = re.compile(_SENTENCE_START + r"\s*(?:the )?(" + _LIMIT_NAME 
                                re.IGNORECASE)
 
 
+# a bound's number said without its unit after a quantity whose unit leaves one reading: "keep the
+# speed under 0.2" (m/s, up to 2), "the tilt under 10" (degrees), "a deadline of 20" (seconds); a
+# distance's bare number (cm or m?) stays bare
+_BARE_AFTER_KEY_RE = re.compile(r"\b(speed|velocity|tilt|lean|angle|deadline|time limit)\b((?:\s+(?:limit|cap|at|to|under|below|of|is|"
+                                r"no more than|not above|not over|at most|max(?:imum)?|less than|lower than|within|=|:))+)\s*"
+                                r"(\d+(?:\.\d+)?)(?!\s*(?:[a-z°%/\"']|\.\d|\d))", re.IGNORECASE)
+
+
+def _bare_unit(m: re.Match) -> str:
+    key, value = m.group(1).lower(), float(m.group(3))
+    unit = {"speed": "m/s" if value <= 2 else None, "velocity": "m/s" if value <= 2 else None, "tilt": "degrees", "lean": "degrees",
+            "angle": "degrees", "deadline": "seconds", "time limit": "seconds"}[key]
+    return f"{m.group(1)}{m.group(2)} {m.group(3)} {unit}" if unit else m.group(0)
+
+
 def terse_notes_as_words(text: str) -> str:
+    text = _BARE_AFTER_KEY_RE.sub(_bare_unit, text)
     # ("min carry 10cm": the carry height)
     text = _ONE_WORD_GOAL_RE.sub(r"\1 half", text)
     text = _TERSE_VALUE_RE.sub(_terse_note, text)
