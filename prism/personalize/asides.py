@@ -195,7 +195,7 @@ _COMMANDS_RE = re.compile(r"\b(?:" + _MODAL + r")\b|(?:^|[,;:]\s*(?:and |then |s
 _SENTENCE_END_RE = re.compile(r"((?<=[.!?;])\s+|(?<=[.!?;][\"”'’])\s+|\n+)")
 
 
-def _sentences_edited(text: str, edit) -> str:
+def sentences_edited(text: str, edit) -> str:
     """``text`` with each sentence (ended by . ! ? ; or a line break) replaced by ``edit(sentence)``,
     dropped where that is None; the sentences kept keep their own separators."""
     parts = _SENTENCE_END_RE.split(text)
@@ -247,12 +247,14 @@ _REQUEST_LABEL_RE = re.compile(r"^\W*(?:so\s+)?(?:today|(?:the\s+)?(?:actual\s+|
 
 
 def past_reports_removed(text: str) -> str:
-    """An instruction without its reports of earlier runs (see :data:`_REPORT_LABEL_RE`), and without
-    an incident's label before a request ("Ticket 118 - put it on the pad"). The request right after
-    a report may name its number ("Yesterday it took 50 s. Do it in half the time."): that number."""
+    """An instruction without its reports of earlier runs (see :data:`_REPORT_LABEL_RE`), a notebook's
+    entries other than today's (:func:`notebook_entries_read`) and meeting minutes' attendees, and
+    without the label before a request ("Ticket 118 - put it on the pad", "Requirement: ..."). The
+    request right after a report may name its number ("Yesterday it took 50 s. Do it in half the
+    time."): that number."""
     text = notebook_entries_read(text)
     if re.search(r"(?:today|requirements?|requirement is|task|tasks|items?|request|lesson|me|add|also)\s*:", text, re.IGNORECASE):
-        text = _sentences_edited(text, lambda sentence: _REQUEST_LABEL_RE.sub("", sentence))
+        text = sentences_edited(text, lambda sentence: _REQUEST_LABEL_RE.sub("", sentence))
     if not (_REPORT_LABEL_RE.search(text) or _EARLIER_RE.search(text) or _PAST_VERB_RE.search(text) or _ATTENDEES_RE.search(text)):
         return text
     told = told_of = None
@@ -272,7 +274,7 @@ def past_reports_removed(text: str) -> str:
             body = re.sub(r"\bit\b", f"the {told_of.group(1).lower()}", body, count=1)
         body, told = _reference_filled(body, told), None
         return body                 # ("Ticket 118 - put it on the pad": the request alone)
-    return _sentences_edited(text, edit)
+    return sentences_edited(text, edit)
 
 
 # A notebook's dated entries: "2024-03-11: ...", "Mon 4 Mar: ...", "12.02 run 3: ...", "5/2: ...",
@@ -333,28 +335,28 @@ _ASIDE_LEAD_RE = re.compile(r"^\W*(?:as an aside|by the way|side ?note|for conte
 
 
 # a question for information: "How close to the pad does it have to be by default?" (not "how about
-# ...", "why not ...", "what if ...", which suggest)
-# (nor "how do I make it ...", which asks for it)
+# ...", "why not ...", "what if ...", which suggest, nor "how do I make it ...", which asks for it)
 _INFO_QUESTION_RE = re.compile(r"^\W*(?:how|what|why|when|which|who|where)\b(?! about| not| if| (?:do|can|could|would|should|shall) "
                                r"(?:i|we|you)\b)[^?]*\?\s*$", re.IGNORECASE)
 
 
 def illustrations_removed(text: str) -> str:
-    """An instruction without the sentences that only illustrate (:data:`_WOULD_RE`) or are said as
-    an aside (:data:`_ASIDE_LEAD_RE`)."""
+    """An instruction without the sentences that ask nothing of their own: a question for
+    information, a lesson's what-if or a value judged unusable, an illustration with an example's
+    marker, an aside said as one."""
     if not (_WOULD_RE.search(text) or _ASIDE_LEAD_RE.search(text) or "?" in text or _WHAT_IF_RE.search(text)
             or _VALUE_JUDGED_RE.search(text)):
         return text
     def edit(sentence: str) -> str | None:
+        if _INFO_QUESTION_RE.match(sentence) and not _WISH_RE.search(sentence):
+            return None
         judged = _VALUE_JUDGED_RE.search(sentence) and not re.search(r"\b(?:put|place|toss|throw|carry|lift|move|keep|set|let'?s|do|"
                                                                      r"make|go|give|use)\b", sentence, re.IGNORECASE)
         if (_WHAT_IF_RE.match(sentence) or judged) and not _COMMANDS_RE.search(sentence):
             return None
         illustrates = _WOULD_RE.search(sentence) and _EXAMPLE_RE.search(sentence) and not _WISH_RE.search(sentence)
-        if _INFO_QUESTION_RE.match(sentence) and not _WISH_RE.search(sentence):
-            return None
         return None if (illustrates or _ASIDE_LEAD_RE.search(sentence)) and not _ASKS_RE.search(sentence) else sentence
-    return _sentences_edited(text, edit)
+    return sentences_edited(text, edit)
 
 
 # Someone else's rule quoted: 'my supervisor said "no faster than 0.3 m/s"', 'the procedure says "...",
@@ -389,7 +391,7 @@ def quoted_rules_unwrapped(text: str) -> str:
     # someone's rule set aside: 'the sheet says keep out of the right half, but that rule is for the other
     # cell, so ignore it'
     if _SET_ASIDE_RE.search(text):
-        text = _sentences_edited(text, lambda sentence: None if _SET_ASIDE_RE.search(sentence) and _ATTRIBUTED_RE.search(sentence)
+        text = sentences_edited(text, lambda sentence: None if _SET_ASIDE_RE.search(sentence) and _ATTRIBUTED_RE.search(sentence)
                                  else sentence)
     if '"' in text or "“" in text:
         text = _QUOTED_RULE_RE.sub(lambda m: m.group(1).strip().rstrip(".") + ".", text)

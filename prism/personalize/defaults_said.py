@@ -5,36 +5,56 @@ clause reader reads ("at most 0.125 m/s"). The defaults are the schema's own (``
 """
 from __future__ import annotations
 
+import functools
 import re
 
-# item: (words that name it, the schema's default, the unit said, how the bound is said, stricter is lower)
-_ITEMS = {      # (the more specific first: "release speed" before "speed", "carry height" before "height")
-    "gentle_release": (r"(?:(?:gentle[- ])?release speed(?: limit)?|release velocity|drop speed|landing speed)", 0.1, "m/s",
-                       "release it at under {v} m/s", True),
-    "min_carry_height": (r"(?:min(?:imum)? carry height|carry height|lift height|minimum lift|lift)", 10.0, "cm",
-                         "carrying it at least {v} cm high", False),
-    "keep_out_cupboard": (r"(?:cupboard (?:clearance|distance|keep[- ]?out)(?: radius)?|clearance from the cupboard|distance from the "
-                          r"cupboard|keep[- ]?out radius(?: around the cupboard)?)", 15.0, "cm", "stay at least {v} cm from the cupboard", False),
-    "keep_out_left": (r"(?:left(?:[- ]side)? (?:keep[- ]?out|limit|boundary)(?: boundary)?)", 25.0, "cm", "never more than {v} cm to the left",
-                      True),
-    "keep_out_right": (r"(?:right(?:[- ]side)? (?:keep[- ]?out|limit|boundary)(?: boundary)?)", 25.0, "cm",
-                       "never more than {v} cm to the right", True),
-    "speed_limit": (r"(?:(?:hand |arm |end[- ]effector |top |max(?:imum)? )?speed(?: limit| cap)?|speed limit)", 0.25, "m/s",
-                    "at most {v} m/s", True),
-    "tolerance": (r"(?:(?:pad |placement )?tolerance|precision)", 3.0, "cm", "on the pad within {v} cm", True),
-    "max_height": (r"(?:max(?:imum)? height|height (?:limit|cap|ceiling)|height|ceiling)", 15.0, "cm",
-                   "never higher than {v} cm", True),
-    "upright": (r"(?:tilt(?: limit| cap)?|upright(?: limit)?|tilt allowance)", 15.0, "degrees", "tilt at most {v} degrees", True),
-    "gripper_down": (r"(?:gripper(?:[- ]down)?(?: angle| tilt)?(?: limit| rule)|gripper (?:angle|tilt))", 20.0, "degrees",
-                     "keeping the gripper within {v} degrees of straight down", True),
-}
-_UNIT_IN = {"cm": 1.0, "centimetres": 1.0, "centimeters": 1.0, "mm": 0.1, "m": 100.0, "degrees": 1.0, "deg": 1.0, "m/s": 1.0,
-            "cm/s": 0.01, "mm/s": 0.001}
+
+def _default(model, field: str, scale: float = 1.0) -> float:
+    """The schema's default for ``model.field``, in the unit the bound is said in here."""
+    return float(model.model_fields[field].default) * scale
+
+
+@functools.cache
+def _items() -> dict:
+    """item: (words that name it, the schema's default in the unit said, how the bound is said,
+    stricter is lower); the more specific first: "release speed" before "speed", "carry height"
+    before "height". (Built on first use: the schema's package imports the reader.)"""
+    from prism.intent.schema import GentleRelease, GripperDown, KeepOut, MaxHeight, MinCarryHeight, PlaceOnPad, SpeedLimit, Upright
+    return {
+        "gentle_release": (r"(?:(?:gentle[- ])?release speed(?: limit)?|release velocity|drop speed|landing speed)",
+                           _default(GentleRelease, "max_release_speed_mps"), "release it at under {v} m/s", True),
+        "min_carry_height": (r"(?:min(?:imum)? carry height|carry height|lift height|minimum lift|lift)",
+                             _default(MinCarryHeight, "min_height_m", 100.0), "carrying it at least {v} cm high", False),
+        "keep_out_cupboard": (r"(?:cupboard (?:clearance|distance|keep[- ]?out)(?: radius)?|clearance from the cupboard|distance from "
+                              r"the cupboard|keep[- ]?out radius(?: around the cupboard)?)", _default(KeepOut, "radius_m", 100.0),
+                              "stay at least {v} cm from the cupboard", False),
+        "keep_out_left": (r"(?:left(?:[- ]side)? (?:keep[- ]?out|limit|boundary)(?: boundary)?)", _default(KeepOut, "boundary_m", 100.0),
+                          "never more than {v} cm to the left", True),
+        "keep_out_right": (r"(?:right(?:[- ]side)? (?:keep[- ]?out|limit|boundary)(?: boundary)?)", _default(KeepOut, "boundary_m", 100.0),
+                           "never more than {v} cm to the right", True),
+        "speed_limit": (r"(?:(?:hand |arm |end[- ]effector |top |max(?:imum)? )?speed(?: limit| cap)?|speed limit)",
+                        _default(SpeedLimit, "max_speed_mps"), "at most {v} m/s", True),
+        "tolerance": (r"(?:(?:pad |placement )?tolerance|precision)", _default(PlaceOnPad, "tolerance_m", 100.0),
+                      "on the pad within {v} cm", True),
+        "max_height": (r"(?:max(?:imum)? height|height (?:limit|cap|ceiling)|height|ceiling)", _default(MaxHeight, "max_height_m", 100.0),
+                       "never higher than {v} cm", True),
+        "upright": (r"(?:tilt(?: limit| cap)?|upright(?: limit)?|tilt allowance)", _default(Upright, "max_tilt_deg"),
+                    "tilt at most {v} degrees", True),
+        "gripper_down": (r"(?:gripper(?:[- ]down)?(?: angle| tilt)?(?: limit| rule)|gripper (?:angle|tilt))",
+                         _default(GripperDown, "max_angle_deg"), "keeping the gripper within {v} degrees of straight down", True),
+    }
+
+
+# an amount said in one unit, in the unit its bound is said in: distances in cm, speeds in m/s
+_UNIT_IN = {"cm": 1.0, "mm": 0.1, "m": 100.0, "m/s": 1.0, "cm/s": 0.01, "mm/s": 0.001}
 _NUM = r"(\d+(?:\.\d+)?)"
 _UNIT = r"\s*(cm|mm|m/s|cm/s|mm/s|m|centimet(?:re|er)s|degrees?|deg|°)(?:\b|(?<=°))"
 _FACTORS = {"half": 0.5, "a half of": 0.5, "a third of": 1 / 3, "one third of": 1 / 3, "a quarter of": 0.25, "twice": 2.0,
             "double": 2.0, "two times": 2.0, "three times": 3.0, "triple": 3.0, "a sixth of": 1 / 6, "a fifth of": 0.2,
             "a tenth of": 0.1}
+
+
+_FACTOR_WORDS = "|".join(sorted(map(re.escape, _FACTORS), key=len, reverse=True))
 
 
 def _factor(expr: str) -> float:
@@ -52,18 +72,16 @@ def _fmt(v: float) -> str:
 
 
 def _said(item: str, value: float) -> str:
-    return _ITEMS[item][3].format(v=_fmt(value))
+    return _items()[item][2].format(v=_fmt(value))
 
 
 def _offset(item: str, amount: float, unit: str | None, direction: str) -> float:
     """The signed change of ``item``'s default by ``amount`` ``unit`` in ``direction``."""
-    words, default, said_unit, _, lower_is_stricter = _ITEMS[item]
+    said_in_cm, lower_is_stricter = " cm" in _items()[item][2], _items()[item][3]
     if unit:
         unit = unit.lower().rstrip("s") if unit.lower() not in ("m/s", "cm/s", "mm/s") else unit.lower()
-        unit = {"centimetre": "cm", "centimeter": "cm", "degree": "degrees", "deg": "degrees", "°": "degrees"}.get(unit, unit)
-        if said_unit == "cm" and unit in ("cm", "mm", "m"):
-            amount *= _UNIT_IN[unit]
-        elif said_unit == "m/s" and unit in ("m/s", "cm/s", "mm/s"):
+        unit = {"centimetre": "cm", "centimeter": "cm"}.get(unit, unit)
+        if said_in_cm and unit in ("cm", "mm", "m") or not said_in_cm and unit in ("m/s", "cm/s", "mm/s"):
             amount *= _UNIT_IN[unit]
     if direction in ("stricter", "tighter"):
         direction = "lower" if lower_is_stricter else "higher"
@@ -75,8 +93,8 @@ def _offset(item: str, amount: float, unit: str | None, direction: str) -> float
 def defaults_as_numbers(text: str) -> str:
     if "default" not in text.lower():
         return text
-    for item, (words, default, unit, _, _) in _ITEMS.items():
-        factor_words = "|".join(sorted(map(re.escape, _FACTORS), key=len, reverse=True))
+    factor_words = _FACTOR_WORDS
+    for item, (words, default, _, _) in _items().items():
         # "half the default speed limit", "a third of the default speed limit"
         text = re.sub(rf"\b({factor_words})\s+(?:of\s+)?(?:the|our|your)\s+default\s+{words}\b",
                       lambda m: _said(item, default * _FACTORS[m.group(1).lower()]), text, flags=re.IGNORECASE)

@@ -52,8 +52,7 @@ def places_carried(text: str) -> str:
         subject = _PLACE_SUBJECT_RE.match(sentence)
         named = _PLACE_NAMED_RE.search(sentence)
         place = _PLACE_WORDS[(subject or named).group(1).lower()] if subject or named else None
-        # (a side named by a request is its own: "put it on the left half" points nothing out)
-        side_m = _SIDE_RE.search(sentence)
+        side_m = _SIDE_RE.search(sentence)      # (not "the left half": a goal, not a side things lie on)
         side = side_m.group(1).lower() if side_m else None
         out.append(sentence)
     return "".join(out)
