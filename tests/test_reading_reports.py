@@ -151,6 +151,9 @@ FEEDBACK = [
     (BASE_B, "If the 25 cm height cap is what's holding it back, raise it to 30 cm.", {("relaxed", "max_height")}, {"max_height": 0.30}),
     (BASE_A, "If it keeps rushing at the pad, cap the speed at 0.15 m/s.", {("tightened", "speed_limit")}, {"speed_limit": 0.15}),
     (BASE_A, "Priya thinks it's too slow, so let it move at up to 0.35 m/s.", {("relaxed", "speed_limit")}, {"speed_limit": 0.35}),
+    # a side pointed at after a semicolon: the sentence before it ends there
+    (BASE_C, "It reached way out to the right before throwing; keep it within 25 cm of the middle on that side.",
+     {("added", "keep_out_right")}, {"keep_out_right": 0.25}),
 ]
 
 

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import re
 
+from prism.personalize.asides import sentences_edited
+
 # a topic alone: "The speed.", "That time limit?", "That boundary on the left." (a determiner, a
 # limit's words, no verb and no number), then a sentence that says "it"
 _TOPIC_RE = re.compile(r"(?:^|(?<=[.!?]\s))((?:the|that|this|your|its) (?:[\w-]+ ){0,4}?(?:speed|time limit|deadline|limit|cap|"
@@ -22,7 +24,6 @@ def topics_carried(text: str) -> str:
     return _TOPIC_RE.sub(carry, text)
 
 
-_SENTENCE_RE = re.compile(r"[^.!?\n]+[.!?]*\s*|\n")
 # a sentence about a place: its subject ("The pad is the target", "There's a pad on the table", "The
 # cupboard is where the cube should end up"), or a side something lies on ("The cables are on the right")
 _PLACE_SUBJECT_RE = re.compile(r"^\W*(?:there(?:'s| is) an? |the |our |this )(?:\w+ )?(pad|target|mark|spot|cupboard|cabinet)\b",
@@ -38,8 +39,9 @@ def places_carried(text: str) -> str:
     sentence before named, as that place."""
     if not re.search(r"\b(?:there|it|that side|that way)\b", text, re.IGNORECASE):
         return text
-    out, place, side = [], None, None
-    for sentence in _SENTENCE_RE.findall(text):
+    place = side = None
+    def carried(sentence: str) -> str:
+        nonlocal place, side
         if place:
             where = "into the cupboard" if place == "the cupboard" else "on the pad"
             sentence = re.sub(r"\b(?:in |on |onto |into )?there\b(?!'s|'re| (?:is|are|was|were)\b)", where, sentence, count=1,
@@ -54,5 +56,5 @@ def places_carried(text: str) -> str:
         place = _PLACE_WORDS[(subject or named).group(1).lower()] if subject or named else None
         side_m = _SIDE_RE.search(sentence)      # (not "the left half": a goal, not a side things lie on)
         side = side_m.group(1).lower() if side_m else None
-        out.append(sentence)
-    return "".join(out)
+        return sentence
+    return sentences_edited(text, carried)
